@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(cascade VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Grid-based contact detection and particle simulation")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# Host CPU by default (AVX-512 on our machines); "x86-64-v3" gives a portable AVX2 build
+# (valgrind cannot run AVX-512), an empty value leaves the compiler's default.
+set(CASCADE_ARCH "native" CACHE STRING "Value for -march (empty: compiler default)")
+option(CASCADE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CASCADE_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(CASCADE_BUILD_BENCHMARKS "Build the Google Benchmark micro benchmarks" ON)
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nanoflann CONFIG QUIET)
+
+add_library(cascade_options INTERFACE)
+target_compile_options(cascade_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                       -Wno-sign-conversion)
+if(CASCADE_ARCH)
+  target_compile_options(cascade_options INTERFACE -march=${CASCADE_ARCH})
+endif()
+if(CASCADE_SANITIZE)
+  target_compile_options(cascade_options INTERFACE -fsanitize=address,undefined
+                         -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(cascade_options INTERFACE -fsanitize=address,undefined)
+endif()
+target_link_libraries(cascade_options INTERFACE OpenMP::OpenMP_CXX)
+
+# One target per layer; tests/layering checks that no layer includes a higher one.
+add_subdirectory(src/core)
+add_subdirectory(src/grid)
+add_subdirectory(src/io)
+
+# The public library: everything a user's own driver links against.
+add_library(cascade INTERFACE)
+target_link_libraries(cascade INTERFACE cascade_core cascade_grid cascade_io)
+
+add_subdirectory(bench)
+add_subdirectory(src/app)
+
+if(CASCADE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,17 @@
+# The benchmark drivers behind `cascade bench` (and reused by the micro benchmarks and tests).
+add_library(cascade_bench STATIC point_sets.cpp peers.cpp grid_bench.cpp)
+target_include_directories(cascade_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(cascade_bench PUBLIC cascade)
+if(nanoflann_FOUND)
+  target_compile_definitions(cascade_bench PRIVATE CASCADE_HAVE_NANOFLANN=1)
+  target_link_libraries(cascade_bench PRIVATE nanoflann::nanoflann)
+else()
+  message(STATUS "nanoflann not found: `cascade bench grid` runs without the KD-tree peer")
+  target_compile_definitions(cascade_bench PRIVATE CASCADE_HAVE_NANOFLANN=0)
+endif()
+
+if(CASCADE_BUILD_BENCHMARKS)
+  find_package(benchmark CONFIG REQUIRED)
+  add_executable(micro_grid micro_grid.cpp)
+  target_link_libraries(micro_grid PRIVATE cascade_bench benchmark::benchmark)
+endif()

@@ -1,0 +1,170 @@
+#include "grid_bench.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+#include "cascade/grid/uniform_grid.hpp"
+#include "point_sets.hpp"
+
+namespace cascade::bench {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+template <class F>
+double median_seconds(int repeat, F&& f) {
+  std::vector<double> t;
+  for (int r = 0; r < repeat; ++r) {
+    const auto t0 = Clock::now();
+    f();
+    t.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+// Per-worker accumulator on its own cache line: what a force loop's per-thread buffer costs.
+struct alignas(64) PairTally {
+  std::uint64_t pairs = 0;
+  double sum_r2 = 0;
+};
+
+}  // namespace
+
+bool GridBenchResult::pairs_agree() const {
+  return std::all_of(peers.begin(), peers.end(),
+                     [&](const auto& p) { return p.second.pairs == pairs; });
+}
+
+GridBenchResult run_grid_bench(const GridBenchOptions& o) {
+  if (o.n == 0) throw Error("bench grid: --n must be at least 1");
+  if (o.repeat < 1) throw Error("bench grid: --repeat must be at least 1");
+  if (o.threads < 0) throw Error("bench grid: --threads must be at least 1");
+  if (o.threads > 0) set_thread_count(o.threads);
+
+  GridBenchResult r;
+  r.n = o.n;
+  r.threads = thread_count();
+  r.distribution = o.distribution;
+  r.cutoff = 1.0;
+  const PointCloud points = make_points(o.distribution, o.n, r.cutoff, kBenchDensity, o.seed);
+
+  GridSpec spec;
+  spec.cell_size = r.cutoff;
+  UniformGrid grid;
+  const std::span<const double> x = points.x, y = points.y, z = points.z;
+  grid.build(x, y, z, spec);  // warm-up: buffers reach capacity, pages are touched
+  r.build_s = median_seconds(o.repeat, [&] { grid.build(x, y, z, spec); });
+  r.cells = grid.cell_count();
+
+  // Steady state: the points already in grid order, as after the previous step's sort.
+  std::vector<double> sx(grid.sorted_x(), grid.sorted_x() + o.n);
+  std::vector<double> sy(grid.sorted_y(), grid.sorted_y() + o.n);
+  std::vector<double> sz(grid.sorted_z(), grid.sorted_z() + o.n);
+  UniformGrid steady;
+  steady.build(sx, sy, sz, spec);
+  r.rebuild_s = median_seconds(o.repeat, [&] { steady.build(sx, sy, sz, spec); });
+
+  std::vector<PairTally> tally(static_cast<std::size_t>(r.threads));
+  r.pairs_s = median_seconds(o.repeat, [&] {
+    std::fill(tally.begin(), tally.end(), PairTally{});
+    grid.for_each_pair_parallel(r.cutoff, [&](int w, const PairGeometry& p) {
+      PairTally& t = tally[static_cast<std::size_t>(w)];
+      ++t.pairs;
+      t.sum_r2 += p.r2;
+    });
+  });
+  for (const PairTally& t : tally) r.pairs += t.pairs;
+  r.bytes_per_particle = double(grid.memory_bytes()) / double(o.n);
+
+  // Bandwidth floor: copy six arrays (position and velocity) once, on the same threads.
+  {
+    std::vector<std::vector<double>> src(6, std::vector<double>(o.n, 1.0)), dst = src;
+    r.copy_s = median_seconds(o.repeat, [&] {
+      parallel_for(o.n, [&](std::size_t b, std::size_t e, int) {
+        for (int a = 0; a < 6; ++a)
+          std::memcpy(dst[a].data() + b, src[a].data() + b, (e - b) * sizeof(double));
+      });
+    });
+  }
+
+  if (o.n <= o.brute_force_max_n) r.peers["brute_force"] = brute_force_peer(x, y, z, r.cutoff);
+  if (o.peers) {
+    if (auto t = nanoflann_peer(x, y, z, r.cutoff, false)) r.peers["nanoflann"] = *t;
+    if (auto t = nanoflann_peer(x, y, z, r.cutoff, true)) r.peers["nanoflann_sorted"] = *t;
+    r.peers["simple_cell_list"] = simple_cell_list_peer(x, y, z, r.cutoff);
+  }
+  return r;
+}
+
+std::string to_json(const GridBenchResult& r) {
+  auto number = [](double v) {
+    char b[64];
+    std::snprintf(b, sizeof b, "%.6g", v);
+    return std::string(b);
+  };
+  std::string s = "{";
+  s += "\"n\": " + std::to_string(r.n);
+  s += ", \"threads\": " + std::to_string(r.threads);
+  s += ", \"distribution\": \"" + r.distribution + "\"";
+  s += ", \"cutoff\": " + number(r.cutoff);
+  s += ", \"cells\": " + std::to_string(r.cells);
+  s += ", \"pairs\": " + std::to_string(r.pairs);
+  s += ", \"build_s\": " + number(r.build_s);
+  s += ", \"rebuild_s\": " + number(r.rebuild_s);
+  s += ", \"pairs_s\": " + number(r.pairs_s);
+  s += ", \"total_s\": " + number(r.build_s + r.pairs_s);
+  s += ", \"pairs_per_s\": " + number(double(r.pairs) / r.pairs_s);
+  s += ", \"copy_s\": " + number(r.copy_s);
+  s += ", \"build_over_copy\": " + number(r.build_s / r.copy_s);
+  s += ", \"rebuild_over_copy\": " + number(r.rebuild_s / r.copy_s);
+  s += ", \"bytes_per_particle\": " + number(r.bytes_per_particle);
+  s += ", \"pairs_agree\": " + std::string(r.pairs_agree() ? "true" : "false");
+  s += ", \"peers\": {";
+  bool first = true;
+  for (const auto& [name, t] : r.peers) {
+    if (!first) s += ", ";
+    first = false;
+    s += "\"" + name + "\": {\"build_s\": " + number(t.build_s) +
+         ", \"query_s\": " + number(t.query_s) + ", \"pairs\": " + std::to_string(t.pairs) +
+         ", \"speedup\": " + number((t.build_s + t.query_s) / (r.build_s + r.pairs_s)) + "}";
+  }
+  s += "}}";
+  return s;
+}
+
+std::string to_text(const GridBenchResult& r) {
+  char line[256];
+  std::string s;
+  std::snprintf(line, sizeof line, "grid benchmark: %zu %s points, cutoff %.3g, %d thread(s), %zu cells\n",
+                r.n, r.distribution.c_str(), r.cutoff, r.threads, r.cells);
+  s += line;
+  std::snprintf(line, sizeof line, "%-18s %12s %12s %12s %14s %9s\n", "method", "build [s]",
+                "pairs [s]", "total [s]", "pairs", "vs grid");
+  s += line;
+  auto row = [&](const std::string& name, double b, double q, std::uint64_t p) {
+    std::snprintf(line, sizeof line, "%-18s %12.5f %12.5f %12.5f %14llu %8.1fx\n", name.c_str(),
+                  b, q, b + q, static_cast<unsigned long long>(p), (b + q) / (r.build_s + r.pairs_s));
+    s += line;
+  };
+  row("cascade grid", r.build_s, r.pairs_s, r.pairs);
+  for (const auto& [name, t] : r.peers) row(name, t.build_s, t.query_s, t.pairs);
+  std::snprintf(line, sizeof line,
+                "rebuild on sorted points %.5f s; copy of positions+velocities %.5f s "
+                "(build %.1fx, rebuild %.1fx of it)\n",
+                r.rebuild_s, r.copy_s, r.build_s / r.copy_s, r.rebuild_s / r.copy_s);
+  s += line;
+  std::snprintf(line, sizeof line, "%.3g pairs/s, %.1f bytes per particle, pair counts %s\n",
+                double(r.pairs) / r.pairs_s, r.bytes_per_particle,
+                r.pairs_agree() ? "agree" : "DISAGREE");
+  s += line;
+  return s;
+}
+
+}  // namespace cascade::bench

@@ -1,0 +1,48 @@
+#pragma once
+/// \file `cascade bench grid`: the uniform grid against its peers, side by side on the same
+/// points in one run. Times are medians over the repetitions.
+
+#include <cstdint>
+#include <map>
+#include <string>
+
+#include "peers.hpp"
+
+namespace cascade::bench {
+
+struct GridBenchOptions {
+  std::size_t n = 1'000'000;
+  std::string distribution = "uniform";  ///< "uniform" | "clustered"
+  int threads = 0;                       ///< 0: all hardware threads
+  int repeat = 5;                        ///< repetitions of every grid timing (median)
+  std::uint64_t seed = 1;
+  bool peers = true;                     ///< run nanoflann and the simple cell list
+  std::size_t brute_force_max_n = 20'000;  ///< brute force only up to this many points
+};
+
+struct GridBenchResult {
+  std::size_t n = 0;
+  int threads = 0;
+  std::string distribution;
+  double cutoff = 1.0;
+  std::size_t cells = 0;
+  std::uint64_t pairs = 0;
+  double build_s = 0;    ///< keys + counting sort + reorder, points in generation order
+  double rebuild_s = 0;  ///< the same on points already in grid order (a simulation's steady state)
+  double pairs_s = 0;    ///< visiting every pair once through the force-loop callback
+  double copy_s = 0;     ///< copying positions and velocities once (bandwidth floor of a build)
+  double bytes_per_particle = 0;
+  std::map<std::string, PeerTiming> peers;  ///< by name: nanoflann, nanoflann_sorted, ...
+  [[nodiscard]] bool pairs_agree() const;
+};
+
+/// Runs the benchmark; throws cascade::Error for invalid options.
+[[nodiscard]] GridBenchResult run_grid_bench(const GridBenchOptions& options);
+
+/// One JSON object (keys documented in docs/benchmarks.md).
+[[nodiscard]] std::string to_json(const GridBenchResult& result);
+
+/// A human-readable table.
+[[nodiscard]] std::string to_text(const GridBenchResult& result);
+
+}  // namespace cascade::bench

@@ -1,0 +1,36 @@
+#pragma once
+/// \file All pairs of points within a distance, through the uniform grid: the engine behind
+/// `cascade neighbors` and a convenient entry point for contact networks and coordination
+/// numbers.
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <utility>
+#include <vector>
+
+namespace cascade {
+
+/// A pair of point ids (indices into the caller's arrays).
+using IdPair = std::pair<std::uint32_t, std::uint32_t>;
+
+/// Which pairs to find.
+struct NeighborQuery {
+  /// Without radii: pairs with |x_i - x_j| <= radius + margin.
+  double radius = 0.0;
+  /// With radii: pairs with |x_i - x_j| <= r_i + r_j + margin.
+  double margin = 0.0;
+  /// Periodic cube [0, L)^3 with minimum-image distances; absent: open space.
+  std::optional<double> periodic_length;
+};
+
+/// Every pair (i, j), i < j, within the query's distance, sorted by (i, j). `r` is either empty
+/// (no radii) or holds one radius per point. Throws cascade::Error on an invalid query (for
+/// example a distance above half the periodic length).
+[[nodiscard]] std::vector<IdPair> neighbor_pairs(std::span<const double> x,
+                                                 std::span<const double> y,
+                                                 std::span<const double> z,
+                                                 std::span<const double> r,
+                                                 const NeighborQuery& query);
+
+}  // namespace cascade

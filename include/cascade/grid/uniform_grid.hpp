@@ -1,0 +1,257 @@
+#pragma once
+/// \file The uniform spatial grid of seed 000 (Algorithm 5): a cell key per particle, a counting
+/// sort by key, the first/last slot of every cell, and pair enumeration over the 27 neighbouring
+/// cells. See docs/grid.md for the design, the memory per particle and the measured costs.
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+
+#include "cascade/core/aligned_vector.hpp"
+#include "cascade/core/parallel.hpp"
+
+namespace cascade {
+
+/// An axis-aligned box [min, max].
+struct Box {
+  std::array<double, 3> min{};
+  std::array<double, 3> max{};
+};
+
+/// How to lay the grid over the particles.
+struct GridSpec {
+  /// Smallest allowed cell edge: the largest interaction distance (see cell_size.hpp).
+  double cell_size = 0.0;
+  /// Fixed domain; particles outside it are clamped into the border cells (still correct).
+  /// Absent: the particles' bounding box, recomputed at every build.
+  std::optional<Box> domain;
+  /// Periodic axes (minimum image); a periodic axis needs `domain` and an extent of at least
+  /// twice the cutoff used when enumerating pairs.
+  std::array<bool, 3> periodic{false, false, false};
+  /// Upper bound on the number of cells; cells are enlarged (never shrunk) to respect it.
+  /// 0 chooses max(8 n, 2^20).
+  std::size_t max_cells = 0;
+};
+
+/// One pair found by the grid. Indices are slots in the grid's sorted order: map them back with
+/// UniformGrid::original_index, or keep particle data in sorted order (UniformGrid::gather).
+struct PairGeometry {
+  std::uint32_t i;  ///< slot of the first particle
+  std::uint32_t j;  ///< slot of the second particle
+  double dx;        ///< x_j - x_i (minimum image on periodic axes)
+  double dy;        ///< y_j - y_i
+  double dz;        ///< z_j - z_i
+  double r2;        ///< dx² + dy² + dz²
+};
+
+/// Uniform grid with counting-sorted cells. Buffers grow to the largest size seen and are then
+/// reused: rebuilding and enumerating allocate nothing once capacity is reached.
+class UniformGrid {
+ public:
+  /// Sorts the particles into cells: keys, parallel counting sort (stable: within a cell,
+  /// particles keep their input order), first/last offsets, and a sorted copy of the
+  /// positions. Throws cascade::Error for an invalid spec or more than 2^32 - 1 particles.
+  void build(std::span<const double> x, std::span<const double> y, std::span<const double> z,
+             const GridSpec& spec);
+
+  /// Number of particles in the last build.
+  [[nodiscard]] std::size_t size() const { return n_; }
+  /// Cells per axis.
+  [[nodiscard]] std::array<std::uint32_t, 3> dims() const { return dims_; }
+  /// Total number of cells.
+  [[nodiscard]] std::size_t cell_count() const { return cell_count_; }
+  /// Actual cell edge per axis (at least GridSpec::cell_size).
+  [[nodiscard]] std::array<double, 3> cell_edge() const { return edge_; }
+  /// Lower corner of cell (0, 0, 0).
+  [[nodiscard]] std::array<double, 3> origin() const { return origin_; }
+  /// Linear index (x fastest) of the cell that holds the point; clamped or wrapped like build.
+  [[nodiscard]] std::uint32_t cell_of(double x, double y, double z) const {
+    return axis_cell(x, 0) + dims_[0] * (axis_cell(y, 1) + dims_[1] * axis_cell(z, 2));
+  }
+  /// The particles of cell c occupy slots [cell_begin(c), cell_end(c)) — the seed's first and
+  /// last arrays (last = end - 1; an empty cell has begin == end).
+  [[nodiscard]] std::uint32_t cell_begin(std::size_t c) const { return start_[c]; }
+  [[nodiscard]] std::uint32_t cell_end(std::size_t c) const { return start_[c + 1]; }
+  /// Input index of the particle in `slot`.
+  [[nodiscard]] std::uint32_t original_index(std::uint32_t slot) const { return order_[slot]; }
+  /// Slot → input index for all particles.
+  [[nodiscard]] std::span<const std::uint32_t> sorted_order() const { return {order_.data(), n_}; }
+  /// Sorted positions: sorted_x()[slot] is the x of particle original_index(slot).
+  [[nodiscard]] const double* sorted_x() const { return pos_[0].data(); }
+  [[nodiscard]] const double* sorted_y() const { return pos_[1].data(); }
+  [[nodiscard]] const double* sorted_z() const { return pos_[2].data(); }
+
+  /// Reorders per-particle data into sorted order: dst[slot] = src[original_index(slot)].
+  template <class T>
+  void gather(std::span<const T> src, std::span<T> dst) const;
+
+  /// Calls f(const PairGeometry&) once for every pair with distance <= cutoff (half stencil:
+  /// each unordered pair once, with slot i < slot j). Single thread, deterministic order.
+  template <class F>
+  void for_each_pair(double cutoff, F&& f) const;
+
+  /// Half stencil on thread_count() workers: f(int worker, const PairGeometry&) is called
+  /// concurrently from several threads, so f must only write per-worker state. Worker w visits
+  /// a contiguous run of cells; concatenating per-worker results in worker order gives the
+  /// order of for_each_pair, whatever the thread count.
+  template <class F>
+  void for_each_pair_parallel(double cutoff, F&& f) const;
+
+  /// Full stencil, for gather-style kernels: f(int worker, const PairGeometry&) for every
+  /// ordered pair (i, j), i != j, with distance <= cutoff, so each pair is seen from both
+  /// sides. All calls for one i come from the same worker, so f may write the data of i.
+  template <class F>
+  void for_each_neighbor(double cutoff, F&& f) const;
+
+  /// Bytes held by the grid (capacity of every buffer).
+  [[nodiscard]] std::size_t memory_bytes() const;
+
+ private:
+  struct SlotRange {
+    std::uint32_t begin;
+    std::uint32_t end;
+  };
+  // Own row (first cell x-run), 2 runs in each of up to 9 other rows.
+  static constexpr int kMaxRanges = 1 + 2 * 9;
+
+  [[nodiscard]] std::uint32_t axis_cell(double p, int a) const {
+    double t = (p - origin_[a]) * inv_edge_[a];
+    if (periodic_[a]) t -= static_cast<double>(dims_[a]) * std::floor(t * inv_dims_[a]);
+    const double top = static_cast<double>(dims_[a] - 1);
+    t = t > 0.0 ? t : 0.0;  // also maps NaN to cell 0: no undefined conversion
+    t = t < top ? t : top;
+    return static_cast<std::uint32_t>(t);
+  }
+  void check_cutoff(double cutoff) const;
+  // Slot ranges of the cells a particle of cell c must scan. Half stencil: first the run of the
+  // own row that starts at the own cell, then the neighbouring cells with a larger linear index;
+  // full stencil: every neighbouring cell, own cell included. Returns the number of ranges.
+  int stencil_ranges(std::size_t c, bool half, SlotRange* out) const;
+  // Cells [begin, end) that worker w of `workers` owns: balanced by particle count.
+  [[nodiscard]] IndexRange cells_of_worker(int workers, int w) const;
+
+  template <bool Periodic, class Emit>
+  void scan(std::uint32_t i, std::uint32_t b, std::uint32_t e, double cutoff2, Emit& emit) const;
+  template <bool Periodic, class Emit>
+  void visit_cells(IndexRange cells, bool half, double cutoff2, Emit& emit) const;
+  template <class Emit>
+  void visit(IndexRange cells, bool half, double cutoff, Emit& emit) const;
+
+  std::size_t n_ = 0;
+  std::array<std::uint32_t, 3> dims_{1, 1, 1};
+  std::array<double, 3> inv_dims_{1, 1, 1};
+  std::size_t cell_count_ = 1;
+  std::array<double, 3> origin_{};
+  std::array<double, 3> edge_{1, 1, 1};
+  std::array<double, 3> inv_edge_{1, 1, 1};
+  std::array<bool, 3> periodic_{};
+  std::array<double, 3> period_{};      // domain extent on periodic axes, 0 elsewhere
+  std::array<double, 3> inv_period_{};  // 1 / period_, 0 elsewhere
+  bool any_periodic_ = false;
+  int workers_ = 1;  // thread count of the last build (size of the histograms)
+
+  AlignedVector<std::uint32_t> key_;    // cell of each input particle
+  AlignedVector<std::uint32_t> order_;  // slot -> input index
+  AlignedVector<std::uint32_t> start_;  // cell -> first slot; cell_count_ + 1 entries
+  AlignedVector<std::uint32_t> hist_;   // per worker: counts, then write cursors
+  std::array<AlignedVector<double>, 3> pos_;  // sorted positions, padded
+};
+
+// ---------------------------------------------------------------------------------------------
+// Template definitions
+
+template <class T>
+void UniformGrid::gather(std::span<const T> src, std::span<T> dst) const {
+  const std::uint32_t* order = order_.data();
+  parallel_for(n_, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t k = b; k < e; ++k) dst[k] = src[order[k]];
+  });
+}
+
+template <bool Periodic, class Emit>
+inline void UniformGrid::scan(std::uint32_t i, std::uint32_t b, std::uint32_t e, double cutoff2,
+                              Emit& emit) const {
+  const double* __restrict xs = pos_[0].data();
+  const double* __restrict ys = pos_[1].data();
+  const double* __restrict zs = pos_[2].data();
+  const double xi = xs[i], yi = ys[i], zi = zs[i];
+  for (std::uint32_t j = b; j < e; ++j) {
+    double dx = xs[j] - xi;
+    double dy = ys[j] - yi;
+    double dz = zs[j] - zi;
+    if constexpr (Periodic) {
+      dx -= period_[0] * std::nearbyint(dx * inv_period_[0]);
+      dy -= period_[1] * std::nearbyint(dy * inv_period_[1]);
+      dz -= period_[2] * std::nearbyint(dz * inv_period_[2]);
+    }
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    if (r2 <= cutoff2) emit(PairGeometry{i, j, dx, dy, dz, r2});
+  }
+}
+
+template <bool Periodic, class Emit>
+void UniformGrid::visit_cells(IndexRange cells, bool half, double cutoff2, Emit& emit) const {
+  SlotRange ranges[kMaxRanges];
+  for (std::size_t c = cells.begin; c < cells.end; ++c) {
+    const std::uint32_t cb = start_[c], ce = start_[c + 1];
+    if (cb == ce) continue;
+    const int count = stencil_ranges(c, half, ranges);
+    for (std::uint32_t i = cb; i < ce; ++i) {
+      if (half) {
+        // ranges[0] starts at the own cell: only partners after i.
+        scan<Periodic>(i, i + 1, ranges[0].end, cutoff2, emit);
+        for (int r = 1; r < count; ++r) scan<Periodic>(i, ranges[r].begin, ranges[r].end, cutoff2, emit);
+      } else {
+        for (int r = 0; r < count; ++r) {
+          const SlotRange s = ranges[r];
+          if (i >= s.begin && i < s.end) {  // skip the particle itself
+            scan<Periodic>(i, s.begin, i, cutoff2, emit);
+            scan<Periodic>(i, i + 1, s.end, cutoff2, emit);
+          } else {
+            scan<Periodic>(i, s.begin, s.end, cutoff2, emit);
+          }
+        }
+      }
+    }
+  }
+}
+
+template <class Emit>
+void UniformGrid::visit(IndexRange cells, bool half, double cutoff, Emit& emit) const {
+  const double cutoff2 = cutoff * cutoff;
+  if (any_periodic_)
+    visit_cells<true>(cells, half, cutoff2, emit);
+  else
+    visit_cells<false>(cells, half, cutoff2, emit);
+}
+
+template <class F>
+void UniformGrid::for_each_pair(double cutoff, F&& f) const {
+  check_cutoff(cutoff);
+  visit(IndexRange{0, cell_count_}, true, cutoff, f);
+}
+
+template <class F>
+void UniformGrid::for_each_pair_parallel(double cutoff, F&& f) const {
+  check_cutoff(cutoff);
+  const int workers = thread_count();
+  run_workers(workers, [&](int w) {
+    auto emit = [&f, w](const PairGeometry& p) { f(w, p); };
+    visit(cells_of_worker(workers, w), true, cutoff, emit);
+  });
+}
+
+template <class F>
+void UniformGrid::for_each_neighbor(double cutoff, F&& f) const {
+  check_cutoff(cutoff);
+  const int workers = thread_count();
+  run_workers(workers, [&](int w) {
+    auto emit = [&f, w](const PairGeometry& p) { f(w, p); };
+    visit(cells_of_worker(workers, w), false, cutoff, emit);
+  });
+}
+
+}  // namespace cascade

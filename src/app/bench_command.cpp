@@ -1,0 +1,52 @@
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include "grid_bench.hpp"
+
+namespace cascade::app {
+
+namespace {
+struct GridOptions {
+  bench::GridBenchOptions bench;
+  bool json = false;
+  bool no_peers = false;
+};
+
+int run_bench_grid(GridOptions o) {
+  o.bench.peers = !o.no_peers;
+  const bench::GridBenchResult r = bench::run_grid_bench(o.bench);
+  const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  std::fputs(text.c_str(), stdout);
+  if (!r.pairs_agree()) {
+    std::fprintf(stderr, "cascade bench grid: the pair counts of the methods disagree\n");
+    return 1;
+  }
+  return 0;
+}
+}  // namespace
+
+void add_bench_command(CLI::App& app, Action& action) {
+  CLI::App* bench = app.add_subcommand("bench", "Benchmarks with figures to compare against peers");
+  bench->require_subcommand(1);
+
+  auto g = std::make_shared<GridOptions>();
+  CLI::App* grid = bench->add_subcommand(
+      "grid", "Uniform grid build and pair enumeration against brute force, nanoflann and a "
+              "simple cell list, on points at 1.43 per cutoff^3 (about 6 neighbours each)");
+  grid->add_option("--n", g->bench.n, "number of points (default 1000000)")->check(CLI::PositiveNumber);
+  grid->add_option("--distribution", g->bench.distribution, "uniform | clustered (default uniform)")
+      ->check(CLI::IsMember({"uniform", "clustered"}));
+  grid->add_option("--threads", g->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
+  grid->add_option("--repeat", g->bench.repeat, "repetitions per grid timing, median reported (default 5)")
+      ->check(CLI::PositiveNumber);
+  grid->add_option("--seed", g->bench.seed, "seed of the point generator (default 1)");
+  grid->add_option("--brute-force-max", g->bench.brute_force_max_n,
+                   "run brute force only up to this many points (default 20000)");
+  grid->add_flag("--no-peers", g->no_peers, "skip nanoflann and the simple cell list");
+  grid->add_flag("--json", g->json, "print one JSON object");
+  grid->callback([g, &action] { action = [g] { return run_bench_grid(*g); }; });
+}
+
+}  // namespace cascade::app

@@ -1,0 +1,283 @@
+#include "cascade/grid/uniform_grid.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "cascade/core/error.hpp"
+
+namespace cascade {
+
+namespace {
+
+// Bounding box of the finite coordinates; a set with none gives the unit box at the origin.
+Box bounding_box(std::span<const double> x, std::span<const double> y, std::span<const double> z) {
+  const std::span<const double> axes[3] = {x, y, z};
+  Box box;
+  for (int a = 0; a < 3; ++a) {
+    double lo = std::numeric_limits<double>::infinity();
+    double hi = -lo;
+    const std::span<const double> p = axes[a];
+    const std::size_t n = p.size();
+#pragma omp parallel for reduction(min : lo) reduction(max : hi) num_threads(thread_count()) \
+    if (n > 65536)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double v = p[i];
+      if (std::isfinite(v)) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+    }
+    if (lo > hi) lo = 0.0, hi = 1.0;
+    box.min[a] = lo;
+    box.max[a] = hi;
+  }
+  return box;
+}
+
+// Cells along one axis for a cell edge of at least `cell`: floor(extent / cell), at least 1.
+std::uint64_t cells_along(double extent, double cell) {
+  const double c = std::floor(extent / cell);
+  if (!(c >= 1.0)) return 1;
+  return c > 1e9 ? std::uint64_t{1000000000} : static_cast<std::uint64_t>(c);
+}
+
+// Sorted, distinct neighbour cells of cell c along one axis (c-1, c, c+1; clipped or wrapped).
+int axis_neighbours(std::uint32_t c, std::uint32_t n, bool periodic, std::uint32_t out[3]) {
+  int count = 0;
+  auto add = [&](std::uint32_t v) {
+    for (int k = 0; k < count; ++k)
+      if (out[k] == v) return;
+    out[count++] = v;
+  };
+  if (c > 0)
+    add(c - 1);
+  else if (periodic)
+    add(n - 1);
+  add(c);
+  if (c + 1 < n)
+    add(c + 1);
+  else if (periodic)
+    add(0);
+  std::sort(out, out + count);
+  return count;
+}
+
+}  // namespace
+
+void UniformGrid::build(std::span<const double> x, std::span<const double> y,
+                        std::span<const double> z, const GridSpec& spec) {
+  const std::size_t n = x.size();
+  if (y.size() != n || z.size() != n)
+    throw Error("grid: x, y and z must hold the same number of particles");
+  if (n >= std::numeric_limits<std::uint32_t>::max())
+    throw Error("grid: at most 4294967294 particles, got " + std::to_string(n));
+  if (!(spec.cell_size > 0.0) || !std::isfinite(spec.cell_size))
+    throw Error("grid: cell size must be a positive finite number, got " +
+                std::to_string(spec.cell_size));
+  for (int a = 0; a < 3; ++a) {
+    if (spec.periodic[a] && !spec.domain)
+      throw Error("grid: a periodic axis needs a fixed domain");
+  }
+  const Box box = spec.domain ? *spec.domain : bounding_box(x, y, z);
+  for (int a = 0; a < 3; ++a) {
+    if (!std::isfinite(box.min[a]) || !std::isfinite(box.max[a]) || box.max[a] < box.min[a])
+      throw Error("grid: the domain must be finite with min <= max on every axis");
+    if (spec.periodic[a] && !(box.max[a] > box.min[a]))
+      throw Error("grid: a periodic axis needs a domain of positive extent");
+  }
+
+  // Dimensions: cells of edge >= cell_size; enlarge the cells while there are too many.
+  const std::size_t max_cells =
+      spec.max_cells > 0 ? spec.max_cells : std::max<std::size_t>(8 * n, std::size_t{1} << 20);
+  double cell = spec.cell_size;
+  std::array<std::uint64_t, 3> dims{};
+  for (;;) {
+    for (int a = 0; a < 3; ++a) dims[a] = cells_along(box.max[a] - box.min[a], cell);
+    const double total = double(dims[0]) * double(dims[1]) * double(dims[2]);
+    if (total <= double(max_cells)) break;
+    cell *= std::max(1.01, std::cbrt(total / double(max_cells)));
+  }
+  for (int a = 0; a < 3; ++a) {
+    const double extent = box.max[a] - box.min[a];
+    dims_[a] = static_cast<std::uint32_t>(dims[a]);
+    inv_dims_[a] = 1.0 / double(dims_[a]);
+    origin_[a] = box.min[a];
+    edge_[a] = std::max(extent / double(dims_[a]), cell);
+    if (spec.periodic[a]) edge_[a] = extent / double(dims_[a]);
+    inv_edge_[a] = 1.0 / edge_[a];
+    periodic_[a] = spec.periodic[a];
+    period_[a] = spec.periodic[a] ? extent : 0.0;
+    inv_period_[a] = spec.periodic[a] ? 1.0 / extent : 0.0;
+  }
+  any_periodic_ = periodic_[0] || periodic_[1] || periodic_[2];
+  cell_count_ = std::size_t{dims_[0]} * dims_[1] * dims_[2];
+  n_ = n;
+
+  const int workers = thread_count();
+  workers_ = workers;
+  const std::size_t cells = cell_count_;
+  resize_for_overwrite(key_, n);
+  resize_for_overwrite(order_, n);
+  resize_for_overwrite(start_, cells + 1);
+  resize_for_overwrite(hist_, cells * static_cast<std::size_t>(workers));
+  // Sorted positions are padded by one cache line so SIMD loads may run past the last slot.
+  constexpr std::size_t kPad = kCacheLine / sizeof(double);
+  for (auto& p : pos_) resize_for_overwrite(p, n + kPad);
+
+  const double* px = x.data();
+  const double* py = y.data();
+  const double* pz = z.data();
+  std::uint32_t* key = key_.data();
+  std::uint32_t* order = order_.data();
+  std::uint32_t* start = start_.data();
+  std::uint32_t* hist = hist_.data();
+
+  // Every worker owns a contiguous chunk of particles and a histogram; the counting sort is
+  // stable, so the sorted order does not depend on the number of workers.
+  std::uint64_t block_sum[256];  // per worker: particles in its block of cells
+  const int blocks = std::min(workers, 256);
+  run_workers(workers, [&](int w) {
+    std::uint32_t* h = hist + static_cast<std::size_t>(w) * cells;
+    std::memset(h, 0, cells * sizeof(std::uint32_t));
+    const IndexRange r = chunk_of(n, workers, w);
+    for (std::size_t i = r.begin; i < r.end; ++i) {
+      const std::uint32_t k = cell_of(px[i], py[i], pz[i]);
+      key[i] = k;
+      ++h[k];
+    }
+  });
+  // Exclusive scan over (cell, worker): start[c] and each worker's write cursor in cell c.
+  run_workers(blocks, [&](int b) {
+    const IndexRange cr = chunk_of(cells, blocks, b);
+    std::uint64_t sum = 0;
+    for (std::size_t c = cr.begin; c < cr.end; ++c)
+      for (int w = 0; w < workers; ++w) sum += hist[static_cast<std::size_t>(w) * cells + c];
+    block_sum[b] = sum;
+  });
+  std::uint64_t acc = 0;
+  for (int b = 0; b < blocks; ++b) {
+    const std::uint64_t s = block_sum[b];
+    block_sum[b] = acc;
+    acc += s;
+  }
+  run_workers(blocks, [&](int b) {
+    const IndexRange cr = chunk_of(cells, blocks, b);
+    auto offset = static_cast<std::uint32_t>(block_sum[b]);
+    for (std::size_t c = cr.begin; c < cr.end; ++c) {
+      start[c] = offset;
+      for (int w = 0; w < workers; ++w) {
+        std::uint32_t& h = hist[static_cast<std::size_t>(w) * cells + c];
+        const std::uint32_t count = h;
+        h = offset;
+        offset += count;
+      }
+    }
+  });
+  start[cells] = static_cast<std::uint32_t>(n);
+  run_workers(workers, [&](int w) {
+    std::uint32_t* cursor = hist + static_cast<std::size_t>(w) * cells;
+    const IndexRange r = chunk_of(n, workers, w);
+    for (std::size_t i = r.begin; i < r.end; ++i) order[cursor[key[i]]++] = static_cast<std::uint32_t>(i);
+  });
+  // Gather the positions into sorted order (sequential writes, reads follow the old order).
+  double* sx = pos_[0].data();
+  double* sy = pos_[1].data();
+  double* sz = pos_[2].data();
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t k = b; k < e; ++k) {
+      const std::uint32_t i = order[k];
+      sx[k] = px[i];
+      sy[k] = py[i];
+      sz[k] = pz[i];
+    }
+  });
+  const double far = std::numeric_limits<double>::max();
+  for (std::size_t k = n; k < n + kPad; ++k) sx[k] = sy[k] = sz[k] = far;
+}
+
+void UniformGrid::check_cutoff(double cutoff) const {
+  if (!(cutoff >= 0.0) || !std::isfinite(cutoff))
+    throw Error("grid: the cutoff must be a finite number >= 0, got " + std::to_string(cutoff));
+  for (int a = 0; a < 3; ++a) {
+    const char axis = static_cast<char>('x' + a);
+    if (cutoff > edge_[a] * (1.0 + 1e-12) && dims_[a] > 1)
+      throw Error(std::string("grid: cutoff ") + std::to_string(cutoff) +
+                  " exceeds the cell edge " + std::to_string(edge_[a]) + " along " + axis +
+                  "; build the grid with cell_size >= cutoff");
+    if (periodic_[a] && 2.0 * cutoff > period_[a])
+      throw Error(std::string("grid: cutoff ") + std::to_string(cutoff) +
+                  " exceeds half the periodic extent " + std::to_string(period_[a]) +
+                  " along " + axis + " (minimum image would be ambiguous)");
+  }
+}
+
+int UniformGrid::stencil_ranges(std::size_t c, bool half, SlotRange* out) const {
+  const std::uint32_t nx = dims_[0], ny = dims_[1];
+  const auto cx = static_cast<std::uint32_t>(c % nx);
+  const auto cy = static_cast<std::uint32_t>((c / nx) % ny);
+  const auto cz = static_cast<std::uint32_t>(c / (std::size_t{nx} * ny));
+  std::uint32_t xs[3], ys[3], zs[3];
+  const int nxs = axis_neighbours(cx, nx, periodic_[0], xs);
+  const int nys = axis_neighbours(cy, ny, periodic_[1], ys);
+  const int nzs = axis_neighbours(cz, dims_[2], periodic_[2], zs);
+  const std::size_t own_row = cy + std::size_t{ny} * cz;
+
+  int count = 0;
+  if (half) {
+    // First range: the own cell and the cells right after it in its row.
+    std::uint32_t last = cx;
+    int k = 0;
+    while (k < nxs && xs[k] <= cx) ++k;
+    while (k < nxs && xs[k] == last + 1) last = xs[k++];
+    out[count++] = {start_[c], start_[own_row * nx + last + 1]};
+    // Cells of the own row further on (a periodic wrap).
+    while (k < nxs) {
+      const std::uint32_t first = xs[k];
+      last = first;
+      ++k;
+      while (k < nxs && xs[k] == last + 1) last = xs[k++];
+      out[count++] = {start_[own_row * nx + first], start_[own_row * nx + last + 1]};
+    }
+  }
+  for (int iz = 0; iz < nzs; ++iz) {
+    for (int iy = 0; iy < nys; ++iy) {
+      const std::size_t row = ys[iy] + std::size_t{ny} * zs[iz];
+      if (half && row <= own_row) continue;  // the own row was handled above
+      // Consecutive cells of a row are consecutive in memory: merge them into one range.
+      for (int k = 0; k < nxs;) {
+        const std::uint32_t first = xs[k];
+        std::uint32_t last = first;
+        ++k;
+        while (k < nxs && xs[k] == last + 1) last = xs[k++];
+        out[count++] = {start_[row * nx + first], start_[row * nx + last + 1]};
+      }
+    }
+  }
+  return count;
+}
+
+IndexRange UniformGrid::cells_of_worker(int workers, int w) const {
+  // The worker's chunk of slots, widened to whole cells: a cell belongs to the worker whose
+  // chunk holds the cell's first slot (empty cells go with the next non-empty one).
+  const IndexRange slots = chunk_of(n_, workers, w);
+  const std::uint32_t* s = start_.data();
+  auto first_cell_at_or_after = [&](std::size_t slot) -> std::size_t {
+    if (slot >= n_) return cell_count_;
+    // First cell whose start >= slot.
+    return static_cast<std::size_t>(std::lower_bound(s, s + cell_count_, slot) - s);
+  };
+  const std::size_t b = w == 0 ? 0 : first_cell_at_or_after(slots.begin);
+  const std::size_t e = w == workers - 1 ? cell_count_ : first_cell_at_or_after(slots.end);
+  return {b, std::max(b, e)};
+}
+
+std::size_t UniformGrid::memory_bytes() const {
+  std::size_t bytes = (key_.capacity() + order_.capacity() + start_.capacity() +
+                       hist_.capacity()) * sizeof(std::uint32_t);
+  for (const auto& p : pos_) bytes += p.capacity() * sizeof(double);
+  return bytes;
+}
+
+}  // namespace cascade

@@ -1,0 +1,28 @@
+find_package(GTest CONFIG REQUIRED)
+include(GoogleTest)
+
+# One executable per layer, mirroring src/. Every test is labelled "unit" (fast, run under the
+# sanitizers too) or "validation" (long, run in the release build only).
+function(cascade_unit_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE cascade cascade_bench GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+endfunction()
+
+cascade_unit_test(test_core core/test_parallel.cpp core/test_random.cpp)
+cascade_unit_test(test_grid grid/test_uniform_grid.cpp grid/test_neighbor_pairs.cpp)
+cascade_unit_test(test_io io/test_points_csv.cpp io/test_pairs_csv.cpp)
+# Separate binary: it replaces global operator new to count allocations.
+cascade_unit_test(test_grid_allocation grid/test_grid_allocation.cpp)
+
+# The command line, end to end, against the built binary.
+cascade_unit_test(test_cli app/test_cli.cpp)
+target_compile_definitions(test_cli PRIVATE CASCADE_BINARY="$<TARGET_FILE:cascade_cli>"
+                           CASCADE_HAVE_NANOFLANN=$<BOOL:${nanoflann_FOUND}>)
+add_dependencies(test_cli cascade_cli)
+
+# Layering: no layer includes a higher one (core → grid → io → app).
+add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
+set_tests_properties(layering PROPERTIES LABELS unit)

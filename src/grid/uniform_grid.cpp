@@ -213,7 +213,7 @@ void UniformGrid::check_cutoff(double cutoff) const {
   }
 }
 
-int UniformGrid::stencil_ranges(std::size_t c, bool half, SlotRange* out) const {
+int UniformGrid::stencil_ranges_general(std::size_t c, bool half, SlotRange* out) const {
   const std::uint32_t nx = dims_[0], ny = dims_[1];
   const auto cx = static_cast<std::uint32_t>(c % nx);
   const auto cy = static_cast<std::uint32_t>((c / nx) % ny);

@@ -48,6 +48,24 @@ void BM_GridPairs(benchmark::State& state) {
 }
 BENCHMARK(BM_GridPairs)->RangeMultiplier(10)->Range(10'000, 1'000'000)->Unit(benchmark::kMillisecond);
 
+void BM_GridPairsParallel(benchmark::State& state) {
+  const auto p = uniform_points(static_cast<std::size_t>(state.range(0)), 1.0, kBenchDensity, 1);
+  cascade::GridSpec spec;
+  spec.cell_size = 1.0;
+  cascade::UniformGrid grid;
+  grid.build(p.x, p.y, p.z, spec);
+  struct alignas(64) Tally {
+    std::uint64_t pairs = 0;
+  };
+  std::vector<Tally> tally(static_cast<std::size_t>(cascade::thread_count()));
+  for (auto _ : state) {
+    grid.for_each_pair_parallel(1.0, [&](int w, const cascade::PairGeometry&) { ++tally[static_cast<std::size_t>(w)].pairs; });
+    benchmark::DoNotOptimize(tally.data());
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_GridPairsParallel)->RangeMultiplier(10)->Range(10'000, 1'000'000)->Unit(benchmark::kMillisecond);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -213,11 +213,10 @@ void UniformGrid::check_cutoff(double cutoff) const {
   }
 }
 
-int UniformGrid::stencil_ranges_general(std::size_t c, bool half, SlotRange* out) const {
+int UniformGrid::stencil_ranges_general(CellCoord at, bool half, SlotRange* out) const {
   const std::uint32_t nx = dims_[0], ny = dims_[1];
-  const auto cx = static_cast<std::uint32_t>(c % nx);
-  const auto cy = static_cast<std::uint32_t>((c / nx) % ny);
-  const auto cz = static_cast<std::uint32_t>(c / (std::size_t{nx} * ny));
+  const std::uint32_t cx = at.x, cy = at.y, cz = at.z;
+  const std::size_t c = cx + std::size_t{nx} * (cy + std::size_t{ny} * cz);
   std::uint32_t xs[3], ys[3], zs[3];
   const int nxs = axis_neighbours(cx, nx, periodic_[0], xs);
   const int nys = axis_neighbours(cy, ny, periodic_[1], ys);

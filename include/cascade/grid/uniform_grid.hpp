@@ -11,16 +11,10 @@
 #include <optional>
 #include <span>
 
-#if defined(__AVX512F__)
-// GCC 12 reports a false "may be used uninitialized" inside its own AVX-512 headers.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#include <immintrin.h>
-#pragma GCC diagnostic pop
-#endif
 
 #include "cascade/core/aligned_vector.hpp"
 #include "cascade/core/parallel.hpp"
+#include "cascade/grid/pair_kernel.hpp"
 
 namespace cascade {
 
@@ -138,16 +132,15 @@ class UniformGrid {
   // Slot ranges of the cells a particle of cell c must scan. Half stencil: first the run of the
   // own row that starts at the own cell, then the neighbouring cells with a larger linear index;
   // full stencil: every neighbouring cell, own cell included. Returns the number of ranges.
-  int stencil_ranges(std::size_t c, bool half, SlotRange* out) const;
+  struct CellCoord {
+    std::uint32_t x, y, z;
+  };
+  int stencil_ranges(std::size_t c, CellCoord at, bool half, SlotRange* out) const;
   // Any cell, periodic wraps and borders included.
-  int stencil_ranges_general(std::size_t c, bool half, SlotRange* out) const;
+  int stencil_ranges_general(CellCoord at, bool half, SlotRange* out) const;
   // Cells [begin, end) that worker w of `workers` owns: balanced by particle count.
   [[nodiscard]] IndexRange cells_of_worker(int workers, int w) const;
 
-  struct HitBuffer;
-  template <bool Periodic, class Emit>
-  void scan(std::uint32_t i, std::uint32_t b, std::uint32_t e, double cutoff2, HitBuffer& hits,
-            Emit& emit) const;
   template <bool Periodic, class Emit>
   void visit_cells(IndexRange cells, bool half, double cutoff2, Emit& emit) const;
   template <class Emit>
@@ -184,99 +177,14 @@ void UniformGrid::gather(std::span<const T> src, std::span<T> dst) const {
   });
 }
 
-// Candidates that pass the distance test are appended to a small buffer without branching
-// (the hit rate is about 1 in 6, so a branch per candidate would mispredict constantly); the
-// callback then runs over the buffer. Pairs come out in the same order as a plain double loop,
-// and the AVX-512 and scalar kernels find the same pairs (same operations, same rounding).
-struct UniformGrid::HitBuffer {
-  static constexpr std::uint32_t kCapacity = 256;
-  static constexpr std::uint32_t kSlack = 8;  // a vector store may write 8 entries past count
-  std::uint32_t count = 0;
-  alignas(64) std::uint32_t j[kCapacity + kSlack];
-  alignas(64) double dx[kCapacity + kSlack];
-  alignas(64) double dy[kCapacity + kSlack];
-  alignas(64) double dz[kCapacity + kSlack];
-  alignas(64) double r2[kCapacity + kSlack];
-
-  template <class Emit>
-  void flush(std::uint32_t i, Emit& emit) {
-    for (std::uint32_t k = 0; k < count; ++k) emit(PairGeometry{i, j[k], dx[k], dy[k], dz[k], r2[k]});
-    count = 0;
-  }
-};
-
-template <bool Periodic, class Emit>
-inline void UniformGrid::scan(std::uint32_t i, std::uint32_t b, std::uint32_t e, double cutoff2,
-                              HitBuffer& hits, Emit& emit) const {
-  const double* __restrict xs = pos_[0].data();
-  const double* __restrict ys = pos_[1].data();
-  const double* __restrict zs = pos_[2].data();
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-  // Eight candidates per step; the tail is masked (the sorted positions are padded, so the
-  // loads past e stay inside the arrays).
-  const __m512d xi = _mm512_set1_pd(xs[i]), yi = _mm512_set1_pd(ys[i]), zi = _mm512_set1_pd(zs[i]);
-  const __m512d c2 = _mm512_set1_pd(cutoff2);
-  __m256i jv = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(b)), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
-  const __m256i eight = _mm256_set1_epi32(8);
-  for (std::uint32_t j0 = b; j0 < e; j0 += 8) {
-    if (hits.count > HitBuffer::kCapacity - 8) hits.flush(i, emit);
-    const std::uint32_t left = e - j0;
-    const __mmask8 tail = left >= 8 ? __mmask8(0xFF) : __mmask8((1u << left) - 1u);
-    __m512d dx = _mm512_sub_pd(_mm512_loadu_pd(xs + j0), xi);
-    __m512d dy = _mm512_sub_pd(_mm512_loadu_pd(ys + j0), yi);
-    __m512d dz = _mm512_sub_pd(_mm512_loadu_pd(zs + j0), zi);
-    if constexpr (Periodic) {
-      constexpr int kRound = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
-      dx = _mm512_fnmadd_pd(_mm512_set1_pd(period_[0]),
-                            _mm512_roundscale_pd(_mm512_mul_pd(dx, _mm512_set1_pd(inv_period_[0])), kRound), dx);
-      dy = _mm512_fnmadd_pd(_mm512_set1_pd(period_[1]),
-                            _mm512_roundscale_pd(_mm512_mul_pd(dy, _mm512_set1_pd(inv_period_[1])), kRound), dy);
-      dz = _mm512_fnmadd_pd(_mm512_set1_pd(period_[2]),
-                            _mm512_roundscale_pd(_mm512_mul_pd(dz, _mm512_set1_pd(inv_period_[2])), kRound), dz);
-    }
-    const __m512d r2 = _mm512_fmadd_pd(dz, dz, _mm512_fmadd_pd(dy, dy, _mm512_mul_pd(dx, dx)));
-    const __mmask8 hit = _mm512_mask_cmp_pd_mask(tail, r2, c2, _CMP_LE_OQ);
-    const std::uint32_t k = hits.count;
-    _mm512_storeu_pd(hits.dx + k, _mm512_maskz_compress_pd(hit, dx));
-    _mm512_storeu_pd(hits.dy + k, _mm512_maskz_compress_pd(hit, dy));
-    _mm512_storeu_pd(hits.dz + k, _mm512_maskz_compress_pd(hit, dz));
-    _mm512_storeu_pd(hits.r2 + k, _mm512_maskz_compress_pd(hit, r2));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(hits.j + k), _mm256_maskz_compress_epi32(hit, jv));
-    hits.count = k + static_cast<std::uint32_t>(__builtin_popcount(hit));
-    jv = _mm256_add_epi32(jv, eight);
-  }
-#else
-  const double xi = xs[i], yi = ys[i], zi = zs[i];
-  for (std::uint32_t j = b; j < e; ++j) {
-    if (hits.count == HitBuffer::kCapacity) hits.flush(i, emit);
-    double dx = xs[j] - xi;
-    double dy = ys[j] - yi;
-    double dz = zs[j] - zi;
-    if constexpr (Periodic) {
-      dx = std::fma(-period_[0], std::nearbyint(dx * inv_period_[0]), dx);
-      dy = std::fma(-period_[1], std::nearbyint(dy * inv_period_[1]), dy);
-      dz = std::fma(-period_[2], std::nearbyint(dz * inv_period_[2]), dz);
-    }
-    const double r2 = std::fma(dz, dz, std::fma(dy, dy, dx * dx));
-    const std::uint32_t k = hits.count;
-    hits.j[k] = j;
-    hits.dx[k] = dx;
-    hits.dy[k] = dy;
-    hits.dz[k] = dz;
-    hits.r2[k] = r2;
-    hits.count = k + (r2 <= cutoff2 ? 1u : 0u);
-  }
-#endif
-}
-
-inline int UniformGrid::stencil_ranges(std::size_t c, bool half, SlotRange* out) const {
+inline int UniformGrid::stencil_ranges(std::size_t c, CellCoord at, bool half,
+                                       SlotRange* out) const {
   // Fast path for the interior (no border, no wrap): a row of three cells is one range. The
   // half stencil looks at z-1 only through a periodic wrap (cell index above c).
   const std::size_t nx = dims_[0], plane = nx * dims_[1];
-  const std::size_t cx = c % nx, cy = (c / nx) % dims_[1], cz = c / plane;
-  if (cx == 0 || cx + 1 >= nx || cy == 0 || cy + 1 >= dims_[1] || cz + 1 >= dims_[2] ||
-      (cz == 0 && (!half || periodic_[2])))
-    return stencil_ranges_general(c, half, out);
+  if (at.x == 0 || at.x + 1 >= dims_[0] || at.y == 0 || at.y + 1 >= dims_[1] ||
+      at.z + 1 >= dims_[2] || (at.z == 0 && (!half || periodic_[2])))
+    return stencil_ranges_general(at, half, out);
   const std::uint32_t* s = start_.data();
   if (half) {
     out[0] = {s[c], s[c + 2]};
@@ -292,30 +200,44 @@ inline int UniformGrid::stencil_ranges(std::size_t c, bool half, SlotRange* out)
 
 template <bool Periodic, class Emit>
 void UniformGrid::visit_cells(IndexRange cells, bool half, double cutoff2, Emit& emit) const {
+  const double* xs = pos_[0].data();
+  const double* ys = pos_[1].data();
+  const double* zs = pos_[2].data();
+  const detail::PeriodicImage image{{period_[0], period_[1], period_[2]},
+                                    {inv_period_[0], inv_period_[1], inv_period_[2]}};
+  detail::HitBuffer hits;
+  std::uint32_t i = 0;
+  auto flush = [&](std::uint32_t count) -> std::uint32_t {
+    for (std::uint32_t k = 0; k < count; ++k)
+      emit(PairGeometry{i, hits.j[k], hits.dx[k], hits.dy[k], hits.dz[k], hits.r2[k]});
+    return 0;
+  };
   SlotRange ranges[kMaxRanges];
-  HitBuffer hits;
+  // Cell coordinates advance with c (x fastest), so no division per cell.
+  const std::size_t plane = std::size_t{dims_[0]} * dims_[1];
+  CellCoord at{static_cast<std::uint32_t>(cells.begin % dims_[0]),
+               static_cast<std::uint32_t>((cells.begin / dims_[0]) % dims_[1]),
+               static_cast<std::uint32_t>(cells.begin / plane)};
+  constexpr std::uint32_t kNoSkip = ~std::uint32_t{0};
   for (std::size_t c = cells.begin; c < cells.end; ++c) {
+    if (c != cells.begin && ++at.x == dims_[0]) {
+      at.x = 0;
+      if (++at.y == dims_[1]) at.y = 0, ++at.z;
+    }
     const std::uint32_t cb = start_[c], ce = start_[c + 1];
     if (cb == ce) continue;
-    const int count = stencil_ranges(c, half, ranges);
-    for (std::uint32_t i = cb; i < ce; ++i) {
-      if (half) {
-        // ranges[0] starts at the own cell: only partners after i.
-        scan<Periodic>(i, i + 1, ranges[0].end, cutoff2, hits, emit);
-        for (int r = 1; r < count; ++r)
-          scan<Periodic>(i, ranges[r].begin, ranges[r].end, cutoff2, hits, emit);
-      } else {
-        for (int r = 0; r < count; ++r) {
-          const SlotRange s = ranges[r];
-          if (i >= s.begin && i < s.end) {  // skip the particle itself
-            scan<Periodic>(i, s.begin, i, cutoff2, hits, emit);
-            scan<Periodic>(i, i + 1, s.end, cutoff2, hits, emit);
-          } else {
-            scan<Periodic>(i, s.begin, s.end, cutoff2, hits, emit);
-          }
-        }
+    const int count = stencil_ranges(c, at, half, ranges);
+    for (i = cb; i < ce; ++i) {
+      const double p[3] = {xs[i], ys[i], zs[i]};
+      std::uint32_t k = 0;
+      for (int r = 0; r < count; ++r) {
+        // Half stencil: ranges[0] starts at the own cell, partners come after i. Full stencil:
+        // the particle itself is masked out.
+        const std::uint32_t b = half && r == 0 ? i + 1 : ranges[r].begin;
+        k = detail::scan_candidates<Periodic>(xs, ys, zs, p, b, ranges[r].end, half ? kNoSkip : i,
+                                              cutoff2, image, hits, k, flush);
       }
-      hits.flush(i, emit);
+      flush(k);
     }
   }
 }

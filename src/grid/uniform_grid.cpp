@@ -11,28 +11,28 @@ namespace cascade {
 
 namespace {
 
-// Bounding box of the finite coordinates; a set with none gives the unit box at the origin.
+// Bounding box of the finite coordinates (one pass, vectorised: non-finite values are masked
+// out by selects); a set with none gives the unit box at the origin.
 Box bounding_box(std::span<const double> x, std::span<const double> y, std::span<const double> z) {
-  const std::span<const double> axes[3] = {x, y, z};
-  Box box;
-  for (int a = 0; a < 3; ++a) {
-    double lo = std::numeric_limits<double>::infinity();
-    double hi = -lo;
-    const std::span<const double> p = axes[a];
-    const std::size_t n = p.size();
-#pragma omp parallel for reduction(min : lo) reduction(max : hi) num_threads(thread_count()) \
-    if (n > 65536)
-    for (std::size_t i = 0; i < n; ++i) {
-      const double v = p[i];
-      if (std::isfinite(v)) {
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
-      }
-    }
-    if (lo > hi) lo = 0.0, hi = 1.0;
-    box.min[a] = lo;
-    box.max[a] = hi;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  constexpr double kMax = std::numeric_limits<double>::max();
+  double lo0 = kInf, lo1 = kInf, lo2 = kInf, hi0 = -kInf, hi1 = -kInf, hi2 = -kInf;
+  const std::size_t n = x.size();
+  const double* px = x.data();
+  const double* py = y.data();
+  const double* pz = z.data();
+#pragma omp parallel for simd reduction(min : lo0, lo1, lo2) reduction(max : hi0, hi1, hi2) \
+    num_threads(thread_count()) if (n > 65536)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double a = px[i], b = py[i], c = pz[i];
+    const bool fa = std::abs(a) <= kMax, fb = std::abs(b) <= kMax, fc = std::abs(c) <= kMax;
+    lo0 = fa && a < lo0 ? a : lo0, hi0 = fa && a > hi0 ? a : hi0;
+    lo1 = fb && b < lo1 ? b : lo1, hi1 = fb && b > hi1 ? b : hi1;
+    lo2 = fc && c < lo2 ? c : lo2, hi2 = fc && c > hi2 ? c : hi2;
   }
+  Box box{{lo0, lo1, lo2}, {hi0, hi1, hi2}};
+  for (int a = 0; a < 3; ++a)
+    if (box.min[a] > box.max[a]) box.min[a] = 0.0, box.max[a] = 1.0;
   return box;
 }
 
@@ -142,11 +142,8 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
     std::uint32_t* h = hist + static_cast<std::size_t>(w) * cells;
     std::memset(h, 0, cells * sizeof(std::uint32_t));
     const IndexRange r = chunk_of(n, workers, w);
-    for (std::size_t i = r.begin; i < r.end; ++i) {
-      const std::uint32_t k = cell_of(px[i], py[i], pz[i]);
-      key[i] = k;
-      ++h[k];
-    }
+    compute_keys(px, py, pz, r, key);
+    for (std::size_t i = r.begin; i < r.end; ++i) ++h[key[i]];
   });
   // Exclusive scan over (cell, worker): start[c] and each worker's write cursor in cell c.
   run_workers(blocks, [&](int b) {
@@ -176,15 +173,17 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
     }
   });
   start[cells] = static_cast<std::uint32_t>(n);
+  double* sx = pos_[0].data();
+  double* sy = pos_[1].data();
+  double* sz = pos_[2].data();
   run_workers(workers, [&](int w) {
     std::uint32_t* cursor = hist + static_cast<std::size_t>(w) * cells;
     const IndexRange r = chunk_of(n, workers, w);
     for (std::size_t i = r.begin; i < r.end; ++i) order[cursor[key[i]]++] = static_cast<std::uint32_t>(i);
   });
-  // Gather the positions into sorted order (sequential writes, reads follow the old order).
-  double* sx = pos_[0].data();
-  double* sy = pos_[1].data();
-  double* sz = pos_[2].data();
+  // Gather the positions into sorted order: sequential writes; the reads follow the old order
+  // (sequential too on a nearly sorted input, a simulation's steady state). Measured faster
+  // than scattering the positions along with the indices on a random input.
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t k = b; k < e; ++k) {
       const std::uint32_t i = order[k];
@@ -195,6 +194,52 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
   });
   const double far = std::numeric_limits<double>::max();
   for (std::size_t k = n; k < n + kPad; ++k) sx[k] = sy[k] = sz[k] = far;
+}
+
+namespace {
+// One axis of axis_cell, with selects only, so that the key loop vectorises. GCC does not
+// vectorise floor (it may trap), so open axes, which need none, get a loop of their own. A
+// non-finite coordinate lands in cell 0.
+template <bool Wrap>
+inline std::int32_t axis_key(double p, double origin, double inv_edge, double cells,
+                             double inv_cells, double top, double wrap) {
+  double t = (p - origin) * inv_edge;
+  if constexpr (Wrap) t -= wrap * cells * std::floor(t * inv_cells);  // wrap: 1 periodic, 0 open
+  t = t > 0.0 ? t : 0.0;  // NaN -> 0
+  t = t < top ? t : top;
+  return static_cast<std::int32_t>(t);  // signed converts in SIMD; t < 2^31 (cell cap)
+}
+
+template <bool Wrap>
+void keys_of(const double* __restrict px, const double* __restrict py,
+             const double* __restrict pz, std::size_t begin, std::size_t end,
+             std::uint32_t* __restrict key, const double (&m)[3][6], std::int32_t nx,
+             std::int32_t nxy) {
+  const double ox = m[0][0], ex = m[0][1], cx = m[0][2], ix = m[0][3], tx = m[0][4], wx = m[0][5];
+  const double oy = m[1][0], ey = m[1][1], cy = m[1][2], iy = m[1][3], ty = m[1][4], wy = m[1][5];
+  const double oz = m[2][0], ez = m[2][1], cz = m[2][2], iz = m[2][3], tz = m[2][4], wz = m[2][5];
+#pragma omp simd
+  for (std::size_t i = begin; i < end; ++i)
+    key[i] = static_cast<std::uint32_t>(axis_key<Wrap>(px[i], ox, ex, cx, ix, tx, wx) +
+                                        nx * axis_key<Wrap>(py[i], oy, ey, cy, iy, ty, wy) +
+                                        nxy * axis_key<Wrap>(pz[i], oz, ez, cz, iz, tz, wz));
+}
+}  // namespace
+
+void UniformGrid::compute_keys(const double* px, const double* py, const double* pz,
+                               IndexRange r, std::uint32_t* key) const {
+  double m[3][6];
+  for (int a = 0; a < 3; ++a) {
+    const double cells = dims_[a];
+    m[a][0] = origin_[a], m[a][1] = inv_edge_[a], m[a][2] = cells, m[a][3] = inv_dims_[a];
+    m[a][4] = cells - 1.0, m[a][5] = periodic_[a] ? 1.0 : 0.0;
+  }
+  const auto nx = static_cast<std::int32_t>(dims_[0]);
+  const auto nxy = static_cast<std::int32_t>(dims_[0] * dims_[1]);
+  if (any_periodic_)
+    keys_of<true>(px, py, pz, r.begin, r.end, key, m, nx, nxy);
+  else
+    keys_of<false>(px, py, pz, r.begin, r.end, key, m, nx, nxy);
 }
 
 void UniformGrid::check_cutoff(double cutoff) const {

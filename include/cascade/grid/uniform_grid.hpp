@@ -120,15 +120,19 @@ class UniformGrid {
   // Own row (first cell x-run), 2 runs in each of up to 9 other rows.
   static constexpr int kMaxRanges = 1 + 2 * 9;
 
+  // Cell coordinate along axis a; must agree with compute_keys (a non-finite p gives 0).
   [[nodiscard]] std::uint32_t axis_cell(double p, int a) const {
     double t = (p - origin_[a]) * inv_edge_[a];
-    if (periodic_[a]) t -= static_cast<double>(dims_[a]) * std::floor(t * inv_dims_[a]);
+    t -= (periodic_[a] ? 1.0 : 0.0) * static_cast<double>(dims_[a]) * std::floor(t * inv_dims_[a]);
     const double top = static_cast<double>(dims_[a] - 1);
     t = t > 0.0 ? t : 0.0;  // also maps NaN to cell 0: no undefined conversion
     t = t < top ? t : top;
     return static_cast<std::uint32_t>(t);
   }
   void check_cutoff(double cutoff) const;
+  // key[i] = cell_of(p[i]) for i in r.
+  void compute_keys(const double* px, const double* py, const double* pz, IndexRange r,
+                    std::uint32_t* key) const;
   // Slot ranges of the cells a particle of cell c must scan. Half stencil: first the run of the
   // own row that starts at the own cell, then the neighbouring cells with a larger linear index;
   // full stencil: every neighbouring cell, own cell included. Returns the number of ranges.

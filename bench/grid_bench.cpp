@@ -17,14 +17,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-template <class F>
-double median_seconds(int repeat, F&& f) {
-  std::vector<double> t;
-  for (int r = 0; r < repeat; ++r) {
-    const auto t0 = Clock::now();
-    f();
-    t.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
-  }
+double median(std::vector<double> t) {
   std::sort(t.begin(), t.end());
   return t[t.size() / 2];
 }
@@ -57,42 +50,67 @@ GridBenchResult run_grid_bench(const GridBenchOptions& o) {
 
   GridSpec spec;
   spec.cell_size = r.cutoff;
-  UniformGrid grid;
   const std::span<const double> x = points.x, y = points.y, z = points.z;
+  UniformGrid grid;
   grid.build(x, y, z, spec);  // warm-up: buffers reach capacity, pages are touched
-  r.build_s = median_seconds(o.repeat, [&] { grid.build(x, y, z, spec); });
   r.cells = grid.cell_count();
-
   // Steady state: the points already in grid order, as after the previous step's sort.
   std::vector<double> sx(grid.sorted_x(), grid.sorted_x() + o.n);
   std::vector<double> sy(grid.sorted_y(), grid.sorted_y() + o.n);
   std::vector<double> sz(grid.sorted_z(), grid.sorted_z() + o.n);
   UniformGrid steady;
   steady.build(sx, sy, sz, spec);
-  r.rebuild_s = median_seconds(o.repeat, [&] { steady.build(sx, sy, sz, spec); });
+  std::vector<std::vector<double>> src(6, std::vector<double>(o.n, 1.0)), dst = src;
 
-  std::vector<PairTally> tally(static_cast<std::size_t>(r.threads));
-  r.pairs_s = median_seconds(o.repeat, [&] {
+  // Every measurement once per round, rounds repeated: the machine's noise hits all alike.
+  const int threads = r.threads;
+  std::vector<PairTally> tally(static_cast<std::size_t>(threads));
+  std::vector<double> build, rebuild, pairs, copy, build1, pairs1;
+  auto seconds = [](auto&& f) {
+    const auto t0 = Clock::now();
+    f();
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  auto visit_pairs = [&] {
     std::fill(tally.begin(), tally.end(), PairTally{});
     grid.for_each_pair_parallel(r.cutoff, [&](int w, const PairGeometry& p) {
       PairTally& t = tally[static_cast<std::size_t>(w)];
       ++t.pairs;
       t.sum_r2 += p.r2;
     });
-  });
-  for (const PairTally& t : tally) r.pairs += t.pairs;
-  r.bytes_per_particle = double(grid.memory_bytes()) / double(o.n);
-
-  // Bandwidth floor: copy six arrays (position and velocity) once, on the same threads.
-  {
-    std::vector<std::vector<double>> src(6, std::vector<double>(o.n, 1.0)), dst = src;
-    r.copy_s = median_seconds(o.repeat, [&] {
+  };
+  for (int round = 0; round < o.repeat; ++round) {
+    set_thread_count(threads);
+    build.push_back(seconds([&] { grid.build(x, y, z, spec); }));
+    rebuild.push_back(seconds([&] { steady.build(sx, sy, sz, spec); }));
+    pairs.push_back(seconds(visit_pairs));
+    // Bandwidth floor: copy six arrays (position and velocity) once, on the same threads.
+    copy.push_back(seconds([&] {
       parallel_for(o.n, [&](std::size_t b, std::size_t e, int) {
         for (int a = 0; a < 6; ++a)
           std::memcpy(dst[a].data() + b, src[a].data() + b, (e - b) * sizeof(double));
       });
-    });
+    }));
   }
+  // One thread after all rounds on `threads`: switching the OpenMP team size back and forth
+  // between timings was measured to slow the multi-threaded timings down by half.
+  if (threads > 1) {
+    set_thread_count(1);
+    for (int round = 0; round < o.repeat; ++round) {
+      build1.push_back(seconds([&] { grid.build(x, y, z, spec); }));
+      pairs1.push_back(seconds(visit_pairs));
+    }
+  }
+  set_thread_count(threads);
+  grid.build(x, y, z, spec);
+  visit_pairs();
+  for (const PairTally& t : tally) r.pairs += t.pairs;
+  r.build_s = median(build);
+  r.rebuild_s = median(rebuild);
+  r.pairs_s = median(pairs);
+  r.copy_s = median(copy);
+  if (threads > 1) r.one_thread_total_s = median(build1) + median(pairs1);
+  r.bytes_per_particle = double(grid.memory_bytes()) / double(o.n);
 
   if (o.n <= o.brute_force_max_n) r.peers["brute_force"] = brute_force_peer(x, y, z, r.cutoff);
   if (o.peers) {
@@ -125,6 +143,10 @@ std::string to_json(const GridBenchResult& r) {
   s += ", \"build_over_copy\": " + number(r.build_s / r.copy_s);
   s += ", \"rebuild_over_copy\": " + number(r.rebuild_s / r.copy_s);
   s += ", \"bytes_per_particle\": " + number(r.bytes_per_particle);
+  if (r.one_thread_total_s > 0) {
+    s += ", \"one_thread_total_s\": " + number(r.one_thread_total_s);
+    s += ", \"thread_speedup\": " + number(r.one_thread_total_s / (r.build_s + r.pairs_s));
+  }
   s += ", \"pairs_agree\": " + std::string(r.pairs_agree() ? "true" : "false");
   s += ", \"peers\": {";
   bool first = true;
@@ -160,6 +182,11 @@ std::string to_text(const GridBenchResult& r) {
                 "(build %.1fx, rebuild %.1fx of it)\n",
                 r.rebuild_s, r.copy_s, r.build_s / r.copy_s, r.rebuild_s / r.copy_s);
   s += line;
+  if (r.one_thread_total_s > 0) {
+    std::snprintf(line, sizeof line, "build + pairs on 1 thread %.5f s: %.2fx faster on %d threads\n",
+                  r.one_thread_total_s, r.one_thread_total_s / (r.build_s + r.pairs_s), r.threads);
+    s += line;
+  }
   std::snprintf(line, sizeof line, "%.3g pairs/s, %.1f bytes per particle, pair counts %s\n",
                 double(r.pairs) / r.pairs_s, r.bytes_per_particle,
                 r.pairs_agree() ? "agree" : "DISAGREE");

@@ -31,6 +31,7 @@ struct GridBenchResult {
   double rebuild_s = 0;  ///< the same on points already in grid order (a simulation's steady state)
   double pairs_s = 0;    ///< visiting every pair once through the force-loop callback
   double copy_s = 0;     ///< copying positions and velocities once (bandwidth floor of a build)
+  double one_thread_total_s = 0;  ///< build + pairs on one thread, same rounds (threads > 1)
   double bytes_per_particle = 0;
   std::map<std::string, PeerTiming> peers;  ///< by name: nanoflann, nanoflann_sorted, ...
   [[nodiscard]] bool pairs_agree() const;

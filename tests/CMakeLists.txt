@@ -26,3 +26,13 @@ add_dependencies(test_cli cascade_cli)
 add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
          -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)
 set_tests_properties(layering PROPERTIES LABELS unit)
+
+# Validation (release build only): the command-line benchmark on 20,000 points checks that
+# the grid, brute force, nanoflann and the simple cell list count the same pairs, on uniform
+# and clustered points; it exits non-zero when they disagree.
+foreach(distribution uniform clustered)
+  add_test(NAME validation.grid_peers_agree_${distribution}
+           COMMAND cascade_cli bench grid --n 20000 --repeat 1 --distribution ${distribution} --json)
+  set_tests_properties(validation.grid_peers_agree_${distribution} PROPERTIES LABELS validation
+                       PASS_REGULAR_EXPRESSION "\"pairs_agree\": true")
+endforeach()

@@ -1,0 +1,66 @@
+#pragma once
+/// \file Materials and the two contact laws for spheres: Hertz–Mindlin and linear
+/// spring-dashpot (Cundall & Strack). See docs/dem.md for the formulas and their sources.
+
+#include <string>
+
+namespace cascade {
+
+/// Material of particles or walls, SI units.
+struct Material {
+  std::string name;
+  double density = 0.0;          ///< kg/m³
+  double youngs_modulus = 0.0;   ///< Pa
+  double poisson_ratio = 0.0;    ///< in (-1, 0.5)
+  double restitution = 0.5;      ///< coefficient of normal restitution e in (0, 1]
+  double friction = 0.0;         ///< Coulomb sliding friction μ >= 0
+  double rolling_friction = 0.0; ///< rolling friction μ_r >= 0 (constant directional torque)
+};
+
+enum class ContactLaw { kHertzMindlin, kLinear };
+
+/// The law's name in scene files: "hertz-mindlin" | "linear".
+[[nodiscard]] const char* contact_law_name(ContactLaw law);
+
+/// Settings of the linear law: stiffness given, or derived from the materials (0).
+struct LinearStiffness {
+  double normal = 0.0;             ///< k_n [N/m]; 0: derived from E* at the characteristic speed
+  double tangential_ratio = 2.0 / 7.0;  ///< k_t / k_n
+  double characteristic_speed = 1.0;    ///< impact speed [m/s] used to derive k_n
+};
+
+/// Everything a contact between two bodies needs that does not change during a contact, for
+/// one pair of materials. A rigid wall is a body with infinite stiffness and mass.
+struct PairCoefficients {
+  double e_star = 0.0;  ///< effective Young's modulus E*
+  double g_star = 0.0;  ///< effective shear modulus G*
+  double restitution = 1.0;
+  double friction = 0.0;
+  double rolling_friction = 0.0;
+  /// Dimensionless damping that yields exactly `restitution` for this law (see docs/dem.md).
+  double damping = 0.0;
+};
+
+/// Coefficients for materials a and b (b == nullptr: a rigid wall that only contributes its
+/// geometry). Restitution and friction coefficients are the arithmetic means of the two.
+[[nodiscard]] PairCoefficients pair_coefficients(ContactLaw law, const Material& a,
+                                                 const Material* b);
+
+/// The dimensionless damping D for which the law, with the normal force clamped at zero
+/// (no attraction), gives the coefficient of restitution e: for Hertz,
+/// x'' = -x^{3/2} - D x^{1/4} x'; for the linear law, x'' = -x - D x'. The coefficient of
+/// restitution of both depends on D alone, not on the impact speed, so D is solved for once
+/// by bisection on an accurate integration of the dimensionless impact.
+[[nodiscard]] double restitution_damping(ContactLaw law, double e);
+
+/// Coefficient of restitution of the dimensionless impact with damping D (inverse of the above).
+[[nodiscard]] double restitution_of_damping(ContactLaw law, double damping);
+
+/// Rayleigh time step of a sphere: π r sqrt(ρ/G) / (0.1631 ν + 0.8766).
+[[nodiscard]] double rayleigh_time_step(double radius, const Material& m);
+
+/// Linear law's normal stiffness for a pair (derived or given).
+[[nodiscard]] double linear_normal_stiffness(const LinearStiffness& s, const PairCoefficients& c,
+                                             double r_star, double m_star);
+
+}  // namespace cascade

@@ -1,0 +1,139 @@
+#pragma once
+/// \file Sphere DEM: particles in structure-of-arrays form, walls, and the time step
+/// (velocity Verlet; grid neighbour list with a skin; contact forces owner-computed so that
+/// results are the same for any thread count). See docs/dem.md.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cascade/core/aligned_vector.hpp"
+#include "cascade/dem/contact_law.hpp"
+#include "cascade/grid/uniform_grid.hpp"
+
+namespace cascade {
+
+using Vec3 = std::array<double, 3>;
+
+/// An infinite plane; particles live on the side the normal points to.
+struct Wall {
+  Vec3 point{};
+  Vec3 normal{0, 0, 1};       ///< unit length
+  int material = -1;          ///< index into DemSettings::materials; -1: rigid
+  std::string label;          ///< for messages and walls.vtp ("wall 2", "box 0 x-min")
+};
+
+/// What a DEM run needs besides the particles.
+struct DemSettings {
+  double dt = 0.0;
+  Vec3 gravity{0, 0, 0};
+  ContactLaw law = ContactLaw::kHertzMindlin;
+  LinearStiffness linear;
+  std::vector<Material> materials;
+  std::vector<Wall> walls;
+  Box domain;
+  std::array<bool, 3> periodic{false, false, false};
+  /// Neighbour-list skin [m]; 0 chooses 0.3 · the largest radius.
+  double skin = 0.0;
+  /// Allow dt above 0.3 of the critical time step (the scene's `force_dt`).
+  bool allow_large_dt = false;
+  /// Speed above which a particle counts as blown up [m/s].
+  double max_speed = 1e4;
+};
+
+/// Per-particle state in structure-of-arrays form. Index = storage slot (reordered for
+/// locality at every neighbour-list rebuild); `id` is the particle's stable identity.
+struct Particles {
+  AlignedVector<double> x, y, z, vx, vy, vz, wx, wy, wz;  // position, velocity, spin
+  AlignedVector<double> fx, fy, fz, tx, ty, tz;           // force, torque (last evaluation)
+  AlignedVector<double> radius, inv_mass, inv_inertia;
+  std::vector<std::uint32_t> id;
+  std::vector<std::int32_t> material;
+  [[nodiscard]] std::size_t size() const { return x.size(); }
+  /// Appends one particle (mass and inertia from its material's density).
+  void add(std::uint32_t id, double r, const Material& m, int material_index, Vec3 position,
+           Vec3 velocity, Vec3 spin);
+};
+
+/// Energies and contact statistics of the current state.
+struct DemStats {
+  double kinetic = 0, rotational = 0, potential = 0, elastic = 0;
+  std::size_t contacts = 0;    ///< particle–particle and particle–wall contacts
+  double max_overlap = 0;      ///< largest overlap [m]
+};
+
+/// The sphere DEM solver.
+class DemSystem {
+ public:
+  /// Validates the settings and the particles (throws cascade::Error naming the particle,
+  /// material or wall) and computes the initial forces.
+  DemSystem(DemSettings settings, Particles particles);
+
+  /// Advances one time step. Throws cascade::Error naming the particle and the step when a
+  /// particle leaves a non-periodic domain or blows up (NaN, speed above max_speed).
+  void step();
+
+  [[nodiscard]] const Particles& particles() const { return p_; }
+  [[nodiscard]] const DemSettings& settings() const { return s_; }
+  [[nodiscard]] std::uint64_t step_count() const { return step_; }
+  [[nodiscard]] double time() const { return time_; }
+  [[nodiscard]] DemStats stats() const;
+  /// Smallest critical time step over particles and pairs (Rayleigh for Hertz, sqrt(m*/k) for
+  /// the linear law).
+  [[nodiscard]] double critical_time_step() const { return dt_critical_; }
+  /// Neighbour-list rebuilds so far.
+  [[nodiscard]] std::uint64_t rebuilds() const { return rebuilds_; }
+  /// Bytes held by the particles, the grid, the neighbour list and the contact history.
+  [[nodiscard]] std::size_t memory_bytes() const;
+
+  /// The complete dynamic state, in storage order: restoring it continues the run bit for
+  /// bit (checkpoints). The neighbour list is part of it because it decides the order in
+  /// which forces are summed.
+  struct State {
+    Particles particles;
+    std::uint64_t step = 0, rebuilds = 0;
+    double time = 0;
+    std::vector<std::uint32_t> nbr_begin, nbr;
+    std::vector<double> xi, wall_xi, x0, y0, z0;
+  };
+  [[nodiscard]] State state() const;
+  /// Replaces the dynamic state; throws cascade::Error if it does not fit these settings.
+  void restore(State state);
+
+ private:
+  void check_particles() const;
+  void rebuild();          // reorder, grid, neighbour list, history carried over by id
+  void compute_forces();   // forces and torques; advances the tangential springs by dt
+  void check_state() const;
+  [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const {
+    return coefficients_[static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b)];
+  }
+
+  DemSettings s_;
+  Particles p_;
+  std::uint64_t step_ = 0;
+  double time_ = 0;
+  double dt_critical_ = 0;
+  double skin_ = 0;
+  double max_radius_ = 0;
+  std::uint64_t rebuilds_ = 0;
+
+  // Coefficients per material pair (and per material against a rigid wall: index nm).
+  std::size_t nm_ = 0;
+  std::vector<PairCoefficients> coefficients_;  // (nm + 1) x (nm + 1)
+
+  UniformGrid grid_;
+  // Neighbour list, directed (each pair in both directions): CSR by owner slot.
+  std::vector<std::uint32_t> nbr_begin_, nbr_;
+  AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles
+  AlignedVector<double> wall_xi_;   // tangential spring per (slot, wall), 3 doubles
+  AlignedVector<double> x0_, y0_, z0_;  // positions at the last rebuild
+  // Scratch for rebuilds (kept to avoid reallocation).
+  std::vector<std::uint32_t> old_begin_, old_nbr_id_, old_slot_of_id_, scratch_ids_;
+  std::vector<double> old_xi_, scratch_;
+  std::vector<std::vector<std::uint32_t>> worker_i_, worker_j_;
+};
+
+}  // namespace cascade

@@ -1,0 +1,80 @@
+#include "cascade/dem/contact_law.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace cascade {
+
+const char* contact_law_name(ContactLaw law) {
+  return law == ContactLaw::kHertzMindlin ? "hertz-mindlin" : "linear";
+}
+
+PairCoefficients pair_coefficients(ContactLaw law, const Material& a, const Material* b) {
+  auto compliance = [](const Material& m) {
+    return (1.0 - m.poisson_ratio * m.poisson_ratio) / m.youngs_modulus;
+  };
+  auto shear_compliance = [](const Material& m) {
+    return 2.0 * (2.0 - m.poisson_ratio) * (1.0 + m.poisson_ratio) / m.youngs_modulus;
+  };
+  PairCoefficients c;
+  c.e_star = 1.0 / (compliance(a) + (b ? compliance(*b) : 0.0));
+  c.g_star = 1.0 / (shear_compliance(a) + (b ? shear_compliance(*b) : 0.0));
+  c.restitution = b ? 0.5 * (a.restitution + b->restitution) : a.restitution;
+  c.friction = b ? 0.5 * (a.friction + b->friction) : a.friction;
+  c.rolling_friction = b ? 0.5 * (a.rolling_friction + b->rolling_friction) : a.rolling_friction;
+  c.damping = restitution_damping(law, c.restitution);
+  return c;
+}
+
+double restitution_of_damping(ContactLaw law, double damping) {
+  // Dimensionless impact: x(0) = 0, x'(0) = 1, force f = x^p + D x^q x', clamped at 0. The
+  // contact ends when the force vanishes (then it stays zero until separation) or x returns
+  // to 0. RK4 with a step far below the contact time (≈3.2 for Hertz, π for linear).
+  const bool hertz = law == ContactLaw::kHertzMindlin;
+  auto acceleration = [&](double x, double v) {
+    if (x <= 0.0) return 0.0;
+    const double f = hertz ? x * std::sqrt(x) + damping * std::sqrt(std::sqrt(x)) * v
+                           : x + damping * v;
+    return f > 0.0 ? -f : 0.0;
+  };
+  constexpr double h = 1e-4;
+  double x = 0.0, v = 1.0;
+  for (int step = 0; step < 2'000'000; ++step) {
+    const double k1x = v, k1v = acceleration(x, v);
+    const double k2x = v + 0.5 * h * k1v, k2v = acceleration(x + 0.5 * h * k1x, v + 0.5 * h * k1v);
+    const double k3x = v + 0.5 * h * k2v, k3v = acceleration(x + 0.5 * h * k2x, v + 0.5 * h * k2v);
+    const double k4x = v + h * k3v, k4v = acceleration(x + h * k3x, v + h * k3v);
+    x += h / 6.0 * (k1x + 2 * k2x + 2 * k3x + k4x);
+    v += h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    if (v < 0.0 && (x <= 0.0 || acceleration(x, v) == 0.0)) return -v;
+  }
+  return 0.0;  // overdamped: never separates within the horizon
+}
+
+double restitution_damping(ContactLaw law, double e) {
+  if (e >= 1.0) return 0.0;
+  double lo = 0.0, hi = 1.0;
+  while (restitution_of_damping(law, hi) > e && hi < 1e3) hi *= 2.0;
+  for (int it = 0; it < 60 && hi - lo > 1e-12 * hi; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (restitution_of_damping(law, mid) > e ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+double rayleigh_time_step(double radius, const Material& m) {
+  const double g = m.youngs_modulus / (2.0 * (1.0 + m.poisson_ratio));
+  return std::numbers::pi * radius * std::sqrt(m.density / g) / (0.1631 * m.poisson_ratio + 0.8766);
+}
+
+double linear_normal_stiffness(const LinearStiffness& s, const PairCoefficients& c, double r_star,
+                               double m_star) {
+  if (s.normal > 0.0) return s.normal;
+  // The linear spring whose maximum overlap at the characteristic speed equals Hertz's
+  // (as LIGGGHTS derives it): k = 16/15 sqrt(R*) E* (15 m* V² / (16 sqrt(R*) E*))^{1/5}.
+  const double a = std::sqrt(r_star) * c.e_star;
+  const double v = s.characteristic_speed;
+  return 16.0 / 15.0 * a * std::pow(15.0 * m_star * v * v / (16.0 * a), 0.2);
+}
+
+}  // namespace cascade

@@ -1,0 +1,560 @@
+#include "cascade/dem/dem_system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+
+namespace cascade {
+
+namespace {
+
+std::string vec_text(double a, double b, double c) {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "(%.6g, %.6g, %.6g)", a, b, c);
+  return buf;
+}
+
+double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+// Body A of a contact, seen from A: n is the unit normal from A towards B, and everything is
+// computed so that B's own evaluation (with n → -n) gives the exact negatives, bit for bit.
+struct ContactInput {
+  double overlap;        // δ > 0
+  double n[3];           // unit normal from A to B
+  double v_rel[3];       // velocity of B's contact point minus A's
+  double w_rel[3];       // ω_A - ω_B (rolling)
+  double r_star, m_star;
+  double lever_a;        // distance from A's centre to the contact point
+  double inv_inertia_sum;  // 1/I_A + 1/I_B (rolling torque limiter)
+};
+
+struct ContactOutput {
+  double force[3];   // on A
+  double torque[3];  // on A
+  double normal_force;
+};
+
+// Hertz–Mindlin or linear spring-dashpot contact; updates the tangential spring xi (relative
+// tangential displacement of B with respect to A) by one step dt.
+ContactOutput contact_force(ContactLaw law, const LinearStiffness& linear,
+                            const PairCoefficients& c, const ContactInput& in, double* xi,
+                            double dt) {
+  const double delta = in.overlap;
+  const double vn = dot(in.v_rel, in.n);  // < 0 while approaching
+  double kt, gamma_n, gamma_t, fn_elastic;
+  if (law == ContactLaw::kHertzMindlin) {
+    const double root = std::sqrt(in.r_star * delta);
+    const double k_hertz = 4.0 / 3.0 * c.e_star * std::sqrt(in.r_star);
+    fn_elastic = 4.0 / 3.0 * c.e_star * root * delta;
+    const double sn = 2.0 * c.e_star * root;  // dF/dδ
+    kt = 8.0 * c.g_star * root;
+    gamma_n = c.damping * std::sqrt(in.m_star * k_hertz) * std::sqrt(std::sqrt(delta));
+    gamma_t = gamma_n * std::sqrt(kt / sn);
+  } else {
+    const double kn = linear_normal_stiffness(linear, c, in.r_star, in.m_star);
+    kt = linear.tangential_ratio * kn;
+    fn_elastic = kn * delta;
+    gamma_n = c.damping * std::sqrt(in.m_star * kn);
+    gamma_t = c.damping * std::sqrt(in.m_star * kt);
+  }
+  double fn = fn_elastic - gamma_n * vn;  // -vn = rate of approach
+  fn = fn > 0.0 ? fn : 0.0;               // no attraction
+
+  // Tangential relative velocity; the spring is first turned into the current tangent plane
+  // (keeping its length), then stretched by vt dt.
+  double vt[3];
+  for (int a = 0; a < 3; ++a) vt[a] = in.v_rel[a] - vn * in.n[a];
+  const double xi_len2 = dot(xi, xi);
+  if (xi_len2 > 0.0) {
+    const double along = dot(xi, in.n);
+    for (int a = 0; a < 3; ++a) xi[a] -= along * in.n[a];
+    const double len2 = dot(xi, xi);
+    if (len2 > 0.0) {
+      const double scale = std::sqrt(xi_len2 / len2);
+      for (int a = 0; a < 3; ++a) xi[a] *= scale;
+    }
+  }
+  for (int a = 0; a < 3; ++a) xi[a] += vt[a] * dt;
+  double ft[3];
+  for (int a = 0; a < 3; ++a) ft[a] = kt * xi[a] + gamma_t * vt[a];
+  const double ft_len = std::sqrt(dot(ft, ft));
+  const double limit = c.friction * fn;
+  if (ft_len > limit) {
+    // Gross sliding: the force sits on the Coulomb cone; the spring is set consistent with it.
+    const double scale = ft_len > 0.0 ? limit / ft_len : 0.0;
+    for (int a = 0; a < 3; ++a) {
+      ft[a] *= scale;
+      xi[a] = kt > 0.0 ? (ft[a] - gamma_t * vt[a]) / kt : 0.0;
+    }
+  }
+
+  ContactOutput out;
+  out.normal_force = fn;
+  for (int a = 0; a < 3; ++a) out.force[a] = ft[a] - fn * in.n[a];
+  // Torque of the tangential force about A's centre: lever arm lever_a · n.
+  out.torque[0] = in.lever_a * (in.n[1] * ft[2] - in.n[2] * ft[1]);
+  out.torque[1] = in.lever_a * (in.n[2] * ft[0] - in.n[0] * ft[2]);
+  out.torque[2] = in.lever_a * (in.n[0] * ft[1] - in.n[1] * ft[0]);
+  if (c.rolling_friction > 0.0) {
+    // Constant directional torque against the relative rotation, limited so that it cannot
+    // reverse the relative rotation within one step.
+    const double w = std::sqrt(dot(in.w_rel, in.w_rel));
+    if (w > 0.0) {
+      double m = c.rolling_friction * in.r_star * fn;
+      m = std::min(m, w / (dt * in.inv_inertia_sum));
+      for (int a = 0; a < 3; ++a) out.torque[a] -= m * in.w_rel[a] / w;
+    }
+  }
+  return out;
+}
+
+double elastic_energy(ContactLaw law, const LinearStiffness& linear, const PairCoefficients& c,
+                      double delta, double r_star, double m_star) {
+  if (law == ContactLaw::kHertzMindlin)
+    return 0.4 * (4.0 / 3.0) * c.e_star * std::sqrt(r_star) * std::pow(delta, 2.5);
+  return 0.5 * linear_normal_stiffness(linear, c, r_star, m_star) * delta * delta;
+}
+
+void check_material(const Material& m, std::size_t index) {
+  const std::string who = "material " + std::to_string(index) + " ('" + m.name + "')";
+  auto positive = [&](double v, const char* what) {
+    if (!(v > 0.0) || !std::isfinite(v)) throw Error(who + ": " + what + " must be a positive number");
+  };
+  positive(m.density, "density");
+  positive(m.youngs_modulus, "youngs_modulus");
+  if (!(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5))
+    throw Error(who + ": poisson_ratio must lie in (-1, 0.5)");
+  if (!(m.restitution > 0.0 && m.restitution <= 1.0))
+    throw Error(who + ": restitution must lie in (0, 1]");
+  if (!(m.friction >= 0.0) || !std::isfinite(m.friction))
+    throw Error(who + ": friction must be a number >= 0");
+  if (!(m.rolling_friction >= 0.0) || !std::isfinite(m.rolling_friction))
+    throw Error(who + ": rolling_friction must be a number >= 0");
+}
+
+}  // namespace
+
+void Particles::add(std::uint32_t pid, double r, const Material& m, int material_index,
+                    Vec3 position, Vec3 velocity, Vec3 spin) {
+  const double mass = m.density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  x.push_back(position[0]), y.push_back(position[1]), z.push_back(position[2]);
+  vx.push_back(velocity[0]), vy.push_back(velocity[1]), vz.push_back(velocity[2]);
+  wx.push_back(spin[0]), wy.push_back(spin[1]), wz.push_back(spin[2]);
+  for (auto* f : {&fx, &fy, &fz, &tx, &ty, &tz}) f->push_back(0.0);
+  radius.push_back(r);
+  inv_mass.push_back(1.0 / mass);
+  inv_inertia.push_back(1.0 / (0.4 * mass * r * r));
+  id.push_back(pid);
+  material.push_back(material_index);
+}
+
+DemSystem::DemSystem(DemSettings settings, Particles particles)
+    : s_(std::move(settings)), p_(std::move(particles)) {
+  if (!(s_.dt > 0.0) || !std::isfinite(s_.dt)) throw Error("dt must be a positive number");
+  if (s_.materials.empty()) throw Error("at least one material is needed");
+  for (std::size_t m = 0; m < s_.materials.size(); ++m) check_material(s_.materials[m], m);
+  for (int a = 0; a < 3; ++a)
+    if (!(s_.domain.max[a] > s_.domain.min[a]))
+      throw Error("domain: max must be greater than min on every axis");
+  for (std::size_t w = 0; w < s_.walls.size(); ++w) {
+    Wall& wall = s_.walls[w];
+    const double len = std::sqrt(dot(wall.normal.data(), wall.normal.data()));
+    if (!(len > 0.0) || !std::isfinite(len)) throw Error(wall.label + ": the normal must be a non-zero vector");
+    for (double& v : wall.normal) v /= len;
+    if (wall.material >= static_cast<int>(s_.materials.size()))
+      throw Error(wall.label + ": unknown material");
+  }
+  nm_ = s_.materials.size();
+  coefficients_.resize((nm_ + 1) * (nm_ + 1));
+  for (std::size_t a = 0; a <= nm_; ++a)
+    for (std::size_t b = 0; b <= nm_; ++b) {
+      if (a == nm_ && b == nm_) continue;
+      const Material& ma = s_.materials[a == nm_ ? b : a];
+      const Material* mb = (a == nm_ || b == nm_) ? nullptr : &s_.materials[b];
+      coefficients_[a * (nm_ + 1) + b] = pair_coefficients(s_.law, ma, mb);
+    }
+  check_particles();
+
+  max_radius_ = 0.0;
+  for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
+  skin_ = s_.skin > 0.0 ? s_.skin : 0.3 * max_radius_;
+  for (int a = 0; a < 3; ++a)
+    if (s_.periodic[a] && 2.0 * (2.0 * max_radius_ + skin_) > s_.domain.max[a] - s_.domain.min[a])
+      throw Error("domain: a periodic extent must be at least twice the largest diameter plus the skin");
+
+  // Critical time step over all particles (and their contacts with themselves and rigid walls).
+  dt_critical_ = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const Material& m = s_.materials[static_cast<std::size_t>(p_.material[i])];
+    const double r = p_.radius[i], mass = 1.0 / p_.inv_mass[i];
+    if (s_.law == ContactLaw::kHertzMindlin) {
+      dt_critical_ = std::min(dt_critical_, rayleigh_time_step(r, m));
+    } else {
+      const int mi = p_.material[i];
+      const double k_pp = linear_normal_stiffness(s_.linear, coefficients(mi, mi), 0.5 * r, 0.5 * mass);
+      const double k_pw = linear_normal_stiffness(s_.linear, coefficients(mi, static_cast<int>(nm_)), r, mass);
+      dt_critical_ = std::min({dt_critical_, std::sqrt(0.5 * mass / k_pp), std::sqrt(mass / k_pw)});
+    }
+  }
+  if (s_.dt > 0.3 * dt_critical_ && !s_.allow_large_dt) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "dt = %.4g s exceeds 0.3 of the critical time step %.4g s (%s): use dt <= %.4g s, "
+                  "or set force_dt = true in [simulation]",
+                  s_.dt, dt_critical_,
+                  s_.law == ContactLaw::kHertzMindlin ? "Rayleigh" : "sqrt(m*/k)", 0.3 * dt_critical_);
+    throw Error(buf);
+  }
+  rebuild();
+  compute_forces();
+}
+
+void DemSystem::check_particles() const {
+  const std::size_t n = p_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string who = "particle " + std::to_string(p_.id[i]);
+    const double r = p_.radius[i];
+    if (!(r > 0.0) || !std::isfinite(r)) throw Error(who + ": radius must be a positive number");
+    if (p_.material[i] < 0 || p_.material[i] >= static_cast<int>(s_.materials.size()))
+      throw Error(who + ": unknown material");
+    const double pos[3] = {p_.x[i], p_.y[i], p_.z[i]};
+    const double vel[6] = {p_.vx[i], p_.vy[i], p_.vz[i], p_.wx[i], p_.wy[i], p_.wz[i]};
+    for (double v : vel)
+      if (!std::isfinite(v)) throw Error(who + ": velocity and angular velocity must be finite");
+    for (int a = 0; a < 3; ++a) {
+      if (!std::isfinite(pos[a])) throw Error(who + ": position must be finite");
+      if (!s_.periodic[a] && (pos[a] < s_.domain.min[a] || pos[a] > s_.domain.max[a]))
+        throw Error(who + ": position " + vec_text(pos[0], pos[1], pos[2]) + " is outside the domain");
+    }
+  }
+  if (n >= std::numeric_limits<std::uint32_t>::max()) throw Error("too many particles");
+}
+
+void DemSystem::rebuild() {
+  const std::size_t n = p_.size();
+  const std::size_t nw = s_.walls.size();
+  // Keep the old list by particle id, to carry the tangential springs over.
+  const bool carry = !nbr_begin_.empty();
+  std::uint32_t max_id = 0;
+  for (std::uint32_t v : p_.id) max_id = std::max(max_id, v);
+  if (carry) {
+    old_begin_ = nbr_begin_;
+    old_nbr_id_.resize(nbr_.size());
+    for (std::size_t k = 0; k < nbr_.size(); ++k) old_nbr_id_[k] = p_.id[nbr_[k]];
+    old_xi_.assign(xi_.begin(), xi_.end());
+    old_slot_of_id_.assign(std::size_t{max_id} + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) old_slot_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
+  }
+
+  GridSpec spec;
+  spec.cell_size = 2.0 * max_radius_ + skin_;
+  spec.domain = s_.domain;
+  spec.periodic = s_.periodic;
+  grid_.build(p_.x, p_.y, p_.z, spec);
+
+  // Reorder every per-particle array into grid order: neighbours become neighbours in memory.
+  const std::uint32_t* order = grid_.sorted_order().data();
+  for (AlignedVector<double>* a : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz,
+                                   &p_.fx, &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz, &p_.radius,
+                                   &p_.inv_mass, &p_.inv_inertia}) {
+    scratch_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) scratch_[k] = (*a)[order[k]];
+    std::copy(scratch_.begin(), scratch_.end(), a->begin());
+  }
+  scratch_ids_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) scratch_ids_[k] = p_.id[order[k]];
+  std::copy(scratch_ids_.begin(), scratch_ids_.end(), p_.id.begin());
+  for (std::size_t k = 0; k < n; ++k) scratch_ids_[k] = static_cast<std::uint32_t>(p_.material[order[k]]);
+  for (std::size_t k = 0; k < n; ++k) p_.material[k] = static_cast<std::int32_t>(scratch_ids_[k]);
+  if (nw > 0) {
+    if (wall_xi_.size() != n * nw * 3) wall_xi_.assign(n * nw * 3, 0.0);
+    scratch_.resize(n * nw * 3);
+    for (std::size_t k = 0; k < n; ++k)
+      std::copy_n(&wall_xi_[order[k] * nw * 3], nw * 3, &scratch_[k * nw * 3]);
+    std::copy_n(scratch_.begin(), n * nw * 3, wall_xi_.begin());
+  }
+
+  // Directed neighbour list: every pair within r_i + r_j + skin, from both sides.
+  const int workers = thread_count();
+  worker_i_.resize(static_cast<std::size_t>(workers));
+  worker_j_.resize(static_cast<std::size_t>(workers));
+  for (int w = 0; w < workers; ++w) worker_i_[w].clear(), worker_j_[w].clear();
+  const double* r = p_.radius.data();
+  const double skin = skin_;
+  // After the reordering, grid slot k is particle k.
+  grid_.for_each_neighbor(spec.cell_size, [&](int w, const PairGeometry& q) {
+    const double reach = r[q.i] + r[q.j] + skin;
+    if (q.r2 > reach * reach) return;
+    worker_i_[static_cast<std::size_t>(w)].push_back(q.i);
+    worker_j_[static_cast<std::size_t>(w)].push_back(q.j);
+  });
+  nbr_begin_.assign(n + 1, 0);
+  nbr_.clear();
+  for (int w = 0; w < workers; ++w) {
+    for (std::uint32_t i : worker_i_[w]) ++nbr_begin_[i + 1];
+    nbr_.insert(nbr_.end(), worker_j_[w].begin(), worker_j_[w].end());
+  }
+  for (std::size_t i = 0; i < n; ++i) nbr_begin_[i + 1] += nbr_begin_[i];
+  xi_.assign(nbr_.size() * 3, 0.0);
+  if (carry) {
+    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t i = b; i < e; ++i) {
+        const std::uint32_t o = old_slot_of_id_[p_.id[i]];
+        for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+          const std::uint32_t partner = p_.id[nbr_[k]];
+          for (std::uint32_t q = old_begin_[o]; q < old_begin_[o + 1]; ++q)
+            if (old_nbr_id_[q] == partner) {
+              std::copy_n(&old_xi_[3 * q], 3, &xi_[3 * k]);
+              break;
+            }
+        }
+      }
+    });
+  }
+  x0_.assign(p_.x.begin(), p_.x.end());
+  y0_.assign(p_.y.begin(), p_.y.end());
+  z0_.assign(p_.z.begin(), p_.z.end());
+  ++rebuilds_;
+}
+
+void DemSystem::compute_forces() {
+  const std::size_t n = p_.size();
+  const std::size_t nw = s_.walls.size();
+  const double dt = s_.dt;
+  const double period[3] = {s_.periodic[0] ? s_.domain.max[0] - s_.domain.min[0] : 0.0,
+                            s_.periodic[1] ? s_.domain.max[1] - s_.domain.min[1] : 0.0,
+                            s_.periodic[2] ? s_.domain.max[2] - s_.domain.min[2] : 0.0};
+  Particles& p = p_;
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) {
+      const double mi = 1.0 / p.inv_mass[i];
+      double f[3] = {s_.gravity[0] * mi, s_.gravity[1] * mi, s_.gravity[2] * mi};
+      double t[3] = {0, 0, 0};
+      const double ri = p.radius[i];
+      const double vi[3] = {p.vx[i], p.vy[i], p.vz[i]};
+      const double wi[3] = {p.wx[i], p.wy[i], p.wz[i]};
+      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+        const std::uint32_t j = nbr_[k];
+        double d[3] = {p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
+        for (int a = 0; a < 3; ++a)
+          if (period[a] > 0.0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
+        const double rj = p.radius[j];
+        const double reach = ri + rj;
+        const double d2 = dot(d, d);
+        double* xi = &xi_[3 * k];
+        if (d2 >= reach * reach) {
+          xi[0] = xi[1] = xi[2] = 0.0;  // not touching: the spring is released
+          continue;
+        }
+        const double dist = std::sqrt(d2);
+        ContactInput in;
+        in.overlap = reach - dist;
+        for (int a = 0; a < 3; ++a) in.n[a] = d[a] / dist;
+        const double wj[3] = {p.wx[j], p.wy[j], p.wz[j]};
+        // Contact-point velocities: v + ω × (lever · n), with lever +ri for i and -rj for j.
+        const double ci[3] = {vi[0] + ri * (wi[1] * in.n[2] - wi[2] * in.n[1]),
+                              vi[1] + ri * (wi[2] * in.n[0] - wi[0] * in.n[2]),
+                              vi[2] + ri * (wi[0] * in.n[1] - wi[1] * in.n[0])};
+        const double cj[3] = {p.vx[j] - rj * (wj[1] * in.n[2] - wj[2] * in.n[1]),
+                              p.vy[j] - rj * (wj[2] * in.n[0] - wj[0] * in.n[2]),
+                              p.vz[j] - rj * (wj[0] * in.n[1] - wj[1] * in.n[0])};
+        for (int a = 0; a < 3; ++a) in.v_rel[a] = cj[a] - ci[a], in.w_rel[a] = wi[a] - wj[a];
+        in.r_star = ri * rj / reach;
+        const double mj = 1.0 / p.inv_mass[j];
+        in.m_star = mi * mj / (mi + mj);
+        in.lever_a = ri;
+        in.inv_inertia_sum = p.inv_inertia[i] + p.inv_inertia[j];
+        const ContactOutput out = contact_force(s_.law, s_.linear, coefficients(p.material[i], p.material[j]), in, xi, dt);
+        for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
+      }
+      for (std::size_t w = 0; w < nw; ++w) {
+        const Wall& wall = s_.walls[w];
+        const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
+        const double dist = dot(rel, wall.normal.data());
+        double* xi = &wall_xi_[(i * nw + w) * 3];
+        const double overlap = ri - dist;
+        if (!(overlap > 0.0)) {
+          xi[0] = xi[1] = xi[2] = 0.0;
+          continue;
+        }
+        ContactInput in;
+        in.overlap = overlap;
+        for (int a = 0; a < 3; ++a) in.n[a] = -wall.normal[a];
+        const double ci[3] = {vi[0] + ri * (wi[1] * in.n[2] - wi[2] * in.n[1]),
+                              vi[1] + ri * (wi[2] * in.n[0] - wi[0] * in.n[2]),
+                              vi[2] + ri * (wi[0] * in.n[1] - wi[1] * in.n[0])};
+        for (int a = 0; a < 3; ++a) in.v_rel[a] = -ci[a], in.w_rel[a] = wi[a];
+        in.r_star = ri;
+        in.m_star = mi;
+        in.lever_a = ri;
+        in.inv_inertia_sum = p.inv_inertia[i];
+        const int wm = wall.material >= 0 ? wall.material : static_cast<int>(nm_);
+        const ContactOutput out = contact_force(s_.law, s_.linear, coefficients(p.material[i], wm), in, xi, dt);
+        for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
+      }
+      p.fx[i] = f[0], p.fy[i] = f[1], p.fz[i] = f[2];
+      p.tx[i] = t[0], p.ty[i] = t[1], p.tz[i] = t[2];
+    }
+  });
+}
+
+void DemSystem::step() {
+  const std::size_t n = p_.size();
+  const double dt = s_.dt, half = 0.5 * dt;
+  Particles& p = p_;
+  auto kick = [&] {
+    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t i = b; i < e; ++i) {
+        const double im = p.inv_mass[i] * half, ii = p.inv_inertia[i] * half;
+        p.vx[i] += p.fx[i] * im, p.vy[i] += p.fy[i] * im, p.vz[i] += p.fz[i] * im;
+        p.wx[i] += p.tx[i] * ii, p.wy[i] += p.ty[i] * ii, p.wz[i] += p.tz[i] * ii;
+      }
+    });
+  };
+  kick();
+  // Drift, wrap periodic axes, and find the largest displacement since the last rebuild.
+  double max_move2 = 0.0;
+  const Box& box = s_.domain;
+  double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
+  const double* vel[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
+  const double* ref[3] = {x0_.data(), y0_.data(), z0_.data()};
+#pragma omp parallel for reduction(max : max_move2) num_threads(thread_count()) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    double move2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      double x = pos[a][i] + vel[a][i] * dt;
+      const double L = box.max[a] - box.min[a];
+      if (s_.periodic[a]) x -= L * std::floor((x - box.min[a]) / L);
+      pos[a][i] = x;
+      double d = x - ref[a][i];
+      if (s_.periodic[a]) d -= L * std::nearbyint(d / L);
+      move2 += d * d;
+    }
+    max_move2 = std::max(max_move2, move2);
+  }
+  ++step_;
+  time_ += dt;
+  // Out-of-domain and NaN checks before anything uses the new positions.
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const double x = pos[a][i];
+      if (!std::isfinite(x) || (!s_.periodic[a] && (x < box.min[a] || x > box.max[a])))
+        throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[i]) +
+                    (std::isfinite(x) ? " left the domain at " : " has a non-finite position ") +
+                    vec_text(p.x[i], p.y[i], p.z[i]));
+    }
+  }
+  if (!(max_move2 <= 0.25 * skin_ * skin_)) rebuild();
+  compute_forces();
+  kick();
+  check_state();
+}
+
+void DemSystem::check_state() const {
+  const double limit2 = s_.max_speed * s_.max_speed;
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const double v2 = p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i];
+    const double w2 = p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i];
+    if (!(v2 <= limit2) || !std::isfinite(w2))
+      throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p_.id[i]) +
+                  " blew up: velocity " + vec_text(p_.vx[i], p_.vy[i], p_.vz[i]) +
+                  " (limit " + std::to_string(s_.max_speed) + " m/s); reduce dt or check the overlaps");
+  }
+}
+
+DemStats DemSystem::stats() const {
+  DemStats st;
+  const std::size_t n = p_.size();
+  const std::size_t nw = s_.walls.size();
+  const double period[3] = {s_.periodic[0] ? s_.domain.max[0] - s_.domain.min[0] : 0.0,
+                            s_.periodic[1] ? s_.domain.max[1] - s_.domain.min[1] : 0.0,
+                            s_.periodic[2] ? s_.domain.max[2] - s_.domain.min[2] : 0.0};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double m = 1.0 / p_.inv_mass[i], inertia = 1.0 / p_.inv_inertia[i];
+    st.kinetic += 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
+    st.rotational += 0.5 * inertia * (p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]);
+    st.potential -= m * (s_.gravity[0] * p_.x[i] + s_.gravity[1] * p_.y[i] + s_.gravity[2] * p_.z[i]);
+    const double ri = p_.radius[i];
+    for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+      const std::uint32_t j = nbr_[k];
+      if (j < i) continue;  // each pair once
+      double d[3] = {p_.x[j] - p_.x[i], p_.y[j] - p_.y[i], p_.z[j] - p_.z[i]};
+      for (int a = 0; a < 3; ++a)
+        if (period[a] > 0.0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
+      const double overlap = ri + p_.radius[j] - std::sqrt(dot(d, d));
+      if (overlap <= 0.0) continue;
+      ++st.contacts;
+      st.max_overlap = std::max(st.max_overlap, overlap);
+      const double mj = 1.0 / p_.inv_mass[j];
+      st.elastic += elastic_energy(s_.law, s_.linear, coefficients(p_.material[i], p_.material[j]),
+                                   overlap, ri * p_.radius[j] / (ri + p_.radius[j]), m * mj / (m + mj));
+    }
+    for (std::size_t w = 0; w < nw; ++w) {
+      const Wall& wall = s_.walls[w];
+      const double rel[3] = {p_.x[i] - wall.point[0], p_.y[i] - wall.point[1], p_.z[i] - wall.point[2]};
+      const double overlap = ri - dot(rel, wall.normal.data());
+      if (overlap <= 0.0) continue;
+      ++st.contacts;
+      st.max_overlap = std::max(st.max_overlap, overlap);
+      const int wm = wall.material >= 0 ? wall.material : static_cast<int>(nm_);
+      st.elastic += elastic_energy(s_.law, s_.linear, coefficients(p_.material[i], wm), overlap, ri, m);
+    }
+  }
+  return st;
+}
+
+std::size_t DemSystem::memory_bytes() const {
+  std::size_t doubles = 18 * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity() +
+                        x0_.capacity() + y0_.capacity() + z0_.capacity();
+  std::size_t words = p_.id.capacity() + p_.material.capacity() + nbr_begin_.capacity() +
+                      nbr_.capacity();
+  return doubles * sizeof(double) + words * 4 + grid_.memory_bytes();
+}
+
+DemSystem::State DemSystem::state() const {
+  State st;
+  st.particles = p_;
+  st.step = step_;
+  st.rebuilds = rebuilds_;
+  st.time = time_;
+  st.nbr_begin = nbr_begin_;
+  st.nbr = nbr_;
+  st.xi.assign(xi_.begin(), xi_.end());
+  st.wall_xi.assign(wall_xi_.begin(), wall_xi_.end());
+  st.x0.assign(x0_.begin(), x0_.end());
+  st.y0.assign(y0_.begin(), y0_.end());
+  st.z0.assign(z0_.begin(), z0_.end());
+  return st;
+}
+
+void DemSystem::restore(State st) {
+  const std::size_t n = st.particles.size();
+  if (n != p_.size()) throw Error("checkpoint: it holds " + std::to_string(n) +
+                                  " particles, the scene " + std::to_string(p_.size()));
+  if (st.nbr_begin.size() != n + 1 || st.nbr_begin.back() != st.nbr.size() ||
+      st.xi.size() != 3 * st.nbr.size() || st.wall_xi.size() != 3 * n * s_.walls.size() ||
+      st.x0.size() != n || st.y0.size() != n || st.z0.size() != n)
+    throw Error("checkpoint: inconsistent neighbour list or history sizes");
+  for (std::uint32_t j : st.nbr)
+    if (j >= n) throw Error("checkpoint: neighbour index out of range");
+  p_ = std::move(st.particles);
+  check_particles();
+  step_ = st.step;
+  rebuilds_ = st.rebuilds;
+  time_ = st.time;
+  nbr_begin_ = std::move(st.nbr_begin);
+  nbr_ = std::move(st.nbr);
+  xi_.assign(st.xi.begin(), st.xi.end());
+  wall_xi_.assign(st.wall_xi.begin(), st.wall_xi.end());
+  x0_.assign(st.x0.begin(), st.x0.end());
+  y0_.assign(st.y0.begin(), st.y0.end());
+  z0_.assign(st.z0.begin(), st.z0.end());
+}
+
+}  // namespace cascade

@@ -1,0 +1,231 @@
+// Single impacts against analytic results: Hertz theory (Chung & Ooi 2011, tests 1 and 2),
+// restitution, rolling with friction, free fall.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "cascade/core/error.hpp"
+#include "cascade/dem/dem_system.hpp"
+
+namespace cascade {
+namespace {
+
+Material glass() {
+  Material m;
+  m.name = "glass";
+  m.density = 2800, m.youngs_modulus = 48e9, m.poisson_ratio = 0.2, m.restitution = 1.0;
+  return m;
+}
+
+Material aluminium() {
+  Material m;
+  m.name = "aluminium";
+  m.density = 2699, m.youngs_modulus = 70e9, m.poisson_ratio = 0.3, m.restitution = 1.0;
+  return m;
+}
+
+DemSettings open_box(double half, double dt) {
+  DemSettings s;
+  s.dt = dt;
+  s.domain = Box{{-half, -half, -half}, {half, half, half}};
+  return s;
+}
+
+// Peak overlap, peak force and duration of the first contact of particle 0.
+struct Impact {
+  double max_overlap = 0, max_force = 0, duration = 0;
+  double speed_before = 0, speed_after = 0;
+};
+
+Impact run_impact(DemSystem& sys, int max_steps, bool wall) {
+  Impact r;
+  bool touching = false, done = false;
+  auto speed = [&] {
+    const Particles& p = sys.particles();
+    if (wall) return std::sqrt(p.vx[0] * p.vx[0] + p.vy[0] * p.vy[0] + p.vz[0] * p.vz[0]);
+    // Relative speed of the two particles.
+    const double dx = p.vx[1] - p.vx[0], dy = p.vy[1] - p.vy[0], dz = p.vz[1] - p.vz[0];
+    return std::sqrt(dx * dx + dy * dy + dz * dz);
+  };
+  r.speed_before = speed();
+  for (int s = 0; s < max_steps && !done; ++s) {
+    sys.step();
+    const DemStats st = sys.stats();
+    if (st.contacts > 0) {
+      touching = true;
+      r.duration += sys.settings().dt;
+      r.max_overlap = std::max(r.max_overlap, st.max_overlap);
+      const Particles& p = sys.particles();
+      for (std::size_t i = 0; i < p.size(); ++i)
+        r.max_force = std::max(r.max_force, std::sqrt(p.fx[i] * p.fx[i] + p.fy[i] * p.fy[i] + p.fz[i] * p.fz[i]));
+    } else if (touching) {
+      done = true;
+    }
+  }
+  r.speed_after = speed();
+  EXPECT_TRUE(done) << "the contact did not end";
+  return r;
+}
+
+TEST(HertzImpact, TwoGlassSpheresMatchHertzTheory) {
+  // Chung & Ooi test 1: R = 10 mm, E = 48 GPa, ν = 0.2, ρ = 2800 kg/m³, ±10 m/s, e = 1.
+  DemSettings s = open_box(0.1, 2e-8);
+  s.materials = {glass()};
+  Particles p;
+  p.add(0, 0.01, s.materials[0], 0, {-0.0101, 0, 0}, {10, 0, 0}, {0, 0, 0});
+  p.add(1, 0.01, s.materials[0], 0, {0.0101, 0, 0}, {-10, 0, 0}, {0, 0, 0});
+  DemSystem sys(s, p);
+  const Impact r = run_impact(sys, 20000, false);
+  EXPECT_NEAR(r.max_overlap, 274e-6, 0.02 * 274e-6);
+  EXPECT_NEAR(r.max_force, 10.70e3, 0.02 * 10.70e3);
+  EXPECT_NEAR(r.duration, 40.4e-6, 0.02 * 40.4e-6);
+  EXPECT_NEAR(r.speed_after / r.speed_before, 1.0, 1e-3);
+}
+
+TEST(HertzImpact, AluminiumSphereOnARigidPlaneMatchesHertzTheory) {
+  // Chung & Ooi test 2: R = 0.1 m, E = 70 GPa, ν = 0.3, ρ = 2699 kg/m³, 0.2 m/s.
+  DemSettings s = open_box(1.0, 2e-7);
+  s.materials = {aluminium()};
+  s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
+  Particles p;
+  p.add(0, 0.1, s.materials[0], 0, {0, 0, 0.1 + 1e-6}, {0, 0, -0.2}, {0, 0, 0});
+  DemSystem sys(s, p);
+  const Impact r = run_impact(sys, 20000, true);
+  EXPECT_NEAR(r.max_overlap, 49.7e-6, 0.02 * 49.7e-6);
+  EXPECT_NEAR(r.max_force, 11.37e3, 0.02 * 11.37e3);
+  EXPECT_NEAR(r.duration, 732e-6, 0.02 * 732e-6);
+}
+
+struct RestitutionCase {
+  ContactLaw law;
+  bool wall;
+};
+
+class Restitution : public ::testing::TestWithParam<RestitutionCase> {};
+
+TEST_P(Restitution, ReboundOverImpactSpeedEqualsTheConfiguredCoefficient) {
+  const auto [law, wall] = GetParam();
+  for (double e = 0.1; e < 0.95; e += 0.1) {
+    DemSettings s = open_box(0.1, law == ContactLaw::kLinear ? 2e-7 : 5e-8);
+    Material m = glass();
+    m.restitution = e;
+    s.materials = {m};
+    s.law = law;
+    s.linear.normal = 1e6;  // given stiffness: contact time π sqrt(m*/k) ≈ 0.24 ms
+    Particles p;
+    if (wall) {
+      s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
+      p.add(0, 0.01, m, 0, {0, 0, 0.01 + 1e-7}, {0, 0, -1.0}, {0, 0, 0});
+    } else {
+      p.add(0, 0.01, m, 0, {-0.01 - 1e-7, 0, 0}, {0.5, 0, 0}, {0, 0, 0});
+      p.add(1, 0.01, m, 0, {0.01 + 1e-7, 0, 0}, {-0.5, 0, 0}, {0, 0, 0});
+    }
+    DemSystem sys(s, p);
+    const Impact r = run_impact(sys, 200000, wall);
+    SCOPED_TRACE("e = " + std::to_string(e));
+    EXPECT_NEAR(r.speed_after / r.speed_before, e, 0.01 * e);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(BothLawsBothPartners, Restitution,
+                         ::testing::Values(RestitutionCase{ContactLaw::kHertzMindlin, false},
+                                           RestitutionCase{ContactLaw::kHertzMindlin, true},
+                                           RestitutionCase{ContactLaw::kLinear, false},
+                                           RestitutionCase{ContactLaw::kLinear, true}));
+
+TEST(RestitutionDamping, InvertsTheDimensionlessImpact) {
+  for (ContactLaw law : {ContactLaw::kHertzMindlin, ContactLaw::kLinear}) {
+    EXPECT_EQ(restitution_damping(law, 1.0), 0.0);
+    double previous = 0.0;
+    for (double e : {0.9, 0.5, 0.1}) {
+      const double d = restitution_damping(law, e);
+      EXPECT_GT(d, previous);  // more damping, less rebound
+      previous = d;
+      EXPECT_NEAR(restitution_of_damping(law, d), e, 1e-6);
+    }
+  }
+  // Undamped linear oscillator: the rebound is exact.
+  EXPECT_NEAR(restitution_of_damping(ContactLaw::kLinear, 0.0), 1.0, 1e-9);
+}
+
+TEST(Friction, ASphereSlidingWithoutSpinEndsRollingAtFiveSevenths) {
+  for (ContactLaw law : {ContactLaw::kHertzMindlin, ContactLaw::kLinear}) {
+    DemSettings s = open_box(5.0, 2e-6);
+    s.gravity = {0, 0, -9.81};
+    Material m = glass();
+    m.friction = 0.3, m.restitution = 0.5;
+    s.materials = {m};
+    s.law = law;
+    s.linear.normal = 1e5;
+    s.walls = {Wall{{0, 0, -0.5}, {0, 0, 1}, -1, "floor"}};
+    Particles p;
+    // Resting on the floor (equilibrium overlap is tiny), sliding at 1 m/s.
+    p.add(0, 0.01, m, 0, {-4.0, 0, -0.5 + 0.01}, {1.0, 0, 0}, {0, 0, 0});
+    DemSystem sys(s, p);
+    for (int i = 0; i < 75000; ++i) sys.step();  // 0.15 s; sliding ends after 2v/(7μg) ≈ 0.1 s
+    const Particles& q = sys.particles();
+    SCOPED_TRACE(contact_law_name(law));
+    EXPECT_NEAR(q.vx[0], 5.0 / 7.0, 0.01 * 5.0 / 7.0);
+    EXPECT_NEAR(q.wy[0] * 0.01, q.vx[0], 0.01 * q.vx[0]) << "rolling without slip";
+  }
+}
+
+TEST(FreeFall, MatchesTheAnalyticTrajectory) {
+  DemSettings s = open_box(100.0, 1e-4);
+  s.allow_large_dt = true;  // no contact ever happens
+  s.gravity = {0, 0, -9.81};
+  s.materials = {glass()};
+  Particles p;
+  p.add(0, 0.01, s.materials[0], 0, {0, 0, 50}, {1, 0, 2}, {0, 0, 0});
+  DemSystem sys(s, p);
+  for (int i = 0; i < 20000; ++i) sys.step();
+  const double t = sys.time();
+  EXPECT_NEAR(t, 2.0, 1e-9);
+  // Velocity Verlet is exact for constant acceleration (up to rounding).
+  EXPECT_NEAR(sys.particles().z[0], 50 + 2 * t - 0.5 * 9.81 * t * t, 1e-9);
+  EXPECT_NEAR(sys.particles().x[0], t, 1e-9);
+  EXPECT_NEAR(sys.particles().vz[0], 2 - 9.81 * t, 1e-9);
+}
+
+TEST(TimeStep, AboveThreeTenthsOfTheCriticalStepIsRefusedUnlessForced) {
+  DemSettings s = open_box(1.0, 1e-5);  // Rayleigh step of a 1 mm glass sphere ≈ 1.3 µs
+  s.materials = {glass()};
+  Particles p;
+  p.add(0, 0.001, s.materials[0], 0, {0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  try {
+    DemSystem sys(s, p);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("critical time step"), std::string::npos) << e.what();
+  }
+  s.allow_large_dt = true;
+  EXPECT_NO_THROW(DemSystem(s, p));
+}
+
+TEST(Errors, NameTheParticle) {
+  DemSettings s = open_box(1.0, 1e-7);
+  s.materials = {glass()};
+  Particles p;
+  p.add(0, 0.01, s.materials[0], 0, {0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  p.add(7, 0.01, s.materials[0], 0, {0, 0, 2.0}, {0, 0, 0}, {0, 0, 0});  // outside
+  try {
+    DemSystem sys(s, p);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("particle 7"), std::string::npos) << e.what();
+  }
+  // A particle that leaves the domain during the run.
+  Particles q;
+  q.add(3, 0.01, s.materials[0], 0, {0, 0, 0.999}, {0, 0, 100}, {0, 0, 0});
+  DemSystem sys(s, q);
+  try {
+    for (int i = 0; i < 1000; ++i) sys.step();
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("particle 3 left the domain"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace cascade

@@ -12,7 +12,7 @@ endfunction()
 
 cascade_unit_test(test_core core/test_parallel.cpp core/test_random.cpp)
 cascade_unit_test(test_grid grid/test_uniform_grid.cpp grid/test_neighbor_pairs.cpp)
-cascade_unit_test(test_io io/test_points_csv.cpp io/test_pairs_csv.cpp)
+cascade_unit_test(test_io io/test_points_csv.cpp io/test_pairs_csv.cpp io/test_scene.cpp)
 cascade_unit_test(test_dem dem/test_impacts.cpp)
 # Separate binary: it replaces global operator new to count allocations.
 cascade_unit_test(test_grid_allocation grid/test_grid_allocation.cpp)
@@ -22,6 +22,12 @@ cascade_unit_test(test_cli app/test_cli.cpp)
 target_compile_definitions(test_cli PRIVATE CASCADE_BINARY="$<TARGET_FILE:cascade_cli>"
                            CASCADE_HAVE_NANOFLANN=$<BOOL:${nanoflann_FOUND}>)
 add_dependencies(test_cli cascade_cli)
+find_package(EXPAT REQUIRED)
+cascade_unit_test(test_run app/test_run.cpp)
+target_compile_definitions(test_run PRIVATE CASCADE_BINARY="$<TARGET_FILE:cascade_cli>"
+                           CASCADE_SCENES="${PROJECT_SOURCE_DIR}/scenes")
+target_link_libraries(test_run PRIVATE EXPAT::EXPAT)
+add_dependencies(test_run cascade_cli)
 
 # Layering: no layer includes a higher one (core → grid → io → app).
 add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
@@ -37,3 +43,10 @@ foreach(distribution uniform clustered)
   set_tests_properties(validation.grid_peers_agree_${distribution} PROPERTIES LABELS validation
                        PASS_REGULAR_EXPRESSION "\"pairs_agree\": true")
 endforeach()
+
+# Validation: the settling pile run long enough to settle (0.2 s): no particle leaves the closed
+# box (the run stops with an error if one does), no NaN, no blow-up.
+add_test(NAME validation.settling_pile_stays_in_the_box
+         COMMAND cascade_cli run ${PROJECT_SOURCE_DIR}/scenes/settling_pile.toml --steps 20000
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/validation_pile)
+set_tests_properties(validation.settling_pile_stays_in_the_box PROPERTIES LABELS validation)

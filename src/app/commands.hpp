@@ -13,7 +13,10 @@ using Action = std::function<int()>;
 /// `cascade neighbors POINTS.csv ...`
 void add_neighbors_command(CLI::App& app, Action& action);
 
-/// `cascade bench grid ...`
+/// `cascade run [SCENE.toml] ...`
+void add_run_command(CLI::App& app, Action& action);
+
+/// `cascade bench grid ...`, `cascade bench dem ...`
 void add_bench_command(CLI::App& app, Action& action);
 
 }  // namespace cascade::app

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "cascade 0.1.0");
   app.require_subcommand(0, 1);
   cascade::app::Action action;
+  cascade::app::add_run_command(app, action);
   cascade::app::add_neighbors_command(app, action);
   cascade::app::add_bench_command(app, action);
   try {

@@ -90,7 +90,7 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
 
   // Dimensions: cells of edge >= cell_size; enlarge the cells while there are too many.
   const std::size_t max_cells =
-      spec.max_cells > 0 ? spec.max_cells : std::max<std::size_t>(8 * n, std::size_t{1} << 20);
+      spec.max_cells > 0 ? spec.max_cells : std::max<std::size_t>(8 * n, 4096);
   double cell = spec.cell_size;
   std::array<std::uint64_t, 3> dims{};
   for (;;) {

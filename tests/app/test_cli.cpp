@@ -1,48 +1,21 @@
 // The `cascade` command end to end: runs the built binary and checks its output and errors.
 #include <gtest/gtest.h>
 
-#include <array>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
 
 #include "cascade/core/random.hpp"
 #include "support/brute_force.hpp"
+#include "support/command.hpp"
 
 namespace {
 
-struct CommandResult {
-  int status = -1;
-  std::string output;  // stdout and stderr together
-};
-
-CommandResult run(const std::string& args) {
-  const std::string command = std::string(CASCADE_BINARY) + " " + args + " 2>&1";
-  CommandResult r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer;
-  std::size_t got;
-  while ((got = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.output.append(buffer.data(), got);
-  const int raw = pclose(pipe);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return r;
-}
-
-std::filesystem::path scratch(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("cascade_cli_" + std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
-  return dir / name;
-}
-
-std::filesystem::path write(const std::string& name, const std::string& text) {
-  const auto path = scratch(name);
-  std::ofstream(path) << text;
-  return path;
-}
+using cascade::testing::CommandResult;
+using cascade::testing::run;
+using cascade::testing::scratch;
+using cascade::testing::write;
 
 TEST(Cli, NeighborsWritesSortedPairsEqualToBruteForce) {
   cascade::Random rng(5);

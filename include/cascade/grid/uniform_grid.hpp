@@ -35,7 +35,7 @@ struct GridSpec {
   /// twice the cutoff used when enumerating pairs.
   std::array<bool, 3> periodic{false, false, false};
   /// Upper bound on the number of cells; cells are enlarged (never shrunk) to respect it.
-  /// 0 chooses max(8 n, 2^20).
+  /// 0 chooses max(8 n, 4096): more cells than that only cost memory and zeroing time.
   std::size_t max_cells = 0;
 };
 

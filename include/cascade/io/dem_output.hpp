@@ -1,0 +1,63 @@
+#pragma once
+/// \file What `cascade run` writes: VTK XML PolyData frames with a ParaView time series,
+/// the walls, stats.csv, trajectory.csv, and binary checkpoints. Formats: docs/output.md.
+
+#include <cstdint>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "cascade/dem/dem_system.hpp"
+
+namespace cascade {
+
+/// particles_NNNNNN.vtp for the current state (point data: id, radius, velocity,
+/// angular_velocity, force, material). Returns the file name (without the directory).
+std::string write_particles_vtp(const std::string& dir, const DemSystem& system);
+
+/// walls.vtp: every wall as a quadrilateral clipped to the domain's size.
+void write_walls_vtp(const std::string& dir, const DemSettings& settings);
+
+/// particles.pvd, the time series ParaView opens; rewritten after every frame so that it is
+/// valid even if the run stops.
+class PvdSeries {
+ public:
+  explicit PvdSeries(std::string dir) : dir_(std::move(dir)) {}
+  void add(double time, const std::string& file);
+
+ private:
+  std::string dir_;
+  std::vector<std::pair<double, std::string>> frames_;
+};
+
+/// stats.csv: step,time,kinetic,rotational,potential,elastic,contacts,max_overlap.
+class StatsCsv {
+ public:
+  StatsCsv(const std::string& dir, bool append);
+  void write(const DemSystem& system);
+
+ private:
+  std::ofstream out_;
+};
+
+/// trajectory.csv: step,time,id,x,y,z,vx,vy,vz,wx,wy,wz,fx,fy,fz for the listed ids.
+class TrajectoryCsv {
+ public:
+  TrajectoryCsv(const std::string& dir, std::vector<std::uint32_t> ids, bool append);
+  void write(const DemSystem& system);
+
+ private:
+  std::ofstream out_;
+  std::vector<std::uint32_t> ids_;
+};
+
+/// Writes DIR/checkpoint_NNNNNN.bin (binary, versioned, with the neighbour list and the
+/// contact history); returns its path.
+std::string write_checkpoint(const std::string& dir, const DemSystem::State& state,
+                             const DemSettings& settings);
+
+/// Reads a checkpoint written for a scene with the same particle count, materials and walls;
+/// throws cascade::Error for a missing, truncated, foreign or mismatched file.
+[[nodiscard]] DemSystem::State read_checkpoint(const std::string& path, const DemSettings& settings);
+
+}  // namespace cascade

@@ -1,0 +1,187 @@
+// `cascade run [SCENE.toml] [--out DIR] [--threads N] [--steps N] [--resume CHECKPOINT]`
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+#include "cascade/io/dem_output.hpp"
+#include "cascade/io/scene.hpp"
+#include "commands.hpp"
+#include "default_scene.hpp"
+
+namespace cascade::app {
+
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_interrupt(int) { g_interrupted = 1; }
+
+struct RunOptions {
+  std::string scene;
+  std::string out;
+  int threads = 0;
+  std::optional<std::uint64_t> steps;
+  std::string resume;
+};
+
+using Clock = std::chrono::steady_clock;
+
+// Step, simulated time, steps/s and ETA: redrawn in place on a terminal, otherwise a plain
+// line every tenth of the run.
+class Progress {
+ public:
+  Progress(std::uint64_t first, std::uint64_t last)
+      : first_(first), last_(last), terminal_(isatty(STDERR_FILENO) != 0), start_(Clock::now()), shown_(start_) {}
+  void update(std::uint64_t step, double time) {
+    const auto now = Clock::now();
+    const bool due = terminal_ ? now - shown_ > std::chrono::milliseconds(200)
+                               : (step - first_) * 10 / std::max<std::uint64_t>(1, last_ - first_) > tenth_;
+    if (!due && step != last_) return;
+    shown_ = now;
+    tenth_ = (step - first_) * 10 / std::max<std::uint64_t>(1, last_ - first_);
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const double rate = elapsed > 0 ? double(step - first_) / elapsed : 0.0;
+    const double eta = rate > 0 ? double(last_ - step) / rate : 0.0;
+    const double fraction = double(step - first_) / double(std::max<std::uint64_t>(1, last_ - first_));
+    if (terminal_) {
+      char bar[31];
+      const int filled = static_cast<int>(fraction * 30);
+      for (int i = 0; i < 30; ++i) bar[i] = i < filled ? '#' : '.';
+      bar[30] = 0;
+      std::fprintf(stderr, "\r[%s] step %llu/%llu  t = %.4g s  %.0f steps/s  ETA %.0f s   ", bar,
+                   static_cast<unsigned long long>(step), static_cast<unsigned long long>(last_), time, rate, eta);
+      if (step == last_) std::fputc('\n', stderr);
+    } else {
+      std::fprintf(stderr, "step %llu/%llu (%3.0f%%)  t = %.4g s  %.0f steps/s  ETA %.0f s\n",
+                   static_cast<unsigned long long>(step), static_cast<unsigned long long>(last_), 100 * fraction,
+                   time, rate, eta);
+    }
+    std::fflush(stderr);
+  }
+  void finish_line() const {
+    if (terminal_) std::fputc('\n', stderr);
+  }
+
+ private:
+  std::uint64_t first_, last_;
+  bool terminal_;
+  Clock::time_point start_, shown_;
+  std::uint64_t tenth_ = 0;
+};
+
+int run(const RunOptions& o) {
+  if (o.threads > 0) set_thread_count(o.threads);
+  Scene scene = o.scene.empty() ? parse_scene(kDefaultScene, "built-in default scene") : load_scene(o.scene);
+  if (!o.out.empty()) scene.output.dir = o.out;
+  if (o.steps) scene.steps = *o.steps;
+  const std::string& dir = scene.output.dir;
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw Error(dir + ": cannot create the output directory (" + ec.message() + ")");
+
+  const std::size_t n = scene.particles.size();
+  std::unique_ptr<DemSystem> system;
+  try {
+    system = std::make_unique<DemSystem>(scene.settings, std::move(scene.particles));
+  } catch (const Error& e) {
+    throw Error(scene.source + ": " + e.what());
+  }
+  DemSystem& sys = *system;
+  const double ratio = scene.settings.dt / sys.critical_time_step();
+  if (ratio > 0.15)
+    std::fprintf(stderr, "cascade run: warning: dt is %.2f of the critical time step %.3g s (above 0.15)\n", ratio,
+                 sys.critical_time_step());
+  const bool resuming = !o.resume.empty();
+  if (resuming) sys.restore(read_checkpoint(o.resume, scene.settings));
+  if (sys.step_count() > scene.steps)
+    throw Error("the checkpoint is at step " + std::to_string(sys.step_count()) + ", beyond the run's " +
+                std::to_string(scene.steps) + " steps");
+
+  const std::uint64_t every = scene.output.every > 0 ? scene.output.every : std::max<std::uint64_t>(1, scene.steps / 100);
+  write_walls_vtp(dir, scene.settings);
+  PvdSeries series(dir);
+  StatsCsv stats(dir, resuming);
+  TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
+  auto frame = [&] {
+    series.add(sys.time(), write_particles_vtp(dir, sys));
+    stats.write(sys);
+    trajectory.write(sys);
+  };
+  if (!resuming) frame();
+
+  std::fprintf(stderr, "cascade run: %s, %zu particles, %llu steps of %.3g s (%.2f of the critical step), %d thread(s), output in %s\n",
+               scene.source.c_str(), n, static_cast<unsigned long long>(scene.steps), scene.settings.dt, ratio,
+               thread_count(), dir.c_str());
+  DemSystem::State last_good = sys.state();  // written as a checkpoint if the run blows up
+  g_interrupted = 0;
+  auto previous = std::signal(SIGINT, on_interrupt);
+  const std::uint64_t first = sys.step_count();
+  Progress progress(first, scene.steps);
+  const auto start = Clock::now();
+  int status = 0;
+  while (sys.step_count() < scene.steps) {
+    try {
+      sys.step();
+    } catch (const Error& e) {
+      progress.finish_line();
+      const std::string path = write_checkpoint(dir, last_good, scene.settings);
+      std::signal(SIGINT, previous);
+      throw Error(std::string(e.what()) + "\nthe last good state (step " + std::to_string(last_good.step) +
+                  ") is in " + path + "; resume with --resume after fixing the scene");
+    }
+    const std::uint64_t step = sys.step_count();
+    if (step % every == 0 || step == scene.steps) {
+      frame();
+      last_good = sys.state();
+    }
+    if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0)
+      write_checkpoint(dir, sys.state(), scene.settings);
+    progress.update(step, sys.time());
+    if (g_interrupted) {
+      progress.finish_line();
+      const std::string path = write_checkpoint(dir, sys.state(), scene.settings);
+      std::fprintf(stderr, "cascade run: interrupted at step %llu; state saved in %s\n",
+                   static_cast<unsigned long long>(step), path.c_str());
+      status = 130;
+      break;
+    }
+  }
+  std::signal(SIGINT, previous);
+  if (status == 0) write_checkpoint(dir, sys.state(), scene.settings);  // the final state
+
+  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  const DemStats st = sys.stats();
+  const double done = double(sys.step_count() - first);
+  std::printf("steps %llu, simulated time %.6g s, wall time %.3f s, %.3g particle-steps/s\n",
+              static_cast<unsigned long long>(sys.step_count()), sys.time(), wall,
+              wall > 0 ? done * double(n) / wall : 0.0);
+  std::printf("contacts %zu, max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts, st.max_overlap,
+              static_cast<unsigned long long>(sys.rebuilds()));
+  std::printf("energy [J]: kinetic %.6g, rotational %.6g, potential %.6g, elastic %.6g, total %.6g\n", st.kinetic,
+              st.rotational, st.potential, st.elastic, st.kinetic + st.rotational + st.potential + st.elastic);
+  return status;
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<RunOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "run", "Run a DEM scene (TOML, see docs/scene-format.md); without a scene, the built-in default: "
+             "4,000 beads poured into a box");
+  cmd->add_option("scene", o->scene, "scene file");
+  cmd->add_option("--out", o->out, "output directory (default: the scene's [output] dir)");
+  cmd->add_option("--threads", o->threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
+  cmd->add_option("--steps", o->steps, "total number of steps, overriding the scene");
+  cmd->add_option("--resume", o->resume, "continue from a checkpoint written by a run of the same scene");
+  cmd->callback([o, &action] { action = [o] { return run(*o); }; });
+}
+
+}  // namespace cascade::app

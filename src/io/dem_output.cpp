@@ -1,0 +1,308 @@
+#include "cascade/io/dem_output.hpp"
+
+#include <algorithm>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include "cascade/core/error.hpp"
+
+namespace cascade {
+
+namespace {
+
+std::string frame_name(std::uint64_t step) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "particles_%06" PRIu64 ".vtp", step);
+  return buf;
+}
+
+std::FILE* open_or_throw(const std::string& path, const char* mode) {
+  std::FILE* f = std::fopen(path.c_str(), mode);
+  if (!f) throw Error(path + ": cannot open for writing");
+  return f;
+}
+
+void close_or_throw(std::FILE* f, const std::string& path) {
+  const bool bad = std::ferror(f) != 0;
+  if (std::fclose(f) != 0 || bad) throw Error(path + ": write error");
+}
+
+template <class F>
+void data_array(std::FILE* f, const char* type, const char* name, int components, std::size_t n, F&& value) {
+  std::fprintf(f, "        <DataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\" format=\"ascii\">\n", type,
+               name, components);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::fputs("          ", f);
+    for (int c = 0; c < components; ++c) value(f, i, c);
+    std::fputc('\n', f);
+  }
+  std::fputs("        </DataArray>\n", f);
+}
+
+}  // namespace
+
+std::string write_particles_vtp(const std::string& dir, const DemSystem& system) {
+  const Particles& p = system.particles();
+  const std::size_t n = p.size();
+  const std::string name = frame_name(system.step_count());
+  const std::string path = dir + "/" + name;
+  std::FILE* f = open_or_throw(path, "w");
+  std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
+  std::fprintf(f, "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"0\" "
+                  "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n", n, n);
+  const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
+  std::fputs("      <Points>\n", f);
+  data_array(f, "Float64", "position", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.17g ", pos[c][i]); });
+  std::fputs("      </Points>\n      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n", f);
+  data_array(f, "UInt32", "id", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%u ", p.id[i]); });
+  data_array(f, "Float64", "radius", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%.9g ", p.radius[i]); });
+  const double* v[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
+  const double* w[3] = {p.wx.data(), p.wy.data(), p.wz.data()};
+  const double* fo[3] = {p.fx.data(), p.fy.data(), p.fz.data()};
+  data_array(f, "Float64", "velocity", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", v[c][i]); });
+  data_array(f, "Float64", "angular_velocity", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", w[c][i]); });
+  data_array(f, "Float64", "force", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", fo[c][i]); });
+  data_array(f, "Int32", "material", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%d ", p.material[i]); });
+  std::fputs("      </PointData>\n      <Verts>\n", f);
+  data_array(f, "Int64", "connectivity", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i); });
+  data_array(f, "Int64", "offsets", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i + 1); });
+  std::fputs("      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", f);
+  close_or_throw(f, path);
+  return name;
+}
+
+void write_walls_vtp(const std::string& dir, const DemSettings& s) {
+  const std::string path = dir + "/walls.vtp";
+  // Each plane as a square centred on the projection of the domain centre, as wide as the
+  // domain's diagonal.
+  double centre[3], half = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    centre[a] = 0.5 * (s.domain.min[a] + s.domain.max[a]);
+    half += std::pow(s.domain.max[a] - s.domain.min[a], 2);
+  }
+  half = 0.5 * std::sqrt(half);
+  std::vector<std::array<double, 3>> corners;
+  for (const Wall& w : s.walls) {
+    const double* n = w.normal.data();
+    double c[3];
+    const double dist = (centre[0] - w.point[0]) * n[0] + (centre[1] - w.point[1]) * n[1] + (centre[2] - w.point[2]) * n[2];
+    for (int a = 0; a < 3; ++a) c[a] = centre[a] - dist * n[a];
+    // Two unit vectors spanning the plane.
+    double u[3] = {0, 0, 0};
+    u[std::fabs(n[0]) < 0.9 ? 0 : 1] = 1.0;
+    double t[3] = {u[1] * n[2] - u[2] * n[1], u[2] * n[0] - u[0] * n[2], u[0] * n[1] - u[1] * n[0]};
+    const double tl = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+    for (double& x : t) x /= tl;
+    const double b[3] = {n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]};
+    const int signs[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+    for (const auto& sg : signs)
+      corners.push_back({c[0] + half * (sg[0] * t[0] + sg[1] * b[0]), c[1] + half * (sg[0] * t[1] + sg[1] * b[1]),
+                         c[2] + half * (sg[0] * t[2] + sg[1] * b[2])});
+  }
+  const std::size_t np = corners.size(), nq = s.walls.size();
+  std::FILE* f = open_or_throw(path, "w");
+  std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
+  std::fprintf(f, "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
+                  "NumberOfStrips=\"0\" NumberOfPolys=\"%zu\">\n      <Points>\n", np, nq);
+  data_array(f, "Float64", "position", 3, np, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.17g ", corners[i][c]); });
+  std::fputs("      </Points>\n      <CellData>\n", f);
+  data_array(f, "Int32", "material", 1, nq, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%d ", s.walls[i].material); });
+  std::fputs("      </CellData>\n      <Polys>\n", f);
+  data_array(f, "Int64", "connectivity", 4, nq, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%zu ", 4 * i + static_cast<std::size_t>(c)); });
+  data_array(f, "Int64", "offsets", 1, nq, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", 4 * (i + 1)); });
+  std::fputs("      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", f);
+  close_or_throw(f, path);
+}
+
+void PvdSeries::add(double time, const std::string& file) {
+  frames_.emplace_back(time, file);
+  const std::string path = dir_ + "/particles.pvd";
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = open_or_throw(tmp, "w");
+  std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n", f);
+  for (const auto& [t, name] : frames_)
+    std::fprintf(f, "    <DataSet timestep=\"%.17g\" group=\"\" part=\"0\" file=\"%s\"/>\n", t, name.c_str());
+  std::fputs("  </Collection>\n</VTKFile>\n", f);
+  close_or_throw(f, tmp);
+  std::filesystem::rename(tmp, path);
+}
+
+StatsCsv::StatsCsv(const std::string& dir, bool append) {
+  const std::string path = dir + "/stats.csv";
+  const bool fresh = !append || !std::filesystem::exists(path);
+  out_.open(path, fresh ? std::ios::trunc : std::ios::app);
+  if (!out_) throw Error(path + ": cannot open for writing");
+  if (fresh) out_ << "step,time,kinetic,rotational,potential,elastic,contacts,max_overlap\n";
+}
+
+void StatsCsv::write(const DemSystem& sys) {
+  const DemStats s = sys.stats();
+  char buf[320];
+  std::snprintf(buf, sizeof buf, "%" PRIu64 ",%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%.9g\n", sys.step_count(), sys.time(),
+                s.kinetic, s.rotational, s.potential, s.elastic, s.contacts, s.max_overlap);
+  out_ << buf;
+  out_.flush();
+}
+
+TrajectoryCsv::TrajectoryCsv(const std::string& dir, std::vector<std::uint32_t> ids, bool append)
+    : ids_(std::move(ids)) {
+  if (ids_.empty()) return;
+  const std::string path = dir + "/trajectory.csv";
+  const bool fresh = !append || !std::filesystem::exists(path);
+  out_.open(path, fresh ? std::ios::trunc : std::ios::app);
+  if (!out_) throw Error(path + ": cannot open for writing");
+  if (fresh) out_ << "step,time,id,x,y,z,vx,vy,vz,wx,wy,wz,fx,fy,fz\n";
+}
+
+void TrajectoryCsv::write(const DemSystem& sys) {
+  if (ids_.empty()) return;
+  const Particles& p = sys.particles();
+  // Slots change at every rebuild: find each id (the list is short).
+  for (std::uint32_t id : ids_) {
+    const auto it = std::find(p.id.begin(), p.id.end(), id);
+    const std::size_t i = static_cast<std::size_t>(it - p.id.begin());
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "%" PRIu64 ",%.9g,%u,%.12g,%.12g,%.12g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
+                  sys.step_count(), sys.time(), id, p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i],
+                  p.wy[i], p.wz[i], p.fx[i], p.fy[i], p.fz[i]);
+    out_ << buf;
+  }
+  out_.flush();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checkpoints: "CASCADE-CKPT" magic, format version, then counts and raw little-endian arrays.
+
+namespace {
+
+constexpr char kMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'K', 'P', 'T'};
+constexpr std::uint32_t kVersion = 1;
+
+class Writer {
+ public:
+  explicit Writer(std::FILE* f) : f_(f) {}
+  void raw(const void* data, std::size_t bytes) { std::fwrite(data, 1, bytes, f_); }
+  template <class T>
+  void value(T v) { raw(&v, sizeof v); }
+  template <class C>
+  void array(const C& c) {
+    value<std::uint64_t>(c.size());
+    raw(c.data(), c.size() * sizeof(c[0]));
+  }
+
+ private:
+  std::FILE* f_;
+};
+
+class Reader {
+ public:
+  Reader(std::FILE* f, std::string path) : f_(f), path_(std::move(path)) {}
+  void raw(void* data, std::size_t bytes) {
+    if (std::fread(data, 1, bytes, f_) != bytes) throw Error(path_ + ": truncated checkpoint");
+  }
+  template <class T>
+  T value() {
+    T v;
+    raw(&v, sizeof v);
+    return v;
+  }
+  template <class C>
+  void array(C& c, std::size_t expected = SIZE_MAX) {
+    const auto n = value<std::uint64_t>();
+    if (n > (std::uint64_t{1} << 40) || (expected != SIZE_MAX && n != expected))
+      throw Error(path_ + ": corrupt checkpoint (an array has the wrong size)");
+    c.resize(n);
+    raw(c.data(), n * sizeof(c[0]));
+  }
+
+ private:
+  std::FILE* f_;
+  std::string path_;
+};
+
+}  // namespace
+
+std::string write_checkpoint(const std::string& dir, const DemSystem::State& st, const DemSettings& s) {
+  char name[64];
+  std::snprintf(name, sizeof name, "checkpoint_%06" PRIu64 ".bin", st.step);
+  const std::string path = dir + "/" + name, tmp = path + ".tmp";
+  std::FILE* f = open_or_throw(tmp, "wb");
+  Writer w(f);
+  w.raw(kMagic, sizeof kMagic);
+  w.value(kVersion);
+  w.value<std::uint64_t>(st.particles.size());
+  w.value<std::uint64_t>(s.materials.size());
+  w.value<std::uint64_t>(s.walls.size());
+  w.value(st.step);
+  w.value(st.rebuilds);
+  w.value(st.time);
+  const Particles& p = st.particles;
+  for (const auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx,
+                        &p.ty, &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
+    w.array(*a);
+  w.array(p.id);
+  w.array(p.material);
+  w.array(st.nbr_begin);
+  w.array(st.nbr);
+  w.array(st.xi);
+  w.array(st.wall_xi);
+  w.array(st.x0);
+  w.array(st.y0);
+  w.array(st.z0);
+  w.raw(kMagic, sizeof kMagic);  // trailer: a cut-off file is recognised
+  close_or_throw(f, tmp);
+  std::filesystem::rename(tmp, path);
+  return path;
+}
+
+DemSystem::State read_checkpoint(const std::string& path, const DemSettings& s) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw Error(path + ": cannot open the checkpoint");
+  struct Closer {
+    std::FILE* f;
+    ~Closer() { std::fclose(f); }
+  } closer{f};
+  Reader r(f, path);
+  char magic[sizeof kMagic];
+  try {
+    r.raw(magic, sizeof magic);
+  } catch (const Error&) {
+    throw Error(path + ": not a Cascade checkpoint");
+  }
+  if (std::memcmp(magic, kMagic, sizeof kMagic) != 0) throw Error(path + ": not a Cascade checkpoint");
+  const auto version = r.value<std::uint32_t>();
+  if (version != kVersion)
+    throw Error(path + ": checkpoint format version " + std::to_string(version) + ", this Cascade reads version " +
+                std::to_string(kVersion));
+  const auto n = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(), nw = r.value<std::uint64_t>();
+  if (nm != s.materials.size() || nw != s.walls.size())
+    throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(nm) + " materials and " +
+                std::to_string(nw) + " walls, this scene has " + std::to_string(s.materials.size()) + " and " +
+                std::to_string(s.walls.size()));
+  DemSystem::State st;
+  st.step = r.value<std::uint64_t>();
+  st.rebuilds = r.value<std::uint64_t>();
+  st.time = r.value<double>();
+  Particles& p = st.particles;
+  for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx, &p.ty,
+                  &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
+    r.array(*a, n);
+  r.array(p.id, n);
+  r.array(p.material, n);
+  r.array(st.nbr_begin, n + 1);
+  r.array(st.nbr);
+  r.array(st.xi);
+  r.array(st.wall_xi);
+  r.array(st.x0, n);
+  r.array(st.y0, n);
+  r.array(st.z0, n);
+  r.raw(magic, sizeof magic);
+  if (std::memcmp(magic, kMagic, sizeof kMagic) != 0) throw Error(path + ": corrupt checkpoint (bad trailer)");
+  return st;
+}
+
+}  // namespace cascade

@@ -1,0 +1,444 @@
+#include "cascade/io/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <initializer_list>
+#include <optional>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/random.hpp"
+#include "cascade/grid/neighbor_pairs.hpp"
+
+namespace cascade {
+
+namespace {
+
+std::size_t line_of(const toml::node& n) { return n.source().begin.line; }
+
+// One table of the scene with its name for messages; every key read is checked off, and
+// check_unknown() reports the first key that was not expected.
+class Section {
+ public:
+  Section(const toml::table& t, std::string name, std::string_view file)
+      : t_(t), name_(std::move(name)), file_(file) {}
+
+  [[noreturn]] void fail(const toml::node& at, const std::string& message) const {
+    throw input_error(file_, line_of(at), name_ + ": " + message);
+  }
+  [[noreturn]] void fail(const std::string& message) const {
+    throw input_error(file_, line_of(t_), name_ + ": " + message);
+  }
+
+  void check_unknown(std::initializer_list<std::string_view> allowed) const {
+    for (const auto& [key, node] : t_) {
+      if (std::find(allowed.begin(), allowed.end(), key.str()) == allowed.end()) {
+        std::string list;
+        for (std::string_view a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+        throw input_error(file_, key.source().begin.line,
+                          name_ + ": unknown key '" + std::string(key.str()) + "' (expected one of: " + list + ")");
+      }
+    }
+  }
+
+  [[nodiscard]] bool has(std::string_view key) const { return t_.contains(key); }
+  [[nodiscard]] const toml::node& node(std::string_view key) const { return *t_.get(key); }
+
+  [[nodiscard]] std::optional<double> number(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_number()) fail(*n, "key '" + std::string(key) + "' must be a number");
+    const double v = n->value<double>().value();
+    if (!std::isfinite(v)) fail(*n, "key '" + std::string(key) + "' must be finite");
+    return v;
+  }
+  [[nodiscard]] double required_number(std::string_view key) const {
+    const auto v = number(key);
+    if (!v) fail("missing key '" + std::string(key) + "'");
+    return *v;
+  }
+  [[nodiscard]] double positive(std::string_view key) const {
+    const double v = required_number(key);
+    if (!(v > 0.0)) fail(node(key), "key '" + std::string(key) + "' must be positive");
+    return v;
+  }
+  [[nodiscard]] std::optional<std::int64_t> integer(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_integer()) fail(*n, "key '" + std::string(key) + "' must be an integer");
+    return n->value<std::int64_t>().value();
+  }
+  [[nodiscard]] std::optional<std::uint64_t> count(std::string_view key) const {
+    const auto v = integer(key);
+    if (v && *v < 0) fail(node(key), "key '" + std::string(key) + "' must be >= 0");
+    return v ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(*v)) : std::nullopt;
+  }
+  [[nodiscard]] std::optional<std::string> text(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_string()) fail(*n, "key '" + std::string(key) + "' must be a string");
+    return std::string(n->value<std::string_view>().value());
+  }
+  [[nodiscard]] std::optional<bool> flag(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_boolean()) fail(*n, "key '" + std::string(key) + "' must be true or false");
+    return n->value<bool>().value();
+  }
+  [[nodiscard]] std::optional<Vec3> vec3(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 3 || !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_number(); }))
+      fail(*n, "key '" + std::string(key) + "' must be an array of 3 numbers");
+    Vec3 v;
+    for (int i = 0; i < 3; ++i) {
+      v[i] = (*a)[static_cast<std::size_t>(i)].value<double>().value();
+      if (!std::isfinite(v[i])) fail(*n, "key '" + std::string(key) + "' must hold finite numbers");
+    }
+    return v;
+  }
+  [[nodiscard]] Vec3 required_vec3(std::string_view key) const {
+    const auto v = vec3(key);
+    if (!v) fail("missing key '" + std::string(key) + "'");
+    return *v;
+  }
+  [[nodiscard]] std::size_t line() const { return line_of(t_); }
+  [[nodiscard]] const std::string& name() const { return name_; }
+
+ private:
+  const toml::table& t_;
+  std::string name_;
+  std::string_view file_;
+};
+
+// The array of tables under `key` (absent: empty); anything else is an error.
+std::vector<const toml::table*> tables(const toml::table& root, std::string_view key,
+                                       std::string_view file) {
+  std::vector<const toml::table*> out;
+  const toml::node* n = root.get(key);
+  if (!n) return out;
+  const toml::array* a = n->as_array();
+  if (!a || !a->is_array_of_tables())
+    throw input_error(file, line_of(*n), "'" + std::string(key) + "' must be written as [[" + std::string(key) + "]] tables");
+  for (const toml::node& e : *a) out.push_back(e.as_table());
+  return out;
+}
+
+const toml::table* table(const toml::table& root, std::string_view key, std::string_view file) {
+  const toml::node* n = root.get(key);
+  if (!n) return nullptr;
+  if (!n->is_table()) throw input_error(file, line_of(*n), "'" + std::string(key) + "' must be a [" + std::string(key) + "] table");
+  return n->as_table();
+}
+
+int material_index(const Section& s, const std::vector<Material>& materials, bool required) {
+  const auto name = s.text("material");
+  if (!name) {
+    if (required) s.fail("missing key 'material'");
+    return -1;
+  }
+  for (std::size_t m = 0; m < materials.size(); ++m)
+    if (materials[m].name == *name) return static_cast<int>(m);
+  s.fail(s.node("material"), "unknown material '" + *name + "'");
+}
+
+// Where each particle came from, for overlap messages.
+struct Origin {
+  std::size_t line;
+  std::string what;
+};
+
+}  // namespace
+
+Scene parse_scene(std::string_view text, std::string_view name) {
+  Scene scene;
+  scene.source = std::string(name);
+  const std::string_view file = scene.source;
+  toml::table root;
+  try {
+    root = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    throw input_error(file, e.source().begin.line, std::string(e.description()));
+  }
+  {
+    Section top(root, "scene", file);
+    top.check_unknown({"simulation", "domain", "materials", "particles", "generate", "walls", "output", "model"});
+  }
+  if (const toml::table* model = table(root, "model", file)) {
+    Section m(*model, "[model]", file);
+    m.check_unknown({"kind"});
+    const auto kind = m.text("kind");
+    if (kind && *kind != "dem")
+      m.fail(m.node("kind"), "model kind '" + *kind + "' is not available yet (only \"dem\")");
+  }
+
+  DemSettings& st = scene.settings;
+  // [simulation]
+  const toml::table* sim = table(root, "simulation", file);
+  if (!sim) throw input_error(file, 1, "missing [simulation] table");
+  Section s(*sim, "[simulation]", file);
+  s.check_unknown({"dt", "steps", "duration", "gravity", "contact_law", "seed", "force_dt", "skin",
+                   "normal_stiffness", "tangential_stiffness_ratio", "characteristic_speed", "max_speed"});
+  st.dt = s.positive("dt");
+  if (s.has("steps") && s.has("duration")) s.fail(s.node("duration"), "give either 'steps' or 'duration', not both");
+  if (const auto steps = s.count("steps")) {
+    scene.steps = *steps;
+  } else if (s.has("duration")) {
+    scene.steps = static_cast<std::uint64_t>(std::llround(s.positive("duration") / st.dt));
+  } else {
+    s.fail("missing key 'steps' (or 'duration')");
+  }
+  st.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
+  const std::string law = s.text("contact_law").value_or("hertz-mindlin");
+  if (law == "hertz-mindlin") st.law = ContactLaw::kHertzMindlin;
+  else if (law == "linear") st.law = ContactLaw::kLinear;
+  else s.fail(s.node("contact_law"), "contact_law must be \"hertz-mindlin\" or \"linear\", got \"" + law + "\"");
+  scene.seed = s.count("seed").value_or(1);
+  st.allow_large_dt = s.flag("force_dt").value_or(false);
+  if (s.has("skin")) st.skin = s.positive("skin");
+  if (s.has("normal_stiffness")) st.linear.normal = s.positive("normal_stiffness");
+  if (s.has("tangential_stiffness_ratio")) st.linear.tangential_ratio = s.positive("tangential_stiffness_ratio");
+  if (s.has("characteristic_speed")) st.linear.characteristic_speed = s.positive("characteristic_speed");
+  if (s.has("max_speed")) st.max_speed = s.positive("max_speed");
+
+  // [domain]
+  const toml::table* dom = table(root, "domain", file);
+  if (!dom) throw input_error(file, 1, "missing [domain] table");
+  Section d(*dom, "[domain]", file);
+  d.check_unknown({"min", "max", "periodic"});
+  st.domain.min = d.required_vec3("min");
+  st.domain.max = d.required_vec3("max");
+  for (int a = 0; a < 3; ++a)
+    if (!(st.domain.max[a] > st.domain.min[a])) d.fail(d.node("max"), "max must be greater than min on every axis");
+  if (d.has("periodic")) {
+    const toml::array* a = d.node("periodic").as_array();
+    if (!a || a->size() != 3 || !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_boolean(); }))
+      d.fail(d.node("periodic"), "key 'periodic' must be an array of 3 booleans");
+    for (std::size_t i = 0; i < 3; ++i) st.periodic[i] = (*a)[i].value<bool>().value();
+  }
+
+  // [[materials]]
+  for (const toml::table* t : tables(root, "materials", file)) {
+    Section m(*t, "[[materials]]", file);
+    m.check_unknown({"name", "density", "youngs_modulus", "poisson_ratio", "restitution", "friction", "rolling_friction"});
+    Material mat;
+    mat.name = m.text("name").value_or("");
+    if (mat.name.empty()) m.fail("missing key 'name'");
+    for (const Material& other : st.materials)
+      if (other.name == mat.name) m.fail(m.node("name"), "material '" + mat.name + "' is defined twice");
+    mat.density = m.positive("density");
+    mat.youngs_modulus = m.positive("youngs_modulus");
+    mat.poisson_ratio = m.required_number("poisson_ratio");
+    if (!(mat.poisson_ratio > -1.0 && mat.poisson_ratio < 0.5)) m.fail(m.node("poisson_ratio"), "poisson_ratio must lie in (-1, 0.5)");
+    mat.restitution = m.required_number("restitution");
+    if (!(mat.restitution > 0.0 && mat.restitution <= 1.0)) m.fail(m.node("restitution"), "restitution must lie in (0, 1]");
+    mat.friction = m.number("friction").value_or(0.0);
+    if (mat.friction < 0.0) m.fail(m.node("friction"), "friction must be >= 0");
+    mat.rolling_friction = m.number("rolling_friction").value_or(0.0);
+    if (mat.rolling_friction < 0.0) m.fail(m.node("rolling_friction"), "rolling_friction must be >= 0");
+    st.materials.push_back(mat);
+  }
+  if (st.materials.empty()) throw input_error(file, 1, "no [[materials]]: at least one material is needed");
+
+  std::vector<Origin> origin;
+  Particles& p = scene.particles;
+  auto add = [&](const Section& sec, const toml::node& at, double r, int mat, Vec3 pos, Vec3 vel, Vec3 spin) {
+    for (int a = 0; a < 3; ++a)
+      if (!st.periodic[a] && (pos[a] - r < st.domain.min[a] || pos[a] + r > st.domain.max[a]))
+        sec.fail(at, "particle " + std::to_string(p.size()) + " at (" + std::to_string(pos[0]) + ", " +
+                         std::to_string(pos[1]) + ", " + std::to_string(pos[2]) + ") with radius " +
+                         std::to_string(r) + " does not fit inside the domain");
+    p.add(static_cast<std::uint32_t>(p.size()), r, st.materials[static_cast<std::size_t>(mat)], mat, pos, vel, spin);
+    origin.push_back({line_of(at), sec.name()});
+  };
+
+  // [[particles]]
+  for (const toml::table* t : tables(root, "particles", file)) {
+    Section q(*t, "[[particles]]", file);
+    q.check_unknown({"material", "radius", "position", "velocity", "angular_velocity"});
+    const int mat = material_index(q, st.materials, true);
+    const double r = q.positive("radius");
+    add(q, *t, r, mat, q.required_vec3("position"), q.vec3("velocity").value_or(Vec3{0, 0, 0}),
+        q.vec3("angular_velocity").value_or(Vec3{0, 0, 0}));
+  }
+
+  // [[generate]]
+  for (const toml::table* t : tables(root, "generate", file)) {
+    Section g(*t, "[[generate]]", file);
+    g.check_unknown({"kind", "material", "radius", "radius_min", "radius_max", "distribution", "region_min",
+                     "region_max", "spacing", "count", "velocity", "seed"});
+    const std::string kind = g.text("kind").value_or("");
+    if (kind != "lattice" && kind != "random")
+      g.fail(g.has("kind") ? g.node("kind") : *t, "key 'kind' must be \"lattice\" or \"random\"");
+    const int mat = material_index(g, st.materials, true);
+    double r_min, r_max;
+    if (g.has("radius")) {
+      if (g.has("radius_min") || g.has("radius_max")) g.fail(g.node("radius"), "give either 'radius' or 'radius_min' and 'radius_max'");
+      r_min = r_max = g.positive("radius");
+    } else {
+      r_min = g.positive("radius_min");
+      r_max = g.positive("radius_max");
+      if (r_max < r_min) g.fail(g.node("radius_max"), "radius_max must be >= radius_min");
+    }
+    const std::string distribution = g.text("distribution").value_or("uniform");
+    if (distribution != "uniform" && distribution != "lognormal")
+      g.fail(g.node("distribution"), "distribution must be \"uniform\" or \"lognormal\"");
+    const Vec3 lo = g.required_vec3("region_min"), hi = g.required_vec3("region_max");
+    for (int a = 0; a < 3; ++a)
+      if (!(hi[a] > lo[a])) g.fail(g.node("region_max"), "region_max must be greater than region_min on every axis");
+    const Vec3 vel = g.vec3("velocity").value_or(Vec3{0, 0, 0});
+    Random rng(g.count("seed").value_or(scene.seed) * 0x9E3779B97F4A7C15ull + p.size());
+    auto radius = [&] {
+      if (r_min == r_max) return r_min;
+      if (distribution == "uniform") return rng.uniform(r_min, r_max);
+      // Log-normal with median sqrt(r_min r_max) and [r_min, r_max] at ±2σ, truncated.
+      const double mu = 0.5 * std::log(r_min * r_max), sigma = 0.25 * std::log(r_max / r_min);
+      for (;;) {
+        const double r = std::exp(mu + sigma * rng.normal());
+        if (r >= r_min && r <= r_max) return r;
+      }
+    };
+    if (kind == "lattice") {
+      if (g.has("count")) g.fail(g.node("count"), "a lattice takes 'spacing', not 'count'");
+      const double spacing = g.positive("spacing");
+      if (spacing < 2.0 * r_max)
+        g.fail(g.node("spacing"), "spacing " + std::to_string(spacing) + " is below the largest diameter " +
+                                      std::to_string(2.0 * r_max) + ": the particles would overlap");
+      std::uint64_t cells[3];
+      for (int a = 0; a < 3; ++a) {
+        const double room = hi[a] - lo[a] - 2.0 * r_max;
+        cells[a] = room < 0 ? 0 : static_cast<std::uint64_t>(std::floor(room / spacing + 1e-9)) + 1;
+      }
+      if (cells[0] * cells[1] * cells[2] > 100'000'000ull) g.fail("the lattice would hold more than 10^8 particles");
+      for (std::uint64_t k = 0; k < cells[2]; ++k)
+        for (std::uint64_t j = 0; j < cells[1]; ++j)
+          for (std::uint64_t i = 0; i < cells[0]; ++i)
+            add(g, *t, radius(), mat,
+                {lo[0] + r_max + spacing * double(i), lo[1] + r_max + spacing * double(j), lo[2] + r_max + spacing * double(k)},
+                vel, {0, 0, 0});
+    } else {
+      if (g.has("spacing")) g.fail(g.node("spacing"), "random placement takes 'count', not 'spacing'");
+      const auto wanted = g.count("count");
+      if (!wanted) g.fail("missing key 'count'");
+      // Random sequential addition without overlap, with a coarse grid of the placed ones.
+      const double cell = 2.0 * r_max;
+      std::uint64_t dims[3];
+      for (int a = 0; a < 3; ++a) dims[a] = std::max<std::uint64_t>(1, static_cast<std::uint64_t>((hi[a] - lo[a]) / cell));
+      if (dims[0] * dims[1] * dims[2] > 50'000'000ull) g.fail("the region is too large for random placement at this radius");
+      std::vector<std::vector<std::size_t>> bins(dims[0] * dims[1] * dims[2]);
+      auto bin_of = [&](const Vec3& x, int a) {
+        return std::min<std::uint64_t>(dims[a] - 1, static_cast<std::uint64_t>(std::max(0.0, (x[a] - lo[a]) / cell)));
+      };
+      std::uint64_t attempts = 0, placed = 0;
+      const std::uint64_t max_attempts = 1000 + 200 * *wanted;
+      while (placed < *wanted) {
+        if (++attempts > max_attempts)
+          g.fail("could place only " + std::to_string(placed) + " of " + std::to_string(*wanted) +
+                 " particles without overlap in the region; enlarge it or lower 'count'");
+        const double r = radius();
+        Vec3 x;
+        bool fits = true;
+        for (int a = 0; a < 3; ++a) {
+          if (hi[a] - lo[a] < 2.0 * r) fits = false;
+          x[a] = rng.uniform(lo[a] + r, hi[a] - r);
+        }
+        if (!fits) g.fail("the region is smaller than one particle");
+        const std::uint64_t b[3] = {bin_of(x, 0), bin_of(x, 1), bin_of(x, 2)};
+        for (std::uint64_t k = b[2] ? b[2] - 1 : 0; fits && k <= std::min(b[2] + 1, dims[2] - 1); ++k)
+          for (std::uint64_t j = b[1] ? b[1] - 1 : 0; fits && j <= std::min(b[1] + 1, dims[1] - 1); ++j)
+            for (std::uint64_t i = b[0] ? b[0] - 1 : 0; fits && i <= std::min(b[0] + 1, dims[0] - 1); ++i)
+              for (std::size_t q : bins[i + dims[0] * (j + dims[1] * k)]) {
+                const double dx = p.x[q] - x[0], dy = p.y[q] - x[1], dz = p.z[q] - x[2];
+                const double reach = p.radius[q] + r;
+                if (dx * dx + dy * dy + dz * dz < reach * reach) {
+                  fits = false;
+                  break;
+                }
+              }
+        if (!fits) continue;
+        bins[b[0] + dims[0] * (b[1] + dims[1] * b[2])].push_back(p.size());
+        add(g, *t, r, mat, x, vel, {0, 0, 0});
+        ++placed;
+      }
+    }
+  }
+  if (p.size() == 0) throw input_error(file, 1, "no particles: add [[particles]] or [[generate]] tables");
+
+  // No two particles may overlap at the start (generated sets are checked against each other
+  // and against explicit particles; across periodic boundaries this check is not made).
+  {
+    NeighborQuery q;
+    std::vector<double> r(p.radius.begin(), p.radius.end());
+    const std::vector<double> x(p.x.begin(), p.x.end()), y(p.y.begin(), p.y.end()), z(p.z.begin(), p.z.end());
+    for (const IdPair& pair : neighbor_pairs(x, y, z, r, q)) {
+      const auto [a, b] = pair;
+      const double dx = x[b] - x[a], dy = y[b] - y[a], dz = z[b] - z[a];
+      if (dx * dx + dy * dy + dz * dz < (r[a] + r[b]) * (r[a] + r[b]))
+        throw input_error(file, origin[b].line,
+                          origin[b].what + ": particle " + std::to_string(b) + " overlaps particle " +
+                              std::to_string(a) + " (" + origin[a].what + ", line " + std::to_string(origin[a].line) + ")");
+    }
+  }
+
+  // [[walls]]
+  for (const toml::table* t : tables(root, "walls", file)) {
+    Section w(*t, "[[walls]]", file);
+    w.check_unknown({"type", "point", "normal", "min", "max", "material"});
+    const std::string type = w.text("type").value_or("");
+    const int mat = material_index(w, st.materials, false);
+    const std::string label = "wall at line " + std::to_string(w.line());
+    if (type == "plane") {
+      const Vec3 normal = w.required_vec3("normal");
+      if (normal[0] == 0 && normal[1] == 0 && normal[2] == 0) w.fail(w.node("normal"), "the normal must not be zero");
+      st.walls.push_back(Wall{w.required_vec3("point"), normal, mat, label});
+    } else if (type == "box") {
+      const Vec3 lo = w.required_vec3("min"), hi = w.required_vec3("max");
+      for (int a = 0; a < 3; ++a)
+        if (!(hi[a] > lo[a])) w.fail(w.node("max"), "max must be greater than min on every axis");
+      static const char* kFace[6] = {"x-min", "x-max", "y-min", "y-max", "z-min", "z-max"};
+      for (int a = 0; a < 3; ++a) {
+        Vec3 n{0, 0, 0};
+        n[a] = 1.0;
+        st.walls.push_back(Wall{lo, n, mat, label + " " + kFace[2 * a]});
+        n[a] = -1.0;
+        st.walls.push_back(Wall{hi, n, mat, label + " " + kFace[2 * a + 1]});
+      }
+    } else {
+      w.fail(w.has("type") ? w.node("type") : *t, "key 'type' must be \"plane\" or \"box\"");
+    }
+  }
+
+  // [output]
+  if (const toml::table* out = table(root, "output", file)) {
+    Section o(*out, "[output]", file);
+    o.check_unknown({"dir", "every", "trajectory", "checkpoint_every"});
+    scene.output.dir = o.text("dir").value_or("out");
+    scene.output.every = o.count("every").value_or(0);
+    scene.output.checkpoint_every = o.count("checkpoint_every").value_or(0);
+    if (o.has("trajectory")) {
+      const toml::array* a = o.node("trajectory").as_array();
+      if (!a) o.fail(o.node("trajectory"), "key 'trajectory' must be an array of particle ids");
+      for (const toml::node& e : *a) {
+        if (!e.is_integer() || e.value<std::int64_t>().value() < 0 ||
+            static_cast<std::uint64_t>(e.value<std::int64_t>().value()) >= p.size())
+          o.fail(e, "trajectory ids must be particle ids from 0 to " + std::to_string(p.size() - 1));
+        scene.output.trajectory.push_back(static_cast<std::uint32_t>(e.value<std::int64_t>().value()));
+      }
+    }
+  }
+  return scene;
+}
+
+Scene load_scene(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open the scene file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_scene(text.str(), path);
+}
+
+}  // namespace cascade

@@ -1,0 +1,199 @@
+// `cascade run` end to end: outputs that parse, checkpoints that resume bit for bit, the same
+// result for 1 and 2 threads, and clear errors.
+#include <gtest/gtest.h>
+
+#include <expat.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "support/command.hpp"
+
+namespace {
+
+using cascade::testing::CommandResult;
+using cascade::testing::run;
+using cascade::testing::scratch;
+using cascade::testing::write;
+
+const std::string kPile = std::string(CASCADE_SCENES) + "/settling_pile.toml";
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Parses XML with expat; collects for each DataArray Name the number of values it holds and
+// the attributes of every element.
+struct Xml {
+  bool ok = false;
+  std::string error;
+  std::map<std::string, std::size_t> values;          // DataArray name -> number of values
+  std::vector<std::map<std::string, std::string>> elements;
+  std::string current;
+  std::string text;
+};
+
+Xml parse_xml(const std::string& doc) {
+  Xml x;
+  XML_Parser p = XML_ParserCreate(nullptr);
+  XML_SetUserData(p, &x);
+  XML_SetElementHandler(
+      p,
+      [](void* d, const XML_Char* name, const XML_Char** attr) {
+        auto& xml = *static_cast<Xml*>(d);
+        std::map<std::string, std::string> a{{"", name}};
+        for (int i = 0; attr[i]; i += 2) a[attr[i]] = attr[i + 1];
+        xml.elements.push_back(a);
+        if (std::string(name) == "DataArray") xml.current = a["Name"], xml.text.clear();
+      },
+      [](void* d, const XML_Char* name) {
+        auto& xml = *static_cast<Xml*>(d);
+        if (std::string(name) != "DataArray") return;
+        std::istringstream in(xml.text);
+        std::string token;
+        std::size_t count = 0;
+        while (in >> token) ++count;
+        xml.values[xml.current] = count;
+        xml.current.clear();
+      });
+  XML_SetCharacterDataHandler(p, [](void* d, const XML_Char* s, int len) {
+    auto& xml = *static_cast<Xml*>(d);
+    if (!xml.current.empty()) xml.text.append(s, static_cast<std::size_t>(len));
+  });
+  x.ok = XML_Parse(p, doc.data(), static_cast<int>(doc.size()), 1) == XML_STATUS_OK;
+  if (!x.ok) x.error = XML_ErrorString(XML_GetErrorCode(p));
+  XML_ParserFree(p);
+  return x;
+}
+
+TEST(Run, WritesVtkFramesThatParseAndCsvFiles) {
+  const auto dir = scratch("run_outputs");
+  const CommandResult r = run("run " + kPile + " --steps 2000 --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("particle-steps/s"), std::string::npos) << r.output;
+  int frames = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.path().extension() != ".vtp" || name == "walls.vtp") continue;
+    ++frames;
+    const Xml x = parse_xml(slurp(entry.path()));
+    ASSERT_TRUE(x.ok) << name << ": " << x.error;
+    EXPECT_EQ(x.values.at("position"), 3u * 400u);
+    EXPECT_EQ(x.values.at("velocity"), 3u * 400u);
+    EXPECT_EQ(x.values.at("angular_velocity"), 3u * 400u);
+    EXPECT_EQ(x.values.at("force"), 3u * 400u);
+    EXPECT_EQ(x.values.at("id"), 400u);
+    EXPECT_EQ(x.values.at("radius"), 400u);
+    EXPECT_EQ(x.values.at("material"), 400u);
+  }
+  EXPECT_EQ(frames, 3);  // steps 0, 1000, 2000
+  const Xml walls = parse_xml(slurp(dir / "walls.vtp"));
+  ASSERT_TRUE(walls.ok) << walls.error;
+  EXPECT_EQ(walls.values.at("connectivity"), 4u * 6u);
+  const Xml pvd = parse_xml(slurp(dir / "particles.pvd"));
+  ASSERT_TRUE(pvd.ok) << pvd.error;
+  int datasets = 0;
+  for (const auto& e : pvd.elements)
+    if (e.at("") == "DataSet") {
+      ++datasets;
+      EXPECT_TRUE(std::filesystem::exists(dir / e.at("file"))) << e.at("file");
+    }
+  EXPECT_EQ(datasets, 3);
+
+  std::istringstream stats(slurp(dir / "stats.csv"));
+  std::string line;
+  std::getline(stats, line);
+  EXPECT_EQ(line, "step,time,kinetic,rotational,potential,elastic,contacts,max_overlap");
+  int rows = 0;
+  while (std::getline(stats, line)) ++rows;
+  EXPECT_EQ(rows, 3);
+  std::istringstream traj(slurp(dir / "trajectory.csv"));
+  std::getline(traj, line);
+  EXPECT_EQ(line, "step,time,id,x,y,z,vx,vy,vz,wx,wy,wz,fx,fy,fz");
+  rows = 0;
+  while (std::getline(traj, line)) ++rows;
+  EXPECT_EQ(rows, 2 * 3);  // ids 0 and 5 at three frames
+}
+
+TEST(Run, ResumingFromACheckpointGivesTheSameTrajectoryBitForBit) {
+  const auto a = scratch("resume_a"), b = scratch("resume_b");
+  CommandResult r = run("run " + kPile + " --steps 4000 --out " + a.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = run("run " + kPile + " --steps 4000 --out " + b.string() + " --resume " + (a / "checkpoint_002000.bin").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string final_a = slurp(a / "checkpoint_004000.bin"), final_b = slurp(b / "checkpoint_004000.bin");
+  ASSERT_FALSE(final_a.empty());
+  EXPECT_TRUE(final_a == final_b) << "the resumed run ended in a different state";
+  EXPECT_EQ(slurp(a / "particles_004000.vtp"), slurp(b / "particles_004000.vtp"));
+}
+
+TEST(Run, OneAndTwoThreadsGiveTheSameFinalState) {
+  const auto one = scratch("threads_1"), two = scratch("threads_2");
+  ASSERT_EQ(run("run " + kPile + " --steps 3000 --threads 1 --out " + one.string()).status, 0);
+  ASSERT_EQ(run("run " + kPile + " --steps 3000 --threads 2 --out " + two.string()).status, 0);
+  const std::string s1 = slurp(one / "checkpoint_003000.bin");
+  ASSERT_FALSE(s1.empty());
+  EXPECT_TRUE(s1 == slurp(two / "checkpoint_003000.bin")) << "results depend on the thread count";
+}
+
+TEST(Run, BadCheckpointsAreRefused) {
+  const auto dir = scratch("bad_ckpt");
+  ASSERT_EQ(run("run " + kPile + " --steps 10 --out " + dir.string()).status, 0);
+  const std::string good = slurp(dir / "checkpoint_000010.bin");
+  write("truncated.bin", good.substr(0, good.size() / 2));
+  CommandResult r = run("run " + kPile + " --out " + dir.string() + " --resume " + scratch("truncated.bin").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("truncated checkpoint"), std::string::npos) << r.output;
+  write("foreign.bin", "this is not a checkpoint at all");
+  r = run("run " + kPile + " --out " + dir.string() + " --resume " + scratch("foreign.bin").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("not a Cascade checkpoint"), std::string::npos) << r.output;
+}
+
+TEST(Run, SceneErrorsAndBlowUpsAreReportedClearly) {
+  const auto bad = write("bad.toml", "[simulation]\ndt = 1e-5\nsteps = 10\nbogus = 1\n");
+  CommandResult r = run("run " + bad.string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("bad.toml:4: [simulation]: unknown key 'bogus'"), std::string::npos) << r.output;
+
+  // Two stiff spheres driven into each other with a forced, far too large time step.
+  const auto boom = write("boom.toml", R"([simulation]
+dt = 1e-3
+steps = 100
+force_dt = true
+max_speed = 100
+[domain]
+min = [-1, -1, -1]
+max = [1, 1, 1]
+[[materials]]
+name = "steel"
+density = 7800
+youngs_modulus = 2e11
+poisson_ratio = 0.3
+restitution = 0.9
+[[particles]]
+material = "steel"
+radius = 0.01
+position = [-0.0105, 0, 0]
+velocity = [1, 0, 0]
+[[particles]]
+material = "steel"
+radius = 0.01
+position = [0.0105, 0, 0]
+velocity = [-1, 0, 0]
+)");
+  r = run("run " + boom.string() + " --out " + scratch("boom_out").string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.output.find("blew up"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("particle "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("checkpoint_"), std::string::npos) << r.output;
+}
+
+}  // namespace

@@ -1,0 +1,162 @@
+// Scene files: a valid scene loads as written; every kind of mistake is an error naming the
+// file, the line and the key.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "cascade/core/error.hpp"
+#include "cascade/io/scene.hpp"
+
+namespace cascade {
+namespace {
+
+const std::string kHead = R"(
+[simulation]
+dt = 1e-6
+steps = 10
+gravity = [0, 0, -9.81]
+
+[domain]
+min = [0, 0, 0]
+max = [1, 1, 1]
+
+[[materials]]
+name = "glass"
+density = 2500
+youngs_modulus = 5e7
+poisson_ratio = 0.3
+restitution = 0.5
+friction = 0.4
+)";
+
+std::string error_of(const std::string& text) {
+  try {
+    (void)parse_scene(text, "s.toml");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Scene, LoadsParticlesGeneratorsWallsAndOutput) {
+  const Scene s = parse_scene(kHead + R"(
+[[particles]]
+material = "glass"
+radius = 0.01
+position = [0.5, 0.5, 0.5]
+velocity = [1, 0, 0]
+
+[[generate]]
+kind = "lattice"
+material = "glass"
+radius = 0.01
+region_min = [0, 0, 0]
+region_max = [0.1, 0.1, 0.05]
+spacing = 0.025
+
+[[generate]]
+kind = "random"
+material = "glass"
+radius_min = 0.005
+radius_max = 0.01
+distribution = "lognormal"
+region_min = [0.2, 0.2, 0.2]
+region_max = [0.4, 0.4, 0.4]
+count = 100
+seed = 3
+
+[[walls]]
+type = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 2]
+
+[[walls]]
+type = "box"
+min = [0, 0, 0]
+max = [1, 1, 1]
+material = "glass"
+
+[output]
+dir = "results"
+every = 5
+trajectory = [0, 3]
+checkpoint_every = 10
+)", "s.toml");
+  EXPECT_EQ(s.steps, 10u);
+  EXPECT_EQ(s.settings.gravity[2], -9.81);
+  // 1 + 4 x 4 x 2 lattice (room 0.08 / 0.025 → 4 per axis; 0.03 / 0.025 → 2) + 100 random.
+  EXPECT_EQ(s.particles.size(), 1u + 32u + 100u);
+  EXPECT_EQ(s.particles.vx[0], 1.0);
+  for (std::size_t i = 33; i < s.particles.size(); ++i) {
+    EXPECT_GE(s.particles.radius[i], 0.005);
+    EXPECT_LE(s.particles.radius[i], 0.01);
+  }
+  ASSERT_EQ(s.settings.walls.size(), 7u);
+  EXPECT_EQ(s.settings.walls[0].material, -1);
+  EXPECT_EQ(s.settings.walls[1].material, 0);
+  EXPECT_EQ(s.output.dir, "results");
+  EXPECT_EQ(s.output.trajectory, (std::vector<std::uint32_t>{0, 3}));
+  EXPECT_EQ(s.output.checkpoint_every, 10u);
+}
+
+TEST(Scene, DurationGivesTheStepCount) {
+  std::string text = kHead + "[[particles]]\nmaterial = \"glass\"\nradius = 0.01\nposition = [0.5, 0.5, 0.5]\n";
+  text.replace(text.find("steps = 10"), 10, "duration = 2e-5");
+  EXPECT_EQ(parse_scene(text, "s.toml").steps, 20u);
+}
+
+TEST(Scene, ErrorsNameFileLineAndKey) {
+  const std::string particle = "[[particles]]\nmaterial = \"glass\"\nradius = 0.01\nposition = [0.5, 0.5, 0.5]\n";
+  // Line numbers: kHead starts with a newline, so [simulation] is line 2, dt line 3.
+  auto expect = [&](const std::string& text, const std::string& wanted) {
+    const std::string e = error_of(text);
+    EXPECT_NE(e.find(wanted), std::string::npos) << "wanted '" << wanted << "' in: " << e;
+  };
+  expect(kHead + particle + "[output]\nevery = 3\ncolour = 2\n", "s.toml:24: [output]: unknown key 'colour'");
+  {
+    std::string t = kHead + particle;
+    t.replace(t.find("dt = 1e-6"), 9, "dt = \"fast\"");
+    expect(t, "s.toml:3: [simulation]: key 'dt' must be a number");
+  }
+  {
+    std::string t = kHead + particle;
+    t.replace(t.find("density = 2500"), 14, "");
+    expect(t, "[[materials]]: missing key 'density'");
+  }
+  expect(kHead + "[[particles]]\nmaterial = \"glass\"\nradius = -0.01\nposition = [0.5, 0.5, 0.5]\n",
+         "s.toml:20: [[particles]]: key 'radius' must be positive");
+  expect(kHead + "[[particles]]\nmaterial = \"glass\"\nradius = 0.01\nposition = [0.5, 0.5, 1.5]\n",
+         "s.toml:18: [[particles]]: particle 0");
+  expect(kHead + "[[particles]]\nmaterial = \"steel\"\nradius = 0.01\nposition = [0.5, 0.5, 0.5]\n",
+         "s.toml:19: [[particles]]: unknown material 'steel'");
+  expect(kHead + particle + particle, "s.toml:22: [[particles]]: particle 1 overlaps particle 0");
+  expect(kHead + R"([[generate]]
+kind = "lattice"
+material = "glass"
+radius = 0.01
+region_min = [0, 0, 0]
+region_max = [0.1, 0.1, 0.1]
+spacing = 0.015
+)", "s.toml:24: [[generate]]: spacing 0.015");
+  expect(kHead + R"([[generate]]
+kind = "random"
+material = "glass"
+radius = 0.05
+region_min = [0, 0, 0]
+region_max = [0.1, 0.1, 0.1]
+count = 50
+)", "could place only");
+  expect(kHead + particle + "[[walls]]\ntype = \"cylinder\"\n", "[[walls]]: key 'type' must be \"plane\" or \"box\"");
+  expect(kHead + particle + "[simulation2]\n", "scene: unknown key 'simulation2'");
+  expect(kHead + particle + "[model]\nkind = \"sph\"\n", "not available yet");
+  expect("[simulation]\ndt = 1e-6\nsteps = 3\n[domain\n", "s.toml:4:");  // TOML syntax error
+  expect(kHead, "no particles");
+  {
+    std::string t = kHead + particle;
+    t.replace(t.find("contact_law") == std::string::npos ? t.find("gravity") : 0, 0, "contact_law = \"magic\"\n");
+    expect(t, "contact_law must be");
+  }
+}
+
+}  // namespace
+}  // namespace cascade

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "cascade/core/error.hpp"
+#include "cascade/core/random.hpp"
 #include "cascade/dem/dem_system.hpp"
 
 namespace cascade {
@@ -225,6 +226,77 @@ TEST(Errors, NameTheParticle) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("particle 3 left the domain"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+}  // namespace cascade
+
+namespace cascade {
+namespace {
+
+TEST(ObliqueImpact, GrossSlidingMatchesTheRigidBodyImpulseLimit) {
+  // A sphere hits a rigid plane with tangential speed vt far above (7/2) μ (1 + e) vn: it slides
+  // during the whole contact, so the tangential impulse is μ times the normal impulse
+  // (1 + e) m vn. Then vt' = vt − μ (1 + e) vn and ω' = 5 μ (1 + e) vn / (2 R)
+  // (docs/dem.md derives both and the threshold).
+  for (ContactLaw law : {ContactLaw::kHertzMindlin, ContactLaw::kLinear}) {
+    DemSettings s = open_box(1.0, 2e-7);
+    Material m = aluminium();
+    m.friction = 0.3;
+    m.restitution = 0.8;
+    s.materials = {m};
+    s.law = law;
+    s.linear.normal = 1e7;
+    s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
+    const double vn = 0.2, vt = 5.0 * 3.5 * 0.3 * 1.8 * vn, r = 0.1;
+    Particles p;
+    p.add(0, r, m, 0, {0, 0, r + 1e-7}, {vt, 0, -vn}, {0, 0, 0});
+    DemSystem sys(s, p);
+    (void)run_impact(sys, 100000, true);
+    const Particles& q = sys.particles();
+    SCOPED_TRACE(contact_law_name(law));
+    EXPECT_NEAR(q.vz[0] / vn, 0.8, 0.01 * 0.8);
+    const double impulse = 0.3 * (1.0 + 0.8) * vn;
+    EXPECT_NEAR(q.vx[0], vt - impulse, 0.01 * impulse);
+    EXPECT_NEAR(q.wy[0], 5.0 * impulse / (2.0 * r), 0.01 * 5.0 * impulse / (2.0 * r));
+  }
+}
+
+TEST(Energy, ElasticFrictionlessSpheresInABoxKeepTheirEnergy) {
+  // e = 1, μ = 0, no gravity: kinetic + elastic energy is conserved; velocity Verlet keeps it
+  // to a small error that does not grow (asserted: 0.5 % over about 100 collisions each).
+  DemSettings s = open_box(0.05, 2e-6);
+  Material m = glass();
+  m.youngs_modulus = 5e7;
+  s.materials = {m};
+  s.walls = {Wall{{-0.05, 0, 0}, {1, 0, 0}, -1, "x-"}, Wall{{0.05, 0, 0}, {-1, 0, 0}, -1, "x+"},
+             Wall{{0, -0.05, 0}, {0, 1, 0}, -1, "y-"}, Wall{{0, 0.05, 0}, {0, -1, 0}, -1, "y+"},
+             Wall{{0, 0, -0.05}, {0, 0, 1}, -1, "z-"}, Wall{{0, 0, 0.05}, {0, 0, -1}, -1, "z+"}};
+  Particles p;
+  Random rng(3);
+  std::uint32_t id = 0;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j)
+      for (int k = 0; k < 5; ++k)
+        p.add(id++, 0.005, m, 0, {-0.04 + 0.02 * i, -0.04 + 0.02 * j, -0.04 + 0.02 * k},
+              {rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)}, {0, 0, 0});
+  DemSystem sys(s, p);
+  auto energy = [&] {
+    const DemStats st = sys.stats();
+    return st.kinetic + st.rotational + st.elastic;
+  };
+  const double e0 = energy();
+  double worst = 0.0;
+  std::size_t contacts_seen = 0;
+  for (int step = 0; step < 50000; ++step) {
+    sys.step();
+    if (step % 100 == 0) {
+      worst = std::max(worst, std::fabs(energy() - e0) / e0);
+      contacts_seen += sys.stats().contacts;
+    }
+  }
+  EXPECT_GT(contacts_seen, 100u) << "the spheres should collide";
+  EXPECT_LT(worst, 0.005);
 }
 
 }  // namespace

@@ -23,6 +23,7 @@ PairCoefficients pair_coefficients(ContactLaw law, const Material& a, const Mate
   c.friction = b ? 0.5 * (a.friction + b->friction) : a.friction;
   c.rolling_friction = b ? 0.5 * (a.rolling_friction + b->rolling_friction) : a.rolling_friction;
   c.damping = restitution_damping(law, c.restitution);
+  c.tangential_damping_ratio = std::sqrt(4.0 * c.g_star / c.e_star);
   return c;
 }
 

@@ -30,6 +30,7 @@ struct ContactInput {
   double v_rel[3];       // velocity of B's contact point minus A's
   double w_rel[3];       // ω_A - ω_B (rolling)
   double r_star, m_star;
+  double linear_kn;      // linear law: normal stiffness of this pair
   double lever_a;        // distance from A's centre to the contact point
   double inv_inertia_sum;  // 1/I_A + 1/I_B (rolling torque limiter)
 };
@@ -45,19 +46,21 @@ struct ContactOutput {
 ContactOutput contact_force(ContactLaw law, const LinearStiffness& linear,
                             const PairCoefficients& c, const ContactInput& in, double* xi,
                             double dt) {
+  // Written for few square roots: S_n = 2 E* sqrt(R* δ); the Hertz damping
+  // D sqrt(m* K) δ^{1/4} equals D sqrt(2/3 m* S_n); sqrt(k_t/S_n) is a material constant.
   const double delta = in.overlap;
   const double vn = dot(in.v_rel, in.n);  // < 0 while approaching
   double kt, gamma_n, gamma_t, fn_elastic;
   if (law == ContactLaw::kHertzMindlin) {
     const double root = std::sqrt(in.r_star * delta);
-    const double k_hertz = 4.0 / 3.0 * c.e_star * std::sqrt(in.r_star);
     fn_elastic = 4.0 / 3.0 * c.e_star * root * delta;
     const double sn = 2.0 * c.e_star * root;  // dF/dδ
     kt = 8.0 * c.g_star * root;
-    gamma_n = c.damping * std::sqrt(in.m_star * k_hertz) * std::sqrt(std::sqrt(delta));
-    gamma_t = gamma_n * std::sqrt(kt / sn);
+    gamma_n = c.damping * std::sqrt(2.0 / 3.0 * in.m_star * sn);
+    gamma_t = gamma_n * c.tangential_damping_ratio;
   } else {
-    const double kn = linear_normal_stiffness(linear, c, in.r_star, in.m_star);
+    (void)linear;
+    const double kn = in.linear_kn;
     kt = linear.tangential_ratio * kn;
     fn_elastic = kn * delta;
     gamma_n = c.damping * std::sqrt(in.m_star * kn);
@@ -331,6 +334,7 @@ void DemSystem::compute_forces() {
                             s_.periodic[1] ? s_.domain.max[1] - s_.domain.min[1] : 0.0,
                             s_.periodic[2] ? s_.domain.max[2] - s_.domain.min[2] : 0.0};
   Particles& p = p_;
+  const bool linear = s_.law == ContactLaw::kLinear;
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
       const double mi = 1.0 / p.inv_mass[i];
@@ -353,9 +357,10 @@ void DemSystem::compute_forces() {
           continue;
         }
         const double dist = std::sqrt(d2);
+        const double inv_dist = 1.0 / dist;
         ContactInput in;
         in.overlap = reach - dist;
-        for (int a = 0; a < 3; ++a) in.n[a] = d[a] / dist;
+        for (int a = 0; a < 3; ++a) in.n[a] = d[a] * inv_dist;
         const double wj[3] = {p.wx[j], p.wy[j], p.wz[j]};
         // Contact-point velocities: v + ω × (lever · n), with lever +ri for i and -rj for j.
         const double ci[3] = {vi[0] + ri * (wi[1] * in.n[2] - wi[2] * in.n[1]),
@@ -366,11 +371,12 @@ void DemSystem::compute_forces() {
                               p.vz[j] - rj * (wj[0] * in.n[1] - wj[1] * in.n[0])};
         for (int a = 0; a < 3; ++a) in.v_rel[a] = cj[a] - ci[a], in.w_rel[a] = wi[a] - wj[a];
         in.r_star = ri * rj / reach;
-        const double mj = 1.0 / p.inv_mass[j];
-        in.m_star = mi * mj / (mi + mj);
+        in.m_star = 1.0 / (p.inv_mass[i] + p.inv_mass[j]);
+        const PairCoefficients& c = coefficients(p.material[i], p.material[j]);
+        in.linear_kn = linear ? linear_normal_stiffness(s_.linear, c, in.r_star, in.m_star) : 0.0;
         in.lever_a = ri;
         in.inv_inertia_sum = p.inv_inertia[i] + p.inv_inertia[j];
-        const ContactOutput out = contact_force(s_.law, s_.linear, coefficients(p.material[i], p.material[j]), in, xi, dt);
+        const ContactOutput out = contact_force(s_.law, s_.linear, c, in, xi, dt);
         for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
       }
       for (std::size_t w = 0; w < nw; ++w) {
@@ -395,7 +401,9 @@ void DemSystem::compute_forces() {
         in.lever_a = ri;
         in.inv_inertia_sum = p.inv_inertia[i];
         const int wm = wall.material >= 0 ? wall.material : static_cast<int>(nm_);
-        const ContactOutput out = contact_force(s_.law, s_.linear, coefficients(p.material[i], wm), in, xi, dt);
+        const PairCoefficients& c = coefficients(p.material[i], wm);
+        in.linear_kn = linear ? linear_normal_stiffness(s_.linear, c, in.r_star, in.m_star) : 0.0;
+        const ContactOutput out = contact_force(s_.law, s_.linear, c, in, xi, dt);
         for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
       }
       p.fx[i] = f[0], p.fy[i] = f[1], p.fz[i] = f[2];

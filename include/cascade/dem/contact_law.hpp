@@ -39,6 +39,8 @@ struct PairCoefficients {
   double rolling_friction = 0.0;
   /// Dimensionless damping that yields exactly `restitution` for this law (see docs/dem.md).
   double damping = 0.0;
+  /// Hertz–Mindlin: tangential over normal damping, sqrt(k_t / S_n) = sqrt(4 G* / E*).
+  double tangential_damping_ratio = 0.0;
 };
 
 /// Coefficients for materials a and b (b == nullptr: a rigid wall that only contributes its

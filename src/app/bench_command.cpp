@@ -3,6 +3,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "dem_bench.hpp"
 #include "grid_bench.hpp"
 
 namespace cascade::app {
@@ -23,6 +24,22 @@ int run_bench_grid(GridOptions o) {
     std::fprintf(stderr, "cascade bench grid: the pair counts of the methods disagree\n");
     return 1;
   }
+  return 0;
+}
+struct DemOptions {
+  bench::DemBenchOptions bench;
+  bool json = false;
+  bool print_scene = false;
+};
+
+int run_bench_dem(const DemOptions& o) {
+  if (o.print_scene) {
+    std::fputs(bench::dem_bench_scene(o.bench.n, o.bench.steps).c_str(), stdout);
+    return 0;
+  }
+  const bench::DemBenchResult r = bench::run_dem_bench(o.bench);
+  const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  std::fputs(text.c_str(), stdout);
   return 0;
 }
 }  // namespace
@@ -47,6 +64,18 @@ void add_bench_command(CLI::App& app, Action& action) {
   grid->add_flag("--no-peers", g->no_peers, "skip nanoflann and the simple cell list");
   grid->add_flag("--json", g->json, "print one JSON object");
   grid->callback([g, &action] { action = [g] { return run_bench_grid(*g); }; });
+
+  auto d = std::make_shared<DemOptions>();
+  CLI::App* dem = bench->add_subcommand(
+      "dem", "Sphere DEM steps per second on the standard scene: N spheres of radius 1 mm "
+             "(Hertz-Mindlin, e = 0.5, mu = 0.5) in a dense box settling under gravity");
+  dem->add_option("--n", d->bench.n, "number of spheres (default 100000)")->check(CLI::PositiveNumber);
+  dem->add_option("--steps", d->bench.steps, "timed steps (default 1000)")->check(CLI::PositiveNumber);
+  dem->add_option("--settle", d->bench.settle_steps, "untimed steps before (default 1000)");
+  dem->add_option("--threads", d->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
+  dem->add_flag("--json", d->json, "print one JSON object");
+  dem->add_flag("--print-scene", d->print_scene, "print the scene as TOML instead of running it");
+  dem->callback([d, &action] { action = [d] { return run_bench_dem(*d); }; });
 }
 
 }  // namespace cascade::app

@@ -1,0 +1,36 @@
+#pragma once
+/// \file `cascade bench dem`: the standard DEM benchmark scene (docs/benchmarks.md) — N spheres
+/// of radius 1 mm, Hertz–Mindlin, e = 0.5, μ = 0.5, a dense box settling under gravity.
+
+#include <cstdint>
+#include <string>
+
+namespace cascade::bench {
+
+struct DemBenchOptions {
+  std::size_t n = 100'000;
+  std::uint64_t steps = 1000;
+  std::uint64_t settle_steps = 1000;  ///< untimed steps first, so that the box is in contact
+  int threads = 0;
+};
+
+struct DemBenchResult {
+  std::size_t n = 0;
+  std::uint64_t steps = 0;
+  int threads = 0;
+  double dt = 0;
+  double seconds = 0;
+  double particle_steps_per_s = 0;
+  std::size_t contacts = 0;
+  std::uint64_t rebuilds = 0;  ///< neighbour-list rebuilds during the timed steps
+  double bytes_per_particle = 0;
+};
+
+/// The scene as a TOML text, so that `cascade run` and other codes can be fed the same.
+[[nodiscard]] std::string dem_bench_scene(std::size_t n, std::uint64_t steps);
+
+[[nodiscard]] DemBenchResult run_dem_bench(const DemBenchOptions& options);
+[[nodiscard]] std::string to_json(const DemBenchResult& result);
+[[nodiscard]] std::string to_text(const DemBenchResult& result);
+
+}  // namespace cascade::bench

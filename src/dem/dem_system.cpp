@@ -253,6 +253,9 @@ void DemSystem::rebuild() {
     old_xi_.assign(xi_.begin(), xi_.end());
     old_slot_of_id_.assign(std::size_t{max_id} + 1, 0);
     for (std::size_t i = 0; i < n; ++i) old_slot_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
+    old_wall_begin_ = wall_begin_;
+    old_wall_.assign(wall_.begin(), wall_.end());
+    old_wall_xi_.assign(wall_xi_.begin(), wall_xi_.end());
   }
 
   GridSpec spec;
@@ -275,13 +278,6 @@ void DemSystem::rebuild() {
   std::copy(scratch_ids_.begin(), scratch_ids_.end(), p_.id.begin());
   for (std::size_t k = 0; k < n; ++k) scratch_ids_[k] = static_cast<std::uint32_t>(p_.material[order[k]]);
   for (std::size_t k = 0; k < n; ++k) p_.material[k] = static_cast<std::int32_t>(scratch_ids_[k]);
-  if (nw > 0) {
-    if (wall_xi_.size() != n * nw * 3) wall_xi_.assign(n * nw * 3, 0.0);
-    scratch_.resize(n * nw * 3);
-    for (std::size_t k = 0; k < n; ++k)
-      std::copy_n(&wall_xi_[order[k] * nw * 3], nw * 3, &scratch_[k * nw * 3]);
-    std::copy_n(scratch_.begin(), n * nw * 3, wall_xi_.begin());
-  }
 
   // Directed neighbour list: every pair within r_i + r_j + skin, from both sides.
   const int workers = thread_count();
@@ -320,6 +316,31 @@ void DemSystem::rebuild() {
       }
     });
   }
+  // Wall candidates: walls within r + skin of a particle (walls do not move, and no particle
+  // moves more than skin / 2 before the next rebuild).
+  wall_begin_.assign(n + 1, 0);
+  wall_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t w = 0; w < nw; ++w) {
+      const Wall& wall = s_.walls[w];
+      const double dist = (p_.x[i] - wall.point[0]) * wall.normal[0] + (p_.y[i] - wall.point[1]) * wall.normal[1] +
+                          (p_.z[i] - wall.point[2]) * wall.normal[2];
+      if (dist < p_.radius[i] + skin_) wall_.push_back(static_cast<std::uint32_t>(w));
+    }
+    wall_begin_[i + 1] = static_cast<std::uint32_t>(wall_.size());
+  }
+  wall_xi_.assign(wall_.size() * 3, 0.0);
+  if (carry) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t o = old_slot_of_id_[p_.id[i]];
+      for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k)
+        for (std::uint32_t q = old_wall_begin_[o]; q < old_wall_begin_[o + 1]; ++q)
+          if (old_wall_[q] == wall_[k]) {
+            std::copy_n(&old_wall_xi_[3 * q], 3, &wall_xi_[3 * k]);
+            break;
+          }
+    }
+  }
   x0_.assign(p_.x.begin(), p_.x.end());
   y0_.assign(p_.y.begin(), p_.y.end());
   z0_.assign(p_.z.begin(), p_.z.end());
@@ -328,7 +349,6 @@ void DemSystem::rebuild() {
 
 void DemSystem::compute_forces() {
   const std::size_t n = p_.size();
-  const std::size_t nw = s_.walls.size();
   const double dt = s_.dt;
   const double period[3] = {s_.periodic[0] ? s_.domain.max[0] - s_.domain.min[0] : 0.0,
                             s_.periodic[1] ? s_.domain.max[1] - s_.domain.min[1] : 0.0,
@@ -379,11 +399,11 @@ void DemSystem::compute_forces() {
         const ContactOutput out = contact_force(s_.law, s_.linear, c, in, xi, dt);
         for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
       }
-      for (std::size_t w = 0; w < nw; ++w) {
-        const Wall& wall = s_.walls[w];
+      for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
+        const Wall& wall = s_.walls[wall_[k]];
         const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
         const double dist = dot(rel, wall.normal.data());
-        double* xi = &wall_xi_[(i * nw + w) * 3];
+        double* xi = &wall_xi_[3 * k];
         const double overlap = ri - dist;
         if (!(overlap > 0.0)) {
           xi[0] = xi[1] = xi[2] = 0.0;
@@ -416,30 +436,30 @@ void DemSystem::step() {
   const std::size_t n = p_.size();
   const double dt = s_.dt, half = 0.5 * dt;
   Particles& p = p_;
-  auto kick = [&] {
-    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-      for (std::size_t i = b; i < e; ++i) {
-        const double im = p.inv_mass[i] * half, ii = p.inv_inertia[i] * half;
-        p.vx[i] += p.fx[i] * im, p.vy[i] += p.fy[i] * im, p.vz[i] += p.fz[i] * im;
-        p.wx[i] += p.tx[i] * ii, p.wy[i] += p.ty[i] * ii, p.wz[i] += p.tz[i] * ii;
-      }
-    });
-  };
-  kick();
-  // Drift, wrap periodic axes, and find the largest displacement since the last rebuild.
-  double max_move2 = 0.0;
   const Box& box = s_.domain;
+  const int workers = workers_for(n);
   double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
-  const double* vel[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
+  double* vel[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
+  double* spin[3] = {p.wx.data(), p.wy.data(), p.wz.data()};
+  const double* force[3] = {p.fx.data(), p.fy.data(), p.fz.data()};
+  const double* torque[3] = {p.tx.data(), p.ty.data(), p.tz.data()};
   const double* ref[3] = {x0_.data(), y0_.data(), z0_.data()};
-#pragma omp parallel for reduction(max : max_move2) num_threads(thread_count()) schedule(static)
+  // First half kick and drift (periodic axes wrap); the largest displacement since the last
+  // rebuild; the first slot that left the domain or is not finite. One pass, one thread team.
+  double max_move2 = 0.0;
+  std::size_t bad = n;
+#pragma omp parallel for reduction(max : max_move2) reduction(min : bad) num_threads(workers) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
+    const double im = p.inv_mass[i] * half, ii = p.inv_inertia[i] * half;
     double move2 = 0.0;
     for (int a = 0; a < 3; ++a) {
+      vel[a][i] += force[a][i] * im;
+      spin[a][i] += torque[a][i] * ii;
       double x = pos[a][i] + vel[a][i] * dt;
       const double L = box.max[a] - box.min[a];
       if (s_.periodic[a]) x -= L * std::floor((x - box.min[a]) / L);
       pos[a][i] = x;
+      if (!std::isfinite(x) || (!s_.periodic[a] && (x < box.min[a] || x > box.max[a]))) bad = std::min(bad, i);
       double d = x - ref[a][i];
       if (s_.periodic[a]) d -= L * std::nearbyint(d / L);
       move2 += d * d;
@@ -448,38 +468,36 @@ void DemSystem::step() {
   }
   ++step_;
   time_ += dt;
-  // Out-of-domain and NaN checks before anything uses the new positions.
-  for (std::size_t i = 0; i < n; ++i) {
-    for (int a = 0; a < 3; ++a) {
-      const double x = pos[a][i];
-      if (!std::isfinite(x) || (!s_.periodic[a] && (x < box.min[a] || x > box.max[a])))
-        throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[i]) +
-                    (std::isfinite(x) ? " left the domain at " : " has a non-finite position ") +
-                    vec_text(p.x[i], p.y[i], p.z[i]));
-    }
+  if (bad < n) {
+    const bool finite = std::isfinite(p.x[bad]) && std::isfinite(p.y[bad]) && std::isfinite(p.z[bad]);
+    throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +
+                (finite ? " left the domain at " : " has a non-finite position ") + vec_text(p.x[bad], p.y[bad], p.z[bad]));
   }
   if (!(max_move2 <= 0.25 * skin_ * skin_)) rebuild();
   compute_forces();
-  kick();
-  check_state();
-}
-
-void DemSystem::check_state() const {
+  // Second half kick, and the first slot that blew up (NaN or faster than max_speed).
   const double limit2 = s_.max_speed * s_.max_speed;
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    const double v2 = p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i];
-    const double w2 = p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i];
-    if (!(v2 <= limit2) || !std::isfinite(w2))
-      throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p_.id[i]) +
-                  " blew up: velocity " + vec_text(p_.vx[i], p_.vy[i], p_.vz[i]) +
-                  " (limit " + std::to_string(s_.max_speed) + " m/s); reduce dt or check the overlaps");
+#pragma omp parallel for reduction(min : bad) num_threads(workers) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double im = p.inv_mass[i] * half, ii = p.inv_inertia[i] * half;
+    double v2 = 0.0, w2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      vel[a][i] += force[a][i] * im;
+      spin[a][i] += torque[a][i] * ii;
+      v2 += vel[a][i] * vel[a][i];
+      w2 += spin[a][i] * spin[a][i];
+    }
+    if (!(v2 <= limit2) || !std::isfinite(w2)) bad = std::min(bad, i);
   }
+  if (bad < n)
+    throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +
+                " blew up: velocity " + vec_text(p.vx[bad], p.vy[bad], p.vz[bad]) + " (limit " +
+                std::to_string(s_.max_speed) + " m/s); reduce dt or check the overlaps");
 }
 
 DemStats DemSystem::stats() const {
   DemStats st;
   const std::size_t n = p_.size();
-  const std::size_t nw = s_.walls.size();
   const double period[3] = {s_.periodic[0] ? s_.domain.max[0] - s_.domain.min[0] : 0.0,
                             s_.periodic[1] ? s_.domain.max[1] - s_.domain.min[1] : 0.0,
                             s_.periodic[2] ? s_.domain.max[2] - s_.domain.min[2] : 0.0};
@@ -503,8 +521,8 @@ DemStats DemSystem::stats() const {
       st.elastic += elastic_energy(s_.law, s_.linear, coefficients(p_.material[i], p_.material[j]),
                                    overlap, ri * p_.radius[j] / (ri + p_.radius[j]), m * mj / (m + mj));
     }
-    for (std::size_t w = 0; w < nw; ++w) {
-      const Wall& wall = s_.walls[w];
+    for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
+      const Wall& wall = s_.walls[wall_[k]];
       const double rel[3] = {p_.x[i] - wall.point[0], p_.y[i] - wall.point[1], p_.z[i] - wall.point[2]};
       const double overlap = ri - dot(rel, wall.normal.data());
       if (overlap <= 0.0) continue;
@@ -521,7 +539,7 @@ std::size_t DemSystem::memory_bytes() const {
   std::size_t doubles = 18 * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity() +
                         x0_.capacity() + y0_.capacity() + z0_.capacity();
   std::size_t words = p_.id.capacity() + p_.material.capacity() + nbr_begin_.capacity() +
-                      nbr_.capacity();
+                      nbr_.capacity() + wall_begin_.capacity() + wall_.capacity();
   return doubles * sizeof(double) + words * 4 + grid_.memory_bytes();
 }
 
@@ -534,6 +552,8 @@ DemSystem::State DemSystem::state() const {
   st.nbr_begin = nbr_begin_;
   st.nbr = nbr_;
   st.xi.assign(xi_.begin(), xi_.end());
+  st.wall_begin = wall_begin_;
+  st.wall = wall_;
   st.wall_xi.assign(wall_xi_.begin(), wall_xi_.end());
   st.x0.assign(x0_.begin(), x0_.end());
   st.y0.assign(y0_.begin(), y0_.end());
@@ -546,11 +566,14 @@ void DemSystem::restore(State st) {
   if (n != p_.size()) throw Error("checkpoint: it holds " + std::to_string(n) +
                                   " particles, the scene " + std::to_string(p_.size()));
   if (st.nbr_begin.size() != n + 1 || st.nbr_begin.back() != st.nbr.size() ||
-      st.xi.size() != 3 * st.nbr.size() || st.wall_xi.size() != 3 * n * s_.walls.size() ||
+      st.xi.size() != 3 * st.nbr.size() || st.wall_begin.size() != n + 1 ||
+      st.wall_begin.back() != st.wall.size() || st.wall_xi.size() != 3 * st.wall.size() ||
       st.x0.size() != n || st.y0.size() != n || st.z0.size() != n)
     throw Error("checkpoint: inconsistent neighbour list or history sizes");
   for (std::uint32_t j : st.nbr)
     if (j >= n) throw Error("checkpoint: neighbour index out of range");
+  for (std::uint32_t w : st.wall)
+    if (w >= s_.walls.size()) throw Error("checkpoint: wall index out of range");
   p_ = std::move(st.particles);
   check_particles();
   step_ = st.step;
@@ -559,6 +582,8 @@ void DemSystem::restore(State st) {
   nbr_begin_ = std::move(st.nbr_begin);
   nbr_ = std::move(st.nbr);
   xi_.assign(st.xi.begin(), st.xi.end());
+  wall_begin_ = std::move(st.wall_begin);
+  wall_ = std::move(st.wall);
   wall_xi_.assign(st.wall_xi.begin(), st.wall_xi.end());
   x0_.assign(st.x0.begin(), st.x0.end());
   y0_.assign(st.y0.begin(), st.y0.end());

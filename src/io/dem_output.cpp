@@ -249,6 +249,8 @@ std::string write_checkpoint(const std::string& dir, const DemSystem::State& st,
   w.array(st.nbr_begin);
   w.array(st.nbr);
   w.array(st.xi);
+  w.array(st.wall_begin);
+  w.array(st.wall);
   w.array(st.wall_xi);
   w.array(st.x0);
   w.array(st.y0);
@@ -296,6 +298,8 @@ DemSystem::State read_checkpoint(const std::string& path, const DemSettings& s) 
   r.array(st.nbr_begin, n + 1);
   r.array(st.nbr);
   r.array(st.xi);
+  r.array(st.wall_begin, n + 1);
+  r.array(st.wall);
   r.array(st.wall_xi);
   r.array(st.x0, n);
   r.array(st.y0, n);

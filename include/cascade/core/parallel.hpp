@@ -45,12 +45,18 @@ void run_workers(int workers, F&& fn) {
   }
 }
 
+/// Workers for a loop of n iterations: thread_count(), but no more than one per `grain`
+/// iterations (small loops run on fewer workers: a thread team costs microseconds).
+[[nodiscard]] inline int workers_for(std::size_t n, std::size_t grain = 512) {
+  const std::size_t useful = grain > 0 ? (n + grain - 1) / grain : n;
+  return static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(useful, static_cast<std::size_t>(thread_count()))));
+}
+
 /// Calls fn(begin, end, worker) once per worker on contiguous chunks of [0, n); chunks are at
-/// least `grain` long (small loops run on fewer workers: a thread team costs microseconds).
+/// least `grain` long.
 template <class F>
 void parallel_for(std::size_t n, F&& fn, std::size_t grain = 512) {
-  const std::size_t useful = grain > 0 ? (n + grain - 1) / grain : n;
-  const int workers = static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(useful, static_cast<std::size_t>(thread_count()))));
+  const int workers = workers_for(n, grain);
   run_workers(workers, [&](int w) {
     const IndexRange r = chunk_of(n, workers, w);
     fn(r.begin, r.end, w);

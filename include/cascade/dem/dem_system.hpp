@@ -95,7 +95,7 @@ class DemSystem {
     Particles particles;
     std::uint64_t step = 0, rebuilds = 0;
     double time = 0;
-    std::vector<std::uint32_t> nbr_begin, nbr;
+    std::vector<std::uint32_t> nbr_begin, nbr, wall_begin, wall;
     std::vector<double> xi, wall_xi, x0, y0, z0;
   };
   [[nodiscard]] State state() const;
@@ -106,7 +106,6 @@ class DemSystem {
   void check_particles() const;
   void rebuild();          // reorder, grid, neighbour list, history carried over by id
   void compute_forces();   // forces and torques; advances the tangential springs by dt
-  void check_state() const;
   [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const {
     return coefficients_[static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b)];
   }
@@ -128,11 +127,14 @@ class DemSystem {
   // Neighbour list, directed (each pair in both directions): CSR by owner slot.
   std::vector<std::uint32_t> nbr_begin_, nbr_;
   AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles
-  AlignedVector<double> wall_xi_;   // tangential spring per (slot, wall), 3 doubles
+  // Wall candidates (walls within r + skin at the last rebuild): CSR by slot.
+  std::vector<std::uint32_t> wall_begin_, wall_;
+  AlignedVector<double> wall_xi_;   // tangential spring per wall candidate, 3 doubles
   AlignedVector<double> x0_, y0_, z0_;  // positions at the last rebuild
   // Scratch for rebuilds (kept to avoid reallocation).
   std::vector<std::uint32_t> old_begin_, old_nbr_id_, old_slot_of_id_, scratch_ids_;
-  std::vector<double> old_xi_, scratch_;
+  std::vector<std::uint32_t> old_wall_begin_, old_wall_;
+  std::vector<double> old_xi_, old_wall_xi_, scratch_;
   std::vector<std::vector<std::uint32_t>> worker_i_, worker_j_;
 };
 

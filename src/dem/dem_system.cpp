@@ -350,28 +350,64 @@ void DemSystem::rebuild() {
 void DemSystem::compute_forces() {
   const std::size_t n = p_.size();
   const double dt = s_.dt;
+  const bool periodic = s_.periodic[0] || s_.periodic[1] || s_.periodic[2];
   const double period[3] = {s_.periodic[0] ? s_.domain.max[0] - s_.domain.min[0] : 0.0,
                             s_.periodic[1] ? s_.domain.max[1] - s_.domain.min[1] : 0.0,
                             s_.periodic[2] ? s_.domain.max[2] - s_.domain.min[2] : 0.0};
-  Particles& p = p_;
+  const double inv_period[3] = {period[0] > 0 ? 1.0 / period[0] : 0.0, period[1] > 0 ? 1.0 / period[1] : 0.0,
+                                period[2] > 0 ? 1.0 / period[2] : 0.0};
   const bool linear = s_.law == ContactLaw::kLinear;
+  // Raw pointers: the loops write forces and springs through double*, and the compiler would
+  // otherwise reload every array's address after each store.
+  Particles& p = p_;
+  const double* __restrict x = p.x.data();
+  const double* __restrict y = p.y.data();
+  const double* __restrict z = p.z.data();
+  const double* __restrict vx = p.vx.data();
+  const double* __restrict vy = p.vy.data();
+  const double* __restrict vz = p.vz.data();
+  const double* __restrict wx = p.wx.data();
+  const double* __restrict wy = p.wy.data();
+  const double* __restrict wz = p.wz.data();
+  const double* __restrict radius = p.radius.data();
+  const double* __restrict inv_mass = p.inv_mass.data();
+  const double* __restrict inv_inertia = p.inv_inertia.data();
+  const std::int32_t* __restrict material = p.material.data();
+  const std::uint32_t* __restrict nbr_begin = nbr_begin_.data();
+  const std::uint32_t* __restrict nbr = nbr_.data();
+  const std::uint32_t* __restrict wall_begin = wall_begin_.data();
+  const std::uint32_t* __restrict wall_index = wall_.data();
+  double* __restrict xi_all = xi_.data();
+  double* __restrict wall_xi_all = wall_xi_.data();
+  double* __restrict fx = p.fx.data();
+  double* __restrict fy = p.fy.data();
+  double* __restrict fz = p.fz.data();
+  double* __restrict tx = p.tx.data();
+  double* __restrict ty = p.ty.data();
+  double* __restrict tz = p.tz.data();
+  const Vec3 g = s_.gravity;
+  const Wall* walls = s_.walls.data();
+  const int rigid = static_cast<int>(nm_);
+
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
-      const double mi = 1.0 / p.inv_mass[i];
-      double f[3] = {s_.gravity[0] * mi, s_.gravity[1] * mi, s_.gravity[2] * mi};
+      const double mi = 1.0 / inv_mass[i];
+      double f[3] = {g[0] * mi, g[1] * mi, g[2] * mi};
       double t[3] = {0, 0, 0};
-      const double ri = p.radius[i];
-      const double vi[3] = {p.vx[i], p.vy[i], p.vz[i]};
-      const double wi[3] = {p.wx[i], p.wy[i], p.wz[i]};
-      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
-        const std::uint32_t j = nbr_[k];
-        double d[3] = {p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
-        for (int a = 0; a < 3; ++a)
-          if (period[a] > 0.0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
-        const double rj = p.radius[j];
+      const double xi0 = x[i], yi0 = y[i], zi0 = z[i];
+      const double ri = radius[i];
+      const double vi[3] = {vx[i], vy[i], vz[i]};
+      const double wi[3] = {wx[i], wy[i], wz[i]};
+      const int mat_i = material[i];
+      for (std::uint32_t k = nbr_begin[i]; k < nbr_begin[i + 1]; ++k) {
+        const std::uint32_t j = nbr[k];
+        double d[3] = {x[j] - xi0, y[j] - yi0, z[j] - zi0};
+        if (periodic)
+          for (int a = 0; a < 3; ++a) d[a] -= period[a] * std::nearbyint(d[a] * inv_period[a]);
+        const double rj = radius[j];
         const double reach = ri + rj;
         const double d2 = dot(d, d);
-        double* xi = &xi_[3 * k];
+        double* xi = xi_all + 3 * std::size_t{k};
         if (d2 >= reach * reach) {
           xi[0] = xi[1] = xi[2] = 0.0;  // not touching: the spring is released
           continue;
@@ -381,29 +417,29 @@ void DemSystem::compute_forces() {
         ContactInput in;
         in.overlap = reach - dist;
         for (int a = 0; a < 3; ++a) in.n[a] = d[a] * inv_dist;
-        const double wj[3] = {p.wx[j], p.wy[j], p.wz[j]};
+        const double wj[3] = {wx[j], wy[j], wz[j]};
         // Contact-point velocities: v + ω × (lever · n), with lever +ri for i and -rj for j.
         const double ci[3] = {vi[0] + ri * (wi[1] * in.n[2] - wi[2] * in.n[1]),
                               vi[1] + ri * (wi[2] * in.n[0] - wi[0] * in.n[2]),
                               vi[2] + ri * (wi[0] * in.n[1] - wi[1] * in.n[0])};
-        const double cj[3] = {p.vx[j] - rj * (wj[1] * in.n[2] - wj[2] * in.n[1]),
-                              p.vy[j] - rj * (wj[2] * in.n[0] - wj[0] * in.n[2]),
-                              p.vz[j] - rj * (wj[0] * in.n[1] - wj[1] * in.n[0])};
+        const double cj[3] = {vx[j] - rj * (wj[1] * in.n[2] - wj[2] * in.n[1]),
+                              vy[j] - rj * (wj[2] * in.n[0] - wj[0] * in.n[2]),
+                              vz[j] - rj * (wj[0] * in.n[1] - wj[1] * in.n[0])};
         for (int a = 0; a < 3; ++a) in.v_rel[a] = cj[a] - ci[a], in.w_rel[a] = wi[a] - wj[a];
         in.r_star = ri * rj / reach;
-        in.m_star = 1.0 / (p.inv_mass[i] + p.inv_mass[j]);
-        const PairCoefficients& c = coefficients(p.material[i], p.material[j]);
+        in.m_star = 1.0 / (inv_mass[i] + inv_mass[j]);
+        const PairCoefficients& c = coefficients(mat_i, material[j]);
         in.linear_kn = linear ? linear_normal_stiffness(s_.linear, c, in.r_star, in.m_star) : 0.0;
         in.lever_a = ri;
-        in.inv_inertia_sum = p.inv_inertia[i] + p.inv_inertia[j];
+        in.inv_inertia_sum = inv_inertia[i] + inv_inertia[j];
         const ContactOutput out = contact_force(s_.law, s_.linear, c, in, xi, dt);
         for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
       }
-      for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
-        const Wall& wall = s_.walls[wall_[k]];
-        const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
+      for (std::uint32_t k = wall_begin[i]; k < wall_begin[i + 1]; ++k) {
+        const Wall& wall = walls[wall_index[k]];
+        const double rel[3] = {xi0 - wall.point[0], yi0 - wall.point[1], zi0 - wall.point[2]};
         const double dist = dot(rel, wall.normal.data());
-        double* xi = &wall_xi_[3 * k];
+        double* xi = wall_xi_all + 3 * std::size_t{k};
         const double overlap = ri - dist;
         if (!(overlap > 0.0)) {
           xi[0] = xi[1] = xi[2] = 0.0;
@@ -419,15 +455,14 @@ void DemSystem::compute_forces() {
         in.r_star = ri;
         in.m_star = mi;
         in.lever_a = ri;
-        in.inv_inertia_sum = p.inv_inertia[i];
-        const int wm = wall.material >= 0 ? wall.material : static_cast<int>(nm_);
-        const PairCoefficients& c = coefficients(p.material[i], wm);
+        in.inv_inertia_sum = inv_inertia[i];
+        const PairCoefficients& c = coefficients(mat_i, wall.material >= 0 ? wall.material : rigid);
         in.linear_kn = linear ? linear_normal_stiffness(s_.linear, c, in.r_star, in.m_star) : 0.0;
         const ContactOutput out = contact_force(s_.law, s_.linear, c, in, xi, dt);
         for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
       }
-      p.fx[i] = f[0], p.fy[i] = f[1], p.fz[i] = f[2];
-      p.tx[i] = t[0], p.ty[i] = t[1], p.tz[i] = t[2];
+      fx[i] = f[0], fy[i] = f[1], fz[i] = f[2];
+      tx[i] = t[0], ty[i] = t[1], tz[i] = t[2];
     }
   });
 }
@@ -448,22 +483,37 @@ void DemSystem::step() {
   // rebuild; the first slot that left the domain or is not finite. One pass, one thread team.
   double max_move2 = 0.0;
   std::size_t bad = n;
+  const double* inv_mass = p.inv_mass.data();
+  const double* inv_inertia = p.inv_inertia.data();
+  const bool any_periodic = s_.periodic[0] || s_.periodic[1] || s_.periodic[2];
+  double lo[3], hi[3], length[3], inv_length[3];
+  for (int a = 0; a < 3; ++a) {
+    length[a] = box.max[a] - box.min[a];
+    inv_length[a] = 1.0 / length[a];
+    // Periodic axes never fail the range test; their coordinates wrap instead.
+    lo[a] = s_.periodic[a] ? -std::numeric_limits<double>::max() : box.min[a];
+    hi[a] = s_.periodic[a] ? std::numeric_limits<double>::max() : box.max[a];
+  }
 #pragma omp parallel for reduction(max : max_move2) reduction(min : bad) num_threads(workers) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    const double im = p.inv_mass[i] * half, ii = p.inv_inertia[i] * half;
+    const double im = inv_mass[i] * half, ii = inv_inertia[i] * half;
     double move2 = 0.0;
+    bool outside = false;
     for (int a = 0; a < 3; ++a) {
       vel[a][i] += force[a][i] * im;
       spin[a][i] += torque[a][i] * ii;
       double x = pos[a][i] + vel[a][i] * dt;
-      const double L = box.max[a] - box.min[a];
-      if (s_.periodic[a]) x -= L * std::floor((x - box.min[a]) / L);
-      pos[a][i] = x;
-      if (!std::isfinite(x) || (!s_.periodic[a] && (x < box.min[a] || x > box.max[a]))) bad = std::min(bad, i);
       double d = x - ref[a][i];
-      if (s_.periodic[a]) d -= L * std::nearbyint(d / L);
+      if (any_periodic && s_.periodic[a]) {
+        x -= length[a] * std::floor((x - box.min[a]) * inv_length[a]);
+        d = x - ref[a][i];
+        d -= length[a] * std::nearbyint(d * inv_length[a]);
+      }
+      pos[a][i] = x;
+      outside |= !(x >= lo[a] && x <= hi[a]);  // also catches NaN
       move2 += d * d;
     }
+    if (outside) bad = std::min(bad, i);
     max_move2 = std::max(max_move2, move2);
   }
   ++step_;
@@ -479,7 +529,7 @@ void DemSystem::step() {
   const double limit2 = s_.max_speed * s_.max_speed;
 #pragma omp parallel for reduction(min : bad) num_threads(workers) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    const double im = p.inv_mass[i] * half, ii = p.inv_inertia[i] * half;
+    const double im = inv_mass[i] * half, ii = inv_inertia[i] * half;
     double v2 = 0.0, w2 = 0.0;
     for (int a = 0; a < 3; ++a) {
       vel[a][i] += force[a][i] * im;

@@ -409,7 +409,9 @@ void DemSystem::compute_forces() {
         const double d2 = dot(d, d);
         double* xi = xi_all + 3 * std::size_t{k};
         if (d2 >= reach * reach) {
-          xi[0] = xi[1] = xi[2] = 0.0;  // not touching: the spring is released
+          // Not touching: the spring is released. Most entries are never in contact, so the
+          // spring is only written when a contact has just opened.
+          if (xi[0] != 0.0 || xi[1] != 0.0 || xi[2] != 0.0) xi[0] = xi[1] = xi[2] = 0.0;
           continue;
         }
         const double dist = std::sqrt(d2);

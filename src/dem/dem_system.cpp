@@ -357,39 +357,38 @@ void DemSystem::compute_forces() {
   const double inv_period[3] = {period[0] > 0 ? 1.0 / period[0] : 0.0, period[1] > 0 ? 1.0 / period[1] : 0.0,
                                 period[2] > 0 ? 1.0 / period[2] : 0.0};
   const bool linear = s_.law == ContactLaw::kLinear;
-  // Raw pointers: the loops write forces and springs through double*, and the compiler would
-  // otherwise reload every array's address after each store.
-  Particles& p = p_;
-  const double* __restrict x = p.x.data();
-  const double* __restrict y = p.y.data();
-  const double* __restrict z = p.z.data();
-  const double* __restrict vx = p.vx.data();
-  const double* __restrict vy = p.vy.data();
-  const double* __restrict vz = p.vz.data();
-  const double* __restrict wx = p.wx.data();
-  const double* __restrict wy = p.wy.data();
-  const double* __restrict wz = p.wz.data();
-  const double* __restrict radius = p.radius.data();
-  const double* __restrict inv_mass = p.inv_mass.data();
-  const double* __restrict inv_inertia = p.inv_inertia.data();
-  const std::int32_t* __restrict material = p.material.data();
-  const std::uint32_t* __restrict nbr_begin = nbr_begin_.data();
-  const std::uint32_t* __restrict nbr = nbr_.data();
-  const std::uint32_t* __restrict wall_begin = wall_begin_.data();
-  const std::uint32_t* __restrict wall_index = wall_.data();
-  double* __restrict xi_all = xi_.data();
-  double* __restrict wall_xi_all = wall_xi_.data();
-  double* __restrict fx = p.fx.data();
-  double* __restrict fy = p.fy.data();
-  double* __restrict fz = p.fz.data();
-  double* __restrict tx = p.tx.data();
-  double* __restrict ty = p.ty.data();
-  double* __restrict tz = p.tz.data();
-  const Vec3 g = s_.gravity;
-  const Wall* walls = s_.walls.data();
-  const int rigid = static_cast<int>(nm_);
-
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    // Raw pointers, local to the worker: through the lambda's references the compiler would
+    // reload every array's address after each store of a force or a spring.
+    Particles& p = p_;
+    const double* __restrict x = p.x.data();
+    const double* __restrict y = p.y.data();
+    const double* __restrict z = p.z.data();
+    const double* __restrict vx = p.vx.data();
+    const double* __restrict vy = p.vy.data();
+    const double* __restrict vz = p.vz.data();
+    const double* __restrict wx = p.wx.data();
+    const double* __restrict wy = p.wy.data();
+    const double* __restrict wz = p.wz.data();
+    const double* __restrict radius = p.radius.data();
+    const double* __restrict inv_mass = p.inv_mass.data();
+    const double* __restrict inv_inertia = p.inv_inertia.data();
+    const std::int32_t* __restrict material = p.material.data();
+    const std::uint32_t* __restrict nbr_begin = nbr_begin_.data();
+    const std::uint32_t* __restrict nbr = nbr_.data();
+    const std::uint32_t* __restrict wall_begin = wall_begin_.data();
+    const std::uint32_t* __restrict wall_index = wall_.data();
+    double* __restrict xi_all = xi_.data();
+    double* __restrict wall_xi_all = wall_xi_.data();
+    double* __restrict fx = p.fx.data();
+    double* __restrict fy = p.fy.data();
+    double* __restrict fz = p.fz.data();
+    double* __restrict tx = p.tx.data();
+    double* __restrict ty = p.ty.data();
+    double* __restrict tz = p.tz.data();
+    const Vec3 g = s_.gravity;
+    const Wall* walls = s_.walls.data();
+    const int rigid = static_cast<int>(nm_);
     for (std::size_t i = b; i < e; ++i) {
       const double mi = 1.0 / inv_mass[i];
       double f[3] = {g[0] * mi, g[1] * mi, g[2] * mi};

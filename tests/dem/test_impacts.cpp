@@ -301,3 +301,37 @@ TEST(Energy, ElasticFrictionlessSpheresInABoxKeepTheirEnergy) {
 
 }  // namespace
 }  // namespace cascade
+
+namespace cascade {
+namespace {
+
+TEST(Periodic, SpheresCollideThroughThePeriodicBoundary) {
+  // Two equal spheres approach each other across x = 0 ≡ 0.1 of a periodic axis: an elastic
+  // head-on impact exchanges their velocities; both stay inside the domain (wrapped).
+  DemSettings s;
+  s.dt = 2e-7;
+  s.domain = Box{{0, -0.05, -0.05}, {0.1, 0.05, 0.05}};
+  s.periodic = {true, false, false};
+  Material m = glass();
+  s.materials = {m};
+  Particles p;
+  p.add(0, 0.01, m, 0, {0.0102, 0, 0}, {-1.0, 0, 0}, {0, 0, 0});
+  p.add(1, 0.01, m, 0, {0.0898, 0, 0}, {0.5, 0, 0}, {0, 0, 0});
+  DemSystem sys(s, p);
+  bool touched = false;
+  for (int i = 0; i < 20000; ++i) {
+    sys.step();
+    touched = touched || sys.stats().contacts > 0;
+  }
+  ASSERT_TRUE(touched);
+  const Particles& q = sys.particles();
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_GE(q.x[i], 0.0);
+    EXPECT_LT(q.x[i], 0.1);
+    const double expected = q.id[i] == 0 ? 0.5 : -1.0;  // exchanged
+    EXPECT_NEAR(q.vx[i], expected, 1e-3) << "particle " << q.id[i];
+  }
+}
+
+}  // namespace
+}  // namespace cascade

@@ -279,27 +279,27 @@ void DemSystem::rebuild() {
   for (std::size_t k = 0; k < n; ++k) scratch_ids_[k] = static_cast<std::uint32_t>(p_.material[order[k]]);
   for (std::size_t k = 0; k < n; ++k) p_.material[k] = static_cast<std::int32_t>(scratch_ids_[k]);
 
-  // Directed neighbour list: every pair within r_i + r_j + skin, from both sides.
-  const int workers = thread_count();
-  worker_i_.resize(static_cast<std::size_t>(workers));
-  worker_j_.resize(static_cast<std::size_t>(workers));
-  for (int w = 0; w < workers; ++w) worker_i_[w].clear(), worker_j_[w].clear();
+  // Directed neighbour list: every pair within r_i + r_j + skin, from both sides. Two passes
+  // over the grid (count, then fill), so the list is written in place at its exact size; all
+  // partners of one particle come from the same worker, in a fixed order.
   const double* r = p_.radius.data();
   const double skin = skin_;
-  // After the reordering, grid slot k is particle k.
-  grid_.for_each_neighbor(spec.cell_size, [&](int w, const PairGeometry& q) {
-    const double reach = r[q.i] + r[q.j] + skin;
-    if (q.r2 > reach * reach) return;
-    worker_i_[static_cast<std::size_t>(w)].push_back(q.i);
-    worker_j_[static_cast<std::size_t>(w)].push_back(q.j);
-  });
   nbr_begin_.assign(n + 1, 0);
-  nbr_.clear();
-  for (int w = 0; w < workers; ++w) {
-    for (std::uint32_t i : worker_i_[w]) ++nbr_begin_[i + 1];
-    nbr_.insert(nbr_.end(), worker_j_[w].begin(), worker_j_[w].end());
-  }
-  for (std::size_t i = 0; i < n; ++i) nbr_begin_[i + 1] += nbr_begin_[i];
+  std::uint32_t* begin = nbr_begin_.data();
+  // After the reordering, grid slot k is particle k.
+  grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
+    const double reach = r[q.i] + r[q.j] + skin;
+    if (q.r2 <= reach * reach) ++begin[q.i + 1];
+  });
+  for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
+  nbr_.resize(begin[n]);
+  std::uint32_t* list = nbr_.data();
+  grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
+    const double reach = r[q.i] + r[q.j] + skin;
+    if (q.r2 <= reach * reach) list[begin[q.i]++] = q.j;
+  });
+  for (std::size_t i = n; i > 0; --i) begin[i] = begin[i - 1];  // the fill advanced each start
+  begin[0] = 0;
   xi_.assign(nbr_.size() * 3, 0.0);
   if (carry) {
     parallel_for(n, [&](std::size_t b, std::size_t e, int) {
@@ -589,8 +589,12 @@ DemStats DemSystem::stats() const {
 std::size_t DemSystem::memory_bytes() const {
   std::size_t doubles = 18 * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity() +
                         x0_.capacity() + y0_.capacity() + z0_.capacity();
+  // Everything the system holds, scratch for rebuilds included.
+  doubles += old_xi_.capacity() + old_wall_xi_.capacity() + scratch_.capacity();
   std::size_t words = p_.id.capacity() + p_.material.capacity() + nbr_begin_.capacity() +
-                      nbr_.capacity() + wall_begin_.capacity() + wall_.capacity();
+                      nbr_.capacity() + wall_begin_.capacity() + wall_.capacity() +
+                      old_begin_.capacity() + old_nbr_id_.capacity() + old_slot_of_id_.capacity() +
+                      scratch_ids_.capacity() + old_wall_begin_.capacity() + old_wall_.capacity();
   return doubles * sizeof(double) + words * 4 + grid_.memory_bytes();
 }
 

@@ -135,7 +135,6 @@ class DemSystem {
   std::vector<std::uint32_t> old_begin_, old_nbr_id_, old_slot_of_id_, scratch_ids_;
   std::vector<std::uint32_t> old_wall_begin_, old_wall_;
   std::vector<double> old_xi_, old_wall_xi_, scratch_;
-  std::vector<std::vector<std::uint32_t>> worker_i_, worker_j_;
 };
 
 }  // namespace cascade

@@ -185,7 +185,9 @@ constexpr std::uint32_t kVersion = 1;
 class Writer {
  public:
   explicit Writer(std::FILE* f) : f_(f) {}
-  void raw(const void* data, std::size_t bytes) { std::fwrite(data, 1, bytes, f_); }
+  void raw(const void* data, std::size_t bytes) {
+    if (bytes > 0) std::fwrite(data, 1, bytes, f_);  // an empty array may have no storage at all
+  }
   template <class T>
   void value(T v) { raw(&v, sizeof v); }
   template <class C>
@@ -202,7 +204,7 @@ class Reader {
  public:
   Reader(std::FILE* f, std::string path) : f_(f), path_(std::move(path)) {}
   void raw(void* data, std::size_t bytes) {
-    if (std::fread(data, 1, bytes, f_) != bytes) throw Error(path_ + ": truncated checkpoint");
+    if (bytes > 0 && std::fread(data, 1, bytes, f_) != bytes) throw Error(path_ + ": truncated checkpoint");
   }
   template <class T>
   T value() {

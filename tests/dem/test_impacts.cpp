@@ -335,3 +335,35 @@ TEST(Periodic, SpheresCollideThroughThePeriodicBoundary) {
 
 }  // namespace
 }  // namespace cascade
+
+namespace cascade {
+namespace {
+
+TEST(ObliqueImpact, StickingLimitOfTheLinearLawReversesTheContactPointVelocity) {
+  // No sliding (large μ), no damping (e = 1), k_t = 2/7 k_n: the contact point's tangential
+  // motion is an oscillator with the effective mass 2/7 m (translation and rotation of a
+  // sphere), so its frequency equals the normal one and after the contact time π sqrt(m/k_n)
+  // the tangential velocity of the contact point is exactly reversed (docs/dem.md).
+  DemSettings s = open_box(1.0, 2e-7);
+  Material m = aluminium();
+  m.friction = 10.0;
+  m.restitution = 1.0;
+  s.materials = {m};
+  s.law = ContactLaw::kLinear;
+  s.linear.normal = 1e7;
+  s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
+  const double r = 0.1, vn = 0.2, vt = 0.05;
+  Particles p;
+  p.add(0, r, m, 0, {0, 0, r + 1e-7}, {vt, 0, -vn}, {0, 0, 0});
+  DemSystem sys(s, p);
+  (void)run_impact(sys, 100000, true);
+  const Particles& q = sys.particles();
+  // Contact point (at -r ez) velocity: v + ω × (-r ez) → x component vx - r ωy.
+  const double v_cp = q.vx[0] - r * q.wy[0];
+  EXPECT_NEAR(v_cp, -vt, 0.01 * vt);
+  // Angular momentum about the contact point is conserved: m r vx + I ωy (I = 2/5 m r²).
+  EXPECT_NEAR(r * q.vx[0] + 0.4 * r * r * q.wy[0], r * vt, 0.01 * r * vt);
+}
+
+}  // namespace
+}  // namespace cascade

@@ -43,9 +43,9 @@ struct ContactOutput {
 
 // Hertz–Mindlin or linear spring-dashpot contact; updates the tangential spring xi (relative
 // tangential displacement of B with respect to A) by one step dt.
-ContactOutput contact_force(ContactLaw law, const LinearStiffness& linear,
-                            const PairCoefficients& c, const ContactInput& in, double* xi,
-                            double dt) {
+[[gnu::always_inline]] inline ContactOutput contact_force(ContactLaw law, const LinearStiffness& linear,
+                                                          const PairCoefficients& c, const ContactInput& in,
+                                                          double* xi, double dt) {
   // Written for few square roots: S_n = 2 E* sqrt(R* δ); the Hertz damping
   // D sqrt(m* K) δ^{1/4} equals D sqrt(2/3 m* S_n); sqrt(k_t/S_n) is a material constant.
   const double delta = in.overlap;
@@ -86,10 +86,11 @@ ContactOutput contact_force(ContactLaw law, const LinearStiffness& linear,
   for (int a = 0; a < 3; ++a) xi[a] += vt[a] * dt;
   double ft[3];
   for (int a = 0; a < 3; ++a) ft[a] = kt * xi[a] + gamma_t * vt[a];
-  const double ft_len = std::sqrt(dot(ft, ft));
+  const double ft_len2 = dot(ft, ft);
   const double limit = c.friction * fn;
-  if (ft_len > limit) {
+  if (ft_len2 > limit * limit) {
     // Gross sliding: the force sits on the Coulomb cone; the spring is set consistent with it.
+    const double ft_len = std::sqrt(ft_len2);
     const double scale = ft_len > 0.0 ? limit / ft_len : 0.0;
     for (int a = 0; a < 3; ++a) {
       ft[a] *= scale;

@@ -15,7 +15,7 @@ cascade_unit_test(test_grid grid/test_uniform_grid.cpp grid/test_neighbor_pairs.
 cascade_unit_test(test_io io/test_points_csv.cpp io/test_pairs_csv.cpp io/test_scene.cpp)
 cascade_unit_test(test_dem dem/test_impacts.cpp)
 # Separate binary: it replaces global operator new to count allocations.
-cascade_unit_test(test_grid_allocation grid/test_grid_allocation.cpp)
+cascade_unit_test(test_allocation test_allocation.cpp)
 
 # The command line, end to end, against the built binary.
 cascade_unit_test(test_cli app/test_cli.cpp)

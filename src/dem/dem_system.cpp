@@ -248,15 +248,27 @@ void DemSystem::rebuild() {
   std::uint32_t max_id = 0;
   for (std::uint32_t v : p_.id) max_id = std::max(max_id, v);
   if (carry) {
-    old_begin_ = nbr_begin_;
-    old_nbr_id_.resize(nbr_.size());
-    for (std::size_t k = 0; k < nbr_.size(); ++k) old_nbr_id_[k] = p_.id[nbr_[k]];
-    old_xi_.assign(xi_.begin(), xi_.end());
+    // Only springs that are set (contacts) need carrying: a compact copy, by old slot.
+    old_begin_.resize(n + 1);
+    old_nbr_id_.clear();
+    old_xi_.clear();
+    old_begin_[0] = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+        const double* xi = &xi_[3 * std::size_t{k}];
+        if (xi[0] == 0.0 && xi[1] == 0.0 && xi[2] == 0.0) continue;
+        old_nbr_id_.push_back(p_.id[nbr_[k]]);
+        old_xi_.insert(old_xi_.end(), xi, xi + 3);
+      }
+      old_begin_[i + 1] = static_cast<std::uint32_t>(old_nbr_id_.size());
+    }
     old_slot_of_id_.assign(std::size_t{max_id} + 1, 0);
     for (std::size_t i = 0; i < n; ++i) old_slot_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
     old_wall_begin_ = wall_begin_;
-    old_wall_.assign(wall_.begin(), wall_.end());
-    old_wall_xi_.assign(wall_xi_.begin(), wall_xi_.end());
+    resize_with_slack(old_wall_, wall_.size());
+    std::copy(wall_.begin(), wall_.end(), old_wall_.begin());
+    resize_with_slack(old_wall_xi_, wall_xi_.size());
+    std::copy(wall_xi_.begin(), wall_xi_.end(), old_wall_xi_.begin());
   }
 
   GridSpec spec;
@@ -293,7 +305,7 @@ void DemSystem::rebuild() {
     if (q.r2 <= reach * reach) ++begin[q.i + 1];
   });
   for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
-  nbr_.resize(begin[n]);
+  resize_with_slack(nbr_, begin[n]);
   std::uint32_t* list = nbr_.data();
   grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
     const double reach = r[q.i] + r[q.j] + skin;
@@ -301,7 +313,8 @@ void DemSystem::rebuild() {
   });
   for (std::size_t i = n; i > 0; --i) begin[i] = begin[i - 1];  // the fill advanced each start
   begin[0] = 0;
-  xi_.assign(nbr_.size() * 3, 0.0);
+  resize_with_slack(xi_, nbr_.size() * 3);
+  std::fill(xi_.begin(), xi_.end(), 0.0);
   if (carry) {
     parallel_for(n, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i) {
@@ -330,7 +343,8 @@ void DemSystem::rebuild() {
     }
     wall_begin_[i + 1] = static_cast<std::uint32_t>(wall_.size());
   }
-  wall_xi_.assign(wall_.size() * 3, 0.0);
+  resize_with_slack(wall_xi_, wall_.size() * 3);
+  std::fill(wall_xi_.begin(), wall_xi_.end(), 0.0);
   if (carry) {
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint32_t o = old_slot_of_id_[p_.id[i]];

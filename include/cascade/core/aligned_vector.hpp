@@ -45,4 +45,13 @@ void resize_for_overwrite(V& v, std::size_t n) {
   if (v.size() < n) v.resize(n);
 }
 
+/// Resizes `v` to `n` elements, growing the capacity by a quarter more than needed when it
+/// must grow, so that sizes that creep upwards (contact lists in a compacting pile) reallocate
+/// rarely instead of at every rebuild.
+template <class V>
+void resize_with_slack(V& v, std::size_t n) {
+  if (n > v.capacity()) v.reserve(n + n / 4);
+  v.resize(n);
+}
+
 }  // namespace cascade

@@ -1,5 +1,6 @@
-// Rebuilding the grid and enumerating pairs allocate nothing once the buffers have grown:
-// global operator new is replaced to count allocations while a flag is set.
+// The hot paths allocate nothing once their buffers have grown: rebuilding the grid and
+// enumerating pairs, and DEM steps (neighbour-list rebuilds included). Global operator new is
+// replaced to count allocations while a flag is set.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -7,6 +8,7 @@
 #include <new>
 
 #include "cascade/core/parallel.hpp"
+#include "cascade/dem/dem_system.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 #include "point_sets.hpp"
 
@@ -63,6 +65,38 @@ TEST(GridAllocation, RebuildAndEnumerationAllocateNothingAfterWarmUp) {
   g_counting = false;
   EXPECT_EQ(g_allocations.load(), 0);
   EXPECT_GT(pairs[0] + pairs[1], 0u);
+}
+
+TEST(DemAllocation, StepsAndRebuildsAllocateNothingAfterWarmUp) {
+  // A touching lattice drifting through a periodic box: the neighbour list is rebuilt every
+  // ~30 steps while the contacts stay the same, a steady state for every buffer.
+  set_thread_count(2);
+  DemSettings s;
+  s.dt = 1e-5;
+  const double spacing = 1.99e-3, side = 8 * spacing;
+  s.domain = Box{{0, 0, 0}, {side, side, side}};
+  s.periodic = {true, true, true};
+  Material m;
+  m.name = "beads", m.density = 2500, m.youngs_modulus = 5e7, m.poisson_ratio = 0.3;
+  m.restitution = 0.5, m.friction = 0.5, m.rolling_friction = 0.01;
+  s.materials = {m};
+  Particles p;
+  std::uint32_t id = 0;
+  for (int k = 0; k < 8; ++k)
+    for (int j = 0; j < 8; ++j)
+      for (int i = 0; i < 8; ++i)
+        p.add(id++, 1e-3, m, 0, {spacing * (i + 0.5), spacing * (j + 0.5), spacing * (k + 0.5)},
+              {0.5, 0.2, 0.1}, {0, 0, 0});
+  DemSystem sys(s, p);
+  for (int step = 0; step < 600; ++step) sys.step();  // warm-up: buffers reach their sizes
+  const auto rebuilds = sys.rebuilds();
+  g_allocations = 0;
+  g_counting = true;
+  for (int step = 0; step < 3000; ++step) sys.step();
+  g_counting = false;
+  EXPECT_GT(sys.rebuilds(), rebuilds + 50) << "the measured steps should include many rebuilds";
+  EXPECT_GT(sys.stats().contacts, 1000u);
+  EXPECT_EQ(g_allocations.load(), 0);
 }
 
 }  // namespace

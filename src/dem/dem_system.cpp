@@ -1,6 +1,7 @@
 #include "cascade/dem/dem_system.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -425,7 +426,10 @@ void DemSystem::compute_forces() {
         if (d2 >= reach * reach) {
           // Not touching: the spring is released. Most entries are never in contact, so the
           // spring is only written when a contact has just opened.
-          if (xi[0] != 0.0 || xi[1] != 0.0 || xi[2] != 0.0) xi[0] = xi[1] = xi[2] = 0.0;
+          // (Tested on the bits: one integer test instead of three floating-point compares.)
+          if ((std::bit_cast<std::uint64_t>(xi[0]) | std::bit_cast<std::uint64_t>(xi[1]) |
+               std::bit_cast<std::uint64_t>(xi[2])) != 0)
+            xi[0] = xi[1] = xi[2] = 0.0;
           continue;
         }
         const double dist = std::sqrt(d2);

@@ -50,7 +50,7 @@ void resize_for_overwrite(V& v, std::size_t n) {
 /// rarely instead of at every rebuild.
 template <class V>
 void resize_with_slack(V& v, std::size_t n) {
-  if (n > v.capacity()) v.reserve(n + n / 4);
+  if (n > v.capacity()) v.reserve(v.capacity() == 0 ? n : n + n / 4);  // slack only on regrowth
   v.resize(n);
 }
 

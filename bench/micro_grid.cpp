@@ -9,6 +9,18 @@ namespace {
 using cascade::bench::kBenchDensity;
 using cascade::bench::uniform_points;
 
+// The benchmark's points (1.43 per cutoff³, cutoff 1) and a grid built on them.
+struct Setup {
+  cascade::bench::PointCloud points;
+  cascade::GridSpec spec;
+  cascade::UniformGrid grid;
+  explicit Setup(benchmark::State& state)
+      : points(uniform_points(static_cast<std::size_t>(state.range(0)), 1.0, kBenchDensity, 1)) {
+    spec.cell_size = 1.0;
+    grid.build(points.x, points.y, points.z, spec);
+  }
+};
+
 void BM_GridBuild(benchmark::State& state) {
   const auto p = uniform_points(static_cast<std::size_t>(state.range(0)), 1.0, kBenchDensity, 1);
   cascade::GridSpec spec;
@@ -34,14 +46,10 @@ void BM_GridRebuildSorted(benchmark::State& state) {
 BENCHMARK(BM_GridRebuildSorted)->RangeMultiplier(10)->Range(10'000, 1'000'000)->Unit(benchmark::kMillisecond);
 
 void BM_GridPairs(benchmark::State& state) {
-  const auto p = uniform_points(static_cast<std::size_t>(state.range(0)), 1.0, kBenchDensity, 1);
-  cascade::GridSpec spec;
-  spec.cell_size = 1.0;
-  cascade::UniformGrid grid;
-  grid.build(p.x, p.y, p.z, spec);
+  Setup setup(state);
   for (auto _ : state) {
     std::uint64_t pairs = 0;
-    grid.for_each_pair(1.0, [&](const cascade::PairGeometry&) { ++pairs; });
+    setup.grid.for_each_pair(1.0, [&](const cascade::PairGeometry&) { ++pairs; });
     benchmark::DoNotOptimize(pairs);
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));
@@ -49,17 +57,13 @@ void BM_GridPairs(benchmark::State& state) {
 BENCHMARK(BM_GridPairs)->RangeMultiplier(10)->Range(10'000, 1'000'000)->Unit(benchmark::kMillisecond);
 
 void BM_GridPairsParallel(benchmark::State& state) {
-  const auto p = uniform_points(static_cast<std::size_t>(state.range(0)), 1.0, kBenchDensity, 1);
-  cascade::GridSpec spec;
-  spec.cell_size = 1.0;
-  cascade::UniformGrid grid;
-  grid.build(p.x, p.y, p.z, spec);
+  Setup setup(state);
   struct alignas(64) Tally {
     std::uint64_t pairs = 0;
   };
   std::vector<Tally> tally(static_cast<std::size_t>(cascade::thread_count()));
   for (auto _ : state) {
-    grid.for_each_pair_parallel(1.0, [&](int w, const cascade::PairGeometry&) { ++tally[static_cast<std::size_t>(w)].pairs; });
+    setup.grid.for_each_pair_parallel(1.0, [&](int w, const cascade::PairGeometry&) { ++tally[static_cast<std::size_t>(w)].pairs; });
     benchmark::DoNotOptimize(tally.data());
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));

@@ -23,6 +23,13 @@ std::string vec_text(double a, double b, double c) {
 
 double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
+// Velocity of the surface point at lever · n from the centre: v + ω × (lever n).
+void surface_velocity(const double* v, const double* w, double lever, const double* n, double* out) {
+  out[0] = v[0] + lever * (w[1] * n[2] - w[2] * n[1]);
+  out[1] = v[1] + lever * (w[2] * n[0] - w[0] * n[2]);
+  out[2] = v[2] + lever * (w[0] * n[1] - w[1] * n[0]);
+}
+
 // Body A of a contact, seen from A: n is the unit normal from A towards B, and everything is
 // computed so that B's own evaluation (with n → -n) gives the exact negatives, bit for bit.
 struct ContactInput {
@@ -437,14 +444,12 @@ void DemSystem::compute_forces() {
         ContactInput in;
         in.overlap = reach - dist;
         for (int a = 0; a < 3; ++a) in.n[a] = d[a] * inv_dist;
+        const double vj[3] = {vx[j], vy[j], vz[j]};
         const double wj[3] = {wx[j], wy[j], wz[j]};
-        // Contact-point velocities: v + ω × (lever · n), with lever +ri for i and -rj for j.
-        const double ci[3] = {vi[0] + ri * (wi[1] * in.n[2] - wi[2] * in.n[1]),
-                              vi[1] + ri * (wi[2] * in.n[0] - wi[0] * in.n[2]),
-                              vi[2] + ri * (wi[0] * in.n[1] - wi[1] * in.n[0])};
-        const double cj[3] = {vx[j] - rj * (wj[1] * in.n[2] - wj[2] * in.n[1]),
-                              vy[j] - rj * (wj[2] * in.n[0] - wj[0] * in.n[2]),
-                              vz[j] - rj * (wj[0] * in.n[1] - wj[1] * in.n[0])};
+        // Contact-point velocities, with lever +ri for i and -rj for j.
+        double ci[3], cj[3];
+        surface_velocity(vi, wi, ri, in.n, ci);
+        surface_velocity(vj, wj, -rj, in.n, cj);
         for (int a = 0; a < 3; ++a) in.v_rel[a] = cj[a] - ci[a], in.w_rel[a] = wi[a] - wj[a];
         in.r_star = ri * rj / reach;
         in.m_star = 1.0 / (inv_mass[i] + inv_mass[j]);
@@ -468,9 +473,8 @@ void DemSystem::compute_forces() {
         ContactInput in;
         in.overlap = overlap;
         for (int a = 0; a < 3; ++a) in.n[a] = -wall.normal[a];
-        const double ci[3] = {vi[0] + ri * (wi[1] * in.n[2] - wi[2] * in.n[1]),
-                              vi[1] + ri * (wi[2] * in.n[0] - wi[0] * in.n[2]),
-                              vi[2] + ri * (wi[0] * in.n[1] - wi[1] * in.n[0])};
+        double ci[3];
+        surface_velocity(vi, wi, ri, in.n, ci);
         for (int a = 0; a < 3; ++a) in.v_rel[a] = -ci[a], in.w_rel[a] = wi[a];
         in.r_star = ri;
         in.m_star = mi;

@@ -130,12 +130,19 @@ void PvdSeries::add(double time, const std::string& file) {
   std::filesystem::rename(tmp, path);
 }
 
-StatsCsv::StatsCsv(const std::string& dir, bool append) {
-  const std::string path = dir + "/stats.csv";
+namespace {
+// Opens a CSV for writing: a fresh file with its header, or (resuming) the existing one to
+// append to.
+void open_csv(std::ofstream& out, const std::string& path, const char* header, bool append) {
   const bool fresh = !append || !std::filesystem::exists(path);
-  out_.open(path, fresh ? std::ios::trunc : std::ios::app);
-  if (!out_) throw Error(path + ": cannot open for writing");
-  if (fresh) out_ << "step,time,kinetic,rotational,potential,elastic,contacts,max_overlap\n";
+  out.open(path, fresh ? std::ios::trunc : std::ios::app);
+  if (!out) throw Error(path + ": cannot open for writing");
+  if (fresh) out << header << '\n';
+}
+}  // namespace
+
+StatsCsv::StatsCsv(const std::string& dir, bool append) {
+  open_csv(out_, dir + "/stats.csv", "step,time,kinetic,rotational,potential,elastic,contacts,max_overlap", append);
 }
 
 void StatsCsv::write(const DemSystem& sys) {
@@ -150,11 +157,7 @@ void StatsCsv::write(const DemSystem& sys) {
 TrajectoryCsv::TrajectoryCsv(const std::string& dir, std::vector<std::uint32_t> ids, bool append)
     : ids_(std::move(ids)) {
   if (ids_.empty()) return;
-  const std::string path = dir + "/trajectory.csv";
-  const bool fresh = !append || !std::filesystem::exists(path);
-  out_.open(path, fresh ? std::ios::trunc : std::ios::app);
-  if (!out_) throw Error(path + ": cannot open for writing");
-  if (fresh) out_ << "step,time,id,x,y,z,vx,vy,vz,wx,wy,wz,fx,fy,fz\n";
+  open_csv(out_, dir + "/trajectory.csv", "step,time,id,x,y,z,vx,vy,vz,wx,wy,wz,fx,fy,fz", append);
 }
 
 void TrajectoryCsv::write(const DemSystem& sys) {

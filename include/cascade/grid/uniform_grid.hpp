@@ -149,6 +149,9 @@ class UniformGrid {
   void visit_cells(IndexRange cells, bool half, double cutoff2, Emit& emit) const;
   template <class Emit>
   void visit(IndexRange cells, bool half, double cutoff, Emit& emit) const;
+  // All cells on thread_count() workers; f(worker, pair).
+  template <class F>
+  void visit_parallel(double cutoff, bool half, F& f) const;
 
   std::size_t n_ = 0;
   std::array<std::uint32_t, 3> dims_{1, 1, 1};
@@ -262,23 +265,23 @@ void UniformGrid::for_each_pair(double cutoff, F&& f) const {
 }
 
 template <class F>
-void UniformGrid::for_each_pair_parallel(double cutoff, F&& f) const {
+void UniformGrid::visit_parallel(double cutoff, bool half, F& f) const {
   check_cutoff(cutoff);
   const int workers = thread_count();
   run_workers(workers, [&](int w) {
     auto emit = [&f, w](const PairGeometry& p) { f(w, p); };
-    visit(cells_of_worker(workers, w), true, cutoff, emit);
+    visit(cells_of_worker(workers, w), half, cutoff, emit);
   });
 }
 
 template <class F>
+void UniformGrid::for_each_pair_parallel(double cutoff, F&& f) const {
+  visit_parallel(cutoff, true, f);
+}
+
+template <class F>
 void UniformGrid::for_each_neighbor(double cutoff, F&& f) const {
-  check_cutoff(cutoff);
-  const int workers = thread_count();
-  run_workers(workers, [&](int w) {
-    auto emit = [&f, w](const PairGeometry& p) { f(w, p); };
-    visit(cells_of_worker(workers, w), false, cutoff, emit);
-  });
+  visit_parallel(cutoff, false, f);
 }
 
 }  // namespace cascade

@@ -20,6 +20,7 @@ struct NeighborsOptions {
   double margin = 0.0;
   std::optional<double> periodic;
   std::string out;
+  std::string method = "uniform";
   int threads = 0;
 };
 
@@ -29,6 +30,7 @@ int run_neighbors(const NeighborsOptions& o) {
   NeighborQuery query;
   query.margin = o.margin;
   query.periodic_length = o.periodic;
+  query.method = o.method == "multilevel" ? BroadPhase::kMultilevel : BroadPhase::kUniform;
   if (points.has_radius()) {
     if (o.radius)
       throw Error(o.points + ": the file has an r column, so pairs are found within r_i + r_j + "
@@ -67,6 +69,10 @@ void add_neighbors_command(CLI::App& app, Action& action) {
   cmd->add_option("--periodic", o->periodic, "periodic cube [0, L)^3 with minimum-image distances")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--out", o->out, "output file (default: standard output)");
+  cmd->add_option("--method", o->method,
+                  "broad phase: uniform (one grid) or multilevel (a grid per size class, for very "
+                  "different radii); default uniform")
+      ->check(CLI::IsMember({"uniform", "multilevel"}));
   cmd->add_option("--threads", o->threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
   cmd->callback([o, &action] { action = [o] { return run_neighbors(*o); }; });
 }

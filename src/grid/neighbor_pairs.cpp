@@ -6,6 +6,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/grid/cell_size.hpp"
+#include "cascade/grid/multilevel_grid.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 
 namespace cascade {
@@ -38,11 +39,37 @@ std::vector<IdPair> neighbor_pairs(std::span<const double> x, std::span<const do
     spec.periodic = {true, true, true};
     spec.cell_size = std::min(spec.cell_size, length / 2.0);
   }
+  const int workers = thread_count();
+  std::vector<std::vector<IdPair>> found(static_cast<std::size_t>(workers));
+  auto collect = [&] {
+    std::size_t total = 0;
+    for (const auto& f : found) total += f.size();
+    std::vector<IdPair> pairs;
+    pairs.reserve(total);
+    for (const auto& f : found) pairs.insert(pairs.end(), f.begin(), f.end());
+    std::sort(pairs.begin(), pairs.end());
+    return pairs;
+  };
+
+  if (query.method == BroadPhase::kMultilevel) {
+    // Reach = interaction diameter: pairs within (reach_i + reach_j) / 2.
+    std::vector<double> reach(n, cutoff);
+    if (radii)
+      for (std::size_t i = 0; i < n; ++i) reach[i] = 2.0 * r[i] + query.margin;
+    MultilevelSpec ms;
+    ms.domain = spec.domain;
+    ms.periodic = spec.periodic;
+    MultilevelGrid grid;
+    grid.build(x, y, z, reach, ms);
+    grid.for_each_pair_parallel([&](int w, const LevelPair& p) {
+      found[static_cast<std::size_t>(w)].emplace_back(std::min(p.i, p.j), std::max(p.i, p.j));
+    });
+    return collect();
+  }
+
   UniformGrid grid;
   grid.build(x, y, z, spec);
 
-  const int workers = thread_count();
-  std::vector<std::vector<IdPair>> found(static_cast<std::size_t>(workers));
   std::vector<double> sorted_r;
   if (radii) {
     sorted_r.resize(n);
@@ -58,13 +85,7 @@ std::vector<IdPair> neighbor_pairs(std::span<const double> x, std::span<const do
     found[static_cast<std::size_t>(w)].emplace_back(std::min(a, b), std::max(a, b));
   });
 
-  std::size_t total = 0;
-  for (const auto& f : found) total += f.size();
-  std::vector<IdPair> pairs;
-  pairs.reserve(total);
-  for (const auto& f : found) pairs.insert(pairs.end(), f.begin(), f.end());
-  std::sort(pairs.begin(), pairs.end());
-  return pairs;
+  return collect();
 }
 
 }  // namespace cascade

@@ -58,6 +58,12 @@ TEST(Cli, NeighborsWithRadiiMarginAndPeriodic) {
   r = run("neighbors " + points.string() + " --periodic 1");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(r.output, "i,j\n0,1\n");
+  // The multilevel broad phase finds the same pairs.
+  r = run("neighbors " + points.string() + " --margin 0.3 --method multilevel");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output, "i,j\n0,2\n1,2\n");
+  r = run("neighbors " + points.string() + " --method octree");
+  EXPECT_NE(r.status, 0);
 }
 
 TEST(Cli, BadInputGivesAClearErrorNamingTheLine) {

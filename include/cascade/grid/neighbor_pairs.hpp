@@ -14,8 +14,15 @@ namespace cascade {
 /// A pair of point ids (indices into the caller's arrays).
 using IdPair = std::pair<std::uint32_t, std::uint32_t>;
 
+/// The broad phase behind a query.
+enum class BroadPhase {
+  kUniform,     ///< one uniform grid with cells of the largest search distance
+  kMultilevel,  ///< a cascade of grids by particle size (for very different radii)
+};
+
 /// Which pairs to find.
 struct NeighborQuery {
+  BroadPhase method = BroadPhase::kUniform;
   /// Without radii: pairs with |x_i - x_j| <= radius + margin.
   double radius = 0.0;
   /// With radii: pairs with |x_i - x_j| <= r_i + r_j + margin.

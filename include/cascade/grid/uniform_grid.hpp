@@ -109,6 +109,13 @@ class UniformGrid {
   template <class F>
   void for_each_neighbor(double cutoff, F&& f) const;
 
+  /// Calls f(const PairGeometry&) for every particle within `cutoff` of the point (px, py, pz),
+  /// which need not be one of the grid's particles (used across the levels of the multilevel
+  /// grid); in the geometry, i is kQueryPoint and d = x_j - point. cutoff <= cell edge.
+  template <class F>
+  void for_each_near(double px, double py, double pz, double cutoff, F&& f) const;
+  static constexpr std::uint32_t kQueryPoint = ~std::uint32_t{0};
+
   /// Bytes held by the grid (capacity of every buffer).
   [[nodiscard]] std::size_t memory_bytes() const;
 
@@ -262,6 +269,35 @@ template <class F>
 void UniformGrid::for_each_pair(double cutoff, F&& f) const {
   check_cutoff(cutoff);
   visit(IndexRange{0, cell_count_}, true, cutoff, f);
+}
+
+template <class F>
+void UniformGrid::for_each_near(double px, double py, double pz, double cutoff, F&& f) const {
+  check_cutoff(cutoff);
+  if (n_ == 0) return;
+  const CellCoord at{axis_cell(px, 0), axis_cell(py, 1), axis_cell(pz, 2)};
+  SlotRange ranges[kMaxRanges];
+  const int count = stencil_ranges_general(at, false, ranges);
+  const detail::PeriodicImage image{{period_[0], period_[1], period_[2]},
+                                    {inv_period_[0], inv_period_[1], inv_period_[2]}};
+  detail::HitBuffer hits;
+  auto flush = [&](std::uint32_t found) -> std::uint32_t {
+    for (std::uint32_t k = 0; k < found; ++k)
+      f(PairGeometry{kQueryPoint, hits.j[k], hits.dx[k], hits.dy[k], hits.dz[k], hits.r2[k]});
+    return 0;
+  };
+  const double p[3] = {px, py, pz};
+  const double cutoff2 = cutoff * cutoff;
+  std::uint32_t k = 0;
+  for (int r = 0; r < count; ++r) {
+    if (any_periodic_)
+      k = detail::scan_candidates<true>(pos_[0].data(), pos_[1].data(), pos_[2].data(), p, ranges[r].begin,
+                                        ranges[r].end, kQueryPoint, cutoff2, image, hits, k, flush);
+    else
+      k = detail::scan_candidates<false>(pos_[0].data(), pos_[1].data(), pos_[2].data(), p, ranges[r].begin,
+                                         ranges[r].end, kQueryPoint, cutoff2, image, hits, k, flush);
+  }
+  flush(k);
 }
 
 template <class F>

@@ -36,6 +36,7 @@ bool GridBenchResult::pairs_agree() const {
 }
 
 GridBenchResult run_grid_bench(const GridBenchOptions& o) {
+  if (o.distribution == "polydisperse" || o.distribution == "powerlaw") return run_sphere_bench(o);
   if (o.n == 0) throw Error("bench grid: --n must be at least 1");
   if (o.repeat < 1) throw Error("bench grid: --repeat must be at least 1");
   if (o.threads < 0) throw Error("bench grid: --threads must be at least 1");
@@ -139,15 +140,23 @@ std::string to_json(const GridBenchResult& r) {
   s += ", \"pairs_s\": " + number(r.pairs_s);
   s += ", \"total_s\": " + number(r.build_s + r.pairs_s);
   s += ", \"pairs_per_s\": " + number(double(r.pairs) / r.pairs_s);
-  s += ", \"copy_s\": " + number(r.copy_s);
-  s += ", \"build_over_copy\": " + number(r.build_s / r.copy_s);
-  s += ", \"rebuild_over_copy\": " + number(r.rebuild_s / r.copy_s);
+  if (r.copy_s > 0) {
+    s += ", \"copy_s\": " + number(r.copy_s);
+    s += ", \"build_over_copy\": " + number(r.build_s / r.copy_s);
+    s += ", \"rebuild_over_copy\": " + number(r.rebuild_s / r.copy_s);
+  }
   s += ", \"bytes_per_particle\": " + number(r.bytes_per_particle);
   if (r.one_thread_total_s > 0) {
     s += ", \"one_thread_total_s\": " + number(r.one_thread_total_s);
     s += ", \"thread_speedup\": " + number(r.one_thread_total_s / (r.build_s + r.pairs_s));
   }
   s += ", \"pairs_agree\": " + std::string(r.pairs_agree() ? "true" : "false");
+  if (!r.broadphase.empty()) {
+    s += ", \"broadphase\": \"" + r.broadphase + "\"";
+    s += ", \"ratio\": " + number(r.ratio);
+    s += ", \"candidates\": " + std::to_string(r.candidates);
+    s += ", \"candidates_per_pair\": " + number(double(r.candidates) / double(std::max<std::uint64_t>(1, r.pairs)));
+  }
   s += ", \"peers\": {";
   bool first = true;
   for (const auto& [name, t] : r.peers) {
@@ -177,11 +186,19 @@ std::string to_text(const GridBenchResult& r) {
   };
   row("cascade grid", r.build_s, r.pairs_s, r.pairs);
   for (const auto& [name, t] : r.peers) row(name, t.build_s, t.query_s, t.pairs);
-  std::snprintf(line, sizeof line,
-                "rebuild on sorted points %.5f s; copy of positions+velocities %.5f s "
-                "(build %.1fx, rebuild %.1fx of it)\n",
-                r.rebuild_s, r.copy_s, r.build_s / r.copy_s, r.rebuild_s / r.copy_s);
-  s += line;
+  if (r.copy_s > 0) {
+    std::snprintf(line, sizeof line,
+                  "rebuild on sorted points %.5f s; copy of positions+velocities %.5f s "
+                  "(build %.1fx, rebuild %.1fx of it)\n",
+                  r.rebuild_s, r.copy_s, r.build_s / r.copy_s, r.rebuild_s / r.copy_s);
+    s += line;
+  }
+  if (!r.broadphase.empty()) {
+    std::snprintf(line, sizeof line, "%s broad phase, size ratio %.3g: %llu candidates, %.2f per pair\n",
+                  r.broadphase.c_str(), r.ratio, static_cast<unsigned long long>(r.candidates),
+                  double(r.candidates) / double(std::max<std::uint64_t>(1, r.pairs)));
+    s += line;
+  }
   if (r.one_thread_total_s > 0) {
     std::snprintf(line, sizeof line, "build + pairs on 1 thread %.5f s: %.2fx faster on %d threads\n",
                   r.one_thread_total_s, r.one_thread_total_s / (r.build_s + r.pairs_s), r.threads);

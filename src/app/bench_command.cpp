@@ -53,8 +53,14 @@ void add_bench_command(CLI::App& app, Action& action) {
       "grid", "Uniform grid build and pair enumeration against brute force, nanoflann and a "
               "simple cell list, on points at 1.43 per cutoff^3 (about 6 neighbours each)");
   grid->add_option("--n", g->bench.n, "number of points (default 1000000)")->check(CLI::PositiveNumber);
-  grid->add_option("--distribution", g->bench.distribution, "uniform | clustered (default uniform)")
-      ->check(CLI::IsMember({"uniform", "clustered"}));
+  grid->add_option("--distribution", g->bench.distribution,
+                   "uniform | clustered (points, fixed cutoff) | polydisperse | powerlaw (spheres, pairs "
+                   "within r_i + r_j); default uniform")
+      ->check(CLI::IsMember({"uniform", "clustered", "polydisperse", "powerlaw"}));
+  grid->add_option("--ratio", g->bench.ratio, "polydisperse/powerlaw: largest over smallest radius (default 10)")
+      ->check(CLI::Range(1.0, 1e6));
+  grid->add_option("--broadphase", g->bench.broadphase, "polydisperse/powerlaw: uniform | multilevel (default uniform)")
+      ->check(CLI::IsMember({"uniform", "multilevel"}));
   grid->add_option("--threads", g->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
   grid->add_option("--repeat", g->bench.repeat, "repetitions per grid timing, median reported (default 5)")
       ->check(CLI::PositiveNumber);

@@ -58,4 +58,12 @@ void MultilevelGrid::build(std::span<const double> x, std::span<const double> y,
   }
 }
 
+std::size_t MultilevelGrid::memory_bytes() const {
+  std::size_t bytes = 0;
+  for (const Level& lv : levels_)
+    bytes += lv.grid.memory_bytes() + lv.ids.capacity() * sizeof(std::uint32_t) +
+             (lv.x.capacity() + lv.y.capacity() + lv.z.capacity() + lv.reach.capacity()) * sizeof(double);
+  return bytes;
+}
+
 }  // namespace cascade

@@ -111,6 +111,17 @@ TEST(Cli, BenchGridJsonHasTheContractKeysAndAgreeingPeers) {
 #endif
 }
 
+TEST(Cli, BenchGridPolydisperseReportsBroadPhaseAndCandidates) {
+  for (const char* broadphase : {"uniform", "multilevel"}) {
+    const CommandResult r = run(std::string("bench grid --distribution polydisperse --ratio 20 --n 3000 --repeat 1 --json --broadphase ") + broadphase);
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find(std::string("\"broadphase\": \"") + broadphase + "\""), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("\"candidates\":"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("\"brute_force\":"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("\"pairs_agree\": true"), std::string::npos) << r.output;
+  }
+}
+
 TEST(Cli, NoArgumentsPrintsHelpAndUnknownOptionsFail) {
   CommandResult r = run("");
   EXPECT_EQ(r.status, 0);

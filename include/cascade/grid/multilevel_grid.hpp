@@ -51,6 +51,9 @@ class MultilevelGrid {
   /// cell size, before the per-pair reach test (candidates per real pair measure the waste).
   [[nodiscard]] std::uint64_t candidates() const { return candidates_; }
 
+  /// Bytes held by all levels.
+  [[nodiscard]] std::size_t memory_bytes() const;
+
   /// Calls f(int worker, const LevelPair&) once for every neighbour pair, concurrently from
   /// thread_count() workers (f may only write per-worker state).
   template <class F>

@@ -300,27 +300,58 @@ void DemSystem::rebuild() {
   for (std::size_t k = 0; k < n; ++k) scratch_ids_[k] = static_cast<std::uint32_t>(p_.material[order[k]]);
   for (std::size_t k = 0; k < n; ++k) p_.material[k] = static_cast<std::int32_t>(scratch_ids_[k]);
 
-  // Directed neighbour list: every pair within r_i + r_j + skin, from both sides. Two passes
-  // over the grid (count, then fill), so the list is written in place at its exact size; all
-  // partners of one particle come from the same worker, in a fixed order.
+  // Directed neighbour list: every pair within r_i + r_j + skin, from both sides, each
+  // particle's partners in ascending slot order (so the force sums are in the same order
+  // whichever broad phase found the pairs).
   const double* r = p_.radius.data();
   const double skin = skin_;
   nbr_begin_.assign(n + 1, 0);
   std::uint32_t* begin = nbr_begin_.data();
-  // After the reordering, grid slot k is particle k.
-  grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
-    const double reach = r[q.i] + r[q.j] + skin;
-    if (q.r2 <= reach * reach) ++begin[q.i + 1];
-  });
-  for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
-  resize_with_slack(nbr_, begin[n]);
-  std::uint32_t* list = nbr_.data();
-  grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
-    const double reach = r[q.i] + r[q.j] + skin;
-    if (q.r2 <= reach * reach) list[begin[q.i]++] = q.j;
-  });
+  if (s_.broadphase == BroadPhase::kUniform) {
+    // Two passes over the grid (count, then fill), written in place at the exact size; all
+    // partners of one particle come from the same worker. After the reordering, grid slot k
+    // is particle k.
+    grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
+      const double reach = r[q.i] + r[q.j] + skin;
+      if (q.r2 <= reach * reach) ++begin[q.i + 1];
+    });
+    for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
+    resize_with_slack(nbr_, begin[n]);
+    std::uint32_t* list = nbr_.data();
+    grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
+      const double reach = r[q.i] + r[q.j] + skin;
+      if (q.r2 <= reach * reach) list[begin[q.i]++] = q.j;
+    });
+  } else {
+    // The multilevel grid finds each pair once (reach = 2 r + skin: neighbours within
+    // r_i + r_j + skin); per-worker lists, then both directions into the rows.
+    resize_for_overwrite(reach_, n);
+    for (std::size_t i = 0; i < n; ++i) reach_[i] = 2.0 * r[i] + skin;
+    MultilevelSpec ms;
+    ms.domain = s_.domain;
+    ms.periodic = s_.periodic;
+    ms.ratio = s_.level_ratio;
+    ms.max_levels = s_.max_levels;
+    multilevel_.build(p_.x, p_.y, p_.z, std::span<const double>(reach_.data(), n), ms);
+    const int workers = thread_count();
+    worker_pairs_.resize(static_cast<std::size_t>(workers));
+    for (auto& w : worker_pairs_) w.clear();
+    multilevel_.for_each_pair_parallel([&](int w, const LevelPair& q) {
+      worker_pairs_[static_cast<std::size_t>(w)].push_back({q.i, q.j});
+    });
+    for (const auto& w : worker_pairs_)
+      for (const auto& [a, b] : w) ++begin[a + 1], ++begin[b + 1];
+    for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
+    resize_with_slack(nbr_, begin[n]);
+    std::uint32_t* list = nbr_.data();
+    for (const auto& w : worker_pairs_)
+      for (const auto& [a, b] : w) list[begin[a]++] = b, list[begin[b]++] = a;
+  }
   for (std::size_t i = n; i > 0; --i) begin[i] = begin[i - 1];  // the fill advanced each start
   begin[0] = 0;
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) std::sort(nbr_.begin() + begin[i], nbr_.begin() + begin[i + 1]);
+  });
   resize_with_slack(xi_, nbr_.size() * 3);
   std::fill(xi_.begin(), xi_.end(), 0.0);
   if (carry) {

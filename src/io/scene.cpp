@@ -166,7 +166,8 @@ Scene parse_scene(std::string_view text, std::string_view name) {
   }
   {
     Section top(root, "scene", file);
-    top.check_unknown({"simulation", "domain", "materials", "particles", "generate", "walls", "output", "model"});
+    top.check_unknown({"simulation", "domain", "materials", "particles", "generate", "walls", "output", "model",
+                       "broadphase"});
   }
   if (const toml::table* model = table(root, "model", file)) {
     Section m(*model, "[model]", file);
@@ -219,6 +220,24 @@ Scene parse_scene(std::string_view text, std::string_view name) {
     if (!a || a->size() != 3 || !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_boolean(); }))
       d.fail(d.node("periodic"), "key 'periodic' must be an array of 3 booleans");
     for (std::size_t i = 0; i < 3; ++i) st.periodic[i] = (*a)[i].value<bool>().value();
+  }
+
+  // [broadphase]
+  if (const toml::table* bp = table(root, "broadphase", file)) {
+    Section b(*bp, "[broadphase]", file);
+    b.check_unknown({"kind", "ratio", "levels"});
+    const std::string kind = b.text("kind").value_or("uniform");
+    if (kind == "uniform") st.broadphase = BroadPhase::kUniform;
+    else if (kind == "multilevel") st.broadphase = BroadPhase::kMultilevel;
+    else b.fail(b.node("kind"), "kind must be \"uniform\" or \"multilevel\", got \"" + kind + "\"");
+    if (b.has("ratio")) {
+      st.level_ratio = b.required_number("ratio");
+      if (!(st.level_ratio > 1.0)) b.fail(b.node("ratio"), "ratio must be greater than 1");
+    }
+    if (const auto levels = b.count("levels")) {
+      if (*levels < 1 || *levels > 64) b.fail(b.node("levels"), "levels must lie in 1 .. 64");
+      st.max_levels = static_cast<int>(*levels);
+    }
   }
 
   // [[materials]]

@@ -143,6 +143,21 @@ TEST(Run, OneAndTwoThreadsGiveTheSameFinalState) {
   EXPECT_TRUE(s1 == slurp(two / "checkpoint_003000.bin")) << "results depend on the thread count";
 }
 
+TEST(Run, TheMultilevelBroadPhaseGivesTheSameResultBitForBit) {
+  // The settling pile (radii 1.5-2.5 mm) through both broad phases: the neighbour lists are
+  // the same sets in the same order, so the states are identical.
+  const std::string pile = slurp(kPile);
+  const auto uniform = write("pile_uniform.toml", pile + "\n[broadphase]\nkind = \"uniform\"\n");
+  const auto multi = write("pile_multilevel.toml", pile + "\n[broadphase]\nkind = \"multilevel\"\nratio = 1.2\n");
+  const auto a = scratch("bp_uniform"), b = scratch("bp_multilevel");
+  ASSERT_EQ(run("run " + uniform.string() + " --steps 3000 --out " + a.string()).status, 0);
+  const CommandResult r = run("run " + multi.string() + " --steps 3000 --out " + b.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string s1 = slurp(a / "checkpoint_003000.bin");
+  ASSERT_FALSE(s1.empty());
+  EXPECT_TRUE(s1 == slurp(b / "checkpoint_003000.bin")) << "the broad phases disagree";
+}
+
 TEST(Run, BadCheckpointsAreRefused) {
   const auto dir = scratch("bad_ckpt");
   ASSERT_EQ(run("run " + kPile + " --steps 10 --out " + dir.string()).status, 0);

@@ -11,6 +11,8 @@
 
 #include "cascade/core/aligned_vector.hpp"
 #include "cascade/dem/contact_law.hpp"
+#include "cascade/grid/multilevel_grid.hpp"
+#include "cascade/grid/neighbor_pairs.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 
 namespace cascade {
@@ -39,6 +41,11 @@ struct DemSettings {
   double skin = 0.0;
   /// Allow dt above 0.3 of the critical time step (the scene's `force_dt`).
   bool allow_large_dt = false;
+  /// Broad phase of the neighbour-list rebuilds: one uniform grid, or the multilevel grid for
+  /// very different radii (the lists, and so the results, are the same).
+  BroadPhase broadphase = BroadPhase::kUniform;
+  double level_ratio = 2.0;  ///< multilevel: cell-size ratio between levels
+  int max_levels = 12;       ///< multilevel: at most this many levels
   /// Speed above which a particle counts as blown up [m/s].
   double max_speed = 1e4;
 };
@@ -123,7 +130,10 @@ class DemSystem {
   std::size_t nm_ = 0;
   std::vector<PairCoefficients> coefficients_;  // (nm + 1) x (nm + 1)
 
-  UniformGrid grid_;
+  UniformGrid grid_;             // sorts the particles; finds the pairs with kUniform
+  MultilevelGrid multilevel_;    // finds the pairs with kMultilevel
+  AlignedVector<double> reach_;
+  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> worker_pairs_;
   // Neighbour list, directed (each pair in both directions): CSR by owner slot.
   std::vector<std::uint32_t> nbr_begin_, nbr_;
   AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles

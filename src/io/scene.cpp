@@ -343,8 +343,11 @@ Scene parse_scene(std::string_view text, std::string_view name) {
       if (g.has("spacing")) g.fail(g.node("spacing"), "random placement takes 'count', not 'spacing'");
       const auto wanted = g.count("count");
       if (!wanted) g.fail("missing key 'count'");
-      // Random sequential addition without overlap, with a coarse grid of the placed ones.
-      const double cell = 2.0 * r_max;
+      // Random sequential addition without overlap, with a coarse grid of the particles placed
+      // so far (by this and by earlier tables; cells fit the largest pair).
+      double existing_max = 0.0;
+      for (double r : p.radius) existing_max = std::max(existing_max, r);
+      const double cell = 2.0 * std::max(r_max, existing_max);
       std::uint64_t dims[3];
       for (int a = 0; a < 3; ++a) dims[a] = std::max<std::uint64_t>(1, static_cast<std::uint64_t>((hi[a] - lo[a]) / cell));
       if (dims[0] * dims[1] * dims[2] > 50'000'000ull) g.fail("the region is too large for random placement at this radius");
@@ -352,6 +355,10 @@ Scene parse_scene(std::string_view text, std::string_view name) {
       auto bin_of = [&](const Vec3& x, int a) {
         return std::min<std::uint64_t>(dims[a] - 1, static_cast<std::uint64_t>(std::max(0.0, (x[a] - lo[a]) / cell)));
       };
+      for (std::size_t q = 0; q < p.size(); ++q) {
+        const Vec3 at{p.x[q], p.y[q], p.z[q]};
+        bins[bin_of(at, 0) + dims[0] * (bin_of(at, 1) + dims[1] * bin_of(at, 2))].push_back(q);
+      }
       std::uint64_t attempts = 0, placed = 0;
       const std::uint64_t max_attempts = 1000 + 200 * *wanted;
       while (placed < *wanted) {

@@ -99,6 +99,28 @@ checkpoint_every = 10
   EXPECT_EQ(s.output.checkpoint_every, 10u);
 }
 
+TEST(Scene, RandomPlacementAvoidsParticlesOfEarlierTables) {
+  // A few large spheres first, then many small ones around them: no overlap error.
+  const Scene s = parse_scene(kHead + R"(
+[[generate]]
+kind = "random"
+material = "glass"
+radius = 0.1
+region_min = [0, 0, 0]
+region_max = [1, 1, 1]
+count = 20
+
+[[generate]]
+kind = "random"
+material = "glass"
+radius = 0.01
+region_min = [0, 0, 0]
+region_max = [1, 1, 1]
+count = 3000
+)", "s.toml");
+  EXPECT_EQ(s.particles.size(), 3020u);
+}
+
 TEST(Scene, DurationGivesTheStepCount) {
   std::string text = kHead + "[[particles]]\nmaterial = \"glass\"\nradius = 0.01\nposition = [0.5, 0.5, 0.5]\n";
   text.replace(text.find("steps = 10"), 10, "duration = 2e-5");

@@ -80,7 +80,43 @@ region_max = [%.17g, %.17g, %.17g]
 DemBenchResult run_dem_bench(const DemBenchOptions& o) {
   if (o.n == 0) throw Error("bench dem: --n must be at least 1");
   if (o.threads > 0) set_thread_count(o.threads);
+  if (!(o.ratio >= 1.0)) throw Error("bench dem: --ratio must be at least 1");
+  if (o.broadphase != "uniform" && o.broadphase != "multilevel")
+    throw Error("bench dem: --broadphase must be uniform or multilevel");
   Scene scene = parse_scene(dem_bench_scene(o.n, o.steps), "bench dem scene");
+  scene.settings.broadphase = o.broadphase == "multilevel" ? BroadPhase::kMultilevel : BroadPhase::kUniform;
+  if (o.ratio > 1.0) {
+    // Large spheres on a coarse lattice of their own in the lower half of the box, about 10 %
+    // of its volume; the small spheres they would overlap are left out.
+    const Box& box = scene.settings.domain;
+    const double big = o.ratio * kRadius;
+    const double width = box.max[0] - box.min[0], fill = 0.5 * (box.max[2] - box.min[2]);
+    if (2.5 * big > std::min(width, fill)) throw Error("bench dem: --ratio is too large for --n (the box is too small)");
+    const double pitch = 2.5 * big;
+    const auto per_axis = static_cast<std::size_t>(width / pitch), layers = static_cast<std::size_t>(fill / pitch);
+    const double wanted = 0.1 * width * width * fill / (4.0 / 3.0 * 3.14159265358979 * big * big * big);
+    std::vector<Vec3> centres;
+    for (std::size_t k = 0; k < layers && double(centres.size()) < wanted; ++k)
+      for (std::size_t j = 0; j < per_axis && double(centres.size()) < wanted; ++j)
+        for (std::size_t i = 0; i < per_axis && double(centres.size()) < wanted; ++i)
+          centres.push_back({pitch * (double(i) + 0.5), pitch * (double(j) + 0.5), pitch * (double(k) + 0.5)});
+    if (centres.empty()) centres.push_back({0.5 * width, 0.5 * width, 0.5 * fill});
+    Particles kept;
+    const Particles& all = scene.particles;
+    const Material& m = scene.settings.materials[0];
+    std::uint32_t id = 0;
+    for (const Vec3& c : centres) kept.add(id++, big, m, 0, c, {0, 0, 0}, {0, 0, 0});
+    for (std::size_t q = 0; q < all.size(); ++q) {
+      bool free = true;
+      for (const Vec3& c : centres) {
+        const double dx = all.x[q] - c[0], dy = all.y[q] - c[1], dz = all.z[q] - c[2];
+        free = free && dx * dx + dy * dy + dz * dz > (big + kRadius + 1e-5) * (big + kRadius + 1e-5);
+      }
+      if (free) kept.add(id++, kRadius, m, 0, {all.x[q], all.y[q], all.z[q]}, {0, 0, 0}, {0, 0, 0});
+    }
+    scene.particles = std::move(kept);
+  }
+  const std::size_t n = scene.particles.size();
   DemSystem sys(scene.settings, std::move(scene.particles));
   for (std::uint64_t s = 0; s < o.settle_steps; ++s) sys.step();
   const std::uint64_t rebuilds = sys.rebuilds();
@@ -88,14 +124,16 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
   for (std::uint64_t s = 0; s < o.steps; ++s) sys.step();
   DemBenchResult r;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  r.n = o.n;
+  r.n = n;
+  r.ratio = o.ratio;
+  r.broadphase = o.broadphase;
   r.steps = o.steps;
   r.threads = thread_count();
   r.dt = scene.settings.dt;
-  r.particle_steps_per_s = double(o.n) * double(o.steps) / r.seconds;
+  r.particle_steps_per_s = double(n) * double(o.steps) / r.seconds;
   r.contacts = sys.stats().contacts;
   r.rebuilds = sys.rebuilds() - rebuilds;
-  r.bytes_per_particle = double(sys.memory_bytes()) / double(o.n);
+  r.bytes_per_particle = double(sys.memory_bytes()) / double(n);
   return r;
 }
 
@@ -103,9 +141,11 @@ std::string to_json(const DemBenchResult& r) {
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "{\"n\": %zu, \"steps\": %llu, \"threads\": %d, \"dt\": %.6g, \"seconds\": %.6g, "
-                "\"particle_steps_per_s\": %.6g, \"contacts\": %zu, \"rebuilds\": %llu, \"bytes_per_particle\": %.1f}",
+                "\"particle_steps_per_s\": %.6g, \"contacts\": %zu, \"rebuilds\": %llu, \"bytes_per_particle\": %.1f, "
+                "\"ratio\": %.6g, \"broadphase\": \"%s\"}",
                 r.n, static_cast<unsigned long long>(r.steps), r.threads, r.dt, r.seconds, r.particle_steps_per_s,
-                r.contacts, static_cast<unsigned long long>(r.rebuilds), r.bytes_per_particle);
+                r.contacts, static_cast<unsigned long long>(r.rebuilds), r.bytes_per_particle, r.ratio,
+                r.broadphase.c_str());
   return buf;
 }
 

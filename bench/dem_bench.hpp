@@ -12,6 +12,10 @@ struct DemBenchOptions {
   std::uint64_t steps = 1000;
   std::uint64_t settle_steps = 1000;  ///< untimed steps first, so that the box is in contact
   int threads = 0;
+  /// > 1: a few spheres `ratio` times larger (about 10 % of the box) replace the lattice spheres
+  /// they would overlap, so that a polydisperse box settles.
+  double ratio = 1.0;
+  std::string broadphase = "uniform";  ///< "uniform" | "multilevel"
 };
 
 struct DemBenchResult {
@@ -24,6 +28,8 @@ struct DemBenchResult {
   std::size_t contacts = 0;
   std::uint64_t rebuilds = 0;  ///< neighbour-list rebuilds during the timed steps
   double bytes_per_particle = 0;
+  double ratio = 1.0;
+  std::string broadphase = "uniform";
 };
 
 /// The scene as a TOML text, so that `cascade run` and other codes can be fed the same.

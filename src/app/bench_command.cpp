@@ -79,6 +79,10 @@ void add_bench_command(CLI::App& app, Action& action) {
   dem->add_option("--steps", d->bench.steps, "timed steps (default 1000)")->check(CLI::PositiveNumber);
   dem->add_option("--settle", d->bench.settle_steps, "untimed steps before (default 1000)");
   dem->add_option("--threads", d->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
+  dem->add_option("--ratio", d->bench.ratio, "large over small radius: a few large spheres among the small (default 1)")
+      ->check(CLI::Range(1.0, 1e4));
+  dem->add_option("--broadphase", d->bench.broadphase, "uniform | multilevel (default uniform)")
+      ->check(CLI::IsMember({"uniform", "multilevel"}));
   dem->add_flag("--json", d->json, "print one JSON object");
   dem->add_flag("--print-scene", d->print_scene, "print the scene as TOML instead of running it");
   dem->callback([d, &action] { action = [d] { return run_bench_dem(*d); }; });

@@ -194,8 +194,11 @@ DemSystem::DemSystem(DemSettings settings, Particles particles)
   check_particles();
 
   max_radius_ = 0.0;
-  for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
-  skin_ = s_.skin > 0.0 ? s_.skin : 0.3 * max_radius_;
+  double min_radius = std::numeric_limits<double>::infinity();
+  for (double r : p_.radius) max_radius_ = std::max(max_radius_, r), min_radius = std::min(min_radius, r);
+  // Default skin from the smallest spheres: a skin sized for the large ones would give every
+  // small sphere dozens of list entries in a polydisperse packing.
+  skin_ = s_.skin > 0.0 ? s_.skin : 0.3 * (p_.size() > 0 ? min_radius : 1.0);
   for (int a = 0; a < 3; ++a)
     if (s_.periodic[a] && 2.0 * (2.0 * max_radius_ + skin_) > s_.domain.max[a] - s_.domain.min[a])
       throw Error("domain: a periodic extent must be at least twice the largest diameter plus the skin");

@@ -122,6 +122,22 @@ TEST(Cli, BenchGridPolydisperseReportsBroadPhaseAndCandidates) {
   }
 }
 
+TEST(Cli, BenchDemJsonHasTheContractKeysForBothBroadPhases) {
+  std::string contacts[2];
+  int k = 0;
+  for (const char* broadphase : {"uniform", "multilevel"}) {
+    const CommandResult r = run(std::string("bench dem --n 4000 --steps 20 --settle 20 --ratio 4 --json --broadphase ") + broadphase);
+    ASSERT_EQ(r.status, 0) << r.output;
+    for (const char* key : {"\"n\":", "\"steps\": 20", "\"threads\":", "\"seconds\":", "\"particle_steps_per_s\":",
+                            "\"contacts\":", "\"bytes_per_particle\":", "\"ratio\": 4"})
+      EXPECT_NE(r.output.find(key), std::string::npos) << key << " in " << r.output;
+    EXPECT_NE(r.output.find(std::string("\"broadphase\": \"") + broadphase), std::string::npos) << r.output;
+    const auto at = r.output.find("\"contacts\":");
+    contacts[k++] = r.output.substr(at, r.output.find(',', at) - at);
+  }
+  EXPECT_EQ(contacts[0], contacts[1]) << "the broad phases should give the same contacts";
+}
+
 TEST(Cli, NoArgumentsPrintsHelpAndUnknownOptionsFail) {
   CommandResult r = run("");
   EXPECT_EQ(r.status, 0);

@@ -37,7 +37,7 @@ struct DemSettings {
   std::vector<Wall> walls;
   Box domain;
   std::array<bool, 3> periodic{false, false, false};
-  /// Neighbour-list skin [m]; 0 chooses 0.3 · the largest radius.
+  /// Neighbour-list skin [m]; 0 chooses 0.3 · the smallest radius.
   double skin = 0.0;
   /// Allow dt above 0.3 of the critical time step (the scene's `force_dt`).
   bool allow_large_dt = false;

@@ -5,6 +5,7 @@
 /// stencil) and from each particle towards every coarser level, never towards a finer one, so
 /// that every pair is found exactly once. See docs/grid.md.
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -86,23 +87,47 @@ void MultilevelGrid::for_each_pair_parallel(F&& f) {
       const double reach = 0.5 * (lv.reach[p.i] + lv.reach[p.j]);
       if (p.r2 <= reach * reach) f(w, LevelPair{lv.ids[order[p.i]], lv.ids[order[p.j]], p.r2});
     });
-    // From every member towards each coarser level.
+    // Across levels, each pair once: from every member towards each coarser level (27 cells
+    // there), or, when that is cheaper (a few large particles), from every member of the
+    // coarser level into this one (the cells covering its reach here).
     for (std::size_t m = l + 1; m < levels_.size(); ++m) {
       Level& coarse = levels_[m];
       if (coarse.ids.empty()) continue;
       const std::span<const std::uint32_t> corder = coarse.grid.sorted_order();
-      parallel_for(lv.ids.size(), [&](std::size_t b, std::size_t e, int w) {
-        for (std::size_t s = b; s < e; ++s) {
-          const std::uint32_t a = lv.ids[order[s]];
-          const double ra = lv.reach[s];
-          coarse.grid.for_each_near(lv.grid.sorted_x()[s], lv.grid.sorted_y()[s], lv.grid.sorted_z()[s],
-                                    coarse.cell, [&](const PairGeometry& p) {
+      // Estimated work: cells visited plus candidates, for either direction.
+      const double span = std::ceil(coarse.cell / lv.cell) * 2.0 + 1.0;
+      double box_cells = 1.0;
+      for (int a = 0; a < 3; ++a) box_cells *= std::min(span, double(lv.grid.dims()[a]));
+      const double upward = double(lv.ids.size()) * (27.0 + 27.0 * double(coarse.ids.size()) / double(coarse.grid.cell_count()));
+      const double downward = double(coarse.ids.size()) * box_cells * (1.0 + double(lv.ids.size()) / double(lv.grid.cell_count()));
+      if (upward <= downward) {
+        parallel_for(lv.ids.size(), [&](std::size_t b, std::size_t e, int w) {
+          for (std::size_t s = b; s < e; ++s) {
+            const std::uint32_t a = lv.ids[order[s]];
+            const double ra = lv.reach[s];
+            coarse.grid.for_each_near(lv.grid.sorted_x()[s], lv.grid.sorted_y()[s], lv.grid.sorted_z()[s],
+                                      coarse.cell, [&](const PairGeometry& p) {
+                                        ++worker_candidates_[static_cast<std::size_t>(w) * 8];
+                                        const double reach = 0.5 * (ra + coarse.reach[p.j]);
+                                        if (p.r2 <= reach * reach) f(w, LevelPair{a, coarse.ids[corder[p.j]], p.r2});
+                                      });
+          }
+        }, 64);
+      } else {
+        parallel_for(coarse.ids.size(), [&](std::size_t b, std::size_t e, int w) {
+          for (std::size_t s = b; s < e; ++s) {
+            const std::uint32_t c = coarse.ids[corder[s]];
+            const double rc = coarse.reach[s];
+            // A partner here has reach <= lv.cell: the pair is within (rc + lv.cell) / 2.
+            lv.grid.for_each_in_box(coarse.grid.sorted_x()[s], coarse.grid.sorted_y()[s], coarse.grid.sorted_z()[s],
+                                    0.5 * (rc + lv.cell), [&](const PairGeometry& p) {
                                       ++worker_candidates_[static_cast<std::size_t>(w) * 8];
-                                      const double reach = 0.5 * (ra + coarse.reach[p.j]);
-                                      if (p.r2 <= reach * reach) f(w, LevelPair{a, coarse.ids[corder[p.j]], p.r2});
+                                      const double reach = 0.5 * (rc + lv.reach[p.j]);
+                                      if (p.r2 <= reach * reach) f(w, LevelPair{lv.ids[order[p.j]], c, p.r2});
                                     });
-        }
-      }, 64);
+          }
+        }, 1);
+      }
     }
   }
   candidates_ = 0;

@@ -116,6 +116,11 @@ class UniformGrid {
   void for_each_near(double px, double py, double pz, double cutoff, F&& f) const;
   static constexpr std::uint32_t kQueryPoint = ~std::uint32_t{0};
 
+  /// Like for_each_near, for any cutoff up to half the periodic extent: scans all the cells of
+  /// the box [p - cutoff, p + cutoff] (from a large particle into a level of small ones).
+  template <class F>
+  void for_each_in_box(double px, double py, double pz, double cutoff, F&& f) const;
+
   /// Bytes held by the grid (capacity of every buffer).
   [[nodiscard]] std::size_t memory_bytes() const;
 
@@ -296,6 +301,68 @@ void UniformGrid::for_each_near(double px, double py, double pz, double cutoff, 
     else
       k = detail::scan_candidates<false>(pos_[0].data(), pos_[1].data(), pos_[2].data(), p, ranges[r].begin,
                                          ranges[r].end, kQueryPoint, cutoff2, image, hits, k, flush);
+  }
+  flush(k);
+}
+
+template <class F>
+void UniformGrid::for_each_in_box(double px, double py, double pz, double cutoff, F&& f) const {
+  if (!(cutoff >= 0.0) || !std::isfinite(cutoff)) check_cutoff(cutoff);  // throws
+  for (int a = 0; a < 3; ++a)
+    if (periodic_[a] && 2.0 * cutoff > period_[a]) check_cutoff(cutoff);  // throws
+  if (n_ == 0) return;
+  const double p[3] = {px, py, pz};
+  // Per axis: the first cell and the number of cells of the box (all cells at most once).
+  std::int64_t first[3], count[3];
+  for (int a = 0; a < 3; ++a) {
+    const std::int64_t n = dims_[a];
+    double lo = (p[a] - cutoff - origin_[a]) * inv_edge_[a], hi = (p[a] + cutoff - origin_[a]) * inv_edge_[a];
+    if (periodic_[a]) {
+      const std::int64_t c0 = static_cast<std::int64_t>(std::floor(lo)), c1 = static_cast<std::int64_t>(std::floor(hi));
+      count[a] = std::min<std::int64_t>(n, c1 - c0 + 1);
+      first[a] = ((c0 % n) + n) % n;
+    } else {
+      lo = std::clamp(lo, 0.0, double(n - 1));
+      hi = std::clamp(hi, 0.0, double(n - 1));
+      if (!(lo <= hi)) return;  // NaN
+      first[a] = static_cast<std::int64_t>(lo);
+      count[a] = static_cast<std::int64_t>(hi) - first[a] + 1;
+    }
+  }
+  const detail::PeriodicImage image{{period_[0], period_[1], period_[2]},
+                                    {inv_period_[0], inv_period_[1], inv_period_[2]}};
+  detail::HitBuffer hits;
+  auto flush = [&](std::uint32_t found) -> std::uint32_t {
+    for (std::uint32_t k = 0; k < found; ++k)
+      f(PairGeometry{kQueryPoint, hits.j[k], hits.dx[k], hits.dy[k], hits.dz[k], hits.r2[k]});
+    return 0;
+  };
+  const double cutoff2 = cutoff * cutoff;
+  const std::int64_t nx = dims_[0], ny = dims_[1], nz = dims_[2];
+  std::uint32_t k = 0;
+  auto scan_run = [&](std::size_t row, std::int64_t x0, std::int64_t x1) {  // cells x0..x1 of a row
+    const std::uint32_t b = start_[row * static_cast<std::size_t>(nx) + static_cast<std::size_t>(x0)];
+    const std::uint32_t e = start_[row * static_cast<std::size_t>(nx) + static_cast<std::size_t>(x1) + 1];
+    if (any_periodic_)
+      k = detail::scan_candidates<true>(pos_[0].data(), pos_[1].data(), pos_[2].data(), p, b, e, kQueryPoint,
+                                        cutoff2, image, hits, k, flush);
+    else
+      k = detail::scan_candidates<false>(pos_[0].data(), pos_[1].data(), pos_[2].data(), p, b, e, kQueryPoint,
+                                         cutoff2, image, hits, k, flush);
+  };
+  for (std::int64_t dz = 0; dz < count[2]; ++dz) {
+    const std::int64_t cz = (first[2] + dz) % nz;
+    for (std::int64_t dy = 0; dy < count[1]; ++dy) {
+      const std::int64_t cy = (first[1] + dy) % ny;
+      const auto row = static_cast<std::size_t>(cy + ny * cz);
+      const std::int64_t x0 = first[0], x1 = first[0] + count[0] - 1;  // may pass the row's end
+      if (x1 < nx) {
+        scan_run(row, x0, x1);
+      } else {  // a periodic wrap: two runs
+        scan_run(row, x0, nx - 1);
+        scan_run(row, 0, x1 - nx);
+      }
+    }
   }
   flush(k);
 }

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <utility>
 
 
 #include "cascade/core/aligned_vector.hpp"
@@ -279,30 +280,8 @@ void UniformGrid::for_each_pair(double cutoff, F&& f) const {
 template <class F>
 void UniformGrid::for_each_near(double px, double py, double pz, double cutoff, F&& f) const {
   check_cutoff(cutoff);
-  if (n_ == 0) return;
-  const CellCoord at{axis_cell(px, 0), axis_cell(py, 1), axis_cell(pz, 2)};
-  SlotRange ranges[kMaxRanges];
-  const int count = stencil_ranges_general(at, false, ranges);
-  const detail::PeriodicImage image{{period_[0], period_[1], period_[2]},
-                                    {inv_period_[0], inv_period_[1], inv_period_[2]}};
-  detail::HitBuffer hits;
-  auto flush = [&](std::uint32_t found) -> std::uint32_t {
-    for (std::uint32_t k = 0; k < found; ++k)
-      f(PairGeometry{kQueryPoint, hits.j[k], hits.dx[k], hits.dy[k], hits.dz[k], hits.r2[k]});
-    return 0;
-  };
-  const double p[3] = {px, py, pz};
-  const double cutoff2 = cutoff * cutoff;
-  std::uint32_t k = 0;
-  for (int r = 0; r < count; ++r) {
-    if (any_periodic_)
-      k = detail::scan_candidates<true>(pos_[0].data(), pos_[1].data(), pos_[2].data(), p, ranges[r].begin,
-                                        ranges[r].end, kQueryPoint, cutoff2, image, hits, k, flush);
-    else
-      k = detail::scan_candidates<false>(pos_[0].data(), pos_[1].data(), pos_[2].data(), p, ranges[r].begin,
-                                         ranges[r].end, kQueryPoint, cutoff2, image, hits, k, flush);
-  }
-  flush(k);
+  // With cutoff <= cell edge the box covers at most the 27 cells around the point.
+  for_each_in_box(px, py, pz, cutoff, std::forward<F>(f));
 }
 
 template <class F>

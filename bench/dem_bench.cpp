@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
@@ -94,7 +95,7 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
     if (2.5 * big > std::min(width, fill)) throw Error("bench dem: --ratio is too large for --n (the box is too small)");
     const double pitch = 2.5 * big;
     const auto per_axis = static_cast<std::size_t>(width / pitch), layers = static_cast<std::size_t>(fill / pitch);
-    const double wanted = 0.1 * width * width * fill / (4.0 / 3.0 * 3.14159265358979 * big * big * big);
+    const double wanted = 0.1 * width * width * fill / (4.0 / 3.0 * std::numbers::pi * big * big * big);
     std::vector<Vec3> centres;
     for (std::size_t k = 0; k < layers && double(centres.size()) < wanted; ++k)
       for (std::size_t j = 0; j < per_axis && double(centres.size()) < wanted; ++j)

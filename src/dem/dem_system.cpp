@@ -171,9 +171,13 @@ DemSystem::DemSystem(DemSettings settings, Particles particles)
   if (!(s_.dt > 0.0) || !std::isfinite(s_.dt)) throw Error("dt must be a positive number");
   if (s_.materials.empty()) throw Error("at least one material is needed");
   for (std::size_t m = 0; m < s_.materials.size(); ++m) check_material(s_.materials[m], m);
-  for (int a = 0; a < 3; ++a)
+  for (int a = 0; a < 3; ++a) {
     if (!(s_.domain.max[a] > s_.domain.min[a]))
       throw Error("domain: max must be greater than min on every axis");
+    period_[a] = s_.periodic[a] ? s_.domain.max[a] - s_.domain.min[a] : 0.0;
+    inv_period_[a] = s_.periodic[a] ? 1.0 / period_[a] : 0.0;
+  }
+  any_periodic_ = s_.periodic[0] || s_.periodic[1] || s_.periodic[2];
   for (std::size_t w = 0; w < s_.walls.size(); ++w) {
     Wall& wall = s_.walls[w];
     const double len = std::sqrt(dot(wall.normal.data(), wall.normal.data()));
@@ -407,12 +411,6 @@ void DemSystem::rebuild() {
 void DemSystem::compute_forces() {
   const std::size_t n = p_.size();
   const double dt = s_.dt;
-  const bool periodic = s_.periodic[0] || s_.periodic[1] || s_.periodic[2];
-  const double period[3] = {s_.periodic[0] ? s_.domain.max[0] - s_.domain.min[0] : 0.0,
-                            s_.periodic[1] ? s_.domain.max[1] - s_.domain.min[1] : 0.0,
-                            s_.periodic[2] ? s_.domain.max[2] - s_.domain.min[2] : 0.0};
-  const double inv_period[3] = {period[0] > 0 ? 1.0 / period[0] : 0.0, period[1] > 0 ? 1.0 / period[1] : 0.0,
-                                period[2] > 0 ? 1.0 / period[2] : 0.0};
   const bool linear = s_.law == ContactLaw::kLinear;
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     // Raw pointers, local to the worker: through the lambda's references the compiler would
@@ -458,8 +456,7 @@ void DemSystem::compute_forces() {
       for (std::uint32_t k = nbr_begin[i]; k < nbr_begin[i + 1]; ++k) {
         const std::uint32_t j = nbr[k];
         double d[3] = {x[j] - xi0, y[j] - yi0, z[j] - zi0};
-        if (periodic)
-          for (int a = 0; a < 3; ++a) d[a] -= period[a] * std::nearbyint(d[a] * inv_period[a]);
+        min_image(d);
         const double rj = radius[j];
         const double reach = ri + rj;
         const double d2 = dot(d, d);
@@ -543,11 +540,11 @@ void DemSystem::step() {
   std::size_t bad = n;
   const double* inv_mass = p.inv_mass.data();
   const double* inv_inertia = p.inv_inertia.data();
-  const bool any_periodic = s_.periodic[0] || s_.periodic[1] || s_.periodic[2];
-  double lo[3], hi[3], length[3], inv_length[3];
+  const bool any_periodic = any_periodic_;
+  double lo[3], hi[3];
+  const double* length = period_;
+  const double* inv_length = inv_period_;
   for (int a = 0; a < 3; ++a) {
-    length[a] = box.max[a] - box.min[a];
-    inv_length[a] = 1.0 / length[a];
     // Periodic axes never fail the range test; their coordinates wrap instead.
     lo[a] = s_.periodic[a] ? -std::numeric_limits<double>::max() : box.min[a];
     hi[a] = s_.periodic[a] ? std::numeric_limits<double>::max() : box.max[a];
@@ -606,9 +603,6 @@ void DemSystem::step() {
 DemStats DemSystem::stats() const {
   DemStats st;
   const std::size_t n = p_.size();
-  const double period[3] = {s_.periodic[0] ? s_.domain.max[0] - s_.domain.min[0] : 0.0,
-                            s_.periodic[1] ? s_.domain.max[1] - s_.domain.min[1] : 0.0,
-                            s_.periodic[2] ? s_.domain.max[2] - s_.domain.min[2] : 0.0};
   for (std::size_t i = 0; i < n; ++i) {
     const double m = 1.0 / p_.inv_mass[i], inertia = 1.0 / p_.inv_inertia[i];
     st.kinetic += 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
@@ -619,8 +613,7 @@ DemStats DemSystem::stats() const {
       const std::uint32_t j = nbr_[k];
       if (j < i) continue;  // each pair once
       double d[3] = {p_.x[j] - p_.x[i], p_.y[j] - p_.y[i], p_.z[j] - p_.z[i]};
-      for (int a = 0; a < 3; ++a)
-        if (period[a] > 0.0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
+      min_image(d);
       const double overlap = ri + p_.radius[j] - std::sqrt(dot(d, d));
       if (overlap <= 0.0) continue;
       ++st.contacts;

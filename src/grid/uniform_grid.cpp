@@ -116,7 +116,6 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
   n_ = n;
 
   const int workers = thread_count();
-  workers_ = workers;
   const std::size_t cells = cell_count_;
   resize_for_overwrite(key_, n);
   resize_for_overwrite(order_, n);
@@ -242,12 +241,12 @@ void UniformGrid::compute_keys(const double* px, const double* py, const double*
     keys_of<false>(px, py, pz, r.begin, r.end, key, m, nx, nxy);
 }
 
-void UniformGrid::check_cutoff(double cutoff) const {
+void UniformGrid::check_cutoff(double cutoff, bool within_cell) const {
   if (!(cutoff >= 0.0) || !std::isfinite(cutoff))
     throw Error("grid: the cutoff must be a finite number >= 0, got " + std::to_string(cutoff));
   for (int a = 0; a < 3; ++a) {
     const char axis = static_cast<char>('x' + a);
-    if (cutoff > edge_[a] * (1.0 + 1e-12) && dims_[a] > 1)
+    if (within_cell && cutoff > edge_[a] * (1.0 + 1e-12) && dims_[a] > 1)
       throw Error(std::string("grid: cutoff ") + std::to_string(cutoff) +
                   " exceeds the cell edge " + std::to_string(edge_[a]) + " along " + axis +
                   "; build the grid with cell_size >= cutoff");

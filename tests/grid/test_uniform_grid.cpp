@@ -267,7 +267,6 @@ TEST(UniformGrid, FullStencilSeesEveryNeighbourFromBothSides) {
     }
     UniformGrid grid;
     grid.build(p.x, p.y, p.z, spec);
-    std::vector<std::vector<std::uint32_t>> per_worker_owner(static_cast<std::size_t>(thread_count()));
     std::set<Pair> found;
     std::map<std::uint32_t, int> owner;
     std::vector<std::vector<Pair>> seen(static_cast<std::size_t>(thread_count()));

@@ -4,6 +4,7 @@
 /// results are the same for any thread count). See docs/dem.md.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -117,8 +118,16 @@ class DemSystem {
     return coefficients_[static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b)];
   }
 
+  // Minimum image on the periodic axes (d = x_j - x_i); the one rule for forces and stats.
+  void min_image(double* d) const {
+    if (!any_periodic_) return;
+    for (int a = 0; a < 3; ++a) d[a] -= period_[a] * std::nearbyint(d[a] * inv_period_[a]);
+  }
+
   DemSettings s_;
   Particles p_;
+  double period_[3]{}, inv_period_[3]{};  // domain extent on periodic axes, 0 elsewhere
+  bool any_periodic_ = false;
   std::uint64_t step_ = 0;
   double time_ = 0;
   double dt_critical_ = 0;

@@ -142,7 +142,9 @@ class UniformGrid {
     t = t < top ? t : top;
     return static_cast<std::uint32_t>(t);
   }
-  void check_cutoff(double cutoff) const;
+  // Throws unless 0 <= cutoff <= half of every periodic extent and, with within_cell, the cell
+  // edge (the 27-cell stencil then holds every partner).
+  void check_cutoff(double cutoff, bool within_cell = true) const;
   // key[i] = cell_of(p[i]) for i in r.
   void compute_keys(const double* px, const double* py, const double* pz, IndexRange r,
                     std::uint32_t* key) const;
@@ -177,7 +179,6 @@ class UniformGrid {
   std::array<double, 3> period_{};      // domain extent on periodic axes, 0 elsewhere
   std::array<double, 3> inv_period_{};  // 1 / period_, 0 elsewhere
   bool any_periodic_ = false;
-  int workers_ = 1;  // thread count of the last build (size of the histograms)
 
   AlignedVector<std::uint32_t> key_;    // cell of each input particle
   AlignedVector<std::uint32_t> order_;  // slot -> input index
@@ -286,9 +287,7 @@ void UniformGrid::for_each_near(double px, double py, double pz, double cutoff, 
 
 template <class F>
 void UniformGrid::for_each_in_box(double px, double py, double pz, double cutoff, F&& f) const {
-  if (!(cutoff >= 0.0) || !std::isfinite(cutoff)) check_cutoff(cutoff);  // throws
-  for (int a = 0; a < 3; ++a)
-    if (periodic_[a] && 2.0 * cutoff > period_[a]) check_cutoff(cutoff);  // throws
+  check_cutoff(cutoff, false);
   if (n_ == 0) return;
   const double p[3] = {px, py, pz};
   // Per axis: the first cell and the number of cells of the box (all cells at most once).

@@ -1,11 +1,13 @@
 cmake_minimum_required(VERSION 3.25)
 # Fails if a layer includes a header of a layer above it. Order (low to high): core, grid,
-# dem, io.
-set(layers core grid dem io)
+# geometry, narrowphase, dem, io.
+set(layers core grid geometry narrowphase dem io)
 set(allowed_core core)
 set(allowed_grid core grid)
-set(allowed_dem core grid dem)
-set(allowed_io core grid dem io)
+set(allowed_geometry core grid geometry)
+set(allowed_narrowphase core grid geometry narrowphase)
+set(allowed_dem core grid geometry narrowphase dem)
+set(allowed_io core grid geometry narrowphase dem io)
 set(violations "")
 foreach(layer ${layers})
   file(GLOB_RECURSE files "${ROOT}/src/${layer}/*" "${ROOT}/include/cascade/${layer}/*")

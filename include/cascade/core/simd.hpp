@@ -1,0 +1,156 @@
+#pragma once
+/// \file A minimal SIMD vector of doubles, so that one templated kernel serves as its own
+/// scalar twin: instantiated with `double` it is the scalar code, with `simd::Vec` it runs
+/// kLanes independent problems at once. Only operations that round exactly like their scalar
+/// counterparts are offered (+ - * / sqrt, min, max, compare, select; no fused multiply-add),
+/// so the scalar and the SIMD results agree bit for bit.
+///
+/// AVX-512 gives 8 lanes, AVX2 4 lanes; other targets fall back to 4 scalar lanes in a
+/// struct (correct, not fast).
+
+#include <cmath>
+#include <cstddef>
+
+#if defined(__AVX512F__)
+#define CASCADE_SIMD_AVX512 1
+#pragma GCC diagnostic push
+// GCC 12 reports false "uninitialized" warnings inside its own AVX-512 headers.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#include <immintrin.h>
+#pragma GCC diagnostic pop
+#elif defined(__AVX2__)
+#define CASCADE_SIMD_AVX2 1
+#include <immintrin.h>
+#endif
+
+namespace cascade::simd {
+
+// ---- scalar overloads: the same vocabulary for `double` ----------------------------------
+inline double select(bool m, double a, double b) { return m ? a : b; }
+inline double vmin(double a, double b) { return a < b ? a : b; }  // the x86 minpd rule
+inline double vmax(double a, double b) { return a > b ? a : b; }
+inline double vsqrt(double a) { return std::sqrt(a); }
+inline bool any(bool m) { return m; }
+
+#if defined(CASCADE_SIMD_AVX512)
+
+struct Mask {
+  __mmask8 m;
+  friend Mask operator&(Mask a, Mask b) { return {static_cast<__mmask8>(a.m & b.m)}; }
+  friend Mask operator|(Mask a, Mask b) { return {static_cast<__mmask8>(a.m | b.m)}; }
+  friend Mask operator!(Mask a) { return {static_cast<__mmask8>(~a.m)}; }
+};
+
+struct Vec {
+  static constexpr std::size_t kLanes = 8;
+  __m512d v;
+  Vec() = default;
+  Vec(double s) : v(_mm512_set1_pd(s)) {}  // NOLINT: broadcasts, as a scalar would convert
+  explicit Vec(__m512d x) : v(x) {}
+  static Vec load(const double* p) { return Vec(_mm512_load_pd(p)); }
+  void store(double* p) const { _mm512_store_pd(p, v); }
+  friend Vec operator+(Vec a, Vec b) { return Vec(_mm512_add_pd(a.v, b.v)); }
+  friend Vec operator-(Vec a, Vec b) { return Vec(_mm512_sub_pd(a.v, b.v)); }
+  friend Vec operator*(Vec a, Vec b) { return Vec(_mm512_mul_pd(a.v, b.v)); }
+  friend Vec operator/(Vec a, Vec b) { return Vec(_mm512_div_pd(a.v, b.v)); }
+  friend Vec operator-(Vec a) { return Vec(_mm512_sub_pd(_mm512_setzero_pd(), a.v)); }
+  friend Mask operator<(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_LT_OQ)}; }
+  friend Mask operator<=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_LE_OQ)}; }
+  friend Mask operator>(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_GT_OQ)}; }
+  friend Mask operator>=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_GE_OQ)}; }
+  friend Mask operator==(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_EQ_OQ)}; }
+  friend Mask operator!=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_NEQ_UQ)}; }
+};
+inline Vec select(Mask m, Vec a, Vec b) { return Vec(_mm512_mask_blend_pd(m.m, b.v, a.v)); }
+inline Vec vmin(Vec a, Vec b) { return Vec(_mm512_min_pd(a.v, b.v)); }
+inline Vec vmax(Vec a, Vec b) { return Vec(_mm512_max_pd(a.v, b.v)); }
+inline Vec vsqrt(Vec a) { return Vec(_mm512_sqrt_pd(a.v)); }
+inline bool any(Mask m) { return m.m != 0; }
+inline unsigned bits(Mask m) { return m.m; }
+
+#elif defined(CASCADE_SIMD_AVX2)
+
+struct Mask {
+  __m256d m;
+  friend Mask operator&(Mask a, Mask b) { return {_mm256_and_pd(a.m, b.m)}; }
+  friend Mask operator|(Mask a, Mask b) { return {_mm256_or_pd(a.m, b.m)}; }
+  friend Mask operator!(Mask a) {
+    return {_mm256_xor_pd(a.m, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)))};
+  }
+};
+
+struct Vec {
+  static constexpr std::size_t kLanes = 4;
+  __m256d v;
+  Vec() = default;
+  Vec(double s) : v(_mm256_set1_pd(s)) {}  // NOLINT: broadcasts, as a scalar would convert
+  explicit Vec(__m256d x) : v(x) {}
+  static Vec load(const double* p) { return Vec(_mm256_load_pd(p)); }
+  void store(double* p) const { _mm256_store_pd(p, v); }
+  friend Vec operator+(Vec a, Vec b) { return Vec(_mm256_add_pd(a.v, b.v)); }
+  friend Vec operator-(Vec a, Vec b) { return Vec(_mm256_sub_pd(a.v, b.v)); }
+  friend Vec operator*(Vec a, Vec b) { return Vec(_mm256_mul_pd(a.v, b.v)); }
+  friend Vec operator/(Vec a, Vec b) { return Vec(_mm256_div_pd(a.v, b.v)); }
+  friend Vec operator-(Vec a) { return Vec(_mm256_sub_pd(_mm256_setzero_pd(), a.v)); }
+  friend Mask operator<(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_LT_OQ)}; }
+  friend Mask operator<=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_LE_OQ)}; }
+  friend Mask operator>(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_GT_OQ)}; }
+  friend Mask operator>=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_GE_OQ)}; }
+  friend Mask operator==(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_EQ_OQ)}; }
+  friend Mask operator!=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_NEQ_UQ)}; }
+};
+inline Vec select(Mask m, Vec a, Vec b) { return Vec(_mm256_blendv_pd(b.v, a.v, m.m)); }
+inline Vec vmin(Vec a, Vec b) { return Vec(_mm256_min_pd(a.v, b.v)); }
+inline Vec vmax(Vec a, Vec b) { return Vec(_mm256_max_pd(a.v, b.v)); }
+inline Vec vsqrt(Vec a) { return Vec(_mm256_sqrt_pd(a.v)); }
+inline bool any(Mask m) { return _mm256_movemask_pd(m.m) != 0; }
+inline unsigned bits(Mask m) { return static_cast<unsigned>(_mm256_movemask_pd(m.m)); }
+
+#else
+
+struct Mask {
+  bool m[4];
+  friend Mask operator&(Mask a, Mask b) { return {{a.m[0] && b.m[0], a.m[1] && b.m[1], a.m[2] && b.m[2], a.m[3] && b.m[3]}}; }
+  friend Mask operator|(Mask a, Mask b) { return {{a.m[0] || b.m[0], a.m[1] || b.m[1], a.m[2] || b.m[2], a.m[3] || b.m[3]}}; }
+  friend Mask operator!(Mask a) { return {{!a.m[0], !a.m[1], !a.m[2], !a.m[3]}}; }
+};
+struct Vec {
+  static constexpr std::size_t kLanes = 4;
+  double v[4];
+  Vec() = default;
+  Vec(double s) : v{s, s, s, s} {}  // NOLINT
+  static Vec load(const double* p) { return {p[0], p[1], p[2], p[3]}; }
+  void store(double* p) const { for (int i = 0; i < 4; ++i) p[i] = v[i]; }
+  Vec(double a, double b, double c, double d) : v{a, b, c, d} {}
+#define CASCADE_SIMD_OP(op)                                                                  \
+  friend Vec operator op(Vec a, Vec b) {                                                     \
+    return {a.v[0] op b.v[0], a.v[1] op b.v[1], a.v[2] op b.v[2], a.v[3] op b.v[3]};         \
+  }
+  CASCADE_SIMD_OP(+) CASCADE_SIMD_OP(-) CASCADE_SIMD_OP(*) CASCADE_SIMD_OP(/)
+#undef CASCADE_SIMD_OP
+  friend Vec operator-(Vec a) { return {-a.v[0], -a.v[1], -a.v[2], -a.v[3]}; }
+#define CASCADE_SIMD_CMP(op)                                                                 \
+  friend Mask operator op(Vec a, Vec b) {                                                    \
+    return {{a.v[0] op b.v[0], a.v[1] op b.v[1], a.v[2] op b.v[2], a.v[3] op b.v[3]}};       \
+  }
+  CASCADE_SIMD_CMP(<) CASCADE_SIMD_CMP(<=) CASCADE_SIMD_CMP(>) CASCADE_SIMD_CMP(>=)
+  CASCADE_SIMD_CMP(==) CASCADE_SIMD_CMP(!=)
+#undef CASCADE_SIMD_CMP
+};
+inline Vec select(Mask m, Vec a, Vec b) {
+  return {m.m[0] ? a.v[0] : b.v[0], m.m[1] ? a.v[1] : b.v[1], m.m[2] ? a.v[2] : b.v[2], m.m[3] ? a.v[3] : b.v[3]};
+}
+inline Vec vmin(Vec a, Vec b) { return select(a < b, a, b); }
+inline Vec vmax(Vec a, Vec b) { return select(a > b, a, b); }
+inline Vec vsqrt(Vec a) { return {std::sqrt(a.v[0]), std::sqrt(a.v[1]), std::sqrt(a.v[2]), std::sqrt(a.v[3])}; }
+inline bool any(Mask m) { return m.m[0] || m.m[1] || m.m[2] || m.m[3]; }
+inline unsigned bits(Mask m) { return unsigned(m.m[0]) | unsigned(m.m[1]) << 1 | unsigned(m.m[2]) << 2 | unsigned(m.m[3]) << 3; }
+
+#endif
+
+/// The mask type of a lane type: `bool` for `double`, `Mask` for `Vec`.
+template <class V>
+using mask_t = decltype(V{} < V{});
+
+}  // namespace cascade::simd

@@ -1,0 +1,275 @@
+#pragma once
+/// \file The triangle-to-triangle distance kernels, written once over a lane type V: `double`
+/// (the scalar code) or `simd::Vec` (kLanes pairs at once). Every inner loop is branch-free:
+/// all candidates are computed and the best is kept with selects, so the SIMD and the scalar
+/// instantiation perform the same operations in the same order and agree bit for bit.
+/// docs/narrowphase.md derives the methods and states the flop model.
+
+#include "cascade/core/simd.hpp"
+
+namespace cascade::narrowphase::kernel {
+
+using simd::select;
+using simd::vmax;
+using simd::vmin;
+
+template <class V>
+struct V3 {
+  V x, y, z;
+};
+template <class V>
+inline V3<V> operator+(const V3<V>& a, const V3<V>& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+template <class V>
+inline V3<V> operator-(const V3<V>& a, const V3<V>& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+template <class V>
+inline V3<V> operator*(const V3<V>& a, const V& s) { return {a.x * s, a.y * s, a.z * s}; }
+template <class V>
+inline V dot(const V3<V>& a, const V3<V>& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+template <class V>
+inline V3<V> cross(const V3<V>& a, const V3<V>& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+template <class M, class V>
+inline V3<V> select3(const M& m, const V3<V>& a, const V3<V>& b) {
+  return {select(m, a.x, b.x), select(m, a.y, b.y), select(m, a.z, b.z)};
+}
+template <class V>
+inline V clamp01(const V& s) { return vmin(vmax(s, V(0.0)), V(1.0)); }
+
+/// A triangle: its three vertices.
+template <class V>
+struct Tri {
+  V3<V> v[3];
+};
+
+/// The answer for one pair: squared distance, the closest point p on the first triangle and q
+/// on the second; `touching` when the triangles intersect or touch (distance exactly 0).
+template <class V>
+struct Closest {
+  V d2;
+  V3<V> p, q;
+  simd::mask_t<V> touching;
+};
+
+/// Keeps the candidate (d2, p, q) if it is strictly closer than the best so far.
+template <class V>
+inline void keep_closer(Closest<V>& best, const V& d2, const V3<V>& p, const V3<V>& q) {
+  const auto closer = d2 < best.d2;
+  best.d2 = select(closer, d2, best.d2);
+  best.p = select3(closer, p, best.p);
+  best.q = select3(closer, q, best.q);
+}
+
+/// Closest points of the segments P + s·d1 and Q + t·d2, s, t ∈ [0, 1] (Ericson, Real-Time
+/// Collision Detection, 5.1.9, made branch-free: s is always re-derived from the clamped t,
+/// which gives Ericson's answer in every case). Degenerate segments (length² ≤ tiny) and
+/// parallel ones (sin² of the angle ≤ 1e-14) take s = 0 first, which stays exact for them.
+template <class V>
+inline void segment_segment(Closest<V>& best, const V3<V>& P, const V3<V>& d1, const V3<V>& Q,
+                            const V3<V>& d2, const V& tiny) {
+  const V3<V> r = P - Q;
+  const V a = dot(d1, d1), e = dot(d2, d2), b = dot(d1, d2);
+  const V c = dot(d1, r), f = dot(d2, r);
+  const V inv_a = select(a > tiny, V(1.0) / a, V(0.0));
+  const V inv_e = select(e > tiny, V(1.0) / e, V(0.0));
+  const V denom = a * e - b * b;
+  const auto skew = denom > V(1e-14) * a * e;
+  const V s0 = select(skew, clamp01((b * f - c * e) / select(skew, denom, V(1.0))), V(0.0));
+  const V t = clamp01((b * s0 + f) * inv_e);
+  const V s = clamp01((b * t - c) * inv_a);
+  const V3<V> p = P + d1 * s, q = Q + d2 * t;
+  const V3<V> w = p - q;
+  keep_closer(best, dot(w, w), p, q);
+}
+
+/// Per-triangle data the vertex–face and crossing tests share: normal n, 1/|n|² (0 for a
+/// degenerate triangle) and the in-plane inward edge normals n × e_k.
+template <class V>
+struct Face {
+  V3<V> n;
+  V inv_n2;
+  V3<V> inward[3];
+  simd::mask_t<V> valid;
+};
+
+template <class V>
+inline Face<V> make_face(const Tri<V>& t, const V3<V> e[3], const V& tiny2) {
+  Face<V> f;
+  f.n = cross(e[0], t.v[2] - t.v[0]);
+  const V n2 = dot(f.n, f.n);
+  f.valid = n2 > tiny2;
+  f.inv_n2 = select(f.valid, V(1.0) / n2, V(0.0));
+  for (int k = 0; k < 3; ++k) f.inward[k] = cross(f.n, e[k]);
+  return f;
+}
+
+/// Whether X (assumed in the plane of t) lies inside t, boundary included.
+template <class V>
+inline simd::mask_t<V> inside(const Tri<V>& t, const Face<V>& f, const V3<V>& X) {
+  return (dot(X - t.v[0], f.inward[0]) >= V(0.0)) & (dot(X - t.v[1], f.inward[1]) >= V(0.0)) &
+         (dot(X - t.v[2], f.inward[2]) >= V(0.0)) & f.valid;
+}
+
+/// The vertices of `other` against the face of `t` (projection inside the face), and the
+/// edges of `other` that cross t's face (then the triangles intersect: distance 0). `sd` are
+/// the vertices' signed distances times |n|. `t_is_first` orders the closest points (p, q).
+template <class V>
+inline void vertices_and_edges_against_face(Closest<V>& best, const Tri<V>& t, const Face<V>& f,
+                                            const Tri<V>& other, const V3<V> other_e[3],
+                                            bool t_is_first) {
+  V sd[3];
+  for (int k = 0; k < 3; ++k) {
+    const V3<V>& P = other.v[k];
+    sd[k] = dot(f.n, P - t.v[0]);
+    const V3<V> proj = P - f.n * (sd[k] * f.inv_n2);
+    const V d2 = select(inside(t, f, proj), sd[k] * sd[k] * f.inv_n2, V(INFINITY));
+    if (t_is_first) keep_closer(best, d2, proj, P);
+    else keep_closer(best, d2, P, proj);
+  }
+  for (int k = 0; k < 3; ++k) {
+    const V s0 = sd[k], s1 = sd[(k + 1) % 3];
+    const auto straddles = ((s0 <= V(0.0)) & (s1 >= V(0.0))) | ((s0 >= V(0.0)) & (s1 <= V(0.0)));
+    const auto crosses_plane = straddles & (s0 != s1) & f.valid;
+    const V u = s0 / select(crosses_plane, s0 - s1, V(1.0));
+    const V3<V> X = other.v[k] + other_e[k] * u;
+    const auto pierces = crosses_plane & inside(t, f, X);
+    best.touching = best.touching | pierces;
+    keep_closer(best, select(pierces, V(0.0), V(INFINITY)), X, X);
+  }
+}
+
+/// Exact distance: the 9 edge–edge distances, the 6 vertex–face projections and the 6
+/// edge–face crossings (the last make intersecting pairs give 0, which the first two alone do
+/// not: a triangle can pierce another's interior with all edges and vertices away from it).
+/// For disjoint triangles the closest pair is always edge–edge or vertex–face, so the minimum
+/// over these candidates is the distance.
+template <class V>
+inline Closest<V> exact(const Tri<V>& A, const Tri<V>& B) {
+  const V3<V> ea[3] = {A.v[1] - A.v[0], A.v[2] - A.v[1], A.v[0] - A.v[2]};
+  const V3<V> eb[3] = {B.v[1] - B.v[0], B.v[2] - B.v[1], B.v[0] - B.v[2]};
+  V scale2 = dot(ea[0], ea[0]);
+  for (int k = 1; k < 3; ++k) scale2 = vmax(scale2, dot(ea[k], ea[k]));
+  for (int k = 0; k < 3; ++k) scale2 = vmax(scale2, dot(eb[k], eb[k]));
+  const V tiny = scale2 * V(1e-30);
+  const V tiny2 = scale2 * scale2 * V(1e-28);
+
+  Closest<V> best{V(INFINITY), A.v[0], B.v[0], simd::mask_t<V>{}};
+  best.touching = best.d2 < V(0.0);  // all false
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) segment_segment(best, A.v[i], ea[i], B.v[j], eb[j], tiny);
+  const Face<V> fa = make_face(A, ea, tiny2), fb = make_face(B, eb, tiny2);
+  vertices_and_edges_against_face(best, A, fa, B, eb, true);
+  vertices_and_edges_against_face(best, B, fb, A, ea, false);
+  best.touching = best.touching | (best.d2 == V(0.0));
+  return best;
+}
+
+/// Result of the penalty method: the closest points it found (feasible: on the triangles), a
+/// certified lower bound on the true squared distance, and whether the two agree to the
+/// tolerance (`converged`). The bound makes failure detectable: for any feasible pair (x, y)
+/// with n = x − y, the separation of the triangles along n, (min n·A_k − max n·B_k)/|n|, is a
+/// lower bound of the distance (weak duality), equal to it at the optimum.
+template <class V>
+struct PenaltyResult {
+  Closest<V> closest;
+  simd::mask_t<V> converged;
+};
+
+/// Tolerances of the penalty method (relative to the triangles' size).
+struct PenaltyParameters {
+  int iterations = 6;        ///< Newton steps, fixed (branch-free over a batch)
+  double penalty = 1e9;      ///< ρ relative to the mean diagonal of JᵀJ
+  double relative_gap = 1e-6;  ///< accept when d_upper − d_lower ≤ this · d_upper
+  double touching = 1e-9;    ///< accept d_upper ≤ this · size as touching (d ≤ d_upper)
+  double regularisation = 1e-6;  ///< added to JᵀJ's diagonal, relative to its mean
+};
+
+/// The seed's penalty method: minimise ½|x(a,b) − y(c,d)|² + ½ρ Σ max(0, g_i)² over the four
+/// barycentric parameters (g: −a, −b, a + b − 1, and the same for c, d) by Newton steps on the
+/// 4×4 system (exact Hessian of the piecewise quadratic, a fixed regularisation 1e-6·scale
+/// for parallel triangles: never grown, unlike delta's δ·1e4 per step that freezes the
+/// iteration). Start at the centroids. Then the parameters are made feasible and certified.
+template <class V>
+inline PenaltyResult<V> penalty(const Tri<V>& A, const Tri<V>& B, const PenaltyParameters& prm) {
+  const V3<V> j0 = A.v[1] - A.v[0], j1 = A.v[2] - A.v[0];
+  const V3<V> mf1 = B.v[1] - B.v[0], mf2 = B.v[2] - B.v[0];
+  const V3<V> j2 = V3<V>{V(0.0), V(0.0), V(0.0)} - mf1, j3 = V3<V>{V(0.0), V(0.0), V(0.0)} - mf2;
+  const V3<V> r0 = A.v[0] - B.v[0];
+  // G = JᵀJ (symmetric) and g = Jᵀ r0: r(u) = r0 + J u, ∇½|r|² = g + G u.
+  const V g00 = dot(j0, j0), g01 = dot(j0, j1), g02 = dot(j0, j2), g03 = dot(j0, j3);
+  const V g11 = dot(j1, j1), g12 = dot(j1, j2), g13 = dot(j1, j3);
+  const V g22 = dot(j2, j2), g23 = dot(j2, j3), g33 = dot(j3, j3);
+  const V q0 = dot(j0, r0), q1 = dot(j1, r0), q2 = dot(j2, r0), q3 = dot(j3, r0);
+  const V scale = (g00 + g11 + g22 + g33) * V(0.25);
+  const V rho = scale * V(prm.penalty);
+  const V reg = scale * V(prm.regularisation);
+
+  V u0(1.0 / 3.0), u1(1.0 / 3.0), u2(1.0 / 3.0), u3(1.0 / 3.0);
+  const V zero(0.0);
+  for (int it = 0; it < prm.iterations; ++it) {
+    // Violations of the constraints (positive where violated) and the active sets.
+    const V va = vmax(-u0, zero), vb = vmax(-u1, zero), vab = vmax(u0 + u1 - V(1.0), zero);
+    const V vc = vmax(-u2, zero), vd = vmax(-u3, zero), vcd = vmax(u2 + u3 - V(1.0), zero);
+    const V aa = select(u0 < zero, rho, zero), ab = select(u1 < zero, rho, zero);
+    const V aab = select(u0 + u1 > V(1.0), rho, zero);
+    const V ac = select(u2 < zero, rho, zero), ad = select(u3 < zero, rho, zero);
+    const V acd = select(u2 + u3 > V(1.0), rho, zero);
+    // Gradient of the penalised objective.
+    const V r0g = q0 + g00 * u0 + g01 * u1 + g02 * u2 + g03 * u3 + rho * (vab - va);
+    const V r1g = q1 + g01 * u0 + g11 * u1 + g12 * u2 + g13 * u3 + rho * (vab - vb);
+    const V r2g = q2 + g02 * u0 + g12 * u1 + g22 * u2 + g23 * u3 + rho * (vcd - vc);
+    const V r3g = q3 + g03 * u0 + g13 * u1 + g23 * u2 + g33 * u3 + rho * (vcd - vd);
+    // Hessian H = G + penalty terms + reg·I; solve H·du = grad by LDLᵀ.
+    const V h00 = g00 + aa + aab + reg, h11 = g11 + ab + aab + reg, h01 = g01 + aab;
+    const V h22 = g22 + ac + acd + reg, h33 = g33 + ad + acd + reg, h23 = g23 + acd;
+    const V d0 = h00, id0 = V(1.0) / d0;
+    const V l10 = h01 * id0, l20 = g02 * id0, l30 = g03 * id0;
+    const V d1 = h11 - l10 * l10 * d0, id1 = V(1.0) / d1;
+    const V l21 = (g12 - l20 * l10 * d0) * id1, l31 = (g13 - l30 * l10 * d0) * id1;
+    const V d2 = h22 - l20 * l20 * d0 - l21 * l21 * d1, id2 = V(1.0) / d2;
+    const V l32 = (h23 - l30 * l20 * d0 - l31 * l21 * d1) * id2;
+    const V d3 = h33 - l30 * l30 * d0 - l31 * l31 * d1 - l32 * l32 * d2, id3 = V(1.0) / d3;
+    const V y0 = r0g, y1 = r1g - l10 * y0, y2 = r2g - l20 * y0 - l21 * y1;
+    const V y3 = r3g - l30 * y0 - l31 * y1 - l32 * y2;
+    const V x3 = y3 * id3, x2 = y2 * id2 - l32 * x3, x1 = y1 * id1 - l21 * x2 - l31 * x3;
+    const V x0 = y0 * id0 - l10 * x1 - l20 * x2 - l30 * x3;
+    u0 = u0 - x0;
+    u1 = u1 - x1;
+    u2 = u2 - x2;
+    u3 = u3 - x3;
+  }
+  // A singular system (rounding in a degenerate pair) leaves NaN: restart from the centroid,
+  // which is feasible, so the answer stays an upper bound and the certificate fails.
+  for (V* u : {&u0, &u1, &u2, &u3}) *u = select(*u == *u, *u, V(1.0 / 3.0));
+  // Feasible parameters: clip to the barycentric triangle (a, b ≥ 0, a + b ≤ 1).
+  const auto feasible = [&](V& a, V& b) {
+    a = vmax(a, zero);
+    b = vmax(b, zero);
+    const V s = a + b;
+    const V inv = select(s > V(1.0), V(1.0) / s, V(1.0));
+    a = a * inv;
+    b = b * inv;
+  };
+  feasible(u0, u1);
+  feasible(u2, u3);
+  PenaltyResult<V> out;
+  out.closest.p = A.v[0] + j0 * u0 + j1 * u1;
+  out.closest.q = B.v[0] + mf1 * u2 + mf2 * u3;
+  const V3<V> n = out.closest.p - out.closest.q;
+  const V nn = dot(n, n);
+  out.closest.d2 = nn;
+  // Certificate: nn − lower ≤ gap·nn, where lower = |n|·(lower bound of the distance).
+  V min_a = dot(n, A.v[0]), max_b = dot(n, B.v[0]);
+  for (int k = 1; k < 3; ++k) {
+    min_a = vmin(min_a, dot(n, A.v[k]));
+    max_b = vmax(max_b, dot(n, B.v[k]));
+  }
+  const V lower = min_a - max_b;
+  const V size2 = vmax(vmax(g00, g11), vmax(g22, g33));
+  const auto touching = nn <= size2 * V(prm.touching * prm.touching);
+  out.converged = (nn - lower <= V(prm.relative_gap) * nn) | touching;
+  out.closest.touching = touching;
+  return out;
+}
+
+}  // namespace cascade::narrowphase::kernel

@@ -1,6 +1,6 @@
 # The benchmark drivers behind `cascade bench` (and reused by the micro benchmarks and tests).
 add_library(cascade_bench STATIC point_sets.cpp peers.cpp grid_bench.cpp sphere_bench.cpp dem_bench.cpp
-            triangle_pairs.cpp)
+            triangle_pairs.cpp narrowphase_bench.cpp)
 target_include_directories(cascade_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cascade_bench PUBLIC cascade)
 if(nanoflann_FOUND)
@@ -9,6 +9,16 @@ if(nanoflann_FOUND)
 else()
   message(STATUS "nanoflann not found: `cascade bench grid` runs without the KD-tree peer")
   target_compile_definitions(cascade_bench PRIVATE CASCADE_HAVE_NANOFLANN=0)
+endif()
+
+# FCL: the exact triangle distance we race against (and a test oracle).
+find_package(fcl CONFIG QUIET)
+if(fcl_FOUND)
+  target_compile_definitions(cascade_bench PUBLIC CASCADE_HAVE_FCL=1)
+  target_link_libraries(cascade_bench PUBLIC fcl)
+else()
+  message(STATUS "FCL not found: `cascade bench narrowphase` runs without it")
+  target_compile_definitions(cascade_bench PUBLIC CASCADE_HAVE_FCL=0)
 endif()
 
 if(CASCADE_BUILD_BENCHMARKS)

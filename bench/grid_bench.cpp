@@ -10,17 +10,11 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 #include "point_sets.hpp"
+#include "timing.hpp"
 
 namespace cascade::bench {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double median(std::vector<double> t) {
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
-}
 
 // Per-worker accumulator on its own cache line: what a force loop's per-thread buffer costs.
 struct alignas(64) PairTally {
@@ -67,11 +61,7 @@ GridBenchResult run_grid_bench(const GridBenchOptions& o) {
   const int threads = r.threads;
   std::vector<PairTally> tally(static_cast<std::size_t>(threads));
   std::vector<double> build, rebuild, pairs, copy, build1, pairs1;
-  auto seconds = [](auto&& f) {
-    const auto t0 = Clock::now();
-    f();
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-  };
+  auto seconds = [](auto&& f) { return seconds_of(f); };
   auto visit_pairs = [&] {
     std::fill(tally.begin(), tally.end(), PairTally{});
     grid.for_each_pair_parallel(r.cutoff, [&](int w, const PairGeometry& p) {

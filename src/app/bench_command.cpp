@@ -5,6 +5,7 @@
 #include "commands.hpp"
 #include "dem_bench.hpp"
 #include "grid_bench.hpp"
+#include "narrowphase_bench.hpp"
 
 namespace cascade::app {
 
@@ -38,6 +39,17 @@ int run_bench_dem(const DemOptions& o) {
     return 0;
   }
   const bench::DemBenchResult r = bench::run_dem_bench(o.bench);
+  const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  std::fputs(text.c_str(), stdout);
+  return 0;
+}
+struct NarrowphaseOptions {
+  bench::NarrowphaseBenchOptions bench;
+  bool json = false;
+};
+
+int run_bench_narrowphase(const NarrowphaseOptions& o) {
+  const bench::NarrowphaseBenchResult r = bench::run_narrowphase_bench(o.bench);
   const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
   std::fputs(text.c_str(), stdout);
   return 0;
@@ -86,6 +98,32 @@ void add_bench_command(CLI::App& app, Action& action) {
   dem->add_flag("--json", d->json, "print one JSON object");
   dem->add_flag("--print-scene", d->print_scene, "print the scene as TOML instead of running it");
   dem->callback([d, &action] { action = [d] { return run_bench_dem(*d); }; });
+
+  auto np = std::make_shared<NarrowphaseOptions>();
+  CLI::App* narrow = bench->add_subcommand(
+      "narrowphase", "Triangle-to-triangle distance on one core: exact, penalty and the hybrids, "
+                     "scalar and SIMD, against FCL's triDistance on the same pairs");
+  auto& nb = np->bench;
+  narrow->add_option("--method", nb.method, "exact | penalty | hybrid-pair | hybrid-batch | all (default all)")
+      ->check(CLI::IsMember({"exact", "penalty", "hybrid-pair", "hybrid-batch", "all"}));
+  narrow->add_option("--simd", nb.simd, "on | off | both (default both)")->check(CLI::IsMember({"on", "off", "both"}));
+  narrow->add_option("--pairs", nb.pairs_file,
+                     "read pairs from CSV: p1x,p1y,p1z,p2x,...,q3z a line (two triangles), optional header");
+  narrow->add_option("--dump", nb.dump_file, "write dist,px,py,pz,qx,qy,qz a line for the first method run");
+  narrow->add_option("--n", nb.n, "generated pairs (default 1000000)")->check(CLI::PositiveNumber);
+  narrow->add_option("--kind", nb.kind, "generated pairs: random | near-parallel | touching | intersecting | "
+                                        "degenerate (default random)")
+      ->check(CLI::IsMember({"random", "near-parallel", "touching", "intersecting", "degenerate"}));
+  narrow->add_option("--scale", nb.scale, "size of the generated triangles (default 1)")->check(CLI::PositiveNumber);
+  narrow->add_option("--epsilon", nb.epsilon,
+                     "contact margin for the miss rate, times --scale (absolute with --pairs; default 0.01)")
+      ->check(CLI::NonNegativeNumber);
+  narrow->add_option("--iterations", nb.penalty_iterations, "Newton steps of the penalty method (default 6)")
+      ->check(CLI::Range(1, 100));
+  narrow->add_option("--repeat", nb.repeat, "timing repetitions, median reported (default 3)")->check(CLI::PositiveNumber);
+  narrow->add_option("--seed", nb.seed, "seed of the pair generator (default 1)");
+  narrow->add_flag("--json", np->json, "print one JSON object");
+  narrow->callback([np, &action] { action = [np] { return run_bench_narrowphase(*np); }; });
 }
 
 }  // namespace cascade::app

@@ -3,7 +3,7 @@
 /// instantiated with a number type that counts each arithmetic operation it performs. The
 /// kernels are branch-free, so every pair costs the same count, whatever its geometry.
 /// Counted as one flop each, as hardware FP counters do: + − × ÷ √ min max (a negation is a
-/// subtraction from zero in the SIMD code). Not counted: comparisons and selects (blends).
+/// subtraction from zero in the SIMD code); a fused multiply-add as two. Not counted: comparisons and selects (blends).
 
 #include <cstdint>
 
@@ -31,6 +31,8 @@ struct Counted {
   friend Counted vmin(Counted a, Counted b) { return ++flops, (a.v < b.v ? a : b); }
   friend Counted vmax(Counted a, Counted b) { return ++flops, (a.v > b.v ? a : b); }
   friend Counted vsqrt(Counted a) { return ++flops, Counted(simd::vsqrt(a.v)); }
+  friend Counted fmadd(Counted a, Counted b, Counted c) { return flops += 2, Counted(simd::fmadd(a.v, b.v, c.v)); }
+  friend Counted fmsub(Counted a, Counted b, Counted c) { return flops += 2, Counted(simd::fmsub(a.v, b.v, c.v)); }
 };
 
 /// Flops per pair of the exact and the penalty kernel (with the given parameters), and of

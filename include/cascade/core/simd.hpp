@@ -2,8 +2,10 @@
 /// \file A minimal SIMD vector of doubles, so that one templated kernel serves as its own
 /// scalar twin: instantiated with `double` it is the scalar code, with `simd::Vec` it runs
 /// kLanes independent problems at once. Only operations that round exactly like their scalar
-/// counterparts are offered (+ - * / sqrt, min, max, compare, select; no fused multiply-add),
-/// so the scalar and the SIMD results agree bit for bit.
+/// counterparts are offered (+ - * / sqrt, min, max, compare, select, and fused multiply-add
+/// as an explicit call: std::fma in the scalar code, the FMA instruction in the vector code),
+/// so the scalar and the SIMD results agree bit for bit. Code using this must be compiled
+/// with -ffp-contract=off, so that the compiler fuses nothing on its own.
 ///
 /// AVX-512 gives 8 lanes, AVX2 4 lanes; other targets fall back to 4 scalar lanes in a
 /// struct (correct, not fast).
@@ -32,6 +34,8 @@ inline double vmin(double a, double b) { return a < b ? a : b; }  // the x86 min
 inline double vmax(double a, double b) { return a > b ? a : b; }
 inline double vsqrt(double a) { return std::sqrt(a); }
 inline bool any(bool m) { return m; }
+inline double fmadd(double a, double b, double c) { return std::fma(a, b, c); }   ///< a·b + c
+inline double fmsub(double a, double b, double c) { return std::fma(a, b, -c); }  ///< a·b − c
 
 #if defined(CASCADE_SIMD_AVX512)
 
@@ -68,6 +72,8 @@ inline Vec vmax(Vec a, Vec b) { return Vec(_mm512_max_pd(a.v, b.v)); }
 inline Vec vsqrt(Vec a) { return Vec(_mm512_sqrt_pd(a.v)); }
 inline bool any(Mask m) { return m.m != 0; }
 inline unsigned bits(Mask m) { return m.m; }
+inline Vec fmadd(Vec a, Vec b, Vec c) { return Vec(_mm512_fmadd_pd(a.v, b.v, c.v)); }
+inline Vec fmsub(Vec a, Vec b, Vec c) { return Vec(_mm512_fmsub_pd(a.v, b.v, c.v)); }
 
 #elif defined(CASCADE_SIMD_AVX2)
 
@@ -106,6 +112,18 @@ inline Vec vmax(Vec a, Vec b) { return Vec(_mm256_max_pd(a.v, b.v)); }
 inline Vec vsqrt(Vec a) { return Vec(_mm256_sqrt_pd(a.v)); }
 inline bool any(Mask m) { return _mm256_movemask_pd(m.m) != 0; }
 inline unsigned bits(Mask m) { return static_cast<unsigned>(_mm256_movemask_pd(m.m)); }
+#if defined(__FMA__)
+inline Vec fmadd(Vec a, Vec b, Vec c) { return Vec(_mm256_fmadd_pd(a.v, b.v, c.v)); }
+inline Vec fmsub(Vec a, Vec b, Vec c) { return Vec(_mm256_fmsub_pd(a.v, b.v, c.v)); }
+#else
+inline Vec fmadd(Vec a, Vec b, Vec c) {
+  alignas(32) double x[4], y[4], z[4];
+  a.store(x), b.store(y), c.store(z);
+  for (int i = 0; i < 4; ++i) x[i] = std::fma(x[i], y[i], z[i]);
+  return Vec::load(x);
+}
+inline Vec fmsub(Vec a, Vec b, Vec c) { return fmadd(a, b, -c); }
+#endif
 
 #else
 
@@ -145,6 +163,11 @@ inline Vec vmin(Vec a, Vec b) { return select(a < b, a, b); }
 inline Vec vmax(Vec a, Vec b) { return select(a > b, a, b); }
 inline Vec vsqrt(Vec a) { return {std::sqrt(a.v[0]), std::sqrt(a.v[1]), std::sqrt(a.v[2]), std::sqrt(a.v[3])}; }
 inline bool any(Mask m) { return m.m[0] || m.m[1] || m.m[2] || m.m[3]; }
+inline Vec fmadd(Vec a, Vec b, Vec c) {
+  return {std::fma(a.v[0], b.v[0], c.v[0]), std::fma(a.v[1], b.v[1], c.v[1]), std::fma(a.v[2], b.v[2], c.v[2]),
+          std::fma(a.v[3], b.v[3], c.v[3])};
+}
+inline Vec fmsub(Vec a, Vec b, Vec c) { return fmadd(a, b, -c); }
 inline unsigned bits(Mask m) { return unsigned(m.m[0]) | unsigned(m.m[1]) << 1 | unsigned(m.m[2]) << 2 | unsigned(m.m[3]) << 3; }
 
 #endif

@@ -9,6 +9,8 @@
 
 namespace cascade::narrowphase::kernel {
 
+using simd::fmadd;
+using simd::fmsub;
 using simd::select;
 using simd::vmax;
 using simd::vmin;
@@ -23,11 +25,16 @@ template <class V>
 inline V3<V> operator-(const V3<V>& a, const V3<V>& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 template <class V>
 inline V3<V> operator*(const V3<V>& a, const V& s) { return {a.x * s, a.y * s, a.z * s}; }
+/// p + d·s, fused.
 template <class V>
-inline V dot(const V3<V>& a, const V3<V>& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline V3<V> axpy(const V3<V>& p, const V3<V>& d, const V& s) {
+  return {fmadd(d.x, s, p.x), fmadd(d.y, s, p.y), fmadd(d.z, s, p.z)};
+}
+template <class V>
+inline V dot(const V3<V>& a, const V3<V>& b) { return fmadd(a.x, b.x, fmadd(a.y, b.y, a.z * b.z)); }
 template <class V>
 inline V3<V> cross(const V3<V>& a, const V3<V>& b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+  return {fmsub(a.y, b.z, a.z * b.y), fmsub(a.z, b.x, a.x * b.z), fmsub(a.x, b.y, a.y * b.x)};
 }
 template <class M, class V>
 inline V3<V> select3(const M& m, const V3<V>& a, const V3<V>& b) {
@@ -60,35 +67,48 @@ inline void keep_closer(Closest<V>& best, const V& d2, const V3<V>& p, const V3<
   best.q = select3(closer, q, best.q);
 }
 
-/// Closest points of the segments P + s·d1 and Q + t·d2, s, t ∈ [0, 1] (Ericson, Real-Time
-/// Collision Detection, 5.1.9, made branch-free: s is always re-derived from the clamped t,
-/// which gives Ericson's answer in every case). Degenerate segments (length² ≤ tiny) and
-/// parallel ones (sin² of the angle ≤ 1e-14) take s = 0 first, which stays exact for them.
+/// An edge P + s·d, s ∈ [0, 1], with |d|² and its inverse (0 for a degenerate edge).
 template <class V>
-inline void segment_segment(Closest<V>& best, const V3<V>& P, const V3<V>& d1, const V3<V>& Q,
-                            const V3<V>& d2, const V& tiny) {
-  const V3<V> r = P - Q;
-  const V a = dot(d1, d1), e = dot(d2, d2), b = dot(d1, d2);
-  const V c = dot(d1, r), f = dot(d2, r);
-  const V inv_a = select(a > tiny, V(1.0) / a, V(0.0));
-  const V inv_e = select(e > tiny, V(1.0) / e, V(0.0));
-  const V denom = a * e - b * b;
+struct Edge {
+  V3<V> P, d;
+  V len2, inv_len2;
+};
+
+template <class V>
+inline Edge<V> make_edge(const V3<V>& P, const V3<V>& d, const V& tiny) {
+  const V len2 = dot(d, d);
+  return {P, d, len2, select(len2 > tiny, V(1.0) / len2, V(0.0))};
+}
+
+/// Closest points of two edges (Ericson, Real-Time Collision Detection, 5.1.9, made
+/// branch-free: s is always re-derived from the clamped t, which gives Ericson's answer in
+/// every case). Degenerate edges (length² ≤ tiny) and parallel ones (sin² of the angle
+/// ≤ 1e-14) take s = 0 first, which stays exact for them.
+template <class V>
+inline void segment_segment(Closest<V>& best, const Edge<V>& e1, const Edge<V>& e2) {
+  const V3<V> r = e1.P - e2.P;
+  const V a = e1.len2, e = e2.len2, b = dot(e1.d, e2.d);
+  const V c = dot(e1.d, r), f = dot(e2.d, r);
+  const V denom = fmsub(a, e, b * b);
   const auto skew = denom > V(1e-14) * a * e;
-  const V s0 = select(skew, clamp01((b * f - c * e) / select(skew, denom, V(1.0))), V(0.0));
-  const V t = clamp01((b * s0 + f) * inv_e);
-  const V s = clamp01((b * t - c) * inv_a);
-  const V3<V> p = P + d1 * s, q = Q + d2 * t;
+  const V s0 = select(skew, clamp01(fmsub(b, f, c * e) / select(skew, denom, V(1.0))), V(0.0));
+  const V t = clamp01(fmadd(b, s0, f) * e2.inv_len2);
+  const V s = clamp01(fmsub(b, t, c) * e1.inv_len2);
+  const V3<V> p = axpy(e1.P, e1.d, s), q = axpy(e2.P, e2.d, t);
   const V3<V> w = p - q;
   keep_closer(best, dot(w, w), p, q);
 }
 
 /// Per-triangle data the vertex–face and crossing tests share: normal n, 1/|n|² (0 for a
-/// degenerate triangle) and the in-plane inward edge normals n × e_k.
+/// degenerate triangle), the in-plane inward edge normals n × e_k and their offsets, so that
+/// the edge function w_k(X) = (X − v0)·(n × e_k) − offset_k is ≥ 0 for X inside (boundary
+/// included) on every edge k.
 template <class V>
 struct Face {
   V3<V> n;
   V inv_n2;
   V3<V> inward[3];
+  V offset[3];
   simd::mask_t<V> valid;
 };
 
@@ -100,41 +120,46 @@ inline Face<V> make_face(const Tri<V>& t, const V3<V> e[3], const V& tiny2) {
   f.valid = n2 > tiny2;
   f.inv_n2 = select(f.valid, V(1.0) / n2, V(0.0));
   for (int k = 0; k < 3; ++k) f.inward[k] = cross(f.n, e[k]);
+  f.offset[0] = V(0.0);
+  f.offset[1] = dot(e[0], f.inward[1]);            // (v1 − v0)·inward_1
+  f.offset[2] = dot(t.v[2] - t.v[0], f.inward[2]);  // (v2 − v0)·inward_2
   return f;
 }
 
-/// Whether X (assumed in the plane of t) lies inside t, boundary included.
-template <class V>
-inline simd::mask_t<V> inside(const Tri<V>& t, const Face<V>& f, const V3<V>& X) {
-  return (dot(X - t.v[0], f.inward[0]) >= V(0.0)) & (dot(X - t.v[1], f.inward[1]) >= V(0.0)) &
-         (dot(X - t.v[2], f.inward[2]) >= V(0.0)) & f.valid;
-}
-
 /// The vertices of `other` against the face of `t` (projection inside the face), and the
-/// edges of `other` that cross t's face (then the triangles intersect: distance 0). `sd` are
-/// the vertices' signed distances times |n|. `t_is_first` orders the closest points (p, q).
+/// edges of `other` that cross t's face (then the triangles intersect: distance 0).
+/// The edge functions are affine and n ⊥ inward_k, so a vertex's projection has the vertex's
+/// own values and a crossing point interpolates its edge's end values: one set of dot
+/// products serves both tests. `t_is_first` orders the closest points (p, q).
 template <class V>
 inline void vertices_and_edges_against_face(Closest<V>& best, const Tri<V>& t, const Face<V>& f,
                                             const Tri<V>& other, const V3<V> other_e[3],
                                             bool t_is_first) {
-  V sd[3];
+  V sd[3];     // signed distance of each vertex of `other` times |n|
+  V w[3][3];   // w[k][m]: edge function m at vertex k
   for (int k = 0; k < 3; ++k) {
     const V3<V>& P = other.v[k];
-    sd[k] = dot(f.n, P - t.v[0]);
-    const V3<V> proj = P - f.n * (sd[k] * f.inv_n2);
-    const V d2 = select(inside(t, f, proj), sd[k] * sd[k] * f.inv_n2, V(INFINITY));
+    const V3<V> rel = P - t.v[0];
+    sd[k] = dot(f.n, rel);
+    for (int m = 0; m < 3; ++m) w[k][m] = dot(rel, f.inward[m]) - f.offset[m];
+    const auto in = (w[k][0] >= V(0.0)) & (w[k][1] >= V(0.0)) & (w[k][2] >= V(0.0)) & f.valid;
+    const V h = sd[k] * f.inv_n2;
+    const V3<V> proj = axpy(P, f.n, -h);
+    const V d2 = select(in, sd[k] * h, V(INFINITY));
     if (t_is_first) keep_closer(best, d2, proj, P);
     else keep_closer(best, d2, P, proj);
   }
   for (int k = 0; k < 3; ++k) {
-    const V s0 = sd[k], s1 = sd[(k + 1) % 3];
+    const int l = (k + 1) % 3;
+    const V s0 = sd[k], s1 = sd[l];
     const auto straddles = ((s0 <= V(0.0)) & (s1 >= V(0.0))) | ((s0 >= V(0.0)) & (s1 <= V(0.0)));
     const auto crosses_plane = straddles & (s0 != s1) & f.valid;
     const V u = s0 / select(crosses_plane, s0 - s1, V(1.0));
-    const V3<V> X = other.v[k] + other_e[k] * u;
-    const auto pierces = crosses_plane & inside(t, f, X);
-    best.touching = best.touching | pierces;
-    keep_closer(best, select(pierces, V(0.0), V(INFINITY)), X, X);
+    auto in = crosses_plane;
+    for (int m = 0; m < 3; ++m) in = in & (fmadd(u, w[l][m] - w[k][m], w[k][m]) >= V(0.0));
+    const V3<V> X = axpy(other.v[k], other_e[k], u);
+    best.touching = best.touching | in;
+    keep_closer(best, select(in, V(0.0), V(INFINITY)), X, X);
   }
 }
 
@@ -155,8 +180,13 @@ inline Closest<V> exact(const Tri<V>& A, const Tri<V>& B) {
 
   Closest<V> best{V(INFINITY), A.v[0], B.v[0], simd::mask_t<V>{}};
   best.touching = best.d2 < V(0.0);  // all false
+  Edge<V> edges_a[3], edges_b[3];
+  for (int k = 0; k < 3; ++k) {
+    edges_a[k] = make_edge(A.v[k], ea[k], tiny);
+    edges_b[k] = make_edge(B.v[k], eb[k], tiny);
+  }
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) segment_segment(best, A.v[i], ea[i], B.v[j], eb[j], tiny);
+    for (int j = 0; j < 3; ++j) segment_segment(best, edges_a[i], edges_b[j]);
   const Face<V> fa = make_face(A, ea, tiny2), fb = make_face(B, eb, tiny2);
   vertices_and_edges_against_face(best, A, fa, B, eb, true);
   vertices_and_edges_against_face(best, B, fb, A, ea, false);
@@ -253,8 +283,8 @@ inline PenaltyResult<V> penalty(const Tri<V>& A, const Tri<V>& B, const PenaltyP
   feasible(u0, u1);
   feasible(u2, u3);
   PenaltyResult<V> out;
-  out.closest.p = A.v[0] + j0 * u0 + j1 * u1;
-  out.closest.q = B.v[0] + mf1 * u2 + mf2 * u3;
+  out.closest.p = axpy(axpy(A.v[0], j0, u0), j1, u1);
+  out.closest.q = axpy(axpy(B.v[0], mf1, u2), mf2, u3);
   const V3<V> n = out.closest.p - out.closest.q;
   const V nn = dot(n, n);
   out.closest.d2 = nn;

@@ -1,3 +1,3 @@
 add_library(cascade_narrowphase STATIC triangle_distance.cpp)
-target_link_libraries(cascade_narrowphase PUBLIC cascade_core)
+target_link_libraries(cascade_narrowphase PUBLIC cascade_geometry)
 target_compile_options(cascade_narrowphase PRIVATE -ffp-contract=off)  # the SIMD twin rounds like the scalar code

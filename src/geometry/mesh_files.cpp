@@ -1,0 +1,147 @@
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <tiny_obj_loader.h>
+
+#include "cascade/core/error.hpp"
+#include "cascade/geometry/shapes.hpp"
+
+namespace cascade::geometry {
+
+namespace {
+
+/// STL stores each triangle's corners separately: corners with identical coordinates are one
+/// vertex (the mesh's topology, which the closed-mesh check needs).
+class Welder {
+ public:
+  std::uint32_t index(const Vec3& p) {
+    auto [it, fresh] = seen_.try_emplace(p, static_cast<std::uint32_t>(mesh.vertices.size()));
+    if (fresh) mesh.vertices.push_back(p);
+    return it->second;
+  }
+  TriangleMesh mesh;
+
+ private:
+  std::map<Vec3, std::uint32_t> seen_;
+};
+
+TriangleMesh parse_binary_stl(std::string_view bytes, std::string_view name) {
+  std::uint32_t count = 0;
+  std::memcpy(&count, bytes.data() + 80, 4);
+  Welder w;
+  for (std::uint32_t t = 0; t < count; ++t) {
+    const char* rec = bytes.data() + 84 + 50 * std::size_t{t};
+    std::array<std::uint32_t, 3> tri{};
+    for (int k = 0; k < 3; ++k) {
+      float f[3];
+      std::memcpy(f, rec + 12 + 12 * k, 12);
+      if (!std::isfinite(f[0]) || !std::isfinite(f[1]) || !std::isfinite(f[2]))
+        throw Error(std::string(name) + ": triangle " + std::to_string(t) + " has a vertex that is not a finite number");
+      tri[k] = w.index({f[0], f[1], f[2]});
+    }
+    w.mesh.triangles.push_back(tri);
+  }
+  return std::move(w.mesh);
+}
+
+TriangleMesh parse_ascii_stl(std::string_view text, std::string_view name) {
+  Welder w;
+  std::size_t line = 0, pos = 0;
+  std::array<std::uint32_t, 3> tri{};
+  int corner = 0;
+  bool in_facet = false;
+  while (pos < text.size()) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view l = text.substr(pos, end - pos);
+    pos = end + 1;
+    ++line;
+    while (!l.empty() && std::isspace(static_cast<unsigned char>(l.front()))) l.remove_prefix(1);
+    while (!l.empty() && std::isspace(static_cast<unsigned char>(l.back()))) l.remove_suffix(1);
+    if (l.empty()) continue;
+    auto starts = [&](std::string_view w0) { return l.substr(0, w0.size()) == w0; };
+    if (starts("solid") || starts("endsolid") || starts("outer loop") || starts("endloop")) continue;
+    if (starts("facet")) {
+      if (in_facet) throw input_error(name, line, "'facet' before the previous 'endfacet'");
+      in_facet = true;
+      corner = 0;
+    } else if (starts("vertex")) {
+      if (!in_facet || corner == 3) throw input_error(name, line, "'vertex' outside a facet or a fourth vertex");
+      Vec3 p{};
+      std::string_view rest = l.substr(6);
+      for (double& c : p) {
+        while (!rest.empty() && std::isspace(static_cast<unsigned char>(rest.front()))) rest.remove_prefix(1);
+        const char* b = rest.data();
+        if (!rest.empty() && *b == '+') ++b;
+        const auto [ptr, ec] = std::from_chars(b, rest.data() + rest.size(), c);
+        if (ec != std::errc{} || !std::isfinite(c)) throw input_error(name, line, "a vertex needs three finite numbers");
+        rest.remove_prefix(static_cast<std::size_t>(ptr - rest.data()));
+      }
+      tri[static_cast<std::size_t>(corner++)] = w.index(p);
+    } else if (starts("endfacet")) {
+      if (!in_facet || corner != 3) throw input_error(name, line, "a facet needs exactly three vertices");
+      w.mesh.triangles.push_back(tri);
+      in_facet = false;
+    } else {
+      throw input_error(name, line, "unexpected '" + std::string(l.substr(0, 30)) + "' in an ASCII STL file");
+    }
+  }
+  if (in_facet) throw input_error(name, line, "the file ends inside a facet");
+  return std::move(w.mesh);
+}
+
+TriangleMesh read_obj(const std::string& path) {
+  tinyobj::ObjReaderConfig config;
+  config.triangulate = true;
+  config.vertex_color = false;
+  tinyobj::ObjReader reader;
+  if (!reader.ParseFromFile(path, config))
+    throw Error(path + ": " + (reader.Error().empty() ? "cannot read the OBJ file" : reader.Error()));
+  TriangleMesh m;
+  const auto& v = reader.GetAttrib().vertices;
+  for (std::size_t i = 0; i + 2 < v.size(); i += 3) m.vertices.push_back({v[i], v[i + 1], v[i + 2]});
+  for (const auto& shape : reader.GetShapes())
+    for (std::size_t i = 0; i + 2 < shape.mesh.indices.size(); i += 3) {
+      std::array<std::uint32_t, 3> t{};
+      for (int k = 0; k < 3; ++k) {
+        const int idx = shape.mesh.indices[i + static_cast<std::size_t>(k)].vertex_index;
+        if (idx < 0) throw Error(path + ": a face refers to a missing vertex");
+        t[static_cast<std::size_t>(k)] = static_cast<std::uint32_t>(idx);
+      }
+      m.triangles.push_back(t);
+    }
+  return m;
+}
+
+}  // namespace
+
+TriangleMesh parse_stl(std::string_view bytes, std::string_view name) {
+  if (bytes.size() >= 84) {
+    std::uint32_t count = 0;
+    std::memcpy(&count, bytes.data() + 80, 4);
+    if (bytes.size() == 84 + 50 * std::size_t{count}) return parse_binary_stl(bytes, name);
+  }
+  if (bytes.substr(0, 5) == "solid") return parse_ascii_stl(bytes, name);
+  throw Error(std::string(name) + ": neither a binary STL (its size does not match its triangle count) nor an ASCII "
+                                  "one (it does not start with 'solid')");
+}
+
+TriangleMesh read_mesh(const std::string& path) {
+  std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.'));
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == ".obj") return read_obj(path);
+  if (ext != ".stl") throw Error(path + ": unknown mesh format (expected .stl or .obj)");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open file for reading");
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return parse_stl(buffer.str(), path);
+}
+
+}  // namespace cascade::geometry

@@ -21,6 +21,7 @@ option(CASCADE_BUILD_BENCHMARKS "Build the Google Benchmark micro benchmarks" ON
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nanoflann CONFIG QUIET)
+find_package(fcl CONFIG QUIET)  # FCL's triangle distance: a benchmark peer and a test oracle
 
 add_library(cascade_options INTERFACE)
 target_compile_options(cascade_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion

@@ -11,8 +11,6 @@ else()
   target_compile_definitions(cascade_bench PRIVATE CASCADE_HAVE_NANOFLANN=0)
 endif()
 
-# FCL: the exact triangle distance we race against (and a test oracle).
-find_package(fcl CONFIG QUIET)
 if(fcl_FOUND)
   target_compile_definitions(cascade_bench PUBLIC CASCADE_HAVE_FCL=1)
   target_link_libraries(cascade_bench PUBLIC fcl)

@@ -46,6 +46,14 @@ foreach(distribution uniform clustered)
                        PASS_REGULAR_EXPRESSION "\"pairs_agree\": true")
 endforeach()
 
+# Validation: the exact triangle distance against FCL on a million random pairs.
+if(fcl_FOUND)
+  add_executable(test_against_fcl narrowphase/test_against_fcl.cpp)
+  target_link_libraries(test_against_fcl PRIVATE cascade cascade_bench GTest::gtest_main)
+  target_include_directories(test_against_fcl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(test_against_fcl TEST_PREFIX validation. PROPERTIES LABELS validation DISCOVERY_TIMEOUT 60)
+endif()
+
 # Validation: the settling pile run long enough to settle (0.2 s): no particle leaves the closed
 # box (the run stops with an error if one does), no NaN, no blow-up.
 add_test(NAME validation.settling_pile_stays_in_the_box

@@ -15,7 +15,7 @@ cascade_unit_test(test_grid grid/test_uniform_grid.cpp grid/test_neighbor_pairs.
 cascade_unit_test(test_io io/test_points_csv.cpp io/test_pairs_csv.cpp io/test_scene.cpp)
 cascade_unit_test(test_geometry geometry/test_mesh.cpp)
 cascade_unit_test(test_narrowphase narrowphase/test_triangle_distance.cpp)
-cascade_unit_test(test_dem dem/test_impacts.cpp)
+cascade_unit_test(test_dem dem/test_impacts.cpp dem/test_mesh_bodies.cpp)
 # Separate binary: it replaces global operator new to count allocations.
 cascade_unit_test(test_allocation test_allocation.cpp)
 

@@ -129,10 +129,12 @@ void symmetric_eigen(const Mat3& a_in, Vec3& values, Mat3& vectors) {
   for (int sweep = 0; sweep < 50; ++sweep) {
     const double off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
     const double diag = a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2];
-    if (off <= 1e-32 * diag || off == 0) break;
+    if (off <= 1e-30 * diag || off == 0) break;
     for (int p = 0; p < 2; ++p)
       for (int q = p + 1; q < 3; ++q) {
-        if (a[p][q] == 0) continue;
+        // Negligible coupling: leave it (an isotropic or axisymmetric tensor keeps the input
+        // axes instead of rounding noise picking arbitrary ones).
+        if (std::abs(a[p][q]) <= 1e-15 * (std::abs(a[p][p]) + std::abs(a[q][q]))) continue;
         // The rotation that zeroes a[p][q] (Golub & Van Loan, symmetric Schur).
         const double theta = (a[q][q] - a[p][p]) / (2 * a[p][q]);
         const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));

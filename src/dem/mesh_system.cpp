@@ -1,0 +1,580 @@
+#include "cascade/dem/mesh_system.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+
+namespace cascade {
+
+namespace {
+
+using geometry::Vec3;
+using Quat = std::array<double, 4>;  // (w, x, y, z)
+
+Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3 mul(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+/// q v q*: body to world.
+Vec3 rotate(const Quat& q, const Vec3& v) {
+  const Vec3 u{q[1], q[2], q[3]};
+  const Vec3 t = mul(cross(u, v), 2.0);
+  return add(add(v, mul(t, q[0])), cross(u, t));
+}
+/// q* v q: world to body.
+Vec3 rotate_back(const Quat& q, const Vec3& v) { return rotate({q[0], -q[1], -q[2], -q[3]}, v); }
+
+Quat multiply(const Quat& a, const Quat& b) {
+  return {a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3], a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+          a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1], a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
+}
+
+std::string body_name(const RigidBodies& b, std::size_t i) { return "body " + std::to_string(b.id[i]); }
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+// ---- shapes and bodies ------------------------------------------------------------------
+
+namespace {
+/// The unit quaternion of a proper rotation matrix (Shepperd's method: the largest of the
+/// four candidate divisors, for accuracy).
+Quat quaternion_of(const geometry::Mat3& m) {
+  const double tr = m[0][0] + m[1][1] + m[2][2];
+  Quat q;
+  if (tr >= m[0][0] && tr >= m[1][1] && tr >= m[2][2]) {
+    const double s = 2 * std::sqrt(1 + tr);
+    q = {0.25 * s, (m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s};
+  } else if (m[0][0] >= m[1][1] && m[0][0] >= m[2][2]) {
+    const double s = 2 * std::sqrt(1 + m[0][0] - m[1][1] - m[2][2]);
+    q = {(m[2][1] - m[1][2]) / s, 0.25 * s, (m[0][1] + m[1][0]) / s, (m[0][2] + m[2][0]) / s};
+  } else if (m[1][1] >= m[2][2]) {
+    const double s = 2 * std::sqrt(1 + m[1][1] - m[0][0] - m[2][2]);
+    q = {(m[0][2] - m[2][0]) / s, (m[0][1] + m[1][0]) / s, 0.25 * s, (m[1][2] + m[2][1]) / s};
+  } else {
+    const double s = 2 * std::sqrt(1 + m[2][2] - m[0][0] - m[1][1]);
+    q = {(m[1][0] - m[0][1]) / s, (m[0][2] + m[2][0]) / s, (m[1][2] + m[2][1]) / s, 0.25 * s};
+  }
+  return q;
+}
+
+void triangle_spheres(MeshShape& s) {
+  s.triangle_centre.clear();
+  s.triangle_radius.clear();
+  for (const auto& t : s.mesh.triangles) {
+    const Vec3 &a = s.mesh.vertices[t[0]], &b = s.mesh.vertices[t[1]], &c = s.mesh.vertices[t[2]];
+    const Vec3 m = mul(add(add(a, b), c), 1.0 / 3.0);
+    const double r = std::sqrt(std::max({dot(sub(a, m), sub(a, m)), dot(sub(b, m), sub(b, m)), dot(sub(c, m), sub(c, m))}));
+    s.triangle_centre.push_back(m);
+    s.triangle_radius.push_back(r);
+  }
+}
+}  // namespace
+
+MeshShape MeshShape::particle(std::string name, const geometry::TriangleMesh& mesh, double margin) {
+  if (!(margin >= 0) || !std::isfinite(margin)) throw Error("shape " + name + ": margin must be a number >= 0");
+  geometry::validate_closed_mesh(mesh, "shape " + name);
+  const geometry::MassProperties mp = geometry::mass_properties(mesh);
+  MeshShape s;
+  s.name = std::move(name);
+  s.mesh = geometry::to_body_frame(mesh, mp);
+  s.volume = mp.volume;
+  s.moments = mp.principal_moments;
+  s.body_to_mesh = quaternion_of(mp.principal_axes);
+  s.radius = geometry::bounding_radius(s.mesh);
+  s.margin = margin;
+  triangle_spheres(s);
+  return s;
+}
+
+MeshShape MeshShape::boundary(std::string name, const geometry::TriangleMesh& mesh, double margin) {
+  if (!(margin >= 0) || !std::isfinite(margin)) throw Error("shape " + name + ": margin must be a number >= 0");
+  if (mesh.triangles.empty()) throw Error("shape " + name + ": the mesh has no triangles");
+  MeshShape s;
+  s.name = std::move(name);
+  s.mesh = mesh;
+  s.wall = true;
+  s.margin = margin;
+  s.radius = geometry::bounding_radius(s.mesh);
+  triangle_spheres(s);
+  return s;
+}
+
+void RigidBodies::add(std::uint32_t body_id, const MeshShape& s, int shape_index, const Material* m,
+                      int material_index, Vec3 position, std::array<double, 4> q, Vec3 velocity, Vec3 spin) {
+  const double qn = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  if (!(qn > 0)) throw Error("body " + std::to_string(body_id) + ": orientation must be a non-zero quaternion");
+  for (double& c : q) c /= qn;
+  q = multiply(q, s.body_to_mesh);  // body frame → mesh frame → world
+  const double density = m ? m->density : 0.0;
+  const bool fixed = s.wall;
+  const double body_mass = fixed ? 0.0 : density * s.volume;
+  x.push_back(position[0]), y.push_back(position[1]), z.push_back(position[2]);
+  vx.push_back(velocity[0]), vy.push_back(velocity[1]), vz.push_back(velocity[2]);
+  qw.push_back(q[0]), qx.push_back(q[1]), qy.push_back(q[2]), qz.push_back(q[3]);
+  const Vec3 moments = fixed ? Vec3{} : mul(s.moments, density);
+  i1.push_back(moments[0]), i2.push_back(moments[1]), i3.push_back(moments[2]);
+  // L = R I Rᵀ ω.
+  const Vec3 w_body = rotate_back(q, spin);
+  const Vec3 l = rotate(q, {moments[0] * w_body[0], moments[1] * w_body[1], moments[2] * w_body[2]});
+  lx.push_back(l[0]), ly.push_back(l[1]), lz.push_back(l[2]);
+  for (auto* f : {&fx, &fy, &fz, &tx, &ty, &tz}) f->push_back(0.0);
+  mass.push_back(body_mass);
+  inv_mass.push_back(fixed || !(body_mass > 0) ? 0.0 : 1.0 / body_mass);
+  id.push_back(body_id);
+  shape.push_back(shape_index);
+  material.push_back(material_index);
+}
+
+// ---- the system -------------------------------------------------------------------------
+
+MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, RigidBodies bodies)
+    : s_(std::move(settings)), shapes_(std::move(shapes)), b_(std::move(bodies)) {
+  if (!(s_.dt > 0) || !std::isfinite(s_.dt)) throw Error("dt must be a positive number");
+  check_bodies();
+  const std::size_t nm = s_.materials.size();
+  damping_.assign((nm + 1) * (nm + 1), 0.0);
+  friction_.assign((nm + 1) * (nm + 1), 0.0);
+  for (std::size_t i = 0; i <= nm; ++i)
+    for (std::size_t j = 0; j <= nm; ++j) {
+      if (i == nm && j == nm) continue;
+      const Material& a = s_.materials[i < nm ? i : j];
+      const Material* b = i < nm && j < nm ? &s_.materials[j] : nullptr;
+      const PairCoefficients c = pair_coefficients(ContactLaw::kLinear, a, b);
+      damping_[i * (nm + 1) + j] = c.damping;
+      friction_[i * (nm + 1) + j] = c.friction;
+    }
+  // Critical time step sqrt(m*/k) over the pairs that can occur: the lightest pair of moving
+  // bodies and the lightest body against a wall.
+  double m_min = std::numeric_limits<double>::infinity(), eps_min = m_min;
+  for (std::size_t i = 0; i < b_.size(); ++i)
+    if (b_.inv_mass[i] > 0) {
+      m_min = std::min(m_min, b_.mass[i]);
+      eps_min = std::min(eps_min, shapes_[static_cast<std::size_t>(b_.shape[i])].margin);
+    }
+  dt_critical_ = std::numeric_limits<double>::infinity();
+  if (std::isfinite(m_min)) {
+    const double k_wall = stiffness(m_min, eps_min), k_pair = stiffness(0.5 * m_min, 2 * eps_min);
+    dt_critical_ = std::min(std::sqrt(m_min / k_wall), std::sqrt(0.5 * m_min / k_pair));
+  }
+  if (s_.dt > 0.3 * dt_critical_ && !s_.allow_large_dt) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "dt = %.4g s exceeds 0.3 of the critical time step %.4g s (sqrt(m*/k) of the lightest "
+                  "contact): use dt <= %.4g s, or set force_dt = true in [simulation]",
+                  s_.dt, dt_critical_, 0.3 * dt_critical_);
+    throw Error(buf);
+  }
+  // Packed world triangles and vertices, laid out once.
+  tri_begin_.assign(b_.size() + 1, 0);
+  vert_begin_.assign(b_.size() + 1, 0);
+  for (std::size_t i = 0; i < b_.size(); ++i) {
+    const MeshShape& sh = shapes_[static_cast<std::size_t>(b_.shape[i])];
+    tri_begin_[i + 1] = tri_begin_[i] + (sh.mesh.triangles.size() + narrowphase::kBatch - 1) / narrowphase::kBatch *
+                                            narrowphase::kBatch;
+    vert_begin_[i + 1] = vert_begin_[i] + sh.mesh.vertices.size();
+  }
+  world_.resize(tri_begin_.back());
+  for (auto* v : {&centre_x_, &centre_y_, &centre_z_}) v->assign(tri_begin_.back(), 0.0);
+  for (auto* v : {&vx_, &vy_, &vz_}) v->assign(vert_begin_.back(), 0.0);
+  reach_.assign(b_.size(), 0.0);
+  scratch_.resize(static_cast<std::size_t>(thread_count()));
+  worker_pairs_.resize(static_cast<std::size_t>(thread_count()));
+  update_world_triangles();
+  compute_forces();
+}
+
+double MeshSystem::stiffness(double m_star, double margin_sum) const {
+  if (s_.normal_stiffness > 0) return s_.normal_stiffness;
+  const double half = 0.5 * margin_sum;
+  return m_star * (s_.characteristic_speed / half) * (s_.characteristic_speed / half);
+}
+
+void MeshSystem::check_bodies() const {
+  for (std::size_t i = 0; i < b_.size(); ++i) {
+    const std::string who = body_name(b_, i);
+    if (b_.shape[i] < 0 || b_.shape[i] >= static_cast<int>(shapes_.size())) throw Error(who + ": unknown shape");
+    const MeshShape& sh = shapes_[static_cast<std::size_t>(b_.shape[i])];
+    if (!sh.wall) {
+      if (b_.material[i] < 0 || b_.material[i] >= static_cast<int>(s_.materials.size()))
+        throw Error(who + ": unknown material");
+      if (!(b_.mass[i] > 0)) throw Error(who + ": its material must have a positive density");
+      if (!(sh.margin > 0) && s_.normal_stiffness <= 0)
+        throw Error(who + ": shape " + sh.name + " needs a positive margin (contacts live in it)");
+    }
+    const double v[6] = {b_.x[i], b_.y[i], b_.z[i], b_.vx[i], b_.vy[i], b_.vz[i]};
+    for (double c : v)
+      if (!std::isfinite(c)) throw Error(who + ": position and velocity must be finite numbers");
+    if (sh.wall) continue;
+    for (int a = 0; a < 3; ++a) {
+      const double c = v[a];
+      if (c < s_.domain.min[static_cast<std::size_t>(a)] || c > s_.domain.max[static_cast<std::size_t>(a)])
+        throw Error(who + ": centre outside the domain");
+    }
+  }
+}
+
+Vec3 MeshSystem::world_vertex(std::size_t i, std::size_t k) const {
+  const std::size_t v = vert_begin_[i] + k;
+  return {vx_[v], vy_[v], vz_[v]};
+}
+
+Vec3 MeshSystem::angular_velocity(std::size_t i) const {
+  if (!(b_.inv_mass[i] > 0)) return {0, 0, 0};
+  const Quat q{b_.qw[i], b_.qx[i], b_.qy[i], b_.qz[i]};
+  const Vec3 pi = rotate_back(q, {b_.lx[i], b_.ly[i], b_.lz[i]});
+  return rotate(q, {pi[0] / b_.i1[i], pi[1] / b_.i2[i], pi[2] / b_.i3[i]});
+}
+
+std::array<Vec3, 2> MeshSystem::momentum() const {
+  Vec3 p{}, l{};
+  for (std::size_t i = 0; i < b_.size(); ++i) {
+    if (!(b_.inv_mass[i] > 0)) continue;
+    const Vec3 v{b_.vx[i], b_.vy[i], b_.vz[i]}, x{b_.x[i], b_.y[i], b_.z[i]};
+    p = add(p, mul(v, b_.mass[i]));
+    l = add(add(l, cross(x, mul(v, b_.mass[i]))), Vec3{b_.lx[i], b_.ly[i], b_.lz[i]});
+  }
+  return {p, l};
+}
+
+void MeshSystem::update_world_triangles() {
+  parallel_for(b_.size(), [&](std::size_t begin, std::size_t end, int) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const MeshShape& sh = shapes_[static_cast<std::size_t>(b_.shape[i])];
+      const Quat q{b_.qw[i], b_.qx[i], b_.qy[i], b_.qz[i]};
+      const Vec3 x{b_.x[i], b_.y[i], b_.z[i]};
+      for (std::size_t k = 0; k < sh.mesh.vertices.size(); ++k) {
+        const Vec3 w = sh.wall ? add(sh.mesh.vertices[k], x) : add(rotate(q, sh.mesh.vertices[k]), x);
+        const std::size_t v = vert_begin_[i] + k;
+        vx_[v] = w[0], vy_[v] = w[1], vz_[v] = w[2];
+      }
+      for (std::size_t t = 0; t < sh.mesh.triangles.size(); ++t) {
+        const std::size_t slot = tri_begin_[i] + t;
+        for (int c = 0; c < 3; ++c) {
+          const std::size_t v = vert_begin_[i] + sh.mesh.triangles[t][static_cast<std::size_t>(c)];
+          world_.coordinate(3 * c)[slot] = vx_[v];
+          world_.coordinate(3 * c + 1)[slot] = vy_[v];
+          world_.coordinate(3 * c + 2)[slot] = vz_[v];
+        }
+        const Vec3 m = sh.wall ? add(sh.triangle_centre[t], x) : add(rotate(q, sh.triangle_centre[t]), x);
+        centre_x_[slot] = m[0], centre_y_[slot] = m[1], centre_z_[slot] = m[2];
+      }
+    }
+  }, 16);
+}
+
+namespace {
+
+/// Keeps the deepest of contacts closer than `radius` to each other: several triangle pairs
+/// report the same geometric contact (the triangles around a vertex or along an edge), and
+/// counting it once per pair would multiply its force by the number of pairs.
+void merge_contacts(std::vector<MeshSystem::Contact>& raw, std::vector<MeshSystem::Contact>& merged, double radius) {
+  std::sort(raw.begin(), raw.end(), [](const auto& a, const auto& b) {
+    if (a.depth != b.depth) return a.depth > b.depth;
+    return a.point < b.point;  // a total order: the result does not depend on the input order
+  });
+  merged.clear();
+  const double r2 = radius * radius;
+  for (const auto& c : raw) {
+    bool near = false;
+    for (const auto& m : merged) {
+      const Vec3 d = sub(c.point, m.point);
+      if (dot(d, d) < r2) {
+        near = true;
+        break;
+      }
+    }
+    if (!near) merged.push_back(c);
+  }
+}
+
+}  // namespace
+
+void MeshSystem::pair_contacts(std::uint32_t a, std::uint32_t b, int worker) {
+  Scratch& sc = scratch_[static_cast<std::size_t>(worker)];
+  const MeshShape& sa = shapes_[static_cast<std::size_t>(b_.shape[a])];
+  const MeshShape& sb = shapes_[static_cast<std::size_t>(b_.shape[b])];
+  const double margin = sa.margin + sb.margin;
+  const Vec3 xa{b_.x[a], b_.y[a], b_.z[a]}, xb{b_.x[b], b_.y[b], b_.z[b]};
+  // Pre-check: the triangles of each body whose bounding sphere reaches the other's.
+  const auto t0 = std::chrono::steady_clock::now();
+  auto select = [&](std::uint32_t body, const MeshShape& s, const Vec3& other, double other_reach,
+                    std::vector<std::uint32_t>& sel) {
+    sel.clear();
+    for (std::size_t t = 0; t < s.mesh.triangles.size(); ++t) {
+      const std::size_t slot = tri_begin_[body] + t;
+      const Vec3 d{centre_x_[slot] - other[0], centre_y_[slot] - other[1], centre_z_[slot] - other[2]};
+      const double r = s.triangle_radius[t] + other_reach;
+      if (dot(d, d) <= r * r) sel.push_back(static_cast<std::uint32_t>(slot));
+    }
+  };
+  select(a, sa, xb, sb.radius + margin, sc.a_sel);
+  select(b, sb, xa, sa.radius + margin, sc.b_sel);
+  sc.pre_check += seconds_since(t0);
+  if (sc.a_sel.empty() || sc.b_sel.empty()) return;
+
+  const auto t1 = std::chrono::steady_clock::now();
+  sc.b_tris.resize(sc.b_sel.size());
+  for (std::size_t j = 0; j < sc.b_sel.size(); ++j)
+    for (int k = 0; k < 9; ++k) sc.b_tris.coordinate(k)[j] = world_.coordinate(k)[sc.b_sel[j]];
+  sc.raw.clear();
+  const double size = sa.radius + sb.radius;
+  for (std::uint32_t slot : sc.a_sel) {
+    const narrowphase::Triangle ta = world_.get(slot);
+    narrowphase::one_to_many(ta, sc.b_tris, sc.out, {s_.method, true, {}});
+    sc.triangle_pairs += sc.b_sel.size();
+    for (std::size_t j = 0; j < sc.b_sel.size(); ++j) {
+      const double d = sc.out.distance[j];
+      if (!(d < margin)) continue;
+      const Vec3 p{sc.out.px[j], sc.out.py[j], sc.out.pz[j]}, q{sc.out.qx[j], sc.out.qy[j], sc.out.qz[j]};
+      Vec3 n;
+      if (d > 1e-12 * size) {
+        n = mul(sub(p, q), 1.0 / d);
+      } else {  // touching: the normal of b's triangle, outwards from b
+        const narrowphase::Triangle tb = sc.b_tris.get(j);
+        const Vec3 e1{tb.v[1][0] - tb.v[0][0], tb.v[1][1] - tb.v[0][1], tb.v[1][2] - tb.v[0][2]};
+        const Vec3 e2{tb.v[2][0] - tb.v[0][0], tb.v[2][1] - tb.v[0][1], tb.v[2][2] - tb.v[0][2]};
+        const Vec3 c = cross(e1, e2);
+        n = mul(c, 1.0 / std::sqrt(dot(c, c)));
+      }
+      sc.raw.push_back({a, b, mul(add(p, q), 0.5), n, margin - d});
+    }
+  }
+  merge_contacts(sc.raw, sc.merged, margin);
+  sc.triangles += seconds_since(t1);
+}
+
+void MeshSystem::wall_contacts(std::uint32_t a, int wall, int worker) {
+  Scratch& sc = scratch_[static_cast<std::size_t>(worker)];
+  const MeshShape& sa = shapes_[static_cast<std::size_t>(b_.shape[a])];
+  const Wall& w = s_.walls[static_cast<std::size_t>(wall)];
+  sc.raw.clear();
+  // A convex or not, a body's closest points to a plane are vertices.
+  for (std::size_t k = 0; k < sa.mesh.vertices.size(); ++k) {
+    const Vec3 v = world_vertex(a, k);
+    const double d = dot(w.normal, sub(v, w.point));
+    if (d < sa.margin)
+      sc.raw.push_back({a, std::numeric_limits<std::uint32_t>::max() - static_cast<std::uint32_t>(wall),
+                        sub(v, mul(w.normal, 0.5 * d)), w.normal, sa.margin - d});
+  }
+  merge_contacts(sc.raw, sc.merged, sa.margin);
+}
+
+void MeshSystem::compute_forces() {
+  const std::size_t n = b_.size();
+  // Broad phase: bounding spheres (radius + margin) through the multilevel grid.
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < n; ++i) {
+    const MeshShape& s = shapes_[static_cast<std::size_t>(b_.shape[i])];
+    reach_[i] = 2.0 * (s.radius + s.margin);
+  }
+  for (auto& wp : worker_pairs_) wp.clear();
+  if (n > 1) {
+    MultilevelSpec spec;
+    grid_.build({b_.x.data(), n}, {b_.y.data(), n}, {b_.z.data(), n}, {reach_.data(), n}, spec);
+    grid_.for_each_pair_parallel([&](int w, const LevelPair& p) {
+      const std::uint32_t i = std::min(p.i, p.j), j = std::max(p.i, p.j);
+      if (b_.inv_mass[i] > 0 || b_.inv_mass[j] > 0) worker_pairs_[static_cast<std::size_t>(w)].emplace_back(i, j);
+    });
+  }
+  pairs_.clear();
+  for (const auto& wp : worker_pairs_) pairs_.insert(pairs_.end(), wp.begin(), wp.end());
+  std::sort(pairs_.begin(), pairs_.end());  // a fixed order: the same sums for any thread count
+  wall_pairs_.clear();
+  for (std::uint32_t i = 0; i < n; ++i) {
+    if (!(b_.inv_mass[i] > 0)) continue;
+    const MeshShape& s = shapes_[static_cast<std::size_t>(b_.shape[i])];
+    for (std::size_t w = 0; w < s_.walls.size(); ++w) {
+      const Wall& wall = s_.walls[w];
+      const double d = dot(wall.normal, sub({b_.x[i], b_.y[i], b_.z[i]}, wall.point));
+      if (d < s.radius + s.margin) wall_pairs_.emplace_back(i, static_cast<int>(w));
+    }
+  }
+  timings_.broad_phase += seconds_since(t0);
+  timings_.body_pairs += pairs_.size();
+
+  // Contacts and their forces per pair, concurrently; summed into the bodies in pair order.
+  const std::size_t np = pairs_.size(), total = np + wall_pairs_.size();
+  resize_with_slack(results_, total);
+  for (Scratch& sc : scratch_) sc.contacts.clear();
+  const std::size_t nm = s_.materials.size();
+  parallel_for(total, [&](std::size_t begin, std::size_t end, int w) {
+    Scratch& sc = scratch_[static_cast<std::size_t>(w)];
+    for (std::size_t p = begin; p < end; ++p) {
+      std::uint32_t a, b = 0;
+      bool plane = p >= np;
+      if (plane) {
+        a = wall_pairs_[p - np].first;
+        wall_contacts(a, wall_pairs_[p - np].second, w);
+      } else {
+        a = pairs_[p].first, b = pairs_[p].second;
+        sc.merged.clear();
+        pair_contacts(a, b, w);
+      }
+      PairResult& r = results_[p];
+      r = PairResult{};
+      r.contacts = static_cast<std::uint32_t>(sc.merged.size());
+      if (sc.merged.empty()) continue;
+      const MeshShape& sa = shapes_[static_cast<std::size_t>(b_.shape[a])];
+      const int mat_a = b_.material[a];
+      int mat_b = static_cast<int>(nm);
+      double inv_m = b_.inv_mass[a], margin = sa.margin;
+      Vec3 vb{}, wb{}, xb{};
+      if (plane) {
+        mat_b = s_.walls[static_cast<std::size_t>(wall_pairs_[p - np].second)].material;
+        if (mat_b < 0) mat_b = static_cast<int>(nm);
+      } else {
+        inv_m += b_.inv_mass[b];
+        margin += shapes_[static_cast<std::size_t>(b_.shape[b])].margin;
+        if (b_.material[b] >= 0) mat_b = b_.material[b];
+        vb = {b_.vx[b], b_.vy[b], b_.vz[b]};
+        wb = angular_velocity(b);
+        xb = {b_.x[b], b_.y[b], b_.z[b]};
+      }
+      const std::size_t ia = static_cast<std::size_t>(mat_a < 0 ? static_cast<int>(nm) : mat_a);
+      const double m_star = 1.0 / inv_m;
+      const double k = stiffness(m_star, margin);
+      const std::size_t pair_material = ia * (nm + 1) + static_cast<std::size_t>(mat_b);
+      const double gamma = damping_[pair_material] * std::sqrt(k * m_star);
+      const double gamma_t = 2.0 * std::sqrt(k * m_star);  // tangential: critical damping
+      const double mu = friction_[pair_material];
+      const Vec3 va{b_.vx[a], b_.vy[a], b_.vz[a]}, wa = angular_velocity(a), xa{b_.x[a], b_.y[a], b_.z[a]};
+      // The pair's stiffness is shared by its contact points in proportion to their depth:
+      // the total force does not depend on how many points sample the contact, and a point
+      // entering or leaving (depth 0) changes nothing abruptly.
+      double depth_sum = 0;
+      for (const auto& c : sc.merged) depth_sum += c.depth;
+      for (const auto& c : sc.merged) {
+        const double weight = c.depth / depth_sum;
+        const Vec3 ra = sub(c.point, xa), rb = sub(c.point, xb);
+        const Vec3 v_rel = sub(add(va, cross(wa, ra)), plane ? Vec3{} : add(vb, cross(wb, rb)));
+        const double vn = dot(v_rel, c.normal);  // < 0 approaching
+        const double fn = std::max(0.0, weight * (k * c.depth - gamma * vn));
+        const Vec3 vt = sub(v_rel, mul(c.normal, vn));
+        const double vt_len = std::sqrt(dot(vt, vt));
+        const double ft = std::min(weight * gamma_t * vt_len, mu * fn);
+        Vec3 f = mul(c.normal, fn);
+        if (vt_len > 0) f = sub(f, mul(vt, ft / vt_len));
+        for (int d = 0; d < 3; ++d) r.force[d] += f[d];
+        const Vec3 ta = cross(ra, f), tb = cross(rb, f);
+        for (int d = 0; d < 3; ++d) r.torque_a[d] += ta[d], r.torque_b[d] -= tb[d];
+        r.elastic += 0.5 * weight * k * c.depth * c.depth;
+        r.max_depth = std::max(r.max_depth, c.depth);
+      }
+      sc.contacts.insert(sc.contacts.end(), sc.merged.begin(), sc.merged.end());
+    }
+  }, 4);
+
+  // Sum in pair order (deterministic), then gravity.
+  for (std::size_t i = 0; i < n; ++i) {
+    b_.fx[i] = b_.mass[i] * s_.gravity[0], b_.fy[i] = b_.mass[i] * s_.gravity[1], b_.fz[i] = b_.mass[i] * s_.gravity[2];
+    b_.tx[i] = b_.ty[i] = b_.tz[i] = 0;
+  }
+  MeshStats st;
+  for (std::size_t p = 0; p < total; ++p) {
+    const PairResult& r = results_[p];
+    if (r.contacts == 0) continue;
+    const std::uint32_t a = p < np ? pairs_[p].first : wall_pairs_[p - np].first;
+    b_.fx[a] += r.force[0], b_.fy[a] += r.force[1], b_.fz[a] += r.force[2];
+    b_.tx[a] += r.torque_a[0], b_.ty[a] += r.torque_a[1], b_.tz[a] += r.torque_a[2];
+    if (p < np) {
+      const std::uint32_t b = pairs_[p].second;
+      b_.fx[b] -= r.force[0], b_.fy[b] -= r.force[1], b_.fz[b] -= r.force[2];
+      b_.tx[b] += r.torque_b[0], b_.ty[b] += r.torque_b[1], b_.tz[b] += r.torque_b[2];
+    }
+    st.contacts += r.contacts;
+    st.elastic += r.elastic;
+    st.max_overlap = std::max(st.max_overlap, r.max_depth);
+  }
+  contacts_.clear();
+  for (Scratch& sc : scratch_) {
+    contacts_.insert(contacts_.end(), sc.contacts.begin(), sc.contacts.end());
+    timings_.pre_check += sc.pre_check, timings_.triangles += sc.triangles;
+    timings_.triangle_pairs += sc.triangle_pairs;
+    sc.pre_check = sc.triangles = 0, sc.triangle_pairs = 0;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(b_.inv_mass[i] > 0)) continue;
+    const Vec3 v{b_.vx[i], b_.vy[i], b_.vz[i]};
+    st.kinetic += 0.5 * b_.mass[i] * dot(v, v);
+    const Quat q{b_.qw[i], b_.qx[i], b_.qy[i], b_.qz[i]};
+    const Vec3 pi = rotate_back(q, {b_.lx[i], b_.ly[i], b_.lz[i]});
+    st.rotational += 0.5 * (pi[0] * pi[0] / b_.i1[i] + pi[1] * pi[1] / b_.i2[i] + pi[2] * pi[2] / b_.i3[i]);
+    st.potential -= b_.mass[i] * dot(s_.gravity, {b_.x[i], b_.y[i], b_.z[i]});
+  }
+  stats_ = st;
+}
+
+void MeshSystem::step() {
+  const double h = s_.dt, half = 0.5 * h;
+  const std::size_t n = b_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(b_.inv_mass[i] > 0)) {  // a wall moves with its prescribed velocity
+      b_.x[i] += h * b_.vx[i], b_.y[i] += h * b_.vy[i], b_.z[i] += h * b_.vz[i];
+      continue;
+    }
+    const double im = b_.inv_mass[i];
+    b_.vx[i] += half * im * b_.fx[i], b_.vy[i] += half * im * b_.fy[i], b_.vz[i] += half * im * b_.fz[i];
+    b_.lx[i] += half * b_.tx[i], b_.ly[i] += half * b_.ty[i], b_.lz[i] += half * b_.tz[i];
+    b_.x[i] += h * b_.vx[i], b_.y[i] += h * b_.vy[i], b_.z[i] += h * b_.vz[i];
+    // Free rotation, split into exact rotations about the body axes: 1(h/2) 2(h/2) 3(h)
+    // 2(h/2) 1(h/2) (Dullweber, Leimkuhler & McLachlan 1997): symplectic, time-reversible,
+    // world angular momentum exactly conserved, energy error bounded.
+    Quat q{b_.qw[i], b_.qx[i], b_.qy[i], b_.qz[i]};
+    Vec3 pi = rotate_back(q, {b_.lx[i], b_.ly[i], b_.lz[i]});
+    const double inertia[3] = {b_.i1[i], b_.i2[i], b_.i3[i]};
+    auto sub_rotation = [&](int k, double t) {
+      const double phi = t * pi[static_cast<std::size_t>(k)] / inertia[k];
+      const double c = std::cos(phi), s = std::sin(phi);
+      const std::size_t u = static_cast<std::size_t>((k + 1) % 3), v = static_cast<std::size_t>((k + 2) % 3);
+      const double pu = pi[u], pv = pi[v];
+      pi[u] = c * pu + s * pv;  // the world vector seen from a frame turned by +φ about axis k
+      pi[v] = -s * pu + c * pv;
+      Quat r{std::cos(0.5 * phi), 0, 0, 0};
+      r[static_cast<std::size_t>(k) + 1] = std::sin(0.5 * phi);
+      q = multiply(q, r);
+    };
+    sub_rotation(0, half);
+    sub_rotation(1, half);
+    sub_rotation(2, h);
+    sub_rotation(1, half);
+    sub_rotation(0, half);
+    const double qn = 1.0 / std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    b_.qw[i] = q[0] * qn, b_.qx[i] = q[1] * qn, b_.qy[i] = q[2] * qn, b_.qz[i] = q[3] * qn;
+  }
+  update_world_triangles();
+  compute_forces();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(b_.inv_mass[i] > 0)) continue;
+    const double im = b_.inv_mass[i];
+    b_.vx[i] += half * im * b_.fx[i], b_.vy[i] += half * im * b_.fy[i], b_.vz[i] += half * im * b_.fz[i];
+    b_.lx[i] += half * b_.tx[i], b_.ly[i] += half * b_.ty[i], b_.lz[i] += half * b_.tz[i];
+  }
+  ++step_;
+  time_ += h;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(b_.inv_mass[i] > 0)) continue;
+    const double v2 = b_.vx[i] * b_.vx[i] + b_.vy[i] * b_.vy[i] + b_.vz[i] * b_.vz[i];
+    if (!std::isfinite(v2) || v2 > s_.max_speed * s_.max_speed)
+      throw Error(body_name(b_, i) + " blew up at step " + std::to_string(step_) +
+                  " (speed not finite or above max_speed): reduce dt or check the materials");
+    const double x[3] = {b_.x[i], b_.y[i], b_.z[i]};
+    for (std::size_t a = 0; a < 3; ++a)
+      if (x[a] < s_.domain.min[a] || x[a] > s_.domain.max[a])
+        throw Error(body_name(b_, i) + " left the domain at step " + std::to_string(step_));
+  }
+}
+
+}  // namespace cascade

@@ -5,6 +5,7 @@
 #include "commands.hpp"
 #include "dem_bench.hpp"
 #include "grid_bench.hpp"
+#include "mesh_bench.hpp"
 #include "narrowphase_bench.hpp"
 
 namespace cascade::app {
@@ -50,6 +51,17 @@ struct NarrowphaseOptions {
 
 int run_bench_narrowphase(const NarrowphaseOptions& o) {
   const bench::NarrowphaseBenchResult r = bench::run_narrowphase_bench(o.bench);
+  const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  std::fputs(text.c_str(), stdout);
+  return 0;
+}
+struct MeshOptions {
+  bench::MeshBenchOptions bench;
+  bool json = false;
+};
+
+int run_bench_mesh(const MeshOptions& o) {
+  const bench::MeshBenchResult r = bench::run_mesh_bench(o.bench);
   const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
   std::fputs(text.c_str(), stdout);
   return 0;
@@ -124,6 +136,21 @@ void add_bench_command(CLI::App& app, Action& action) {
   narrow->add_option("--seed", nb.seed, "seed of the pair generator (default 1)");
   narrow->add_flag("--json", np->json, "print one JSON object");
   narrow->callback([np, &action] { action = [np] { return run_bench_narrowphase(*np); }; });
+
+  auto me = std::make_shared<MeshOptions>();
+  CLI::App* mesh = bench->add_subcommand(
+      "mesh", "Mesh-particle DEM: N granulates packed in a hopper (a mesh wall) discharging under gravity");
+  mesh->add_option("--n", me->bench.n, "number of granulates (default 1000)")->check(CLI::PositiveNumber);
+  mesh->add_option("--points", me->bench.points, "hull points per granulate: 12 gives about 20 triangles, 22 about 40 "
+                                                 "(default 12)")->check(CLI::Range(4, 1000));
+  mesh->add_option("--steps", me->bench.steps, "timed steps (default 500)")->check(CLI::PositiveNumber);
+  mesh->add_option("--settle", me->bench.settle_steps, "untimed steps before (default 5000: 0.1 s of fall)");
+  mesh->add_option("--threads", me->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
+  mesh->add_option("--method", me->bench.method, "triangle distance: exact | penalty | hybrid-pair | hybrid-batch "
+                                                 "(default hybrid-pair)")
+      ->check(CLI::IsMember({"exact", "penalty", "hybrid-pair", "hybrid-batch"}));
+  mesh->add_flag("--json", me->json, "print one JSON object");
+  mesh->callback([me, &action] { action = [me] { return run_bench_mesh(*me); }; });
 }
 
 }  // namespace cascade::app

@@ -76,6 +76,75 @@ class Progress {
   std::uint64_t tenth_ = 0;
 };
 
+// A scene of triangulated particles: the same loop without checkpoints (not available for
+// mesh scenes yet), with the contact-detection time split in the summary.
+int run_mesh(Scene& scene, const RunOptions& o) {
+  if (!o.resume.empty()) throw Error("--resume: checkpoints are not available for mesh scenes yet");
+  const std::string& dir = scene.output.dir;
+  std::unique_ptr<MeshSystem> system;
+  const std::size_t n = scene.mesh.bodies.size();
+  try {
+    system = std::make_unique<MeshSystem>(scene.mesh.settings, std::move(scene.mesh.shapes), std::move(scene.mesh.bodies));
+  } catch (const Error& e) {
+    throw Error(scene.source + ": " + e.what());
+  }
+  MeshSystem& sys = *system;
+  const double ratio = scene.mesh.settings.dt / sys.critical_time_step();
+  if (ratio > 0.15)
+    std::fprintf(stderr, "cascade run: warning: dt is %.2f of the critical time step %.3g s (above 0.15)\n", ratio,
+                 sys.critical_time_step());
+  const std::uint64_t every = scene.output.every > 0 ? scene.output.every : std::max<std::uint64_t>(1, scene.steps / 100);
+  write_walls_vtp(dir, scene.mesh.settings.walls, scene.mesh.settings.domain);
+  PvdSeries series(dir);
+  StatsCsv stats(dir, false);
+  auto frame = [&] {
+    series.add(sys.time(), write_mesh_particles_vtp(dir, sys));
+    stats.write(sys);
+  };
+  frame();
+  std::fprintf(stderr, "cascade run: %s, %zu mesh bodies, %llu steps of %.3g s (%.2f of the critical step), %d thread(s), "
+               "output in %s\n", scene.source.c_str(), n, static_cast<unsigned long long>(scene.steps),
+               scene.mesh.settings.dt, ratio, thread_count(), dir.c_str());
+  g_interrupted = 0;
+  auto previous = std::signal(SIGINT, on_interrupt);
+  Progress progress(0, scene.steps);
+  const auto start = Clock::now();
+  int status = 0;
+  while (sys.step_count() < scene.steps) {
+    try {
+      sys.step();
+    } catch (const Error&) {
+      progress.finish_line();
+      std::signal(SIGINT, previous);
+      frame();  // the state it stopped in, for a look in ParaView
+      throw;
+    }
+    const std::uint64_t step = sys.step_count();
+    if (step % every == 0 || step == scene.steps) frame();
+    progress.update(step, sys.time());
+    if (g_interrupted) {
+      progress.finish_line();
+      frame();
+      std::fprintf(stderr, "cascade run: interrupted at step %llu\n", static_cast<unsigned long long>(step));
+      status = 130;
+      break;
+    }
+  }
+  std::signal(SIGINT, previous);
+  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  const MeshStats st = sys.stats();
+  const MeshTimings& t = sys.timings();
+  std::printf("steps %llu, simulated time %.6g s, wall time %.3f s, %.3g particle-steps/s\n",
+              static_cast<unsigned long long>(sys.step_count()), sys.time(), wall,
+              wall > 0 ? double(sys.step_count()) * double(n) / wall : 0.0);
+  std::printf("contacts %zu, max overlap %.3g m; contact detection: broad phase %.3f s, pre-check %.3f s, "
+              "triangles %.3f s (%llu triangle pairs)\n", st.contacts, st.max_overlap, t.broad_phase, t.pre_check,
+              t.triangles, static_cast<unsigned long long>(t.triangle_pairs));
+  std::printf("energy [J]: kinetic %.6g, rotational %.6g, potential %.6g, elastic %.6g, total %.6g\n", st.kinetic,
+              st.rotational, st.potential, st.elastic, st.kinetic + st.rotational + st.potential + st.elastic);
+  return status;
+}
+
 int run(const RunOptions& o) {
   if (o.threads > 0) set_thread_count(o.threads);
   Scene scene = o.scene.empty() ? parse_scene(kDefaultScene, "built-in default scene") : load_scene(o.scene);
@@ -85,6 +154,7 @@ int run(const RunOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create the output directory (" + ec.message() + ")");
+  if (scene.is_mesh()) return run_mesh(scene, o);
 
   const std::size_t n = scene.particles.size();
   std::unique_ptr<DemSystem> system;

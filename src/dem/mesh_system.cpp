@@ -194,6 +194,17 @@ MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, Rig
   worker_pairs_.resize(static_cast<std::size_t>(thread_count()));
   update_world_triangles();
   compute_forces();
+  // Bodies that start intersecting (surfaces at distance 0, or a vertex behind a wall) would
+  // be pushed apart by the full margin force at once: refuse them, naming both.
+  for (const Contact& c : contacts_) {
+    const double margin_a = shapes_[static_cast<std::size_t>(b_.shape[c.a])].margin;
+    const bool plane = c.b > std::numeric_limits<std::uint32_t>::max() - s_.walls.size();
+    if (plane && c.depth > margin_a)
+      throw Error(body_name(b_, c.a) + " starts behind " +
+                  s_.walls[std::numeric_limits<std::uint32_t>::max() - c.b].label);
+    if (!plane && c.depth >= margin_a + shapes_[static_cast<std::size_t>(b_.shape[c.b])].margin)
+      throw Error(body_name(b_, c.a) + " and " + body_name(b_, c.b) + " intersect at the start");
+  }
 }
 
 double MeshSystem::stiffness(double m_star, double margin_sum) const {
@@ -307,21 +318,35 @@ void MeshSystem::pair_contacts(std::uint32_t a, std::uint32_t b, int worker) {
   const MeshShape& sa = shapes_[static_cast<std::size_t>(b_.shape[a])];
   const MeshShape& sb = shapes_[static_cast<std::size_t>(b_.shape[b])];
   const double margin = sa.margin + sb.margin;
-  const Vec3 xa{b_.x[a], b_.y[a], b_.z[a]}, xb{b_.x[b], b_.y[b], b_.z[b]};
-  // Pre-check: the triangles of each body whose bounding sphere reaches the other's.
+  const Vec3 xa{b_.x[a], b_.y[a], b_.z[a]};
+  // Pre-check, conservative: b's triangles within reach of a's bounding sphere (exact
+  // point–triangle distance, which drops most of a large wall triangle's neighbourhood), then
+  // a's triangles whose bounding sphere comes within the margin of one of those.
   const auto t0 = std::chrono::steady_clock::now();
-  auto select = [&](std::uint32_t body, const MeshShape& s, const Vec3& other, double other_reach,
-                    std::vector<std::uint32_t>& sel) {
-    sel.clear();
-    for (std::size_t t = 0; t < s.mesh.triangles.size(); ++t) {
-      const std::size_t slot = tri_begin_[body] + t;
-      const Vec3 d{centre_x_[slot] - other[0], centre_y_[slot] - other[1], centre_z_[slot] - other[2]};
-      const double r = s.triangle_radius[t] + other_reach;
-      if (dot(d, d) <= r * r) sel.push_back(static_cast<std::uint32_t>(slot));
+  sc.b_sel.clear();
+  for (std::size_t t = 0; t < sb.mesh.triangles.size(); ++t) {
+    const std::size_t slot = tri_begin_[b] + t;
+    const Vec3 d{centre_x_[slot] - xa[0], centre_y_[slot] - xa[1], centre_z_[slot] - xa[2]};
+    const double reach = sa.radius + margin, r = sb.triangle_radius[t] + reach;
+    if (dot(d, d) > r * r) continue;
+    if (narrowphase::point_triangle_distance(xa.data(), world_.get(slot)) <= reach)
+      sc.b_sel.push_back(static_cast<std::uint32_t>(slot));
+  }
+  sc.a_sel.clear();
+  for (std::size_t t = 0; t < sa.mesh.triangles.size() && !sc.b_sel.empty(); ++t) {
+    const std::size_t slot = tri_begin_[a] + t;
+    const double c[3] = {centre_x_[slot], centre_y_[slot], centre_z_[slot]};
+    const double reach = sa.triangle_radius[t] + margin;
+    for (std::uint32_t other : sc.b_sel) {
+      const double d[3] = {centre_x_[other] - c[0], centre_y_[other] - c[1], centre_z_[other] - c[2]};
+      const double r = reach + sb.triangle_radius[other - tri_begin_[b]];
+      if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= r * r &&
+          narrowphase::point_triangle_distance(c, world_.get(other)) <= reach) {
+        sc.a_sel.push_back(static_cast<std::uint32_t>(slot));
+        break;
+      }
     }
-  };
-  select(a, sa, xb, sb.radius + margin, sc.a_sel);
-  select(b, sb, xa, sa.radius + margin, sc.b_sel);
+  }
   sc.pre_check += seconds_since(t0);
   if (sc.a_sel.empty() || sc.b_sel.empty()) return;
 
@@ -381,7 +406,15 @@ void MeshSystem::compute_forces() {
     reach_[i] = 2.0 * (s.radius + s.margin);
   }
   for (auto& wp : worker_pairs_) wp.clear();
-  if (n > 1) {
+  if (n > 1 && n <= 32) {  // a handful of bodies: all pairs, cheaper than building grids
+    for (std::uint32_t i = 0; i < n; ++i)
+      for (std::uint32_t j = i + 1; j < n; ++j) {
+        const double dx = b_.x[j] - b_.x[i], dy = b_.y[j] - b_.y[i], dz = b_.z[j] - b_.z[i];
+        const double reach = 0.5 * (reach_[i] + reach_[j]);
+        if ((b_.inv_mass[i] > 0 || b_.inv_mass[j] > 0) && dx * dx + dy * dy + dz * dz <= reach * reach)
+          worker_pairs_[0].emplace_back(i, j);
+      }
+  } else if (n > 1) {
     MultilevelSpec spec;
     grid_.build({b_.x.data(), n}, {b_.y.data(), n}, {b_.z.data(), n}, {reach_.data(), n}, spec);
     grid_.for_each_pair_parallel([&](int w, const LevelPair& p) {

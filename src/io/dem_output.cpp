@@ -74,7 +74,66 @@ std::string write_particles_vtp(const std::string& dir, const DemSystem& system)
   return name;
 }
 
-void write_walls_vtp(const std::string& dir, const DemSettings& s) {
+std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& sys) {
+  const RigidBodies& b = sys.bodies();
+  const auto& shapes = sys.shapes();
+  std::size_t nv = 0, nt = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    nv += shapes[static_cast<std::size_t>(b.shape[i])].mesh.vertices.size();
+    nt += shapes[static_cast<std::size_t>(b.shape[i])].mesh.triangles.size();
+  }
+  // Flattened: vertices and velocities of all bodies, triangles with global vertex indices.
+  std::vector<Vec3> pos, vel;
+  std::vector<std::array<std::size_t, 3>> tris;
+  std::vector<std::uint32_t> cell_id;
+  std::vector<std::int32_t> cell_material, cell_fixed;
+  pos.reserve(nv), vel.reserve(nv), tris.reserve(nt);
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const MeshShape& sh = shapes[static_cast<std::size_t>(b.shape[i])];
+    const std::size_t base = pos.size();
+    const Vec3 w = sys.angular_velocity(i);
+    for (std::size_t k = 0; k < sh.mesh.vertices.size(); ++k) {
+      const Vec3 x = sys.world_vertex(i, k);
+      const double r[3] = {x[0] - b.x[i], x[1] - b.y[i], x[2] - b.z[i]};
+      pos.push_back(x);
+      vel.push_back({b.vx[i] + w[1] * r[2] - w[2] * r[1], b.vy[i] + w[2] * r[0] - w[0] * r[2],
+                     b.vz[i] + w[0] * r[1] - w[1] * r[0]});
+    }
+    for (const auto& t : sh.mesh.triangles) {
+      tris.push_back({base + t[0], base + t[1], base + t[2]});
+      cell_id.push_back(b.id[i]);
+      cell_material.push_back(b.material[i]);
+      cell_fixed.push_back(b.inv_mass[i] > 0 ? 0 : 1);
+    }
+  }
+  const std::string name = frame_name(sys.step_count());
+  const std::string path = dir + "/" + name;
+  std::FILE* f = open_or_throw(path, "w");
+  std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
+  std::fprintf(f, "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
+                  "NumberOfStrips=\"0\" NumberOfPolys=\"%zu\">\n      <Points>\n", nv, nt);
+  data_array(f, "Float64", "position", 3, nv, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.17g ", pos[i][c]); });
+  std::fputs("      </Points>\n      <PointData Vectors=\"velocity\">\n", f);
+  data_array(f, "Float64", "velocity", 3, nv, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", vel[i][c]); });
+  std::fputs("      </PointData>\n      <CellData Scalars=\"id\">\n", f);
+  data_array(f, "UInt32", "id", 1, nt, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%u ", cell_id[i]); });
+  data_array(f, "Int32", "material", 1, nt, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%d ", cell_material[i]); });
+  data_array(f, "Int32", "fixed", 1, nt, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%d ", cell_fixed[i]); });
+  std::fputs("      </CellData>\n      <Polys>\n", f);
+  data_array(f, "Int64", "connectivity", 3, nt, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%zu ", tris[i][c]); });
+  data_array(f, "Int64", "offsets", 1, nt, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", 3 * (i + 1)); });
+  std::fputs("      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", f);
+  close_or_throw(f, path);
+  return name;
+}
+
+void write_walls_vtp(const std::string& dir, const DemSettings& s) { write_walls_vtp(dir, s.walls, s.domain); }
+
+void write_walls_vtp(const std::string& dir, const std::vector<Wall>& walls, const Box& domain) {
+  struct {
+    const std::vector<Wall>& walls;
+    const Box& domain;
+  } s{walls, domain};
   const std::string path = dir + "/walls.vtp";
   // Each plane as a square centred on the projection of the domain centre, as wide as the
   // domain's diagonal.
@@ -145,11 +204,21 @@ StatsCsv::StatsCsv(const std::string& dir, bool append) {
   open_csv(out_, dir + "/stats.csv", "step,time,kinetic,rotational,potential,elastic,contacts,max_overlap", append);
 }
 
+void StatsCsv::write(const MeshSystem& sys) {
+  const MeshStats s = sys.stats();
+  row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap);
+}
+
 void StatsCsv::write(const DemSystem& sys) {
   const DemStats s = sys.stats();
+  row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap);
+}
+
+void StatsCsv::row(std::uint64_t step, double time, const std::array<double, 4>& energies, std::size_t contacts,
+                   double max_overlap) {
   char buf[320];
-  std::snprintf(buf, sizeof buf, "%" PRIu64 ",%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%.9g\n", sys.step_count(), sys.time(),
-                s.kinetic, s.rotational, s.potential, s.elastic, s.contacts, s.max_overlap);
+  std::snprintf(buf, sizeof buf, "%" PRIu64 ",%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%.9g\n", step, time, energies[0],
+                energies[1], energies[2], energies[3], contacts, max_overlap);
   out_ << buf;
   out_.flush();
 }

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <numbers>
 #include <optional>
 #include <sstream>
 
@@ -11,6 +13,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/random.hpp"
+#include "cascade/geometry/shapes.hpp"
 #include "cascade/grid/neighbor_pairs.hpp"
 
 namespace cascade {
@@ -106,6 +109,18 @@ class Section {
     if (!v) fail("missing key '" + std::string(key) + "'");
     return *v;
   }
+  [[nodiscard]] std::optional<std::array<double, 4>> quaternion(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 4 || !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_number(); }))
+      fail(*n, "key '" + std::string(key) + "' must be a quaternion [w, x, y, z]");
+    std::array<double, 4> q;
+    double len = 0;
+    for (std::size_t i = 0; i < 4; ++i) q[i] = (*a)[i].value<double>().value(), len += q[i] * q[i];
+    if (!(len > 0) || !std::isfinite(len)) fail(*n, "key '" + std::string(key) + "' must be a non-zero finite quaternion");
+    return q;
+  }
   [[nodiscard]] std::size_t line() const { return line_of(t_); }
   [[nodiscard]] const std::string& name() const { return name_; }
 
@@ -154,7 +169,53 @@ struct Origin {
 
 }  // namespace
 
-Scene parse_scene(std::string_view text, std::string_view name) {
+/// A uniformly random rotation (Shoemake 1992).
+std::array<double, 4> random_rotation(Random& rng) {
+  const double u1 = rng.uniform(), u2 = 2 * std::numbers::pi * rng.uniform(), u3 = 2 * std::numbers::pi * rng.uniform();
+  const double a = std::sqrt(1 - u1), b = std::sqrt(u1);
+  return {a * std::sin(u2), a * std::cos(u2), b * std::sin(u3), b * std::cos(u3)};
+}
+
+/// A [[shapes]] table: a closed mesh from a file or a generator, with its margin.
+MeshShape parse_shape(const Section& sh, const std::string& base_dir, std::uint64_t scene_seed,
+                      const std::vector<MeshShape>& earlier) {
+  sh.check_unknown({"name", "margin", "file", "scale", "generator", "level", "radius", "size", "points", "seed"});
+  const std::string name = sh.text("name").value_or("");
+  if (name.empty()) sh.fail("missing key 'name'");
+  for (const MeshShape& e : earlier)
+    if (e.name == name) sh.fail(sh.node("name"), "shape '" + name + "' is defined twice");
+  const double margin = sh.positive("margin");
+  geometry::TriangleMesh mesh;
+  const bool from_file = sh.has("file"), generated = sh.has("generator");
+  if (from_file == generated) sh.fail("give either 'file' or 'generator'");
+  try {
+    if (from_file) {
+      const std::filesystem::path f = *sh.text("file");
+      mesh = geometry::read_mesh((f.is_absolute() ? f : std::filesystem::path(base_dir) / f).string());
+      const double scale = sh.has("scale") ? sh.positive("scale") : 1.0;
+      for (auto& v : mesh.vertices)
+        for (double& c : v) c *= scale;
+    } else {
+      const std::string g = *sh.text("generator");
+      if (g == "icosphere") {
+        mesh = geometry::icosphere(static_cast<int>(sh.count("level").value_or(2)), sh.positive("radius"));
+      } else if (g == "box") {
+        const Vec3 size = sh.required_vec3("size");
+        mesh = geometry::box({0.5 * size[0], 0.5 * size[1], 0.5 * size[2]});
+      } else if (g == "granulate") {
+        mesh = geometry::granulate(static_cast<int>(sh.count("points").value_or(12)), sh.positive("radius"),
+                                   sh.count("seed").value_or(scene_seed));
+      } else {
+        sh.fail(sh.node("generator"), "generator must be \"icosphere\", \"box\" or \"granulate\", got \"" + g + "\"");
+      }
+    }
+    return MeshShape::particle(name, mesh, margin);
+  } catch (const Error& e) {
+    sh.fail(e.what());
+  }
+}
+
+Scene parse_scene(std::string_view text, std::string_view name, const std::string& base_dir) {
   Scene scene;
   scene.source = std::string(name);
   const std::string_view file = scene.source;
@@ -166,8 +227,8 @@ Scene parse_scene(std::string_view text, std::string_view name) {
   }
   {
     Section top(root, "scene", file);
-    top.check_unknown({"simulation", "domain", "materials", "particles", "generate", "walls", "output", "model",
-                       "broadphase"});
+    top.check_unknown({"simulation", "domain", "materials", "shapes", "particles", "generate", "walls", "output",
+                       "model", "broadphase"});
   }
   if (const toml::table* model = table(root, "model", file)) {
     Section m(*model, "[model]", file);
@@ -183,7 +244,8 @@ Scene parse_scene(std::string_view text, std::string_view name) {
   if (!sim) throw input_error(file, 1, "missing [simulation] table");
   Section s(*sim, "[simulation]", file);
   s.check_unknown({"dt", "steps", "duration", "gravity", "contact_law", "seed", "force_dt", "skin",
-                   "normal_stiffness", "tangential_stiffness_ratio", "characteristic_speed", "max_speed"});
+                   "normal_stiffness", "tangential_stiffness_ratio", "characteristic_speed", "max_speed",
+                   "narrowphase"});
   st.dt = s.positive("dt");
   if (s.has("steps") && s.has("duration")) s.fail(s.node("duration"), "give either 'steps' or 'duration', not both");
   if (const auto steps = s.count("steps")) {
@@ -205,6 +267,12 @@ Scene parse_scene(std::string_view text, std::string_view name) {
   if (s.has("tangential_stiffness_ratio")) st.linear.tangential_ratio = s.positive("tangential_stiffness_ratio");
   if (s.has("characteristic_speed")) st.linear.characteristic_speed = s.positive("characteristic_speed");
   if (s.has("max_speed")) st.max_speed = s.positive("max_speed");
+  MeshSettings& ms = scene.mesh.settings;
+  if (const auto np = s.text("narrowphase")) {
+    const auto m = narrowphase::parse_method(*np);
+    if (!m) s.fail(s.node("narrowphase"), "narrowphase must be \"exact\", \"penalty\", \"hybrid-pair\" or \"hybrid-batch\"");
+    ms.method = *m;
+  }
 
   // [domain]
   const toml::table* dom = table(root, "domain", file);
@@ -263,8 +331,28 @@ Scene parse_scene(std::string_view text, std::string_view name) {
   }
   if (st.materials.empty()) throw input_error(file, 1, "no [[materials]]: at least one material is needed");
 
+  // [[shapes]]
+  std::vector<MeshShape>& shapes = scene.mesh.shapes;
+  for (const toml::table* t : tables(root, "shapes", file))
+    shapes.push_back(parse_shape(Section(*t, "[[shapes]]", file), base_dir, scene.seed, shapes));
+  auto shape_index = [&](const Section& sec) -> int {
+    const auto n = sec.text("shape");
+    if (!n) return -1;
+    if (sec.has("radius") || sec.has("radius_min") || sec.has("radius_max"))
+      sec.fail(sec.node("shape"), "give either 'shape' or a radius, not both");
+    for (std::size_t i = 0; i < shapes.size(); ++i)
+      if (shapes[i].name == *n) return static_cast<int>(i);
+    sec.fail(sec.node("shape"), "unknown shape '" + *n + "'");
+  };
+
   std::vector<Origin> origin;
   Particles& p = scene.particles;
+  // Per particle: its shape (-1: a sphere), orientation, and whether the sphere overlap check
+  // applies (not to explicit mesh particles, which may sit closer than their bounding
+  // spheres: the mesh system checks them exactly).
+  std::vector<int> shape_of;
+  std::vector<std::array<double, 4>> orientation_of;
+  std::vector<bool> sphere_checked;
   auto add = [&](const Section& sec, const toml::node& at, double r, int mat, Vec3 pos, Vec3 vel, Vec3 spin) {
     for (int a = 0; a < 3; ++a)
       if (!st.periodic[a] && (pos[a] - r < st.domain.min[a] || pos[a] + r > st.domain.max[a]))
@@ -273,29 +361,44 @@ Scene parse_scene(std::string_view text, std::string_view name) {
                          std::to_string(r) + " does not fit inside the domain");
     p.add(static_cast<std::uint32_t>(p.size()), r, st.materials[static_cast<std::size_t>(mat)], mat, pos, vel, spin);
     origin.push_back({line_of(at), sec.name()});
+    shape_of.push_back(-1);
+    orientation_of.push_back({1, 0, 0, 0});
+    sphere_checked.push_back(true);
   };
 
   // [[particles]]
   for (const toml::table* t : tables(root, "particles", file)) {
     Section q(*t, "[[particles]]", file);
-    q.check_unknown({"material", "radius", "position", "velocity", "angular_velocity"});
+    q.check_unknown({"material", "radius", "shape", "orientation", "position", "velocity", "angular_velocity"});
     const int mat = material_index(q, st.materials, true);
-    const double r = q.positive("radius");
+    const int shape = shape_index(q);
+    if (shape < 0 && q.has("orientation")) q.fail(q.node("orientation"), "'orientation' needs a 'shape'");
+    const double r = shape >= 0 ? shapes[static_cast<std::size_t>(shape)].radius : q.positive("radius");
     add(q, *t, r, mat, q.required_vec3("position"), q.vec3("velocity").value_or(Vec3{0, 0, 0}),
         q.vec3("angular_velocity").value_or(Vec3{0, 0, 0}));
+    if (shape >= 0) {
+      shape_of.back() = shape;
+      orientation_of.back() = q.quaternion("orientation").value_or(std::array<double, 4>{1, 0, 0, 0});
+      sphere_checked.back() = false;
+    }
   }
 
   // [[generate]]
   for (const toml::table* t : tables(root, "generate", file)) {
     Section g(*t, "[[generate]]", file);
     g.check_unknown({"kind", "material", "radius", "radius_min", "radius_max", "distribution", "region_min",
-                     "region_max", "spacing", "count", "velocity", "seed"});
+                     "region_max", "spacing", "count", "velocity", "seed", "shape", "random_orientation"});
     const std::string kind = g.text("kind").value_or("");
     if (kind != "lattice" && kind != "random")
       g.fail(g.has("kind") ? g.node("kind") : *t, "key 'kind' must be \"lattice\" or \"random\"");
     const int mat = material_index(g, st.materials, true);
     double r_min, r_max;
-    if (g.has("radius")) {
+    const int shape = shape_index(g);
+    const std::size_t first_generated = p.size();
+    if (shape >= 0) {  // placed by bounding sphere (radius + margin): never overlapping
+      const MeshShape& sh = shapes[static_cast<std::size_t>(shape)];
+      r_min = r_max = sh.radius + sh.margin;
+    } else if (g.has("radius")) {
       if (g.has("radius_min") || g.has("radius_max")) g.fail(g.node("radius"), "give either 'radius' or 'radius_min' and 'radius_max'");
       r_min = r_max = g.positive("radius");
     } else {
@@ -391,6 +494,16 @@ Scene parse_scene(std::string_view text, std::string_view name) {
         ++placed;
       }
     }
+    if (shape >= 0) {
+      const bool turn = g.flag("random_orientation").value_or(true);
+      Random spin_rng(g.count("seed").value_or(scene.seed) * 0xD1B54A32D192ED03ull + first_generated);
+      for (std::size_t i = first_generated; i < p.size(); ++i) {
+        shape_of[i] = shape;
+        if (turn) orientation_of[i] = random_rotation(spin_rng);
+      }
+    } else if (g.has("random_orientation")) {
+      g.fail(g.node("random_orientation"), "'random_orientation' needs a 'shape'");
+    }
   }
   if (p.size() == 0) throw input_error(file, 1, "no particles: add [[particles]] or [[generate]] tables");
 
@@ -402,6 +515,7 @@ Scene parse_scene(std::string_view text, std::string_view name) {
     const std::vector<double> x(p.x.begin(), p.x.end()), y(p.y.begin(), p.y.end()), z(p.z.begin(), p.z.end());
     for (const IdPair& pair : neighbor_pairs(x, y, z, r, q)) {
       const auto [a, b] = pair;
+      if (!sphere_checked[a] || !sphere_checked[b]) continue;
       const double dx = x[b] - x[a], dy = y[b] - y[a], dz = z[b] - z[a];
       if (dx * dx + dy * dy + dz * dz < (r[a] + r[b]) * (r[a] + r[b]))
         throw input_error(file, origin[b].line,
@@ -411,9 +525,39 @@ Scene parse_scene(std::string_view text, std::string_view name) {
   }
 
   // [[walls]]
+  struct MeshWall {
+    MeshShape shape;
+    int material;
+    Vec3 position, velocity;
+    std::size_t line;
+  };
+  std::vector<MeshWall> mesh_walls;
   for (const toml::table* t : tables(root, "walls", file)) {
     Section w(*t, "[[walls]]", file);
-    w.check_unknown({"type", "point", "normal", "min", "max", "material"});
+    w.check_unknown({"type", "point", "normal", "min", "max", "material", "file", "scale", "margin", "position",
+                     "velocity"});
+    if (w.text("type").value_or("") == "mesh") {
+      const int wall_material = material_index(w, st.materials, false);
+      const auto f = w.text("file");
+      if (!f) w.fail("a mesh wall needs 'file'");
+      const std::filesystem::path path = std::filesystem::path(*f).is_absolute() ? std::filesystem::path(*f)
+                                                                                  : std::filesystem::path(base_dir) / *f;
+      geometry::TriangleMesh mesh;
+      try {
+        mesh = geometry::read_mesh(path.string());
+      } catch (const Error& e) {
+        w.fail(w.node("file"), e.what());
+      }
+      const double scale = w.has("scale") ? w.positive("scale") : 1.0;
+      for (auto& v : mesh.vertices)
+        for (double& c : v) c *= scale;
+      const double margin = w.number("margin").value_or(0.0);
+      if (margin < 0) w.fail(w.node("margin"), "margin must be >= 0");
+      mesh_walls.push_back({MeshShape::boundary("wall at line " + std::to_string(w.line()), mesh, margin), wall_material,
+                            w.vec3("position").value_or(Vec3{0, 0, 0}), w.vec3("velocity").value_or(Vec3{0, 0, 0}),
+                            w.line()});
+      continue;
+    }
     const std::string type = w.text("type").value_or("");
     const int mat = material_index(w, st.materials, false);
     const std::string label = "wall at line " + std::to_string(w.line());
@@ -434,7 +578,7 @@ Scene parse_scene(std::string_view text, std::string_view name) {
         st.walls.push_back(Wall{hi, n, mat, label + " " + kFace[2 * a + 1]});
       }
     } else {
-      w.fail(w.has("type") ? w.node("type") : *t, "key 'type' must be \"plane\" or \"box\"");
+      w.fail(w.has("type") ? w.node("type") : *t, "key 'type' must be \"plane\", \"box\" or \"mesh\"");
     }
   }
 
@@ -456,6 +600,48 @@ Scene parse_scene(std::string_view text, std::string_view name) {
       }
     }
   }
+
+  // A scene of mesh particles: every particle has a shape; they become rigid bodies.
+  const bool any_shape = std::any_of(shape_of.begin(), shape_of.end(), [](int k) { return k >= 0; });
+  if (!any_shape && !mesh_walls.empty())
+    throw input_error(file, mesh_walls.front().line, "[[walls]]: mesh walls need particles with a 'shape' "
+                                                     "(sphere–mesh contacts are not available)");
+  if (any_shape) {
+    for (std::size_t i = 0; i < shape_of.size(); ++i)
+      if (shape_of[i] < 0)
+        throw input_error(file, origin[i].line, origin[i].what + ": particle " + std::to_string(i) +
+                                                    " is a sphere in a scene of shapes: give every particle a 'shape' "
+                                                    "(an icosphere for a ball)");
+    if (st.periodic[0] || st.periodic[1] || st.periodic[2])
+      throw input_error(file, 1, "[domain]: periodic boundaries are not available for mesh particles");
+    ms.dt = st.dt;
+    ms.gravity = st.gravity;
+    ms.materials = st.materials;
+    ms.walls = st.walls;
+    ms.domain = st.domain;
+    ms.normal_stiffness = st.linear.normal;
+    ms.characteristic_speed = st.linear.characteristic_speed;
+    ms.allow_large_dt = st.allow_large_dt;
+    ms.max_speed = st.max_speed;
+    RigidBodies& bodies = scene.mesh.bodies;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const MeshShape& sh = shapes[static_cast<std::size_t>(shape_of[i])];
+      const int mat = p.material[i];
+      bodies.add(static_cast<std::uint32_t>(i), sh, shape_of[i], &st.materials[static_cast<std::size_t>(mat)], mat,
+                 {p.x[i], p.y[i], p.z[i]}, orientation_of[i], {p.vx[i], p.vy[i], p.vz[i]}, {p.wx[i], p.wy[i], p.wz[i]});
+    }
+    for (MeshWall& w : mesh_walls) {
+      shapes.push_back(std::move(w.shape));
+      const int index = static_cast<int>(shapes.size() - 1);
+      bodies.add(static_cast<std::uint32_t>(bodies.size()), shapes.back(), index,
+                 w.material >= 0 ? &st.materials[static_cast<std::size_t>(w.material)] : nullptr, w.material, w.position,
+                 {1, 0, 0, 0}, w.velocity, {0, 0, 0});
+    }
+    scene.particles = Particles{};
+  } else if (!shapes.empty()) {
+    // Shapes defined but unused: harmless, but say so rather than silently ignoring them.
+    throw input_error(file, 1, "[[shapes]] are defined but no particle uses one (give particles 'shape = NAME')");
+  }
   return scene;
 }
 
@@ -464,7 +650,7 @@ Scene load_scene(const std::string& path) {
   if (!in) throw Error(path + ": cannot open the scene file");
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_scene(text.str(), path);
+  return parse_scene(text.str(), path, std::filesystem::path(path).parent_path().string());
 }
 
 }  // namespace cascade

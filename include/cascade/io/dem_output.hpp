@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cascade/dem/dem_system.hpp"
+#include "cascade/dem/mesh_system.hpp"
 
 namespace cascade {
 
@@ -15,8 +16,13 @@ namespace cascade {
 /// angular_velocity, force, material). Returns the file name (without the directory).
 std::string write_particles_vtp(const std::string& dir, const DemSystem& system);
 
-/// walls.vtp: every wall as a quadrilateral clipped to the domain's size.
+/// particles_NNNNNN.vtp for a mesh scene: every body's triangles as polygons (cell data: id,
+/// material, fixed; point data: velocity of the surface point).
+std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& system);
+
+/// walls.vtp: every plane wall as a quadrilateral clipped to the domain's size.
 void write_walls_vtp(const std::string& dir, const DemSettings& settings);
+void write_walls_vtp(const std::string& dir, const std::vector<Wall>& walls, const Box& domain);
 
 /// particles.pvd, the time series ParaView opens; rewritten after every frame so that it is
 /// valid even if the run stops.
@@ -35,8 +41,12 @@ class StatsCsv {
  public:
   StatsCsv(const std::string& dir, bool append);
   void write(const DemSystem& system);
+  void write(const MeshSystem& system);
 
  private:
+  /// One line; energies: kinetic, rotational, potential, elastic.
+  void row(std::uint64_t step, double time, const std::array<double, 4>& energies, std::size_t contacts,
+           double max_overlap);
   std::ofstream out_;
 };
 

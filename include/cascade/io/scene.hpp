@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "cascade/dem/dem_system.hpp"
+#include "cascade/dem/mesh_system.hpp"
 
 namespace cascade {
 
@@ -18,11 +19,21 @@ struct OutputSettings {
   std::uint64_t checkpoint_every = 0;   ///< steps between checkpoints; 0: none (but on errors)
 };
 
-/// A scene: everything needed to build and run a DemSystem.
+/// A scene of triangulated particles ([[shapes]] and particles with `shape = NAME`).
+struct MeshScene {
+  MeshSettings settings;
+  std::vector<MeshShape> shapes;  ///< particle shapes, then the mesh walls
+  RigidBodies bodies;             ///< particles (ids 0, 1, ... in scene order), then mesh walls
+};
+
+/// A scene: everything needed to build and run a DemSystem (spheres) or a MeshSystem (when
+/// `mesh` holds bodies).
 struct Scene {
   std::string source;  ///< file name (or "built-in default scene") used in messages
   DemSettings settings;
-  Particles particles;
+  Particles particles;  ///< spheres; for a mesh scene empty (the bodies are in `mesh`)
+  MeshScene mesh;
+  [[nodiscard]] bool is_mesh() const { return mesh.bodies.size() > 0; }
   std::uint64_t steps = 0;
   std::uint64_t seed = 1;
   OutputSettings output;
@@ -30,8 +41,9 @@ struct Scene {
 
 /// Parses a scene; `name` prefixes every error ("NAME:LINE: message"). Throws cascade::Error
 /// for malformed TOML, an unknown table or key, a wrong type, a missing or invalid value, a
-/// particle outside the domain or overlapping generated particles.
-[[nodiscard]] Scene parse_scene(std::string_view text, std::string_view name);
+/// particle outside the domain or overlapping generated particles. Mesh files named by the
+/// scene are read relative to `base_dir`.
+[[nodiscard]] Scene parse_scene(std::string_view text, std::string_view name, const std::string& base_dir = ".");
 
 /// Reads and parses a scene file.
 [[nodiscard]] Scene load_scene(const std::string& path);

@@ -36,6 +36,10 @@ struct TriangleDistance {
 [[nodiscard]] TriangleDistance penalty_distance(const Triangle& a, const Triangle& b,
                                                 const PenaltyParameters& parameters = {});
 
+/// Distance from point p to triangle t (Ericson's Voronoi-region walk; degenerate triangles
+/// fall back to their edges). The mesh pre-check uses it to drop triangle pairs early.
+[[nodiscard]] double point_triangle_distance(const double p[3], const Triangle& t);
+
 enum class Method : std::uint8_t { kExact, kPenalty, kHybridPair, kHybridBatch };
 [[nodiscard]] std::string_view to_string(Method m);
 [[nodiscard]] std::optional<Method> parse_method(std::string_view name);  ///< "exact", "penalty", "hybrid-pair", "hybrid-batch"

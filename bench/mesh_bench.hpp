@@ -15,7 +15,7 @@ struct MeshBenchOptions {
   std::uint64_t steps = 500;
   std::uint64_t settle_steps = 5000;  ///< untimed (0.1 s): the packing falls into the funnel
   int threads = 0;
-  std::string method = "hybrid-pair";
+  std::string method = "exact";
 };
 
 struct MeshBenchResult {

@@ -147,7 +147,7 @@ void add_bench_command(CLI::App& app, Action& action) {
   mesh->add_option("--settle", me->bench.settle_steps, "untimed steps before (default 5000: 0.1 s of fall)");
   mesh->add_option("--threads", me->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
   mesh->add_option("--method", me->bench.method, "triangle distance: exact | penalty | hybrid-pair | hybrid-batch "
-                                                 "(default hybrid-pair)")
+                                                 "(default exact)")
       ->check(CLI::IsMember({"exact", "penalty", "hybrid-pair", "hybrid-batch"}));
   mesh->add_flag("--json", me->json, "print one JSON object");
   mesh->callback([me, &action] { action = [me] { return run_bench_mesh(*me); }; });

@@ -190,6 +190,7 @@ MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, Rig
   for (auto* v : {&centre_x_, &centre_y_, &centre_z_}) v->assign(tri_begin_.back(), 0.0);
   for (auto* v : {&vx_, &vy_, &vz_}) v->assign(vert_begin_.back(), 0.0);
   reach_.assign(b_.size(), 0.0);
+  for (auto* v : {&mx_, &my_, &mz_, &mreach_}) v->assign(b_.size(), 0.0);
   scratch_.resize(static_cast<std::size_t>(thread_count()));
   worker_pairs_.resize(static_cast<std::size_t>(thread_count()));
   update_world_triangles();
@@ -319,63 +320,65 @@ void MeshSystem::pair_contacts(std::uint32_t a, std::uint32_t b, int worker) {
   const MeshShape& sb = shapes_[static_cast<std::size_t>(b_.shape[b])];
   const double margin = sa.margin + sb.margin;
   const Vec3 xa{b_.x[a], b_.y[a], b_.z[a]};
-  // Pre-check, conservative: b's triangles within reach of a's bounding sphere (exact
-  // point–triangle distance, which drops most of a large wall triangle's neighbourhood), then
-  // a's triangles whose bounding sphere comes within the margin of one of those.
+  // Pre-check, conservative and in SIMD: the exact distance from each body's centre to the
+  // other's triangles. A point of a within the margin of b lies within R_a of a's centre, so
+  // only b's triangles within R_a + margin of it can touch a (and the same the other way).
   const auto t0 = std::chrono::steady_clock::now();
-  sc.b_sel.clear();
-  for (std::size_t t = 0; t < sb.mesh.triangles.size(); ++t) {
-    const std::size_t slot = tri_begin_[b] + t;
-    const Vec3 d{centre_x_[slot] - xa[0], centre_y_[slot] - xa[1], centre_z_[slot] - xa[2]};
-    const double reach = sa.radius + margin, r = sb.triangle_radius[t] + reach;
-    if (dot(d, d) > r * r) continue;
-    if (narrowphase::point_triangle_distance(xa.data(), world_.get(slot)) <= reach)
-      sc.b_sel.push_back(static_cast<std::uint32_t>(slot));
-  }
-  sc.a_sel.clear();
-  for (std::size_t t = 0; t < sa.mesh.triangles.size() && !sc.b_sel.empty(); ++t) {
-    const std::size_t slot = tri_begin_[a] + t;
-    const double c[3] = {centre_x_[slot], centre_y_[slot], centre_z_[slot]};
-    const double reach = sa.triangle_radius[t] + margin;
-    for (std::uint32_t other : sc.b_sel) {
-      const double d[3] = {centre_x_[other] - c[0], centre_y_[other] - c[1], centre_z_[other] - c[2]};
-      const double r = reach + sb.triangle_radius[other - tri_begin_[b]];
-      if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= r * r &&
-          narrowphase::point_triangle_distance(c, world_.get(other)) <= reach) {
-        sc.a_sel.push_back(static_cast<std::uint32_t>(slot));
-        break;
-      }
-    }
-  }
+  auto near_triangles = [&](std::uint32_t body, const MeshShape& s, const Vec3& centre, double reach,
+                            std::vector<std::uint32_t>& sel) {
+    sel.clear();
+    narrowphase::point_to_many(centre.data(), world_.view(tri_begin_[body], s.mesh.triangles.size()), sc.point_distance);
+    for (std::size_t t = 0; t < s.mesh.triangles.size(); ++t)
+      if (sc.point_distance[t] <= reach) sel.push_back(static_cast<std::uint32_t>(tri_begin_[body] + t));
+  };
+  near_triangles(b, sb, xa, sa.radius + margin, sc.b_sel);
+  if (!sc.b_sel.empty()) near_triangles(a, sa, {b_.x[b], b_.y[b], b_.z[b]}, sb.radius + margin, sc.a_sel);
+  else sc.a_sel.clear();
   sc.pre_check += seconds_since(t0);
   if (sc.a_sel.empty() || sc.b_sel.empty()) return;
 
   const auto t1 = std::chrono::steady_clock::now();
-  sc.b_tris.resize(sc.b_sel.size());
-  for (std::size_t j = 0; j < sc.b_sel.size(); ++j)
-    for (int k = 0; k < 9; ++k) sc.b_tris.coordinate(k)[j] = world_.coordinate(k)[sc.b_sel[j]];
-  sc.raw.clear();
-  const double size = sa.radius + sb.radius;
-  for (std::uint32_t slot : sc.a_sel) {
-    const narrowphase::Triangle ta = world_.get(slot);
-    narrowphase::one_to_many(ta, sc.b_tris, sc.out, {s_.method, true, {}});
-    sc.triangle_pairs += sc.b_sel.size();
-    for (std::size_t j = 0; j < sc.b_sel.size(); ++j) {
-      const double d = sc.out.distance[j];
-      if (!(d < margin)) continue;
-      const Vec3 p{sc.out.px[j], sc.out.py[j], sc.out.pz[j]}, q{sc.out.qx[j], sc.out.qy[j], sc.out.qz[j]};
-      Vec3 n;
-      if (d > 1e-12 * size) {
-        n = mul(sub(p, q), 1.0 / d);
-      } else {  // touching: the normal of b's triangle, outwards from b
-        const narrowphase::Triangle tb = sc.b_tris.get(j);
-        const Vec3 e1{tb.v[1][0] - tb.v[0][0], tb.v[1][1] - tb.v[0][1], tb.v[1][2] - tb.v[0][2]};
-        const Vec3 e2{tb.v[2][0] - tb.v[0][0], tb.v[2][1] - tb.v[0][1], tb.v[2][2] - tb.v[0][2]};
-        const Vec3 c = cross(e1, e2);
-        n = mul(c, 1.0 / std::sqrt(dot(c, c)));
+  // The triangle pairs whose bounding spheres come within the margin, packed for one SIMD run.
+  std::size_t count = 0;
+  for (std::uint32_t ta : sc.a_sel)
+    for (std::uint32_t tb : sc.b_sel) {
+      const double dx = centre_x_[tb] - centre_x_[ta], dy = centre_y_[tb] - centre_y_[ta],
+                   dz = centre_z_[tb] - centre_z_[ta];
+      const double r = sa.triangle_radius[ta - tri_begin_[a]] + sb.triangle_radius[tb - tri_begin_[b]] + margin;
+      if (dx * dx + dy * dy + dz * dz > r * r) continue;
+      if (count == sc.a_tris.size()) {  // grow both, keeping what is packed
+        const std::size_t grown = std::max<std::size_t>(64, 2 * count);
+        sc.a_tris.reserve_grow(grown);
+        sc.b_tris.reserve_grow(grown);
       }
-      sc.raw.push_back({a, b, mul(add(p, q), 0.5), n, margin - d});
+      for (int k = 0; k < 9; ++k) {
+        sc.a_tris.coordinate(k)[count] = world_.coordinate(k)[ta];
+        sc.b_tris.coordinate(k)[count] = world_.coordinate(k)[tb];
+      }
+      ++count;
     }
+  sc.raw.clear();
+  sc.triangle_pairs += count;
+  if (count > 0) {
+    const narrowphase::TriangleView va = sc.a_tris.view(0, count), vb = sc.b_tris.view(0, count);
+    narrowphase::pair_distances(va, vb, sc.out, {s_.method, true, {}});
+  }
+  const double size = sa.radius + sb.radius;
+  for (std::size_t j = 0; j < count; ++j) {
+    const double d = sc.out.distance[j];
+    if (!(d < margin)) continue;
+    const Vec3 p{sc.out.px[j], sc.out.py[j], sc.out.pz[j]}, q{sc.out.qx[j], sc.out.qy[j], sc.out.qz[j]};
+    Vec3 n;
+    if (d > 1e-12 * size) {
+      n = mul(sub(p, q), 1.0 / d);
+    } else {  // touching: the normal of b's triangle, outwards from b
+      const narrowphase::Triangle tb = sc.b_tris.get(j);
+      const Vec3 e1{tb.v[1][0] - tb.v[0][0], tb.v[1][1] - tb.v[0][1], tb.v[1][2] - tb.v[0][2]};
+      const Vec3 e2{tb.v[2][0] - tb.v[0][0], tb.v[2][1] - tb.v[0][1], tb.v[2][2] - tb.v[0][2]};
+      const Vec3 c = cross(e1, e2);
+      n = mul(c, 1.0 / std::sqrt(dot(c, c)));
+    }
+    sc.raw.push_back({a, b, mul(add(p, q), 0.5), n, margin - d});
   }
   merge_contacts(sc.raw, sc.merged, margin);
   sc.triangles += seconds_since(t1);
@@ -406,20 +409,36 @@ void MeshSystem::compute_forces() {
     reach_[i] = 2.0 * (s.radius + s.margin);
   }
   for (auto& wp : worker_pairs_) wp.clear();
-  if (n > 1 && n <= 32) {  // a handful of bodies: all pairs, cheaper than building grids
-    for (std::uint32_t i = 0; i < n; ++i)
-      for (std::uint32_t j = i + 1; j < n; ++j) {
-        const double dx = b_.x[j] - b_.x[i], dy = b_.y[j] - b_.y[i], dz = b_.z[j] - b_.z[i];
-        const double reach = 0.5 * (reach_[i] + reach_[j]);
-        if ((b_.inv_mass[i] > 0 || b_.inv_mass[j] > 0) && dx * dx + dy * dy + dz * dz <= reach * reach)
-          worker_pairs_[0].emplace_back(i, j);
+  // Fixed mesh walls stay out of the grid (one huge reach would make every level scan its
+  // whole box): each is paired with the moving bodies its bounding sphere reaches.
+  moving_.clear();
+  fixed_.clear();
+  for (std::uint32_t i = 0; i < n; ++i) (b_.inv_mass[i] > 0 ? moving_ : fixed_).push_back(i);
+  const std::size_t nm_bodies = moving_.size();
+  for (std::size_t k = 0; k < nm_bodies; ++k) {
+    const std::uint32_t i = moving_[k];
+    mx_[k] = b_.x[i], my_[k] = b_.y[i], mz_[k] = b_.z[i], mreach_[k] = reach_[i];
+  }
+  for (std::uint32_t w : fixed_)
+    for (std::uint32_t i : moving_) {
+      const double dx = b_.x[i] - b_.x[w], dy = b_.y[i] - b_.y[w], dz = b_.z[i] - b_.z[w];
+      const double reach = 0.5 * (reach_[i] + reach_[w]);
+      if (dx * dx + dy * dy + dz * dz <= reach * reach) worker_pairs_[0].emplace_back(std::min(i, w), std::max(i, w));
+    }
+  if (nm_bodies > 1 && nm_bodies <= 32) {  // a handful of bodies: all pairs, cheaper than grids
+    for (std::size_t k = 0; k < nm_bodies; ++k)
+      for (std::size_t l = k + 1; l < nm_bodies; ++l) {
+        const double dx = mx_[l] - mx_[k], dy = my_[l] - my_[k], dz = mz_[l] - mz_[k];
+        const double reach = 0.5 * (mreach_[k] + mreach_[l]);
+        if (dx * dx + dy * dy + dz * dz <= reach * reach) worker_pairs_[0].emplace_back(moving_[k], moving_[l]);
       }
-  } else if (n > 1) {
+  } else if (nm_bodies > 1) {
     MultilevelSpec spec;
-    grid_.build({b_.x.data(), n}, {b_.y.data(), n}, {b_.z.data(), n}, {reach_.data(), n}, spec);
+    grid_.build({mx_.data(), nm_bodies}, {my_.data(), nm_bodies}, {mz_.data(), nm_bodies}, {mreach_.data(), nm_bodies},
+                spec);
     grid_.for_each_pair_parallel([&](int w, const LevelPair& p) {
-      const std::uint32_t i = std::min(p.i, p.j), j = std::max(p.i, p.j);
-      if (b_.inv_mass[i] > 0 || b_.inv_mass[j] > 0) worker_pairs_[static_cast<std::size_t>(w)].emplace_back(i, j);
+      const std::uint32_t i = moving_[std::min(p.i, p.j)], j = moving_[std::max(p.i, p.j)];
+      worker_pairs_[static_cast<std::size_t>(w)].emplace_back(std::min(i, j), std::max(i, j));
     });
   }
   pairs_.clear();

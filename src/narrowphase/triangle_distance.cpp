@@ -39,13 +39,12 @@ constexpr std::size_t lanes() {
 
 /// Triangles i .. i + lanes − 1 of a packed array.
 struct FromSoA {
-  const TriangleSoA& t;
+  TriangleView t;
   template <class V>
   [[nodiscard]] Tri<V> get(std::size_t i) const {
     Tri<V> r;
     for (int k = 0; k < 3; ++k)
-      r.v[k] = {load<V>(t.coordinate(3 * k) + i), load<V>(t.coordinate(3 * k + 1) + i),
-                load<V>(t.coordinate(3 * k + 2) + i)};
+      r.v[k] = {load<V>(t.c[3 * k] + i), load<V>(t.c[3 * k + 1] + i), load<V>(t.c[3 * k + 2] + i)};
     return r;
   }
 };
@@ -102,12 +101,12 @@ unsigned penalty_block(const A& a, const FromSoA& b, std::size_t i, DistanceSoA&
 }
 
 template <class V, class A>
-BatchStats run(const A& a, const TriangleSoA& bsoa, DistanceSoA& out, const BatchOptions& o) {
-  out.resize(bsoa.size());
+BatchStats run(const A& a, const TriangleView& bsoa, DistanceSoA& out, const BatchOptions& o) {
+  out.resize(bsoa.size);
   const FromSoA b{bsoa};
   BatchStats stats;
-  stats.pairs = bsoa.size();
-  const std::size_t n = padded(bsoa.size());
+  stats.pairs = bsoa.size;
+  const std::size_t n = padded(bsoa.size);
   constexpr std::size_t L = lanes<V>();
   for (std::size_t batch = 0; batch < n; batch += kBatch) {
     if (o.method == Method::kExact) {
@@ -118,7 +117,7 @@ BatchStats run(const A& a, const TriangleSoA& bsoa, DistanceSoA& out, const Batc
     for (std::size_t i = batch; i < batch + kBatch; i += L)
       failed |= penalty_block<V>(a, b, i, out, o.penalty) << (i - batch);
     // Padding lanes never count: they are not pairs.
-    const std::size_t real = std::min(kBatch, bsoa.size() - std::min(bsoa.size(), batch));
+    const std::size_t real = std::min(kBatch, bsoa.size - std::min(bsoa.size, batch));
     failed &= real >= 32 ? ~0u : (1u << real) - 1u;
     if (failed == 0) continue;
     const std::size_t failures = static_cast<std::size_t>(__builtin_popcount(failed));
@@ -141,12 +140,12 @@ template <class A>
 #if defined(__GNUC__) && !defined(__clang__)
 __attribute__((optimize("no-tree-vectorize")))
 #endif
-BatchStats run_scalar(const A& a, const TriangleSoA& b, DistanceSoA& out, const BatchOptions& o) {
+BatchStats run_scalar(const A& a, const TriangleView& b, DistanceSoA& out, const BatchOptions& o) {
   return run<double>(a, b, out, o);
 }
 
 template <class A>
-BatchStats dispatch(const A& a, const TriangleSoA& b, DistanceSoA& out, const BatchOptions& o) {
+BatchStats dispatch(const A& a, const TriangleView& b, DistanceSoA& out, const BatchOptions& o) {
   return o.simd ? run<Vec>(a, b, out, o) : run_scalar(a, b, out, o);
 }
 
@@ -223,6 +222,14 @@ double point_triangle_distance(const double pp[3], const Triangle& t) {
   return std::sqrt(dot(r, r));
 }
 
+void point_to_many(const double p[3], const TriangleView& t, AlignedVector<double>& out) {
+  resize_for_overwrite(out, padded(t.size));
+  const FromSoA tris{t};
+  const V3<Vec> P{Vec(p[0]), Vec(p[1]), Vec(p[2])};
+  for (std::size_t i = 0; i < t.size; i += Vec::kLanes)
+    store(out.data() + i, simd::vsqrt(kernel::point_triangle_d2(P, tris.get<Vec>(i))));
+}
+
 std::string_view to_string(Method m) {
   switch (m) {
     case Method::kExact: return "exact";
@@ -242,6 +249,12 @@ std::optional<Method> parse_method(std::string_view name) {
 void TriangleSoA::resize(std::size_t n) {
   n_ = n;
   for (auto& c : c_) c.assign(padded(n), 0.0);  // padding: degenerate triangles at the origin
+}
+
+void TriangleSoA::reserve_grow(std::size_t n) {
+  if (n <= n_) return;
+  for (auto& c : c_) c.resize(padded(n), 0.0);
+  n_ = n;
 }
 
 void TriangleSoA::set(std::size_t i, const Triangle& t) {
@@ -275,12 +288,33 @@ BatchStats pair_distances(const TriangleSoA& a, const TriangleSoA& b, DistanceSo
   if (a.size() != b.size())
     throw Error("pair_distances: " + std::to_string(a.size()) + " first triangles but " +
                 std::to_string(b.size()) + " second ones");
+  return dispatch(FromSoA{a.view()}, b.view(), out, options);
+}
+
+BatchStats pair_distances(const TriangleView& a, const TriangleView& b, DistanceSoA& out,
+                          const BatchOptions& options) {
+  if (a.size != b.size)
+    throw Error("pair_distances: " + std::to_string(a.size) + " first triangles but " + std::to_string(b.size) +
+                " second ones");
   return dispatch(FromSoA{a}, b, out, options);
 }
 
 BatchStats one_to_many(const Triangle& a, const TriangleSoA& b, DistanceSoA& out,
                        const BatchOptions& options) {
+  return dispatch(Broadcast{a}, b.view(), out, options);
+}
+
+BatchStats one_to_many(const Triangle& a, const TriangleView& b, DistanceSoA& out,
+                       const BatchOptions& options) {
   return dispatch(Broadcast{a}, b, out, options);
+}
+
+TriangleView TriangleSoA::view(std::size_t begin, std::size_t count) const {
+  if (begin % kBatch != 0 || begin + count > n_) throw Error("TriangleSoA::view: misaligned or out of range");
+  TriangleView v{};
+  for (int k = 0; k < 9; ++k) v.c[k] = c_[k].data() + begin;
+  v.size = count;
+  return v;
 }
 
 }  // namespace cascade::narrowphase

@@ -168,7 +168,7 @@ region_min = [0, 0, 0]
 region_max = [0.1, 0.1, 0.1]
 count = 50
 )", "could place only");
-  expect(kHead + particle + "[[walls]]\ntype = \"cylinder\"\n", "[[walls]]: key 'type' must be \"plane\" or \"box\"");
+  expect(kHead + particle + "[[walls]]\ntype = \"cylinder\"\n", "[[walls]]: key 'type' must be \"plane\", \"box\" or \"mesh\"");
   expect(kHead + particle + "[simulation2]\n", "scene: unknown key 'simulation2'");
   expect(kHead + particle + "[model]\nkind = \"sph\"\n", "not available yet");
   expect("[simulation]\ndt = 1e-6\nsteps = 3\n[domain\n", "s.toml:4:");  // TOML syntax error

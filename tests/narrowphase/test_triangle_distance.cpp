@@ -169,3 +169,25 @@ TEST(Method, NamesRoundTrip) {
 
 }  // namespace
 }  // namespace cascade::narrowphase
+
+namespace cascade::narrowphase {
+namespace {
+
+TEST(PointToMany, MatchesAnIndependentPointTriangleDistance) {
+  for (bench::PairKind kind : {bench::PairKind::kRandom, bench::PairKind::kDegenerate}) {
+    const auto pairs = bench::make_triangle_pairs(kind, 997, 1.0, 21);
+    AlignedVector<double> d;
+    const Triangle probe = pairs.a.get(0);
+    for (int k = 0; k < 3; ++k) {
+      point_to_many(probe.v[k], pairs.b.view(), d);
+      for (std::size_t i = 0; i < pairs.size(); ++i) {
+        const double expected = test::point_triangle({probe.v[k][0], probe.v[k][1], probe.v[k][2]}, pairs.b.get(i));
+        ASSERT_NEAR(d[i], expected, 1e-13) << i;
+        ASSERT_NEAR(point_triangle_distance(probe.v[k], pairs.b.get(i)), expected, 1e-13) << i;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace cascade::narrowphase

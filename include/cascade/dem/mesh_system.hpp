@@ -75,7 +75,9 @@ struct MeshSettings {
   double characteristic_speed = 1.0;
   bool allow_large_dt = false;
   double max_speed = 1e4;
-  narrowphase::Method method = narrowphase::Method::kHybridPair;
+  /// Triangle distances: exact by default (its SIMD kernel is as fast as the penalty method
+  /// here and never needs a fallback; docs/narrowphase.md).
+  narrowphase::Method method = narrowphase::Method::kExact;
 };
 
 struct MeshStats {
@@ -154,6 +156,8 @@ class MeshSystem {
 
   MultilevelGrid grid_;
   AlignedVector<double> reach_;
+  std::vector<std::uint32_t> moving_, fixed_;        // body indices
+  AlignedVector<double> mx_, my_, mz_, mreach_;      // the moving bodies, for the grid
   std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> worker_pairs_;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs_;
 
@@ -169,8 +173,9 @@ class MeshSystem {
   std::vector<std::pair<std::uint32_t, int>> wall_pairs_;
 
   struct Scratch {
-    narrowphase::TriangleSoA b_tris;
+    narrowphase::TriangleSoA a_tris, b_tris;  // packed triangle pairs of one body pair
     narrowphase::DistanceSoA out;
+    AlignedVector<double> point_distance;
     std::vector<std::uint32_t> a_sel, b_sel;
     std::vector<Contact> raw, merged;
     std::vector<Contact> contacts;  // this worker's merged contacts, all its pairs

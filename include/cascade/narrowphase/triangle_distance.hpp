@@ -47,6 +47,13 @@ enum class Method : std::uint8_t { kExact, kPenalty, kHybridPair, kHybridBatch }
 /// Pairs per batch of the hybrid-batch method and the padding of every packed array.
 inline constexpr std::size_t kBatch = 8;
 
+/// A read-only run of packed triangles: nine coordinate arrays (64-byte aligned, readable up
+/// to the next multiple of kBatch) and the count.
+struct TriangleView {
+  const double* c[9];
+  std::size_t size;
+};
+
 /// Triangles as nine 64-byte aligned coordinate arrays (x, y, z of vertex 0, 1, 2), padded
 /// with degenerate triangles at the origin to a multiple of kBatch.
 class TriangleSoA {
@@ -54,17 +61,26 @@ class TriangleSoA {
   TriangleSoA() = default;
   explicit TriangleSoA(std::size_t n) { resize(n); }
   void resize(std::size_t n);
+  /// Grows to at least n triangles keeping the current ones (never shrinks, no refill).
+  void reserve_grow(std::size_t n);
   [[nodiscard]] std::size_t size() const { return n_; }
   void set(std::size_t i, const Triangle& t);
   [[nodiscard]] Triangle get(std::size_t i) const;
   /// Coordinate k = 3·vertex + axis.
   [[nodiscard]] const double* coordinate(int k) const { return c_[k].data(); }
   [[nodiscard]] double* coordinate(int k) { return c_[k].data(); }
+  [[nodiscard]] TriangleView view() const { return view(0, n_); }
+  /// Triangles [begin, begin + count); begin must be a multiple of kBatch.
+  [[nodiscard]] TriangleView view(std::size_t begin, std::size_t count) const;
 
  private:
   AlignedVector<double> c_[9];
   std::size_t n_ = 0;
 };
+
+/// Distances from point p to every triangle of `t` into `out` (resized when too small), in
+/// SIMD: the mesh pre-check's sweep.
+void point_to_many(const double p[3], const TriangleView& t, AlignedVector<double>& out);
 
 /// Per-pair answers, structure of arrays, padded like TriangleSoA.
 struct DistanceSoA {
@@ -93,9 +109,13 @@ struct BatchOptions {
 /// when it is too small: no allocation in steady use).
 BatchStats pair_distances(const TriangleSoA& a, const TriangleSoA& b, DistanceSoA& out,
                           const BatchOptions& options);
+BatchStats pair_distances(const TriangleView& a, const TriangleView& b, DistanceSoA& out,
+                          const BatchOptions& options);
 
 /// The seed's layout: one triangle of particle A against every triangle of B.
 BatchStats one_to_many(const Triangle& a, const TriangleSoA& b, DistanceSoA& out,
+                       const BatchOptions& options);
+BatchStats one_to_many(const Triangle& a, const TriangleView& b, DistanceSoA& out,
                        const BatchOptions& options);
 
 }  // namespace cascade::narrowphase

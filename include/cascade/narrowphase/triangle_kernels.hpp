@@ -194,6 +194,28 @@ inline Closest<V> exact(const Tri<V>& A, const Tri<V>& B) {
   return best;
 }
 
+/// Squared distance from point P to triangle t, branch-free: the face when the projection is
+/// inside, else the nearest edge (degenerate triangles: their edges).
+template <class V>
+inline V point_triangle_d2(const V3<V>& P, const Tri<V>& t) {
+  V best(INFINITY);
+  for (int k = 0; k < 3; ++k) {
+    const V3<V> d = t.v[(k + 1) % 3] - t.v[k], w = P - t.v[k];
+    const V len2 = dot(d, d);
+    const V s = clamp01(dot(w, d) * select(len2 > V(0.0), V(1.0) / len2, V(0.0)));
+    const V3<V> r = w - d * s;
+    best = vmin(best, dot(r, r));
+  }
+  const V3<V> n = cross(t.v[1] - t.v[0], t.v[2] - t.v[0]);
+  const V n2 = dot(n, n);
+  const V3<V> rel = P - t.v[0];
+  const V h = dot(n, rel);
+  // Inside when P lies on the inner side of the three edge planes.
+  const auto in = (dot(cross(t.v[1] - t.v[0], rel), n) >= V(0.0)) & (dot(cross(t.v[2] - t.v[1], P - t.v[1]), n) >= V(0.0)) &
+                  (dot(cross(t.v[0] - t.v[2], P - t.v[2]), n) >= V(0.0)) & (n2 > V(0.0));
+  return select(in, vmin(best, h * h / select(n2 > V(0.0), n2, V(1.0))), best);
+}
+
 /// Result of the penalty method: the closest points it found (feasible: on the triangles), a
 /// certified lower bound on the true squared distance, and whether the two agree to the
 /// tolerance (`converged`). The bound makes failure detectable: for any feasible pair (x, y)

@@ -177,49 +177,8 @@ TriangleDistance penalty_distance(const Triangle& a, const Triangle& b,
   return to_distance(r.closest, r.converged);
 }
 
-double point_triangle_distance(const double pp[3], const Triangle& t) {
-  // Ericson, Real-Time Collision Detection, 5.1.5, on squared distances.
-  auto sub = [](const double* a, const double* b, double* o) { o[0] = a[0] - b[0], o[1] = a[1] - b[1], o[2] = a[2] - b[2]; };
-  auto dot = [](const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
-  const double *a = t.v[0], *b = t.v[1], *c = t.v[2];
-  double ab[3], ac[3], ap[3], bp[3], cp[3];
-  sub(b, a, ab), sub(c, a, ac), sub(pp, a, ap), sub(pp, b, bp), sub(pp, c, cp);
-  double q[3];
-  auto at = [&](double u, double v) {  // a + u·ab + v·ac
-    for (int k = 0; k < 3; ++k) q[k] = a[k] + u * ab[k] + v * ac[k];
-  };
-  const double d1 = dot(ab, ap), d2 = dot(ac, ap), d3 = dot(ab, bp), d4 = dot(ac, bp), d5 = dot(ab, cp),
-               d6 = dot(ac, cp);
-  const double va = d3 * d6 - d5 * d4, vb = d5 * d2 - d1 * d6, vc = d1 * d4 - d3 * d2;
-  const double ab2 = dot(ab, ab), ac2 = dot(ac, ac);
-  if (d1 <= 0 && d2 <= 0) at(0, 0);                                        // vertex a
-  else if (d3 >= 0 && d4 <= d3) at(1, 0);                                  // vertex b
-  else if (d6 >= 0 && d5 <= d6) at(0, 1);                                  // vertex c
-  else if (vc <= 0 && d1 >= 0 && d3 <= 0) at(ab2 > 0 ? d1 / (d1 - d3) : 0, 0);  // edge ab
-  else if (vb <= 0 && d2 >= 0 && d6 <= 0) at(0, ac2 > 0 ? d2 / (d2 - d6) : 0);  // edge ac
-  else if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {                     // edge bc
-    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    for (int k = 0; k < 3; ++k) q[k] = b[k] + w * (c[k] - b[k]);
-  } else {
-    const double sum = va + vb + vc;
-    if (!(std::abs(sum) > 0)) {  // degenerate: the nearest of the three edges
-      double best = INFINITY;
-      const double* v[3] = {a, b, c};
-      for (int e = 0; e < 3; ++e) {
-        double d[3], w[3];
-        sub(v[(e + 1) % 3], v[e], d), sub(pp, v[e], w);
-        const double len2 = dot(d, d);
-        const double s = len2 > 0 ? std::clamp(dot(w, d) / len2, 0.0, 1.0) : 0.0;
-        for (int k = 0; k < 3; ++k) w[k] -= s * d[k];
-        best = std::min(best, dot(w, w));
-      }
-      return std::sqrt(best);
-    }
-    at(vb / sum, vc / sum);  // inside the face
-  }
-  double r[3];
-  sub(pp, q, r);
-  return std::sqrt(dot(r, r));
+double point_triangle_distance(const double p[3], const Triangle& t) {
+  return std::sqrt(kernel::point_triangle_d2(V3<double>{p[0], p[1], p[2]}, to_tri(t)));
 }
 
 void point_to_many(const double p[3], const TriangleView& t, AlignedVector<double>& out) {

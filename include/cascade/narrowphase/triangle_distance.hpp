@@ -36,8 +36,7 @@ struct TriangleDistance {
 [[nodiscard]] TriangleDistance penalty_distance(const Triangle& a, const Triangle& b,
                                                 const PenaltyParameters& parameters = {});
 
-/// Distance from point p to triangle t (Ericson's Voronoi-region walk; degenerate triangles
-/// fall back to their edges). The mesh pre-check uses it to drop triangle pairs early.
+/// Distance from point p to triangle t (the scalar twin of point_to_many).
 [[nodiscard]] double point_triangle_distance(const double p[3], const Triangle& t);
 
 enum class Method : std::uint8_t { kExact, kPenalty, kHybridPair, kHybridBatch };

@@ -4,11 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/dem_system.hpp"
+#include "cascade/dem/mesh_system.hpp"
+#include "cascade/geometry/shapes.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 #include "point_sets.hpp"
 
@@ -100,4 +103,36 @@ TEST(DemAllocation, StepsAndRebuildsAllocateNothingAfterWarmUp) {
 }
 
 }  // namespace
+TEST(MeshAllocation, StepsWithContactsAllocateNothingAfterWarmUp) {
+  // Columns of two cubes resting on a floor (steady contacts with the floor and between the
+  // cubes of a column): 40 bodies, so that the multilevel grid is used.
+  set_thread_count(2);
+  const double h = 0.01, eps = 5e-4;
+  std::vector<MeshShape> shapes{MeshShape::particle("cube", geometry::box({h, h, h}), eps)};
+  MeshSettings s;
+  s.dt = 1e-5;
+  s.gravity = {0, 0, -9.81};
+  Material m;
+  m.name = "wood", m.density = 700, m.youngs_modulus = 1e9, m.poisson_ratio = 0.3, m.restitution = 0.3, m.friction = 0.5;
+  s.materials = {m};
+  s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
+  s.domain = Box{{-1, -1, -0.1}, {1, 1, 1}};
+  RigidBodies b;
+  for (std::uint32_t i = 0; i < 40; ++i) {
+    const double column = i % 20, level = i / 20;
+    b.add(i, shapes[0], 0, &m, 0,
+          {std::fmod(column, 5.0) * (2 * h + 4 * eps), std::floor(column / 5) * (2 * h + 4 * eps),
+           h + eps + level * (2 * h + 2 * eps)},
+          {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  }
+  MeshSystem sys(s, shapes, b);
+  for (int step = 0; step < 8000; ++step) sys.step();
+  g_allocations = 0;
+  g_counting = true;
+  for (int step = 0; step < 1000; ++step) sys.step();
+  g_counting = false;
+  EXPECT_GE(sys.stats().contacts, 100u) << "the floor under each column, and the cubes on each other";
+  EXPECT_EQ(g_allocations.load(), 0);
+}
+
 }  // namespace cascade

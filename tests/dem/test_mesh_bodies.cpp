@@ -7,6 +7,8 @@
 #include <numbers>
 
 #include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+#include "cascade/core/random.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
 #include "cascade/geometry/shapes.hpp"
@@ -200,6 +202,47 @@ TEST(MeshBodies, BadInputIsNamed) {
     FAIL();
   } catch (const Error& err) {
     EXPECT_NE(std::string(err.what()).find("body 4"), std::string::npos) << err.what();
+  }
+}
+
+}  // namespace
+}  // namespace cascade
+
+namespace cascade {
+namespace {
+
+TEST(MeshBodies, TheSameStateForOneAndTwoThreads) {
+  auto run = [](int threads) {
+    set_thread_count(threads);
+    std::vector<MeshShape> shapes{MeshShape::particle("rock", geometry::granulate(12, 0.006, 3), 0.0005)};
+    MeshSettings s = settings(2e-5, {0, 0, -9.81});
+    s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
+    s.materials = {steel(0.4, 0.5)};
+    s.characteristic_speed = 2.0;
+    RigidBodies b;
+    Random rng(5);
+    for (std::uint32_t i = 0; i < 48; ++i) {
+      const double q[4] = {rng.normal(), rng.normal(), rng.normal(), rng.normal()};
+      b.add(i, shapes[0], 0, &s.materials[0], 0, {(i % 4) * 0.0135, (i / 4 % 4) * 0.0135, 0.008 + (i / 16) * 0.0135},
+            {q[0], q[1], q[2], q[3]}, {0, 0, 0}, {0, 0, 0});
+    }
+    MeshSystem sys(s, shapes, b);
+    std::size_t most = 0;
+    for (int i = 0; i < 1500; ++i) {
+      sys.step();
+      most = std::max(most, sys.stats().contacts);
+    }
+    EXPECT_GT(most, 40u) << "a pile in contact";
+    return sys.bodies();
+  };
+  const int before = thread_count();
+  const RigidBodies one = run(1), two = run(2);
+  set_thread_count(before);
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    ASSERT_EQ(one.x[i], two.x[i]) << i;
+    ASSERT_EQ(one.z[i], two.z[i]) << i;
+    ASSERT_EQ(one.qw[i], two.qw[i]) << i;
+    ASSERT_EQ(one.lx[i], two.lx[i]) << i;
   }
 }
 

@@ -122,6 +122,31 @@ TEST(Run, WritesVtkFramesThatParseAndCsvFiles) {
   EXPECT_EQ(rows, 2 * 3);  // ids 0 and 5 at three frames
 }
 
+TEST(Run, MeshScenesWriteTheirTrianglesAndRunEveryExample) {
+  const auto dir = scratch("run_mesh");
+  const std::string cubes = std::string(CASCADE_SCENES) + "/cubes-on-plane.toml";
+  const CommandResult r = run("run " + cubes + " --steps 200 --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("pre-check"), std::string::npos) << r.output;
+  const Xml x = parse_xml(slurp(dir / "particles_000200.vtp"));
+  ASSERT_TRUE(x.ok) << x.error;
+  const std::size_t cubes_n = x.values.at("id") / 12;  // one id per triangle, 12 per cube
+  ASSERT_GT(cubes_n, 10u);
+  EXPECT_EQ(x.values.at("position"), 3u * 8u * cubes_n);
+  EXPECT_EQ(x.values.at("connectivity"), 3u * 12u * cubes_n);
+  EXPECT_EQ(x.values.at("offsets"), 12u * cubes_n);
+  std::istringstream stats(slurp(dir / "stats.csv"));
+  std::string line;
+  std::getline(stats, line);
+  EXPECT_EQ(line, "step,time,kinetic,rotational,potential,elastic,contacts,max_overlap");
+  for (const char* scene : {"hopper-granulates.toml", "two-particles-crash.toml"}) {
+    const CommandResult e = run("run " + std::string(CASCADE_SCENES) + "/" + scene + " --steps 50 --out " + dir.string());
+    EXPECT_EQ(e.status, 0) << scene << ": " << e.output;
+  }
+  EXPECT_NE(run("run " + cubes + " --steps 10 --resume x.bin --out " + dir.string()).output.find("not available"),
+            std::string::npos);
+}
+
 TEST(Run, ResumingFromACheckpointGivesTheSameTrajectoryBitForBit) {
   const auto a = scratch("resume_a"), b = scratch("resume_b");
   CommandResult r = run("run " + kPile + " --steps 4000 --out " + a.string());

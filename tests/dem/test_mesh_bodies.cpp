@@ -228,7 +228,7 @@ TEST(MeshBodies, TheSameStateForOneAndTwoThreads) {
     }
     MeshSystem sys(s, shapes, b);
     std::size_t most = 0;
-    for (int i = 0; i < 1500; ++i) {
+    for (int i = 0; i < 5000; ++i) {
       sys.step();
       most = std::max(most, sys.stats().contacts);
     }

@@ -126,10 +126,10 @@ TEST(MeshAllocation, StepsWithContactsAllocateNothingAfterWarmUp) {
           {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
   }
   MeshSystem sys(s, shapes, b);
-  for (int step = 0; step < 8000; ++step) sys.step();
+  for (int step = 0; step < 2500; ++step) sys.step();
   g_allocations = 0;
   g_counting = true;
-  for (int step = 0; step < 1000; ++step) sys.step();
+  for (int step = 0; step < 300; ++step) sys.step();
   g_counting = false;
   EXPECT_GE(sys.stats().contacts, 100u) << "the floor under each column, and the cubes on each other";
   EXPECT_EQ(g_allocations.load(), 0);

@@ -44,12 +44,24 @@ MeshBenchResult run_mesh_bench(const MeshBenchOptions& o) {
   shapes.reserve(2);  // `g` stays valid
   const MeshShape& g = shapes[0];
   // A lattice with 2 % gaps, as wide as it is tall or a little flatter, over the funnel.
-  const double spacing = 2.0 * (g.radius + margin) * 1.02;
+  // The funnel and the column above it filled from the outlet up, on a lattice with 2 % gaps
+  // that keeps every particle clear of the 45° walls: the packing is in contact within a few
+  // hundred steps and starts to discharge.
+  const double spacing = 2.0 * (g.radius + margin) * 1.02, reach = g.radius + 2 * margin;
   const auto side = static_cast<std::size_t>(std::ceil(std::cbrt(double(o.n))));
-  const std::size_t layers = (o.n + side * side - 1) / (side * side);
-  const double w_top = 0.5 * double(side) * spacing + 2 * margin;
-  const double funnel = w_top;  // 45° walls
-  shapes.push_back(MeshShape::boundary("hopper", hopper(w_top, 0.25 * w_top, funnel, double(layers + 2) * spacing), margin));
+  const double w_top = 0.5 * double(side) * spacing + reach;
+  const double w_out = 0.25 * w_top, funnel = w_top - w_out;  // 45° walls
+  std::vector<Vec3> sites;
+  for (std::size_t k = 0; sites.size() < o.n; ++k) {
+    const double z = (double(k) + 0.5) * spacing;
+    const double half = z < funnel ? w_out + z - std::sqrt(2.0) * reach : w_top - reach;
+    const auto m = static_cast<long>(std::floor(half / spacing - 0.5));
+    for (long j = -m; j <= m && half > 0 && sites.size() < o.n; ++j)
+      for (long i = -m; i <= m && sites.size() < o.n; ++i)
+        sites.push_back({double(i) * spacing, double(j) * spacing, z});
+  }
+  const double column = sites.back()[2] + spacing;
+  shapes.push_back(MeshShape::boundary("hopper", hopper(w_top, w_out, funnel, column), margin));
 
   MeshSettings s;
   s.dt = 2e-5;
@@ -63,25 +75,20 @@ MeshBenchResult run_mesh_bench(const MeshBenchOptions& o) {
   rock.friction = 0.5;
   s.materials = {rock};
   s.characteristic_speed = 3.0;
-  s.walls = {Wall{{0, 0, -0.5 * funnel}, {0, 0, 1}, -1, "floor"}};
-  const double top = funnel + double(layers + 3) * spacing;
-  s.domain = {{-2 * w_top, -2 * w_top, -funnel}, {2 * w_top, 2 * w_top, top}};
+  s.walls = {Wall{{0, 0, -w_top}, {0, 0, 1}, -1, "floor"}};
+  s.domain = {{-2 * w_top, -2 * w_top, -2 * w_top}, {2 * w_top, 2 * w_top, funnel + column + spacing}};
   if (auto m = narrowphase::parse_method(o.method)) s.method = *m;
   else throw Error("cascade bench mesh: unknown --method '" + o.method + "'");
 
   RigidBodies bodies;
   Random rng(11);
   std::size_t placed = 0;
-  for (std::size_t k = 0; k < layers && placed < o.n; ++k)
-    for (std::size_t j = 0; j < side && placed < o.n; ++j)
-      for (std::size_t i = 0; i < side && placed < o.n; ++i, ++placed) {
-        const double u1 = rng.uniform(), u2 = 2 * std::numbers::pi * rng.uniform(), u3 = 2 * std::numbers::pi * rng.uniform();
-        const std::array<double, 4> q{std::sqrt(1 - u1) * std::sin(u2), std::sqrt(1 - u1) * std::cos(u2),
-                                      std::sqrt(u1) * std::sin(u3), std::sqrt(u1) * std::cos(u3)};
-        const Vec3 x{(double(i) - 0.5 * double(side - 1)) * spacing, (double(j) - 0.5 * double(side - 1)) * spacing,
-                     funnel + (double(k) + 0.5) * spacing};
-        bodies.add(static_cast<std::uint32_t>(placed), g, 0, &s.materials[0], 0, x, q, {0, 0, 0}, {0, 0, 0});
-      }
+  for (const Vec3& x : sites) {
+    const double u1 = rng.uniform(), u2 = 2 * std::numbers::pi * rng.uniform(), u3 = 2 * std::numbers::pi * rng.uniform();
+    const std::array<double, 4> q{std::sqrt(1 - u1) * std::sin(u2), std::sqrt(1 - u1) * std::cos(u2),
+                                  std::sqrt(u1) * std::sin(u3), std::sqrt(u1) * std::cos(u3)};
+    bodies.add(static_cast<std::uint32_t>(placed++), g, 0, &s.materials[0], 0, x, q, {0, 0, 0}, {0, 0, 0});
+  }
   bodies.add(static_cast<std::uint32_t>(placed), shapes[1], 1, nullptr, -1, {0, 0, 0}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
 
   MeshSystem sys(s, shapes, bodies);

@@ -1,7 +1,7 @@
 #pragma once
 /// \file `cascade bench mesh`: mesh-particle DEM on the seed's hopper — N granulates (convex
 /// hulls of `points` random points, about 2·points − 4 triangles, radius 6 mm, margin 0.5 mm)
-/// packed in a square hopper (a mesh wall) over its outlet, discharging under gravity.
+/// filling a square hopper (a mesh wall: a 45° funnel and a column), discharging under gravity.
 /// Reports particle-steps per second and where contact detection spends its time.
 
 #include <cstdint>
@@ -13,7 +13,7 @@ struct MeshBenchOptions {
   std::size_t n = 1000;
   int points = 12;                  ///< 12: about 20 triangles; 22: about 40
   std::uint64_t steps = 500;
-  std::uint64_t settle_steps = 5000;  ///< untimed (0.1 s): the packing falls into the funnel
+  std::uint64_t settle_steps = 5000;  ///< untimed (0.1 s): the packing settles and the discharge starts
   int threads = 0;
   std::string method = "exact";
 };

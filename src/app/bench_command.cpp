@@ -144,7 +144,7 @@ void add_bench_command(CLI::App& app, Action& action) {
   mesh->add_option("--points", me->bench.points, "hull points per granulate: 12 gives about 20 triangles, 22 about 40 "
                                                  "(default 12)")->check(CLI::Range(4, 1000));
   mesh->add_option("--steps", me->bench.steps, "timed steps (default 500)")->check(CLI::PositiveNumber);
-  mesh->add_option("--settle", me->bench.settle_steps, "untimed steps before (default 5000: 0.1 s of fall)");
+  mesh->add_option("--settle", me->bench.settle_steps, "untimed steps before (default 5000: 0.1 s)");
   mesh->add_option("--threads", me->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
   mesh->add_option("--method", me->bench.method, "triangle distance: exact | penalty | hybrid-pair | hybrid-batch "
                                                  "(default exact)")

@@ -248,3 +248,28 @@ TEST(MeshBodies, TheSameStateForOneAndTwoThreads) {
 
 }  // namespace
 }  // namespace cascade
+
+namespace cascade {
+namespace {
+
+TEST(MeshBodies, AMovingMeshWallCarriesABodyAlong) {
+  // A square plate (two triangles, not closed) moving up at 0.2 m/s lifts the cube on it.
+  const double h = 0.01, eps = 5e-4, v = 0.2;
+  geometry::TriangleMesh plate;
+  plate.vertices = {{-0.1, -0.1, 0}, {0.1, -0.1, 0}, {0.1, 0.1, 0}, {-0.1, 0.1, 0}};
+  plate.triangles = {{0, 1, 2}, {0, 2, 3}};
+  std::vector<MeshShape> shapes{MeshShape::particle("cube", geometry::box({h, h, h}), eps),
+                                MeshShape::boundary("plate", plate, eps)};
+  MeshSettings s = settings(1e-5, {0, 0, -9.81});
+  RigidBodies b;
+  b.add(0, shapes[0], 0, &s.materials[0], 0, {0, 0, h + 2 * eps + 1e-4}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  b.add(1, shapes[1], 1, nullptr, -1, {0, 0, 0}, {1, 0, 0, 0}, {0, 0, v}, {0, 0, 0});
+  MeshSystem sys(s, shapes, b);
+  for (int i = 0; i < 20000; ++i) sys.step();  // 0.2 s
+  EXPECT_NEAR(sys.bodies().z[1], v * 0.2, 1e-12) << "the wall follows its prescribed velocity";
+  EXPECT_NEAR(sys.bodies().vz[0], v, 0.02 * v) << "the cube rides on it";
+  EXPECT_GT(sys.bodies().z[0], h + v * 0.15);
+}
+
+}  // namespace
+}  // namespace cascade

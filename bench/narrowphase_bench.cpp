@@ -40,8 +40,8 @@ FlopModel count_flops(int penalty_iterations) {
 namespace {
 
 PairKind parse_kind(const std::string& k) {
-  const char* names[] = {"random", "near-parallel", "touching", "intersecting", "degenerate"};
-  for (int i = 0; i < 5; ++i)
+  const char* names[] = {"random", "near-parallel", "touching", "intersecting", "degenerate", "particles"};
+  for (int i = 0; i < 6; ++i)
     if (k == names[i]) return static_cast<PairKind>(i);
   throw Error("cascade bench narrowphase: unknown --kind '" + k + "'");
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cascade/core/random.hpp"
+#include "cascade/geometry/shapes.hpp"
 
 namespace cascade::bench {
 
@@ -62,7 +63,43 @@ P3 interior_point(Random& rng, const Triangle& t) {
 
 }  // namespace
 
+namespace {
+
+/// Every triangle pair of two granulates in random poses, bounding spheres overlapping 0-10 %.
+TrianglePairs particle_pairs(std::size_t n, double scale, std::uint64_t seed) {
+  Random rng(seed);
+  TrianglePairs out;
+  out.a.resize(n);
+  out.b.resize(n);
+  const geometry::TriangleMesh ga = geometry::granulate(26, scale, seed), gb = geometry::granulate(26, scale, seed + 1);
+  std::size_t i = 0;
+  while (i < n) {
+    const P3 axis_a = random_direction(rng), axis_b = random_direction(rng);
+    const double angle_a = rng.uniform(0, 6.3), angle_b = rng.uniform(0, 6.3);
+    const P3 offset = random_direction(rng) * (2 * scale * rng.uniform(0.9, 1.0));
+    auto place = [&](const geometry::TriangleMesh& m, const std::array<std::uint32_t, 3>& t, P3 axis, double angle, P3 shift) {
+      P3 v[3];
+      for (int k = 0; k < 3; ++k) {
+        const auto& p = m.vertices[t[static_cast<std::size_t>(k)]];
+        v[k] = rotate({p[0], p[1], p[2]}, axis, angle) + shift;
+      }
+      return make(v[0], v[1], v[2]);
+    };
+    for (const auto& ta : ga.triangles)
+      for (const auto& tb : gb.triangles) {
+        if (i == n) break;
+        out.a.set(i, place(ga, ta, axis_a, angle_a, {0, 0, 0}));
+        out.b.set(i, place(gb, tb, axis_b, angle_b, offset));
+        ++i;
+      }
+  }
+  return out;
+}
+
+}  // namespace
+
 TrianglePairs make_triangle_pairs(PairKind kind, std::size_t n, double scale, std::uint64_t seed) {
+  if (kind == PairKind::kParticles) return particle_pairs(n, scale, seed);
   Random rng(seed);
   TrianglePairs out;
   out.a.resize(n);
@@ -114,6 +151,8 @@ TrianglePairs make_triangle_pairs(PairKind kind, std::size_t n, double scale, st
         b = make(b0, b1, b2);
         break;
       }
+      case PairKind::kParticles:
+        break;  // handled above
       case PairKind::kDegenerate: {  // needles and zero-area triangles near a
         const P3 c = interior_point(rng, a) + normal * (scale * rng.uniform(-0.2, 0.2));
         const P3 d = random_direction(rng) * (scale * rng.uniform(0.1, 1.0));

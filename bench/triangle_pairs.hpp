@@ -11,10 +11,12 @@
 
 namespace cascade::bench {
 
-enum class PairKind : std::uint8_t { kRandom, kNearParallel, kTouching, kIntersecting, kDegenerate };
+enum class PairKind : std::uint8_t { kRandom, kNearParallel, kTouching, kIntersecting, kDegenerate, kParticles };
 
 /// Triangle pairs (a[i], b[i]) of one kind at length scale `scale`; for kTouching,
-/// `known_distance[i]` is the analytic distance (else empty).
+/// `known_distance[i]` is the analytic distance (else empty). kParticles is the seed's
+/// workload: every triangle pair of two granulates of 40 triangles and radius `scale` whose
+/// bounding spheres overlap by 0-10 % (a new random pose per particle pair), 1,600 pairs each.
 struct TrianglePairs {
   narrowphase::TriangleSoA a, b;
   std::vector<double> known_distance;

@@ -124,8 +124,9 @@ void add_bench_command(CLI::App& app, Action& action) {
   narrow->add_option("--dump", nb.dump_file, "write dist,px,py,pz,qx,qy,qz a line for the first method run");
   narrow->add_option("--n", nb.n, "generated pairs (default 1000000)")->check(CLI::PositiveNumber);
   narrow->add_option("--kind", nb.kind, "generated pairs: random | near-parallel | touching | intersecting | "
-                                        "degenerate (default random)")
-      ->check(CLI::IsMember({"random", "near-parallel", "touching", "intersecting", "degenerate"}));
+                                        "degenerate | particles (every triangle pair of two 40-triangle "
+                                        "granulates near contact; default random)")
+      ->check(CLI::IsMember({"random", "near-parallel", "touching", "intersecting", "degenerate", "particles"}));
   narrow->add_option("--scale", nb.scale, "size of the generated triangles (default 1)")->check(CLI::PositiveNumber);
   narrow->add_option("--epsilon", nb.epsilon,
                      "contact margin for the miss rate, times --scale (absolute with --pairs; default 0.01)")

@@ -16,6 +16,7 @@ struct DemBenchOptions {
   /// they would overlap, so that a polydisperse box settles.
   double ratio = 1.0;
   std::string broadphase = "uniform";  ///< "uniform" | "multilevel"
+  bool rebuild_every_step = false;     ///< the baseline for the Verlet list (no skin)
 };
 
 struct DemBenchResult {
@@ -30,6 +31,7 @@ struct DemBenchResult {
   double bytes_per_particle = 0;
   double ratio = 1.0;
   std::string broadphase = "uniform";
+  bool rebuild_every_step = false;
 };
 
 /// The scene as a TOML text, so that `cascade run` and other codes can be fed the same.

@@ -107,6 +107,8 @@ void add_bench_command(CLI::App& app, Action& action) {
       ->check(CLI::Range(1.0, 1e4));
   dem->add_option("--broadphase", d->bench.broadphase, "uniform | multilevel (default uniform)")
       ->check(CLI::IsMember({"uniform", "multilevel"}));
+  dem->add_flag("--rebuild-every-step", d->bench.rebuild_every_step,
+                "rebuild the grid and the neighbour list every step, no skin (the Verlet list's baseline)");
   dem->add_flag("--json", d->json, "print one JSON object");
   dem->add_flag("--print-scene", d->print_scene, "print the scene as TOML instead of running it");
   dem->callback([d, &action] { action = [d] { return run_bench_dem(*d); }; });

@@ -203,6 +203,7 @@ DemSystem::DemSystem(DemSettings settings, Particles particles)
   // Default skin from the smallest spheres: a skin sized for the large ones would give every
   // small sphere dozens of list entries in a polydisperse packing.
   skin_ = s_.skin > 0.0 ? s_.skin : 0.3 * (p_.size() > 0 ? min_radius : 1.0);
+  if (s_.rebuild_every_step) skin_ = 1e-9 * (p_.size() > 0 ? min_radius : 1.0);  // lists of current contacts
   for (int a = 0; a < 3; ++a)
     if (s_.periodic[a] && 2.0 * (2.0 * max_radius_ + skin_) > s_.domain.max[a] - s_.domain.min[a])
       throw Error("domain: a periodic extent must be at least twice the largest diameter plus the skin");
@@ -578,7 +579,7 @@ void DemSystem::step() {
     throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +
                 (finite ? " left the domain at " : " has a non-finite position ") + vec_text(p.x[bad], p.y[bad], p.z[bad]));
   }
-  if (!(max_move2 <= 0.25 * skin_ * skin_)) rebuild();
+  if (s_.rebuild_every_step || !(max_move2 <= 0.25 * skin_ * skin_)) rebuild();
   compute_forces();
   // Second half kick, and the first slot that blew up (NaN or faster than max_speed).
   const double limit2 = s_.max_speed * s_.max_speed;

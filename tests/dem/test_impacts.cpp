@@ -367,3 +367,47 @@ TEST(ObliqueImpact, StickingLimitOfTheLinearLawReversesTheContactPointVelocity) 
 
 }  // namespace
 }  // namespace cascade
+
+namespace cascade {
+namespace {
+
+TEST(NeighbourList, RebuildingEveryStepGivesTheSameContactsAndMotion) {
+  // The Verlet list (skin, rebuilt on half-skin moves) against grid and list rebuilt every
+  // step without skin: the same contacts every step, positions equal to rounding.
+  auto make = [](bool every_step) {
+    DemSettings s = open_box(0.05, 1e-6);
+    s.gravity = {0, 0, -9.81};
+    s.walls = {Wall{{0, 0, -0.05}, {0, 0, 1}, -1, "floor"}};
+    s.rebuild_every_step = every_step;
+    s.materials = {glass()};
+    Particles p;
+    Random rng(8);
+    std::uint32_t id = 0;
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 6; ++j)
+        for (int k = 0; k < 4; ++k)
+          p.add(id++, 0.003, s.materials[0], 0, {-0.02 + 0.0061 * i, -0.02 + 0.0061 * j, -0.047 + 0.0061 * k},
+                {rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), 0}, {0, 0, 0});
+    return DemSystem(s, p);
+  };
+  DemSystem verlet = make(false), every = make(true);
+  std::size_t contacts = 0;
+  for (int step = 0; step < 2000; ++step) {
+    verlet.step();
+    every.step();
+    ASSERT_EQ(verlet.stats().contacts, every.stats().contacts) << "step " << step;
+    contacts += every.stats().contacts;
+  }
+  EXPECT_GT(contacts, 2000u * 36) << "the bottom layer on the floor, neighbours colliding";
+  EXPECT_GT(every.rebuilds(), verlet.rebuilds() * 10);
+  // Same ids, possibly different storage order.
+  std::vector<double> zv(verlet.particles().size()), ze(zv.size());
+  for (std::size_t i = 0; i < zv.size(); ++i) {
+    zv[verlet.particles().id[i]] = verlet.particles().z[i];
+    ze[every.particles().id[i]] = every.particles().z[i];
+  }
+  for (std::size_t i = 0; i < zv.size(); ++i) EXPECT_NEAR(zv[i], ze[i], 1e-12) << "particle " << i;
+}
+
+}  // namespace
+}  // namespace cascade

@@ -49,6 +49,9 @@ struct DemSettings {
   int max_levels = 12;       ///< multilevel: at most this many levels
   /// Speed above which a particle counts as blown up [m/s].
   double max_speed = 1e4;
+  /// The baseline the Verlet list is measured against: grid and neighbour list rebuilt every
+  /// step with no skin (the contacts, and so the results, are the same).
+  bool rebuild_every_step = false;
 };
 
 /// Per-particle state in structure-of-arrays form. Index = storage slot (reordered for

@@ -76,10 +76,9 @@ class Progress {
   std::uint64_t tenth_ = 0;
 };
 
-// A scene of triangulated particles: the same loop without checkpoints (not available for
-// mesh scenes yet), with the contact-detection time split in the summary.
+// A scene of triangulated particles: the same loop over a MeshSystem, with the
+// contact-detection time split in the summary.
 int run_mesh(Scene& scene, const RunOptions& o) {
-  if (!o.resume.empty()) throw Error("--resume: checkpoints are not available for mesh scenes yet");
   const std::string& dir = scene.output.dir;
   std::unique_ptr<MeshSystem> system;
   const std::size_t n = scene.mesh.bodies.size();
@@ -93,50 +92,64 @@ int run_mesh(Scene& scene, const RunOptions& o) {
   if (ratio > 0.15)
     std::fprintf(stderr, "cascade run: warning: dt is %.2f of the critical time step %.3g s (above 0.15)\n", ratio,
                  sys.critical_time_step());
+  const bool resuming = !o.resume.empty();
+  if (resuming) sys.restore(read_mesh_checkpoint(o.resume, sys));
+  if (sys.step_count() > scene.steps)
+    throw Error("the checkpoint is at step " + std::to_string(sys.step_count()) + ", beyond the run's " +
+                std::to_string(scene.steps) + " steps");
   const std::uint64_t every = scene.output.every > 0 ? scene.output.every : std::max<std::uint64_t>(1, scene.steps / 100);
   write_walls_vtp(dir, scene.mesh.settings.walls, scene.mesh.settings.domain);
   PvdSeries series(dir);
-  StatsCsv stats(dir, false);
+  StatsCsv stats(dir, resuming);
   auto frame = [&] {
     series.add(sys.time(), write_mesh_particles_vtp(dir, sys));
     stats.write(sys);
   };
-  frame();
+  if (!resuming) frame();
   std::fprintf(stderr, "cascade run: %s, %zu mesh bodies, %llu steps of %.3g s (%.2f of the critical step), %d thread(s), "
                "output in %s\n", scene.source.c_str(), n, static_cast<unsigned long long>(scene.steps),
                scene.mesh.settings.dt, ratio, thread_count(), dir.c_str());
+  MeshSystem::State last_good = sys.state();  // written as a checkpoint if the run blows up
   g_interrupted = 0;
   auto previous = std::signal(SIGINT, on_interrupt);
-  Progress progress(0, scene.steps);
+  const std::uint64_t first = sys.step_count();
+  Progress progress(first, scene.steps);
   const auto start = Clock::now();
   int status = 0;
   while (sys.step_count() < scene.steps) {
     try {
       sys.step();
-    } catch (const Error&) {
+    } catch (const Error& e) {
       progress.finish_line();
       std::signal(SIGINT, previous);
-      frame();  // the state it stopped in, for a look in ParaView
-      throw;
+      const std::string path = write_mesh_checkpoint(dir, last_good, sys);
+      throw Error(std::string(e.what()) + "\nthe last good state (step " + std::to_string(last_good.step) +
+                  ") is in " + path + "; resume with --resume after fixing the scene");
     }
     const std::uint64_t step = sys.step_count();
-    if (step % every == 0 || step == scene.steps) frame();
+    if (step % every == 0 || step == scene.steps) {
+      frame();
+      last_good = sys.state();
+    }
+    if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0) write_mesh_checkpoint(dir, sys.state(), sys);
     progress.update(step, sys.time());
     if (g_interrupted) {
       progress.finish_line();
-      frame();
-      std::fprintf(stderr, "cascade run: interrupted at step %llu\n", static_cast<unsigned long long>(step));
+      const std::string path = write_mesh_checkpoint(dir, sys.state(), sys);
+      std::fprintf(stderr, "cascade run: interrupted at step %llu; state saved in %s\n",
+                   static_cast<unsigned long long>(step), path.c_str());
       status = 130;
       break;
     }
   }
   std::signal(SIGINT, previous);
+  if (status == 0) write_mesh_checkpoint(dir, sys.state(), sys);  // the final state
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   const MeshStats st = sys.stats();
   const MeshTimings& t = sys.timings();
   std::printf("steps %llu, simulated time %.6g s, wall time %.3f s, %.3g particle-steps/s\n",
               static_cast<unsigned long long>(sys.step_count()), sys.time(), wall,
-              wall > 0 ? double(sys.step_count()) * double(n) / wall : 0.0);
+              wall > 0 ? double(sys.step_count() - first) * double(n) / wall : 0.0);
   std::printf("contacts %zu, max overlap %.3g m; contact detection: broad phase %.3f s, pre-check %.3f s, "
               "triangles %.3f s (%llu triangle pairs)\n", st.contacts, st.max_overlap, t.broad_phase, t.pre_check,
               t.triangles, static_cast<unsigned long long>(t.triangle_pairs));

@@ -208,6 +208,18 @@ MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, Rig
   }
 }
 
+void MeshSystem::restore(State st) {
+  const RigidBodies& n = st.bodies;
+  if (n.size() != b_.size()) throw Error("the state has " + std::to_string(n.size()) + " bodies, this scene " + std::to_string(b_.size()));
+  if (n.shape != b_.shape || n.material != b_.material || n.id != b_.id)
+    throw Error("the state's bodies have other ids, shapes or materials than this scene's");
+  b_ = std::move(st.bodies);
+  step_ = st.step;
+  time_ = st.time;
+  update_world_triangles();
+  compute_forces();
+}
+
 double MeshSystem::stiffness(double m_star, double margin_sum) const {
   if (s_.normal_stiffness > 0) return s_.normal_stiffness;
   const double half = 0.5 * margin_sum;

@@ -335,6 +335,87 @@ std::string write_checkpoint(const std::string& dir, const DemSystem::State& st,
   return path;
 }
 
+namespace {
+
+constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E', 'S', 'H'};
+
+template <class F>
+void for_each_body_array(RigidBodies& b, F&& f) {
+  for (auto* a : {&b.x, &b.y, &b.z, &b.vx, &b.vy, &b.vz, &b.qw, &b.qx, &b.qy, &b.qz, &b.lx, &b.ly, &b.lz, &b.fx,
+                  &b.fy, &b.fz, &b.tx, &b.ty, &b.tz, &b.mass, &b.inv_mass, &b.i1, &b.i2, &b.i3})
+    f(*a);
+  f(b.id);
+  f(b.shape);
+  f(b.material);
+}
+
+/// Opens a checkpoint and checks its magic and version; the reader is positioned after them.
+std::FILE* open_checkpoint(const std::string& path, const char (&magic)[12]) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw Error(path + ": cannot open the checkpoint");
+  char got[12];
+  std::uint32_t version = 0;
+  const bool ok = std::fread(got, 1, sizeof got, f) == sizeof got && std::memcmp(got, magic, sizeof got) == 0;
+  if (!ok) {
+    std::fclose(f);
+    throw Error(path + ": not a Cascade checkpoint of this kind of scene");
+  }
+  if (std::fread(&version, sizeof version, 1, f) != 1 || version != kVersion) {
+    std::fclose(f);
+    throw Error(path + ": checkpoint format version " + std::to_string(version) + ", this Cascade reads version " +
+                std::to_string(kVersion));
+  }
+  return f;
+}
+
+}  // namespace
+
+std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::State& state, const MeshSystem& sys) {
+  MeshSystem::State st = state;
+  char name[64];
+  std::snprintf(name, sizeof name, "checkpoint_%06" PRIu64 ".bin", st.step);
+  const std::string path = dir + "/" + name, tmp = path + ".tmp";
+  std::FILE* f = open_or_throw(tmp, "wb");
+  Writer w(f);
+  w.raw(kMeshMagic, sizeof kMeshMagic);
+  w.value(kVersion);
+  w.value<std::uint64_t>(st.bodies.size());
+  w.value<std::uint64_t>(sys.shapes().size());
+  w.value<std::uint64_t>(sys.settings().materials.size());
+  w.value<std::uint64_t>(sys.settings().walls.size());
+  w.value(st.step);
+  w.value(st.time);
+  for_each_body_array(st.bodies, [&](const auto& a) { w.array(a); });
+  w.raw(kMeshMagic, sizeof kMeshMagic);
+  close_or_throw(f, tmp);
+  std::filesystem::rename(tmp, path);
+  return path;
+}
+
+MeshSystem::State read_mesh_checkpoint(const std::string& path, const MeshSystem& sys) {
+  std::FILE* f = open_checkpoint(path, kMeshMagic);
+  struct Closer {
+    std::FILE* f;
+    ~Closer() { std::fclose(f); }
+  } closer{f};
+  Reader r(f, path);
+  const auto n = r.value<std::uint64_t>(), ns = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(),
+             nw = r.value<std::uint64_t>();
+  if (n != sys.bodies().size() || ns != sys.shapes().size() || nm != sys.settings().materials.size() ||
+      nw != sys.settings().walls.size())
+    throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(n) + " bodies, " +
+                std::to_string(ns) + " shapes, " + std::to_string(nm) + " materials and " + std::to_string(nw) +
+                " plane walls; this scene differs");
+  MeshSystem::State st;
+  st.step = r.value<std::uint64_t>();
+  st.time = r.value<double>();
+  for_each_body_array(st.bodies, [&](auto& a) { r.array(a, n); });
+  char magic[12];
+  r.raw(magic, sizeof magic);
+  if (std::memcmp(magic, kMeshMagic, sizeof kMeshMagic) != 0) throw Error(path + ": corrupt checkpoint (bad trailer)");
+  return st;
+}
+
 DemSystem::State read_checkpoint(const std::string& path, const DemSettings& s) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw Error(path + ": cannot open the checkpoint");

@@ -143,8 +143,25 @@ TEST(Run, MeshScenesWriteTheirTrianglesAndRunEveryExample) {
     const CommandResult e = run("run " + std::string(CASCADE_SCENES) + "/" + scene + " --steps 50 --out " + dir.string());
     EXPECT_EQ(e.status, 0) << scene << ": " << e.output;
   }
-  EXPECT_NE(run("run " + cubes + " --steps 10 --resume x.bin --out " + dir.string()).output.find("not available"),
-            std::string::npos);
+}
+
+TEST(Run, MeshScenesResumeFromACheckpointBitForBit) {
+  const std::string cubes = std::string(CASCADE_SCENES) + "/cubes-on-plane.toml";
+  const auto whole = scratch("mesh_whole"), split = scratch("mesh_split");
+  ASSERT_EQ(run("run " + cubes + " --steps 600 --out " + whole.string()).status, 0);
+  ASSERT_EQ(run("run " + cubes + " --steps 300 --out " + split.string()).status, 0);
+  const CommandResult r = run("run " + cubes + " --steps 600 --out " + split.string() + " --resume " +
+                              (split / "checkpoint_000300.bin").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(slurp(whole / "checkpoint_000600.bin"), slurp(split / "checkpoint_000600.bin"));
+  EXPECT_EQ(slurp(whole / "particles_000600.vtp"), slurp(split / "particles_000600.vtp"));
+  // A sphere scene's checkpoint is refused by a mesh scene, and the other way round.
+  const auto pile = scratch("mesh_pile");
+  ASSERT_EQ(run("run " + kPile + " --steps 10 --out " + pile.string()).status, 0);
+  const CommandResult wrong = run("run " + cubes + " --steps 20 --out " + split.string() + " --resume " +
+                                  (pile / "checkpoint_000010.bin").string());
+  EXPECT_NE(wrong.status, 0);
+  EXPECT_NE(wrong.output.find("not a Cascade checkpoint"), std::string::npos) << wrong.output;
 }
 
 TEST(Run, ResumingFromACheckpointGivesTheSameTrajectoryBitForBit) {

@@ -120,6 +120,17 @@ class MeshSystem {
   /// Total linear and angular momentum (about the origin) of the moving bodies.
   [[nodiscard]] std::array<Vec3, 2> momentum() const;
 
+  /// The complete dynamic state (forces follow from it): restoring it continues the run bit
+  /// for bit (checkpoints).
+  struct State {
+    RigidBodies bodies;
+    std::uint64_t step = 0;
+    double time = 0;
+  };
+  [[nodiscard]] State state() const { return {b_, step_, time_}; }
+  /// Replaces the state; throws cascade::Error if it does not fit (other bodies or shapes).
+  void restore(State state);
+
   /// One contact point after merging (for tests and output).
   struct Contact {
     std::uint32_t a, b;   ///< body indices; b = UINT32_MAX - wall for a plane wall

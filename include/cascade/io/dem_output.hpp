@@ -70,4 +70,8 @@ std::string write_checkpoint(const std::string& dir, const DemSystem::State& sta
 /// throws cascade::Error for a missing, truncated, foreign or mismatched file.
 [[nodiscard]] DemSystem::State read_checkpoint(const std::string& path, const DemSettings& settings);
 
+/// The same for mesh scenes: DIR/checkpoint_NNNNNN.bin with the bodies' complete state.
+std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::State& state, const MeshSystem& system);
+[[nodiscard]] MeshSystem::State read_mesh_checkpoint(const std::string& path, const MeshSystem& system);
+
 }  // namespace cascade

@@ -8,6 +8,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
+#include "cascade/core/random.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 #include "point_sets.hpp"
 #include "timing.hpp"
@@ -93,6 +94,37 @@ GridBenchResult run_grid_bench(const GridBenchOptions& o) {
     }
   }
   set_thread_count(threads);
+  if (o.movers >= 0) {
+    // The points sorted for a fixed domain (a simulation's grid), then a fraction of them moved
+    // to random places, in the same (previous) order.
+    GridSpec fixed = spec;
+    fixed.domain = Box{{0, 0, 0}, {points.side, points.side, points.side}};
+    UniformGrid sorter;
+    sorter.build(x, y, z, fixed);
+    std::vector<double> px(sorter.sorted_x(), sorter.sorted_x() + o.n);
+    std::vector<double> py(sorter.sorted_y(), sorter.sorted_y() + o.n);
+    std::vector<double> pz(sorter.sorted_z(), sorter.sorted_z() + o.n);
+    std::vector<double> mx = px, my = py, mz = pz;
+    Random rng(o.seed + 99);
+    for (std::size_t i = 0; i < o.n; ++i)
+      if (rng.uniform() < o.movers)
+        mx[i] = rng.uniform(0, points.side), my[i] = rng.uniform(0, points.side), mz[i] = rng.uniform(0, points.side);
+    GridSpec repair = fixed;
+    repair.previous_order = true;
+    repair.adaptive_fraction = 1.0;  // always repair: the crossover is what is measured
+    UniformGrid a, b;
+    std::vector<double> ta, tb;
+    for (int round = 0; round < o.repeat; ++round) {
+      a.build(px, py, pz, repair);  // the previous step's build
+      ta.push_back(seconds([&] { a.build(mx, my, mz, repair); }));
+      b.build(px, py, pz, fixed);
+      tb.push_back(seconds([&] { b.build(mx, my, mz, fixed); }));
+    }
+    if (!a.last_build_repaired()) throw Error("bench grid: the repair path was not taken");
+    r.movers = double(a.last_movers()) / double(o.n);
+    r.repair_s = median(ta);
+    r.full_sort_s = median(tb);
+  }
   grid.build(x, y, z, spec);
   visit_pairs();
   for (const PairTally& t : tally) r.pairs += t.pairs;
@@ -127,6 +159,11 @@ std::string to_json(const GridBenchResult& r) {
   s += ", \"pairs\": " + std::to_string(r.pairs);
   s += ", \"build_s\": " + number(r.build_s);
   s += ", \"rebuild_s\": " + number(r.rebuild_s);
+  if (r.movers >= 0) {
+    s += ", \"movers\": " + number(r.movers);
+    s += ", \"repair_s\": " + number(r.repair_s);
+    s += ", \"full_sort_s\": " + number(r.full_sort_s);
+  }
   s += ", \"pairs_s\": " + number(r.pairs_s);
   s += ", \"total_s\": " + number(r.build_s + r.pairs_s);
   s += ", \"pairs_per_s\": " + number(double(r.pairs) / r.pairs_s);
@@ -198,6 +235,11 @@ std::string to_text(const GridBenchResult& r) {
                 double(r.pairs) / r.pairs_s, r.bytes_per_particle,
                 r.pairs_agree() ? "agree" : "DISAGREE");
   s += line;
+  if (r.movers >= 0) {
+    std::snprintf(line, sizeof line, "rebuild with %.4g of the points moved: repair %.5f s, full counting sort %.5f s (%.2fx)\n",
+                  r.movers, r.repair_s, r.full_sort_s, r.full_sort_s / r.repair_s);
+    s += line;
+  }
   return s;
 }
 

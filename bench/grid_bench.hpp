@@ -20,6 +20,9 @@ struct GridBenchOptions {
   std::size_t brute_force_max_n = 20'000;  ///< brute force only up to this many points
   double ratio = 10.0;                   ///< polydisperse/powerlaw: largest over smallest radius
   std::string broadphase = "uniform";    ///< polydisperse/powerlaw: "uniform" | "multilevel"
+  /// >= 0: also time a rebuild after this fraction of the (sorted) points moved to random
+  /// places, by repairing the previous order and by a full counting sort.
+  double movers = -1.0;
 };
 
 struct GridBenchResult {
@@ -31,6 +34,9 @@ struct GridBenchResult {
   std::uint64_t pairs = 0;
   double build_s = 0;    ///< keys + counting sort + reorder, points in generation order
   double rebuild_s = 0;  ///< the same on points already in grid order (a simulation's steady state)
+  double movers = -1;        ///< fraction of moved points for the next two (< 0: not measured)
+  double repair_s = 0;       ///< rebuild repairing the previous order (GridSpec::previous_order)
+  double full_sort_s = 0;    ///< the same rebuild by the full counting sort
   double pairs_s = 0;    ///< visiting every pair once through the force-loop callback
   double copy_s = 0;     ///< copying positions and velocities once (bandwidth floor of a build)
   double one_thread_total_s = 0;  ///< build + pairs on one thread, same rounds (threads > 1)

@@ -92,6 +92,10 @@ void add_bench_command(CLI::App& app, Action& action) {
   grid->add_option("--brute-force-max", g->bench.brute_force_max_n,
                    "run brute force only up to this many points (default 20000)");
   grid->add_flag("--no-peers", g->no_peers, "skip nanoflann and the simple cell list");
+  grid->add_option("--movers", g->bench.movers,
+                   "uniform/clustered: also time a rebuild after this fraction of the sorted points moved, "
+                   "repairing the previous order against a full counting sort")
+      ->check(CLI::Range(0.0, 1.0));
   grid->add_flag("--json", g->json, "print one JSON object");
   grid->callback([g, &action] { action = [g] { return run_bench_grid(*g); }; });
 

@@ -132,6 +132,39 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
   std::uint32_t* order = order_.data();
   std::uint32_t* start = start_.data();
   std::uint32_t* hist = hist_.data();
+  double* sx = pos_[0].data();
+  double* sy = pos_[1].data();
+  double* sz = pos_[2].data();
+  constexpr double far = std::numeric_limits<double>::max();
+  auto gather_positions = [&] {
+    // Sequential writes; the reads follow the old order (sequential too on a nearly sorted
+    // input, a simulation's steady state). Measured faster than scattering the positions along
+    // with the indices on a random input.
+    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t k = b; k < e; ++k) {
+        const std::uint32_t i = order[k];
+        sx[k] = px[i];
+        sy[k] = py[i];
+        sz[k] = pz[i];
+      }
+    });
+    for (std::size_t k = n; k < n + kPad; ++k) sx[k] = sy[k] = sz[k] = far;
+  };
+  resize_for_overwrite(sorted_key_, n);
+  resize_for_overwrite(next_sorted_key_, n);
+  repaired_ = false;
+  movers_count_ = 0;
+  const double fraction = spec.adaptive_fraction < 0 ? kAdaptiveCrossover : spec.adaptive_fraction;
+  const bool same_layout = spec.previous_order && fraction > 0 && n == built_n_ && dims_ == built_dims_ &&
+                           origin_ == built_origin_ && edge_ == built_edge_;
+  built_dims_ = dims_, built_origin_ = origin_, built_edge_ = edge_, built_n_ = n;
+  if (same_layout && n > 0) {
+    run_workers(workers, [&](int w) { compute_keys(px, py, pz, chunk_of(n, workers, w), key); });
+    if (repair_order(fraction)) {
+      gather_positions();
+      return;
+    }
+  }
 
   // Every worker owns a contiguous chunk of particles and a histogram; the counting sort is
   // stable, so the sorted order does not depend on the number of workers.
@@ -172,27 +205,70 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
     }
   });
   start[cells] = static_cast<std::uint32_t>(n);
-  double* sx = pos_[0].data();
-  double* sy = pos_[1].data();
-  double* sz = pos_[2].data();
   run_workers(workers, [&](int w) {
     std::uint32_t* cursor = hist + static_cast<std::size_t>(w) * cells;
     const IndexRange r = chunk_of(n, workers, w);
     for (std::size_t i = r.begin; i < r.end; ++i) order[cursor[key[i]]++] = static_cast<std::uint32_t>(i);
   });
-  // Gather the positions into sorted order: sequential writes; the reads follow the old order
-  // (sequential too on a nearly sorted input, a simulation's steady state). Measured faster
-  // than scattering the positions along with the indices on a random input.
+  std::uint32_t* sorted_key = sorted_key_.data();
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t k = b; k < e; ++k) {
-      const std::uint32_t i = order[k];
-      sx[k] = px[i];
-      sy[k] = py[i];
-      sz[k] = pz[i];
-    }
+    for (std::size_t k = b; k < e; ++k) sorted_key[k] = key[order[k]];
   });
-  const double far = std::numeric_limits<double>::max();
-  for (std::size_t k = n; k < n + kPad; ++k) sx[k] = sy[k] = sz[k] = far;
+  gather_positions();
+}
+
+bool UniformGrid::repair_order(double fraction) {
+  // Keys are computed (key_, input order = the previous sorted order). Movers: particles whose
+  // cell differs from the one their slot had; the others still appear in key order.
+  const std::size_t n = n_;
+  const std::uint32_t* key = key_.data();
+  const std::uint32_t* old_key = sorted_key_.data();
+  const int workers = std::min(workers_for(n), 256);
+  std::size_t counts[256] = {};
+  run_workers(workers, [&](int w) {
+    const IndexRange r = chunk_of(n, workers, w);
+    std::size_t c = 0;
+    for (std::size_t i = r.begin; i < r.end; ++i) c += key[i] != old_key[i];
+    counts[w] = c;
+  });
+  std::size_t m = 0;
+  for (int w = 0; w < workers; ++w) m += counts[w];
+  movers_count_ = m;
+  if (double(m) > fraction * double(n)) return false;
+  resize_for_overwrite(movers_, m);
+  std::uint32_t* mov = movers_.data();
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < n && at < m; ++i)
+    if (key[i] != old_key[i]) mov[at++] = static_cast<std::uint32_t>(i);
+  // The order of a stable counting sort is (key, input index): movers sorted by it, merged with
+  // the non-movers (already in it) give exactly that order.
+  std::sort(mov, mov + m, [&](std::uint32_t a, std::uint32_t b) { return key[a] != key[b] ? key[a] < key[b] : a < b; });
+  std::uint32_t* order = order_.data();
+  std::uint32_t* new_key = next_sorted_key_.data();
+  std::size_t k = 0, next = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (key[i] != old_key[i]) continue;
+    const std::uint32_t ki = key[i];
+    while (next < m && (key[mov[next]] < ki || (key[mov[next]] == ki && mov[next] < i))) {
+      new_key[k] = key[mov[next]];
+      order[k++] = mov[next++];
+    }
+    new_key[k] = ki;
+    order[k++] = static_cast<std::uint32_t>(i);
+  }
+  for (; next < m; ++next) {
+    new_key[k] = key[mov[next]];
+    order[k++] = mov[next];
+  }
+  // First slot of every cell, from the sorted keys.
+  std::uint32_t* start = start_.data();
+  std::size_t c = 0;
+  for (std::size_t slot = 0; slot < n; ++slot)
+    while (c <= new_key[slot]) start[c++] = static_cast<std::uint32_t>(slot);
+  while (c <= cell_count_) start[c++] = static_cast<std::uint32_t>(n);
+  std::swap(sorted_key_, next_sorted_key_);
+  repaired_ = true;
+  return true;
 }
 
 namespace {

@@ -122,6 +122,28 @@ TEST(Cli, BenchGridPolydisperseReportsBroadPhaseAndCandidates) {
   }
 }
 
+TEST(Cli, BenchGridMoversTimesTheRepairAgainstTheFullSort) {
+  const CommandResult r = run("bench grid --n 5000 --repeat 1 --no-peers --movers 0.01 --json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* key : {"\"movers\":", "\"repair_s\":", "\"full_sort_s\":"})
+    EXPECT_NE(r.output.find(key), std::string::npos) << key << " in " << r.output;
+}
+
+TEST(Cli, BenchNarrowphaseAndMeshJsonHaveTheContractKeys) {
+  const CommandResult r = run("bench narrowphase --n 2000 --repeat 1 --json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* key : {"\"pairs\": 2000", "\"fcl_pairs_per_s\":", "\"methods\": [", "\"method\": \"hybrid-batch\"",
+                          "\"simd\": true", "\"seconds\":", "\"pairs_per_s\":", "\"mflops\":", "\"miss_rate\": 0,",
+                          "\"max_abs_error\":"})
+    EXPECT_NE(r.output.find(key), std::string::npos) << key << " in " << r.output;
+  const CommandResult m = run("bench mesh --n 40 --steps 5 --settle 5 --json");
+  ASSERT_EQ(m.status, 0) << m.output;
+  for (const char* key : {"\"n\": 40", "\"particle_steps_per_s\":", "\"broad_phase_s\":", "\"pre_check_s\":",
+                          "\"triangles_s\":", "\"contacts\":"})
+    EXPECT_NE(m.output.find(key), std::string::npos) << key << " in " << m.output;
+  EXPECT_NE(run("bench narrowphase --pairs /nonexistent.csv").status, 0);
+}
+
 TEST(Cli, BenchDemJsonHasTheContractKeysForBothBroadPhases) {
   std::string contacts[2];
   int k = 0;

@@ -343,3 +343,54 @@ TEST(UniformGrid, RejectsInvalidSpecsAndCutoffs) {
 
 }  // namespace
 }  // namespace cascade
+
+namespace cascade {
+namespace {
+
+TEST(UniformGrid, RepairingThePreviousOrderGivesTheFullSortsResult) {
+  // A simulation's rebuild: the input in the previous sorted order, a fraction of the
+  // particles moved to other cells. The repaired order and cell starts must equal a fresh
+  // full counting sort's, whichever path the build takes.
+  for (bool periodic : {false, true}) {
+    for (double moved : {0.0, 0.001, 0.02, 0.3}) {
+      Random rng(17);
+      const std::size_t n = 20000;
+      std::vector<double> x(n), y(n), z(n);
+      for (std::size_t i = 0; i < n; ++i) x[i] = rng.uniform(0, 10), y[i] = rng.uniform(0, 10), z[i] = rng.uniform(0, 10);
+      GridSpec spec;
+      spec.cell_size = 0.5;
+      spec.domain = Box{{0, 0, 0}, {10, 10, 10}};
+      spec.periodic = {periodic, periodic, periodic};
+      spec.previous_order = true;
+      spec.adaptive_fraction = 0.05;
+      UniformGrid adaptive;
+      adaptive.build(x, y, z, spec);
+      // Reorder into grid order (as the DEM does), then move some particles.
+      std::vector<double> sx(n), sy(n), sz(n);
+      adaptive.gather<double>(x, sx), adaptive.gather<double>(y, sy), adaptive.gather<double>(z, sz);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (rng.uniform() < moved) sx[i] = rng.uniform(0, 10), sz[i] = rng.uniform(0, 10);
+        else sx[i] += rng.uniform(-1e-3, 1e-3) * (periodic ? 1.0 : 0.0);  // tiny moves, mostly same cell
+      }
+      adaptive.build(sx, sy, sz, spec);
+      UniformGrid full;
+      GridSpec plain = spec;
+      plain.previous_order = false;
+      full.build(sx, sy, sz, plain);
+      EXPECT_EQ(adaptive.last_build_repaired(), moved <= 0.02) << moved;
+      ASSERT_TRUE(std::equal(adaptive.sorted_order().begin(), adaptive.sorted_order().end(), full.sorted_order().begin()))
+          << "moved " << moved << " periodic " << periodic;
+      for (std::size_t c = 0; c < full.cell_count(); ++c) {
+        ASSERT_EQ(adaptive.cell_begin(c), full.cell_begin(c)) << c;
+        ASSERT_EQ(adaptive.cell_end(c), full.cell_end(c)) << c;
+      }
+      std::size_t pairs_a = 0, pairs_f = 0;
+      adaptive.for_each_pair(0.5, [&](const PairGeometry&) { ++pairs_a; });
+      full.for_each_pair(0.5, [&](const PairGeometry&) { ++pairs_f; });
+      EXPECT_EQ(pairs_a, pairs_f);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace cascade

@@ -38,7 +38,24 @@ struct GridSpec {
   /// Upper bound on the number of cells; cells are enlarged (never shrunk) to respect it.
   /// 0 chooses max(8 n, 4096): more cells than that only cost memory and zeroing time.
   std::size_t max_cells = 0;
+  /// The input lists the particles in the previous build's sorted order (a simulation that
+  /// keeps its arrays in grid order). Then the particles that stayed in their cell are still
+  /// sorted, and when fewer than `adaptive_fraction` of them moved, the build repairs the
+  /// order — the movers sorted and merged in (Oliveira et al. 2013) — instead of a full
+  /// counting sort. The result is the same either way. Ignored when the particle count or the
+  /// cell layout changed.
+  bool previous_order = false;
+  /// Largest fraction of movers for the repair; negative: the measured crossover
+  /// (kAdaptiveCrossover, docs/grid.md); 0: never repair.
+  double adaptive_fraction = -1.0;
 };
+
+/// Fraction of particles changing cells below which repairing the previous order beats the
+/// full counting sort. Measured by `cascade bench grid --movers F` (docs/grid.md): on this CPU
+/// the parallel counting sort of a nearly sorted input wins at every fraction, even 0, so the
+/// automatic choice is the counting sort; the repair stays available with an explicit
+/// adaptive_fraction (a GPU's atomic counting sort is where Oliveira et al. measured gains).
+inline constexpr double kAdaptiveCrossover = 0.0;
 
 /// One pair found by the grid. Indices are slots in the grid's sorted order: map them back with
 /// UniformGrid::original_index, or keep particle data in sorted order (UniformGrid::gather).
@@ -63,6 +80,10 @@ class UniformGrid {
 
   /// Number of particles in the last build.
   [[nodiscard]] std::size_t size() const { return n_; }
+  /// Whether the last build repaired the previous order (GridSpec::previous_order), and how
+  /// many particles had changed cells (counted only when previous_order was set).
+  [[nodiscard]] bool last_build_repaired() const { return repaired_; }
+  [[nodiscard]] std::size_t last_movers() const { return movers_count_; }
   /// Cells per axis.
   [[nodiscard]] std::array<std::uint32_t, 3> dims() const { return dims_; }
   /// Total number of cells.
@@ -184,6 +205,15 @@ class UniformGrid {
   AlignedVector<std::uint32_t> order_;  // slot -> input index
   AlignedVector<std::uint32_t> start_;  // cell -> first slot; cell_count_ + 1 entries
   AlignedVector<std::uint32_t> hist_;   // per worker: counts, then write cursors
+  AlignedVector<std::uint32_t> sorted_key_, next_sorted_key_;  // key of each slot (for repairs)
+  AlignedVector<std::uint32_t> movers_;  // input indices of particles that changed cells
+  std::array<std::uint32_t, 3> built_dims_{};  // layout of the build sorted_key_ belongs to
+  std::array<double, 3> built_origin_{}, built_edge_{};
+  std::size_t built_n_ = 0;
+  bool repaired_ = false;
+  std::size_t movers_count_ = 0;
+  /// Repairs the previous order; false (nothing changed) when too many particles moved.
+  bool repair_order(double fraction);
   std::array<AlignedVector<double>, 3> pos_;  // sorted positions, padded
 };
 

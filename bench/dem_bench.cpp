@@ -87,6 +87,8 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
   Scene scene = parse_scene(dem_bench_scene(o.n, o.steps), "bench dem scene");
   scene.settings.broadphase = o.broadphase == "multilevel" ? BroadPhase::kMultilevel : BroadPhase::kUniform;
   scene.settings.rebuild_every_step = o.rebuild_every_step;
+  if (o.strategy != "spatial" && o.strategy != "pairs") throw Error("bench dem: --strategy must be spatial or pairs");
+  scene.settings.strategy = o.strategy == "pairs" ? ForceStrategy::kPairs : ForceStrategy::kSpatial;
   if (o.ratio > 1.0) {
     // Large spheres on a coarse lattice of their own in the lower half of the box, about 10 %
     // of its volume; the small spheres they would overlap are left out.
@@ -130,6 +132,7 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
   r.ratio = o.ratio;
   r.broadphase = o.broadphase;
   r.rebuild_every_step = o.rebuild_every_step;
+  r.strategy = o.strategy;
   r.steps = o.steps;
   r.threads = thread_count();
   r.dt = scene.settings.dt;
@@ -145,10 +148,10 @@ std::string to_json(const DemBenchResult& r) {
   std::snprintf(buf, sizeof buf,
                 "{\"n\": %zu, \"steps\": %llu, \"threads\": %d, \"dt\": %.6g, \"seconds\": %.6g, "
                 "\"particle_steps_per_s\": %.6g, \"contacts\": %zu, \"rebuilds\": %llu, \"bytes_per_particle\": %.1f, "
-                "\"ratio\": %.6g, \"broadphase\": \"%s\", \"rebuild_every_step\": %s}",
+                "\"ratio\": %.6g, \"broadphase\": \"%s\", \"rebuild_every_step\": %s, \"strategy\": \"%s\"}",
                 r.n, static_cast<unsigned long long>(r.steps), r.threads, r.dt, r.seconds, r.particle_steps_per_s,
                 r.contacts, static_cast<unsigned long long>(r.rebuilds), r.bytes_per_particle, r.ratio,
-                r.broadphase.c_str(), r.rebuild_every_step ? "true" : "false");
+                r.broadphase.c_str(), r.rebuild_every_step ? "true" : "false", r.strategy.c_str());
   return buf;
 }
 

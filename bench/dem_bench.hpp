@@ -17,6 +17,7 @@ struct DemBenchOptions {
   double ratio = 1.0;
   std::string broadphase = "uniform";  ///< "uniform" | "multilevel"
   bool rebuild_every_step = false;     ///< the baseline for the Verlet list (no skin)
+  std::string strategy = "spatial";    ///< "spatial" | "pairs": the parallel force loop
 };
 
 struct DemBenchResult {
@@ -32,6 +33,7 @@ struct DemBenchResult {
   double ratio = 1.0;
   std::string broadphase = "uniform";
   bool rebuild_every_step = false;
+  std::string strategy = "spatial";
 };
 
 /// The scene as a TOML text, so that `cascade run` and other codes can be fed the same.

@@ -111,6 +111,9 @@ void add_bench_command(CLI::App& app, Action& action) {
       ->check(CLI::Range(1.0, 1e4));
   dem->add_option("--broadphase", d->bench.broadphase, "uniform | multilevel (default uniform)")
       ->check(CLI::IsMember({"uniform", "multilevel"}));
+  dem->add_option("--strategy", d->bench.strategy, "parallel force loop: spatial (owner computes) | pairs "
+                                                  "(each pair once, then summed); default spatial")
+      ->check(CLI::IsMember({"spatial", "pairs"}));
   dem->add_flag("--rebuild-every-step", d->bench.rebuild_every_step,
                 "rebuild the grid and the neighbour list every step, no skin (the Verlet list's baseline)");
   dem->add_flag("--json", d->json, "print one JSON object");

@@ -40,12 +40,14 @@ struct ContactInput {
   double r_star, m_star;
   double linear_kn;      // linear law: normal stiffness of this pair
   double lever_a;        // distance from A's centre to the contact point
+  double lever_b;        // the same for B (the pairs strategy also returns B's torque)
   double inv_inertia_sum;  // 1/I_A + 1/I_B (rolling torque limiter)
 };
 
 struct ContactOutput {
-  double force[3];   // on A
+  double force[3];   // on A (on B: exactly the negative)
   double torque[3];  // on A
+  double torque_b[3];  // on B: bit for bit what B's own evaluation (n → -n) gives
   double normal_force;
 };
 
@@ -113,6 +115,9 @@ struct ContactOutput {
   out.torque[0] = in.lever_a * (in.n[1] * ft[2] - in.n[2] * ft[1]);
   out.torque[1] = in.lever_a * (in.n[2] * ft[0] - in.n[0] * ft[2]);
   out.torque[2] = in.lever_a * (in.n[0] * ft[1] - in.n[1] * ft[0]);
+  out.torque_b[0] = in.lever_b * (in.n[1] * ft[2] - in.n[2] * ft[1]);
+  out.torque_b[1] = in.lever_b * (in.n[2] * ft[0] - in.n[0] * ft[2]);
+  out.torque_b[2] = in.lever_b * (in.n[0] * ft[1] - in.n[1] * ft[0]);
   if (c.rolling_friction > 0.0) {
     // Constant directional torque against the relative rotation, limited so that it cannot
     // reverse the relative rotation within one step.
@@ -120,7 +125,10 @@ struct ContactOutput {
     if (w > 0.0) {
       double m = c.rolling_friction * in.r_star * fn;
       m = std::min(m, w / (dt * in.inv_inertia_sum));
-      for (int a = 0; a < 3; ++a) out.torque[a] -= m * in.w_rel[a] / w;
+      for (int a = 0; a < 3; ++a) {
+        out.torque[a] -= m * in.w_rel[a] / w;
+        out.torque_b[a] -= m * -in.w_rel[a] / w;  // B sees -w_rel
+      }
     }
   }
   return out;
@@ -406,6 +414,7 @@ void DemSystem::rebuild() {
   x0_.assign(p_.x.begin(), p_.x.end());
   y0_.assign(p_.y.begin(), p_.y.end());
   z0_.assign(p_.z.begin(), p_.z.end());
+  prepare_pair_strategy();
   ++rebuilds_;
 }
 
@@ -413,88 +422,109 @@ void DemSystem::compute_forces() {
   const std::size_t n = p_.size();
   const double dt = s_.dt;
   const bool linear = s_.law == ContactLaw::kLinear;
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    // Raw pointers, local to the worker: through the lambda's references the compiler would
-    // reload every array's address after each store of a force or a spring.
-    Particles& p = p_;
-    const double* __restrict x = p.x.data();
-    const double* __restrict y = p.y.data();
-    const double* __restrict z = p.z.data();
-    const double* __restrict vx = p.vx.data();
-    const double* __restrict vy = p.vy.data();
-    const double* __restrict vz = p.vz.data();
-    const double* __restrict wx = p.wx.data();
-    const double* __restrict wy = p.wy.data();
-    const double* __restrict wz = p.wz.data();
-    const double* __restrict radius = p.radius.data();
-    const double* __restrict inv_mass = p.inv_mass.data();
-    const double* __restrict inv_inertia = p.inv_inertia.data();
-    const std::int32_t* __restrict material = p.material.data();
-    const std::uint32_t* __restrict nbr_begin = nbr_begin_.data();
-    const std::uint32_t* __restrict nbr = nbr_.data();
-    const std::uint32_t* __restrict wall_begin = wall_begin_.data();
-    const std::uint32_t* __restrict wall_index = wall_.data();
-    double* __restrict xi_all = xi_.data();
-    double* __restrict wall_xi_all = wall_xi_.data();
-    double* __restrict fx = p.fx.data();
-    double* __restrict fy = p.fy.data();
-    double* __restrict fz = p.fz.data();
-    double* __restrict tx = p.tx.data();
-    double* __restrict ty = p.ty.data();
-    double* __restrict tz = p.tz.data();
-    const Vec3 g = s_.gravity;
-    const Wall* walls = s_.walls.data();
-    const int rigid = static_cast<int>(nm_);
+  const bool pairs = s_.strategy == ForceStrategy::kPairs;
+  // Raw pointers, copied into the lambdas: through references the compiler would reload every
+  // array's address after each store of a force or a spring.
+  Particles& p = p_;
+  const double* __restrict x = p.x.data();
+  const double* __restrict y = p.y.data();
+  const double* __restrict z = p.z.data();
+  const double* __restrict vx = p.vx.data();
+  const double* __restrict vy = p.vy.data();
+  const double* __restrict vz = p.vz.data();
+  const double* __restrict wx = p.wx.data();
+  const double* __restrict wy = p.wy.data();
+  const double* __restrict wz = p.wz.data();
+  const double* __restrict radius = p.radius.data();
+  const double* __restrict inv_mass = p.inv_mass.data();
+  const double* __restrict inv_inertia = p.inv_inertia.data();
+  const std::int32_t* __restrict material = p.material.data();
+  const std::uint32_t* __restrict nbr_begin = nbr_begin_.data();
+  const std::uint32_t* __restrict nbr = nbr_.data();
+  const std::uint32_t* __restrict wall_begin = wall_begin_.data();
+  const std::uint32_t* __restrict wall_index = wall_.data();
+  const std::uint32_t* __restrict mirror = mirror_.data();
+  double* __restrict xi_all = xi_.data();
+  double* __restrict wall_xi_all = wall_xi_.data();
+  double* __restrict entry = entry_force_.data();
+  double* __restrict fx = p.fx.data();
+  double* __restrict fy = p.fy.data();
+  double* __restrict fz = p.fz.data();
+  double* __restrict tx = p.tx.data();
+  double* __restrict ty = p.ty.data();
+  double* __restrict tz = p.tz.data();
+  const Vec3 g = s_.gravity;
+  const Wall* walls = s_.walls.data();
+  const int rigid = static_cast<int>(nm_);
+  const LinearStiffness lin = s_.linear;
+  const ContactLaw law = s_.law;
+
+  // The contact of list entry k (owner i, partner j); false when they do not touch (the spring
+  // is then released).
+  auto pair_contact = [=, this](std::size_t i, std::uint32_t k, ContactOutput& out) {
+    const std::uint32_t j = nbr[k];
+    double d[3] = {x[j] - x[i], y[j] - y[i], z[j] - z[i]};
+    min_image(d);
+    const double ri = radius[i], rj = radius[j];
+    const double reach = ri + rj;
+    const double d2 = dot(d, d);
+    double* xi = xi_all + 3 * std::size_t{k};
+    if (d2 >= reach * reach) {
+      // Not touching: the spring is released. Most entries are never in contact, so the
+      // spring is only written when a contact has just opened.
+      // (Tested on the bits: one integer test instead of three floating-point compares.)
+      if ((std::bit_cast<std::uint64_t>(xi[0]) | std::bit_cast<std::uint64_t>(xi[1]) |
+           std::bit_cast<std::uint64_t>(xi[2])) != 0)
+        xi[0] = xi[1] = xi[2] = 0.0;
+      return false;
+    }
+    const double dist = std::sqrt(d2);
+    const double inv_dist = 1.0 / dist;
+    ContactInput in;
+    in.overlap = reach - dist;
+    for (int a = 0; a < 3; ++a) in.n[a] = d[a] * inv_dist;
+    const double vi[3] = {vx[i], vy[i], vz[i]}, wi[3] = {wx[i], wy[i], wz[i]};
+    const double vj[3] = {vx[j], vy[j], vz[j]}, wj[3] = {wx[j], wy[j], wz[j]};
+    // Contact-point velocities, with lever +ri for i and -rj for j.
+    double ci[3], cj[3];
+    surface_velocity(vi, wi, ri, in.n, ci);
+    surface_velocity(vj, wj, -rj, in.n, cj);
+    for (int a = 0; a < 3; ++a) in.v_rel[a] = cj[a] - ci[a], in.w_rel[a] = wi[a] - wj[a];
+    in.r_star = ri * rj / reach;
+    in.m_star = 1.0 / (inv_mass[i] + inv_mass[j]);
+    const PairCoefficients& c = coefficients(material[i], material[j]);
+    in.linear_kn = linear ? linear_normal_stiffness(lin, c, in.r_star, in.m_star) : 0.0;
+    in.lever_a = ri;
+    in.lever_b = rj;
+    in.inv_inertia_sum = inv_inertia[i] + inv_inertia[j];
+    out = contact_force(law, lin, c, in, xi, dt);
+    return true;
+  };
+
+  // Gravity, the particle contacts (by the owner, or summed from the pair pass in list order:
+  // the same sum), then the walls.
+  auto sum_forces = [=, this](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const double mi = 1.0 / inv_mass[i];
       double f[3] = {g[0] * mi, g[1] * mi, g[2] * mi};
       double t[3] = {0, 0, 0};
-      const double xi0 = x[i], yi0 = y[i], zi0 = z[i];
       const double ri = radius[i];
       const double vi[3] = {vx[i], vy[i], vz[i]};
       const double wi[3] = {wx[i], wy[i], wz[i]};
       const int mat_i = material[i];
       for (std::uint32_t k = nbr_begin[i]; k < nbr_begin[i + 1]; ++k) {
-        const std::uint32_t j = nbr[k];
-        double d[3] = {x[j] - xi0, y[j] - yi0, z[j] - zi0};
-        min_image(d);
-        const double rj = radius[j];
-        const double reach = ri + rj;
-        const double d2 = dot(d, d);
-        double* xi = xi_all + 3 * std::size_t{k};
-        if (d2 >= reach * reach) {
-          // Not touching: the spring is released. Most entries are never in contact, so the
-          // spring is only written when a contact has just opened.
-          // (Tested on the bits: one integer test instead of three floating-point compares.)
-          if ((std::bit_cast<std::uint64_t>(xi[0]) | std::bit_cast<std::uint64_t>(xi[1]) |
-               std::bit_cast<std::uint64_t>(xi[2])) != 0)
-            xi[0] = xi[1] = xi[2] = 0.0;
+        if (pairs) {
+          const double* r = entry + 6 * std::size_t{k};
+          for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
           continue;
         }
-        const double dist = std::sqrt(d2);
-        const double inv_dist = 1.0 / dist;
-        ContactInput in;
-        in.overlap = reach - dist;
-        for (int a = 0; a < 3; ++a) in.n[a] = d[a] * inv_dist;
-        const double vj[3] = {vx[j], vy[j], vz[j]};
-        const double wj[3] = {wx[j], wy[j], wz[j]};
-        // Contact-point velocities, with lever +ri for i and -rj for j.
-        double ci[3], cj[3];
-        surface_velocity(vi, wi, ri, in.n, ci);
-        surface_velocity(vj, wj, -rj, in.n, cj);
-        for (int a = 0; a < 3; ++a) in.v_rel[a] = cj[a] - ci[a], in.w_rel[a] = wi[a] - wj[a];
-        in.r_star = ri * rj / reach;
-        in.m_star = 1.0 / (inv_mass[i] + inv_mass[j]);
-        const PairCoefficients& c = coefficients(mat_i, material[j]);
-        in.linear_kn = linear ? linear_normal_stiffness(s_.linear, c, in.r_star, in.m_star) : 0.0;
-        in.lever_a = ri;
-        in.inv_inertia_sum = inv_inertia[i] + inv_inertia[j];
-        const ContactOutput out = contact_force(s_.law, s_.linear, c, in, xi, dt);
-        for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
+        ContactOutput out;
+        if (pair_contact(i, k, out))
+          for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
       }
       for (std::uint32_t k = wall_begin[i]; k < wall_begin[i + 1]; ++k) {
         const Wall& wall = walls[wall_index[k]];
-        const double rel[3] = {xi0 - wall.point[0], yi0 - wall.point[1], zi0 - wall.point[2]};
+        const double rel[3] = {x[i] - wall.point[0], y[i] - wall.point[1], z[i] - wall.point[2]};
         const double dist = dot(rel, wall.normal.data());
         double* xi = wall_xi_all + 3 * std::size_t{k};
         const double overlap = ri - dist;
@@ -511,15 +541,58 @@ void DemSystem::compute_forces() {
         in.r_star = ri;
         in.m_star = mi;
         in.lever_a = ri;
+        in.lever_b = 0.0;
         in.inv_inertia_sum = inv_inertia[i];
         const PairCoefficients& c = coefficients(mat_i, wall.material >= 0 ? wall.material : rigid);
-        in.linear_kn = linear ? linear_normal_stiffness(s_.linear, c, in.r_star, in.m_star) : 0.0;
-        const ContactOutput out = contact_force(s_.law, s_.linear, c, in, xi, dt);
+        in.linear_kn = linear ? linear_normal_stiffness(lin, c, in.r_star, in.m_star) : 0.0;
+        const ContactOutput out = contact_force(law, lin, c, in, xi, dt);
         for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
       }
       fx[i] = f[0], fy[i] = f[1], fz[i] = f[2];
       tx[i] = t[0], ty[i] = t[1], tz[i] = t[2];
     }
+  };
+
+  if (pairs) {
+    // Each pair once, by its lower slot: its force and both torques into the two entries,
+    // and B's spring set to exactly what B's own evaluation would make it.
+    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t i = b; i < e; ++i)
+        for (std::uint32_t k = nbr_begin[i]; k < nbr_begin[i + 1]; ++k) {
+          if (nbr[k] < i) continue;
+          const std::uint32_t m = mirror[k];
+          double* r = entry + 6 * std::size_t{k};
+          double* rm = entry + 6 * std::size_t{m};
+          ContactOutput out;
+          if (pair_contact(i, k, out)) {
+            for (int a = 0; a < 3; ++a) {
+              r[a] = out.force[a], r[3 + a] = out.torque[a];
+              rm[a] = -out.force[a], rm[3 + a] = out.torque_b[a];
+              xi_all[3 * std::size_t{m} + a] = -xi_all[3 * std::size_t{k} + a];
+            }
+          } else {
+            for (int a = 0; a < 6; ++a) r[a] = rm[a] = 0.0;
+            for (int a = 0; a < 3; ++a) xi_all[3 * std::size_t{m} + a] = 0.0;
+          }
+        }
+    });
+  }
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) { sum_forces(b, e); });
+}
+
+void DemSystem::prepare_pair_strategy() {
+  if (s_.strategy != ForceStrategy::kPairs) return;
+  const std::size_t n = p_.size();
+  resize_with_slack(mirror_, nbr_.size());
+  resize_with_slack(entry_force_, 6 * nbr_.size());
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i)
+      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+        const std::uint32_t j = nbr_[k];
+        // The list is symmetric and sorted: i appears once in j's list.
+        const auto first = nbr_.begin() + nbr_begin_[j], last = nbr_.begin() + nbr_begin_[j + 1];
+        mirror_[k] = static_cast<std::uint32_t>(std::lower_bound(first, last, static_cast<std::uint32_t>(i)) - nbr_.begin());
+      }
   });
 }
 
@@ -641,11 +714,12 @@ std::size_t DemSystem::memory_bytes() const {
   std::size_t doubles = 18 * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity() +
                         x0_.capacity() + y0_.capacity() + z0_.capacity();
   // Everything the system holds, scratch for rebuilds included.
-  doubles += old_xi_.capacity() + old_wall_xi_.capacity() + scratch_.capacity();
+  doubles += old_xi_.capacity() + old_wall_xi_.capacity() + scratch_.capacity() + entry_force_.capacity();
   std::size_t words = p_.id.capacity() + p_.material.capacity() + nbr_begin_.capacity() +
                       nbr_.capacity() + wall_begin_.capacity() + wall_.capacity() +
                       old_begin_.capacity() + old_nbr_id_.capacity() + old_slot_of_id_.capacity() +
-                      scratch_ids_.capacity() + old_wall_begin_.capacity() + old_wall_.capacity();
+                      scratch_ids_.capacity() + old_wall_begin_.capacity() + old_wall_.capacity() +
+                      mirror_.capacity();
   return doubles * sizeof(double) + words * 4 + grid_.memory_bytes();
 }
 
@@ -694,6 +768,7 @@ void DemSystem::restore(State st) {
   x0_.assign(st.x0.begin(), st.x0.end());
   y0_.assign(st.y0.begin(), st.y0.end());
   z0_.assign(st.z0.begin(), st.z0.end());
+  prepare_pair_strategy();
 }
 
 }  // namespace cascade

@@ -228,7 +228,7 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   {
     Section top(root, "scene", file);
     top.check_unknown({"simulation", "domain", "materials", "shapes", "particles", "generate", "walls", "output",
-                       "model", "broadphase"});
+                       "model", "broadphase", "parallel"});
   }
   if (const toml::table* model = table(root, "model", file)) {
     Section m(*model, "[model]", file);
@@ -272,6 +272,16 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     const auto m = narrowphase::parse_method(*np);
     if (!m) s.fail(s.node("narrowphase"), "narrowphase must be \"exact\", \"penalty\", \"hybrid-pair\" or \"hybrid-batch\"");
     ms.method = *m;
+  }
+
+  // [parallel]
+  if (const toml::table* par = table(root, "parallel", file)) {
+    Section q(*par, "[parallel]", file);
+    q.check_unknown({"strategy"});
+    const std::string strategy = q.text("strategy").value_or("spatial");
+    if (strategy == "spatial") st.strategy = ForceStrategy::kSpatial;
+    else if (strategy == "pairs") st.strategy = ForceStrategy::kPairs;
+    else q.fail(q.node("strategy"), "strategy must be \"spatial\" or \"pairs\", got \"" + strategy + "\"");
   }
 
   // [domain]

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
 #include "cascade/core/random.hpp"
 #include "cascade/dem/dem_system.hpp"
 
@@ -407,6 +408,58 @@ TEST(NeighbourList, RebuildingEveryStepGivesTheSameContactsAndMotion) {
     ze[every.particles().id[i]] = every.particles().z[i];
   }
   for (std::size_t i = 0; i < zv.size(); ++i) EXPECT_NEAR(zv[i], ze[i], 1e-12) << "particle " << i;
+}
+
+}  // namespace
+}  // namespace cascade
+
+namespace cascade {
+namespace {
+
+TEST(ForceStrategy, PairsAndSpatialGiveTheSameStateBitForBitOnAnyThreadCount) {
+  // A sheared, rotating pile with friction and rolling friction (every term of the contact law,
+  // springs carried across rebuilds): the pair strategy's per-entry results summed in list
+  // order must equal the owner-computes sums exactly.
+  auto run = [](ForceStrategy strategy, int threads) {
+    set_thread_count(threads);
+    DemSettings s = open_box(0.05, 1e-6);
+    s.gravity = {0, 0, -9.81};
+    s.walls = {Wall{{0, 0, -0.05}, {0, 0, 1}, -1, "floor"}};
+    Material m = glass();
+    m.rolling_friction = 0.05;
+    s.materials = {m};
+    s.strategy = strategy;
+    Particles p;
+    Random rng(12);
+    std::uint32_t id = 0;
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 6; ++j)
+        for (int k = 0; k < 4; ++k)
+          p.add(id++, 0.003, m, 0, {-0.02 + 0.005995 * i, -0.02 + 0.005995 * j, -0.047 + 0.005995 * k},
+                {rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0)},
+                {rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5)});
+    DemSystem sys(s, p);
+    std::size_t most = 0;
+    for (int step = 0; step < 6000; ++step) {
+      sys.step();
+      most = std::max(most, sys.stats().contacts);
+    }
+    EXPECT_GT(most, 60u);
+    EXPECT_GT(sys.rebuilds(), 1u);
+    return sys.state().particles;
+  };
+  const int before = thread_count();
+  const Particles a = run(ForceStrategy::kSpatial, 2), b = run(ForceStrategy::kPairs, 2),
+                  c = run(ForceStrategy::kPairs, 1);
+  set_thread_count(before);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.x[i], b.x[i]) << i;
+    ASSERT_EQ(a.vz[i], b.vz[i]) << i;
+    ASSERT_EQ(a.wx[i], b.wx[i]) << i;
+    ASSERT_EQ(a.tz[i], b.tz[i]) << i;
+    ASSERT_EQ(b.x[i], c.x[i]) << i;
+    ASSERT_EQ(b.wy[i], c.wy[i]) << i;
+  }
 }
 
 }  // namespace

@@ -182,3 +182,23 @@ count = 50
 
 }  // namespace
 }  // namespace cascade
+
+namespace cascade {
+namespace {
+
+TEST(Scene, ParallelStrategy) {
+  const std::string particle = "[[particles]]\nmaterial = \"glass\"\nradius = 0.01\nposition = [0.5, 0.5, 0.5]\n";
+  EXPECT_EQ(parse_scene(kHead + particle + "[parallel]\nstrategy = \"pairs\"\n", "s.toml").settings.strategy,
+            ForceStrategy::kPairs);
+  EXPECT_EQ(parse_scene(kHead + particle, "s.toml").settings.strategy, ForceStrategy::kSpatial);
+  try {
+    (void)parse_scene(kHead + particle + "[parallel]\nstrategy = \"colouring\"\n", "s.toml");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("[parallel]: strategy must be \"spatial\" or \"pairs\""), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace cascade

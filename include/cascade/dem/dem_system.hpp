@@ -28,6 +28,12 @@ struct Wall {
   std::string label;          ///< for messages and walls.vtp ("wall 2", "box 0 x-min")
 };
 
+/// How the force loop runs in parallel (seed 001 compares the two): over space — each particle,
+/// in grid order, computes all its contacts (owner computes, each pair twice) — or over
+/// particle pairs — each pair once, the results then summed per particle in list order. Both
+/// give the same numbers, bit for bit, for any thread count.
+enum class ForceStrategy { kSpatial, kPairs };
+
 /// What a DEM run needs besides the particles.
 struct DemSettings {
   double dt = 0.0;
@@ -52,6 +58,7 @@ struct DemSettings {
   /// The baseline the Verlet list is measured against: grid and neighbour list rebuilt every
   /// step with no skin (the contacts, and so the results, are the same).
   bool rebuild_every_step = false;
+  ForceStrategy strategy = ForceStrategy::kSpatial;  ///< scene: [parallel] strategy
 };
 
 /// Per-particle state in structure-of-arrays form. Index = storage slot (reordered for
@@ -117,6 +124,7 @@ class DemSystem {
   void check_particles() const;
   void rebuild();          // reorder, grid, neighbour list, history carried over by id
   void compute_forces();   // forces and torques; advances the tangential springs by dt
+  void prepare_pair_strategy();  // mirror entries and per-entry results (pairs strategy)
   [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const {
     return coefficients_[static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b)];
   }
@@ -149,6 +157,8 @@ class DemSystem {
   // Neighbour list, directed (each pair in both directions): CSR by owner slot.
   std::vector<std::uint32_t> nbr_begin_, nbr_;
   AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles
+  std::vector<std::uint32_t> mirror_;  // pairs strategy: the entry (j, i) of entry (i, j)
+  AlignedVector<double> entry_force_;  // pairs strategy: force and torque per entry, 6 doubles
   // Wall candidates (walls within r + skin at the last rebuild): CSR by slot.
   std::vector<std::uint32_t> wall_begin_, wall_;
   AlignedVector<double> wall_xi_;   // tangential spring per wall candidate, 3 doubles

@@ -143,6 +143,12 @@ void RigidBodies::add(std::uint32_t body_id, const MeshShape& s, int shape_index
 MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, RigidBodies bodies)
     : s_(std::move(settings)), shapes_(std::move(shapes)), b_(std::move(bodies)) {
   if (!(s_.dt > 0) || !std::isfinite(s_.dt)) throw Error("dt must be a positive number");
+  for (Wall& wall : s_.walls) {
+    const double len = std::sqrt(dot(wall.normal, wall.normal));
+    if (!(len > 0.0) || !std::isfinite(len)) throw Error(wall.label + ": the normal must be a non-zero vector");
+    for (double& v : wall.normal) v /= len;
+    if (wall.material >= static_cast<int>(s_.materials.size())) throw Error(wall.label + ": unknown material");
+  }
   check_bodies();
   const std::size_t nm = s_.materials.size();
   damping_.assign((nm + 1) * (nm + 1), 0.0);

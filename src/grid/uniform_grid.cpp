@@ -150,14 +150,19 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
     });
     for (std::size_t k = n; k < n + kPad; ++k) sx[k] = sy[k] = sz[k] = far;
   };
-  resize_for_overwrite(sorted_key_, n);
-  resize_for_overwrite(next_sorted_key_, n);
+  // The slot keys a later repair needs, kept only when repairs are asked for.
+  const bool keep_keys = spec.previous_order;
+  if (keep_keys) {
+    resize_for_overwrite(sorted_key_, n);
+    resize_for_overwrite(next_sorted_key_, n);
+  }
   repaired_ = false;
   movers_count_ = 0;
   const double fraction = spec.adaptive_fraction < 0 ? kAdaptiveCrossover : spec.adaptive_fraction;
-  const bool same_layout = spec.previous_order && fraction > 0 && n == built_n_ && dims_ == built_dims_ &&
-                           origin_ == built_origin_ && edge_ == built_edge_;
+  const bool same_layout = spec.previous_order && keys_valid_ && fraction > 0 && n == built_n_ &&
+                           dims_ == built_dims_ && origin_ == built_origin_ && edge_ == built_edge_;
   built_dims_ = dims_, built_origin_ = origin_, built_edge_ = edge_, built_n_ = n;
+  keys_valid_ = keep_keys;  // set below: the slot keys of this build (repair or full sort)
   if (same_layout && n > 0) {
     run_workers(workers, [&](int w) { compute_keys(px, py, pz, chunk_of(n, workers, w), key); });
     if (repair_order(fraction)) {
@@ -210,10 +215,12 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
     const IndexRange r = chunk_of(n, workers, w);
     for (std::size_t i = r.begin; i < r.end; ++i) order[cursor[key[i]]++] = static_cast<std::uint32_t>(i);
   });
-  std::uint32_t* sorted_key = sorted_key_.data();
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t k = b; k < e; ++k) sorted_key[k] = key[order[k]];
-  });
+  if (keep_keys) {
+    std::uint32_t* sorted_key = sorted_key_.data();
+    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t k = b; k < e; ++k) sorted_key[k] = key[order[k]];
+    });
+  }
   gather_positions();
 }
 
@@ -393,8 +400,9 @@ IndexRange UniformGrid::cells_of_worker(int workers, int w) const {
 }
 
 std::size_t UniformGrid::memory_bytes() const {
-  std::size_t bytes = (key_.capacity() + order_.capacity() + start_.capacity() +
-                       hist_.capacity()) * sizeof(std::uint32_t);
+  std::size_t bytes = (key_.capacity() + order_.capacity() + start_.capacity() + hist_.capacity() +
+                       sorted_key_.capacity() + next_sorted_key_.capacity() + movers_.capacity()) *
+                      sizeof(std::uint32_t);
   for (const auto& p : pos_) bytes += p.capacity() * sizeof(double);
   return bytes;
 }

@@ -210,6 +210,7 @@ class UniformGrid {
   std::array<std::uint32_t, 3> built_dims_{};  // layout of the build sorted_key_ belongs to
   std::array<double, 3> built_origin_{}, built_edge_{};
   std::size_t built_n_ = 0;
+  bool keys_valid_ = false;  // sorted_key_ holds the last build's slot keys
   bool repaired_ = false;
   std::size_t movers_count_ = 0;
   /// Repairs the previous order; false (nothing changed) when too many particles moved.

@@ -101,9 +101,11 @@ int run_mesh(Scene& scene, const RunOptions& o) {
   write_walls_vtp(dir, scene.mesh.settings.walls, scene.mesh.settings.domain);
   PvdSeries series(dir);
   StatsCsv stats(dir, resuming);
+  TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
   auto frame = [&] {
     series.add(sys.time(), write_mesh_particles_vtp(dir, sys));
     stats.write(sys);
+    trajectory.write(sys);
   };
   if (!resuming) frame();
   std::fprintf(stderr, "cascade run: %s, %zu mesh bodies, %llu steps of %.3g s (%.2f of the critical step), %d thread(s), "

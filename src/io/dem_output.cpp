@@ -236,14 +236,30 @@ void TrajectoryCsv::write(const DemSystem& sys) {
   for (std::uint32_t id : ids_) {
     const auto it = std::find(p.id.begin(), p.id.end(), id);
     const std::size_t i = static_cast<std::size_t>(it - p.id.begin());
-    char buf[512];
-    std::snprintf(buf, sizeof buf,
-                  "%" PRIu64 ",%.9g,%u,%.12g,%.12g,%.12g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n",
-                  sys.step_count(), sys.time(), id, p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i],
-                  p.wy[i], p.wz[i], p.fx[i], p.fy[i], p.fz[i]);
-    out_ << buf;
+    row(sys.step_count(), sys.time(), id, {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i],
+                                           p.wz[i], p.fx[i], p.fy[i], p.fz[i]});
   }
   out_.flush();
+}
+
+void TrajectoryCsv::write(const MeshSystem& sys) {
+  if (ids_.empty()) return;
+  const RigidBodies& b = sys.bodies();
+  for (std::uint32_t id : ids_) {  // bodies keep their order: id i is body i
+    const std::size_t i = id;
+    const Vec3 w = sys.angular_velocity(i);
+    row(sys.step_count(), sys.time(), id,
+        {b.x[i], b.y[i], b.z[i], b.vx[i], b.vy[i], b.vz[i], w[0], w[1], w[2], b.fx[i], b.fy[i], b.fz[i]});
+  }
+  out_.flush();
+}
+
+void TrajectoryCsv::row(std::uint64_t step, double time, std::uint32_t id, const std::array<double, 12>& v) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%" PRIu64 ",%.9g,%u,%.12g,%.12g,%.12g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", step, time, id,
+                v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11]);
+  out_ << buf;
 }
 
 // ---------------------------------------------------------------------------------------------

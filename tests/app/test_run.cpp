@@ -125,9 +125,17 @@ TEST(Run, WritesVtkFramesThatParseAndCsvFiles) {
 TEST(Run, MeshScenesWriteTheirTrianglesAndRunEveryExample) {
   const auto dir = scratch("run_mesh");
   const std::string cubes = std::string(CASCADE_SCENES) + "/cubes-on-plane.toml";
-  const CommandResult r = run("run " + cubes + " --steps 200 --out " + dir.string());
+  const std::string traced = write("run_mesh_traced.toml", slurp(cubes) + "trajectory = [0, 3]\n").string();
+  const CommandResult r = run("run " + traced + " --steps 200 --out " + dir.string());
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("pre-check"), std::string::npos) << r.output;
+  std::istringstream traj(slurp(dir / "trajectory.csv"));
+  std::string header;
+  std::getline(traj, header);
+  EXPECT_EQ(header, "step,time,id,x,y,z,vx,vy,vz,wx,wy,wz,fx,fy,fz");
+  int rows = 0;
+  for (std::string line; std::getline(traj, line);) ++rows;
+  EXPECT_EQ(rows, 2 * 2);  // ids 0 and 3 at steps 0 and 200
   const Xml x = parse_xml(slurp(dir / "particles_000200.vtp"));
   ASSERT_TRUE(x.ok) << x.error;
   const std::size_t cubes_n = x.values.at("id") / 12;  // one id per triangle, 12 per cube

@@ -55,8 +55,11 @@ class TrajectoryCsv {
  public:
   TrajectoryCsv(const std::string& dir, std::vector<std::uint32_t> ids, bool append);
   void write(const DemSystem& system);
+  void write(const MeshSystem& system);
 
  private:
+  /// One line: x, y, z, v, w, f.
+  void row(std::uint64_t step, double time, std::uint32_t id, const std::array<double, 12>& values);
   std::ofstream out_;
   std::vector<std::uint32_t> ids_;
 };

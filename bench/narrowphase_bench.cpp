@@ -117,6 +117,7 @@ NarrowphaseBenchResult run_narrowphase_bench(const NarrowphaseBenchOptions& o) {
     for (bool simd : simds) {
       BatchOptions bo{m, simd, {}};
       bo.penalty.iterations = o.penalty_iterations;
+      bo.batch_threshold = o.batch_threshold;
       MethodResult mr;
       mr.method = std::string(to_string(m));
       mr.simd = simd;

@@ -20,6 +20,7 @@ struct NarrowphaseBenchOptions {
   std::string simd = "both";       ///< on | off | both
   double epsilon = 0.01;           ///< contact margin ε_A + ε_B, relative to `scale`
   int penalty_iterations = 6;
+  unsigned batch_threshold = 0;    ///< hybrid-batch: more failures than this rerun the batch
   int repeat = 3;                  ///< timings are medians over this many runs
   std::uint64_t seed = 1;
 };

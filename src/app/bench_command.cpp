@@ -142,6 +142,10 @@ void add_bench_command(CLI::App& app, Action& action) {
       ->check(CLI::NonNegativeNumber);
   narrow->add_option("--iterations", nb.penalty_iterations, "Newton steps of the penalty method (default 6)")
       ->check(CLI::Range(1, 100));
+  narrow->add_option("--batch-threshold", nb.batch_threshold,
+                     "hybrid-batch: a batch of 8 with more penalty failures than this is recomputed whole, fewer "
+                     "pair by pair (default 0: any failure reruns the batch)")
+      ->check(CLI::Range(0, 8));
   narrow->add_option("--repeat", nb.repeat, "timing repetitions, median reported (default 3)")->check(CLI::PositiveNumber);
   narrow->add_option("--seed", nb.seed, "seed of the pair generator (default 1)");
   narrow->add_flag("--json", np->json, "print one JSON object");

@@ -122,7 +122,7 @@ BatchStats run(const A& a, const TriangleView& bsoa, DistanceSoA& out, const Bat
     if (failed == 0) continue;
     const std::size_t failures = static_cast<std::size_t>(__builtin_popcount(failed));
     stats.penalty_failures += failures;
-    if (o.method == Method::kHybridPair) {
+    if (o.method == Method::kHybridPair || (o.method == Method::kHybridBatch && failures <= o.batch_threshold)) {
       for (std::size_t l = 0; l < kBatch; ++l)
         if (failed >> l & 1u) exact_block<double>(a, b, batch + l, out, DistanceSoA::kRecomputed);
       stats.recomputed += failures;

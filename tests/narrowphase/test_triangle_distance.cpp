@@ -155,6 +155,23 @@ TEST(OneToMany, EqualsThePairwiseRunWithTheFirstTriangleRepeated) {
   }
 }
 
+TEST(HybridBatch, BelowTheThresholdFailuresAreRecomputedPairByPair) {
+  const auto pairs = bench::make_triangle_pairs(PairKind::kRandom, 4000, 1.0, 9);  // a few % fail the certificate
+  DistanceSoA per_pair, whole, never;
+  BatchOptions o{Method::kHybridBatch, true, {}};
+  const BatchStats sw = pair_distances(pairs.a, pairs.b, whole, o);
+  o.batch_threshold = kBatch;  // never whole batches: the per-pair hybrid
+  const BatchStats sn = pair_distances(pairs.a, pairs.b, never, o);
+  const BatchStats sp = pair_distances(pairs.a, pairs.b, per_pair, {Method::kHybridPair, true, {}});
+  EXPECT_GT(sw.recomputed, sn.recomputed);
+  EXPECT_EQ(sn.recomputed, sp.recomputed);
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    ASSERT_EQ(never.distance[i], per_pair.distance[i]) << i;
+    // Whole batches replace converged penalty answers by exact ones: equal within the certificate.
+    ASSERT_NEAR(whole.distance[i], per_pair.distance[i], 1e-6 * per_pair.distance[i] + 1e-9) << i;
+  }
+}
+
 TEST(PairDistances, RefusesArraysOfDifferentLength) {
   TriangleSoA a(3), b(4);
   DistanceSoA out;

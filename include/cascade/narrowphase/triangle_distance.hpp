@@ -102,6 +102,9 @@ struct BatchOptions {
   Method method = Method::kHybridPair;
   bool simd = true;
   PenaltyParameters penalty{};
+  /// hybrid-batch: a batch whose failed pairs exceed this many is recomputed whole (SIMD
+  /// exact); fewer failures are recomputed pair by pair. 0: any failure reruns the batch.
+  unsigned batch_threshold = 0;
 };
 
 /// Distances of the pairs (a[i], b[i]), i < a.size() (== b.size()), into `out` (resized only

@@ -316,47 +316,56 @@ class Reader {
 
 }  // namespace
 
-std::string write_checkpoint(const std::string& dir, const DemSystem::State& st, const DemSettings& s) {
+namespace {
+
+constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E', 'S', 'H'};
+
+/// DIR/checkpoint_NNNNNN.bin: magic, version, what `body` writes, the magic again as a trailer
+/// (a cut-off file is recognised); written to a temporary name first, so a crash mid-write
+/// leaves the previous checkpoint intact.
+template <class Body>
+std::string write_checkpoint_file(const std::string& dir, std::uint64_t step, const char (&magic)[12], Body&& body) {
   char name[64];
-  std::snprintf(name, sizeof name, "checkpoint_%06" PRIu64 ".bin", st.step);
+  std::snprintf(name, sizeof name, "checkpoint_%06" PRIu64 ".bin", step);
   const std::string path = dir + "/" + name, tmp = path + ".tmp";
   std::FILE* f = open_or_throw(tmp, "wb");
   Writer w(f);
-  w.raw(kMagic, sizeof kMagic);
+  w.raw(magic, sizeof magic);
   w.value(kVersion);
-  w.value<std::uint64_t>(st.particles.size());
-  w.value<std::uint64_t>(s.materials.size());
-  w.value<std::uint64_t>(s.walls.size());
-  w.value(st.step);
-  w.value(st.rebuilds);
-  w.value(st.time);
-  const Particles& p = st.particles;
-  for (const auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx,
-                        &p.ty, &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
-    w.array(*a);
-  w.array(p.id);
-  w.array(p.material);
-  w.array(st.nbr_begin);
-  w.array(st.nbr);
-  w.array(st.xi);
-  w.array(st.wall_begin);
-  w.array(st.wall);
-  w.array(st.wall_xi);
-  w.array(st.x0);
-  w.array(st.y0);
-  w.array(st.z0);
-  w.raw(kMagic, sizeof kMagic);  // trailer: a cut-off file is recognised
+  body(w);
+  w.raw(magic, sizeof magic);
   close_or_throw(f, tmp);
   std::filesystem::rename(tmp, path);
   return path;
 }
 
-namespace {
+/// Opens a checkpoint, checks its magic and version, lets `body` read the rest, checks the
+/// trailer; errors name the file.
+template <class Body>
+auto read_checkpoint_file(const std::string& path, const char (&magic)[12], Body&& body) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw Error(path + ": cannot open the checkpoint");
+  struct Closer {
+    std::FILE* f;
+    ~Closer() { std::fclose(f); }
+  } closer{f};
+  Reader r(f, path);
+  char got[12];
+  if (std::fread(got, 1, sizeof got, f) != sizeof got || std::memcmp(got, magic, sizeof got) != 0)
+    throw Error(path + ": not a Cascade checkpoint of this kind of scene");
+  const auto version = r.value<std::uint32_t>();
+  if (version != kVersion)
+    throw Error(path + ": checkpoint format version " + std::to_string(version) + ", this Cascade reads version " +
+                std::to_string(kVersion));
+  auto result = body(r);
+  r.raw(got, sizeof got);
+  if (std::memcmp(got, magic, sizeof got) != 0) throw Error(path + ": corrupt checkpoint (bad trailer)");
+  return result;
+}
 
-constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E', 'S', 'H'};
-
-template <class F>
-void for_each_body_array(RigidBodies& b, F&& f) {
+/// Every array of the bodies, in checkpoint order (B: RigidBodies or const RigidBodies).
+template <class B, class F>
+void for_each_body_array(B& b, F&& f) {
   for (auto* a : {&b.x, &b.y, &b.z, &b.vx, &b.vy, &b.vz, &b.qw, &b.qx, &b.qy, &b.qz, &b.lx, &b.ly, &b.lz, &b.fx,
                   &b.fy, &b.fz, &b.tx, &b.ty, &b.tz, &b.mass, &b.inv_mass, &b.i1, &b.i2, &b.i3})
     f(*a);
@@ -365,119 +374,91 @@ void for_each_body_array(RigidBodies& b, F&& f) {
   f(b.material);
 }
 
-/// Opens a checkpoint and checks its magic and version; the reader is positioned after them.
-std::FILE* open_checkpoint(const std::string& path, const char (&magic)[12]) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw Error(path + ": cannot open the checkpoint");
-  char got[12];
-  std::uint32_t version = 0;
-  const bool ok = std::fread(got, 1, sizeof got, f) == sizeof got && std::memcmp(got, magic, sizeof got) == 0;
-  if (!ok) {
-    std::fclose(f);
-    throw Error(path + ": not a Cascade checkpoint of this kind of scene");
-  }
-  if (std::fread(&version, sizeof version, 1, f) != 1 || version != kVersion) {
-    std::fclose(f);
-    throw Error(path + ": checkpoint format version " + std::to_string(version) + ", this Cascade reads version " +
-                std::to_string(kVersion));
-  }
-  return f;
-}
-
 }  // namespace
 
-std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::State& state, const MeshSystem& sys) {
-  MeshSystem::State st = state;
-  char name[64];
-  std::snprintf(name, sizeof name, "checkpoint_%06" PRIu64 ".bin", st.step);
-  const std::string path = dir + "/" + name, tmp = path + ".tmp";
-  std::FILE* f = open_or_throw(tmp, "wb");
-  Writer w(f);
-  w.raw(kMeshMagic, sizeof kMeshMagic);
-  w.value(kVersion);
-  w.value<std::uint64_t>(st.bodies.size());
-  w.value<std::uint64_t>(sys.shapes().size());
-  w.value<std::uint64_t>(sys.settings().materials.size());
-  w.value<std::uint64_t>(sys.settings().walls.size());
-  w.value(st.step);
-  w.value(st.time);
-  for_each_body_array(st.bodies, [&](const auto& a) { w.array(a); });
-  w.raw(kMeshMagic, sizeof kMeshMagic);
-  close_or_throw(f, tmp);
-  std::filesystem::rename(tmp, path);
-  return path;
-}
-
-MeshSystem::State read_mesh_checkpoint(const std::string& path, const MeshSystem& sys) {
-  std::FILE* f = open_checkpoint(path, kMeshMagic);
-  struct Closer {
-    std::FILE* f;
-    ~Closer() { std::fclose(f); }
-  } closer{f};
-  Reader r(f, path);
-  const auto n = r.value<std::uint64_t>(), ns = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(),
-             nw = r.value<std::uint64_t>();
-  if (n != sys.bodies().size() || ns != sys.shapes().size() || nm != sys.settings().materials.size() ||
-      nw != sys.settings().walls.size())
-    throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(n) + " bodies, " +
-                std::to_string(ns) + " shapes, " + std::to_string(nm) + " materials and " + std::to_string(nw) +
-                " plane walls; this scene differs");
-  MeshSystem::State st;
-  st.step = r.value<std::uint64_t>();
-  st.time = r.value<double>();
-  for_each_body_array(st.bodies, [&](auto& a) { r.array(a, n); });
-  char magic[12];
-  r.raw(magic, sizeof magic);
-  if (std::memcmp(magic, kMeshMagic, sizeof kMeshMagic) != 0) throw Error(path + ": corrupt checkpoint (bad trailer)");
-  return st;
+std::string write_checkpoint(const std::string& dir, const DemSystem::State& st, const DemSettings& s) {
+  return write_checkpoint_file(dir, st.step, kMagic, [&](Writer& w) {
+    w.value<std::uint64_t>(st.particles.size());
+    w.value<std::uint64_t>(s.materials.size());
+    w.value<std::uint64_t>(s.walls.size());
+    w.value(st.step);
+    w.value(st.rebuilds);
+    w.value(st.time);
+    const Particles& p = st.particles;
+    for (const auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx,
+                          &p.ty, &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
+      w.array(*a);
+    w.array(p.id);
+    w.array(p.material);
+    w.array(st.nbr_begin);
+    w.array(st.nbr);
+    w.array(st.xi);
+    w.array(st.wall_begin);
+    w.array(st.wall);
+    w.array(st.wall_xi);
+    w.array(st.x0);
+    w.array(st.y0);
+    w.array(st.z0);
+  });
 }
 
 DemSystem::State read_checkpoint(const std::string& path, const DemSettings& s) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw Error(path + ": cannot open the checkpoint");
-  struct Closer {
-    std::FILE* f;
-    ~Closer() { std::fclose(f); }
-  } closer{f};
-  Reader r(f, path);
-  char magic[sizeof kMagic];
-  try {
-    r.raw(magic, sizeof magic);
-  } catch (const Error&) {
-    throw Error(path + ": not a Cascade checkpoint");
-  }
-  if (std::memcmp(magic, kMagic, sizeof kMagic) != 0) throw Error(path + ": not a Cascade checkpoint");
-  const auto version = r.value<std::uint32_t>();
-  if (version != kVersion)
-    throw Error(path + ": checkpoint format version " + std::to_string(version) + ", this Cascade reads version " +
-                std::to_string(kVersion));
-  const auto n = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(), nw = r.value<std::uint64_t>();
-  if (nm != s.materials.size() || nw != s.walls.size())
-    throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(nm) + " materials and " +
-                std::to_string(nw) + " walls, this scene has " + std::to_string(s.materials.size()) + " and " +
-                std::to_string(s.walls.size()));
-  DemSystem::State st;
-  st.step = r.value<std::uint64_t>();
-  st.rebuilds = r.value<std::uint64_t>();
-  st.time = r.value<double>();
-  Particles& p = st.particles;
-  for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx, &p.ty,
-                  &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
-    r.array(*a, n);
-  r.array(p.id, n);
-  r.array(p.material, n);
-  r.array(st.nbr_begin, n + 1);
-  r.array(st.nbr);
-  r.array(st.xi);
-  r.array(st.wall_begin, n + 1);
-  r.array(st.wall);
-  r.array(st.wall_xi);
-  r.array(st.x0, n);
-  r.array(st.y0, n);
-  r.array(st.z0, n);
-  r.raw(magic, sizeof magic);
-  if (std::memcmp(magic, kMagic, sizeof kMagic) != 0) throw Error(path + ": corrupt checkpoint (bad trailer)");
-  return st;
+  return read_checkpoint_file(path, kMagic, [&](Reader& r) {
+    const auto n = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(), nw = r.value<std::uint64_t>();
+    if (nm != s.materials.size() || nw != s.walls.size())
+      throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(nm) + " materials and " +
+                  std::to_string(nw) + " walls, this scene has " + std::to_string(s.materials.size()) + " and " +
+                  std::to_string(s.walls.size()));
+    DemSystem::State st;
+    st.step = r.value<std::uint64_t>();
+    st.rebuilds = r.value<std::uint64_t>();
+    st.time = r.value<double>();
+    Particles& p = st.particles;
+    for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx, &p.ty,
+                    &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
+      r.array(*a, n);
+    r.array(p.id, n);
+    r.array(p.material, n);
+    r.array(st.nbr_begin, n + 1);
+    r.array(st.nbr);
+    r.array(st.xi);
+    r.array(st.wall_begin, n + 1);
+    r.array(st.wall);
+    r.array(st.wall_xi);
+    r.array(st.x0, n);
+    r.array(st.y0, n);
+    r.array(st.z0, n);
+    return st;
+  });
+}
+
+std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::State& st, const MeshSystem& sys) {
+  return write_checkpoint_file(dir, st.step, kMeshMagic, [&](Writer& w) {
+    w.value<std::uint64_t>(st.bodies.size());
+    w.value<std::uint64_t>(sys.shapes().size());
+    w.value<std::uint64_t>(sys.settings().materials.size());
+    w.value<std::uint64_t>(sys.settings().walls.size());
+    w.value(st.step);
+    w.value(st.time);
+    for_each_body_array(st.bodies, [&](const auto& a) { w.array(a); });
+  });
+}
+
+MeshSystem::State read_mesh_checkpoint(const std::string& path, const MeshSystem& sys) {
+  return read_checkpoint_file(path, kMeshMagic, [&](Reader& r) {
+    const auto n = r.value<std::uint64_t>(), ns = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(),
+               nw = r.value<std::uint64_t>();
+    if (n != sys.bodies().size() || ns != sys.shapes().size() || nm != sys.settings().materials.size() ||
+        nw != sys.settings().walls.size())
+      throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(n) + " bodies, " +
+                  std::to_string(ns) + " shapes, " + std::to_string(nm) + " materials and " + std::to_string(nw) +
+                  " plane walls; this scene differs");
+    MeshSystem::State st;
+    st.step = r.value<std::uint64_t>();
+    st.time = r.value<double>();
+    for_each_body_array(st.bodies, [&](auto& a) { r.array(a, n); });
+    return st;
+  });
 }
 
 }  // namespace cascade

@@ -76,8 +76,83 @@ class Progress {
   std::uint64_t tenth_ = 0;
 };
 
-// A scene of triangulated particles: the same loop over a MeshSystem, with the
-// contact-detection time split in the summary.
+// The time loop both kinds of scene share: frames every `every` steps, the last good state kept
+// (written as a checkpoint if the run blows up), checkpoints every `checkpoint_every` steps and
+// at the end, Ctrl-C saving the state. `checkpoint(state)` writes one and returns its path.
+struct LoopResult {
+  int status = 0;
+  double wall = 0;
+  std::uint64_t steps_done = 0;
+};
+
+template <class System, class Frame, class Checkpoint>
+LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t n, double dt, const char* noun,
+                     Frame&& frame, Checkpoint&& checkpoint) {
+  const double ratio = dt / sys.critical_time_step();
+  if (ratio > 0.15)
+    std::fprintf(stderr, "cascade run: warning: dt is %.2f of the critical time step %.3g s (above 0.15)\n", ratio,
+                 sys.critical_time_step());
+  if (sys.step_count() > scene.steps)
+    throw Error("the checkpoint is at step " + std::to_string(sys.step_count()) + ", beyond the run's " +
+                std::to_string(scene.steps) + " steps");
+  const std::uint64_t every = scene.output.every > 0 ? scene.output.every : std::max<std::uint64_t>(1, scene.steps / 100);
+  if (!resuming) frame();
+  std::fprintf(stderr, "cascade run: %s, %zu %s, %llu steps of %.3g s (%.2f of the critical step), %d thread(s), output in %s\n",
+               scene.source.c_str(), n, noun, static_cast<unsigned long long>(scene.steps), dt, ratio, thread_count(),
+               scene.output.dir.c_str());
+  typename System::State last_good = sys.state();
+  g_interrupted = 0;
+  auto previous = std::signal(SIGINT, on_interrupt);
+  const std::uint64_t first = sys.step_count();
+  Progress progress(first, scene.steps);
+  const auto start = Clock::now();
+  LoopResult r;
+  while (sys.step_count() < scene.steps) {
+    try {
+      sys.step();
+    } catch (const Error& e) {
+      progress.finish_line();
+      std::signal(SIGINT, previous);
+      const std::string path = checkpoint(last_good);
+      throw Error(std::string(e.what()) + "\nthe last good state (step " + std::to_string(last_good.step) +
+                  ") is in " + path + "; resume with --resume after fixing the scene");
+    }
+    const std::uint64_t step = sys.step_count();
+    if (step % every == 0 || step == scene.steps) {
+      frame();
+      last_good = sys.state();
+    }
+    if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0) checkpoint(sys.state());
+    progress.update(step, sys.time());
+    if (g_interrupted) {
+      progress.finish_line();
+      const std::string path = checkpoint(sys.state());
+      std::fprintf(stderr, "cascade run: interrupted at step %llu; state saved in %s\n",
+                   static_cast<unsigned long long>(step), path.c_str());
+      r.status = 130;
+      break;
+    }
+  }
+  std::signal(SIGINT, previous);
+  if (r.status == 0) checkpoint(sys.state());  // the final state
+  r.wall = std::chrono::duration<double>(Clock::now() - start).count();
+  r.steps_done = sys.step_count() - first;
+  return r;
+}
+
+void print_energies(double kinetic, double rotational, double potential, double elastic) {
+  std::printf("energy [J]: kinetic %.6g, rotational %.6g, potential %.6g, elastic %.6g, total %.6g\n", kinetic,
+              rotational, potential, elastic, kinetic + rotational + potential + elastic);
+}
+
+void print_rate(std::uint64_t steps, double time, const LoopResult& r, std::size_t n) {
+  std::printf("steps %llu, simulated time %.6g s, wall time %.3f s, %.3g particle-steps/s\n",
+              static_cast<unsigned long long>(steps), time, r.wall,
+              r.wall > 0 ? double(r.steps_done) * double(n) / r.wall : 0.0);
+}
+
+// A scene of triangulated particles: a MeshSystem, with the contact-detection time split in
+// the summary.
 int run_mesh(Scene& scene, const RunOptions& o) {
   const std::string& dir = scene.output.dir;
   std::unique_ptr<MeshSystem> system;
@@ -88,76 +163,28 @@ int run_mesh(Scene& scene, const RunOptions& o) {
     throw Error(scene.source + ": " + e.what());
   }
   MeshSystem& sys = *system;
-  const double ratio = scene.mesh.settings.dt / sys.critical_time_step();
-  if (ratio > 0.15)
-    std::fprintf(stderr, "cascade run: warning: dt is %.2f of the critical time step %.3g s (above 0.15)\n", ratio,
-                 sys.critical_time_step());
   const bool resuming = !o.resume.empty();
   if (resuming) sys.restore(read_mesh_checkpoint(o.resume, sys));
-  if (sys.step_count() > scene.steps)
-    throw Error("the checkpoint is at step " + std::to_string(sys.step_count()) + ", beyond the run's " +
-                std::to_string(scene.steps) + " steps");
-  const std::uint64_t every = scene.output.every > 0 ? scene.output.every : std::max<std::uint64_t>(1, scene.steps / 100);
   write_walls_vtp(dir, scene.mesh.settings.walls, scene.mesh.settings.domain);
   PvdSeries series(dir);
   StatsCsv stats(dir, resuming);
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
-  auto frame = [&] {
-    series.add(sys.time(), write_mesh_particles_vtp(dir, sys));
-    stats.write(sys);
-    trajectory.write(sys);
-  };
-  if (!resuming) frame();
-  std::fprintf(stderr, "cascade run: %s, %zu mesh bodies, %llu steps of %.3g s (%.2f of the critical step), %d thread(s), "
-               "output in %s\n", scene.source.c_str(), n, static_cast<unsigned long long>(scene.steps),
-               scene.mesh.settings.dt, ratio, thread_count(), dir.c_str());
-  MeshSystem::State last_good = sys.state();  // written as a checkpoint if the run blows up
-  g_interrupted = 0;
-  auto previous = std::signal(SIGINT, on_interrupt);
-  const std::uint64_t first = sys.step_count();
-  Progress progress(first, scene.steps);
-  const auto start = Clock::now();
-  int status = 0;
-  while (sys.step_count() < scene.steps) {
-    try {
-      sys.step();
-    } catch (const Error& e) {
-      progress.finish_line();
-      std::signal(SIGINT, previous);
-      const std::string path = write_mesh_checkpoint(dir, last_good, sys);
-      throw Error(std::string(e.what()) + "\nthe last good state (step " + std::to_string(last_good.step) +
-                  ") is in " + path + "; resume with --resume after fixing the scene");
-    }
-    const std::uint64_t step = sys.step_count();
-    if (step % every == 0 || step == scene.steps) {
-      frame();
-      last_good = sys.state();
-    }
-    if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0) write_mesh_checkpoint(dir, sys.state(), sys);
-    progress.update(step, sys.time());
-    if (g_interrupted) {
-      progress.finish_line();
-      const std::string path = write_mesh_checkpoint(dir, sys.state(), sys);
-      std::fprintf(stderr, "cascade run: interrupted at step %llu; state saved in %s\n",
-                   static_cast<unsigned long long>(step), path.c_str());
-      status = 130;
-      break;
-    }
-  }
-  std::signal(SIGINT, previous);
-  if (status == 0) write_mesh_checkpoint(dir, sys.state(), sys);  // the final state
-  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  const LoopResult r = time_loop(
+      sys, scene, resuming, n, scene.mesh.settings.dt, "mesh bodies",
+      [&] {
+        series.add(sys.time(), write_mesh_particles_vtp(dir, sys));
+        stats.write(sys);
+        trajectory.write(sys);
+      },
+      [&](const MeshSystem::State& st) { return write_mesh_checkpoint(dir, st, sys); });
   const MeshStats st = sys.stats();
   const MeshTimings& t = sys.timings();
-  std::printf("steps %llu, simulated time %.6g s, wall time %.3f s, %.3g particle-steps/s\n",
-              static_cast<unsigned long long>(sys.step_count()), sys.time(), wall,
-              wall > 0 ? double(sys.step_count() - first) * double(n) / wall : 0.0);
+  print_rate(sys.step_count(), sys.time(), r, n);
   std::printf("contacts %zu, max overlap %.3g m; contact detection: broad phase %.3f s, pre-check %.3f s, "
               "triangles %.3f s (%llu triangle pairs)\n", st.contacts, st.max_overlap, t.broad_phase, t.pre_check,
               t.triangles, static_cast<unsigned long long>(t.triangle_pairs));
-  std::printf("energy [J]: kinetic %.6g, rotational %.6g, potential %.6g, elastic %.6g, total %.6g\n", st.kinetic,
-              st.rotational, st.potential, st.elastic, st.kinetic + st.rotational + st.potential + st.elastic);
-  return status;
+  print_energies(st.kinetic, st.rotational, st.potential, st.elastic);
+  return r.status;
 }
 
 int run(const RunOptions& o) {
@@ -179,79 +206,26 @@ int run(const RunOptions& o) {
     throw Error(scene.source + ": " + e.what());
   }
   DemSystem& sys = *system;
-  const double ratio = scene.settings.dt / sys.critical_time_step();
-  if (ratio > 0.15)
-    std::fprintf(stderr, "cascade run: warning: dt is %.2f of the critical time step %.3g s (above 0.15)\n", ratio,
-                 sys.critical_time_step());
   const bool resuming = !o.resume.empty();
   if (resuming) sys.restore(read_checkpoint(o.resume, scene.settings));
-  if (sys.step_count() > scene.steps)
-    throw Error("the checkpoint is at step " + std::to_string(sys.step_count()) + ", beyond the run's " +
-                std::to_string(scene.steps) + " steps");
-
-  const std::uint64_t every = scene.output.every > 0 ? scene.output.every : std::max<std::uint64_t>(1, scene.steps / 100);
   write_walls_vtp(dir, scene.settings);
   PvdSeries series(dir);
   StatsCsv stats(dir, resuming);
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
-  auto frame = [&] {
-    series.add(sys.time(), write_particles_vtp(dir, sys));
-    stats.write(sys);
-    trajectory.write(sys);
-  };
-  if (!resuming) frame();
-
-  std::fprintf(stderr, "cascade run: %s, %zu particles, %llu steps of %.3g s (%.2f of the critical step), %d thread(s), output in %s\n",
-               scene.source.c_str(), n, static_cast<unsigned long long>(scene.steps), scene.settings.dt, ratio,
-               thread_count(), dir.c_str());
-  DemSystem::State last_good = sys.state();  // written as a checkpoint if the run blows up
-  g_interrupted = 0;
-  auto previous = std::signal(SIGINT, on_interrupt);
-  const std::uint64_t first = sys.step_count();
-  Progress progress(first, scene.steps);
-  const auto start = Clock::now();
-  int status = 0;
-  while (sys.step_count() < scene.steps) {
-    try {
-      sys.step();
-    } catch (const Error& e) {
-      progress.finish_line();
-      const std::string path = write_checkpoint(dir, last_good, scene.settings);
-      std::signal(SIGINT, previous);
-      throw Error(std::string(e.what()) + "\nthe last good state (step " + std::to_string(last_good.step) +
-                  ") is in " + path + "; resume with --resume after fixing the scene");
-    }
-    const std::uint64_t step = sys.step_count();
-    if (step % every == 0 || step == scene.steps) {
-      frame();
-      last_good = sys.state();
-    }
-    if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0)
-      write_checkpoint(dir, sys.state(), scene.settings);
-    progress.update(step, sys.time());
-    if (g_interrupted) {
-      progress.finish_line();
-      const std::string path = write_checkpoint(dir, sys.state(), scene.settings);
-      std::fprintf(stderr, "cascade run: interrupted at step %llu; state saved in %s\n",
-                   static_cast<unsigned long long>(step), path.c_str());
-      status = 130;
-      break;
-    }
-  }
-  std::signal(SIGINT, previous);
-  if (status == 0) write_checkpoint(dir, sys.state(), scene.settings);  // the final state
-
-  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  const LoopResult r = time_loop(
+      sys, scene, resuming, n, scene.settings.dt, "particles",
+      [&] {
+        series.add(sys.time(), write_particles_vtp(dir, sys));
+        stats.write(sys);
+        trajectory.write(sys);
+      },
+      [&](const DemSystem::State& st) { return write_checkpoint(dir, st, scene.settings); });
   const DemStats st = sys.stats();
-  const double done = double(sys.step_count() - first);
-  std::printf("steps %llu, simulated time %.6g s, wall time %.3f s, %.3g particle-steps/s\n",
-              static_cast<unsigned long long>(sys.step_count()), sys.time(), wall,
-              wall > 0 ? done * double(n) / wall : 0.0);
+  print_rate(sys.step_count(), sys.time(), r, n);
   std::printf("contacts %zu, max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts, st.max_overlap,
               static_cast<unsigned long long>(sys.rebuilds()));
-  std::printf("energy [J]: kinetic %.6g, rotational %.6g, potential %.6g, elastic %.6g, total %.6g\n", st.kinetic,
-              st.rotational, st.potential, st.elastic, st.kinetic + st.rotational + st.potential + st.elastic);
-  return status;
+  print_energies(st.kinetic, st.rotational, st.potential, st.elastic);
+  return r.status;
 }
 
 }  // namespace

@@ -17,7 +17,7 @@ namespace {
 
 TEST(ExactAgainstFcl, AMillionRandomPairs) {
   constexpr std::size_t kPairs = 1'000'000;
-  std::size_t disagreements = 0, fcl_wrong = 0;
+  std::size_t disagreements = 0;
   for (bench::PairKind kind : {bench::PairKind::kRandom, bench::PairKind::kNearParallel}) {
     const std::size_t n = kind == bench::PairKind::kRandom ? kPairs : kPairs / 10;
     const auto pairs = bench::make_triangle_pairs(kind, n, 1.0, 2024);
@@ -36,12 +36,10 @@ TEST(ExactAgainstFcl, AMillionRandomPairs) {
       ++disagreements;
       ASSERT_LT(d, d_fcl) << "pair " << i << ": FCL found a closer pair of points than ours";
       ASSERT_TRUE(test::certified(a, b, ours.get(i), 1e-12)) << "pair " << i;
-      ++fcl_wrong;
     }
   }
   std::printf("exact vs FCL: %zu disagreements beyond 1e-12, in each ours is smaller and certified\n",
               disagreements);
-  EXPECT_EQ(disagreements, fcl_wrong);
 }
 
 }  // namespace

@@ -17,6 +17,7 @@ cascade_unit_test(test_io io/test_points_csv.cpp io/test_pairs_csv.cpp io/test_s
 cascade_unit_test(test_geometry geometry/test_mesh.cpp)
 cascade_unit_test(test_narrowphase narrowphase/test_triangle_distance.cpp)
 cascade_unit_test(test_dem dem/test_impacts.cpp dem/test_mesh_bodies.cpp)
+cascade_unit_test(test_models models/test_sph.cpp)
 # Separate binary: it replaces global operator new to count allocations.
 cascade_unit_test(test_allocation test_allocation.cpp)
 
@@ -54,6 +55,15 @@ if(fcl_FOUND)
   target_include_directories(test_against_fcl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(test_against_fcl TEST_PREFIX validation. PROPERTIES LABELS validation DISCOVERY_TIMEOUT 60)
 endif()
+
+# Validation: the SPH hydrostatic tank and the dam break (scenes/sph-dam-break.toml).
+add_executable(test_model_validation models/test_model_validation.cpp)
+target_link_libraries(test_model_validation PRIVATE cascade GTest::gtest_main)
+target_include_directories(test_model_validation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_model_validation PRIVATE CASCADE_BINARY="$<TARGET_FILE:cascade_cli>"
+                           CASCADE_SCENES="${PROJECT_SOURCE_DIR}/scenes" CASCADE_BUILD_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+add_dependencies(test_model_validation cascade_cli)
+gtest_discover_tests(test_model_validation TEST_PREFIX validation. PROPERTIES LABELS validation DISCOVERY_TIMEOUT 60)
 
 # Validation: the settling pile run long enough to settle (0.2 s): no particle leaves the closed
 # box (the run stops with an error if one does), no NaN, no blow-up.

@@ -12,6 +12,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
 #include "cascade/io/dem_output.hpp"
+#include "cascade/io/model_output.hpp"
 #include "cascade/io/scene.hpp"
 #include "commands.hpp"
 #include "default_scene.hpp"
@@ -87,11 +88,11 @@ struct LoopResult {
 
 template <class System, class Frame, class Checkpoint>
 LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t n, double dt, const char* noun,
-                     Frame&& frame, Checkpoint&& checkpoint) {
+                     Frame&& frame, Checkpoint&& checkpoint, double warn_above = 0.15) {
   const double ratio = dt / sys.critical_time_step();
-  if (ratio > 0.15)
-    std::fprintf(stderr, "cascade run: warning: dt is %.2f of the critical time step %.3g s (above 0.15)\n", ratio,
-                 sys.critical_time_step());
+  if (ratio > warn_above)
+    std::fprintf(stderr, "cascade run: warning: dt is %.2f of the critical time step %.3g s (above %.2g)\n", ratio,
+                 sys.critical_time_step(), warn_above);
   if (sys.step_count() > scene.steps)
     throw Error("the checkpoint is at step " + std::to_string(sys.step_count()) + ", beyond the run's " +
                 std::to_string(scene.steps) + " steps");
@@ -151,6 +152,96 @@ void print_rate(std::uint64_t steps, double time, const LoopResult& r, std::size
               r.wall > 0 ? double(r.steps_done) * double(n) / r.wall : 0.0);
 }
 
+// The probes' values for the current state (empty without probes).
+models::ProbeInput probe_input(const Particles& p, const Vec3& g) {
+  return {p.size(), p.x.data(), p.y.data(), p.z.data(), p.vx.data(), p.vy.data(), p.vz.data(), p.inv_mass.data(), 0, g};
+}
+models::ProbeInput probe_input(const RigidBodies& b, const Vec3& g) {
+  return {b.size(), b.x.data(), b.y.data(), b.z.data(), b.vx.data(), b.vy.data(), b.vz.data(), b.inv_mass.data(), 0, g};
+}
+models::ProbeInput probe_input(const models::ParticleSet& p, double mass, const Vec3& g) {
+  return {p.size(), p.x.data(), p.y.data(), p.z.data(), p.vx.data(), p.vy.data(), p.vz.data(), nullptr, mass, g};
+}
+class ProbeValues {
+ public:
+  explicit ProbeValues(const std::vector<models::Probe>& probes) : probes_(probes) {}
+  std::span<const double> operator()(const models::ProbeInput& in) {
+    values_.clear();
+    models::evaluate_probes(probes_, in, values_);
+    return values_;
+  }
+
+ private:
+  const std::vector<models::Probe>& probes_;
+  std::vector<double> values_;
+};
+
+std::vector<Wall> as_walls(const std::vector<Plane>& planes) {
+  std::vector<Wall> walls;
+  for (const Plane& p : planes) walls.push_back(Wall{p.point, p.normal, -1, p.label});
+  return walls;
+}
+
+// A scene of one of seed 000's particle models: SPH or spring-mass water and soft bodies.
+int run_model(Scene& scene, const RunOptions& o) {
+  const std::string& dir = scene.output.dir;
+  const bool sph = scene.model.kind == ModelKind::kSph;
+  const std::size_t n = scene.model.particles.size();
+  const bool resuming = !o.resume.empty();
+  ProbeValues probes(scene.probes);
+  PvdSeries series(dir);
+  auto build = [&](auto make) {
+    try {
+      return make();
+    } catch (const Error& e) {
+      throw Error(scene.source + ": " + e.what());
+    }
+  };
+  if (sph) {
+    auto sys_ptr = build([&] { return std::make_unique<models::SphSystem>(scene.model.sph, std::move(scene.model.particles)); });
+    models::SphSystem& sys = *sys_ptr;
+    if (resuming) sys.restore(read_model_checkpoint(o.resume, n, true));
+    write_walls_vtp(dir, as_walls(sys.settings().walls), sys.settings().domain.box);
+    write_boundary_vtp(dir, sys);
+    ModelStatsCsv stats(dir, resuming, sys, models::probe_columns(scene.probes));
+    const LoopResult r = time_loop(
+        sys, scene, resuming, n, sys.settings().dt, "SPH particles",
+        [&] {
+          series.add(sys.time(), write_model_vtp(dir, sys));
+          stats.write(sys, probes(probe_input(sys.particles(), sys.mass(), sys.settings().gravity)));
+        },
+        [&](const models::ModelState& st) { return write_model_checkpoint(dir, st, true); },
+        0.3);
+    const models::SphStats st = sys.stats();
+    print_rate(sys.step_count(), sys.time(), r, n);
+    std::printf("%zu boundary particles, sound speed %.4g m/s, kernel width %.4g m; density error max %.3g, mean %.3g\n",
+                sys.boundary().size(), sys.sound_speed(), sys.kernel_width(), st.max_density_error, st.mean_density_error);
+    std::printf("energy [J]: kinetic %.6g, potential %.6g, total %.6g\n", st.energy.kinetic, st.energy.potential,
+                st.energy.kinetic + st.energy.potential);
+    return r.status;
+  }
+  auto sys_ptr = build([&] {
+    return std::make_unique<models::SpringMassSystem>(scene.model.spring_mass, std::move(scene.model.particles),
+                                                      std::move(scene.model.bonds));
+  });
+  models::SpringMassSystem& sys = *sys_ptr;
+  if (resuming) sys.restore(read_model_checkpoint(o.resume, n, false));
+  write_walls_vtp(dir, as_walls(sys.settings().walls), sys.settings().domain.box);
+  ModelStatsCsv stats(dir, resuming, sys, models::probe_columns(scene.probes));
+  const LoopResult r = time_loop(
+      sys, scene, resuming, n, sys.settings().dt, "spring-mass particles",
+      [&] {
+        series.add(sys.time(), write_model_vtp(dir, sys));
+        stats.write(sys, probes(probe_input(sys.particles(), sys.mass(), sys.settings().gravity)));
+      },
+      [&](const models::ModelState& st) { return write_model_checkpoint(dir, st, false); });
+  const models::SpringMassStats st = sys.stats();
+  print_rate(sys.step_count(), sys.time(), r, n);
+  std::printf("contacts %zu, max overlap %.3g m\n", st.contacts, st.max_overlap);
+  print_energies(st.energy.kinetic, 0, st.energy.potential, st.elastic);
+  return r.status;
+}
+
 // A scene of triangulated particles: a MeshSystem, with the contact-detection time split in
 // the summary.
 int run_mesh(Scene& scene, const RunOptions& o) {
@@ -167,13 +258,14 @@ int run_mesh(Scene& scene, const RunOptions& o) {
   if (resuming) sys.restore(read_mesh_checkpoint(o.resume, sys));
   write_walls_vtp(dir, scene.mesh.settings.walls, scene.mesh.settings.domain);
   PvdSeries series(dir);
-  StatsCsv stats(dir, resuming);
+  StatsCsv stats(dir, resuming, models::probe_columns(scene.probes));
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
+  ProbeValues probes(scene.probes);
   const LoopResult r = time_loop(
       sys, scene, resuming, n, scene.mesh.settings.dt, "mesh bodies",
       [&] {
         series.add(sys.time(), write_mesh_particles_vtp(dir, sys));
-        stats.write(sys);
+        stats.write(sys, probes(probe_input(sys.bodies(), scene.mesh.settings.gravity)));
         trajectory.write(sys);
       },
       [&](const MeshSystem::State& st) { return write_mesh_checkpoint(dir, st, sys); });
@@ -196,6 +288,7 @@ int run(const RunOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create the output directory (" + ec.message() + ")");
+  if (scene.model.kind != ModelKind::kDem) return run_model(scene, o);
   if (scene.is_mesh()) return run_mesh(scene, o);
 
   const std::size_t n = scene.particles.size();
@@ -210,13 +303,14 @@ int run(const RunOptions& o) {
   if (resuming) sys.restore(read_checkpoint(o.resume, scene.settings));
   write_walls_vtp(dir, scene.settings);
   PvdSeries series(dir);
-  StatsCsv stats(dir, resuming);
+  StatsCsv stats(dir, resuming, models::probe_columns(scene.probes));
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
+  ProbeValues probes(scene.probes);
   const LoopResult r = time_loop(
       sys, scene, resuming, n, scene.settings.dt, "particles",
       [&] {
         series.add(sys.time(), write_particles_vtp(dir, sys));
-        stats.write(sys);
+        stats.write(sys, probes(probe_input(sys.particles(), scene.settings.gravity)));
         trajectory.write(sys);
       },
       [&](const DemSystem::State& st) { return write_checkpoint(dir, st, scene.settings); });
@@ -233,7 +327,7 @@ int run(const RunOptions& o) {
 void add_run_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<RunOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "run", "Run a DEM scene (TOML, see docs/scene-format.md); without a scene, the built-in default: "
+      "run", "Run a scene (TOML, see docs/scene-format.md): DEM, SPH or spring-mass; without a scene, the built-in default: "
              "4,000 beads poured into a box");
   cmd->add_option("scene", o->scene, "scene file");
   cmd->add_option("--out", o->out, "output directory (default: the scene's [output] dir)");

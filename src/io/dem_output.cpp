@@ -8,41 +8,11 @@
 #include <filesystem>
 
 #include "cascade/core/error.hpp"
+#include "output_files.hpp"
 
 namespace cascade {
 
-namespace {
-
-std::string frame_name(std::uint64_t step) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "particles_%06" PRIu64 ".vtp", step);
-  return buf;
-}
-
-std::FILE* open_or_throw(const std::string& path, const char* mode) {
-  std::FILE* f = std::fopen(path.c_str(), mode);
-  if (!f) throw Error(path + ": cannot open for writing");
-  return f;
-}
-
-void close_or_throw(std::FILE* f, const std::string& path) {
-  const bool bad = std::ferror(f) != 0;
-  if (std::fclose(f) != 0 || bad) throw Error(path + ": write error");
-}
-
-template <class F>
-void data_array(std::FILE* f, const char* type, const char* name, int components, std::size_t n, F&& value) {
-  std::fprintf(f, "        <DataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\" format=\"ascii\">\n", type,
-               name, components);
-  for (std::size_t i = 0; i < n; ++i) {
-    std::fputs("          ", f);
-    for (int c = 0; c < components; ++c) value(f, i, c);
-    std::fputc('\n', f);
-  }
-  std::fputs("        </DataArray>\n", f);
-}
-
-}  // namespace
+using namespace io_detail;
 
 std::string write_particles_vtp(const std::string& dir, const DemSystem& system) {
   const Particles& p = system.particles();
@@ -189,37 +159,34 @@ void PvdSeries::add(double time, const std::string& file) {
   std::filesystem::rename(tmp, path);
 }
 
-namespace {
-// Opens a CSV for writing: a fresh file with its header, or (resuming) the existing one to
-// append to.
-void open_csv(std::ofstream& out, const std::string& path, const char* header, bool append) {
-  const bool fresh = !append || !std::filesystem::exists(path);
-  out.open(path, fresh ? std::ios::trunc : std::ios::app);
-  if (!out) throw Error(path + ": cannot open for writing");
-  if (fresh) out << header << '\n';
-}
-}  // namespace
 
-StatsCsv::StatsCsv(const std::string& dir, bool append) {
-  open_csv(out_, dir + "/stats.csv", "step,time,kinetic,rotational,potential,elastic,contacts,max_overlap", append);
+StatsCsv::StatsCsv(const std::string& dir, bool append, const std::vector<std::string>& probes) {
+  std::string header = "step,time,kinetic,rotational,potential,elastic,contacts,max_overlap";
+  for (const std::string& p : probes) header += "," + p;
+  open_csv(out_, dir + "/stats.csv", header.c_str(), append);
 }
 
-void StatsCsv::write(const MeshSystem& sys) {
+void StatsCsv::write(const MeshSystem& sys, std::span<const double> probes) {
   const MeshStats s = sys.stats();
-  row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap);
+  row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap, probes);
 }
 
-void StatsCsv::write(const DemSystem& sys) {
+void StatsCsv::write(const DemSystem& sys, std::span<const double> probes) {
   const DemStats s = sys.stats();
-  row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap);
+  row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap, probes);
 }
 
 void StatsCsv::row(std::uint64_t step, double time, const std::array<double, 4>& energies, std::size_t contacts,
-                   double max_overlap) {
+                   double max_overlap, std::span<const double> probes) {
   char buf[320];
-  std::snprintf(buf, sizeof buf, "%" PRIu64 ",%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%.9g\n", step, time, energies[0],
+  std::snprintf(buf, sizeof buf, "%" PRIu64 ",%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%.9g", step, time, energies[0],
                 energies[1], energies[2], energies[3], contacts, max_overlap);
   out_ << buf;
+  for (double v : probes) {
+    std::snprintf(buf, sizeof buf, ",%.9g", v);
+    out_ << buf;
+  }
+  out_ << '\n';
   out_.flush();
 }
 
@@ -263,105 +230,13 @@ void TrajectoryCsv::row(std::uint64_t step, double time, std::uint32_t id, const
 }
 
 // ---------------------------------------------------------------------------------------------
-// Checkpoints: "CASCADE-CKPT" magic, format version, then counts and raw little-endian arrays.
+// Checkpoints: "CASCADE-CKPT" (spheres) or "CASCADE-MESH" (bodies) in the container of
+// output_files.hpp.
 
 namespace {
 
 constexpr char kMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'K', 'P', 'T'};
-constexpr std::uint32_t kVersion = 1;
-
-class Writer {
- public:
-  explicit Writer(std::FILE* f) : f_(f) {}
-  void raw(const void* data, std::size_t bytes) {
-    if (bytes > 0) std::fwrite(data, 1, bytes, f_);  // an empty array may have no storage at all
-  }
-  template <class T>
-  void value(T v) { raw(&v, sizeof v); }
-  template <class C>
-  void array(const C& c) {
-    value<std::uint64_t>(c.size());
-    raw(c.data(), c.size() * sizeof(c[0]));
-  }
-
- private:
-  std::FILE* f_;
-};
-
-class Reader {
- public:
-  Reader(std::FILE* f, std::string path) : f_(f), path_(std::move(path)) {}
-  void raw(void* data, std::size_t bytes) {
-    if (bytes > 0 && std::fread(data, 1, bytes, f_) != bytes) throw Error(path_ + ": truncated checkpoint");
-  }
-  template <class T>
-  T value() {
-    T v;
-    raw(&v, sizeof v);
-    return v;
-  }
-  template <class C>
-  void array(C& c, std::size_t expected = SIZE_MAX) {
-    const auto n = value<std::uint64_t>();
-    if (n > (std::uint64_t{1} << 40) || (expected != SIZE_MAX && n != expected))
-      throw Error(path_ + ": corrupt checkpoint (an array has the wrong size)");
-    c.resize(n);
-    raw(c.data(), n * sizeof(c[0]));
-  }
-
- private:
-  std::FILE* f_;
-  std::string path_;
-};
-
-}  // namespace
-
-namespace {
-
 constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E', 'S', 'H'};
-
-/// DIR/checkpoint_NNNNNN.bin: magic, version, what `body` writes, the magic again as a trailer
-/// (a cut-off file is recognised); written to a temporary name first, so a crash mid-write
-/// leaves the previous checkpoint intact.
-template <class Body>
-std::string write_checkpoint_file(const std::string& dir, std::uint64_t step, const char (&magic)[12], Body&& body) {
-  char name[64];
-  std::snprintf(name, sizeof name, "checkpoint_%06" PRIu64 ".bin", step);
-  const std::string path = dir + "/" + name, tmp = path + ".tmp";
-  std::FILE* f = open_or_throw(tmp, "wb");
-  Writer w(f);
-  w.raw(magic, sizeof magic);
-  w.value(kVersion);
-  body(w);
-  w.raw(magic, sizeof magic);
-  close_or_throw(f, tmp);
-  std::filesystem::rename(tmp, path);
-  return path;
-}
-
-/// Opens a checkpoint, checks its magic and version, lets `body` read the rest, checks the
-/// trailer; errors name the file.
-template <class Body>
-auto read_checkpoint_file(const std::string& path, const char (&magic)[12], Body&& body) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) throw Error(path + ": cannot open the checkpoint");
-  struct Closer {
-    std::FILE* f;
-    ~Closer() { std::fclose(f); }
-  } closer{f};
-  Reader r(f, path);
-  char got[12];
-  if (std::fread(got, 1, sizeof got, f) != sizeof got || std::memcmp(got, magic, sizeof got) != 0)
-    throw Error(path + ": not a Cascade checkpoint of this kind of scene");
-  const auto version = r.value<std::uint32_t>();
-  if (version != kVersion)
-    throw Error(path + ": checkpoint format version " + std::to_string(version) + ", this Cascade reads version " +
-                std::to_string(kVersion));
-  auto result = body(r);
-  r.raw(got, sizeof got);
-  if (std::memcmp(got, magic, sizeof got) != 0) throw Error(path + ": corrupt checkpoint (bad trailer)");
-  return result;
-}
 
 /// Every array of the bodies, in checkpoint order (B: RigidBodies or const RigidBodies).
 template <class B, class F>

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <fstream>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -36,17 +37,18 @@ class PvdSeries {
   std::vector<std::pair<double, std::string>> frames_;
 };
 
-/// stats.csv: step,time,kinetic,rotational,potential,elastic,contacts,max_overlap.
+/// stats.csv: step,time,kinetic,rotational,potential,elastic,contacts,max_overlap, then one
+/// column per probe value (`probes`: the column names).
 class StatsCsv {
  public:
-  StatsCsv(const std::string& dir, bool append);
-  void write(const DemSystem& system);
-  void write(const MeshSystem& system);
+  StatsCsv(const std::string& dir, bool append, const std::vector<std::string>& probes = {});
+  void write(const DemSystem& system, std::span<const double> probes = {});
+  void write(const MeshSystem& system, std::span<const double> probes = {});
 
  private:
   /// One line; energies: kinetic, rotational, potential, elastic.
   void row(std::uint64_t step, double time, const std::array<double, 4>& energies, std::size_t contacts,
-           double max_overlap);
+           double max_overlap, std::span<const double> probes);
   std::ofstream out_;
 };
 

@@ -8,6 +8,9 @@
 
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
+#include "cascade/models/probes.hpp"
+#include "cascade/models/sph.hpp"
+#include "cascade/models/spring_mass.hpp"
 
 namespace cascade {
 
@@ -26,14 +29,28 @@ struct MeshScene {
   RigidBodies bodies;             ///< particles (ids 0, 1, ... in scene order), then mesh walls
 };
 
-/// A scene: everything needed to build and run a DemSystem (spheres) or a MeshSystem (when
-/// `mesh` holds bodies).
+/// Which model a scene runs ([model] kind).
+enum class ModelKind { kDem, kSph, kSpringMass };
+
+/// A scene of one of seed 000's particle models (kind sph or spring-mass).
+struct ModelScene {
+  ModelKind kind = ModelKind::kDem;
+  models::SphSettings sph;
+  models::SpringMassSettings spring_mass;
+  models::ParticleSet particles;    ///< ids 0, 1, ... in scene order
+  std::vector<models::Bond> bonds;  ///< soft-body springs (spring-mass)
+};
+
+/// A scene: everything needed to build and run a DemSystem (spheres), a MeshSystem (when
+/// `mesh` holds bodies) or a particle model (when model.kind is not kDem).
 struct Scene {
   std::string source;  ///< file name (or "built-in default scene") used in messages
   DemSettings settings;
   Particles particles;  ///< spheres; for a mesh scene empty (the bodies are in `mesh`)
   MeshScene mesh;
   [[nodiscard]] bool is_mesh() const { return mesh.bodies.size() > 0; }
+  ModelScene model;
+  std::vector<models::Probe> probes;  ///< [[probes]]: columns of stats.csv
   std::uint64_t steps = 0;
   std::uint64_t seed = 1;
   OutputSettings output;

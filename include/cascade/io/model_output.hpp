@@ -1,0 +1,46 @@
+#pragma once
+/// \file What `cascade run` writes for the particle models (SPH, spring-mass): point frames
+/// with the model's fields, the SPH wall particles, stats.csv and checkpoints. Formats:
+/// docs/output.md.
+
+#include <cstdint>
+#include <fstream>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "cascade/models/sph.hpp"
+#include "cascade/models/spring_mass.hpp"
+
+namespace cascade {
+
+/// particles_NNNNNN.vtp: points with id and velocity, plus density and pressure for SPH.
+/// Returns the file name (without the directory).
+std::string write_model_vtp(const std::string& dir, const models::SphSystem& system);
+std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& system);
+
+/// boundary.vtp: the fixed particles that make up the SPH walls.
+void write_boundary_vtp(const std::string& dir, const models::SphSystem& system);
+
+/// stats.csv of a model run: step,time,kinetic,potential, then the model's columns
+/// (SPH: max_density_error,mean_density_error,max_speed; spring-mass: elastic,contacts,
+/// max_overlap), then one column per probe value.
+class ModelStatsCsv {
+ public:
+  ModelStatsCsv(const std::string& dir, bool append, const models::SphSystem&, const std::vector<std::string>& probes);
+  ModelStatsCsv(const std::string& dir, bool append, const models::SpringMassSystem&,
+                const std::vector<std::string>& probes);
+  void write(const models::SphSystem& system, std::span<const double> probes);
+  void write(const models::SpringMassSystem& system, std::span<const double> probes);
+
+ private:
+  void row(std::uint64_t step, double time, std::span<const double> values, std::span<const double> probes);
+  std::ofstream out_;
+};
+
+/// DIR/checkpoint_NNNNNN.bin with a model's particles (magic CASCADE-SPH or CASCADE-SPRM);
+/// read back only for a scene of the same kind and particle count.
+std::string write_model_checkpoint(const std::string& dir, const models::ModelState& state, bool sph);
+[[nodiscard]] models::ModelState read_model_checkpoint(const std::string& path, std::size_t particles, bool sph);
+
+}  // namespace cascade

@@ -1,0 +1,103 @@
+#pragma once
+/// \file Weakly compressible SPH water (seed 000's SPH model): summation density with the
+/// Wendland C2 kernel, Tait equation of state, Monaghan's artificial viscosity, and walls made
+/// of fixed boundary particles whose pressure is extrapolated from the fluid (Adami, Hu & Adams
+/// 2012). The grid cell is the kernel support (cell_size::sph). See docs/models.md.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "cascade/models/particle_set.hpp"
+
+namespace cascade::models {
+
+/// The Wendland C2 kernel in 3-D with support radius h (zero for r >= h).
+struct WendlandC2 {
+  double h = 1, sigma = 1;  // sigma = 21 / (2 pi h^3)
+  explicit WendlandC2(double support);
+  [[nodiscard]] double w(double r) const {
+    const double q = r / h, t = 1.0 - q;
+    return q < 1.0 ? sigma * t * t * t * t * (1.0 + 4.0 * q) : 0.0;
+  }
+  /// dW/dr / r (the gradient is this times the separation vector); finite at r = 0.
+  [[nodiscard]] double dw_over_r(double r) const {
+    const double q = r / h, t = 1.0 - q;
+    return q < 1.0 ? -20.0 * sigma * t * t * t / (h * h) : 0.0;
+  }
+};
+
+struct SphSettings {
+  double dt = 0;
+  Vec3 gravity{0, 0, 0};
+  ModelDomain domain;
+  double spacing = 0;          ///< initial particle spacing dx [m]
+  double rest_density = 1000;  ///< ρ0 [kg/m³]
+  double kernel_width = 0;     ///< support radius [m]; 0: 3 dx
+  double sound_speed = 0;      ///< numerical speed of sound [m/s]; 0: 10 · sqrt(2 |g| H), H the fluid's height
+  double viscosity = 0.02;     ///< Monaghan's α
+  std::vector<Plane> walls;    ///< each sampled by boundary particles behind it
+  /// Gravity rises smoothly from 0 to its full value over this time [s] (Adami et al. 2012):
+  /// water then settles into hydrostatic equilibrium without ringing. 0: full from the start.
+  double gravity_ramp = 0;
+  bool allow_large_dt = false;
+};
+
+struct SphStats {
+  Energies energy;
+  double max_density_error = 0;   ///< max |ρ/ρ0 - 1|
+  double mean_density_error = 0;  ///< mean |ρ/ρ0 - 1|
+  double max_speed = 0;
+};
+
+class SphSystem {
+ public:
+  /// Validates the settings (throws cascade::Error), samples the walls and evaluates the first
+  /// densities and accelerations.
+  SphSystem(SphSettings settings, ParticleSet fluid);
+
+  void step();
+
+  [[nodiscard]] const ParticleSet& particles() const { return p_; }
+  [[nodiscard]] const SphSettings& settings() const { return s_; }
+  [[nodiscard]] std::span<const double> density() const { return rho_; }
+  [[nodiscard]] std::span<const double> pressure() const { return pressure_; }
+  /// Boundary particles (fixed) and their extrapolated pressures.
+  [[nodiscard]] const ParticleSet& boundary() const { return b_; }
+  [[nodiscard]] double mass() const { return mass_; }
+  [[nodiscard]] double sound_speed() const { return c_; }
+  [[nodiscard]] double kernel_width() const { return kernel_.h; }
+  [[nodiscard]] std::uint64_t step_count() const { return step_; }
+  [[nodiscard]] double time() const { return time_; }
+  /// h / c with h = kernel_width / 2 (the smoothing length); dt may be up to kMaxCourant of it.
+  [[nodiscard]] double critical_time_step() const { return 0.5 * kernel_.h / c_; }
+  static constexpr double kMaxCourant = 0.4;
+  [[nodiscard]] SphStats stats() const;
+  /// The fluid's pressure at a point, as SPH represents the field: the Shepard-normalised
+  /// kernel average Σ p_j W / Σ W over the fluid particles within the kernel width (what a
+  /// pressure gauge in an SPH code reads; single particles carry the scheme's pressure noise).
+  /// NaN where no fluid particle is within reach.
+  [[nodiscard]] double pressure_at(const Vec3& point) const;
+  [[nodiscard]] std::size_t memory_bytes() const;
+
+  using State = ModelState;
+  [[nodiscard]] State state() const { return {p_, step_, time_}; }
+  void restore(State state);
+
+ private:
+  void sample_walls();
+  void evaluate();  // sort, densities, pressures (fluid and boundary), accelerations
+  [[nodiscard]] Vec3 gravity_now() const;
+
+  SphSettings s_;
+  ParticleSet p_, b_;
+  WendlandC2 kernel_;
+  double mass_ = 0, c_ = 0, eos_b_ = 0;
+  std::uint64_t step_ = 0;
+  double time_ = 0;
+  UniformGrid grid_, boundary_grid_;
+  GridSorter sorter_;
+  AlignedVector<double> rho_, pressure_, b_pressure_, b_rho_;
+};
+
+}  // namespace cascade::models

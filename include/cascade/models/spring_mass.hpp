@@ -1,0 +1,82 @@
+#pragma once
+/// \file Seed 000's modified spring-mass model (the NVIDIA "particles" sample's collideSpheres in
+/// physical units): touching particles are pushed apart by Hooke's law on the overlap with rest
+/// length r_i + r_j, plus damping on the relative velocity, shear on its tangential part and an
+/// attraction along the separation. Water is a set of such particles; soft bodies (a jelly
+/// cube) are lattices of them joined by damped springs, colliding through the same grid. The
+/// grid cell is 2 r (cell_size::spring_mass). See docs/models.md.
+
+#include <cstdint>
+#include <vector>
+
+#include "cascade/models/particle_set.hpp"
+
+namespace cascade::models {
+
+struct SpringMassSettings {
+  double dt = 0;
+  Vec3 gravity{0, 0, 0};
+  ModelDomain domain;
+  double radius = 0;          ///< particle radius r [m]
+  double density = 1000;      ///< of a particle's sphere [kg/m³]: m = ρ 4/3 π r³
+  double spring = 0;          ///< k [N/m] on the overlap (and against walls)
+  double damping = 0;         ///< [N s/m] on the relative velocity
+  double shear = 0;           ///< [N s/m] on the tangential relative velocity
+  double attraction = 0;      ///< [N/m] on the separation while touching
+  double bond_stiffness = 0;  ///< soft-body springs [N/m]
+  double bond_damping = 0;    ///< soft-body springs, along the bond [N s/m]
+  std::vector<Plane> walls;
+  bool allow_large_dt = false;
+};
+
+/// A soft-body spring between particles `a` and `b` (ids) with its rest length.
+struct Bond {
+  std::uint32_t a, b;
+  double rest;
+};
+
+struct SpringMassStats {
+  Energies energy;
+  double elastic = 0;  ///< contact, wall, attraction and bond energy
+  std::size_t contacts = 0;
+  double max_overlap = 0;
+};
+
+class SpringMassSystem {
+ public:
+  /// Validates the settings and the bonds (throws cascade::Error naming the particle or bond).
+  SpringMassSystem(SpringMassSettings settings, ParticleSet particles, std::vector<Bond> bonds = {});
+
+  void step();
+
+  [[nodiscard]] const ParticleSet& particles() const { return p_; }
+  [[nodiscard]] const SpringMassSettings& settings() const { return s_; }
+  [[nodiscard]] double mass() const { return mass_; }
+  [[nodiscard]] std::uint64_t step_count() const { return step_; }
+  [[nodiscard]] double time() const { return time_; }
+  /// sqrt(m / k) for the stiffest spring; dt may be up to 0.3 of it (as for DEM).
+  [[nodiscard]] double critical_time_step() const { return critical_; }
+  [[nodiscard]] SpringMassStats stats() const;
+  [[nodiscard]] std::size_t memory_bytes() const;
+
+  using State = ModelState;
+  [[nodiscard]] State state() const { return {p_, step_, time_}; }
+  void restore(State state);
+
+ private:
+  void evaluate();  // sort into the grid, then all accelerations
+
+  SpringMassSettings s_;
+  ParticleSet p_;
+  double mass_ = 0, critical_ = 0;
+  std::uint64_t step_ = 0;
+  double time_ = 0;
+  UniformGrid grid_;
+  GridSorter sorter_;
+  // Bonds by particle id, both directions (CSR): partner id and rest length.
+  std::vector<std::uint32_t> bond_begin_, bond_partner_;
+  std::vector<double> bond_rest_;
+  std::vector<std::uint32_t> slot_of_id_;
+};
+
+}  // namespace cascade::models

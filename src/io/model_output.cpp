@@ -1,0 +1,128 @@
+#include "cascade/io/model_output.hpp"
+
+#include <cinttypes>
+
+#include "output_files.hpp"
+
+namespace cascade {
+
+using namespace io_detail;
+
+namespace {
+
+struct Field {
+  const char* name;
+  std::span<const double> values;
+};
+
+// Points with id, velocity and scalar fields, as VTK XML PolyData vertices.
+std::string write_points_vtp(const std::string& dir, const std::string& name, const models::ParticleSet& p,
+                             std::initializer_list<Field> fields) {
+  const std::size_t n = p.size();
+  const std::string path = dir + "/" + name;
+  std::FILE* f = open_or_throw(path, "w");
+  std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
+  std::fprintf(f, "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"0\" "
+                  "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n", n, n);
+  const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
+  const double* v[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
+  std::fputs("      <Points>\n", f);
+  data_array(f, "Float64", "position", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.17g ", pos[c][i]); });
+  std::fputs("      </Points>\n      <PointData Vectors=\"velocity\">\n", f);
+  data_array(f, "UInt32", "id", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%u ", p.id[i]); });
+  data_array(f, "Float64", "velocity", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", v[c][i]); });
+  for (const Field& fl : fields)
+    data_array(f, "Float64", fl.name, 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%.9g ", fl.values[i]); });
+  std::fputs("      </PointData>\n      <Verts>\n", f);
+  data_array(f, "Int64", "connectivity", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i); });
+  data_array(f, "Int64", "offsets", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i + 1); });
+  std::fputs("      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", f);
+  close_or_throw(f, path);
+  return name;
+}
+
+std::string header(const char* model_columns, const std::vector<std::string>& probes) {
+  std::string h = std::string("step,time,kinetic,potential,") + model_columns;
+  for (const std::string& p : probes) h += "," + p;
+  return h;
+}
+
+constexpr char kSphMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'S', 'P', 'H', ' '};
+constexpr char kSpringMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'S', 'P', 'R', 'M'};
+
+}  // namespace
+
+std::string write_model_vtp(const std::string& dir, const models::SphSystem& sys) {
+  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(),
+                          {{"density", sys.density()}, {"pressure", sys.pressure()}});
+}
+
+std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& sys) {
+  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(), {});
+}
+
+void write_boundary_vtp(const std::string& dir, const models::SphSystem& sys) {
+  write_points_vtp(dir, "boundary.vtp", sys.boundary(), {});
+}
+
+ModelStatsCsv::ModelStatsCsv(const std::string& dir, bool append, const models::SphSystem&,
+                             const std::vector<std::string>& probes) {
+  open_csv(out_, dir + "/stats.csv", header("max_density_error,mean_density_error,max_speed", probes).c_str(), append);
+}
+
+ModelStatsCsv::ModelStatsCsv(const std::string& dir, bool append, const models::SpringMassSystem&,
+                             const std::vector<std::string>& probes) {
+  open_csv(out_, dir + "/stats.csv", header("elastic,contacts,max_overlap", probes).c_str(), append);
+}
+
+void ModelStatsCsv::write(const models::SphSystem& sys, std::span<const double> probes) {
+  const models::SphStats s = sys.stats();
+  const double v[] = {s.energy.kinetic, s.energy.potential, s.max_density_error, s.mean_density_error, s.max_speed};
+  row(sys.step_count(), sys.time(), v, probes);
+}
+
+void ModelStatsCsv::write(const models::SpringMassSystem& sys, std::span<const double> probes) {
+  const models::SpringMassStats s = sys.stats();
+  const double v[] = {s.energy.kinetic, s.energy.potential, s.elastic, double(s.contacts), s.max_overlap};
+  row(sys.step_count(), sys.time(), v, probes);
+}
+
+void ModelStatsCsv::row(std::uint64_t step, double time, std::span<const double> values,
+                        std::span<const double> probes) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%" PRIu64 ",%.9g", step, time);
+  out_ << buf;
+  for (auto list : {values, probes})
+    for (double v : list) {
+      std::snprintf(buf, sizeof buf, ",%.9g", v);
+      out_ << buf;
+    }
+  out_ << '\n';
+  out_.flush();
+}
+
+std::string write_model_checkpoint(const std::string& dir, const models::ModelState& st, bool sph) {
+  return write_checkpoint_file(dir, st.step, sph ? kSphMagic : kSpringMagic, [&](Writer& w) {
+    w.value(st.step);
+    w.value(st.time);
+    const models::ParticleSet& p = st.particles;
+    for (const auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az}) w.array(*a);
+    w.array(p.id);
+  });
+}
+
+models::ModelState read_model_checkpoint(const std::string& path, std::size_t particles, bool sph) {
+  return read_checkpoint_file(path, sph ? kSphMagic : kSpringMagic, [&](Reader& r) {
+    models::ModelState st;
+    st.step = r.value<std::uint64_t>();
+    st.time = r.value<double>();
+    models::ParticleSet& p = st.particles;
+    for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az}) r.array(*a, particles);
+    r.array(p.id, particles);
+    for (std::uint32_t id : p.id)
+      if (id >= particles) throw Error(path + ": corrupt checkpoint (a particle id is out of range)");
+    return st;
+  });
+}
+
+}  // namespace cascade

@@ -1,0 +1,267 @@
+#include "model_scene.hpp"
+
+#include <cctype>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "scene_section.hpp"
+
+namespace cascade::scene_detail {
+
+std::vector<models::Probe> parse_probes(const toml::table& root, std::string_view file) {
+  std::vector<models::Probe> probes;
+  for (const toml::table* t : tables(root, "probes", file)) {
+    Section s(*t, "[[probes]]", file);
+    s.check_unknown({"name", "kind", "axis", "region_min", "region_max"});
+    models::Probe p;
+    p.name = s.text("name").value_or("");
+    if (p.name.empty()) s.fail("missing key 'name'");
+    for (char c : p.name)
+      if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-'))
+        s.fail(s.node("name"), "a probe name may hold letters, digits, '_' and '-' only (it is a CSV column)");
+    for (const models::Probe& q : probes)
+      if (q.name == p.name) s.fail(s.node("name"), "probe '" + p.name + "' is defined twice");
+    const std::string kind = s.text("kind").value_or("");
+    if (kind == "max") p.kind = models::ProbeKind::kMax;
+    else if (kind == "min") p.kind = models::ProbeKind::kMin;
+    else if (kind == "centroid") p.kind = models::ProbeKind::kCentroid;
+    else if (kind == "count") p.kind = models::ProbeKind::kCount;
+    else if (kind == "energy") p.kind = models::ProbeKind::kEnergy;
+    else s.fail(s.has("kind") ? s.node("kind") : *t, "kind must be \"max\", \"min\", \"centroid\", \"count\" or \"energy\"");
+    const bool needs_axis = p.kind == models::ProbeKind::kMax || p.kind == models::ProbeKind::kMin;
+    if (const auto axis = s.text("axis")) {
+      if (!needs_axis) s.fail(s.node("axis"), "only max and min probes take an 'axis'");
+      if (*axis == "x") p.axis = 0;
+      else if (*axis == "y") p.axis = 1;
+      else if (*axis == "z") p.axis = 2;
+      else s.fail(s.node("axis"), "axis must be \"x\", \"y\" or \"z\"");
+    } else if (needs_axis) {
+      s.fail("a " + kind + " probe needs 'axis'");
+    }
+    if (s.has("region_min") != s.has("region_max")) s.fail("give both 'region_min' and 'region_max', or neither");
+    if (s.has("region_min")) {
+      Box b{s.required_vec3("region_min"), s.required_vec3("region_max")};
+      for (int a = 0; a < 3; ++a)
+        if (!(b.max[a] > b.min[a])) s.fail(s.node("region_max"), "region_max must be greater than region_min on every axis");
+      p.region = b;
+    }
+    probes.push_back(std::move(p));
+  }
+  return probes;
+}
+
+namespace {
+
+double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+// A block [min, max] filled with a cubic lattice of spacing dx (points at min + (k + ½) dx).
+struct Block {
+  Vec3 min, max, velocity, spin;
+  std::size_t line;
+  std::string what;
+};
+
+Block parse_block(const Section& s, bool spin) {
+  Block b{s.required_vec3("min"), s.required_vec3("max"), s.vec3("velocity").value_or(Vec3{0, 0, 0}),
+          spin ? s.vec3("angular_velocity").value_or(Vec3{0, 0, 0}) : Vec3{0, 0, 0}, s.line(), s.name()};
+  for (int a = 0; a < 3; ++a)
+    if (!(b.max[a] > b.min[a])) s.fail(s.node("max"), "max must be greater than min on every axis");
+  return b;
+}
+
+}  // namespace
+
+void parse_model_scene(const toml::table& root, Scene& scene) {
+  const std::string_view file = scene.source;
+  const bool sph = scene.model.kind == ModelKind::kSph;
+  {
+    Section top(root, "scene", file);
+    top.check_unknown({"model", "simulation", "domain", "fluid", "soft_bodies", "walls", "probes", "output"});
+    if (sph && root.contains("soft_bodies"))
+      throw input_error(file, line_of(*root.get("soft_bodies")), "[[soft_bodies]] need [model] kind = \"spring-mass\"");
+  }
+  // [model]
+  Section m(*root.get("model")->as_table(), "[model]", file);
+  models::SphSettings& ss = scene.model.sph;
+  models::SpringMassSettings& sm = scene.model.spring_mass;
+  if (sph) {
+    m.check_unknown({"kind", "spacing", "rest_density", "kernel_width", "sound_speed", "viscosity", "gravity_ramp", "solver"});
+    ss.spacing = m.positive("spacing");
+    if (m.has("rest_density")) ss.rest_density = m.positive("rest_density");
+    if (m.has("kernel_width")) ss.kernel_width = m.positive("kernel_width");
+    if (m.has("sound_speed")) ss.sound_speed = m.positive("sound_speed");
+    if (const auto v = m.number("viscosity")) {
+      if (*v < 0) m.fail(m.node("viscosity"), "viscosity must be >= 0");
+      ss.viscosity = *v;
+    }
+    if (const auto v = m.number("gravity_ramp")) {
+      if (*v < 0) m.fail(m.node("gravity_ramp"), "gravity_ramp must be >= 0");
+      ss.gravity_ramp = *v;
+    }
+    const std::string solver = m.text("solver").value_or("wcsph");
+    if (solver != "wcsph")
+      m.fail(m.node("solver"), "solver \"" + solver + "\" is not available yet (only \"wcsph\", weakly compressible)");
+  } else {
+    m.check_unknown({"kind", "radius", "density", "spring", "damping", "shear", "attraction", "bond_stiffness",
+                     "bond_damping"});
+    sm.radius = m.positive("radius");
+    if (m.has("density")) sm.density = m.positive("density");
+    sm.spring = m.positive("spring");
+    auto non_negative = [&](std::string_view key, double& out) {
+      if (const auto v = m.number(key)) {
+        if (*v < 0) m.fail(m.node(key), "key '" + std::string(key) + "' must be >= 0");
+        out = *v;
+      }
+    };
+    non_negative("damping", sm.damping);
+    non_negative("shear", sm.shear);
+    non_negative("attraction", sm.attraction);
+    non_negative("bond_stiffness", sm.bond_stiffness);
+    non_negative("bond_damping", sm.bond_damping);
+  }
+
+  // [simulation]
+  const toml::table* sim = table(root, "simulation", file);
+  if (!sim) throw input_error(file, 1, "missing [simulation] table");
+  Section s(*sim, "[simulation]", file);
+  s.check_unknown({"dt", "steps", "duration", "gravity", "force_dt", "max_speed"});
+  const double dt = s.positive("dt");
+  if (s.has("steps") && s.has("duration")) s.fail(s.node("duration"), "give either 'steps' or 'duration', not both");
+  if (const auto steps = s.count("steps")) scene.steps = *steps;
+  else if (s.has("duration")) scene.steps = static_cast<std::uint64_t>(std::llround(s.positive("duration") / dt));
+  else s.fail("missing key 'steps' (or 'duration')");
+  const Vec3 gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
+  const bool force_dt = s.flag("force_dt").value_or(false);
+  models::ModelDomain domain;
+  if (s.has("max_speed")) domain.max_speed = s.positive("max_speed");
+
+  // [domain]
+  const toml::table* dom = table(root, "domain", file);
+  if (!dom) throw input_error(file, 1, "missing [domain] table");
+  Section d(*dom, "[domain]", file);
+  d.check_unknown({"min", "max", "periodic"});
+  domain.box = {d.required_vec3("min"), d.required_vec3("max")};
+  for (int a = 0; a < 3; ++a)
+    if (!(domain.box.max[a] > domain.box.min[a])) d.fail(d.node("max"), "max must be greater than min on every axis");
+  if (d.has("periodic")) {
+    const toml::array* a = d.node("periodic").as_array();
+    if (!a || a->size() != 3 || !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_boolean(); }))
+      d.fail(d.node("periodic"), "key 'periodic' must be an array of 3 booleans");
+    for (std::size_t i = 0; i < 3; ++i) domain.periodic[i] = (*a)[i].value<bool>().value();
+  }
+
+  // [[walls]]: planes and boxes (containers), no material: the model's own law applies.
+  std::vector<Plane> walls;
+  for (const toml::table* t : tables(root, "walls", file)) {
+    Section w(*t, "[[walls]]", file);
+    w.check_unknown({"type", "point", "normal", "min", "max"});
+    const std::string type = w.text("type").value_or("");
+    const std::string label = "wall at line " + std::to_string(w.line());
+    if (type == "plane") {
+      Vec3 n = w.required_vec3("normal");
+      const double len = std::sqrt(dot(n, n));
+      if (!(len > 0)) w.fail(w.node("normal"), "the normal must not be zero");
+      for (double& c : n) c /= len;
+      walls.push_back(Plane{w.required_vec3("point"), n, label});
+    } else if (type == "box") {
+      const Vec3 lo = w.required_vec3("min"), hi = w.required_vec3("max");
+      for (int a = 0; a < 3; ++a)
+        if (!(hi[a] > lo[a])) w.fail(w.node("max"), "max must be greater than min on every axis");
+      static const char* kFace[6] = {"x-min", "x-max", "y-min", "y-max", "z-min", "z-max"};
+      for (int a = 0; a < 3; ++a) {
+        Vec3 n{0, 0, 0};
+        n[a] = 1.0;
+        walls.push_back(Plane{lo, n, label + " " + kFace[2 * a]});
+        n[a] = -1.0;
+        walls.push_back(Plane{hi, n, label + " " + kFace[2 * a + 1]});
+      }
+    } else {
+      w.fail(w.has("type") ? w.node("type") : *t, "key 'type' must be \"plane\" or \"box\" (mesh walls are for DEM)");
+    }
+  }
+
+  // [[fluid]] and [[soft_bodies]]: lattice blocks.
+  const double dx = sph ? ss.spacing : 2.0 * sm.radius;
+  std::vector<Block> blocks;
+  models::ParticleSet& p = scene.model.particles;
+  auto fill = [&](const Block& b, bool bonded) {
+    for (const Block& other : blocks) {
+      bool overlap = true;
+      for (int a = 0; a < 3; ++a) overlap = overlap && b.min[a] < other.max[a] && other.min[a] < b.max[a];
+      if (overlap)
+        throw input_error(file, b.line, b.what + ": the block overlaps the block at line " + std::to_string(other.line));
+    }
+    long count[3];
+    for (int a = 0; a < 3; ++a) count[a] = static_cast<long>(std::floor((b.max[a] - b.min[a]) / dx + 1e-9));
+    if (count[0] < 1 || count[1] < 1 || count[2] < 1)
+      throw input_error(file, b.line, b.what + ": the block is thinner than one particle spacing (" + std::to_string(dx) + " m)");
+    if (double(count[0]) * double(count[1]) * double(count[2]) + double(p.size()) > 2e9)
+      throw input_error(file, b.line, b.what + ": more than 2e9 particles");
+    const Vec3 centre{0.5 * (b.min[0] + b.max[0]), 0.5 * (b.min[1] + b.max[1]), 0.5 * (b.min[2] + b.max[2])};
+    const std::size_t first = p.size();
+    for (long k = 0; k < count[2]; ++k)
+      for (long j = 0; j < count[1]; ++j)
+        for (long i = 0; i < count[0]; ++i) {
+          const Vec3 x{b.min[0] + (double(i) + 0.5) * dx, b.min[1] + (double(j) + 0.5) * dx, b.min[2] + (double(k) + 0.5) * dx};
+          for (int a = 0; a < 3; ++a)
+            if (!(x[a] >= domain.box.min[a] && x[a] <= domain.box.max[a]))
+              throw input_error(file, b.line, b.what + ": the block reaches outside the domain");
+          for (const Plane& w : walls)
+            if (dot({x[0] - w.point[0], x[1] - w.point[1], x[2] - w.point[2]}, w.normal) < 0)
+              throw input_error(file, b.line, b.what + ": the block reaches behind the " + w.label);
+          const Vec3 r{x[0] - centre[0], x[1] - centre[1], x[2] - centre[2]};
+          const Vec3 v{b.velocity[0] + b.spin[1] * r[2] - b.spin[2] * r[1], b.velocity[1] + b.spin[2] * r[0] - b.spin[0] * r[2],
+                       b.velocity[2] + b.spin[0] * r[1] - b.spin[1] * r[0]};
+          p.add(static_cast<std::uint32_t>(p.size()), x, v);
+        }
+    if (bonded) {
+      // Springs to the lattice neighbours along faces, edges and body diagonals: a cube that
+      // resists shear as well as stretch.
+      auto index = [&](long i, long j, long k) { return static_cast<std::uint32_t>(first + std::size_t(i + count[0] * (j + count[1] * k))); };
+      for (long k = 0; k < count[2]; ++k)
+        for (long j = 0; j < count[1]; ++j)
+          for (long i = 0; i < count[0]; ++i)
+            for (long c = 0; c <= 1; ++c)
+              for (long bb = -1; bb <= 1; ++bb)
+                for (long a = -1; a <= 1; ++a) {
+                  // Each neighbour once: the 13 offsets that come after (0, 0, 0) in lexicographic order.
+                  if (c == 0 && (bb < 0 || (bb == 0 && a <= 0))) continue;
+                  const long ii = i + a, jj = j + bb, kk = k + c;
+                  if (ii < 0 || jj < 0 || ii >= count[0] || jj >= count[1] || kk >= count[2]) continue;
+                  scene.model.bonds.push_back({index(i, j, k), index(ii, jj, kk), dx * std::sqrt(double(a * a + bb * bb + c * c))});
+                }
+    }
+    blocks.push_back(b);
+  };
+  for (const toml::table* t : tables(root, "fluid", file)) {
+    Section f(*t, "[[fluid]]", file);
+    f.check_unknown({"min", "max", "velocity"});
+    fill(parse_block(f, false), false);
+  }
+  for (const toml::table* t : tables(root, "soft_bodies", file)) {
+    Section f(*t, "[[soft_bodies]]", file);
+    f.check_unknown({"min", "max", "velocity", "angular_velocity"});
+    fill(parse_block(f, true), true);
+  }
+  if (p.size() == 0) throw input_error(file, 1, sph ? "no particles: add [[fluid]] blocks" : "no particles: add [[fluid]] or [[soft_bodies]] blocks");
+
+  scene.probes = parse_probes(root, file);
+
+  // [output]
+  if (const toml::table* out = table(root, "output", file)) {
+    Section o(*out, "[output]", file);
+    o.check_unknown({"dir", "every", "checkpoint_every"});
+    scene.output.dir = o.text("dir").value_or("out");
+    scene.output.every = o.count("every").value_or(0);
+    scene.output.checkpoint_every = o.count("checkpoint_every").value_or(0);
+  }
+
+  if (sph) {
+    ss.dt = dt, ss.gravity = gravity, ss.domain = domain, ss.walls = walls, ss.allow_large_dt = force_dt;
+  } else {
+    sm.dt = dt, sm.gravity = gravity, sm.domain = domain, sm.walls = walls, sm.allow_large_dt = force_dt;
+  }
+}
+
+}  // namespace cascade::scene_detail

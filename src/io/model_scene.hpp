@@ -1,0 +1,21 @@
+#pragma once
+// Private to src/io: the parts of scene parsing that are not sphere/mesh DEM.
+
+#include <string_view>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "cascade/io/scene.hpp"
+
+namespace cascade::scene_detail {
+
+/// [[probes]] tables (any model, DEM included); `particles` bounds nothing but is kept for
+/// messages. Throws cascade::Error naming the line for unknown kinds, axes or duplicate names.
+[[nodiscard]] std::vector<models::Probe> parse_probes(const toml::table& root, std::string_view file);
+
+/// The rest of a scene whose [model] kind is "sph" or "spring-mass"; `scene` already has its
+/// source and the kind.
+void parse_model_scene(const toml::table& root, Scene& scene);
+
+}  // namespace cascade::scene_detail

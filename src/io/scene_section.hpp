@@ -1,0 +1,154 @@
+#pragma once
+// Private to src/io: reading one TOML table of a scene with every key checked off, so that an
+// unknown key, a wrong type or a bad value is reported with the file and line.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <initializer_list>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "cascade/core/error.hpp"
+
+namespace cascade::scene_detail {
+
+using Vec3 = std::array<double, 3>;
+
+inline std::size_t line_of(const toml::node& n) { return n.source().begin.line; }
+
+// One table of the scene with its name for messages; every key read is checked off, and
+// check_unknown() reports the first key that was not expected.
+class Section {
+ public:
+  Section(const toml::table& t, std::string name, std::string_view file)
+      : t_(t), name_(std::move(name)), file_(file) {}
+
+  [[noreturn]] void fail(const toml::node& at, const std::string& message) const {
+    throw input_error(file_, line_of(at), name_ + ": " + message);
+  }
+  [[noreturn]] void fail(const std::string& message) const {
+    throw input_error(file_, line_of(t_), name_ + ": " + message);
+  }
+
+  void check_unknown(std::initializer_list<std::string_view> allowed) const {
+    for (const auto& [key, node] : t_) {
+      if (std::find(allowed.begin(), allowed.end(), key.str()) == allowed.end()) {
+        std::string list;
+        for (std::string_view a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+        throw input_error(file_, key.source().begin.line,
+                          name_ + ": unknown key '" + std::string(key.str()) + "' (expected one of: " + list + ")");
+      }
+    }
+  }
+
+  [[nodiscard]] bool has(std::string_view key) const { return t_.contains(key); }
+  [[nodiscard]] const toml::node& node(std::string_view key) const { return *t_.get(key); }
+
+  [[nodiscard]] std::optional<double> number(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_number()) fail(*n, "key '" + std::string(key) + "' must be a number");
+    const double v = n->value<double>().value();
+    if (!std::isfinite(v)) fail(*n, "key '" + std::string(key) + "' must be finite");
+    return v;
+  }
+  [[nodiscard]] double required_number(std::string_view key) const {
+    const auto v = number(key);
+    if (!v) fail("missing key '" + std::string(key) + "'");
+    return *v;
+  }
+  [[nodiscard]] double positive(std::string_view key) const {
+    const double v = required_number(key);
+    if (!(v > 0.0)) fail(node(key), "key '" + std::string(key) + "' must be positive");
+    return v;
+  }
+  [[nodiscard]] std::optional<std::int64_t> integer(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_integer()) fail(*n, "key '" + std::string(key) + "' must be an integer");
+    return n->value<std::int64_t>().value();
+  }
+  [[nodiscard]] std::optional<std::uint64_t> count(std::string_view key) const {
+    const auto v = integer(key);
+    if (v && *v < 0) fail(node(key), "key '" + std::string(key) + "' must be >= 0");
+    return v ? std::optional<std::uint64_t>(static_cast<std::uint64_t>(*v)) : std::nullopt;
+  }
+  [[nodiscard]] std::optional<std::string> text(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_string()) fail(*n, "key '" + std::string(key) + "' must be a string");
+    return std::string(n->value<std::string_view>().value());
+  }
+  [[nodiscard]] std::optional<bool> flag(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_boolean()) fail(*n, "key '" + std::string(key) + "' must be true or false");
+    return n->value<bool>().value();
+  }
+  [[nodiscard]] std::optional<Vec3> vec3(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 3 || !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_number(); }))
+      fail(*n, "key '" + std::string(key) + "' must be an array of 3 numbers");
+    Vec3 v;
+    for (int i = 0; i < 3; ++i) {
+      v[i] = (*a)[static_cast<std::size_t>(i)].value<double>().value();
+      if (!std::isfinite(v[i])) fail(*n, "key '" + std::string(key) + "' must hold finite numbers");
+    }
+    return v;
+  }
+  [[nodiscard]] Vec3 required_vec3(std::string_view key) const {
+    const auto v = vec3(key);
+    if (!v) fail("missing key '" + std::string(key) + "'");
+    return *v;
+  }
+  [[nodiscard]] std::optional<std::array<double, 4>> quaternion(std::string_view key) const {
+    const toml::node* n = t_.get(key);
+    if (!n) return std::nullopt;
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 4 || !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_number(); }))
+      fail(*n, "key '" + std::string(key) + "' must be a quaternion [w, x, y, z]");
+    std::array<double, 4> q;
+    double len = 0;
+    for (std::size_t i = 0; i < 4; ++i) q[i] = (*a)[i].value<double>().value(), len += q[i] * q[i];
+    if (!(len > 0) || !std::isfinite(len)) fail(*n, "key '" + std::string(key) + "' must be a non-zero finite quaternion");
+    return q;
+  }
+  [[nodiscard]] std::size_t line() const { return line_of(t_); }
+  [[nodiscard]] const std::string& name() const { return name_; }
+
+ private:
+  const toml::table& t_;
+  std::string name_;
+  std::string_view file_;
+};
+
+// The array of tables under `key` (absent: empty); anything else is an error.
+inline std::vector<const toml::table*> tables(const toml::table& root, std::string_view key,
+                                       std::string_view file) {
+  std::vector<const toml::table*> out;
+  const toml::node* n = root.get(key);
+  if (!n) return out;
+  const toml::array* a = n->as_array();
+  if (!a || !a->is_array_of_tables())
+    throw input_error(file, line_of(*n), "'" + std::string(key) + "' must be written as [[" + std::string(key) + "]] tables");
+  for (const toml::node& e : *a) out.push_back(e.as_table());
+  return out;
+}
+
+inline const toml::table* table(const toml::table& root, std::string_view key, std::string_view file) {
+  const toml::node* n = root.get(key);
+  if (!n) return nullptr;
+  if (!n->is_table()) throw input_error(file, line_of(*n), "'" + std::string(key) + "' must be a [" + std::string(key) + "] table");
+  return n->as_table();
+}
+
+
+}  // namespace cascade::scene_detail

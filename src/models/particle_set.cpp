@@ -1,0 +1,114 @@
+#include "cascade/models/particle_set.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+
+namespace cascade::models {
+
+void ParticleSet::add(std::uint32_t identity, const Vec3& position, const Vec3& velocity) {
+  x.push_back(position[0]), y.push_back(position[1]), z.push_back(position[2]);
+  vx.push_back(velocity[0]), vy.push_back(velocity[1]), vz.push_back(velocity[2]);
+  ax.push_back(0), ay.push_back(0), az.push_back(0);
+  id.push_back(identity);
+}
+
+std::size_t ParticleSet::memory_bytes() const {
+  return (x.capacity() + y.capacity() + z.capacity() + vx.capacity() + vy.capacity() + vz.capacity() +
+          ax.capacity() + ay.capacity() + az.capacity()) * sizeof(double) + id.capacity() * sizeof(std::uint32_t);
+}
+
+void GridSorter::permute(const UniformGrid& grid, AlignedVector<double>& a) {
+  resize_for_overwrite(scratch_, a.size());
+  scratch_.resize(a.size());
+  grid.gather<double>(a, scratch_);
+  a.swap(scratch_);  // both buffers keep their capacity: no allocation from the second step on
+}
+
+void GridSorter::sort(ParticleSet& p, UniformGrid& grid, const GridSpec& spec,
+                      std::initializer_list<AlignedVector<double>*> extra) {
+  grid.build(p.x, p.y, p.z, spec);
+  for (AlignedVector<double>* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az}) permute(grid, *a);
+  for (AlignedVector<double>* a : extra) permute(grid, *a);
+  ids_.resize(p.id.size());
+  grid.gather<std::uint32_t>(p.id, ids_);
+  p.id.swap(ids_);
+}
+
+std::size_t GridSorter::memory_bytes() const {
+  return scratch_.capacity() * sizeof(double) + ids_.capacity() * sizeof(std::uint32_t);
+}
+
+namespace {
+std::string vec_text(double a, double b, double c) {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "(%.6g, %.6g, %.6g)", a, b, c);
+  return buf;
+}
+}  // namespace
+
+void kick_drift(ParticleSet& p, double dt, const ModelDomain& d, std::uint64_t step) {
+  const std::size_t n = p.size();
+  double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
+  double* vel[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
+  const double* acc[3] = {p.ax.data(), p.ay.data(), p.az.data()};
+  double lo[3], hi[3], length[3];
+  for (int a = 0; a < 3; ++a) {
+    // Periodic axes never fail the range test; their coordinates wrap instead.
+    lo[a] = d.periodic[a] ? -std::numeric_limits<double>::max() : d.box.min[a];
+    hi[a] = d.periodic[a] ? std::numeric_limits<double>::max() : d.box.max[a];
+    length[a] = d.box.max[a] - d.box.min[a];
+  }
+  const double limit2 = d.max_speed * d.max_speed;
+  std::size_t bad = n;
+  const int workers = workers_for(n, 4096);
+#pragma omp parallel for reduction(min : bad) num_threads(workers) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    bool wrong = false;
+    double v2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double v = vel[a][i] + acc[a][i] * dt;
+      double x = pos[a][i] + v * dt;
+      if (d.periodic[a]) x -= length[a] * std::floor((x - d.box.min[a]) / length[a]);
+      vel[a][i] = v;
+      pos[a][i] = x;
+      v2 += v * v;
+      wrong |= !(x >= lo[a] && x <= hi[a]);  // also catches NaN
+    }
+    wrong |= !(v2 <= limit2);
+    if (wrong) bad = std::min(bad, i);
+  }
+  if (bad == n) return;
+  const bool finite = std::isfinite(p.x[bad]) && std::isfinite(p.y[bad]) && std::isfinite(p.z[bad]) &&
+                      std::isfinite(p.vx[bad]) && std::isfinite(p.vy[bad]) && std::isfinite(p.vz[bad]);
+  const double speed = std::sqrt(p.vx[bad] * p.vx[bad] + p.vy[bad] * p.vy[bad] + p.vz[bad] * p.vz[bad]);
+  std::string what;
+  if (!finite) what = " is not finite (position " + vec_text(p.x[bad], p.y[bad], p.z[bad]) + ")";
+  else if (speed > d.max_speed) what = " blew up: speed " + std::to_string(speed) + " m/s above the limit " + std::to_string(d.max_speed) + " m/s; reduce dt";
+  else what = " left the domain at " + vec_text(p.x[bad], p.y[bad], p.z[bad]);
+  throw Error("step " + std::to_string(step) + ": particle " + std::to_string(p.id[bad]) + what);
+}
+
+Energies energies(const ParticleSet& p, double mass, const Vec3& g) {
+  Energies e;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    e.kinetic += 0.5 * mass * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+    e.potential -= mass * (g[0] * p.x[i] + g[1] * p.y[i] + g[2] * p.z[i]);
+  }
+  return e;
+}
+
+GridSpec model_grid_spec(double cell, const ModelDomain& d) {
+  GridSpec spec;
+  spec.cell_size = cell;
+  spec.periodic = d.periodic;
+  // A fixed domain keeps the cell layout constant (particles outside would be clamped into the
+  // border cells, but kick_drift never lets one leave).
+  spec.domain = d.box;
+  return spec;
+}
+
+}  // namespace cascade::models

@@ -1,0 +1,196 @@
+#include "cascade/models/spring_mass.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+#include "cascade/grid/cell_size.hpp"
+
+namespace cascade::models {
+
+namespace {
+double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+}  // namespace
+
+SpringMassSystem::SpringMassSystem(SpringMassSettings settings, ParticleSet particles, std::vector<Bond> bonds)
+    : s_(std::move(settings)), p_(std::move(particles)) {
+  if (!(s_.dt > 0)) throw Error("[simulation] dt must be positive");
+  if (!(s_.radius > 0)) throw Error("[model] radius must be positive");
+  if (!(s_.density > 0)) throw Error("[model] density must be positive");
+  if (!(s_.spring > 0)) throw Error("[model] spring must be positive");
+  for (double v : {s_.damping, s_.shear, s_.attraction, s_.bond_stiffness, s_.bond_damping})
+    if (!(v >= 0)) throw Error("[model] damping, shear, attraction, bond_stiffness and bond_damping must be >= 0");
+  if (p_.size() == 0) throw Error("no particles: add [[fluid]] or [[soft_bodies]] blocks");
+  const std::size_t n = p_.size();
+  for (int a = 0; a < 3; ++a)
+    if (s_.domain.periodic[a] && s_.domain.box.max[a] - s_.domain.box.min[a] < 4.0 * s_.radius)
+      throw Error("[domain] a periodic axis must be at least two particle diameters long");
+  // Ids are 0 .. n-1 (the bonds name them).
+  slot_of_id_.assign(n, ~std::uint32_t{0});
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p_.id[i] >= n || slot_of_id_[p_.id[i]] != ~std::uint32_t{0})
+      throw Error("particle ids must be 0 .. n-1, each once (particle " + std::to_string(p_.id[i]) + ")");
+    slot_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
+  }
+  for (Plane& w : s_.walls) {
+    const double len = std::sqrt(dot3(w.normal.data(), w.normal.data()));
+    if (!(len > 0)) throw Error(w.label + ": the normal must not be zero");
+    for (double& c : w.normal) c /= len;
+  }
+  mass_ = s_.density * 4.0 / 3.0 * std::numbers::pi * s_.radius * s_.radius * s_.radius;
+  // Two springs in series per particle pair: m* = m/2, so sqrt(m*/k) = sqrt(m/(2k)); the wall
+  // acts on the whole mass.
+  const double k = std::max(s_.spring, s_.bond_stiffness);
+  critical_ = std::sqrt(0.5 * mass_ / k);
+  if (s_.dt > 0.3 * critical_ && !s_.allow_large_dt)
+    throw Error("dt = " + std::to_string(s_.dt) + " s exceeds 0.3 of the critical time step sqrt(m/(2k)) = " +
+                std::to_string(critical_) + " s (dt <= " + std::to_string(0.3 * critical_) +
+                " s), or set force_dt = true");
+  // Bonds, by id, both directions.
+  if (!bonds.empty() && !(s_.bond_stiffness > 0)) throw Error("[model] soft bodies need bond_stiffness > 0");
+  std::vector<std::uint32_t> count(n + 1, 0);
+  for (const Bond& b : bonds) {
+    if (b.a >= n || b.b >= n || b.a == b.b || !(b.rest > 0))
+      throw Error("invalid bond between particles " + std::to_string(b.a) + " and " + std::to_string(b.b));
+    ++count[b.a + 1], ++count[b.b + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) count[i + 1] += count[i];
+  bond_begin_ = count;
+  bond_partner_.resize(2 * bonds.size());
+  bond_rest_.resize(2 * bonds.size());
+  for (const Bond& b : bonds) {
+    bond_partner_[count[b.a]] = b.b, bond_rest_[count[b.a]++] = b.rest;
+    bond_partner_[count[b.b]] = b.a, bond_rest_[count[b.b]++] = b.rest;
+  }
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    const double x[3] = {p_.x[i], p_.y[i], p_.z[i]};
+    for (int a = 0; a < 3; ++a)
+      if (!(x[a] >= s_.domain.box.min[a] && x[a] <= s_.domain.box.max[a]))
+        throw Error("particle " + std::to_string(p_.id[i]) + " lies outside the domain");
+  }
+  evaluate();
+}
+
+void SpringMassSystem::evaluate() {
+  const double reach = 2.0 * s_.radius;
+  sorter_.sort(p_, grid_, model_grid_spec(cell_size::spring_mass(s_.radius), s_.domain));
+  const std::size_t n = p_.size();
+  const std::uint32_t* id = p_.id.data();
+  std::uint32_t* slot = slot_of_id_.data();
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) slot[id[i]] = static_cast<std::uint32_t>(i);
+  }, 4096);
+  const double inv_m = 1.0 / mass_, k = s_.spring, c = s_.damping, kt = s_.shear, ka = s_.attraction;
+  const double kb = s_.bond_stiffness, cb = s_.bond_damping, r = s_.radius;
+  const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
+  const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
+  double* ax = p_.ax.data(), *ay = p_.ay.data(), *az = p_.az.data();
+  const Vec3 g = s_.gravity;
+  const bool periodic = s_.domain.periodic[0] || s_.domain.periodic[1] || s_.domain.periodic[2];
+  double period[3];
+  for (int a = 0; a < 3; ++a) period[a] = s_.domain.periodic[a] ? s_.domain.box.max[a] - s_.domain.box.min[a] : 0.0;
+  // Per particle: gravity, walls, bonds (owner-computed in a fixed order: thread-count independent).
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) {
+      double f[3] = {0, 0, 0};
+      const double v[3] = {vx[i], vy[i], vz[i]};
+      for (const Plane& w : s_.walls) {
+        const double d = (x[i] - w.point[0]) * w.normal[0] + (y[i] - w.point[1]) * w.normal[1] + (z[i] - w.point[2]) * w.normal[2];
+        if (d >= r) continue;
+        // The wall as a particle at rest touching at distance r: the same law, normal -n_w.
+        const double vn = dot3(v, w.normal.data());
+        for (int a = 0; a < 3; ++a)
+          f[a] += k * (r - d) * w.normal[a] - c * v[a] - kt * (v[a] - vn * w.normal[a]);
+      }
+      for (std::uint32_t q = bond_begin_[id[i]]; q < bond_begin_[id[i] + 1]; ++q) {
+        const std::uint32_t j = slot[bond_partner_[q]];
+        double d[3] = {x[j] - x[i], y[j] - y[i], z[j] - z[i]};
+        if (periodic)
+          for (int a = 0; a < 3; ++a)
+            if (period[a] > 0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
+        const double dist = std::sqrt(dot3(d, d));
+        if (!(dist > 0)) continue;
+        const double dv[3] = {vx[j] - v[0], vy[j] - v[1], vz[j] - v[2]};
+        const double s = (kb * (dist - bond_rest_[q]) + cb * dot3(dv, d) / dist) / dist;
+        for (int a = 0; a < 3; ++a) f[a] += s * d[a];
+      }
+      ax[i] = g[0] + f[0] * inv_m, ay[i] = g[1] + f[1] * inv_m, az[i] = g[2] + f[2] * inv_m;
+    }
+  }, 1024);
+  // Contacts (collideSpheres): each pair from both sides, so i's sum stays with i's worker.
+  grid_.for_each_neighbor(reach, [&](int, const PairGeometry& pg) {
+    const std::uint32_t i = pg.i, j = pg.j;
+    const double dist = std::sqrt(pg.r2);
+    if (!(dist > 0)) return;  // coincident particles: no direction to push along
+    const double inv = 1.0 / dist, u[3] = {pg.dx * inv, pg.dy * inv, pg.dz * inv};
+    const double dv[3] = {vx[j] - vx[i], vy[j] - vy[i], vz[j] - vz[i]};
+    const double vn = dot3(dv, u);
+    const double spring = -k * (reach - dist);
+    const double d[3] = {pg.dx, pg.dy, pg.dz};
+    double f[3];
+    for (int a = 0; a < 3; ++a) f[a] = spring * u[a] + c * dv[a] + kt * (dv[a] - vn * u[a]) + ka * d[a];
+    ax[i] += f[0] * inv_m, ay[i] += f[1] * inv_m, az[i] += f[2] * inv_m;
+  });
+}
+
+void SpringMassSystem::step() {
+  kick_drift(p_, s_.dt, s_.domain, step_ + 1);
+  ++step_;
+  time_ += s_.dt;
+  evaluate();
+}
+
+void SpringMassSystem::restore(State st) {
+  if (st.particles.size() != p_.size())
+    throw Error("the checkpoint holds " + std::to_string(st.particles.size()) + " particles, the scene " +
+                std::to_string(p_.size()));
+  p_ = std::move(st.particles);
+  step_ = st.step;
+  time_ = st.time;
+  evaluate();
+}
+
+SpringMassStats SpringMassSystem::stats() const {
+  SpringMassStats st;
+  st.energy = energies(p_, mass_, s_.gravity);
+  const double reach = 2.0 * s_.radius, k = s_.spring, ka = s_.attraction, r = s_.radius;
+  grid_.for_each_pair(reach, [&](const PairGeometry& pg) {
+    const double dist = std::sqrt(pg.r2);
+    if (dist >= reach) return;
+    ++st.contacts;
+    st.max_overlap = std::max(st.max_overlap, reach - dist);
+    // Hooke on the overlap, and the attraction's potential ½ k_a (d² - (2r)²), zero at touch.
+    st.elastic += 0.5 * k * (reach - dist) * (reach - dist) + 0.5 * ka * (pg.r2 - reach * reach);
+  });
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    for (const Plane& w : s_.walls) {
+      const double d = (p_.x[i] - w.point[0]) * w.normal[0] + (p_.y[i] - w.point[1]) * w.normal[1] +
+                       (p_.z[i] - w.point[2]) * w.normal[2];
+      if (d < r) st.elastic += 0.5 * k * (r - d) * (r - d), ++st.contacts;
+    }
+    for (std::uint32_t q = bond_begin_[p_.id[i]]; q < bond_begin_[p_.id[i] + 1]; ++q) {
+      const std::uint32_t j = slot_of_id_[bond_partner_[q]];
+      if (p_.id[j] < p_.id[i]) continue;  // each bond once
+      double d[3] = {p_.x[j] - p_.x[i], p_.y[j] - p_.y[i], p_.z[j] - p_.z[i]};
+      for (int a = 0; a < 3; ++a)
+        if (s_.domain.periodic[a]) {
+          const double period = s_.domain.box.max[a] - s_.domain.box.min[a];
+          d[a] -= period * std::nearbyint(d[a] / period);
+        }
+      const double stretch = std::sqrt(dot3(d, d)) - bond_rest_[q];
+      st.elastic += 0.5 * s_.bond_stiffness * stretch * stretch;
+    }
+  }
+  return st;
+}
+
+std::size_t SpringMassSystem::memory_bytes() const {
+  return p_.memory_bytes() + grid_.memory_bytes() + sorter_.memory_bytes() +
+         (bond_begin_.capacity() + bond_partner_.capacity() + slot_of_id_.capacity()) * sizeof(std::uint32_t) +
+         bond_rest_.capacity() * sizeof(double);
+}
+
+}  // namespace cascade::models

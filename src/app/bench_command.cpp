@@ -6,6 +6,7 @@
 #include "dem_bench.hpp"
 #include "grid_bench.hpp"
 #include "mesh_bench.hpp"
+#include "model_bench.hpp"
 #include "narrowphase_bench.hpp"
 
 namespace cascade::app {
@@ -44,6 +45,18 @@ int run_bench_dem(const DemOptions& o) {
   std::fputs(text.c_str(), stdout);
   return 0;
 }
+struct ModelOptions {
+  bench::ModelBenchOptions bench;
+  bool json = false;
+};
+
+int run_bench_model(const ModelOptions& o) {
+  const bench::ModelBenchResult r = bench::run_model_bench(o.bench);
+  const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  std::fputs(text.c_str(), stdout);
+  return 0;
+}
+
 struct NarrowphaseOptions {
   bench::NarrowphaseBenchOptions bench;
   bool json = false;
@@ -119,6 +132,19 @@ void add_bench_command(CLI::App& app, Action& action) {
   dem->add_flag("--json", d->json, "print one JSON object");
   dem->add_flag("--print-scene", d->print_scene, "print the scene as TOML instead of running it");
   dem->callback([d, &action] { action = [d] { return run_bench_dem(*d); }; });
+
+  auto mo = std::make_shared<ModelOptions>();
+  CLI::App* model = bench->add_subcommand(
+      "model", "Seed 000's particle models: spring-mass (the NVIDIA particles sample's setup, default 65,536 "
+               "particles) or sph (a collapsing block of water)");
+  model->add_option("--kind", mo->bench.kind, "spring-mass | sph (vortex and fire: not available yet)")
+      ->check(CLI::IsMember({"spring-mass", "sph", "vortex", "fire"}));
+  model->add_option("--n", mo->bench.n, "number of particles (default 65536)")->check(CLI::PositiveNumber);
+  model->add_option("--steps", mo->bench.steps, "timed steps (default 500)")->check(CLI::PositiveNumber);
+  model->add_option("--settle", mo->bench.settle_steps, "untimed steps before (default 100)");
+  model->add_option("--threads", mo->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
+  model->add_flag("--json", mo->json, "print one JSON object");
+  model->callback([mo, &action] { action = [mo] { return run_bench_model(*mo); }; });
 
   auto np = std::make_shared<NarrowphaseOptions>();
   CLI::App* narrow = bench->add_subcommand(

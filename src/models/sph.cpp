@@ -139,7 +139,7 @@ void SphSystem::evaluate() {
   const double h = kernel_.h;
   sorter_.sort(p_, grid_, model_grid_spec(h, s_.domain));
   const std::size_t n = p_.size();
-  rho_.resize(n), pressure_.resize(n);
+  rho_.resize(n), pressure_.resize(n), p_over_rho2_.resize(n);
   const WendlandC2 k = kernel_;
   const double m = mass_, rho0 = s_.rest_density, B = eos_b_;
   const double w0 = k.w(0);
@@ -154,7 +154,18 @@ void SphSystem::evaluate() {
       rho[i] = sum;
     }
   }, 1024);
-  grid_.for_each_neighbor(h, [&](int, const PairGeometry& g) { rho[g.i] += k.w(std::sqrt(g.r2)); });
+  // The fluid neighbours, vectorised over each batch (W without its constant factor; every
+  // hit is within the support, so no test on q).
+  const double inv_h = 1.0 / h;
+  grid_.for_each_neighbor_batch(h, [&](int, const NeighborBatch& b) {
+    double sum = 0;
+#pragma omp simd reduction(+ : sum)
+    for (std::uint32_t q = 0; q < b.count; ++q) {
+      const double u = std::sqrt(b.r2[q]) * inv_h, t = 1.0 - u;
+      sum += t * t * t * t * (1.0 + 4.0 * u);
+    }
+    rho[b.i] += k.sigma * sum;
+  });
   // Tait equation of state; negative pressures (free surface, kernel truncation) are cut to 0
   // against the tensile instability.
   double* p = pressure_.data();
@@ -203,14 +214,29 @@ void SphSystem::evaluate() {
       ax[i] = a[0], ay[i] = a[1], az[i] = a[2];
     }
   }, 1024);
-  grid_.for_each_neighbor(h, [&](int, const PairGeometry& g) {
-    const std::uint32_t i = g.i, j = g.j;
-    const double r = std::sqrt(g.r2);
-    const double vr = (vx[j] - vx[i]) * g.dx + (vy[j] - vy[i]) * g.dy + (vz[j] - vz[i]) * g.dz;  // v_ij · r_ij
-    double coef = p[i] / (rho[i] * rho[i]) + p[j] / (rho[j] * rho[j]);
-    if (vr < 0) coef += alpha_c * hs * -vr / ((g.r2 + eta2) * 0.5 * (rho[i] + rho[j]));
-    const double f = m * coef * k.dw_over_r(r);
-    ax[i] += f * g.dx, ay[i] += f * g.dy, az[i] += f * g.dz;
+  // p/ρ² per particle, then the fluid pairs vectorised over each batch: pressure and (for
+  // approaching pairs, branch-free) viscosity; dW/dr / r = -20 σ (1 - q)³ / h².
+  double* p_rho2 = p_over_rho2_.data();
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) p_rho2[i] = p[i] / (rho[i] * rho[i]);
+  }, 4096);
+  const double grad = -20.0 * k.sigma / (h * h);
+  grid_.for_each_neighbor_batch(h, [&](int, const NeighborBatch& b) {
+    const std::uint32_t i = b.i;
+    const double vxi = vx[i], vyi = vy[i], vzi = vz[i], pi = p_rho2[i], rhoi = rho[i];
+    double sx = 0, sy = 0, sz = 0;
+#pragma omp simd reduction(+ : sx, sy, sz)
+    for (std::uint32_t q = 0; q < b.count; ++q) {
+      const std::uint32_t j = b.j[q];
+      const double dx = b.dx[q], dy = b.dy[q], dz = b.dz[q], r2 = b.r2[q];
+      const double t = 1.0 - std::sqrt(r2) * inv_h;
+      const double vr = (vx[j] - vxi) * dx + (vy[j] - vyi) * dy + (vz[j] - vzi) * dz;  // v_ij · r_ij
+      const double visc = alpha_c * hs * std::max(-vr, 0.0) / ((r2 + eta2) * 0.5 * (rhoi + rho[j]));
+      const double f = (pi + p_rho2[j] + visc) * (t * t * t);
+      sx += f * dx, sy += f * dy, sz += f * dz;
+    }
+    const double scale = m * grad;
+    ax[i] += scale * sx, ay[i] += scale * sy, az[i] += scale * sz;
   });
 }
 

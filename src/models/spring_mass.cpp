@@ -7,6 +7,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
+#include "cascade/core/simd.hpp"
 #include "cascade/grid/cell_size.hpp"
 
 namespace cascade::models {
@@ -21,13 +22,14 @@ SpringMassSystem::SpringMassSystem(SpringMassSettings settings, ParticleSet part
   if (!(s_.radius > 0)) throw Error("[model] radius must be positive");
   if (!(s_.density > 0)) throw Error("[model] density must be positive");
   if (!(s_.spring > 0)) throw Error("[model] spring must be positive");
+  if (!(s_.skin >= 0)) throw Error("[model] skin must be >= 0");
   for (double v : {s_.damping, s_.shear, s_.attraction, s_.bond_stiffness, s_.bond_damping})
     if (!(v >= 0)) throw Error("[model] damping, shear, attraction, bond_stiffness and bond_damping must be >= 0");
   if (p_.size() == 0) throw Error("no particles: add [[fluid]] or [[soft_bodies]] blocks");
   const std::size_t n = p_.size();
   for (int a = 0; a < 3; ++a)
-    if (s_.domain.periodic[a] && s_.domain.box.max[a] - s_.domain.box.min[a] < 4.0 * s_.radius)
-      throw Error("[domain] a periodic axis must be at least two particle diameters long");
+    if (s_.domain.periodic[a] && s_.domain.box.max[a] - s_.domain.box.min[a] < 2.0 * (2.0 * s_.radius + std::max(s_.skin, 0.4 * s_.radius)))
+      throw Error("[domain] a periodic axis must be at least twice (2 r + skin) long");
   // Ids are 0 .. n-1 (the bonds name them).
   slot_of_id_.assign(n, ~std::uint32_t{0});
   for (std::size_t i = 0; i < n; ++i) {
@@ -40,6 +42,9 @@ SpringMassSystem::SpringMassSystem(SpringMassSettings settings, ParticleSet part
     if (!(len > 0)) throw Error(w.label + ": the normal must not be zero");
     for (double& c : w.normal) c /= len;
   }
+  skin_ = s_.skin > 0 ? s_.skin : 0.4 * s_.radius;
+  for (int a = 0; a < 3; ++a)
+    period_[a] = s_.domain.periodic[a] ? s_.domain.box.max[a] - s_.domain.box.min[a] : 0.0;
   mass_ = s_.density * 4.0 / 3.0 * std::numbers::pi * s_.radius * s_.radius * s_.radius;
   // Two springs in series per particle pair: m* = m/2, so sqrt(m*/k) = sqrt(m/(2k)); the wall
   // acts on the whole mass.
@@ -74,25 +79,43 @@ SpringMassSystem::SpringMassSystem(SpringMassSettings settings, ParticleSet part
   evaluate();
 }
 
-void SpringMassSystem::evaluate() {
-  const double reach = 2.0 * s_.radius;
-  sorter_.sort(p_, grid_, model_grid_spec(cell_size::spring_mass(s_.radius), s_.domain));
-  const std::size_t n = p_.size();
+void SpringMassSystem::rebuild() {
+  sorter_.sort(p_, grid_, model_grid_spec(cell_size::spring_mass(s_.radius) + skin_, s_.domain));
+  list_.build(grid_, 2.0 * s_.radius + skin_);
   const std::uint32_t* id = p_.id.data();
   std::uint32_t* slot = slot_of_id_.data();
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+  parallel_for(p_.size(), [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) slot[id[i]] = static_cast<std::uint32_t>(i);
   }, 4096);
+  listed_ = true;
+  ++rebuilds_;
+}
+
+void SpringMassSystem::separation(std::size_t i, std::size_t j, double* d) const {
+  d[0] = p_.x[j] - p_.x[i], d[1] = p_.y[j] - p_.y[i], d[2] = p_.z[j] - p_.z[i];
+  for (int a = 0; a < 3; ++a)
+    if (period_[a] > 0) d[a] -= period_[a] * std::nearbyint(d[a] / period_[a]);
+}
+
+void SpringMassSystem::evaluate() {
+  if (!listed_ || list_.moved(p_.x.data(), p_.y.data(), p_.z.data(), 0.5 * skin_, period_)) rebuild();
+  const std::size_t n = p_.size();
+  const std::uint32_t* id = p_.id.data();
+  const std::uint32_t* slot = slot_of_id_.data();
   const double inv_m = 1.0 / mass_, k = s_.spring, c = s_.damping, kt = s_.shear, ka = s_.attraction;
-  const double kb = s_.bond_stiffness, cb = s_.bond_damping, r = s_.radius;
+  const double kb = s_.bond_stiffness, cb = s_.bond_damping, r = s_.radius, reach = 2.0 * r;
   const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
   const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
   double* ax = p_.ax.data(), *ay = p_.ay.data(), *az = p_.az.data();
   const Vec3 g = s_.gravity;
-  const bool periodic = s_.domain.periodic[0] || s_.domain.periodic[1] || s_.domain.periodic[2];
-  double period[3];
-  for (int a = 0; a < 3; ++a) period[a] = s_.domain.periodic[a] ? s_.domain.box.max[a] - s_.domain.box.min[a] : 0.0;
-  // Per particle: gravity, walls, bonds (owner-computed in a fixed order: thread-count independent).
+  const bool periodic = period_[0] > 0 || period_[1] > 0 || period_[2] > 0;
+  const std::uint32_t* begin = list_.begin();
+  const std::uint32_t* index = list_.index();
+  using simd::Vec;
+  constexpr std::size_t L = Vec::kLanes;
+  // Owner computes, in slot order: gravity, walls, soft-body bonds, then the contacts of the
+  // list (collideSpheres) vectorised over the partners — every pair from both sides, so the
+  // sums do not depend on the thread count.
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
       double f[3] = {0, 0, 0};
@@ -107,33 +130,48 @@ void SpringMassSystem::evaluate() {
       }
       for (std::uint32_t q = bond_begin_[id[i]]; q < bond_begin_[id[i] + 1]; ++q) {
         const std::uint32_t j = slot[bond_partner_[q]];
-        double d[3] = {x[j] - x[i], y[j] - y[i], z[j] - z[i]};
-        if (periodic)
-          for (int a = 0; a < 3; ++a)
-            if (period[a] > 0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
+        double d[3];
+        separation(i, j, d);
         const double dist = std::sqrt(dot3(d, d));
         if (!(dist > 0)) continue;
         const double dv[3] = {vx[j] - v[0], vy[j] - v[1], vz[j] - v[2]};
         const double s = (kb * (dist - bond_rest_[q]) + cb * dot3(dv, d) / dist) / dist;
         for (int a = 0; a < 3; ++a) f[a] += s * d[a];
       }
+      const Vec xi(x[i]), yi(y[i]), zi(z[i]), vxi(v[0]), vyi(v[1]), vzi(v[2]);
+      Vec sx(0.0), sy(0.0), sz(0.0);
+      for (std::uint32_t q = begin[i]; q < begin[i + 1]; q += L) {
+        const std::uint32_t* j = index + q;
+        auto m = simd::first_lanes<Vec>(begin[i + 1] - q);
+        Vec dx = simd::gather(x, j, m) - xi, dy = simd::gather(y, j, m) - yi, dz = simd::gather(z, j, m) - zi;
+        if (periodic) {
+          dx = dx - Vec(period_[0]) * simd::vround(dx * Vec(period_[0] > 0 ? 1.0 / period_[0] : 0.0));
+          dy = dy - Vec(period_[1]) * simd::vround(dy * Vec(period_[1] > 0 ? 1.0 / period_[1] : 0.0));
+          dz = dz - Vec(period_[2]) * simd::vround(dz * Vec(period_[2] > 0 ? 1.0 / period_[2] : 0.0));
+        }
+        const Vec r2 = dx * dx + dy * dy + dz * dz;
+        // Touching, and not coincident (no direction to push along).
+        m = m & (r2 < Vec(reach * reach)) & (r2 > Vec(0.0));
+        if (!simd::any(m)) continue;
+        const Vec dist = simd::vsqrt(simd::select(m, r2, Vec(1.0)));
+        const Vec inv = Vec(1.0) / dist;
+        const Vec ux = dx * inv, uy = dy * inv, uz = dz * inv;
+        const Vec dvx = simd::gather(vx, j, m) - vxi;
+        const Vec dvy = simd::gather(vy, j, m) - vyi;
+        const Vec dvz = simd::gather(vz, j, m) - vzi;
+        const Vec vn = dvx * ux + dvy * uy + dvz * uz;
+        const Vec spring = Vec(-k) * (Vec(reach) - dist);
+        const Vec fx = spring * ux + Vec(c) * dvx + Vec(kt) * (dvx - vn * ux) + Vec(ka) * dx;
+        const Vec fy = spring * uy + Vec(c) * dvy + Vec(kt) * (dvy - vn * uy) + Vec(ka) * dy;
+        const Vec fz = spring * uz + Vec(c) * dvz + Vec(kt) * (dvz - vn * uz) + Vec(ka) * dz;
+        sx = sx + simd::select(m, fx, Vec(0.0));
+        sy = sy + simd::select(m, fy, Vec(0.0));
+        sz = sz + simd::select(m, fz, Vec(0.0));
+      }
+      f[0] += simd::reduce_add(sx), f[1] += simd::reduce_add(sy), f[2] += simd::reduce_add(sz);
       ax[i] = g[0] + f[0] * inv_m, ay[i] = g[1] + f[1] * inv_m, az[i] = g[2] + f[2] * inv_m;
     }
   }, 1024);
-  // Contacts (collideSpheres): each pair from both sides, so i's sum stays with i's worker.
-  grid_.for_each_neighbor(reach, [&](int, const PairGeometry& pg) {
-    const std::uint32_t i = pg.i, j = pg.j;
-    const double dist = std::sqrt(pg.r2);
-    if (!(dist > 0)) return;  // coincident particles: no direction to push along
-    const double inv = 1.0 / dist, u[3] = {pg.dx * inv, pg.dy * inv, pg.dz * inv};
-    const double dv[3] = {vx[j] - vx[i], vy[j] - vy[i], vz[j] - vz[i]};
-    const double vn = dot3(dv, u);
-    const double spring = -k * (reach - dist);
-    const double d[3] = {pg.dx, pg.dy, pg.dz};
-    double f[3];
-    for (int a = 0; a < 3; ++a) f[a] = spring * u[a] + c * dv[a] + kt * (dv[a] - vn * u[a]) + ka * d[a];
-    ax[i] += f[0] * inv_m, ay[i] += f[1] * inv_m, az[i] += f[2] * inv_m;
-  });
 }
 
 void SpringMassSystem::step() {
@@ -143,13 +181,32 @@ void SpringMassSystem::step() {
   evaluate();
 }
 
+SpringMassSystem::State SpringMassSystem::state() const {
+  State st{p_, step_, time_, {}, {}, {}};
+  for (int a = 0; a < 3; ++a) {
+    const auto r = list_.reference(a);
+    (a == 0 ? st.x0 : a == 1 ? st.y0 : st.z0).assign(r.begin(), r.end());
+  }
+  return st;
+}
+
 void SpringMassSystem::restore(State st) {
-  if (st.particles.size() != p_.size())
+  const std::size_t n = p_.size();
+  if (st.particles.size() != n || st.x0.size() != n || st.y0.size() != n || st.z0.size() != n)
     throw Error("the checkpoint holds " + std::to_string(st.particles.size()) + " particles, the scene " +
-                std::to_string(p_.size()));
+                std::to_string(n));
   p_ = std::move(st.particles);
   step_ = st.step;
   time_ = st.time;
+  // The list of the last build, from the positions it was built on: these are in grid order
+  // already, so the (stable) sort keeps the slots, and the sums come in the same order.
+  grid_.build(st.x0, st.y0, st.z0, model_grid_spec(cell_size::spring_mass(s_.radius) + skin_, s_.domain));
+  for (std::size_t i = 0; i < n; ++i)
+    if (grid_.original_index(static_cast<std::uint32_t>(i)) != i)
+      throw Error("the checkpoint's particles are not in grid order (corrupt checkpoint)");
+  list_.build(grid_, 2.0 * s_.radius + skin_);
+  for (std::size_t i = 0; i < n; ++i) slot_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
+  listed_ = true;
   evaluate();
 }
 
@@ -157,14 +214,18 @@ SpringMassStats SpringMassSystem::stats() const {
   SpringMassStats st;
   st.energy = energies(p_, mass_, s_.gravity);
   const double reach = 2.0 * s_.radius, k = s_.spring, ka = s_.attraction, r = s_.radius;
-  grid_.for_each_pair(reach, [&](const PairGeometry& pg) {
-    const double dist = std::sqrt(pg.r2);
-    if (dist >= reach) return;
-    ++st.contacts;
-    st.max_overlap = std::max(st.max_overlap, reach - dist);
-    // Hooke on the overlap, and the attraction's potential ½ k_a (d² - (2r)²), zero at touch.
-    st.elastic += 0.5 * k * (reach - dist) * (reach - dist) + 0.5 * ka * (pg.r2 - reach * reach);
-  });
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    for (std::uint32_t j : list_.neighbors(i)) {
+      if (j < i) continue;  // each pair once
+      double d[3];
+      separation(i, j, d);
+      const double r2 = dot3(d, d), dist = std::sqrt(r2);
+      if (dist >= reach) continue;
+      ++st.contacts;
+      st.max_overlap = std::max(st.max_overlap, reach - dist);
+      // Hooke on the overlap, and the attraction's potential ½ k_a (d² - (2r)²), zero at touch.
+      st.elastic += 0.5 * k * (reach - dist) * (reach - dist) + 0.5 * ka * (r2 - reach * reach);
+    }
   for (std::size_t i = 0; i < p_.size(); ++i) {
     for (const Plane& w : s_.walls) {
       const double d = (p_.x[i] - w.point[0]) * w.normal[0] + (p_.y[i] - w.point[1]) * w.normal[1] +
@@ -174,12 +235,8 @@ SpringMassStats SpringMassSystem::stats() const {
     for (std::uint32_t q = bond_begin_[p_.id[i]]; q < bond_begin_[p_.id[i] + 1]; ++q) {
       const std::uint32_t j = slot_of_id_[bond_partner_[q]];
       if (p_.id[j] < p_.id[i]) continue;  // each bond once
-      double d[3] = {p_.x[j] - p_.x[i], p_.y[j] - p_.y[i], p_.z[j] - p_.z[i]};
-      for (int a = 0; a < 3; ++a)
-        if (s_.domain.periodic[a]) {
-          const double period = s_.domain.box.max[a] - s_.domain.box.min[a];
-          d[a] -= period * std::nearbyint(d[a] / period);
-        }
+      double d[3];
+      separation(i, j, d);
       const double stretch = std::sqrt(dot3(d, d)) - bond_rest_[q];
       st.elastic += 0.5 * s_.bond_stiffness * stretch * stretch;
     }
@@ -188,7 +245,7 @@ SpringMassStats SpringMassSystem::stats() const {
 }
 
 std::size_t SpringMassSystem::memory_bytes() const {
-  return p_.memory_bytes() + grid_.memory_bytes() + sorter_.memory_bytes() +
+  return p_.memory_bytes() + grid_.memory_bytes() + sorter_.memory_bytes() + list_.memory_bytes() +
          (bond_begin_.capacity() + bond_partner_.capacity() + slot_of_id_.capacity()) * sizeof(std::uint32_t) +
          bond_rest_.capacity() * sizeof(double);
 }

@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 
 #if defined(__AVX512F__)
 #define CASCADE_SIMD_AVX512 1
@@ -36,6 +37,13 @@ inline double vsqrt(double a) { return std::sqrt(a); }
 inline bool any(bool m) { return m; }
 inline double fmadd(double a, double b, double c) { return std::fma(a, b, c); }   ///< a·b + c
 inline double fmsub(double a, double b, double c) { return std::fma(a, b, -c); }  ///< a·b − c
+/// base[idx[lane]] for the lanes in m, 0 elsewhere: masked lanes are not dereferenced, but all
+/// kLanes indices must be readable.
+inline double gather(const double* base, const std::uint32_t* idx, bool m) { return m ? base[*idx] : 0.0; }
+/// The sum of the lanes, in a fixed order.
+inline double reduce_add(double a) { return a; }
+/// Round to the nearest integer, ties to even (as std::nearbyint in the default mode).
+inline double vround(double a) { return std::nearbyint(a); }
 
 #if defined(CASCADE_SIMD_AVX512)
 
@@ -74,6 +82,16 @@ inline bool any(Mask m) { return m.m != 0; }
 inline unsigned bits(Mask m) { return m.m; }
 inline Vec fmadd(Vec a, Vec b, Vec c) { return Vec(_mm512_fmadd_pd(a.v, b.v, c.v)); }
 inline Vec fmsub(Vec a, Vec b, Vec c) { return Vec(_mm512_fmsub_pd(a.v, b.v, c.v)); }
+inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
+  const __m256i i = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(idx));  // masked lanes are not used
+  return Vec(_mm512_mask_i32gather_pd(_mm512_setzero_pd(), m.m, i, base, 8));
+}
+inline Vec vround(Vec a) { return Vec(_mm512_roundscale_pd(a.v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)); }
+inline double reduce_add(Vec a) {
+  alignas(64) double x[8];
+  a.store(x);
+  return ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7]));
+}
 
 #elif defined(CASCADE_SIMD_AVX2)
 
@@ -124,6 +142,16 @@ inline Vec fmadd(Vec a, Vec b, Vec c) {
 }
 inline Vec fmsub(Vec a, Vec b, Vec c) { return fmadd(a, b, -c); }
 #endif
+inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
+  const __m128i i = _mm_loadu_si128(reinterpret_cast<const __m128i*>(idx));  // masked lanes are not used
+  return Vec(_mm256_mask_i32gather_pd(_mm256_setzero_pd(), base, i, m.m, 8));
+}
+inline Vec vround(Vec a) { return Vec(_mm256_round_pd(a.v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)); }
+inline double reduce_add(Vec a) {
+  alignas(32) double x[4];
+  a.store(x);
+  return (x[0] + x[1]) + (x[2] + x[3]);
+}
 
 #else
 
@@ -169,11 +197,33 @@ inline Vec fmadd(Vec a, Vec b, Vec c) {
 }
 inline Vec fmsub(Vec a, Vec b, Vec c) { return fmadd(a, b, -c); }
 inline unsigned bits(Mask m) { return unsigned(m.m[0]) | unsigned(m.m[1]) << 1 | unsigned(m.m[2]) << 2 | unsigned(m.m[3]) << 3; }
+inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
+  return {m.m[0] ? base[idx[0]] : 0.0, m.m[1] ? base[idx[1]] : 0.0, m.m[2] ? base[idx[2]] : 0.0,
+          m.m[3] ? base[idx[3]] : 0.0};
+}
+inline double reduce_add(Vec a) { return (a.v[0] + a.v[1]) + (a.v[2] + a.v[3]); }
+inline Vec vround(Vec a) { return {std::nearbyint(a.v[0]), std::nearbyint(a.v[1]), std::nearbyint(a.v[2]), std::nearbyint(a.v[3])}; }
 
 #endif
 
 /// The mask type of a lane type: `bool` for `double`, `Mask` for `Vec`.
 template <class V>
 using mask_t = decltype(V{} < V{});
+
+/// The lanes below n, for the tail of a loop: first_lanes<V>(n).
+template <class V>
+mask_t<V> first_lanes(std::size_t n);
+template <>
+inline bool first_lanes<double>(std::size_t n) { return n > 0; }
+template <>
+inline Mask first_lanes<Vec>(std::size_t n) {
+#if defined(CASCADE_SIMD_AVX512)
+  return {static_cast<__mmask8>(n >= 8 ? 0xFFu : (1u << n) - 1u)};
+#elif defined(CASCADE_SIMD_AVX2)
+  return {_mm256_cmp_pd(_mm256_setr_pd(0, 1, 2, 3), _mm256_set1_pd(static_cast<double>(n)), _CMP_LT_OQ)};
+#else
+  return {{n > 0, n > 1, n > 2, n > 3}};
+#endif
+}
 
 }  // namespace cascade::simd

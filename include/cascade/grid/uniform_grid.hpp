@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <type_traits>
 #include <utility>
 
 
@@ -66,6 +67,19 @@ struct PairGeometry {
   double dy;        ///< y_j - y_i
   double dz;        ///< z_j - z_i
   double r2;        ///< dx² + dy² + dz²
+};
+
+/// Neighbours of one particle as a structure of arrays (the grid's hit buffer): slot i, and for
+/// k < count the partner slot j[k] with separation dx[k], dy[k], dz[k] (x_j - x_i) and r2[k].
+/// The arrays are 64-byte aligned.
+struct NeighborBatch {
+  std::uint32_t i;
+  std::uint32_t count;
+  const std::uint32_t* j;
+  const double* dx;
+  const double* dy;
+  const double* dz;
+  const double* r2;
 };
 
 /// Uniform grid with counting-sorted cells. Buffers grow to the largest size seen and are then
@@ -130,6 +144,14 @@ class UniformGrid {
   /// sides. All calls for one i come from the same worker, so f may write the data of i.
   template <class F>
   void for_each_neighbor(double cutoff, F&& f) const;
+
+  /// for_each_neighbor in batches, for kernels that vectorise over the neighbours or keep the
+  /// sums of i in registers: f(int worker, const NeighborBatch&) receives all the neighbours of
+  /// particle i, in for_each_neighbor's order, in one or more consecutive batches (at most
+  /// detail::HitBuffer::kCapacity each). The batching depends only on the particles, never on
+  /// the thread count.
+  template <class F>
+  void for_each_neighbor_batch(double cutoff, F&& f) const;
 
   /// Calls f(const PairGeometry&) for every particle within `cutoff` of the point (px, py, pz),
   /// which need not be one of the grid's particles (used across the levels of the multilevel
@@ -260,8 +282,12 @@ void UniformGrid::visit_cells(IndexRange cells, bool half, double cutoff2, Emit&
   detail::HitBuffer hits;
   std::uint32_t i = 0;
   auto flush = [&](std::uint32_t count) -> std::uint32_t {
-    for (std::uint32_t k = 0; k < count; ++k)
-      emit(PairGeometry{i, hits.j[k], hits.dx[k], hits.dy[k], hits.dz[k], hits.r2[k]});
+    if constexpr (std::is_invocable_v<Emit&, const NeighborBatch&>) {
+      if (count > 0) emit(NeighborBatch{i, count, hits.j, hits.dx, hits.dy, hits.dz, hits.r2});
+    } else {
+      for (std::uint32_t k = 0; k < count; ++k)
+        emit(PairGeometry{i, hits.j[k], hits.dx[k], hits.dy[k], hits.dz[k], hits.r2[k]});
+    }
     return 0;
   };
   SlotRange ranges[kMaxRanges];
@@ -381,8 +407,13 @@ void UniformGrid::visit_parallel(double cutoff, bool half, F& f) const {
   check_cutoff(cutoff);
   const int workers = thread_count();
   run_workers(workers, [&](int w) {
-    auto emit = [&f, w](const PairGeometry& p) { f(w, p); };
-    visit(cells_of_worker(workers, w), half, cutoff, emit);
+    if constexpr (std::is_invocable_v<F&, int, const NeighborBatch&>) {
+      auto emit = [&f, w](const NeighborBatch& b) { f(w, b); };
+      visit(cells_of_worker(workers, w), half, cutoff, emit);
+    } else {
+      auto emit = [&f, w](const PairGeometry& p) { f(w, p); };
+      visit(cells_of_worker(workers, w), half, cutoff, emit);
+    }
   });
 }
 
@@ -393,6 +424,11 @@ void UniformGrid::for_each_pair_parallel(double cutoff, F&& f) const {
 
 template <class F>
 void UniformGrid::for_each_neighbor(double cutoff, F&& f) const {
+  visit_parallel(cutoff, false, f);
+}
+
+template <class F>
+void UniformGrid::for_each_neighbor_batch(double cutoff, F&& f) const {
   visit_parallel(cutoff, false, f);
 }
 

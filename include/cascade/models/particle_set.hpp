@@ -81,6 +81,9 @@ struct ModelState {
   ParticleSet particles;
   std::uint64_t step = 0;
   double time = 0;
+  /// Positions at the last neighbour-list build (models with a Verlet list; else empty): the
+  /// list decides the order of the force sums, so a restored run rebuilds it from these.
+  AlignedVector<double> x0, y0, z0;
 };
 
 }  // namespace cascade::models

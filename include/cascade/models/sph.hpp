@@ -81,7 +81,7 @@ class SphSystem {
   [[nodiscard]] std::size_t memory_bytes() const;
 
   using State = ModelState;
-  [[nodiscard]] State state() const { return {p_, step_, time_}; }
+  [[nodiscard]] State state() const { return {p_, step_, time_, {}, {}, {}}; }
   void restore(State state);
 
  private:
@@ -97,7 +97,7 @@ class SphSystem {
   double time_ = 0;
   UniformGrid grid_, boundary_grid_;
   GridSorter sorter_;
-  AlignedVector<double> rho_, pressure_, b_pressure_, b_rho_;
+  AlignedVector<double> rho_, pressure_, p_over_rho2_, b_pressure_, b_rho_;
 };
 
 }  // namespace cascade::models

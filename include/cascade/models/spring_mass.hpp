@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "cascade/grid/verlet_list.hpp"
 #include "cascade/models/particle_set.hpp"
 
 namespace cascade::models {
@@ -27,6 +28,9 @@ struct SpringMassSettings {
   double bond_damping = 0;    ///< soft-body springs, along the bond [N s/m]
   std::vector<Plane> walls;
   bool allow_large_dt = false;
+  /// Verlet-list skin [m]: partners within 2 r + skin are listed, and the grid is rebuilt (and
+  /// the particles re-sorted) once one has moved skin / 2. 0 chooses 0.4 r.
+  double skin = 0;
 };
 
 /// A soft-body spring between particles `a` and `b` (ids) with its rest length.
@@ -57,14 +61,19 @@ class SpringMassSystem {
   /// sqrt(m / k) for the stiffest spring; dt may be up to 0.3 of it (as for DEM).
   [[nodiscard]] double critical_time_step() const { return critical_; }
   [[nodiscard]] SpringMassStats stats() const;
+  /// Grid and neighbour-list rebuilds so far.
+  [[nodiscard]] std::uint64_t rebuilds() const { return rebuilds_; }
   [[nodiscard]] std::size_t memory_bytes() const;
 
   using State = ModelState;
-  [[nodiscard]] State state() const { return {p_, step_, time_}; }
+  [[nodiscard]] State state() const;
   void restore(State state);
 
  private:
-  void evaluate();  // sort into the grid, then all accelerations
+  void evaluate();  // when needed the sort into the grid and the list; then all accelerations
+  void rebuild();
+  // d = x_j - x_i with the minimum image on periodic axes.
+  void separation(std::size_t i, std::size_t j, double* d) const;
 
   SpringMassSettings s_;
   ParticleSet p_;
@@ -73,6 +82,10 @@ class SpringMassSystem {
   double time_ = 0;
   UniformGrid grid_;
   GridSorter sorter_;
+  VerletList list_;
+  double skin_ = 0, period_[3]{};
+  std::uint64_t rebuilds_ = 0;
+  bool listed_ = false;
   // Bonds by particle id, both directions (CSR): partner id and rest length.
   std::vector<std::uint32_t> bond_begin_, bond_partner_;
   std::vector<double> bond_rest_;

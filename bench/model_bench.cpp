@@ -1,0 +1,140 @@
+#include "model_bench.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+#include "cascade/core/random.hpp"
+#include "cascade/models/sph.hpp"
+#include "cascade/models/spring_mass.hpp"
+
+namespace cascade::bench {
+
+namespace {
+
+using models::ParticleSet;
+
+// A cube of about n lattice points (side ceil(cbrt n), the last layer partly filled) with its
+// lower corner at `corner`; `jitter` (fraction of the spacing) breaks the lattice's symmetry.
+void cube(ParticleSet& p, std::size_t n, const Vec3& corner, double spacing, double jitter, std::uint64_t seed) {
+  const auto side = static_cast<std::size_t>(std::ceil(std::cbrt(double(n)) - 1e-9));
+  Random rng(seed);
+  for (std::size_t k = 0; p.size() < n; ++k)
+    for (std::size_t j = 0; j < side && p.size() < n; ++j)
+      for (std::size_t i = 0; i < side && p.size() < n; ++i)
+        p.add(static_cast<std::uint32_t>(p.size()),
+              {corner[0] + spacing * (double(i) + 0.5 + jitter * rng.uniform(-1, 1)),
+               corner[1] + spacing * (double(j) + 0.5 + jitter * rng.uniform(-1, 1)), corner[2] + spacing * (double(k) + 0.5)},
+              {0, 0, 0});
+}
+
+std::vector<Plane> box_walls(const Box& b) {
+  std::vector<Plane> w;
+  for (int a = 0; a < 3; ++a) {
+    Vec3 n{0, 0, 0};
+    n[a] = 1;
+    w.push_back(Plane{b.min, n, "box"});
+    n[a] = -1;
+    w.push_back(Plane{b.max, n, "box"});
+  }
+  return w;
+}
+
+template <class System>
+void time_steps(System& sys, const ModelBenchOptions& o, ModelBenchResult& r) {
+  for (std::uint64_t s = 0; s < o.settle_steps; ++s) sys.step();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::uint64_t s = 0; s < o.steps; ++s) sys.step();
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.n = sys.particles().size();
+  r.steps = o.steps;
+  r.rebuilds = o.steps;
+  r.dt = sys.settings().dt;
+  r.particle_steps_per_s = double(r.n) * double(o.steps) / r.seconds;
+  r.steps_per_s = double(o.steps) / r.seconds;
+  r.bytes_per_particle = double(sys.memory_bytes()) / double(r.n);
+}
+
+}  // namespace
+
+ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
+  if (o.n == 0) throw Error("bench model: --n must be at least 1");
+  if (o.threads > 0) set_thread_count(o.threads);
+  ModelBenchResult r;
+  r.kind = o.kind;
+  r.threads = thread_count();
+  if (o.kind == "spring-mass") {
+    // The sample: 64³ cells of 2 r over a 2-unit world, particles on a jittered lattice of
+    // spacing 2 r falling under gravity and splashing against the walls.
+    models::SpringMassSettings s;
+    s.radius = 1.0 / 64;
+    s.density = 1000;
+    s.spring = 2000;
+    s.damping = 0.02;
+    s.shear = 0.1;
+    s.gravity = {0, 0, -9.81};
+    s.domain.box = {{0, 0, 0}, {2, 2, 2}};
+    s.walls = box_walls(s.domain.box);
+    const double m = s.density * 4.0 / 3.0 * 3.14159265358979 * std::pow(s.radius, 3);
+    s.dt = 0.1 * std::sqrt(0.5 * m / s.spring);
+    ParticleSet p;
+    cube(p, o.n, {0.5, 0.5, 0.2}, 2 * s.radius * 1.001, 0.01, 1);
+    if (p.size() > 0 && (p.z.back() > 2.0 - s.radius)) throw Error("bench model: --n is too large for the 2 m box");
+    models::SpringMassSystem sys(s, std::move(p));
+    time_steps(sys, o, r);
+    r.contacts = sys.stats().contacts;
+  } else if (o.kind == "sph") {
+    models::SphSettings s;
+    s.spacing = 0.01;
+    s.gravity = {0, 0, -9.81};
+    const auto side = static_cast<std::size_t>(std::ceil(std::cbrt(double(o.n)) - 1e-9));
+    const double L = s.spacing * double(side);
+    s.domain.box = {{0, 0, 0}, {3 * L, L, 2 * L}};
+    s.walls = box_walls(s.domain.box);
+    ParticleSet p;
+    cube(p, o.n, {0, 0, 0}, s.spacing, 0.0, 1);
+    s.dt = 1;
+    s.allow_large_dt = true;
+    s.dt = 0.25 * models::SphSystem(s, p).critical_time_step();
+    s.allow_large_dt = false;
+    models::SphSystem sys(s, std::move(p));
+    time_steps(sys, o, r);
+    const models::SphStats st = sys.stats();
+    r.max_density_error = st.max_density_error;
+    r.mean_density_error = st.mean_density_error;
+  } else if (o.kind == "vortex" || o.kind == "fire") {
+    throw Error("bench model: kind '" + o.kind + "' is not available yet (spring-mass, sph)");
+  } else {
+    throw Error("bench model: --kind must be spring-mass or sph");
+  }
+  return r;
+}
+
+std::string to_json(const ModelBenchResult& r) {
+  char buf[640];
+  std::snprintf(buf, sizeof buf,
+                "{\"kind\": \"%s\", \"n\": %zu, \"steps\": %llu, \"threads\": %d, \"dt\": %.6g, \"seconds\": %.6g, "
+                "\"particle_steps_per_s\": %.6g, \"steps_per_s\": %.6g, \"contacts\": %zu, \"rebuilds\": %llu, "
+                "\"bytes_per_particle\": %.1f, \"max_density_error\": %.6g, \"mean_density_error\": %.6g}",
+                r.kind.c_str(), r.n, static_cast<unsigned long long>(r.steps), r.threads, r.dt, r.seconds,
+                r.particle_steps_per_s, r.steps_per_s, r.contacts, static_cast<unsigned long long>(r.rebuilds),
+                r.bytes_per_particle, r.max_density_error, r.mean_density_error);
+  return buf;
+}
+
+std::string to_text(const ModelBenchResult& r) {
+  char buf[640];
+  std::snprintf(buf, sizeof buf,
+                "model benchmark: %s, %zu particles, %llu steps of %.3g s, %d thread(s)\n"
+                "%.4f s, %.4g steps/s, %.4g particle-steps/s, %.1f bytes per particle%s\n",
+                r.kind.c_str(), r.n, static_cast<unsigned long long>(r.steps), r.dt, r.threads, r.seconds,
+                r.steps_per_s, r.particle_steps_per_s, r.bytes_per_particle,
+                r.kind == "sph" ? (", density error max " + std::to_string(r.max_density_error) + ", mean " +
+                                   std::to_string(r.mean_density_error)).c_str()
+                                : "");
+  return buf;
+}
+
+}  // namespace cascade::bench

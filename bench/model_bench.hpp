@@ -1,0 +1,41 @@
+#pragma once
+/// \file `cascade bench model`: steps per second of seed 000's particle models on their standard
+/// scenes (docs/benchmarks.md). spring-mass: the NVIDIA particles sample's setup in physical
+/// units (radius 1/64 m, a cube of particles dropped into a 2 m box, cell = 2 r); sph: a block
+/// of water collapsing in a tank (dx = 1 cm, Wendland support 3 dx).
+
+#include <cstdint>
+#include <string>
+
+namespace cascade::bench {
+
+struct ModelBenchOptions {
+  std::string kind = "spring-mass";  ///< "spring-mass" | "sph"
+  std::size_t n = 65'536;
+  std::uint64_t steps = 500;
+  std::uint64_t settle_steps = 100;  ///< untimed steps first
+  int threads = 0;
+};
+
+/// The JSON keys of `cascade bench dem`, plus the model.
+struct ModelBenchResult {
+  std::string kind;
+  std::size_t n = 0;
+  std::uint64_t steps = 0;
+  int threads = 0;
+  double dt = 0;
+  double seconds = 0;
+  double particle_steps_per_s = 0;
+  double steps_per_s = 0;
+  std::size_t contacts = 0;      ///< spring-mass: touching pairs and walls at the end
+  std::uint64_t rebuilds = 0;    ///< grid rebuilds (one a step)
+  double bytes_per_particle = 0;
+  double max_density_error = 0;  ///< sph
+  double mean_density_error = 0;
+};
+
+[[nodiscard]] ModelBenchResult run_model_bench(const ModelBenchOptions& options);
+[[nodiscard]] std::string to_json(const ModelBenchResult& result);
+[[nodiscard]] std::string to_text(const ModelBenchResult& result);
+
+}  // namespace cascade::bench

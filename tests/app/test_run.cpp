@@ -153,6 +153,58 @@ TEST(Run, MeshScenesWriteTheirTrianglesAndRunEveryExample) {
   }
 }
 
+// The particle models through `cascade run`: frames with the model's fields, the SPH wall
+// particles, stats.csv with the probe columns, every example scene, and resuming bit for bit.
+TEST(Run, ModelScenesWriteTheirFieldsAndProbes) {
+  const auto dir = scratch("run_sph");
+  const std::string dam = std::string(CASCADE_SCENES) + "/sph-dam-break.toml";
+  const CommandResult r = run("run " + dam + " --steps 100 --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("boundary particles"), std::string::npos) << r.output;
+  const Xml x = parse_xml(slurp(dir / "particles_000100.vtp"));
+  ASSERT_TRUE(x.ok) << x.error;
+  EXPECT_EQ(x.values.at("id"), 6400u);
+  EXPECT_EQ(x.values.at("position"), 3u * 6400u);
+  EXPECT_EQ(x.values.at("density"), 6400u);
+  EXPECT_EQ(x.values.at("pressure"), 6400u);
+  const Xml b = parse_xml(slurp(dir / "boundary.vtp"));
+  ASSERT_TRUE(b.ok) << b.error;
+  EXPECT_GT(b.values.at("id"), 1000u);
+  std::istringstream stats(slurp(dir / "stats.csv"));
+  std::string line;
+  std::getline(stats, line);
+  EXPECT_EQ(line, "step,time,kinetic,potential,max_density_error,mean_density_error,max_speed,front");
+  std::getline(stats, line);
+  EXPECT_EQ(line.substr(line.rfind(',') + 1), "0.14235");  // the column's front at x = L - dx/2
+  const auto jelly = scratch("run_jelly");
+  const CommandResult j = run("run " + std::string(CASCADE_SCENES) + "/spring-mass-jelly.toml --steps 400 --out " +
+                              jelly.string());
+  ASSERT_EQ(j.status, 0) << j.output;
+  std::istringstream js(slurp(jelly / "stats.csv"));
+  std::getline(js, line);
+  EXPECT_EQ(line, "step,time,kinetic,potential,elastic,contacts,max_overlap,jelly_x,jelly_y,jelly_z,energy");
+}
+
+TEST(Run, ModelScenesResumeFromACheckpointBitForBit) {
+  for (const char* scene : {"spring-mass-jelly.toml", "sph-dam-break.toml"}) {
+    const std::string path = std::string(CASCADE_SCENES) + "/" + scene;
+    const auto whole = scratch(std::string("model_whole_") + scene), split = scratch(std::string("model_split_") + scene);
+    ASSERT_EQ(run("run " + path + " --steps 300 --out " + whole.string()).status, 0);
+    ASSERT_EQ(run("run " + path + " --steps 150 --out " + split.string()).status, 0);
+    const CommandResult r = run("run " + path + " --steps 300 --out " + split.string() + " --resume " +
+                                (split / "checkpoint_000150.bin").string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(slurp(whole / "checkpoint_000300.bin"), slurp(split / "checkpoint_000300.bin")) << scene;
+  }
+  // An SPH checkpoint is refused by a spring-mass scene.
+  const auto split = scratch("model_split_spring-mass-jelly.toml");
+  const CommandResult wrong = run("run " + std::string(CASCADE_SCENES) + "/spring-mass-jelly.toml --steps 400 --out " +
+                                  split.string() + " --resume " +
+                                  (scratch("model_split_sph-dam-break.toml") / "checkpoint_000150.bin").string());
+  EXPECT_NE(wrong.status, 0);
+  EXPECT_NE(wrong.output.find("not a Cascade checkpoint"), std::string::npos) << wrong.output;
+}
+
 TEST(Run, MeshScenesResumeFromACheckpointBitForBit) {
   const std::string cubes = std::string(CASCADE_SCENES) + "/cubes-on-plane.toml";
   const auto whole = scratch("mesh_whole"), split = scratch("mesh_split");

@@ -120,7 +120,7 @@ models::ModelState read_model_checkpoint(const std::string& path, std::size_t pa
     models::ParticleSet& p = st.particles;
     for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az}) r.array(*a, particles);
     r.array(p.id, particles);
-    for (auto* a : {&st.x0, &st.y0, &st.z0}) r.array(*a, sph ? 0 : particles);
+    for (auto* a : {&st.x0, &st.y0, &st.z0}) r.array(*a, particles);
     for (std::uint32_t id : p.id)
       if (id >= particles) throw Error(path + ": corrupt checkpoint (a particle id is out of range)");
     return st;

@@ -8,6 +8,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
+#include "cascade/core/simd.hpp"
 #include "cascade/grid/cell_size.hpp"
 
 namespace cascade::models {
@@ -83,6 +84,8 @@ SphSystem::SphSystem(SphSettings settings, ParticleSet fluid) : s_(std::move(set
       if (dot({x[0] - w.point[0], x[1] - w.point[1], x[2] - w.point[2]}, w.normal) < 0)
         throw Error("fluid particle " + std::to_string(p_.id[i]) + " starts behind " + w.label);
   }
+  skin_ = 0.1 * kernel_.h;
+  neighbors_.configure(kernel_.h, skin_, s_.domain);
   sample_walls();
   evaluate();
 }
@@ -117,7 +120,7 @@ void SphSystem::sample_walls() {
         if (deepest < 0 && deepest >= -h) b_.add(id++, x, {0, 0, 0});
       }
   GridSpec spec;
-  spec.cell_size = h;
+  spec.cell_size = h + skin_;  // the fluid-to-boundary lists reach h + skin
   spec.periodic = s_.domain.periodic;
   Box bounds;
   for (int a = 0; a < 3; ++a) bounds.min[a] = lo[a], bounds.max[a] = hi[a];
@@ -127,6 +130,7 @@ void SphSystem::sample_walls() {
   sorter.sort(b_, boundary_grid_, spec);
   b_pressure_.assign(b_.size(), 0.0);
   b_rho_.assign(b_.size(), s_.rest_density);
+  b_p_over_rho2_.assign(b_.size(), 0.0);
 }
 
 Vec3 SphSystem::gravity_now() const {
@@ -135,109 +139,167 @@ Vec3 SphSystem::gravity_now() const {
   return {f * s_.gravity[0], f * s_.gravity[1], f * s_.gravity[2]};
 }
 
-void SphSystem::evaluate() {
-  const double h = kernel_.h;
-  sorter_.sort(p_, grid_, model_grid_spec(h, s_.domain));
-  const std::size_t n = p_.size();
-  rho_.resize(n), pressure_.resize(n), p_over_rho2_.resize(n);
-  const WendlandC2 k = kernel_;
-  const double m = mass_, rho0 = s_.rest_density, B = eos_b_;
-  const double w0 = k.w(0);
-  const bool walls = b_.size() > 0;
-  // Densities: Σ m W over fluid (self included) and boundary particles.
-  double* rho = rho_.data();
+void SphSystem::list_boundary() {
+  // Fluid → boundary partners within h + skin (two passes: counts, then entries; slot order),
+  // then the transpose, boundary → fluid, for the wall pressures.
+  const std::size_t n = p_.size(), nb = b_.size();
+  const double reach = kernel_.h + skin_;
+  fb_begin_.assign(n + 1, 0);
+  if (nb == 0) return;
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
-      double sum = w0;
-      if (walls)
-        boundary_grid_.for_each_near(p_.x[i], p_.y[i], p_.z[i], h, [&](const PairGeometry& g) { sum += k.w(std::sqrt(g.r2)); });
-      rho[i] = sum;
+      std::uint32_t c = 0;
+      boundary_grid_.for_each_near(p_.x[i], p_.y[i], p_.z[i], reach, [&](const PairGeometry&) { ++c; });
+      fb_begin_[i + 1] = c;
     }
   }, 1024);
-  // The fluid neighbours, vectorised over each batch (W without its constant factor; every
-  // hit is within the support, so no test on q).
-  const double inv_h = 1.0 / h;
-  grid_.for_each_neighbor_batch(h, [&](int, const NeighborBatch& b) {
-    double sum = 0;
-#pragma omp simd reduction(+ : sum)
-    for (std::uint32_t q = 0; q < b.count; ++q) {
-      const double u = std::sqrt(b.r2[q]) * inv_h, t = 1.0 - u;
-      sum += t * t * t * t * (1.0 + 4.0 * u);
-    }
-    rho[b.i] += k.sigma * sum;
-  });
-  // Tait equation of state; negative pressures (free surface, kernel truncation) are cut to 0
-  // against the tensile instability.
-  double* p = pressure_.data();
+  for (std::size_t i = 0; i < n; ++i) fb_begin_[i + 1] += fb_begin_[i];
+  resize_with_slack(fb_index_, fb_begin_[n] + VerletList::kPadding);
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
-      rho[i] *= m;
+      std::uint32_t at = fb_begin_[i];
+      boundary_grid_.for_each_near(p_.x[i], p_.y[i], p_.z[i], reach, [&](const PairGeometry& g) { fb_index_[at++] = g.j; });
+    }
+  }, 1024);
+  bf_begin_.assign(nb + 1, 0);
+  for (std::uint32_t k = 0; k < fb_begin_[n]; ++k) ++bf_begin_[fb_index_[k] + 1];
+  for (std::size_t q = 0; q < nb; ++q) bf_begin_[q + 1] += bf_begin_[q];
+  resize_with_slack(bf_index_, bf_begin_[nb] + VerletList::kPadding);
+  cursor_.assign(bf_begin_.begin(), bf_begin_.end() - 1);
+  for (std::uint32_t i = 0; i < n; ++i)
+    for (std::uint32_t k = fb_begin_[i]; k < fb_begin_[i + 1]; ++k) bf_index_[cursor_[fb_index_[k]]++] = i;
+}
+
+namespace {
+
+using simd::Vec;
+constexpr std::size_t kLanes = Vec::kLanes;
+
+// x_j - x_i over a run of list entries: gathered, wrapped on periodic axes.
+struct Separation {
+  const double* period;
+  bool periodic;
+  Vec operator()(const double* xs, const std::uint32_t* j, simd::Mask m, Vec xi, int axis) const {
+    Vec d = simd::gather(xs, j, m) - xi;
+    if (periodic && period[axis] > 0) d = d - Vec(period[axis]) * simd::vround(d * Vec(1.0 / period[axis]));
+    return d;
+  }
+};
+
+}  // namespace
+
+void SphSystem::evaluate() {
+  if (neighbors_.update(p_)) list_boundary();
+  const double h = kernel_.h, h2 = h * h, inv_h = 1.0 / h;
+  const std::size_t n = p_.size();
+  rho_.resize(n), pressure_.resize(n), p_over_rho2_.resize(n);
+  const double m = mass_, rho0 = s_.rest_density, B = eos_b_, sigma = kernel_.sigma;
+  const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
+  const double* bx = b_.x.data(), *by = b_.y.data(), *bz = b_.z.data();
+  const std::uint32_t* begin = neighbors_.list().begin();
+  const std::uint32_t* index = neighbors_.list().index();
+  const Separation sep{neighbors_.period(), neighbors_.period()[0] > 0 || neighbors_.period()[1] > 0 ||
+                                                neighbors_.period()[2] > 0};
+  // W / σ over a list run for the lanes in m within the support.
+  auto kernel_sum = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* j, std::uint32_t count,
+                        Vec xi, Vec yi, Vec zi) {
+    Vec sum(0.0);
+    for (std::uint32_t q = 0; q < count; q += kLanes) {
+      auto mask = simd::first_lanes<Vec>(count - q);
+      const Vec dx = sep(xs, j + q, mask, xi, 0), dy = sep(ys, j + q, mask, yi, 1), dz = sep(zs, j + q, mask, zi, 2);
+      const Vec r2 = dx * dx + dy * dy + dz * dz;
+      mask = mask & (r2 < Vec(h2));
+      const Vec u = simd::vsqrt(r2) * Vec(inv_h), t = Vec(1.0) - u, t2 = t * t;
+      sum = sum + simd::select(mask, t2 * t2 * (Vec(1.0) + Vec(4.0) * u), Vec(0.0));
+    }
+    return simd::reduce_add(sum);
+  };
+  // Densities: Σ m W over fluid partners, the particle itself and the boundary particles.
+  double* rho = rho_.data();
+  double* p = pressure_.data();
+  double* p_rho2 = p_over_rho2_.data();
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) {
+      const Vec xi(x[i]), yi(y[i]), zi(z[i]);
+      double sum = 1.0 + kernel_sum(x, y, z, index + begin[i], begin[i + 1] - begin[i], xi, yi, zi);
+      sum += kernel_sum(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], xi, yi, zi);
+      rho[i] = m * sigma * sum;
+      // Tait equation of state; negative pressures (free surface, kernel truncation) are cut to
+      // 0 against the tensile instability.
       const double r = rho[i] / rho0, r2 = r * r, r3 = r2 * r;
       p[i] = std::max(0.0, B * (r3 * r3 * r - 1.0));
+      p_rho2[i] = p[i] / (rho[i] * rho[i]);
     }
-  }, 4096);
+  }, 512);
   // Boundary pressures (Adami et al. 2012, eq. 27, walls at rest): the fluid's pressure
   // Shepard-interpolated to the boundary particle plus the hydrostatic head between them.
   const Vec3 gv = gravity_now();
   parallel_for(b_.size(), [&](std::size_t b, std::size_t e, int) {
     for (std::size_t q = b; q < e; ++q) {
-      double sw = 0, sp = 0, sg = 0;
-      grid_.for_each_near(b_.x[q], b_.y[q], b_.z[q], h, [&](const PairGeometry& g) {
-        const double w = k.w(std::sqrt(g.r2));
-        sw += w;
-        sp += p[g.j] * w;
-        sg -= rho[g.j] * (gv[0] * g.dx + gv[1] * g.dy + gv[2] * g.dz) * w;  // g · (x_b - x_f)
-      });
-      const double pb = sw > 0 ? std::max(0.0, (sp + sg) / sw) : 0.0;
+      const Vec xb(bx[q]), yb(by[q]), zb(bz[q]);
+      Vec sw(0.0), sp(0.0), sg(0.0);
+      const std::uint32_t* j = bf_index_.data() + bf_begin_[q];
+      const std::uint32_t count = bf_begin_[q + 1] - bf_begin_[q];
+      for (std::uint32_t k = 0; k < count; k += kLanes) {
+        auto mask = simd::first_lanes<Vec>(count - k);
+        const Vec dx = sep(x, j + k, mask, xb, 0), dy = sep(y, j + k, mask, yb, 1), dz = sep(z, j + k, mask, zb, 2);
+        const Vec r2 = dx * dx + dy * dy + dz * dz;
+        mask = mask & (r2 < Vec(h2));
+        const Vec u = simd::vsqrt(r2) * Vec(inv_h), t = Vec(1.0) - u, t2 = t * t;
+        const Vec w = simd::select(mask, t2 * t2 * (Vec(1.0) + Vec(4.0) * u), Vec(0.0));
+        sw = sw + w;
+        sp = sp + simd::gather(p, j + k, mask) * w;
+        // g · (x_b - x_f) = -g · d
+        sg = sg - simd::gather(rho, j + k, mask) * (Vec(gv[0]) * dx + Vec(gv[1]) * dy + Vec(gv[2]) * dz) * w;
+      }
+      const double wsum = simd::reduce_add(sw);
+      const double pb = wsum > 0 ? std::max(0.0, (simd::reduce_add(sp) + simd::reduce_add(sg)) / wsum) : 0.0;
       b_pressure_[q] = pb;
       b_rho_[q] = rho0 * std::pow(pb / B + 1.0, 1.0 / 7.0);
+      b_p_over_rho2_[q] = pb / (b_rho_[q] * b_rho_[q]);
     }
   }, 256);
-  // Accelerations: symmetric pressure gradient and artificial viscosity (Monaghan 1992).
+  // Accelerations: symmetric pressure gradient and artificial viscosity (Monaghan 1992) for
+  // approaching pairs, branch-free; dW/dr / r = -20 σ (1 - q)³ / h². Walls: velocity 0.
   const double alpha_c = s_.viscosity * c_, hs = 0.5 * h, eta2 = 0.01 * hs * hs;
   const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
   double* ax = p_.ax.data(), *ay = p_.ay.data(), *az = p_.az.data();
+  const double scale = m * -20.0 * sigma / h2;
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
-      double a[3] = {gv[0], gv[1], gv[2]};
-      if (walls) {
-        const double pi_rho2 = p[i] / (rho[i] * rho[i]);
-        boundary_grid_.for_each_near(p_.x[i], p_.y[i], p_.z[i], h, [&](const PairGeometry& g) {
-          const double r = std::sqrt(g.r2);
-          const double vr = -(vx[i] * g.dx + vy[i] * g.dy + vz[i] * g.dz);  // v_ib · r_ib, wall at rest
-          double coef = pi_rho2 + b_pressure_[g.j] / (b_rho_[g.j] * b_rho_[g.j]);
-          if (vr < 0) coef += alpha_c * hs * -vr / ((g.r2 + eta2) * 0.5 * (rho[i] + b_rho_[g.j]));
-          const double f = m * coef * k.dw_over_r(r);
-          a[0] += f * g.dx, a[1] += f * g.dy, a[2] += f * g.dz;
-        });
-      }
-      ax[i] = a[0], ay[i] = a[1], az[i] = a[2];
+      const Vec xi(x[i]), yi(y[i]), zi(z[i]), vxi(vx[i]), vyi(vy[i]), vzi(vz[i]), pi(p_rho2[i]), rhoi(rho[i]);
+      Vec sx(0.0), sy(0.0), sz(0.0);
+      auto accumulate = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* j,
+                            std::uint32_t count, bool fluid) {
+        for (std::uint32_t q = 0; q < count; q += kLanes) {
+          auto mask = simd::first_lanes<Vec>(count - q);
+          const Vec dx = sep(xs, j + q, mask, xi, 0), dy = sep(ys, j + q, mask, yi, 1), dz = sep(zs, j + q, mask, zi, 2);
+          const Vec r2 = dx * dx + dy * dy + dz * dz;
+          mask = mask & (r2 < Vec(h2));
+          Vec vr, pj, rhoj;
+          if (fluid) {
+            vr = (simd::gather(vx, j + q, mask) - vxi) * dx + (simd::gather(vy, j + q, mask) - vyi) * dy +
+                 (simd::gather(vz, j + q, mask) - vzi) * dz;
+            pj = simd::gather(p_rho2, j + q, mask);
+            rhoj = simd::gather(rho, j + q, mask);
+          } else {
+            vr = -(vxi * dx + vyi * dy + vzi * dz);
+            pj = simd::gather(b_p_over_rho2_.data(), j + q, mask);
+            rhoj = simd::gather(b_rho_.data(), j + q, mask);
+          }
+          const Vec t = Vec(1.0) - simd::vsqrt(r2) * Vec(inv_h);
+          const Vec visc = Vec(alpha_c * hs) * simd::vmax(-vr, Vec(0.0)) / ((r2 + Vec(eta2)) * Vec(0.5) * (rhoi + rhoj));
+          const Vec f = simd::select(mask, (pi + pj + visc) * (t * t * t), Vec(0.0));
+          sx = sx + f * dx, sy = sy + f * dy, sz = sz + f * dz;
+        }
+      };
+      accumulate(x, y, z, index + begin[i], begin[i + 1] - begin[i], true);
+      accumulate(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], false);
+      ax[i] = gv[0] + scale * simd::reduce_add(sx);
+      ay[i] = gv[1] + scale * simd::reduce_add(sy);
+      az[i] = gv[2] + scale * simd::reduce_add(sz);
     }
-  }, 1024);
-  // p/ρ² per particle, then the fluid pairs vectorised over each batch: pressure and (for
-  // approaching pairs, branch-free) viscosity; dW/dr / r = -20 σ (1 - q)³ / h².
-  double* p_rho2 = p_over_rho2_.data();
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) p_rho2[i] = p[i] / (rho[i] * rho[i]);
-  }, 4096);
-  const double grad = -20.0 * k.sigma / (h * h);
-  grid_.for_each_neighbor_batch(h, [&](int, const NeighborBatch& b) {
-    const std::uint32_t i = b.i;
-    const double vxi = vx[i], vyi = vy[i], vzi = vz[i], pi = p_rho2[i], rhoi = rho[i];
-    double sx = 0, sy = 0, sz = 0;
-#pragma omp simd reduction(+ : sx, sy, sz)
-    for (std::uint32_t q = 0; q < b.count; ++q) {
-      const std::uint32_t j = b.j[q];
-      const double dx = b.dx[q], dy = b.dy[q], dz = b.dz[q], r2 = b.r2[q];
-      const double t = 1.0 - std::sqrt(r2) * inv_h;
-      const double vr = (vx[j] - vxi) * dx + (vy[j] - vyi) * dy + (vz[j] - vzi) * dz;  // v_ij · r_ij
-      const double visc = alpha_c * hs * std::max(-vr, 0.0) / ((r2 + eta2) * 0.5 * (rhoi + rho[j]));
-      const double f = (pi + p_rho2[j] + visc) * (t * t * t);
-      sx += f * dx, sy += f * dy, sz += f * dz;
-    }
-    const double scale = m * grad;
-    ax[i] += scale * sx, ay[i] += scale * sy, az[i] += scale * sz;
-  });
+  }, 512);
 }
 
 void SphSystem::step() {
@@ -247,13 +309,28 @@ void SphSystem::step() {
   evaluate();
 }
 
+SphSystem::State SphSystem::state() const {
+  State st{p_, step_, time_, {}, {}, {}};
+  neighbors_.save(st);
+  return st;
+}
+
 void SphSystem::restore(State st) {
   if (st.particles.size() != p_.size())
     throw Error("the checkpoint holds " + std::to_string(st.particles.size()) + " particles, the scene " +
                 std::to_string(p_.size()));
+  neighbors_.restore(st);
   p_ = std::move(st.particles);
   step_ = st.step;
   time_ = st.time;
+  // The boundary lists of the last build, from the positions it was built on.
+  ParticleSet at_build = p_;
+  at_build.x.assign(st.x0.begin(), st.x0.end());
+  at_build.y.assign(st.y0.begin(), st.y0.end());
+  at_build.z.assign(st.z0.begin(), st.z0.end());
+  std::swap(p_, at_build);
+  list_boundary();
+  std::swap(p_, at_build);
   evaluate();
 }
 
@@ -271,9 +348,15 @@ SphStats SphSystem::stats() const {
 }
 
 double SphSystem::pressure_at(const Vec3& x) const {
+  // Candidates from the grid of the last build (no particle has moved skin / 2 since), then
+  // the distance now.
   double sw = 0, sp = 0;
-  grid_.for_each_near(x[0], x[1], x[2], kernel_.h, [&](const PairGeometry& g) {
-    const double w = kernel_.w(std::sqrt(g.r2));
+  const double* period = neighbors_.period();
+  neighbors_.grid().for_each_in_box(x[0], x[1], x[2], kernel_.h + skin_, [&](const PairGeometry& g) {
+    double d[3] = {p_.x[g.j] - x[0], p_.y[g.j] - x[1], p_.z[g.j] - x[2]};
+    for (int a = 0; a < 3; ++a)
+      if (period[a] > 0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
+    const double w = kernel_.w(std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
     sw += w;
     sp += w * pressure_[g.j];
   });
@@ -281,9 +364,11 @@ double SphSystem::pressure_at(const Vec3& x) const {
 }
 
 std::size_t SphSystem::memory_bytes() const {
-  return p_.memory_bytes() + b_.memory_bytes() + grid_.memory_bytes() + boundary_grid_.memory_bytes() +
-         sorter_.memory_bytes() +
-         (rho_.capacity() + pressure_.capacity() + b_pressure_.capacity() + b_rho_.capacity()) * sizeof(double);
+  return p_.memory_bytes() + b_.memory_bytes() + neighbors_.memory_bytes() + boundary_grid_.memory_bytes() +
+         (rho_.capacity() + pressure_.capacity() + p_over_rho2_.capacity() + b_pressure_.capacity() + b_rho_.capacity() +
+          b_p_over_rho2_.capacity()) * sizeof(double) +
+         (fb_begin_.capacity() + fb_index_.capacity() + bf_begin_.capacity() + bf_index_.capacity() + cursor_.capacity()) *
+             sizeof(std::uint32_t);
 }
 
 }  // namespace cascade::models

@@ -42,9 +42,7 @@ SpringMassSystem::SpringMassSystem(SpringMassSettings settings, ParticleSet part
     if (!(len > 0)) throw Error(w.label + ": the normal must not be zero");
     for (double& c : w.normal) c /= len;
   }
-  skin_ = s_.skin > 0 ? s_.skin : 0.4 * s_.radius;
-  for (int a = 0; a < 3; ++a)
-    period_[a] = s_.domain.periodic[a] ? s_.domain.box.max[a] - s_.domain.box.min[a] : 0.0;
+  neighbors_.configure(cell_size::spring_mass(s_.radius), s_.skin > 0 ? s_.skin : 0.4 * s_.radius, s_.domain);
   mass_ = s_.density * 4.0 / 3.0 * std::numbers::pi * s_.radius * s_.radius * s_.radius;
   // Two springs in series per particle pair: m* = m/2, so sqrt(m*/k) = sqrt(m/(2k)); the wall
   // acts on the whole mass.
@@ -79,26 +77,15 @@ SpringMassSystem::SpringMassSystem(SpringMassSettings settings, ParticleSet part
   evaluate();
 }
 
-void SpringMassSystem::rebuild() {
-  sorter_.sort(p_, grid_, model_grid_spec(cell_size::spring_mass(s_.radius) + skin_, s_.domain));
-  list_.build(grid_, 2.0 * s_.radius + skin_);
-  const std::uint32_t* id = p_.id.data();
-  std::uint32_t* slot = slot_of_id_.data();
-  parallel_for(p_.size(), [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) slot[id[i]] = static_cast<std::uint32_t>(i);
-  }, 4096);
-  listed_ = true;
-  ++rebuilds_;
-}
-
 void SpringMassSystem::separation(std::size_t i, std::size_t j, double* d) const {
   d[0] = p_.x[j] - p_.x[i], d[1] = p_.y[j] - p_.y[i], d[2] = p_.z[j] - p_.z[i];
+  const double* period = neighbors_.period();
   for (int a = 0; a < 3; ++a)
-    if (period_[a] > 0) d[a] -= period_[a] * std::nearbyint(d[a] / period_[a]);
+    if (period[a] > 0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
 }
 
 void SpringMassSystem::evaluate() {
-  if (!listed_ || list_.moved(p_.x.data(), p_.y.data(), p_.z.data(), 0.5 * skin_, period_)) rebuild();
+  if (neighbors_.update(p_)) update_slots();
   const std::size_t n = p_.size();
   const std::uint32_t* id = p_.id.data();
   const std::uint32_t* slot = slot_of_id_.data();
@@ -108,9 +95,10 @@ void SpringMassSystem::evaluate() {
   const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
   double* ax = p_.ax.data(), *ay = p_.ay.data(), *az = p_.az.data();
   const Vec3 g = s_.gravity;
-  const bool periodic = period_[0] > 0 || period_[1] > 0 || period_[2] > 0;
-  const std::uint32_t* begin = list_.begin();
-  const std::uint32_t* index = list_.index();
+  const double* period = neighbors_.period();
+  const bool periodic = period[0] > 0 || period[1] > 0 || period[2] > 0;
+  const std::uint32_t* begin = neighbors_.list().begin();
+  const std::uint32_t* index = neighbors_.list().index();
   using simd::Vec;
   constexpr std::size_t L = Vec::kLanes;
   // Owner computes, in slot order: gravity, walls, soft-body bonds, then the contacts of the
@@ -145,9 +133,9 @@ void SpringMassSystem::evaluate() {
         auto m = simd::first_lanes<Vec>(begin[i + 1] - q);
         Vec dx = simd::gather(x, j, m) - xi, dy = simd::gather(y, j, m) - yi, dz = simd::gather(z, j, m) - zi;
         if (periodic) {
-          dx = dx - Vec(period_[0]) * simd::vround(dx * Vec(period_[0] > 0 ? 1.0 / period_[0] : 0.0));
-          dy = dy - Vec(period_[1]) * simd::vround(dy * Vec(period_[1] > 0 ? 1.0 / period_[1] : 0.0));
-          dz = dz - Vec(period_[2]) * simd::vround(dz * Vec(period_[2] > 0 ? 1.0 / period_[2] : 0.0));
+          dx = dx - Vec(period[0]) * simd::vround(dx * Vec(period[0] > 0 ? 1.0 / period[0] : 0.0));
+          dy = dy - Vec(period[1]) * simd::vround(dy * Vec(period[1] > 0 ? 1.0 / period[1] : 0.0));
+          dz = dz - Vec(period[2]) * simd::vround(dz * Vec(period[2] > 0 ? 1.0 / period[2] : 0.0));
         }
         const Vec r2 = dx * dx + dy * dy + dz * dz;
         // Touching, and not coincident (no direction to push along).
@@ -183,31 +171,28 @@ void SpringMassSystem::step() {
 
 SpringMassSystem::State SpringMassSystem::state() const {
   State st{p_, step_, time_, {}, {}, {}};
-  for (int a = 0; a < 3; ++a) {
-    const auto r = list_.reference(a);
-    (a == 0 ? st.x0 : a == 1 ? st.y0 : st.z0).assign(r.begin(), r.end());
-  }
+  neighbors_.save(st);
   return st;
 }
 
 void SpringMassSystem::restore(State st) {
-  const std::size_t n = p_.size();
-  if (st.particles.size() != n || st.x0.size() != n || st.y0.size() != n || st.z0.size() != n)
+  if (st.particles.size() != p_.size())
     throw Error("the checkpoint holds " + std::to_string(st.particles.size()) + " particles, the scene " +
-                std::to_string(n));
+                std::to_string(p_.size()));
+  neighbors_.restore(st);
   p_ = std::move(st.particles);
   step_ = st.step;
   time_ = st.time;
-  // The list of the last build, from the positions it was built on: these are in grid order
-  // already, so the (stable) sort keeps the slots, and the sums come in the same order.
-  grid_.build(st.x0, st.y0, st.z0, model_grid_spec(cell_size::spring_mass(s_.radius) + skin_, s_.domain));
-  for (std::size_t i = 0; i < n; ++i)
-    if (grid_.original_index(static_cast<std::uint32_t>(i)) != i)
-      throw Error("the checkpoint's particles are not in grid order (corrupt checkpoint)");
-  list_.build(grid_, 2.0 * s_.radius + skin_);
-  for (std::size_t i = 0; i < n; ++i) slot_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
-  listed_ = true;
+  update_slots();
   evaluate();
+}
+
+void SpringMassSystem::update_slots() {
+  const std::uint32_t* id = p_.id.data();
+  std::uint32_t* slot = slot_of_id_.data();
+  parallel_for(p_.size(), [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) slot[id[i]] = static_cast<std::uint32_t>(i);
+  }, 4096);
 }
 
 SpringMassStats SpringMassSystem::stats() const {
@@ -215,7 +200,7 @@ SpringMassStats SpringMassSystem::stats() const {
   st.energy = energies(p_, mass_, s_.gravity);
   const double reach = 2.0 * s_.radius, k = s_.spring, ka = s_.attraction, r = s_.radius;
   for (std::size_t i = 0; i < p_.size(); ++i)
-    for (std::uint32_t j : list_.neighbors(i)) {
+    for (std::uint32_t j : neighbors_.list().neighbors(i)) {
       if (j < i) continue;  // each pair once
       double d[3];
       separation(i, j, d);
@@ -245,7 +230,7 @@ SpringMassStats SpringMassSystem::stats() const {
 }
 
 std::size_t SpringMassSystem::memory_bytes() const {
-  return p_.memory_bytes() + grid_.memory_bytes() + sorter_.memory_bytes() + list_.memory_bytes() +
+  return p_.memory_bytes() + neighbors_.memory_bytes() +
          (bond_begin_.capacity() + bond_partner_.capacity() + slot_of_id_.capacity()) * sizeof(std::uint32_t) +
          bond_rest_.capacity() * sizeof(double);
 }

@@ -48,8 +48,10 @@ class VerletList {
  private:
   AlignedVector<std::uint32_t> begin_, index_;
   AlignedVector<double> x0_, y0_, z0_;
-  std::vector<std::vector<std::uint32_t>> worker_index_;  // per worker, then concatenated
-  std::vector<std::uint32_t> worker_first_;               // first slot of each worker
+  struct alignas(64) Cursor {  // per worker, one cache line each: where its particle's partners go
+    std::uint32_t i = ~std::uint32_t{0}, at = 0;
+  };
+  std::vector<Cursor> cursor_;
 };
 
 }  // namespace cascade

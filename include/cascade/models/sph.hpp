@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cascade/models/particle_set.hpp"
+#include "cascade/models/sorted_neighbors.hpp"
 
 namespace cascade::models {
 
@@ -81,12 +82,13 @@ class SphSystem {
   [[nodiscard]] std::size_t memory_bytes() const;
 
   using State = ModelState;
-  [[nodiscard]] State state() const { return {p_, step_, time_, {}, {}, {}}; }
+  [[nodiscard]] State state() const;
   void restore(State state);
 
  private:
   void sample_walls();
-  void evaluate();  // sort, densities, pressures (fluid and boundary), accelerations
+  void evaluate();  // sort and lists when needed; densities, pressures (fluid and boundary), accelerations
+  void list_boundary();  // fluid-to-boundary partners and the transpose, at every list build
   [[nodiscard]] Vec3 gravity_now() const;
 
   SphSettings s_;
@@ -95,9 +97,12 @@ class SphSystem {
   double mass_ = 0, c_ = 0, eos_b_ = 0;
   std::uint64_t step_ = 0;
   double time_ = 0;
-  UniformGrid grid_, boundary_grid_;
-  GridSorter sorter_;
-  AlignedVector<double> rho_, pressure_, p_over_rho2_, b_pressure_, b_rho_;
+  SortedNeighbors neighbors_;  // the fluid, in grid order, and its Verlet list
+  double skin_ = 0;
+  UniformGrid boundary_grid_;
+  AlignedVector<double> rho_, pressure_, p_over_rho2_, b_pressure_, b_rho_, b_p_over_rho2_;
+  // Fluid → boundary (CSR by fluid slot) and boundary → fluid partners within h + skin.
+  AlignedVector<std::uint32_t> fb_begin_, fb_index_, bf_begin_, bf_index_, cursor_;
 };
 
 }  // namespace cascade::models

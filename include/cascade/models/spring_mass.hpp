@@ -9,8 +9,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "cascade/grid/verlet_list.hpp"
 #include "cascade/models/particle_set.hpp"
+#include "cascade/models/sorted_neighbors.hpp"
 
 namespace cascade::models {
 
@@ -62,7 +62,7 @@ class SpringMassSystem {
   [[nodiscard]] double critical_time_step() const { return critical_; }
   [[nodiscard]] SpringMassStats stats() const;
   /// Grid and neighbour-list rebuilds so far.
-  [[nodiscard]] std::uint64_t rebuilds() const { return rebuilds_; }
+  [[nodiscard]] std::uint64_t rebuilds() const { return neighbors_.rebuilds(); }
   [[nodiscard]] std::size_t memory_bytes() const;
 
   using State = ModelState;
@@ -71,7 +71,7 @@ class SpringMassSystem {
 
  private:
   void evaluate();  // when needed the sort into the grid and the list; then all accelerations
-  void rebuild();
+  void update_slots();  // slot_of_id_ after a sort
   // d = x_j - x_i with the minimum image on periodic axes.
   void separation(std::size_t i, std::size_t j, double* d) const;
 
@@ -80,12 +80,7 @@ class SpringMassSystem {
   double mass_ = 0, critical_ = 0;
   std::uint64_t step_ = 0;
   double time_ = 0;
-  UniformGrid grid_;
-  GridSorter sorter_;
-  VerletList list_;
-  double skin_ = 0, period_[3]{};
-  std::uint64_t rebuilds_ = 0;
-  bool listed_ = false;
+  SortedNeighbors neighbors_;
   // Bonds by particle id, both directions (CSR): partner id and rest length.
   std::vector<std::uint32_t> bond_begin_, bond_partner_;
   std::vector<double> bond_rest_;

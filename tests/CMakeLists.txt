@@ -17,7 +17,8 @@ cascade_unit_test(test_io io/test_points_csv.cpp io/test_pairs_csv.cpp io/test_s
 cascade_unit_test(test_geometry geometry/test_mesh.cpp)
 cascade_unit_test(test_narrowphase narrowphase/test_triangle_distance.cpp)
 cascade_unit_test(test_dem dem/test_impacts.cpp dem/test_mesh_bodies.cpp)
-cascade_unit_test(test_models models/test_sph.cpp models/test_spring_mass.cpp models/test_probes.cpp)
+cascade_unit_test(test_models models/test_sph.cpp models/test_spring_mass.cpp models/test_probes.cpp
+                  models/test_fire.cpp)
 # Separate binary: it replaces global operator new to count allocations.
 cascade_unit_test(test_allocation test_allocation.cpp)
 

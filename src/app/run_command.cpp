@@ -189,6 +189,7 @@ int run_model(Scene& scene, const RunOptions& o) {
   const std::size_t n = scene.model.particles.size();
   const bool resuming = !o.resume.empty();
   ProbeValues probes(scene.probes);
+
   PvdSeries series(dir);
   auto build = [&](auto make) {
     try {
@@ -197,6 +198,24 @@ int run_model(Scene& scene, const RunOptions& o) {
       throw Error(scene.source + ": " + e.what());
     }
   };
+  if (scene.model.kind == ModelKind::kFire) {
+    auto sys_ptr = build([&] { return std::make_unique<models::FireSystem>(scene.model.fire); });
+    models::FireSystem& sys = *sys_ptr;
+    if (resuming) sys.restore(read_fire_checkpoint(o.resume, sys.settings().emitters.size()));
+    ModelStatsCsv stats(dir, resuming, sys, models::probe_columns(scene.probes));
+    const LoopResult r = time_loop(
+        sys, scene, resuming, sys.settings().emitters.size(), sys.settings().dt, "fire emitters",
+        [&] {
+          series.add(sys.time(), write_model_vtp(dir, sys));
+          stats.write(sys, probes(probe_input(sys.particles(), sys.mass(), sys.settings().gravity)));
+        },
+        [&](const models::FireSystem::State& st) { return write_fire_checkpoint(dir, st); }, 1.0);
+    const models::FireStats st = sys.stats();
+    print_rate(sys.step_count(), sys.time(), r, st.alive);
+    std::printf("%zu particles alive, %llu emitted; temperature mean %.4g K, max %.4g K\n", st.alive,
+                static_cast<unsigned long long>(st.emitted), st.mean_temperature, st.max_temperature);
+    return r.status;
+  }
   if (sph) {
     auto sys_ptr = build([&] { return std::make_unique<models::SphSystem>(scene.model.sph, std::move(scene.model.particles)); });
     models::SphSystem& sys = *sys_ptr;

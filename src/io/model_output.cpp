@@ -48,6 +48,7 @@ std::string header(const char* model_columns, const std::vector<std::string>& pr
 }
 
 constexpr char kSphMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'S', 'P', 'H', ' '};
+constexpr char kFireMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'F', 'I', 'R', 'E'};
 constexpr char kSpringMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'S', 'P', 'R', 'M'};
 
 }  // namespace
@@ -59,6 +60,11 @@ std::string write_model_vtp(const std::string& dir, const models::SphSystem& sys
 
 std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& sys) {
   return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(), {});
+}
+
+std::string write_model_vtp(const std::string& dir, const models::FireSystem& sys) {
+  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(),
+                          {{"temperature", sys.temperature()}, {"age", sys.age()}});
 }
 
 void write_boundary_vtp(const std::string& dir, const models::SphSystem& sys) {
@@ -73,6 +79,18 @@ ModelStatsCsv::ModelStatsCsv(const std::string& dir, bool append, const models::
 ModelStatsCsv::ModelStatsCsv(const std::string& dir, bool append, const models::SpringMassSystem&,
                              const std::vector<std::string>& probes) {
   open_csv(out_, dir + "/stats.csv", header("elastic,contacts,max_overlap", probes).c_str(), append);
+}
+
+ModelStatsCsv::ModelStatsCsv(const std::string& dir, bool append, const models::FireSystem&,
+                             const std::vector<std::string>& probes) {
+  open_csv(out_, dir + "/stats.csv", header("particles,emitted,mean_temperature,max_temperature", probes).c_str(), append);
+}
+
+void ModelStatsCsv::write(const models::FireSystem& sys, std::span<const double> probes) {
+  const models::FireStats s = sys.stats();
+  const double v[] = {s.energy.kinetic, s.energy.potential, double(s.alive), double(s.emitted), s.mean_temperature,
+                      s.max_temperature};
+  row(sys.step_count(), sys.time(), v, probes);
 }
 
 void ModelStatsCsv::write(const models::SphSystem& sys, std::span<const double> probes) {
@@ -123,6 +141,38 @@ models::ModelState read_model_checkpoint(const std::string& path, std::size_t pa
     for (auto* a : {&st.x0, &st.y0, &st.z0}) r.array(*a, particles);
     for (std::uint32_t id : p.id)
       if (id >= particles) throw Error(path + ": corrupt checkpoint (a particle id is out of range)");
+    return st;
+  });
+}
+
+std::string write_fire_checkpoint(const std::string& dir, const models::FireSystem::State& st) {
+  return write_checkpoint_file(dir, st.step, kFireMagic, [&](Writer& w) {
+    w.value(st.step);
+    w.value(st.emitted);
+    w.value(st.time);
+    const models::ParticleSet& p = st.particles;
+    for (const auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &st.temperature, &st.age, &st.lifetime})
+      w.array(*a);
+    w.array(p.id);
+    w.array(st.owed);
+    w.array(st.random);
+  });
+}
+
+models::FireSystem::State read_fire_checkpoint(const std::string& path, std::size_t emitters) {
+  return read_checkpoint_file(path, kFireMagic, [&](Reader& r) {
+    models::FireSystem::State st;
+    st.step = r.value<std::uint64_t>();
+    st.emitted = r.value<std::uint64_t>();
+    st.time = r.value<double>();
+    models::ParticleSet& p = st.particles;
+    r.array(p.x);
+    const std::size_t n = p.x.size();
+    for (auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &st.temperature, &st.age, &st.lifetime})
+      r.array(*a, n);
+    r.array(p.id, n);
+    r.array(st.owed, emitters);
+    r.array(st.random, emitters);
     return st;
   });
 }

@@ -5,6 +5,9 @@
 #include <numbers>
 #include <string>
 
+#include <filesystem>
+
+#include "cascade/geometry/shapes.hpp"
 #include "scene_section.hpp"
 
 namespace cascade::scene_detail {
@@ -72,7 +75,127 @@ Block parse_block(const Section& s, bool spin) {
 
 }  // namespace
 
-void parse_model_scene(const toml::table& root, Scene& scene) {
+namespace {
+
+// [model] kind = "fire" with its [[emitters]]; [simulation], [domain] as for the other models.
+void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& base_dir) {
+  const std::string_view file = scene.source;
+  {
+    Section top(root, "scene", file);
+    top.check_unknown({"model", "simulation", "domain", "emitters", "probes", "output"});
+  }
+  models::FireSettings& f = scene.model.fire;
+  Section m(*root.get("model")->as_table(), "[model]", file);
+  m.check_unknown({"kind", "ambient_temperature", "cooling", "drag_time", "wind", "turbulence", "turbulence_scale",
+                   "particle_mass", "cell_size", "seed"});
+  if (m.has("ambient_temperature")) f.ambient_temperature = m.positive("ambient_temperature");
+  if (const auto v = m.number("cooling")) {
+    if (*v < 0) m.fail(m.node("cooling"), "cooling must be >= 0");
+    f.cooling = *v;
+  }
+  if (m.has("drag_time")) f.drag_time = m.positive("drag_time");
+  f.wind = m.vec3("wind").value_or(Vec3{0, 0, 0});
+  if (const auto v = m.number("turbulence")) {
+    if (*v < 0) m.fail(m.node("turbulence"), "turbulence must be >= 0");
+    f.turbulence = *v;
+  }
+  if (m.has("turbulence_scale")) f.turbulence_scale = m.positive("turbulence_scale");
+  if (m.has("particle_mass")) f.particle_mass = m.positive("particle_mass");
+  if (m.has("cell_size")) f.cell_size = m.positive("cell_size");
+  f.seed = m.count("seed").value_or(1);
+
+  const toml::table* sim = table(root, "simulation", file);
+  if (!sim) throw input_error(file, 1, "missing [simulation] table");
+  Section s(*sim, "[simulation]", file);
+  s.check_unknown({"dt", "steps", "duration", "gravity"});
+  f.dt = s.positive("dt");
+  if (s.has("steps") && s.has("duration")) s.fail(s.node("duration"), "give either 'steps' or 'duration', not both");
+  if (const auto steps = s.count("steps")) scene.steps = *steps;
+  else if (s.has("duration")) scene.steps = static_cast<std::uint64_t>(std::llround(s.positive("duration") / f.dt));
+  else s.fail("missing key 'steps' (or 'duration')");
+  f.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
+
+  const toml::table* dom = table(root, "domain", file);
+  if (!dom) throw input_error(file, 1, "missing [domain] table");
+  Section d(*dom, "[domain]", file);
+  d.check_unknown({"min", "max"});
+  f.domain.box = {d.required_vec3("min"), d.required_vec3("max")};
+  for (int a = 0; a < 3; ++a)
+    if (!(f.domain.box.max[a] > f.domain.box.min[a])) d.fail(d.node("max"), "max must be greater than min on every axis");
+
+  for (const toml::table* t : tables(root, "emitters", file)) {
+    Section e(*t, "[[emitters]]", file);
+    e.check_unknown({"kind", "position", "normal", "radius", "min", "max", "file", "scale", "rate", "lifetime",
+                     "temperature", "velocity", "velocity_spread"});
+    models::Emitter em;
+    em.label = "emitter at line " + std::to_string(e.line());
+    const std::string kind = e.text("kind").value_or("");
+    if (kind == "point") {
+      em.kind = models::EmitterKind::kPoint;
+      em.position = e.required_vec3("position");
+    } else if (kind == "disc") {
+      em.kind = models::EmitterKind::kDisc;
+      em.position = e.required_vec3("position");
+      em.normal = e.vec3("normal").value_or(Vec3{0, 0, 1});
+      if (dot(em.normal, em.normal) == 0) e.fail(e.node("normal"), "the normal must not be zero");
+      em.radius = e.positive("radius");
+    } else if (kind == "box") {
+      em.kind = models::EmitterKind::kBox;
+      em.box = {e.required_vec3("min"), e.required_vec3("max")};
+      for (int a = 0; a < 3; ++a)
+        if (!(em.box.max[a] > em.box.min[a])) e.fail(e.node("max"), "max must be greater than min on every axis");
+    } else if (kind == "surface") {
+      em.kind = models::EmitterKind::kSurface;
+      const auto name = e.text("file");
+      if (!name) e.fail("a surface emitter needs 'file' (STL or OBJ)");
+      const std::filesystem::path fp = std::filesystem::path(*name).is_absolute() ? std::filesystem::path(*name)
+                                                                                    : std::filesystem::path(base_dir) / *name;
+      geometry::TriangleMesh mesh;
+      try {
+        mesh = geometry::read_mesh(fp.string());
+      } catch (const Error& err) {
+        e.fail(e.node("file"), err.what());
+      }
+      const double scale = e.has("scale") ? e.positive("scale") : 1.0;
+      const Vec3 at = e.vec3("position").value_or(Vec3{0, 0, 0});
+      for (const auto& tri : mesh.triangles) {
+        std::array<Vec3, 3> w;
+        for (int k = 0; k < 3; ++k)
+          for (int a = 0; a < 3; ++a) w[k][a] = at[a] + scale * mesh.vertices[tri[k]][a];
+        em.triangles.push_back(w);
+      }
+    } else {
+      e.fail(e.has("kind") ? e.node("kind") : *t, "kind must be \"point\", \"disc\", \"box\" or \"surface\"");
+    }
+    em.rate = e.required_number("rate");
+    if (em.rate < 0) e.fail(e.node("rate"), "rate must be >= 0");
+    em.lifetime = e.positive("lifetime");
+    em.temperature = e.positive("temperature");
+    em.velocity = e.vec3("velocity").value_or(Vec3{0, 0, 0});
+    if (const auto v = e.number("velocity_spread")) {
+      if (*v < 0) e.fail(e.node("velocity_spread"), "velocity_spread must be >= 0");
+      em.velocity_spread = *v;
+    }
+    f.emitters.push_back(std::move(em));
+  }
+  if (f.emitters.empty()) throw input_error(file, 1, "no [[emitters]]: a fire needs at least one");
+  scene.probes = parse_probes(root, file);
+  if (const toml::table* out = table(root, "output", file)) {
+    Section o(*out, "[output]", file);
+    o.check_unknown({"dir", "every", "checkpoint_every"});
+    scene.output.dir = o.text("dir").value_or("out");
+    scene.output.every = o.count("every").value_or(0);
+    scene.output.checkpoint_every = o.count("checkpoint_every").value_or(0);
+  }
+}
+
+}  // namespace
+
+void parse_model_scene(const toml::table& root, Scene& scene, const std::string& base_dir) {
+  if (scene.model.kind == ModelKind::kFire) {
+    parse_fire_scene(root, scene, base_dir);
+    return;
+  }
   const std::string_view file = scene.source;
   const bool sph = scene.model.kind == ModelKind::kSph;
   {

@@ -1,6 +1,7 @@
 #pragma once
 // Private to src/io: the parts of scene parsing that are not sphere/mesh DEM.
 
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -14,8 +15,8 @@ namespace cascade::scene_detail {
 /// messages. Throws cascade::Error naming the line for unknown kinds, axes or duplicate names.
 [[nodiscard]] std::vector<models::Probe> parse_probes(const toml::table& root, std::string_view file);
 
-/// The rest of a scene whose [model] kind is "sph" or "spring-mass"; `scene` already has its
-/// source and the kind.
-void parse_model_scene(const toml::table& root, Scene& scene);
+/// The rest of a scene whose [model] kind is "sph", "spring-mass" or "fire"; `scene` already
+/// has its source and the kind. Mesh files (surface emitters) are read relative to base_dir.
+void parse_model_scene(const toml::table& root, Scene& scene, const std::string& base_dir);
 
 }  // namespace cascade::scene_detail

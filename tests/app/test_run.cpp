@@ -183,10 +183,22 @@ TEST(Run, ModelScenesWriteTheirFieldsAndProbes) {
   std::istringstream js(slurp(jelly / "stats.csv"));
   std::getline(js, line);
   EXPECT_EQ(line, "step,time,kinetic,potential,elastic,contacts,max_overlap,jelly_x,jelly_y,jelly_z,energy");
+  const auto fire = scratch("run_fire");
+  const CommandResult f = run("run " + std::string(CASCADE_SCENES) + "/fire-campfire.toml --steps 100 --out " + fire.string());
+  ASSERT_EQ(f.status, 0) << f.output;
+  std::istringstream fs(slurp(fire / "stats.csv"));
+  std::getline(fs, line);
+  EXPECT_EQ(line, "step,time,kinetic,potential,particles,emitted,mean_temperature,max_temperature,plume_x,plume_y,"
+                  "plume_z,flame_top,hot");
+  const Xml fx = parse_xml(slurp(fire / "particles_000100.vtp"));
+  ASSERT_TRUE(fx.ok) << fx.error;
+  EXPECT_EQ(fx.values.at("id"), 10000u);  // 20,000/s for 0.5 s, none dead yet
+  EXPECT_EQ(fx.values.at("temperature"), 10000u);
+  EXPECT_EQ(fx.values.at("age"), 10000u);
 }
 
 TEST(Run, ModelScenesResumeFromACheckpointBitForBit) {
-  for (const char* scene : {"spring-mass-jelly.toml", "sph-dam-break.toml"}) {
+  for (const char* scene : {"spring-mass-jelly.toml", "sph-dam-break.toml", "fire-campfire.toml"}) {
     const std::string path = std::string(CASCADE_SCENES) + "/" + scene;
     const auto whole = scratch(std::string("model_whole_") + scene), split = scratch(std::string("model_split_") + scene);
     ASSERT_EQ(run("run " + path + " --steps 300 --out " + whole.string()).status, 0);

@@ -131,7 +131,45 @@ TEST(ModelScene, ErrorsNameFileLineAndKey) {
   expect_error(kSph + "[[probes]]\nname = \"front\"\nkind = \"count\"\n", "probe 'front' is defined twice");
   expect_error(replaced(kSpring, "spring = 8000", "spring = 0"), "key 'spring' must be positive");
   expect_error(replaced(kSpring, "damping = 0.5", "damping = -1"), "key 'damping' must be >= 0");
-  expect_error(replaced(kSpring, "kind = \"spring-mass\"", "kind = \"springs\""), "kind must be \"dem\", \"sph\" or \"spring-mass\"");
+  expect_error(replaced(kSpring, "kind = \"spring-mass\"", "kind = \"springs\""), "kind must be \"dem\", \"sph\", \"spring-mass\" or \"fire\"");
+}
+
+const std::string kFire = R"([model]
+kind = "fire"
+cooling = 2
+wind = [1, 0, 0]
+
+[simulation]
+dt = 1e-3
+steps = 10
+gravity = [0, 0, -9.81]
+
+[domain]
+min = [-1, -1, 0]
+max = [1, 1, 3]
+
+[[emitters]]
+kind = "box"
+min = [-0.1, -0.1, 0]
+max = [0.1, 0.1, 0.1]
+rate = 1000
+lifetime = 1
+temperature = 1400
+)";
+
+TEST(ModelScene, LoadsAFireSceneAndItsErrors) {
+  const Scene s = parse_scene(kFire, "m.toml");
+  ASSERT_EQ(s.model.kind, ModelKind::kFire);
+  ASSERT_EQ(s.model.fire.emitters.size(), 1u);
+  EXPECT_EQ(s.model.fire.emitters[0].kind, models::EmitterKind::kBox);
+  EXPECT_DOUBLE_EQ(s.model.fire.emitters[0].rate, 1000);
+  EXPECT_DOUBLE_EQ(s.model.fire.wind[0], 1);
+  EXPECT_EQ(s.model.particles.size(), 0u);
+  expect_error(replaced(kFire, "kind = \"box\"", "kind = \"cone\""), "kind must be \"point\", \"disc\", \"box\" or \"surface\"");
+  expect_error(replaced(kFire, "lifetime = 1", "lifetime = 0"), "m.toml:20: [[emitters]]: key 'lifetime' must be positive");
+  expect_error(replaced(kFire, "rate = 1000\n", ""), "[[emitters]]: missing key 'rate'");
+  expect_error(replaced(kFire, "kind = \"box\"", "kind = \"surface\"\nfile = \"missing.stl\""), "missing.stl");
+  expect_error(replaced(kFire, "cooling = 2", "cooling = 2\nspacing = 1"), "[model]: unknown key 'spacing'");
 }
 
 TEST(ModelScene, DemScenesTakeProbesToo) {

@@ -13,6 +13,8 @@ namespace cascade {
 class Random {
  public:
   explicit Random(std::uint64_t seed) : state_(seed) {}
+  /// The generator's whole state: Random(r.state()) continues r's stream (checkpoints).
+  [[nodiscard]] std::uint64_t state() const { return state_; }
 
   /// Next 64 random bits.
   std::uint64_t next() {

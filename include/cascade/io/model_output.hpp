@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cascade/models/fire.hpp"
 #include "cascade/models/sph.hpp"
 #include "cascade/models/spring_mass.hpp"
 
@@ -18,19 +19,24 @@ namespace cascade {
 /// Returns the file name (without the directory).
 std::string write_model_vtp(const std::string& dir, const models::SphSystem& system);
 std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& system);
+/// Fire: point data temperature [K] and age [s].
+std::string write_model_vtp(const std::string& dir, const models::FireSystem& system);
 
 /// boundary.vtp: the fixed particles that make up the SPH walls.
 void write_boundary_vtp(const std::string& dir, const models::SphSystem& system);
 
 /// stats.csv of a model run: step,time,kinetic,potential, then the model's columns
 /// (SPH: max_density_error,mean_density_error,max_speed; spring-mass: elastic,contacts,
-/// max_overlap), then one column per probe value.
+/// max_overlap; fire: particles,emitted,mean_temperature,max_temperature), then one column per
+/// probe value.
 class ModelStatsCsv {
  public:
   ModelStatsCsv(const std::string& dir, bool append, const models::SphSystem&, const std::vector<std::string>& probes);
   ModelStatsCsv(const std::string& dir, bool append, const models::SpringMassSystem&,
                 const std::vector<std::string>& probes);
+  ModelStatsCsv(const std::string& dir, bool append, const models::FireSystem&, const std::vector<std::string>& probes);
   void write(const models::SphSystem& system, std::span<const double> probes);
+  void write(const models::FireSystem& system, std::span<const double> probes);
   void write(const models::SpringMassSystem& system, std::span<const double> probes);
 
  private:
@@ -42,5 +48,10 @@ class ModelStatsCsv {
 /// read back only for a scene of the same kind and particle count.
 std::string write_model_checkpoint(const std::string& dir, const models::ModelState& state, bool sph);
 [[nodiscard]] models::ModelState read_model_checkpoint(const std::string& path, std::size_t particles, bool sph);
+
+/// The same for fire (magic CASCADE-FIRE): the living particles, their temperatures, ages and
+/// lifetimes, and every emitter's generator; refused by a scene with other emitters.
+std::string write_fire_checkpoint(const std::string& dir, const models::FireSystem::State& state);
+[[nodiscard]] models::FireSystem::State read_fire_checkpoint(const std::string& path, std::size_t emitters);
 
 }  // namespace cascade

@@ -8,6 +8,7 @@
 
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
+#include "cascade/models/fire.hpp"
 #include "cascade/models/probes.hpp"
 #include "cascade/models/sph.hpp"
 #include "cascade/models/spring_mass.hpp"
@@ -30,13 +31,14 @@ struct MeshScene {
 };
 
 /// Which model a scene runs ([model] kind).
-enum class ModelKind { kDem, kSph, kSpringMass };
+enum class ModelKind { kDem, kSph, kSpringMass, kFire };
 
-/// A scene of one of seed 000's particle models (kind sph or spring-mass).
+/// A scene of one of seed 000's particle models (kind sph, spring-mass or fire).
 struct ModelScene {
   ModelKind kind = ModelKind::kDem;
   models::SphSettings sph;
   models::SpringMassSettings spring_mass;
+  models::FireSettings fire;  ///< with its emitters; fire starts with no particles
   models::ParticleSet particles;    ///< ids 0, 1, ... in scene order
   std::vector<models::Bond> bonds;  ///< soft-body springs (spring-mass)
 };

@@ -1,0 +1,112 @@
+#pragma once
+/// \file Seed 000's non-interacting fire: particles born at emitters (point, disc, box, triangle
+/// surface) with a rate, a lifetime and a temperature; they rise by buoyancy, cool towards the
+/// ambient temperature, relax towards the air's velocity (wind plus divergence-free curl-noise
+/// turbulence) and die at the end of their life. No particle sees another — the baseline the
+/// thesis compares the vortex model against. Updated by exact exponentials over a step (stable
+/// for any dt). The particles are kept in grid order for locality. See docs/models.md.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cascade/core/random.hpp"
+#include "cascade/models/particle_set.hpp"
+
+namespace cascade::models {
+
+enum class EmitterKind { kPoint, kDisc, kBox, kSurface };
+
+struct Emitter {
+  EmitterKind kind = EmitterKind::kPoint;
+  Vec3 position{0, 0, 0};  ///< point; disc centre
+  Vec3 normal{0, 0, 1};    ///< disc
+  double radius = 0;       ///< disc
+  Box box;                 ///< box
+  std::vector<std::array<Vec3, 3>> triangles;  ///< surface (a mesh's triangles, world frame)
+  double rate = 0;          ///< particles per second
+  double lifetime = 1;      ///< [s]
+  double temperature = 1000;  ///< at birth [K]
+  Vec3 velocity{0, 0, 0};   ///< at birth [m/s]
+  double velocity_spread = 0;  ///< uniform random in a ball of this radius, added [m/s]
+  std::string label;        ///< for messages
+};
+
+struct FireSettings {
+  double dt = 0;
+  Vec3 gravity{0, 0, -9.81};       ///< buoyancy acts against it
+  ModelDomain domain;              ///< particles that leave it are removed (smoke leaves the scene)
+  double ambient_temperature = 300;  ///< T_a [K]
+  double cooling = 1;              ///< rate k of dT/dt = -k (T - T_a) [1/s]
+  double drag_time = 0.1;          ///< τ of dv/dt = (u_air - v) / τ [s]
+  Vec3 wind{0, 0, 0};              ///< [m/s]
+  double turbulence = 0;           ///< r.m.s. speed of the curl-noise air motion [m/s]
+  double turbulence_scale = 0.1;   ///< its wavelength [m]
+  double particle_mass = 1e-6;     ///< nominal, for energies [kg]
+  double cell_size = 0.05;         ///< grid cell for the sort into grid order [m]
+  std::uint64_t seed = 1;
+  std::vector<Emitter> emitters;
+};
+
+struct FireStats {
+  Energies energy;
+  std::size_t alive = 0;
+  std::uint64_t emitted = 0;
+  double mean_temperature = 0, max_temperature = 0;
+};
+
+class FireSystem {
+ public:
+  FireSystem(FireSettings settings);
+
+  void step();
+
+  [[nodiscard]] const ParticleSet& particles() const { return p_; }
+  [[nodiscard]] std::span<const double> temperature() const { return temperature_; }
+  [[nodiscard]] std::span<const double> age() const { return age_; }
+  [[nodiscard]] const FireSettings& settings() const { return s_; }
+  [[nodiscard]] double mass() const { return s_.particle_mass; }
+  [[nodiscard]] std::uint64_t step_count() const { return step_; }
+  [[nodiscard]] double time() const { return time_; }
+  /// min(τ, 1/k): the exponential update is stable for any dt, but the motion is resolved only
+  /// with dt well below it.
+  [[nodiscard]] double critical_time_step() const;
+  [[nodiscard]] FireStats stats() const;
+  [[nodiscard]] std::size_t memory_bytes() const;
+  /// The air's velocity at a point: wind plus curl noise (divergence-free).
+  [[nodiscard]] Vec3 air_velocity(const Vec3& x) const;
+
+  /// Everything the next steps depend on, random generators included.
+  struct State {
+    ParticleSet particles;
+    AlignedVector<double> temperature, age, lifetime;
+    std::vector<double> owed;  ///< per emitter: the fraction of a particle not yet emitted
+    std::vector<std::uint64_t> random;  ///< per emitter: generator state
+    std::uint64_t step = 0, emitted = 0;
+    double time = 0;
+  };
+  [[nodiscard]] State state() const;
+  void restore(State state);
+
+ private:
+  void emit(std::size_t e, std::size_t count);
+  Vec3 sample(std::size_t e);
+
+  FireSettings s_;
+  ParticleSet p_;
+  AlignedVector<double> temperature_, age_, lifetime_;
+  std::vector<double> owed_, area_sum_;  // area_sum_: per surface emitter, cumulative areas (flattened)
+  std::vector<std::size_t> area_first_;
+  std::vector<Random> random_;
+  struct Mode {
+    Vec3 k, a;  // wave vector, and the velocity amplitude A (k × e) of the mode
+    double phase;
+  };
+  std::vector<Mode> modes_;
+  std::uint64_t step_ = 0, emitted_ = 0;
+  double time_ = 0;
+  UniformGrid grid_;
+  GridSorter sorter_;
+};
+
+}  // namespace cascade::models

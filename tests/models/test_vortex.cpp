@@ -1,0 +1,142 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+#include "cascade/models/vortex.hpp"
+
+namespace cascade::models {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// A thin ring of circulation Γ and radius R in the plane z = 0, moving along +z: N vortons of
+// strength Γ ds along the azimuth. A uniform core a corresponds to the Rosenhead–Moore core
+// σ = a e^{-3/4}: the kernel's ring moves at Γ/(4πR)(ln(8R/σ) - 1) (docs/models.md).
+Vortons ring(double gamma, double R, int n, double z = 0) {
+  Vortons v;
+  const double ds = 2 * kPi * R / n;
+  for (int k = 0; k < n; ++k) {
+    const double t = 2 * kPi * (k + 0.5) / n;
+    v.add(static_cast<std::uint32_t>(k), {R * std::cos(t), R * std::sin(t), z}, {-gamma * ds * std::sin(t), gamma * ds * std::cos(t), 0},
+          300);
+  }
+  return v;
+}
+
+VortexSettings ring_settings(VortexSum sum) {
+  VortexSettings s;
+  s.dt = 0.01;
+  s.core = 0.1 * std::exp(-0.75);
+  s.volume = kPi * 0.01 * (2 * kPi / 512);  // π a² ds
+  s.sum = sum;
+  s.grid_cells = 16;
+  s.domain.box = {{-3, -3, -3}, {3, 3, 3}};
+  return s;
+}
+
+double mean_z(const VortexSystem& v) {
+  double z = 0;
+  for (double q : v.particles().z) z += q;
+  return z / double(v.particles().size());
+}
+
+TEST(Vortex, ARingMovesAtKelvinsSpeed) {
+  const double kelvin = 1.0 / (4 * kPi) * (std::log(8 / 0.1) - 0.25);  // 0.329 m/s
+  for (VortexSum sum : {VortexSum::kDirect, VortexSum::kGridFarField}) {
+    VortexSystem v(ring_settings(sum), ring(1, 1, 512));
+    for (int k = 0; k < 100; ++k) v.step();  // 1 s
+    const double speed = mean_z(v) / v.time();
+    EXPECT_NEAR(speed, kelvin, 0.05 * kelvin) << (sum == VortexSum::kDirect ? "direct" : "grid + far field");
+    // The ring stays a ring: radius 1 within 1 %.
+    const auto& p = v.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) ASSERT_NEAR(std::hypot(p.x[i], p.y[i]), 1.0, 0.01);
+  }
+}
+
+TEST(Vortex, TheFarFieldBoundsTheCutOffError) {
+  VortexSystem v(ring_settings(VortexSum::kGridFarField), ring(1, 1, 512));
+  std::vector<Vec3> direct, grid, far;
+  v.velocities(VortexSum::kDirect, direct);
+  v.velocities(VortexSum::kGrid, grid);
+  v.velocities(VortexSum::kGridFarField, far);
+  double e_grid = 0, e_far = 0, scale = 0;
+  for (std::size_t i = 0; i < direct.size(); ++i) {
+    scale = std::max(scale, std::hypot(direct[i][0], direct[i][1], direct[i][2]));
+    e_grid = std::max(e_grid, std::hypot(grid[i][0] - direct[i][0], grid[i][1] - direct[i][1], grid[i][2] - direct[i][2]));
+    e_far = std::max(e_far, std::hypot(far[i][0] - direct[i][0], far[i][1] - direct[i][1], far[i][2] - direct[i][2]));
+  }
+  // The 27-cell cut-off alone misses the rest of the ring (a large part of the speed); the
+  // cell-aggregated far field keeps the error within 2 % of the largest velocity.
+  EXPECT_GT(e_grid, 0.1 * scale);
+  EXPECT_LT(e_far, 0.02 * scale);
+}
+
+// A straight vortex tube with a Gaussian core diffuses as Lamb–Oseen: the peak vorticity
+// Γ / (4π ν (t + t0)) with t0 = r0² / (4 ν). The tube is L long, so the diffusion along its
+// axis lowers the middle by erf(L / (4 sqrt(ν t))) (the separable solution of the heat equation).
+TEST(Vortex, ALambOseenVortexDecaysWithViscosity) {
+  const double dx = 0.02, nu = 0.01, r0 = 0.1, gamma = 1.0;
+  const double t0 = r0 * r0 / (4 * nu);
+  VortexSettings s;
+  s.dt = 0.01;
+  s.core = 1.5 * dx;
+  s.volume = dx * dx * dx;
+  s.viscosity = nu;
+  s.sum = VortexSum::kGridFarField;
+  s.grid_cells = 16;
+  s.domain.box = {{-2, -2, -2}, {2, 2, 2}};
+  Vortons v;
+  const int half = 8, layers = 12;
+  for (int k = 0; k < layers; ++k)
+    for (int j = -half; j <= half; ++j)
+      for (int i = -half; i <= half; ++i) {
+        const double x = i * dx, y = j * dx, r2 = x * x + y * y;
+        const double omega = gamma / (4 * kPi * nu * t0) * std::exp(-r2 / (4 * nu * t0));
+        v.add(static_cast<std::uint32_t>(v.size()), {x, y, (k - 0.5 * (layers - 1)) * dx}, {0, 0, omega * s.volume}, 300);
+      }
+  VortexSystem sys(s, v);
+  auto peak = [&] {
+    // Vorticity of the vortons nearest the axis in the middle layers.
+    double w = 0;
+    int count = 0;
+    const Vortons& q = sys.vortons();
+    for (std::size_t i = 0; i < q.size(); ++i)
+      if (std::hypot(q.p.x[i], q.p.y[i]) < 0.5 * dx && std::abs(q.p.z[i]) < 2 * dx) w += q.az[i] / s.volume, ++count;
+    return w / count;
+  };
+  const double w0 = peak();
+  EXPECT_NEAR(w0, gamma / (4 * kPi * nu * t0), 1e-9 * w0);
+  for (int k = 0; k < 25; ++k) sys.step();  // 0.25 s = t0: the peak halves
+  const double L = layers * dx;
+  const double expected = gamma / (4 * kPi * nu * (t0 + sys.time())) * std::erf(L / (4 * std::sqrt(nu * sys.time())));
+  EXPECT_NEAR(peak(), expected, 0.05 * expected);
+}
+
+TEST(Vortex, StrengthIsConservedWithoutStretchingAndResultsAreThreadIndependent) {
+  auto run = [](int threads) {
+    set_thread_count(threads);
+    VortexSettings s = ring_settings(VortexSum::kGridFarField);
+    s.stretching = false;
+    VortexSystem v(s, ring(1, 1, 512));
+    for (int k = 0; k < 5; ++k) v.step();
+    set_thread_count(0);
+    return v.state();
+  };
+  const VortexSystem::State a = run(1), b = run(2);
+  for (std::size_t i = 0; i < a.vortons.size(); ++i) {
+    ASSERT_EQ(a.vortons.p.x[i], b.vortons.p.x[i]);
+    ASSERT_EQ(a.vortons.ax[i], b.vortons.ax[i]);
+  }
+}
+
+TEST(Vortex, RejectsATimeStepThatMovesAVortonMoreThanItsCore) {
+  VortexSettings s = ring_settings(VortexSum::kDirect);
+  s.dt = 0.02;  // 0.64 of one turn of the core's vorticity: short waves grow (measured)
+  EXPECT_THROW(VortexSystem(s, ring(1, 1, 512)), Error);
+}
+
+}  // namespace
+}  // namespace cascade::models

@@ -198,6 +198,25 @@ int run_model(Scene& scene, const RunOptions& o) {
       throw Error(scene.source + ": " + e.what());
     }
   };
+  if (scene.model.kind == ModelKind::kVortex) {
+    const std::size_t count = scene.model.vortons.size();
+    auto sys_ptr = build([&] { return std::make_unique<models::VortexSystem>(scene.model.vortex, std::move(scene.model.vortons)); });
+    models::VortexSystem& sys = *sys_ptr;
+    if (resuming) sys.restore(read_vortex_checkpoint(o.resume, count));
+    ModelStatsCsv stats(dir, resuming, sys, models::probe_columns(scene.probes));
+    const LoopResult r = time_loop(
+        sys, scene, resuming, count, sys.settings().dt, "vortons",
+        [&] {
+          series.add(sys.time(), write_model_vtp(dir, sys));
+          stats.write(sys, probes(probe_input(sys.particles(), sys.mass(), sys.settings().gravity)));
+        },
+        [&](const models::VortexSystem::State& st) { return write_vortex_checkpoint(dir, st); },
+        0.35);
+    print_rate(sys.step_count(), sys.time(), r, count);
+    const Vec3 a = sys.total_strength();
+    std::printf("grid cell %.4g m; total strength (%.6g, %.6g, %.6g) m^3/s\n", sys.cell_edge(), a[0], a[1], a[2]);
+    return r.status;
+  }
   if (scene.model.kind == ModelKind::kFire) {
     auto sys_ptr = build([&] { return std::make_unique<models::FireSystem>(scene.model.fire); });
     models::FireSystem& sys = *sys_ptr;

@@ -1,6 +1,7 @@
 #include "cascade/io/model_output.hpp"
 
 #include <cinttypes>
+#include <cmath>
 
 #include "output_files.hpp"
 
@@ -49,6 +50,7 @@ std::string header(const char* model_columns, const std::vector<std::string>& pr
 
 constexpr char kSphMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'S', 'P', 'H', ' '};
 constexpr char kFireMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'F', 'I', 'R', 'E'};
+constexpr char kVortexMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'V', 'O', 'R', 'T'};
 constexpr char kSpringMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'S', 'P', 'R', 'M'};
 
 }  // namespace
@@ -65,6 +67,17 @@ std::string write_model_vtp(const std::string& dir, const models::SpringMassSyst
 std::string write_model_vtp(const std::string& dir, const models::FireSystem& sys) {
   return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(),
                           {{"temperature", sys.temperature()}, {"age", sys.age()}});
+}
+
+std::string write_model_vtp(const std::string& dir, const models::VortexSystem& sys) {
+  const models::Vortons& v = sys.vortons();
+  std::vector<double> strength(v.size()), vorticity(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    strength[i] = std::sqrt(v.ax[i] * v.ax[i] + v.ay[i] * v.ay[i] + v.az[i] * v.az[i]);
+    vorticity[i] = strength[i] / sys.settings().volume;
+  }
+  return write_points_vtp(dir, frame_name(sys.step_count()), v.p,
+                          {{"strength", strength}, {"vorticity", vorticity}, {"temperature", v.temperature}});
 }
 
 void write_boundary_vtp(const std::string& dir, const models::SphSystem& sys) {
@@ -90,6 +103,22 @@ void ModelStatsCsv::write(const models::FireSystem& sys, std::span<const double>
   const models::FireStats s = sys.stats();
   const double v[] = {s.energy.kinetic, s.energy.potential, double(s.alive), double(s.emitted), s.mean_temperature,
                       s.max_temperature};
+  row(sys.step_count(), sys.time(), v, probes);
+}
+
+ModelStatsCsv::ModelStatsCsv(const std::string& dir, bool append, const models::VortexSystem&,
+                             const std::vector<std::string>& probes) {
+  std::string h = "step,time,vortons,strength_x,strength_y,strength_z,max_speed";
+  for (const std::string& p : probes) h += "," + p;
+  open_csv(out_, dir + "/stats.csv", h.c_str(), append);
+}
+
+void ModelStatsCsv::write(const models::VortexSystem& sys, std::span<const double> probes) {
+  const Vec3 a = sys.total_strength();
+  double vmax = 0;
+  const models::ParticleSet& p = sys.particles();
+  for (std::size_t i = 0; i < p.size(); ++i) vmax = std::max(vmax, std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]));
+  const double v[] = {double(p.size()), a[0], a[1], a[2], vmax};
   row(sys.step_count(), sys.time(), v, probes);
 }
 
@@ -173,6 +202,30 @@ models::FireSystem::State read_fire_checkpoint(const std::string& path, std::siz
     r.array(p.id, n);
     r.array(st.owed, emitters);
     r.array(st.random, emitters);
+    return st;
+  });
+}
+
+std::string write_vortex_checkpoint(const std::string& dir, const models::VortexSystem::State& st) {
+  return write_checkpoint_file(dir, st.step, kVortexMagic, [&](Writer& w) {
+    w.value(st.step);
+    w.value(st.time);
+    const models::Vortons& v = st.vortons;
+    for (const auto* a : {&v.p.x, &v.p.y, &v.p.z, &v.p.vx, &v.p.vy, &v.p.vz, &v.ax, &v.ay, &v.az, &v.temperature}) w.array(*a);
+    w.array(v.p.id);
+  });
+}
+
+models::VortexSystem::State read_vortex_checkpoint(const std::string& path, std::size_t vortons) {
+  return read_checkpoint_file(path, kVortexMagic, [&](Reader& r) {
+    models::VortexSystem::State st;
+    st.step = r.value<std::uint64_t>();
+    st.time = r.value<double>();
+    models::Vortons& v = st.vortons;
+    for (auto* a : {&v.p.x, &v.p.y, &v.p.z, &v.p.vx, &v.p.vy, &v.p.vz, &v.ax, &v.ay, &v.az, &v.temperature})
+      r.array(*a, vortons);
+    r.array(v.p.id, vortons);
+    v.p.ax.assign(vortons, 0.0), v.p.ay.assign(vortons, 0.0), v.p.az.assign(vortons, 0.0);
     return st;
   });
 }

@@ -189,11 +189,139 @@ void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& 
   }
 }
 
+// [simulation] steps or duration (the rest of the table is read by the caller).
+std::uint64_t step_count(const Section& s, double dt) {
+  if (s.has("steps") && s.has("duration")) s.fail(s.node("duration"), "give either 'steps' or 'duration', not both");
+  if (const auto steps = s.count("steps")) return *steps;
+  if (s.has("duration")) return static_cast<std::uint64_t>(std::llround(s.positive("duration") / dt));
+  s.fail("missing key 'steps' (or 'duration')");
+}
+
+void parse_output(const toml::table& root, Scene& scene) {
+  if (const toml::table* out = table(root, "output", scene.source)) {
+    Section o(*out, "[output]", scene.source);
+    o.check_unknown({"dir", "every", "checkpoint_every"});
+    scene.output.dir = o.text("dir").value_or("out");
+    scene.output.every = o.count("every").value_or(0);
+    scene.output.checkpoint_every = o.count("checkpoint_every").value_or(0);
+  }
+}
+
+// [model] kind = "vortex": [[rings]] (thin vortex rings), [[vortons]] (single ones) and
+// [[lattices]] (blocks of vortons, e.g. a hot blob with no vorticity yet).
+void parse_vortex_scene(const toml::table& root, Scene& scene) {
+  const std::string_view file = scene.source;
+  {
+    Section top(root, "scene", file);
+    top.check_unknown({"model", "simulation", "domain", "rings", "vortons", "lattices", "probes", "output"});
+  }
+  models::VortexSettings& v = scene.model.vortex;
+  Section m(*root.get("model")->as_table(), "[model]", file);
+  m.check_unknown({"kind", "core", "volume", "viscosity", "stretching", "sum", "grid_cells", "ambient_temperature", "cooling"});
+  v.core = m.positive("core");
+  v.volume = m.positive("volume");
+  if (const auto x = m.number("viscosity")) {
+    if (*x < 0) m.fail(m.node("viscosity"), "viscosity must be >= 0");
+    v.viscosity = *x;
+  }
+  v.stretching = m.flag("stretching").value_or(true);
+  const std::string sum = m.text("sum").value_or("grid-far-field");
+  if (sum == "grid") v.sum = models::VortexSum::kGrid;
+  else if (sum == "grid-far-field") v.sum = models::VortexSum::kGridFarField;
+  else if (sum == "direct") v.sum = models::VortexSum::kDirect;
+  else m.fail(m.node("sum"), "sum must be \"grid-far-field\", \"grid\" or \"direct\"");
+  if (const auto c = m.count("grid_cells")) {
+    if (*c < 1 || *c > 4096) m.fail(m.node("grid_cells"), "grid_cells must lie in 1 .. 4096");
+    v.grid_cells = static_cast<int>(*c);
+  }
+  if (m.has("ambient_temperature")) v.ambient_temperature = m.positive("ambient_temperature");
+  if (const auto x = m.number("cooling")) {
+    if (*x < 0) m.fail(m.node("cooling"), "cooling must be >= 0");
+    v.cooling = *x;
+  }
+  const toml::table* sim = table(root, "simulation", file);
+  if (!sim) throw input_error(file, 1, "missing [simulation] table");
+  Section s(*sim, "[simulation]", file);
+  s.check_unknown({"dt", "steps", "duration", "gravity", "force_dt"});
+  v.dt = s.positive("dt");
+  scene.steps = step_count(s, v.dt);
+  v.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
+  v.allow_large_dt = s.flag("force_dt").value_or(false);
+  const toml::table* dom = table(root, "domain", file);
+  if (!dom) throw input_error(file, 1, "missing [domain] table");
+  Section d(*dom, "[domain]", file);
+  d.check_unknown({"min", "max"});
+  v.domain.box = {d.required_vec3("min"), d.required_vec3("max")};
+  for (int a = 0; a < 3; ++a)
+    if (!(v.domain.box.max[a] > v.domain.box.min[a])) d.fail(d.node("max"), "max must be greater than min on every axis");
+  models::Vortons& out = scene.model.vortons;
+  auto add = [&](const Section& sec, const Vec3& x, const Vec3& alpha, double t) {
+    for (int a = 0; a < 3; ++a)
+      if (!(x[a] >= v.domain.box.min[a] && x[a] <= v.domain.box.max[a]))
+        sec.fail("vorton " + std::to_string(out.size()) + " lies outside the domain");
+    out.add(static_cast<std::uint32_t>(out.size()), x, alpha, t);
+  };
+  for (const toml::table* t : tables(root, "rings", file)) {
+    Section r(*t, "[[rings]]", file);
+    r.check_unknown({"center", "radius", "circulation", "count", "normal", "temperature"});
+    const Vec3 c = r.required_vec3("center");
+    const double R = r.positive("radius"), gamma = r.required_number("circulation");
+    const auto count = r.count("count").value_or(256);
+    if (count < 8 || count > 10'000'000) r.fail(r.node("count"), "count must lie in 8 .. 10^7");
+    Vec3 n = r.vec3("normal").value_or(Vec3{0, 0, 1});
+    const double len = std::sqrt(dot(n, n));
+    if (!(len > 0)) r.fail(r.node("normal"), "the normal must not be zero");
+    for (double& q : n) q /= len;
+    // Two unit vectors spanning the ring's plane, e1 × e2 = n: the ring moves along n for Γ > 0.
+    Vec3 e1 = std::abs(n[0]) < 0.9 ? Vec3{0, -n[2], n[1]} : Vec3{-n[2], 0, n[0]};
+    const double l1 = std::sqrt(dot(e1, e1));
+    for (double& q : e1) q /= l1;
+    const Vec3 e2{n[1] * e1[2] - n[2] * e1[1], n[2] * e1[0] - n[0] * e1[2], n[0] * e1[1] - n[1] * e1[0]};
+    const double ds = 2 * std::numbers::pi * R / double(count);
+    const double temp = r.number("temperature").value_or(v.ambient_temperature);
+    for (std::uint64_t k = 0; k < count; ++k) {
+      const double th = 2 * std::numbers::pi * (double(k) + 0.5) / double(count), co = std::cos(th), si = std::sin(th);
+      Vec3 x, a;
+      for (int q = 0; q < 3; ++q) x[q] = c[q] + R * (co * e1[q] + si * e2[q]), a[q] = gamma * ds * (-si * e1[q] + co * e2[q]);
+      add(r, x, a, temp);
+    }
+  }
+  for (const toml::table* t : tables(root, "vortons", file)) {
+    Section q(*t, "[[vortons]]", file);
+    q.check_unknown({"position", "strength", "temperature"});
+    add(q, q.required_vec3("position"), q.vec3("strength").value_or(Vec3{0, 0, 0}),
+        q.number("temperature").value_or(v.ambient_temperature));
+  }
+  for (const toml::table* t : tables(root, "lattices", file)) {
+    Section q(*t, "[[lattices]]", file);
+    q.check_unknown({"min", "max", "spacing", "strength", "temperature"});
+    const Vec3 lo = q.required_vec3("min"), hi = q.required_vec3("max");
+    const double h = q.positive("spacing");
+    long count[3];
+    for (int a = 0; a < 3; ++a) count[a] = static_cast<long>(std::floor((hi[a] - lo[a]) / h + 1e-9));
+    if (count[0] < 1 || count[1] < 1 || count[2] < 1) q.fail("the lattice is thinner than one spacing");
+    if (double(count[0]) * double(count[1]) * double(count[2]) > 1e8) q.fail("more than 10^8 vortons");
+    const Vec3 a = q.vec3("strength").value_or(Vec3{0, 0, 0});
+    const double temp = q.number("temperature").value_or(v.ambient_temperature);
+    for (long k = 0; k < count[2]; ++k)
+      for (long j = 0; j < count[1]; ++j)
+        for (long i = 0; i < count[0]; ++i)
+          add(q, {lo[0] + (double(i) + 0.5) * h, lo[1] + (double(j) + 0.5) * h, lo[2] + (double(k) + 0.5) * h}, a, temp);
+  }
+  if (out.size() == 0) throw input_error(file, 1, "no vortons: add [[rings]], [[vortons]] or [[lattices]]");
+  scene.probes = parse_probes(root, file);
+  parse_output(root, scene);
+}
+
 }  // namespace
 
 void parse_model_scene(const toml::table& root, Scene& scene, const std::string& base_dir) {
   if (scene.model.kind == ModelKind::kFire) {
     parse_fire_scene(root, scene, base_dir);
+    return;
+  }
+  if (scene.model.kind == ModelKind::kVortex) {
+    parse_vortex_scene(root, scene);
     return;
   }
   const std::string_view file = scene.source;

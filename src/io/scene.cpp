@@ -102,15 +102,16 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   if (const toml::table* model = table(root, "model", file)) {
     Section m(*model, "[model]", file);
     const std::string kind = m.text("kind").value_or("dem");
-    if (kind == "sph" || kind == "spring-mass" || kind == "fire") {
-      scene.model.kind = kind == "sph" ? ModelKind::kSph : kind == "fire" ? ModelKind::kFire : ModelKind::kSpringMass;
+    if (kind == "sph" || kind == "spring-mass" || kind == "fire" || kind == "vortex") {
+      scene.model.kind = kind == "sph"      ? ModelKind::kSph
+                         : kind == "fire"   ? ModelKind::kFire
+                         : kind == "vortex" ? ModelKind::kVortex
+                                            : ModelKind::kSpringMass;
       parse_model_scene(root, scene, base_dir);
       return scene;
     }
-    if (kind == "vortex")
-      m.fail(m.node("kind"), "model kind '" + kind + "' is not available yet (\"dem\", \"sph\", \"spring-mass\" or \"fire\")");
     if (kind != "dem")
-      m.fail(m.node("kind"), "kind must be \"dem\", \"sph\", \"spring-mass\" or \"fire\", got \"" + kind + "\"");
+      m.fail(m.node("kind"), "kind must be \"dem\", \"sph\", \"spring-mass\", \"vortex\" or \"fire\", got \"" + kind + "\"");
     m.check_unknown({"kind"});
   }
   {

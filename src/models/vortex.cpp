@@ -35,6 +35,18 @@ struct Influence {
     const double br = b[0] * r[0] + b[1] * r[1] + b[2] * r[2];
     for (int k = 0; k < 3; ++k) s[k] += g * (axb[k] - 3.0 * br / q * axr[k]);
   }
+  // The velocity of a cell's vortons beyond its aggregate: with d_j = x_j - c and the first
+  // moment M_ab = Σ α_a d_b, -Σ (d_j·∇)K × α_j = -g D + 3 (g/q) r × (M r), D = Σ d_j × α_j.
+  void add_dipole(const double* r, const double* m, double sigma2) {
+    const double q = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + sigma2;
+    const double g = kInv4Pi / (q * std::sqrt(q));
+    // D_k = ε_kbc d_b α_c = ε_kbc M_cb
+    const double D[3] = {m[3 * 2 + 1] - m[3 * 1 + 2], m[3 * 0 + 2] - m[3 * 2 + 0], m[3 * 1 + 0] - m[3 * 0 + 1]};
+    const double mr[3] = {m[0] * r[0] + m[1] * r[1] + m[2] * r[2], m[3] * r[0] + m[4] * r[1] + m[5] * r[2],
+                          m[6] * r[0] + m[7] * r[1] + m[8] * r[2]};
+    const double rxm[3] = {r[1] * mr[2] - r[2] * mr[1], r[2] * mr[0] - r[0] * mr[2], r[0] * mr[1] - r[1] * mr[0]};
+    for (int k = 0; k < 3; ++k) u[k] += -g * D[k] + 3.0 * g / q * rxm[k];
+  }
 };
 
 }  // namespace
@@ -155,7 +167,7 @@ void VortexSystem::rates(const double* x, const double* y, const double* z, cons
     for (std::size_t c = 0; c < cells; ++c) {
       const std::uint32_t b = grid_.cell_begin(c), e = grid_.cell_end(c);
       if (b == e) continue;
-      CellSum cs{0, 0, 0, {0, 0, 0}, 0};
+      CellSum cs{0, 0, 0, {0, 0, 0}, 0, {0, 0, 0, 0, 0, 0, 0, 0, 0}};
       for (std::uint32_t s = b; s < e; ++s) {
         const std::uint32_t j = grid_.original_index(s);
         const double w = std::sqrt(a0[j] * a0[j] + a1[j] * a1[j] + a2[j] * a2[j]);
@@ -163,6 +175,12 @@ void VortexSystem::rates(const double* x, const double* y, const double* z, cons
         cs.a[0] += a0[j], cs.a[1] += a1[j], cs.a[2] += a2[j];
       }
       if (cs.t_weight > 0) cs.x /= cs.t_weight, cs.y /= cs.t_weight, cs.z /= cs.t_weight;
+      for (std::uint32_t s = b; s < e; ++s) {
+        const std::uint32_t j = grid_.original_index(s);
+        const double d[3] = {x[j] - cs.x, y[j] - cs.y, z[j] - cs.z}, a[3] = {a0[j], a1[j], a2[j]};
+        for (int p = 0; p < 3; ++p)
+          for (int q = 0; q < 3; ++q) cs.m[3 * p + q] += a[p] * d[q];
+      }
       cells_[c] = cs;
       occupied_.push_back(static_cast<std::uint32_t>(c));
     }
@@ -194,6 +212,7 @@ void VortexSystem::rates(const double* x, const double* y, const double* z, cons
           const CellSum& cs = cells_[oc];
           const double r[3] = {x[i] - cs.x, y[i] - cs.y, z[i] - cs.z};
           f.add(r, cs.a, bi, sigma2, stretch);
+          f.add_dipole(r, cs.m, sigma2);
         }
       du[i] = {f.u[0], f.u[1], f.u[2]};
       da[i] = {f.s[0] + loc[0], f.s[1] + loc[1], f.s[2] + loc[2]};

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <cmath>
 #include <map>
 #include <sstream>
 #include <string>
@@ -197,8 +198,26 @@ TEST(Run, ModelScenesWriteTheirFieldsAndProbes) {
   EXPECT_EQ(fx.values.at("age"), 10000u);
 }
 
+// scenes/vortex-ring.toml: the probe `ring` (centroid) moves at Kelvin's speed within 5 %.
+TEST(Run, TheVortexRingSceneMovesAtKelvinsSpeed) {
+  const auto dir = scratch("run_vortex_ring");
+  const CommandResult r = run("run " + std::string(CASCADE_SCENES) + "/vortex-ring.toml --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream stats(slurp(dir / "stats.csv"));
+  std::string line, last;
+  std::getline(stats, line);
+  EXPECT_EQ(line, "step,time,vortons,strength_x,strength_y,strength_z,max_speed,ring_x,ring_y,ring_z");
+  while (std::getline(stats, line)) last = line;
+  std::vector<double> v;
+  std::istringstream row(last);
+  for (std::string c; std::getline(row, c, ',');) v.push_back(std::stod(c));
+  ASSERT_EQ(v.size(), 10u);
+  const double kelvin = 1.0 / (4 * 3.14159265358979) * (std::log(8 / 0.1) - 0.25);
+  EXPECT_NEAR(v[9] / v[1], kelvin, 0.05 * kelvin);
+}
+
 TEST(Run, ModelScenesResumeFromACheckpointBitForBit) {
-  for (const char* scene : {"spring-mass-jelly.toml", "sph-dam-break.toml", "fire-campfire.toml"}) {
+  for (const char* scene : {"spring-mass-jelly.toml", "sph-dam-break.toml", "fire-campfire.toml", "vortex-ring.toml"}) {
     const std::string path = std::string(CASCADE_SCENES) + "/" + scene;
     const auto whole = scratch(std::string("model_whole_") + scene), split = scratch(std::string("model_split_") + scene);
     ASSERT_EQ(run("run " + path + " --steps 300 --out " + whole.string()).status, 0);

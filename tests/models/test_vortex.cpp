@@ -115,6 +115,43 @@ TEST(Vortex, ALambOseenVortexDecaysWithViscosity) {
   EXPECT_NEAR(peak(), expected, 0.05 * expected);
 }
 
+// A hot blob in still air: buoyancy makes vorticity ∇b × up around it — a ring whose
+// self-induced velocity lifts the blob's centre, while the total strength stays zero.
+TEST(Vortex, BuoyancyTurnsAHotBlobIntoARisingRing) {
+  const double h = 0.05;
+  VortexSettings s;
+  s.dt = 0.02;
+  s.core = 1.5 * h;
+  s.volume = h * h * h;
+  s.gravity = {0, 0, -9.81};
+  s.sum = VortexSum::kDirect;
+  s.domain.box = {{-2, -2, -2}, {2, 2, 2}};
+  s.allow_large_dt = true;  // no vorticity yet: the limit is infinite
+  Vortons v;
+  for (int k = -4; k <= 4; ++k)
+    for (int j = -4; j <= 4; ++j)
+      for (int i = -4; i <= 4; ++i) {
+        const double x = i * h, y = j * h, z = k * h;
+        v.add(static_cast<std::uint32_t>(v.size()), {x, y, z}, {0, 0, 0}, 300 + 30 * std::exp(-(x * x + y * y + z * z) / 0.01));
+      }
+  VortexSystem sys(s, v);
+  for (int k = 0; k < 10; ++k) sys.step();
+  const Vortons& q = sys.vortons();
+  const std::size_t centre = q.size() / 2;  // (0, 0, 0)
+  EXPECT_GT(q.p.vz[centre], 0.0);
+  // Azimuthal vorticity on the +x side of the blob: along +y (α × ... lifts the middle).
+  double magnitude = 0;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    magnitude += std::hypot(q.ax[i], q.ay[i], q.az[i]);
+    if (q.p.x[i] > 0.07 && q.p.x[i] < 0.13 && std::abs(q.p.y[i]) < 0.01 && std::abs(q.p.z[i]) < 0.01) {
+      EXPECT_GT(q.ay[i], 0.0);
+    }
+  }
+  ASSERT_GT(magnitude, 0.0);
+  const Vec3 total = sys.total_strength();
+  for (double t : total) EXPECT_NEAR(t, 0.0, 1e-9 * magnitude);
+}
+
 TEST(Vortex, StrengthIsConservedWithoutStretchingAndResultsAreThreadIndependent) {
   auto run = [](int threads) {
     set_thread_count(threads);

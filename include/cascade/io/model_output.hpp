@@ -12,6 +12,7 @@
 #include "cascade/models/fire.hpp"
 #include "cascade/models/sph.hpp"
 #include "cascade/models/spring_mass.hpp"
+#include "cascade/models/vortex.hpp"
 
 namespace cascade {
 
@@ -21,6 +22,9 @@ std::string write_model_vtp(const std::string& dir, const models::SphSystem& sys
 std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& system);
 /// Fire: point data temperature [K] and age [s].
 std::string write_model_vtp(const std::string& dir, const models::FireSystem& system);
+
+/// Vortex: point data strength (|α| [m³/s]), vorticity (|α| / V [1/s]) and temperature [K].
+std::string write_model_vtp(const std::string& dir, const models::VortexSystem& system);
 
 /// boundary.vtp: the fixed particles that make up the SPH walls.
 void write_boundary_vtp(const std::string& dir, const models::SphSystem& system);
@@ -35,6 +39,9 @@ class ModelStatsCsv {
   ModelStatsCsv(const std::string& dir, bool append, const models::SpringMassSystem&,
                 const std::vector<std::string>& probes);
   ModelStatsCsv(const std::string& dir, bool append, const models::FireSystem&, const std::vector<std::string>& probes);
+  /// Vortex: step,time,vortons,strength_x,strength_y,strength_z,max_speed, then the probes.
+  ModelStatsCsv(const std::string& dir, bool append, const models::VortexSystem&, const std::vector<std::string>& probes);
+  void write(const models::VortexSystem& system, std::span<const double> probes);
   void write(const models::SphSystem& system, std::span<const double> probes);
   void write(const models::FireSystem& system, std::span<const double> probes);
   void write(const models::SpringMassSystem& system, std::span<const double> probes);
@@ -53,5 +60,9 @@ std::string write_model_checkpoint(const std::string& dir, const models::ModelSt
 /// lifetimes, and every emitter's generator; refused by a scene with other emitters.
 std::string write_fire_checkpoint(const std::string& dir, const models::FireSystem::State& state);
 [[nodiscard]] models::FireSystem::State read_fire_checkpoint(const std::string& path, std::size_t emitters);
+
+/// The same for vortons (magic CASCADE-VORT).
+std::string write_vortex_checkpoint(const std::string& dir, const models::VortexSystem::State& state);
+[[nodiscard]] models::VortexSystem::State read_vortex_checkpoint(const std::string& path, std::size_t vortons);
 
 }  // namespace cascade

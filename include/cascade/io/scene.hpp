@@ -12,6 +12,7 @@
 #include "cascade/models/probes.hpp"
 #include "cascade/models/sph.hpp"
 #include "cascade/models/spring_mass.hpp"
+#include "cascade/models/vortex.hpp"
 
 namespace cascade {
 
@@ -31,14 +32,16 @@ struct MeshScene {
 };
 
 /// Which model a scene runs ([model] kind).
-enum class ModelKind { kDem, kSph, kSpringMass, kFire };
+enum class ModelKind { kDem, kSph, kSpringMass, kFire, kVortex };
 
-/// A scene of one of seed 000's particle models (kind sph, spring-mass or fire).
+/// A scene of one of seed 000's particle models (kind sph, spring-mass, fire or vortex).
 struct ModelScene {
   ModelKind kind = ModelKind::kDem;
   models::SphSettings sph;
   models::SpringMassSettings spring_mass;
   models::FireSettings fire;  ///< with its emitters; fire starts with no particles
+  models::VortexSettings vortex;
+  models::Vortons vortons;
   models::ParticleSet particles;    ///< ids 0, 1, ... in scene order
   std::vector<models::Bond> bonds;  ///< soft-body springs (spring-mass)
 };

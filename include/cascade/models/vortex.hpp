@@ -3,7 +3,7 @@
 /// velocity at each vorton is the regularised Biot–Savart sum (Rosenhead–Moore core σ), taken,
 /// as the thesis does, over the 27 cells around it of a grid fitted to the vortons' extent at
 /// every evaluation — plus, unless switched off, a far field of cell-aggregated vortons (each
-/// other cell as one vorton at its |α|-weighted centre). Vortex stretching (α·∇)u, viscous
+/// other cell as one vorton at its |α|-weighted centre, with its first-moment correction). Vortex stretching (α·∇)u, viscous
 /// diffusion by particle strength exchange (Gaussian kernel, ε = σ), and buoyancy as a
 /// vorticity source from each vorton's temperature; midpoint (RK2) time steps. The exact twin
 /// is the direct O(N²) sum. See docs/models.md for the core-size conversion and the errors.
@@ -94,6 +94,7 @@ class VortexSystem {
     double x, y, z;     // |α|-weighted centre
     double a[3];        // Σ α
     double t_weight;    // Σ |α| (for the centre)
+    double m[9];        // first moment M_ab = Σ α_a d_b, d = x_j - centre (the dipole term)
   };
   mutable std::vector<CellSum> cells_;            // by cell index (occupied ones used)
   mutable std::vector<std::uint32_t> occupied_;   // cell indices with vortons

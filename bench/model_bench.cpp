@@ -7,8 +7,10 @@
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
 #include "cascade/core/random.hpp"
+#include "cascade/models/fire.hpp"
 #include "cascade/models/sph.hpp"
 #include "cascade/models/spring_mass.hpp"
+#include "cascade/models/vortex.hpp"
 
 namespace cascade::bench {
 
@@ -50,7 +52,6 @@ void time_steps(System& sys, const ModelBenchOptions& o, ModelBenchResult& r) {
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.n = sys.particles().size();
   r.steps = o.steps;
-  r.rebuilds = o.steps;
   r.dt = sys.settings().dt;
   r.particle_steps_per_s = double(r.n) * double(o.steps) / r.seconds;
   r.steps_per_s = double(o.steps) / r.seconds;
@@ -83,8 +84,10 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
     cube(p, o.n, {0.5, 0.5, 0.2}, 2 * s.radius * 1.001, 0.01, 1);
     if (p.size() > 0 && (p.z.back() > 2.0 - s.radius)) throw Error("bench model: --n is too large for the 2 m box");
     models::SpringMassSystem sys(s, std::move(p));
+    const std::uint64_t before = sys.rebuilds();
     time_steps(sys, o, r);
     r.contacts = sys.stats().contacts;
+    r.rebuilds = sys.rebuilds() - before;
   } else if (o.kind == "sph") {
     models::SphSettings s;
     s.spacing = 0.01;
@@ -104,10 +107,79 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
     const models::SphStats st = sys.stats();
     r.max_density_error = st.max_density_error;
     r.mean_density_error = st.mean_density_error;
-  } else if (o.kind == "vortex" || o.kind == "fire") {
-    throw Error("bench model: kind '" + o.kind + "' is not available yet (spring-mass, sph)");
+  } else if (o.kind == "vortex") {
+    // A thick ring: radius 1 m, vortons spread uniformly through a core of 0.2 m, Γ = 1 m²/s.
+    models::VortexSettings s;
+    if (o.sum == "grid-far-field") s.sum = models::VortexSum::kGridFarField;
+    else if (o.sum == "grid") s.sum = models::VortexSum::kGrid;
+    else if (o.sum == "direct") s.sum = models::VortexSum::kDirect;
+    else throw Error("bench model: --sum must be grid-far-field, grid or direct");
+    const double core = 0.2, volume = 2 * 3.14159265358979 * 3.14159265358979 * core * core / double(o.n);
+    s.core = 1.5 * std::cbrt(volume);
+    s.volume = volume;
+    s.domain.box = {{-5, -5, -5}, {5, 5, 5}};
+    models::Vortons v;
+    Random rng(1);
+    while (v.size() < o.n) {
+      const double t = 2 * 3.14159265358979 * rng.uniform(), a = rng.uniform(-core, core), b = rng.uniform(-core, core);
+      if (a * a + b * b > core * core) continue;
+      const double R = 1 + a;
+      const double strength = volume / (3.14159265358979 * core * core);  // ω V with ω = Γ / (π core²)
+      v.add(static_cast<std::uint32_t>(v.size()), {R * std::cos(t), R * std::sin(t), b},
+            {-strength * std::sin(t), strength * std::cos(t), 0}, 300);
+    }
+    s.dt = 1;
+    s.allow_large_dt = true;
+    s.dt = 0.25 * models::VortexSystem(s, v).critical_time_step();
+    s.allow_large_dt = false;
+    models::VortexSystem sys(s, std::move(v));
+    r.sum = o.sum;
+    for (std::uint64_t k = 0; k < o.settle_steps; ++k) sys.step();
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::uint64_t k = 0; k < o.steps; ++k) sys.step();
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    r.n = o.n;
+    r.steps = o.steps;
+    r.dt = s.dt;
+    r.particle_steps_per_s = double(r.n) * double(o.steps) / r.seconds;
+    r.steps_per_s = double(o.steps) / r.seconds;
+    r.bytes_per_particle = double(sys.memory_bytes()) / double(r.n);
+  } else if (o.kind == "fire") {
+    models::FireSettings s;
+    s.dt = 5e-3;
+    s.gravity = {0, 0, -9.81};
+    s.cooling = 1.5;
+    s.drag_time = 0.05;
+    s.wind = {0.3, 0, 0};
+    s.turbulence = 0.4;
+    s.turbulence_scale = 0.15;
+    s.domain.box = {{-10, -10, -1}, {10, 10, 50}};
+    models::Emitter e;
+    e.kind = models::EmitterKind::kDisc;
+    e.position = {0, 0, 0.02};
+    e.radius = 0.15;
+    e.lifetime = 1.5;
+    e.rate = double(o.n) / e.lifetime;
+    e.temperature = 1500;
+    e.velocity = {0, 0, 0.3};
+    e.velocity_spread = 0.2;
+    e.label = "bench emitter";
+    s.emitters.push_back(e);
+    models::FireSystem sys(s);
+    // Settle until the population is steady (one lifetime), then time.
+    const auto settle = std::max<std::uint64_t>(o.settle_steps, static_cast<std::uint64_t>(e.lifetime / s.dt) + 1);
+    for (std::uint64_t k = 0; k < settle; ++k) sys.step();
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::uint64_t k = 0; k < o.steps; ++k) sys.step();
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    r.n = sys.particles().size();
+    r.steps = o.steps;
+    r.dt = s.dt;
+    r.particle_steps_per_s = double(r.n) * double(o.steps) / r.seconds;
+    r.steps_per_s = double(o.steps) / r.seconds;
+    r.bytes_per_particle = double(sys.memory_bytes()) / double(r.n);
   } else {
-    throw Error("bench model: --kind must be spring-mass or sph");
+    throw Error("bench model: --kind must be spring-mass, sph, vortex or fire");
   }
   return r;
 }
@@ -117,10 +189,10 @@ std::string to_json(const ModelBenchResult& r) {
   std::snprintf(buf, sizeof buf,
                 "{\"kind\": \"%s\", \"n\": %zu, \"steps\": %llu, \"threads\": %d, \"dt\": %.6g, \"seconds\": %.6g, "
                 "\"particle_steps_per_s\": %.6g, \"steps_per_s\": %.6g, \"contacts\": %zu, \"rebuilds\": %llu, "
-                "\"bytes_per_particle\": %.1f, \"max_density_error\": %.6g, \"mean_density_error\": %.6g}",
+                "\"bytes_per_particle\": %.1f, \"max_density_error\": %.6g, \"mean_density_error\": %.6g, \"sum\": \"%s\"}",
                 r.kind.c_str(), r.n, static_cast<unsigned long long>(r.steps), r.threads, r.dt, r.seconds,
                 r.particle_steps_per_s, r.steps_per_s, r.contacts, static_cast<unsigned long long>(r.rebuilds),
-                r.bytes_per_particle, r.max_density_error, r.mean_density_error);
+                r.bytes_per_particle, r.max_density_error, r.mean_density_error, r.sum.c_str());
   return buf;
 }
 

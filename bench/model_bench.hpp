@@ -2,7 +2,9 @@
 /// \file `cascade bench model`: steps per second of seed 000's particle models on their standard
 /// scenes (docs/benchmarks.md). spring-mass: the NVIDIA particles sample's setup in physical
 /// units (radius 1/64 m, a cube of particles dropped into a 2 m box, cell = 2 r); sph: a block
-/// of water collapsing in a tank (dx = 1 cm, Wendland support 3 dx).
+/// of water collapsing in a tank (dx = 1 cm, Wendland support 3 dx); vortex: a thick vortex
+/// ring of N vortons (--sum grid-far-field | grid | direct); fire: a disc emitter whose rate
+/// keeps N particles alive, timed once the population is steady.
 
 #include <cstdint>
 #include <string>
@@ -10,7 +12,8 @@
 namespace cascade::bench {
 
 struct ModelBenchOptions {
-  std::string kind = "spring-mass";  ///< "spring-mass" | "sph"
+  std::string kind = "spring-mass";  ///< "spring-mass" | "sph" | "vortex" | "fire"
+  std::string sum = "grid-far-field";  ///< vortex: the Biot–Savart sum
   std::size_t n = 65'536;
   std::uint64_t steps = 500;
   std::uint64_t settle_steps = 100;  ///< untimed steps first
@@ -32,6 +35,7 @@ struct ModelBenchResult {
   double bytes_per_particle = 0;
   double max_density_error = 0;  ///< sph
   double mean_density_error = 0;
+  std::string sum;               ///< vortex
 };
 
 [[nodiscard]] ModelBenchResult run_model_bench(const ModelBenchOptions& options);

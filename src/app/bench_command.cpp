@@ -136,9 +136,11 @@ void add_bench_command(CLI::App& app, Action& action) {
   auto mo = std::make_shared<ModelOptions>();
   CLI::App* model = bench->add_subcommand(
       "model", "Seed 000's particle models: spring-mass (the NVIDIA particles sample's setup, default 65,536 "
-               "particles) or sph (a collapsing block of water)");
-  model->add_option("--kind", mo->bench.kind, "spring-mass | sph (vortex and fire: not available yet)")
+               "particles), sph (a collapsing block of water), vortex (a thick vortex ring), fire (a disc emitter)");
+  model->add_option("--kind", mo->bench.kind, "spring-mass | sph | vortex | fire (default spring-mass)")
       ->check(CLI::IsMember({"spring-mass", "sph", "vortex", "fire"}));
+  model->add_option("--sum", mo->bench.sum, "vortex: grid-far-field | grid | direct (default grid-far-field)")
+      ->check(CLI::IsMember({"grid-far-field", "grid", "direct"}));
   model->add_option("--n", mo->bench.n, "number of particles (default 65536)")->check(CLI::PositiveNumber);
   model->add_option("--steps", mo->bench.steps, "timed steps (default 500)")->check(CLI::PositiveNumber);
   model->add_option("--settle", mo->bench.settle_steps, "untimed steps before (default 100)");

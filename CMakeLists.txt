@@ -36,7 +36,8 @@ if(CASCADE_SANITIZE)
 endif()
 target_link_libraries(cascade_options INTERFACE OpenMP::OpenMP_CXX)
 
-# One target per layer (core -> grid -> geometry -> narrowphase -> dem, grid -> models; both -> io -> app);
+# One target per layer (core -> grid -> geometry -> narrowphase -> dem, grid -> models; both -> io;
+# core -> render; io and render -> app);
 # tests/layering.cmake checks that no layer includes a higher one.
 add_subdirectory(src/core)
 add_subdirectory(src/grid)
@@ -45,11 +46,12 @@ add_subdirectory(src/narrowphase)
 add_subdirectory(src/dem)
 add_subdirectory(src/models)
 add_subdirectory(src/io)
+add_subdirectory(src/render)
 
 # The public library: everything a user's own driver links against.
 add_library(cascade INTERFACE)
 target_link_libraries(cascade INTERFACE cascade_core cascade_grid cascade_geometry cascade_narrowphase cascade_dem
-                      cascade_models cascade_io)
+                      cascade_models cascade_io cascade_render)
 
 add_subdirectory(bench)
 add_subdirectory(src/app)

@@ -19,6 +19,9 @@ cascade_unit_test(test_narrowphase narrowphase/test_triangle_distance.cpp)
 cascade_unit_test(test_dem dem/test_impacts.cpp dem/test_mesh_bodies.cpp)
 cascade_unit_test(test_models models/test_sph.cpp models/test_spring_mass.cpp models/test_probes.cpp
                   models/test_fire.cpp models/test_vortex.cpp)
+cascade_unit_test(test_render render/test_renderer.cpp)
+find_package(ZLIB REQUIRED)
+target_link_libraries(test_render PRIVATE ZLIB::ZLIB)
 # Separate binary: it replaces global operator new to count allocations.
 cascade_unit_test(test_allocation test_allocation.cpp)
 

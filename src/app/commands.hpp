@@ -19,4 +19,7 @@ void add_run_command(CLI::App& app, Action& action);
 /// `cascade bench grid ...`, `cascade bench dem ...`
 void add_bench_command(CLI::App& app, Action& action);
 
+/// `cascade render OUTDIR ...`
+void add_render_command(CLI::App& app, Action& action);
+
 }  // namespace cascade::app

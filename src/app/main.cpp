@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   cascade::app::add_run_command(app, action);
   cascade::app::add_neighbors_command(app, action);
   cascade::app::add_bench_command(app, action);
+  cascade::app::add_render_command(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

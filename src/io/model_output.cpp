@@ -16,9 +16,10 @@ struct Field {
   std::span<const double> values;
 };
 
-// Points with id, velocity and scalar fields, as VTK XML PolyData vertices.
+// Points with id, velocity, radius (the size a renderer draws them at) and scalar fields, as
+// VTK XML PolyData vertices.
 std::string write_points_vtp(const std::string& dir, const std::string& name, const models::ParticleSet& p,
-                             std::initializer_list<Field> fields) {
+                             double radius, std::initializer_list<Field> fields) {
   const std::size_t n = p.size();
   const std::string path = dir + "/" + name;
   std::FILE* f = open_or_throw(path, "w");
@@ -32,6 +33,7 @@ std::string write_points_vtp(const std::string& dir, const std::string& name, co
   std::fputs("      </Points>\n      <PointData Vectors=\"velocity\">\n", f);
   data_array(f, "UInt32", "id", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%u ", p.id[i]); });
   data_array(f, "Float64", "velocity", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", v[c][i]); });
+  data_array(f, "Float64", "radius", 1, n, [&](std::FILE* o, std::size_t, int) { std::fprintf(o, "%.9g ", radius); });
   for (const Field& fl : fields)
     data_array(f, "Float64", fl.name, 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%.9g ", fl.values[i]); });
   std::fputs("      </PointData>\n      <Verts>\n", f);
@@ -56,16 +58,16 @@ constexpr char kSpringMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'S', 
 }  // namespace
 
 std::string write_model_vtp(const std::string& dir, const models::SphSystem& sys) {
-  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(),
+  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(), 0.5 * sys.settings().spacing,
                           {{"density", sys.density()}, {"pressure", sys.pressure()}});
 }
 
 std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& sys) {
-  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(), {});
+  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(), sys.settings().radius, {});
 }
 
 std::string write_model_vtp(const std::string& dir, const models::FireSystem& sys) {
-  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(),
+  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(), 0.5 * sys.settings().cell_size,
                           {{"temperature", sys.temperature()}, {"age", sys.age()}});
 }
 
@@ -76,12 +78,12 @@ std::string write_model_vtp(const std::string& dir, const models::VortexSystem& 
     strength[i] = std::sqrt(v.ax[i] * v.ax[i] + v.ay[i] * v.ay[i] + v.az[i] * v.az[i]);
     vorticity[i] = strength[i] / sys.settings().volume;
   }
-  return write_points_vtp(dir, frame_name(sys.step_count()), v.p,
+  return write_points_vtp(dir, frame_name(sys.step_count()), v.p, sys.settings().core,
                           {{"strength", strength}, {"vorticity", vorticity}, {"temperature", v.temperature}});
 }
 
 void write_boundary_vtp(const std::string& dir, const models::SphSystem& sys) {
-  write_points_vtp(dir, "boundary.vtp", sys.boundary(), {});
+  write_points_vtp(dir, "boundary.vtp", sys.boundary(), 0.5 * sys.settings().spacing, {});
 }
 
 ModelStatsCsv::ModelStatsCsv(const std::string& dir, bool append, const models::SphSystem&,

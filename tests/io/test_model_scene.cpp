@@ -131,7 +131,7 @@ TEST(ModelScene, ErrorsNameFileLineAndKey) {
   expect_error(kSph + "[[probes]]\nname = \"front\"\nkind = \"count\"\n", "probe 'front' is defined twice");
   expect_error(replaced(kSpring, "spring = 8000", "spring = 0"), "key 'spring' must be positive");
   expect_error(replaced(kSpring, "damping = 0.5", "damping = -1"), "key 'damping' must be >= 0");
-  expect_error(replaced(kSpring, "kind = \"spring-mass\"", "kind = \"springs\""), "kind must be \"dem\", \"sph\", \"spring-mass\" or \"fire\"");
+  expect_error(replaced(kSpring, "kind = \"spring-mass\"", "kind = \"springs\""), "kind must be \"dem\", \"sph\", \"spring-mass\", \"vortex\" or \"fire\"");
 }
 
 const std::string kFire = R"([model]

@@ -170,7 +170,7 @@ count = 50
 )", "could place only");
   expect(kHead + particle + "[[walls]]\ntype = \"cylinder\"\n", "[[walls]]: key 'type' must be \"plane\", \"box\" or \"mesh\"");
   expect(kHead + particle + "[simulation2]\n", "scene: unknown key 'simulation2'");
-  expect(kHead + particle + "[model]\nkind = \"vortex\"\n", "not available yet");
+  expect(kHead + particle + "[model]\nkind = \"magic\"\n", "kind must be \"dem\", \"sph\", \"spring-mass\", \"vortex\" or \"fire\"");
   expect("[simulation]\ndt = 1e-6\nsteps = 3\n[domain\n", "s.toml:4:");  // TOML syntax error
   expect(kHead, "no particles");
   {

@@ -1,0 +1,162 @@
+#include "render_frames.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
+#include "cascade/core/error.hpp"
+#include "cascade/io/frame_reader.hpp"
+
+namespace cascade::app {
+
+namespace {
+
+render::Style style_of(const Frame& f, const std::string& wanted) {
+  if (wanted == "spheres") return render::Style::kSpheres;
+  if (wanted == "mesh") return render::Style::kMesh;
+  if (wanted == "fire") return render::Style::kFire;
+  if (wanted == "water") return render::Style::kWater;
+  if (!f.triangles.empty()) return render::Style::kMesh;
+  if (f.has("temperature") && (f.has("age") || f.has("strength"))) return render::Style::kFire;
+  if (f.has("density")) return render::Style::kWater;
+  return render::Style::kSpheres;
+}
+
+// The frame's step from its name (particles_NNNNNN.vtp).
+std::string step_of(const std::string& file) {
+  const auto a = file.find_last_of('_'), b = file.find_last_of('.');
+  return a == std::string::npos || b == std::string::npos || b <= a ? file : file.substr(a + 1, b - a - 1);
+}
+
+void bounds(const Frame& f, render::Vec3& lo, render::Vec3& hi) {
+  for (std::size_t i = 0; i < f.points; ++i)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], f.position[3 * i + a]);
+      hi[a] = std::max(hi[a], f.position[3 * i + a]);
+    }
+}
+
+}  // namespace
+
+void parse_size(const std::string& text, RenderOptions& o) {
+  int w = 0, h = 0;
+  char x = 0;
+  std::istringstream in(text);
+  if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || w < 1 || h < 1 || w > 16384 || h > 16384)
+    throw Error("--size must be WxH, for example 1280x720, got '" + text + "'");
+  o.width = w, o.height = h;
+}
+
+render::Camera parse_camera(const std::string& text) {
+  std::vector<double> v;
+  std::istringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    char* end = nullptr;
+    const double d = std::strtod(item.c_str(), &end);
+    if (end == item.c_str() || *end != 0 || !std::isfinite(d)) throw Error("--camera: '" + item + "' is not a number");
+    v.push_back(d);
+  }
+  if (v.size() != 6 && v.size() != 7) throw Error("--camera must be ex,ey,ez,tx,ty,tz[,fov_degrees]");
+  render::Camera c;
+  c.eye = {v[0], v[1], v[2]};
+  c.target = {v[3], v[4], v[5]};
+  if (v.size() == 7) c.fov_degrees = v[6];
+  if (!(c.fov_degrees > 1 && c.fov_degrees < 170)) throw Error("--camera: the field of view must lie in 1 .. 170 degrees");
+  if (c.eye == c.target) throw Error("--camera: the eye and the target must differ");
+  return c;
+}
+
+void parse_frames(const std::string& text, RenderOptions& o) {
+  if (text == "last") {
+    o.first = o.last = -1;
+    return;
+  }
+  const auto colon = text.find(':');
+  auto number = [&](const std::string& s, long fallback) {
+    if (s.empty()) return fallback;
+    char* end = nullptr;
+    const long v = std::strtol(s.c_str(), &end, 10);
+    if (*end != 0) throw Error("--frames must be A:B (frame numbers, either may be empty or negative) or 'last'");
+    return v;
+  };
+  if (colon == std::string::npos) {
+    o.first = o.last = number(text, 0);
+  } else {
+    o.first = number(text.substr(0, colon), 0);
+    o.last = number(text.substr(colon + 1), -1);
+  }
+}
+
+RenderSummary render_frames(const std::string& dir, const RenderOptions& o) {
+  const auto series = read_pvd(dir + "/particles.pvd");
+  const long n = static_cast<long>(series.size());
+  const long first = o.first < 0 ? n + o.first : o.first, last = o.last < 0 ? n + o.last : o.last;
+  if (first < 0 || last >= n || first > last)
+    throw Error(dir + ": frames " + std::to_string(o.first) + ":" + std::to_string(o.last) + " are not in the series of " +
+                std::to_string(n) + " frames");
+  std::filesystem::create_directories(dir + "/render");
+  render::Camera camera;
+  if (o.camera) {
+    camera = *o.camera;
+  } else {
+    // One camera for the whole sequence: fitted to the first and the last frame.
+    render::Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    bounds(read_frame_vtp(dir + "/" + series[std::size_t(first)].second), lo, hi);
+    if (last != first) bounds(read_frame_vtp(dir + "/" + series[std::size_t(last)].second), lo, hi);
+    if (!(lo[0] <= hi[0])) lo = {-1, -1, -1}, hi = {1, 1, 1};  // empty frames
+    camera = render::fit_camera(lo, hi, double(o.width) / o.height);
+  }
+  RenderSummary summary;
+  for (long k = first; k <= last; ++k) {
+    const Frame f = read_frame_vtp(dir + "/" + series[std::size_t(k)].second);
+    const render::Style style = style_of(f, o.style);
+    std::vector<double> x(f.points), y(f.points), z(f.points);
+    for (std::size_t i = 0; i < f.points; ++i) x[i] = f.position[3 * i], y[i] = f.position[3 * i + 1], z[i] = f.position[3 * i + 2];
+    std::vector<render::Vec3> vertices;
+    render::Drawable d;
+    d.x = x, d.y = y, d.z = z;
+    if (f.has("radius")) d.radius = f.point_data.at("radius");
+    if (style == render::Style::kFire && f.has("temperature")) {
+      d.scalar = f.point_data.at("temperature");
+      if (f.has("strength") && f.has("vorticity")) {
+        // Vortons: colour by vorticity, as a temperature from 500 K (weak) to 2,500 K (strongest).
+        static thread_local std::vector<double> t;
+        const auto& w = f.point_data.at("vorticity");
+        double top = 0;
+        for (double q : w) top = std::max(top, q);
+        t.resize(w.size());
+        for (std::size_t i = 0; i < w.size(); ++i) t[i] = 500 + 2000 * (top > 0 ? w[i] / top : 0);
+        d.scalar = t;
+      }
+    } else if (style == render::Style::kSpheres && f.has("material")) {
+      d.scalar = f.point_data.at("material");
+    }
+    if (style == render::Style::kMesh) {
+      for (std::size_t i = 0; i < f.points; ++i) vertices.push_back({x[i], y[i], z[i]});
+      d.vertices = vertices;
+      d.triangles = f.triangles;
+      if (f.cell_data.count("id")) d.scalar = f.cell_data.at("id");
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const render::Image img = render::render(d, style, camera, o.width, o.height);
+    summary.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    summary.last_picture = dir + "/render/frame_" + step_of(series[std::size_t(k)].second) + ".png";
+    render::write_png(summary.last_picture, img);
+    ++summary.frames;
+    summary.points = f.points;
+  }
+  if (!o.video.empty()) {
+    if (std::system("command -v ffmpeg > /dev/null 2>&1") != 0)
+      throw Error("--video needs ffmpeg (Debian package ffmpeg); the PNG frames are in " + dir + "/render");
+    const std::string cmd = "ffmpeg -y -loglevel error -framerate 25 -pattern_type glob -i '" + dir +
+                            "/render/frame_*.png' -pix_fmt yuv420p -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' '" + o.video + "'";
+    if (std::system(cmd.c_str()) != 0) throw Error("ffmpeg failed to make " + o.video);
+  }
+  return summary;
+}
+
+}  // namespace cascade::app

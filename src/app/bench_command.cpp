@@ -8,6 +8,8 @@
 #include "mesh_bench.hpp"
 #include "model_bench.hpp"
 #include "narrowphase_bench.hpp"
+#include "render_bench.hpp"
+#include "render_frames.hpp"
 
 namespace cascade::app {
 
@@ -53,6 +55,22 @@ struct ModelOptions {
 int run_bench_model(const ModelOptions& o) {
   const bench::ModelBenchResult r = bench::run_model_bench(o.bench);
   const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  std::fputs(text.c_str(), stdout);
+  return 0;
+}
+
+struct RenderBenchCommand {
+  bench::RenderBenchOptions bench;
+  std::string size = "1280x720";
+  bool json = false;
+};
+
+int run_bench_render(RenderBenchCommand c) {
+  RenderOptions size;
+  parse_size(c.size, size);
+  c.bench.width = size.width, c.bench.height = size.height;
+  const bench::RenderBenchResult r = bench::run_render_bench(c.bench);
+  const std::string text = c.json ? bench::to_json(r) + "\n" : bench::to_text(r);
   std::fputs(text.c_str(), stdout);
   return 0;
 }
@@ -147,6 +165,17 @@ void add_bench_command(CLI::App& app, Action& action) {
   model->add_option("--threads", mo->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
   model->add_flag("--json", mo->json, "print one JSON object");
   model->callback([mo, &action] { action = [mo] { return run_bench_model(*mo); }; });
+
+  auto rb = std::make_shared<RenderBenchCommand>();
+  CLI::App* rend = bench->add_subcommand("render", "Seconds to draw one picture of N random particles");
+  rend->add_option("--n", rb->bench.n, "particles (default 100000)")->check(CLI::PositiveNumber);
+  rend->add_option("--style", rb->bench.style, "spheres | fire | water (default spheres)")
+      ->check(CLI::IsMember({"spheres", "fire", "water"}));
+  rend->add_option("--size", rb->size, "WxH (default 1280x720)");
+  rend->add_option("--repeat", rb->bench.repeat, "repetitions, median reported (default 3)")->check(CLI::PositiveNumber);
+  rend->add_option("--threads", rb->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
+  rend->add_flag("--json", rb->json, "print one JSON object");
+  rend->callback([rb, &action] { action = [rb] { return run_bench_render(*rb); }; });
 
   auto np = std::make_shared<NarrowphaseOptions>();
   CLI::App* narrow = bench->add_subcommand(

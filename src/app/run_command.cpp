@@ -16,6 +16,7 @@
 #include "cascade/io/scene.hpp"
 #include "commands.hpp"
 #include "default_scene.hpp"
+#include "render_frames.hpp"
 
 namespace cascade::app {
 
@@ -317,9 +318,38 @@ int run_mesh(Scene& scene, const RunOptions& o) {
   return r.status;
 }
 
+// A scene's [render]: pictures of its frames once the run is over.
+void render_after_run(const Scene& scene) {
+  if (!scene.render.enabled) return;
+  RenderOptions r;
+  r.width = scene.render.width, r.height = scene.render.height;
+  r.first = scene.render.all_frames ? 0 : -1;
+  r.last = -1;
+  r.style = scene.render.style;
+  if (scene.render.camera) {
+    const auto& c = *scene.render.camera;
+    render::Camera cam;
+    cam.eye = {c[0], c[1], c[2]};
+    cam.target = {c[3], c[4], c[5]};
+    cam.fov_degrees = scene.render.fov_degrees;
+    r.camera = cam;
+  }
+  const RenderSummary s = render_frames(scene.output.dir, r);
+  std::printf("render: %zu picture(s), %.3f s per frame; last: %s\n", s.frames, s.frames ? s.seconds / double(s.frames) : 0.0,
+              s.last_picture.c_str());
+}
+
+int run_scene(Scene& scene, const RunOptions& o);
+
 int run(const RunOptions& o) {
   if (o.threads > 0) set_thread_count(o.threads);
   Scene scene = o.scene.empty() ? parse_scene(kDefaultScene, "built-in default scene") : load_scene(o.scene);
+  const int status = run_scene(scene, o);
+  if (status == 0) render_after_run(scene);
+  return status;
+}
+
+int run_scene(Scene& scene, const RunOptions& o) {
   if (!o.out.empty()) scene.output.dir = o.out;
   if (o.steps) scene.steps = *o.steps;
   const std::string& dir = scene.output.dir;

@@ -54,6 +54,43 @@ std::vector<models::Probe> parse_probes(const toml::table& root, std::string_vie
   return probes;
 }
 
+RenderSettings parse_render(const toml::table& root, std::string_view file) {
+  RenderSettings r;
+  const toml::table* t = table(root, "render", file);
+  if (!t) return r;
+  Section s(*t, "[render]", file);
+  s.check_unknown({"size", "frames", "camera", "fov", "style"});
+  r.enabled = true;
+  if (s.has("size")) {
+    const toml::array* a = s.node("size").as_array();
+    if (!a || a->size() != 2 || !(*a)[0].is_integer() || !(*a)[1].is_integer())
+      s.fail(s.node("size"), "size must be [width, height] in pixels");
+    r.width = static_cast<int>((*a)[0].value<std::int64_t>().value());
+    r.height = static_cast<int>((*a)[1].value<std::int64_t>().value());
+    if (r.width < 1 || r.height < 1 || r.width > 16384 || r.height > 16384)
+      s.fail(s.node("size"), "width and height must lie in 1 .. 16384");
+  }
+  const std::string frames = s.text("frames").value_or("last");
+  if (frames != "last" && frames != "all") s.fail(s.node("frames"), "frames must be \"last\" or \"all\"");
+  r.all_frames = frames == "all";
+  if (s.has("camera")) {
+    const toml::array* a = s.node("camera").as_array();
+    if (!a || a->size() != 6 || !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_number(); }))
+      s.fail(s.node("camera"), "camera must be [ex, ey, ez, tx, ty, tz]: the eye and the point looked at");
+    std::array<double, 6> c;
+    for (std::size_t i = 0; i < 6; ++i) c[i] = (*a)[i].value<double>().value();
+    r.camera = c;
+  }
+  if (const auto f = s.number("fov")) {
+    if (!(*f > 1 && *f < 170)) s.fail(s.node("fov"), "fov must lie in 1 .. 170 degrees");
+    r.fov_degrees = *f;
+  }
+  r.style = s.text("style").value_or("auto");
+  if (r.style != "auto" && r.style != "spheres" && r.style != "mesh" && r.style != "fire" && r.style != "water")
+    s.fail(s.node("style"), "style must be \"auto\", \"spheres\", \"mesh\", \"fire\" or \"water\"");
+  return r;
+}
+
 namespace {
 
 double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -82,7 +119,7 @@ void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& 
   const std::string_view file = scene.source;
   {
     Section top(root, "scene", file);
-    top.check_unknown({"model", "simulation", "domain", "emitters", "probes", "output"});
+    top.check_unknown({"model", "simulation", "domain", "emitters", "probes", "output", "render"});
   }
   models::FireSettings& f = scene.model.fire;
   Section m(*root.get("model")->as_table(), "[model]", file);
@@ -213,7 +250,7 @@ void parse_vortex_scene(const toml::table& root, Scene& scene) {
   const std::string_view file = scene.source;
   {
     Section top(root, "scene", file);
-    top.check_unknown({"model", "simulation", "domain", "rings", "vortons", "lattices", "probes", "output"});
+    top.check_unknown({"model", "simulation", "domain", "rings", "vortons", "lattices", "probes", "output", "render"});
   }
   models::VortexSettings& v = scene.model.vortex;
   Section m(*root.get("model")->as_table(), "[model]", file);
@@ -316,6 +353,7 @@ void parse_vortex_scene(const toml::table& root, Scene& scene) {
 }  // namespace
 
 void parse_model_scene(const toml::table& root, Scene& scene, const std::string& base_dir) {
+  scene.render = parse_render(root, scene.source);
   if (scene.model.kind == ModelKind::kFire) {
     parse_fire_scene(root, scene, base_dir);
     return;
@@ -328,7 +366,7 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
   const bool sph = scene.model.kind == ModelKind::kSph;
   {
     Section top(root, "scene", file);
-    top.check_unknown({"model", "simulation", "domain", "fluid", "soft_bodies", "walls", "probes", "output"});
+    top.check_unknown({"model", "simulation", "domain", "fluid", "soft_bodies", "walls", "probes", "output", "render"});
     if (sph && root.contains("soft_bodies"))
       throw input_error(file, line_of(*root.get("soft_bodies")), "[[soft_bodies]] need [model] kind = \"spring-mass\"");
   }

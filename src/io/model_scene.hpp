@@ -15,6 +15,9 @@ namespace cascade::scene_detail {
 /// messages. Throws cascade::Error naming the line for unknown kinds, axes or duplicate names.
 [[nodiscard]] std::vector<models::Probe> parse_probes(const toml::table& root, std::string_view file);
 
+/// The [render] table (any scene).
+[[nodiscard]] RenderSettings parse_render(const toml::table& root, std::string_view file);
+
 /// The rest of a scene whose [model] kind is "sph", "spring-mass" or "fire"; `scene` already
 /// has its source and the kind. Mesh files (surface emitters) are read relative to base_dir.
 void parse_model_scene(const toml::table& root, Scene& scene, const std::string& base_dir);

@@ -117,9 +117,10 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   {
     Section top(root, "scene", file);
     top.check_unknown({"simulation", "domain", "materials", "shapes", "particles", "generate", "walls", "output",
-                       "model", "broadphase", "parallel", "probes"});
+                       "model", "broadphase", "parallel", "probes", "render"});
   }
   scene.probes = parse_probes(root, file);
+  scene.render = parse_render(root, file);
 
   DemSettings& st = scene.settings;
   // [simulation]

@@ -216,6 +216,36 @@ TEST(Run, TheVortexRingSceneMovesAtKelvinsSpeed) {
   EXPECT_NEAR(v[9] / v[1], kelvin, 0.05 * kelvin);
 }
 
+// `cascade render` and a scene's [render]: PNG pictures of the frames, clear errors.
+TEST(Run, RenderTurnsFramesIntoPictures) {
+  const auto dir = scratch("run_render");
+  const std::string jelly = std::string(CASCADE_SCENES) + "/spring-mass-jelly.toml";
+  CommandResult r = run("run " + jelly + " --steps 800 --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "render" / "frame_000800.png")) << r.output;  // the scene's [render]
+  r = run("render " + dir.string() + " --frames 0:1 --size 320x180");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* f : {"frame_000000.png", "frame_000400.png"}) {
+    const std::string png = slurp(dir / "render" / f);
+    ASSERT_GT(png.size(), 100u) << f;
+    EXPECT_EQ(png.substr(1, 3), "PNG");
+    EXPECT_EQ(static_cast<unsigned char>(png[19]), 320 % 256);  // width, low byte
+  }
+  EXPECT_NE(r.output.find("s per frame"), std::string::npos) << r.output;
+  r = run("render " + dir.string() + " --frames 5:9");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("are not in the series of 3 frames"), std::string::npos) << r.output;
+  r = run("render " + dir.string() + " --size big");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("--size must be WxH"), std::string::npos) << r.output;
+  r = run("render " + dir.string() + " --camera 1,2,3");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("--camera must be"), std::string::npos) << r.output;
+  r = run("render " + (dir / "nothing_here").string());
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("particles.pvd: cannot open"), std::string::npos) << r.output;
+}
+
 TEST(Run, ModelScenesResumeFromACheckpointBitForBit) {
   for (const char* scene : {"spring-mass-jelly.toml", "sph-dam-break.toml", "fire-campfire.toml", "vortex-ring.toml"}) {
     const std::string path = std::string(CASCADE_SCENES) + "/" + scene;

@@ -1,7 +1,9 @@
 #pragma once
 /// \file Scene files (TOML): the format is documented with examples in docs/scene-format.md.
 
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -22,6 +24,16 @@ struct OutputSettings {
   std::uint64_t every = 0;              ///< steps between frames; 0: about 100 frames per run
   std::vector<std::uint32_t> trajectory;  ///< particle ids written to trajectory.csv every frame
   std::uint64_t checkpoint_every = 0;   ///< steps between checkpoints; 0: none (but on errors)
+};
+
+/// The [render] table: pictures of the frames when the run ends (docs/rendering.md).
+struct RenderSettings {
+  bool enabled = false;
+  int width = 1280, height = 720;
+  bool all_frames = false;                     ///< false: the last frame only
+  std::optional<std::array<double, 6>> camera;  ///< eye, target; absent: fitted
+  double fov_degrees = 40;
+  std::string style = "auto";
 };
 
 /// A scene of triangulated particles ([[shapes]] and particles with `shape = NAME`).
@@ -56,6 +68,7 @@ struct Scene {
   [[nodiscard]] bool is_mesh() const { return mesh.bodies.size() > 0; }
   ModelScene model;
   std::vector<models::Probe> probes;  ///< [[probes]]: columns of stats.csv
+  RenderSettings render;
   std::uint64_t steps = 0;
   std::uint64_t seed = 1;
   OutputSettings output;

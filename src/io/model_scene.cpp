@@ -114,6 +114,33 @@ Block parse_block(const Section& s, bool spin) {
 
 namespace {
 
+// [simulation] steps or duration (the rest of the table is read by the caller).
+std::uint64_t step_count(const Section& s, double dt) {
+  if (s.has("steps") && s.has("duration")) s.fail(s.node("duration"), "give either 'steps' or 'duration', not both");
+  if (const auto steps = s.count("steps")) return *steps;
+  if (s.has("duration")) return static_cast<std::uint64_t>(std::llround(s.positive("duration") / dt));
+  s.fail("missing key 'steps' (or 'duration')");
+}
+
+void parse_output(const toml::table& root, Scene& scene) {
+  if (const toml::table* out = table(root, "output", scene.source)) {
+    Section o(*out, "[output]", scene.source);
+    o.check_unknown({"dir", "every", "checkpoint_every"});
+    scene.output.dir = o.text("dir").value_or("out");
+    scene.output.every = o.count("every").value_or(0);
+    scene.output.checkpoint_every = o.count("checkpoint_every").value_or(0);
+  }
+}
+
+// A [domain] of min and max only (fire, vortons: no periodic axes).
+Box closed_domain(const toml::table& root, std::string_view file) {
+  const toml::table* dom = table(root, "domain", file);
+  if (!dom) throw input_error(file, 1, "missing [domain] table");
+  Section d(*dom, "[domain]", file);
+  d.check_unknown({"min", "max"});
+  return box_of(d);
+}
+
 // [model] kind = "fire" with its [[emitters]]; [simulation], [domain] as for the other models.
 void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& base_dir) {
   const std::string_view file = scene.source;
@@ -146,19 +173,9 @@ void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& 
   Section s(*sim, "[simulation]", file);
   s.check_unknown({"dt", "steps", "duration", "gravity"});
   f.dt = s.positive("dt");
-  if (s.has("steps") && s.has("duration")) s.fail(s.node("duration"), "give either 'steps' or 'duration', not both");
-  if (const auto steps = s.count("steps")) scene.steps = *steps;
-  else if (s.has("duration")) scene.steps = static_cast<std::uint64_t>(std::llround(s.positive("duration") / f.dt));
-  else s.fail("missing key 'steps' (or 'duration')");
+  scene.steps = step_count(s, f.dt);
   f.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
-
-  const toml::table* dom = table(root, "domain", file);
-  if (!dom) throw input_error(file, 1, "missing [domain] table");
-  Section d(*dom, "[domain]", file);
-  d.check_unknown({"min", "max"});
-  f.domain.box = {d.required_vec3("min"), d.required_vec3("max")};
-  for (int a = 0; a < 3; ++a)
-    if (!(f.domain.box.max[a] > f.domain.box.min[a])) d.fail(d.node("max"), "max must be greater than min on every axis");
+  f.domain.box = closed_domain(root, file);
 
   for (const toml::table* t : tables(root, "emitters", file)) {
     Section e(*t, "[[emitters]]", file);
@@ -178,27 +195,16 @@ void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& 
       em.radius = e.positive("radius");
     } else if (kind == "box") {
       em.kind = models::EmitterKind::kBox;
-      em.box = {e.required_vec3("min"), e.required_vec3("max")};
-      for (int a = 0; a < 3; ++a)
-        if (!(em.box.max[a] > em.box.min[a])) e.fail(e.node("max"), "max must be greater than min on every axis");
+      em.box = box_of(e);
     } else if (kind == "surface") {
       em.kind = models::EmitterKind::kSurface;
-      const auto name = e.text("file");
-      if (!name) e.fail("a surface emitter needs 'file' (STL or OBJ)");
-      const std::filesystem::path fp = std::filesystem::path(*name).is_absolute() ? std::filesystem::path(*name)
-                                                                                    : std::filesystem::path(base_dir) / *name;
-      geometry::TriangleMesh mesh;
-      try {
-        mesh = geometry::read_mesh(fp.string());
-      } catch (const Error& err) {
-        e.fail(e.node("file"), err.what());
-      }
-      const double scale = e.has("scale") ? e.positive("scale") : 1.0;
+      if (!e.has("file")) e.fail("a surface emitter needs 'file' (STL or OBJ)");
+      const geometry::TriangleMesh mesh = mesh_file(e, base_dir);
       const Vec3 at = e.vec3("position").value_or(Vec3{0, 0, 0});
       for (const auto& tri : mesh.triangles) {
         std::array<Vec3, 3> w;
         for (int k = 0; k < 3; ++k)
-          for (int a = 0; a < 3; ++a) w[k][a] = at[a] + scale * mesh.vertices[tri[k]][a];
+          for (int a = 0; a < 3; ++a) w[k][a] = at[a] + mesh.vertices[tri[k]][a];
         em.triangles.push_back(w);
       }
     } else {
@@ -217,31 +223,7 @@ void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& 
   }
   if (f.emitters.empty()) throw input_error(file, 1, "no [[emitters]]: a fire needs at least one");
   scene.probes = parse_probes(root, file);
-  if (const toml::table* out = table(root, "output", file)) {
-    Section o(*out, "[output]", file);
-    o.check_unknown({"dir", "every", "checkpoint_every"});
-    scene.output.dir = o.text("dir").value_or("out");
-    scene.output.every = o.count("every").value_or(0);
-    scene.output.checkpoint_every = o.count("checkpoint_every").value_or(0);
-  }
-}
-
-// [simulation] steps or duration (the rest of the table is read by the caller).
-std::uint64_t step_count(const Section& s, double dt) {
-  if (s.has("steps") && s.has("duration")) s.fail(s.node("duration"), "give either 'steps' or 'duration', not both");
-  if (const auto steps = s.count("steps")) return *steps;
-  if (s.has("duration")) return static_cast<std::uint64_t>(std::llround(s.positive("duration") / dt));
-  s.fail("missing key 'steps' (or 'duration')");
-}
-
-void parse_output(const toml::table& root, Scene& scene) {
-  if (const toml::table* out = table(root, "output", scene.source)) {
-    Section o(*out, "[output]", scene.source);
-    o.check_unknown({"dir", "every", "checkpoint_every"});
-    scene.output.dir = o.text("dir").value_or("out");
-    scene.output.every = o.count("every").value_or(0);
-    scene.output.checkpoint_every = o.count("checkpoint_every").value_or(0);
-  }
+  parse_output(root, scene);
 }
 
 // [model] kind = "vortex": [[rings]] (thin vortex rings), [[vortons]] (single ones) and
@@ -284,13 +266,7 @@ void parse_vortex_scene(const toml::table& root, Scene& scene) {
   scene.steps = step_count(s, v.dt);
   v.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
   v.allow_large_dt = s.flag("force_dt").value_or(false);
-  const toml::table* dom = table(root, "domain", file);
-  if (!dom) throw input_error(file, 1, "missing [domain] table");
-  Section d(*dom, "[domain]", file);
-  d.check_unknown({"min", "max"});
-  v.domain.box = {d.required_vec3("min"), d.required_vec3("max")};
-  for (int a = 0; a < 3; ++a)
-    if (!(v.domain.box.max[a] > v.domain.box.min[a])) d.fail(d.node("max"), "max must be greater than min on every axis");
+  v.domain.box = closed_domain(root, file);
   models::Vortons& out = scene.model.vortons;
   auto add = [&](const Section& sec, const Vec3& x, const Vec3& alpha, double t) {
     for (int a = 0; a < 3; ++a)
@@ -446,25 +422,8 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
     Section w(*t, "[[walls]]", file);
     w.check_unknown({"type", "point", "normal", "min", "max"});
     const std::string type = w.text("type").value_or("");
-    const std::string label = "wall at line " + std::to_string(w.line());
-    if (type == "plane") {
-      Vec3 n = w.required_vec3("normal");
-      const double len = std::sqrt(dot(n, n));
-      if (!(len > 0)) w.fail(w.node("normal"), "the normal must not be zero");
-      for (double& c : n) c /= len;
-      walls.push_back(Plane{w.required_vec3("point"), n, label});
-    } else if (type == "box") {
-      const Vec3 lo = w.required_vec3("min"), hi = w.required_vec3("max");
-      for (int a = 0; a < 3; ++a)
-        if (!(hi[a] > lo[a])) w.fail(w.node("max"), "max must be greater than min on every axis");
-      static const char* kFace[6] = {"x-min", "x-max", "y-min", "y-max", "z-min", "z-max"};
-      for (int a = 0; a < 3; ++a) {
-        Vec3 n{0, 0, 0};
-        n[a] = 1.0;
-        walls.push_back(Plane{lo, n, label + " " + kFace[2 * a]});
-        n[a] = -1.0;
-        walls.push_back(Plane{hi, n, label + " " + kFace[2 * a + 1]});
-      }
+    if (type == "plane" || type == "box") {
+      for (const Plane& p : wall_planes(w, type)) walls.push_back(p);
     } else {
       w.fail(w.has("type") ? w.node("type") : *t, "key 'type' must be \"plane\" or \"box\" (mesh walls are for DEM)");
     }

@@ -62,14 +62,9 @@ MeshShape parse_shape(const Section& sh, const std::string& base_dir, std::uint6
   geometry::TriangleMesh mesh;
   const bool from_file = sh.has("file"), generated = sh.has("generator");
   if (from_file == generated) sh.fail("give either 'file' or 'generator'");
+  if (from_file) mesh = mesh_file(sh, base_dir);  // its errors name the file and the line already
   try {
-    if (from_file) {
-      const std::filesystem::path f = *sh.text("file");
-      mesh = geometry::read_mesh((f.is_absolute() ? f : std::filesystem::path(base_dir) / f).string());
-      const double scale = sh.has("scale") ? sh.positive("scale") : 1.0;
-      for (auto& v : mesh.vertices)
-        for (double& c : v) c *= scale;
-    } else {
+    if (!from_file) {
       const std::string g = *sh.text("generator");
       if (g == "icosphere") {
         mesh = geometry::icosphere(static_cast<int>(sh.count("level").value_or(2)), sh.positive("radius"));
@@ -432,19 +427,8 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
                      "velocity"});
     if (w.text("type").value_or("") == "mesh") {
       const int wall_material = material_index(w, st.materials, false);
-      const auto f = w.text("file");
-      if (!f) w.fail("a mesh wall needs 'file'");
-      const std::filesystem::path path = std::filesystem::path(*f).is_absolute() ? std::filesystem::path(*f)
-                                                                                  : std::filesystem::path(base_dir) / *f;
-      geometry::TriangleMesh mesh;
-      try {
-        mesh = geometry::read_mesh(path.string());
-      } catch (const Error& e) {
-        w.fail(w.node("file"), e.what());
-      }
-      const double scale = w.has("scale") ? w.positive("scale") : 1.0;
-      for (auto& v : mesh.vertices)
-        for (double& c : v) c *= scale;
+      if (!w.has("file")) w.fail("a mesh wall needs 'file'");
+      const geometry::TriangleMesh mesh = mesh_file(w, base_dir);
       const double margin = w.number("margin").value_or(0.0);
       if (margin < 0) w.fail(w.node("margin"), "margin must be >= 0");
       mesh_walls.push_back({MeshShape::boundary("wall at line " + std::to_string(w.line()), mesh, margin), wall_material,
@@ -454,23 +438,8 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     }
     const std::string type = w.text("type").value_or("");
     const int mat = material_index(w, st.materials, false);
-    const std::string label = "wall at line " + std::to_string(w.line());
-    if (type == "plane") {
-      const Vec3 normal = w.required_vec3("normal");
-      if (normal[0] == 0 && normal[1] == 0 && normal[2] == 0) w.fail(w.node("normal"), "the normal must not be zero");
-      st.walls.push_back(Wall{w.required_vec3("point"), normal, mat, label});
-    } else if (type == "box") {
-      const Vec3 lo = w.required_vec3("min"), hi = w.required_vec3("max");
-      for (int a = 0; a < 3; ++a)
-        if (!(hi[a] > lo[a])) w.fail(w.node("max"), "max must be greater than min on every axis");
-      static const char* kFace[6] = {"x-min", "x-max", "y-min", "y-max", "z-min", "z-max"};
-      for (int a = 0; a < 3; ++a) {
-        Vec3 n{0, 0, 0};
-        n[a] = 1.0;
-        st.walls.push_back(Wall{lo, n, mat, label + " " + kFace[2 * a]});
-        n[a] = -1.0;
-        st.walls.push_back(Wall{hi, n, mat, label + " " + kFace[2 * a + 1]});
-      }
+    if (type == "plane" || type == "box") {
+      for (const Plane& q : wall_planes(w, type)) st.walls.push_back(Wall{q.point, q.normal, mat, q.label});
     } else {
       w.fail(w.has("type") ? w.node("type") : *t, "key 'type' must be \"plane\", \"box\" or \"mesh\"");
     }

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <initializer_list>
 #include <optional>
 #include <string>
@@ -15,6 +16,9 @@
 #include <toml++/toml.h>
 
 #include "cascade/core/error.hpp"
+#include "cascade/geometry/shapes.hpp"
+#include "cascade/grid/uniform_grid.hpp"
+#include "cascade/models/particle_set.hpp"
 
 namespace cascade::scene_detail {
 
@@ -150,5 +154,58 @@ inline const toml::table* table(const toml::table& root, std::string_view key, s
   return n->as_table();
 }
 
+
+/// The mesh named by the table's `file` (relative to base_dir; STL or OBJ), scaled by its
+/// optional `scale`; errors name the table's line.
+inline geometry::TriangleMesh mesh_file(const Section& s, const std::string& base_dir) {
+  const auto name = s.text("file");
+  if (!name) s.fail("missing key 'file' (an STL or OBJ mesh)");
+  const std::filesystem::path f = *name;
+  geometry::TriangleMesh mesh;
+  try {
+    mesh = geometry::read_mesh((f.is_absolute() ? f : std::filesystem::path(base_dir) / f).string());
+  } catch (const Error& e) {
+    s.fail(s.node("file"), e.what());
+  }
+  const double scale = s.has("scale") ? s.positive("scale") : 1.0;
+  for (auto& v : mesh.vertices)
+    for (double& c : v) c *= scale;
+  return mesh;
+}
+
+/// The planes of a [[walls]] table of type "plane" (point, normal: made unit) or "box" (min,
+/// max: its six inner faces), labelled "wall at line N" (and the face).
+inline std::vector<Plane> wall_planes(const Section& w, const std::string& type) {
+  const std::string label = "wall at line " + std::to_string(w.line());
+  std::vector<Plane> planes;
+  if (type == "plane") {
+    Vec3 n = w.required_vec3("normal");
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(len > 0)) w.fail(w.node("normal"), "the normal must not be zero");
+    for (double& c : n) c /= len;
+    planes.push_back(Plane{w.required_vec3("point"), n, label});
+  } else {
+    const Vec3 lo = w.required_vec3("min"), hi = w.required_vec3("max");
+    for (int a = 0; a < 3; ++a)
+      if (!(hi[a] > lo[a])) w.fail(w.node("max"), "max must be greater than min on every axis");
+    static const char* kFace[6] = {"x-min", "x-max", "y-min", "y-max", "z-min", "z-max"};
+    for (int a = 0; a < 3; ++a) {
+      Vec3 n{0, 0, 0};
+      n[a] = 1.0;
+      planes.push_back(Plane{lo, n, label + " " + kFace[2 * a]});
+      n[a] = -1.0;
+      planes.push_back(Plane{hi, n, label + " " + kFace[2 * a + 1]});
+    }
+  }
+  return planes;
+}
+
+/// A [domain]-like table's box: `min` < `max` on every axis.
+inline Box box_of(const Section& s) {
+  Box b{s.required_vec3("min"), s.required_vec3("max")};
+  for (int a = 0; a < 3; ++a)
+    if (!(b.max[a] > b.min[a])) s.fail(s.node("max"), "max must be greater than min on every axis");
+  return b;
+}
 
 }  // namespace cascade::scene_detail

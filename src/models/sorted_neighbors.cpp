@@ -23,8 +23,19 @@ bool SortedNeighbors::update(ParticleSet& p, std::initializer_list<AlignedVector
   return true;
 }
 
-void SortedNeighbors::restore(const ModelState& st) {
+ModelState SortedNeighbors::state(const ParticleSet& p, std::uint64_t step, double time) const {
+  ModelState st{p, step, time, {}, {}, {}};
+  for (int a = 0; a < 3; ++a) {
+    const auto r = list_.reference(a);
+    (a == 0 ? st.x0 : a == 1 ? st.y0 : st.z0).assign(r.begin(), r.end());
+  }
+  return st;
+}
+
+void SortedNeighbors::restore(ModelState& st, ParticleSet& p, std::uint64_t& step, double& time) {
   const std::size_t n = st.particles.size();
+  if (n != p.size())
+    throw Error("the checkpoint holds " + std::to_string(n) + " particles, the scene " + std::to_string(p.size()));
   if (st.x0.size() != n || st.y0.size() != n || st.z0.size() != n)
     throw Error("the checkpoint lacks the positions of the last neighbour-list build");
   // Positions in grid order sort onto themselves (the counting sort is stable).
@@ -34,13 +45,9 @@ void SortedNeighbors::restore(const ModelState& st) {
       throw Error("corrupt checkpoint: the particles are not in the grid order of the last build");
   list_.build(grid_, cutoff_ + skin_);
   built_ = true;
-}
-
-void SortedNeighbors::save(ModelState& st) const {
-  for (int a = 0; a < 3; ++a) {
-    const auto r = list_.reference(a);
-    (a == 0 ? st.x0 : a == 1 ? st.y0 : st.z0).assign(r.begin(), r.end());
-  }
+  p = std::move(st.particles);
+  step = st.step;
+  time = st.time;
 }
 
 std::size_t SortedNeighbors::memory_bytes() const {

@@ -309,20 +309,10 @@ void SphSystem::step() {
   evaluate();
 }
 
-SphSystem::State SphSystem::state() const {
-  State st{p_, step_, time_, {}, {}, {}};
-  neighbors_.save(st);
-  return st;
-}
+SphSystem::State SphSystem::state() const { return neighbors_.state(p_, step_, time_); }
 
 void SphSystem::restore(State st) {
-  if (st.particles.size() != p_.size())
-    throw Error("the checkpoint holds " + std::to_string(st.particles.size()) + " particles, the scene " +
-                std::to_string(p_.size()));
-  neighbors_.restore(st);
-  p_ = std::move(st.particles);
-  step_ = st.step;
-  time_ = st.time;
+  neighbors_.restore(st, p_, step_, time_);
   // The boundary lists of the last build, from the positions it was built on.
   ParticleSet at_build = p_;
   at_build.x.assign(st.x0.begin(), st.x0.end());

@@ -169,20 +169,10 @@ void SpringMassSystem::step() {
   evaluate();
 }
 
-SpringMassSystem::State SpringMassSystem::state() const {
-  State st{p_, step_, time_, {}, {}, {}};
-  neighbors_.save(st);
-  return st;
-}
+SpringMassSystem::State SpringMassSystem::state() const { return neighbors_.state(p_, step_, time_); }
 
 void SpringMassSystem::restore(State st) {
-  if (st.particles.size() != p_.size())
-    throw Error("the checkpoint holds " + std::to_string(st.particles.size()) + " particles, the scene " +
-                std::to_string(p_.size()));
-  neighbors_.restore(st);
-  p_ = std::move(st.particles);
-  step_ = st.step;
-  time_ = st.time;
+  neighbors_.restore(st, p_, step_, time_);
   update_slots();
   evaluate();
 }

@@ -23,11 +23,12 @@ class SortedNeighbors {
   /// `extra` per-particle arrays) into grid order, then lists the partners. True if it did.
   bool update(ParticleSet& p, std::initializer_list<AlignedVector<double>*> extra = {});
 
-  /// Rebuilds the list of the build `state` was saved after (its x0, y0, z0), without moving
-  /// any particle; throws cascade::Error if those positions are not in grid order.
-  void restore(const ModelState& state);
-  /// Copies the positions of the last build into state.x0, y0, z0.
-  void save(ModelState& state) const;
+  /// The model's state: its particles, step and time, and the positions of the last build.
+  [[nodiscard]] ModelState state(const ParticleSet& p, std::uint64_t step, double time) const;
+  /// The inverse: checks the particle count, rebuilds the list of the build `state` was saved
+  /// after (without moving any particle; cascade::Error if its positions are not in grid order)
+  /// and moves the particles, step and time into the model's.
+  void restore(ModelState& state, ParticleSet& p, std::uint64_t& step, double& time);
 
   [[nodiscard]] const VerletList& list() const { return list_; }
   [[nodiscard]] const UniformGrid& grid() const { return grid_; }

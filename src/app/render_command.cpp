@@ -11,6 +11,7 @@ namespace cascade::app {
 namespace {
 struct RenderCommandOptions {
   std::string dir, size = "1280x720", camera, frames = ":", video, style = "auto";
+  bool surface = false;
 };
 
 int run_render(const RenderCommandOptions& c) {
@@ -20,6 +21,7 @@ int run_render(const RenderCommandOptions& c) {
   parse_frames(c.frames, o);
   o.style = c.style;
   o.video = c.video;
+  o.surface = c.surface;
   const RenderSummary s = render_frames(c.dir, o);
   std::printf("%zu picture(s) in %s/render, %dx%d, %.3f s per frame to draw (%zu points in the last); last: %s\n",
               s.frames, c.dir.c_str(), o.width, o.height, s.frames ? s.seconds / double(s.frames) : 0.0, s.points,
@@ -41,6 +43,8 @@ void add_render_command(CLI::App& app, Action& action) {
   cmd->add_option("--frames", o->frames, "A:B frames of particles.pvd, inclusive, negative from the end; 'last' "
                                          "(default: all)");
   cmd->add_option("--video", o->video, "also make this .mp4 from the pictures (needs ffmpeg)");
+  cmd->add_flag("--surface", o->surface, "also write the water's surface (marching tetrahedra over the kernel-summed "
+                                        "density) as render/surface_NNNNNN.obj");
   cmd->add_option("--style", o->style, "auto | spheres | mesh | fire | water (default auto: from the frame's fields)")
       ->check(CLI::IsMember({"auto", "spheres", "mesh", "fire", "water"}));
   cmd->callback([o, &action] { action = [o] { return run_render(*o); }; });

@@ -10,6 +10,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/io/frame_reader.hpp"
+#include "cascade/render/surface.hpp"
 
 namespace cascade::app {
 
@@ -146,6 +147,13 @@ RenderSummary render_frames(const std::string& dir, const RenderOptions& o) {
     summary.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     summary.last_picture = dir + "/render/frame_" + step_of(series[std::size_t(k)].second) + ".png";
     render::write_png(summary.last_picture, img);
+    if (o.surface) {
+      if (!f.has("radius") || f.point_data.at("radius").empty())
+        throw Error(dir + "/" + series[std::size_t(k)].second + ": --surface needs the particles' radius in the frame");
+      const double spacing = 2 * f.point_data.at("radius")[0];
+      render::write_obj(dir + "/render/surface_" + step_of(series[std::size_t(k)].second) + ".obj",
+                        render::particle_surface(x, y, z, spacing));
+    }
     ++summary.frames;
     summary.points = f.points;
   }

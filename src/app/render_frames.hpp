@@ -14,6 +14,7 @@ struct RenderOptions {
   long first = 0, last = -1;             ///< frames of particles.pvd, inclusive; negative: from the end
   std::string style = "auto";            ///< auto | spheres | mesh | fire | water
   std::string video;                     ///< an .mp4 to make with ffmpeg, if not empty
+  bool surface = false;                  ///< also the water's surface, render/surface_NNNNNN.obj
 };
 
 /// Renders DIR/particles.pvd's frames into DIR/render/frame_NNNNNN.png (NNNNNN as in the frame's

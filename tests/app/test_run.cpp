@@ -232,6 +232,11 @@ TEST(Run, RenderTurnsFramesIntoPictures) {
     EXPECT_EQ(static_cast<unsigned char>(png[19]), 320 % 256);  // width, low byte
   }
   EXPECT_NE(r.output.find("s per frame"), std::string::npos) << r.output;
+  r = run("render " + dir.string() + " --frames last --surface --size 64x36");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string obj = slurp(dir / "render" / "surface_000800.obj");
+  EXPECT_NE(obj.find("\nv "), std::string::npos);
+  EXPECT_NE(obj.find("\nf "), std::string::npos);
   r = run("render " + dir.string() + " --frames 5:9");
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("are not in the series of 3 frames"), std::string::npos) << r.output;

@@ -152,3 +152,46 @@ TEST(Renderer, TheFittedCameraSeesTheWholeBox) {
 
 }  // namespace
 }  // namespace cascade::render
+
+#include "cascade/render/surface.hpp"
+#include <map>
+
+namespace cascade::render {
+namespace {
+
+TEST(Surface, ABallOfParticlesGivesAClosedOutwardSurface) {
+  const double dx = 0.1, R = 1.0;
+  std::vector<double> x, y, z;
+  for (int k = -12; k <= 12; ++k)
+    for (int j = -12; j <= 12; ++j)
+      for (int i = -12; i <= 12; ++i)
+        if ((i * i + j * j + k * k) * dx * dx <= R * R) x.push_back(i * dx), y.push_back(j * dx), z.push_back(k * dx);
+  const SurfaceMesh m = particle_surface(x, y, z, dx);
+  ASSERT_GT(m.triangles.size(), 100u);
+  // Closed and consistently oriented: every directed edge once, its reverse once.
+  std::map<std::pair<std::uint32_t, std::uint32_t>, int> edges;
+  for (const auto& t : m.triangles)
+    for (int e = 0; e < 3; ++e) ++edges[{t[e], t[(e + 1) % 3]}];
+  for (const auto& [e, count] : edges) {
+    ASSERT_EQ(count, 1);
+    ASSERT_EQ(edges.count({e.second, e.first}), 1u);
+  }
+  EXPECT_EQ(long(m.vertices.size()) - long(edges.size() / 2) + long(m.triangles.size()), 2);  // a sphere
+  // The enclosed volume (divergence theorem) is positive and close to the particles' volume.
+  double volume = 0, rmin = 1e9, rmax = 0;
+  for (const auto& t : m.triangles) {
+    const Vec3 &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
+    volume += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])) / 6;
+  }
+  for (const Vec3& v : m.vertices) {
+    const double r = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    rmin = std::min(rmin, r), rmax = std::max(rmax, r);
+  }
+  const double particles = double(x.size()) * dx * dx * dx;
+  EXPECT_NEAR(volume, particles, 0.1 * particles);
+  EXPECT_GT(rmin, R - 2 * dx);
+  EXPECT_LT(rmax, R + 2 * dx);
+}
+
+}  // namespace
+}  // namespace cascade::render

@@ -13,6 +13,10 @@
 #include "cascade/dem/mesh_system.hpp"
 #include "cascade/geometry/shapes.hpp"
 #include "cascade/grid/uniform_grid.hpp"
+#include "cascade/models/fire.hpp"
+#include "cascade/models/sph.hpp"
+#include "cascade/models/spring_mass.hpp"
+#include "cascade/models/vortex.hpp"
 #include "point_sets.hpp"
 
 namespace {
@@ -134,5 +138,81 @@ TEST(MeshAllocation, StepsWithContactsAllocateNothingAfterWarmUp) {
   EXPECT_GE(sys.stats().contacts, 100u) << "the floor under each column, and the cubes on each other";
   EXPECT_EQ(g_allocations.load(), 0);
 }
+
+namespace {
+
+// The particle models: steps (list rebuilds, births and deaths included) allocate nothing once
+// their buffers have grown.
+template <class System>
+long allocations_in_steps(System& sys, int warm, int steps) {
+  for (int k = 0; k < warm; ++k) sys.step();
+  g_allocations = 0;
+  g_counting = true;
+  for (int k = 0; k < steps; ++k) sys.step();
+  g_counting = false;
+  return g_allocations.load();
+}
+
+TEST(ModelAllocation, ModelStepsAllocateNothingAfterWarmUp) {
+  set_thread_count(2);
+  {
+    models::SphSettings s;
+    s.spacing = 0.01;
+    s.gravity = {0, 0, -9.81};
+    s.domain.box = {{0, 0, 0}, {0.2, 0.1, 0.2}};
+    s.walls = {Plane{{0, 0, 0}, {0, 0, 1}, "floor"}, Plane{{0, 0, 0}, {1, 0, 0}, "left"}, Plane{{0.2, 0, 0}, {-1, 0, 0}, "right"}};
+    s.domain.periodic = {false, true, false};
+    s.dt = 1e-4;
+    models::ParticleSet p;
+    for (int k = 0; k < 10; ++k)
+      for (int j = 0; j < 10; ++j)
+        for (int i = 0; i < 5; ++i)
+          p.add(static_cast<std::uint32_t>(p.size()), {0.005 + 0.01 * i, 0.005 + 0.01 * j, 0.005 + 0.01 * k}, {0, 0, 0});
+    models::SphSystem sph(s, p);
+    EXPECT_EQ(allocations_in_steps(sph, 300, 200), 0) << "SPH";  // after the column has slumped: the lists grow no more
+  }
+  {
+    models::SpringMassSettings s;
+    s.radius = 0.01, s.spring = 8000, s.damping = 0.5, s.dt = 5e-5;
+    s.gravity = {0, 0, -9.81};
+    s.domain.box = {{0, 0, 0}, {0.3, 0.3, 0.6}};
+    s.walls = {Plane{{0, 0, 0}, {0, 0, 1}, "floor"}};
+    models::ParticleSet p;
+    for (int k = 0; k < 10; ++k)
+      for (int j = 0; j < 8; ++j)
+        for (int i = 0; i < 8; ++i)
+          p.add(static_cast<std::uint32_t>(p.size()), {0.1 + 0.021 * i, 0.1 + 0.021 * j, 0.011 + 0.021 * k}, {0, 0, 0});
+    models::SpringMassSystem sm(s, p);
+    EXPECT_EQ(allocations_in_steps(sm, 1000, 300), 0) << "spring-mass";
+  }
+  {
+    models::FireSettings s;
+    s.dt = 5e-3;
+    s.gravity = {0, 0, -9.81};
+    s.turbulence = 0.3;
+    s.domain.box = {{-5, -5, -1}, {5, 5, 20}};
+    models::Emitter e;
+    e.kind = models::EmitterKind::kDisc;
+    e.radius = 0.1, e.rate = 2000, e.lifetime = 0.5, e.temperature = 1500, e.label = "e";
+    s.emitters.push_back(e);
+    models::FireSystem fire(s);
+    EXPECT_EQ(allocations_in_steps(fire, 400, 200), 0) << "fire";  // a steady population
+  }
+  {
+    models::VortexSettings s;
+    s.dt = 0.005, s.core = 0.05, s.volume = 4e-4;
+    s.domain.box = {{-3, -3, -3}, {3, 3, 3}};
+    models::Vortons v;
+    for (int k = 0; k < 256; ++k) {
+      const double t = 2 * 3.14159265358979 * k / 256;
+      v.add(static_cast<std::uint32_t>(k), {std::cos(t), std::sin(t), 0}, {-0.0245 * std::sin(t), 0.0245 * std::cos(t), 0}, 300);
+    }
+    models::VortexSystem vortex(s, v);
+    EXPECT_EQ(allocations_in_steps(vortex, 5, 20), 0) << "vortex";
+  }
+  set_thread_count(0);
+}
+
+}  // namespace
 
 }  // namespace cascade

@@ -85,7 +85,7 @@ void SpringMassSystem::separation(std::size_t i, std::size_t j, double* d) const
 }
 
 void SpringMassSystem::evaluate() {
-  if (neighbors_.update(p_)) update_slots();
+  if (neighbors_.update(p_)) update_slots(), build_lane_list();
   const std::size_t n = p_.size();
   const std::uint32_t* id = p_.id.data();
   const std::uint32_t* slot = slot_of_id_.data();
@@ -97,8 +97,6 @@ void SpringMassSystem::evaluate() {
   const Vec3 g = s_.gravity;
   const double* period = neighbors_.period();
   const bool periodic = period[0] > 0 || period[1] > 0 || period[2] > 0;
-  const std::uint32_t* begin = neighbors_.list().begin();
-  const std::uint32_t* index = neighbors_.list().index();
   using simd::Vec;
   constexpr std::size_t L = Vec::kLanes;
   // Owner computes, in slot order: gravity, walls, soft-body bonds, then the contacts of the
@@ -126,27 +124,42 @@ void SpringMassSystem::evaluate() {
         const double s = (kb * (dist - bond_rest_[q]) + cb * dot3(dv, d) / dist) / dist;
         for (int a = 0; a < 3; ++a) f[a] += s * d[a];
       }
-      const Vec xi(x[i]), yi(y[i]), zi(z[i]), vxi(v[0]), vyi(v[1]), vzi(v[2]);
+      ax[i] = g[0] + f[0] * inv_m, ay[i] = g[1] + f[1] * inv_m, az[i] = g[2] + f[2] * inv_m;
+    }
+  }, 1024);
+  // Contacts (collideSpheres), L particles at a time, one in each lane, walking their lists
+  // side by side (lane_list): independent chains keep the core busy where one particle's
+  // handful of partners would leave it waiting on gathers and divisions. A particle's padding
+  // entries name itself (r² = 0: masked out). Every pair is seen from both sides, so each
+  // particle's sum stays with its worker and does not depend on the thread count.
+  const std::size_t groups = (n + L - 1) / L;
+  const std::uint32_t* lanes = lane_index_.data();
+  const std::uint32_t* gbegin = group_begin_.data();
+  const auto all = simd::first_lanes<Vec>(L);
+  parallel_for(groups, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t grp = b; grp < e; ++grp) {
+      const std::uint32_t* self = lane_self_.data() + grp * L;
+      const Vec xi = simd::gather(x, self, all), yi = simd::gather(y, self, all), zi = simd::gather(z, self, all);
+      const Vec vxi = simd::gather(vx, self, all), vyi = simd::gather(vy, self, all), vzi = simd::gather(vz, self, all);
       Vec sx(0.0), sy(0.0), sz(0.0);
-      for (std::uint32_t q = begin[i]; q < begin[i + 1]; q += L) {
-        const std::uint32_t* j = index + q;
-        auto m = simd::first_lanes<Vec>(begin[i + 1] - q);
-        Vec dx = simd::gather(x, j, m) - xi, dy = simd::gather(y, j, m) - yi, dz = simd::gather(z, j, m) - zi;
+      for (std::uint32_t q = gbegin[grp]; q < gbegin[grp + 1]; ++q) {
+        const std::uint32_t* j = lanes + std::size_t(q) * L;
+        Vec dx = simd::gather(x, j, all) - xi, dy = simd::gather(y, j, all) - yi, dz = simd::gather(z, j, all) - zi;
         if (periodic) {
           dx = dx - Vec(period[0]) * simd::vround(dx * Vec(period[0] > 0 ? 1.0 / period[0] : 0.0));
           dy = dy - Vec(period[1]) * simd::vround(dy * Vec(period[1] > 0 ? 1.0 / period[1] : 0.0));
           dz = dz - Vec(period[2]) * simd::vround(dz * Vec(period[2] > 0 ? 1.0 / period[2] : 0.0));
         }
         const Vec r2 = dx * dx + dy * dy + dz * dz;
-        // Touching, and not coincident (no direction to push along).
-        m = m & (r2 < Vec(reach * reach)) & (r2 > Vec(0.0));
+        // Touching, and not coincident (no direction to push along; also the padding).
+        const auto m = (r2 < Vec(reach * reach)) & (r2 > Vec(0.0));
         if (!simd::any(m)) continue;
         const Vec dist = simd::vsqrt(simd::select(m, r2, Vec(1.0)));
         const Vec inv = Vec(1.0) / dist;
         const Vec ux = dx * inv, uy = dy * inv, uz = dz * inv;
-        const Vec dvx = simd::gather(vx, j, m) - vxi;
-        const Vec dvy = simd::gather(vy, j, m) - vyi;
-        const Vec dvz = simd::gather(vz, j, m) - vzi;
+        const Vec dvx = simd::gather(vx, j, all) - vxi;
+        const Vec dvy = simd::gather(vy, j, all) - vyi;
+        const Vec dvz = simd::gather(vz, j, all) - vzi;
         const Vec vn = dvx * ux + dvy * uy + dvz * uz;
         const Vec spring = Vec(-k) * (Vec(reach) - dist);
         const Vec fx = spring * ux + Vec(c) * dvx + Vec(kt) * (dvx - vn * ux) + Vec(ka) * dx;
@@ -156,10 +169,44 @@ void SpringMassSystem::evaluate() {
         sy = sy + simd::select(m, fy, Vec(0.0));
         sz = sz + simd::select(m, fz, Vec(0.0));
       }
-      f[0] += simd::reduce_add(sx), f[1] += simd::reduce_add(sy), f[2] += simd::reduce_add(sz);
-      ax[i] = g[0] + f[0] * inv_m, ay[i] = g[1] + f[1] * inv_m, az[i] = g[2] + f[2] * inv_m;
+      alignas(64) double fx[L], fy[L], fz[L];
+      sx.store(fx), sy.store(fy), sz.store(fz);
+      for (std::size_t l = 0; l < L && grp * L + l < n; ++l) {
+        const std::size_t i = grp * L + l;
+        ax[i] += fx[l] * inv_m, ay[i] += fy[l] * inv_m, az[i] += fz[l] * inv_m;
+      }
     }
-  }, 1024);
+  }, 64);
+}
+
+void SpringMassSystem::build_lane_list() {
+  // Groups of L consecutive slots; the group's lists side by side, as long as the longest,
+  // the shorter ones padded with the particle itself.
+  constexpr std::size_t L = simd::Vec::kLanes;
+  const std::size_t n = p_.size(), groups = (n + L - 1) / L;
+  const VerletList& list = neighbors_.list();
+  group_begin_.resize(groups + 1);
+  group_begin_[0] = 0;
+  for (std::size_t g = 0; g < groups; ++g) {
+    std::uint32_t longest = 0;
+    for (std::size_t l = 0; l < L && g * L + l < n; ++l)
+      longest = std::max<std::uint32_t>(longest, static_cast<std::uint32_t>(list.neighbors(g * L + l).size()));
+    group_begin_[g + 1] = group_begin_[g] + longest;
+  }
+  resize_with_slack(lane_index_, std::size_t(group_begin_[groups]) * L);
+  resize_with_slack(lane_self_, groups * L);
+  parallel_for(groups, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t g = b; g < e; ++g)
+      for (std::size_t l = 0; l < L; ++l) {
+        const std::size_t i = std::min(g * L + l, n - 1);  // the last group's empty lanes repeat the last particle
+        lane_self_[g * L + l] = static_cast<std::uint32_t>(i);
+        const auto partners = list.neighbors(i);
+        for (std::uint32_t q = group_begin_[g]; q < group_begin_[g + 1]; ++q) {
+          const std::size_t k = q - group_begin_[g];
+          lane_index_[std::size_t(q) * L + l] = k < partners.size() && g * L + l < n ? partners[k] : static_cast<std::uint32_t>(i);
+        }
+      }
+  }, 256);
 }
 
 void SpringMassSystem::step() {
@@ -174,6 +221,7 @@ SpringMassSystem::State SpringMassSystem::state() const { return neighbors_.stat
 void SpringMassSystem::restore(State st) {
   neighbors_.restore(st, p_, step_, time_);
   update_slots();
+  build_lane_list();
   evaluate();
 }
 
@@ -221,6 +269,7 @@ SpringMassStats SpringMassSystem::stats() const {
 
 std::size_t SpringMassSystem::memory_bytes() const {
   return p_.memory_bytes() + neighbors_.memory_bytes() +
+         (group_begin_.capacity() + lane_index_.capacity() + lane_self_.capacity()) * sizeof(std::uint32_t) +
          (bond_begin_.capacity() + bond_partner_.capacity() + slot_of_id_.capacity()) * sizeof(std::uint32_t) +
          bond_rest_.capacity() * sizeof(double);
 }

@@ -72,6 +72,7 @@ class SpringMassSystem {
  private:
   void evaluate();  // when needed the sort into the grid and the list; then all accelerations
   void update_slots();  // slot_of_id_ after a sort
+  void build_lane_list();  // the Verlet list regrouped, L particles side by side, after a build
   // d = x_j - x_i with the minimum image on periodic axes.
   void separation(std::size_t i, std::size_t j, double* d) const;
 
@@ -81,6 +82,9 @@ class SpringMassSystem {
   std::uint64_t step_ = 0;
   double time_ = 0;
   SortedNeighbors neighbors_;
+  // Groups of simd::Vec::kLanes slots: group g's entries are [group_begin_[g], group_begin_[g+1])
+  // rows of kLanes partners, one per lane; lane_self_ the slot of each lane.
+  AlignedVector<std::uint32_t> group_begin_, lane_index_, lane_self_;
   // Bonds by particle id, both directions (CSR): partner id and rest length.
   std::vector<std::uint32_t> bond_begin_, bond_partner_;
   std::vector<double> bond_rest_;

@@ -201,14 +201,23 @@ int run_model(Scene& scene, const RunOptions& o) {
   };
   if (scene.model.kind == ModelKind::kVortex) {
     const std::size_t count = scene.model.vortons.size();
+    const std::size_t emitters = scene.model.vortex.passive.emitters.size();
     auto sys_ptr = build([&] { return std::make_unique<models::VortexSystem>(scene.model.vortex, std::move(scene.model.vortons)); });
     models::VortexSystem& sys = *sys_ptr;
-    if (resuming) sys.restore(read_vortex_checkpoint(o.resume, count));
+    if (resuming) sys.restore(read_vortex_checkpoint(o.resume, count, emitters));
     ModelStatsCsv stats(dir, resuming, sys, models::probe_columns(scene.probes));
+    // With passive fire particles, particles.pvd shows them (what one wants to see and render)
+    // and vortons.pvd the vortons.
+    PvdSeries vortons(dir, "vortons.pvd");
     const LoopResult r = time_loop(
         sys, scene, resuming, count, sys.settings().dt, "vortons",
         [&] {
-          series.add(sys.time(), write_model_vtp(dir, sys));
+          if (sys.passive()) {
+            series.add(sys.time(), write_model_vtp(dir, *sys.passive()));
+            vortons.add(sys.time(), write_model_vtp(dir, sys, "vortons"));
+          } else {
+            series.add(sys.time(), write_model_vtp(dir, sys));
+          }
           stats.write(sys, probes(probe_input(sys.particles(), sys.mass(), sys.settings().gravity)));
         },
         [&](const models::VortexSystem::State& st) { return write_vortex_checkpoint(dir, st); },
@@ -216,6 +225,9 @@ int run_model(Scene& scene, const RunOptions& o) {
     print_rate(sys.step_count(), sys.time(), r, count);
     const Vec3 a = sys.total_strength();
     std::printf("grid cell %.4g m; total strength (%.6g, %.6g, %.6g) m^3/s\n", sys.cell_edge(), a[0], a[1], a[2]);
+    if (sys.passive())
+      std::printf("%zu passive fire particles alive, %llu emitted\n", sys.passive()->particles().size(),
+                  static_cast<unsigned long long>(sys.passive()->stats().emitted));
     return r.status;
   }
   if (scene.model.kind == ModelKind::kFire) {

@@ -148,7 +148,7 @@ void write_walls_vtp(const std::string& dir, const std::vector<Wall>& walls, con
 
 void PvdSeries::add(double time, const std::string& file) {
   frames_.emplace_back(time, file);
-  const std::string path = dir_ + "/particles.pvd";
+  const std::string path = dir_ + "/" + name_;
   const std::string tmp = path + ".tmp";
   std::FILE* f = open_or_throw(tmp, "w");
   std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n", f);

@@ -71,14 +71,16 @@ std::string write_model_vtp(const std::string& dir, const models::FireSystem& sy
                           {{"temperature", sys.temperature()}, {"age", sys.age()}});
 }
 
-std::string write_model_vtp(const std::string& dir, const models::VortexSystem& sys) {
+std::string write_model_vtp(const std::string& dir, const models::VortexSystem& sys, const std::string& prefix) {
   const models::Vortons& v = sys.vortons();
   std::vector<double> strength(v.size()), vorticity(v.size());
   for (std::size_t i = 0; i < v.size(); ++i) {
     strength[i] = std::sqrt(v.ax[i] * v.ax[i] + v.ay[i] * v.ay[i] + v.az[i] * v.az[i]);
     vorticity[i] = strength[i] / sys.settings().volume;
   }
-  return write_points_vtp(dir, frame_name(sys.step_count()), v.p, sys.settings().core,
+  std::string name = frame_name(sys.step_count());
+  name.replace(0, name.find('_'), prefix);
+  return write_points_vtp(dir, name, v.p, sys.settings().core,
                           {{"strength", strength}, {"vorticity", vorticity}, {"temperature", v.temperature}});
 }
 
@@ -176,36 +178,44 @@ models::ModelState read_model_checkpoint(const std::string& path, std::size_t pa
   });
 }
 
+namespace {
+
+void write_fire_state(Writer& w, const models::FireSystem::State& st) {
+  w.value(st.step);
+  w.value(st.emitted);
+  w.value(st.time);
+  const models::ParticleSet& p = st.particles;
+  for (const auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &st.temperature, &st.age, &st.lifetime})
+    w.array(*a);
+  w.array(p.id);
+  w.array(st.owed);
+  w.array(st.random);
+}
+
+models::FireSystem::State read_fire_state(Reader& r, std::size_t emitters) {
+  models::FireSystem::State st;
+  st.step = r.value<std::uint64_t>();
+  st.emitted = r.value<std::uint64_t>();
+  st.time = r.value<double>();
+  models::ParticleSet& p = st.particles;
+  r.array(p.x);
+  const std::size_t n = p.x.size();
+  for (auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &st.temperature, &st.age, &st.lifetime})
+    r.array(*a, n);
+  r.array(p.id, n);
+  r.array(st.owed, emitters);
+  r.array(st.random, emitters);
+  return st;
+}
+
+}  // namespace
+
 std::string write_fire_checkpoint(const std::string& dir, const models::FireSystem::State& st) {
-  return write_checkpoint_file(dir, st.step, kFireMagic, [&](Writer& w) {
-    w.value(st.step);
-    w.value(st.emitted);
-    w.value(st.time);
-    const models::ParticleSet& p = st.particles;
-    for (const auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &st.temperature, &st.age, &st.lifetime})
-      w.array(*a);
-    w.array(p.id);
-    w.array(st.owed);
-    w.array(st.random);
-  });
+  return write_checkpoint_file(dir, st.step, kFireMagic, [&](Writer& w) { write_fire_state(w, st); });
 }
 
 models::FireSystem::State read_fire_checkpoint(const std::string& path, std::size_t emitters) {
-  return read_checkpoint_file(path, kFireMagic, [&](Reader& r) {
-    models::FireSystem::State st;
-    st.step = r.value<std::uint64_t>();
-    st.emitted = r.value<std::uint64_t>();
-    st.time = r.value<double>();
-    models::ParticleSet& p = st.particles;
-    r.array(p.x);
-    const std::size_t n = p.x.size();
-    for (auto* a : {&p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &st.temperature, &st.age, &st.lifetime})
-      r.array(*a, n);
-    r.array(p.id, n);
-    r.array(st.owed, emitters);
-    r.array(st.random, emitters);
-    return st;
-  });
+  return read_checkpoint_file(path, kFireMagic, [&](Reader& r) { return read_fire_state(r, emitters); });
 }
 
 std::string write_vortex_checkpoint(const std::string& dir, const models::VortexSystem::State& st) {
@@ -215,10 +225,12 @@ std::string write_vortex_checkpoint(const std::string& dir, const models::Vortex
     const models::Vortons& v = st.vortons;
     for (const auto* a : {&v.p.x, &v.p.y, &v.p.z, &v.p.vx, &v.p.vy, &v.p.vz, &v.ax, &v.ay, &v.az, &v.temperature}) w.array(*a);
     w.array(v.p.id);
+    w.value<std::uint8_t>(st.passive.random.empty() ? 0 : 1);
+    if (!st.passive.random.empty()) write_fire_state(w, st.passive);
   });
 }
 
-models::VortexSystem::State read_vortex_checkpoint(const std::string& path, std::size_t vortons) {
+models::VortexSystem::State read_vortex_checkpoint(const std::string& path, std::size_t vortons, std::size_t emitters) {
   return read_checkpoint_file(path, kVortexMagic, [&](Reader& r) {
     models::VortexSystem::State st;
     st.step = r.value<std::uint64_t>();
@@ -228,6 +240,11 @@ models::VortexSystem::State read_vortex_checkpoint(const std::string& path, std:
       r.array(*a, vortons);
     r.array(v.p.id, vortons);
     v.p.ax.assign(vortons, 0.0), v.p.ay.assign(vortons, 0.0), v.p.az.assign(vortons, 0.0);
+    const bool passive = r.value<std::uint8_t>() != 0;
+    if (passive != (emitters > 0))
+      throw Error(path + ": the checkpoint was written for a vortex scene " + (passive ? "with" : "without") +
+                  " passive fire particles");
+    if (passive) st.passive = read_fire_state(r, emitters);
     return st;
   });
 }

@@ -141,46 +141,13 @@ Box closed_domain(const toml::table& root, std::string_view file) {
   return box_of(d);
 }
 
-// [model] kind = "fire" with its [[emitters]]; [simulation], [domain] as for the other models.
-void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& base_dir) {
-  const std::string_view file = scene.source;
-  {
-    Section top(root, "scene", file);
-    top.check_unknown({"model", "simulation", "domain", "emitters", "probes", "output", "render"});
-  }
-  models::FireSettings& f = scene.model.fire;
-  Section m(*root.get("model")->as_table(), "[model]", file);
-  m.check_unknown({"kind", "ambient_temperature", "cooling", "drag_time", "wind", "turbulence", "turbulence_scale",
-                   "particle_mass", "cell_size", "seed"});
-  if (m.has("ambient_temperature")) f.ambient_temperature = m.positive("ambient_temperature");
-  if (const auto v = m.number("cooling")) {
-    if (*v < 0) m.fail(m.node("cooling"), "cooling must be >= 0");
-    f.cooling = *v;
-  }
-  if (m.has("drag_time")) f.drag_time = m.positive("drag_time");
-  f.wind = m.vec3("wind").value_or(Vec3{0, 0, 0});
-  if (const auto v = m.number("turbulence")) {
-    if (*v < 0) m.fail(m.node("turbulence"), "turbulence must be >= 0");
-    f.turbulence = *v;
-  }
-  if (m.has("turbulence_scale")) f.turbulence_scale = m.positive("turbulence_scale");
-  if (m.has("particle_mass")) f.particle_mass = m.positive("particle_mass");
-  if (m.has("cell_size")) f.cell_size = m.positive("cell_size");
-  f.seed = m.count("seed").value_or(1);
-
-  const toml::table* sim = table(root, "simulation", file);
-  if (!sim) throw input_error(file, 1, "missing [simulation] table");
-  Section s(*sim, "[simulation]", file);
-  s.check_unknown({"dt", "steps", "duration", "gravity"});
-  f.dt = s.positive("dt");
-  scene.steps = step_count(s, f.dt);
-  f.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
-  f.domain.box = closed_domain(root, file);
-
+// [[emitters]] (fire, and the vortex model's passive particles).
+std::vector<models::Emitter> parse_emitters(const toml::table& root, std::string_view file, const std::string& base_dir) {
+  std::vector<models::Emitter> out;
   for (const toml::table* t : tables(root, "emitters", file)) {
     Section e(*t, "[[emitters]]", file);
     e.check_unknown({"kind", "position", "normal", "radius", "min", "max", "file", "scale", "rate", "lifetime",
-                     "temperature", "velocity", "velocity_spread"});
+                     "temperature", "velocity", "velocity_spread", "stop"});
     models::Emitter em;
     em.label = "emitter at line " + std::to_string(e.line());
     const std::string kind = e.text("kind").value_or("");
@@ -219,8 +186,54 @@ void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& 
       if (*v < 0) e.fail(e.node("velocity_spread"), "velocity_spread must be >= 0");
       em.velocity_spread = *v;
     }
-    f.emitters.push_back(std::move(em));
+    if (e.has("stop")) em.stop = e.positive("stop");
+    out.push_back(std::move(em));
   }
+  return out;
+}
+
+// The fire keys of [model] (fire) or [passive] (vortex) into f.
+void fire_keys(const Section& m, models::FireSettings& f) {
+  if (m.has("ambient_temperature")) f.ambient_temperature = m.positive("ambient_temperature");
+  if (const auto v = m.number("cooling")) {
+    if (*v < 0) m.fail(m.node("cooling"), "cooling must be >= 0");
+    f.cooling = *v;
+  }
+  if (m.has("drag_time")) f.drag_time = m.positive("drag_time");
+  f.wind = m.vec3("wind").value_or(Vec3{0, 0, 0});
+  if (const auto v = m.number("turbulence")) {
+    if (*v < 0) m.fail(m.node("turbulence"), "turbulence must be >= 0");
+    f.turbulence = *v;
+  }
+  if (m.has("turbulence_scale")) f.turbulence_scale = m.positive("turbulence_scale");
+  if (m.has("particle_mass")) f.particle_mass = m.positive("particle_mass");
+  if (m.has("cell_size")) f.cell_size = m.positive("cell_size");
+  f.seed = m.count("seed").value_or(1);
+}
+
+// [model] kind = "fire" with its [[emitters]]; [simulation], [domain] as for the other models.
+void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& base_dir) {
+  const std::string_view file = scene.source;
+  {
+    Section top(root, "scene", file);
+    top.check_unknown({"model", "simulation", "domain", "emitters", "probes", "output", "render"});
+  }
+  models::FireSettings& f = scene.model.fire;
+  Section m(*root.get("model")->as_table(), "[model]", file);
+  m.check_unknown({"kind", "ambient_temperature", "cooling", "drag_time", "wind", "turbulence", "turbulence_scale",
+                   "particle_mass", "cell_size", "seed"});
+  fire_keys(m, f);
+
+  const toml::table* sim = table(root, "simulation", file);
+  if (!sim) throw input_error(file, 1, "missing [simulation] table");
+  Section s(*sim, "[simulation]", file);
+  s.check_unknown({"dt", "steps", "duration", "gravity"});
+  f.dt = s.positive("dt");
+  scene.steps = step_count(s, f.dt);
+  f.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
+  f.domain.box = closed_domain(root, file);
+
+  f.emitters = parse_emitters(root, file, base_dir);
   if (f.emitters.empty()) throw input_error(file, 1, "no [[emitters]]: a fire needs at least one");
   scene.probes = parse_probes(root, file);
   parse_output(root, scene);
@@ -228,15 +241,21 @@ void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& 
 
 // [model] kind = "vortex": [[rings]] (thin vortex rings), [[vortons]] (single ones) and
 // [[lattices]] (blocks of vortons, e.g. a hot blob with no vorticity yet).
-void parse_vortex_scene(const toml::table& root, Scene& scene) {
+void parse_vortex_scene(const toml::table& root, Scene& scene, const std::string& base_dir) {
   const std::string_view file = scene.source;
   {
     Section top(root, "scene", file);
-    top.check_unknown({"model", "simulation", "domain", "rings", "vortons", "lattices", "probes", "output", "render"});
+    top.check_unknown({"model", "simulation", "domain", "rings", "vortons", "lattices", "probes", "output", "render",
+                       "emitters", "passive"});
   }
   models::VortexSettings& v = scene.model.vortex;
   Section m(*root.get("model")->as_table(), "[model]", file);
-  m.check_unknown({"kind", "core", "volume", "viscosity", "stretching", "sum", "grid_cells", "ambient_temperature", "cooling"});
+  m.check_unknown({"kind", "core", "volume", "viscosity", "stretching", "sum", "grid_cells", "ambient_temperature", "cooling",
+                   "velocity_cells"});
+  if (const auto c = m.count("velocity_cells")) {
+    if (*c < 2 || *c > 512) m.fail(m.node("velocity_cells"), "velocity_cells must lie in 2 .. 512");
+    v.velocity_cells = static_cast<int>(*c);
+  }
   v.core = m.positive("core");
   v.volume = m.positive("volume");
   if (const auto x = m.number("viscosity")) {
@@ -322,6 +341,18 @@ void parse_vortex_scene(const toml::table& root, Scene& scene) {
           add(q, {lo[0] + (double(i) + 0.5) * h, lo[1] + (double(j) + 0.5) * h, lo[2] + (double(k) + 0.5) * h}, a, temp);
   }
   if (out.size() == 0) throw input_error(file, 1, "no vortons: add [[rings]], [[vortons]] or [[lattices]]");
+  // Passive fire particles: [[emitters]] with the fire keys in [passive]; they follow the air
+  // closely unless drag_time says otherwise.
+  v.passive.drag_time = 0.01;
+  if (const toml::table* pt = table(root, "passive", file)) {
+    Section ps(*pt, "[passive]", file);
+    ps.check_unknown({"ambient_temperature", "cooling", "drag_time", "wind", "turbulence", "turbulence_scale",
+                      "particle_mass", "cell_size", "seed"});
+    fire_keys(ps, v.passive);
+  }
+  v.passive.emitters = parse_emitters(root, file, base_dir);
+  if (root.contains("passive") && v.passive.emitters.empty())
+    throw input_error(file, line_of(*root.get("passive")), "[passive] needs [[emitters]]");
   scene.probes = parse_probes(root, file);
   parse_output(root, scene);
 }
@@ -335,7 +366,7 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
     return;
   }
   if (scene.model.kind == ModelKind::kVortex) {
-    parse_vortex_scene(root, scene);
+    parse_vortex_scene(root, scene, base_dir);
     return;
   }
   const std::string_view file = scene.source;

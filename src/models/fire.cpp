@@ -78,8 +78,36 @@ double FireSystem::critical_time_step() const {
   return s_.cooling > 0 ? std::min(s_.drag_time, 1.0 / s_.cooling) : s_.drag_time;
 }
 
+Vec3 VelocityField::sample(const Vec3& x) const {
+  double t[3];
+  std::size_t c[3];
+  for (int a = 0; a < 3; ++a) {
+    const double f = (x[a] - origin[a]) / spacing;
+    if (!(f >= 0) || nodes[a] < 2 || f > double(nodes[a] - 1)) return {0, 0, 0};
+    c[a] = std::min(static_cast<std::size_t>(f), nodes[a] - 2);
+    t[a] = f - double(c[a]);
+  }
+  Vec3 out{0, 0, 0};
+  for (int corner = 0; corner < 8; ++corner) {
+    double w = 1;
+    std::size_t id[3];
+    for (int a = 0; a < 3; ++a) {
+      const int bit = (corner >> a) & 1;
+      w *= bit ? t[a] : 1 - t[a];
+      id[a] = c[a] + std::size_t(bit);
+    }
+    const Vec3& v = u[id[0] + nodes[0] * (id[1] + nodes[1] * id[2])];
+    for (int a = 0; a < 3; ++a) out[a] += w * v[a];
+  }
+  return out;
+}
+
 Vec3 FireSystem::air_velocity(const Vec3& x) const {
   Vec3 u = s_.wind;
+  if (field_) {
+    const Vec3 f = field_->sample(x);
+    for (int a = 0; a < 3; ++a) u[a] += f[a];
+  }
   if (s_.turbulence == 0) return u;
   for (const Mode& m : modes_) {
     const double c = std::cos(dot(m.k, x) + m.phase);
@@ -190,7 +218,8 @@ void FireSystem::step() {
   p_.id.resize(kept);
   // Births: rate · dt per emitter, the fractions carried to the next step.
   for (std::size_t e = 0; e < s_.emitters.size(); ++e) {
-    owed_[e] += s_.emitters[e].rate * dt;
+    // The part of this step's interval [t, t + dt) before the emitter stops.
+    owed_[e] += s_.emitters[e].rate * std::clamp(s_.emitters[e].stop - time_, 0.0, dt);
     const auto count = static_cast<std::size_t>(std::floor(owed_[e]));
     owed_[e] -= double(count);
     emit(e, count);

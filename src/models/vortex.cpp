@@ -70,6 +70,15 @@ VortexSystem::VortexSystem(VortexSettings settings, Vortons vortons) : s_(std::m
   rates(v_.p.x.data(), v_.p.y.data(), v_.p.z.data(), v_.ax.data(), v_.ay.data(), v_.az.data(), v_.temperature.data(), u0_,
         a0_, s_.sum);
   for (std::size_t i = 0; i < n; ++i) v_.p.vx[i] = u0_[i][0], v_.p.vy[i] = u0_[i][1], v_.p.vz[i] = u0_[i][2];
+  if (!s_.passive.emitters.empty()) {
+    if (s_.velocity_cells < 2 || s_.velocity_cells > 512) throw Error("[model] velocity_cells must lie in 2 .. 512");
+    FireSettings f = s_.passive;
+    f.dt = s_.dt;
+    f.domain.box = s_.domain.box;
+    f.gravity = s_.gravity;
+    passive_ = std::make_unique<FireSystem>(f);
+    passive_->set_air_field(&field_);
+  }
   const double ratio = s_.dt / critical_time_step();
   if (ratio > kMaxRatio && !s_.allow_large_dt)
     throw Error("dt = " + std::to_string(s_.dt) + " s is " + std::to_string(ratio) +
@@ -260,6 +269,10 @@ void VortexSystem::step() {
   time_ += dt;
   rates(v_.p.x.data(), v_.p.y.data(), v_.p.z.data(), v_.ax.data(), v_.ay.data(), v_.az.data(), v_.temperature.data(), u0_,
         a0_, s_.sum);
+  if (passive_) {
+    sample_field();
+    passive_->step();
+  }
   const Box& box = s_.domain.box;
   for (std::size_t i = 0; i < n; ++i) {
     v_.p.vx[i] = u0_[i][0], v_.p.vy[i] = u0_[i][1], v_.p.vz[i] = u0_[i][2];
@@ -269,6 +282,45 @@ void VortexSystem::step() {
         throw Error("step " + std::to_string(step_) + ": vorton " + std::to_string(v_.p.id[i]) +
                     (std::isfinite(p[a]) ? " left the domain" : " is not finite"));
   }
+}
+
+void VortexSystem::sample_field() {
+  // The box around the vortons, the passive particles and the emitters, with a margin of a
+  // few cores; velocity_cells along its longest side; the direct sum at every node.
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  auto grow = [&](double x, double y, double z) {
+    const double p[3] = {x, y, z};
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+  };
+  for (std::size_t i = 0; i < v_.size(); ++i) grow(v_.p.x[i], v_.p.y[i], v_.p.z[i]);
+  const ParticleSet& f = passive_->particles();
+  for (std::size_t i = 0; i < f.size(); ++i) grow(f.x[i], f.y[i], f.z[i]);
+  for (const Emitter& e : passive_->settings().emitters) {
+    grow(e.position[0], e.position[1], e.position[2]);
+    if (e.kind == EmitterKind::kBox) grow(e.box.min[0], e.box.min[1], e.box.min[2]), grow(e.box.max[0], e.box.max[1], e.box.max[2]);
+  }
+  const double margin = 4 * s_.core;
+  double longest = 0;
+  for (int a = 0; a < 3; ++a) lo[a] -= margin, hi[a] += margin, longest = std::max(longest, hi[a] - lo[a]);
+  field_.spacing = longest / s_.velocity_cells;
+  for (int a = 0; a < 3; ++a) {
+    field_.origin[a] = lo[a];
+    field_.nodes[a] = static_cast<std::size_t>(std::ceil((hi[a] - lo[a]) / field_.spacing)) + 1;
+  }
+  field_.u.resize(field_.nodes[0] * field_.nodes[1] * field_.nodes[2]);
+  const std::size_t nx = field_.nodes[0], ny = field_.nodes[1];
+  parallel_for(field_.u.size(), [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t k = b; k < e; ++k)
+      field_.u[k] = velocity_at({field_.origin[0] + double(k % nx) * field_.spacing,
+                                 field_.origin[1] + double((k / nx) % ny) * field_.spacing,
+                                 field_.origin[2] + double(k / (nx * ny)) * field_.spacing});
+  }, 16);
+}
+
+VortexSystem::State VortexSystem::state() const {
+  State st{v_, step_, time_, {}};
+  if (passive_) st.passive = passive_->state();
+  return st;
 }
 
 Vec3 VortexSystem::total_strength() const {
@@ -284,6 +336,7 @@ void VortexSystem::restore(State st) {
   v_ = std::move(st.vortons);
   step_ = st.step;
   time_ = st.time;
+  if (passive_) passive_->restore(std::move(st.passive));
   rates(v_.p.x.data(), v_.p.y.data(), v_.p.z.data(), v_.ax.data(), v_.ay.data(), v_.az.data(), v_.temperature.data(), u0_,
         a0_, s_.sum);
 }

@@ -214,6 +214,17 @@ TEST(Run, TheVortexRingSceneMovesAtKelvinsSpeed) {
   ASSERT_EQ(v.size(), 10u);
   const double kelvin = 1.0 / (4 * 3.14159265358979) * (std::log(8 / 0.1) - 0.25);
   EXPECT_NEAR(v[9] / v[1], kelvin, 0.05 * kelvin);
+  // The smoke ring: particles.pvd holds the passive smoke, vortons.pvd the vortons.
+  const auto smoke = scratch("run_smoke_ring");
+  const CommandResult s = run("run " + std::string(CASCADE_SCENES) + "/vortex-smoke-ring.toml --steps 20 --out " + smoke.string());
+  ASSERT_EQ(s.status, 0) << s.output;
+  const Xml fire = parse_xml(slurp(smoke / "particles_000020.vtp"));
+  ASSERT_TRUE(fire.ok) << fire.error;
+  EXPECT_EQ(fire.values.at("age"), 5000u);  // the 0.1 s puff
+  const Xml vortons = parse_xml(slurp(smoke / "vortons_000020.vtp"));
+  ASSERT_TRUE(vortons.ok) << vortons.error;
+  EXPECT_EQ(vortons.values.at("strength"), 512u);
+  EXPECT_TRUE(std::filesystem::exists(smoke / "vortons.pvd"));
 }
 
 // `cascade render` and a scene's [render]: PNG pictures of the frames, clear errors.
@@ -252,7 +263,8 @@ TEST(Run, RenderTurnsFramesIntoPictures) {
 }
 
 TEST(Run, ModelScenesResumeFromACheckpointBitForBit) {
-  for (const char* scene : {"spring-mass-jelly.toml", "sph-dam-break.toml", "fire-campfire.toml", "vortex-ring.toml"}) {
+  for (const char* scene : {"spring-mass-jelly.toml", "sph-dam-break.toml", "fire-campfire.toml", "vortex-ring.toml",
+                            "vortex-smoke-ring.toml"}) {
     const std::string path = std::string(CASCADE_SCENES) + "/" + scene;
     const auto whole = scratch(std::string("model_whole_") + scene), split = scratch(std::string("model_split_") + scene);
     ASSERT_EQ(run("run " + path + " --steps 300 --out " + whole.string()).status, 0);

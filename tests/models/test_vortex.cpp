@@ -152,6 +152,38 @@ TEST(Vortex, BuoyancyTurnsAHotBlobIntoARisingRing) {
   for (double t : total) EXPECT_NEAR(t, 0.0, 1e-9 * magnitude);
 }
 
+// Passive fire particles ride the vortons' velocity: sampled on a grid, interpolated, followed.
+TEST(Vortex, PassiveParticlesFollowTheRingsVelocity) {
+  VortexSettings s = ring_settings(VortexSum::kDirect);
+  Emitter e;
+  e.kind = EmitterKind::kPoint;
+  e.position = {0, 0, 0};
+  e.rate = 100;
+  e.lifetime = 10;
+  e.temperature = 300;
+  e.label = "centre";
+  s.passive.emitters.push_back(e);
+  s.passive.drag_time = 1e-3;
+  s.passive.ambient_temperature = 300;
+  VortexSystem v(s, ring(1, 1, 512));
+  for (int k = 0; k < 20; ++k) v.step();
+  // The grid's sample at the centre is the direct sum there: Γ/(2R) = 0.5 m/s along the axis.
+  const Vec3 grid = v.velocity_field().sample({0, 0, 0.2}), exact = v.velocity_at({0, 0, 0.2});
+  EXPECT_NEAR(grid[2], exact[2], 0.01 * exact[2]);
+  EXPECT_NEAR(v.velocity_at({0, 0, 0.2})[2], 0.5, 0.05);
+  const FireSystem* fire = v.passive();
+  ASSERT_NE(fire, nullptr);
+  EXPECT_EQ(fire->stats().alive, 20u);
+  // Each particle moves with the air where it is (the newborn has the emitter's velocity).
+  for (std::size_t i = 0; i < fire->particles().size(); ++i) {
+    const ParticleSet& p = fire->particles();
+    if (fire->age()[i] == 0) continue;
+    const Vec3 u = v.velocity_field().sample({p.x[i], p.y[i], p.z[i]});
+    EXPECT_NEAR(p.vz[i], u[2], 0.03 * std::abs(u[2]) + 1e-3) << i;
+    EXPECT_GT(p.z[i], -1e-12);
+  }
+}
+
 TEST(Vortex, StrengthIsConservedWithoutStretchingAndResultsAreThreadIndependent) {
   auto run = [](int threads) {
     set_thread_count(threads);

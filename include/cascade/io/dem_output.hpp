@@ -25,15 +25,15 @@ std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& s
 void write_walls_vtp(const std::string& dir, const DemSettings& settings);
 void write_walls_vtp(const std::string& dir, const std::vector<Wall>& walls, const Box& domain);
 
-/// particles.pvd, the time series ParaView opens; rewritten after every frame so that it is
-/// valid even if the run stops.
+/// particles.pvd (or another `name`), the time series ParaView opens; rewritten after every
+/// frame so that it is valid even if the run stops.
 class PvdSeries {
  public:
-  explicit PvdSeries(std::string dir) : dir_(std::move(dir)) {}
+  explicit PvdSeries(std::string dir, std::string name = "particles.pvd") : dir_(std::move(dir)), name_(std::move(name)) {}
   void add(double time, const std::string& file);
 
  private:
-  std::string dir_;
+  std::string dir_, name_;
   std::vector<std::pair<double, std::string>> frames_;
 };
 

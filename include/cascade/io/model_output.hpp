@@ -23,8 +23,10 @@ std::string write_model_vtp(const std::string& dir, const models::SpringMassSyst
 /// Fire: point data temperature [K] and age [s].
 std::string write_model_vtp(const std::string& dir, const models::FireSystem& system);
 
-/// Vortex: point data strength (|α| [m³/s]), vorticity (|α| / V [1/s]) and temperature [K].
-std::string write_model_vtp(const std::string& dir, const models::VortexSystem& system);
+/// Vortex: point data strength (|α| [m³/s]), vorticity (|α| / V [1/s]) and temperature [K];
+/// PREFIX_NNNNNN.vtp (vortons_ when the particles_ frames hold the passive fire particles).
+std::string write_model_vtp(const std::string& dir, const models::VortexSystem& system,
+                            const std::string& prefix = "particles");
 
 /// boundary.vtp: the fixed particles that make up the SPH walls.
 void write_boundary_vtp(const std::string& dir, const models::SphSystem& system);
@@ -61,8 +63,9 @@ std::string write_model_checkpoint(const std::string& dir, const models::ModelSt
 std::string write_fire_checkpoint(const std::string& dir, const models::FireSystem::State& state);
 [[nodiscard]] models::FireSystem::State read_fire_checkpoint(const std::string& path, std::size_t emitters);
 
-/// The same for vortons (magic CASCADE-VORT).
+/// The same for vortons (magic CASCADE-VORT), with their passive fire particles if any.
 std::string write_vortex_checkpoint(const std::string& dir, const models::VortexSystem::State& state);
-[[nodiscard]] models::VortexSystem::State read_vortex_checkpoint(const std::string& path, std::size_t vortons);
+[[nodiscard]] models::VortexSystem::State read_vortex_checkpoint(const std::string& path, std::size_t vortons,
+                                                                 std::size_t emitters);
 
 }  // namespace cascade

@@ -17,6 +17,16 @@ namespace cascade::models {
 
 enum class EmitterKind { kPoint, kDisc, kBox, kSurface };
 
+/// Air velocity on the nodes of a regular grid, sampled trilinearly (zero outside): how the
+/// vortex model moves its passive fire particles.
+struct VelocityField {
+  Vec3 origin{0, 0, 0};
+  double spacing = 1;
+  std::array<std::size_t, 3> nodes{0, 0, 0};
+  std::vector<Vec3> u;  ///< node (i, j, k) at i + nodes[0] (j + nodes[1] k)
+  [[nodiscard]] Vec3 sample(const Vec3& x) const;
+};
+
 struct Emitter {
   EmitterKind kind = EmitterKind::kPoint;
   Vec3 position{0, 0, 0};  ///< point; disc centre
@@ -29,6 +39,7 @@ struct Emitter {
   double temperature = 1000;  ///< at birth [K]
   Vec3 velocity{0, 0, 0};   ///< at birth [m/s]
   double velocity_spread = 0;  ///< uniform random in a ball of this radius, added [m/s]
+  double stop = 1e300;         ///< no births from this time on [s] (a puff)
   std::string label;        ///< for messages
 };
 
@@ -73,8 +84,11 @@ class FireSystem {
   [[nodiscard]] double critical_time_step() const;
   [[nodiscard]] FireStats stats() const;
   [[nodiscard]] std::size_t memory_bytes() const;
-  /// The air's velocity at a point: wind plus curl noise (divergence-free).
+  /// The air's velocity at a point: wind plus curl noise (divergence-free), plus the field set
+  /// by set_air_field.
   [[nodiscard]] Vec3 air_velocity(const Vec3& x) const;
+  /// An air motion to add (the vortex model's velocity grid); null: none. Not owned.
+  void set_air_field(const VelocityField* field) { field_ = field; }
 
   /// Everything the next steps depend on, random generators included.
   struct State {
@@ -107,6 +121,7 @@ class FireSystem {
   double time_ = 0;
   UniformGrid grid_;
   GridSorter sorter_;
+  const VelocityField* field_ = nullptr;
 };
 
 }  // namespace cascade::models

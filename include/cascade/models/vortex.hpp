@@ -9,8 +9,10 @@
 /// is the direct O(N²) sum. See docs/models.md for the core-size conversion and the errors.
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
+#include "cascade/models/fire.hpp"
 #include "cascade/models/particle_set.hpp"
 
 namespace cascade::models {
@@ -30,6 +32,11 @@ struct VortexSettings {
   double ambient_temperature = 300;  ///< buoyancy g (T - T_a) / T_a
   double cooling = 0;               ///< dT/dt = -cooling (T - T_a) [1/s]
   bool allow_large_dt = false;
+  /// Passive fire particles (emitters, cooling, ...) carried by the vortons' velocity, sampled
+  /// every step on a grid of `velocity_cells` along the longest side of the box around vortons
+  /// and fire. No emitters: none. Its dt is the vortex model's.
+  FireSettings passive;
+  int velocity_cells = 24;
 };
 
 /// The vortons: positions and velocities in `p` (velocities of the last evaluation), strengths
@@ -45,6 +52,9 @@ struct Vortons {
 class VortexSystem {
  public:
   VortexSystem(VortexSettings settings, Vortons vortons);
+  // The passive particles point at this object's velocity field: not copied, not moved.
+  VortexSystem(const VortexSystem&) = delete;
+  VortexSystem& operator=(const VortexSystem&) = delete;
 
   void step();
 
@@ -65,6 +75,10 @@ class VortexSystem {
   [[nodiscard]] double cell_edge() const { return cell_; }
   [[nodiscard]] double mass() const { return 1e-6; }  ///< nominal, for the energy probe
   [[nodiscard]] std::size_t memory_bytes() const;
+  /// The passive fire particles, or null without emitters.
+  [[nodiscard]] const FireSystem* passive() const { return passive_.get(); }
+  /// The velocity grid they were last moved through.
+  [[nodiscard]] const VelocityField& velocity_field() const { return field_; }
 
   /// Total circulation-weighted quantities: Σ α (conserved without stretching and viscosity).
   [[nodiscard]] Vec3 total_strength() const;
@@ -73,8 +87,9 @@ class VortexSystem {
     Vortons vortons;
     std::uint64_t step = 0;
     double time = 0;
+    FireSystem::State passive;  ///< empty without emitters
   };
-  [[nodiscard]] State state() const { return {v_, step_, time_}; }
+  [[nodiscard]] State state() const;
   void restore(State state);
 
  private:
@@ -98,8 +113,12 @@ class VortexSystem {
   };
   mutable std::vector<CellSum> cells_;            // by cell index (occupied ones used)
   mutable std::vector<std::uint32_t> occupied_;   // cell indices with vortons
+  void sample_field();  // field_ from the vortons, around them and the passive particles
+
   std::vector<Vec3> u0_, a0_, u1_, a1_;
   Vortons mid_;
+  std::unique_ptr<FireSystem> passive_;
+  VelocityField field_;
 };
 
 }  // namespace cascade::models

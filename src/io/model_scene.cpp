@@ -382,7 +382,8 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
   models::SphSettings& ss = scene.model.sph;
   models::SpringMassSettings& sm = scene.model.spring_mass;
   if (sph) {
-    m.check_unknown({"kind", "spacing", "rest_density", "kernel_width", "sound_speed", "viscosity", "gravity_ramp", "solver"});
+    m.check_unknown({"kind", "spacing", "rest_density", "kernel_width", "sound_speed", "viscosity", "gravity_ramp", "solver",
+                     "relaxation", "density_tolerance", "max_iterations"});
     ss.spacing = m.positive("spacing");
     if (m.has("rest_density")) ss.rest_density = m.positive("rest_density");
     if (m.has("kernel_width")) ss.kernel_width = m.positive("kernel_width");
@@ -396,8 +397,18 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
       ss.gravity_ramp = *v;
     }
     const std::string solver = m.text("solver").value_or("wcsph");
-    if (solver != "wcsph")
-      m.fail(m.node("solver"), "solver \"" + solver + "\" is not available yet (only \"wcsph\", weakly compressible)");
+    if (solver == "iisph") ss.solver = models::SphSettings::Solver::kIisph;
+    else if (solver != "wcsph")
+      m.fail(m.node("solver"), "solver must be \"wcsph\" (weakly compressible) or \"iisph\" (implicit incompressible), got \"" + solver + "\"");
+    if (const auto r = m.number("relaxation")) {
+      if (!(*r > 0 && *r <= 1)) m.fail(m.node("relaxation"), "relaxation must lie in (0, 1]");
+      ss.relaxation = *r;
+    }
+    if (m.has("density_tolerance")) ss.density_tolerance = m.positive("density_tolerance");
+    if (const auto c = m.count("max_iterations")) {
+      if (*c < 1 || *c > 100000) m.fail(m.node("max_iterations"), "max_iterations must lie in 1 .. 100000");
+      ss.max_iterations = static_cast<int>(*c);
+    }
   } else {
     m.check_unknown({"kind", "radius", "density", "spring", "damping", "shear", "attraction", "bond_stiffness",
                      "bond_damping"});

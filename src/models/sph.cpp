@@ -39,6 +39,8 @@ SphSystem::SphSystem(SphSettings settings, ParticleSet fluid) : s_(std::move(set
   if (!(s_.rest_density > 0)) throw Error("[model] rest_density must be positive");
   if (!(s_.viscosity >= 0)) throw Error("[model] viscosity must be >= 0");
   if (!(s_.gravity_ramp >= 0)) throw Error("[model] gravity_ramp must be >= 0");
+  if (!(s_.relaxation > 0 && s_.relaxation <= 1) || !(s_.density_tolerance > 0) || s_.max_iterations < 1)
+    throw Error("[model] relaxation must lie in (0, 1], density_tolerance be positive, max_iterations at least 1");
   if (p_.size() == 0) throw Error("no fluid particles: add [[fluid]] blocks");
   const double width = s_.kernel_width > 0 ? s_.kernel_width : 3.0 * s_.spacing;
   if (width < 1.5 * s_.spacing)
@@ -189,11 +191,13 @@ struct Separation {
 }  // namespace
 
 void SphSystem::evaluate() {
-  if (neighbors_.update(p_)) list_boundary();
+  pressure_.resize(p_.size());  // IISPH starts from the last pressures: sorted with the particles
+  if (neighbors_.update(p_, {&pressure_})) list_boundary();
   const double h = kernel_.h, h2 = h * h, inv_h = 1.0 / h;
   const std::size_t n = p_.size();
   rho_.resize(n), pressure_.resize(n), p_over_rho2_.resize(n);
   const double m = mass_, rho0 = s_.rest_density, B = eos_b_, sigma = kernel_.sigma;
+  const bool incompressible = s_.solver == SphSettings::Solver::kIisph;
   const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
   const double* bx = b_.x.data(), *by = b_.y.data(), *bz = b_.z.data();
   const std::uint32_t* begin = neighbors_.list().begin();
@@ -224,6 +228,7 @@ void SphSystem::evaluate() {
       double sum = 1.0 + kernel_sum(x, y, z, index + begin[i], begin[i + 1] - begin[i], xi, yi, zi);
       sum += kernel_sum(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], xi, yi, zi);
       rho[i] = m * sigma * sum;
+      if (incompressible) continue;
       // Tait equation of state; negative pressures (free surface, kernel truncation) are cut to
       // 0 against the tensile instability.
       const double r = rho[i] / rho0, r2 = r * r, r3 = r2 * r;
@@ -231,6 +236,10 @@ void SphSystem::evaluate() {
       p_rho2[i] = p[i] / (rho[i] * rho[i]);
     }
   }, 512);
+  if (incompressible) {
+    solve_incompressible();
+    return;
+  }
   // Boundary pressures (Adami et al. 2012, eq. 27, walls at rest): the fluid's pressure
   // Shepard-interpolated to the boundary particle plus the hydrostatic head between them.
   const Vec3 gv = gravity_now();
@@ -300,6 +309,148 @@ void SphSystem::evaluate() {
       az[i] = gv[2] + scale * simd::reduce_add(sz);
     }
   }, 512);
+}
+
+void SphSystem::solve_incompressible() {
+  // IISPH (Ihmsen, Cornelis, Solenthaler, Horvath & Teschner 2014, Algorithm 1) with symplectic
+  // Euler, whose x(t+dt) = x + dt v_adv + dt² a_p is what the equation assumes. Wall particles
+  // count in the densities and push with the fluid particle's own pressure (-m p_i/ρ_i² ∇W_ib),
+  // the term d_ii carries; their velocity is 0.
+  const std::size_t n = p_.size();
+  const double h = kernel_.h, h2 = h * h, m = mass_, rho0 = s_.rest_density, dt = s_.dt, dt2 = dt * dt;
+  const double grad = -20.0 * kernel_.sigma / h2;  // dW/dr / r = grad (1 - q)³
+  const double alpha_c = s_.viscosity * c_, hs = 0.5 * h, eta2 = 0.01 * hs * hs;
+  const double* period = neighbors_.period();
+  const std::uint32_t* begin = neighbors_.list().begin();
+  const std::uint32_t* index = neighbors_.list().index();
+  for (auto* a : {&vadv_[0], &vadv_[1], &vadv_[2], &dii_[0], &dii_[1], &dii_[2], &sum_dp_[0], &sum_dp_[1], &sum_dp_[2]})
+    a->resize(n);
+  rho_adv_.resize(n), aii_.resize(n), p_next_.resize(n);
+  const double* rho = rho_.data();
+  double* p = pressure_.data();
+  // f(j, g, d, r2) for the partners within the support, g = ∇_i W_ij = -(dW/dr / r) d, d = x_j - x_i.
+  auto partners = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* list, std::uint32_t count,
+                      std::size_t i, auto&& f) {
+    for (std::uint32_t k = 0; k < count; ++k) {
+      const std::uint32_t j = list[k];
+      double d[3] = {xs[j] - p_.x[i], ys[j] - p_.y[i], zs[j] - p_.z[i]};
+      for (int a = 0; a < 3; ++a)
+        if (period[a] > 0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
+      const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+      if (!(r2 < h2) || r2 == 0) continue;
+      const double t = 1.0 - std::sqrt(r2) / h, s = -grad * t * t * t;
+      const double g[3] = {s * d[0], s * d[1], s * d[2]};
+      f(j, g, d, r2);
+    }
+  };
+  auto fluid = [&](std::size_t i, auto&& f) {
+    partners(p_.x.data(), p_.y.data(), p_.z.data(), index + begin[i], begin[i + 1] - begin[i], i, f);
+  };
+  auto walls = [&](std::size_t i, auto&& f) {
+    partners(b_.x.data(), b_.y.data(), b_.z.data(), fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], i, f);
+  };
+  auto dot = [](const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+  const Vec3 gv = gravity_now();
+  // Advection (gravity, artificial viscosity) and d_ii.
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) {
+      double a[3] = {gv[0], gv[1], gv[2]}, dii[3] = {0, 0, 0};
+      const double v[3] = {p_.vx[i], p_.vy[i], p_.vz[i]}, c = dt2 * m / (rho[i] * rho[i]);
+      auto visc = [&](const double* vj, double rhoj, const double* g, const double* d, double r2) {
+        const double vr = (vj[0] - v[0]) * d[0] + (vj[1] - v[1]) * d[1] + (vj[2] - v[2]) * d[2];  // v_ij · r_ij
+        if (vr >= 0) return;
+        const double pi = alpha_c * hs * -vr / ((r2 + eta2) * 0.5 * (rho[i] + rhoj));
+        for (int k = 0; k < 3; ++k) a[k] -= m * pi * g[k];
+      };
+      fluid(i, [&](std::uint32_t j, const double* g, const double* d, double r2) {
+        const double vj[3] = {p_.vx[j], p_.vy[j], p_.vz[j]};
+        visc(vj, rho[j], g, d, r2);
+        for (int k = 0; k < 3; ++k) dii[k] -= c * g[k];
+      });
+      walls(i, [&](std::uint32_t, const double* g, const double* d, double r2) {
+        const double still[3] = {0, 0, 0};
+        visc(still, rho[i], g, d, r2);
+        for (int k = 0; k < 3; ++k) dii[k] -= c * g[k];
+      });
+      for (int k = 0; k < 3; ++k) vadv_[k][i] = v[k] + dt * a[k], dii_[k][i] = dii[k];
+      p_.ax[i] = a[0], p_.ay[i] = a[1], p_.az[i] = a[2];  // the non-pressure part
+    }
+  }, 256);
+  // Advected densities, a_ii = Σ m (d_ii - d_ji)·∇W_ij with d_ji = dt² m/ρ_i² ∇W_ij, and the
+  // first guess: half the last pressure.
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) {
+      double drho = 0, aii = 0;
+      const double vi[3] = {vadv_[0][i], vadv_[1][i], vadv_[2][i]}, dii[3] = {dii_[0][i], dii_[1][i], dii_[2][i]};
+      const double c = dt2 * m / (rho[i] * rho[i]);
+      fluid(i, [&](std::uint32_t j, const double* g, const double*, double) {
+        const double vij[3] = {vi[0] - vadv_[0][j], vi[1] - vadv_[1][j], vi[2] - vadv_[2][j]};
+        drho += m * dot(vij, g);
+        const double diff[3] = {dii[0] - c * g[0], dii[1] - c * g[1], dii[2] - c * g[2]};
+        aii += m * dot(diff, g);
+      });
+      walls(i, [&](std::uint32_t, const double* g, const double*, double) {
+        drho += m * dot(vi, g);
+        aii += m * dot(dii, g);
+      });
+      rho_adv_[i] = rho[i] + dt * drho;
+      aii_[i] = aii;
+      p[i] *= 0.5;
+    }
+  }, 256);
+  // Relaxed Jacobi until the mean predicted density error is below the tolerance.
+  const double omega = s_.relaxation;
+  iterations_ = 0;
+  for (int it = 0; it < s_.max_iterations; ++it) {
+    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t i = b; i < e; ++i) {
+        double sdp[3] = {0, 0, 0};
+        fluid(i, [&](std::uint32_t j, const double* g, const double*, double) {
+          const double c = -dt2 * m * p[j] / (rho[j] * rho[j]);
+          for (int k = 0; k < 3; ++k) sdp[k] += c * g[k];
+        });
+        for (int k = 0; k < 3; ++k) sum_dp_[k][i] = sdp[k];
+      }
+    }, 256);
+    double error = 0;
+    const int workers = workers_for(n, 256);
+#pragma omp parallel for reduction(+ : error) num_threads(workers) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      // s: what every pressure but p_i does to ρ_i; with it ρ_i = ρ_adv + a_ii p_i + s.
+      double s = 0;
+      const double ci[3] = {sum_dp_[0][i], sum_dp_[1][i], sum_dp_[2][i]}, c = dt2 * m / (rho[i] * rho[i]);
+      fluid(i, [&](std::uint32_t j, const double* g, const double*, double) {
+        double term[3];
+        for (int k = 0; k < 3; ++k) term[k] = ci[k] - dii_[k][j] * p[j] - (sum_dp_[k][j] - c * g[k] * p[i]);
+        s += m * dot(term, g);
+      });
+      walls(i, [&](std::uint32_t, const double* g, const double*, double) { s += m * dot(ci, g); });
+      const double rhs = rho0 - rho_adv_[i] - s;
+      const double next = std::abs(aii_[i]) > 0 ? std::max(0.0, (1 - omega) * p[i] + omega / aii_[i] * rhs) : 0.0;
+      p_next_[i] = next;
+      if (next > 0) error += std::abs(rho_adv_[i] + aii_[i] * p[i] + s - rho0) / rho0;  // by p^l
+    }
+    std::swap(pressure_, p_next_);
+    p = pressure_.data();
+    ++iterations_;
+    solver_error_ = error / double(n);
+    if (it >= 1 && solver_error_ < s_.density_tolerance) break;
+  }
+  // Pressure accelerations, added to the others.
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) {
+      const double pi = p[i] / (rho[i] * rho[i]);
+      double a[3] = {0, 0, 0};
+      fluid(i, [&](std::uint32_t j, const double* g, const double*, double) {
+        const double c = m * (pi + p[j] / (rho[j] * rho[j]));
+        for (int k = 0; k < 3; ++k) a[k] -= c * g[k];
+      });
+      walls(i, [&](std::uint32_t, const double* g, const double*, double) {
+        for (int k = 0; k < 3; ++k) a[k] -= m * pi * g[k];
+      });
+      p_.ax[i] += a[0], p_.ay[i] += a[1], p_.az[i] += a[2];
+    }
+  }, 256);
 }
 
 void SphSystem::step() {

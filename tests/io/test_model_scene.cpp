@@ -117,7 +117,10 @@ TEST(ModelScene, ErrorsNameFileLineAndKey) {
   expect_error(replaced(kSph, "viscosity = 0.05", "viscosity = 0.05\ncolour = 2"), "m.toml:5: [model]: unknown key 'colour'");
   expect_error(replaced(kSph, "spacing = 0.01\n", ""), "[model]: missing key 'spacing'");
   expect_error(replaced(kSph, "spacing = 0.01", "spacing = -0.01"), "m.toml:3: [model]: key 'spacing' must be positive");
-  expect_error(replaced(kSph, "kind = \"sph\"", "kind = \"sph\"\nsolver = \"dfsph\""), "not available yet");
+  expect_error(replaced(kSph, "kind = \"sph\"", "kind = \"sph\"\nsolver = \"dfsph\""), "solver must be \"wcsph\"");
+  expect_error(replaced(kSph, "kind = \"sph\"", "kind = \"sph\"\nsolver = \"iisph\"\nrelaxation = 2"), "relaxation must lie in (0, 1]");
+  EXPECT_EQ(parse_scene(replaced(kSph, "kind = \"sph\"", "kind = \"sph\"\nsolver = \"iisph\""), "m.toml").model.sph.solver,
+            models::SphSettings::Solver::kIisph);
   expect_error(replaced(kSph, "max = [0.05, 0.1, 0.1]", "max = [0.05, 0.1, 0.3]"), "m.toml:15: [[fluid]]: the block reaches outside the domain");
   expect_error(kSph + "[[fluid]]\nmin = [0.01, 0, 0]\nmax = [0.02, 0.1, 0.05]\n", "the block overlaps the block at line 15");
   expect_error(kSph + "[[soft_bodies]]\nmin = [0.1, 0, 0]\nmax = [0.12, 0.1, 0.05]\n", "[[soft_bodies]] need [model] kind = \"spring-mass\"");

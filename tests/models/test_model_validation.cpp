@@ -18,7 +18,15 @@ namespace {
 // over 0.5 s (Adami et al. 2012); a pressure gauge (the kernel average of the particles'
 // pressures) read every step from 1.0 to 1.5 s gives ρ g (H - z) within 3 % between 0.2 H and
 // 0.8 H (single particles carry the weakly compressible scheme's acoustic noise).
-TEST(SphValidation, HydrostaticPressureMatchesRhoGDepth) {
+// The tank (below), for either solver; IISPH runs at four times the weakly compressible dt.
+void hydrostatic(SphSettings::Solver solver, double dt_factor);
+
+TEST(SphValidation, HydrostaticPressureMatchesRhoGDepth) { hydrostatic(SphSettings::Solver::kWeaklyCompressible, 1); }
+TEST(SphValidation, IisphHydrostaticPressureMatchesRhoGDepthAtFourTimesTheStep) {
+  hydrostatic(SphSettings::Solver::kIisph, 4);
+}
+
+void hydrostatic(SphSettings::Solver solver, double dt_factor) {
   const double dx = 0.01, H = 0.2;
   SphSettings s;
   s.spacing = dx;
@@ -32,7 +40,8 @@ TEST(SphValidation, HydrostaticPressureMatchesRhoGDepth) {
   s.allow_large_dt = true;
   ParticleSet p;
   test::fill_block(p, {0, 0, 0}, {8 * dx, 8 * dx, H}, dx);
-  s.dt = 0.25 * SphSystem(s, p).critical_time_step();
+  s.dt = dt_factor * 0.25 * SphSystem(s, p).critical_time_step();
+  s.solver = solver;
   s.allow_large_dt = false;
   SphSystem sys(s, p);
   // The surface height of the particles' volume at rest density.

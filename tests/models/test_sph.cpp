@@ -99,6 +99,26 @@ TEST(Sph, RejectsATimeStepAboveTheCourantLimitAndParticlesBehindWalls) {
   EXPECT_THROW({ SphSystem sys(s, p); }, Error);
 }
 
+// IISPH at ten times the weakly compressible time step: one particle thrown into a lattice at
+// rest; the pressure solve keeps the density within 1 % and nothing blows up.
+TEST(Sph, IisphKeepsTheDensityAtTenTimesTheTimeStep) {
+  SphSettings s = periodic_box(0.01, 10);
+  s.solver = SphSettings::Solver::kIisph;
+  s.dt = 10 * 0.25 * 0.5 * 0.03 / 20;  // 10 x 0.25 h/c
+  ParticleSet p;
+  test::fill_block(p, {0, 0, 0}, {0.1, 0.1, 0.1}, 0.01);
+  p.vx[0] = 0.1;
+  SphSystem sys(s, p);
+  double worst = 0;
+  for (int k = 0; k < 30; ++k) {
+    sys.step();
+    worst = std::max(worst, sys.stats().max_density_error);
+    ASSERT_LE(sys.last_iterations(), s.max_iterations);
+  }
+  EXPECT_LT(worst, 0.01);
+  EXPECT_LT(sys.stats().max_speed, 0.1);  // the kick spreads, it does not grow
+}
+
 TEST(Sph, AParticleLeavingTheDomainStopsTheRunNamingIt) {
   SphSettings s = periodic_box(0.01, 10);
   s.domain.periodic = {true, true, false};

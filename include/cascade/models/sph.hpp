@@ -41,6 +41,16 @@ struct SphSettings {
   /// Gravity rises smoothly from 0 to its full value over this time [s] (Adami et al. 2012):
   /// water then settles into hydrostatic equilibrium without ringing. 0: full from the start.
   double gravity_ramp = 0;
+  /// Weakly compressible (Tait, explicit) or implicit incompressible SPH (IISPH, Ihmsen et al.
+  /// 2014): a pressure Poisson equation solved every step by relaxed Jacobi until the mean
+  /// predicted density error is below `density_tolerance`; dt limited by the flow, not sound.
+  enum class Solver { kWeaklyCompressible, kIisph };
+  Solver solver = Solver::kWeaklyCompressible;
+  double density_tolerance = 1e-3;  ///< IISPH: mean |ρ/ρ0 - 1| to reach
+  int max_iterations = 100;         ///< IISPH
+  /// IISPH: Jacobi relaxation. 0.5 (the paper's) diverges with this kernel's 113 neighbours;
+  /// 0.2-0.3 converge (measured, docs/models.md).
+  double relaxation = 0.25;
   bool allow_large_dt = false;
 };
 
@@ -70,8 +80,15 @@ class SphSystem {
   [[nodiscard]] double kernel_width() const { return kernel_.h; }
   [[nodiscard]] std::uint64_t step_count() const { return step_; }
   [[nodiscard]] double time() const { return time_; }
-  /// h / c with h = kernel_width / 2 (the smoothing length); dt may be up to kMaxCourant of it.
-  [[nodiscard]] double critical_time_step() const { return 0.5 * kernel_.h / c_; }
+  /// h / c with h = kernel_width / 2 (the smoothing length) for the weakly compressible solver,
+  /// h / (c / 10) — the fastest flow the sound speed was chosen for — for IISPH; dt may be up
+  /// to kMaxCourant of it.
+  [[nodiscard]] double critical_time_step() const {
+    return 0.5 * kernel_.h / (s_.solver == SphSettings::Solver::kIisph ? 0.1 * c_ : c_);
+  }
+  /// IISPH: Jacobi iterations of the last step, and their final mean predicted density error.
+  [[nodiscard]] int last_iterations() const { return iterations_; }
+  [[nodiscard]] double last_solver_error() const { return solver_error_; }
   static constexpr double kMaxCourant = 0.4;
   [[nodiscard]] SphStats stats() const;
   /// The fluid's pressure at a point, as SPH represents the field: the Shepard-normalised
@@ -89,6 +106,7 @@ class SphSystem {
   void sample_walls();
   void evaluate();  // sort and lists when needed; densities, pressures (fluid and boundary), accelerations
   void list_boundary();  // fluid-to-boundary partners and the transpose, at every list build
+  void solve_incompressible();  // IISPH: pressures and accelerations from the densities
   [[nodiscard]] Vec3 gravity_now() const;
 
   SphSettings s_;
@@ -103,6 +121,10 @@ class SphSystem {
   AlignedVector<double> rho_, pressure_, p_over_rho2_, b_pressure_, b_rho_, b_p_over_rho2_;
   // Fluid → boundary (CSR by fluid slot) and boundary → fluid partners within h + skin.
   AlignedVector<std::uint32_t> fb_begin_, fb_index_, bf_begin_, bf_index_, cursor_;
+  // IISPH per particle: advected velocity and density, d_ii, a_ii, Σ_j d_ij p_j, next pressure.
+  AlignedVector<double> vadv_[3], rho_adv_, dii_[3], aii_, sum_dp_[3], p_next_;
+  int iterations_ = 0;
+  double solver_error_ = 0;
 };
 
 }  // namespace cascade::models

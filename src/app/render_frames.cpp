@@ -118,6 +118,7 @@ RenderSummary render_frames(const std::string& dir, const RenderOptions& o) {
     std::vector<double> x(f.points), y(f.points), z(f.points);
     for (std::size_t i = 0; i < f.points; ++i) x[i] = f.position[3 * i], y[i] = f.position[3 * i + 1], z[i] = f.position[3 * i + 2];
     std::vector<render::Vec3> vertices;
+    std::vector<double> vorticity_colour;  // must outlive d
     render::Drawable d;
     d.x = x, d.y = y, d.z = z;
     if (f.has("radius")) d.radius = f.point_data.at("radius");
@@ -125,13 +126,11 @@ RenderSummary render_frames(const std::string& dir, const RenderOptions& o) {
       d.scalar = f.point_data.at("temperature");
       if (f.has("strength") && f.has("vorticity")) {
         // Vortons: colour by vorticity, as a temperature from 500 K (weak) to 2,500 K (strongest).
-        static thread_local std::vector<double> t;
         const auto& w = f.point_data.at("vorticity");
         double top = 0;
         for (double q : w) top = std::max(top, q);
-        t.resize(w.size());
-        for (std::size_t i = 0; i < w.size(); ++i) t[i] = 500 + 2000 * (top > 0 ? w[i] / top : 0);
-        d.scalar = t;
+        for (double q : w) vorticity_colour.push_back(500 + 2000 * (top > 0 ? q / top : 0));
+        d.scalar = vorticity_colour;
       }
     } else if (style == render::Style::kSpheres && f.has("material")) {
       d.scalar = f.point_data.at("material");

@@ -141,7 +141,7 @@ Vec3 SphSystem::gravity_now() const {
   return {f * s_.gravity[0], f * s_.gravity[1], f * s_.gravity[2]};
 }
 
-void SphSystem::list_boundary() {
+void SphSystem::list_boundary(const double* x, const double* y, const double* z) {
   // Fluid → boundary partners within h + skin (two passes: counts, then entries; slot order),
   // then the transpose, boundary → fluid, for the wall pressures.
   const std::size_t n = p_.size(), nb = b_.size();
@@ -151,7 +151,7 @@ void SphSystem::list_boundary() {
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
       std::uint32_t c = 0;
-      boundary_grid_.for_each_near(p_.x[i], p_.y[i], p_.z[i], reach, [&](const PairGeometry&) { ++c; });
+      boundary_grid_.for_each_near(x[i], y[i], z[i], reach, [&](const PairGeometry&) { ++c; });
       fb_begin_[i + 1] = c;
     }
   }, 1024);
@@ -160,7 +160,7 @@ void SphSystem::list_boundary() {
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
       std::uint32_t at = fb_begin_[i];
-      boundary_grid_.for_each_near(p_.x[i], p_.y[i], p_.z[i], reach, [&](const PairGeometry& g) { fb_index_[at++] = g.j; });
+      boundary_grid_.for_each_near(x[i], y[i], z[i], reach, [&](const PairGeometry& g) { fb_index_[at++] = g.j; });
     }
   }, 1024);
   bf_begin_.assign(nb + 1, 0);
@@ -192,7 +192,7 @@ struct Separation {
 
 void SphSystem::evaluate() {
   pressure_.resize(p_.size());  // IISPH starts from the last pressures: sorted with the particles
-  if (neighbors_.update(p_, {&pressure_})) list_boundary();
+  if (neighbors_.update(p_, {&pressure_})) list_boundary(p_.x.data(), p_.y.data(), p_.z.data());
   const double h = kernel_.h, h2 = h * h, inv_h = 1.0 / h;
   const std::size_t n = p_.size();
   rho_.resize(n), pressure_.resize(n), p_over_rho2_.resize(n);
@@ -465,13 +465,7 @@ SphSystem::State SphSystem::state() const { return neighbors_.state(p_, step_, t
 void SphSystem::restore(State st) {
   neighbors_.restore(st, p_, step_, time_);
   // The boundary lists of the last build, from the positions it was built on.
-  ParticleSet at_build = p_;
-  at_build.x.assign(st.x0.begin(), st.x0.end());
-  at_build.y.assign(st.y0.begin(), st.y0.end());
-  at_build.z.assign(st.z0.begin(), st.z0.end());
-  std::swap(p_, at_build);
-  list_boundary();
-  std::swap(p_, at_build);
+  list_boundary(st.x0.data(), st.y0.data(), st.z0.data());
   evaluate();
 }
 

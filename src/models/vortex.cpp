@@ -342,8 +342,13 @@ void VortexSystem::restore(State st) {
 }
 
 std::size_t VortexSystem::memory_bytes() const {
-  return 2 * v_.p.memory_bytes() + grid_.memory_bytes() + cells_.capacity() * sizeof(CellSum) +
-         (u0_.capacity() * 4) * sizeof(Vec3) + 8 * v_.size() * sizeof(double);
+  auto vortons = [](const Vortons& v) {
+    return v.p.memory_bytes() + (v.ax.capacity() + v.ay.capacity() + v.az.capacity() + v.temperature.capacity()) * sizeof(double);
+  };
+  return vortons(v_) + vortons(mid_) + grid_.memory_bytes() + cells_.capacity() * sizeof(CellSum) +
+         occupied_.capacity() * sizeof(std::uint32_t) +
+         (u0_.capacity() + a0_.capacity() + u1_.capacity() + a1_.capacity() + field_.u.capacity()) * sizeof(Vec3) +
+         (passive_ ? passive_->memory_bytes() : 0);
 }
 
 }  // namespace cascade::models

@@ -94,13 +94,12 @@ Image blank(int w, int h) {
   return img;
 }
 
-void background(Image& img, const View& v) {
+void background(Image& img) {
   for (int y = 0; y < img.height; ++y) {
     const auto c = sky(0.9 - 1.4 * y / std::max(1, img.height - 1));
     for (int x = 0; x < img.width; ++x)
       for (int k = 0; k < 3; ++k) img.rgb[3 * (std::size_t(y) * img.width + x) + k] = float(c[k]);
   }
-  (void)v;
 }
 
 double radius_of(const Drawable& d, std::size_t i) { return d.radius.empty() ? d.uniform_radius : d.radius[i]; }
@@ -110,7 +109,7 @@ const Vec3 kLight = normalized({-0.4, 0.6, -0.7});
 
 Image spheres(const Drawable& d, const View& v, int w, int h) {
   Image img = blank(w, h);
-  background(img, v);
+  background(img);
   std::vector<double> depth(static_cast<std::size_t>(w) * h, std::numeric_limits<double>::infinity());
   const Vec3 half = normalized({kLight[0], kLight[1], kLight[2] - 1.0});
   by_rows(h, [&](int r0, int r1) {
@@ -136,7 +135,7 @@ Image spheres(const Drawable& d, const View& v, int w, int h) {
 
 Image meshes(const Drawable& d, const View& v, int w, int h) {
   Image img = blank(w, h);
-  background(img, v);
+  background(img);
   std::vector<double> depth(static_cast<std::size_t>(w) * h, std::numeric_limits<double>::infinity());
   const Vec3 light_world = normalized({v.right[0] * kLight[0] + v.up[0] * kLight[1] + v.forward[0] * kLight[2],
                                        v.right[1] * kLight[0] + v.up[1] * kLight[1] + v.forward[1] * kLight[2],
@@ -221,7 +220,7 @@ Image water(const Drawable& d, const View& v, int w, int h) {
   // Splats 1.5 times the particle radius overlap into one surface before the smoothing.
   constexpr double kSplat = 1.5;
   Image img = blank(w, h);
-  background(img, v);
+  background(img);
   const std::size_t n = static_cast<std::size_t>(w) * h;
   const double inf = std::numeric_limits<double>::infinity();
   std::vector<double> depth(n, inf), thick(n, 0.0), smooth(n, inf), tmp(n, inf);

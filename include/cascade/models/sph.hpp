@@ -105,7 +105,9 @@ class SphSystem {
  private:
   void sample_walls();
   void evaluate();  // sort and lists when needed; densities, pressures (fluid and boundary), accelerations
-  void list_boundary();  // fluid-to-boundary partners and the transpose, at every list build
+  // Fluid-to-boundary partners and the transpose, at every list build, from the positions
+  // (x, y, z by slot) the fluid list was built on.
+  void list_boundary(const double* x, const double* y, const double* z);
   void solve_incompressible();  // IISPH: pressures and accelerations from the densities
   [[nodiscard]] Vec3 gravity_now() const;
 

@@ -94,19 +94,49 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
     s.gravity = {0, 0, -9.81};
     const auto side = static_cast<std::size_t>(std::ceil(std::cbrt(double(o.n)) - 1e-9));
     const double L = s.spacing * double(side);
-    s.domain.box = {{0, 0, 0}, {3 * L, L, 2 * L}};
-    s.walls = box_walls(s.domain.box);
+    // The tank's walls, and the domain one kernel width beyond them: a particle may come up to
+    // the first wall layer (half a spacing behind the wall) without leaving the domain.
+    const Box tank{{0, 0, 0}, {3 * L, L, 2 * L}};
+    s.walls = box_walls(tank);
+    const double margin = 3 * s.spacing;
+    s.domain.box = {{-margin, -margin, -margin}, {3 * L + margin, L + margin, 2 * L + margin}};
     ParticleSet p;
     cube(p, o.n, {0, 0, 0}, s.spacing, 0.0, 1);
+    if (o.solver != "wcsph" && o.solver != "iisph") throw Error("bench model: --solver must be wcsph or iisph");
+    if (!(o.dt_factor > 0 && o.dt_factor <= models::SphSystem::kMaxCourant))
+      throw Error("bench model: --dt-factor must be in (0, 0.4]");
     s.dt = 1;
     s.allow_large_dt = true;
-    s.dt = 0.25 * models::SphSystem(s, p).critical_time_step();
+    r.wcsph_dt = 0.25 * models::SphSystem(s, p).critical_time_step();  // the weakly compressible default
+    if (o.solver == "iisph") s.solver = models::SphSettings::Solver::kIisph;
+    s.dt = o.dt_factor * models::SphSystem(s, p).critical_time_step();
     s.allow_large_dt = false;
     models::SphSystem sys(s, std::move(p));
-    time_steps(sys, o, r);
+    for (std::uint64_t k = 0; k < o.settle_steps; ++k) sys.step();
+    // Timed steps with the per-step density check outside the clock (it is a diagnostic).
+    double seconds = 0, iterations = 0;
+    for (std::uint64_t k = 0; k < o.steps; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      sys.step();
+      seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      iterations += sys.last_iterations();
+      const models::SphStats st = sys.stats();
+      r.peak_compression = std::max(r.peak_compression, st.max_compression);
+      r.mean_compression += st.mean_compression / double(o.steps);
+    }
+    r.seconds = seconds;
+    r.n = sys.particles().size();
+    r.steps = o.steps;
+    r.dt = s.dt;
+    r.particle_steps_per_s = double(r.n) * double(o.steps) / r.seconds;
+    r.steps_per_s = double(o.steps) / r.seconds;
+    r.bytes_per_particle = double(sys.memory_bytes()) / double(r.n);
     const models::SphStats st = sys.stats();
     r.max_density_error = st.max_density_error;
     r.mean_density_error = st.mean_density_error;
+    r.solver = o.solver;
+    r.dt_ratio = r.dt / r.wcsph_dt;
+    r.mean_iterations = iterations / double(o.steps);
   } else if (o.kind == "vortex") {
     // A thick ring: radius 1 m, vortons spread uniformly through a core of 0.2 m, Γ = 1 m²/s.
     models::VortexSettings s;
@@ -185,14 +215,17 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
 }
 
 std::string to_json(const ModelBenchResult& r) {
-  char buf[640];
+  char buf[1024];
   std::snprintf(buf, sizeof buf,
                 "{\"kind\": \"%s\", \"n\": %zu, \"steps\": %llu, \"threads\": %d, \"dt\": %.6g, \"seconds\": %.6g, "
                 "\"particle_steps_per_s\": %.6g, \"steps_per_s\": %.6g, \"contacts\": %zu, \"rebuilds\": %llu, "
-                "\"bytes_per_particle\": %.1f, \"max_density_error\": %.6g, \"mean_density_error\": %.6g, \"sum\": \"%s\"}",
+                "\"bytes_per_particle\": %.1f, \"max_density_error\": %.6g, \"mean_density_error\": %.6g, \"sum\": \"%s\", "
+                "\"solver\": \"%s\", \"peak_compression\": %.6g, \"mean_compression\": %.6g, \"wcsph_dt\": %.6g, \"dt_ratio\": %.6g, "
+                "\"mean_iterations\": %.4g}",
                 r.kind.c_str(), r.n, static_cast<unsigned long long>(r.steps), r.threads, r.dt, r.seconds,
                 r.particle_steps_per_s, r.steps_per_s, r.contacts, static_cast<unsigned long long>(r.rebuilds),
-                r.bytes_per_particle, r.max_density_error, r.mean_density_error, r.sum.c_str());
+                r.bytes_per_particle, r.max_density_error, r.mean_density_error, r.sum.c_str(),
+                r.solver.c_str(), r.peak_compression, r.mean_compression, r.wcsph_dt, r.dt_ratio, r.mean_iterations);
   return buf;
 }
 
@@ -200,13 +233,20 @@ std::string to_text(const ModelBenchResult& r) {
   char buf[640];
   std::snprintf(buf, sizeof buf,
                 "model benchmark: %s, %zu particles, %llu steps of %.3g s, %d thread(s)\n"
-                "%.4f s, %.4g steps/s, %.4g particle-steps/s, %.1f bytes per particle%s\n",
+                "%.4f s, %.4g steps/s, %.4g particle-steps/s, %.1f bytes per particle\n",
                 r.kind.c_str(), r.n, static_cast<unsigned long long>(r.steps), r.dt, r.threads, r.seconds,
-                r.steps_per_s, r.particle_steps_per_s, r.bytes_per_particle,
-                r.kind == "sph" ? (", density error max " + std::to_string(r.max_density_error) + ", mean " +
-                                   std::to_string(r.mean_density_error)).c_str()
-                                : "");
-  return buf;
+                r.steps_per_s, r.particle_steps_per_s, r.bytes_per_particle);
+  std::string text = buf;
+  if (r.kind == "sph") {
+    std::snprintf(buf, sizeof buf,
+                  "solver %s: dt %.4g s = %.3g x the weakly compressible %.4g s, %.3g Jacobi iterations/step\n"
+                  "compression max(rho/rho0 - 1, 0) over the timed steps: peak %.4g, mean %.4g\n"
+                  "|rho/rho0 - 1| at the end (with the free surface's kernel deficit): max %.4g, mean %.4g\n",
+                  r.solver.c_str(), r.dt, r.dt_ratio, r.wcsph_dt, r.mean_iterations, r.peak_compression,
+                  r.mean_compression, r.max_density_error, r.mean_density_error);
+    text += buf;
+  }
+  return text;
 }
 
 }  // namespace cascade::bench

@@ -14,6 +14,8 @@ namespace cascade::bench {
 struct ModelBenchOptions {
   std::string kind = "spring-mass";  ///< "spring-mass" | "sph" | "vortex" | "fire"
   std::string sum = "grid-far-field";  ///< vortex: the Biot–Savart sum
+  std::string solver = "wcsph";        ///< sph: "wcsph" | "iisph"
+  double dt_factor = 0.25;             ///< sph: dt as a fraction of the solver's critical step
   std::size_t n = 65'536;
   std::uint64_t steps = 500;
   std::uint64_t settle_steps = 100;  ///< untimed steps first
@@ -33,8 +35,14 @@ struct ModelBenchResult {
   std::size_t contacts = 0;      ///< spring-mass: touching pairs and walls at the end
   std::uint64_t rebuilds = 0;    ///< grid rebuilds (one a step)
   double bytes_per_particle = 0;
-  double max_density_error = 0;  ///< sph
+  double max_density_error = 0;  ///< sph: at the end of the run
   double mean_density_error = 0;
+  std::string solver;            ///< sph
+  double peak_compression = 0;         ///< sph: the largest max(ρ/ρ0 − 1, 0) after any timed step
+  double mean_compression = 0;         ///< sph: mean max(ρ/ρ0 − 1, 0) over the timed steps
+  double wcsph_dt = 0;                 ///< sph: the weakly compressible default dt (0.25 of its critical step)
+  double dt_ratio = 0;                 ///< sph: dt / wcsph_dt
+  double mean_iterations = 0;          ///< sph, iisph: Jacobi iterations per timed step
   std::string sum;               ///< vortex
 };
 

@@ -159,6 +159,12 @@ void add_bench_command(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"spring-mass", "sph", "vortex", "fire"}));
   model->add_option("--sum", mo->bench.sum, "vortex: grid-far-field | grid | direct (default grid-far-field)")
       ->check(CLI::IsMember({"grid-far-field", "grid", "direct"}));
+  model->add_option("--solver", mo->bench.solver, "sph: wcsph (weakly compressible) | iisph (implicit "
+                                                  "incompressible); default wcsph")
+      ->check(CLI::IsMember({"wcsph", "iisph"}));
+  model->add_option("--dt-factor", mo->bench.dt_factor, "sph: dt as a fraction of the solver's critical step "
+                                                        "(default 0.25, at most 0.4)")
+      ->check(CLI::Range(1e-6, 0.4));
   model->add_option("--n", mo->bench.n, "number of particles (default 65536)")->check(CLI::PositiveNumber);
   model->add_option("--steps", mo->bench.steps, "timed steps (default 500)")->check(CLI::PositiveNumber);
   model->add_option("--settle", mo->bench.settle_steps, "untimed steps before (default 100)");

@@ -382,7 +382,7 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
   models::SphSettings& ss = scene.model.sph;
   models::SpringMassSettings& sm = scene.model.spring_mass;
   if (sph) {
-    m.check_unknown({"kind", "spacing", "rest_density", "kernel_width", "sound_speed", "viscosity", "gravity_ramp", "solver",
+    m.check_unknown({"kind", "spacing", "rest_density", "kernel_width", "sound_speed", "viscosity", "gravity_ramp", "solver", "max_density_tolerance",
                      "relaxation", "density_tolerance", "max_iterations"});
     ss.spacing = m.positive("spacing");
     if (m.has("rest_density")) ss.rest_density = m.positive("rest_density");
@@ -405,6 +405,7 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
       ss.relaxation = *r;
     }
     if (m.has("density_tolerance")) ss.density_tolerance = m.positive("density_tolerance");
+    if (m.has("max_density_tolerance")) ss.max_density_tolerance = m.positive("max_density_tolerance");
     if (const auto c = m.count("max_iterations")) {
       if (*c < 1 || *c > 100000) m.fail(m.node("max_iterations"), "max_iterations must lie in 1 .. 100000");
       ss.max_iterations = static_cast<int>(*c);

@@ -190,6 +190,44 @@ struct Separation {
 
 }  // namespace
 
+void SphSystem::boundary_pressures(const double* p, const Vec3& gv) {
+  // Adami et al. 2012, eq. 27, walls at rest: the fluid's pressure Shepard-interpolated to the
+  // boundary particle plus the hydrostatic head between them. A wall then pushes as the fluid
+  // beside it would, also where that fluid's own pressure is 0 (a free surface meeting a wall).
+  const double h2 = kernel_.h * kernel_.h, inv_h = 1.0 / kernel_.h, rho0 = s_.rest_density, B = eos_b_;
+  const bool incompressible = s_.solver == SphSettings::Solver::kIisph;
+  const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
+  const double* bx = b_.x.data(), *by = b_.y.data(), *bz = b_.z.data();
+  const double* rho = rho_.data();
+  const Separation sep{neighbors_.period(), neighbors_.period()[0] > 0 || neighbors_.period()[1] > 0 ||
+                                                neighbors_.period()[2] > 0};
+  parallel_for(b_.size(), [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t q = b; q < e; ++q) {
+      const Vec xb(bx[q]), yb(by[q]), zb(bz[q]);
+      Vec sw(0.0), sp(0.0), sg(0.0);
+      const std::uint32_t* j = bf_index_.data() + bf_begin_[q];
+      const std::uint32_t count = bf_begin_[q + 1] - bf_begin_[q];
+      for (std::uint32_t k = 0; k < count; k += kLanes) {
+        auto mask = simd::first_lanes<Vec>(count - k);
+        const Vec dx = sep(x, j + k, mask, xb, 0), dy = sep(y, j + k, mask, yb, 1), dz = sep(z, j + k, mask, zb, 2);
+        const Vec r2 = dx * dx + dy * dy + dz * dz;
+        mask = mask & (r2 < Vec(h2));
+        const Vec u = simd::vsqrt(r2) * Vec(inv_h), t = Vec(1.0) - u, t2 = t * t;
+        const Vec w = simd::select(mask, t2 * t2 * (Vec(1.0) + Vec(4.0) * u), Vec(0.0));
+        sw = sw + w;
+        sp = sp + simd::gather(p, j + k, mask) * w;
+        // g · (x_b - x_f) = -g · d
+        sg = sg - simd::gather(rho, j + k, mask) * (Vec(gv[0]) * dx + Vec(gv[1]) * dy + Vec(gv[2]) * dz) * w;
+      }
+      const double wsum = simd::reduce_add(sw);
+      const double pb = wsum > 0 ? std::max(0.0, (simd::reduce_add(sp) + simd::reduce_add(sg)) / wsum) : 0.0;
+      b_pressure_[q] = pb;
+      b_rho_[q] = incompressible ? rho0 : rho0 * std::pow(pb / B + 1.0, 1.0 / 7.0);
+      b_p_over_rho2_[q] = pb / (b_rho_[q] * b_rho_[q]);
+    }
+  }, 256);
+}
+
 void SphSystem::evaluate() {
   pressure_.resize(p_.size());  // IISPH starts from the last pressures: sorted with the particles
   if (neighbors_.update(p_, {&pressure_})) list_boundary(p_.x.data(), p_.y.data(), p_.z.data());
@@ -240,34 +278,8 @@ void SphSystem::evaluate() {
     solve_incompressible();
     return;
   }
-  // Boundary pressures (Adami et al. 2012, eq. 27, walls at rest): the fluid's pressure
-  // Shepard-interpolated to the boundary particle plus the hydrostatic head between them.
   const Vec3 gv = gravity_now();
-  parallel_for(b_.size(), [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t q = b; q < e; ++q) {
-      const Vec xb(bx[q]), yb(by[q]), zb(bz[q]);
-      Vec sw(0.0), sp(0.0), sg(0.0);
-      const std::uint32_t* j = bf_index_.data() + bf_begin_[q];
-      const std::uint32_t count = bf_begin_[q + 1] - bf_begin_[q];
-      for (std::uint32_t k = 0; k < count; k += kLanes) {
-        auto mask = simd::first_lanes<Vec>(count - k);
-        const Vec dx = sep(x, j + k, mask, xb, 0), dy = sep(y, j + k, mask, yb, 1), dz = sep(z, j + k, mask, zb, 2);
-        const Vec r2 = dx * dx + dy * dy + dz * dz;
-        mask = mask & (r2 < Vec(h2));
-        const Vec u = simd::vsqrt(r2) * Vec(inv_h), t = Vec(1.0) - u, t2 = t * t;
-        const Vec w = simd::select(mask, t2 * t2 * (Vec(1.0) + Vec(4.0) * u), Vec(0.0));
-        sw = sw + w;
-        sp = sp + simd::gather(p, j + k, mask) * w;
-        // g · (x_b - x_f) = -g · d
-        sg = sg - simd::gather(rho, j + k, mask) * (Vec(gv[0]) * dx + Vec(gv[1]) * dy + Vec(gv[2]) * dz) * w;
-      }
-      const double wsum = simd::reduce_add(sw);
-      const double pb = wsum > 0 ? std::max(0.0, (simd::reduce_add(sp) + simd::reduce_add(sg)) / wsum) : 0.0;
-      b_pressure_[q] = pb;
-      b_rho_[q] = rho0 * std::pow(pb / B + 1.0, 1.0 / 7.0);
-      b_p_over_rho2_[q] = pb / (b_rho_[q] * b_rho_[q]);
-    }
-  }, 256);
+  boundary_pressures(p, gv);
   // Accelerations: symmetric pressure gradient and artificial viscosity (Monaghan 1992) for
   // approaching pairs, branch-free; dW/dr / r = -20 σ (1 - q)³ / h². Walls: velocity 0.
   const double alpha_c = s_.viscosity * c_, hs = 0.5 * h, eta2 = 0.01 * hs * hs;
@@ -314,8 +326,14 @@ void SphSystem::evaluate() {
 void SphSystem::solve_incompressible() {
   // IISPH (Ihmsen, Cornelis, Solenthaler, Horvath & Teschner 2014, Algorithm 1) with symplectic
   // Euler, whose x(t+dt) = x + dt v_adv + dt² a_p is what the equation assumes. Wall particles
-  // count in the densities and push with the fluid particle's own pressure (-m p_i/ρ_i² ∇W_ib),
-  // the term d_ii carries; their velocity is 0.
+  // count in the densities and push as fluid particles at rest would, with the pressure
+  // p_b = p_i + ρ_i g·(x_b - x_i) (Adami et al.'s extrapolation to one partner, its head term
+  // cut at 0), ρ_b = ρ_i: -m (2 p_i + head) / ρ_i² ∇W_ib. The p_i part stays implicit (in d_ii),
+  // the head is a known force (in the advection). Pushing with p_i alone (Akinci et al.) cancels
+  // against the fluid side of a full kernel and does nothing where p_i = 0: the bottom of a deep
+  // column and the corner of a collapsing block, where the free surface meets the floor, sank
+  // through it at 4x the weakly compressible step. A lagged Adami average over the partners
+  // instead left the settled tank with 0.05-0.08 m/s of noise (both measured, docs/models.md).
   const std::size_t n = p_.size();
   const double h = kernel_.h, h2 = h * h, m = mass_, rho0 = s_.rest_density, dt = s_.dt, dt2 = dt * dt;
   const double grad = -20.0 * kernel_.sigma / h2;  // dW/dr / r = grad (1 - q)³
@@ -329,25 +347,49 @@ void SphSystem::solve_incompressible() {
   const double* rho = rho_.data();
   double* p = pressure_.data();
   // f(j, g, d, r2) for the partners within the support, g = ∇_i W_ij = -(dW/dr / r) d, d = x_j - x_i.
-  auto partners = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* list, std::uint32_t count,
-                      std::size_t i, auto&& f) {
+  // The kernel gradient factor -dW/dr / r of every list entry, once per step (0 beyond the
+  // support): the Jacobi sweeps then need no square root.
+  fgrad_.resize(begin[n]), bgrad_.resize(fb_begin_[n]);
+  auto factors = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* list, std::uint32_t count,
+                     std::size_t i, double* out) {
     for (std::uint32_t k = 0; k < count; ++k) {
       const std::uint32_t j = list[k];
       double d[3] = {xs[j] - p_.x[i], ys[j] - p_.y[i], zs[j] - p_.z[i]};
       for (int a = 0; a < 3; ++a)
         if (period[a] > 0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
       const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-      if (!(r2 < h2) || r2 == 0) continue;
-      const double t = 1.0 - std::sqrt(r2) / h, s = -grad * t * t * t;
+      const double t = 1.0 - std::sqrt(r2) / h;
+      out[k] = r2 < h2 && r2 > 0 ? -grad * t * t * t : 0.0;
+    }
+  };
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) {
+      factors(p_.x.data(), p_.y.data(), p_.z.data(), index + begin[i], begin[i + 1] - begin[i], i, fgrad_.data() + begin[i]);
+      factors(b_.x.data(), b_.y.data(), b_.z.data(), fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], i,
+              bgrad_.data() + fb_begin_[i]);
+    }
+  }, 256);
+  // f(j, g, d, r2) for the partners within the support, g = ∇_i W_ij = -(dW/dr / r) d, d = x_j - x_i.
+  auto partners = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* list,
+                      const double* factor, std::uint32_t count, std::size_t i, auto&& f) {
+    for (std::uint32_t k = 0; k < count; ++k) {
+      const double s = factor[k];
+      if (s == 0) continue;
+      const std::uint32_t j = list[k];
+      double d[3] = {xs[j] - p_.x[i], ys[j] - p_.y[i], zs[j] - p_.z[i]};
+      for (int a = 0; a < 3; ++a)
+        if (period[a] > 0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
       const double g[3] = {s * d[0], s * d[1], s * d[2]};
-      f(j, g, d, r2);
+      f(j, g, d, d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     }
   };
   auto fluid = [&](std::size_t i, auto&& f) {
-    partners(p_.x.data(), p_.y.data(), p_.z.data(), index + begin[i], begin[i + 1] - begin[i], i, f);
+    partners(p_.x.data(), p_.y.data(), p_.z.data(), index + begin[i], fgrad_.data() + begin[i], begin[i + 1] - begin[i], i,
+             f);
   };
   auto walls = [&](std::size_t i, auto&& f) {
-    partners(b_.x.data(), b_.y.data(), b_.z.data(), fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], i, f);
+    partners(b_.x.data(), b_.y.data(), b_.z.data(), fb_index_.data() + fb_begin_[i], bgrad_.data() + fb_begin_[i],
+             fb_begin_[i + 1] - fb_begin_[i], i, f);
   };
   auto dot = [](const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
   const Vec3 gv = gravity_now();
@@ -370,14 +412,16 @@ void SphSystem::solve_incompressible() {
       walls(i, [&](std::uint32_t, const double* g, const double* d, double r2) {
         const double still[3] = {0, 0, 0};
         visc(still, rho[i], g, d, r2);
-        for (int k = 0; k < 3; ++k) dii[k] -= c * g[k];
+        for (int k = 0; k < 3; ++k) dii[k] -= 2 * c * g[k];
       });
       for (int k = 0; k < 3; ++k) vadv_[k][i] = v[k] + dt * a[k], dii_[k][i] = dii[k];
       p_.ax[i] = a[0], p_.ay[i] = a[1], p_.az[i] = a[2];  // the non-pressure part
     }
   }, 256);
-  // Advected densities, a_ii = Σ m (d_ii - d_ji)·∇W_ij with d_ji = dt² m/ρ_i² ∇W_ij, and the
-  // first guess: half the last pressure.
+  // Advected densities, a_ii = Σ m (d_ii - d_ji)·∇W_ij with d_ji = dt² m/ρ_i² ∇W_ij. The first
+  // guess is the last step's pressure, whole: the paper's half of it lets a deep column's
+  // hydrostatic pressure decay faster than a few Jacobi sweeps rebuild it (measured: the bottom
+  // layer of a 28-layer block sank through the floor at 4x the weakly compressible step).
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
       double drho = 0, aii = 0;
@@ -395,13 +439,14 @@ void SphSystem::solve_incompressible() {
       });
       rho_adv_[i] = rho[i] + dt * drho;
       aii_[i] = aii;
-      p[i] *= 0.5;
     }
   }, 256);
   // Relaxed Jacobi until the mean predicted density error is below the tolerance.
   const double omega = s_.relaxation;
   iterations_ = 0;
+  const double* pb_rho2 = b_p_over_rho2_.data();
   for (int it = 0; it < s_.max_iterations; ++it) {
+    boundary_pressures(p, gv);
     parallel_for(n, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i) {
         double sdp[3] = {0, 0, 0};
@@ -409,12 +454,18 @@ void SphSystem::solve_incompressible() {
           const double c = -dt2 * m * p[j] / (rho[j] * rho[j]);
           for (int k = 0; k < 3; ++k) sdp[k] += c * g[k];
         });
+        const double pi_rho2 = p[i] / (rho[i] * rho[i]);
+        walls(i, [&](std::uint32_t q, const double* g, const double*, double) {
+          const double c = -dt2 * m * (pb_rho2[q] - pi_rho2);
+          for (int k = 0; k < 3; ++k) sdp[k] += c * g[k];
+        });
+
         for (int k = 0; k < 3; ++k) sum_dp_[k][i] = sdp[k];
       }
     }, 256);
-    double error = 0;
+    double error = 0, worst = 0;
     const int workers = workers_for(n, 256);
-#pragma omp parallel for reduction(+ : error) num_threads(workers) schedule(static)
+#pragma omp parallel for reduction(+ : error) reduction(max : worst) num_threads(workers) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       // s: what every pressure but p_i does to ρ_i; with it ρ_i = ρ_adv + a_ii p_i + s.
       double s = 0;
@@ -428,15 +479,23 @@ void SphSystem::solve_incompressible() {
       const double rhs = rho0 - rho_adv_[i] - s;
       const double next = std::abs(aii_[i]) > 0 ? std::max(0.0, (1 - omega) * p[i] + omega / aii_[i] * rhs) : 0.0;
       p_next_[i] = next;
-      if (next > 0) error += std::abs(rho_adv_[i] + aii_[i] * p[i] + s - rho0) / rho0;  // by p^l
+      if (next > 0) {
+        const double e = std::abs(rho_adv_[i] + aii_[i] * p[i] + s - rho0) / rho0;  // by p^l
+        error += e;
+        worst = std::max(worst, e);
+      }
     }
     std::swap(pressure_, p_next_);
     p = pressure_.data();
     ++iterations_;
     solver_error_ = error / double(n);
-    if (it >= 1 && solver_error_ < s_.density_tolerance) break;
+    solver_max_error_ = worst;
+    // The mean alone is not enough: in a deep column it is met while the bottom layers, a small
+    // share of the particles, are still far from their pressure (they then sink into the floor).
+    if (it >= 1 && solver_error_ < s_.density_tolerance && worst < s_.max_density_tolerance) break;
   }
   // Pressure accelerations, added to the others.
+  boundary_pressures(p, gv);
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
       const double pi = p[i] / (rho[i] * rho[i]);
@@ -445,8 +504,8 @@ void SphSystem::solve_incompressible() {
         const double c = m * (pi + p[j] / (rho[j] * rho[j]));
         for (int k = 0; k < 3; ++k) a[k] -= c * g[k];
       });
-      walls(i, [&](std::uint32_t, const double* g, const double*, double) {
-        for (int k = 0; k < 3; ++k) a[k] -= m * pi * g[k];
+      walls(i, [&](std::uint32_t q, const double* g, const double*, double) {
+        for (int k = 0; k < 3; ++k) a[k] -= m * (pi + pb_rho2[q]) * g[k];
       });
       p_.ax[i] += a[0], p_.ay[i] += a[1], p_.az[i] += a[2];
     }
@@ -476,9 +535,13 @@ SphStats SphSystem::stats() const {
     const double err = std::abs(rho_[i] / s_.rest_density - 1.0);
     st.max_density_error = std::max(st.max_density_error, err);
     st.mean_density_error += err;
+    const double compression = std::max(0.0, rho_[i] / s_.rest_density - 1.0);
+    st.max_compression = std::max(st.max_compression, compression);
+    st.mean_compression += compression;
     st.max_speed = std::max(st.max_speed, std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]));
   }
   st.mean_density_error /= double(p_.size());
+  st.mean_compression /= double(p_.size());
   return st;
 }
 
@@ -498,12 +561,19 @@ double SphSystem::pressure_at(const Vec3& x) const {
   return sw > 0 ? sp / sw : std::numeric_limits<double>::quiet_NaN();
 }
 
+std::size_t SphSystem::iisph_bytes() const {
+  std::size_t doubles = rho_adv_.capacity() + aii_.capacity() + p_next_.capacity() + fgrad_.capacity() + bgrad_.capacity();
+  for (int k = 0; k < 3; ++k) doubles += vadv_[k].capacity() + dii_[k].capacity() + sum_dp_[k].capacity();
+  return doubles * sizeof(double);
+}
+
 std::size_t SphSystem::memory_bytes() const {
   return p_.memory_bytes() + b_.memory_bytes() + neighbors_.memory_bytes() + boundary_grid_.memory_bytes() +
          (rho_.capacity() + pressure_.capacity() + p_over_rho2_.capacity() + b_pressure_.capacity() + b_rho_.capacity() +
           b_p_over_rho2_.capacity()) * sizeof(double) +
          (fb_begin_.capacity() + fb_index_.capacity() + bf_begin_.capacity() + bf_index_.capacity() + cursor_.capacity()) *
-             sizeof(std::uint32_t);
+             sizeof(std::uint32_t) +
+         iisph_bytes();
 }
 
 }  // namespace cascade::models

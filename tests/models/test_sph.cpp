@@ -119,6 +119,48 @@ TEST(Sph, IisphKeepsTheDensityAtTenTimesTheTimeStep) {
   EXPECT_LT(sys.stats().max_speed, 0.1);  // the kick spreads, it does not grow
 }
 
+// IISPH at four times the weakly compressible step on a block collapsing in a closed box: the
+// corners where the free surface meets the floor and two walls are held (with walls pushing by
+// p_i alone the bottom corner particles sank through the floor in the first 20 steps).
+TEST(Sph, IisphHoldsACollapsingBlockInAClosedBoxAtFourTimesTheStep) {
+  SphSettings s;
+  s.spacing = 0.01;
+  s.gravity = {0, 0, -9.81};
+  const Box tank{{0, 0, 0}, {0.36, 0.12, 0.24}};
+  s.domain.box = {{-0.03, -0.03, -0.03}, {0.39, 0.15, 0.27}};  // the walls' particles inside
+  for (int a = 0; a < 3; ++a) {
+    Vec3 n{0, 0, 0};
+    n[a] = 1;
+    s.walls.push_back(Plane{tank.min, n, "box"});
+    n[a] = -1;
+    s.walls.push_back(Plane{tank.max, n, "box"});
+  }
+  ParticleSet p;
+  test::fill_block(p, {0, 0, 0}, {0.12, 0.12, 0.12}, 0.01);
+  s.solver = SphSettings::Solver::kIisph;
+  s.dt = 1;
+  s.allow_large_dt = true;
+  s.dt = 0.1 * SphSystem(s, p).critical_time_step();  // 4 x the weakly compressible 0.25 h/c
+  s.allow_large_dt = false;
+  SphSystem sys(s, p);
+  double compression = 0;
+  for (int k = 0; k < 300; ++k) {  // 0.3 s: the front has hit the far wall
+    sys.step();
+    for (double rho : sys.density()) compression = std::max(compression, rho / 1000.0 - 1.0);
+  }
+  // No particle more than half a spacing behind a wall: the first wall layer sits there.
+  const ParticleSet& q = sys.particles();
+  double behind = 0;
+  for (std::size_t i = 0; i < q.size(); ++i)
+    for (int a = 0; a < 3; ++a) {
+      const double x = a == 0 ? q.x[i] : a == 1 ? q.y[i] : q.z[i];
+      behind = std::max({behind, tank.min[a] - x, x - tank.max[a]});
+    }
+  EXPECT_LT(behind, 0.5 * s.spacing);
+  EXPECT_LT(compression, 0.02);
+  EXPECT_GT(*std::max_element(sys.particles().x.begin(), sys.particles().x.end()), 0.18);  // it did collapse
+}
+
 TEST(Sph, AParticleLeavingTheDomainStopsTheRunNamingIt) {
   SphSettings s = periodic_box(0.01, 10);
   s.domain.periodic = {true, true, false};

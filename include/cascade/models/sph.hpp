@@ -47,6 +47,7 @@ struct SphSettings {
   enum class Solver { kWeaklyCompressible, kIisph };
   Solver solver = Solver::kWeaklyCompressible;
   double density_tolerance = 1e-3;  ///< IISPH: mean |ρ/ρ0 - 1| to reach
+  double max_density_tolerance = 1e-2;  ///< IISPH: and the largest, on every compressed particle
   int max_iterations = 100;         ///< IISPH
   /// IISPH: Jacobi relaxation. 0.5 (the paper's) diverges with this kernel's 113 neighbours;
   /// 0.2-0.3 converge (measured, docs/models.md).
@@ -58,6 +59,10 @@ struct SphStats {
   Energies energy;
   double max_density_error = 0;   ///< max |ρ/ρ0 - 1|
   double mean_density_error = 0;  ///< mean |ρ/ρ0 - 1|
+  /// max(ρ/ρ0 - 1, 0), largest and mean: the compression alone (the free surface's kernel
+  /// deficit, tens of %, is in the errors above but is not compression).
+  double max_compression = 0;
+  double mean_compression = 0;
   double max_speed = 0;
 };
 
@@ -89,6 +94,7 @@ class SphSystem {
   /// IISPH: Jacobi iterations of the last step, and their final mean predicted density error.
   [[nodiscard]] int last_iterations() const { return iterations_; }
   [[nodiscard]] double last_solver_error() const { return solver_error_; }
+  [[nodiscard]] double last_solver_max_error() const { return solver_max_error_; }
   static constexpr double kMaxCourant = 0.4;
   [[nodiscard]] SphStats stats() const;
   /// The fluid's pressure at a point, as SPH represents the field: the Shepard-normalised
@@ -108,6 +114,8 @@ class SphSystem {
   // Fluid-to-boundary partners and the transpose, at every list build, from the positions
   // (x, y, z by slot) the fluid list was built on.
   void list_boundary(const double* x, const double* y, const double* z);
+  // The boundary particles' pressures from the fluid pressures p (b_pressure_, b_rho_, b_p_over_rho2_).
+  void boundary_pressures(const double* p, const Vec3& gravity);
   void solve_incompressible();  // IISPH: pressures and accelerations from the densities
   [[nodiscard]] Vec3 gravity_now() const;
 
@@ -125,8 +133,10 @@ class SphSystem {
   AlignedVector<std::uint32_t> fb_begin_, fb_index_, bf_begin_, bf_index_, cursor_;
   // IISPH per particle: advected velocity and density, d_ii, a_ii, Σ_j d_ij p_j, next pressure.
   AlignedVector<double> vadv_[3], rho_adv_, dii_[3], aii_, sum_dp_[3], p_next_;
+  AlignedVector<double> fgrad_, bgrad_;  // IISPH: -dW/dr / r of each fluid and wall list entry
+  [[nodiscard]] std::size_t iisph_bytes() const;
   int iterations_ = 0;
-  double solver_error_ = 0;
+  double solver_error_ = 0, solver_max_error_ = 0;
 };
 
 }  // namespace cascade::models

@@ -204,6 +204,12 @@ DemSystem::DemSystem(DemSettings settings, Particles particles)
       coefficients_[a * (nm_ + 1) + b] = pair_coefficients(s_.law, ma, mb);
     }
   check_particles();
+  // The arrays were grown particle by particle (up to 2x the size): hold exactly what is used.
+  for (AlignedVector<double>* a : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz, &p_.fx, &p_.fy,
+                                   &p_.fz, &p_.tx, &p_.ty, &p_.tz, &p_.radius, &p_.inv_mass, &p_.inv_inertia})
+    a->shrink_to_fit();
+  p_.id.shrink_to_fit();
+  p_.material.shrink_to_fit();
 
   max_radius_ = 0.0;
   double min_radius = std::numeric_limits<double>::infinity();
@@ -212,6 +218,15 @@ DemSystem::DemSystem(DemSettings settings, Particles particles)
   // small sphere dozens of list entries in a polydisperse packing.
   skin_ = s_.skin > 0.0 ? s_.skin : 0.3 * (p_.size() > 0 ? min_radius : 1.0);
   if (s_.rebuild_every_step) skin_ = 1e-9 * (p_.size() > 0 ? min_radius : 1.0);  // lists of current contacts
+  // The reference positions are floats: rebuild once a particle may have moved half the skin,
+  // less what rounding the references can hide (|x - float(x)| <= |x| 2^-24 on each axis).
+  double rounding2 = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const double e = std::max(std::abs(s_.domain.min[a]), std::abs(s_.domain.max[a])) * 0x1p-24;
+    rounding2 += e * e;
+  }
+  const double limit = 0.5 * skin_ - std::sqrt(rounding2);
+  move_limit2_ = limit > 0.0 ? limit * limit : -1.0;  // -1: every step (a domain huge against the skin)
   for (int a = 0; a < 3; ++a)
     if (s_.periodic[a] && 2.0 * (2.0 * max_radius_ + skin_) > s_.domain.max[a] - s_.domain.min[a])
       throw Error("domain: a periodic extent must be at least twice the largest diameter plus the skin");
@@ -247,6 +262,7 @@ void DemSystem::check_particles() const {
   const std::size_t n = p_.size();
   for (std::size_t i = 0; i < n; ++i) {
     const std::string who = "particle " + std::to_string(p_.id[i]);
+    if (p_.id[i] >= kWallTag) throw Error(who + ": ids must be below 2^31");
     const double r = p_.radius[i];
     if (!(r > 0.0) || !std::isfinite(r)) throw Error(who + ": radius must be a positive number");
     if (p_.material[i] < 0 || p_.material[i] >= static_cast<int>(s_.materials.size()))
@@ -267,33 +283,33 @@ void DemSystem::check_particles() const {
 void DemSystem::rebuild() {
   const std::size_t n = p_.size();
   const std::size_t nw = s_.walls.size();
-  // Keep the old list by particle id, to carry the tangential springs over.
+  // Keep the springs that are set (contacts) to carry them over: one compact list by old slot,
+  // particle partners by id, then walls tagged kWallTag | wall.
   const bool carry = !nbr_begin_.empty();
-  std::uint32_t max_id = 0;
-  for (std::uint32_t v : p_.id) max_id = std::max(max_id, v);
   if (carry) {
-    // Only springs that are set (contacts) need carrying: a compact copy, by old slot.
     old_begin_.resize(n + 1);
     old_nbr_id_.clear();
     old_xi_.clear();
     old_begin_[0] = 0;
+    auto keep = [&](std::uint32_t key, const double* xi) {
+      if (xi[0] == 0.0 && xi[1] == 0.0 && xi[2] == 0.0) return;
+      old_nbr_id_.push_back(key);
+      old_xi_.insert(old_xi_.end(), xi, xi + 3);
+    };
     for (std::size_t i = 0; i < n; ++i) {
-      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
-        const double* xi = &xi_[3 * std::size_t{k}];
-        if (xi[0] == 0.0 && xi[1] == 0.0 && xi[2] == 0.0) continue;
-        old_nbr_id_.push_back(p_.id[nbr_[k]]);
-        old_xi_.insert(old_xi_.end(), xi, xi + 3);
-      }
+      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) keep(p_.id[nbr_[k]], &xi_[3 * std::size_t{k}]);
+      for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) keep(kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
       old_begin_[i + 1] = static_cast<std::uint32_t>(old_nbr_id_.size());
     }
-    old_slot_of_id_.assign(std::size_t{max_id} + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) old_slot_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
-    old_wall_begin_ = wall_begin_;
-    resize_with_slack(old_wall_, wall_.size());
-    std::copy(wall_.begin(), wall_.end(), old_wall_.begin());
-    resize_with_slack(old_wall_xi_, wall_xi_.size());
-    std::copy(wall_xi_.begin(), wall_xi_.end(), old_wall_xi_.begin());
   }
+  // The old spring of the particle now in slot i (it was in slot o) with `key`, or none.
+  auto carried = [&](std::uint32_t o, std::uint32_t key, double* xi) {
+    for (std::uint32_t q = old_begin_[o]; q < old_begin_[o + 1]; ++q)
+      if (old_nbr_id_[q] == key) {
+        std::copy_n(&old_xi_[3 * std::size_t{q}], 3, xi);
+        return;
+      }
+  };
 
   GridSpec spec;
   spec.cell_size = 2.0 * max_radius_ + skin_;
@@ -310,11 +326,11 @@ void DemSystem::rebuild() {
     for (std::size_t k = 0; k < n; ++k) scratch_[k] = (*a)[order[k]];
     std::copy(scratch_.begin(), scratch_.end(), a->begin());
   }
-  scratch_ids_.resize(n);
-  for (std::size_t k = 0; k < n; ++k) scratch_ids_[k] = p_.id[order[k]];
-  std::copy(scratch_ids_.begin(), scratch_ids_.end(), p_.id.begin());
-  for (std::size_t k = 0; k < n; ++k) scratch_ids_[k] = static_cast<std::uint32_t>(p_.material[order[k]]);
-  for (std::size_t k = 0; k < n; ++k) p_.material[k] = static_cast<std::int32_t>(scratch_ids_[k]);
+  // Ids and materials through the same scratch (32-bit integers are exact in a double).
+  for (std::size_t k = 0; k < n; ++k) scratch_[k] = p_.id[order[k]];
+  for (std::size_t k = 0; k < n; ++k) p_.id[k] = static_cast<std::uint32_t>(scratch_[k]);
+  for (std::size_t k = 0; k < n; ++k) scratch_[k] = p_.material[order[k]];
+  for (std::size_t k = 0; k < n; ++k) p_.material[k] = static_cast<std::int32_t>(scratch_[k]);
 
   // Directed neighbour list: every pair within r_i + r_j + skin, from both sides, each
   // particle's partners in ascending slot order (so the force sums are in the same order
@@ -373,15 +389,8 @@ void DemSystem::rebuild() {
   if (carry) {
     parallel_for(n, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i) {
-        const std::uint32_t o = old_slot_of_id_[p_.id[i]];
-        for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
-          const std::uint32_t partner = p_.id[nbr_[k]];
-          for (std::uint32_t q = old_begin_[o]; q < old_begin_[o + 1]; ++q)
-            if (old_nbr_id_[q] == partner) {
-              std::copy_n(&old_xi_[3 * q], 3, &xi_[3 * k]);
-              break;
-            }
-        }
+        const std::uint32_t o = order[i];  // the slot particle i had before the reordering
+        for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) carried(o, p_.id[nbr_[k]], &xi_[3 * std::size_t{k}]);
       }
     });
   }
@@ -401,19 +410,13 @@ void DemSystem::rebuild() {
   resize_with_slack(wall_xi_, wall_.size() * 3);
   std::fill(wall_xi_.begin(), wall_xi_.end(), 0.0);
   if (carry) {
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t o = old_slot_of_id_[p_.id[i]];
+    for (std::size_t i = 0; i < n; ++i)
       for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k)
-        for (std::uint32_t q = old_wall_begin_[o]; q < old_wall_begin_[o + 1]; ++q)
-          if (old_wall_[q] == wall_[k]) {
-            std::copy_n(&old_wall_xi_[3 * q], 3, &wall_xi_[3 * k]);
-            break;
-          }
-    }
+        carried(order[i], kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
   }
-  x0_.assign(p_.x.begin(), p_.x.end());
-  y0_.assign(p_.y.begin(), p_.y.end());
-  z0_.assign(p_.z.begin(), p_.z.end());
+  x0_.resize(n), y0_.resize(n), z0_.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    x0_[i] = static_cast<float>(p_.x[i]), y0_[i] = static_cast<float>(p_.y[i]), z0_[i] = static_cast<float>(p_.z[i]);
   prepare_pair_strategy();
   ++rebuilds_;
 }
@@ -607,7 +610,7 @@ void DemSystem::step() {
   double* spin[3] = {p.wx.data(), p.wy.data(), p.wz.data()};
   const double* force[3] = {p.fx.data(), p.fy.data(), p.fz.data()};
   const double* torque[3] = {p.tx.data(), p.ty.data(), p.tz.data()};
-  const double* ref[3] = {x0_.data(), y0_.data(), z0_.data()};
+  const float* ref[3] = {x0_.data(), y0_.data(), z0_.data()};
   // First half kick and drift (periodic axes wrap); the largest displacement since the last
   // rebuild; the first slot that left the domain or is not finite. One pass, one thread team.
   double max_move2 = 0.0;
@@ -632,10 +635,10 @@ void DemSystem::step() {
       vel[a][i] += force[a][i] * im;
       spin[a][i] += torque[a][i] * ii;
       double x = pos[a][i] + vel[a][i] * dt;
-      double d = x - ref[a][i];
+      double d = x - double(ref[a][i]);
       if (any_periodic && s_.periodic[a]) {
         x -= length[a] * std::floor((x - box.min[a]) * inv_length[a]);
-        d = x - ref[a][i];
+        d = x - double(ref[a][i]);
         d -= length[a] * std::nearbyint(d * inv_length[a]);
       }
       pos[a][i] = x;
@@ -652,7 +655,7 @@ void DemSystem::step() {
     throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +
                 (finite ? " left the domain at " : " has a non-finite position ") + vec_text(p.x[bad], p.y[bad], p.z[bad]));
   }
-  if (s_.rebuild_every_step || !(max_move2 <= 0.25 * skin_ * skin_)) rebuild();
+  if (s_.rebuild_every_step || !(max_move2 <= move_limit2_)) rebuild();
   compute_forces();
   // Second half kick, and the first slot that blew up (NaN or faster than max_speed).
   const double limit2 = s_.max_speed * s_.max_speed;
@@ -711,15 +714,13 @@ DemStats DemSystem::stats() const {
 }
 
 std::size_t DemSystem::memory_bytes() const {
-  std::size_t doubles = 18 * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity() +
-                        x0_.capacity() + y0_.capacity() + z0_.capacity();
+  std::size_t doubles = 18 * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity();
   // Everything the system holds, scratch for rebuilds included.
-  doubles += old_xi_.capacity() + old_wall_xi_.capacity() + scratch_.capacity() + entry_force_.capacity();
+  doubles += old_xi_.capacity() + scratch_.capacity() + entry_force_.capacity();
   std::size_t words = p_.id.capacity() + p_.material.capacity() + nbr_begin_.capacity() +
                       nbr_.capacity() + wall_begin_.capacity() + wall_.capacity() +
-                      old_begin_.capacity() + old_nbr_id_.capacity() + old_slot_of_id_.capacity() +
-                      scratch_ids_.capacity() + old_wall_begin_.capacity() + old_wall_.capacity() +
-                      mirror_.capacity();
+                      old_begin_.capacity() + old_nbr_id_.capacity() +
+                      mirror_.capacity() + x0_.capacity() + y0_.capacity() + z0_.capacity();  // floats
   return doubles * sizeof(double) + words * 4 + grid_.memory_bytes();
 }
 

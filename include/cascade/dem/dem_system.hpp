@@ -162,11 +162,12 @@ class DemSystem {
   // Wall candidates (walls within r + skin at the last rebuild): CSR by slot.
   std::vector<std::uint32_t> wall_begin_, wall_;
   AlignedVector<double> wall_xi_;   // tangential spring per wall candidate, 3 doubles
-  AlignedVector<double> x0_, y0_, z0_;  // positions at the last rebuild
+  AlignedVector<float> x0_, y0_, z0_;  // positions at the last rebuild (rounding in move_limit2_)
+  double move_limit2_ = 0;             // squared displacement that triggers a rebuild
   // Scratch for rebuilds (kept to avoid reallocation).
-  std::vector<std::uint32_t> old_begin_, old_nbr_id_, old_slot_of_id_, scratch_ids_;
-  std::vector<std::uint32_t> old_wall_begin_, old_wall_;
-  std::vector<double> old_xi_, old_wall_xi_, scratch_;
+  std::vector<std::uint32_t> old_begin_, old_nbr_id_;
+  std::vector<double> old_xi_, scratch_;
+  static constexpr std::uint32_t kWallTag = 0x80000000u;  // in old_nbr_id_: a wall, not a particle id
 };
 
 }  // namespace cascade

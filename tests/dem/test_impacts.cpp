@@ -85,6 +85,20 @@ TEST(HertzImpact, TwoGlassSpheresMatchHertzTheory) {
   EXPECT_NEAR(r.speed_after / r.speed_before, 1.0, 1e-3);
 }
 
+// Ids at and above 2^31 are refused by name: the spring carry-over tags walls with the top bit.
+TEST(Particles, AnIdOfTwoToTheThirtyFirstIsRefusedNamingIt) {
+  DemSettings s = open_box(0.1, 2e-8);
+  s.materials = {glass()};
+  Particles p;
+  p.add(0x80000000u, 0.01, s.materials[0], 0, {0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  try {
+    DemSystem sys(s, p);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("particle 2147483648: ids must be below 2^31"), std::string::npos) << e.what();
+  }
+}
+
 TEST(HertzImpact, AluminiumSphereOnARigidPlaneMatchesHertzTheory) {
   // Chung & Ooi test 2: R = 0.1 m, E = 70 GPa, ν = 0.3, ρ = 2699 kg/m³, 0.2 m/s.
   DemSettings s = open_box(1.0, 2e-7);

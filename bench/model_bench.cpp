@@ -44,18 +44,31 @@ std::vector<Plane> box_walls(const Box& b) {
   return w;
 }
 
+// The figures every model reports, from the timed seconds of o.steps steps.
 template <class System>
-void time_steps(System& sys, const ModelBenchOptions& o, ModelBenchResult& r) {
-  for (std::uint64_t s = 0; s < o.settle_steps; ++s) sys.step();
-  const auto t0 = std::chrono::steady_clock::now();
-  for (std::uint64_t s = 0; s < o.steps; ++s) sys.step();
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  r.n = sys.particles().size();
+void report(const System& sys, const ModelBenchOptions& o, double seconds, std::size_t n, ModelBenchResult& r) {
+  r.seconds = seconds;
+  r.n = n;
   r.steps = o.steps;
   r.dt = sys.settings().dt;
   r.particle_steps_per_s = double(r.n) * double(o.steps) / r.seconds;
   r.steps_per_s = double(o.steps) / r.seconds;
   r.bytes_per_particle = double(sys.memory_bytes()) / double(r.n);
+}
+
+// o.steps steps after `settle` untimed ones.
+template <class System>
+double timed_steps(System& sys, const ModelBenchOptions& o, std::uint64_t settle) {
+  for (std::uint64_t s = 0; s < settle; ++s) sys.step();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::uint64_t s = 0; s < o.steps; ++s) sys.step();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+template <class System>
+void time_steps(System& sys, const ModelBenchOptions& o, ModelBenchResult& r) {
+  const double seconds = timed_steps(sys, o, o.settle_steps);
+  report(sys, o, seconds, sys.particles().size(), r);
 }
 
 }  // namespace
@@ -124,13 +137,7 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
       r.peak_compression = std::max(r.peak_compression, st.max_compression);
       r.mean_compression += st.mean_compression / double(o.steps);
     }
-    r.seconds = seconds;
-    r.n = sys.particles().size();
-    r.steps = o.steps;
-    r.dt = s.dt;
-    r.particle_steps_per_s = double(r.n) * double(o.steps) / r.seconds;
-    r.steps_per_s = double(o.steps) / r.seconds;
-    r.bytes_per_particle = double(sys.memory_bytes()) / double(r.n);
+    report(sys, o, seconds, sys.particles().size(), r);
     const models::SphStats st = sys.stats();
     r.max_density_error = st.max_density_error;
     r.mean_density_error = st.mean_density_error;
@@ -164,16 +171,7 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
     s.allow_large_dt = false;
     models::VortexSystem sys(s, std::move(v));
     r.sum = o.sum;
-    for (std::uint64_t k = 0; k < o.settle_steps; ++k) sys.step();
-    const auto t0 = std::chrono::steady_clock::now();
-    for (std::uint64_t k = 0; k < o.steps; ++k) sys.step();
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    r.n = o.n;
-    r.steps = o.steps;
-    r.dt = s.dt;
-    r.particle_steps_per_s = double(r.n) * double(o.steps) / r.seconds;
-    r.steps_per_s = double(o.steps) / r.seconds;
-    r.bytes_per_particle = double(sys.memory_bytes()) / double(r.n);
+    report(sys, o, timed_steps(sys, o, o.settle_steps), o.n, r);
   } else if (o.kind == "fire") {
     models::FireSettings s;
     s.dt = 5e-3;
@@ -198,16 +196,8 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
     models::FireSystem sys(s);
     // Settle until the population is steady (one lifetime), then time.
     const auto settle = std::max<std::uint64_t>(o.settle_steps, static_cast<std::uint64_t>(e.lifetime / s.dt) + 1);
-    for (std::uint64_t k = 0; k < settle; ++k) sys.step();
-    const auto t0 = std::chrono::steady_clock::now();
-    for (std::uint64_t k = 0; k < o.steps; ++k) sys.step();
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    r.n = sys.particles().size();
-    r.steps = o.steps;
-    r.dt = s.dt;
-    r.particle_steps_per_s = double(r.n) * double(o.steps) / r.seconds;
-    r.steps_per_s = double(o.steps) / r.seconds;
-    r.bytes_per_particle = double(sys.memory_bytes()) / double(r.n);
+    const double seconds = timed_steps(sys, o, settle);
+    report(sys, o, seconds, sys.particles().size(), r);
   } else {
     throw Error("bench model: --kind must be spring-mass, sph, vortex or fire");
   }

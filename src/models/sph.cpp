@@ -326,14 +326,13 @@ void SphSystem::evaluate() {
 void SphSystem::solve_incompressible() {
   // IISPH (Ihmsen, Cornelis, Solenthaler, Horvath & Teschner 2014, Algorithm 1) with symplectic
   // Euler, whose x(t+dt) = x + dt v_adv + dt² a_p is what the equation assumes. Wall particles
-  // count in the densities and push as fluid particles at rest would, with the pressure
-  // p_b = p_i + ρ_i g·(x_b - x_i) (Adami et al.'s extrapolation to one partner, its head term
-  // cut at 0), ρ_b = ρ_i: -m (2 p_i + head) / ρ_i² ∇W_ib. The p_i part stays implicit (in d_ii),
-  // the head is a known force (in the advection). Pushing with p_i alone (Akinci et al.) cancels
-  // against the fluid side of a full kernel and does nothing where p_i = 0: the bottom of a deep
-  // column and the corner of a collapsing block, where the free surface meets the floor, sank
-  // through it at 4x the weakly compressible step. A lagged Adami average over the partners
-  // instead left the settled tank with 0.05-0.08 m/s of noise (both measured, docs/models.md).
+  // count in the densities and push as fluid particles at rest would: -m (p_i/ρ_i² + p_b/ρ0²)
+  // ∇W_ib with p_b Adami et al.'s extrapolation (as in the weakly compressible solver),
+  // re-evaluated from every Jacobi iterate. Of it, 2 p_i/ρ_i² is implicit (in d_ii) and
+  // p_b/ρ0² - p_i/ρ_i² lagged (in Σ d_ij p_j). Pushing with p_i alone (Akinci et al.) cancels
+  // against the fluid side of a full kernel and does nothing where p_i = 0: the bottom corner
+  // of a collapsing block, where the free surface meets the floor, sank through it at 4x the
+  // weakly compressible step (measured, docs/models.md).
   const std::size_t n = p_.size();
   const double h = kernel_.h, h2 = h * h, m = mass_, rho0 = s_.rest_density, dt = s_.dt, dt2 = dt * dt;
   const double grad = -20.0 * kernel_.sigma / h2;  // dW/dr / r = grad (1 - q)³
@@ -441,7 +440,7 @@ void SphSystem::solve_incompressible() {
       aii_[i] = aii;
     }
   }, 256);
-  // Relaxed Jacobi until the mean predicted density error is below the tolerance.
+  // Relaxed Jacobi until the mean and the largest predicted density errors are below theirs.
   const double omega = s_.relaxation;
   iterations_ = 0;
   const double* pb_rho2 = b_p_over_rho2_.data();
@@ -459,7 +458,6 @@ void SphSystem::solve_incompressible() {
           const double c = -dt2 * m * (pb_rho2[q] - pi_rho2);
           for (int k = 0; k < 3; ++k) sdp[k] += c * g[k];
         });
-
         for (int k = 0; k < 3; ++k) sum_dp_[k][i] = sdp[k];
       }
     }, 256);

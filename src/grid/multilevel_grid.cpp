@@ -24,15 +24,18 @@ void MultilevelGrid::build(std::span<const double> x, std::span<const double> y,
   }
   if (n == 0 || hi == 0.0) lo = hi = 1.0;  // all coincident-point queries: any cell size works
 
-  // Levels: the top cell is the largest reach, each finer one `ratio` times smaller, until the
-  // smallest reach fits (at most max_levels). Level of a particle: the finest whose cell holds
-  // its reach.
+  // Levels: the finest cell is the smallest reach, each coarser one `ratio` times larger, and the
+  // top one the largest reach (at most max_levels). Level of a particle: the finest whose cell
+  // holds its reach. Anchored at the bottom, the finest level — where most particles of a
+  // polydisperse packing live — has the tightest cell: anchored at the top, its cell was up to
+  // `ratio` times the small reach (1.56x at size ratio 50: 3.8x the candidates).
+  lo = std::max(lo, 1e-300);
   int count = 1;
-  while (count < spec.max_levels && hi / std::pow(spec.ratio, count) >= std::max(lo, 1e-300)) ++count;
+  while (count < spec.max_levels && lo * std::pow(spec.ratio, count - 1) < hi) ++count;
   levels_.resize(static_cast<std::size_t>(count));
   for (int l = 0; l < count; ++l) {
     Level& lv = levels_[static_cast<std::size_t>(l)];
-    lv.cell = hi / std::pow(spec.ratio, count - 1 - l);
+    lv.cell = l == count - 1 ? hi : lo * std::pow(spec.ratio, l);
     lv.ids.clear();
     lv.x.clear(), lv.y.clear(), lv.z.clear(), lv.reach.clear();
   }

@@ -70,19 +70,22 @@ TEST(MultilevelGrid, LevelsFollowTheSizeDistribution) {
   for (std::size_t i = 0; i < reach.size(); ++i) reach[i] = 2 * c.r[i];
   MultilevelGrid g;
   g.build(c.x, c.y, c.z, reach, MultilevelSpec{});
-  // Reach from 0.002 to 0.2: cells 0.2 / 2^6 = 0.0031 ... 0.2, the finest holding the smallest.
-  ASSERT_EQ(g.levels(), 7);
+  // Reach from about 0.002 to 0.2: cells smallest × 2^l up to 0.256 > 0.2, the top one the
+  // largest reach: 8 levels, the finest exactly the smallest reach.
   const double smallest = *std::min_element(reach.begin(), reach.end());
-  EXPECT_GE(g.cell_size(0), smallest);
-  EXPECT_LT(g.cell_size(0), 2.0 * smallest);
-  EXPECT_DOUBLE_EQ(g.cell_size(g.levels() - 1), *std::max_element(reach.begin(), reach.end()));
+  const double largest = *std::max_element(reach.begin(), reach.end());
+  ASSERT_EQ(g.levels(), static_cast<int>(std::ceil(std::log2(largest / smallest))) + 1);
+  EXPECT_DOUBLE_EQ(g.cell_size(0), smallest);
+  EXPECT_DOUBLE_EQ(g.cell_size(g.levels() - 1), largest);
   std::size_t total = 0;
   for (int l = 0; l < g.levels(); ++l) {
     total += g.level_size(l);
-    if (l > 0) {
+    if (l > 0 && l < g.levels() - 1) {
       EXPECT_DOUBLE_EQ(g.cell_size(l), 2.0 * g.cell_size(l - 1));
     }
   }
+  EXPECT_GT(g.cell_size(g.levels() - 1), g.cell_size(g.levels() - 2));
+  EXPECT_LE(g.cell_size(g.levels() - 1), 2.0 * g.cell_size(g.levels() - 2));
   EXPECT_EQ(total, c.r.size());
   // Candidates per real pair stay small (a uniform grid at cells of the largest size would
   // examine orders of magnitude more).

@@ -164,8 +164,7 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
   built_dims_ = dims_, built_origin_ = origin_, built_edge_ = edge_, built_n_ = n;
   keys_valid_ = keep_keys;  // set below: the slot keys of this build (repair or full sort)
   if (same_layout && n > 0) {
-    run_workers(workers, [&](int w) { compute_keys(px, py, pz, chunk_of(n, workers, w), key); });
-    if (repair_order(fraction)) {
+    if (repair_order(px, py, pz, fraction)) {
       gather_positions();
       return;
     }
@@ -224,57 +223,138 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
   gather_positions();
 }
 
-bool UniformGrid::repair_order(double fraction) {
-  // Keys are computed (key_, input order = the previous sorted order). Movers: particles whose
-  // cell differs from the one their slot had; the others still appear in key order.
+bool UniformGrid::repair_order(const double* px, const double* py, const double* pz, double fraction) {
+  // Input order = the previous sorted order. Movers: particles whose cell differs from the one
+  // their slot had; the others still appear in key order. Every pass runs on all workers and
+  // the passes are fused (keys with the mover count, the merge with the cell starts): a serial
+  // merge made the repair slower than the parallel counting sort at any mover fraction.
   const std::size_t n = n_;
-  const std::uint32_t* key = key_.data();
+  std::uint32_t* key = key_.data();
   const std::uint32_t* old_key = sorted_key_.data();
   const int workers = std::min(workers_for(n), 256);
-  std::size_t counts[256] = {};
+  std::size_t first_mover[257] = {};  // per input chunk: movers before it, then the total
   run_workers(workers, [&](int w) {
     const IndexRange r = chunk_of(n, workers, w);
     std::size_t c = 0;
-    for (std::size_t i = r.begin; i < r.end; ++i) c += key[i] != old_key[i];
-    counts[w] = c;
+    constexpr std::size_t kBlock = 2048;  // keys still in L1 when counted
+    for (std::size_t b = r.begin; b < r.end; b += kBlock) {
+      const std::size_t e = std::min(r.end, b + kBlock);
+      compute_keys(px, py, pz, IndexRange{b, e}, key);
+      for (std::size_t i = b; i < e; ++i) c += key[i] != old_key[i];
+    }
+    first_mover[w + 1] = c;
   });
-  std::size_t m = 0;
-  for (int w = 0; w < workers; ++w) m += counts[w];
+  for (int w = 0; w < workers; ++w) first_mover[w + 1] += first_mover[w];
+  const std::size_t m = first_mover[workers];
   movers_count_ = m;
   if (double(m) > fraction * double(n)) return false;
+  std::uint32_t* order = order_.data();
+  repaired_ = true;
+  if (m == 0) {
+    // Nothing moved: the order is the input's, the slot keys and cell starts are the last build's.
+    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t k = b; k < e; ++k) order[k] = static_cast<std::uint32_t>(k);
+    });
+    return true;
+  }
+  // Room for the most movers a repair may have, once: later repairs allocate nothing.
+  movers_.reserve(static_cast<std::size_t>(fraction * double(n)) + 1);
   resize_for_overwrite(movers_, m);
   std::uint32_t* mov = movers_.data();
-  std::size_t at = 0;
-  for (std::size_t i = 0; i < n && at < m; ++i)
-    if (key[i] != old_key[i]) mov[at++] = static_cast<std::uint32_t>(i);
+  run_workers(workers, [&](int w) {
+    const IndexRange r = chunk_of(n, workers, w);
+    std::size_t at = first_mover[w];
+    for (std::size_t i = r.begin; i < r.end && at < first_mover[w + 1]; ++i)
+      if (key[i] != old_key[i]) mov[at++] = static_cast<std::uint32_t>(i);
+  });
   // The order of a stable counting sort is (key, input index): movers sorted by it, merged with
   // the non-movers (already in it) give exactly that order.
-  std::sort(mov, mov + m, [&](std::uint32_t a, std::uint32_t b) { return key[a] != key[b] ? key[a] < key[b] : a < b; });
-  std::uint32_t* order = order_.data();
+  auto before = [&](std::uint32_t a, std::uint32_t kb, std::uint32_t b) { return key[a] != kb ? key[a] < kb : a < b; };
+  std::sort(mov, mov + m, [&](std::uint32_t a, std::uint32_t b) { return before(a, key[b], b); });
+  // Each input chunk merges its non-movers with the movers that fall between its first
+  // non-mover and the next chunk's: split[w], by binary search; chunk 0 takes the movers
+  // before every non-mover, the last those after.
+  std::size_t split[257];
+  split[0] = 0, split[workers] = m;
+  for (int w = 1; w < workers; ++w) {
+    std::size_t f = chunk_of(n, workers, w).begin;
+    while (f < n && key[f] != old_key[f]) ++f;
+    split[w] = f == n ? m
+                      : static_cast<std::size_t>(std::partition_point(mov, mov + m, [&](std::uint32_t a) {
+                          return before(a, key[f], static_cast<std::uint32_t>(f));
+                        }) - mov);
+  }
+  // Cell starts on the way: cell c's start is the first slot whose key is at least c, written
+  // by whichever chunk emits that slot (the chunks' outputs are disjoint and in key order).
+  // Non-movers go in runs: a run of consecutive input slots [a, e) lands on slots shifted by
+  // δ = k - a, and the cells that start strictly inside it started inside it before, so their
+  // starts move by δ in place (the start array still holds the last build's).
   std::uint32_t* new_key = next_sorted_key_.data();
-  std::size_t k = 0, next = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (key[i] != old_key[i]) continue;
-    const std::uint32_t ki = key[i];
-    while (next < m && (key[mov[next]] < ki || (key[mov[next]] == ki && mov[next] < i))) {
-      new_key[k] = key[mov[next]];
-      order[k++] = mov[next++];
-    }
-    new_key[k] = ki;
-    order[k++] = static_cast<std::uint32_t>(i);
-  }
-  for (; next < m; ++next) {
-    new_key[k] = key[mov[next]];
-    order[k++] = mov[next];
-  }
-  // First slot of every cell, from the sorted keys.
   std::uint32_t* start = start_.data();
-  std::size_t c = 0;
-  for (std::size_t slot = 0; slot < n; ++slot)
-    while (c <= new_key[slot]) start[c++] = static_cast<std::uint32_t>(slot);
-  while (c <= cell_count_) start[c++] = static_cast<std::uint32_t>(n);
+  run_workers(workers, [&](int w) {
+    const IndexRange r = chunk_of(n, workers, w);
+    std::size_t next = split[w];
+    const std::size_t last = split[w + 1];
+    std::size_t k = (r.begin - first_mover[w]) + split[w];  // non-movers and movers before this chunk's
+    // The key of the slot before k: the larger of the last earlier mover's and the last earlier
+    // non-mover's (keys do not decrease along the slots); none at slot 0.
+    std::size_t from = 0;
+    if (k > 0) {
+      std::uint32_t prev = split[w] > 0 ? key[mov[split[w] - 1]] : 0;
+      std::size_t i0 = r.begin;
+      while (i0 > 0 && key[i0 - 1] != old_key[i0 - 1]) --i0;
+      if (i0 > 0) prev = std::max(prev, key[i0 - 1]);
+      from = std::size_t{prev} + 1;
+    }
+    auto emit = [&](std::uint32_t index) {
+      const std::uint32_t kk = key[index];
+      for (std::size_t c = from; c <= kk; ++c) start[c] = static_cast<std::uint32_t>(k);
+      from = std::size_t{kk} + 1;
+      new_key[k] = kk;
+      order[k++] = index;
+    };
+    auto copy_run = [&](std::size_t a, std::size_t e) {
+      const std::uint32_t ka = key[a], ke = key[e - 1];
+      for (std::size_t c = from; c <= ka; ++c) start[c] = static_cast<std::uint32_t>(k);
+      const auto shift = static_cast<std::uint32_t>(k - a);  // modulo 2^32: slots fit in 32 bits
+      for (std::size_t c = std::size_t{ka} + 1; c <= ke; ++c) start[c] += shift;
+      for (std::size_t t = a; t < e; ++t) order[k + (t - a)] = static_cast<std::uint32_t>(t);
+      std::copy(key + a, key + e, new_key + k);
+      k += e - a;
+      from = std::size_t{ke} + 1;
+    };
+    std::size_t i = r.begin;
+    while (i < r.end) {
+      if (key[i] != old_key[i]) {
+        ++i;
+        continue;
+      }
+      std::size_t j = i;
+      while (j < r.end && key[j] == old_key[j]) ++j;
+      while (i < j) {
+        while (next < last && before(mov[next], key[i], static_cast<std::uint32_t>(i))) emit(mov[next++]);
+        // The run's prefix that comes before the next mover.
+        std::size_t e = j;
+        if (next < last) {
+          const std::uint32_t mv = mov[next];
+          std::size_t lo = i + 1, hi = j;  // mv is not before i
+          while (lo < hi) {
+            const std::size_t mid = lo + (hi - lo) / 2;
+            if (before(mv, key[mid], static_cast<std::uint32_t>(mid))) hi = mid;
+            else lo = mid + 1;
+          }
+          e = lo;
+        }
+        copy_run(i, e);
+        i = e;
+      }
+    }
+    while (next < last) emit(mov[next++]);
+  });
+  // Cells after the last slot's key start at n.
+  const std::size_t tail = std::size_t{new_key[n - 1]} + 1;
+  for (std::size_t c = tail; c <= cell_count_; ++c) start[c] = static_cast<std::uint32_t>(n);
   std::swap(sorted_key_, next_sorted_key_);
-  repaired_ = true;
   return true;
 }
 

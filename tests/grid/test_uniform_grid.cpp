@@ -351,8 +351,12 @@ TEST(UniformGrid, RepairingThePreviousOrderGivesTheFullSortsResult) {
   // A simulation's rebuild: the input in the previous sorted order, a fraction of the
   // particles moved to other cells. The repaired order and cell starts must equal a fresh
   // full counting sort's, whichever path the build takes.
+  // Worker counts 1, 2 and 7: the parallel merge splits the movers between input chunks.
+  const int threads_before = thread_count();
+  for (int threads : {1, 2, 7})
   for (bool periodic : {false, true}) {
     for (double moved : {0.0, 0.001, 0.02, 0.3}) {
+      set_thread_count(threads);
       Random rng(17);
       const std::size_t n = 20000;
       std::vector<double> x(n), y(n), z(n);
@@ -365,9 +369,16 @@ TEST(UniformGrid, RepairingThePreviousOrderGivesTheFullSortsResult) {
       spec.adaptive_fraction = 0.05;
       UniformGrid adaptive;
       adaptive.build(x, y, z, spec);
-      // Reorder into grid order (as the DEM does), then move some particles.
+      // Reorder into grid order (as the DEM does), then move some particles; four rebuilds in a
+      // row, so that repairs also start from a repaired build.
       std::vector<double> sx(n), sy(n), sz(n);
       adaptive.gather<double>(x, sx), adaptive.gather<double>(y, sy), adaptive.gather<double>(z, sz);
+      for (int round = 0; round < 4; ++round) {
+      if (round > 0) {
+        std::vector<double> tx(n), ty(n), tz(n);
+        adaptive.gather<double>(sx, tx), adaptive.gather<double>(sy, ty), adaptive.gather<double>(sz, tz);
+        sx = tx, sy = ty, sz = tz;
+      }
       for (std::size_t i = 0; i < n; ++i) {
         if (rng.uniform() < moved) sx[i] = rng.uniform(0, 10), sz[i] = rng.uniform(0, 10);
         else sx[i] += rng.uniform(-1e-3, 1e-3) * (periodic ? 1.0 : 0.0);  // tiny moves, mostly same cell
@@ -379,7 +390,7 @@ TEST(UniformGrid, RepairingThePreviousOrderGivesTheFullSortsResult) {
       full.build(sx, sy, sz, plain);
       EXPECT_EQ(adaptive.last_build_repaired(), moved <= 0.02) << moved;
       ASSERT_TRUE(std::equal(adaptive.sorted_order().begin(), adaptive.sorted_order().end(), full.sorted_order().begin()))
-          << "moved " << moved << " periodic " << periodic;
+          << "moved " << moved << " periodic " << periodic << " round " << round << " threads " << threads;
       for (std::size_t c = 0; c < full.cell_count(); ++c) {
         ASSERT_EQ(adaptive.cell_begin(c), full.cell_begin(c)) << c;
         ASSERT_EQ(adaptive.cell_end(c), full.cell_end(c)) << c;
@@ -388,8 +399,10 @@ TEST(UniformGrid, RepairingThePreviousOrderGivesTheFullSortsResult) {
       adaptive.for_each_pair(0.5, [&](const PairGeometry&) { ++pairs_a; });
       full.for_each_pair(0.5, [&](const PairGeometry&) { ++pairs_f; });
       EXPECT_EQ(pairs_a, pairs_f);
+      }
     }
   }
+  set_thread_count(threads_before);
 }
 
 }  // namespace

@@ -52,11 +52,10 @@ struct GridSpec {
 };
 
 /// Fraction of particles changing cells below which repairing the previous order beats the
-/// full counting sort. Measured by `cascade bench grid --movers F` (docs/grid.md): on this CPU
-/// the parallel counting sort of a nearly sorted input wins at every fraction, even 0, so the
-/// automatic choice is the counting sort; the repair stays available with an explicit
-/// adaptive_fraction (a GPU's atomic counting sort is where Oliveira et al. measured gains).
-inline constexpr double kAdaptiveCrossover = 0.0;
+/// full counting sort, measured by `cascade bench grid --movers F` (docs/grid.md): at 10^5 and
+/// 10^6 points on 2 threads the repair is faster below 1 % (1.2-3.8x), even at 1 % and slower
+/// from 3 %.
+inline constexpr double kAdaptiveCrossover = 0.01;
 
 /// One pair found by the grid. Indices are slots in the grid's sorted order: map them back with
 /// UniformGrid::original_index, or keep particle data in sorted order (UniformGrid::gather).
@@ -236,7 +235,7 @@ class UniformGrid {
   bool repaired_ = false;
   std::size_t movers_count_ = 0;
   /// Repairs the previous order; false (nothing changed) when too many particles moved.
-  bool repair_order(double fraction);
+  bool repair_order(const double* px, const double* py, const double* pz, double fraction);
   std::array<AlignedVector<double>, 3> pos_;  // sorted positions, padded
 };
 

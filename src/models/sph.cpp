@@ -444,36 +444,74 @@ void SphSystem::solve_incompressible() {
   const double omega = s_.relaxation;
   iterations_ = 0;
   const double* pb_rho2 = b_p_over_rho2_.data();
+  // The sweeps, vectorised over each particle's partners (8 lanes with AVX-512), the kernel
+  // factor G (1 - q)³ from the distance in the lanes. q_j = p_j/ρ_j²; w_j = d_jj p_j + Σ_k d_jk p_k,
+  // so that what p_j's neighbours do to ρ_i needs 6 gathers a partner, not 10.
+  const Separation sep{period, period[0] > 0 || period[1] > 0 || period[2] > 0};
+  const double big_g = -grad, inv_h = 1.0 / h;
+  const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
+  const double* bx = b_.x.data(), *by = b_.y.data(), *bz = b_.z.data();
+  q_.resize(n);
+  // Σ over a list run of f(lanes' gather mask, factor G t³, d): the lanes within the support.
+  auto lanes = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* j, std::uint32_t count,
+                   std::size_t i, auto&& f) {
+    const Vec xi(x[i]), yi(y[i]), zi(z[i]);
+    for (std::uint32_t k = 0; k < count; k += kLanes) {
+      auto mask = simd::first_lanes<Vec>(count - k);
+      const Vec dx = sep(xs, j + k, mask, xi, 0), dy = sep(ys, j + k, mask, yi, 1), dz = sep(zs, j + k, mask, zi, 2);
+      const Vec r2 = dx * dx + dy * dy + dz * dz;
+      mask = mask & (r2 < Vec(h2)) & (r2 > Vec(0.0));
+      const Vec t = Vec(1.0) - simd::vsqrt(r2) * Vec(inv_h);
+      f(j + k, mask, simd::select(mask, Vec(big_g) * t * t * t, Vec(0.0)), dx, dy, dz);
+    }
+  };
   for (int it = 0; it < s_.max_iterations; ++it) {
     boundary_pressures(p, gv);
     parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t k = b; k < e; ++k) q_[k] = p[k] / (rho[k] * rho[k]);
+    });
+    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i) {
-        double sdp[3] = {0, 0, 0};
-        fluid(i, [&](std::uint32_t j, const double* g, const double*, double) {
-          const double c = -dt2 * m * p[j] / (rho[j] * rho[j]);
-          for (int k = 0; k < 3; ++k) sdp[k] += c * g[k];
-        });
-        const double pi_rho2 = p[i] / (rho[i] * rho[i]);
-        walls(i, [&](std::uint32_t q, const double* g, const double*, double) {
-          const double c = -dt2 * m * (pb_rho2[q] - pi_rho2);
-          for (int k = 0; k < 3; ++k) sdp[k] += c * g[k];
-        });
-        for (int k = 0; k < 3; ++k) sum_dp_[k][i] = sdp[k];
+        Vec sx(0.0), sy(0.0), sz(0.0);
+        lanes(x, y, z, index + begin[i], begin[i + 1] - begin[i], i,
+              [&](const std::uint32_t* j, simd::Mask mask, Vec f, Vec dx, Vec dy, Vec dz) {
+                const Vec c = simd::gather(q_.data(), j, mask) * f;
+                sx = sx + c * dx, sy = sy + c * dy, sz = sz + c * dz;
+              });
+        const Vec qi(q_[i]);
+        lanes(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], i,
+              [&](const std::uint32_t* j, simd::Mask mask, Vec f, Vec dx, Vec dy, Vec dz) {
+                const Vec c = simd::select(mask, simd::gather(pb_rho2, j, mask) - qi, Vec(0.0)) * f;
+                sx = sx + c * dx, sy = sy + c * dy, sz = sz + c * dz;
+              });
+        const double scale = -dt2 * m;
+        sum_dp_[0][i] = dii_[0][i] * p[i] + scale * simd::reduce_add(sx);
+        sum_dp_[1][i] = dii_[1][i] * p[i] + scale * simd::reduce_add(sy);
+        sum_dp_[2][i] = dii_[2][i] * p[i] + scale * simd::reduce_add(sz);
       }
     }, 256);
     double error = 0, worst = 0;
     const int workers = workers_for(n, 256);
+    const double* w0 = sum_dp_[0].data(), *w1 = sum_dp_[1].data(), *w2 = sum_dp_[2].data();
 #pragma omp parallel for reduction(+ : error) reduction(max : worst) num_threads(workers) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      // s: what every pressure but p_i does to ρ_i; with it ρ_i = ρ_adv + a_ii p_i + s.
-      double s = 0;
-      const double ci[3] = {sum_dp_[0][i], sum_dp_[1][i], sum_dp_[2][i]}, c = dt2 * m / (rho[i] * rho[i]);
-      fluid(i, [&](std::uint32_t j, const double* g, const double*, double) {
-        double term[3];
-        for (int k = 0; k < 3; ++k) term[k] = ci[k] - dii_[k][j] * p[j] - (sum_dp_[k][j] - c * g[k] * p[i]);
-        s += m * dot(term, g);
-      });
-      walls(i, [&](std::uint32_t, const double* g, const double*, double) { s += m * dot(ci, g); });
+      // s: what every pressure but p_i does to ρ_i; with it ρ_i = ρ_adv + a_ii p_i + s. With
+      // c_i = Σ_j d_ij p_j and g = f d: Σ_j m [(c_i - w_j)·d f + (dt² m/ρ_i²) p_i f² d·d]
+      // over the fluid, Σ_b m c_i·d f over the walls.
+      const double ci[3] = {w0[i] - dii_[0][i] * p[i], w1[i] - dii_[1][i] * p[i], w2[i] - dii_[2][i] * p[i]};
+      const Vec cx(ci[0]), cy(ci[1]), cz(ci[2]), self(dt2 * m / (rho[i] * rho[i]) * p[i]);
+      Vec acc(0.0);
+      lanes(x, y, z, index + begin[i], begin[i + 1] - begin[i], i,
+            [&](const std::uint32_t* j, simd::Mask mask, Vec f, Vec dx, Vec dy, Vec dz) {
+              const Vec ux = cx - simd::gather(w0, j, mask), uy = cy - simd::gather(w1, j, mask),
+                        uz = cz - simd::gather(w2, j, mask);
+              acc = acc + f * (ux * dx + uy * dy + uz * dz + self * f * (dx * dx + dy * dy + dz * dz));
+            });
+      lanes(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], i,
+            [&](const std::uint32_t*, simd::Mask, Vec f, Vec dx, Vec dy, Vec dz) {
+              acc = acc + f * (cx * dx + cy * dy + cz * dz);
+            });
+      const double s = m * simd::reduce_add(acc);
       const double rhs = rho0 - rho_adv_[i] - s;
       const double next = std::abs(aii_[i]) > 0 ? std::max(0.0, (1 - omega) * p[i] + omega / aii_[i] * rhs) : 0.0;
       p_next_[i] = next;
@@ -560,7 +598,8 @@ double SphSystem::pressure_at(const Vec3& x) const {
 }
 
 std::size_t SphSystem::iisph_bytes() const {
-  std::size_t doubles = rho_adv_.capacity() + aii_.capacity() + p_next_.capacity() + fgrad_.capacity() + bgrad_.capacity();
+  std::size_t doubles = rho_adv_.capacity() + aii_.capacity() + p_next_.capacity() + fgrad_.capacity() + bgrad_.capacity() +
+                        q_.capacity();
   for (int k = 0; k < 3; ++k) doubles += vadv_[k].capacity() + dii_[k].capacity() + sum_dp_[k].capacity();
   return doubles * sizeof(double);
 }

@@ -131,9 +131,11 @@ class SphSystem {
   AlignedVector<double> rho_, pressure_, p_over_rho2_, b_pressure_, b_rho_, b_p_over_rho2_;
   // Fluid → boundary (CSR by fluid slot) and boundary → fluid partners within h + skin.
   AlignedVector<std::uint32_t> fb_begin_, fb_index_, bf_begin_, bf_index_, cursor_;
-  // IISPH per particle: advected velocity and density, d_ii, a_ii, Σ_j d_ij p_j, next pressure.
+  // IISPH per particle: advected velocity and density, d_ii, a_ii, d_ii p_i + Σ_j d_ij p_j
+  // (sum_dp_), next pressure.
   AlignedVector<double> vadv_[3], rho_adv_, dii_[3], aii_, sum_dp_[3], p_next_;
   AlignedVector<double> fgrad_, bgrad_;  // IISPH: -dW/dr / r of each fluid and wall list entry
+  AlignedVector<double> q_;              // IISPH sweeps: p / ρ² of each particle
   [[nodiscard]] std::size_t iisph_bytes() const;
   int iterations_ = 0;
   double solver_error_ = 0, solver_max_error_ = 0;

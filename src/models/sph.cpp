@@ -345,114 +345,13 @@ void SphSystem::solve_incompressible() {
   rho_adv_.resize(n), aii_.resize(n), p_next_.resize(n);
   const double* rho = rho_.data();
   double* p = pressure_.data();
-  // f(j, g, d, r2) for the partners within the support, g = ∇_i W_ij = -(dW/dr / r) d, d = x_j - x_i.
-  // The kernel gradient factor -dW/dr / r of every list entry, once per step (0 beyond the
-  // support): the Jacobi sweeps then need no square root.
-  fgrad_.resize(begin[n]), bgrad_.resize(fb_begin_[n]);
-  auto factors = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* list, std::uint32_t count,
-                     std::size_t i, double* out) {
-    for (std::uint32_t k = 0; k < count; ++k) {
-      const std::uint32_t j = list[k];
-      double d[3] = {xs[j] - p_.x[i], ys[j] - p_.y[i], zs[j] - p_.z[i]};
-      for (int a = 0; a < 3; ++a)
-        if (period[a] > 0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
-      const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-      const double t = 1.0 - std::sqrt(r2) / h;
-      out[k] = r2 < h2 && r2 > 0 ? -grad * t * t * t : 0.0;
-    }
-  };
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) {
-      factors(p_.x.data(), p_.y.data(), p_.z.data(), index + begin[i], begin[i + 1] - begin[i], i, fgrad_.data() + begin[i]);
-      factors(b_.x.data(), b_.y.data(), b_.z.data(), fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], i,
-              bgrad_.data() + fb_begin_[i]);
-    }
-  }, 256);
-  // f(j, g, d, r2) for the partners within the support, g = ∇_i W_ij = -(dW/dr / r) d, d = x_j - x_i.
-  auto partners = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* list,
-                      const double* factor, std::uint32_t count, std::size_t i, auto&& f) {
-    for (std::uint32_t k = 0; k < count; ++k) {
-      const double s = factor[k];
-      if (s == 0) continue;
-      const std::uint32_t j = list[k];
-      double d[3] = {xs[j] - p_.x[i], ys[j] - p_.y[i], zs[j] - p_.z[i]};
-      for (int a = 0; a < 3; ++a)
-        if (period[a] > 0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
-      const double g[3] = {s * d[0], s * d[1], s * d[2]};
-      f(j, g, d, d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    }
-  };
-  auto fluid = [&](std::size_t i, auto&& f) {
-    partners(p_.x.data(), p_.y.data(), p_.z.data(), index + begin[i], fgrad_.data() + begin[i], begin[i + 1] - begin[i], i,
-             f);
-  };
-  auto walls = [&](std::size_t i, auto&& f) {
-    partners(b_.x.data(), b_.y.data(), b_.z.data(), fb_index_.data() + fb_begin_[i], bgrad_.data() + fb_begin_[i],
-             fb_begin_[i + 1] - fb_begin_[i], i, f);
-  };
-  auto dot = [](const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
-  const Vec3 gv = gravity_now();
-  // Advection (gravity, artificial viscosity) and d_ii.
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) {
-      double a[3] = {gv[0], gv[1], gv[2]}, dii[3] = {0, 0, 0};
-      const double v[3] = {p_.vx[i], p_.vy[i], p_.vz[i]}, c = dt2 * m / (rho[i] * rho[i]);
-      auto visc = [&](const double* vj, double rhoj, const double* g, const double* d, double r2) {
-        const double vr = (vj[0] - v[0]) * d[0] + (vj[1] - v[1]) * d[1] + (vj[2] - v[2]) * d[2];  // v_ij · r_ij
-        if (vr >= 0) return;
-        const double pi = alpha_c * hs * -vr / ((r2 + eta2) * 0.5 * (rho[i] + rhoj));
-        for (int k = 0; k < 3; ++k) a[k] -= m * pi * g[k];
-      };
-      fluid(i, [&](std::uint32_t j, const double* g, const double* d, double r2) {
-        const double vj[3] = {p_.vx[j], p_.vy[j], p_.vz[j]};
-        visc(vj, rho[j], g, d, r2);
-        for (int k = 0; k < 3; ++k) dii[k] -= c * g[k];
-      });
-      walls(i, [&](std::uint32_t, const double* g, const double* d, double r2) {
-        const double still[3] = {0, 0, 0};
-        visc(still, rho[i], g, d, r2);
-        for (int k = 0; k < 3; ++k) dii[k] -= 2 * c * g[k];
-      });
-      for (int k = 0; k < 3; ++k) vadv_[k][i] = v[k] + dt * a[k], dii_[k][i] = dii[k];
-      p_.ax[i] = a[0], p_.ay[i] = a[1], p_.az[i] = a[2];  // the non-pressure part
-    }
-  }, 256);
-  // Advected densities, a_ii = Σ m (d_ii - d_ji)·∇W_ij with d_ji = dt² m/ρ_i² ∇W_ij. The first
-  // guess is the last step's pressure, whole: the paper's half of it lets a deep column's
-  // hydrostatic pressure decay faster than a few Jacobi sweeps rebuild it (measured: the bottom
-  // layer of a 28-layer block sank through the floor at 4x the weakly compressible step).
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) {
-      double drho = 0, aii = 0;
-      const double vi[3] = {vadv_[0][i], vadv_[1][i], vadv_[2][i]}, dii[3] = {dii_[0][i], dii_[1][i], dii_[2][i]};
-      const double c = dt2 * m / (rho[i] * rho[i]);
-      fluid(i, [&](std::uint32_t j, const double* g, const double*, double) {
-        const double vij[3] = {vi[0] - vadv_[0][j], vi[1] - vadv_[1][j], vi[2] - vadv_[2][j]};
-        drho += m * dot(vij, g);
-        const double diff[3] = {dii[0] - c * g[0], dii[1] - c * g[1], dii[2] - c * g[2]};
-        aii += m * dot(diff, g);
-      });
-      walls(i, [&](std::uint32_t, const double* g, const double*, double) {
-        drho += m * dot(vi, g);
-        aii += m * dot(dii, g);
-      });
-      rho_adv_[i] = rho[i] + dt * drho;
-      aii_[i] = aii;
-    }
-  }, 256);
-  // Relaxed Jacobi until the mean and the largest predicted density errors are below theirs.
-  const double omega = s_.relaxation;
-  iterations_ = 0;
-  const double* pb_rho2 = b_p_over_rho2_.data();
-  // The sweeps, vectorised over each particle's partners (8 lanes with AVX-512), the kernel
-  // factor G (1 - q)³ from the distance in the lanes. q_j = p_j/ρ_j²; w_j = d_jj p_j + Σ_k d_jk p_k,
-  // so that what p_j's neighbours do to ρ_i needs 6 gathers a partner, not 10.
+  // Every pass is vectorised over each particle's partners (8 lanes with AVX-512): f(list
+  // position, lanes' mask, G (1 - q)³, d = x_j - x_i) for the lanes within the support, where
+  // ∇_i W_ij = G (1 - q)³ d.
   const Separation sep{period, period[0] > 0 || period[1] > 0 || period[2] > 0};
   const double big_g = -grad, inv_h = 1.0 / h;
   const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
   const double* bx = b_.x.data(), *by = b_.y.data(), *bz = b_.z.data();
-  q_.resize(n);
-  // Σ over a list run of f(lanes' gather mask, factor G t³, d): the lanes within the support.
   auto lanes = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* j, std::uint32_t count,
                    std::size_t i, auto&& f) {
     const Vec xi(x[i]), yi(y[i]), zi(z[i]);
@@ -465,6 +364,73 @@ void SphSystem::solve_incompressible() {
       f(j + k, mask, simd::select(mask, Vec(big_g) * t * t * t, Vec(0.0)), dx, dy, dz);
     }
   };
+  auto fluid = [&](std::size_t i, auto&& f) { lanes(x, y, z, index + begin[i], begin[i + 1] - begin[i], i, f); };
+  auto walls = [&](std::size_t i, auto&& f) {
+    lanes(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], i, f);
+  };
+  const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
+  const Vec3 gv = gravity_now();
+  // Advection (gravity, artificial viscosity) and d_ii.
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) {
+      const Vec vxi(vx[i]), vyi(vy[i]), vzi(vz[i]), rhoi(rho[i]);
+      Vec ax(0.0), ay(0.0), az(0.0), gx(0.0), gy(0.0), gz(0.0), wx(0.0), wy(0.0), wz(0.0);
+      // Monaghan's Π_ij f for approaching pairs (v_ij · d < 0).
+      auto visc = [&](Vec vr, Vec rhoj, Vec f, Vec r2) {
+        return Vec(alpha_c * hs) * simd::vmax(-vr, Vec(0.0)) / ((r2 + Vec(eta2)) * Vec(0.5) * (rhoi + rhoj)) * f;
+      };
+      fluid(i, [&](const std::uint32_t* j, simd::Mask mask, Vec f, Vec dx, Vec dy, Vec dz) {
+        const Vec vr = (simd::gather(vx, j, mask) - vxi) * dx + (simd::gather(vy, j, mask) - vyi) * dy +
+                       (simd::gather(vz, j, mask) - vzi) * dz;
+        const Vec pf = visc(vr, simd::select(mask, simd::gather(rho, j, mask), rhoi), f, dx * dx + dy * dy + dz * dz);
+        ax = ax + pf * dx, ay = ay + pf * dy, az = az + pf * dz;
+        gx = gx + f * dx, gy = gy + f * dy, gz = gz + f * dz;
+      });
+      walls(i, [&](const std::uint32_t*, simd::Mask, Vec f, Vec dx, Vec dy, Vec dz) {
+        const Vec vr = -(vxi * dx + vyi * dy + vzi * dz);
+        const Vec pf = visc(vr, rhoi, f, dx * dx + dy * dy + dz * dz);
+        ax = ax + pf * dx, ay = ay + pf * dy, az = az + pf * dz;
+        wx = wx + f * dx, wy = wy + f * dy, wz = wz + f * dz;
+      });
+      const double c = dt2 * m / (rho[i] * rho[i]);
+      const double a[3] = {gv[0] - m * simd::reduce_add(ax), gv[1] - m * simd::reduce_add(ay), gv[2] - m * simd::reduce_add(az)};
+      const double v[3] = {vx[i], vy[i], vz[i]};
+      const double sg[3] = {simd::reduce_add(gx), simd::reduce_add(gy), simd::reduce_add(gz)};
+      const double sw[3] = {simd::reduce_add(wx), simd::reduce_add(wy), simd::reduce_add(wz)};
+      for (int k = 0; k < 3; ++k) vadv_[k][i] = v[k] + dt * a[k], dii_[k][i] = -c * sg[k] - 2 * c * sw[k];
+      p_.ax[i] = a[0], p_.ay[i] = a[1], p_.az[i] = a[2];  // the non-pressure part
+    }
+  }, 256);
+  // Advected densities, a_ii = Σ m (d_ii - d_ji)·∇W_ij with d_ji = dt² m/ρ_i² ∇W_ij. The first
+  // guess is the last step's pressure, whole: the paper's half of it lets a deep column's
+  // hydrostatic pressure decay faster than a few Jacobi sweeps rebuild it (measured: the bottom
+  // layer of a 28-layer block sank through the floor at 4x the weakly compressible step).
+  const double* vax = vadv_[0].data(), *vay = vadv_[1].data(), *vaz = vadv_[2].data();
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) {
+      const Vec uxi(vax[i]), uyi(vay[i]), uzi(vaz[i]), dxi(dii_[0][i]), dyi(dii_[1][i]), dzi(dii_[2][i]);
+      const Vec c(dt2 * m / (rho[i] * rho[i]));
+      Vec drho(0.0), aii(0.0);
+      fluid(i, [&](const std::uint32_t* j, simd::Mask mask, Vec f, Vec dx, Vec dy, Vec dz) {
+        drho = drho + f * ((uxi - simd::gather(vax, j, mask)) * dx + (uyi - simd::gather(vay, j, mask)) * dy +
+                           (uzi - simd::gather(vaz, j, mask)) * dz);
+        aii = aii + f * (dxi * dx + dyi * dy + dzi * dz) - c * f * f * (dx * dx + dy * dy + dz * dz);
+      });
+      walls(i, [&](const std::uint32_t*, simd::Mask, Vec f, Vec dx, Vec dy, Vec dz) {
+        drho = drho + f * (uxi * dx + uyi * dy + uzi * dz);
+        aii = aii + f * (dxi * dx + dyi * dy + dzi * dz);
+      });
+      rho_adv_[i] = rho[i] + dt * m * simd::reduce_add(drho);
+      aii_[i] = m * simd::reduce_add(aii);
+    }
+  }, 256);
+  // Relaxed Jacobi until the mean and the largest predicted density errors are below theirs.
+  const double omega = s_.relaxation;
+  iterations_ = 0;
+  const double* pb_rho2 = b_p_over_rho2_.data();
+  // The sweeps: q_j = p_j/ρ_j²; w_j = d_jj p_j + Σ_k d_jk p_k, so that what p_j's neighbours do
+  // to ρ_i needs 6 gathers a partner, not 10.
+  q_.resize(n);
   for (int it = 0; it < s_.max_iterations; ++it) {
     boundary_pressures(p, gv);
     parallel_for(n, [&](std::size_t b, std::size_t e, int) {
@@ -533,17 +499,21 @@ void SphSystem::solve_incompressible() {
   // Pressure accelerations, added to the others.
   boundary_pressures(p, gv);
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t k = b; k < e; ++k) q_[k] = p[k] / (rho[k] * rho[k]);
+  });
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
-      const double pi = p[i] / (rho[i] * rho[i]);
-      double a[3] = {0, 0, 0};
-      fluid(i, [&](std::uint32_t j, const double* g, const double*, double) {
-        const double c = m * (pi + p[j] / (rho[j] * rho[j]));
-        for (int k = 0; k < 3; ++k) a[k] -= c * g[k];
+      const Vec qi(q_[i]);
+      Vec ax(0.0), ay(0.0), az(0.0);
+      fluid(i, [&](const std::uint32_t* j, simd::Mask mask, Vec f, Vec dx, Vec dy, Vec dz) {
+        const Vec c = (qi + simd::gather(q_.data(), j, mask)) * f;
+        ax = ax + c * dx, ay = ay + c * dy, az = az + c * dz;
       });
-      walls(i, [&](std::uint32_t q, const double* g, const double*, double) {
-        for (int k = 0; k < 3; ++k) a[k] -= m * (pi + pb_rho2[q]) * g[k];
+      walls(i, [&](const std::uint32_t* j, simd::Mask mask, Vec f, Vec dx, Vec dy, Vec dz) {
+        const Vec c = (qi + simd::gather(pb_rho2, j, mask)) * f;
+        ax = ax + c * dx, ay = ay + c * dy, az = az + c * dz;
       });
-      p_.ax[i] += a[0], p_.ay[i] += a[1], p_.az[i] += a[2];
+      p_.ax[i] -= m * simd::reduce_add(ax), p_.ay[i] -= m * simd::reduce_add(ay), p_.az[i] -= m * simd::reduce_add(az);
     }
   }, 256);
 }
@@ -598,8 +568,7 @@ double SphSystem::pressure_at(const Vec3& x) const {
 }
 
 std::size_t SphSystem::iisph_bytes() const {
-  std::size_t doubles = rho_adv_.capacity() + aii_.capacity() + p_next_.capacity() + fgrad_.capacity() + bgrad_.capacity() +
-                        q_.capacity();
+  std::size_t doubles = rho_adv_.capacity() + aii_.capacity() + p_next_.capacity() + q_.capacity();
   for (int k = 0; k < 3; ++k) doubles += vadv_[k].capacity() + dii_[k].capacity() + sum_dp_[k].capacity();
   return doubles * sizeof(double);
 }

@@ -134,7 +134,6 @@ class SphSystem {
   // IISPH per particle: advected velocity and density, d_ii, a_ii, d_ii p_i + Σ_j d_ij p_j
   // (sum_dp_), next pressure.
   AlignedVector<double> vadv_[3], rho_adv_, dii_[3], aii_, sum_dp_[3], p_next_;
-  AlignedVector<double> fgrad_, bgrad_;  // IISPH: -dW/dr / r of each fluid and wall list entry
   AlignedVector<double> q_;              // IISPH sweeps: p / ρ² of each particle
   [[nodiscard]] std::size_t iisph_bytes() const;
   int iterations_ = 0;

@@ -170,6 +170,11 @@ TEST(ModelAllocation, ModelStepsAllocateNothingAfterWarmUp) {
           p.add(static_cast<std::uint32_t>(p.size()), {0.005 + 0.01 * i, 0.005 + 0.01 * j, 0.005 + 0.01 * k}, {0, 0, 0});
     models::SphSystem sph(s, p);
     EXPECT_EQ(allocations_in_steps(sph, 300, 200), 0) << "SPH";  // after the column has slumped: the lists grow no more
+    // The implicit solver's own buffers (advection, d_ii, sweeps) at 4x the step.
+    s.solver = models::SphSettings::Solver::kIisph;
+    s.dt = 4e-4;
+    models::SphSystem iisph(s, p);
+    EXPECT_EQ(allocations_in_steps(iisph, 100, 100), 0) << "IISPH";
   }
   {
     models::SpringMassSettings s;

@@ -439,13 +439,13 @@ void SphSystem::solve_incompressible() {
     parallel_for(n, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i) {
         Vec sx(0.0), sy(0.0), sz(0.0);
-        lanes(x, y, z, index + begin[i], begin[i + 1] - begin[i], i,
+        fluid(i,
               [&](const std::uint32_t* j, simd::Mask mask, Vec f, Vec dx, Vec dy, Vec dz) {
                 const Vec c = simd::gather(q_.data(), j, mask) * f;
                 sx = sx + c * dx, sy = sy + c * dy, sz = sz + c * dz;
               });
         const Vec qi(q_[i]);
-        lanes(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], i,
+        walls(i,
               [&](const std::uint32_t* j, simd::Mask mask, Vec f, Vec dx, Vec dy, Vec dz) {
                 const Vec c = simd::select(mask, simd::gather(pb_rho2, j, mask) - qi, Vec(0.0)) * f;
                 sx = sx + c * dx, sy = sy + c * dy, sz = sz + c * dz;
@@ -467,13 +467,13 @@ void SphSystem::solve_incompressible() {
       const double ci[3] = {w0[i] - dii_[0][i] * p[i], w1[i] - dii_[1][i] * p[i], w2[i] - dii_[2][i] * p[i]};
       const Vec cx(ci[0]), cy(ci[1]), cz(ci[2]), self(dt2 * m / (rho[i] * rho[i]) * p[i]);
       Vec acc(0.0);
-      lanes(x, y, z, index + begin[i], begin[i + 1] - begin[i], i,
+      fluid(i,
             [&](const std::uint32_t* j, simd::Mask mask, Vec f, Vec dx, Vec dy, Vec dz) {
               const Vec ux = cx - simd::gather(w0, j, mask), uy = cy - simd::gather(w1, j, mask),
                         uz = cz - simd::gather(w2, j, mask);
               acc = acc + f * (ux * dx + uy * dy + uz * dz + self * f * (dx * dx + dy * dy + dz * dz));
             });
-      lanes(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], i,
+      walls(i,
             [&](const std::uint32_t*, simd::Mask, Vec f, Vec dx, Vec dy, Vec dz) {
               acc = acc + f * (cx * dx + cy * dy + cz * dz);
             });

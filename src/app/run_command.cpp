@@ -389,9 +389,10 @@ int run_scene(Scene& scene, const RunOptions& o) {
   const LoopResult r = time_loop(
       sys, scene, resuming, n, scene.settings.dt, "particles",
       [&] {
-        series.add(sys.time(), write_particles_vtp(dir, sys));
-        stats.write(sys, probes(probe_input(sys.particles(), scene.settings.gravity)));
-        trajectory.write(sys);
+        const DemSystem::State state = sys.state();
+        series.add(sys.time(), write_particles_vtp(dir, state));
+        stats.write(sys, probes(probe_input(state.particles, scene.settings.gravity)));
+        trajectory.write(state);
       },
       [&](const DemSystem::State& st) { return write_checkpoint(dir, st, scene.settings); });
   const DemStats st = sys.stats();

@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -19,6 +20,14 @@ std::string vec_text(double a, double b, double c) {
   char buf[128];
   std::snprintf(buf, sizeof buf, "(%.6g, %.6g, %.6g)", a, b, c);
   return buf;
+}
+
+// Every per-particle array of `p`, in one order (reordering, dropping the ghosts).
+template <class F>
+void for_each_array(Particles& p, F&& f) {
+  for (AlignedVector<double>* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy,
+                                   &p.fz, &p.tx, &p.ty, &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
+    f(*a);
 }
 
 double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -174,8 +183,11 @@ void Particles::add(std::uint32_t pid, double r, const Material& m, int material
   material.push_back(material_index);
 }
 
-DemSystem::DemSystem(DemSettings settings, Particles particles)
-    : s_(std::move(settings)), p_(std::move(particles)) {
+DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
+    : s_(std::move(settings)), p_(std::move(particles)), halo_(halo) {
+  if (halo_ && s_.strategy == ForceStrategy::kPairs)
+    throw Error("[parallel] strategy = \"pairs\" needs the whole neighbour list in one process; use \"spatial\" "
+                "with more than one process");
   if (!(s_.dt > 0.0) || !std::isfinite(s_.dt)) throw Error("dt must be a positive number");
   if (s_.materials.empty()) throw Error("at least one material is needed");
   for (std::size_t m = 0; m < s_.materials.size(); ++m) check_material(s_.materials[m], m);
@@ -205,9 +217,7 @@ DemSystem::DemSystem(DemSettings settings, Particles particles)
     }
   check_particles();
   // The arrays were grown particle by particle (up to 2x the size): hold exactly what is used.
-  for (AlignedVector<double>* a : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz, &p_.fx, &p_.fy,
-                                   &p_.fz, &p_.tx, &p_.ty, &p_.tz, &p_.radius, &p_.inv_mass, &p_.inv_inertia})
-    a->shrink_to_fit();
+  for_each_array(p_, [](AlignedVector<double>& a) { a.shrink_to_fit(); });
   p_.id.shrink_to_fit();
   p_.material.shrink_to_fit();
 
@@ -254,7 +264,20 @@ DemSystem::DemSystem(DemSettings settings, Particles particles)
                   s_.law == ContactLaw::kHertzMindlin ? "Rayleigh" : "sqrt(m*/k)", 0.3 * dt_critical_);
     throw Error(buf);
   }
-  rebuild();
+  n_own_ = n_total_ = p_.size();
+  if (halo_) {
+    // Every process was given all particles: keep the owned ones (the rebuild fetches ghosts).
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < n_own_; ++i) {
+      if (!halo_->owns(p_.x[i], p_.y[i], p_.z[i])) continue;
+      for_each_array(p_, [&](AlignedVector<double>& a) { a[kept] = a[i]; });
+      p_.id[kept] = p_.id[i];
+      p_.material[kept] = p_.material[i];
+      ++kept;
+    }
+    n_own_ = kept;
+  }
+  rebuild(false);
   compute_forces();
 }
 
@@ -280,33 +303,53 @@ void DemSystem::check_particles() const {
   if (n >= std::numeric_limits<std::uint32_t>::max()) throw Error("too many particles");
 }
 
-void DemSystem::rebuild() {
+void DemSystem::keep_history() {
+  // The springs that are set (contacts), one compact row per owned slot: particle partners by
+  // id, then walls tagged kWallTag | wall.
+  hist_.begin.resize(n_own_ + 1);
+  hist_.key.clear();
+  hist_.xi.clear();
+  hist_.begin[0] = 0;
+  auto keep = [&](std::uint32_t key, const double* xi) {
+    if (xi[0] == 0.0 && xi[1] == 0.0 && xi[2] == 0.0) return;
+    hist_.key.push_back(key);
+    hist_.xi.insert(hist_.xi.end(), xi, xi + 3);
+  };
+  for (std::size_t i = 0; i < n_own_; ++i) {
+    for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) keep(p_.id[nbr_[k]], &xi_[3 * std::size_t{k}]);
+    for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) keep(kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
+    hist_.begin[i + 1] = static_cast<std::uint32_t>(hist_.key.size());
+  }
+}
+
+void DemSystem::broadphase_positions() {
+  // Ghosts keep their wrapped positions (the forces take the minimum image, as one process
+  // does); the broad phase sees the image nearest this sub-domain on the periodic axes that
+  // are split between processes.
   const std::size_t n = p_.size();
-  const std::size_t nw = s_.walls.size();
-  // Keep the springs that are set (contacts) to carry them over: one compact list by old slot,
-  // particle partners by id, then walls tagged kWallTag | wall.
-  const bool carry = !nbr_begin_.empty();
-  if (carry) {
-    old_begin_.resize(n + 1);
-    old_nbr_id_.clear();
-    old_xi_.clear();
-    old_begin_[0] = 0;
-    auto keep = [&](std::uint32_t key, const double* xi) {
-      if (xi[0] == 0.0 && xi[1] == 0.0 && xi[2] == 0.0) return;
-      old_nbr_id_.push_back(key);
-      old_xi_.insert(old_xi_.end(), xi, xi + 3);
-    };
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) keep(p_.id[nbr_[k]], &xi_[3 * std::size_t{k}]);
-      for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) keep(kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
-      old_begin_[i + 1] = static_cast<std::uint32_t>(old_nbr_id_.size());
+  const Box box = halo_->owned_box();
+  const std::array<bool, 3> spans = halo_->spans();
+  AlignedVector<double>* out[3] = {&bx_, &by_, &bz_};
+  const AlignedVector<double>* in[3] = {&p_.x, &p_.y, &p_.z};
+  for (int a = 0; a < 3; ++a) {
+    resize_for_overwrite(*out[a], n);
+    std::copy_n(in[a]->data(), n, out[a]->data());
+    if (!s_.periodic[a] || spans[a]) continue;
+    const double mid = 0.5 * (box.min[a] + box.max[a]);
+    for (std::size_t g = n_own_; g < n; ++g) {
+      double& v = (*out[a])[g];
+      v -= period_[a] * std::nearbyint((v - mid) * inv_period_[a]);
     }
   }
-  // The old spring of the particle now in slot i (it was in slot o) with `key`, or none.
+}
+
+void DemSystem::rebuild(bool carry) {
+  const std::size_t nw = s_.walls.size();
+  // The old spring of the particle now in slot i (it was at index o) with `key`, or none.
   auto carried = [&](std::uint32_t o, std::uint32_t key, double* xi) {
-    for (std::uint32_t q = old_begin_[o]; q < old_begin_[o + 1]; ++q)
-      if (old_nbr_id_[q] == key) {
-        std::copy_n(&old_xi_[3 * std::size_t{q}], 3, xi);
+    for (std::uint32_t q = hist_.begin[o]; q < hist_.begin[o + 1]; ++q)
+      if (hist_.key[q] == key) {
+        std::copy_n(&hist_.xi[3 * std::size_t{q}], 3, xi);
         return;
       }
   };
@@ -315,56 +358,104 @@ void DemSystem::rebuild() {
   spec.cell_size = 2.0 * max_radius_ + skin_;
   spec.domain = s_.domain;
   spec.periodic = s_.periodic;
-  grid_.build(p_.x, p_.y, p_.z, spec);
+  const double* gx = p_.x.data();
+  const double* gy = p_.y.data();
+  const double* gz = p_.z.data();
+  if (halo_) {
+    // Drop the ghosts, send and receive migrants and fresh ghosts; the grid covers this
+    // sub-domain and its ghost layer (the whole axis where this process holds it all).
+    for_each_array(p_, [&](AlignedVector<double>& a) { a.resize(n_own_); });
+    p_.id.resize(n_own_);
+    p_.material.resize(n_own_);
+    if (!carry) hist_.clear(), hist_.begin.assign(n_own_ + 1, 0);
+    const double width = spec.cell_size;
+    halo_->exchange(p_, n_own_, hist_, width);
+    const Box box = halo_->owned_box();
+    const std::array<bool, 3> spans = halo_->spans();
+    Box local = s_.domain;
+    for (int a = 0; a < 3; ++a) {
+      if (spans[a]) continue;
+      local.min[a] = std::max(box.min[a] - width, s_.periodic[a] ? -1e300 : s_.domain.min[a]);
+      local.max[a] = std::min(box.max[a] + width, s_.periodic[a] ? 1e300 : s_.domain.max[a]);
+      spec.periodic[a] = false;
+    }
+    spec.domain = local;
+    broadphase_positions();
+    gx = bx_.data(), gy = by_.data(), gz = bz_.data();
+  }
+  const std::size_t n = p_.size();
+  const std::size_t n_own = halo_ ? n_own_ : n;
+  n_own_ = n_own;
+  grid_.build({gx, n}, {gy, n}, {gz, n}, spec);
 
   // Reorder every per-particle array into grid order: neighbours become neighbours in memory.
+  // With a halo the owned particles come first (in grid order), then the ghosts.
   const std::uint32_t* order = grid_.sorted_order().data();
-  for (AlignedVector<double>* a : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.wx, &p_.wy, &p_.wz,
-                                   &p_.fx, &p_.fy, &p_.fz, &p_.tx, &p_.ty, &p_.tz, &p_.radius,
-                                   &p_.inv_mass, &p_.inv_inertia}) {
-    scratch_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) scratch_[k] = (*a)[order[k]];
-    std::copy(scratch_.begin(), scratch_.end(), a->begin());
+  const std::uint32_t* from = order;  // new slot s holds the particle that was at from[s]
+  if (halo_) {
+    from_.resize(n);
+    slot_.resize(n);
+    std::size_t owned = 0, ghost = n_own;
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t s = order[k] < n_own ? owned++ : ghost++;
+      from_[s] = order[k];
+      slot_[k] = static_cast<std::uint32_t>(s);
+    }
+    from = from_.data();
   }
+  for_each_array(p_, [&](AlignedVector<double>& a) {
+    scratch_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) scratch_[k] = a[from[k]];
+    std::copy(scratch_.begin(), scratch_.end(), a.begin());
+  });
   // Ids and materials through the same scratch (32-bit integers are exact in a double).
-  for (std::size_t k = 0; k < n; ++k) scratch_[k] = p_.id[order[k]];
+  for (std::size_t k = 0; k < n; ++k) scratch_[k] = p_.id[from[k]];
   for (std::size_t k = 0; k < n; ++k) p_.id[k] = static_cast<std::uint32_t>(scratch_[k]);
-  for (std::size_t k = 0; k < n; ++k) scratch_[k] = p_.material[order[k]];
+  for (std::size_t k = 0; k < n; ++k) scratch_[k] = p_.material[from[k]];
   for (std::size_t k = 0; k < n; ++k) p_.material[k] = static_cast<std::int32_t>(scratch_[k]);
+  if (halo_) halo_->renumber({from, n});
 
-  // Directed neighbour list: every pair within r_i + r_j + skin, from both sides, each
-  // particle's partners in ascending slot order (so the force sums are in the same order
-  // whichever broad phase found the pairs).
+  // Directed neighbour list of the owned particles: every pair within r_i + r_j + skin, from
+  // both sides, each particle's partners in ascending id order. The id order makes the force
+  // sums the same whichever broad phase found the pairs, however the particles are stored and
+  // however the domain is split between processes.
   const double* r = p_.radius.data();
   const double skin = skin_;
-  nbr_begin_.assign(n + 1, 0);
+  const std::uint32_t* slot = halo_ ? slot_.data() : nullptr;  // grid slot -> slot (null: the same)
+  nbr_begin_.assign(n_own + 1, 0);
   std::uint32_t* begin = nbr_begin_.data();
   if (s_.broadphase == BroadPhase::kUniform) {
     // Two passes over the grid (count, then fill), written in place at the exact size; all
-    // partners of one particle come from the same worker. After the reordering, grid slot k
-    // is particle k.
+    // partners of one particle come from the same worker.
+    auto at = [slot](std::uint32_t k) { return slot ? slot[k] : k; };
     grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
-      const double reach = r[q.i] + r[q.j] + skin;
-      if (q.r2 <= reach * reach) ++begin[q.i + 1];
+      const std::uint32_t i = at(q.i), j = at(q.j);
+      const double reach = r[i] + r[j] + skin;
+      if (i < n_own && q.r2 <= reach * reach) ++begin[i + 1];
     });
-    for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
-    resize_with_slack(nbr_, begin[n]);
+    for (std::size_t i = 0; i < n_own; ++i) begin[i + 1] += begin[i];
+    resize_with_slack(nbr_, begin[n_own]);
     std::uint32_t* list = nbr_.data();
     grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
-      const double reach = r[q.i] + r[q.j] + skin;
-      if (q.r2 <= reach * reach) list[begin[q.i]++] = q.j;
+      const std::uint32_t i = at(q.i), j = at(q.j);
+      const double reach = r[i] + r[j] + skin;
+      if (i < n_own && q.r2 <= reach * reach) list[begin[i]++] = j;
     });
   } else {
     // The multilevel grid finds each pair once (reach = 2 r + skin: neighbours within
-    // r_i + r_j + skin); per-worker lists, then both directions into the rows.
+    // r_i + r_j + skin); per-worker lists, then both directions into the owned rows.
     resize_for_overwrite(reach_, n);
     for (std::size_t i = 0; i < n; ++i) reach_[i] = 2.0 * r[i] + skin;
     MultilevelSpec ms;
-    ms.domain = s_.domain;
-    ms.periodic = s_.periodic;
+    ms.domain = *spec.domain;
+    ms.periodic = spec.periodic;
     ms.ratio = s_.level_ratio;
     ms.max_levels = s_.max_levels;
-    multilevel_.build(p_.x, p_.y, p_.z, std::span<const double>(reach_.data(), n), ms);
+    if (halo_) broadphase_positions();  // in the new order
+    const double* mx = halo_ ? bx_.data() : p_.x.data();
+    const double* my = halo_ ? by_.data() : p_.y.data();
+    const double* mz = halo_ ? bz_.data() : p_.z.data();
+    multilevel_.build({mx, n}, {my, n}, {mz, n}, std::span<const double>(reach_.data(), n), ms);
     const int workers = thread_count();
     worker_pairs_.resize(static_cast<std::size_t>(workers));
     for (auto& w : worker_pairs_) w.clear();
@@ -372,33 +463,42 @@ void DemSystem::rebuild() {
       worker_pairs_[static_cast<std::size_t>(w)].push_back({q.i, q.j});
     });
     for (const auto& w : worker_pairs_)
-      for (const auto& [a, b] : w) ++begin[a + 1], ++begin[b + 1];
-    for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
-    resize_with_slack(nbr_, begin[n]);
+      for (const auto& [a, b] : w) {
+        if (a < n_own) ++begin[a + 1];
+        if (b < n_own) ++begin[b + 1];
+      }
+    for (std::size_t i = 0; i < n_own; ++i) begin[i + 1] += begin[i];
+    resize_with_slack(nbr_, begin[n_own]);
     std::uint32_t* list = nbr_.data();
     for (const auto& w : worker_pairs_)
-      for (const auto& [a, b] : w) list[begin[a]++] = b, list[begin[b]++] = a;
+      for (const auto& [a, b] : w) {
+        if (a < n_own) list[begin[a]++] = b;
+        if (b < n_own) list[begin[b]++] = a;
+      }
   }
-  for (std::size_t i = n; i > 0; --i) begin[i] = begin[i - 1];  // the fill advanced each start
+  for (std::size_t i = n_own; i > 0; --i) begin[i] = begin[i - 1];  // the fill advanced each start
   begin[0] = 0;
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) std::sort(nbr_.begin() + begin[i], nbr_.begin() + begin[i + 1]);
+  const std::uint32_t* id = p_.id.data();
+  parallel_for(n_own, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i)
+      std::sort(nbr_.begin() + begin[i], nbr_.begin() + begin[i + 1],
+                [id](std::uint32_t u, std::uint32_t v) { return id[u] < id[v]; });
   });
   resize_with_slack(xi_, nbr_.size() * 3);
   std::fill(xi_.begin(), xi_.end(), 0.0);
   if (carry) {
-    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    parallel_for(n_own, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i) {
-        const std::uint32_t o = order[i];  // the slot particle i had before the reordering
+        const std::uint32_t o = from[i];  // the index particle i had before the reordering
         for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) carried(o, p_.id[nbr_[k]], &xi_[3 * std::size_t{k}]);
       }
     });
   }
   // Wall candidates: walls within r + skin of a particle (walls do not move, and no particle
   // moves more than skin / 2 before the next rebuild).
-  wall_begin_.assign(n + 1, 0);
+  wall_begin_.assign(n_own + 1, 0);
   wall_.clear();
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < n_own; ++i) {
     for (std::size_t w = 0; w < nw; ++w) {
       const Wall& wall = s_.walls[w];
       const double dist = (p_.x[i] - wall.point[0]) * wall.normal[0] + (p_.y[i] - wall.point[1]) * wall.normal[1] +
@@ -410,19 +510,19 @@ void DemSystem::rebuild() {
   resize_with_slack(wall_xi_, wall_.size() * 3);
   std::fill(wall_xi_.begin(), wall_xi_.end(), 0.0);
   if (carry) {
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n_own; ++i)
       for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k)
-        carried(order[i], kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
+        carried(from[i], kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
   }
-  x0_.resize(n), y0_.resize(n), z0_.resize(n);
-  for (std::size_t i = 0; i < n; ++i)
+  x0_.resize(n_own), y0_.resize(n_own), z0_.resize(n_own);
+  for (std::size_t i = 0; i < n_own; ++i)
     x0_[i] = static_cast<float>(p_.x[i]), y0_[i] = static_cast<float>(p_.y[i]), z0_[i] = static_cast<float>(p_.z[i]);
   prepare_pair_strategy();
   ++rebuilds_;
 }
 
 void DemSystem::compute_forces() {
-  const std::size_t n = p_.size();
+  const std::size_t n = n_own_;  // ghosts only lend their state
   const double dt = s_.dt;
   const bool linear = s_.law == ContactLaw::kLinear;
   const bool pairs = s_.strategy == ForceStrategy::kPairs;
@@ -592,15 +692,17 @@ void DemSystem::prepare_pair_strategy() {
     for (std::size_t i = b; i < e; ++i)
       for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
         const std::uint32_t j = nbr_[k];
-        // The list is symmetric and sorted: i appears once in j's list.
+        // The list is symmetric and sorted by id: i appears once in j's list.
         const auto first = nbr_.begin() + nbr_begin_[j], last = nbr_.begin() + nbr_begin_[j + 1];
-        mirror_[k] = static_cast<std::uint32_t>(std::lower_bound(first, last, static_cast<std::uint32_t>(i)) - nbr_.begin());
+        const std::uint32_t* id = p_.id.data();
+        mirror_[k] = static_cast<std::uint32_t>(
+            std::lower_bound(first, last, id[i], [id](std::uint32_t u, std::uint32_t v) { return id[u] < v; }) - nbr_.begin());
       }
   });
 }
 
 void DemSystem::step() {
-  const std::size_t n = p_.size();
+  const std::size_t n = n_own_;
   const double dt = s_.dt, half = 0.5 * dt;
   Particles& p = p_;
   const Box& box = s_.domain;
@@ -650,12 +752,21 @@ void DemSystem::step() {
   }
   ++step_;
   time_ += dt;
-  if (bad < n) {
+  if (const std::uint64_t who = first_bad(bad); who != kNone) {
+    if (bad >= n || p.id[bad] != who)
+      throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(who) +
+                  " left the domain (reported by the process that owns it)");
     const bool finite = std::isfinite(p.x[bad]) && std::isfinite(p.y[bad]) && std::isfinite(p.z[bad]);
     throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +
                 (finite ? " left the domain at " : " has a non-finite position ") + vec_text(p.x[bad], p.y[bad], p.z[bad]));
   }
-  if (s_.rebuild_every_step || !(max_move2 <= move_limit2_)) rebuild();
+  if (halo_) max_move2 = halo_->max(max_move2);  // every process rebuilds at the same steps
+  if (s_.rebuild_every_step || !(max_move2 <= move_limit2_)) {
+    keep_history();
+    rebuild(true);
+  } else if (halo_) {
+    halo_->refresh(p_);
+  }
   compute_forces();
   // Second half kick, and the first slot that blew up (NaN or faster than max_speed).
   const double limit2 = s_.max_speed * s_.max_speed;
@@ -671,15 +782,26 @@ void DemSystem::step() {
     }
     if (!(v2 <= limit2) || !std::isfinite(w2)) bad = std::min(bad, i);
   }
-  if (bad < n)
+  if (const std::uint64_t who = first_bad(bad); who != kNone) {
+    if (bad >= n || p.id[bad] != who)
+      throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(who) +
+                  " blew up (reported by the process that owns it); reduce dt or check the overlaps");
     throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +
                 " blew up: velocity " + vec_text(p.vx[bad], p.vy[bad], p.vz[bad]) + " (limit " +
                 std::to_string(s_.max_speed) + " m/s); reduce dt or check the overlaps");
+  }
+}
+
+std::uint64_t DemSystem::first_bad(std::size_t bad) const {
+  // Without a halo: the slot's id. With one: the smallest such id of any process, so that every
+  // process stops at the same step with the same particle.
+  const std::uint64_t mine = bad < n_own_ ? p_.id[bad] : kNone;
+  return halo_ ? halo_->min(mine) : mine;
 }
 
 DemStats DemSystem::stats() const {
   DemStats st;
-  const std::size_t n = p_.size();
+  const std::size_t n = n_own_;
   for (std::size_t i = 0; i < n; ++i) {
     const double m = 1.0 / p_.inv_mass[i], inertia = 1.0 / p_.inv_inertia[i];
     st.kinetic += 0.5 * m * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
@@ -688,7 +810,7 @@ DemStats DemSystem::stats() const {
     const double ri = p_.radius[i];
     for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
       const std::uint32_t j = nbr_[k];
-      if (j < i) continue;  // each pair once
+      if (p_.id[j] < p_.id[i]) continue;  // each pair once, by the lower id's owner
       double d[3] = {p_.x[j] - p_.x[i], p_.y[j] - p_.y[i], p_.z[j] - p_.z[i]};
       min_image(d);
       const double overlap = ri + p_.radius[j] - std::sqrt(dot(d, d));
@@ -710,42 +832,104 @@ DemStats DemSystem::stats() const {
       st.elastic += elastic_energy(s_.law, s_.linear, coefficients(p_.material[i], wm), overlap, ri, m);
     }
   }
+  if (halo_) {
+    double sums[5] = {st.kinetic, st.rotational, st.potential, st.elastic, double(st.contacts)};
+    halo_->sum(sums);
+    st.kinetic = sums[0], st.rotational = sums[1], st.potential = sums[2], st.elastic = sums[3];
+    st.contacts = static_cast<std::size_t>(sums[4]);
+    st.max_overlap = halo_->max(st.max_overlap);
+  }
   return st;
 }
 
 std::size_t DemSystem::memory_bytes() const {
   std::size_t doubles = 18 * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity();
   // Everything the system holds, scratch for rebuilds included.
-  doubles += old_xi_.capacity() + scratch_.capacity() + entry_force_.capacity();
+  doubles += hist_.xi.capacity() + scratch_.capacity() + entry_force_.capacity() + bx_.capacity() +
+             by_.capacity() + bz_.capacity();
   std::size_t words = p_.id.capacity() + p_.material.capacity() + nbr_begin_.capacity() +
                       nbr_.capacity() + wall_begin_.capacity() + wall_.capacity() +
-                      old_begin_.capacity() + old_nbr_id_.capacity() +
+                      hist_.begin.capacity() + hist_.key.capacity() + from_.capacity() + slot_.capacity() +
                       mirror_.capacity() + x0_.capacity() + y0_.capacity() + z0_.capacity();  // floats
   return doubles * sizeof(double) + words * 4 + grid_.memory_bytes();
 }
 
-DemSystem::State DemSystem::state() const {
+DemSystem::State DemSystem::state() const { return gather_state(); }
+
+DemSystem::State DemSystem::gather_state() const {
+  // The state in id order, whatever the storage order and the process count: checkpoints and
+  // frames of equal states are equal files. Every owned particle as one record of doubles (ids and counts are exact in a double):
+  // 18 arrays, id, material, x0, y0, z0, partner count, (partner id, spring) per partner,
+  // wall count, (wall, spring) per wall candidate.
+  std::vector<double> mine;
+  Particles& p = const_cast<Particles&>(p_);  // for_each_array only reads here
+  for (std::size_t i = 0; i < n_own_; ++i) {
+    for_each_array(p, [&](AlignedVector<double>& a) { mine.push_back(a[i]); });
+    mine.insert(mine.end(), {double(p_.id[i]), double(p_.material[i]), double(x0_[i]), double(y0_[i]), double(z0_[i]),
+                             double(nbr_begin_[i + 1] - nbr_begin_[i])});
+    for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k)
+      mine.insert(mine.end(), {double(p_.id[nbr_[k]]), xi_[3 * k], xi_[3 * k + 1], xi_[3 * k + 2]});
+    mine.push_back(double(wall_begin_[i + 1] - wall_begin_[i]));
+    for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k)
+      mine.insert(mine.end(), {double(wall_[k]), wall_xi_[3 * k], wall_xi_[3 * k + 1], wall_xi_[3 * k + 2]});
+  }
   State st;
-  st.particles = p_;
-  st.step = step_;
-  st.rebuilds = rebuilds_;
-  st.time = time_;
-  st.nbr_begin = nbr_begin_;
-  st.nbr = nbr_;
-  st.xi.assign(xi_.begin(), xi_.end());
-  st.wall_begin = wall_begin_;
-  st.wall = wall_;
-  st.wall_xi.assign(wall_xi_.begin(), wall_xi_.end());
-  st.x0.assign(x0_.begin(), x0_.end());
-  st.y0.assign(y0_.begin(), y0_.end());
-  st.z0.assign(z0_.begin(), z0_.end());
+  st.step = step_, st.rebuilds = rebuilds_, st.time = time_;
+  std::vector<double> all;
+  if (halo_) {
+    const std::vector<char> bytes = halo_->gather({reinterpret_cast<const char*>(mine.data()), mine.size() * sizeof(double)});
+    if (!halo_->root()) return st;
+    all.resize(bytes.size() / sizeof(double));
+    std::memcpy(all.data(), bytes.data(), all.size() * sizeof(double));
+  } else {
+    all = std::move(mine);
+  }
+  // The records, then the state one process would hold with the particles in id order.
+  std::vector<std::size_t> at;
+  for (std::size_t q = 0; q < all.size();) {
+    at.push_back(q);
+    q += 23;  // at the partner count
+    q += 1 + 4 * static_cast<std::size_t>(all[q]);
+    q += 1 + 4 * static_cast<std::size_t>(all[q]);
+  }
+  std::sort(at.begin(), at.end(), [&](std::size_t u, std::size_t v) { return all[u + 18] < all[v + 18]; });
+  const std::size_t n = at.size();
+  std::vector<std::uint32_t> ids(n);
+  for (std::size_t i = 0; i < n; ++i) ids[i] = static_cast<std::uint32_t>(all[at[i] + 18]);
+  Particles& g = st.particles;
+  for_each_array(g, [&](AlignedVector<double>& a) { a.resize(n); });
+  g.id = ids;
+  g.material.resize(n);
+  st.nbr_begin.assign(1, 0);
+  st.wall_begin.assign(1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* r = &all[at[i]];
+    int f = 0;
+    for_each_array(g, [&](AlignedVector<double>& a) { a[i] = r[f++]; });
+    g.material[i] = static_cast<std::int32_t>(r[19]);
+    st.x0.push_back(static_cast<float>(r[20])), st.y0.push_back(static_cast<float>(r[21])), st.z0.push_back(static_cast<float>(r[22]));
+    const auto partners = static_cast<std::size_t>(r[23]);
+    for (std::size_t k = 0; k < partners; ++k) {
+      const double* e = r + 24 + 4 * k;
+      const auto j = std::lower_bound(ids.begin(), ids.end(), static_cast<std::uint32_t>(e[0]));
+      st.nbr.push_back(static_cast<std::uint32_t>(j - ids.begin()));
+      st.xi.insert(st.xi.end(), e + 1, e + 4);
+    }
+    st.nbr_begin.push_back(static_cast<std::uint32_t>(st.nbr.size()));
+    const double* w = r + 24 + 4 * partners;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(w[0]); ++k) {
+      st.wall.push_back(static_cast<std::uint32_t>(w[1 + 4 * k]));
+      st.wall_xi.insert(st.wall_xi.end(), w + 2 + 4 * k, w + 5 + 4 * k);
+    }
+    st.wall_begin.push_back(static_cast<std::uint32_t>(st.wall.size()));
+  }
   return st;
 }
 
 void DemSystem::restore(State st) {
   const std::size_t n = st.particles.size();
-  if (n != p_.size()) throw Error("checkpoint: it holds " + std::to_string(n) +
-                                  " particles, the scene " + std::to_string(p_.size()));
+  if (n != n_total_) throw Error("checkpoint: it holds " + std::to_string(n) +
+                                 " particles, the scene " + std::to_string(n_total_));
   if (st.nbr_begin.size() != n + 1 || st.nbr_begin.back() != st.nbr.size() ||
       st.xi.size() != 3 * st.nbr.size() || st.wall_begin.size() != n + 1 ||
       st.wall_begin.back() != st.wall.size() || st.wall_xi.size() != 3 * st.wall.size() ||
@@ -755,21 +939,43 @@ void DemSystem::restore(State st) {
     if (j >= n) throw Error("checkpoint: neighbour index out of range");
   for (std::uint32_t w : st.wall)
     if (w >= s_.walls.size()) throw Error("checkpoint: wall index out of range");
-  p_ = std::move(st.particles);
+  // The particles this process owns, with their springs keyed by partner id; the neighbour
+  // list is then rebuilt. The results do not depend on when lists are rebuilt (every touching
+  // pair is in any list, the sums run in id order, springs follow ids), so the run continues
+  // bit for bit on any process count.
+  Particles& q = st.particles;
+  p_ = Particles{};
+  hist_.clear();
+  auto keep = [&](std::uint32_t key, const double* xi) {
+    if (xi[0] == 0.0 && xi[1] == 0.0 && xi[2] == 0.0) return;
+    hist_.key.push_back(key);
+    hist_.xi.insert(hist_.xi.end(), xi, xi + 3);
+  };
+  std::vector<float> ref[3];  // x0, y0, z0 of the kept particles: the rebuilds stay at the same steps
+  for (std::size_t i = 0; i < n; ++i) {
+    if (halo_ && !halo_->owns(q.x[i], q.y[i], q.z[i])) continue;
+    ref[0].push_back(st.x0[i]), ref[1].push_back(st.y0[i]), ref[2].push_back(st.z0[i]);
+    for (auto [to, from] : {std::pair{&p_.x, &q.x}, {&p_.y, &q.y}, {&p_.z, &q.z}, {&p_.vx, &q.vx}, {&p_.vy, &q.vy},
+                            {&p_.vz, &q.vz}, {&p_.wx, &q.wx}, {&p_.wy, &q.wy}, {&p_.wz, &q.wz}, {&p_.fx, &q.fx},
+                            {&p_.fy, &q.fy}, {&p_.fz, &q.fz}, {&p_.tx, &q.tx}, {&p_.ty, &q.ty}, {&p_.tz, &q.tz},
+                            {&p_.radius, &q.radius}, {&p_.inv_mass, &q.inv_mass}, {&p_.inv_inertia, &q.inv_inertia}})
+      to->push_back((*from)[i]);
+    p_.id.push_back(q.id[i]);
+    p_.material.push_back(q.material[i]);
+    for (std::uint32_t k = st.nbr_begin[i]; k < st.nbr_begin[i + 1]; ++k) keep(q.id[st.nbr[k]], &st.xi[3 * std::size_t{k}]);
+    for (std::uint32_t k = st.wall_begin[i]; k < st.wall_begin[i + 1]; ++k) keep(kWallTag | st.wall[k], &st.wall_xi[3 * std::size_t{k}]);
+    hist_.begin.push_back(static_cast<std::uint32_t>(hist_.key.size()));
+  }
+  n_own_ = p_.size();
   check_particles();
   step_ = st.step;
-  rebuilds_ = st.rebuilds;
   time_ = st.time;
-  nbr_begin_ = std::move(st.nbr_begin);
-  nbr_ = std::move(st.nbr);
-  xi_.assign(st.xi.begin(), st.xi.end());
-  wall_begin_ = std::move(st.wall_begin);
-  wall_ = std::move(st.wall);
-  wall_xi_.assign(st.wall_xi.begin(), st.wall_xi.end());
-  x0_.assign(st.x0.begin(), st.x0.end());
-  y0_.assign(st.y0.begin(), st.y0.end());
-  z0_.assign(st.z0.begin(), st.z0.end());
-  prepare_pair_strategy();
+  rebuild(true);
+  rebuilds_ = st.rebuilds;
+  // Nobody migrated (each process kept what it owns): slot s holds the kept particle from[s].
+  const std::uint32_t* from = halo_ ? from_.data() : grid_.sorted_order().data();
+  for (std::size_t s = 0; s < n_own_; ++s)
+    x0_[s] = ref[0][from[s]], y0_[s] = ref[1][from[s]], z0_[s] = ref[2][from[s]];
 }
 
 }  // namespace cascade

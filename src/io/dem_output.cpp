@@ -14,10 +14,10 @@ namespace cascade {
 
 using namespace io_detail;
 
-std::string write_particles_vtp(const std::string& dir, const DemSystem& system) {
-  const Particles& p = system.particles();
+std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state) {
+  const Particles& p = state.particles;
   const std::size_t n = p.size();
-  const std::string name = frame_name(system.step_count());
+  const std::string name = frame_name(state.step);
   const std::string path = dir + "/" + name;
   std::FILE* f = open_or_throw(path, "w");
   std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
@@ -196,14 +196,15 @@ TrajectoryCsv::TrajectoryCsv(const std::string& dir, std::vector<std::uint32_t> 
   open_csv(out_, dir + "/trajectory.csv", "step,time,id,x,y,z,vx,vy,vz,wx,wy,wz,fx,fy,fz", append);
 }
 
-void TrajectoryCsv::write(const DemSystem& sys) {
+void TrajectoryCsv::write(const DemSystem::State& st) {
   if (ids_.empty()) return;
-  const Particles& p = sys.particles();
-  // Slots change at every rebuild: find each id (the list is short).
+  const Particles& p = st.particles;
+  // Find each id (the list is short).
   for (std::uint32_t id : ids_) {
     const auto it = std::find(p.id.begin(), p.id.end(), id);
+    if (it == p.id.end()) throw Error("trajectory: particle " + std::to_string(id) + " does not exist");
     const std::size_t i = static_cast<std::size_t>(it - p.id.begin());
-    row(sys.step_count(), sys.time(), id, {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i],
+    row(st.step, st.time, id, {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i],
                                            p.wz[i], p.fx[i], p.fy[i], p.fz[i]});
   }
   out_.flush();

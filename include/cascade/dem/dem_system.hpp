@@ -12,6 +12,7 @@
 
 #include "cascade/core/aligned_vector.hpp"
 #include "cascade/dem/contact_law.hpp"
+#include "cascade/dem/halo.hpp"
 #include "cascade/grid/multilevel_grid.hpp"
 #include "cascade/grid/neighbor_pairs.hpp"
 #include "cascade/grid/uniform_grid.hpp"
@@ -86,17 +87,22 @@ struct DemStats {
 class DemSystem {
  public:
   /// Validates the settings and the particles (throws cascade::Error naming the particle,
-  /// material or wall) and computes the initial forces.
-  DemSystem(DemSettings settings, Particles particles);
+  /// material or wall) and computes the initial forces. With a `halo` (domain decomposition,
+  /// docs/parallel.md) every process passes all particles and keeps those it owns; the halo
+  /// must outlive the system.
+  DemSystem(DemSettings settings, Particles particles, Halo* halo = nullptr);
 
   /// Advances one time step. Throws cascade::Error naming the particle and the step when a
   /// particle leaves a non-periodic domain or blows up (NaN, speed above max_speed).
   void step();
 
+  /// The owned particles come first (owned_count()); with a halo, ghost copies follow.
   [[nodiscard]] const Particles& particles() const { return p_; }
+  [[nodiscard]] std::size_t owned_count() const { return n_own_; }
   [[nodiscard]] const DemSettings& settings() const { return s_; }
   [[nodiscard]] std::uint64_t step_count() const { return step_; }
   [[nodiscard]] double time() const { return time_; }
+  /// Over all processes (collective with a halo).
   [[nodiscard]] DemStats stats() const;
   /// Smallest critical time step over particles and pairs (Rayleigh for Hertz, sqrt(m*/k) for
   /// the linear law).
@@ -107,8 +113,10 @@ class DemSystem {
   [[nodiscard]] std::size_t memory_bytes() const;
 
   /// The complete dynamic state, in storage order: restoring it continues the run bit for
-  /// bit (checkpoints). The neighbour list is part of it because it decides the order in
-  /// which forces are summed.
+  /// bit (checkpoints). With a halo, state() gathers every process's particles on the first
+  /// (collective; the others get only step and time) into the state one process would hold,
+  /// and restore() keeps the particles this process owns: any process count resumes any
+  /// checkpoint.
   struct State {
     Particles particles;
     std::uint64_t step = 0, rebuilds = 0;
@@ -122,7 +130,11 @@ class DemSystem {
 
  private:
   void check_particles() const;
-  void rebuild();          // reorder, grid, neighbour list, history carried over by id
+  void keep_history();     // the set springs of the owned particles into hist_, by partner id
+  void rebuild(bool carry);  // (exchange,) reorder, grid, neighbour list, hist_ carried over
+  void broadphase_positions();  // bx_, by_, bz_: ghosts moved to the periodic image nearest this sub-domain
+  [[nodiscard]] State gather_state() const;
+  [[nodiscard]] std::uint64_t first_bad(std::size_t bad) const;  // the id at slot bad (any process), or none
   void compute_forces();   // forces and torques; advances the tangential springs by dt
   void prepare_pair_strategy();  // mirror entries and per-entry results (pairs strategy)
   [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const {
@@ -137,6 +149,9 @@ class DemSystem {
 
   DemSettings s_;
   Particles p_;
+  Halo* halo_ = nullptr;
+  std::size_t n_own_ = 0;    // owned particles: slots [0, n_own_); ghosts after them
+  std::size_t n_total_ = 0;  // particles over all processes
   double period_[3]{}, inv_period_[3]{};  // domain extent on periodic axes, 0 elsewhere
   bool any_periodic_ = false;
   std::uint64_t step_ = 0;
@@ -165,9 +180,12 @@ class DemSystem {
   AlignedVector<float> x0_, y0_, z0_;  // positions at the last rebuild (rounding in move_limit2_)
   double move_limit2_ = 0;             // squared displacement that triggers a rebuild
   // Scratch for rebuilds (kept to avoid reallocation).
-  std::vector<std::uint32_t> old_begin_, old_nbr_id_;
-  std::vector<double> old_xi_, scratch_;
-  static constexpr std::uint32_t kWallTag = 0x80000000u;  // in old_nbr_id_: a wall, not a particle id
+  CarriedHistory hist_;                 // springs by old slot (and across processes)
+  std::vector<double> scratch_;
+  std::vector<std::uint32_t> from_, slot_;  // new slot -> old index; grid slot -> new slot
+  AlignedVector<double> bx_, by_, bz_;  // broad-phase positions (with a halo)
+  static constexpr std::uint32_t kWallTag = 0x80000000u;  // in hist_.key: a wall, not a particle id
+  static constexpr std::uint64_t kNone = ~std::uint64_t{0};
 };
 
 }  // namespace cascade

@@ -13,9 +13,10 @@
 
 namespace cascade {
 
-/// particles_NNNNNN.vtp for the current state (point data: id, radius, velocity,
-/// angular_velocity, force, material). Returns the file name (without the directory).
-std::string write_particles_vtp(const std::string& dir, const DemSystem& system);
+/// particles_NNNNNN.vtp for a state (DemSystem::state(): every particle, in id order; point
+/// data: id, radius, velocity, angular_velocity, force, material). Returns the file name
+/// (without the directory).
+std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state);
 
 /// particles_NNNNNN.vtp for a mesh scene: every body's triangles as polygons (cell data: id,
 /// material, fixed; point data: velocity of the surface point).
@@ -56,7 +57,7 @@ class StatsCsv {
 class TrajectoryCsv {
  public:
   TrajectoryCsv(const std::string& dir, std::vector<std::uint32_t> ids, bool append);
-  void write(const DemSystem& system);
+  void write(const DemSystem::State& state);
   void write(const MeshSystem& system);
 
  private:

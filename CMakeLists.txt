@@ -22,6 +22,12 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nanoflann CONFIG QUIET)
 find_package(fcl CONFIG QUIET)  # FCL's triangle distance: a benchmark peer and a test oracle
+# Domain decomposition over processes (docs/parallel.md): on by default when MPI is found.
+find_package(MPI COMPONENTS CXX QUIET)
+option(CASCADE_MPI "Build the MPI domain decomposition (mpirun -np N cascade run ...)" ${MPI_CXX_FOUND})
+if(CASCADE_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "CASCADE_MPI is on but no MPI was found (Debian: libopenmpi-dev openmpi-bin)")
+endif()
 
 add_library(cascade_options INTERFACE)
 target_compile_options(cascade_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
@@ -47,11 +53,12 @@ add_subdirectory(src/dem)
 add_subdirectory(src/models)
 add_subdirectory(src/io)
 add_subdirectory(src/render)
+add_subdirectory(src/parallel)
 
 # The public library: everything a user's own driver links against.
 add_library(cascade INTERFACE)
 target_link_libraries(cascade INTERFACE cascade_core cascade_grid cascade_geometry cascade_narrowphase cascade_dem
-                      cascade_models cascade_io cascade_render)
+                      cascade_models cascade_io cascade_render cascade_parallel)
 
 add_subdirectory(bench)
 add_subdirectory(src/app)

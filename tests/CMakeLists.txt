@@ -75,3 +75,17 @@ add_test(NAME validation.settling_pile_stays_in_the_box
          COMMAND cascade_cli run ${PROJECT_SOURCE_DIR}/scenes/settling_pile.toml --steps 20000
                  --out ${CMAKE_CURRENT_BINARY_DIR}/validation_pile)
 set_tests_properties(validation.settling_pile_stays_in_the_box PROPERTIES LABELS validation)
+
+# The MPI domain decomposition (docs/parallel.md) against one process, on 2 and 4 processes.
+if(CASCADE_MPI)
+  find_program(MPIEXEC_BIN NAMES mpirun mpiexec REQUIRED)
+  add_executable(test_mpi parallel/test_mpi.cpp)
+  target_link_libraries(test_mpi PRIVATE cascade GTest::gtest MPI::MPI_CXX)
+  target_compile_definitions(test_mpi PRIVATE CASCADE_SCENES="${PROJECT_SOURCE_DIR}/scenes")
+  foreach(np 2 4)
+    add_test(NAME mpi.side_by_side_np${np}
+             COMMAND ${MPIEXEC_BIN} --allow-run-as-root --oversubscribe -np ${np} -x OMP_NUM_THREADS=1
+                     $<TARGET_FILE:test_mpi>)
+    set_tests_properties(mpi.side_by_side_np${np} PROPERTIES LABELS unit TIMEOUT 600)
+  endforeach()
+endif()

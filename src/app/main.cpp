@@ -2,11 +2,27 @@
 // one clear line on stderr and a non-zero exit code.
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "cascade/core/error.hpp"
+#include "cascade/parallel/processes.hpp"
 #include "commands.hpp"
 
+namespace {
+
+// Under mpirun: an error stops every process (the others may wait in a collective call).
+int failed(int status) {
+  std::fflush(stderr);
+  std::fflush(stdout);
+  cascade::abort_processes(status);
+  cascade::finalize_processes();
+  return status;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  cascade::init_processes(argc, argv);
   CLI::App app{"Cascade: grid-based contact detection and particle simulation", "cascade"};
   app.set_version_flag("--version", "cascade 0.1.0");
   app.require_subcommand(0, 1);
@@ -24,16 +40,19 @@ int main(int argc, char** argv) {
     std::fputs(app.help().c_str(), stdout);
     return 0;
   }
+  const std::string rank = cascade::process_count() > 1 ? " (process " + std::to_string(cascade::process_rank()) + ")" : "";
   try {
-    return action();
+    const int status = action();
+    cascade::finalize_processes();
+    return status;
   } catch (const cascade::Error& e) {
-    std::fprintf(stderr, "cascade: error: %s\n", e.what());
-    return 1;
+    std::fprintf(stderr, "cascade: error%s: %s\n", rank.c_str(), e.what());
+    return failed(1);
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "cascade: error: out of memory\n");
-    return 1;
+    std::fprintf(stderr, "cascade: error%s: out of memory\n", rank.c_str());
+    return failed(1);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "cascade: internal error: %s\n", e.what());
-    return 3;
+    std::fprintf(stderr, "cascade: internal error%s: %s\n", rank.c_str(), e.what());
+    return failed(3);
   }
 }

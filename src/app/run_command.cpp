@@ -14,6 +14,7 @@
 #include "cascade/io/dem_output.hpp"
 #include "cascade/io/model_output.hpp"
 #include "cascade/io/scene.hpp"
+#include "cascade/parallel/processes.hpp"
 #include "commands.hpp"
 #include "default_scene.hpp"
 #include "render_frames.hpp"
@@ -91,7 +92,8 @@ template <class System, class Frame, class Checkpoint>
 LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t n, double dt, const char* noun,
                      Frame&& frame, Checkpoint&& checkpoint, double warn_above = 0.15) {
   const double ratio = dt / sys.critical_time_step();
-  if (ratio > warn_above)
+  const bool root = process_rank() == 0;  // the others run quietly
+  if (ratio > warn_above && root)
     std::fprintf(stderr, "cascade run: warning: dt is %.2f of the critical time step %.3g s (above %.2g)\n", ratio,
                  sys.critical_time_step(), warn_above);
   if (sys.step_count() > scene.steps)
@@ -99,9 +101,10 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
                 std::to_string(scene.steps) + " steps");
   const std::uint64_t every = scene.output.every > 0 ? scene.output.every : std::max<std::uint64_t>(1, scene.steps / 100);
   if (!resuming) frame();
-  std::fprintf(stderr, "cascade run: %s, %zu %s, %llu steps of %.3g s (%.2f of the critical step), %d thread(s), output in %s\n",
-               scene.source.c_str(), n, noun, static_cast<unsigned long long>(scene.steps), dt, ratio, thread_count(),
-               scene.output.dir.c_str());
+  if (root)
+    std::fprintf(stderr, "cascade run: %s, %zu %s, %llu steps of %.3g s (%.2f of the critical step), %d process(es) x %d thread(s), output in %s\n",
+                 scene.source.c_str(), n, noun, static_cast<unsigned long long>(scene.steps), dt, ratio, process_count(),
+                 thread_count(), scene.output.dir.c_str());
   typename System::State last_good = sys.state();
   g_interrupted = 0;
   auto previous = std::signal(SIGINT, on_interrupt);
@@ -125,7 +128,7 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
       last_good = sys.state();
     }
     if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0) checkpoint(sys.state());
-    progress.update(step, sys.time());
+    if (root) progress.update(step, sys.time());
     if (g_interrupted) {
       progress.finish_line();
       const std::string path = checkpoint(sys.state());
@@ -355,6 +358,7 @@ int run_scene(Scene& scene, const RunOptions& o);
 
 int run(const RunOptions& o) {
   if (o.threads > 0) set_thread_count(o.threads);
+  if (process_rank() != 0) std::freopen("/dev/null", "w", stdout);  // one summary, from the first process
   Scene scene = o.scene.empty() ? parse_scene(kDefaultScene, "built-in default scene") : load_scene(o.scene);
   const int status = run_scene(scene, o);
   if (status == 0) render_after_run(scene);
@@ -368,38 +372,61 @@ int run_scene(Scene& scene, const RunOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create the output directory (" + ec.message() + ")");
+  if (process_count() > 1 && (scene.model.kind != ModelKind::kDem || scene.is_mesh()))
+    throw Error(scene.source + ": only sphere DEM scenes run on several processes; start it without mpirun");
   if (scene.model.kind != ModelKind::kDem) return run_model(scene, o);
   if (scene.is_mesh()) return run_mesh(scene, o);
 
+  // With several processes every one reads the scene and keeps the particles of its
+  // sub-domain; the first writes the output from states gathered to it (docs/parallel.md).
   const std::size_t n = scene.particles.size();
+  const bool root = process_rank() == 0;
+  std::unique_ptr<Halo> halo;
   std::unique_ptr<DemSystem> system;
   try {
-    system = std::make_unique<DemSystem>(scene.settings, std::move(scene.particles));
+    halo = make_halo(scene.settings, scene.parallel);
+    system = std::make_unique<DemSystem>(scene.settings, std::move(scene.particles), halo.get());
   } catch (const Error& e) {
     throw Error(scene.source + ": " + e.what());
   }
   DemSystem& sys = *system;
   const bool resuming = !o.resume.empty();
   if (resuming) sys.restore(read_checkpoint(o.resume, scene.settings));
-  write_walls_vtp(dir, scene.settings);
-  PvdSeries series(dir);
-  StatsCsv stats(dir, resuming, models::probe_columns(scene.probes));
-  TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
+  std::optional<PvdSeries> series;
+  std::optional<StatsCsv> stats;
+  std::optional<TrajectoryCsv> trajectory;
+  if (root) {
+    write_walls_vtp(dir, scene.settings);
+    series.emplace(dir);
+    stats.emplace(dir, resuming, models::probe_columns(scene.probes));
+    trajectory.emplace(dir, scene.output.trajectory, resuming);
+  }
   ProbeValues probes(scene.probes);
   const LoopResult r = time_loop(
       sys, scene, resuming, n, scene.settings.dt, "particles",
       [&] {
-        const DemSystem::State state = sys.state();
-        series.add(sys.time(), write_particles_vtp(dir, state));
-        stats.write(sys, probes(probe_input(state.particles, scene.settings.gravity)));
-        trajectory.write(state);
+        const DemSystem::State state = sys.state();  // collective: every process calls it
+        const DemStats now = sys.stats();
+        if (!root) return;
+        series->add(sys.time(), write_particles_vtp(dir, state));
+        stats->write(now, sys.step_count(), sys.time(), probes(probe_input(state.particles, scene.settings.gravity)));
+        trajectory->write(state);
       },
-      [&](const DemSystem::State& st) { return write_checkpoint(dir, st, scene.settings); });
+      [&](const DemSystem::State& st) {
+        return root ? write_checkpoint(dir, st, scene.settings) : std::string("(written by process 0)");
+      });
   const DemStats st = sys.stats();
   print_rate(sys.step_count(), sys.time(), r, n);
   std::printf("contacts %zu, max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts, st.max_overlap,
               static_cast<unsigned long long>(sys.rebuilds()));
   print_energies(st.kinetic, st.rotational, st.potential, st.elastic);
+  if (halo) {
+    const DecompositionReport d = report(*halo);
+    std::printf("processes %d (%d x %d x %d), particle imbalance %.1f %% (max / mean - 1), boundaries moved %d times; "
+                "process 0 holds %.0f ghosts and sends %.0f bytes in %.0f messages per step\n",
+                process_count(), d.dims[0], d.dims[1], d.dims[2], 100 * d.imbalance, d.rebalances, d.ghosts,
+                d.halo_bytes_per_step, d.messages_per_step);
+  }
   return r.status;
 }
 

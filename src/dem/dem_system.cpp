@@ -768,7 +768,23 @@ void DemSystem::step() {
     halo_->refresh(p_);
   }
   compute_forces();
-  // Second half kick, and the first slot that blew up (NaN or faster than max_speed).
+  second_half_kick();
+}
+
+void DemSystem::second_half_kick() {
+  // After a rebuild: other slots, perhaps other particles (migration), perhaps moved arrays.
+  const std::size_t n = n_own_;
+  const double half = 0.5 * s_.dt;
+  Particles& p = p_;
+  const int workers = workers_for(n);
+  double* vel[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
+  double* spin[3] = {p.wx.data(), p.wy.data(), p.wz.data()};
+  const double* force[3] = {p.fx.data(), p.fy.data(), p.fz.data()};
+  const double* torque[3] = {p.tx.data(), p.ty.data(), p.tz.data()};
+  const double* inv_mass = p.inv_mass.data();
+  const double* inv_inertia = p.inv_inertia.data();
+  std::size_t bad = n;
+  // The first slot that blew up (NaN or faster than max_speed).
   const double limit2 = s_.max_speed * s_.max_speed;
 #pragma omp parallel for reduction(min : bad) num_threads(workers) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
@@ -954,7 +970,7 @@ void DemSystem::restore(State st) {
   std::vector<float> ref[3];  // x0, y0, z0 of the kept particles: the rebuilds stay at the same steps
   for (std::size_t i = 0; i < n; ++i) {
     if (halo_ && !halo_->owns(q.x[i], q.y[i], q.z[i])) continue;
-    ref[0].push_back(st.x0[i]), ref[1].push_back(st.y0[i]), ref[2].push_back(st.z0[i]);
+    ref[0].push_back(static_cast<float>(st.x0[i])), ref[1].push_back(static_cast<float>(st.y0[i])), ref[2].push_back(static_cast<float>(st.z0[i]));
     for (auto [to, from] : {std::pair{&p_.x, &q.x}, {&p_.y, &q.y}, {&p_.z, &q.z}, {&p_.vx, &q.vx}, {&p_.vy, &q.vy},
                             {&p_.vz, &q.vz}, {&p_.wx, &q.wx}, {&p_.wy, &q.wy}, {&p_.wz, &q.wz}, {&p_.fx, &q.fx},
                             {&p_.fy, &q.fy}, {&p_.fz, &q.fz}, {&p_.tx, &q.tx}, {&p_.ty, &q.ty}, {&p_.tz, &q.tz},

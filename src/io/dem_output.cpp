@@ -171,9 +171,8 @@ void StatsCsv::write(const MeshSystem& sys, std::span<const double> probes) {
   row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap, probes);
 }
 
-void StatsCsv::write(const DemSystem& sys, std::span<const double> probes) {
-  const DemStats s = sys.stats();
-  row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap, probes);
+void StatsCsv::write(const DemStats& s, std::uint64_t step, double time, std::span<const double> probes) {
+  row(step, time, {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap, probes);
 }
 
 void StatsCsv::row(std::uint64_t step, double time, const std::array<double, 4>& energies, std::size_t contacts,

@@ -156,11 +156,22 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   // [parallel]
   if (const toml::table* par = table(root, "parallel", file)) {
     Section q(*par, "[parallel]", file);
-    q.check_unknown({"strategy"});
+    q.check_unknown({"strategy", "ranks", "balance_threshold"});
     const std::string strategy = q.text("strategy").value_or("spatial");
     if (strategy == "spatial") st.strategy = ForceStrategy::kSpatial;
     else if (strategy == "pairs") st.strategy = ForceStrategy::kPairs;
     else q.fail(q.node("strategy"), "strategy must be \"spatial\" or \"pairs\", got \"" + strategy + "\"");
+    if (q.has("ranks")) {
+      const toml::array* a = q.node("ranks").as_array();
+      if (!a || a->size() != 3 ||
+          !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_integer() && e.value<std::int64_t>().value() > 0; }))
+        q.fail(q.node("ranks"), "key 'ranks' must be an array of 3 positive integers (processes along x, y, z)");
+      for (std::size_t i = 0; i < 3; ++i) scene.parallel.ranks[i] = static_cast<int>((*a)[i].value<std::int64_t>().value());
+    }
+    if (const auto t = q.number("balance_threshold")) {
+      if (!(*t >= 0.0)) q.fail(q.node("balance_threshold"), "key 'balance_threshold' must be a number >= 0");
+      scene.parallel.balance_threshold = *t;
+    }
   }
 
   // [domain]

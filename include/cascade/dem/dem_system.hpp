@@ -136,6 +136,7 @@ class DemSystem {
   [[nodiscard]] State gather_state() const;
   [[nodiscard]] std::uint64_t first_bad(std::size_t bad) const;  // the id at slot bad (any process), or none
   void compute_forces();   // forces and torques; advances the tangential springs by dt
+  void second_half_kick(); // velocities and spins from the new forces; blow-up check
   void prepare_pair_strategy();  // mirror entries and per-entry results (pairs strategy)
   [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const {
     return coefficients_[static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b)];

@@ -24,6 +24,14 @@ struct CarriedHistory {
   void clear() { begin.assign(1, 0), key.clear(), xi.clear(); }
 };
 
+/// How the domain is split: [parallel] ranks = [nx, ny, nz] (all 0: chosen by
+/// MPI_Dims_create), and the particle-count imbalance (max / mean - 1) above which the
+/// sub-domain boundaries are moved at the next rebuild.
+struct DecompositionSettings {
+  std::array<int, 3> ranks{0, 0, 0};
+  double balance_threshold = 0.1;
+};
+
 class Halo {
  public:
   virtual ~Halo() = default;

@@ -43,7 +43,8 @@ class PvdSeries {
 class StatsCsv {
  public:
   StatsCsv(const std::string& dir, bool append, const std::vector<std::string>& probes = {});
-  void write(const DemSystem& system, std::span<const double> probes = {});
+  /// One row (DemSystem::stats() is collective with several processes: the caller takes it).
+  void write(const DemStats& stats, std::uint64_t step, double time, std::span<const double> probes = {});
   void write(const MeshSystem& system, std::span<const double> probes = {});
 
  private:

@@ -72,6 +72,7 @@ struct Scene {
   std::uint64_t steps = 0;
   std::uint64_t seed = 1;
   OutputSettings output;
+  DecompositionSettings parallel;  ///< [parallel] ranks, balance_threshold (several processes)
 };
 
 /// Parses a scene; `name` prefixes every error ("NAME:LINE: message"). Throws cascade::Error

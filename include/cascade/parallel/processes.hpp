@@ -1,0 +1,42 @@
+#pragma once
+/// \file The processes of a run: MPI when Cascade was built with it and started by mpirun,
+/// one process otherwise. The same functions exist in both builds, so callers need no #ifdef.
+/// docs/parallel.md.
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include "cascade/dem/dem_system.hpp"
+
+namespace cascade {
+
+/// Starts MPI when the process was launched by mpirun (OpenMPI's environment is set);
+/// otherwise nothing. Call once, first thing in main.
+void init_processes(int& argc, char**& argv);
+/// Ends MPI if it was started.
+void finalize_processes();
+/// Stops every process (MPI_Abort) after an error on this one; returns only without MPI.
+void abort_processes(int status);
+[[nodiscard]] int process_rank();
+[[nodiscard]] int process_count();
+/// Whether this build can run on several processes.
+[[nodiscard]] bool mpi_built();
+
+/// A decomposition's own figures, for the summary and the benchmark.
+struct DecompositionReport {
+  std::array<int, 3> dims{1, 1, 1};
+  double imbalance = 0;          ///< max / mean - 1 of the owned particle counts, now
+  int rebalances = 0;            ///< times the boundaries moved
+  double halo_bytes_per_step = 0;  ///< sent by this process per ghost refresh
+  double messages_per_step = 0;    ///< sent by this process per ghost refresh
+  double ghosts = 0;               ///< ghost copies this process holds
+};
+
+/// The halo of this process in a run over process_count() > 1 processes (nullptr for one
+/// process). Throws cascade::Error when the split does not fit the domain.
+[[nodiscard]] std::unique_ptr<Halo> make_halo(const DemSettings& settings, const DecompositionSettings& split);
+/// Figures of a halo made by make_halo (collective: every process calls it).
+[[nodiscard]] DecompositionReport report(Halo& halo);
+
+}  // namespace cascade

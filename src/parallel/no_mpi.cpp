@@ -1,0 +1,17 @@
+// The processes of a build without MPI: always one.
+#include <cstdlib>
+
+#include "cascade/parallel/processes.hpp"
+
+namespace cascade {
+
+void init_processes(int&, char**&) {}
+void finalize_processes() {}
+void abort_processes(int) {}
+int process_rank() { return 0; }
+int process_count() { return 1; }
+bool mpi_built() { return false; }
+std::unique_ptr<Halo> make_halo(const DemSettings&, const DecompositionSettings&) { return nullptr; }
+DecompositionReport report(Halo&) { return {}; }
+
+}  // namespace cascade

@@ -8,6 +8,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
 #include "cascade/io/scene.hpp"
+#include "cascade/parallel/processes.hpp"
 
 namespace cascade::bench {
 
@@ -121,13 +122,26 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
     scene.particles = std::move(kept);
   }
   const std::size_t n = scene.particles.size();
-  DemSystem sys(scene.settings, std::move(scene.particles));
+  // Under mpirun: the box split over the processes (every one times the same steps; the
+  // slowest counts).
+  std::unique_ptr<Halo> halo = make_halo(scene.settings, scene.parallel);
+  DemSystem sys(scene.settings, std::move(scene.particles), halo.get());
   for (std::uint64_t s = 0; s < o.settle_steps; ++s) sys.step();
   const std::uint64_t rebuilds = sys.rebuilds();
+  if (halo) (void)halo->max(0.0);  // start together
   const auto t0 = std::chrono::steady_clock::now();
   for (std::uint64_t s = 0; s < o.steps; ++s) sys.step();
   DemBenchResult r;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (halo) {
+    r.seconds = halo->max(r.seconds);
+    const DecompositionReport d = report(*halo);
+    r.processes = process_count();
+    r.imbalance = d.imbalance;
+    r.halo_bytes_per_step = d.halo_bytes_per_step;
+    r.halo_messages_per_step = d.messages_per_step;
+    r.ghosts = d.ghosts;
+  }
   r.n = n;
   r.ratio = o.ratio;
   r.broadphase = o.broadphase;
@@ -139,7 +153,9 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
   r.particle_steps_per_s = double(n) * double(o.steps) / r.seconds;
   r.contacts = sys.stats().contacts;
   r.rebuilds = sys.rebuilds() - rebuilds;
-  r.bytes_per_particle = double(sys.memory_bytes()) / double(n);
+  double bytes[1] = {double(sys.memory_bytes())};  // over all processes, ghosts included
+  if (halo) halo->sum(bytes);
+  r.bytes_per_particle = bytes[0] / double(n);
   return r;
 }
 
@@ -148,10 +164,13 @@ std::string to_json(const DemBenchResult& r) {
   std::snprintf(buf, sizeof buf,
                 "{\"n\": %zu, \"steps\": %llu, \"threads\": %d, \"dt\": %.6g, \"seconds\": %.6g, "
                 "\"particle_steps_per_s\": %.6g, \"contacts\": %zu, \"rebuilds\": %llu, \"bytes_per_particle\": %.1f, "
-                "\"ratio\": %.6g, \"broadphase\": \"%s\", \"rebuild_every_step\": %s, \"strategy\": \"%s\"}",
+                "\"ratio\": %.6g, \"broadphase\": \"%s\", \"rebuild_every_step\": %s, \"strategy\": \"%s\", "
+                "\"processes\": %d, \"imbalance\": %.4g, \"halo_bytes_per_step\": %.6g, \"halo_messages_per_step\": %.4g, "
+                "\"ghosts\": %.6g}",
                 r.n, static_cast<unsigned long long>(r.steps), r.threads, r.dt, r.seconds, r.particle_steps_per_s,
                 r.contacts, static_cast<unsigned long long>(r.rebuilds), r.bytes_per_particle, r.ratio,
-                r.broadphase.c_str(), r.rebuild_every_step ? "true" : "false", r.strategy.c_str());
+                r.broadphase.c_str(), r.rebuild_every_step ? "true" : "false", r.strategy.c_str(), r.processes,
+                r.imbalance, r.halo_bytes_per_step, r.halo_messages_per_step, r.ghosts);
   return buf;
 }
 
@@ -159,9 +178,9 @@ std::string to_text(const DemBenchResult& r) {
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "dem benchmark: %zu spheres (r = 1 mm, Hertz-Mindlin, e = 0.5, mu = 0.5), %llu steps of %.3g s, "
-                "%d thread(s)\n%.4f s, %.4g particle-steps/s, %zu contacts, %llu neighbour-list rebuilds, "
+                "%d process(es) x %d thread(s)\n%.4f s, %.4g particle-steps/s, %zu contacts, %llu neighbour-list rebuilds, "
                 "%.1f bytes per particle\n",
-                r.n, static_cast<unsigned long long>(r.steps), r.dt, r.threads, r.seconds, r.particle_steps_per_s,
+                r.n, static_cast<unsigned long long>(r.steps), r.dt, r.processes, r.threads, r.seconds, r.particle_steps_per_s,
                 r.contacts, static_cast<unsigned long long>(r.rebuilds), r.bytes_per_particle);
   return buf;
 }

@@ -34,6 +34,11 @@ struct DemBenchResult {
   std::string broadphase = "uniform";
   bool rebuild_every_step = false;
   std::string strategy = "spatial";
+  int processes = 1;               ///< under mpirun: the processes the box is split over
+  double imbalance = 0;            ///< max / mean - 1 of the particles per process
+  double halo_bytes_per_step = 0;  ///< sent by process 0 per step (ghost refresh)
+  double halo_messages_per_step = 0;
+  double ghosts = 0;               ///< ghost copies held by process 0
 };
 
 /// The scene as a TOML text, so that `cascade run` and other codes can be fed the same.

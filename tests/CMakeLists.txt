@@ -88,4 +88,8 @@ if(CASCADE_MPI)
                      $<TARGET_FILE:test_mpi>)
     set_tests_properties(mpi.side_by_side_np${np} PROPERTIES LABELS unit TIMEOUT 600)
   endforeach()
+  add_test(NAME mpi.cli_processes
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/parallel/cli_processes.sh $<TARGET_FILE:cascade_cli>
+                   ${PROJECT_SOURCE_DIR}/scenes ${MPIEXEC_BIN})
+  set_tests_properties(mpi.cli_processes PROPERTIES LABELS unit TIMEOUT 600)
 endif()

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "cascade/parallel/processes.hpp"
 #include "dem_bench.hpp"
 #include "grid_bench.hpp"
 #include "mesh_bench.hpp"
@@ -44,7 +45,7 @@ int run_bench_dem(const DemOptions& o) {
   }
   const bench::DemBenchResult r = bench::run_dem_bench(o.bench);
   const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
-  std::fputs(text.c_str(), stdout);
+  if (process_rank() == 0) std::fputs(text.c_str(), stdout);
   return 0;
 }
 struct ModelOptions {

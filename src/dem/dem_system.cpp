@@ -216,10 +216,6 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
       coefficients_[a * (nm_ + 1) + b] = pair_coefficients(s_.law, ma, mb);
     }
   check_particles();
-  // The arrays were grown particle by particle (up to 2x the size): hold exactly what is used.
-  for_each_array(p_, [](AlignedVector<double>& a) { a.shrink_to_fit(); });
-  p_.id.shrink_to_fit();
-  p_.material.shrink_to_fit();
 
   max_radius_ = 0.0;
   double min_radius = std::numeric_limits<double>::infinity();
@@ -276,7 +272,15 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
       ++kept;
     }
     n_own_ = kept;
+    for_each_array(p_, [&](AlignedVector<double>& a) { a.resize(kept); });
+    p_.id.resize(kept);
+    p_.material.resize(kept);
   }
+  // The arrays were grown particle by particle (up to 2x the size), or hold every process's
+  // particles: keep exactly what is used.
+  for_each_array(p_, [](AlignedVector<double>& a) { a.shrink_to_fit(); });
+  p_.id.shrink_to_fit();
+  p_.material.shrink_to_fit();
   rebuild(false);
   compute_forces();
 }

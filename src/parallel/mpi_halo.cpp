@@ -27,6 +27,16 @@ void for_each_array(P& p, F&& f) {
     f(*a);
 }
 
+// Room for `total` particles before appending: a little slack on regrowth, not push_back's
+// doubling (the ghosts are a few percent of the owned particles).
+void reserve_for(Particles& p, std::size_t total) {
+  if (total <= p.x.capacity()) return;
+  const std::size_t room = total + total / 16;
+  for_each_array(p, [&](AlignedVector<double>& a) { a.reserve(room); });
+  p.id.reserve(room);
+  p.material.reserve(room);
+}
+
 constexpr int kGhostFields = 14;    // x, v, w, radius, 1/m, 1/I, id, material
 constexpr int kRefreshFields = 9;   // x, v, w
 
@@ -287,6 +297,7 @@ class MpiHalo final : public Halo {
     for_each_array(p, [&](AlignedVector<double>& a) { a.resize(kept); });
     p.id.resize(kept);
     p.material.resize(kept);
+    reserve_for(p, kept + in.size() / 21);  // at least 21 doubles a migrant
     for (std::size_t q = 0; q < in.size();) {
       int f = 0;
       for_each_array(p, [&](AlignedVector<double>& a) { a.push_back(in[q + static_cast<std::size_t>(f++)]); });
@@ -340,6 +351,7 @@ class MpiHalo final : public Halo {
     for (std::size_t k = 0; k < neighbors_.size(); ++k)
       recv_count_[k] = from_count[static_cast<std::size_t>(neighbors_[k])] / kGhostFields;
     ghost_slot_.clear();
+    reserve_for(p, p.size() + in.size() / kGhostFields);
     for (std::size_t q = 0; q < in.size(); q += kGhostFields) {
       ghost_slot_.push_back(static_cast<std::uint32_t>(p.size()));
       const double* g = &in[q];

@@ -10,6 +10,7 @@
 #include <map>
 #include <vector>
 
+#include "cascade/core/error.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/io/scene.hpp"
 #include "cascade/parallel/processes.hpp"
@@ -77,6 +78,109 @@ void run_side_by_side(const Scene& scene, std::uint64_t steps, const Decompositi
 TEST(Mpi, TheSettlingPileIsTheSameBitForBitAsOnOneProcess) {
   Scene scene = load_scene(std::string(CASCADE_SCENES) + "/settling_pile.toml");
   run_side_by_side(scene, 3000, {});
+}
+
+Material soft_glass() {
+  Material m;
+  m.name = "soft glass";
+  m.density = 2500;
+  m.youngs_modulus = 5e6;
+  m.poisson_ratio = 0.3;
+  m.restitution = 0.7;
+  m.friction = 0.4;
+  m.rolling_friction = 0.01;
+  return m;
+}
+
+TEST(Mpi, PeriodicShearIsTheSameBitForBitAsOnOneProcess) {
+  // A fully periodic box of spheres in a sinusoidal shear wave, v_x = 0.5 sin(2 pi z / L):
+  // they collide, cross the periodic faces and the process boundaries.
+  Scene scene;
+  DemSettings& s = scene.settings;
+  s.dt = 2e-5;
+  s.materials = {soft_glass()};
+  const double r = 1e-3, spacing = 2.05e-3;
+  const int k = 8;
+  const double length = k * spacing;
+  s.domain.min = {0, 0, 0};
+  s.domain.max = {length, length, length};
+  s.periodic = {true, true, true};
+  std::uint32_t id = 0;
+  for (int a = 0; a < k; ++a)
+    for (int b = 0; b < k; ++b)
+      for (int c = 0; c < k; ++c) {
+        const double z = (c + 0.5) * spacing;
+        const double jitter = 1e-5 * ((id * 7919) % 13 - 6.0);
+        scene.particles.add(id++, r, s.materials[0], 0, {(a + 0.5) * spacing + jitter, (b + 0.5) * spacing, z},
+                            {0.5 * std::sin(2 * M_PI * z / length), 0.05 * std::cos(7.0 * id), 0.0}, {0, 0, 0});
+      }
+  run_side_by_side(scene, 2000, {});
+}
+
+TEST(Mpi, ASlidingContactKeepsItsSpringAcrossAProcessBoundary) {
+  // Sphere A rests on sphere B, B on the floor; both move along +x and A spins, so both
+  // contacts slide with set springs while the pair crosses the boundary at x = 10 mm.
+  Scene scene;
+  DemSettings& s = scene.settings;
+  s.dt = 1e-6;
+  s.gravity = {0, 0, -9.81};
+  s.materials = {soft_glass()};
+  s.domain.min = {0, 0, 0};
+  s.domain.max = {0.02, 0.02, 0.02};
+  s.walls.push_back(Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"});
+  const double r = 1e-3;
+  scene.particles.add(0, r, s.materials[0], 0, {8.5e-3, 5e-3, 2.999e-3}, {1.0, 0, 0}, {0, 300.0, 0});  // A
+  scene.particles.add(1, r, s.materials[0], 0, {8.5e-3, 5e-3, 0.9995e-3}, {1.0, 0, 0}, {0, 0, 0});   // B
+  DemSystem ref(s, scene.particles);
+  DecompositionSettings split;
+  split.ranks = {process_count(), 1, 1};  // boundaries at x = 20 mm k / n: 10 mm is one
+  split.balance_threshold = 1e9;          // two particles: balancing would chase them
+  std::unique_ptr<Halo> halo = make_halo(s, split);
+  DemSystem sys(s, scene.particles, halo.get());
+  auto owner_of_a = [&] {
+    int mine = 0;
+    for (std::size_t i = 0; i < sys.owned_count(); ++i) mine |= sys.particles().id[i] == 0;
+    int owner = mine ? rank() : 0;
+    MPI_Allreduce(MPI_IN_PLACE, &owner, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    return owner;
+  };
+  const int before = owner_of_a();
+  for (std::uint64_t step = 1; step <= 3000; ++step) {
+    ref.step();
+    sys.step();
+    expect_same_owned_state(sys, ref, step);
+    if (HasFatalFailure()) return;
+  }
+  EXPECT_NE(owner_of_a(), before) << "the pair did not cross a process boundary";
+  const DemSystem::State st = sys.state();
+  if (rank() == 0) {
+    // A's spring on B and B's on the floor are set (sliding contacts), and equal the
+    // reference's, bit for bit.
+    const DemSystem::State one = ref.state();
+    ASSERT_EQ(st.nbr, one.nbr);
+    ASSERT_FALSE(st.xi.empty());
+    EXPECT_GT(std::abs(st.xi[0]), 0.0);
+    EXPECT_TRUE(std::equal(st.xi.begin(), st.xi.end(), one.xi.begin(), one.xi.end()));
+    ASSERT_FALSE(st.wall_xi.empty());
+    EXPECT_TRUE(std::equal(st.wall_xi.begin(), st.wall_xi.end(), one.wall_xi.begin(), one.wall_xi.end()));
+  }
+}
+
+TEST(Mpi, ASplitThatDoesNotFitTheDomainIsRefusedByName) {
+  Scene scene = load_scene(std::string(CASCADE_SCENES) + "/settling_pile.toml");
+  DecompositionSettings split;
+  split.ranks = {process_count(), 1, 1};
+  scene.settings.domain.max[0] = scene.settings.domain.min[0] + 0.006 * process_count();  // boxes of 6 mm
+  for (std::size_t i = 0; i < scene.particles.size(); ++i) scene.particles.x[i] = 0.003;
+  std::unique_ptr<Halo> halo = make_halo(scene.settings, split);
+  try {
+    DemSystem sys(scene.settings, scene.particles, halo.get());
+    FAIL() << "accepted sub-domains narrower than two ghost layers";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("use fewer processes along x"), std::string::npos) << e.what();
+  }
+  split.ranks = {process_count() + 1, 1, 1};
+  EXPECT_THROW((void)make_halo(scene.settings, split), Error);
 }
 
 }  // namespace

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# `cascade run` under mpirun, end to end (ctest runs it with the binary, the scenes folder and
+# mpirun): 1, 2 and 4 processes write the same final checkpoint and frame, byte for byte; a
+# 2-process checkpoint resumes on 1 and on 4 processes to the same end; a run that blows up
+# stops every process with the message and leaves a checkpoint that resumes.
+set -euo pipefail
+cascade=$1 scenes=$2 mpirun=$3
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+mpi() { local np=$1; shift; "$mpirun" --allow-run-as-root --oversubscribe -np "$np" -x OMP_NUM_THREADS=1 "$@"; }
+fail() { echo "FAIL: $*" >&2; exit 1; }
+pile=$scenes/settling_pile.toml
+
+"$cascade" run "$pile" --steps 3000 --threads 1 --out "$work/one" > /dev/null 2>&1
+for np in 2 4; do
+  mpi "$np" "$cascade" run "$pile" --steps 3000 --out "$work/np$np" > "$work/np$np.log" 2>&1 || { cat "$work/np$np.log"; fail "$np processes"; }
+  cmp "$work/one/checkpoint_003000.bin" "$work/np$np/checkpoint_003000.bin" || fail "$np processes end in another state"
+  cmp "$work/one/particles_003000.vtp" "$work/np$np/particles_003000.vtp" || fail "$np processes write another frame"
+    grep -q "^processes $np " "$work/np$np.log" || fail "no decomposition summary"
+done
+echo "1, 2 and 4 processes: the same final state"
+
+# The 2-process checkpoint at step 2000 continued on 1 and on 4 processes.
+"$cascade" run "$pile" --steps 3000 --threads 1 --out "$work/r1" --resume "$work/np2/checkpoint_002000.bin" > /dev/null 2>&1
+mpi 4 "$cascade" run "$pile" --steps 3000 --out "$work/r4" --resume "$work/np2/checkpoint_002000.bin" > /dev/null 2>&1
+cmp "$work/one/checkpoint_003000.bin" "$work/r1/checkpoint_003000.bin" || fail "resumed on 1 process: another state"
+cmp "$work/one/checkpoint_003000.bin" "$work/r4/checkpoint_003000.bin" || fail "resumed on 4 processes: another state"
+echo "a 2-process checkpoint resumes on 1 and 4 processes to the same state"
+
+# A blow-up (dt forced to 30x the limit): every process names the particle; the last good
+# state is on disk and resumes.
+sed -e 's/^dt = .*/dt = 5e-4/' -e 's/^\[simulation\]/[simulation]\nforce_dt = true/' "$pile" > "$work/bad.toml"
+if mpi 2 "$cascade" run "$work/bad.toml" --steps 3000 --out "$work/bad" > "$work/bad.log" 2>&1; then fail "the blow-up was not detected"; fi
+[ "$(grep -c 'cascade: error (process [01]): step [0-9]*: particle [0-9]*' "$work/bad.log")" -eq 2 ] || { cat "$work/bad.log"; fail "not every process said why it stopped"; }
+last=$(ls "$work/bad"/checkpoint_*.bin | tail -1)
+[ -n "$last" ] || fail "no checkpoint after the blow-up"
+mpi 2 "$cascade" run "$pile" --steps 100 --out "$work/after" --resume "$last" > /dev/null 2>&1 || fail "$last does not resume"
+echo "a blow-up stops every process with the particle's id and leaves $(basename "$last")"

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <vector>
@@ -78,6 +79,13 @@ void run_side_by_side(const Scene& scene, std::uint64_t steps, const Decompositi
 TEST(Mpi, TheSettlingPileIsTheSameBitForBitAsOnOneProcess) {
   Scene scene = load_scene(std::string(CASCADE_SCENES) + "/settling_pile.toml");
   run_side_by_side(scene, 3000, {});
+}
+
+TEST(Mpi, TheMultilevelBroadPhaseGivesTheSameStateOnSeveralProcesses) {
+  Scene scene = load_scene(std::string(CASCADE_SCENES) + "/settling_pile.toml");
+  scene.settings.broadphase = BroadPhase::kMultilevel;
+  scene.settings.level_ratio = 1.2;
+  run_side_by_side(scene, 1500, {});
 }
 
 Material soft_glass() {
@@ -192,6 +200,10 @@ int main(int argc, char** argv) {
   if (cascade::process_rank() != 0) {
     auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
     delete listeners.Release(listeners.default_result_printer());  // one report, from process 0
+  }
+  if (cascade::process_count() < 2) {
+    std::fprintf(stderr, "test_mpi: run me under mpirun with at least 2 processes (ctest does)\n");
+    return 1;
   }
   int status = RUN_ALL_TESTS();
   MPI_Allreduce(MPI_IN_PLACE, &status, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);

@@ -566,25 +566,34 @@ void DemSystem::compute_forces() {
   const LinearStiffness lin = s_.linear;
   const ContactLaw law = s_.law;
 
-  // The contact of list entry k (owner i, partner j); false when they do not touch (the spring
-  // is then released).
-  auto pair_contact = [=, this](std::size_t i, std::uint32_t k, ContactOutput& out) {
+  // Most list entries do not touch, and they cost only this test, written into the loops (a
+  // call per entry cost more than the test): d = x_j - x_i (minimum image), whether i and j
+  // touch, and, when they do not, the spring released. The spring is only written when a
+  // contact has just opened (tested on the bits: one integer test, not three float compares).
+  const bool periodic = any_periodic_;
+  const double period[3] = {period_[0], period_[1], period_[2]};
+  const double inv_period[3] = {inv_period_[0], inv_period_[1], inv_period_[2]};
+  auto touches = [=](std::size_t i, std::uint32_t k, double* d, double& d2) {
     const std::uint32_t j = nbr[k];
-    double d[3] = {x[j] - x[i], y[j] - y[i], z[j] - z[i]};
-    min_image(d);
+    d[0] = x[j] - x[i], d[1] = y[j] - y[i], d[2] = z[j] - z[i];
+    if (periodic)
+      for (int a = 0; a < 3; ++a) d[a] -= period[a] * std::nearbyint(d[a] * inv_period[a]);
+    d2 = dot(d, d);
+    const double reach = radius[i] + radius[j];
+    if (d2 < reach * reach) return true;
+    double* xi = xi_all + 3 * std::size_t{k};
+    if ((std::bit_cast<std::uint64_t>(xi[0]) | std::bit_cast<std::uint64_t>(xi[1]) |
+         std::bit_cast<std::uint64_t>(xi[2])) != 0)
+      xi[0] = xi[1] = xi[2] = 0.0;
+    return false;
+  };
+
+  // The contact of list entry k (owner i, partner j) that touches: d and d2 from `touches`.
+  auto pair_contact = [=, this](std::size_t i, std::uint32_t k, const double* d, double d2, ContactOutput& out) {
+    const std::uint32_t j = nbr[k];
     const double ri = radius[i], rj = radius[j];
     const double reach = ri + rj;
-    const double d2 = dot(d, d);
     double* xi = xi_all + 3 * std::size_t{k};
-    if (d2 >= reach * reach) {
-      // Not touching: the spring is released. Most entries are never in contact, so the
-      // spring is only written when a contact has just opened.
-      // (Tested on the bits: one integer test instead of three floating-point compares.)
-      if ((std::bit_cast<std::uint64_t>(xi[0]) | std::bit_cast<std::uint64_t>(xi[1]) |
-           std::bit_cast<std::uint64_t>(xi[2])) != 0)
-        xi[0] = xi[1] = xi[2] = 0.0;
-      return false;
-    }
     const double dist = std::sqrt(d2);
     const double inv_dist = 1.0 / dist;
     ContactInput in;
@@ -605,7 +614,6 @@ void DemSystem::compute_forces() {
     in.lever_b = rj;
     in.inv_inertia_sum = inv_inertia[i] + inv_inertia[j];
     out = contact_force(law, lin, c, in, xi, dt);
-    return true;
   };
 
   // Gravity, the particle contacts (by the owner, or summed from the pair pass in list order:
@@ -625,9 +633,11 @@ void DemSystem::compute_forces() {
           for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
           continue;
         }
+        double d[3], d2;
+        if (!touches(i, k, d, d2)) continue;
         ContactOutput out;
-        if (pair_contact(i, k, out))
-          for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
+        pair_contact(i, k, d, d2, out);
+        for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
       }
       for (std::uint32_t k = wall_begin[i]; k < wall_begin[i + 1]; ++k) {
         const Wall& wall = walls[wall_index[k]];
@@ -671,7 +681,9 @@ void DemSystem::compute_forces() {
           double* r = entry + 6 * std::size_t{k};
           double* rm = entry + 6 * std::size_t{m};
           ContactOutput out;
-          if (pair_contact(i, k, out)) {
+          double d[3], d2;
+          if (touches(i, k, d, d2)) {
+            pair_contact(i, k, d, d2, out);
             for (int a = 0; a < 3; ++a) {
               r[a] = out.force[a], r[3 + a] = out.torque[a];
               rm[a] = -out.force[a], rm[3 + a] = out.torque_b[a];

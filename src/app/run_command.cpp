@@ -129,7 +129,8 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
     }
     if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0) checkpoint(sys.state());
     if (root) progress.update(step, sys.time());
-    if (g_interrupted) {
+    // Under mpirun every process must leave the loop at the same step (the state is gathered).
+    if (process_count() > 1 ? on_any_process(g_interrupted != 0) : g_interrupted != 0) {
       progress.finish_line();
       const std::string path = checkpoint(sys.state());
       std::fprintf(stderr, "cascade run: interrupted at step %llu; state saved in %s\n",
@@ -361,7 +362,7 @@ int run(const RunOptions& o) {
   if (process_rank() != 0) std::freopen("/dev/null", "w", stdout);  // one summary, from the first process
   Scene scene = o.scene.empty() ? parse_scene(kDefaultScene, "built-in default scene") : load_scene(o.scene);
   const int status = run_scene(scene, o);
-  if (status == 0) render_after_run(scene);
+  if (status == 0 && process_rank() == 0) render_after_run(scene);
   return status;
 }
 

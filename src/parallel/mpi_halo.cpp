@@ -440,6 +440,13 @@ int process_count() {
   return n;
 }
 
+bool on_any_process(bool flag) {
+  if (!g_started) return flag;
+  int any = flag ? 1 : 0;
+  MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_LOR, MPI_COMM_WORLD);
+  return any != 0;
+}
+
 bool mpi_built() { return true; }
 
 std::unique_ptr<Halo> make_halo(const DemSettings& settings, const DecompositionSettings& split) {

@@ -1,5 +1,4 @@
 // The processes of a build without MPI: always one.
-#include <cstdlib>
 
 #include "cascade/parallel/processes.hpp"
 
@@ -10,6 +9,7 @@ void finalize_processes() {}
 void abort_processes(int) {}
 int process_rank() { return 0; }
 int process_count() { return 1; }
+bool on_any_process(bool flag) { return flag; }
 bool mpi_built() { return false; }
 std::unique_ptr<Halo> make_halo(const DemSettings&, const DecompositionSettings&) { return nullptr; }
 DecompositionReport report(Halo&) { return {}; }

@@ -20,6 +20,8 @@ void finalize_processes();
 void abort_processes(int status);
 [[nodiscard]] int process_rank();
 [[nodiscard]] int process_count();
+/// Whether `flag` is set on any process (collective; without MPI: `flag`).
+[[nodiscard]] bool on_any_process(bool flag);
 /// Whether this build can run on several processes.
 [[nodiscard]] bool mpi_built();
 

@@ -22,11 +22,12 @@ std::string vec_text(double a, double b, double c) {
   return buf;
 }
 
-// Every per-particle array of `p`, in one order (reordering, dropping the ghosts).
-template <class F>
-void for_each_array(Particles& p, F&& f) {
-  for (AlignedVector<double>* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy,
-                                   &p.fz, &p.tx, &p.ty, &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
+// Every per-particle array of `p` (Particles or const Particles), in one order: reordering,
+// dropping the ghosts, the records of gathered states.
+template <class P, class F>
+void for_each_array(P& p, F&& f) {
+  for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx, &p.ty,
+                  &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
     f(*a);
 }
 
@@ -894,9 +895,8 @@ DemSystem::State DemSystem::gather_state() const {
   // 18 arrays, id, material, x0, y0, z0, partner count, (partner id, spring) per partner,
   // wall count, (wall, spring) per wall candidate.
   std::vector<double> mine;
-  Particles& p = const_cast<Particles&>(p_);  // for_each_array only reads here
   for (std::size_t i = 0; i < n_own_; ++i) {
-    for_each_array(p, [&](AlignedVector<double>& a) { mine.push_back(a[i]); });
+    for_each_array(p_, [&](const AlignedVector<double>& a) { mine.push_back(a[i]); });
     mine.insert(mine.end(), {double(p_.id[i]), double(p_.material[i]), double(x0_[i]), double(y0_[i]), double(z0_[i]),
                              double(nbr_begin_[i + 1] - nbr_begin_[i])});
     for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k)

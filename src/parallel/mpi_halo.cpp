@@ -5,10 +5,7 @@
 #include <mpi.h>
 
 #include <algorithm>
-#include <cmath>
 #include <cstdlib>
-#include <cstring>
-#include <numeric>
 
 #include "cascade/core/error.hpp"
 #include "cascade/parallel/processes.hpp"
@@ -72,7 +69,6 @@ class MpiHalo final : public Halo {
         bounds_[a][static_cast<std::size_t>(k)] = domain_.min[a] + (domain_.max[a] - domain_.min[a]) * k / dims_[a];
       bounds_[a].back() = domain_.max[a];
     }
-    coords_ = coords_of(rank_);
   }
 
   Box owned_box() const override { return box_of(rank_); }
@@ -396,7 +392,7 @@ class MpiHalo final : public Halo {
   double period_[3]{};
   double threshold_;
   int rank_ = 0, size_ = 1;
-  std::array<int, 3> dims_{1, 1, 1}, coords_{0, 0, 0};
+  std::array<int, 3> dims_{1, 1, 1};
   std::array<std::vector<double>, 3> bounds_;  // dims + 1 boundaries per axis
   int rebalances_ = 0;
   std::size_t owned_now_ = 0;

@@ -112,8 +112,8 @@ class DemSystem {
   /// Bytes held by the particles, the grid, the neighbour list and the contact history.
   [[nodiscard]] std::size_t memory_bytes() const;
 
-  /// The complete dynamic state, in storage order: restoring it continues the run bit for
-  /// bit (checkpoints). With a halo, state() gathers every process's particles on the first
+  /// The complete dynamic state, in id order whatever the storage order (equal states are
+  /// equal checkpoint files): restoring it continues the run bit for bit. With a halo, state() gathers every process's particles on the first
   /// (collective; the others get only step and time) into the state one process would hold,
   /// and restore() keeps the particles this process owns: any process count resumes any
   /// checkpoint.

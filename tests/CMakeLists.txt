@@ -80,7 +80,7 @@ set_tests_properties(validation.settling_pile_stays_in_the_box PROPERTIES LABELS
 if(CASCADE_MPI)
   find_program(MPIEXEC_BIN NAMES mpirun mpiexec REQUIRED)
   add_executable(test_mpi parallel/test_mpi.cpp)
-  target_link_libraries(test_mpi PRIVATE cascade GTest::gtest MPI::MPI_CXX)
+  target_link_libraries(test_mpi PRIVATE cascade cascade_bench GTest::gtest MPI::MPI_CXX)
   target_compile_definitions(test_mpi PRIVATE CASCADE_SCENES="${PROJECT_SOURCE_DIR}/scenes")
   foreach(np 2 4)
     add_test(NAME mpi.side_by_side_np${np}

@@ -15,6 +15,7 @@
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/io/scene.hpp"
 #include "cascade/parallel/processes.hpp"
+#include "dem_bench.hpp"
 
 namespace cascade {
 namespace {
@@ -172,6 +173,25 @@ TEST(Mpi, ASlidingContactKeepsItsSpringAcrossAProcessBoundary) {
     ASSERT_FALSE(st.wall_xi.empty());
     EXPECT_TRUE(std::equal(st.wall_xi.begin(), st.wall_xi.end(), one.wall_xi.begin(), one.wall_xi.end()));
   }
+}
+
+TEST(Mpi, MovingTheBoundariesBalancesAPileSplitAlongItsHeight) {
+  // The DEM benchmark's lattice fills the lower half of its box: split along z into equal
+  // slabs, the top processes hold nothing. With balancing the boundaries move to the
+  // quantiles; the state stays the one-process state bit for bit.
+  Scene scene = parse_scene(bench::dem_bench_scene(2000, 1000), "bench scene");
+  DecompositionSettings fixed;
+  fixed.ranks = {1, 1, process_count()};
+  fixed.balance_threshold = 1e9;
+  DecompositionSettings balanced = fixed;
+  balanced.balance_threshold = 0.1;
+  std::unique_ptr<Halo> a = make_halo(scene.settings, fixed), b = make_halo(scene.settings, balanced);
+  DemSystem sa(scene.settings, scene.particles, a.get()), sb(scene.settings, scene.particles, b.get());
+  const DecompositionReport ra = report(*a), rb = report(*b);
+  EXPECT_EQ(ra.rebalances, 0);
+  EXPECT_GE(rb.rebalances, 1);
+  EXPECT_LT(rb.imbalance, 0.5 * ra.imbalance) << "equal slabs " << ra.imbalance << ", balanced " << rb.imbalance;
+  run_side_by_side(scene, 600, balanced);
 }
 
 TEST(Mpi, ASplitThatDoesNotFitTheDomainIsRefusedByName) {

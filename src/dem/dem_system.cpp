@@ -983,10 +983,8 @@ void DemSystem::restore(State st) {
     hist_.key.push_back(key);
     hist_.xi.insert(hist_.xi.end(), xi, xi + 3);
   };
-  std::vector<float> ref[3];  // x0, y0, z0 of the kept particles: the rebuilds stay at the same steps
   for (std::size_t i = 0; i < n; ++i) {
     if (halo_ && !halo_->owns(q.x[i], q.y[i], q.z[i])) continue;
-    ref[0].push_back(static_cast<float>(st.x0[i])), ref[1].push_back(static_cast<float>(st.y0[i])), ref[2].push_back(static_cast<float>(st.z0[i]));
     for (auto [to, from] : {std::pair{&p_.x, &q.x}, {&p_.y, &q.y}, {&p_.z, &q.z}, {&p_.vx, &q.vx}, {&p_.vy, &q.vy},
                             {&p_.vz, &q.vz}, {&p_.wx, &q.wx}, {&p_.wy, &q.wy}, {&p_.wz, &q.wz}, {&p_.fx, &q.fx},
                             {&p_.fy, &q.fy}, {&p_.fz, &q.fz}, {&p_.tx, &q.tx}, {&p_.ty, &q.ty}, {&p_.tz, &q.tz},
@@ -1004,10 +1002,17 @@ void DemSystem::restore(State st) {
   time_ = st.time;
   rebuild(true);
   rebuilds_ = st.rebuilds;
-  // Nobody migrated (each process kept what it owns): slot s holds the kept particle from[s].
-  const std::uint32_t* from = halo_ ? from_.data() : grid_.sorted_order().data();
-  for (std::size_t s = 0; s < n_own_; ++s)
-    x0_[s] = ref[0][from[s]], y0_[s] = ref[1][from[s]], z0_[s] = ref[2][from[s]];
+  // The positions of the last rebuild from the checkpoint, found by id (the rebuild may have
+  // moved particles between processes when it balanced the load): the rebuilds stay at the
+  // same steps as in the run that wrote it.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> by_id(n);
+  for (std::size_t i = 0; i < n; ++i) by_id[i] = {q.id[i], static_cast<std::uint32_t>(i)};
+  std::sort(by_id.begin(), by_id.end());
+  for (std::size_t s = 0; s < n_own_; ++s) {
+    const auto it = std::lower_bound(by_id.begin(), by_id.end(), std::pair{p_.id[s], std::uint32_t{0}});
+    const std::size_t i = it->second;
+    x0_[s] = static_cast<float>(st.x0[i]), y0_[s] = static_cast<float>(st.y0[i]), z0_[s] = static_cast<float>(st.z0[i]);
+  }
 }
 
 }  // namespace cascade

@@ -194,6 +194,32 @@ TEST(Mpi, MovingTheBoundariesBalancesAPileSplitAlongItsHeight) {
   run_side_by_side(scene, 600, balanced);
 }
 
+TEST(Mpi, AResumeThatMovesTheBoundariesContinuesBitForBit) {
+  // The system is built from the lattice stretched over the whole height (balanced for that),
+  // then given the state of the lattice in the lower half: the rebuild of the restore moves
+  // the boundaries and particles migrate before the run goes on, side by side with one process.
+  Scene scene = parse_scene(bench::dem_bench_scene(2000, 1000), "bench scene");
+  Scene stretched = scene;
+  for (double& z : stretched.particles.z) z = 2.0 * z;
+  DecompositionSettings split;
+  split.ranks = {1, 1, process_count()};
+  DemSystem ref(scene.settings, scene.particles);
+  for (int s = 0; s < 50; ++s) ref.step();
+  std::unique_ptr<Halo> halo = make_halo(scene.settings, split);
+  DemSystem sys(stretched.settings, stretched.particles, halo.get());
+  const int moved_before = report(*halo).rebalances;
+  sys.restore(ref.state());
+  EXPECT_GT(report(*halo).rebalances, moved_before) << "the restore did not move the boundaries";
+  for (std::uint64_t s = 51; s <= 400; ++s) {
+    ref.step();
+    sys.step();
+    expect_each_particle_owned_once(sys, scene.particles.size(), s);
+    expect_same_owned_state(sys, ref, s);
+    if (HasFatalFailure()) return;
+  }
+  EXPECT_EQ(sys.rebuilds(), ref.rebuilds());
+}
+
 TEST(Mpi, ASplitThatDoesNotFitTheDomainIsRefusedByName) {
   Scene scene = load_scene(std::string(CASCADE_SCENES) + "/settling_pile.toml");
   DecompositionSettings split;

@@ -22,15 +22,6 @@ std::string vec_text(double a, double b, double c) {
   return buf;
 }
 
-// Every per-particle array of `p` (Particles or const Particles), in one order: reordering,
-// dropping the ghosts, the records of gathered states.
-template <class P, class F>
-void for_each_array(P& p, F&& f) {
-  for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx, &p.ty,
-                  &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
-    f(*a);
-}
-
 double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 // Velocity of the surface point at lever · n from the centre: v + ω × (lever n).
@@ -184,6 +175,24 @@ void Particles::add(std::uint32_t pid, double r, const Material& m, int material
   material.push_back(material_index);
 }
 
+void Particles::copy_slot(std::size_t from, std::size_t to) {
+  for_each_array(*this, [&](AlignedVector<double>& a) { a[to] = a[from]; });
+  id[to] = id[from];
+  material[to] = material[from];
+}
+
+void Particles::append(const Particles& other, std::size_t i) {
+  for (auto member : kParticleArrays) (this->*member).push_back((other.*member)[i]);
+  id.push_back(other.id[i]);
+  material.push_back(other.material[i]);
+}
+
+void Particles::truncate(std::size_t n) {
+  for_each_array(*this, [&](AlignedVector<double>& a) { a.resize(n); });
+  id.resize(n);
+  material.resize(n);
+}
+
 DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
     : s_(std::move(settings)), p_(std::move(particles)), halo_(halo) {
   if (halo_ && s_.strategy == ForceStrategy::kPairs)
@@ -265,17 +274,10 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
   if (halo_) {
     // Every process was given all particles: keep the owned ones (the rebuild fetches ghosts).
     std::size_t kept = 0;
-    for (std::size_t i = 0; i < n_own_; ++i) {
-      if (!halo_->owns(p_.x[i], p_.y[i], p_.z[i])) continue;
-      for_each_array(p_, [&](AlignedVector<double>& a) { a[kept] = a[i]; });
-      p_.id[kept] = p_.id[i];
-      p_.material[kept] = p_.material[i];
-      ++kept;
-    }
+    for (std::size_t i = 0; i < n_own_; ++i)
+      if (halo_->owns(p_.x[i], p_.y[i], p_.z[i])) p_.copy_slot(i, kept++);
     n_own_ = kept;
-    for_each_array(p_, [&](AlignedVector<double>& a) { a.resize(kept); });
-    p_.id.resize(kept);
-    p_.material.resize(kept);
+    p_.truncate(kept);
   }
   // The arrays were grown particle by particle (up to 2x the size), or hold every process's
   // particles: keep exactly what is used.
@@ -311,19 +313,11 @@ void DemSystem::check_particles() const {
 void DemSystem::keep_history() {
   // The springs that are set (contacts), one compact row per owned slot: particle partners by
   // id, then walls tagged kWallTag | wall.
-  hist_.begin.resize(n_own_ + 1);
-  hist_.key.clear();
-  hist_.xi.clear();
-  hist_.begin[0] = 0;
-  auto keep = [&](std::uint32_t key, const double* xi) {
-    if (xi[0] == 0.0 && xi[1] == 0.0 && xi[2] == 0.0) return;
-    hist_.key.push_back(key);
-    hist_.xi.insert(hist_.xi.end(), xi, xi + 3);
-  };
+  hist_.clear();
   for (std::size_t i = 0; i < n_own_; ++i) {
-    for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) keep(p_.id[nbr_[k]], &xi_[3 * std::size_t{k}]);
-    for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) keep(kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
-    hist_.begin[i + 1] = static_cast<std::uint32_t>(hist_.key.size());
+    for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) hist_.keep(p_.id[nbr_[k]], &xi_[3 * std::size_t{k}]);
+    for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) hist_.keep(kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
+    hist_.end_row();
   }
 }
 
@@ -369,9 +363,7 @@ void DemSystem::rebuild(bool carry) {
   if (halo_) {
     // Drop the ghosts, send and receive migrants and fresh ghosts; the grid covers this
     // sub-domain and its ghost layer (the whole axis where this process holds it all).
-    for_each_array(p_, [&](AlignedVector<double>& a) { a.resize(n_own_); });
-    p_.id.resize(n_own_);
-    p_.material.resize(n_own_);
+    p_.truncate(n_own_);
     if (!carry) hist_.clear(), hist_.begin.assign(n_own_ + 1, 0);
     const double width = spec.cell_size;
     halo_->exchange(p_, n_own_, hist_, width);
@@ -876,7 +868,7 @@ DemStats DemSystem::stats() const {
 }
 
 std::size_t DemSystem::memory_bytes() const {
-  std::size_t doubles = 18 * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity();
+  std::size_t doubles = kParticleArrays.size() * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity();
   // Everything the system holds, scratch for rebuilds included.
   doubles += hist_.xi.capacity() + scratch_.capacity() + entry_force_.capacity() + bx_.capacity() +
              by_.capacity() + bz_.capacity();
@@ -894,6 +886,8 @@ DemSystem::State DemSystem::gather_state() const {
   // frames of equal states are equal files. Every owned particle as one record of doubles (ids and counts are exact in a double):
   // 18 arrays, id, material, x0, y0, z0, partner count, (partner id, spring) per partner,
   // wall count, (wall, spring) per wall candidate.
+  // Record offsets: the arrays, then id, material, x0..z0, the partner count.
+  constexpr std::size_t kId = kParticleArrays.size(), kMaterial = kId + 1, kRef = kId + 2, kPartners = kId + 5;
   std::vector<double> mine;
   for (std::size_t i = 0; i < n_own_; ++i) {
     for_each_array(p_, [&](const AlignedVector<double>& a) { mine.push_back(a[i]); });
@@ -920,14 +914,14 @@ DemSystem::State DemSystem::gather_state() const {
   std::vector<std::size_t> at;
   for (std::size_t q = 0; q < all.size();) {
     at.push_back(q);
-    q += 23;  // at the partner count
+    q += kPartners;
     q += 1 + 4 * static_cast<std::size_t>(all[q]);
     q += 1 + 4 * static_cast<std::size_t>(all[q]);
   }
-  std::sort(at.begin(), at.end(), [&](std::size_t u, std::size_t v) { return all[u + 18] < all[v + 18]; });
+  std::sort(at.begin(), at.end(), [&](std::size_t u, std::size_t v) { return all[u + kId] < all[v + kId]; });
   const std::size_t n = at.size();
   std::vector<std::uint32_t> ids(n);
-  for (std::size_t i = 0; i < n; ++i) ids[i] = static_cast<std::uint32_t>(all[at[i] + 18]);
+  for (std::size_t i = 0; i < n; ++i) ids[i] = static_cast<std::uint32_t>(all[at[i] + kId]);
   Particles& g = st.particles;
   for_each_array(g, [&](AlignedVector<double>& a) { a.resize(n); });
   g.id = ids;
@@ -938,17 +932,17 @@ DemSystem::State DemSystem::gather_state() const {
     const double* r = &all[at[i]];
     int f = 0;
     for_each_array(g, [&](AlignedVector<double>& a) { a[i] = r[f++]; });
-    g.material[i] = static_cast<std::int32_t>(r[19]);
-    st.x0.push_back(static_cast<float>(r[20])), st.y0.push_back(static_cast<float>(r[21])), st.z0.push_back(static_cast<float>(r[22]));
-    const auto partners = static_cast<std::size_t>(r[23]);
+    g.material[i] = static_cast<std::int32_t>(r[kMaterial]);
+    st.x0.push_back(static_cast<float>(r[kRef])), st.y0.push_back(static_cast<float>(r[kRef + 1])), st.z0.push_back(static_cast<float>(r[kRef + 2]));
+    const auto partners = static_cast<std::size_t>(r[kPartners]);
     for (std::size_t k = 0; k < partners; ++k) {
-      const double* e = r + 24 + 4 * k;
+      const double* e = r + kPartners + 1 + 4 * k;
       const auto j = std::lower_bound(ids.begin(), ids.end(), static_cast<std::uint32_t>(e[0]));
       st.nbr.push_back(static_cast<std::uint32_t>(j - ids.begin()));
       st.xi.insert(st.xi.end(), e + 1, e + 4);
     }
     st.nbr_begin.push_back(static_cast<std::uint32_t>(st.nbr.size()));
-    const double* w = r + 24 + 4 * partners;
+    const double* w = r + kPartners + 1 + 4 * partners;
     for (std::size_t k = 0; k < static_cast<std::size_t>(w[0]); ++k) {
       st.wall.push_back(static_cast<std::uint32_t>(w[1 + 4 * k]));
       st.wall_xi.insert(st.wall_xi.end(), w + 2 + 4 * k, w + 5 + 4 * k);
@@ -978,23 +972,12 @@ void DemSystem::restore(State st) {
   Particles& q = st.particles;
   p_ = Particles{};
   hist_.clear();
-  auto keep = [&](std::uint32_t key, const double* xi) {
-    if (xi[0] == 0.0 && xi[1] == 0.0 && xi[2] == 0.0) return;
-    hist_.key.push_back(key);
-    hist_.xi.insert(hist_.xi.end(), xi, xi + 3);
-  };
   for (std::size_t i = 0; i < n; ++i) {
     if (halo_ && !halo_->owns(q.x[i], q.y[i], q.z[i])) continue;
-    for (auto [to, from] : {std::pair{&p_.x, &q.x}, {&p_.y, &q.y}, {&p_.z, &q.z}, {&p_.vx, &q.vx}, {&p_.vy, &q.vy},
-                            {&p_.vz, &q.vz}, {&p_.wx, &q.wx}, {&p_.wy, &q.wy}, {&p_.wz, &q.wz}, {&p_.fx, &q.fx},
-                            {&p_.fy, &q.fy}, {&p_.fz, &q.fz}, {&p_.tx, &q.tx}, {&p_.ty, &q.ty}, {&p_.tz, &q.tz},
-                            {&p_.radius, &q.radius}, {&p_.inv_mass, &q.inv_mass}, {&p_.inv_inertia, &q.inv_inertia}})
-      to->push_back((*from)[i]);
-    p_.id.push_back(q.id[i]);
-    p_.material.push_back(q.material[i]);
-    for (std::uint32_t k = st.nbr_begin[i]; k < st.nbr_begin[i + 1]; ++k) keep(q.id[st.nbr[k]], &st.xi[3 * std::size_t{k}]);
-    for (std::uint32_t k = st.wall_begin[i]; k < st.wall_begin[i + 1]; ++k) keep(kWallTag | st.wall[k], &st.wall_xi[3 * std::size_t{k}]);
-    hist_.begin.push_back(static_cast<std::uint32_t>(hist_.key.size()));
+    p_.append(q, i);
+    for (std::uint32_t k = st.nbr_begin[i]; k < st.nbr_begin[i + 1]; ++k) hist_.keep(q.id[st.nbr[k]], &st.xi[3 * std::size_t{k}]);
+    for (std::uint32_t k = st.wall_begin[i]; k < st.wall_begin[i + 1]; ++k) hist_.keep(kWallTag | st.wall[k], &st.wall_xi[3 * std::size_t{k}]);
+    hist_.end_row();
   }
   n_own_ = p_.size();
   check_particles();

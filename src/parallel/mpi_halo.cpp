@@ -16,14 +16,6 @@ namespace {
 
 bool g_started = false;  // MPI_Init was called by init_processes
 
-// Every per-particle array of the DEM, in the order of a migration record.
-template <class P, class F>
-void for_each_array(P& p, F&& f) {
-  for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx, &p.ty,
-                  &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
-    f(*a);
-}
-
 // Room for `total` particles before appending: a little slack on regrowth, not push_back's
 // doubling (the ghosts are a few percent of the owned particles).
 void reserve_for(Particles& p, std::size_t total) {
@@ -267,20 +259,13 @@ class MpiHalo final : public Halo {
     std::vector<std::vector<double>> out(static_cast<std::size_t>(size_));
     std::size_t kept = 0;
     CarriedHistory rest;
-    rest.begin.assign(1, 0);
     for (std::size_t i = 0; i < n_owned; ++i) {
       const int to = owner(p.x[i], p.y[i], p.z[i]);
       const std::uint32_t b = h.begin[i], e = h.begin[i + 1];
       if (to == rank_) {
-        for_each_array(p, [&](AlignedVector<double>& a) { a[kept] = a[i]; });
-        p.id[kept] = p.id[i];
-        p.material[kept] = p.material[i];
-        for (std::uint32_t q = b; q < e; ++q) {
-          rest.key.push_back(h.key[q]);
-          rest.xi.insert(rest.xi.end(), &h.xi[3 * std::size_t{q}], &h.xi[3 * std::size_t{q}] + 3);
-        }
-        rest.begin.push_back(static_cast<std::uint32_t>(rest.key.size()));
-        ++kept;
+        p.copy_slot(i, kept++);
+        for (std::uint32_t q = b; q < e; ++q) rest.keep(h.key[q], &h.xi[3 * std::size_t{q}], false);
+        rest.end_row();
         continue;
       }
       std::vector<double>& o = out[static_cast<std::size_t>(to)];
@@ -290,23 +275,18 @@ class MpiHalo final : public Halo {
         o.insert(o.end(), {double(h.key[q]), h.xi[3 * std::size_t{q}], h.xi[3 * std::size_t{q} + 1], h.xi[3 * std::size_t{q} + 2]});
     }
     const std::vector<double> in = all_to_all(out, nullptr);
-    for_each_array(p, [&](AlignedVector<double>& a) { a.resize(kept); });
-    p.id.resize(kept);
-    p.material.resize(kept);
+    p.truncate(kept);
     reserve_for(p, kept + in.size() / 21);  // at least 21 doubles a migrant
     for (std::size_t q = 0; q < in.size();) {
       int f = 0;
       for_each_array(p, [&](AlignedVector<double>& a) { a.push_back(in[q + static_cast<std::size_t>(f++)]); });
-      q += 18;
+      q += kParticleArrays.size();
       p.id.push_back(static_cast<std::uint32_t>(in[q]));
       p.material.push_back(static_cast<std::int32_t>(in[q + 1]));
       const auto springs = static_cast<std::size_t>(in[q + 2]);
       q += 3;
-      for (std::size_t k = 0; k < springs; ++k, q += 4) {
-        rest.key.push_back(static_cast<std::uint32_t>(in[q]));
-        rest.xi.insert(rest.xi.end(), &in[q + 1], &in[q + 4]);
-      }
-      rest.begin.push_back(static_cast<std::uint32_t>(rest.key.size()));
+      for (std::size_t k = 0; k < springs; ++k, q += 4) rest.keep(static_cast<std::uint32_t>(in[q]), &in[q + 1], false);
+      rest.end_row();
     }
     n_owned = p.size();
     owned_now_ = n_owned;

@@ -74,7 +74,26 @@ struct Particles {
   /// Appends one particle (mass and inertia from its material's density).
   void add(std::uint32_t id, double r, const Material& m, int material_index, Vec3 position,
            Vec3 velocity, Vec3 spin);
+  /// Copies particle `from` over slot `to` (compaction), or appends particle i of `other`.
+  void copy_slot(std::size_t from, std::size_t to);
+  void append(const Particles& other, std::size_t i);
+  /// Keeps the first n particles.
+  void truncate(std::size_t n);
 };
+
+/// Every per-particle array of doubles, in one fixed order (reordering, compaction, the records
+/// of gathered states and migrations).
+inline constexpr std::array<AlignedVector<double> Particles::*, 18> kParticleArrays = {
+    &Particles::x,  &Particles::y,  &Particles::z,  &Particles::vx, &Particles::vy,     &Particles::vz,
+    &Particles::wx, &Particles::wy, &Particles::wz, &Particles::fx, &Particles::fy,     &Particles::fz,
+    &Particles::tx, &Particles::ty, &Particles::tz, &Particles::radius, &Particles::inv_mass,
+    &Particles::inv_inertia};
+
+/// f(array) for every array of kParticleArrays (P: Particles or const Particles).
+template <class P, class F>
+void for_each_array(P& p, F&& f) {
+  for (auto member : kParticleArrays) f(p.*member);
+}
 
 /// Energies and contact statistics of the current state.
 struct DemStats {

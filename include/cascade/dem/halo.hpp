@@ -22,6 +22,14 @@ struct CarriedHistory {
   std::vector<std::uint32_t> begin{0}, key;
   std::vector<double> xi;
   void clear() { begin.assign(1, 0), key.clear(), xi.clear(); }
+  /// Adds a spring to the current row; `only_set`: springs that are zero (no contact) are left out.
+  void keep(std::uint32_t partner, const double* spring, bool only_set = true) {
+    if (only_set && spring[0] == 0.0 && spring[1] == 0.0 && spring[2] == 0.0) return;
+    key.push_back(partner);
+    xi.insert(xi.end(), spring, spring + 3);
+  }
+  /// Ends the current row.
+  void end_row() { begin.push_back(static_cast<std::uint32_t>(key.size())); }
 };
 
 /// How the domain is split: [parallel] ranks = [nx, ny, nz] (all 0: chosen by

@@ -22,6 +22,12 @@ std::string vec_text(double a, double b, double c) {
   return buf;
 }
 
+// The top bit of a neighbour-list entry is set while its spring may be non-zero (clear: the
+// spring is exactly zero). An entry that does not touch then costs the row scan its 4 bytes,
+// not 4 + the spring's 24: at 6 entries per sphere that is most of the scan's memory traffic.
+constexpr std::uint32_t kSpringSet = 0x80000000u;
+constexpr std::uint32_t partner_of(std::uint32_t entry) { return entry & ~kSpringSet; }
+
 double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 // Velocity of the surface point at lever · n from the centre: v + ω × (lever n).
@@ -307,7 +313,7 @@ void DemSystem::check_particles() const {
         throw Error(who + ": position " + vec_text(pos[0], pos[1], pos[2]) + " is outside the domain");
     }
   }
-  if (n >= std::numeric_limits<std::uint32_t>::max()) throw Error("too many particles");
+  if (n >= kSpringSet) throw Error("too many particles (at most 2^31 - 1)");
 }
 
 void DemSystem::keep_history() {
@@ -315,7 +321,7 @@ void DemSystem::keep_history() {
   // id, then walls tagged kWallTag | wall.
   hist_.clear();
   for (std::size_t i = 0; i < n_own_; ++i) {
-    for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) hist_.keep(p_.id[nbr_[k]], &xi_[3 * std::size_t{k}]);
+    for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) hist_.keep(p_.id[partner_of(nbr_[k])], &xi_[3 * std::size_t{k}]);
     for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) hist_.keep(kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
     hist_.end_row();
   }
@@ -487,7 +493,13 @@ void DemSystem::rebuild(bool carry) {
     parallel_for(n_own, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i) {
         const std::uint32_t o = from[i];  // the index particle i had before the reordering
-        for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) carried(o, p_.id[nbr_[k]], &xi_[3 * std::size_t{k}]);
+        for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+          double* xi = &xi_[3 * std::size_t{k}];
+          carried(o, p_.id[nbr_[k]], xi);
+          if ((std::bit_cast<std::uint64_t>(xi[0]) | std::bit_cast<std::uint64_t>(xi[1]) |
+               std::bit_cast<std::uint64_t>(xi[2])) != 0)
+            nbr_[k] |= kSpringSet;
+        }
       }
     });
   }
@@ -540,7 +552,7 @@ void DemSystem::compute_forces() {
   const double* __restrict inv_inertia = p.inv_inertia.data();
   const std::int32_t* __restrict material = p.material.data();
   const std::uint32_t* __restrict nbr_begin = nbr_begin_.data();
-  const std::uint32_t* __restrict nbr = nbr_.data();
+  std::uint32_t* __restrict nbr = nbr_.data();  // entries: partner_of() and the kSpringSet bit
   const std::uint32_t* __restrict wall_begin = wall_begin_.data();
   const std::uint32_t* __restrict wall_index = wall_.data();
   const std::uint32_t* __restrict mirror = mirror_.data();
@@ -567,7 +579,7 @@ void DemSystem::compute_forces() {
   const double period[3] = {period_[0], period_[1], period_[2]};
   const double inv_period[3] = {inv_period_[0], inv_period_[1], inv_period_[2]};
   auto touches = [=](std::size_t i, std::uint32_t k, double* d, double& d2) {
-    const std::uint32_t j = nbr[k];
+    const std::uint32_t j = partner_of(nbr[k]);
     d[0] = x[j] - x[i], d[1] = y[j] - y[i], d[2] = z[j] - z[i];
     if (periodic)
       for (int a = 0; a < 3; ++a) d[a] -= period[a] * std::nearbyint(d[a] * inv_period[a]);
@@ -583,7 +595,7 @@ void DemSystem::compute_forces() {
 
   // The contact of list entry k (owner i, partner j) that touches: d and d2 from `touches`.
   auto pair_contact = [=, this](std::size_t i, std::uint32_t k, const double* d, double d2, ContactOutput& out) {
-    const std::uint32_t j = nbr[k];
+    const std::uint32_t j = partner_of(nbr[k]);
     const double ri = radius[i], rj = radius[j];
     const double reach = ri + rj;
     double* xi = xi_all + 3 * std::size_t{k};
@@ -610,27 +622,59 @@ void DemSystem::compute_forces() {
   };
 
   // Gravity, the particle contacts (by the owner, or summed from the pair pass in list order:
-  // the same sum), then the walls.
+  // the same sum), then the walls. The row scan is the hot loop of a DEM step: everything it
+  // reads sits in locals (the closure's copies are reloaded after every store otherwise), the
+  // owner's position in registers, and a touching entry leaves it for the out-of-line contact.
   auto sum_forces = [=, this](std::size_t b, std::size_t e) {
+    const double* __restrict px = x;
+    const double* __restrict py = y;
+    const double* __restrict pz = z;
+    const double* __restrict pr = radius;
+    std::uint32_t* __restrict list = nbr;
+    const std::uint32_t* __restrict row = nbr_begin;
+    double* __restrict springs = xi_all;
+    const bool wrap = periodic;
+    const double L[3] = {period[0], period[1], period[2]};
+    const double iL[3] = {inv_period[0], inv_period[1], inv_period[2]};
     for (std::size_t i = b; i < e; ++i) {
       const double mi = 1.0 / inv_mass[i];
       double f[3] = {g[0] * mi, g[1] * mi, g[2] * mi};
       double t[3] = {0, 0, 0};
-      const double ri = radius[i];
+      const double ri = pr[i];
       const double vi[3] = {vx[i], vy[i], vz[i]};
       const double wi[3] = {wx[i], wy[i], wz[i]};
       const int mat_i = material[i];
-      for (std::uint32_t k = nbr_begin[i]; k < nbr_begin[i + 1]; ++k) {
-        if (pairs) {
+      const std::uint32_t row_end = row[i + 1];
+      if (pairs) {
+        for (std::uint32_t k = row[i]; k < row_end; ++k) {
           const double* r = entry + 6 * std::size_t{k};
           for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
-          continue;
         }
-        double d[3], d2;
-        if (!touches(i, k, d, d2)) continue;
-        ContactOutput out;
-        pair_contact(i, k, d, d2, out);
-        for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
+      } else {
+        const double xi0 = px[i], yi0 = py[i], zi0 = pz[i];
+        for (std::uint32_t k = row[i]; k < row_end; ++k) {
+          const std::uint32_t entry_k = list[k];
+          const std::uint32_t j = partner_of(entry_k);
+          double dx = px[j] - xi0, dy = py[j] - yi0, dz = pz[j] - zi0;
+          if (wrap) {
+            dx -= L[0] * std::nearbyint(dx * iL[0]);
+            dy -= L[1] * std::nearbyint(dy * iL[1]);
+            dz -= L[2] * std::nearbyint(dz * iL[2]);
+          }
+          const double d2 = dx * dx + dy * dy + dz * dz;
+          const double reach = ri + pr[j];
+          if (d2 < reach * reach) [[unlikely]] {
+            const double d[3] = {dx, dy, dz};
+            ContactOutput out;
+            pair_contact(i, k, d, d2, out);
+            for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
+            if (!(entry_k & kSpringSet)) list[k] = entry_k | kSpringSet;
+          } else if (entry_k & kSpringSet) [[unlikely]] {
+            double* xi = springs + 3 * std::size_t{k};
+            xi[0] = xi[1] = xi[2] = 0.0;  // the contact opened: its spring is released
+            list[k] = j;
+          }
+        }
       }
       for (std::uint32_t k = wall_begin[i]; k < wall_begin[i + 1]; ++k) {
         const Wall& wall = walls[wall_index[k]];
@@ -669,7 +713,7 @@ void DemSystem::compute_forces() {
     parallel_for(n, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i)
         for (std::uint32_t k = nbr_begin[i]; k < nbr_begin[i + 1]; ++k) {
-          if (nbr[k] < i) continue;
+          if (partner_of(nbr[k]) < i) continue;
           const std::uint32_t m = mirror[k];
           double* r = entry + 6 * std::size_t{k};
           double* rm = entry + 6 * std::size_t{m};
@@ -700,12 +744,13 @@ void DemSystem::prepare_pair_strategy() {
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i)
       for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
-        const std::uint32_t j = nbr_[k];
+        const std::uint32_t j = partner_of(nbr_[k]);
         // The list is symmetric and sorted by id: i appears once in j's list.
         const auto first = nbr_.begin() + nbr_begin_[j], last = nbr_.begin() + nbr_begin_[j + 1];
         const std::uint32_t* id = p_.id.data();
         mirror_[k] = static_cast<std::uint32_t>(
-            std::lower_bound(first, last, id[i], [id](std::uint32_t u, std::uint32_t v) { return id[u] < v; }) - nbr_.begin());
+            std::lower_bound(first, last, id[i], [id](std::uint32_t u, std::uint32_t v) { return id[partner_of(u)] < v; }) -
+            nbr_.begin());
       }
   });
 }
@@ -834,7 +879,7 @@ DemStats DemSystem::stats() const {
     st.potential -= m * (s_.gravity[0] * p_.x[i] + s_.gravity[1] * p_.y[i] + s_.gravity[2] * p_.z[i]);
     const double ri = p_.radius[i];
     for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
-      const std::uint32_t j = nbr_[k];
+      const std::uint32_t j = partner_of(nbr_[k]);
       if (p_.id[j] < p_.id[i]) continue;  // each pair once, by the lower id's owner
       double d[3] = {p_.x[j] - p_.x[i], p_.y[j] - p_.y[i], p_.z[j] - p_.z[i]};
       min_image(d);
@@ -894,7 +939,7 @@ DemSystem::State DemSystem::gather_state() const {
     mine.insert(mine.end(), {double(p_.id[i]), double(p_.material[i]), double(x0_[i]), double(y0_[i]), double(z0_[i]),
                              double(nbr_begin_[i + 1] - nbr_begin_[i])});
     for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k)
-      mine.insert(mine.end(), {double(p_.id[nbr_[k]]), xi_[3 * k], xi_[3 * k + 1], xi_[3 * k + 2]});
+      mine.insert(mine.end(), {double(p_.id[partner_of(nbr_[k])]), xi_[3 * k], xi_[3 * k + 1], xi_[3 * k + 2]});
     mine.push_back(double(wall_begin_[i + 1] - wall_begin_[i]));
     for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k)
       mine.insert(mine.end(), {double(wall_[k]), wall_xi_[3 * k], wall_xi_[3 * k + 1], wall_xi_[3 * k + 2]});

@@ -126,11 +126,11 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
   // slowest counts).
   std::unique_ptr<Halo> halo = make_halo(scene.settings, scene.parallel);
   DemSystem sys(scene.settings, std::move(scene.particles), halo.get());
-  for (std::uint64_t s = 0; s < o.settle_steps; ++s) sys.step();
+  sys.advance(o.settle_steps);
   const std::uint64_t rebuilds = sys.rebuilds();
   if (halo) (void)halo->max(0.0);  // start together
   const auto t0 = std::chrono::steady_clock::now();
-  for (std::uint64_t s = 0; s < o.steps; ++s) sys.step();
+  sys.advance(o.steps);
   DemBenchResult r;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (halo) {

@@ -1,6 +1,7 @@
 // `cascade run [SCENE.toml] [--out DIR] [--threads N] [--steps N] [--resume CHECKPOINT]`
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -114,7 +115,16 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
   LoopResult r;
   while (sys.step_count() < scene.steps) {
     try {
-      sys.step();
+      // Up to the next frame, checkpoint or the end, and at most kChunk steps between looks at
+      // the progress bar and Ctrl-C; a system with advance() runs them with fused kick passes.
+      constexpr std::uint64_t kChunk = 32;
+      const std::uint64_t now = sys.step_count();
+      std::uint64_t next = std::min({scene.steps, (now / every + 1) * every, now + kChunk});
+      if (const std::uint64_t c = scene.output.checkpoint_every; c > 0) next = std::min(next, (now / c + 1) * c);
+      if constexpr (requires { sys.advance(next - now); })
+        sys.advance(next - now);
+      else
+        for (std::uint64_t s = now; s < next; ++s) sys.step();
     } catch (const Error& e) {
       progress.finish_line();
       std::signal(SIGINT, previous);

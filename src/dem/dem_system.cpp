@@ -755,7 +755,24 @@ void DemSystem::prepare_pair_strategy() {
   });
 }
 
-void DemSystem::step() {
+void DemSystem::step() { advance(1); }
+
+void DemSystem::advance(std::uint64_t steps) {
+  for (std::uint64_t s = 0; s < steps; ++s) {
+    kick_and_drift(s > 0);
+    compute_forces();
+  }
+  if (steps > 0) {
+    // The last step's second half kick, alone; its blow-up check reports this step.
+    const std::size_t bad = kick_pass<true, false>();
+    throw_if_blown_up(bad);
+  }
+}
+
+template <bool kSecondHalf, bool kFirstHalf>
+std::size_t DemSystem::kick_pass(double* max_move2_out, std::size_t* outside_out) {
+  // After a rebuild: other slots, perhaps other particles (migration), perhaps moved arrays;
+  // so everything is read afresh here.
   const std::size_t n = n_own_;
   const double dt = s_.dt, half = 0.5 * dt;
   Particles& p = p_;
@@ -767,47 +784,81 @@ void DemSystem::step() {
   const double* force[3] = {p.fx.data(), p.fy.data(), p.fz.data()};
   const double* torque[3] = {p.tx.data(), p.ty.data(), p.tz.data()};
   const float* ref[3] = {x0_.data(), y0_.data(), z0_.data()};
-  // First half kick and drift (periodic axes wrap); the largest displacement since the last
-  // rebuild; the first slot that left the domain or is not finite. One pass, one thread team.
-  double max_move2 = 0.0;
-  std::size_t bad = n;
   const double* inv_mass = p.inv_mass.data();
   const double* inv_inertia = p.inv_inertia.data();
   const bool any_periodic = any_periodic_;
-  double lo[3], hi[3];
+  const bool periodic[3] = {s_.periodic[0], s_.periodic[1], s_.periodic[2]};
   const double* length = period_;
   const double* inv_length = inv_period_;
+  double lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
     // Periodic axes never fail the range test; their coordinates wrap instead.
-    lo[a] = s_.periodic[a] ? -std::numeric_limits<double>::max() : box.min[a];
-    hi[a] = s_.periodic[a] ? std::numeric_limits<double>::max() : box.max[a];
+    lo[a] = periodic[a] ? -std::numeric_limits<double>::max() : box.min[a];
+    hi[a] = periodic[a] ? std::numeric_limits<double>::max() : box.max[a];
   }
-#pragma omp parallel for reduction(max : max_move2) reduction(min : bad) num_threads(workers) schedule(static)
+  const double limit2 = s_.max_speed * s_.max_speed;
+  double max_move2 = 0.0;
+  std::size_t blown = n, outside_first = n;
+  // The second half kick of the previous step (and the first slot that blew up: NaN or faster
+  // than max_speed), then the first half kick and drift of this step (the largest
+  // displacement since the last rebuild, the first slot that left the domain or is not
+  // finite): in one pass they cost one read of the state, with the same arithmetic as apart.
+#pragma omp parallel for reduction(max : max_move2) reduction(min : blown, outside_first) num_threads(workers) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const double im = inv_mass[i] * half, ii = inv_inertia[i] * half;
-    double move2 = 0.0;
-    bool outside = false;
-    for (int a = 0; a < 3; ++a) {
-      vel[a][i] += force[a][i] * im;
-      spin[a][i] += torque[a][i] * ii;
-      double x = pos[a][i] + vel[a][i] * dt;
-      double d = x - double(ref[a][i]);
-      if (any_periodic && s_.periodic[a]) {
-        x -= length[a] * std::floor((x - box.min[a]) * inv_length[a]);
-        d = x - double(ref[a][i]);
-        d -= length[a] * std::nearbyint(d * inv_length[a]);
+    if constexpr (kSecondHalf) {
+      double v2 = 0.0, w2 = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        vel[a][i] += force[a][i] * im;
+        spin[a][i] += torque[a][i] * ii;
+        v2 += vel[a][i] * vel[a][i];
+        w2 += spin[a][i] * spin[a][i];
       }
-      pos[a][i] = x;
-      outside |= !(x >= lo[a] && x <= hi[a]);  // also catches NaN
-      move2 += d * d;
+      if (!(v2 <= limit2) || !std::isfinite(w2)) {
+        blown = std::min(blown, i);
+        continue;  // the error reports the velocity this step ended with
+      }
     }
-    if (outside) bad = std::min(bad, i);
-    max_move2 = std::max(max_move2, move2);
+    if constexpr (kFirstHalf) {
+      double move2 = 0.0;
+      bool outside = false;
+      for (int a = 0; a < 3; ++a) {
+        vel[a][i] += force[a][i] * im;
+        spin[a][i] += torque[a][i] * ii;
+        double x = pos[a][i] + vel[a][i] * dt;
+        double d = x - double(ref[a][i]);
+        if (any_periodic && periodic[a]) {
+          x -= length[a] * std::floor((x - box.min[a]) * inv_length[a]);
+          d = x - double(ref[a][i]);
+          d -= length[a] * std::nearbyint(d * inv_length[a]);
+        }
+        pos[a][i] = x;
+        outside |= !(x >= lo[a] && x <= hi[a]);  // also catches NaN
+        move2 += d * d;
+      }
+      if (outside) outside_first = std::min(outside_first, i);
+      max_move2 = std::max(max_move2, move2);
+    }
+  }
+  if (max_move2_out) *max_move2_out = max_move2;
+  if (outside_out) *outside_out = outside_first;
+  return blown;
+}
+
+void DemSystem::kick_and_drift(bool finish_previous) {
+  double max_move2 = 0.0;
+  std::size_t bad = n_own_;
+  if (finish_previous) {
+    const std::size_t blown = kick_pass<true, true>(&max_move2, &bad);
+    throw_if_blown_up(blown);  // the previous step's, before this one counts
+  } else {
+    kick_pass<false, true>(&max_move2, &bad);
   }
   ++step_;
-  time_ += dt;
+  time_ += s_.dt;
+  const Particles& p = p_;
   if (const std::uint64_t who = first_bad(bad); who != kNone) {
-    if (bad >= n || p.id[bad] != who)
+    if (bad >= n_own_ || p.id[bad] != who)
       throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(who) +
                   " left the domain (reported by the process that owns it)");
     const bool finite = std::isfinite(p.x[bad]) && std::isfinite(p.y[bad]) && std::isfinite(p.z[bad]);
@@ -821,39 +872,12 @@ void DemSystem::step() {
   } else if (halo_) {
     halo_->refresh(p_);
   }
-  compute_forces();
-  second_half_kick();
 }
 
-void DemSystem::second_half_kick() {
-  // After a rebuild: other slots, perhaps other particles (migration), perhaps moved arrays.
-  const std::size_t n = n_own_;
-  const double half = 0.5 * s_.dt;
-  Particles& p = p_;
-  const int workers = workers_for(n);
-  double* vel[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
-  double* spin[3] = {p.wx.data(), p.wy.data(), p.wz.data()};
-  const double* force[3] = {p.fx.data(), p.fy.data(), p.fz.data()};
-  const double* torque[3] = {p.tx.data(), p.ty.data(), p.tz.data()};
-  const double* inv_mass = p.inv_mass.data();
-  const double* inv_inertia = p.inv_inertia.data();
-  std::size_t bad = n;
-  // The first slot that blew up (NaN or faster than max_speed).
-  const double limit2 = s_.max_speed * s_.max_speed;
-#pragma omp parallel for reduction(min : bad) num_threads(workers) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double im = inv_mass[i] * half, ii = inv_inertia[i] * half;
-    double v2 = 0.0, w2 = 0.0;
-    for (int a = 0; a < 3; ++a) {
-      vel[a][i] += force[a][i] * im;
-      spin[a][i] += torque[a][i] * ii;
-      v2 += vel[a][i] * vel[a][i];
-      w2 += spin[a][i] * spin[a][i];
-    }
-    if (!(v2 <= limit2) || !std::isfinite(w2)) bad = std::min(bad, i);
-  }
+void DemSystem::throw_if_blown_up(std::size_t bad) const {
+  const Particles& p = p_;
   if (const std::uint64_t who = first_bad(bad); who != kNone) {
-    if (bad >= n || p.id[bad] != who)
+    if (bad >= n_own_ || p.id[bad] != who)
       throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(who) +
                   " blew up (reported by the process that owns it); reduce dt or check the overlaps");
     throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +

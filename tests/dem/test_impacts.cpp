@@ -478,3 +478,78 @@ TEST(ForceStrategy, PairsAndSpatialGiveTheSameStateBitForBitOnAnyThreadCount) {
 
 }  // namespace
 }  // namespace cascade
+
+namespace cascade {
+namespace {
+
+TEST(Advance, GivesTheStateOfSteppingOneByOneBitForBit) {
+  // advance() fuses one step's second half kick with the next step's first: the same
+  // arithmetic, so every array and every spring must come out equal, whatever the chunks.
+  DemSettings s = open_box(0.05, 1e-6);
+  s.gravity = {0, 0, -9.81};
+  s.walls = {Wall{{0, 0, -0.05}, {0, 0, 1}, -1, "floor"}};
+  Material m = glass();
+  m.rolling_friction = 0.05, m.friction = 0.4, m.restitution = 0.6;
+  s.materials = {m};
+  Particles p;
+  Random rng(5);
+  std::uint32_t id = 0;
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j)
+      for (int k = 0; k < 4; ++k)
+        p.add(id++, 0.003, m, 0, {-0.02 + 0.005995 * i, -0.02 + 0.005995 * j, -0.047 + 0.005995 * k},
+              {rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0)},
+              {rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5)});
+  DemSystem one(s, p), fused(s, p);
+  std::size_t most = 0;
+  for (int step = 0; step < 3000; ++step) {
+    one.step();
+    most = std::max(most, one.stats().contacts);
+  }
+  for (std::uint64_t chunk : {1, 2, 7, 490, 1500, 1000}) fused.advance(chunk);
+  fused.advance(0);  // nothing
+  ASSERT_EQ(fused.step_count(), 3000u);
+  EXPECT_GT(most, 40u);
+  EXPECT_GT(one.rebuilds(), 1u);
+  EXPECT_EQ(one.rebuilds(), fused.rebuilds());
+  const DemSystem::State a = one.state(), b = fused.state();
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  for (auto array : kParticleArrays)
+    for (std::size_t i = 0; i < a.particles.size(); ++i) ASSERT_EQ((a.particles.*array)[i], (b.particles.*array)[i]) << i;
+  EXPECT_EQ(a.nbr, b.nbr);
+  EXPECT_EQ(a.xi, b.xi);
+  EXPECT_EQ(a.wall_xi, b.wall_xi);
+}
+
+TEST(Advance, ReportsABlowUpAtTheStepItHappened) {
+  // Two stiff spheres driven into each other with a forced, far too large step: within
+  // advance() the blow-up is found in the next step's pass, but reported as its own step.
+  DemSettings s = open_box(1.0, 1e-3);
+  s.allow_large_dt = true;
+  s.max_speed = 100;
+  Material steel;
+  steel.name = "steel", steel.density = 7800, steel.youngs_modulus = 2e11, steel.poisson_ratio = 0.3;
+  steel.restitution = 0.9;
+  s.materials = {steel};
+  Particles p;
+  p.add(0, 0.01, steel, 0, {-0.0105, 0, 0}, {1, 0, 0}, {0, 0, 0});
+  p.add(1, 0.01, steel, 0, {0.0105, 0, 0}, {-1, 0, 0}, {0, 0, 0});
+  auto message = [&](bool fused) {
+    DemSystem sys(s, p);
+    try {
+      if (fused)
+        sys.advance(100);
+      else
+        for (int i = 0; i < 100; ++i) sys.step();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string stepped = message(false);
+  EXPECT_NE(stepped.find("blew up"), std::string::npos) << stepped;
+  EXPECT_EQ(message(true), stepped);
+}
+
+}  // namespace
+}  // namespace cascade

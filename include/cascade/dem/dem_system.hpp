@@ -115,6 +115,11 @@ class DemSystem {
   /// particle leaves a non-periodic domain or blows up (NaN, speed above max_speed).
   void step();
 
+  /// Advances `steps` time steps: the same state, bit for bit, as `steps` calls of step(),
+  /// in less time — between two steps of one call, the second half kick of the one and the
+  /// first half kick and drift of the next are one pass over the particles.
+  void advance(std::uint64_t steps);
+
   /// The owned particles come first (owned_count()); with a halo, ghost copies follow.
   [[nodiscard]] const Particles& particles() const { return p_; }
   [[nodiscard]] std::size_t owned_count() const { return n_own_; }
@@ -155,7 +160,13 @@ class DemSystem {
   [[nodiscard]] State gather_state() const;
   [[nodiscard]] std::uint64_t first_bad(std::size_t bad) const;  // the id at slot bad (any process), or none
   void compute_forces();   // forces and torques; advances the tangential springs by dt
-  void second_half_kick(); // velocities and spins from the new forces; blow-up check
+  // The kick passes: kSecondHalf the previous step's second half kick (returns the first slot
+  // that blew up, or n_own_), kFirstHalf this step's first half kick and drift (the largest
+  // squared move since the last rebuild, the first slot out of the domain).
+  template <bool kSecondHalf, bool kFirstHalf>
+  std::size_t kick_pass(double* max_move2 = nullptr, std::size_t* outside = nullptr);
+  void kick_and_drift(bool finish_previous);  // a step up to the forces: the kicks, the drift, checks, rebuild or refresh
+  void throw_if_blown_up(std::size_t bad) const;  // collective with a halo
   void prepare_pair_strategy();  // mirror entries and per-entry results (pairs strategy)
   [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const {
     return coefficients_[static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b)];

@@ -769,79 +769,108 @@ void DemSystem::advance(std::uint64_t steps) {
   }
 }
 
-template <bool kSecondHalf, bool kFirstHalf>
-std::size_t DemSystem::kick_pass(double* max_move2_out, std::size_t* outside_out) {
-  // After a rebuild: other slots, perhaps other particles (migration), perhaps moved arrays;
-  // so everything is read afresh here.
+template <bool kSecondHalf, bool kFirstHalf, bool kWrap>
+void DemSystem::kick_range(std::size_t b, std::size_t e, double& max_move2, std::size_t& blown, std::size_t& outside) {
+  // One restrict pointer per array and no branch in the loop, so that it vectorises: it
+  // streams the whole state once per step.
   const std::size_t n = n_own_;
   const double dt = s_.dt, half = 0.5 * dt;
   Particles& p = p_;
+  double* __restrict x = p.x.data();
+  double* __restrict y = p.y.data();
+  double* __restrict z = p.z.data();
+  double* __restrict vx = p.vx.data();
+  double* __restrict vy = p.vy.data();
+  double* __restrict vz = p.vz.data();
+  double* __restrict wx = p.wx.data();
+  double* __restrict wy = p.wy.data();
+  double* __restrict wz = p.wz.data();
+  const double* __restrict fx = p.fx.data();
+  const double* __restrict fy = p.fy.data();
+  const double* __restrict fz = p.fz.data();
+  const double* __restrict tx = p.tx.data();
+  const double* __restrict ty = p.ty.data();
+  const double* __restrict tz = p.tz.data();
+  const double* __restrict inv_mass = p.inv_mass.data();
+  const double* __restrict inv_inertia = p.inv_inertia.data();
+  const float* __restrict x0 = x0_.data();
+  const float* __restrict y0 = y0_.data();
+  const float* __restrict z0 = z0_.data();
   const Box& box = s_.domain;
-  const int workers = workers_for(n);
-  double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
-  double* vel[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
-  double* spin[3] = {p.wx.data(), p.wy.data(), p.wz.data()};
-  const double* force[3] = {p.fx.data(), p.fy.data(), p.fz.data()};
-  const double* torque[3] = {p.tx.data(), p.ty.data(), p.tz.data()};
-  const float* ref[3] = {x0_.data(), y0_.data(), z0_.data()};
-  const double* inv_mass = p.inv_mass.data();
-  const double* inv_inertia = p.inv_inertia.data();
-  const bool any_periodic = any_periodic_;
-  const bool periodic[3] = {s_.periodic[0], s_.periodic[1], s_.periodic[2]};
-  const double* length = period_;
-  const double* inv_length = inv_period_;
-  double lo[3], hi[3];
+  const bool wrap[3] = {s_.periodic[0], s_.periodic[1], s_.periodic[2]};
+  double lo[3], hi[3], length[3], inv_length[3], start[3];
   for (int a = 0; a < 3; ++a) {
     // Periodic axes never fail the range test; their coordinates wrap instead.
-    lo[a] = periodic[a] ? -std::numeric_limits<double>::max() : box.min[a];
-    hi[a] = periodic[a] ? std::numeric_limits<double>::max() : box.max[a];
+    lo[a] = wrap[a] ? -std::numeric_limits<double>::max() : box.min[a];
+    hi[a] = wrap[a] ? std::numeric_limits<double>::max() : box.max[a];
+    length[a] = period_[a], inv_length[a] = inv_period_[a], start[a] = box.min[a];
   }
   const double limit2 = s_.max_speed * s_.max_speed;
-  double max_move2 = 0.0;
-  std::size_t blown = n, outside_first = n;
-  // The second half kick of the previous step (and the first slot that blew up: NaN or faster
-  // than max_speed), then the first half kick and drift of this step (the largest
-  // displacement since the last rebuild, the first slot that left the domain or is not
-  // finite): in one pass they cost one read of the state, with the same arithmetic as apart.
-#pragma omp parallel for reduction(max : max_move2) reduction(min : blown, outside_first) num_threads(workers) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+  constexpr double kLargest = std::numeric_limits<double>::max();
+  // The periodic wrap of one axis, and the move since the last rebuild (minimum image).
+  auto drift = [&](int a, double& c, double c0) {
+    double d = c - c0;
+    if constexpr (kWrap) {
+      const double wrapped = c - length[a] * std::floor((c - start[a]) * inv_length[a]);
+      double dw = wrapped - c0;
+      dw -= length[a] * std::nearbyint(dw * inv_length[a]);
+      c = wrap[a] ? wrapped : c;
+      d = wrap[a] ? dw : d;
+    }
+    return d;
+  };
+  // The second half kick of the previous step (and the first slot that blew up: NaN, or
+  // faster than max_speed; it keeps that velocity, which the error reports), then the first
+  // half kick and drift of this step (the largest squared move since the last rebuild, the
+  // first slot that left the domain or is not finite): in one pass they cost one read of the
+  // state, with the same arithmetic as apart.
+#pragma omp simd reduction(max : max_move2) reduction(min : blown, outside)
+  for (std::size_t i = b; i < e; ++i) {
     const double im = inv_mass[i] * half, ii = inv_inertia[i] * half;
+    double ux = vx[i], uy = vy[i], uz = vz[i], sx = wx[i], sy = wy[i], sz = wz[i];
+    bool stop = false;
     if constexpr (kSecondHalf) {
-      double v2 = 0.0, w2 = 0.0;
-      for (int a = 0; a < 3; ++a) {
-        vel[a][i] += force[a][i] * im;
-        spin[a][i] += torque[a][i] * ii;
-        v2 += vel[a][i] * vel[a][i];
-        w2 += spin[a][i] * spin[a][i];
-      }
-      if (!(v2 <= limit2) || !std::isfinite(w2)) {
-        blown = std::min(blown, i);
-        continue;  // the error reports the velocity this step ended with
-      }
+      ux += fx[i] * im, uy += fy[i] * im, uz += fz[i] * im;
+      sx += tx[i] * ii, sy += ty[i] * ii, sz += tz[i] * ii;
+      const double v2 = ux * ux + uy * uy + uz * uz, w2 = sx * sx + sy * sy + sz * sz;
+      stop = !(v2 <= limit2) || !(w2 <= kLargest);
+      blown = std::min(blown, stop ? i : n);
     }
     if constexpr (kFirstHalf) {
-      double move2 = 0.0;
-      bool outside = false;
-      for (int a = 0; a < 3; ++a) {
-        vel[a][i] += force[a][i] * im;
-        spin[a][i] += torque[a][i] * ii;
-        double x = pos[a][i] + vel[a][i] * dt;
-        double d = x - double(ref[a][i]);
-        if (any_periodic && periodic[a]) {
-          x -= length[a] * std::floor((x - box.min[a]) * inv_length[a]);
-          d = x - double(ref[a][i]);
-          d -= length[a] * std::nearbyint(d * inv_length[a]);
-        }
-        pos[a][i] = x;
-        outside |= !(x >= lo[a] && x <= hi[a]);  // also catches NaN
-        move2 += d * d;
-      }
-      if (outside) outside_first = std::min(outside_first, i);
-      max_move2 = std::max(max_move2, move2);
+      const double kx = ux + fx[i] * im, ky = uy + fy[i] * im, kz = uz + fz[i] * im;
+      const double qx = sx + tx[i] * ii, qy = sy + ty[i] * ii, qz = sz + tz[i] * ii;
+      ux = stop ? ux : kx, uy = stop ? uy : ky, uz = stop ? uz : kz;
+      sx = stop ? sx : qx, sy = stop ? sy : qy, sz = stop ? sz : qz;
+      double cx = x[i] + kx * dt, cy = y[i] + ky * dt, cz = z[i] + kz * dt;
+      const double dx = drift(0, cx, double(x0[i])), dy = drift(1, cy, double(y0[i])), dz = drift(2, cz, double(z0[i]));
+      // The range test also catches NaN.
+      const bool out = !(cx >= lo[0] && cx <= hi[0]) || !(cy >= lo[1] && cy <= hi[1]) || !(cz >= lo[2] && cz <= hi[2]);
+      outside = std::min(outside, out && !stop ? i : n);
+      max_move2 = std::max(max_move2, dx * dx + dy * dy + dz * dz);
+      x[i] = stop ? x[i] : cx, y[i] = stop ? y[i] : cy, z[i] = stop ? z[i] : cz;
     }
+    vx[i] = ux, vy[i] = uy, vz[i] = uz, wx[i] = sx, wy[i] = sy, wz[i] = sz;
+  }
+}
+
+template <bool kSecondHalf, bool kFirstHalf>
+std::size_t DemSystem::kick_pass(double* max_move2_out, std::size_t* outside_out) {
+  // After a rebuild: other slots, perhaps other particles (migration), perhaps moved arrays;
+  // kick_range reads everything afresh.
+  const std::size_t n = n_own_;
+  double max_move2 = 0.0;
+  std::size_t blown = n, outside = n;
+  const int workers = workers_for(n);
+#pragma omp parallel for reduction(max : max_move2) reduction(min : blown, outside) num_threads(workers) schedule(static)
+  for (int w = 0; w < workers; ++w) {
+    const IndexRange r = chunk_of(n, workers, w);
+    if (any_periodic_)
+      kick_range<kSecondHalf, kFirstHalf, true>(r.begin, r.end, max_move2, blown, outside);
+    else
+      kick_range<kSecondHalf, kFirstHalf, false>(r.begin, r.end, max_move2, blown, outside);
   }
   if (max_move2_out) *max_move2_out = max_move2;
-  if (outside_out) *outside_out = outside_first;
+  if (outside_out) *outside_out = outside;
   return blown;
 }
 

@@ -165,6 +165,8 @@ class DemSystem {
   // squared move since the last rebuild, the first slot out of the domain).
   template <bool kSecondHalf, bool kFirstHalf>
   std::size_t kick_pass(double* max_move2 = nullptr, std::size_t* outside = nullptr);
+  template <bool kSecondHalf, bool kFirstHalf, bool kWrap>  // one worker's slots [b, e) of kick_pass
+  void kick_range(std::size_t b, std::size_t e, double& max_move2, std::size_t& blown, std::size_t& outside);
   void kick_and_drift(bool finish_previous);  // a step up to the forces: the kicks, the drift, checks, rebuild or refresh
   void throw_if_blown_up(std::size_t bad) const;  // collective with a halo
   void prepare_pair_strategy();  // mirror entries and per-entry results (pairs strategy)

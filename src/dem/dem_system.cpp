@@ -9,6 +9,7 @@
 #include <numbers>
 #include <string>
 
+#include "cascade/core/balanced_chunks.hpp"
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
 
@@ -733,7 +734,18 @@ void DemSystem::compute_forces() {
         }
     });
   }
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) { sum_forces(b, e); });
+  // Contacts are where the pile is dense, so equal chunks of slots are unequal work (1.8 : 1
+  // seen on the benchmark's settling box): the chunks follow the measured times. Each particle's
+  // sums are its own, so the partition cannot change a result.
+  const int workers = workers_for(n);
+  force_chunks_.prepare(n, workers);
+  run_workers(workers, [&](int w) {
+    const IndexRange r = force_chunks_.chunk(w);
+    const double start = omp_get_wtime();
+    sum_forces(r.begin, r.end);
+    force_chunks_.record(w, omp_get_wtime() - start);
+  });
+  force_chunks_.rebalance();
 }
 
 void DemSystem::prepare_pair_strategy() {

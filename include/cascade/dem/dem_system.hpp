@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cascade/core/aligned_vector.hpp"
+#include "cascade/core/balanced_chunks.hpp"
 #include "cascade/dem/contact_law.hpp"
 #include "cascade/dem/halo.hpp"
 #include "cascade/grid/multilevel_grid.hpp"
@@ -204,6 +205,7 @@ class DemSystem {
   std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> worker_pairs_;
   // Neighbour list, directed (each pair in both directions): CSR by owner slot.
   std::vector<std::uint32_t> nbr_begin_, nbr_;
+  BalancedChunks force_chunks_;  // the force loop's slots per worker, by measured time
   AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles
   std::vector<std::uint32_t> mirror_;  // pairs strategy: the entry (j, i) of entry (i, j)
   AlignedVector<double> entry_force_;  // pairs strategy: force and torque per entry, 6 doubles

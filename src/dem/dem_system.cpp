@@ -407,16 +407,24 @@ void DemSystem::rebuild(bool carry) {
     }
     from = from_.data();
   }
-  for_each_array(p_, [&](AlignedVector<double>& a) {
+  // The scratch is the springs' array: their values are in hist_ now (keep_history, or the
+  // exchange), and it is refilled below; it holds 3 doubles per list entry, so once a list
+  // exists it is long enough (8 bytes per particle less than a scratch of its own). Before the
+  // first list, and for lists with fewer than one entry per three particles, scratch_ stands in.
+  double* scratch = xi_.data();
+  if (xi_.size() < n) {
     scratch_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) scratch_[k] = a[from[k]];
-    std::copy(scratch_.begin(), scratch_.end(), a.begin());
+    scratch = scratch_.data();
+  }
+  for_each_array(p_, [&](AlignedVector<double>& a) {
+    for (std::size_t k = 0; k < n; ++k) scratch[k] = a[from[k]];
+    std::copy_n(scratch, n, a.begin());
   });
   // Ids and materials through the same scratch (32-bit integers are exact in a double).
-  for (std::size_t k = 0; k < n; ++k) scratch_[k] = p_.id[from[k]];
-  for (std::size_t k = 0; k < n; ++k) p_.id[k] = static_cast<std::uint32_t>(scratch_[k]);
-  for (std::size_t k = 0; k < n; ++k) scratch_[k] = p_.material[from[k]];
-  for (std::size_t k = 0; k < n; ++k) p_.material[k] = static_cast<std::int32_t>(scratch_[k]);
+  for (std::size_t k = 0; k < n; ++k) scratch[k] = p_.id[from[k]];
+  for (std::size_t k = 0; k < n; ++k) p_.id[k] = static_cast<std::uint32_t>(scratch[k]);
+  for (std::size_t k = 0; k < n; ++k) scratch[k] = p_.material[from[k]];
+  for (std::size_t k = 0; k < n; ++k) p_.material[k] = static_cast<std::int32_t>(scratch[k]);
   if (halo_) halo_->renumber({from, n});
 
   // Directed neighbour list of the owned particles: every pair within r_i + r_j + skin, from
@@ -490,6 +498,7 @@ void DemSystem::rebuild(bool carry) {
   });
   resize_with_slack(xi_, nbr_.size() * 3);
   std::fill(xi_.begin(), xi_.end(), 0.0);
+  if (xi_.size() >= n && scratch_.capacity() > 0) std::vector<double>().swap(scratch_);  // xi_ serves from now on
   if (carry) {
     parallel_for(n_own, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i) {

@@ -216,7 +216,7 @@ class DemSystem {
   double move_limit2_ = 0;             // squared displacement that triggers a rebuild
   // Scratch for rebuilds (kept to avoid reallocation).
   CarriedHistory hist_;                 // springs by old slot (and across processes)
-  std::vector<double> scratch_;
+  std::vector<double> scratch_;  // reordering, while xi_ is too short to serve
   std::vector<std::uint32_t> from_, slot_;  // new slot -> old index; grid slot -> new slot
   AlignedVector<double> bx_, by_, bz_;  // broad-phase positions (with a halo)
   static constexpr std::uint32_t kWallTag = 0x80000000u;  // in hist_.key: a wall, not a particle id

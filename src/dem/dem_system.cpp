@@ -651,9 +651,6 @@ void DemSystem::compute_forces() {
       double f[3] = {g[0] * mi, g[1] * mi, g[2] * mi};
       double t[3] = {0, 0, 0};
       const double ri = pr[i];
-      const double vi[3] = {vx[i], vy[i], vz[i]};
-      const double wi[3] = {wx[i], wy[i], wz[i]};
-      const int mat_i = material[i];
       const std::uint32_t row_end = row[i + 1];
       if (pairs) {
         for (std::uint32_t k = row[i]; k < row_end; ++k) {
@@ -700,6 +697,10 @@ void DemSystem::compute_forces() {
         in.overlap = overlap;
         for (int a = 0; a < 3; ++a) in.n[a] = -wall.normal[a];
         double ci[3];
+        // Read here, not per particle: most particles touch no wall, and every array read in
+        // the row scan is one more memory stream.
+        const double vi[3] = {vx[i], vy[i], vz[i]};
+        const double wi[3] = {wx[i], wy[i], wz[i]};
         surface_velocity(vi, wi, ri, in.n, ci);
         for (int a = 0; a < 3; ++a) in.v_rel[a] = -ci[a], in.w_rel[a] = wi[a];
         in.r_star = ri;
@@ -707,7 +708,7 @@ void DemSystem::compute_forces() {
         in.lever_a = ri;
         in.lever_b = 0.0;
         in.inv_inertia_sum = inv_inertia[i];
-        const PairCoefficients& c = coefficients(mat_i, wall.material >= 0 ? wall.material : rigid);
+        const PairCoefficients& c = coefficients(material[i], wall.material >= 0 ? wall.material : rigid);
         in.linear_kn = linear ? linear_normal_stiffness(lin, c, in.r_star, in.m_star) : 0.0;
         const ContactOutput out = contact_force(law, lin, c, in, xi, dt);
         for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];

@@ -8,6 +8,7 @@
 #include <limits>
 #include <numbers>
 #include <string>
+#include <type_traits>
 
 #include "cascade/core/balanced_chunks.hpp"
 #include "cascade/core/error.hpp"
@@ -60,7 +61,9 @@ struct ContactOutput {
 };
 
 // Hertz–Mindlin or linear spring-dashpot contact; updates the tangential spring xi (relative
-// tangential displacement of B with respect to A) by one step dt.
+// tangential displacement of B with respect to A) by one step dt. B's torque (torque_b) only
+// with kTorqueB: only the pairs strategy, which evaluates each pair once, needs it.
+template <bool kTorqueB = false>
 [[gnu::always_inline]] inline ContactOutput contact_force(ContactLaw law, const LinearStiffness& linear,
                                                           const PairCoefficients& c, const ContactInput& in,
                                                           double* xi, double dt) {
@@ -123,9 +126,11 @@ struct ContactOutput {
   out.torque[0] = in.lever_a * (in.n[1] * ft[2] - in.n[2] * ft[1]);
   out.torque[1] = in.lever_a * (in.n[2] * ft[0] - in.n[0] * ft[2]);
   out.torque[2] = in.lever_a * (in.n[0] * ft[1] - in.n[1] * ft[0]);
-  out.torque_b[0] = in.lever_b * (in.n[1] * ft[2] - in.n[2] * ft[1]);
-  out.torque_b[1] = in.lever_b * (in.n[2] * ft[0] - in.n[0] * ft[2]);
-  out.torque_b[2] = in.lever_b * (in.n[0] * ft[1] - in.n[1] * ft[0]);
+  if constexpr (kTorqueB) {
+    out.torque_b[0] = in.lever_b * (in.n[1] * ft[2] - in.n[2] * ft[1]);
+    out.torque_b[1] = in.lever_b * (in.n[2] * ft[0] - in.n[0] * ft[2]);
+    out.torque_b[2] = in.lever_b * (in.n[0] * ft[1] - in.n[1] * ft[0]);
+  }
   if (c.rolling_friction > 0.0) {
     // Constant directional torque against the relative rotation, limited so that it cannot
     // reverse the relative rotation within one step.
@@ -135,7 +140,7 @@ struct ContactOutput {
       m = std::min(m, w / (dt * in.inv_inertia_sum));
       for (int a = 0; a < 3; ++a) {
         out.torque[a] -= m * in.w_rel[a] / w;
-        out.torque_b[a] -= m * -in.w_rel[a] / w;  // B sees -w_rel
+        if constexpr (kTorqueB) out.torque_b[a] -= m * -in.w_rel[a] / w;  // B sees -w_rel
       }
     }
   }
@@ -604,7 +609,9 @@ void DemSystem::compute_forces() {
   };
 
   // The contact of list entry k (owner i, partner j) that touches: d and d2 from `touches`.
-  auto pair_contact = [=, this](std::size_t i, std::uint32_t k, const double* d, double d2, ContactOutput& out) {
+  // with_torque_b: std::true_type for the pairs strategy (B's torque too), std::false_type.
+  auto pair_contact = [=, this](auto with_torque_b, std::size_t i, std::uint32_t k, const double* d, double d2,
+                                ContactOutput& out) {
     const std::uint32_t j = partner_of(nbr[k]);
     const double ri = radius[i], rj = radius[j];
     const double reach = ri + rj;
@@ -628,7 +635,7 @@ void DemSystem::compute_forces() {
     in.lever_a = ri;
     in.lever_b = rj;
     in.inv_inertia_sum = inv_inertia[i] + inv_inertia[j];
-    out = contact_force(law, lin, c, in, xi, dt);
+    out = contact_force<decltype(with_torque_b)::value>(law, lin, c, in, xi, dt);
   };
 
   // Gravity, the particle contacts (by the owner, or summed from the pair pass in list order:
@@ -673,7 +680,7 @@ void DemSystem::compute_forces() {
           if (d2 < reach * reach) [[unlikely]] {
             const double d[3] = {dx, dy, dz};
             ContactOutput out;
-            pair_contact(i, k, d, d2, out);
+            pair_contact(std::false_type{}, i, k, d, d2, out);
             for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
             if (!(entry_k & kSpringSet)) list[k] = entry_k | kSpringSet;
           } else if (entry_k & kSpringSet) [[unlikely]] {
@@ -731,7 +738,7 @@ void DemSystem::compute_forces() {
           ContactOutput out;
           double d[3], d2;
           if (touches(i, k, d, d2)) {
-            pair_contact(i, k, d, d2, out);
+            pair_contact(std::true_type{}, i, k, d, d2, out);
             for (int a = 0; a < 3; ++a) {
               r[a] = out.force[a], r[3 + a] = out.torque[a];
               rm[a] = -out.force[a], rm[3 + a] = out.torque_b[a];

@@ -56,7 +56,7 @@ struct ContactInput {
 struct ContactOutput {
   double force[3];   // on A (on B: exactly the negative)
   double torque[3];  // on A
-  double torque_b[3];  // on B: bit for bit what B's own evaluation (n → -n) gives
+  double torque_b[3];  // on B, only with kTorqueB: bit for bit what B's own evaluation (n → -n) gives
   double normal_force;
 };
 

@@ -430,29 +430,40 @@ TEST(NeighbourList, RebuildingEveryStepGivesTheSameContactsAndMotion) {
 namespace cascade {
 namespace {
 
+// A small box with a floor, and side x side x 4 glass-sized spheres on a lattice a hair tighter
+// than touching, with random velocities and spins: a pile that settles, rolls and rebuilds.
+DemSettings pile_box(const Material& m) {
+  DemSettings s = open_box(0.05, 1e-6);
+  s.gravity = {0, 0, -9.81};
+  s.walls = {Wall{{0, 0, -0.05}, {0, 0, 1}, -1, "floor"}};
+  s.materials = {m};
+  return s;
+}
+
+Particles tumbling_pile(const Material& m, int side, std::uint64_t seed) {
+  Particles p;
+  Random rng(seed);
+  std::uint32_t id = 0;
+  for (int i = 0; i < side; ++i)
+    for (int j = 0; j < side; ++j)
+      for (int k = 0; k < 4; ++k)
+        p.add(id++, 0.003, m, 0, {-0.02 + 0.005995 * i, -0.02 + 0.005995 * j, -0.047 + 0.005995 * k},
+              {rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0)},
+              {rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5)});
+  return p;
+}
+
 TEST(ForceStrategy, PairsAndSpatialGiveTheSameStateBitForBitOnAnyThreadCount) {
   // A sheared, rotating pile with friction and rolling friction (every term of the contact law,
   // springs carried across rebuilds): the pair strategy's per-entry results summed in list
   // order must equal the owner-computes sums exactly.
   auto run = [](ForceStrategy strategy, int threads) {
     set_thread_count(threads);
-    DemSettings s = open_box(0.05, 1e-6);
-    s.gravity = {0, 0, -9.81};
-    s.walls = {Wall{{0, 0, -0.05}, {0, 0, 1}, -1, "floor"}};
     Material m = glass();
     m.rolling_friction = 0.05;
-    s.materials = {m};
+    DemSettings s = pile_box(m);
     s.strategy = strategy;
-    Particles p;
-    Random rng(12);
-    std::uint32_t id = 0;
-    for (int i = 0; i < 6; ++i)
-      for (int j = 0; j < 6; ++j)
-        for (int k = 0; k < 4; ++k)
-          p.add(id++, 0.003, m, 0, {-0.02 + 0.005995 * i, -0.02 + 0.005995 * j, -0.047 + 0.005995 * k},
-                {rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0)},
-                {rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5)});
-    DemSystem sys(s, p);
+    DemSystem sys(s, tumbling_pile(m, 6, 12));
     std::size_t most = 0;
     for (int step = 0; step < 6000; ++step) {
       sys.step();
@@ -485,21 +496,10 @@ namespace {
 TEST(Advance, GivesTheStateOfSteppingOneByOneBitForBit) {
   // advance() fuses one step's second half kick with the next step's first: the same
   // arithmetic, so every array and every spring must come out equal, whatever the chunks.
-  DemSettings s = open_box(0.05, 1e-6);
-  s.gravity = {0, 0, -9.81};
-  s.walls = {Wall{{0, 0, -0.05}, {0, 0, 1}, -1, "floor"}};
   Material m = glass();
   m.rolling_friction = 0.05, m.friction = 0.4, m.restitution = 0.6;
-  s.materials = {m};
-  Particles p;
-  Random rng(5);
-  std::uint32_t id = 0;
-  for (int i = 0; i < 5; ++i)
-    for (int j = 0; j < 5; ++j)
-      for (int k = 0; k < 4; ++k)
-        p.add(id++, 0.003, m, 0, {-0.02 + 0.005995 * i, -0.02 + 0.005995 * j, -0.047 + 0.005995 * k},
-              {rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0)},
-              {rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-5, 5)});
+  const DemSettings s = pile_box(m);
+  const Particles p = tumbling_pile(m, 5, 5);
   DemSystem one(s, p), fused(s, p);
   std::size_t most = 0;
   for (int step = 0; step < 3000; ++step) {

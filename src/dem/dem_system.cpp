@@ -415,9 +415,13 @@ void DemSystem::rebuild(bool carry) {
   // The scratch is the springs' array: their values are in hist_ now (keep_history, or the
   // exchange), and it is refilled below; it holds 3 doubles per list entry, so once a list
   // exists it is long enough (8 bytes per particle less than a scratch of its own). Before the
-  // first list, and for lists with fewer than one entry per three particles, scratch_ stands in.
-  double* scratch = xi_.data();
-  if (xi_.size() < n) {
+  // first list, and while its capacity is below one double per particle (sparse lists),
+  // scratch_ stands in. Capacities only grow, so neither allocates again once xi_ serves.
+  double* scratch;
+  if (xi_.capacity() >= n) {
+    if (xi_.size() < n) xi_.resize(n);  // within the capacity
+    scratch = xi_.data();
+  } else {
     scratch_.resize(n);
     scratch = scratch_.data();
   }
@@ -503,7 +507,7 @@ void DemSystem::rebuild(bool carry) {
   });
   resize_with_slack(xi_, nbr_.size() * 3);
   std::fill(xi_.begin(), xi_.end(), 0.0);
-  if (xi_.size() >= n && scratch_.capacity() > 0) std::vector<double>().swap(scratch_);  // xi_ serves from now on
+  if (xi_.capacity() >= n && scratch_.capacity() > 0) std::vector<double>().swap(scratch_);  // xi_ serves from now on
   if (carry) {
     parallel_for(n_own, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i) {

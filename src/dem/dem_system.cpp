@@ -1,6 +1,7 @@
 #include "cascade/dem/dem_system.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstdio>
@@ -324,13 +325,26 @@ void DemSystem::check_particles() const {
 
 void DemSystem::keep_history() {
   // The springs that are set (contacts), one compact row per owned slot: particle partners by
-  // id, then walls tagged kWallTag | wall.
+  // id (each spring as the pair's owner, the lower id, sees it, in the rows of both particles:
+  // whichever of them a process owns after the rebuild finds it), then walls tagged
+  // kWallTag | wall.
   hist_.clear();
+  auto is_set = [](const double* xi) { return xi[0] != 0.0 || xi[1] != 0.0 || xi[2] != 0.0; };
   for (std::size_t i = 0; i < n_own_; ++i) {
+    for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) {
+      const double* xi = &xi_[3 * std::size_t{rev_[q]}];
+      if (is_set(xi)) hist_.keep(p_.id[owner_of_entry(rev_[q])], xi);
+    }
     for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) hist_.keep(p_.id[partner_of(nbr_[k])], &xi_[3 * std::size_t{k}]);
     for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) hist_.keep(kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
     hist_.end_row();
   }
+}
+
+std::uint32_t DemSystem::owner_of_entry(std::uint32_t k) const {
+  // Rows are contiguous: the last row that begins at or before k (empty rows begin there too).
+  const auto it = std::upper_bound(nbr_begin_.begin(), nbr_begin_.end(), k);
+  return static_cast<std::uint32_t>(it - nbr_begin_.begin() - 1);
 }
 
 void DemSystem::broadphase_positions() {
@@ -436,14 +450,18 @@ void DemSystem::rebuild(bool carry) {
   for (std::size_t k = 0; k < n; ++k) p_.material[k] = static_cast<std::int32_t>(scratch[k]);
   if (halo_) halo_->renumber({from, n});
 
-  // Directed neighbour list of the owned particles: every pair within r_i + r_j + skin, from
-  // both sides, each particle's partners in ascending id order. The id order makes the force
-  // sums the same whichever broad phase found the pairs, however the particles are stored and
-  // however the domain is split between processes.
+  // Half neighbour list: every pair within r_i + r_j + skin once, in the row of its lower id
+  // (the pair's owner), each row in ascending partner id; with a halo ghosts have rows too, for
+  // their owned partners (a pair across processes is evaluated on both, the same way). Which
+  // side holds a pair depends on ids only, so the force sums, in id order, are the same
+  // whichever broad phase found the pairs, however the particles are stored and however the
+  // domain is split between processes.
   const double* r = p_.radius.data();
   const double skin = skin_;
+  const std::uint32_t* id = p_.id.data();
   const std::uint32_t* slot = halo_ ? slot_.data() : nullptr;  // grid slot -> slot (null: the same)
-  nbr_begin_.assign(n_own + 1, 0);
+  auto listed = [id, n_own](std::uint32_t i, std::uint32_t j) { return id[i] < id[j] && (i < n_own || j < n_own); };
+  nbr_begin_.assign(n + 1, 0);
   std::uint32_t* begin = nbr_begin_.data();
   if (s_.broadphase == BroadPhase::kUniform) {
     // Two passes over the grid (count, then fill), written in place at the exact size; all
@@ -452,19 +470,19 @@ void DemSystem::rebuild(bool carry) {
     grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
       const std::uint32_t i = at(q.i), j = at(q.j);
       const double reach = r[i] + r[j] + skin;
-      if (i < n_own && q.r2 <= reach * reach) ++begin[i + 1];
+      if (q.r2 <= reach * reach && listed(i, j)) ++begin[i + 1];
     });
-    for (std::size_t i = 0; i < n_own; ++i) begin[i + 1] += begin[i];
-    resize_with_slack(nbr_, begin[n_own]);
+    for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
+    resize_with_slack(nbr_, begin[n]);
     std::uint32_t* list = nbr_.data();
     grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
       const std::uint32_t i = at(q.i), j = at(q.j);
       const double reach = r[i] + r[j] + skin;
-      if (i < n_own && q.r2 <= reach * reach) list[begin[i]++] = j;
+      if (q.r2 <= reach * reach && listed(i, j)) list[begin[i]++] = j;
     });
   } else {
     // The multilevel grid finds each pair once (reach = 2 r + skin: neighbours within
-    // r_i + r_j + skin); per-worker lists, then both directions into the owned rows.
+    // r_i + r_j + skin); per-worker lists, then into the lower id's row.
     resize_for_overwrite(reach_, n);
     for (std::size_t i = 0; i < n; ++i) reach_[i] = 2.0 * r[i] + skin;
     MultilevelSpec ms;
@@ -485,36 +503,62 @@ void DemSystem::rebuild(bool carry) {
     });
     for (const auto& w : worker_pairs_)
       for (const auto& [a, b] : w) {
-        if (a < n_own) ++begin[a + 1];
-        if (b < n_own) ++begin[b + 1];
+        if (listed(a, b)) ++begin[a + 1];
+        if (listed(b, a)) ++begin[b + 1];
       }
-    for (std::size_t i = 0; i < n_own; ++i) begin[i + 1] += begin[i];
-    resize_with_slack(nbr_, begin[n_own]);
+    for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
+    resize_with_slack(nbr_, begin[n]);
     std::uint32_t* list = nbr_.data();
     for (const auto& w : worker_pairs_)
       for (const auto& [a, b] : w) {
-        if (a < n_own) list[begin[a]++] = b;
-        if (b < n_own) list[begin[b]++] = a;
+        if (listed(a, b)) list[begin[a]++] = b;
+        if (listed(b, a)) list[begin[b]++] = a;
       }
   }
-  for (std::size_t i = n_own; i > 0; --i) begin[i] = begin[i - 1];  // the fill advanced each start
+  for (std::size_t i = n; i > 0; --i) begin[i] = begin[i - 1];  // the fill advanced each start
   begin[0] = 0;
-  const std::uint32_t* id = p_.id.data();
-  parallel_for(n_own, [&](std::size_t b, std::size_t e, int) {
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i)
       std::sort(nbr_.begin() + begin[i], nbr_.begin() + begin[i + 1],
                 [id](std::uint32_t u, std::uint32_t v) { return id[u] < id[v]; });
   });
-  resize_with_slack(xi_, nbr_.size() * 3);
+  // The reverse list, each row in ascending owner id (share_at_, rewritten by every scan, holds
+  // the entries' owners meanwhile).
+  const std::size_t entries = nbr_.size();
+  resize_with_slack(share_at_, entries);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = begin[i]; k < begin[i + 1]; ++k) share_at_[k] = static_cast<std::uint32_t>(i);
+  rev_begin_.assign(n_own + 1, 0);
+  std::uint32_t* rbegin = rev_begin_.data();
+  for (std::size_t k = 0; k < entries; ++k)
+    if (nbr_[k] < n_own) ++rbegin[nbr_[k] + 1];
+  for (std::size_t i = 0; i < n_own; ++i) rbegin[i + 1] += rbegin[i];
+  resize_with_slack(rev_, rbegin[n_own]);
+  for (std::size_t k = 0; k < entries; ++k)
+    if (nbr_[k] < n_own) rev_[rbegin[nbr_[k]]++] = static_cast<std::uint32_t>(k);
+  for (std::size_t i = n_own; i > 0; --i) rbegin[i] = rbegin[i - 1];
+  rbegin[0] = 0;
+  const std::uint32_t* owner = share_at_.data();
+  parallel_for(n_own, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i)
+      std::sort(rev_.begin() + rbegin[i], rev_.begin() + rbegin[i + 1],
+                [id, owner](std::uint32_t u, std::uint32_t v) { return id[owner[u]] < id[owner[v]]; });
+  });
+  resize_with_slack(xi_, entries * 3);
   std::fill(xi_.begin(), xi_.end(), 0.0);
   if (xi_.capacity() >= n && scratch_.capacity() > 0) std::vector<double>().swap(scratch_);  // xi_ serves from now on
   if (carry) {
-    parallel_for(n_own, [&](std::size_t b, std::size_t e, int) {
+    // The springs are kept as the pair's owner sees them, in both particles' rows of hist_: a
+    // ghost's row finds its spring in the owned partner's.
+    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i) {
-        const std::uint32_t o = from[i];  // the index particle i had before the reordering
         for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
           double* xi = &xi_[3 * std::size_t{k}];
-          carried(o, p_.id[nbr_[k]], xi);
+          const std::uint32_t j = nbr_[k];
+          if (i < n_own)
+            carried(from[i], id[j], xi);  // from[i]: the index particle i had before the reordering
+          else
+            carried(from[j], id[i], xi);
           if ((std::bit_cast<std::uint64_t>(xi[0]) | std::bit_cast<std::uint64_t>(xi[1]) |
                std::bit_cast<std::uint64_t>(xi[2])) != 0)
             nbr_[k] |= kSpringSet;
@@ -549,243 +593,301 @@ void DemSystem::rebuild(bool carry) {
   ++rebuilds_;
 }
 
-void DemSystem::compute_forces() {
-  const std::size_t n = n_own_;  // ghosts only lend their state
-  const double dt = s_.dt;
-  const bool linear = s_.law == ContactLaw::kLinear;
-  const bool pairs = s_.strategy == ForceStrategy::kPairs;
-  // Raw pointers, copied into the lambdas: through references the compiler would reload every
-  // array's address after each store of a force or a spring.
-  Particles& p = p_;
-  const double* __restrict x = p.x.data();
-  const double* __restrict y = p.y.data();
-  const double* __restrict z = p.z.data();
-  const double* __restrict vx = p.vx.data();
-  const double* __restrict vy = p.vy.data();
-  const double* __restrict vz = p.vz.data();
-  const double* __restrict wx = p.wx.data();
-  const double* __restrict wy = p.wy.data();
-  const double* __restrict wz = p.wz.data();
-  const double* __restrict radius = p.radius.data();
-  const double* __restrict inv_mass = p.inv_mass.data();
-  const double* __restrict inv_inertia = p.inv_inertia.data();
-  const std::int32_t* __restrict material = p.material.data();
-  const std::uint32_t* __restrict nbr_begin = nbr_begin_.data();
-  std::uint32_t* __restrict nbr = nbr_.data();  // entries: partner_of() and the kSpringSet bit
-  const std::uint32_t* __restrict wall_begin = wall_begin_.data();
-  const std::uint32_t* __restrict wall_index = wall_.data();
-  const std::uint32_t* __restrict mirror = mirror_.data();
-  double* __restrict xi_all = xi_.data();
-  double* __restrict wall_xi_all = wall_xi_.data();
-  double* __restrict entry = entry_force_.data();
-  double* __restrict fx = p.fx.data();
-  double* __restrict fy = p.fy.data();
-  double* __restrict fz = p.fz.data();
-  double* __restrict tx = p.tx.data();
-  double* __restrict ty = p.ty.data();
-  double* __restrict tz = p.tz.data();
-  const Vec3 g = s_.gravity;
-  const Wall* walls = s_.walls.data();
-  const int rigid = static_cast<int>(nm_);
-  const LinearStiffness lin = s_.linear;
-  const ContactLaw law = s_.law;
+namespace {
 
-  // Most list entries do not touch, and they cost only this test, written into the loops (a
-  // call per entry cost more than the test): d = x_j - x_i (minimum image), whether i and j
-  // touch, and, when they do not, the spring released. The spring is only written when a
-  // contact has just opened (tested on the bits: one integer test, not three float compares).
-  const bool periodic = any_periodic_;
-  const double period[3] = {period_[0], period_[1], period_[2]};
-  const double inv_period[3] = {inv_period_[0], inv_period_[1], inv_period_[2]};
-  auto touches = [=](std::size_t i, std::uint32_t k, double* d, double& d2) {
-    const std::uint32_t j = partner_of(nbr[k]);
-    d[0] = x[j] - x[i], d[1] = y[j] - y[i], d[2] = z[j] - z[i];
-    if (periodic)
-      for (int a = 0; a < 3; ++a) d[a] -= period[a] * std::nearbyint(d[a] * inv_period[a]);
-    d2 = dot(d, d);
-    const double reach = radius[i] + radius[j];
-    if (d2 < reach * reach) return true;
-    double* xi = xi_all + 3 * std::size_t{k};
-    if ((std::bit_cast<std::uint64_t>(xi[0]) | std::bit_cast<std::uint64_t>(xi[1]) |
-         std::bit_cast<std::uint64_t>(xi[2])) != 0)
+// What a particle contact reads besides the positions, as plain pointers: through the
+// Particles references the compiler would reload every array's address after each store.
+struct ContactArrays {
+  const double *vx, *vy, *vz, *wx, *wy, *wz, *radius, *inv_mass, *inv_inertia;
+  const std::int32_t* material;
+  explicit ContactArrays(const Particles& p)
+      : vx(p.vx.data()), vy(p.vy.data()), vz(p.vz.data()), wx(p.wx.data()), wy(p.wy.data()), wz(p.wz.data()),
+        radius(p.radius.data()), inv_mass(p.inv_mass.data()), inv_inertia(p.inv_inertia.data()),
+        material(p.material.data()) {}
+};
+
+// The contact of owner i and partner j that touch (d = x_j - x_i, minimum image, d2 = |d|²),
+// with i's force and torque and j's torque (torque_b); advances the spring xi by dt.
+[[gnu::noinline]] ContactOutput particle_contact(const ContactArrays& a, std::size_t i, std::size_t j,
+                                                 const double* d, double d2, const PairCoefficients& c,
+                                                 ContactLaw law, const LinearStiffness& lin, double* xi,
+                                                 double dt) {
+  const double ri = a.radius[i], rj = a.radius[j];
+  const double reach = ri + rj;
+  const double dist = std::sqrt(d2);
+  const double inv_dist = 1.0 / dist;
+  ContactInput in;
+  in.overlap = reach - dist;
+  for (int k = 0; k < 3; ++k) in.n[k] = d[k] * inv_dist;
+  const double vi[3] = {a.vx[i], a.vy[i], a.vz[i]}, wi[3] = {a.wx[i], a.wy[i], a.wz[i]};
+  const double vj[3] = {a.vx[j], a.vy[j], a.vz[j]}, wj[3] = {a.wx[j], a.wy[j], a.wz[j]};
+  // Contact-point velocities, with lever +ri for i and -rj for j.
+  double ci[3], cj[3];
+  surface_velocity(vi, wi, ri, in.n, ci);
+  surface_velocity(vj, wj, -rj, in.n, cj);
+  for (int k = 0; k < 3; ++k) in.v_rel[k] = cj[k] - ci[k], in.w_rel[k] = wi[k] - wj[k];
+  in.r_star = ri * rj / reach;
+  in.m_star = 1.0 / (a.inv_mass[i] + a.inv_mass[j]);
+  in.linear_kn = law == ContactLaw::kLinear ? linear_normal_stiffness(lin, c, in.r_star, in.m_star) : 0.0;
+  in.lever_a = ri;
+  in.lever_b = rj;
+  in.inv_inertia_sum = a.inv_inertia[i] + a.inv_inertia[j];
+  return contact_force<true>(law, lin, c, in, xi, dt);
+}
+
+constexpr std::size_t kShareBlock = 64;  // shares a worker takes from the store at a time
+
+}  // namespace
+
+void DemSystem::wall_contacts(std::size_t i, double mi, double* f, double* t) {
+  const Particles& p = p_;
+  const double ri = p.radius[i];
+  for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
+    const Wall& wall = s_.walls[wall_[k]];
+    const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
+    const double dist = dot(rel, wall.normal.data());
+    double* xi = &wall_xi_[3 * std::size_t{k}];
+    const double overlap = ri - dist;
+    if (!(overlap > 0.0)) {
       xi[0] = xi[1] = xi[2] = 0.0;
-    return false;
-  };
-
-  // The contact of list entry k (owner i, partner j) that touches: d and d2 from `touches`.
-  // with_torque_b: std::true_type for the pairs strategy (B's torque too), std::false_type.
-  auto pair_contact = [=, this](auto with_torque_b, std::size_t i, std::uint32_t k, const double* d, double d2,
-                                ContactOutput& out) {
-    const std::uint32_t j = partner_of(nbr[k]);
-    const double ri = radius[i], rj = radius[j];
-    const double reach = ri + rj;
-    double* xi = xi_all + 3 * std::size_t{k};
-    const double dist = std::sqrt(d2);
-    const double inv_dist = 1.0 / dist;
+      continue;
+    }
     ContactInput in;
-    in.overlap = reach - dist;
-    for (int a = 0; a < 3; ++a) in.n[a] = d[a] * inv_dist;
-    const double vi[3] = {vx[i], vy[i], vz[i]}, wi[3] = {wx[i], wy[i], wz[i]};
-    const double vj[3] = {vx[j], vy[j], vz[j]}, wj[3] = {wx[j], wy[j], wz[j]};
-    // Contact-point velocities, with lever +ri for i and -rj for j.
-    double ci[3], cj[3];
+    in.overlap = overlap;
+    for (int a = 0; a < 3; ++a) in.n[a] = -wall.normal[a];
+    double ci[3];
+    const double vi[3] = {p.vx[i], p.vy[i], p.vz[i]};
+    const double wi[3] = {p.wx[i], p.wy[i], p.wz[i]};
     surface_velocity(vi, wi, ri, in.n, ci);
-    surface_velocity(vj, wj, -rj, in.n, cj);
-    for (int a = 0; a < 3; ++a) in.v_rel[a] = cj[a] - ci[a], in.w_rel[a] = wi[a] - wj[a];
-    in.r_star = ri * rj / reach;
-    in.m_star = 1.0 / (inv_mass[i] + inv_mass[j]);
-    const PairCoefficients& c = coefficients(material[i], material[j]);
-    in.linear_kn = linear ? linear_normal_stiffness(lin, c, in.r_star, in.m_star) : 0.0;
+    for (int a = 0; a < 3; ++a) in.v_rel[a] = -ci[a], in.w_rel[a] = wi[a];
+    in.r_star = ri;
+    in.m_star = mi;
     in.lever_a = ri;
-    in.lever_b = rj;
-    in.inv_inertia_sum = inv_inertia[i] + inv_inertia[j];
-    out = contact_force<decltype(with_torque_b)::value>(law, lin, c, in, xi, dt);
-  };
+    in.lever_b = 0.0;
+    in.inv_inertia_sum = p.inv_inertia[i];
+    const PairCoefficients& c = coefficients(p.material[i], wall.material >= 0 ? wall.material : static_cast<int>(nm_));
+    in.linear_kn = s_.law == ContactLaw::kLinear ? linear_normal_stiffness(s_.linear, c, in.r_star, in.m_star) : 0.0;
+    const ContactOutput out = contact_force(s_.law, s_.linear, c, in, xi, s_.dt);
+    for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
+  }
+}
 
-  // Gravity, the particle contacts (by the owner, or summed from the pair pass in list order:
-  // the same sum), then the walls. The row scan is the hot loop of a DEM step: everything it
-  // reads sits in locals (the closure's copies are reloaded after every store otherwise), the
-  // owner's position in registers, and a touching entry leaves it for the out-of-line contact.
-  auto sum_forces = [=, this](std::size_t b, std::size_t e) {
-    const double* __restrict px = x;
-    const double* __restrict py = y;
-    const double* __restrict pz = z;
-    const double* __restrict pr = radius;
-    std::uint32_t* __restrict list = nbr;
-    const std::uint32_t* __restrict row = nbr_begin;
-    double* __restrict springs = xi_all;
-    const bool wrap = periodic;
-    const double L[3] = {period[0], period[1], period[2]};
-    const double iL[3] = {inv_period[0], inv_period[1], inv_period[2]};
-    for (std::size_t i = b; i < e; ++i) {
-      const double mi = 1.0 / inv_mass[i];
-      double f[3] = {g[0] * mi, g[1] * mi, g[2] * mi};
-      double t[3] = {0, 0, 0};
-      const double ri = pr[i];
-      const std::uint32_t row_end = row[i + 1];
-      if (pairs) {
-        for (std::uint32_t k = row[i]; k < row_end; ++k) {
-          const double* r = entry + 6 * std::size_t{k};
-          for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
-        }
-      } else {
-        const double xi0 = px[i], yi0 = py[i], zi0 = pz[i];
-        for (std::uint32_t k = row[i]; k < row_end; ++k) {
-          const std::uint32_t entry_k = list[k];
-          const std::uint32_t j = partner_of(entry_k);
-          double dx = px[j] - xi0, dy = py[j] - yi0, dz = pz[j] - zi0;
-          if (wrap) {
-            dx -= L[0] * std::nearbyint(dx * iL[0]);
-            dy -= L[1] * std::nearbyint(dy * iL[1]);
-            dz -= L[2] * std::nearbyint(dz * iL[2]);
-          }
-          const double d2 = dx * dx + dy * dy + dz * dz;
-          const double reach = ri + pr[j];
-          if (d2 < reach * reach) [[unlikely]] {
-            const double d[3] = {dx, dy, dz};
-            ContactOutput out;
-            pair_contact(std::false_type{}, i, k, d, d2, out);
-            for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
-            if (!(entry_k & kSpringSet)) list[k] = entry_k | kSpringSet;
-          } else if (entry_k & kSpringSet) [[unlikely]] {
-            double* xi = springs + 3 * std::size_t{k};
-            xi[0] = xi[1] = xi[2] = 0.0;  // the contact opened: its spring is released
-            list[k] = j;
-          }
-        }
+template <bool kOwnedRows>
+std::size_t DemSystem::scan_rows(std::size_t b, std::size_t e) {
+  // The hot loop of a DEM step. Most entries do not touch and cost only the distance test;
+  // everything it reads sits in locals, the owner's position in registers, and a touching entry
+  // leaves it for the out-of-line contact. The spring is only written when a contact has just
+  // opened (the kSpringSet bit, not three float compares).
+  const Particles& p = p_;
+  const ContactArrays arrays(p);
+  const double* __restrict px = p.x.data();
+  const double* __restrict py = p.y.data();
+  const double* __restrict pz = p.z.data();
+  const double* __restrict pr = p.radius.data();
+  const double* __restrict inv_mass = p.inv_mass.data();
+  const std::int32_t* __restrict material = p.material.data();
+  std::uint32_t* __restrict list = nbr_.data();
+  const std::uint32_t* __restrict row = nbr_begin_.data();
+  const std::uint32_t* __restrict wall_begin = wall_begin_.data();
+  double* __restrict springs = xi_.data();
+  std::uint32_t* __restrict share_at = share_at_.data();
+  double* __restrict shares = shares_.data();
+  double* __restrict fx = p_.fx.data();
+  double* __restrict fy = p_.fy.data();
+  double* __restrict fz = p_.fz.data();
+  double* __restrict tx = p_.tx.data();
+  double* __restrict ty = p_.ty.data();
+  double* __restrict tz = p_.tz.data();
+  const std::size_t capacity = shares_.size() / 6, n_own = n_own_;
+  const bool wrap = any_periodic_;
+  const double L[3] = {period_[0], period_[1], period_[2]};
+  const double iL[3] = {inv_period_[0], inv_period_[1], inv_period_[2]};
+  const Vec3 g = s_.gravity;
+  const ContactLaw law = s_.law;
+  const LinearStiffness lin = s_.linear;
+  const double dt = s_.dt;
+  std::size_t pos = 0, end = 0;  // this worker's block of the share store
+  for (std::size_t i = b; i < e; ++i) {
+    const std::uint32_t row_begin = row[i], row_end = row[i + 1];
+    if (end - pos < row_end - row_begin) {
+      // Room for a share per entry of the row, so that a full store stops a row before it starts.
+      const std::size_t grab = std::max<std::size_t>(kShareBlock, row_end - row_begin);
+      const std::size_t start = std::atomic_ref<std::size_t>(share_next_).fetch_add(grab, std::memory_order_relaxed);
+      if (start + grab > capacity) return i;
+      pos = start, end = start + grab;
+    }
+    const double mi = 1.0 / inv_mass[i];
+    double f[3] = {g[0] * mi, g[1] * mi, g[2] * mi};
+    double t[3] = {0, 0, 0};
+    const double xi0 = px[i], yi0 = py[i], zi0 = pz[i], ri = pr[i];
+    for (std::uint32_t k = row_begin; k < row_end; ++k) {
+      const std::uint32_t entry_k = list[k];
+      const std::uint32_t j = partner_of(entry_k);
+      double dx = px[j] - xi0, dy = py[j] - yi0, dz = pz[j] - zi0;
+      if (wrap) {
+        dx -= L[0] * std::nearbyint(dx * iL[0]);
+        dy -= L[1] * std::nearbyint(dy * iL[1]);
+        dz -= L[2] * std::nearbyint(dz * iL[2]);
       }
-      for (std::uint32_t k = wall_begin[i]; k < wall_begin[i + 1]; ++k) {
-        const Wall& wall = walls[wall_index[k]];
-        const double rel[3] = {x[i] - wall.point[0], y[i] - wall.point[1], z[i] - wall.point[2]};
-        const double dist = dot(rel, wall.normal.data());
-        double* xi = wall_xi_all + 3 * std::size_t{k};
-        const double overlap = ri - dist;
-        if (!(overlap > 0.0)) {
-          xi[0] = xi[1] = xi[2] = 0.0;
-          continue;
-        }
-        ContactInput in;
-        in.overlap = overlap;
-        for (int a = 0; a < 3; ++a) in.n[a] = -wall.normal[a];
-        double ci[3];
-        // Read here, not per particle: most particles touch no wall, and every array read in
-        // the row scan is one more memory stream.
-        const double vi[3] = {vx[i], vy[i], vz[i]};
-        const double wi[3] = {wx[i], wy[i], wz[i]};
-        surface_velocity(vi, wi, ri, in.n, ci);
-        for (int a = 0; a < 3; ++a) in.v_rel[a] = -ci[a], in.w_rel[a] = wi[a];
-        in.r_star = ri;
-        in.m_star = mi;
-        in.lever_a = ri;
-        in.lever_b = 0.0;
-        in.inv_inertia_sum = inv_inertia[i];
-        const PairCoefficients& c = coefficients(material[i], wall.material >= 0 ? wall.material : rigid);
-        in.linear_kn = linear ? linear_normal_stiffness(lin, c, in.r_star, in.m_star) : 0.0;
-        const ContactOutput out = contact_force(law, lin, c, in, xi, dt);
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      const double reach = ri + pr[j];
+      if (d2 < reach * reach) [[unlikely]] {
+        const double d[3] = {dx, dy, dz};
+        const ContactOutput out = particle_contact(arrays, i, j, d, d2, coefficients(material[i], material[j]), law,
+                                                   lin, springs + 3 * std::size_t{k}, dt);
         for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
+        if (j < n_own) {  // a ghost's share would go unused
+          share_at[k] = static_cast<std::uint32_t>(pos);
+          double* s = shares + 6 * pos++;
+          for (int a = 0; a < 3; ++a) s[a] = -out.force[a], s[3 + a] = out.torque_b[a];
+        }
+        if (!(entry_k & kSpringSet)) list[k] = entry_k | kSpringSet;
+      } else if (entry_k & kSpringSet) [[unlikely]] {
+        double* xi = springs + 3 * std::size_t{k};
+        xi[0] = xi[1] = xi[2] = 0.0;  // the contact opened: its spring is released
+        list[k] = j;
       }
+    }
+    if constexpr (kOwnedRows) {
+      if (wall_begin[i] != wall_begin[i + 1]) wall_contacts(i, mi, f, t);
       fx[i] = f[0], fy[i] = f[1], fz[i] = f[2];
       tx[i] = t[0], ty[i] = t[1], tz[i] = t[2];
     }
-  };
+  }
+  return e;
+}
 
-  if (pairs) {
-    // Each pair once, by its lower slot: its force and both torques into the two entries,
-    // and B's spring set to exactly what B's own evaluation would make it.
-    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-      for (std::size_t i = b; i < e; ++i)
-        for (std::uint32_t k = nbr_begin[i]; k < nbr_begin[i + 1]; ++k) {
-          if (partner_of(nbr[k]) < i) continue;
-          const std::uint32_t m = mirror[k];
-          double* r = entry + 6 * std::size_t{k};
-          double* rm = entry + 6 * std::size_t{m};
-          ContactOutput out;
-          double d[3], d2;
-          if (touches(i, k, d, d2)) {
-            pair_contact(std::true_type{}, i, k, d, d2, out);
-            for (int a = 0; a < 3; ++a) {
-              r[a] = out.force[a], r[3 + a] = out.torque[a];
-              rm[a] = -out.force[a], rm[3 + a] = out.torque_b[a];
-              xi_all[3 * std::size_t{m} + a] = -xi_all[3 * std::size_t{k} + a];
-            }
-          } else {
-            for (int a = 0; a < 6; ++a) r[a] = rm[a] = 0.0;
-            for (int a = 0; a < 3; ++a) xi_all[3 * std::size_t{m} + a] = 0.0;
-          }
-        }
-    });
+void DemSystem::add_shares(std::size_t b, std::size_t e) {
+  // After every row: the shares of the pairs this particle is the partner of, by owner id
+  // (kSpringSet now says exactly which entries touch).
+  const std::uint32_t* __restrict rev_begin = rev_begin_.data();
+  const std::uint32_t* __restrict rev = rev_.data();
+  const std::uint32_t* __restrict list = nbr_.data();
+  const std::uint32_t* __restrict share_at = share_at_.data();
+  const double* __restrict shares = shares_.data();
+  double* __restrict fx = p_.fx.data();
+  double* __restrict fy = p_.fy.data();
+  double* __restrict fz = p_.fz.data();
+  double* __restrict tx = p_.tx.data();
+  double* __restrict ty = p_.ty.data();
+  double* __restrict tz = p_.tz.data();
+  for (std::size_t i = b; i < e; ++i) {
+    const std::uint32_t q_end = rev_begin[i + 1];
+    std::uint32_t q = rev_begin[i];
+    while (q < q_end && !(list[rev[q]] & kSpringSet)) ++q;
+    if (q == q_end) continue;
+    double f[3] = {fx[i], fy[i], fz[i]}, t[3] = {tx[i], ty[i], tz[i]};
+    for (; q < q_end; ++q) {
+      const std::uint32_t k = rev[q];
+      if (!(list[k] & kSpringSet)) continue;
+      const double* s = shares + 6 * std::size_t{share_at[k]};
+      for (int a = 0; a < 3; ++a) f[a] += s[a], t[a] += s[3 + a];
+    }
+    fx[i] = f[0], fy[i] = f[1], fz[i] = f[2];
+    tx[i] = t[0], ty[i] = t[1], tz[i] = t[2];
+  }
+}
+
+void DemSystem::compute_forces() {
+  const std::size_t n_own = n_own_, n = p_.size();  // rows: the owned, then the ghosts (with a halo)
+  if (s_.strategy == ForceStrategy::kPairs) {
+    pair_strategy_forces();
+    return;
   }
   // Contacts are where the pile is dense, so equal chunks of slots are unequal work (1.8 : 1
   // seen on the benchmark's settling box): the chunks follow the measured times. Each particle's
-  // sums are its own, so the partition cannot change a result.
-  const int workers = workers_for(n);
-  force_chunks_.prepare(n, workers);
+  // sums are in an order fixed by ids, so the partition cannot change a result.
+  const int workers = workers_for(n_own);
+  force_chunks_.prepare(n_own, workers);
+  resume_.resize(static_cast<std::size_t>(workers));
+  auto ghost_rows = [&](int w) {
+    const IndexRange r = chunk_of(n - n_own, workers, w);
+    return IndexRange{n_own + r.begin, n_own + r.end};
+  };
+  for (int w = 0; w < workers; ++w) resume_[static_cast<std::size_t>(w)] = {force_chunks_.chunk(w).begin, ghost_rows(w).begin};
+  if (shares_.empty()) resize_with_slack(shares_, 6 * (nbr_.size() / 8 + kShareBlock * static_cast<std::size_t>(workers)));
+  share_next_ = 0;
+  for (;;) {
+    run_workers(workers, [&](int w) {
+      std::array<std::size_t, 2>& next = resume_[static_cast<std::size_t>(w)];
+      const double start = omp_get_wtime();
+      const std::size_t own_end = force_chunks_.chunk(w).end;
+      next[0] = scan_rows<true>(next[0], own_end);
+      if (next[0] == own_end) next[1] = scan_rows<false>(next[1], ghost_rows(w).end);
+      force_chunks_.record(w, omp_get_wtime() - start);
+    });
+    bool done = true;
+    for (int w = 0; w < workers; ++w) {
+      const auto& next = resume_[static_cast<std::size_t>(w)];
+      done = done && next[0] == force_chunks_.chunk(w).end && next[1] == ghost_rows(w).end;
+    }
+    if (done) break;
+    // The store was full: grow it (keeping the shares written) and finish the rows left.
+    resize_with_slack(shares_, 6 * (share_next_ + kShareBlock * static_cast<std::size_t>(workers)));
+  }
   run_workers(workers, [&](int w) {
     const IndexRange r = force_chunks_.chunk(w);
-    const double start = omp_get_wtime();
-    sum_forces(r.begin, r.end);
-    force_chunks_.record(w, omp_get_wtime() - start);
+    add_shares(r.begin, r.end);
   });
   force_chunks_.rebalance();
 }
 
-void DemSystem::prepare_pair_strategy() {
-  if (s_.strategy != ForceStrategy::kPairs) return;
-  const std::size_t n = p_.size();
-  resize_with_slack(mirror_, nbr_.size());
-  resize_with_slack(entry_force_, 6 * nbr_.size());
+void DemSystem::pair_strategy_forces() {
+  // Each pair once: both sides' force and torque into the entry (the partner's exactly what its
+  // own evaluation would give), then per particle the same sums as the spatial strategy, in
+  // the same order. Without a halo (refused for this strategy): every slot is owned.
+  const std::size_t n = n_own_;
+  const Particles& p = p_;
+  const ContactArrays arrays(p);
+  const double* x = p.x.data();
+  const double* y = p.y.data();
+  const double* z = p.z.data();
+  const std::uint32_t* nbr = nbr_.data();
+  double* entry = entry_force_.data();
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i)
       for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
-        const std::uint32_t j = partner_of(nbr_[k]);
-        // The list is symmetric and sorted by id: i appears once in j's list.
-        const auto first = nbr_.begin() + nbr_begin_[j], last = nbr_.begin() + nbr_begin_[j + 1];
-        const std::uint32_t* id = p_.id.data();
-        mirror_[k] = static_cast<std::uint32_t>(
-            std::lower_bound(first, last, id[i], [id](std::uint32_t u, std::uint32_t v) { return id[partner_of(u)] < v; }) -
-            nbr_.begin());
+        const std::uint32_t j = partner_of(nbr[k]);
+        double d[3] = {x[j] - x[i], y[j] - y[i], z[j] - z[i]};
+        min_image(d);
+        const double d2 = dot(d, d);
+        const double reach = arrays.radius[i] + arrays.radius[j];
+        double* r = entry + 12 * std::size_t{k};
+        double* xi = &xi_[3 * std::size_t{k}];
+        if (d2 < reach * reach) {
+          const ContactOutput out = particle_contact(arrays, i, j, d, d2, coefficients(p.material[i], p.material[j]),
+                                                     s_.law, s_.linear, xi, s_.dt);
+          for (int a = 0; a < 3; ++a)
+            r[a] = out.force[a], r[3 + a] = out.torque[a], r[6 + a] = -out.force[a], r[9 + a] = out.torque_b[a];
+        } else {
+          for (int a = 0; a < 12; ++a) r[a] = 0.0;
+          xi[0] = xi[1] = xi[2] = 0.0;
+        }
       }
   });
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) {
+      const double mi = 1.0 / p.inv_mass[i];
+      double f[3] = {s_.gravity[0] * mi, s_.gravity[1] * mi, s_.gravity[2] * mi};
+      double t[3] = {0, 0, 0};
+      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+        const double* r = entry + 12 * std::size_t{k};
+        for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
+      }
+      wall_contacts(i, mi, f, t);
+      for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) {
+        const double* r = entry + 12 * std::size_t{rev_[q]} + 6;
+        for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
+      }
+      p_.fx[i] = f[0], p_.fy[i] = f[1], p_.fz[i] = f[2];
+      p_.tx[i] = t[0], p_.ty[i] = t[1], p_.tz[i] = t[2];
+    }
+  });
+}
+
+void DemSystem::prepare_pair_strategy() {
+  if (s_.strategy != ForceStrategy::kPairs) return;
+  resize_with_slack(entry_force_, 12 * nbr_.size());
 }
 
 void DemSystem::step() { advance(1); }
@@ -965,8 +1067,7 @@ DemStats DemSystem::stats() const {
     st.potential -= m * (s_.gravity[0] * p_.x[i] + s_.gravity[1] * p_.y[i] + s_.gravity[2] * p_.z[i]);
     const double ri = p_.radius[i];
     for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
-      const std::uint32_t j = partner_of(nbr_[k]);
-      if (p_.id[j] < p_.id[i]) continue;  // each pair once, by the lower id's owner
+      const std::uint32_t j = partner_of(nbr_[k]);  // each pair once: in the lower id's row
       double d[3] = {p_.x[j] - p_.x[i], p_.y[j] - p_.y[i], p_.z[j] - p_.z[i]};
       min_image(d);
       const double overlap = ri + p_.radius[j] - std::sqrt(dot(d, d));
@@ -1001,12 +1102,12 @@ DemStats DemSystem::stats() const {
 std::size_t DemSystem::memory_bytes() const {
   std::size_t doubles = kParticleArrays.size() * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity();
   // Everything the system holds, scratch for rebuilds included.
-  doubles += hist_.xi.capacity() + scratch_.capacity() + entry_force_.capacity() + bx_.capacity() +
-             by_.capacity() + bz_.capacity();
+  doubles += hist_.xi.capacity() + scratch_.capacity() + entry_force_.capacity() + shares_.capacity() +
+             bx_.capacity() + by_.capacity() + bz_.capacity();
   std::size_t words = p_.id.capacity() + p_.material.capacity() + nbr_begin_.capacity() +
                       nbr_.capacity() + wall_begin_.capacity() + wall_.capacity() +
-                      hist_.begin.capacity() + hist_.key.capacity() + from_.capacity() + slot_.capacity() +
-                      mirror_.capacity() + x0_.capacity() + y0_.capacity() + z0_.capacity();  // floats
+                      rev_begin_.capacity() + rev_.capacity() + share_at_.capacity() + hist_.begin.capacity() +
+                      hist_.key.capacity() + from_.capacity() + slot_.capacity() + x0_.capacity() + y0_.capacity() + z0_.capacity();  // floats
   return doubles * sizeof(double) + words * 4 + grid_.memory_bytes();
 }
 
@@ -1023,7 +1124,13 @@ DemSystem::State DemSystem::gather_state() const {
   for (std::size_t i = 0; i < n_own_; ++i) {
     for_each_array(p_, [&](const AlignedVector<double>& a) { mine.push_back(a[i]); });
     mine.insert(mine.end(), {double(p_.id[i]), double(p_.material[i]), double(x0_[i]), double(y0_[i]), double(z0_[i]),
-                             double(nbr_begin_[i + 1] - nbr_begin_[i])});
+                             double(rev_begin_[i + 1] - rev_begin_[i] + nbr_begin_[i + 1] - nbr_begin_[i])});
+    // Every partner in id order, each spring as particle i sees it: first the lower ids (the
+    // owner's spring, negated), then the row.
+    for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) {
+      const std::size_t k = rev_[q];
+      mine.insert(mine.end(), {double(p_.id[owner_of_entry(rev_[q])]), -xi_[3 * k], -xi_[3 * k + 1], -xi_[3 * k + 2]});
+    }
     for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k)
       mine.insert(mine.end(), {double(p_.id[partner_of(nbr_[k])]), xi_[3 * k], xi_[3 * k + 1], xi_[3 * k + 2]});
     mine.push_back(double(wall_begin_[i + 1] - wall_begin_[i]));
@@ -1106,7 +1213,12 @@ void DemSystem::restore(State st) {
   for (std::size_t i = 0; i < n; ++i) {
     if (halo_ && !halo_->owns(q.x[i], q.y[i], q.z[i])) continue;
     p_.append(q, i);
-    for (std::uint32_t k = st.nbr_begin[i]; k < st.nbr_begin[i + 1]; ++k) hist_.keep(q.id[st.nbr[k]], &st.xi[3 * std::size_t{k}]);
+    for (std::uint32_t k = st.nbr_begin[i]; k < st.nbr_begin[i + 1]; ++k) {
+      // hist_ holds each spring as the pair's owner (the lower id) sees it.
+      const double* xi = &st.xi[3 * std::size_t{k}];
+      const double owner_view[3] = {-xi[0], -xi[1], -xi[2]};
+      hist_.keep(q.id[st.nbr[k]], q.id[st.nbr[k]] > q.id[i] ? xi : owner_view);
+    }
     for (std::uint32_t k = st.wall_begin[i]; k < st.wall_begin[i + 1]; ++k) hist_.keep(kWallTag | st.wall[k], &st.wall_xi[3 * std::size_t{k}]);
     hist_.end_row();
   }

@@ -1,7 +1,8 @@
 #pragma once
 /// \file Sphere DEM: particles in structure-of-arrays form, walls, and the time step
-/// (velocity Verlet; grid neighbour list with a skin; contact forces owner-computed so that
-/// results are the same for any thread count). See docs/dem.md.
+/// (velocity Verlet; grid neighbour list with a skin, each pair once; contact forces summed in
+/// an order fixed by the particle ids, so that results are the same for any thread count and
+/// any process count). See docs/dem.md.
 
 #include <array>
 #include <cmath>
@@ -30,10 +31,13 @@ struct Wall {
   std::string label;          ///< for messages and walls.vtp ("wall 2", "box 0 x-min")
 };
 
-/// How the force loop runs in parallel (seed 001 compares the two): over space — each particle,
-/// in grid order, computes all its contacts (owner computes, each pair twice) — or over
-/// particle pairs — each pair once, the results then summed per particle in list order. Both
-/// give the same numbers, bit for bit, for any thread count.
+/// How the force loop runs in parallel (seed 001 compares the two). Each pair is evaluated once,
+/// by its lower id. Over space: each worker takes a run of particles in grid order, sums the
+/// contacts of their rows at once and leaves each partner its share (force and torque), which
+/// the partner adds after all rows are done. Over particle pairs: every entry's results, both
+/// sides, are stored, then summed per particle. Both sum in the same order (own row, walls,
+/// then the shares by partner id) and so give the same numbers, bit for bit, for any thread
+/// count.
 enum class ForceStrategy { kSpatial, kPairs };
 
 /// What a DEM run needs besides the particles.
@@ -170,7 +174,15 @@ class DemSystem {
   void kick_range(std::size_t b, std::size_t e, double& max_move2, std::size_t& blown, std::size_t& outside);
   void kick_and_drift(bool finish_previous);  // a step up to the forces: the kicks, the drift, checks, rebuild or refresh
   void throw_if_blown_up(std::size_t bad) const;  // collective with a halo
-  void prepare_pair_strategy();  // mirror entries and per-entry results (pairs strategy)
+  void prepare_pair_strategy();  // per-entry results of both sides (pairs strategy)
+  // The spatial strategy's row scan over rows [b, e) (owned rows, or ghost rows that only hand
+  // out shares); returns e, or the row it stopped at when the share store was full.
+  template <bool kOwnedRows>
+  std::size_t scan_rows(std::size_t b, std::size_t e);
+  void add_shares(std::size_t b, std::size_t e);
+  void wall_contacts(std::size_t i, double mi, double* f, double* t);  // particle i's, into f and t
+  void pair_strategy_forces();  // the partners' shares into f and t of [b, e)
+  [[nodiscard]] std::uint32_t owner_of_entry(std::uint32_t k) const;  // the row holding entry k
   [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const {
     return coefficients_[static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b)];
   }
@@ -203,12 +215,20 @@ class DemSystem {
   MultilevelGrid multilevel_;    // finds the pairs with kMultilevel
   AlignedVector<double> reach_;
   std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> worker_pairs_;
-  // Neighbour list, directed (each pair in both directions): CSR by owner slot.
-  std::vector<std::uint32_t> nbr_begin_, nbr_;
+  // Neighbour list, half: each pair once, in the row of its lower id, rows in ascending partner
+  // id (CSR by slot; with a halo ghosts have rows too, for their owned partners). The reverse
+  // list: for each owned particle the entries where it is the partner, in ascending owner id.
+  std::vector<std::uint32_t> nbr_begin_, nbr_, rev_begin_, rev_;
   BalancedChunks force_chunks_;  // the force loop's slots per worker, by measured time
-  AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles
-  std::vector<std::uint32_t> mirror_;  // pairs strategy: the entry (j, i) of entry (i, j)
-  AlignedVector<double> entry_force_;  // pairs strategy: force and torque per entry, 6 doubles
+  AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles, as the owner sees it
+  // Spatial strategy: the partner's share of each touching entry (-force, partner's torque: 6
+  // doubles) in a store that workers take in blocks; share_at_ says where (while the entry's
+  // kSpringSet bit says it touches). Grown, and the scan resumed, when a step needs more.
+  std::vector<std::uint32_t> share_at_;
+  AlignedVector<double> shares_;
+  std::size_t share_next_ = 0;  // the next free share (taken with atomic_ref)
+  std::vector<std::array<std::size_t, 2>> resume_;  // per worker: next owned row, next ghost row
+  AlignedVector<double> entry_force_;  // pairs strategy: both sides' force and torque per entry, 12 doubles
   // Wall candidates (walls within r + skin at the last rebuild): CSR by slot.
   std::vector<std::uint32_t> wall_begin_, wall_;
   AlignedVector<double> wall_xi_;   // tangential spring per wall candidate, 3 doubles

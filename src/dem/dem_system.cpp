@@ -299,6 +299,13 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
   p_.material.shrink_to_fit();
   rebuild(false);
   compute_forces();
+  finish_forces();
+}
+
+void DemSystem::finish_forces() {
+  if (!shares_pending_) return;
+  parallel_for(n_own_, [&](std::size_t b, std::size_t e, int) { add_shares(b, e); });
+  shares_pending_ = false;
 }
 
 void DemSystem::check_particles() const {
@@ -529,6 +536,7 @@ void DemSystem::rebuild(bool carry) {
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t k = begin[i]; k < begin[i + 1]; ++k) share_at_[k] = static_cast<std::uint32_t>(i);
   rev_begin_.assign(n_own + 1, 0);
+  has_share_.assign(n_own, 0);
   std::uint32_t* rbegin = rev_begin_.data();
   for (std::size_t k = 0; k < entries; ++k)
     if (nbr_[k] < n_own) ++rbegin[nbr_[k] + 1];
@@ -692,6 +700,7 @@ std::size_t DemSystem::scan_rows(std::size_t b, std::size_t e) {
   double* __restrict springs = xi_.data();
   std::uint32_t* __restrict share_at = share_at_.data();
   double* __restrict shares = shares_.data();
+  std::uint8_t* has_share = has_share_.data();
   double* __restrict fx = p_.fx.data();
   double* __restrict fy = p_.fy.data();
   double* __restrict fz = p_.fz.data();
@@ -738,6 +747,7 @@ std::size_t DemSystem::scan_rows(std::size_t b, std::size_t e) {
         for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
         if (j < n_own) {  // a ghost's share would go unused
           share_at[k] = static_cast<std::uint32_t>(pos);
+          std::atomic_ref<std::uint8_t>(has_share[j]).store(1, std::memory_order_relaxed);  // other rows may mark j too
           double* s = shares + 6 * pos++;
           for (int a = 0; a < 3; ++a) s[a] = -out.force[a], s[3 + a] = out.torque_b[a];
         }
@@ -771,13 +781,12 @@ void DemSystem::add_shares(std::size_t b, std::size_t e) {
   double* __restrict tx = p_.tx.data();
   double* __restrict ty = p_.ty.data();
   double* __restrict tz = p_.tz.data();
+  std::uint8_t* __restrict has_share = has_share_.data();
   for (std::size_t i = b; i < e; ++i) {
-    const std::uint32_t q_end = rev_begin[i + 1];
-    std::uint32_t q = rev_begin[i];
-    while (q < q_end && !(list[rev[q]] & kSpringSet)) ++q;
-    if (q == q_end) continue;
+    if (!has_share[i]) continue;  // most particles: no touching partner of lower id
+    has_share[i] = 0;
     double f[3] = {fx[i], fy[i], fz[i]}, t[3] = {tx[i], ty[i], tz[i]};
-    for (; q < q_end; ++q) {
+    for (std::uint32_t q = rev_begin[i]; q < rev_begin[i + 1]; ++q) {
       const std::uint32_t k = rev[q];
       if (!(list[k] & kSpringSet)) continue;
       const double* s = shares + 6 * std::size_t{share_at[k]};
@@ -825,10 +834,7 @@ void DemSystem::compute_forces() {
     // The store was full: grow it (keeping the shares written) and finish the rows left.
     resize_with_slack(shares_, 6 * (share_next_ + kShareBlock * static_cast<std::size_t>(workers)));
   }
-  run_workers(workers, [&](int w) {
-    const IndexRange r = force_chunks_.chunk(w);
-    add_shares(r.begin, r.end);
-  });
+  shares_pending_ = true;  // added by the next second half kick (kick_pass), or finish_forces()
   force_chunks_.rebalance();
 }
 
@@ -996,14 +1002,23 @@ std::size_t DemSystem::kick_pass(double* max_move2_out, std::size_t* outside_out
   double max_move2 = 0.0;
   std::size_t blown = n, outside = n;
   const int workers = workers_for(n);
+  // The spatial strategy's shares are added here, tile by tile, just before the kick reads the
+  // forces: the forces then cross memory once per step, not three times.
+  const bool add = kSecondHalf && shares_pending_;
+  constexpr std::size_t kTile = 256;  // particles: their forces and torques stay in L1 between the two loops
 #pragma omp parallel for reduction(max : max_move2) reduction(min : blown, outside) num_threads(workers) schedule(static)
   for (int w = 0; w < workers; ++w) {
     const IndexRange r = chunk_of(n, workers, w);
-    if (any_periodic_)
-      kick_range<kSecondHalf, kFirstHalf, true>(r.begin, r.end, max_move2, blown, outside);
-    else
-      kick_range<kSecondHalf, kFirstHalf, false>(r.begin, r.end, max_move2, blown, outside);
+    for (std::size_t b = r.begin; b < r.end; b += kTile) {
+      const std::size_t e = std::min(r.end, b + kTile);
+      if (add) add_shares(b, e);
+      if (any_periodic_)
+        kick_range<kSecondHalf, kFirstHalf, true>(b, e, max_move2, blown, outside);
+      else
+        kick_range<kSecondHalf, kFirstHalf, false>(b, e, max_move2, blown, outside);
+    }
   }
+  if (kSecondHalf) shares_pending_ = false;
   if (max_move2_out) *max_move2_out = max_move2;
   if (outside_out) *outside_out = outside;
   return blown;
@@ -1108,7 +1123,7 @@ std::size_t DemSystem::memory_bytes() const {
                       nbr_.capacity() + wall_begin_.capacity() + wall_.capacity() +
                       rev_begin_.capacity() + rev_.capacity() + share_at_.capacity() + hist_.begin.capacity() +
                       hist_.key.capacity() + from_.capacity() + slot_.capacity() + x0_.capacity() + y0_.capacity() + z0_.capacity();  // floats
-  return doubles * sizeof(double) + words * 4 + grid_.memory_bytes();
+  return doubles * sizeof(double) + words * 4 + has_share_.capacity() + grid_.memory_bytes();
 }
 
 DemSystem::State DemSystem::state() const { return gather_state(); }
@@ -1224,6 +1239,7 @@ void DemSystem::restore(State st) {
   }
   n_own_ = p_.size();
   check_particles();
+  shares_pending_ = false;  // the checkpoint's forces are complete
   step_ = st.step;
   time_ = st.time;
   rebuild(true);

@@ -179,9 +179,10 @@ class DemSystem {
   // out shares); returns e, or the row it stopped at when the share store was full.
   template <bool kOwnedRows>
   std::size_t scan_rows(std::size_t b, std::size_t e);
-  void add_shares(std::size_t b, std::size_t e);
+  void add_shares(std::size_t b, std::size_t e);  // the partners' shares into f and t of [b, e)
+  void finish_forces();  // the pending shares added (where no second half kick follows compute_forces)
   void wall_contacts(std::size_t i, double mi, double* f, double* t);  // particle i's, into f and t
-  void pair_strategy_forces();  // the partners' shares into f and t of [b, e)
+  void pair_strategy_forces();  // compute_forces for ForceStrategy::kPairs
   [[nodiscard]] std::uint32_t owner_of_entry(std::uint32_t k) const;  // the row holding entry k
   [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const {
     return coefficients_[static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b)];
@@ -225,8 +226,10 @@ class DemSystem {
   // doubles) in a store that workers take in blocks; share_at_ says where (while the entry's
   // kSpringSet bit says it touches). Grown, and the scan resumed, when a step needs more.
   std::vector<std::uint32_t> share_at_;
+  std::vector<std::uint8_t> has_share_;  // per owned particle: some share waits for it
   AlignedVector<double> shares_;
   std::size_t share_next_ = 0;  // the next free share (taken with atomic_ref)
+  bool shares_pending_ = false;  // compute_forces left shares for the next kick to add
   std::vector<std::array<std::size_t, 2>> resume_;  // per worker: next owned row, next ghost row
   AlignedVector<double> entry_force_;  // pairs strategy: both sides' force and torque per entry, 12 doubles
   // Wall candidates (walls within r + skin at the last rebuild): CSR by slot.

@@ -340,18 +340,12 @@ void DemSystem::keep_history() {
   for (std::size_t i = 0; i < n_own_; ++i) {
     for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) {
       const double* xi = &xi_[3 * std::size_t{rev_[q]}];
-      if (is_set(xi)) hist_.keep(p_.id[owner_of_entry(rev_[q])], xi);
+      if (is_set(xi)) hist_.keep(p_.id[owner_[rev_[q]]], xi);
     }
     for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) hist_.keep(p_.id[partner_of(nbr_[k])], &xi_[3 * std::size_t{k}]);
     for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) hist_.keep(kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
     hist_.end_row();
   }
-}
-
-std::uint32_t DemSystem::owner_of_entry(std::uint32_t k) const {
-  // Rows are contiguous: the last row that begins at or before k (empty rows begin there too).
-  const auto it = std::upper_bound(nbr_begin_.begin(), nbr_begin_.end(), k);
-  return static_cast<std::uint32_t>(it - nbr_begin_.begin() - 1);
 }
 
 void DemSystem::broadphase_positions() {
@@ -529,12 +523,13 @@ void DemSystem::rebuild(bool carry) {
       std::sort(nbr_.begin() + begin[i], nbr_.begin() + begin[i + 1],
                 [id](std::uint32_t u, std::uint32_t v) { return id[u] < id[v]; });
   });
-  // The reverse list, each row in ascending owner id (share_at_, rewritten by every scan, holds
-  // the entries' owners meanwhile).
+  // Each entry's owner (the force pass runs over entries), and the reverse list, each row in
+  // ascending owner id.
   const std::size_t entries = nbr_.size();
+  resize_with_slack(owner_, entries);
   resize_with_slack(share_at_, entries);
   for (std::size_t i = 0; i < n; ++i)
-    for (std::uint32_t k = begin[i]; k < begin[i + 1]; ++k) share_at_[k] = static_cast<std::uint32_t>(i);
+    for (std::uint32_t k = begin[i]; k < begin[i + 1]; ++k) owner_[k] = static_cast<std::uint32_t>(i);
   rev_begin_.assign(n_own + 1, 0);
   has_share_.assign(n_own, 0);
   std::uint32_t* rbegin = rev_begin_.data();
@@ -546,7 +541,7 @@ void DemSystem::rebuild(bool carry) {
     if (nbr_[k] < n_own) rev_[rbegin[nbr_[k]]++] = static_cast<std::uint32_t>(k);
   for (std::size_t i = n_own; i > 0; --i) rbegin[i] = rbegin[i - 1];
   rbegin[0] = 0;
-  const std::uint32_t* owner = share_at_.data();
+  const std::uint32_t* owner = owner_.data();
   parallel_for(n_own, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i)
       std::sort(rev_.begin() + rbegin[i], rev_.begin() + rbegin[i + 1],
@@ -680,23 +675,44 @@ void DemSystem::wall_contacts(std::size_t i, double mi, double* f, double* t) {
   }
 }
 
+void DemSystem::init_forces(std::size_t b, std::size_t e) {
+  // Gravity and the walls: the start of each owned particle's sums (then its row, then the
+  // shares), so that the entry pass only adds.
+  const double* __restrict inv_mass = p_.inv_mass.data();
+  const std::uint32_t* __restrict wall_begin = wall_begin_.data();
+  double* __restrict fx = p_.fx.data();
+  double* __restrict fy = p_.fy.data();
+  double* __restrict fz = p_.fz.data();
+  double* __restrict tx = p_.tx.data();
+  double* __restrict ty = p_.ty.data();
+  double* __restrict tz = p_.tz.data();
+  const Vec3 g = s_.gravity;
+  for (std::size_t i = b; i < e; ++i) {
+    const double mi = 1.0 / inv_mass[i];
+    double f[3] = {g[0] * mi, g[1] * mi, g[2] * mi};
+    double t[3] = {0, 0, 0};
+    if (wall_begin[i] != wall_begin[i + 1]) [[unlikely]] wall_contacts(i, mi, f, t);
+    fx[i] = f[0], fy[i] = f[1], fz[i] = f[2];
+    tx[i] = t[0], ty[i] = t[1], tz[i] = t[2];
+  }
+}
+
 template <bool kOwnedRows>
-std::size_t DemSystem::scan_rows(std::size_t b, std::size_t e) {
-  // The hot loop of a DEM step. Most entries do not touch and cost only the distance test;
-  // everything it reads sits in locals, the owner's position in registers, and a touching entry
-  // leaves it for the out-of-line contact. The spring is only written when a contact has just
-  // opened (the kSpringSet bit, not three float compares).
+std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e) {
+  // The hot loop of a DEM step, over list entries rather than rows: no row-length branch, and
+  // most entries, which do not touch, cost only the distance test. A touching entry leaves it
+  // for the out-of-line contact and adds to its owner's sums in memory (in entry order, that
+  // is in the row's order). The spring is only written when a contact has just opened (the
+  // kSpringSet bit, not three float compares).
   const Particles& p = p_;
   const ContactArrays arrays(p);
   const double* __restrict px = p.x.data();
   const double* __restrict py = p.y.data();
   const double* __restrict pz = p.z.data();
   const double* __restrict pr = p.radius.data();
-  const double* __restrict inv_mass = p.inv_mass.data();
   const std::int32_t* __restrict material = p.material.data();
   std::uint32_t* __restrict list = nbr_.data();
-  const std::uint32_t* __restrict row = nbr_begin_.data();
-  const std::uint32_t* __restrict wall_begin = wall_begin_.data();
+  const std::uint32_t* __restrict owner = owner_.data();
   double* __restrict springs = xi_.data();
   std::uint32_t* __restrict share_at = share_at_.data();
   double* __restrict shares = shares_.data();
@@ -711,57 +727,46 @@ std::size_t DemSystem::scan_rows(std::size_t b, std::size_t e) {
   const bool wrap = any_periodic_;
   const double L[3] = {period_[0], period_[1], period_[2]};
   const double iL[3] = {inv_period_[0], inv_period_[1], inv_period_[2]};
-  const Vec3 g = s_.gravity;
   const ContactLaw law = s_.law;
   const LinearStiffness lin = s_.linear;
   const double dt = s_.dt;
   std::size_t pos = 0, end = 0;  // this worker's block of the share store
-  for (std::size_t i = b; i < e; ++i) {
-    const std::uint32_t row_begin = row[i], row_end = row[i + 1];
-    if (end - pos < row_end - row_begin) {
-      // Room for a share per entry of the row, so that a full store stops a row before it starts.
-      const std::size_t grab = std::max<std::size_t>(kShareBlock, row_end - row_begin);
-      const std::size_t start = std::atomic_ref<std::size_t>(share_next_).fetch_add(grab, std::memory_order_relaxed);
-      if (start + grab > capacity) return i;
-      pos = start, end = start + grab;
+  for (std::size_t k = b; k < e; ++k) {
+    const std::uint32_t entry_k = list[k];
+    const std::uint32_t j = partner_of(entry_k), i = owner[k];
+    double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+    if (wrap) {
+      dx -= L[0] * std::nearbyint(dx * iL[0]);
+      dy -= L[1] * std::nearbyint(dy * iL[1]);
+      dz -= L[2] * std::nearbyint(dz * iL[2]);
     }
-    const double mi = 1.0 / inv_mass[i];
-    double f[3] = {g[0] * mi, g[1] * mi, g[2] * mi};
-    double t[3] = {0, 0, 0};
-    const double xi0 = px[i], yi0 = py[i], zi0 = pz[i], ri = pr[i];
-    for (std::uint32_t k = row_begin; k < row_end; ++k) {
-      const std::uint32_t entry_k = list[k];
-      const std::uint32_t j = partner_of(entry_k);
-      double dx = px[j] - xi0, dy = py[j] - yi0, dz = pz[j] - zi0;
-      if (wrap) {
-        dx -= L[0] * std::nearbyint(dx * iL[0]);
-        dy -= L[1] * std::nearbyint(dy * iL[1]);
-        dz -= L[2] * std::nearbyint(dz * iL[2]);
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double reach = pr[i] + pr[j];
+    if (d2 < reach * reach) [[unlikely]] {
+      const bool shared = j < n_own;  // a ghost's share would go unused
+      if (shared && pos == end) {
+        const std::size_t start = std::atomic_ref<std::size_t>(share_next_).fetch_add(kShareBlock, std::memory_order_relaxed);
+        if (start + kShareBlock > capacity) return k;  // full: the caller grows the store and resumes here
+        pos = start, end = start + kShareBlock;
       }
-      const double d2 = dx * dx + dy * dy + dz * dz;
-      const double reach = ri + pr[j];
-      if (d2 < reach * reach) [[unlikely]] {
-        const double d[3] = {dx, dy, dz};
-        const ContactOutput out = particle_contact(arrays, i, j, d, d2, coefficients(material[i], material[j]), law,
-                                                   lin, springs + 3 * std::size_t{k}, dt);
-        for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
-        if (j < n_own) {  // a ghost's share would go unused
-          share_at[k] = static_cast<std::uint32_t>(pos);
-          std::atomic_ref<std::uint8_t>(has_share[j]).store(1, std::memory_order_relaxed);  // other rows may mark j too
-          double* s = shares + 6 * pos++;
-          for (int a = 0; a < 3; ++a) s[a] = -out.force[a], s[3 + a] = out.torque_b[a];
-        }
-        if (!(entry_k & kSpringSet)) list[k] = entry_k | kSpringSet;
-      } else if (entry_k & kSpringSet) [[unlikely]] {
-        double* xi = springs + 3 * std::size_t{k};
-        xi[0] = xi[1] = xi[2] = 0.0;  // the contact opened: its spring is released
-        list[k] = j;
+      const double d[3] = {dx, dy, dz};
+      const ContactOutput out = particle_contact(arrays, i, j, d, d2, coefficients(material[i], material[j]), law, lin,
+                                                 springs + 3 * k, dt);
+      if constexpr (kOwnedRows) {
+        fx[i] += out.force[0], fy[i] += out.force[1], fz[i] += out.force[2];
+        tx[i] += out.torque[0], ty[i] += out.torque[1], tz[i] += out.torque[2];
       }
-    }
-    if constexpr (kOwnedRows) {
-      if (wall_begin[i] != wall_begin[i + 1]) wall_contacts(i, mi, f, t);
-      fx[i] = f[0], fy[i] = f[1], fz[i] = f[2];
-      tx[i] = t[0], ty[i] = t[1], tz[i] = t[2];
+      if (shared) {
+        share_at[k] = static_cast<std::uint32_t>(pos);
+        double* s = shares + 6 * pos++;
+        for (int a = 0; a < 3; ++a) s[a] = -out.force[a], s[3 + a] = out.torque_b[a];
+        std::atomic_ref<std::uint8_t>(has_share[j]).store(1, std::memory_order_relaxed);  // other rows may mark j too
+      }
+      if (!(entry_k & kSpringSet)) list[k] = entry_k | kSpringSet;
+    } else if (entry_k & kSpringSet) [[unlikely]] {
+      double* xi = springs + 3 * k;
+      xi[0] = xi[1] = xi[2] = 0.0;  // the contact opened: its spring is released
+      list[k] = j;
     }
   }
   return e;
@@ -809,29 +814,36 @@ void DemSystem::compute_forces() {
   const int workers = workers_for(n_own);
   force_chunks_.prepare(n_own, workers);
   resume_.resize(static_cast<std::size_t>(workers));
-  auto ghost_rows = [&](int w) {
-    const IndexRange r = chunk_of(n - n_own, workers, w);
-    return IndexRange{n_own + r.begin, n_own + r.end};
+  // Worker w's entries: those of its owned rows, then those of its share of the ghost rows.
+  const std::uint32_t* row = nbr_begin_.data();
+  auto own_entries = [&](int w) {
+    const IndexRange r = force_chunks_.chunk(w);
+    return IndexRange{row[r.begin], row[r.end]};
   };
-  for (int w = 0; w < workers; ++w) resume_[static_cast<std::size_t>(w)] = {force_chunks_.chunk(w).begin, ghost_rows(w).begin};
+  auto ghost_entries = [&](int w) {
+    const IndexRange r = chunk_of(n - n_own, workers, w);
+    return IndexRange{row[n_own + r.begin], row[n_own + r.end]};
+  };
+  for (int w = 0; w < workers; ++w) resume_[static_cast<std::size_t>(w)] = {own_entries(w).begin, ghost_entries(w).begin};
   if (shares_.empty()) resize_with_slack(shares_, 6 * (nbr_.size() / 8 + kShareBlock * static_cast<std::size_t>(workers)));
   share_next_ = 0;
-  for (;;) {
+  for (bool first = true;; first = false) {
     run_workers(workers, [&](int w) {
       std::array<std::size_t, 2>& next = resume_[static_cast<std::size_t>(w)];
       const double start = omp_get_wtime();
-      const std::size_t own_end = force_chunks_.chunk(w).end;
-      next[0] = scan_rows<true>(next[0], own_end);
-      if (next[0] == own_end) next[1] = scan_rows<false>(next[1], ghost_rows(w).end);
+      if (first) init_forces(force_chunks_.chunk(w).begin, force_chunks_.chunk(w).end);
+      const std::size_t own_end = own_entries(w).end;
+      next[0] = scan_entries<true>(next[0], own_end);
+      if (next[0] == own_end) next[1] = scan_entries<false>(next[1], ghost_entries(w).end);
       force_chunks_.record(w, omp_get_wtime() - start);
     });
     bool done = true;
     for (int w = 0; w < workers; ++w) {
       const auto& next = resume_[static_cast<std::size_t>(w)];
-      done = done && next[0] == force_chunks_.chunk(w).end && next[1] == ghost_rows(w).end;
+      done = done && next[0] == own_entries(w).end && next[1] == ghost_entries(w).end;
     }
     if (done) break;
-    // The store was full: grow it (keeping the shares written) and finish the rows left.
+    // The store was full: grow it (keeping the shares written) and finish the entries left.
     resize_with_slack(shares_, 6 * (share_next_ + kShareBlock * static_cast<std::size_t>(workers)));
   }
   shares_pending_ = true;  // added by the next second half kick (kick_pass), or finish_forces()
@@ -876,11 +888,11 @@ void DemSystem::pair_strategy_forces() {
       const double mi = 1.0 / p.inv_mass[i];
       double f[3] = {s_.gravity[0] * mi, s_.gravity[1] * mi, s_.gravity[2] * mi};
       double t[3] = {0, 0, 0};
+      wall_contacts(i, mi, f, t);
       for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
         const double* r = entry + 12 * std::size_t{k};
         for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
       }
-      wall_contacts(i, mi, f, t);
       for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) {
         const double* r = entry + 12 * std::size_t{rev_[q]} + 6;
         for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
@@ -1121,7 +1133,7 @@ std::size_t DemSystem::memory_bytes() const {
              bx_.capacity() + by_.capacity() + bz_.capacity();
   std::size_t words = p_.id.capacity() + p_.material.capacity() + nbr_begin_.capacity() +
                       nbr_.capacity() + wall_begin_.capacity() + wall_.capacity() +
-                      rev_begin_.capacity() + rev_.capacity() + share_at_.capacity() + hist_.begin.capacity() +
+                      rev_begin_.capacity() + rev_.capacity() + owner_.capacity() + share_at_.capacity() + hist_.begin.capacity() +
                       hist_.key.capacity() + from_.capacity() + slot_.capacity() + x0_.capacity() + y0_.capacity() + z0_.capacity();  // floats
   return doubles * sizeof(double) + words * 4 + has_share_.capacity() + grid_.memory_bytes();
 }
@@ -1144,7 +1156,7 @@ DemSystem::State DemSystem::gather_state() const {
     // owner's spring, negated), then the row.
     for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) {
       const std::size_t k = rev_[q];
-      mine.insert(mine.end(), {double(p_.id[owner_of_entry(rev_[q])]), -xi_[3 * k], -xi_[3 * k + 1], -xi_[3 * k + 2]});
+      mine.insert(mine.end(), {double(p_.id[owner_[rev_[q]]]), -xi_[3 * k], -xi_[3 * k + 1], -xi_[3 * k + 2]});
     }
     for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k)
       mine.insert(mine.end(), {double(p_.id[partner_of(nbr_[k])]), xi_[3 * k], xi_[3 * k + 1], xi_[3 * k + 2]});

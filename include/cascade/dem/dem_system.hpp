@@ -35,7 +35,7 @@ struct Wall {
 /// by its lower id. Over space: each worker takes a run of particles in grid order, sums the
 /// contacts of their rows at once and leaves each partner its share (force and torque), which
 /// the partner adds after all rows are done. Over particle pairs: every entry's results, both
-/// sides, are stored, then summed per particle. Both sum in the same order (own row, walls,
+/// sides, are stored, then summed per particle. Both sum in the same order (gravity, walls, own row,
 /// then the shares by partner id) and so give the same numbers, bit for bit, for any thread
 /// count.
 enum class ForceStrategy { kSpatial, kPairs };
@@ -175,15 +175,16 @@ class DemSystem {
   void kick_and_drift(bool finish_previous);  // a step up to the forces: the kicks, the drift, checks, rebuild or refresh
   void throw_if_blown_up(std::size_t bad) const;  // collective with a halo
   void prepare_pair_strategy();  // per-entry results of both sides (pairs strategy)
-  // The spatial strategy's row scan over rows [b, e) (owned rows, or ghost rows that only hand
-  // out shares); returns e, or the row it stopped at when the share store was full.
+  // The spatial strategy: init_forces starts the sums of owned rows [b, e) (gravity, walls);
+  // scan_entries adds list entries [b, e) (of owned rows, or of ghost rows, which only hand out
+  // shares) and returns e, or the entry it stopped at when the share store was full.
+  void init_forces(std::size_t b, std::size_t e);
   template <bool kOwnedRows>
-  std::size_t scan_rows(std::size_t b, std::size_t e);
+  std::size_t scan_entries(std::size_t b, std::size_t e);
   void add_shares(std::size_t b, std::size_t e);  // the partners' shares into f and t of [b, e)
   void finish_forces();  // the pending shares added (where no second half kick follows compute_forces)
   void wall_contacts(std::size_t i, double mi, double* f, double* t);  // particle i's, into f and t
   void pair_strategy_forces();  // compute_forces for ForceStrategy::kPairs
-  [[nodiscard]] std::uint32_t owner_of_entry(std::uint32_t k) const;  // the row holding entry k
   [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const {
     return coefficients_[static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b)];
   }
@@ -225,12 +226,13 @@ class DemSystem {
   // Spatial strategy: the partner's share of each touching entry (-force, partner's torque: 6
   // doubles) in a store that workers take in blocks; share_at_ says where (while the entry's
   // kSpringSet bit says it touches). Grown, and the scan resumed, when a step needs more.
+  std::vector<std::uint32_t> owner_;  // per entry: the row it is in
   std::vector<std::uint32_t> share_at_;
   std::vector<std::uint8_t> has_share_;  // per owned particle: some share waits for it
   AlignedVector<double> shares_;
   std::size_t share_next_ = 0;  // the next free share (taken with atomic_ref)
   bool shares_pending_ = false;  // compute_forces left shares for the next kick to add
-  std::vector<std::array<std::size_t, 2>> resume_;  // per worker: next owned row, next ghost row
+  std::vector<std::array<std::size_t, 2>> resume_;  // per worker: next entry of its owned rows, of its ghost rows
   AlignedVector<double> entry_force_;  // pairs strategy: both sides' force and torque per entry, 12 doubles
   // Wall candidates (walls within r + skin at the last rebuild): CSR by slot.
   std::vector<std::uint32_t> wall_begin_, wall_;

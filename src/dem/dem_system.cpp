@@ -582,6 +582,9 @@ void DemSystem::rebuild(bool carry) {
     }
     wall_begin_[i + 1] = static_cast<std::uint32_t>(wall_.size());
   }
+  near_wall_.clear();
+  for (std::size_t i = 0; i < n_own; ++i)
+    if (wall_begin_[i] != wall_begin_[i + 1]) near_wall_.push_back(static_cast<std::uint32_t>(i));
   resize_with_slack(wall_xi_, wall_.size() * 3);
   std::fill(wall_xi_.begin(), wall_xi_.end(), 0.0);
   if (carry) {
@@ -676,24 +679,31 @@ void DemSystem::wall_contacts(std::size_t i, double mi, double* f, double* t) {
 }
 
 void DemSystem::init_forces(std::size_t b, std::size_t e) {
-  // Gravity and the walls: the start of each owned particle's sums (then its row, then the
-  // shares), so that the entry pass only adds.
+  // Gravity (a loop that vectorises), then the walls of the few particles near one: the start
+  // of each owned particle's sums (then its row, then the shares), so that the entry pass only
+  // adds.
   const double* __restrict inv_mass = p_.inv_mass.data();
-  const std::uint32_t* __restrict wall_begin = wall_begin_.data();
   double* __restrict fx = p_.fx.data();
   double* __restrict fy = p_.fy.data();
   double* __restrict fz = p_.fz.data();
   double* __restrict tx = p_.tx.data();
   double* __restrict ty = p_.ty.data();
   double* __restrict tz = p_.tz.data();
-  const Vec3 g = s_.gravity;
+  const double gx = s_.gravity[0], gy = s_.gravity[1], gz = s_.gravity[2];
+#pragma omp simd
   for (std::size_t i = b; i < e; ++i) {
     const double mi = 1.0 / inv_mass[i];
-    double f[3] = {g[0] * mi, g[1] * mi, g[2] * mi};
-    double t[3] = {0, 0, 0};
-    if (wall_begin[i] != wall_begin[i + 1]) [[unlikely]] wall_contacts(i, mi, f, t);
-    fx[i] = f[0], fy[i] = f[1], fz[i] = f[2];
-    tx[i] = t[0], ty[i] = t[1], tz[i] = t[2];
+    fx[i] = gx * mi, fy[i] = gy * mi, fz[i] = gz * mi;
+    tx[i] = 0.0, ty[i] = 0.0, tz[i] = 0.0;
+  }
+  const auto first = std::lower_bound(near_wall_.begin(), near_wall_.end(), b);
+  const auto last = std::lower_bound(first, near_wall_.end(), e);
+  for (auto it = first; it != last; ++it) {
+    const std::size_t i = *it;
+    double f[3] = {p_.fx[i], p_.fy[i], p_.fz[i]}, t[3] = {p_.tx[i], p_.ty[i], p_.tz[i]};
+    wall_contacts(i, 1.0 / p_.inv_mass[i], f, t);
+    p_.fx[i] = f[0], p_.fy[i] = f[1], p_.fz[i] = f[2];
+    p_.tx[i] = t[0], p_.ty[i] = t[1], p_.tz[i] = t[2];
   }
 }
 
@@ -1134,7 +1144,7 @@ std::size_t DemSystem::memory_bytes() const {
   std::size_t words = p_.id.capacity() + p_.material.capacity() + nbr_begin_.capacity() +
                       nbr_.capacity() + wall_begin_.capacity() + wall_.capacity() +
                       rev_begin_.capacity() + rev_.capacity() + owner_.capacity() + share_at_.capacity() + hist_.begin.capacity() +
-                      hist_.key.capacity() + from_.capacity() + slot_.capacity() + x0_.capacity() + y0_.capacity() + z0_.capacity();  // floats
+                      hist_.key.capacity() + near_wall_.capacity() + from_.capacity() + slot_.capacity() + x0_.capacity() + y0_.capacity() + z0_.capacity();  // floats
   return doubles * sizeof(double) + words * 4 + has_share_.capacity() + grid_.memory_bytes();
 }
 

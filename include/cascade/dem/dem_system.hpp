@@ -237,6 +237,7 @@ class DemSystem {
   // Wall candidates (walls within r + skin at the last rebuild): CSR by slot.
   std::vector<std::uint32_t> wall_begin_, wall_;
   AlignedVector<double> wall_xi_;   // tangential spring per wall candidate, 3 doubles
+  std::vector<std::uint32_t> near_wall_;  // the owned slots with wall candidates, ascending
   AlignedVector<float> x0_, y0_, z0_;  // positions at the last rebuild (rounding in move_limit2_)
   double move_limit2_ = 0;             // squared displacement that triggers a rebuild
   // Scratch for rebuilds (kept to avoid reallocation).

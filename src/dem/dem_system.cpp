@@ -853,8 +853,9 @@ void DemSystem::compute_forces() {
       done = done && next[0] == own_entries(w).end && next[1] == ghost_entries(w).end;
     }
     if (done) break;
-    // The store was full: grow it (keeping the shares written) and finish the entries left.
-    resize_with_slack(shares_, 6 * (share_next_ + kShareBlock * static_cast<std::size_t>(workers)));
+    // The store was full: grow it by half again what this step has taken so far (keeping the
+    // shares written) and finish the entries left.
+    resize_with_slack(shares_, 6 * (share_next_ + share_next_ / 2 + kShareBlock * static_cast<std::size_t>(workers)));
   }
   shares_pending_ = true;  // added by the next second half kick (kick_pass), or finish_forces()
   force_chunks_.rebalance();

@@ -1029,9 +1029,12 @@ std::size_t DemSystem::kick_pass(double* max_move2_out, std::size_t* outside_out
   // forces: the forces then cross memory once per step, not three times.
   const bool add = kSecondHalf && shares_pending_;
   constexpr std::size_t kTile = 256;  // particles: their forces and torques stay in L1 between the two loops
+  // The shares sit where the pile is dense: with them the chunks follow the measured times.
+  kick_chunks_.prepare(n, workers);
 #pragma omp parallel for reduction(max : max_move2) reduction(min : blown, outside) num_threads(workers) schedule(static)
   for (int w = 0; w < workers; ++w) {
-    const IndexRange r = chunk_of(n, workers, w);
+    const IndexRange r = kick_chunks_.chunk(w);
+    const double start = omp_get_wtime();
     for (std::size_t b = r.begin; b < r.end; b += kTile) {
       const std::size_t e = std::min(r.end, b + kTile);
       if (add) add_shares(b, e);
@@ -1040,7 +1043,9 @@ std::size_t DemSystem::kick_pass(double* max_move2_out, std::size_t* outside_out
       else
         kick_range<kSecondHalf, kFirstHalf, false>(b, e, max_move2, blown, outside);
     }
+    kick_chunks_.record(w, omp_get_wtime() - start);
   }
+  kick_chunks_.rebalance();
   if (kSecondHalf) shares_pending_ = false;
   if (max_move2_out) *max_move2_out = max_move2;
   if (outside_out) *outside_out = outside;

@@ -222,6 +222,7 @@ class DemSystem {
   // list: for each owned particle the entries where it is the partner, in ascending owner id.
   std::vector<std::uint32_t> nbr_begin_, nbr_, rev_begin_, rev_;
   BalancedChunks force_chunks_;  // the force loop's slots per worker, by measured time
+  BalancedChunks kick_chunks_;   // the kick's (which adds the shares), by measured time
   AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles, as the owner sees it
   // Spatial strategy: the partner's share of each touching entry (-force, partner's torque: 6
   // doubles) in a store that workers take in blocks; share_at_ says where (while the entry's

@@ -31,6 +31,8 @@ std::string vec_text(double a, double b, double c) {
 constexpr std::uint32_t kSpringSet = 0x80000000u;
 constexpr std::uint32_t partner_of(std::uint32_t entry) { return entry & ~kSpringSet; }
 
+constexpr std::size_t kShareBlock = 64;  // shares a worker takes from the store at a time
+
 double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 // Velocity of the surface point at lever · n from the centre: v + ω × (lever n).
@@ -595,6 +597,12 @@ void DemSystem::rebuild(bool carry) {
   x0_.resize(n_own), y0_.resize(n_own), z0_.resize(n_own);
   for (std::size_t i = 0; i < n_own; ++i)
     x0_[i] = static_cast<float>(p_.x[i]), y0_[i] = static_cast<float>(p_.y[i]), z0_[i] = static_cast<float>(p_.z[i]);
+  // The share store after a peak of contacts (an impact) holds far more than the pile now
+  // needs: past twice the most any step since the last rebuild took, it is given back (the
+  // factor two keeps a steady pile from giving back and taking again).
+  const std::size_t blocks = kShareBlock * static_cast<std::size_t>(thread_count());
+  if (shares_.capacity() / 6 > 2 * (share_peak_ + blocks)) AlignedVector<double>(6 * (share_peak_ + share_peak_ / 4 + blocks)).swap(shares_);
+  share_peak_ = 0;
   prepare_pair_strategy();
   ++rebuilds_;
 }
@@ -641,7 +649,6 @@ struct ContactArrays {
   return contact_force<true>(law, lin, c, in, xi, dt);
 }
 
-constexpr std::size_t kShareBlock = 64;  // shares a worker takes from the store at a time
 
 }  // namespace
 
@@ -708,7 +715,7 @@ void DemSystem::init_forces(std::size_t b, std::size_t e) {
 }
 
 template <bool kOwnedRows>
-std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e) {
+std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
   // The hot loop of a DEM step, over list entries rather than rows: no row-length branch, and
   // most entries, which do not touch, cost only the distance test. A touching entry leaves it
   // for the out-of-line contact and adds to its owner's sums in memory (in entry order, that
@@ -740,7 +747,6 @@ std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e) {
   const ContactLaw law = s_.law;
   const LinearStiffness lin = s_.linear;
   const double dt = s_.dt;
-  std::size_t pos = 0, end = 0;  // this worker's block of the share store
   for (std::size_t k = b; k < e; ++k) {
     const std::uint32_t entry_k = list[k];
     const std::uint32_t j = partner_of(entry_k), i = owner[k];
@@ -755,8 +761,12 @@ std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e) {
     if (d2 < reach * reach) [[unlikely]] {
       const bool shared = j < n_own;  // a ghost's share would go unused
       if (shared && pos == end) {
-        const std::size_t start = std::atomic_ref<std::size_t>(share_next_).fetch_add(kShareBlock, std::memory_order_relaxed);
-        if (start + kShareBlock > capacity) return k;  // full: the caller grows the store and resumes here
+        // The next block of the store, unless it is full: then the caller grows it and resumes here.
+        std::atomic_ref<std::size_t> next(share_next_);
+        std::size_t start = next.load(std::memory_order_relaxed);
+        do {
+          if (start + kShareBlock > capacity) return k;
+        } while (!next.compare_exchange_weak(start, start + kShareBlock, std::memory_order_relaxed));
         pos = start, end = start + kShareBlock;
       }
       const double d[3] = {dx, dy, dz};
@@ -834,29 +844,33 @@ void DemSystem::compute_forces() {
     const IndexRange r = chunk_of(n - n_own, workers, w);
     return IndexRange{row[n_own + r.begin], row[n_own + r.end]};
   };
-  for (int w = 0; w < workers; ++w) resume_[static_cast<std::size_t>(w)] = {own_entries(w).begin, ghost_entries(w).begin};
+  for (int w = 0; w < workers; ++w) resume_[static_cast<std::size_t>(w)] = {own_entries(w).begin, ghost_entries(w).begin, 0, 0};
   if (shares_.empty()) resize_with_slack(shares_, 6 * (nbr_.size() / 8 + kShareBlock * static_cast<std::size_t>(workers)));
   share_next_ = 0;
   for (bool first = true;; first = false) {
     run_workers(workers, [&](int w) {
-      std::array<std::size_t, 2>& next = resume_[static_cast<std::size_t>(w)];
+      std::array<std::size_t, 4>& next = resume_[static_cast<std::size_t>(w)];
       const double start = omp_get_wtime();
       if (first) init_forces(force_chunks_.chunk(w).begin, force_chunks_.chunk(w).end);
       const std::size_t own_end = own_entries(w).end;
-      next[0] = scan_entries<true>(next[0], own_end);
-      if (next[0] == own_end) next[1] = scan_entries<false>(next[1], ghost_entries(w).end);
+      next[0] = scan_entries<true>(next[0], own_end, next[2], next[3]);
+      if (next[0] == own_end) next[1] = scan_entries<false>(next[1], ghost_entries(w).end, next[2], next[3]);
       force_chunks_.record(w, omp_get_wtime() - start);
     });
-    bool done = true;
+    std::size_t processed = 0;
     for (int w = 0; w < workers; ++w) {
       const auto& next = resume_[static_cast<std::size_t>(w)];
-      done = done && next[0] == own_entries(w).end && next[1] == ghost_entries(w).end;
+      processed += (next[0] - own_entries(w).begin) + (next[1] - ghost_entries(w).begin);
     }
-    if (done) break;
-    // The store was full: grow it by half again what this step has taken so far (keeping the
-    // shares written) and finish the entries left.
-    resize_with_slack(shares_, 6 * (share_next_ + share_next_ / 2 + kShareBlock * static_cast<std::size_t>(workers)));
+    if (processed == nbr_.size()) break;
+    // The store was full: grow it (keeping the shares written) by a quarter and finish the
+    // entries left. Its capacity is memory a dense pile keeps: rebuild() gives back what a
+    // passing peak left (docs/dem.md).
+    const std::size_t need = share_next_ + share_next_ / 4 + kShareBlock * static_cast<std::size_t>(workers);
+    shares_.reserve(6 * need);
+    shares_.resize(6 * need);
   }
+  share_peak_ = std::max(share_peak_, share_next_);
   shares_pending_ = true;  // added by the next second half kick (kick_pass), or finish_forces()
   force_chunks_.rebalance();
 }

@@ -180,7 +180,7 @@ class DemSystem {
   // shares) and returns e, or the entry it stopped at when the share store was full.
   void init_forces(std::size_t b, std::size_t e);
   template <bool kOwnedRows>
-  std::size_t scan_entries(std::size_t b, std::size_t e);
+  std::size_t scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end);  // [pos, end): the worker's block of shares
   void add_shares(std::size_t b, std::size_t e);  // the partners' shares into f and t of [b, e)
   void finish_forces();  // the pending shares added (where no second half kick follows compute_forces)
   void wall_contacts(std::size_t i, double mi, double* f, double* t);  // particle i's, into f and t
@@ -232,8 +232,10 @@ class DemSystem {
   std::vector<std::uint8_t> has_share_;  // per owned particle: some share waits for it
   AlignedVector<double> shares_;
   std::size_t share_next_ = 0;  // the next free share (taken with atomic_ref)
+  std::size_t share_peak_ = 0;  // the most shares a step took since the last rebuild
   bool shares_pending_ = false;  // compute_forces left shares for the next kick to add
-  std::vector<std::array<std::size_t, 2>> resume_;  // per worker: next entry of its owned rows, of its ghost rows
+  // Per worker: next entry of its owned rows, of its ghost rows; its block of the share store.
+  std::vector<std::array<std::size_t, 4>> resume_;
   AlignedVector<double> entry_force_;  // pairs strategy: both sides' force and torque per entry, 12 doubles
   // Wall candidates (walls within r + skin at the last rebuild): CSR by slot.
   std::vector<std::uint32_t> wall_begin_, wall_;

@@ -32,12 +32,12 @@ struct Wall {
 };
 
 /// How the force loop runs in parallel (seed 001 compares the two). Each pair is evaluated once,
-/// by its lower id. Over space: each worker takes a run of particles in grid order, sums the
-/// contacts of their rows at once and leaves each partner its share (force and torque), which
-/// the partner adds after all rows are done. Over particle pairs: every entry's results, both
-/// sides, are stored, then summed per particle. Both sum in the same order (gravity, walls, own row,
-/// then the shares by partner id) and so give the same numbers, bit for bit, for any thread
-/// count.
+/// by its lower id. Over space: each worker takes a run of particles in grid order and the list
+/// entries of their rows, adds each contact to the owner's sums and leaves the partner its share
+/// (force and torque), which the partner adds once every entry is done. Over particle pairs:
+/// every entry's results, both sides, are stored, then summed per particle. Both sum in the same
+/// order (gravity, walls, own row, then the shares by partner id) and so give the same numbers,
+/// bit for bit, for any thread count.
 enum class ForceStrategy { kSpatial, kPairs };
 
 /// What a DEM run needs besides the particles.
@@ -224,10 +224,10 @@ class DemSystem {
   BalancedChunks force_chunks_;  // the force loop's slots per worker, by measured time
   BalancedChunks kick_chunks_;   // the kick's (which adds the shares), by measured time
   AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles, as the owner sees it
+  std::vector<std::uint32_t> owner_;  // per entry: the row it is in
   // Spatial strategy: the partner's share of each touching entry (-force, partner's torque: 6
   // doubles) in a store that workers take in blocks; share_at_ says where (while the entry's
   // kSpringSet bit says it touches). Grown, and the scan resumed, when a step needs more.
-  std::vector<std::uint32_t> owner_;  // per entry: the row it is in
   std::vector<std::uint32_t> share_at_;
   std::vector<std::uint8_t> has_share_;  // per owned particle: some share waits for it
   AlignedVector<double> shares_;

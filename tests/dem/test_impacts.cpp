@@ -453,6 +453,48 @@ Particles tumbling_pile(const Material& m, int side, std::uint64_t seed) {
   return p;
 }
 
+TEST(ShareStore, GrowsForAPeakOfContactsGivesItBackAndChangesNoResult) {
+  // A block of pressed spheres (every neighbour overlapping) bursts apart: the spatial
+  // strategy's share store grows in the first step (the pass stops, the store grows, the pass
+  // resumes) and is given back at a rebuild once the contacts are gone. The pairs strategy uses
+  // no store: both must end in the same state, bit for bit.
+  Material m = glass();
+  m.friction = 0.3, m.rolling_friction = 0.02;
+  auto pressed = [&] {
+    Particles p;
+    std::uint32_t id = 0;
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < 6; ++j)
+        for (int k = 0; k < 6; ++k)
+          p.add(id++, 0.003, m, 0, {-0.015 + 0.00599 * i, -0.015 + 0.00599 * j, -0.015 + 0.00599 * k},
+                {0, 0, 0}, {0, 0, 0});
+    return p;
+  };
+  DemSettings s = open_box(0.2, 2e-7);
+  s.materials = {m};
+  auto run = [&](ForceStrategy strategy, int threads, std::size_t* peak_bytes, std::size_t* end_bytes) {
+    set_thread_count(threads);
+    s.strategy = strategy;
+    DemSystem sys(s, pressed());
+    sys.step();
+    EXPECT_GT(sys.stats().contacts, 400u);
+    if (peak_bytes) *peak_bytes = sys.memory_bytes();
+    sys.advance(20000);
+    EXPECT_EQ(sys.stats().contacts, 0u) << "the block should have burst apart";
+    EXPECT_GT(sys.rebuilds(), 2u);
+    if (end_bytes) *end_bytes = sys.memory_bytes();
+    return sys.state();
+  };
+  const int before = thread_count();
+  std::size_t peak = 0, end = 0;
+  const DemSystem::State a = run(ForceStrategy::kSpatial, 2, &peak, &end);
+  const DemSystem::State b = run(ForceStrategy::kPairs, 1, nullptr, nullptr);
+  set_thread_count(before);
+  EXPECT_LT(end + 6 * 8 * 400, peak) << "the store of the first step's 500 shares was not given back";
+  for (auto array : kParticleArrays)
+    for (std::size_t i = 0; i < a.particles.size(); ++i) ASSERT_EQ((a.particles.*array)[i], (b.particles.*array)[i]) << i;
+}
+
 TEST(ForceStrategy, PairsAndSpatialGiveTheSameStateBitForBitOnAnyThreadCount) {
   // A sheared, rotating pile with friction and rolling friction (every term of the contact law,
   // springs carried across rebuilds): the pair strategy's per-entry results summed in list

@@ -338,12 +338,8 @@ void DemSystem::keep_history() {
   // whichever of them a process owns after the rebuild finds it), then walls tagged
   // kWallTag | wall.
   hist_.clear();
-  auto is_set = [](const double* xi) { return xi[0] != 0.0 || xi[1] != 0.0 || xi[2] != 0.0; };
   for (std::size_t i = 0; i < n_own_; ++i) {
-    for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) {
-      const double* xi = &xi_[3 * std::size_t{rev_[q]}];
-      if (is_set(xi)) hist_.keep(p_.id[owner_[rev_[q]]], xi);
-    }
+    for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) hist_.keep(p_.id[owner_[rev_[q]]], &xi_[3 * std::size_t{rev_[q]}]);
     for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) hist_.keep(p_.id[partner_of(nbr_[k])], &xi_[3 * std::size_t{k}]);
     for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) hist_.keep(kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
     hist_.end_row();
@@ -707,10 +703,10 @@ void DemSystem::init_forces(std::size_t b, std::size_t e) {
   const auto last = std::lower_bound(first, near_wall_.end(), e);
   for (auto it = first; it != last; ++it) {
     const std::size_t i = *it;
-    double f[3] = {p_.fx[i], p_.fy[i], p_.fz[i]}, t[3] = {p_.tx[i], p_.ty[i], p_.tz[i]};
-    wall_contacts(i, 1.0 / p_.inv_mass[i], f, t);
-    p_.fx[i] = f[0], p_.fy[i] = f[1], p_.fz[i] = f[2];
-    p_.tx[i] = t[0], p_.ty[i] = t[1], p_.tz[i] = t[2];
+    double f[3] = {fx[i], fy[i], fz[i]}, t[3] = {tx[i], ty[i], tz[i]};
+    wall_contacts(i, 1.0 / inv_mass[i], f, t);
+    fx[i] = f[0], fy[i] = f[1], fz[i] = f[2];
+    tx[i] = t[0], ty[i] = t[1], tz[i] = t[2];
   }
 }
 

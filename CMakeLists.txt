@@ -34,7 +34,8 @@ target_compile_options(cascade_options INTERFACE -Wall -Wextra -Wpedantic -Wshad
                        -Wno-sign-conversion)
 # No silent fusing of a * b + c into one FMA: results follow the source's expressions alone,
 # not the compiler's per-loop choices (which differ between a loop and its vectorised or
-# fused twin), so step() = advance(), and native and portable builds agree (docs/dem.md). Explicit std::fma or FMA intrinsics still fuse.
+# fused twin), so step() = advance(), and native and portable builds agree (docs/dem.md).
+# Explicit std::fma or FMA intrinsics still fuse.
 target_compile_options(cascade_options INTERFACE -ffp-contract=off)
 if(CASCADE_ARCH)
   target_compile_options(cascade_options INTERFACE -march=${CASCADE_ARCH})

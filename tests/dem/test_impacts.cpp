@@ -490,7 +490,8 @@ TEST(ShareStore, GrowsForAPeakOfContactsGivesItBackAndChangesNoResult) {
   const DemSystem::State a = run(ForceStrategy::kSpatial, 2, &peak, &end);
   const DemSystem::State b = run(ForceStrategy::kPairs, 1, nullptr, nullptr);
   set_thread_count(before);
-  EXPECT_LT(end + 6 * 8 * 400, peak) << "the store of the first step's 500 shares was not given back";
+  constexpr std::size_t kShareBytes = 6 * sizeof(double);  // one partner's share
+  EXPECT_LT(end + 400 * kShareBytes, peak) << "the store of the first step's 540 shares was not given back";
   for (auto array : kParticleArrays)
     for (std::size_t i = 0; i < a.particles.size(); ++i) ASSERT_EQ((a.particles.*array)[i], (b.particles.*array)[i]) << i;
 }

@@ -682,9 +682,9 @@ void DemSystem::wall_contacts(std::size_t i, double mi, double* f, double* t) {
 }
 
 void DemSystem::init_forces(std::size_t b, std::size_t e) {
-  // Gravity (a loop that vectorises), then the walls of the few particles near one: the start
-  // of each owned particle's sums (then its row, then the shares), so that the entry pass only
-  // adds.
+  // The start of each owned particle's sums (then its row, then the shares), so that the entry
+  // pass only adds: zero (which the first half kick already left, once it has read the forces),
+  // then the walls of the few particles near one. Gravity is the kick's.
   const double* __restrict inv_mass = p_.inv_mass.data();
   double* __restrict fx = p_.fx.data();
   double* __restrict fy = p_.fy.data();
@@ -692,12 +692,9 @@ void DemSystem::init_forces(std::size_t b, std::size_t e) {
   double* __restrict tx = p_.tx.data();
   double* __restrict ty = p_.ty.data();
   double* __restrict tz = p_.tz.data();
-  const double gx = s_.gravity[0], gy = s_.gravity[1], gz = s_.gravity[2];
+  if (!forces_clear_) {
 #pragma omp simd
-  for (std::size_t i = b; i < e; ++i) {
-    const double mi = 1.0 / inv_mass[i];
-    fx[i] = gx * mi, fy[i] = gy * mi, fz[i] = gz * mi;
-    tx[i] = 0.0, ty[i] = 0.0, tz[i] = 0.0;
+    for (std::size_t i = b; i < e; ++i) fx[i] = fy[i] = fz[i] = tx[i] = ty[i] = tz[i] = 0.0;
   }
   const auto first = std::lower_bound(near_wall_.begin(), near_wall_.end(), b);
   const auto last = std::lower_bound(first, near_wall_.end(), e);
@@ -867,6 +864,7 @@ void DemSystem::compute_forces() {
     shares_.resize(6 * need);
   }
   share_peak_ = std::max(share_peak_, share_next_);
+  forces_clear_ = false;
   shares_pending_ = true;  // added by the next second half kick (kick_pass), or finish_forces()
   force_chunks_.rebalance();
 }
@@ -907,7 +905,7 @@ void DemSystem::pair_strategy_forces() {
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
       const double mi = 1.0 / p.inv_mass[i];
-      double f[3] = {s_.gravity[0] * mi, s_.gravity[1] * mi, s_.gravity[2] * mi};
+      double f[3] = {0.0, 0.0, 0.0};  // gravity: added by the kick
       double t[3] = {0, 0, 0};
       wall_contacts(i, mi, f, t);
       for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
@@ -959,12 +957,12 @@ void DemSystem::kick_range(std::size_t b, std::size_t e, double& max_move2, std:
   double* __restrict wx = p.wx.data();
   double* __restrict wy = p.wy.data();
   double* __restrict wz = p.wz.data();
-  const double* __restrict fx = p.fx.data();
-  const double* __restrict fy = p.fy.data();
-  const double* __restrict fz = p.fz.data();
-  const double* __restrict tx = p.tx.data();
-  const double* __restrict ty = p.ty.data();
-  const double* __restrict tz = p.tz.data();
+  double* __restrict fx = p.fx.data();
+  double* __restrict fy = p.fy.data();
+  double* __restrict fz = p.fz.data();
+  double* __restrict tx = p.tx.data();
+  double* __restrict ty = p.ty.data();
+  double* __restrict tz = p.tz.data();
   const double* __restrict inv_mass = p.inv_mass.data();
   const double* __restrict inv_inertia = p.inv_inertia.data();
   const float* __restrict x0 = x0_.data();
@@ -979,6 +977,7 @@ void DemSystem::kick_range(std::size_t b, std::size_t e, double& max_move2, std:
     hi[a] = wrap[a] ? std::numeric_limits<double>::max() : box.max[a];
     length[a] = period_[a], inv_length[a] = inv_period_[a], start[a] = box.min[a];
   }
+  const double gh[3] = {s_.gravity[0] * half, s_.gravity[1] * half, s_.gravity[2] * half};
   const double limit2 = s_.max_speed * s_.max_speed;
   constexpr double kLargest = std::numeric_limits<double>::max();
   // The periodic wrap of one axis, and the move since the last rebuild (minimum image).
@@ -1004,14 +1003,14 @@ void DemSystem::kick_range(std::size_t b, std::size_t e, double& max_move2, std:
     double ux = vx[i], uy = vy[i], uz = vz[i], sx = wx[i], sy = wy[i], sz = wz[i];
     bool stop = false;
     if constexpr (kSecondHalf) {
-      ux += fx[i] * im, uy += fy[i] * im, uz += fz[i] * im;
+      ux += fx[i] * im + gh[0], uy += fy[i] * im + gh[1], uz += fz[i] * im + gh[2];
       sx += tx[i] * ii, sy += ty[i] * ii, sz += tz[i] * ii;
       const double v2 = ux * ux + uy * uy + uz * uz, w2 = sx * sx + sy * sy + sz * sz;
       stop = !(v2 <= limit2) || !(w2 <= kLargest);
       blown = std::min(blown, stop ? i : n);
     }
     if constexpr (kFirstHalf) {
-      const double kx = ux + fx[i] * im, ky = uy + fy[i] * im, kz = uz + fz[i] * im;
+      const double kx = ux + fx[i] * im + gh[0], ky = uy + fy[i] * im + gh[1], kz = uz + fz[i] * im + gh[2];
       const double qx = sx + tx[i] * ii, qy = sy + ty[i] * ii, qz = sz + tz[i] * ii;
       ux = stop ? ux : kx, uy = stop ? uy : ky, uz = stop ? uz : kz;
       sx = stop ? sx : qx, sy = stop ? sy : qy, sz = stop ? sz : qz;
@@ -1024,6 +1023,7 @@ void DemSystem::kick_range(std::size_t b, std::size_t e, double& max_move2, std:
       x[i] = stop ? x[i] : cx, y[i] = stop ? y[i] : cy, z[i] = stop ? z[i] : cz;
     }
     vx[i] = ux, vy[i] = uy, vz[i] = uz, wx[i] = sx, wy[i] = sy, wz[i] = sz;
+    if constexpr (kFirstHalf) fx[i] = fy[i] = fz[i] = tx[i] = ty[i] = tz[i] = 0.0;
   }
 }
 
@@ -1057,6 +1057,7 @@ std::size_t DemSystem::kick_pass(double* max_move2_out, std::size_t* outside_out
   }
   kick_chunks_.rebalance();
   if (kSecondHalf) shares_pending_ = false;
+  if (kFirstHalf) forces_clear_ = true;
   if (max_move2_out) *max_move2_out = max_move2;
   if (outside_out) *outside_out = outside;
   return blown;
@@ -1192,6 +1193,7 @@ DemSystem::State DemSystem::gather_state() const {
   }
   State st;
   st.step = step_, st.rebuilds = rebuilds_, st.time = time_;
+  st.gravity = s_.gravity;
   std::vector<double> all;
   if (halo_) {
     const std::vector<char> bytes = halo_->gather({reinterpret_cast<const char*>(mine.data()), mine.size() * sizeof(double)});

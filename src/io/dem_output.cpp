@@ -31,10 +31,9 @@ std::string write_particles_vtp(const std::string& dir, const DemSystem::State& 
   data_array(f, "Float64", "radius", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%.9g ", p.radius[i]); });
   const double* v[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
   const double* w[3] = {p.wx.data(), p.wy.data(), p.wz.data()};
-  const double* fo[3] = {p.fx.data(), p.fy.data(), p.fz.data()};
   data_array(f, "Float64", "velocity", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", v[c][i]); });
   data_array(f, "Float64", "angular_velocity", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", w[c][i]); });
-  data_array(f, "Float64", "force", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", fo[c][i]); });
+  data_array(f, "Float64", "force", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", state.force(i)[c]); });
   data_array(f, "Int32", "material", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%d ", p.material[i]); });
   std::fputs("      </PointData>\n      <Verts>\n", f);
   data_array(f, "Int64", "connectivity", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i); });
@@ -203,8 +202,8 @@ void TrajectoryCsv::write(const DemSystem::State& st) {
     const auto it = std::find(p.id.begin(), p.id.end(), id);
     if (it == p.id.end()) throw Error("trajectory: particle " + std::to_string(id) + " does not exist");
     const std::size_t i = static_cast<std::size_t>(it - p.id.begin());
-    row(st.step, st.time, id, {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i],
-                                           p.wz[i], p.fx[i], p.fy[i], p.fz[i]});
+    const Vec3 f = st.force(i);
+    row(st.step, st.time, id, {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i], p.wz[i], f[0], f[1], f[2]});
   }
   out_.flush();
 }
@@ -236,6 +235,9 @@ void TrajectoryCsv::row(std::uint64_t step, double time, std::uint32_t id, const
 namespace {
 
 constexpr char kMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'K', 'P', 'T'};
+// Sphere checkpoints: version 2 keeps the forces without gravity (Particles); version 1 (with
+// it) is read and converted.
+constexpr std::uint32_t kSphereVersion = 2;
 constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E', 'S', 'H'};
 
 /// Every array of the bodies, in checkpoint order (B: RigidBodies or const RigidBodies).
@@ -274,11 +276,11 @@ std::string write_checkpoint(const std::string& dir, const DemSystem::State& st,
     w.array(st.x0);
     w.array(st.y0);
     w.array(st.z0);
-  });
+  }, kSphereVersion);
 }
 
 DemSystem::State read_checkpoint(const std::string& path, const DemSettings& s) {
-  return read_checkpoint_file(path, kMagic, [&](Reader& r) {
+  return read_checkpoint_file(path, kMagic, [&](Reader& r, std::uint32_t version) {
     const auto n = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(), nw = r.value<std::uint64_t>();
     if (nm != s.materials.size() || nw != s.walls.size())
       throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(nm) + " materials and " +
@@ -303,8 +305,14 @@ DemSystem::State read_checkpoint(const std::string& path, const DemSettings& s) 
     r.array(st.x0, n);
     r.array(st.y0, n);
     r.array(st.z0, n);
+    st.gravity = s.gravity;
+    if (version == 1)  // forces with gravity: without it, as this Cascade keeps them
+      for (std::size_t i = 0; i < n; ++i) {
+        const double m = 1.0 / p.inv_mass[i];
+        p.fx[i] -= m * s.gravity[0], p.fy[i] -= m * s.gravity[1], p.fz[i] -= m * s.gravity[2];
+      }
     return st;
-  });
+  }, kSphereVersion, 1);
 }
 
 std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::State& st, const MeshSystem& sys) {

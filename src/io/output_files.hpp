@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <type_traits>
 
 #include "cascade/core/error.hpp"
 
@@ -52,7 +53,8 @@ inline void open_csv(std::ofstream& out, const std::string& path, const char* he
   if (fresh) out << header << '\n';
 }
 
-// Checkpoints: magic, format version, then counts and raw little-endian arrays.
+// Checkpoints: magic, format version, then counts and raw little-endian arrays. Each kind of
+// checkpoint (magic) counts its own versions; 1 is the first of every kind.
 inline constexpr std::uint32_t kCheckpointVersion = 1;
 
 class Writer {
@@ -103,14 +105,15 @@ class Reader {
 /// (a cut-off file is recognised); written to a temporary name first, so a crash mid-write
 /// leaves the previous checkpoint intact.
 template <class Body>
-std::string write_checkpoint_file(const std::string& dir, std::uint64_t step, const char (&magic)[12], Body&& body) {
+std::string write_checkpoint_file(const std::string& dir, std::uint64_t step, const char (&magic)[12], Body&& body,
+                                  std::uint32_t version = kCheckpointVersion) {
   char name[64];
   std::snprintf(name, sizeof name, "checkpoint_%06" PRIu64 ".bin", step);
   const std::string path = dir + "/" + name, tmp = path + ".tmp";
   std::FILE* f = open_or_throw(tmp, "wb");
   Writer w(f);
   w.raw(magic, sizeof magic);
-  w.value(kCheckpointVersion);
+  w.value(version);
   body(w);
   w.raw(magic, sizeof magic);
   close_or_throw(f, tmp);
@@ -118,10 +121,12 @@ std::string write_checkpoint_file(const std::string& dir, std::uint64_t step, co
   return path;
 }
 
-/// Opens a checkpoint, checks its magic and version, lets `body` read the rest, checks the
+/// Opens a checkpoint, checks its magic and version (oldest..newest), lets `body` read the rest
+/// (body(reader), or body(reader, version) where older versions are read too), checks the
 /// trailer; errors name the file.
 template <class Body>
-auto read_checkpoint_file(const std::string& path, const char (&magic)[12], Body&& body) {
+auto read_checkpoint_file(const std::string& path, const char (&magic)[12], Body&& body,
+                          std::uint32_t newest = kCheckpointVersion, std::uint32_t oldest = kCheckpointVersion) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) throw Error(path + ": cannot open the checkpoint");
   struct Closer {
@@ -133,10 +138,16 @@ auto read_checkpoint_file(const std::string& path, const char (&magic)[12], Body
   if (std::fread(got, 1, sizeof got, f) != sizeof got || std::memcmp(got, magic, sizeof got) != 0)
     throw Error(path + ": not a Cascade checkpoint of this kind of scene");
   const auto version = r.value<std::uint32_t>();
-  if (version != kCheckpointVersion)
-    throw Error(path + ": checkpoint format version " + std::to_string(version) + ", this Cascade reads version " +
-                std::to_string(kCheckpointVersion));
-  auto result = body(r);
+  if (version < oldest || version > newest)
+    throw Error(path + ": checkpoint format version " + std::to_string(version) + ", this Cascade reads version" +
+                (oldest == newest ? " " + std::to_string(newest)
+                                  : "s " + std::to_string(oldest) + " to " + std::to_string(newest)));
+  auto result = [&] {
+    if constexpr (std::is_invocable_v<Body, Reader&, std::uint32_t>)
+      return body(r, version);
+    else
+      return body(r);
+  }();
   r.raw(got, sizeof got);
   if (std::memcmp(got, magic, sizeof got) != 0) throw Error(path + ": corrupt checkpoint (bad trailer)");
   return result;

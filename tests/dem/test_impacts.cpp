@@ -202,6 +202,12 @@ TEST(FreeFall, MatchesTheAnalyticTrajectory) {
   EXPECT_NEAR(sys.particles().z[0], 50 + 2 * t - 0.5 * 9.81 * t * t, 1e-9);
   EXPECT_NEAR(sys.particles().x[0], t, 1e-9);
   EXPECT_NEAR(sys.particles().vz[0], 2 - 9.81 * t, 1e-9);
+  // The kick adds gravity; the state's force (what the output writes) is the whole force.
+  const DemSystem::State st = sys.state();
+  const double m = 1.0 / st.particles.inv_mass[0];
+  EXPECT_EQ(st.particles.fz[0], 0.0);
+  EXPECT_EQ(st.force(0)[0], 0.0);
+  EXPECT_DOUBLE_EQ(st.force(0)[2], -9.81 * m);
 }
 
 TEST(TimeStep, AboveThreeTenthsOfTheCriticalStepIsRefusedUnlessForced) {

@@ -36,7 +36,7 @@ struct Wall {
 /// entries of their rows, adds each contact to the owner's sums and leaves the partner its share
 /// (force and torque), which the partner adds once every entry is done. Over particle pairs:
 /// every entry's results, both sides, are stored, then summed per particle. Both sum in the same
-/// order (gravity, walls, own row, then the shares by partner id) and so give the same numbers,
+/// order (walls, own row, then the shares by partner id) and so give the same numbers,
 /// bit for bit, for any thread count.
 enum class ForceStrategy { kSpatial, kPairs };
 
@@ -71,7 +71,9 @@ struct DemSettings {
 /// locality at every neighbour-list rebuild); `id` is the particle's stable identity.
 struct Particles {
   AlignedVector<double> x, y, z, vx, vy, vz, wx, wy, wz;  // position, velocity, spin
-  AlignedVector<double> fx, fy, fz, tx, ty, tz;           // force, torque (last evaluation)
+  // Force and torque of the last evaluation: contacts and walls. Gravity is not in fx, fy, fz:
+  // the kick adds it (a pass and a division per particle fewer); State::force adds it back.
+  AlignedVector<double> fx, fy, fz, tx, ty, tz;
   AlignedVector<double> radius, inv_mass, inv_inertia;
   std::vector<std::uint32_t> id;
   std::vector<std::int32_t> material;
@@ -152,6 +154,12 @@ class DemSystem {
     double time = 0;
     std::vector<std::uint32_t> nbr_begin, nbr, wall_begin, wall;
     std::vector<double> xi, wall_xi, x0, y0, z0;
+    Vec3 gravity{0, 0, 0};  // of the settings (not in particles.fx: see Particles)
+    /// The whole force on particle i: contacts, walls and gravity.
+    [[nodiscard]] Vec3 force(std::size_t i) const {
+      const double m = 1.0 / particles.inv_mass[i];
+      return {particles.fx[i] + m * gravity[0], particles.fy[i] + m * gravity[1], particles.fz[i] + m * gravity[2]};
+    }
   };
   [[nodiscard]] State state() const;
   /// Replaces the dynamic state; throws cascade::Error if it does not fit these settings.
@@ -175,7 +183,7 @@ class DemSystem {
   void kick_and_drift(bool finish_previous);  // a step up to the forces: the kicks, the drift, checks, rebuild or refresh
   void throw_if_blown_up(std::size_t bad) const;  // collective with a halo
   void prepare_pair_strategy();  // per-entry results of both sides (pairs strategy)
-  // The spatial strategy: init_forces starts the sums of owned rows [b, e) (gravity, walls);
+  // The spatial strategy: init_forces starts the sums of owned rows [b, e) (walls);
   // scan_entries adds list entries [b, e) (of owned rows, or of ghost rows, which only hand out
   // shares) and returns e, or the entry it stopped at when the share store was full.
   void init_forces(std::size_t b, std::size_t e);
@@ -234,6 +242,7 @@ class DemSystem {
   std::size_t share_next_ = 0;  // the next free share (taken with atomic_ref)
   std::size_t share_peak_ = 0;  // the most shares a step took since the last rebuild
   bool shares_pending_ = false;  // compute_forces left shares for the next kick to add
+  bool forces_clear_ = false;    // the first half kick left every force and torque zero
   // Per worker: next entry of its owned rows, of its ghost rows; its block of the share store.
   std::vector<std::array<std::size_t, 4>> resume_;
   AlignedVector<double> entry_force_;  // pairs strategy: both sides' force and torque per entry, 12 doubles

@@ -1,0 +1,87 @@
+// Sphere checkpoints across format versions: version 1 kept the forces with gravity, version 2
+// (this Cascade) without it; a version 1 file is converted, one from a newer Cascade refused.
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <unistd.h>
+
+#include "cascade/core/error.hpp"
+#include "cascade/dem/dem_system.hpp"
+#include "cascade/io/dem_output.hpp"
+
+namespace cascade {
+namespace {
+
+namespace fs = std::filesystem;
+
+DemSettings resting_on_a_plane() {
+  DemSettings s;
+  s.dt = 1e-6;
+  s.gravity = {0.3, 0, -9.81};
+  s.domain = Box{{-0.1, -0.1, 0}, {0.1, 0.1, 0.2}};
+  Material m;
+  m.name = "glass";
+  m.density = 2500, m.youngs_modulus = 5e7, m.poisson_ratio = 0.3, m.restitution = 0.5, m.friction = 0.4;
+  s.materials = {m};
+  Wall floor;
+  floor.point = {0, 0, 0}, floor.normal = {0, 0, 1}, floor.label = "floor";
+  s.walls = {floor};
+  return s;
+}
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// The checkpoint at `path` with its format version (after the 12-byte magic) replaced.
+fs::path with_version(const fs::path& path, std::uint32_t version) {
+  std::string bytes = slurp(path);
+  std::memcpy(&bytes[12], &version, sizeof version);
+  const fs::path out = path.parent_path() / ("v" + std::to_string(version) + ".bin");
+  std::ofstream(out, std::ios::binary) << bytes;
+  return out;
+}
+
+TEST(SphereCheckpoint, VersionOneForcesLoseTheirGravityAndNewerVersionsAreRefused) {
+  const fs::path dir = fs::temp_directory_path() / ("cascade_ckpt_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const DemSettings s = resting_on_a_plane();
+  Particles p;
+  p.add(0, 0.001, s.materials[0], 0, {0, 0, 0.000999}, {0, 0, 0}, {0, 0, 0});  // pressed into the floor
+  p.add(1, 0.001, s.materials[0], 0, {0.05, 0, 0.05}, {0, 0, 0}, {0, 0, 0});   // falling
+  DemSystem sys(s, p);
+  sys.advance(10);
+  const fs::path file = write_checkpoint(dir.string(), sys.state(), s);
+  const DemSystem::State now = read_checkpoint(file.string(), s);
+  ASSERT_EQ(now.particles.size(), 2u);
+  EXPECT_GT(now.particles.fz[0], 0.0) << "the floor pushes";
+  EXPECT_EQ(now.particles.fz[1], 0.0) << "gravity is not in the stored force";
+  EXPECT_EQ(now.gravity, s.gravity);
+
+  const DemSystem::State old = read_checkpoint(with_version(file, 1).string(), s);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const double m = 1.0 / now.particles.inv_mass[i];
+    EXPECT_EQ(old.particles.fx[i], now.particles.fx[i] - m * s.gravity[0]);
+    EXPECT_EQ(old.particles.fz[i], now.particles.fz[i] - m * s.gravity[2]);
+    EXPECT_EQ(old.particles.x[i], now.particles.x[i]);
+  }
+
+  const fs::path newer = with_version(file, 3);
+  try {
+    (void)read_checkpoint(newer.string(), s);
+    FAIL() << "a version 3 checkpoint was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(newer.string() + ": checkpoint format version 3, this Cascade reads versions 1 to 2"),
+              std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace cascade

@@ -37,6 +37,9 @@ target_compile_options(cascade_options INTERFACE -Wall -Wextra -Wpedantic -Wshad
 # fused twin), so step() = advance(), and native and portable builds agree (docs/dem.md).
 # Explicit std::fma or FMA intrinsics still fuse.
 target_compile_options(cascade_options INTERFACE -ffp-contract=off)
+# No errno from the math functions (Cascade never reads it): a square root is then one
+# instruction, and loops with one vectorise (the batched contact law). The values are the same.
+target_compile_options(cascade_options INTERFACE -fno-math-errno)
 if(CASCADE_ARCH)
   target_compile_options(cascade_options INTERFACE -march=${CASCADE_ARCH})
 endif()

@@ -14,6 +14,7 @@
 #include "cascade/core/balanced_chunks.hpp"
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
+#include "contact_batch.hpp"
 
 namespace cascade {
 
@@ -32,6 +33,7 @@ constexpr std::uint32_t kSpringSet = 0x80000000u;
 constexpr std::uint32_t partner_of(std::uint32_t entry) { return entry & ~kSpringSet; }
 
 constexpr std::size_t kShareBlock = 64;  // shares a worker takes from the store at a time
+constexpr std::uint32_t kNoShare = 0xffffffffu;  // a batch lane whose partner is a ghost
 
 double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -709,37 +711,32 @@ void DemSystem::init_forces(std::size_t b, std::size_t e) {
 
 template <bool kOwnedRows>
 std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
+  if (s_.law == ContactLaw::kHertzMindlin) return scan_entries<kOwnedRows, ContactLaw::kHertzMindlin>(b, e, pos, end);
+  return scan_entries<kOwnedRows, ContactLaw::kLinear>(b, e, pos, end);
+}
+
+template <bool kOwnedRows, ContactLaw kLaw>
+std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
   // The hot loop of a DEM step, over list entries rather than rows: no row-length branch, and
-  // most entries, which do not touch, cost only the distance test. A touching entry leaves it
-  // for the out-of-line contact and adds to its owner's sums in memory (in entry order, that
-  // is in the row's order). The spring is only written when a contact has just opened (the
-  // kSpringSet bit, not three float compares).
+  // most entries, which do not touch, cost only the distance test. Touching entries wait in a
+  // batch for the SIMD contact kernel (contact_batch.hpp), then add to their owners' sums in
+  // memory in entry order (that is in the row's order) and leave their shares. The spring is
+  // only written when a contact has just opened (the kSpringSet bit, not three float compares).
+  using dem_detail::ContactBatch;
+  using dem_detail::kContactBatch;
   const Particles& p = p_;
-  const ContactArrays arrays(p);
   const double* __restrict px = p.x.data();
   const double* __restrict py = p.y.data();
   const double* __restrict pz = p.z.data();
   const double* __restrict pr = p.radius.data();
-  const std::int32_t* __restrict material = p.material.data();
   std::uint32_t* __restrict list = nbr_.data();
   const std::uint32_t* __restrict owner = owner_.data();
   double* __restrict springs = xi_.data();
-  std::uint32_t* __restrict share_at = share_at_.data();
-  double* __restrict shares = shares_.data();
-  std::uint8_t* has_share = has_share_.data();
-  double* __restrict fx = p_.fx.data();
-  double* __restrict fy = p_.fy.data();
-  double* __restrict fz = p_.fz.data();
-  double* __restrict tx = p_.tx.data();
-  double* __restrict ty = p_.ty.data();
-  double* __restrict tz = p_.tz.data();
   const std::size_t capacity = shares_.size() / 6, n_own = n_own_;
   const bool wrap = any_periodic_;
   const double L[3] = {period_[0], period_[1], period_[2]};
   const double iL[3] = {inv_period_[0], inv_period_[1], inv_period_[2]};
-  const ContactLaw law = s_.law;
-  const LinearStiffness lin = s_.linear;
-  const double dt = s_.dt;
+  ContactBatch batch;
   for (std::size_t k = b; k < e; ++k) {
     const std::uint32_t entry_k = list[k];
     const std::uint32_t j = partner_of(entry_k), i = owner[k];
@@ -758,31 +755,69 @@ std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& p
         std::atomic_ref<std::size_t> next(share_next_);
         std::size_t start = next.load(std::memory_order_relaxed);
         do {
-          if (start + kShareBlock > capacity) return k;
+          if (start + kShareBlock > capacity) {
+            contact_batch<kOwnedRows, kLaw>(batch);
+            return k;
+          }
         } while (!next.compare_exchange_weak(start, start + kShareBlock, std::memory_order_relaxed));
         pos = start, end = start + kShareBlock;
       }
-      const double d[3] = {dx, dy, dz};
-      const ContactOutput out = particle_contact(arrays, i, j, d, d2, coefficients(material[i], material[j]), law, lin,
-                                                 springs + 3 * k, dt);
-      if constexpr (kOwnedRows) {
-        fx[i] += out.force[0], fy[i] += out.force[1], fz[i] += out.force[2];
-        tx[i] += out.torque[0], ty[i] += out.torque[1], tz[i] += out.torque[2];
-      }
-      if (shared) {
-        share_at[k] = static_cast<std::uint32_t>(pos);
-        double* s = shares + 6 * pos++;
-        for (int a = 0; a < 3; ++a) s[a] = -out.force[a], s[3 + a] = out.torque_b[a];
-        std::atomic_ref<std::uint8_t>(has_share[j]).store(1, std::memory_order_relaxed);  // other rows may mark j too
-      }
+      const int l = batch.count++;
+      batch.entry[l] = static_cast<std::uint32_t>(k), batch.i[l] = i, batch.j[l] = j;
+      batch.share[l] = shared ? static_cast<std::uint32_t>(pos++) : kNoShare;
+      batch.d[0][l] = dx, batch.d[1][l] = dy, batch.d[2][l] = dz, batch.d2[l] = d2;
       if (!(entry_k & kSpringSet)) list[k] = entry_k | kSpringSet;
+      if (batch.count == kContactBatch) contact_batch<kOwnedRows, kLaw>(batch);
     } else if (entry_k & kSpringSet) [[unlikely]] {
       double* xi = springs + 3 * k;
       xi[0] = xi[1] = xi[2] = 0.0;  // the contact opened: its spring is released
       list[k] = j;
     }
   }
+  contact_batch<kOwnedRows, kLaw>(batch);
   return e;
+}
+
+template <bool kOwnedRows, ContactLaw kLaw>
+void DemSystem::contact_batch(dem_detail::ContactBatch& b) {
+  // The law on every lane, then in lane (= entry) order: the owner's sums, the partner's share.
+  const int count = b.count;
+  if (count == 0) return;
+  const Particles& p = p_;
+  const dem_detail::ContactSources src{p.vx.data(), p.vy.data(), p.vz.data(), p.wx.data(), p.wy.data(), p.wz.data(),
+                                       p.radius.data(), p.inv_mass.data(), p.inv_inertia.data(), p.material.data(),
+                                       coefficients_.data(), static_cast<std::int32_t>(nm_ + 1), xi_.data()};
+  if constexpr (kLaw == ContactLaw::kLinear)
+    for (int l = 0; l < count; ++l) {
+      const std::size_t i = b.i[l], j = b.j[l];  // r* and m* as particle_contact computes them
+      const double ri = p.radius[i], rj = p.radius[j];
+      b.linear_kn[l] = linear_normal_stiffness(s_.linear, coefficients(p.material[i], p.material[j]), ri * rj / (ri + rj),
+                                               1.0 / (p.inv_mass[i] + p.inv_mass[j]));
+    }
+  dem_detail::contact_batch<kLaw>(b, src, s_.linear, s_.dt);
+  double* __restrict shares = shares_.data();
+  std::uint8_t* has_share = has_share_.data();
+  std::uint32_t* __restrict share_at = share_at_.data();
+  double* __restrict fx = p_.fx.data();
+  double* __restrict fy = p_.fy.data();
+  double* __restrict fz = p_.fz.data();
+  double* __restrict tx = p_.tx.data();
+  double* __restrict ty = p_.ty.data();
+  double* __restrict tz = p_.tz.data();
+  for (int l = 0; l < count; ++l) {
+    const std::size_t k = b.entry[l], i = b.i[l];
+    if constexpr (kOwnedRows) {
+      fx[i] += b.force[0][l], fy[i] += b.force[1][l], fz[i] += b.force[2][l];
+      tx[i] += b.torque[0][l], ty[i] += b.torque[1][l], tz[i] += b.torque[2][l];
+    }
+    if (b.share[l] != kNoShare) {
+      share_at[k] = b.share[l];
+      double* s = shares + 6 * std::size_t{b.share[l]};
+      for (int a = 0; a < 3; ++a) s[a] = -b.force[a][l], s[3 + a] = b.torque_b[a][l];
+      std::atomic_ref<std::uint8_t>(has_share[b.j[l]]).store(1, std::memory_order_relaxed);  // other rows may mark j too
+    }
+  }
+  b.count = 0;
 }
 
 void DemSystem::add_shares(std::size_t b, std::size_t e) {

@@ -505,12 +505,15 @@ TEST(ShareStore, GrowsForAPeakOfContactsGivesItBackAndChangesNoResult) {
 TEST(ForceStrategy, PairsAndSpatialGiveTheSameStateBitForBitOnAnyThreadCount) {
   // A sheared, rotating pile with friction and rolling friction (every term of the contact law,
   // springs carried across rebuilds): the pair strategy's per-entry results summed in list
-  // order must equal the owner-computes sums exactly.
-  auto run = [](ForceStrategy strategy, int threads) {
+  // order must equal the owner-computes sums exactly. The spatial strategy runs the batched
+  // (SIMD) law, the pairs strategy the scalar one: for both laws, the same bits.
+  ContactLaw law = ContactLaw::kHertzMindlin;
+  auto run = [&law](ForceStrategy strategy, int threads) {
     set_thread_count(threads);
     Material m = glass();
-    m.rolling_friction = 0.05;
+    m.friction = 0.4, m.rolling_friction = 0.05;
     DemSettings s = pile_box(m);
+    s.law = law;
     s.strategy = strategy;
     DemSystem sys(s, tumbling_pile(m, 6, 12));
     std::size_t most = 0;
@@ -523,17 +526,20 @@ TEST(ForceStrategy, PairsAndSpatialGiveTheSameStateBitForBitOnAnyThreadCount) {
     return sys.state().particles;
   };
   const int before = thread_count();
-  const Particles a = run(ForceStrategy::kSpatial, 2), b = run(ForceStrategy::kPairs, 2),
-                  c = run(ForceStrategy::kPairs, 1);
-  set_thread_count(before);
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    ASSERT_EQ(a.x[i], b.x[i]) << i;
-    ASSERT_EQ(a.vz[i], b.vz[i]) << i;
-    ASSERT_EQ(a.wx[i], b.wx[i]) << i;
-    ASSERT_EQ(a.tz[i], b.tz[i]) << i;
-    ASSERT_EQ(b.x[i], c.x[i]) << i;
-    ASSERT_EQ(b.wy[i], c.wy[i]) << i;
+  for (ContactLaw each : {ContactLaw::kHertzMindlin, ContactLaw::kLinear}) {
+    law = each;
+    const Particles a = run(ForceStrategy::kSpatial, 2), b = run(ForceStrategy::kPairs, 2),
+                    c = run(ForceStrategy::kPairs, 1);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(a.x[i], b.x[i]) << contact_law_name(law) << " " << i;
+      ASSERT_EQ(a.vz[i], b.vz[i]) << i;
+      ASSERT_EQ(a.wx[i], b.wx[i]) << i;
+      ASSERT_EQ(a.tz[i], b.tz[i]) << i;
+      ASSERT_EQ(b.x[i], c.x[i]) << i;
+      ASSERT_EQ(b.wy[i], c.wy[i]) << i;
+    }
   }
+  set_thread_count(before);
 }
 
 }  // namespace

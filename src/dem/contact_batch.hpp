@@ -36,8 +36,9 @@ struct ContactSources {
   double* springs;  // 3 per list entry
 };
 
-/// The contact law for lanes [0, b.count) of `b`.
-template <ContactLaw kLaw>
+/// The contact law for lanes [0, b.count) of `b`; kRolling: some pair has rolling friction
+/// (without, the scalar law's rolling term is never taken, and the kernel leaves it out).
+template <ContactLaw kLaw, bool kRolling>
 void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiffness& linear, double dt) {
   const int count = b.count;
   const double* __restrict vx = src.vx;
@@ -55,7 +56,7 @@ void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiff
 #pragma omp simd
   for (int l = 0; l < count; ++l) {
     // particle_contact: the geometry and the relative velocities.
-    const std::size_t i = b.i[l], j = b.j[l], k3 = 3 * std::size_t{b.entry[l]};
+    const std::uint32_t i = b.i[l], j = b.j[l], k3 = 3 * b.entry[l];  // 32-bit: GCC gathers by these, not by 64-bit indices
     const PairCoefficients& c = table[material[i] * src.stride + material[j]];
     const double ri = radius[i], rj = radius[j];
     const double reach = ri + rj;
@@ -73,10 +74,8 @@ void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiff
     const double cj1 = vy[j] + lj * (wj2 * n0 - wj0 * n2);
     const double cj2 = vz[j] + lj * (wj0 * n1 - wj1 * n0);
     const double v0 = cj0 - ci0, v1 = cj1 - ci1, v2 = cj2 - ci2;
-    const double u0 = wi0 - wj0, u1 = wi1 - wj1, u2 = wi2 - wj2;  // w_rel
     const double r_star = ri * rj / reach;
     const double m_star = 1.0 / (inv_mass[i] + inv_mass[j]);
-    const double inv_inertia_sum = inv_inertia[i] + inv_inertia[j];
 
     // contact_force<true>.
     const double vn = v0 * n0 + v1 * n1 + v2 * n2;
@@ -133,14 +132,18 @@ void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiff
     double q0 = rj * c0, q1 = rj * c1, q2 = rj * c2;
     // Rolling friction: a constant torque against the relative rotation, limited so that it
     // cannot reverse it within one step.
-    const double w = std::sqrt(u0 * u0 + u1 * u1 + u2 * u2);
-    const bool roll = c.rolling_friction > 0.0 && w > 0.0;
-    const double w_safe = roll ? w : 1.0;
-    double m = c.rolling_friction * r_star * fn;
-    const double cap = w / (dt * inv_inertia_sum);
-    m = cap < m ? cap : m;
-    t0 = roll ? t0 - m * u0 / w_safe : t0, t1 = roll ? t1 - m * u1 / w_safe : t1, t2 = roll ? t2 - m * u2 / w_safe : t2;
-    q0 = roll ? q0 - m * -u0 / w_safe : q0, q1 = roll ? q1 - m * -u1 / w_safe : q1, q2 = roll ? q2 - m * -u2 / w_safe : q2;
+    if constexpr (kRolling) {
+      const double u0 = wi0 - wj0, u1 = wi1 - wj1, u2 = wi2 - wj2;  // w_rel
+      const double inv_inertia_sum = inv_inertia[i] + inv_inertia[j];
+      const double w = std::sqrt(u0 * u0 + u1 * u1 + u2 * u2);
+      const bool roll = c.rolling_friction > 0.0 && w > 0.0;
+      const double w_safe = roll ? w : 1.0;
+      double m = c.rolling_friction * r_star * fn;
+      const double cap = w / (dt * inv_inertia_sum);
+      m = cap < m ? cap : m;
+      t0 = roll ? t0 - m * u0 / w_safe : t0, t1 = roll ? t1 - m * u1 / w_safe : t1, t2 = roll ? t2 - m * u2 / w_safe : t2;
+      q0 = roll ? q0 - m * -u0 / w_safe : q0, q1 = roll ? q1 - m * -u1 / w_safe : q1, q2 = roll ? q2 - m * -u2 / w_safe : q2;
+    }
     b.torque[0][l] = t0, b.torque[1][l] = t1, b.torque[2][l] = t2;
     b.torque_b[0][l] = q0, b.torque_b[1][l] = q1, b.torque_b[2][l] = q2;
   }

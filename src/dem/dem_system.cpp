@@ -241,6 +241,7 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
       const Material& ma = s_.materials[a == nm_ ? b : a];
       const Material* mb = (a == nm_ || b == nm_) ? nullptr : &s_.materials[b];
       coefficients_[a * (nm_ + 1) + b] = pair_coefficients(s_.law, ma, mb);
+      any_rolling_ = any_rolling_ || coefficients_[a * (nm_ + 1) + b].rolling_friction > 0.0;
     }
   check_particles();
 
@@ -794,7 +795,11 @@ void DemSystem::contact_batch(dem_detail::ContactBatch& b) {
       b.linear_kn[l] = linear_normal_stiffness(s_.linear, coefficients(p.material[i], p.material[j]), ri * rj / (ri + rj),
                                                1.0 / (p.inv_mass[i] + p.inv_mass[j]));
     }
-  dem_detail::contact_batch<kLaw>(b, src, s_.linear, s_.dt);
+  // Without rolling friction anywhere the kernel leaves out its square root and divisions.
+  if (any_rolling_)
+    dem_detail::contact_batch<kLaw, true>(b, src, s_.linear, s_.dt);
+  else
+    dem_detail::contact_batch<kLaw, false>(b, src, s_.linear, s_.dt);
   double* __restrict shares = shares_.data();
   std::uint8_t* has_share = has_share_.data();
   std::uint32_t* __restrict share_at = share_at_.data();

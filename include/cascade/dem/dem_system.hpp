@@ -228,6 +228,7 @@ class DemSystem {
   // Coefficients per material pair (and per material against a rigid wall: index nm).
   std::size_t nm_ = 0;
   std::vector<PairCoefficients> coefficients_;  // (nm + 1) x (nm + 1)
+  bool any_rolling_ = false;                     // some pair has rolling friction
 
   UniformGrid grid_;             // sorts the particles; finds the pairs with kUniform
   MultilevelGrid multilevel_;    // finds the pairs with kMultilevel

@@ -1,10 +1,13 @@
 #pragma once
-/// \file The sphere contact law over a batch of touching pairs, one SIMD lane per pair (seed
-/// 001: structure-of-arrays inputs, a branch-free inner loop). The arithmetic is that of the
-/// scalar law in dem_system.cpp (`particle_contact`, `contact_force<true>`) operation for
-/// operation, its branches turned into selects that keep the untaken side's value: the results
-/// are the same bits (the `pairs` strategy, which runs the scalar law, is compared with the
-/// batched `spatial` one bit for bit). Internal to src/dem.
+/// \file The sphere contact law over a batch of touching pairs, or of touching wall contacts,
+/// one SIMD lane each (seed 001: structure-of-arrays inputs, a branch-free inner loop). The
+/// arithmetic is that of the scalar law in dem_system.cpp (`particle_contact` /
+/// `wall_contacts`, `contact_force`) operation for operation, its branches turned into selects
+/// that keep the untaken side's value: the results are the same bits (the `pairs` strategy,
+/// which runs the scalar law, is compared with the batched `spatial` one bit for bit). Lane
+/// indices are 32-bit: GCC does not vectorise these loops with 64-bit ones. Only touching
+/// contacts enter a batch (the scan tests the rest, cheaply: most wall candidates, and most
+/// list entries, do not touch). Internal to src/dem.
 
 #include <cmath>
 #include <cstdint>
@@ -146,6 +149,110 @@ void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiff
     }
     b.torque[0][l] = t0, b.torque[1][l] = t1, b.torque[2][l] = t2;
     b.torque_b[0][l] = q0, b.torque_b[1][l] = q1, b.torque_b[2][l] = q2;
+  }
+}
+
+/// A batch of touching wall contacts (a particle and a plane): the particle, the candidate (its
+/// spring), the overlap, the plane's outward normal, the pair's coefficients.
+struct WallBatch {
+  int count = 0;
+  alignas(64) std::uint32_t i[kContactBatch], candidate[kContactBatch];
+  alignas(64) double overlap[kContactBatch], normal[3][kContactBatch];
+  alignas(64) double e_star[kContactBatch], g_star[kContactBatch], damping[kContactBatch],
+      tangential_damping_ratio[kContactBatch], friction[kContactBatch], rolling_friction[kContactBatch],
+      linear_kn[kContactBatch];
+  // Out: the force and torque on the particle.
+  alignas(64) double force[3][kContactBatch], torque[3][kContactBatch];
+};
+
+/// The wall contacts of lanes [0, b.count): a rigid plane (infinite mass and radius), the
+/// particle on side A.
+template <ContactLaw kLaw, bool kRolling>
+void wall_batch(WallBatch& b, const ContactSources& src, double* wall_springs, const LinearStiffness& linear, double dt) {
+  const int count = b.count;
+  const double* __restrict vx = src.vx;
+  const double* __restrict vy = src.vy;
+  const double* __restrict vz = src.vz;
+  const double* __restrict wx = src.wx;
+  const double* __restrict wy = src.wy;
+  const double* __restrict wz = src.wz;
+  const double* __restrict radius = src.radius;
+  const double* __restrict inv_mass = src.inv_mass;
+  const double* __restrict inv_inertia = src.inv_inertia;
+  double* __restrict springs = wall_springs;
+#pragma omp simd
+  for (int l = 0; l < count; ++l) {
+    const std::uint32_t i = b.i[l], k3 = 3 * b.candidate[l];
+    const double ri = radius[i];
+    const double delta = b.overlap[l];
+    const double n0 = -b.normal[0][l], n1 = -b.normal[1][l], n2 = -b.normal[2][l];
+    const double wi0 = wx[i], wi1 = wy[i], wi2 = wz[i];
+    const double ci0 = vx[i] + ri * (wi1 * n2 - wi2 * n1);
+    const double ci1 = vy[i] + ri * (wi2 * n0 - wi0 * n2);
+    const double ci2 = vz[i] + ri * (wi0 * n1 - wi1 * n0);
+    const double v0 = -ci0, v1 = -ci1, v2 = -ci2;
+    const double r_star = ri;
+    const double m_star = 1.0 / inv_mass[i];
+
+    const double vn = v0 * n0 + v1 * n1 + v2 * n2;
+    double kt, gamma_n, gamma_t, fn_elastic;
+    if constexpr (kLaw == ContactLaw::kHertzMindlin) {
+      const double root = std::sqrt(r_star * delta);
+      fn_elastic = 4.0 / 3.0 * b.e_star[l] * root * delta;
+      const double sn = 2.0 * b.e_star[l] * root;
+      kt = 8.0 * b.g_star[l] * root;
+      gamma_n = b.damping[l] * std::sqrt(2.0 / 3.0 * m_star * sn);
+      gamma_t = gamma_n * b.tangential_damping_ratio[l];
+    } else {
+      const double kn = b.linear_kn[l];
+      kt = linear.tangential_ratio * kn;
+      fn_elastic = kn * delta;
+      gamma_n = b.damping[l] * std::sqrt(m_star * kn);
+      gamma_t = b.damping[l] * std::sqrt(m_star * kt);
+    }
+    double fn = fn_elastic - gamma_n * vn;
+    fn = fn > 0.0 ? fn : 0.0;
+
+    const double vt0 = v0 - vn * n0, vt1 = v1 - vn * n1, vt2 = v2 - vn * n2;
+    double x0 = springs[k3], x1 = springs[k3 + 1], x2 = springs[k3 + 2];
+    const double xi_len2 = x0 * x0 + x1 * x1 + x2 * x2;
+    const bool has_length = xi_len2 > 0.0;
+    const double along = x0 * n0 + x1 * n1 + x2 * n2;
+    const double p0 = x0 - along * n0, p1 = x1 - along * n1, p2 = x2 - along * n2;
+    x0 = has_length ? p0 : x0, x1 = has_length ? p1 : x1, x2 = has_length ? p2 : x2;
+    const double len2 = x0 * x0 + x1 * x1 + x2 * x2;
+    const bool rescale = has_length && len2 > 0.0;
+    const double scale = std::sqrt(xi_len2 / (rescale ? len2 : 1.0));
+    x0 = rescale ? x0 * scale : x0, x1 = rescale ? x1 * scale : x1, x2 = rescale ? x2 * scale : x2;
+    x0 += vt0 * dt, x1 += vt1 * dt, x2 += vt2 * dt;
+    double ft0 = kt * x0 + gamma_t * vt0, ft1 = kt * x1 + gamma_t * vt1, ft2 = kt * x2 + gamma_t * vt2;
+    const double ft_len2 = ft0 * ft0 + ft1 * ft1 + ft2 * ft2;
+    const double limit = b.friction[l] * fn;
+    const bool slide = ft_len2 > limit * limit;
+    const double ft_len = std::sqrt(ft_len2);
+    const double cone = ft_len > 0.0 ? limit / (ft_len > 0.0 ? ft_len : 1.0) : 0.0;
+    const double s0 = ft0 * cone, s1 = ft1 * cone, s2 = ft2 * cone;
+    const double kt_safe = kt > 0.0 ? kt : 1.0;
+    const double y0 = kt > 0.0 ? (s0 - gamma_t * vt0) / kt_safe : 0.0;
+    const double y1 = kt > 0.0 ? (s1 - gamma_t * vt1) / kt_safe : 0.0;
+    const double y2 = kt > 0.0 ? (s2 - gamma_t * vt2) / kt_safe : 0.0;
+    ft0 = slide ? s0 : ft0, ft1 = slide ? s1 : ft1, ft2 = slide ? s2 : ft2;
+    x0 = slide ? y0 : x0, x1 = slide ? y1 : x1, x2 = slide ? y2 : x2;
+    springs[k3] = x0, springs[k3 + 1] = x1, springs[k3 + 2] = x2;
+
+    b.force[0][l] = ft0 - fn * n0, b.force[1][l] = ft1 - fn * n1, b.force[2][l] = ft2 - fn * n2;
+    double t0 = ri * (n1 * ft2 - n2 * ft1), t1 = ri * (n2 * ft0 - n0 * ft2), t2 = ri * (n0 * ft1 - n1 * ft0);
+    if constexpr (kRolling) {
+      const double u0 = wi0, u1 = wi1, u2 = wi2;  // w_rel
+      const double w = std::sqrt(u0 * u0 + u1 * u1 + u2 * u2);
+      const bool roll = b.rolling_friction[l] > 0.0 && w > 0.0;
+      const double w_safe = roll ? w : 1.0;
+      double m = b.rolling_friction[l] * r_star * fn;
+      const double cap = w / (dt * inv_inertia[i]);
+      m = cap < m ? cap : m;
+      t0 = roll ? t0 - m * u0 / w_safe : t0, t1 = roll ? t1 - m * u1 / w_safe : t1, t2 = roll ? t2 - m * u2 / w_safe : t2;
+    }
+    b.torque[0][l] = t0, b.torque[1][l] = t1, b.torque[2][l] = t2;
   }
 }
 

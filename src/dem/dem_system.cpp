@@ -699,15 +699,69 @@ void DemSystem::init_forces(std::size_t b, std::size_t e) {
 #pragma omp simd
     for (std::size_t i = b; i < e; ++i) fx[i] = fy[i] = fz[i] = tx[i] = ty[i] = tz[i] = 0.0;
   }
+  (void)inv_mass;
+  if (s_.law == ContactLaw::kHertzMindlin)
+    batched_wall_contacts<ContactLaw::kHertzMindlin>(b, e);
+  else
+    batched_wall_contacts<ContactLaw::kLinear>(b, e);
+}
+
+template <ContactLaw kLaw>
+void DemSystem::batched_wall_contacts(std::size_t b, std::size_t e) {
+  // The wall candidates of the particles near a wall in [b, e): the overlap test here, the
+  // touching ones in batches for the SIMD law (contact_batch.hpp); each particle's walls are
+  // added in candidate order, as wall_contacts adds them.
+  using dem_detail::kContactBatch;
+  const Particles& p = p_;
+  const dem_detail::ContactSources src{p.vx.data(), p.vy.data(), p.vz.data(), p.wx.data(), p.wy.data(), p.wz.data(),
+                                       p.radius.data(), p.inv_mass.data(), p.inv_inertia.data(), p.material.data(),
+                                       coefficients_.data(), static_cast<std::int32_t>(nm_ + 1), xi_.data()};
+  double* __restrict fx = p_.fx.data();
+  double* __restrict fy = p_.fy.data();
+  double* __restrict fz = p_.fz.data();
+  double* __restrict tx = p_.tx.data();
+  double* __restrict ty = p_.ty.data();
+  double* __restrict tz = p_.tz.data();
+  dem_detail::WallBatch batch;
+  auto flush = [&] {
+    if (any_rolling_)
+      dem_detail::wall_batch<kLaw, true>(batch, src, wall_xi_.data(), s_.linear, s_.dt);
+    else
+      dem_detail::wall_batch<kLaw, false>(batch, src, wall_xi_.data(), s_.linear, s_.dt);
+    for (int l = 0; l < batch.count; ++l) {
+      const std::size_t i = batch.i[l];
+      fx[i] += batch.force[0][l], fy[i] += batch.force[1][l], fz[i] += batch.force[2][l];
+      tx[i] += batch.torque[0][l], ty[i] += batch.torque[1][l], tz[i] += batch.torque[2][l];
+    }
+    batch.count = 0;
+  };
   const auto first = std::lower_bound(near_wall_.begin(), near_wall_.end(), b);
   const auto last = std::lower_bound(first, near_wall_.end(), e);
   for (auto it = first; it != last; ++it) {
     const std::size_t i = *it;
-    double f[3] = {fx[i], fy[i], fz[i]}, t[3] = {tx[i], ty[i], tz[i]};
-    wall_contacts(i, 1.0 / inv_mass[i], f, t);
-    fx[i] = f[0], fy[i] = f[1], fz[i] = f[2];
-    tx[i] = t[0], ty[i] = t[1], tz[i] = t[2];
+    const double ri = p.radius[i];
+    for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
+      const Wall& wall = s_.walls[wall_[k]];
+      const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
+      const double overlap = ri - dot(rel, wall.normal.data());
+      if (!(overlap > 0.0)) {
+        double* xi = &wall_xi_[3 * std::size_t{k}];
+        xi[0] = xi[1] = xi[2] = 0.0;
+        continue;
+      }
+      if (batch.count == kContactBatch) flush();
+      const int l = batch.count++;
+      batch.i[l] = static_cast<std::uint32_t>(i), batch.candidate[l] = k, batch.overlap[l] = overlap;
+      for (int a = 0; a < 3; ++a) batch.normal[a][l] = wall.normal[a];
+      const PairCoefficients& c = coefficients(p.material[i], wall.material >= 0 ? wall.material : static_cast<int>(nm_));
+      batch.e_star[l] = c.e_star, batch.g_star[l] = c.g_star, batch.damping[l] = c.damping;
+      batch.tangential_damping_ratio[l] = c.tangential_damping_ratio;
+      batch.friction[l] = c.friction, batch.rolling_friction[l] = c.rolling_friction;
+      if constexpr (kLaw == ContactLaw::kLinear)  // r* and m* as wall_contacts has them
+        batch.linear_kn[l] = linear_normal_stiffness(s_.linear, c, ri, 1.0 / p.inv_mass[i]);
+    }
   }
+  flush();
 }
 
 template <bool kOwnedRows>

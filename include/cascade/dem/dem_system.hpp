@@ -199,7 +199,9 @@ class DemSystem {
   void contact_batch(dem_detail::ContactBatch& batch);  // the batch's contacts, into sums and shares; empties it
   void add_shares(std::size_t b, std::size_t e);  // the partners' shares into f and t of [b, e)
   void finish_forces();  // the pending shares added (where no second half kick follows compute_forces)
-  void wall_contacts(std::size_t i, double mi, double* f, double* t);  // particle i's, into f and t
+  void wall_contacts(std::size_t i, double mi, double* f, double* t);  // particle i's, into f and t (pairs strategy)
+  template <ContactLaw kLaw>
+  void batched_wall_contacts(std::size_t b, std::size_t e);  // those of [b, e), added to the forces (SIMD)
   void pair_strategy_forces();  // compute_forces for ForceStrategy::kPairs
   [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const {
     return coefficients_[static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b)];

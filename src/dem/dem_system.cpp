@@ -766,11 +766,14 @@ void DemSystem::batched_wall_contacts(std::size_t b, std::size_t e) {
 
 template <bool kOwnedRows>
 std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
-  if (s_.law == ContactLaw::kHertzMindlin) return scan_entries<kOwnedRows, ContactLaw::kHertzMindlin>(b, e, pos, end);
-  return scan_entries<kOwnedRows, ContactLaw::kLinear>(b, e, pos, end);
+  // The law and the periodic wrap as template arguments: the hot loop tests neither.
+  constexpr ContactLaw kHertz = ContactLaw::kHertzMindlin, kLinear = ContactLaw::kLinear;
+  if (s_.law == kHertz)
+    return any_periodic_ ? scan_entries<kOwnedRows, kHertz, true>(b, e, pos, end) : scan_entries<kOwnedRows, kHertz, false>(b, e, pos, end);
+  return any_periodic_ ? scan_entries<kOwnedRows, kLinear, true>(b, e, pos, end) : scan_entries<kOwnedRows, kLinear, false>(b, e, pos, end);
 }
 
-template <bool kOwnedRows, ContactLaw kLaw>
+template <bool kOwnedRows, ContactLaw kLaw, bool kWrap>
 std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
   // The hot loop of a DEM step, over list entries rather than rows: no row-length branch, and
   // most entries, which do not touch, cost only the distance test. Touching entries wait in a
@@ -788,7 +791,6 @@ std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& p
   const std::uint32_t* __restrict owner = owner_.data();
   double* __restrict springs = xi_.data();
   const std::size_t capacity = shares_.size() / 6, n_own = n_own_;
-  const bool wrap = any_periodic_;
   const double L[3] = {period_[0], period_[1], period_[2]};
   const double iL[3] = {inv_period_[0], inv_period_[1], inv_period_[2]};
   ContactBatch batch;
@@ -796,7 +798,7 @@ std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& p
     const std::uint32_t entry_k = list[k];
     const std::uint32_t j = partner_of(entry_k), i = owner[k];
     double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
-    if (wrap) {
+    if constexpr (kWrap) {
       dx -= L[0] * std::nearbyint(dx * iL[0]);
       dy -= L[1] * std::nearbyint(dy * iL[1]);
       dz -= L[2] * std::nearbyint(dz * iL[2]);

@@ -33,6 +33,7 @@ constexpr std::uint32_t kSpringSet = 0x80000000u;
 constexpr std::uint32_t partner_of(std::uint32_t entry) { return entry & ~kSpringSet; }
 
 constexpr std::size_t kShareBlock = 64;  // shares a worker takes from the store at a time
+constexpr std::size_t kStoreCheck = 1000;  // steps between looks at the share store's size (give_back_shares)
 constexpr std::uint32_t kNoShare = 0xffffffffu;  // a batch lane whose partner is a ghost
 
 double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
@@ -307,6 +308,16 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
   finish_forces();
 }
 
+void DemSystem::give_back_shares() {
+  // The share store after a peak of contacts (an impact) holds far more than the pile now
+  // needs: past twice the most any step since the last look took, it is given back (the
+  // factor two keeps a steady pile from giving back and taking again).
+  const std::size_t blocks = kShareBlock * static_cast<std::size_t>(thread_count());
+  if (shares_.capacity() / 6 > 2 * (share_peak_ + blocks)) AlignedVector<double>(6 * (share_peak_ + share_peak_ / 4 + blocks)).swap(shares_);
+  share_peak_ = 0;
+  steps_since_store_check_ = 0;
+}
+
 void DemSystem::finish_forces() {
   if (!shares_pending_) return;
   parallel_for(n_own_, [&](std::size_t b, std::size_t e, int) { add_shares(b, e); });
@@ -411,6 +422,20 @@ void DemSystem::rebuild(bool carry) {
   const std::size_t n = p_.size();
   const std::size_t n_own = halo_ ? n_own_ : n;
   n_own_ = n_own;
+  // On the axes that do not wrap, the grid covers only where the particles are now (a pile in
+  // the lower half of its box: half the cells), which is all the list needs.
+  if (n > 0) {
+    const double* g[3] = {gx, gy, gz};
+    Box box = *spec.domain;
+    for (int a = 0; a < 3; ++a) {
+      if (spec.periodic[a]) continue;
+      double lo = std::numeric_limits<double>::max(), hi = std::numeric_limits<double>::lowest();
+      for (std::size_t i = 0; i < n; ++i) lo = std::min(lo, g[a][i]), hi = std::max(hi, g[a][i]);
+      box.min[a] = std::max(box.min[a], lo), box.max[a] = std::min(box.max[a], hi);
+      if (!(box.max[a] >= box.min[a])) box.max[a] = box.min[a];  // (all outside: clamped anyway)
+    }
+    spec.domain = box;
+  }
   grid_.build({gx, n}, {gy, n}, {gz, n}, spec);
 
   // Reorder every per-particle array into grid order: neighbours become neighbours in memory.
@@ -596,12 +621,7 @@ void DemSystem::rebuild(bool carry) {
   x0_.resize(n_own), y0_.resize(n_own), z0_.resize(n_own);
   for (std::size_t i = 0; i < n_own; ++i)
     x0_[i] = static_cast<float>(p_.x[i]), y0_[i] = static_cast<float>(p_.y[i]), z0_[i] = static_cast<float>(p_.z[i]);
-  // The share store after a peak of contacts (an impact) holds far more than the pile now
-  // needs: past twice the most any step since the last rebuild took, it is given back (the
-  // factor two keeps a steady pile from giving back and taking again).
-  const std::size_t blocks = kShareBlock * static_cast<std::size_t>(thread_count());
-  if (shares_.capacity() / 6 > 2 * (share_peak_ + blocks)) AlignedVector<double>(6 * (share_peak_ + share_peak_ / 4 + blocks)).swap(shares_);
-  share_peak_ = 0;
+  give_back_shares();
   prepare_pair_strategy();
   ++rebuilds_;
 }
@@ -934,6 +954,9 @@ void DemSystem::compute_forces() {
     return IndexRange{row[n_own + r.begin], row[n_own + r.end]};
   };
   for (int w = 0; w < workers; ++w) resume_[static_cast<std::size_t>(w)] = {own_entries(w).begin, ghost_entries(w).begin, 0, 0};
+  // A pile that settles after an impact may not rebuild for a long time: the store is also
+  // looked at every kStoreCheck steps (here, where no share is pending).
+  if (++steps_since_store_check_ >= kStoreCheck) give_back_shares();
   if (shares_.empty()) resize_with_slack(shares_, 6 * (nbr_.size() / 8 + kShareBlock * static_cast<std::size_t>(workers)));
   share_next_ = 0;
   for (bool first = true;; first = false) {

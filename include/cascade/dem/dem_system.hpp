@@ -251,7 +251,9 @@ class DemSystem {
   std::vector<std::uint8_t> has_share_;  // per owned particle: some share waits for it
   AlignedVector<double> shares_;
   std::size_t share_next_ = 0;  // the next free share (taken with atomic_ref)
-  std::size_t share_peak_ = 0;  // the most shares a step took since the last rebuild
+  std::size_t share_peak_ = 0;  // the most shares a step took since the store was last looked at
+  std::size_t steps_since_store_check_ = 0;
+  void give_back_shares();  // the share store shrunk to what recent steps took, if far larger
   bool shares_pending_ = false;  // compute_forces left shares for the next kick to add
   bool forces_clear_ = false;    // the first half kick left every force and torque zero
   // Per worker: next entry of its owned rows, of its ghost rows; its block of the share store.

@@ -313,7 +313,7 @@ void DemSystem::give_back_shares() {
   // needs: past twice the most any step since the last look took, it is given back (the
   // factor two keeps a steady pile from giving back and taking again).
   const std::size_t blocks = kShareBlock * static_cast<std::size_t>(thread_count());
-  if (shares_.capacity() / 6 > 2 * (share_peak_ + blocks)) AlignedVector<double>(6 * (share_peak_ + share_peak_ / 4 + blocks)).swap(shares_);
+  if (shares_.capacity() / 6 > 2 * (share_peak_ + blocks)) AlignedVector<double>(6 * (share_peak_ + share_peak_ / 8 + blocks)).swap(shares_);
   share_peak_ = 0;
   steps_since_store_check_ = 0;
 }
@@ -975,10 +975,10 @@ void DemSystem::compute_forces() {
       processed += (next[0] - own_entries(w).begin) + (next[1] - ghost_entries(w).begin);
     }
     if (processed == nbr_.size()) break;
-    // The store was full: grow it (keeping the shares written) by a quarter and finish the
+    // The store was full: grow it (keeping the shares written) by an eighth and finish the
     // entries left. Its capacity is memory a dense pile keeps: rebuild() gives back what a
     // passing peak left (docs/dem.md).
-    const std::size_t need = share_next_ + share_next_ / 4 + kShareBlock * static_cast<std::size_t>(workers);
+    const std::size_t need = share_next_ + share_next_ / 8 + kShareBlock * static_cast<std::size_t>(workers);
     shares_.reserve(6 * need);
     shares_.resize(6 * need);
   }

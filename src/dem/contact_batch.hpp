@@ -39,6 +39,67 @@ struct ContactSources {
   double* springs;  // 3 per list entry
 };
 
+/// The law of one lane, shared by both kernels (contact_force's arithmetic): from the overlap
+/// delta, the unit normal n from A to B, the velocity v of B's contact point relative to A's,
+/// r*, m* and the pair's coefficients, the normal force (>= 0) and the tangential force on A;
+/// the spring x is turned into the tangent plane and advanced by dt, in place.
+struct LaneLaw {
+  double fn, ft0, ft1, ft2;
+};
+template <ContactLaw kLaw>
+[[gnu::always_inline]] inline LaneLaw lane_law(double delta, double n0, double n1, double n2, double v0, double v1,
+                                               double v2, double r_star, double m_star, double e_star, double g_star,
+                                               double damping, double tangential_damping_ratio, double friction,
+                                               double linear_kn, const LinearStiffness& linear, double dt, double& x0,
+                                               double& x1, double& x2) {
+  const double vn = v0 * n0 + v1 * n1 + v2 * n2;
+  double kt, gamma_n, gamma_t, fn_elastic;
+  if constexpr (kLaw == ContactLaw::kHertzMindlin) {
+    const double root = std::sqrt(r_star * delta);
+    fn_elastic = 4.0 / 3.0 * e_star * root * delta;
+    const double sn = 2.0 * e_star * root;
+    kt = 8.0 * g_star * root;
+    gamma_n = damping * std::sqrt(2.0 / 3.0 * m_star * sn);
+    gamma_t = gamma_n * tangential_damping_ratio;
+  } else {
+    const double kn = linear_kn;
+    kt = linear.tangential_ratio * kn;
+    fn_elastic = kn * delta;
+    gamma_n = damping * std::sqrt(m_star * kn);
+    gamma_t = damping * std::sqrt(m_star * kt);
+  }
+  double fn = fn_elastic - gamma_n * vn;
+  fn = fn > 0.0 ? fn : 0.0;
+
+  const double vt0 = v0 - vn * n0, vt1 = v1 - vn * n1, vt2 = v2 - vn * n2;
+  // The spring turned into the tangent plane, keeping its length (where it has one).
+  const double xi_len2 = x0 * x0 + x1 * x1 + x2 * x2;
+  const bool has_length = xi_len2 > 0.0;
+  const double along = x0 * n0 + x1 * n1 + x2 * n2;
+  const double p0 = x0 - along * n0, p1 = x1 - along * n1, p2 = x2 - along * n2;
+  x0 = has_length ? p0 : x0, x1 = has_length ? p1 : x1, x2 = has_length ? p2 : x2;
+  const double len2 = x0 * x0 + x1 * x1 + x2 * x2;
+  const bool rescale = has_length && len2 > 0.0;
+  const double scale = std::sqrt(xi_len2 / (rescale ? len2 : 1.0));
+  x0 = rescale ? x0 * scale : x0, x1 = rescale ? x1 * scale : x1, x2 = rescale ? x2 * scale : x2;
+  x0 += vt0 * dt, x1 += vt1 * dt, x2 += vt2 * dt;
+  double ft0 = kt * x0 + gamma_t * vt0, ft1 = kt * x1 + gamma_t * vt1, ft2 = kt * x2 + gamma_t * vt2;
+  // Gross sliding: the force on the Coulomb cone, the spring consistent with it.
+  const double ft_len2 = ft0 * ft0 + ft1 * ft1 + ft2 * ft2;
+  const double limit = friction * fn;
+  const bool slide = ft_len2 > limit * limit;
+  const double ft_len = std::sqrt(ft_len2);
+  const double cone = ft_len > 0.0 ? limit / (ft_len > 0.0 ? ft_len : 1.0) : 0.0;
+  const double s0 = ft0 * cone, s1 = ft1 * cone, s2 = ft2 * cone;
+  const double kt_safe = kt > 0.0 ? kt : 1.0;
+  const double y0 = kt > 0.0 ? (s0 - gamma_t * vt0) / kt_safe : 0.0;
+  const double y1 = kt > 0.0 ? (s1 - gamma_t * vt1) / kt_safe : 0.0;
+  const double y2 = kt > 0.0 ? (s2 - gamma_t * vt2) / kt_safe : 0.0;
+  ft0 = slide ? s0 : ft0, ft1 = slide ? s1 : ft1, ft2 = slide ? s2 : ft2;
+  x0 = slide ? y0 : x0, x1 = slide ? y1 : x1, x2 = slide ? y2 : x2;
+  return {fn, ft0, ft1, ft2};
+}
+
 /// The contact law for lanes [0, b.count) of `b`; kRolling: some pair has rolling friction
 /// (without, the scalar law's rolling term is never taken, and the kernel leaves it out).
 template <ContactLaw kLaw, bool kRolling>
@@ -80,54 +141,13 @@ void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiff
     const double r_star = ri * rj / reach;
     const double m_star = 1.0 / (inv_mass[i] + inv_mass[j]);
 
-    // contact_force<true>.
-    const double vn = v0 * n0 + v1 * n1 + v2 * n2;
-    double kt, gamma_n, gamma_t, fn_elastic;
-    if constexpr (kLaw == ContactLaw::kHertzMindlin) {
-      const double root = std::sqrt(r_star * delta);
-      fn_elastic = 4.0 / 3.0 * c.e_star * root * delta;
-      const double sn = 2.0 * c.e_star * root;
-      kt = 8.0 * c.g_star * root;
-      gamma_n = c.damping * std::sqrt(2.0 / 3.0 * m_star * sn);
-      gamma_t = gamma_n * c.tangential_damping_ratio;
-    } else {
-      const double kn = b.linear_kn[l];
-      kt = linear.tangential_ratio * kn;
-      fn_elastic = kn * delta;
-      gamma_n = c.damping * std::sqrt(m_star * kn);
-      gamma_t = c.damping * std::sqrt(m_star * kt);
-    }
-    double fn = fn_elastic - gamma_n * vn;
-    fn = fn > 0.0 ? fn : 0.0;
-
-    const double vt0 = v0 - vn * n0, vt1 = v1 - vn * n1, vt2 = v2 - vn * n2;
+    // contact_force<true>: the normal and the tangential force, the spring advanced.
     double x0 = springs[k3], x1 = springs[k3 + 1], x2 = springs[k3 + 2];
-    // The spring turned into the tangent plane, keeping its length (where it has one).
-    const double xi_len2 = x0 * x0 + x1 * x1 + x2 * x2;
-    const bool has_length = xi_len2 > 0.0;
-    const double along = x0 * n0 + x1 * n1 + x2 * n2;
-    const double p0 = x0 - along * n0, p1 = x1 - along * n1, p2 = x2 - along * n2;
-    x0 = has_length ? p0 : x0, x1 = has_length ? p1 : x1, x2 = has_length ? p2 : x2;
-    const double len2 = x0 * x0 + x1 * x1 + x2 * x2;
-    const bool rescale = has_length && len2 > 0.0;
-    const double scale = std::sqrt(xi_len2 / (rescale ? len2 : 1.0));
-    x0 = rescale ? x0 * scale : x0, x1 = rescale ? x1 * scale : x1, x2 = rescale ? x2 * scale : x2;
-    x0 += vt0 * dt, x1 += vt1 * dt, x2 += vt2 * dt;
-    double ft0 = kt * x0 + gamma_t * vt0, ft1 = kt * x1 + gamma_t * vt1, ft2 = kt * x2 + gamma_t * vt2;
-    // Gross sliding: the force on the Coulomb cone, the spring consistent with it.
-    const double ft_len2 = ft0 * ft0 + ft1 * ft1 + ft2 * ft2;
-    const double limit = c.friction * fn;
-    const bool slide = ft_len2 > limit * limit;
-    const double ft_len = std::sqrt(ft_len2);
-    const double cone = ft_len > 0.0 ? limit / (ft_len > 0.0 ? ft_len : 1.0) : 0.0;
-    const double s0 = ft0 * cone, s1 = ft1 * cone, s2 = ft2 * cone;
-    const double kt_safe = kt > 0.0 ? kt : 1.0;
-    const double y0 = kt > 0.0 ? (s0 - gamma_t * vt0) / kt_safe : 0.0;
-    const double y1 = kt > 0.0 ? (s1 - gamma_t * vt1) / kt_safe : 0.0;
-    const double y2 = kt > 0.0 ? (s2 - gamma_t * vt2) / kt_safe : 0.0;
-    ft0 = slide ? s0 : ft0, ft1 = slide ? s1 : ft1, ft2 = slide ? s2 : ft2;
-    x0 = slide ? y0 : x0, x1 = slide ? y1 : x1, x2 = slide ? y2 : x2;
+    const double kn = kLaw == ContactLaw::kLinear ? b.linear_kn[l] : 0.0;  // (only the linear law has it)
+    const LaneLaw law = lane_law<kLaw>(delta, n0, n1, n2, v0, v1, v2, r_star, m_star, c.e_star, c.g_star, c.damping,
+                                       c.tangential_damping_ratio, c.friction, kn, linear, dt, x0, x1, x2);
     springs[k3] = x0, springs[k3 + 1] = x1, springs[k3 + 2] = x2;
+    const double fn = law.fn, ft0 = law.ft0, ft1 = law.ft1, ft2 = law.ft2;
 
     b.force[0][l] = ft0 - fn * n0, b.force[1][l] = ft1 - fn * n1, b.force[2][l] = ft2 - fn * n2;
     const double c0 = n1 * ft2 - n2 * ft1, c1 = n2 * ft0 - n0 * ft2, c2 = n0 * ft1 - n1 * ft0;
@@ -194,51 +214,13 @@ void wall_batch(WallBatch& b, const ContactSources& src, double* wall_springs, c
     const double r_star = ri;
     const double m_star = 1.0 / inv_mass[i];
 
-    const double vn = v0 * n0 + v1 * n1 + v2 * n2;
-    double kt, gamma_n, gamma_t, fn_elastic;
-    if constexpr (kLaw == ContactLaw::kHertzMindlin) {
-      const double root = std::sqrt(r_star * delta);
-      fn_elastic = 4.0 / 3.0 * b.e_star[l] * root * delta;
-      const double sn = 2.0 * b.e_star[l] * root;
-      kt = 8.0 * b.g_star[l] * root;
-      gamma_n = b.damping[l] * std::sqrt(2.0 / 3.0 * m_star * sn);
-      gamma_t = gamma_n * b.tangential_damping_ratio[l];
-    } else {
-      const double kn = b.linear_kn[l];
-      kt = linear.tangential_ratio * kn;
-      fn_elastic = kn * delta;
-      gamma_n = b.damping[l] * std::sqrt(m_star * kn);
-      gamma_t = b.damping[l] * std::sqrt(m_star * kt);
-    }
-    double fn = fn_elastic - gamma_n * vn;
-    fn = fn > 0.0 ? fn : 0.0;
-
-    const double vt0 = v0 - vn * n0, vt1 = v1 - vn * n1, vt2 = v2 - vn * n2;
     double x0 = springs[k3], x1 = springs[k3 + 1], x2 = springs[k3 + 2];
-    const double xi_len2 = x0 * x0 + x1 * x1 + x2 * x2;
-    const bool has_length = xi_len2 > 0.0;
-    const double along = x0 * n0 + x1 * n1 + x2 * n2;
-    const double p0 = x0 - along * n0, p1 = x1 - along * n1, p2 = x2 - along * n2;
-    x0 = has_length ? p0 : x0, x1 = has_length ? p1 : x1, x2 = has_length ? p2 : x2;
-    const double len2 = x0 * x0 + x1 * x1 + x2 * x2;
-    const bool rescale = has_length && len2 > 0.0;
-    const double scale = std::sqrt(xi_len2 / (rescale ? len2 : 1.0));
-    x0 = rescale ? x0 * scale : x0, x1 = rescale ? x1 * scale : x1, x2 = rescale ? x2 * scale : x2;
-    x0 += vt0 * dt, x1 += vt1 * dt, x2 += vt2 * dt;
-    double ft0 = kt * x0 + gamma_t * vt0, ft1 = kt * x1 + gamma_t * vt1, ft2 = kt * x2 + gamma_t * vt2;
-    const double ft_len2 = ft0 * ft0 + ft1 * ft1 + ft2 * ft2;
-    const double limit = b.friction[l] * fn;
-    const bool slide = ft_len2 > limit * limit;
-    const double ft_len = std::sqrt(ft_len2);
-    const double cone = ft_len > 0.0 ? limit / (ft_len > 0.0 ? ft_len : 1.0) : 0.0;
-    const double s0 = ft0 * cone, s1 = ft1 * cone, s2 = ft2 * cone;
-    const double kt_safe = kt > 0.0 ? kt : 1.0;
-    const double y0 = kt > 0.0 ? (s0 - gamma_t * vt0) / kt_safe : 0.0;
-    const double y1 = kt > 0.0 ? (s1 - gamma_t * vt1) / kt_safe : 0.0;
-    const double y2 = kt > 0.0 ? (s2 - gamma_t * vt2) / kt_safe : 0.0;
-    ft0 = slide ? s0 : ft0, ft1 = slide ? s1 : ft1, ft2 = slide ? s2 : ft2;
-    x0 = slide ? y0 : x0, x1 = slide ? y1 : x1, x2 = slide ? y2 : x2;
+    const double kn = kLaw == ContactLaw::kLinear ? b.linear_kn[l] : 0.0;  // (only the linear law has it)
+    const LaneLaw law = lane_law<kLaw>(delta, n0, n1, n2, v0, v1, v2, r_star, m_star, b.e_star[l], b.g_star[l],
+                                       b.damping[l], b.tangential_damping_ratio[l], b.friction[l], kn, linear, dt, x0,
+                                       x1, x2);
     springs[k3] = x0, springs[k3 + 1] = x1, springs[k3 + 2] = x2;
+    const double fn = law.fn, ft0 = law.ft0, ft1 = law.ft1, ft2 = law.ft2;
 
     b.force[0][l] = ft0 - fn * n0, b.force[1][l] = ft1 - fn * n1, b.force[2][l] = ft2 - fn * n2;
     double t0 = ri * (n1 * ft2 - n2 * ft1), t1 = ri * (n2 * ft0 - n0 * ft2), t2 = ri * (n0 * ft1 - n1 * ft0);

@@ -704,11 +704,17 @@ void DemSystem::wall_contacts(std::size_t i, double mi, double* f, double* t) {
   }
 }
 
+dem_detail::ContactSources DemSystem::contact_sources() {
+  const Particles& p = p_;
+  return {p.vx.data(), p.vy.data(), p.vz.data(), p.wx.data(), p.wy.data(), p.wz.data(), p.radius.data(),
+          p.inv_mass.data(), p.inv_inertia.data(), p.material.data(), coefficients_.data(),
+          static_cast<std::int32_t>(nm_ + 1), xi_.data()};
+}
+
 void DemSystem::init_forces(std::size_t b, std::size_t e) {
   // The start of each owned particle's sums (then its row, then the shares), so that the entry
   // pass only adds: zero (which the first half kick already left, once it has read the forces),
   // then the walls of the few particles near one. Gravity is the kick's.
-  const double* __restrict inv_mass = p_.inv_mass.data();
   double* __restrict fx = p_.fx.data();
   double* __restrict fy = p_.fy.data();
   double* __restrict fz = p_.fz.data();
@@ -719,7 +725,6 @@ void DemSystem::init_forces(std::size_t b, std::size_t e) {
 #pragma omp simd
     for (std::size_t i = b; i < e; ++i) fx[i] = fy[i] = fz[i] = tx[i] = ty[i] = tz[i] = 0.0;
   }
-  (void)inv_mass;
   if (s_.law == ContactLaw::kHertzMindlin)
     batched_wall_contacts<ContactLaw::kHertzMindlin>(b, e);
   else
@@ -733,9 +738,7 @@ void DemSystem::batched_wall_contacts(std::size_t b, std::size_t e) {
   // added in candidate order, as wall_contacts adds them.
   using dem_detail::kContactBatch;
   const Particles& p = p_;
-  const dem_detail::ContactSources src{p.vx.data(), p.vy.data(), p.vz.data(), p.wx.data(), p.wy.data(), p.wz.data(),
-                                       p.radius.data(), p.inv_mass.data(), p.inv_inertia.data(), p.material.data(),
-                                       coefficients_.data(), static_cast<std::int32_t>(nm_ + 1), xi_.data()};
+  const dem_detail::ContactSources src = contact_sources();
   double* __restrict fx = p_.fx.data();
   double* __restrict fy = p_.fy.data();
   double* __restrict fz = p_.fz.data();
@@ -861,9 +864,7 @@ void DemSystem::contact_batch(dem_detail::ContactBatch& b) {
   const int count = b.count;
   if (count == 0) return;
   const Particles& p = p_;
-  const dem_detail::ContactSources src{p.vx.data(), p.vy.data(), p.vz.data(), p.wx.data(), p.wy.data(), p.wz.data(),
-                                       p.radius.data(), p.inv_mass.data(), p.inv_inertia.data(), p.material.data(),
-                                       coefficients_.data(), static_cast<std::int32_t>(nm_ + 1), xi_.data()};
+  const dem_detail::ContactSources src = contact_sources();
   if constexpr (kLaw == ContactLaw::kLinear)
     for (int l = 0; l < count; ++l) {
       const std::size_t i = b.i[l], j = b.j[l];  // r* and m* as particle_contact computes them

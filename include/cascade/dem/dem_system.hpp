@@ -23,6 +23,7 @@ namespace cascade {
 
 namespace dem_detail {
 struct ContactBatch;
+struct ContactSources;
 }
 
 using Vec3 = std::array<double, 3>;
@@ -196,7 +197,8 @@ class DemSystem {
   template <bool kOwnedRows, ContactLaw kLaw, bool kWrap>
   std::size_t scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end);
   template <bool kOwnedRows, ContactLaw kLaw>
-  void contact_batch(dem_detail::ContactBatch& batch);  // the batch's contacts, into sums and shares; empties it
+  void contact_batch(dem_detail::ContactBatch& batch);
+  [[nodiscard]] dem_detail::ContactSources contact_sources();  // what the batched laws read (and the springs they advance)  // the batch's contacts, into sums and shares; empties it
   void add_shares(std::size_t b, std::size_t e);  // the partners' shares into f and t of [b, e)
   void finish_forces();  // the pending shares added (where no second half kick follows compute_forces)
   void wall_contacts(std::size_t i, double mi, double* f, double* t);  // particle i's, into f and t (pairs strategy)

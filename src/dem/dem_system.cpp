@@ -1400,6 +1400,7 @@ void DemSystem::restore(State st) {
   n_own_ = p_.size();
   check_particles();
   shares_pending_ = false;  // the checkpoint's forces are complete
+  forces_clear_ = false;
   step_ = st.step;
   time_ = st.time;
   rebuild(true);

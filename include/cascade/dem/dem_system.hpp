@@ -194,11 +194,11 @@ class DemSystem {
   void init_forces(std::size_t b, std::size_t e);
   template <bool kOwnedRows>
   std::size_t scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end);  // [pos, end): the worker's block of shares
-  template <bool kOwnedRows, ContactLaw kLaw, bool kWrap>
+  template <bool kOwnedRows, ContactLaw kLaw, bool kWrap>  // the scan, for one law, with or without periodic axes
   std::size_t scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end);
   template <bool kOwnedRows, ContactLaw kLaw>
-  void contact_batch(dem_detail::ContactBatch& batch);
-  [[nodiscard]] dem_detail::ContactSources contact_sources();  // what the batched laws read (and the springs they advance)  // the batch's contacts, into sums and shares; empties it
+  void contact_batch(dem_detail::ContactBatch& batch);  // the batch's contacts, into sums and shares; empties it
+  [[nodiscard]] dem_detail::ContactSources contact_sources();  // what the batched laws read (and the springs they advance)
   void add_shares(std::size_t b, std::size_t e);  // the partners' shares into f and t of [b, e)
   void finish_forces();  // the pending shares added (where no second half kick follows compute_forces)
   void wall_contacts(std::size_t i, double mi, double* f, double* t);  // particle i's, into f and t (pairs strategy)

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -43,7 +44,9 @@ std::string slurp(const fs::path& path) {
 fs::path with_version(const fs::path& path, std::uint32_t version) {
   std::string bytes = slurp(path);
   std::memcpy(&bytes[12], &version, sizeof version);
-  const fs::path out = path.parent_path() / ("v" + std::to_string(version) + ".bin");
+  char name[32];  // (std::string concatenation here draws a false -Wrestrict from GCC 12)
+  std::snprintf(name, sizeof name, "v%u.bin", static_cast<unsigned>(version));
+  const fs::path out = path.parent_path() / name;
   std::ofstream(out, std::ios::binary) << bytes;
   return out;
 }

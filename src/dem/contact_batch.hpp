@@ -173,14 +173,13 @@ void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiff
 }
 
 /// A batch of touching wall contacts (a particle and a plane): the particle, the candidate (its
-/// spring), the overlap, the plane's outward normal, the pair's coefficients.
+/// spring), the pair's coefficients (index into ContactSources::coefficients), the overlap, the
+/// plane's outward normal.
 struct WallBatch {
   int count = 0;
-  alignas(64) std::uint32_t i[kContactBatch], candidate[kContactBatch];
+  alignas(64) std::uint32_t i[kContactBatch], candidate[kContactBatch], coefficients[kContactBatch];
   alignas(64) double overlap[kContactBatch], normal[3][kContactBatch];
-  alignas(64) double e_star[kContactBatch], g_star[kContactBatch], damping[kContactBatch],
-      tangential_damping_ratio[kContactBatch], friction[kContactBatch], rolling_friction[kContactBatch],
-      linear_kn[kContactBatch];
+  alignas(64) double linear_kn[kContactBatch];  // the linear law's k_n
   // Out: the force and torque on the particle.
   alignas(64) double force[3][kContactBatch], torque[3][kContactBatch];
 };
@@ -199,10 +198,12 @@ void wall_batch(WallBatch& b, const ContactSources& src, double* wall_springs, c
   const double* __restrict radius = src.radius;
   const double* __restrict inv_mass = src.inv_mass;
   const double* __restrict inv_inertia = src.inv_inertia;
+  const PairCoefficients* __restrict table = src.coefficients;
   double* __restrict springs = wall_springs;
 #pragma omp simd
   for (int l = 0; l < count; ++l) {
     const std::uint32_t i = b.i[l], k3 = 3 * b.candidate[l];
+    const PairCoefficients& c = table[b.coefficients[l]];
     const double ri = radius[i];
     const double delta = b.overlap[l];
     const double n0 = -b.normal[0][l], n1 = -b.normal[1][l], n2 = -b.normal[2][l];
@@ -216,9 +217,8 @@ void wall_batch(WallBatch& b, const ContactSources& src, double* wall_springs, c
 
     double x0 = springs[k3], x1 = springs[k3 + 1], x2 = springs[k3 + 2];
     const double kn = kLaw == ContactLaw::kLinear ? b.linear_kn[l] : 0.0;  // (only the linear law has it)
-    const LaneLaw law = lane_law<kLaw>(delta, n0, n1, n2, v0, v1, v2, r_star, m_star, b.e_star[l], b.g_star[l],
-                                       b.damping[l], b.tangential_damping_ratio[l], b.friction[l], kn, linear, dt, x0,
-                                       x1, x2);
+    const LaneLaw law = lane_law<kLaw>(delta, n0, n1, n2, v0, v1, v2, r_star, m_star, c.e_star, c.g_star, c.damping,
+                                       c.tangential_damping_ratio, c.friction, kn, linear, dt, x0, x1, x2);
     springs[k3] = x0, springs[k3 + 1] = x1, springs[k3 + 2] = x2;
     const double fn = law.fn, ft0 = law.ft0, ft1 = law.ft1, ft2 = law.ft2;
 
@@ -227,9 +227,9 @@ void wall_batch(WallBatch& b, const ContactSources& src, double* wall_springs, c
     if constexpr (kRolling) {
       const double u0 = wi0, u1 = wi1, u2 = wi2;  // w_rel
       const double w = std::sqrt(u0 * u0 + u1 * u1 + u2 * u2);
-      const bool roll = b.rolling_friction[l] > 0.0 && w > 0.0;
+      const bool roll = c.rolling_friction > 0.0 && w > 0.0;
       const double w_safe = roll ? w : 1.0;
-      double m = b.rolling_friction[l] * r_star * fn;
+      double m = c.rolling_friction * r_star * fn;
       const double cap = w / (dt * inv_inertia[i]);
       m = cap < m ? cap : m;
       t0 = roll ? t0 - m * u0 / w_safe : t0, t1 = roll ? t1 - m * u1 / w_safe : t1, t2 = roll ? t2 - m * u2 / w_safe : t2;

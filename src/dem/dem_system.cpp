@@ -425,13 +425,11 @@ void DemSystem::rebuild(bool carry) {
   // On the axes that do not wrap, the grid covers only where the particles are now (a pile in
   // the lower half of its box: half the cells), which is all the list needs.
   if (n > 0) {
-    const double* g[3] = {gx, gy, gz};
+    const Box around = bounding_box({gx, n}, {gy, n}, {gz, n});
     Box box = *spec.domain;
     for (int a = 0; a < 3; ++a) {
       if (spec.periodic[a]) continue;
-      double lo = std::numeric_limits<double>::max(), hi = std::numeric_limits<double>::lowest();
-      for (std::size_t i = 0; i < n; ++i) lo = std::min(lo, g[a][i]), hi = std::max(hi, g[a][i]);
-      box.min[a] = std::max(box.min[a], lo), box.max[a] = std::min(box.max[a], hi);
+      box.min[a] = std::max(box.min[a], around.min[a]), box.max[a] = std::min(box.max[a], around.max[a]);
       if (!(box.max[a] >= box.min[a])) box.max[a] = box.min[a];  // (all outside: clamped anyway)
     }
     spec.domain = box;
@@ -774,14 +772,12 @@ void DemSystem::batched_wall_contacts(std::size_t b, std::size_t e) {
       }
       if (batch.count == kContactBatch) flush();
       const int l = batch.count++;
+      const std::size_t pair = coefficient_index(p.material[i], wall.material >= 0 ? wall.material : static_cast<int>(nm_));
       batch.i[l] = static_cast<std::uint32_t>(i), batch.candidate[l] = k, batch.overlap[l] = overlap;
+      batch.coefficients[l] = static_cast<std::uint32_t>(pair);
       for (int a = 0; a < 3; ++a) batch.normal[a][l] = wall.normal[a];
-      const PairCoefficients& c = coefficients(p.material[i], wall.material >= 0 ? wall.material : static_cast<int>(nm_));
-      batch.e_star[l] = c.e_star, batch.g_star[l] = c.g_star, batch.damping[l] = c.damping;
-      batch.tangential_damping_ratio[l] = c.tangential_damping_ratio;
-      batch.friction[l] = c.friction, batch.rolling_friction[l] = c.rolling_friction;
       if constexpr (kLaw == ContactLaw::kLinear)  // r* and m* as wall_contacts has them
-        batch.linear_kn[l] = linear_normal_stiffness(s_.linear, c, ri, 1.0 / p.inv_mass[i]);
+        batch.linear_kn[l] = linear_normal_stiffness(s_.linear, coefficients_[pair], ri, 1.0 / p.inv_mass[i]);
     }
   }
   flush();

@@ -9,10 +9,6 @@
 
 namespace cascade {
 
-namespace {
-
-// Bounding box of the finite coordinates (one pass, vectorised: non-finite values are masked
-// out by selects); a set with none gives the unit box at the origin.
 Box bounding_box(std::span<const double> x, std::span<const double> y, std::span<const double> z) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   constexpr double kMax = std::numeric_limits<double>::max();
@@ -35,6 +31,8 @@ Box bounding_box(std::span<const double> x, std::span<const double> y, std::span
     if (box.min[a] > box.max[a]) box.min[a] = 0.0, box.max[a] = 1.0;
   return box;
 }
+
+namespace {
 
 // Cells along one axis for a cell edge of at least `cell`: floor(extent / cell), at least 1.
 std::uint64_t cells_along(double extent, double cell) {

@@ -205,9 +205,10 @@ class DemSystem {
   template <ContactLaw kLaw>
   void batched_wall_contacts(std::size_t b, std::size_t e);  // those of [b, e), added to the forces (SIMD)
   void pair_strategy_forces();  // compute_forces for ForceStrategy::kPairs
-  [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const {
-    return coefficients_[static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b)];
+  [[nodiscard]] std::size_t coefficient_index(int a, int b) const {  // materials a, b (nm: a rigid wall)
+    return static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b);
   }
+  [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const { return coefficients_[coefficient_index(a, b)]; }
 
   // Minimum image on the periodic axes (d = x_j - x_i); the one rule for forces and stats.
   void min_image(double* d) const {

@@ -26,6 +26,10 @@ struct Box {
   std::array<double, 3> max{};
 };
 
+/// Bounding box of the finite coordinates (one pass, vectorised: non-finite values are masked
+/// out by selects); a set with none gives the unit box at the origin.
+[[nodiscard]] Box bounding_box(std::span<const double> x, std::span<const double> y, std::span<const double> z);
+
 /// How to lay the grid over the particles.
 struct GridSpec {
   /// Smallest allowed cell edge: the largest interaction distance (see cell_size.hpp).

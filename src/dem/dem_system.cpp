@@ -37,8 +37,6 @@ constexpr std::size_t kShareBlock = 64;  // shares a worker takes from the store
 constexpr std::size_t kStoreCheck = 1000;  // steps between looks at the share store's size (give_back_shares)
 constexpr std::uint32_t kNoShare = 0xffffffffu;  // a batch lane whose partner is a ghost
 
-double dot(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
 // Velocity of the surface point at lever · n from the centre: v + ω × (lever n).
 void surface_velocity(const double* v, const double* w, double lever, const double* n, double* out) {
   out[0] = v[0] + lever * (w[1] * n[2] - w[2] * n[1]);

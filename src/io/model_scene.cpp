@@ -93,7 +93,6 @@ RenderSettings parse_render(const toml::table& root, std::string_view file) {
 
 namespace {
 
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 // A block [min, max] filled with a cubic lattice of spacing dx (points at min + (k + ½) dx).
 struct Block {

@@ -16,6 +16,7 @@
 
 #include <toml++/toml.h>
 
+#include "cascade/core/math.hpp"
 #include "cascade/core/error.hpp"
 #include "cascade/geometry/shapes.hpp"
 #include "cascade/io/scene.hpp"
@@ -24,7 +25,6 @@
 
 namespace cascade::scene_detail {
 
-using Vec3 = std::array<double, 3>;
 
 inline std::size_t line_of(const toml::node& n) { return n.source().begin.line; }
 

@@ -13,10 +13,6 @@ namespace cascade::models {
 
 namespace {
 
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
 Vec3 unit_vector(Random& rng) {
   const double z = rng.uniform(-1, 1), phi = 2 * std::numbers::pi * rng.uniform(), s = std::sqrt(1 - z * z);
   return {s * std::cos(phi), s * std::sin(phi), z};

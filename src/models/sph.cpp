@@ -17,7 +17,6 @@ WendlandC2::WendlandC2(double support) : h(support), sigma(21.0 / (2.0 * std::nu
 
 namespace {
 
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 // Σ W over an infinite cubic lattice of spacing dx around one of its points (self included):
 // the particle mass ρ0 / Σ then gives exactly ρ0 in a full lattice, so water at rest starts

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "cascade/core/math.hpp"
 #include "cascade/core/aligned_vector.hpp"
 #include "cascade/core/balanced_chunks.hpp"
 #include "cascade/dem/contact_law.hpp"
@@ -26,7 +27,6 @@ struct ContactBatch;
 struct ContactSources;
 }
 
-using Vec3 = std::array<double, 3>;
 
 /// An infinite plane; particles live on the side the normal points to.
 struct Wall {

@@ -8,9 +8,11 @@
 #include <string_view>
 #include <vector>
 
+#include "cascade/core/math.hpp"
+
 namespace cascade::geometry {
 
-using Vec3 = std::array<double, 3>;
+using cascade::Vec3;
 using Mat3 = std::array<std::array<double, 3>, 3>;  ///< row-major
 
 /// Vertices and triangles (indices into the vertices, counter-clockwise seen from outside).

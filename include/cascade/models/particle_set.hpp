@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
+#include "cascade/core/math.hpp"
 #include "cascade/core/aligned_vector.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 
 namespace cascade {
 
-using Vec3 = std::array<double, 3>;
 
 /// An infinite plane; particles live on the side the normal points to.
 struct Plane {

@@ -11,9 +11,11 @@
 #include <string>
 #include <vector>
 
+#include "cascade/core/math.hpp"
+
 namespace cascade::render {
 
-using Vec3 = std::array<double, 3>;
+using cascade::Vec3;
 
 struct Camera {
   Vec3 eye{0, -3, 1};

@@ -37,78 +37,17 @@ constexpr std::size_t kShareBlock = 64;  // shares a worker takes from the store
 constexpr std::size_t kStoreCheck = 1000;  // steps between looks at the share store's size (give_back_shares)
 constexpr std::uint32_t kNoShare = 0xffffffffu;  // a batch lane whose partner is a ghost
 
-// Velocity of the surface point at lever · n from the centre: v + ω × (lever n).
-void surface_velocity(const double* v, const double* w, double lever, const double* n, double* out) {
-  out[0] = v[0] + lever * (w[1] * n[2] - w[2] * n[1]);
-  out[1] = v[1] + lever * (w[2] * n[0] - w[0] * n[2]);
-  out[2] = v[2] + lever * (w[0] * n[1] - w[1] * n[0]);
-}
-
-// Body A of a contact, seen from A: n is the unit normal from A towards B, and everything is
-// computed so that B's own evaluation (with n → -n) gives the exact negatives, bit for bit.
-struct ContactInput {
-  double overlap;        // δ > 0
-  double n[3];           // unit normal from A to B
-  double v_rel[3];       // velocity of B's contact point minus A's
-  double w_rel[3];       // ω_A - ω_B (rolling)
-  double r_star, m_star;
-  double linear_kn;      // linear law: normal stiffness of this pair
-  double lever_a;        // distance from A's centre to the contact point
-  double lever_b;        // the same for B (the pairs strategy also returns B's torque)
-  double inv_inertia_sum;  // 1/I_A + 1/I_B (rolling torque limiter)
-};
-
-struct ContactOutput {
-  double force[3];   // on A (on B: exactly the negative)
-  double torque[3];  // on A
-  double torque_b[3];  // on B, only with kTorqueB: bit for bit what B's own evaluation (n → -n) gives
-  double normal_force;
-};
-
-// Hertz–Mindlin or linear spring-dashpot contact; updates the tangential spring xi (relative
-// tangential displacement of B with respect to A) by one step dt. B's torque (torque_b) only
-// with kTorqueB: only the pairs strategy, which evaluates each pair once, needs it.
-template <bool kTorqueB = false>
-[[gnu::always_inline]] inline ContactOutput contact_force(ContactLaw law, const LinearStiffness& linear,
-                                                          const PairCoefficients& c, const ContactInput& in,
-                                                          double* xi, double dt) {
-  // The law itself is the batched kernel's lane_law (contact_batch.hpp): one source for the
-  // scalar and the SIMD evaluation, so both give the same bits.
-  auto evaluate = [&]<ContactLaw kLaw>() {
-    return dem_detail::lane_law<kLaw>(in.overlap, in.n[0], in.n[1], in.n[2], in.v_rel[0], in.v_rel[1], in.v_rel[2],
-                                      in.r_star, in.m_star, c.e_star, c.g_star, c.damping, c.tangential_damping_ratio,
-                                      c.friction, in.linear_kn, linear, dt, xi[0], xi[1], xi[2]);
-  };
-  const dem_detail::LaneLaw l = law == ContactLaw::kHertzMindlin ? evaluate.template operator()<ContactLaw::kHertzMindlin>()
-                                                                 : evaluate.template operator()<ContactLaw::kLinear>();
-  const double fn = l.fn;
-  const double ft[3] = {l.ft0, l.ft1, l.ft2};
-
-  ContactOutput out;
-  out.normal_force = fn;
-  for (int a = 0; a < 3; ++a) out.force[a] = ft[a] - fn * in.n[a];
-  // Torque of the tangential force about A's centre: lever arm lever_a · n.
-  out.torque[0] = in.lever_a * (in.n[1] * ft[2] - in.n[2] * ft[1]);
-  out.torque[1] = in.lever_a * (in.n[2] * ft[0] - in.n[0] * ft[2]);
-  out.torque[2] = in.lever_a * (in.n[0] * ft[1] - in.n[1] * ft[0]);
-  if constexpr (kTorqueB) {
-    out.torque_b[0] = in.lever_b * (in.n[1] * ft[2] - in.n[2] * ft[1]);
-    out.torque_b[1] = in.lever_b * (in.n[2] * ft[0] - in.n[0] * ft[2]);
-    out.torque_b[2] = in.lever_b * (in.n[0] * ft[1] - in.n[1] * ft[0]);
-  }
-  if (c.rolling_friction > 0.0) {
-    // Constant directional torque against the relative rotation, limited so that it cannot
-    // reverse the relative rotation within one step.
-    const double w = std::sqrt(dot(in.w_rel, in.w_rel));
-    if (w > 0.0) {
-      double m = c.rolling_friction * in.r_star * fn;
-      m = std::min(m, w / (dt * in.inv_inertia_sum));
-      for (int a = 0; a < 3; ++a) {
-        out.torque[a] -= m * in.w_rel[a] / w;
-        if constexpr (kTorqueB) out.torque_b[a] -= m * -in.w_rel[a] / w;  // B sees -w_rel
-      }
-    }
-  }
+// The scalar law: contact_model.hpp's evaluate with V = double, dispatched on the law at run
+// time (the batched kernels take it as a template argument). One source for the scalar and
+// the SIMD evaluation, so both give the same bits.
+contact::ContactForces<double> contact_force(ContactLaw law, const LinearStiffness& linear, const PairCoefficients& pc,
+                                             const contact::ContactPoint<double>& in, double* xi, double dt) {
+  const auto c = contact::Coefficients<double>::of(pc);
+  const contact::Lanes3<double> spring{xi[0], xi[1], xi[2]};
+  const auto out = law == ContactLaw::kHertzMindlin
+                       ? contact::evaluate<ContactLaw::kHertzMindlin, true>(in, c, linear.tangential_ratio, dt, spring)
+                       : contact::evaluate<ContactLaw::kLinear, true>(in, c, linear.tangential_ratio, dt, spring);
+  xi[0] = out.spring.x, xi[1] = out.spring.y, xi[2] = out.spring.z;
   return out;
 }
 
@@ -642,37 +581,21 @@ struct ContactArrays {
 
 // The contact of owner i and partner j that touch (d = x_j - x_i, minimum image, d2 = |d|²),
 // with i's force and torque and j's torque (torque_b); advances the spring xi by dt.
-[[gnu::noinline]] ContactOutput particle_contact(const ContactArrays& a, std::size_t i, std::size_t j,
-                                                 const double* d, double d2, const PairCoefficients& c,
-                                                 ContactLaw law, const LinearStiffness& lin, double* xi,
-                                                 double dt) {
-  const double ri = a.radius[i], rj = a.radius[j];
-  const double reach = ri + rj;
-  const double dist = std::sqrt(d2);
-  const double inv_dist = 1.0 / dist;
-  ContactInput in;
-  in.overlap = reach - dist;
-  for (int k = 0; k < 3; ++k) in.n[k] = d[k] * inv_dist;
-  const double vi[3] = {a.vx[i], a.vy[i], a.vz[i]}, wi[3] = {a.wx[i], a.wy[i], a.wz[i]};
-  const double vj[3] = {a.vx[j], a.vy[j], a.vz[j]}, wj[3] = {a.wx[j], a.wy[j], a.wz[j]};
-  // Contact-point velocities, with lever +ri for i and -rj for j.
-  double ci[3], cj[3];
-  surface_velocity(vi, wi, ri, in.n, ci);
-  surface_velocity(vj, wj, -rj, in.n, cj);
-  for (int k = 0; k < 3; ++k) in.v_rel[k] = cj[k] - ci[k], in.w_rel[k] = wi[k] - wj[k];
-  in.r_star = ri * rj / reach;
-  in.m_star = 1.0 / (a.inv_mass[i] + a.inv_mass[j]);
+[[gnu::noinline]] contact::ContactForces<double> particle_contact(const ContactArrays& a, std::size_t i, std::size_t j,
+                                                                  const double* d, double d2, const PairCoefficients& c,
+                                                                  ContactLaw law, const LinearStiffness& lin,
+                                                                  double* xi, double dt) {
+  contact::ContactPoint<double> in = contact::sphere_pair<double>(
+      {d[0], d[1], d[2]}, d2, {a.vx[i], a.vy[i], a.vz[i]}, {a.wx[i], a.wy[i], a.wz[i]}, a.radius[i], a.inv_mass[i],
+      a.inv_inertia[i], {a.vx[j], a.vy[j], a.vz[j]}, {a.wx[j], a.wy[j], a.wz[j]}, a.radius[j], a.inv_mass[j],
+      a.inv_inertia[j]);
   in.linear_kn = law == ContactLaw::kLinear ? linear_normal_stiffness(lin, c, in.r_star, in.m_star) : 0.0;
-  in.lever_a = ri;
-  in.lever_b = rj;
-  in.inv_inertia_sum = a.inv_inertia[i] + a.inv_inertia[j];
-  return contact_force<true>(law, lin, c, in, xi, dt);
+  return contact_force(law, lin, c, in, xi, dt);
 }
-
 
 }  // namespace
 
-void DemSystem::wall_contacts(std::size_t i, double mi, double* f, double* t) {
+void DemSystem::wall_contacts(std::size_t i, double* f, double* t) {
   const Particles& p = p_;
   const double ri = p.radius[i];
   for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
@@ -685,23 +608,14 @@ void DemSystem::wall_contacts(std::size_t i, double mi, double* f, double* t) {
       xi[0] = xi[1] = xi[2] = 0.0;
       continue;
     }
-    ContactInput in;
-    in.overlap = overlap;
-    for (int a = 0; a < 3; ++a) in.n[a] = -wall.normal[a];
-    double ci[3];
-    const double vi[3] = {p.vx[i], p.vy[i], p.vz[i]};
-    const double wi[3] = {p.wx[i], p.wy[i], p.wz[i]};
-    surface_velocity(vi, wi, ri, in.n, ci);
-    for (int a = 0; a < 3; ++a) in.v_rel[a] = -ci[a], in.w_rel[a] = wi[a];
-    in.r_star = ri;
-    in.m_star = mi;
-    in.lever_a = ri;
-    in.lever_b = 0.0;
-    in.inv_inertia_sum = p.inv_inertia[i];
+    contact::ContactPoint<double> in = contact::sphere_on_fixed<double>(
+        overlap, {wall.normal[0], wall.normal[1], wall.normal[2]}, {p.vx[i], p.vy[i], p.vz[i]},
+        {p.wx[i], p.wy[i], p.wz[i]}, ri, p.inv_mass[i], p.inv_inertia[i]);
     const PairCoefficients& c = coefficients(p.material[i], wall.material >= 0 ? wall.material : static_cast<int>(nm_));
     in.linear_kn = s_.law == ContactLaw::kLinear ? linear_normal_stiffness(s_.linear, c, in.r_star, in.m_star) : 0.0;
-    const ContactOutput out = contact_force(s_.law, s_.linear, c, in, xi, s_.dt);
-    for (int a = 0; a < 3; ++a) f[a] += out.force[a], t[a] += out.torque[a];
+    const auto out = contact_force(s_.law, s_.linear, c, in, xi, s_.dt);
+    f[0] += out.force.x, f[1] += out.force.y, f[2] += out.force.z;
+    t[0] += out.torque_a.x, t[1] += out.torque_a.y, t[2] += out.torque_a.z;
   }
 }
 
@@ -1011,10 +925,12 @@ void DemSystem::pair_strategy_forces() {
         double* r = entry + 12 * std::size_t{k};
         double* xi = &xi_[3 * std::size_t{k}];
         if (d2 < reach * reach) {
-          const ContactOutput out = particle_contact(arrays, i, j, d, d2, coefficients(p.material[i], p.material[j]),
-                                                     s_.law, s_.linear, xi, s_.dt);
-          for (int a = 0; a < 3; ++a)
-            r[a] = out.force[a], r[3 + a] = out.torque[a], r[6 + a] = -out.force[a], r[9 + a] = out.torque_b[a];
+          const auto out = particle_contact(arrays, i, j, d, d2, coefficients(p.material[i], p.material[j]), s_.law,
+                                            s_.linear, xi, s_.dt);
+          const double f[3] = {out.force.x, out.force.y, out.force.z};
+          const double ta[3] = {out.torque_a.x, out.torque_a.y, out.torque_a.z};
+          const double tb[3] = {out.torque_b.x, out.torque_b.y, out.torque_b.z};
+          for (int a = 0; a < 3; ++a) r[a] = f[a], r[3 + a] = ta[a], r[6 + a] = -f[a], r[9 + a] = tb[a];
         } else {
           for (int a = 0; a < 12; ++a) r[a] = 0.0;
           xi[0] = xi[1] = xi[2] = 0.0;
@@ -1023,10 +939,9 @@ void DemSystem::pair_strategy_forces() {
   });
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
-      const double mi = 1.0 / p.inv_mass[i];
       double f[3] = {0.0, 0.0, 0.0};  // gravity: added by the kick
       double t[3] = {0, 0, 0};
-      wall_contacts(i, mi, f, t);
+      wall_contacts(i, f, t);
       for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
         const double* r = entry + 12 * std::size_t{k};
         for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];

@@ -210,7 +210,7 @@ class DemSystem {
   [[nodiscard]] dem_detail::ContactSources contact_sources();  // what the batched laws read (and the springs they advance)
   void add_shares(std::size_t b, std::size_t e);  // the partners' shares into f and t of [b, e)
   void finish_forces();  // the pending shares added (where no second half kick follows compute_forces)
-  void wall_contacts(std::size_t i, double mi, double* f, double* t);  // particle i's, into f and t (pairs strategy)
+  void wall_contacts(std::size_t i, double* f, double* t);  // particle i's, into f and t (pairs strategy)
   template <ContactLaw kLaw>
   void batched_wall_contacts(std::size_t b, std::size_t e);  // those of [b, e), added to the forces (SIMD)
   void pair_strategy_forces();  // compute_forces for ForceStrategy::kPairs

@@ -1,0 +1,257 @@
+#pragma once
+/// \file The sphere contact law, written once as small evaluators over a lane type V: `double`
+/// (one contact; also what `#pragma omp simd` loops vectorise) or `simd::Vec` (kLanes contacts
+/// at once). Branches are selects that keep the untaken side's value, and only operations that
+/// round as their scalar twins do are used (simd.hpp), so every instantiation gives the same
+/// bits (tests/dem/test_contact_model.cpp). The sub-models follow LAMMPS GRANULAR's split:
+///
+///   normal (Hertz | Linear: elastic force, stiffnesses, damping coefficients)
+///   + viscoelastic normal force (dashpot, no attraction)
+///   + tangential (Mindlin spring with history, the Coulomb cone; docs/dem.md)
+///   + rolling (constant directional torque, limited per step; in `evaluate`)
+///
+/// `evaluate` composes them for one contact point given its kinematics (ContactPoint); the
+/// callers (sphere pairs, plane walls, sphere–mesh-body contacts, in scalar loops or batches)
+/// only build the kinematics and scatter the result. A new normal model is a struct with
+/// `stiffness()`; docs/architecture.md "A new contact law" has the recipe.
+
+#include <type_traits>
+
+#include "cascade/core/simd.hpp"
+#include "cascade/dem/contact_law.hpp"
+
+namespace cascade::contact {
+
+using simd::select;
+using simd::vsqrt;
+
+/// Both masks (for V = double, a bool: `&` of two bools would be an int).
+template <class M>
+[[gnu::always_inline]] inline M both(const M& a, const M& b) {
+  return a & b;
+}
+[[gnu::always_inline]] inline bool both(bool a, bool b) { return a && b; }
+
+/// Three components, each a lane value.
+template <class V>
+struct Lanes3 {
+  V x, y, z;
+};
+template <class V>
+[[gnu::always_inline]] inline V dot(const Lanes3<V>& a, const Lanes3<V>& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+/// a × b, component by component as the textbook writes it.
+template <class V>
+[[gnu::always_inline]] inline Lanes3<V> cross(const Lanes3<V>& a, const Lanes3<V>& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
+/// What a contact point is, seen from body A: the overlap δ > 0, the unit normal from A to B,
+/// the velocity of B's contact point relative to A's, the relative spin ω_A − ω_B (rolling),
+/// the effective radius and mass, A's lever (centre to contact point, along n) and B's, and
+/// 1/I_A + 1/I_B (rolling limiter). `linear_kn`: the linear law's k_n for this pair (a pow:
+/// computed where it is cheap), unused by Hertz.
+template <class V>
+struct ContactPoint {
+  V delta;
+  Lanes3<V> n, v_rel, w_rel;
+  V r_star, m_star, lever_a, lever_b, inv_inertia_sum, linear_kn;
+};
+
+/// The pair's coefficients, lane by lane (PairCoefficients).
+template <class V>
+struct Coefficients {
+  V e_star, g_star, damping, tangential_damping_ratio, friction, rolling_friction;
+  static Coefficients of(const PairCoefficients& c) {
+    return {V(c.e_star), V(c.g_star), V(c.damping), V(c.tangential_damping_ratio), V(c.friction),
+            V(c.rolling_friction)};
+  }
+};
+
+/// What a normal model gives the others at overlap δ.
+template <class V>
+struct Stiffness {
+  V fn_elastic;  ///< elastic normal force
+  V kt;          ///< tangential spring stiffness
+  V gamma_n;     ///< normal dashpot
+  V gamma_t;     ///< tangential dashpot
+};
+
+/// Hertz normal force with Mindlin's no-slip tangential stiffness; damping after Tsuji et al.
+/// (1992), scaled so that the restitution is exactly e (docs/dem.md).
+struct Hertz {
+  template <class V>
+  [[gnu::always_inline]] static Stiffness<V> stiffness(const ContactPoint<V>& p, const Coefficients<V>& c,
+                                                       double /*tangential_ratio*/) {
+    const V root = vsqrt(p.r_star * p.delta);
+    const V fn_elastic = V(4.0 / 3.0) * c.e_star * root * p.delta;
+    const V sn = V(2.0) * c.e_star * root;
+    const V kt = V(8.0) * c.g_star * root;
+    const V gamma_n = c.damping * vsqrt(V(2.0 / 3.0) * p.m_star * sn);
+    return {fn_elastic, kt, gamma_n, gamma_n * c.tangential_damping_ratio};
+  }
+};
+
+/// Linear spring-dashpot (Cundall & Strack 1979): k_n given or derived, k_t = ratio · k_n.
+struct Linear {
+  template <class V>
+  [[gnu::always_inline]] static Stiffness<V> stiffness(const ContactPoint<V>& p, const Coefficients<V>& c,
+                                                       double tangential_ratio) {
+    const V kn = p.linear_kn;
+    const V kt = V(tangential_ratio) * kn;
+    return {kn * p.delta, kt, c.damping * vsqrt(p.m_star * kn), c.damping * vsqrt(p.m_star * kt)};
+  }
+};
+
+/// The normal model of a ContactLaw.
+template <ContactLaw kLaw>
+using NormalModel = std::conditional_t<kLaw == ContactLaw::kHertzMindlin, Hertz, Linear>;
+
+/// Elastic force minus the dashpot, clamped at zero: contacts push, never pull.
+template <class V>
+[[gnu::always_inline]] inline V viscoelastic_normal(const Stiffness<V>& k, const V& vn) {
+  const V fn = k.fn_elastic - k.gamma_n * vn;
+  return select(fn > V(0.0), fn, V(0.0));
+}
+
+/// Mindlin's tangential spring with history and the Coulomb cone: the spring ξ (B's tangential
+/// displacement relative to A) is turned into the tangent plane keeping its length, advanced by
+/// v_t dt; the force is k_t ξ + γ_t v_t, and in gross sliding it is put on the cone with the
+/// spring alone holding it (docs/dem.md "The tangential dashpot in sliding"). Returns the
+/// tangential force on A; advances `spring` in place.
+template <class V>
+[[gnu::always_inline]] inline Lanes3<V> mindlin_tangential(Lanes3<V>& spring, const Lanes3<V>& n, const Lanes3<V>& vt,
+                                                           const Stiffness<V>& k, const V& limit, double dt) {
+  V x0 = spring.x, x1 = spring.y, x2 = spring.z;
+  const V xi_len2 = x0 * x0 + x1 * x1 + x2 * x2;
+  const auto has_length = xi_len2 > V(0.0);
+  const V along = x0 * n.x + x1 * n.y + x2 * n.z;
+  const V p0 = x0 - along * n.x, p1 = x1 - along * n.y, p2 = x2 - along * n.z;
+  x0 = select(has_length, p0, x0), x1 = select(has_length, p1, x1), x2 = select(has_length, p2, x2);
+  const V len2 = x0 * x0 + x1 * x1 + x2 * x2;
+  const auto rescale = both(has_length, len2 > V(0.0));
+  const V scale = vsqrt(xi_len2 / select(rescale, len2, V(1.0)));
+  x0 = select(rescale, x0 * scale, x0), x1 = select(rescale, x1 * scale, x1), x2 = select(rescale, x2 * scale, x2);
+  const V step(dt);
+  x0 = x0 + vt.x * step, x1 = x1 + vt.y * step, x2 = x2 + vt.z * step;
+  V ft0 = k.kt * x0 + k.gamma_t * vt.x, ft1 = k.kt * x1 + k.gamma_t * vt.y, ft2 = k.kt * x2 + k.gamma_t * vt.z;
+  // Setting the spring to (cone - dashpot) / k_t instead would leave it pointing against the
+  // slip when the dashpot outweighs the cone (the first steps of a damped impact), and once
+  // k_t ~ sqrt(delta) grows the clipped force lands on the wrong side: friction along the slip.
+  const V ft_len2 = ft0 * ft0 + ft1 * ft1 + ft2 * ft2;
+  const auto slide = ft_len2 > limit * limit;
+  const V ft_len = vsqrt(ft_len2);
+  const auto has_force = ft_len > V(0.0);
+  const V cone = select(has_force, limit / select(has_force, ft_len, V(1.0)), V(0.0));
+  const V s0 = ft0 * cone, s1 = ft1 * cone, s2 = ft2 * cone;
+  const auto has_kt = k.kt > V(0.0);
+  const V kt_safe = select(has_kt, k.kt, V(1.0));
+  const V y0 = select(has_kt, s0 / kt_safe, V(0.0));
+  const V y1 = select(has_kt, s1 / kt_safe, V(0.0));
+  const V y2 = select(has_kt, s2 / kt_safe, V(0.0));
+  ft0 = select(slide, s0, ft0), ft1 = select(slide, s1, ft1), ft2 = select(slide, s2, ft2);
+  spring = {select(slide, y0, x0), select(slide, y1, x1), select(slide, y2, x2)};
+  return {ft0, ft1, ft2};
+}
+
+/// What a contact gives: the force on A (on B: exactly its negative), the torques on A and
+/// on B, the normal force F_n >= 0 and the spring advanced by one step.
+template <class V>
+struct ContactForces {
+  Lanes3<V> force, torque_a, torque_b;
+  V fn;
+  Lanes3<V> spring;
+};
+
+/// The whole law at one contact point: kLaw's normal model, the viscoelastic normal force, the
+/// tangential spring (advanced in place) and, with kRolling, the rolling torque (without, no
+/// pair has rolling friction and the term is left out). `tangential_ratio`: the linear law's
+/// k_t / k_n. Everything by value: a loop under `#pragma omp simd` turns a local whose address
+/// is taken into an array per lane, and GCC then no longer vectorises the loop.
+template <ContactLaw kLaw, bool kRolling, class V>
+[[gnu::always_inline]] inline ContactForces<V> evaluate(const ContactPoint<V> p, const Coefficients<V> c,
+                                                        double tangential_ratio, double dt, const Lanes3<V> spring) {
+  const Stiffness<V> k = NormalModel<kLaw>::stiffness(p, c, tangential_ratio);
+  const V vn = dot(p.v_rel, p.n);
+  const V fn = viscoelastic_normal(k, vn);
+  const Lanes3<V> vt{p.v_rel.x - vn * p.n.x, p.v_rel.y - vn * p.n.y, p.v_rel.z - vn * p.n.z};
+  ContactForces<V> out;
+  out.spring = spring;
+  const Lanes3<V> ft = mindlin_tangential(out.spring, p.n, vt, k, c.friction * fn, dt);
+  out.fn = fn;
+  out.force = {ft.x - fn * p.n.x, ft.y - fn * p.n.y, ft.z - fn * p.n.z};
+  const Lanes3<V> arm = cross(p.n, ft);  // the torque of ft about a centre at lever 1 along n
+  out.torque_a = {p.lever_a * arm.x, p.lever_a * arm.y, p.lever_a * arm.z};
+  out.torque_b = {p.lever_b * arm.x, p.lever_b * arm.y, p.lever_b * arm.z};
+  if constexpr (kRolling) {
+    // Rolling friction: a torque of magnitude μ_r r* F_n against the relative rotation,
+    // limited so that it cannot reverse it within one step; B sees the opposite spin.
+    const Lanes3<V> u = p.w_rel;
+    const V w = vsqrt(dot(u, u));
+    const auto roll = both(c.rolling_friction > V(0.0), w > V(0.0));
+    const V w_safe = select(roll, w, V(1.0));
+    V m = c.rolling_friction * p.r_star * fn;
+    const V cap = w / (V(dt) * p.inv_inertia_sum);
+    m = select(cap < m, cap, m);
+    const Lanes3<V> a = out.torque_a, b = out.torque_b;
+    out.torque_a = {select(roll, a.x - m * u.x / w_safe, a.x), select(roll, a.y - m * u.y / w_safe, a.y),
+         select(roll, a.z - m * u.z / w_safe, a.z)};
+    out.torque_b = {select(roll, b.x - m * -u.x / w_safe, b.x), select(roll, b.y - m * -u.y / w_safe, b.y),
+         select(roll, b.z - m * -u.z / w_safe, b.z)};
+  }
+  return out;
+}
+
+/// Kinematics of a contact between spheres i (A) and j (B) with centre offset d = x_j − x_i,
+/// |d|² = d2 < (r_i + r_j)²: contact-point velocities with levers +r_i and −r_j.
+template <class V>
+[[gnu::always_inline]] inline ContactPoint<V> sphere_pair(const Lanes3<V> d, const V d2, const Lanes3<V> vi,
+                                                          const Lanes3<V> wi, const V ri, const V inv_mass_i,
+                                                          const V inv_inertia_i, const Lanes3<V> vj,
+                                                          const Lanes3<V> wj, const V rj, const V inv_mass_j,
+                                                          const V inv_inertia_j) {
+  ContactPoint<V> p;
+  const V reach = ri + rj;
+  const V dist = vsqrt(d2);
+  const V inv_dist = V(1.0) / dist;
+  p.delta = reach - dist;
+  p.n = {d.x * inv_dist, d.y * inv_dist, d.z * inv_dist};
+  const Lanes3<V> ai = cross(wi, p.n), aj = cross(wj, p.n);
+  const V lj = -rj;
+  const Lanes3<V> ci{vi.x + ri * ai.x, vi.y + ri * ai.y, vi.z + ri * ai.z};
+  const Lanes3<V> cj{vj.x + lj * aj.x, vj.y + lj * aj.y, vj.z + lj * aj.z};
+  p.v_rel = {cj.x - ci.x, cj.y - ci.y, cj.z - ci.z};
+  p.w_rel = {wi.x - wj.x, wi.y - wj.y, wi.z - wj.z};
+  p.r_star = ri * rj / reach;
+  p.m_star = V(1.0) / (inv_mass_i + inv_mass_j);
+  p.lever_a = ri;
+  p.lever_b = rj;
+  p.inv_inertia_sum = inv_inertia_i + inv_inertia_j;
+  p.linear_kn = V(0.0);
+  return p;
+}
+
+/// Kinematics of a sphere (A) touching a rigid body B that neither moves nor turns — a plane
+/// wall — along B's outward normal `outward` (from B into A), with overlap δ: infinite radius and
+/// mass on B's side.
+template <class V>
+[[gnu::always_inline]] inline ContactPoint<V> sphere_on_fixed(const V delta, const Lanes3<V> outward,
+                                                              const Lanes3<V> vi, const Lanes3<V> wi, const V ri,
+                                                              const V inv_mass_i, const V inv_inertia_i) {
+  ContactPoint<V> p;
+  p.delta = delta;
+  p.n = {-outward.x, -outward.y, -outward.z};
+  const Lanes3<V> a = cross(wi, p.n);
+  p.v_rel = {-(vi.x + ri * a.x), -(vi.y + ri * a.y), -(vi.z + ri * a.z)};
+  p.w_rel = wi;
+  p.r_star = ri;
+  p.m_star = V(1.0) / inv_mass_i;
+  p.lever_a = ri;
+  p.lever_b = V(0.0);
+  p.inv_inertia_sum = inv_inertia_i;
+  p.linear_kn = V(0.0);
+  return p;
+}
+
+}  // namespace cascade::contact

@@ -963,6 +963,16 @@ void DemSystem::prepare_pair_strategy() {
 
 void DemSystem::step() { advance(1); }
 
+void DemSystem::start_step() {
+  kick_and_drift(false);
+  compute_forces();
+}
+
+void DemSystem::finish_step() {
+  const std::size_t bad = kick_pass<true, false>();
+  throw_if_blown_up(bad);
+}
+
 void DemSystem::advance(std::uint64_t steps) {
   for (std::uint64_t s = 0; s < steps; ++s) {
     kick_and_drift(s > 0);

@@ -211,7 +211,7 @@ MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, Rig
   }
 }
 
-void MeshSystem::restore(State st) {
+void MeshSystem::restore(State st, bool forces_from_state) {
   const RigidBodies& n = st.bodies;
   if (n.size() != b_.size()) throw Error("the state has " + std::to_string(n.size()) + " bodies, this scene " + std::to_string(b_.size()));
   if (n.shape != b_.shape || n.material != b_.material || n.id != b_.id)
@@ -226,12 +226,14 @@ void MeshSystem::restore(State st) {
     if (!(n.qw[i] * n.qw[i] + n.qx[i] * n.qx[i] + n.qy[i] * n.qy[i] + n.qz[i] * n.qz[i] > 0.5))
       throw Error(body_name(n, i) + ": the state's orientation is not a unit quaternion");
   if (!std::isfinite(st.time) || st.time < 0.0) throw Error("the state's time is not a finite number >= 0");
+  const RigidBodies saved = forces_from_state ? st.bodies : RigidBodies{};
   b_ = std::move(st.bodies);
   step_ = st.step;
   time_ = st.time;
   check_bodies();  // centres inside the domain
   update_world_triangles();
   compute_forces();
+  if (forces_from_state) b_.fx = saved.fx, b_.fy = saved.fy, b_.fz = saved.fz, b_.tx = saved.tx, b_.ty = saved.ty, b_.tz = saved.tz;
 }
 
 double MeshSystem::stiffness(double m_star, double margin_sum) const {
@@ -596,6 +598,11 @@ void MeshSystem::compute_forces() {
 }
 
 void MeshSystem::step() {
+  start_step();
+  finish_step();
+}
+
+void MeshSystem::start_step() {
   const double h = s_.dt, half = 0.5 * h;
   const std::size_t n = b_.size();
   for (std::size_t i = 0; i < n; ++i) {
@@ -634,6 +641,11 @@ void MeshSystem::step() {
   }
   update_world_triangles();
   compute_forces();
+}
+
+void MeshSystem::finish_step() {
+  const double h = s_.dt, half = 0.5 * h;
+  const std::size_t n = b_.size();
   for (std::size_t i = 0; i < n; ++i) {
     if (!(b_.inv_mass[i] > 0)) continue;
     const double im = b_.inv_mass[i];

@@ -132,6 +132,22 @@ class DemSystem {
   /// first half kick and drift of the next are one pass over the particles.
   void advance(std::uint64_t steps);
 
+  /// One step in two phases, for a World that adds forces of other groups (sphere–body
+  /// contacts): start_step() moves the particles (first half kick, drift, neighbour list) and
+  /// computes their own forces; the caller adds its forces to coupled_forces() (owned slots);
+  /// finish_step() gives the second half kick. start_step() + finish_step() is step(), bit for
+  /// bit. Not with a halo (a World runs on one process).
+  void start_step();
+  void finish_step();
+  /// Where coupled forces and torques go between start_step() and finish_step(): per owned slot,
+  /// without gravity (the kick adds it).
+  struct ForceArrays {
+    double *fx, *fy, *fz, *tx, *ty, *tz;
+  };
+  [[nodiscard]] ForceArrays coupled_forces() {
+    return {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(), p_.ty.data(), p_.tz.data()};
+  }
+
   /// The owned particles come first (owned_count()); with a halo, ghost copies follow.
   [[nodiscard]] const Particles& particles() const { return p_; }
   [[nodiscard]] std::size_t owned_count() const { return n_own_; }

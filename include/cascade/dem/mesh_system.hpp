@@ -105,6 +105,19 @@ class MeshSystem {
   /// step when a body leaves the domain or blows up.
   void step();
 
+  /// One step in two phases, for a World that adds forces of other groups: start_step() kicks
+  /// half, drifts, places the triangles and computes the bodies' own forces (gravity included);
+  /// the caller adds its forces with add_force(); finish_step() kicks the other half and checks.
+  /// start_step() + finish_step() is step().
+  void start_step();
+  void finish_step();
+  /// Adds a force and a torque (world frame, about the centroid) to body i's (moving bodies;
+  /// on a fixed one they are recorded but move nothing).
+  void add_force(std::size_t i, const Vec3& f, const Vec3& t) {
+    b_.fx[i] += f[0], b_.fy[i] += f[1], b_.fz[i] += f[2];
+    b_.tx[i] += t[0], b_.ty[i] += t[1], b_.tz[i] += t[2];
+  }
+
   [[nodiscard]] const RigidBodies& bodies() const { return b_; }
   [[nodiscard]] const std::vector<MeshShape>& shapes() const { return shapes_; }
   [[nodiscard]] const MeshSettings& settings() const { return s_; }
@@ -129,7 +142,9 @@ class MeshSystem {
   };
   [[nodiscard]] State state() const { return {b_, step_, time_}; }
   /// Replaces the state; throws cascade::Error if it does not fit (other bodies or shapes).
-  void restore(State state);
+  /// The forces are computed from it, or with `forces_from_state` taken from it (a World, whose
+  /// bodies also feel forces this system does not compute).
+  void restore(State state, bool forces_from_state = false);
 
   /// One contact point after merging (for tests and output).
   struct Contact {

@@ -1,0 +1,88 @@
+#pragma once
+/// \file Contacts between the spheres of a DemSystem and the triangulated bodies of a
+/// MeshSystem (rigid mesh particles and mesh walls): the sphere contact law of
+/// contact_model.hpp at the closest point of each body's surface grown by its margin ε.
+/// docs/world.md has the margin rule, the feature rule that counts a contact once however many
+/// triangles see it, and the validation.
+
+#include <cstdint>
+#include <vector>
+
+#include "cascade/core/aligned_vector.hpp"
+#include "cascade/dem/contact_law.hpp"
+#include "cascade/dem/dem_system.hpp"
+#include "cascade/dem/mesh_system.hpp"
+#include "cascade/grid/uniform_grid.hpp"
+#include "cascade/narrowphase/point_triangle.hpp"
+
+namespace cascade {
+
+class SphereBodyContacts {
+ public:
+  /// `materials`: the scene's (spheres and bodies index the same list).
+  SphereBodyContacts(ContactLaw law, LinearStiffness linear, const std::vector<Material>& materials);
+
+  /// Finds the contacts of the current positions and adds their forces to both systems (call
+  /// between their start_step() and finish_step()); advances the contacts' tangential springs
+  /// by dt. Allocates nothing once its buffers have grown.
+  void add_forces(DemSystem& spheres, MeshSystem& bodies, double dt);
+
+  /// One contact of the last add_forces, in the order forces were summed (by sphere id, body,
+  /// triangle): the sphere's id, the body's index, the contact point (on the sphere, r along
+  /// n), the unit normal from the sphere towards the body, the overlap and the spring.
+  struct Contact {
+    std::uint32_t sphere = 0, body = 0, triangle = 0;  ///< triangle: the one (of the body's shape) that gave it
+    Vec3 point{}, normal{};
+    double overlap = 0;
+    Vec3 spring{};
+  };
+  [[nodiscard]] const std::vector<Contact>& contacts() const { return contacts_; }
+
+  struct Stats {
+    std::size_t contacts = 0;
+    double elastic = 0, max_overlap = 0;
+  };
+  [[nodiscard]] Stats stats() const { return stats_; }
+
+  /// The springs are the whole state (checkpoints): restoring the contacts of a state continues
+  /// a run bit for bit. Throws cascade::Error for a spring that is not finite.
+  void restore(std::vector<Contact> contacts);
+
+ private:
+  struct Candidate {  // a triangle within reach of a sphere
+    std::uint32_t body, triangle;
+    narrowphase::TriangleFeature feature;
+    std::uint32_t u, v;  // the feature's shape vertices: an edge (u < v), a vertex (u = v); a face: unused
+    Vec3 closest;
+    double distance;
+  };
+  struct Found {     // a contact and its sphere's storage slot
+    Contact contact;
+    std::uint32_t slot;
+  };
+  void place_triangles(const MeshSystem& bodies);
+  void sphere_contacts(const DemSystem& spheres, const MeshSystem& bodies, std::size_t slot,
+                       std::vector<Candidate>& near, std::vector<Found>& out) const;
+  [[nodiscard]] const Contact* previous(const Contact& c) const;  // the same contact last step, if any
+
+  ContactLaw law_;
+  LinearStiffness linear_;
+  std::vector<Material> materials_;
+  std::vector<PairCoefficients> coefficients_;  // [sphere material * (nm + 1) + body material (nm: rigid)]
+
+  // World triangles of every body: vertices, owner, index in its shape, bounding sphere grown
+  // by the owner's margin.
+  AlignedVector<double> ax_, ay_, az_, bx_, by_, bz_, cx_, cy_, cz_;
+  AlignedVector<double> centre_x_, centre_y_, centre_z_, reach_;
+  std::vector<std::uint32_t> tri_body_, tri_index_;
+  double max_reach_ = 0;
+  UniformGrid grid_;  // over the triangles' centres
+
+  std::vector<std::vector<Candidate>> near_;     // per worker
+  std::vector<std::vector<Found>> found_;        // per worker
+  std::vector<Found> merged_;                    // all workers', sorted
+  std::vector<Contact> contacts_, previous_;     // this step's and the last step's, sorted
+  Stats stats_;
+};
+
+}  // namespace cascade

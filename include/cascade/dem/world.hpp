@@ -1,0 +1,62 @@
+#pragma once
+/// \file A world of particle groups with one clock: spheres (DemSystem) and triangulated rigid
+/// bodies and mesh walls (MeshSystem), coupled by sphere–body contacts. Each group keeps its
+/// own interactions (sphere pairs and plane walls; body pairs); the coupling runs between the
+/// groups' two half steps, so that every force of a step sees the same positions. A world
+/// with only one group is never built: such a scene runs its system alone, exactly as before.
+/// docs/world.md.
+
+#include <vector>
+
+#include "cascade/dem/dem_system.hpp"
+#include "cascade/dem/mesh_system.hpp"
+#include "cascade/dem/sphere_body_contacts.hpp"
+
+namespace cascade {
+
+/// What a world is made of: the spheres' settings and particles, the bodies' settings, shapes
+/// and bodies. Both settings must share dt, gravity and materials (the scene reader fills both
+/// from one scene).
+struct WorldDef {
+  DemSettings spheres;
+  Particles particles;
+  MeshSettings bodies;
+  std::vector<MeshShape> shapes;
+  RigidBodies rigid_bodies;
+};
+
+class World {
+ public:
+  /// Validates both groups (errors name the particle or body) and computes every force.
+  explicit World(WorldDef def);
+
+  /// One step of every group: velocity Verlet with the coupling forces between the halves.
+  void step();
+  void advance(std::uint64_t steps) {
+    for (std::uint64_t s = 0; s < steps; ++s) step();
+  }
+
+  [[nodiscard]] const DemSystem& spheres() const { return spheres_; }
+  [[nodiscard]] const MeshSystem& bodies() const { return bodies_; }
+  [[nodiscard]] const SphereBodyContacts& coupling() const { return coupling_; }
+  [[nodiscard]] std::uint64_t step_count() const { return spheres_.step_count(); }
+  [[nodiscard]] double time() const { return spheres_.time(); }
+
+  /// Everything a restart needs: restoring it continues the run bit for bit.
+  struct State {
+    DemSystem::State spheres;
+    MeshSystem::State bodies;
+    std::vector<SphereBodyContacts::Contact> contacts;
+  };
+  [[nodiscard]] State state() const { return {spheres_.state(), bodies_.state(), coupling_.contacts()}; }
+  /// Throws cascade::Error if the state does not fit this world.
+  void restore(State state);
+
+ private:
+  World(WorldDef&& def, int);  // after the checks
+  DemSystem spheres_;
+  MeshSystem bodies_;
+  SphereBodyContacts coupling_;
+};
+
+}  // namespace cascade

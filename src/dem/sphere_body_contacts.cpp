@@ -1,0 +1,274 @@
+#include "cascade/dem/sphere_body_contacts.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+#include "cascade/dem/contact_model.hpp"
+#include "cascade/narrowphase/point_triangle.hpp"
+
+namespace cascade {
+
+using narrowphase::TriangleFeature;
+
+namespace {
+
+Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+
+// Contacts whose normals differ by less than this (cos ~37°) are the same contact moving
+// over the surface: the spring carries over.
+constexpr double kSameContact = 0.8;
+
+// The order contacts are summed in: by sphere id, body, triangle (a contact's identity).
+bool ordered(const SphereBodyContacts::Contact& a, const SphereBodyContacts::Contact& b) {
+  if (a.sphere != b.sphere) return a.sphere < b.sphere;
+  return a.body != b.body ? a.body < b.body : a.triangle < b.triangle;
+}
+
+}  // namespace
+
+SphereBodyContacts::SphereBodyContacts(ContactLaw law, LinearStiffness linear, const std::vector<Material>& materials)
+    : law_(law), linear_(linear), materials_(materials) {
+  const std::size_t nm = materials_.size();
+  coefficients_.resize(nm * (nm + 1));
+  for (std::size_t a = 0; a < nm; ++a)
+    for (std::size_t b = 0; b <= nm; ++b)
+      coefficients_[a * (nm + 1) + b] = pair_coefficients(law_, materials_[a], b < nm ? &materials_[b] : nullptr);
+}
+
+void SphereBodyContacts::place_triangles(const MeshSystem& bodies) {
+  const RigidBodies& rb = bodies.bodies();
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < rb.size(); ++i)
+    count += bodies.shapes()[static_cast<std::size_t>(rb.shape[i])].mesh.triangles.size();
+  for (auto* a : {&ax_, &ay_, &az_, &bx_, &by_, &bz_, &cx_, &cy_, &cz_, &centre_x_, &centre_y_, &centre_z_, &reach_})
+    a->resize(count);
+  tri_body_.resize(count);
+  tri_index_.resize(count);
+  max_reach_ = 0;
+  std::size_t t = 0;
+  for (std::size_t i = 0; i < rb.size(); ++i) {
+    const MeshShape& sh = bodies.shapes()[static_cast<std::size_t>(rb.shape[i])];
+    for (std::size_t k = 0; k < sh.mesh.triangles.size(); ++k, ++t) {
+      const auto& tri = sh.mesh.triangles[k];
+      const Vec3 a = bodies.world_vertex(i, tri[0]), b = bodies.world_vertex(i, tri[1]), c = bodies.world_vertex(i, tri[2]);
+      ax_[t] = a[0], ay_[t] = a[1], az_[t] = a[2];
+      bx_[t] = b[0], by_[t] = b[1], bz_[t] = b[2];
+      cx_[t] = c[0], cy_[t] = c[1], cz_[t] = c[2];
+      const Vec3 m{(a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0, (a[2] + b[2] + c[2]) / 3.0};
+      centre_x_[t] = m[0], centre_y_[t] = m[1], centre_z_[t] = m[2];
+      const double r = std::sqrt(std::max({dot(sub(a, m), sub(a, m)), dot(sub(b, m), sub(b, m)), dot(sub(c, m), sub(c, m))}));
+      reach_[t] = r + sh.margin;
+      max_reach_ = std::max(max_reach_, reach_[t]);
+      tri_body_[t] = static_cast<std::uint32_t>(i);
+      tri_index_[t] = static_cast<std::uint32_t>(k);
+    }
+  }
+}
+
+void SphereBodyContacts::sphere_contacts(const DemSystem& spheres, const MeshSystem& bodies, std::size_t s,
+                                         std::vector<Candidate>& near, std::vector<Found>& out) const {
+  const Particles& p = spheres.particles();
+  const Vec3 x{p.x[s], p.y[s], p.z[s]};
+  const double r = p.radius[s];
+  // The triangles whose grown bounding sphere reaches the sphere, by (body, triangle).
+  near.clear();
+  grid_.for_each_near(x[0], x[1], x[2], r + max_reach_, [&](const PairGeometry& g) {
+    const std::uint32_t t = grid_.sorted_order()[g.j];
+    const double reach = r + reach_[t];
+    if (g.r2 > reach * reach) return;
+    Candidate c;
+    c.body = tri_body_[t], c.triangle = tri_index_[t];
+    const auto q = narrowphase::closest_on_triangle(x, {ax_[t], ay_[t], az_[t]}, {bx_[t], by_[t], bz_[t]},
+                                                    {cx_[t], cy_[t], cz_[t]});
+    const MeshShape& sh = bodies.shapes()[static_cast<std::size_t>(bodies.bodies().shape[c.body])];
+    const Vec3 d = sub(q.point, x);
+    c.distance = std::sqrt(dot(d, d));
+    if (!(c.distance < r + sh.margin)) return;
+    c.closest = q.point;
+    c.feature = q.feature;
+    const auto& tri = sh.mesh.triangles[c.triangle];
+    auto edge = [&](int a, int b) { c.u = std::min(tri[a], tri[b]), c.v = std::max(tri[a], tri[b]); };
+    switch (q.feature) {
+      case TriangleFeature::kVertexA: c.u = c.v = tri[0]; break;
+      case TriangleFeature::kVertexB: c.u = c.v = tri[1]; break;
+      case TriangleFeature::kVertexC: c.u = c.v = tri[2]; break;
+      case TriangleFeature::kEdgeAB: edge(0, 1); break;
+      case TriangleFeature::kEdgeBC: edge(1, 2); break;
+      case TriangleFeature::kEdgeCA: edge(2, 0); break;
+      case TriangleFeature::kFace: c.u = c.v = 0; break;
+    }
+    near.push_back(c);
+  });
+  std::sort(near.begin(), near.end(), [](const Candidate& a, const Candidate& b) {
+    return a.body != b.body ? a.body < b.body : a.triangle < b.triangle;
+  });
+  // The feature rule: one geometric contact is seen by every triangle around its edge or
+  // vertex; it counts once, and not at all where a triangle around it is touched on its face
+  // (or, for a vertex, on an edge through it): that triangle's contact is the real one.
+  auto has_vertex = [&](const Candidate& c, std::uint32_t vertex) {
+    const MeshShape& sh = bodies.shapes()[static_cast<std::size_t>(bodies.bodies().shape[c.body])];
+    const auto& tri = sh.mesh.triangles[c.triangle];
+    return tri[0] == vertex || tri[1] == vertex || tri[2] == vertex;
+  };
+  for (std::size_t k = 0; k < near.size(); ++k) {
+    const Candidate& c = near[k];
+    const bool face = c.feature == TriangleFeature::kFace;
+    const bool vertex = !face && c.u == c.v;
+    bool keep = true;
+    for (std::size_t m = 0; m < near.size() && keep && !face; ++m) {
+      if (m == k || near[m].body != c.body) continue;
+      const Candidate& o = near[m];
+      const bool o_face = o.feature == TriangleFeature::kFace, o_vertex = !o_face && o.u == o.v;
+      if (!vertex) {  // an edge: dropped for a face contact on a triangle through it, or the same edge seen earlier
+        if (o_face && has_vertex(o, c.u) && has_vertex(o, c.v)) keep = false;
+        if (!o_face && !o_vertex && o.u == c.u && o.v == c.v && m < k) keep = false;
+      } else {  // a vertex: dropped for a face or an edge contact through it, or the same vertex seen earlier
+        if (o_face && has_vertex(o, c.u)) keep = false;
+        if (!o_face && !o_vertex && (o.u == c.u || o.v == c.u)) keep = false;
+        if (o_vertex && o.u == c.u && m < k) keep = false;
+      }
+    }
+    if (!keep) continue;
+    const MeshShape& sh = bodies.shapes()[static_cast<std::size_t>(bodies.bodies().shape[c.body])];
+    Contact out_c;
+    out_c.sphere = p.id[s], out_c.body = c.body, out_c.triangle = c.triangle;
+    Vec3 n{};
+    double overlap = 0;
+    const bool closed = !sh.wall;
+    const Vec3 a = bodies.world_vertex(c.body, sh.mesh.triangles[c.triangle][0]);
+    const Vec3 b = bodies.world_vertex(c.body, sh.mesh.triangles[c.triangle][1]);
+    const Vec3 cc = bodies.world_vertex(c.body, sh.mesh.triangles[c.triangle][2]);
+    const Vec3 face_normal_raw = cross(sub(b, a), sub(cc, a));
+    const double face_len = std::sqrt(dot(face_normal_raw, face_normal_raw));
+    const Vec3 outward = face_len > 0 ? Vec3{face_normal_raw[0] / face_len, face_normal_raw[1] / face_len,
+                                             face_normal_raw[2] / face_len}
+                                      : Vec3{0, 0, 1};
+    if (face && closed) {
+      // A closed body's face pushes along its outward normal, even when the centre has sunk
+      // behind it.
+      const double height = dot(sub(x, a), outward);
+      n = {-outward[0], -outward[1], -outward[2]};
+      overlap = r + sh.margin - height;
+    } else if (c.distance > 1e-12 * r) {
+      const Vec3 d = sub(c.closest, x);
+      n = {d[0] / c.distance, d[1] / c.distance, d[2] / c.distance};
+      overlap = r + sh.margin - c.distance;
+    } else {  // the centre on the surface of a wall: push along its normal
+      n = {-outward[0], -outward[1], -outward[2]};
+      overlap = r + sh.margin;
+    }
+    if (!(overlap > 0.0)) continue;
+    out_c.normal = n;
+    out_c.overlap = overlap;
+    out_c.point = {x[0] + r * n[0], x[1] + r * n[1], x[2] + r * n[2]};
+    out.push_back({out_c, static_cast<std::uint32_t>(s)});
+  }
+}
+
+const SphereBodyContacts::Contact* SphereBodyContacts::previous(const Contact& c) const {
+  auto key_less = [](const Contact& a, const Contact& b) { return a.sphere != b.sphere ? a.sphere < b.sphere : a.body < b.body; };
+  auto range = std::equal_range(previous_.begin(), previous_.end(), c, key_less);
+  const Contact* best = nullptr;
+  double best_dot = kSameContact;
+  for (auto it = range.first; it != range.second; ++it) {
+    const double d = dot(it->normal, c.normal);
+    if (d > best_dot) best_dot = d, best = &*it;
+  }
+  return best;
+}
+
+void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, double dt) {
+  place_triangles(bodies);
+  std::swap(previous_, contacts_);
+  contacts_.clear();
+  stats_ = Stats{};
+  const std::size_t n = spheres.owned_count();
+  if (tri_body_.empty() || n == 0) return;
+  GridSpec spec;
+  double r_max = 0;
+  const Particles& p = spheres.particles();
+  for (std::size_t s = 0; s < n; ++s) r_max = std::max(r_max, p.radius[s]);
+  spec.cell_size = max_reach_ + r_max;
+  grid_.build({centre_x_.data(), centre_x_.size()}, {centre_y_.data(), centre_y_.size()},
+              {centre_z_.data(), centre_z_.size()}, spec);
+  const int workers = thread_count();
+  near_.resize(static_cast<std::size_t>(workers));
+  found_.resize(static_cast<std::size_t>(workers));
+  for (auto& f : found_) f.clear();
+  parallel_for(n, [&](std::size_t b, std::size_t e, int w) {
+    for (std::size_t s = b; s < e; ++s)
+      sphere_contacts(spheres, bodies, s, near_[static_cast<std::size_t>(w)], found_[static_cast<std::size_t>(w)]);
+  });
+  merged_.clear();
+  for (const auto& f : found_) merged_.insert(merged_.end(), f.begin(), f.end());
+  // Summed in an order of ids, not of storage slots: the same on any thread count and after a restart.
+  std::sort(merged_.begin(), merged_.end(), [](const Found& a, const Found& b) { return ordered(a.contact, b.contact); });
+  if (merged_.empty()) return;
+
+  // Slots by id, for the contacts' spheres (the list is sorted by id: one pass).
+  const RigidBodies& rb = bodies.bodies();
+  DemSystem::ForceArrays f = spheres.coupled_forces();
+  const std::size_t nm = materials_.size();
+  contacts_.resize(merged_.size());
+  for (std::size_t k = 0; k < merged_.size(); ++k) {
+    Contact& c = contacts_[k];
+    c = merged_[k].contact;
+    const std::size_t s = merged_[k].slot;
+    const Vec3 xb{rb.x[c.body], rb.y[c.body], rb.z[c.body]};
+    const Vec3 wb = bodies.angular_velocity(c.body);
+    const Vec3 lever_b = sub(c.point, xb);
+    const Vec3 spin_b = cross(wb, lever_b);
+    const Vec3 vb{rb.vx[c.body] + spin_b[0], rb.vy[c.body] + spin_b[1], rb.vz[c.body] + spin_b[2]};
+    const double r = p.radius[s];
+    const Vec3 ws{p.wx[s], p.wy[s], p.wz[s]};
+    const Vec3 spin_s = cross(ws, {r * c.normal[0], r * c.normal[1], r * c.normal[2]});
+    const Vec3 vs{p.vx[s] + spin_s[0], p.vy[s] + spin_s[1], p.vz[s] + spin_s[2]};
+    contact::ContactPoint<double> in;
+    in.delta = c.overlap;
+    in.n = {c.normal[0], c.normal[1], c.normal[2]};
+    in.v_rel = {vb[0] - vs[0], vb[1] - vs[1], vb[2] - vs[2]};
+    in.w_rel = {ws[0] - wb[0], ws[1] - wb[1], ws[2] - wb[2]};
+    in.r_star = r;
+    in.m_star = 1.0 / (p.inv_mass[s] + rb.inv_mass[c.body]);
+    in.lever_a = r;
+    in.lever_b = 0.0;  // the body's torque follows from the contact point (below)
+    in.inv_inertia_sum = p.inv_inertia[s];
+    const int mb = rb.material[c.body];
+    const PairCoefficients& pc =
+        coefficients_[static_cast<std::size_t>(p.material[s]) * (nm + 1) + (mb >= 0 ? static_cast<std::size_t>(mb) : nm)];
+    in.linear_kn = law_ == ContactLaw::kLinear ? linear_normal_stiffness(linear_, pc, in.r_star, in.m_star) : 0.0;
+    const Contact* before = previous(c);
+    const contact::Lanes3<double> spring = before ? contact::Lanes3<double>{before->spring[0], before->spring[1], before->spring[2]}
+                                                  : contact::Lanes3<double>{0, 0, 0};
+    const auto coefficients = contact::Coefficients<double>::of(pc);
+    const auto out = law_ == ContactLaw::kHertzMindlin
+                         ? contact::evaluate<ContactLaw::kHertzMindlin, true>(in, coefficients, linear_.tangential_ratio, dt, spring)
+                         : contact::evaluate<ContactLaw::kLinear, true>(in, coefficients, linear_.tangential_ratio, dt, spring);
+    c.spring = {out.spring.x, out.spring.y, out.spring.z};
+    f.fx[s] += out.force.x, f.fy[s] += out.force.y, f.fz[s] += out.force.z;
+    f.tx[s] += out.torque_a.x, f.ty[s] += out.torque_a.y, f.tz[s] += out.torque_a.z;
+    const Vec3 on_body{-out.force.x, -out.force.y, -out.force.z};
+    const Vec3 moment = cross(lever_b, on_body);
+    bodies.add_force(c.body, on_body, {moment[0] + out.torque_b.x, moment[1] + out.torque_b.y, moment[2] + out.torque_b.z});
+    ++stats_.contacts;
+    stats_.max_overlap = std::max(stats_.max_overlap, c.overlap);
+    stats_.elastic += law_ == ContactLaw::kHertzMindlin
+                          ? 0.4 * (4.0 / 3.0) * pc.e_star * std::sqrt(r) * std::pow(c.overlap, 2.5)
+                          : 0.5 * in.linear_kn * c.overlap * c.overlap;
+  }
+}
+
+void SphereBodyContacts::restore(std::vector<Contact> contacts) {
+  for (const Contact& c : contacts)
+    for (double v : {c.spring[0], c.spring[1], c.spring[2], c.normal[0], c.normal[1], c.normal[2], c.overlap})
+      if (!std::isfinite(v))
+        throw Error("checkpoint: the sphere–body contact of sphere " + std::to_string(c.sphere) + " and body " +
+                    std::to_string(c.body) + " holds a number that is not finite");
+  std::sort(contacts.begin(), contacts.end(), ordered);
+  contacts_ = std::move(contacts);
+}
+
+}  // namespace cascade

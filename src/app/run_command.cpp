@@ -365,6 +365,47 @@ int run_mesh(Scene& scene, const RunOptions& o) {
   return r.status;
 }
 
+// Spheres with mesh bodies (or mesh walls): a World. Frames: particles_NNNNNN.vtp (spheres,
+// particles.pvd) and bodies_NNNNNN.vtp (bodies.pvd); stats.csv sums both groups.
+int run_world(Scene& scene, const RunOptions& o) {
+  const std::string& dir = scene.output.dir;
+  const std::size_t n = scene.particles.size() + scene.mesh.bodies.size();
+  std::unique_ptr<World> system;
+  try {
+    system = std::make_unique<World>(WorldDef{scene.settings, std::move(scene.particles), scene.mesh.settings,
+                                              std::move(scene.mesh.shapes), std::move(scene.mesh.bodies)});
+  } catch (const Error& e) {
+    throw Error(scene.source + ": " + e.what());
+  }
+  World& world = *system;
+  const bool resuming = !o.resume.empty();
+  if (resuming) world.restore(read_world_checkpoint(o.resume, world));
+  write_walls_vtp(dir, scene.settings);
+  PvdSeries spheres(dir), bodies(dir, "bodies.pvd");
+  if (resuming) continue_outputs(dir, world.step_count(), {&spheres, &bodies});
+  StatsCsv stats(dir, resuming, models::probe_columns(scene.probes));
+  TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
+  ProbeValues probes(scene.probes);
+  const LoopResult r = time_loop(
+      world, scene, resuming, n, scene.settings.dt, "particles (spheres and mesh bodies)",
+      [&] {
+        const DemSystem::State state = world.spheres().state();
+        spheres.add(world.time(), write_particles_vtp(dir, state));
+        bodies.add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
+        stats.write(world.stats(), world.step_count(), world.time(),
+                    probes(probe_input(state.particles, scene.settings.gravity)));
+        trajectory.write(state);
+      },
+      [&](const World::State& st) { return write_world_checkpoint(dir, st, world); });
+  const DemStats st = world.stats();
+  print_rate(world.step_count(), world.time(), r, n);
+  std::printf("contacts %zu (sphere-body %zu), max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts,
+              world.coupling().stats().contacts, st.max_overlap,
+              static_cast<unsigned long long>(world.spheres().rebuilds()));
+  print_energies(st.kinetic, st.rotational, st.potential, st.elastic);
+  return r.status;
+}
+
 // A scene's [render]: pictures of its frames once the run is over.
 void render_after_run(const Scene& scene) {
   if (!scene.render.enabled) return;
@@ -407,6 +448,7 @@ int run_scene(Scene& scene, const RunOptions& o) {
   if (process_count() > 1 && (scene.model.kind != ModelKind::kDem || scene.is_mesh()))
     throw Error(scene.source + ": only sphere DEM scenes run on several processes; start it without mpirun");
   if (scene.model.kind != ModelKind::kDem) return run_model(scene, o);
+  if (scene.is_world()) return run_world(scene, o);
   if (scene.is_mesh()) return run_mesh(scene, o);
 
   // With several processes every one reads the scene and keeps the particles of its

@@ -1,5 +1,8 @@
 #include "cascade/dem/world.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "cascade/core/error.hpp"
 
 namespace cascade {
@@ -26,6 +29,22 @@ World::World(WorldDef&& def, int)
   // The groups' constructors computed their own forces; the first half kick needs the
   // coupling's too (its springs start, as theirs did, advanced by one dt).
   coupling_.add_forces(spheres_, bodies_, spheres_.settings().dt);
+  // A sphere that starts deep in a body or a mesh wall (a generator's region crossing a wall)
+  // would be shot out at the first step: refused, as for plane walls.
+  const Particles& p = spheres_.particles();
+  for (const SphereBodyContacts::Contact& c : coupling_.contacts()) {
+    const MeshShape& shape = bodies_.shapes()[static_cast<std::size_t>(bodies_.bodies().shape[c.body])];
+    double radius = 0;
+    for (std::size_t s = 0; s < spheres_.owned_count(); ++s)
+      if (p.id[s] == c.sphere) radius = p.radius[s];
+    const double depth = c.overlap - shape.margin;
+    if (depth > 0.02 * radius)
+      throw Error("particle " + std::to_string(c.sphere) + " starts " + std::to_string(100.0 * depth / radius) +
+                  " % of its radius deep in " +
+                  (shape.wall ? "the mesh wall '" + shape.name + "'"
+                              : "mesh body " + std::to_string(bodies_.bodies().id[c.body]) + " ('" + shape.name + "')") +
+                  ": move it, or the region it was generated in, out of the mesh");
+  }
 }
 
 void World::step() {
@@ -36,7 +55,25 @@ void World::step() {
   spheres_.finish_step();
 }
 
+double World::critical_time_step() const {
+  const double a = spheres_.critical_time_step(), b = bodies_.critical_time_step();
+  if (!(b > 0.0) || !std::isfinite(b)) return a;
+  return std::min(a, b);
+}
+
+DemStats World::stats() const {
+  DemStats s = spheres_.stats();
+  const MeshStats b = bodies_.stats();
+  const SphereBodyContacts::Stats c = coupling_.stats();
+  s.kinetic += b.kinetic, s.rotational += b.rotational, s.potential += b.potential;
+  s.elastic += b.elastic + c.elastic;
+  s.contacts += b.contacts + c.contacts;
+  s.max_overlap = std::max({s.max_overlap, b.max_overlap, c.max_overlap});
+  return s;
+}
+
 void World::restore(State st) {
+  if (st.spheres.step != st.bodies.step) throw Error("a world's state must hold both groups at one step");
   spheres_.restore(std::move(st.spheres));
   bodies_.restore(std::move(st.bodies), true);
   coupling_.restore(std::move(st.contacts));

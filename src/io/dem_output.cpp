@@ -47,7 +47,7 @@ std::string write_particles_vtp(const std::string& dir, const DemSystem::State& 
   return name;
 }
 
-std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& sys) {
+std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& sys, const char* prefix) {
   const RigidBodies& b = sys.bodies();
   const auto& shapes = sys.shapes();
   std::size_t nv = 0, nt = 0;
@@ -79,7 +79,7 @@ std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& s
       cell_fixed.push_back(b.inv_mass[i] > 0 ? 0 : 1);
     }
   }
-  const std::string name = frame_name(sys.step_count());
+  const std::string name = frame_name(sys.step_count(), prefix);
   AtomicFile file(dir + "/" + name);
   std::FILE* f = file.get();
   std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
@@ -291,6 +291,8 @@ constexpr char kMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'K', '
 // it) is read and converted.
 constexpr std::uint32_t kSphereVersion = 2;
 constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E', 'S', 'H'};
+// A World (spheres and mesh bodies): named sections "spheres", "bodies", "sphere-body".
+constexpr char kWorldMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'W', 'R', 'L', 'D'};
 
 /// Every array of the bodies, in checkpoint order (B: RigidBodies or const RigidBodies).
 template <class B, class F>
@@ -305,93 +307,163 @@ void for_each_body_array(B& b, F&& f) {
 
 }  // namespace
 
+namespace {
+
+// The sections of a checkpoint, shared by the sphere, mesh and world checkpoints.
+void put_spheres(Writer& w, const DemSystem::State& st, const DemSettings& s) {
+  w.value<std::uint64_t>(st.particles.size());
+  w.value<std::uint64_t>(s.materials.size());
+  w.value<std::uint64_t>(s.walls.size());
+  w.value(st.step);
+  w.value(st.rebuilds);
+  w.value(st.time);
+  const Particles& p = st.particles;
+  for (const auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx,
+                        &p.ty, &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
+    w.array(*a);
+  w.array(p.id);
+  w.array(p.material);
+  w.array(st.nbr_begin);
+  w.array(st.nbr);
+  w.array(st.xi);
+  w.array(st.wall_begin);
+  w.array(st.wall);
+  w.array(st.wall_xi);
+  w.array(st.x0);
+  w.array(st.y0);
+  w.array(st.z0);
+}
+
+DemSystem::State get_spheres(Reader& r, std::uint32_t version, const DemSettings& s, const std::string& path) {
+  const auto n = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(), nw = r.value<std::uint64_t>();
+  if (nm != s.materials.size() || nw != s.walls.size())
+    throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(nm) + " materials and " +
+                std::to_string(nw) + " walls, this scene has " + std::to_string(s.materials.size()) + " and " +
+                std::to_string(s.walls.size()));
+  DemSystem::State st;
+  st.step = r.value<std::uint64_t>();
+  st.rebuilds = r.value<std::uint64_t>();
+  st.time = r.value<double>();
+  Particles& p = st.particles;
+  for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx, &p.ty,
+                  &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
+    r.array(*a, n);
+  r.array(p.id, n);
+  r.array(p.material, n);
+  r.array(st.nbr_begin, n + 1);
+  r.array(st.nbr);
+  r.array(st.xi);
+  r.array(st.wall_begin, n + 1);
+  r.array(st.wall);
+  r.array(st.wall_xi);
+  r.array(st.x0, n);
+  r.array(st.y0, n);
+  r.array(st.z0, n);
+  st.gravity = s.gravity;
+  if (version == 1)  // forces with gravity: without it, as this Cascade keeps them
+    for (std::size_t i = 0; i < n; ++i) {
+      const double m = 1.0 / p.inv_mass[i];
+      p.fx[i] -= m * s.gravity[0], p.fy[i] -= m * s.gravity[1], p.fz[i] -= m * s.gravity[2];
+    }
+  return st;
+}
+
+void put_bodies(Writer& w, const MeshSystem::State& st, const MeshSystem& sys) {
+  w.value<std::uint64_t>(st.bodies.size());
+  w.value<std::uint64_t>(sys.shapes().size());
+  w.value<std::uint64_t>(sys.settings().materials.size());
+  w.value<std::uint64_t>(sys.settings().walls.size());
+  w.value(st.step);
+  w.value(st.time);
+  for_each_body_array(st.bodies, [&](const auto& a) { w.array(a); });
+}
+
+MeshSystem::State get_bodies(Reader& r, const MeshSystem& sys, const std::string& path) {
+  const auto n = r.value<std::uint64_t>(), ns = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(),
+             nw = r.value<std::uint64_t>();
+  if (n != sys.bodies().size() || ns != sys.shapes().size() || nm != sys.settings().materials.size() ||
+      nw != sys.settings().walls.size())
+    throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(n) + " bodies, " +
+                std::to_string(ns) + " shapes, " + std::to_string(nm) + " materials and " + std::to_string(nw) +
+                " plane walls; this scene differs");
+  MeshSystem::State st;
+  st.step = r.value<std::uint64_t>();
+  st.time = r.value<double>();
+  for_each_body_array(st.bodies, [&](auto& a) { r.array(a, n); });
+  return st;
+}
+
+// A named section of a world checkpoint: its name, then its contents.
+using SectionName = char[12];
+void put_section(Writer& w, const SectionName& name) { w.raw(name, sizeof name); }
+void expect_section(Reader& r, const SectionName& name, const std::string& path) {
+  char got[12];
+  r.raw(got, sizeof got);
+  if (std::memcmp(got, name, sizeof got) != 0)
+    throw Error(path + ": damaged checkpoint (section '" + std::string(name, sizeof name) + "' expected)");
+}
+constexpr SectionName kSpheresSection = {'s', 'p', 'h', 'e', 'r', 'e', 's', 0, 0, 0, 0, 0};
+constexpr SectionName kBodiesSection = {'b', 'o', 'd', 'i', 'e', 's', 0, 0, 0, 0, 0, 0};
+constexpr SectionName kContactsSection = {'s', 'p', 'h', 'e', 'r', 'e', '-', 'b', 'o', 'd', 'y', 0};
+
+}  // namespace
+
 std::string write_checkpoint(const std::string& dir, const DemSystem::State& st, const DemSettings& s) {
-  return write_checkpoint_file(dir, st.step, kMagic, [&](Writer& w) {
-    w.value<std::uint64_t>(st.particles.size());
-    w.value<std::uint64_t>(s.materials.size());
-    w.value<std::uint64_t>(s.walls.size());
-    w.value(st.step);
-    w.value(st.rebuilds);
-    w.value(st.time);
-    const Particles& p = st.particles;
-    for (const auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx,
-                          &p.ty, &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
-      w.array(*a);
-    w.array(p.id);
-    w.array(p.material);
-    w.array(st.nbr_begin);
-    w.array(st.nbr);
-    w.array(st.xi);
-    w.array(st.wall_begin);
-    w.array(st.wall);
-    w.array(st.wall_xi);
-    w.array(st.x0);
-    w.array(st.y0);
-    w.array(st.z0);
-  }, kSphereVersion);
+  return write_checkpoint_file(dir, st.step, kMagic, [&](Writer& w) { put_spheres(w, st, s); }, kSphereVersion);
 }
 
 DemSystem::State read_checkpoint(const std::string& path, const DemSettings& s) {
-  return read_checkpoint_file(path, kMagic, [&](Reader& r, std::uint32_t version) {
-    const auto n = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(), nw = r.value<std::uint64_t>();
-    if (nm != s.materials.size() || nw != s.walls.size())
-      throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(nm) + " materials and " +
-                  std::to_string(nw) + " walls, this scene has " + std::to_string(s.materials.size()) + " and " +
-                  std::to_string(s.walls.size()));
-    DemSystem::State st;
-    st.step = r.value<std::uint64_t>();
-    st.rebuilds = r.value<std::uint64_t>();
-    st.time = r.value<double>();
-    Particles& p = st.particles;
-    for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx, &p.ty,
-                    &p.tz, &p.radius, &p.inv_mass, &p.inv_inertia})
-      r.array(*a, n);
-    r.array(p.id, n);
-    r.array(p.material, n);
-    r.array(st.nbr_begin, n + 1);
-    r.array(st.nbr);
-    r.array(st.xi);
-    r.array(st.wall_begin, n + 1);
-    r.array(st.wall);
-    r.array(st.wall_xi);
-    r.array(st.x0, n);
-    r.array(st.y0, n);
-    r.array(st.z0, n);
-    st.gravity = s.gravity;
-    if (version == 1)  // forces with gravity: without it, as this Cascade keeps them
-      for (std::size_t i = 0; i < n; ++i) {
-        const double m = 1.0 / p.inv_mass[i];
-        p.fx[i] -= m * s.gravity[0], p.fy[i] -= m * s.gravity[1], p.fz[i] -= m * s.gravity[2];
-      }
-    return st;
-  }, kSphereVersion, 1);
+  return read_checkpoint_file(
+      path, kMagic, [&](Reader& r, std::uint32_t version) { return get_spheres(r, version, s, path); }, kSphereVersion, 1);
 }
 
 std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::State& st, const MeshSystem& sys) {
-  return write_checkpoint_file(dir, st.step, kMeshMagic, [&](Writer& w) {
-    w.value<std::uint64_t>(st.bodies.size());
-    w.value<std::uint64_t>(sys.shapes().size());
-    w.value<std::uint64_t>(sys.settings().materials.size());
-    w.value<std::uint64_t>(sys.settings().walls.size());
-    w.value(st.step);
-    w.value(st.time);
-    for_each_body_array(st.bodies, [&](const auto& a) { w.array(a); });
-  });
+  return write_checkpoint_file(dir, st.step, kMeshMagic, [&](Writer& w) { put_bodies(w, st, sys); });
 }
 
 MeshSystem::State read_mesh_checkpoint(const std::string& path, const MeshSystem& sys) {
-  return read_checkpoint_file(path, kMeshMagic, [&](Reader& r) {
-    const auto n = r.value<std::uint64_t>(), ns = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(),
-               nw = r.value<std::uint64_t>();
-    if (n != sys.bodies().size() || ns != sys.shapes().size() || nm != sys.settings().materials.size() ||
-        nw != sys.settings().walls.size())
-      throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(n) + " bodies, " +
-                  std::to_string(ns) + " shapes, " + std::to_string(nm) + " materials and " + std::to_string(nw) +
-                  " plane walls; this scene differs");
-    MeshSystem::State st;
-    st.step = r.value<std::uint64_t>();
-    st.time = r.value<double>();
-    for_each_body_array(st.bodies, [&](auto& a) { r.array(a, n); });
+  return read_checkpoint_file(path, kMeshMagic, [&](Reader& r) { return get_bodies(r, sys, path); });
+}
+
+std::string write_world_checkpoint(const std::string& dir, const World::State& st, const World& world) {
+  return write_checkpoint_file(dir, st.spheres.step, kWorldMagic, [&](Writer& w) {
+    put_section(w, kSpheresSection);
+    put_spheres(w, st.spheres, world.spheres().settings());
+    put_section(w, kBodiesSection);
+    put_bodies(w, st.bodies, world.bodies());
+    put_section(w, kContactsSection);
+    w.value<std::uint64_t>(st.contacts.size());
+    for (const auto& c : st.contacts) {
+      w.value(c.sphere), w.value(c.body), w.value(c.triangle);
+      for (double v : {c.point[0], c.point[1], c.point[2], c.normal[0], c.normal[1], c.normal[2], c.overlap,
+                       c.spring[0], c.spring[1], c.spring[2]})
+        w.value(v);
+    }
+  });
+}
+
+World::State read_world_checkpoint(const std::string& path, const World& world) {
+  return read_checkpoint_file(path, kWorldMagic, [&](Reader& r) {
+    World::State st;
+    expect_section(r, kSpheresSection, path);
+    st.spheres = get_spheres(r, kSphereVersion, world.spheres().settings(), path);
+    expect_section(r, kBodiesSection, path);
+    st.bodies = get_bodies(r, world.bodies(), path);
+    if (st.spheres.step != st.bodies.step)
+      throw Error(path + ": damaged checkpoint (the spheres and the bodies are at different steps)");
+    expect_section(r, kContactsSection, path);
+    const auto n = r.value<std::uint64_t>();
+    constexpr std::uint64_t kContactBytes = 3 * 4 + 10 * 8;
+    if (n > r.left() / kContactBytes) throw Error(path + ": truncated checkpoint");
+    st.contacts.resize(n);
+    for (auto& c : st.contacts) {
+      c.sphere = r.value<std::uint32_t>(), c.body = r.value<std::uint32_t>(), c.triangle = r.value<std::uint32_t>();
+      for (double* v : {&c.point[0], &c.point[1], &c.point[2], &c.normal[0], &c.normal[1], &c.normal[2], &c.overlap,
+                        &c.spring[0], &c.spring[1], &c.spring[2]})
+        *v = r.value<double>();
+      if (c.body >= world.bodies().bodies().size())
+        throw Error(path + ": damaged checkpoint (a sphere–body contact names body " + std::to_string(c.body) + ")");
+    }
     return st;
   });
 }

@@ -19,9 +19,9 @@
 
 namespace cascade::io_detail {
 
-inline std::string frame_name(std::uint64_t step) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "particles_%06" PRIu64 ".vtp", step);
+inline std::string frame_name(std::uint64_t step, const char* prefix = "particles") {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%s_%06" PRIu64 ".vtp", prefix, step);
   return buf;
 }
 
@@ -125,6 +125,8 @@ class Reader {
     c.resize(n);
     raw(c.data(), n * sizeof(c[0]));
   }
+  /// Bytes not read yet (a count of records checked against it before anything is sized).
+  [[nodiscard]] std::uint64_t left() const { return left_; }
 
  private:
   std::FILE* f_;

@@ -487,8 +487,13 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     }
   }
 
-  // A scene of mesh particles: every particle has a shape; they become rigid bodies.
+  // A scene of mesh particles (every particle has a shape: they become rigid bodies), of
+  // spheres, or of both (or spheres with mesh walls): a world of both groups, coupled by
+  // sphere–body contacts (docs/world.md).
   const bool any_shape = std::any_of(shape_of.begin(), shape_of.end(), [](int k) { return k >= 0; });
+  const bool any_sphere = std::any_of(shape_of.begin(), shape_of.end(), [](int k) { return k < 0; });
+  const bool world = any_sphere && (any_shape || !mesh_walls.empty());
+  const bool bodies_only = any_shape && !any_sphere;
 
   // Keys the scene's model would not use are refused by name: nothing in a scene is ignored.
   {
@@ -497,30 +502,27 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
       for (std::string_view key : names)
         if (keys.has(key)) keys.fail(keys.node(key), "key '" + std::string(key) + "' " + why);
     };
-    if (any_shape) {
+    if (bodies_only) {
       refuse({"contact_law", "skin", "tangential_stiffness_ratio"},
              "does not apply to mesh particles (their contacts are a spring-dashpot in the margin: docs/mesh-dem.md)");
       for (const char* table_name : {"parallel", "broadphase"})
         if (const toml::node* n = root.get(table_name))
           throw input_error(file, line_of(*n), std::string("[") + table_name + "] applies to sphere scenes, not to mesh particles");
     } else {
-      refuse({"narrowphase"}, "applies to mesh particles only (scenes with [[shapes]])");
-      if (st.law == ContactLaw::kHertzMindlin)
-        refuse({"normal_stiffness", "tangential_stiffness_ratio", "characteristic_speed"},
+      if (!any_shape) refuse({"narrowphase"}, "applies to mesh particles only (scenes with [[shapes]])");
+      if (st.law == ContactLaw::kHertzMindlin) {
+        refuse({"tangential_stiffness_ratio"},
                "applies to contact_law = \"linear\" only (Hertz–Mindlin takes its stiffness from the materials)");
+        if (!any_shape)
+          refuse({"normal_stiffness", "characteristic_speed"},
+                 "applies to contact_law = \"linear\" only (Hertz–Mindlin takes its stiffness from the materials)");
+      }
     }
   }
-  if (!any_shape && !mesh_walls.empty())
-    throw input_error(file, mesh_walls.front().line, "[[walls]]: mesh walls need particles with a 'shape' "
-                                                     "(sphere–mesh contacts are not available)");
-  if (any_shape) {
-    for (std::size_t i = 0; i < shape_of.size(); ++i)
-      if (shape_of[i] < 0)
-        throw input_error(file, origin[i].line, origin[i].what + ": particle " + std::to_string(i) +
-                                                    " is a sphere in a scene of shapes: give every particle a 'shape' "
-                                                    "(an icosphere for a ball)");
+  if (any_shape || world) {
     if (st.periodic[0] || st.periodic[1] || st.periodic[2])
-      throw input_error(file, 1, "[domain]: periodic boundaries are not available for mesh particles");
+      throw input_error(file, 1, std::string("[domain]: periodic boundaries are not available for ") +
+                                     (world ? "scenes with mesh bodies or mesh walls" : "mesh particles"));
     ms.dt = st.dt;
     ms.gravity = st.gravity;
     ms.materials = st.materials;
@@ -531,20 +533,30 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     ms.allow_large_dt = st.allow_large_dt;
     ms.max_speed = st.max_speed;
     RigidBodies& bodies = scene.mesh.bodies;
+    Particles spheres;
     for (std::size_t i = 0; i < p.size(); ++i) {
-      const MeshShape& sh = shapes[static_cast<std::size_t>(shape_of[i])];
       const int mat = p.material[i];
+      if (shape_of[i] < 0) {
+        spheres.append(p, i);
+        continue;
+      }
+      const MeshShape& sh = shapes[static_cast<std::size_t>(shape_of[i])];
       bodies.add(static_cast<std::uint32_t>(i), sh, shape_of[i], &st.materials[static_cast<std::size_t>(mat)], mat,
                  {p.x[i], p.y[i], p.z[i]}, orientation_of[i], {p.vx[i], p.vy[i], p.vz[i]}, {p.wx[i], p.wy[i], p.wz[i]});
     }
+    std::size_t wall_id = p.size();  // mesh walls: the ids after the particles'
     for (MeshWall& w : mesh_walls) {
       shapes.push_back(std::move(w.shape));
       const int index = static_cast<int>(shapes.size() - 1);
-      bodies.add(static_cast<std::uint32_t>(bodies.size()), shapes.back(), index,
+      bodies.add(static_cast<std::uint32_t>(wall_id++), shapes.back(), index,
                  w.material >= 0 ? &st.materials[static_cast<std::size_t>(w.material)] : nullptr, w.material, w.position,
                  {1, 0, 0, 0}, w.velocity, {0, 0, 0});
     }
-    scene.particles = Particles{};
+    for (std::uint32_t id : scene.output.trajectory)
+      if (world && shape_of[id] >= 0)
+        throw input_error(file, 1, "[output] trajectory: particle " + std::to_string(id) +
+                                       " is a mesh body; in a scene with spheres and bodies trajectory.csv follows spheres");
+    scene.particles = std::move(spheres);
   } else if (!shapes.empty()) {
     // Shapes defined but unused: harmless, but say so rather than silently ignoring them.
     throw input_error(file, 1, "[[shapes]] are defined but no particle uses one (give particles 'shape = NAME')");

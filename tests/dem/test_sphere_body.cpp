@@ -9,7 +9,9 @@
 #include <cstdio>
 #include <cmath>
 #include <numbers>
+#include <string>
 
+#include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/world.hpp"
 #include "cascade/geometry/shapes.hpp"
@@ -121,6 +123,17 @@ TEST(SphereBody, EdgeAndCornerImpactsHaveTheRestitutionAndOneContact) {
       EXPECT_NEAR(i.restitution, e, 0.01 * e) << dir[0] << " " << dir[1] << " " << dir[2];
       EXPECT_EQ(i.most_contacts, 1u) << "an edge has 2-4 triangles, a corner 3-6: one contact";
     }
+  }
+}
+
+TEST(SphereBody, ASphereStartingDeepInAMeshIsRefused) {
+  WorldDef def = impact(0.5, {0, 0, kHalf + 0.5 * kRadius}, {0, 0, 0}, 1e-6);
+  try {
+    World world(std::move(def));
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("particle 0 starts"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("mesh wall 'cube'"), std::string::npos) << e.what();
   }
 }
 

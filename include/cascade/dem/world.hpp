@@ -41,14 +41,21 @@ class World {
   [[nodiscard]] const SphereBodyContacts& coupling() const { return coupling_; }
   [[nodiscard]] std::uint64_t step_count() const { return spheres_.step_count(); }
   [[nodiscard]] double time() const { return spheres_.time(); }
+  /// The smaller of the groups' critical time steps (a group without moving members has none).
+  [[nodiscard]] double critical_time_step() const;
+  /// Energies and contacts of both groups and their coupling, summed (max_overlap: the largest).
+  [[nodiscard]] DemStats stats() const;
 
   /// Everything a restart needs: restoring it continues the run bit for bit.
   struct State {
+    std::uint64_t step = 0;  ///< the groups' (equal) step
     DemSystem::State spheres;
     MeshSystem::State bodies;
     std::vector<SphereBodyContacts::Contact> contacts;
   };
-  [[nodiscard]] State state() const { return {spheres_.state(), bodies_.state(), coupling_.contacts()}; }
+  [[nodiscard]] State state() const {
+    return {spheres_.step_count(), spheres_.state(), bodies_.state(), coupling_.contacts()};
+  }
   /// Throws cascade::Error if the state does not fit this world.
   void restore(State state);
 

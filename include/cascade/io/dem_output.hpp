@@ -10,6 +10,7 @@
 
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
+#include "cascade/dem/world.hpp"
 
 namespace cascade {
 
@@ -18,9 +19,10 @@ namespace cascade {
 /// (without the directory).
 std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state);
 
-/// particles_NNNNNN.vtp for a mesh scene: every body's triangles as polygons (cell data: id,
-/// material, fixed; point data: velocity of the surface point).
-std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& system);
+/// particles_NNNNNN.vtp for a mesh scene (PREFIX_NNNNNN.vtp: bodies_ in a scene that also has
+/// spheres): every body's triangles as polygons (cell data: id, material, fixed; point data:
+/// velocity of the surface point).
+std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& system, const char* prefix = "particles");
 
 /// walls.vtp: every plane wall as a quadrilateral clipped to the domain's size.
 void write_walls_vtp(const std::string& dir, const DemSettings& settings);
@@ -95,5 +97,10 @@ std::string write_checkpoint(const std::string& dir, const DemSystem::State& sta
 /// The same for mesh scenes: DIR/checkpoint_NNNNNN.bin with the bodies' complete state.
 std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::State& state, const MeshSystem& system);
 [[nodiscard]] MeshSystem::State read_mesh_checkpoint(const std::string& path, const MeshSystem& system);
+
+/// The same for a World (spheres with mesh bodies): "CASCADE-WRLD" with the sections
+/// "spheres", "bodies" and "sphere-body" (the contacts' springs), each as above.
+std::string write_world_checkpoint(const std::string& dir, const World::State& state, const World& world);
+[[nodiscard]] World::State read_world_checkpoint(const std::string& path, const World& world);
 
 }  // namespace cascade

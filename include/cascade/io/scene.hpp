@@ -62,13 +62,16 @@ struct ModelScene {
 };
 
 /// A scene: everything needed to build and run a DemSystem (spheres), a MeshSystem (when
-/// `mesh` holds bodies) or a particle model (when model.kind is not kDem).
+/// `mesh` holds bodies), a World of both (is_world()) or a particle model (when model.kind is
+/// not kDem). Particle ids are their places in the scene, whichever group they join.
 struct Scene {
   std::string source;  ///< file name (or "built-in default scene") used in messages
   DemSettings settings;
   Particles particles;  ///< spheres; for a mesh scene empty (the bodies are in `mesh`)
   MeshScene mesh;
   [[nodiscard]] bool is_mesh() const { return mesh.bodies.size() > 0; }
+  /// Spheres and mesh bodies (or mesh walls) together: a World (dem/world.hpp).
+  [[nodiscard]] bool is_world() const { return is_mesh() && particles.size() > 0; }
   ModelScene model;
   std::vector<models::Probe> probes;  ///< [[probes]]: columns of stats.csv
   RenderSettings render;

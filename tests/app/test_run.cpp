@@ -326,6 +326,33 @@ TEST(Run, MeshScenesResumeFromACheckpointBitForBit) {
   EXPECT_NE(wrong.output.find("not a Cascade checkpoint"), std::string::npos) << wrong.output;
 }
 
+// Spheres with mesh bodies (a World): both groups' frames, a resume and a one-thread run that
+// end in the same checkpoint bytes as the straight run; a mesh scene's checkpoint is refused.
+TEST(Run, WorldScenesResumeBitForBitOnAnyThreadCount) {
+  const std::string scene = std::string(CASCADE_SCENES) + "/spheres-on-cubes.toml";
+  const auto whole = scratch("world_whole"), split = scratch("world_split"), one = scratch("world_one");
+  // The beads first reach the cubes at about step 1500.
+  ASSERT_EQ(run("run " + scene + " --steps 2000 --out " + whole.string()).status, 0);
+  ASSERT_EQ(run("run " + scene + " --steps 2000 --threads 1 --out " + one.string()).status, 0);
+  ASSERT_EQ(run("run " + scene + " --steps 1000 --out " + split.string()).status, 0);
+  const CommandResult r = run("run " + scene + " --steps 2000 --out " + split.string() + " --resume " +
+                              (split / "checkpoint_001000.bin").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("sphere-body"), std::string::npos) << r.output;
+  EXPECT_EQ(slurp(whole / "checkpoint_002000.bin"), slurp(split / "checkpoint_002000.bin"));
+  EXPECT_EQ(slurp(whole / "checkpoint_002000.bin"), slurp(one / "checkpoint_002000.bin"));
+  EXPECT_EQ(slurp(whole / "bodies_002000.vtp"), slurp(split / "bodies_002000.vtp"));
+  EXPECT_EQ(slurp(whole / "stats.csv"), slurp(split / "stats.csv"));
+  EXPECT_TRUE(std::filesystem::exists(whole / "bodies.pvd"));
+  const std::string cubes = std::string(CASCADE_SCENES) + "/cubes-on-plane.toml";
+  const auto mesh = scratch("world_mesh");
+  ASSERT_EQ(run("run " + cubes + " --steps 10 --out " + mesh.string()).status, 0);
+  const CommandResult wrong = run("run " + scene + " --steps 20 --out " + split.string() + " --resume " +
+                                  (mesh / "checkpoint_000010.bin").string());
+  EXPECT_NE(wrong.status, 0);
+  EXPECT_NE(wrong.output.find("not a Cascade checkpoint"), std::string::npos) << wrong.output;
+}
+
 TEST(Run, ResumingFromACheckpointGivesTheSameTrajectoryBitForBit) {
   const auto a = scratch("resume_a"), b = scratch("resume_b");
   CommandResult r = run("run " + kPile + " --steps 4000 --out " + a.string());

@@ -84,6 +84,18 @@ spacing = 0.025
   EXPECT_EQ(s.mesh.settings.method, narrowphase::Method::kExact);
 }
 
+// A sphere among mesh particles makes a world of both groups (docs/world.md), ids kept.
+TEST(MeshScene, SpheresAndShapesTogetherMakeAWorld) {
+  const Scene s = parse_scene(kHead + "[[particles]]\nshape = \"cube\"\nmaterial = \"rock\"\nposition = [0, 0, 0]\n"
+                                      "[[particles]]\nradius = 0.01\nmaterial = \"rock\"\nposition = [0.5, 0, 0]\n",
+                              "s.toml");
+  ASSERT_TRUE(s.is_world());
+  ASSERT_EQ(s.particles.size(), 1u);
+  ASSERT_EQ(s.mesh.bodies.size(), 1u);
+  EXPECT_EQ(s.particles.id[0], 1u);
+  EXPECT_EQ(s.mesh.bodies.id[0], 0u);
+}
+
 TEST(MeshScene, MistakesAreNamed) {
   EXPECT_NE(error_of(kHead + "[[particles]]\nshape = \"sphere\"\nmaterial = \"rock\"\nposition = [0, 0, 0]\n")
                 .find("s.toml:25: [[particles]]: unknown shape 'sphere'"),
@@ -91,10 +103,6 @@ TEST(MeshScene, MistakesAreNamed) {
       << error_of(kHead + "[[particles]]\nshape = \"sphere\"\nmaterial = \"rock\"\nposition = [0, 0, 0]\n");
   EXPECT_NE(error_of(kHead + "[[particles]]\nshape = \"cube\"\nradius = 0.1\nmaterial = \"rock\"\nposition = [0, 0, 0]\n")
                 .find("either 'shape' or a radius"),
-            std::string::npos);
-  EXPECT_NE(error_of(kHead + "[[particles]]\nshape = \"cube\"\nmaterial = \"rock\"\nposition = [0, 0, 0]\n"
-                             "[[particles]]\nradius = 0.01\nmaterial = \"rock\"\nposition = [0.5, 0, 0]\n")
-                .find("is a sphere in a scene of shapes"),
             std::string::npos);
   const std::string no_margin = R"(
 [simulation]

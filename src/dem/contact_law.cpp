@@ -1,7 +1,10 @@
 #include "cascade/dem/contact_law.hpp"
 
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <numbers>
+#include <utility>
 
 namespace cascade {
 
@@ -54,13 +57,25 @@ double restitution_of_damping(ContactLaw law, double damping) {
 
 double restitution_damping(ContactLaw law, double e) {
   if (e >= 1.0) return 0.0;
+  // Each call integrates some 70 impacts (about 0.1 s): the answers are remembered, since a
+  // run asks for the same few (law, e) for every system it builds (a World builds three).
+  static std::mutex mutex;
+  static std::map<std::pair<int, double>, double> known;
+  const std::pair<int, double> key{static_cast<int>(law), e};
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (const auto it = known.find(key); it != known.end()) return it->second;
+  }
   double lo = 0.0, hi = 1.0;
   while (restitution_of_damping(law, hi) > e && hi < 1e3) hi *= 2.0;
   for (int it = 0; it < 60 && hi - lo > 1e-12 * hi; ++it) {
     const double mid = 0.5 * (lo + hi);
     (restitution_of_damping(law, mid) > e ? lo : hi) = mid;
   }
-  return 0.5 * (lo + hi);
+  const double damping = 0.5 * (lo + hi);
+  const std::lock_guard<std::mutex> lock(mutex);
+  known.emplace(key, damping);
+  return damping;
 }
 
 double rayleigh_time_step(double radius, const Material& m) {

@@ -139,7 +139,7 @@ TEST(SphereBody, ASphereStartingDeepInAMeshIsRefused) {
 
 // A free cube resting on a plane with a sphere resting on it: the plane carries both weights.
 TEST(SphereBody, ASphereRestsOnAFreeCubeOnAPlane) {
-  const double dt = 2e-6;
+  const double dt = 1e-5;
   WorldDef def;
   def.spheres.dt = dt;
   def.spheres.gravity = {0, 0, -9.81};
@@ -156,7 +156,7 @@ TEST(SphereBody, ASphereRestsOnAFreeCubeOnAPlane) {
   def.shapes = {MeshShape::particle("cube", geometry::box({kHalf, kHalf, kHalf}), kMargin)};
   def.rigid_bodies.add(1, def.shapes[0], 0, &m, 0, {0, 0, kHalf + kMargin - 1e-6}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
   World world(std::move(def));
-  world.advance(60000);  // 0.12 s: both settle
+  world.advance(12000);  // 0.12 s: both settle
   const Particles& p = world.spheres().particles();
   const RigidBodies& b = world.bodies().bodies();
   EXPECT_LT(std::hypot(p.vx[0], p.vy[0], p.vz[0]), 1e-3);

@@ -7,7 +7,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
-#include "cascade/io/scene.hpp"
+#include "cascade/dem/generators.hpp"
 #include "cascade/parallel/processes.hpp"
 
 namespace cascade::bench {
@@ -79,13 +79,48 @@ region_max = [%.17g, %.17g, %.17g]
   return scene;
 }
 
+DemBenchScene dem_bench_world(std::size_t n) {
+  // The scene of dem_bench_scene, built with the scene builder instead of a TOML text.
+  const Layout l = layout(n);
+  const double width = double(l.side) * kSpacing, height = 2.0 * double(l.layers) * kSpacing;
+  DemBenchScene scene;
+  DemSettings& s = scene.settings;
+  s.dt = kDt;
+  s.gravity = {0, 0, -9.81};
+  s.law = ContactLaw::kHertzMindlin;
+  s.domain = {{0, 0, 0}, {width, width, height}};
+  Material beads;
+  beads.name = "beads", beads.density = 2500, beads.youngs_modulus = 5e7, beads.poisson_ratio = 0.3;
+  beads.restitution = 0.5, beads.friction = 0.5;
+  s.materials = {beads};
+  s.walls = box_walls(s.domain, 0, "box");
+  // The order of the TOML scene's reading: its [[particles]] (the last, partial layer), then
+  // its [[generate]] lattice.
+  const std::size_t full_layers = n / (l.side * l.side);
+  const std::size_t rest = n - full_layers * l.side * l.side;
+  for (std::size_t k = 0; k < rest; ++k)
+    scene.particles.add(static_cast<std::uint32_t>(scene.particles.size()), kRadius, beads, 0,
+                        {kRadius + kSpacing * double(k % l.side), kRadius + kSpacing * double(k / l.side),
+                         kRadius + kSpacing * double(full_layers)},
+                        {0, 0, 0}, {0, 0, 0});
+  if (full_layers > 0) {
+    Random unused(1);  // one radius: the lattice draws nothing
+    const GeneratedSpheres lattice =
+        generate_lattice({{{0, 0, 0}, {width, width, double(full_layers) * kSpacing}}, kSpacing, {kRadius, kRadius}}, unused);
+    for (std::size_t k = 0; k < lattice.centre.size(); ++k)
+      scene.particles.add(static_cast<std::uint32_t>(scene.particles.size()), lattice.radius[k], beads, 0,
+                          lattice.centre[k], {0, 0, 0}, {0, 0, 0});
+  }
+  return scene;
+}
+
 DemBenchResult run_dem_bench(const DemBenchOptions& o) {
   if (o.n == 0) throw Error("bench dem: --n must be at least 1");
   if (o.threads > 0) set_thread_count(o.threads);
   if (!(o.ratio >= 1.0)) throw Error("bench dem: --ratio must be at least 1");
   if (o.broadphase != "uniform" && o.broadphase != "multilevel")
     throw Error("bench dem: --broadphase must be uniform or multilevel");
-  Scene scene = parse_scene(dem_bench_scene(o.n, o.steps), "bench dem scene");
+  DemBenchScene scene = dem_bench_world(o.n);
   scene.settings.broadphase = o.broadphase == "multilevel" ? BroadPhase::kMultilevel : BroadPhase::kUniform;
   scene.settings.rebuild_every_step = o.rebuild_every_step;
   if (o.strategy != "spatial" && o.strategy != "pairs") throw Error("bench dem: --strategy must be spatial or pairs");
@@ -124,7 +159,7 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
   const std::size_t n = scene.particles.size();
   // Under mpirun: the box split over the processes (every one times the same steps; the
   // slowest counts).
-  std::unique_ptr<Halo> halo = make_halo(scene.settings, scene.parallel);
+  std::unique_ptr<Halo> halo = make_halo(scene.settings, DecompositionSettings{});
   DemSystem sys(scene.settings, std::move(scene.particles), halo.get());
   sys.advance(o.settle_steps);
   const std::uint64_t rebuilds = sys.rebuilds();

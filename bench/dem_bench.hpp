@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <string>
 
+#include "cascade/dem/dem_system.hpp"
+
 namespace cascade::bench {
 
 struct DemBenchOptions {
@@ -43,6 +45,13 @@ struct DemBenchResult {
 
 /// The scene as a TOML text, so that `cascade run` and other codes can be fed the same.
 [[nodiscard]] std::string dem_bench_scene(std::size_t n, std::uint64_t steps);
+
+/// The same scene built with the scene builder (dem/generators.hpp): what the benchmark runs.
+struct DemBenchScene {
+  DemSettings settings;
+  Particles particles;
+};
+[[nodiscard]] DemBenchScene dem_bench_world(std::size_t n);
 
 [[nodiscard]] DemBenchResult run_dem_bench(const DemBenchOptions& options);
 [[nodiscard]] std::string to_json(const DemBenchResult& result);

@@ -11,6 +11,7 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
+#include "cascade/dem/world.hpp"
 #include "cascade/geometry/shapes.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 #include "cascade/models/fire.hpp"
@@ -216,6 +217,38 @@ TEST(ModelAllocation, ModelStepsAllocateNothingAfterWarmUp) {
     EXPECT_EQ(allocations_in_steps(vortex, 5, 20), 0) << "vortex";
   }
   set_thread_count(0);
+}
+
+TEST(WorldAllocation, StepsWithSphereBodyContactsAllocateNothingAfterWarmUp) {
+  // Spheres resting on free cubes resting on a floor: steady sphere–body, body–floor and
+  // sphere–sphere contacts through a World's coupled step.
+  set_thread_count(2);
+  const double h = 0.02, eps = 5e-4, r = 0.004;
+  Material m;
+  m.name = "wood", m.density = 700, m.youngs_modulus = 1e8, m.poisson_ratio = 0.3, m.restitution = 0.3, m.friction = 0.5;
+  WorldDef def;
+  def.spheres.dt = def.bodies.dt = 1e-5;
+  def.spheres.gravity = def.bodies.gravity = {0, 0, -9.81};
+  def.spheres.materials = def.bodies.materials = {m};
+  def.spheres.domain = def.bodies.domain = Box{{-1, -1, -0.1}, {1, 1, 1}};
+  def.spheres.walls = def.bodies.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
+  def.shapes = {MeshShape::particle("cube", geometry::box({h, h, h}), eps)};
+  std::uint32_t id = 0;
+  for (int c = 0; c < 4; ++c) {
+    const double x = (c % 2) * 0.06, y = (c / 2) * 0.06;
+    def.rigid_bodies.add(id++, def.shapes[0], 0, &m, 0, {x, y, h + eps}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+    for (int k = 0; k < 4; ++k)
+      def.particles.add(id++, r, m, 0, {x + (k % 2 - 0.5) * 0.02, y + (k / 2 - 0.5) * 0.02, 2 * h + 2 * eps + r},
+                        {0, 0, 0}, {0, 0, 0});
+  }
+  World world(std::move(def));
+  world.advance(3000);
+  g_allocations = 0;
+  g_counting = true;
+  world.advance(300);
+  g_counting = false;
+  EXPECT_GE(world.coupling().contacts().size(), 16u) << "every sphere on its cube";
+  EXPECT_EQ(g_allocations.load(), 0);
 }
 
 }  // namespace

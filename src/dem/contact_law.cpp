@@ -83,6 +83,12 @@ double rayleigh_time_step(double radius, const Material& m) {
   return std::numbers::pi * radius * std::sqrt(m.density / g) / (0.1631 * m.poisson_ratio + 0.8766);
 }
 
+double contact_elastic_energy(ContactLaw law, const LinearStiffness& linear, const PairCoefficients& c, double delta,
+                              double r_star, double m_star) {
+  if (law == ContactLaw::kHertzMindlin) return 0.4 * (4.0 / 3.0) * c.e_star * std::sqrt(r_star) * std::pow(delta, 2.5);
+  return 0.5 * linear_normal_stiffness(linear, c, r_star, m_star) * delta * delta;
+}
+
 double linear_normal_stiffness(const LinearStiffness& s, const PairCoefficients& c, double r_star,
                                double m_star) {
   if (s.normal > 0.0) return s.normal;

@@ -15,8 +15,6 @@ using narrowphase::TriangleFeature;
 
 namespace {
 
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-
 // Contacts whose normals differ by less than this (cos ~37°) are the same contact moving
 // over the surface: the spring carries over.
 constexpr double kSameContact = 0.8;
@@ -255,9 +253,7 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
     bodies.add_force(c.body, on_body, {moment[0] + out.torque_b.x, moment[1] + out.torque_b.y, moment[2] + out.torque_b.z});
     ++stats_.contacts;
     stats_.max_overlap = std::max(stats_.max_overlap, c.overlap);
-    stats_.elastic += law_ == ContactLaw::kHertzMindlin
-                          ? 0.4 * (4.0 / 3.0) * pc.e_star * std::sqrt(r) * std::pow(c.overlap, 2.5)
-                          : 0.5 * in.linear_kn * c.overlap * c.overlap;
+    stats_.elastic += contact_elastic_energy(law_, linear_, pc, c.overlap, in.r_star, in.m_star);
   }
 }
 

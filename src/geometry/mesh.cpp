@@ -11,8 +11,6 @@ namespace cascade::geometry {
 
 namespace {
 
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-
 std::string triangle_name(std::string_view name, std::size_t t) {
   return std::string(name) + ": triangle " + std::to_string(t);
 }

@@ -14,6 +14,7 @@
 #include "cascade/core/checked.hpp"
 #include "cascade/core/error.hpp"
 #include "cascade/core/random.hpp"
+#include "cascade/dem/generators.hpp"
 #include "cascade/geometry/shapes.hpp"
 #include "cascade/grid/neighbor_pairs.hpp"
 #include "model_scene.hpp"
@@ -25,7 +26,6 @@ using namespace scene_detail;
 
 namespace {
 
-constexpr std::uint64_t kMaxGenerated = 100'000'000;  // particles one generator table may add
 
 int material_index(const Section& s, const std::vector<Material>& materials, bool required) {
   const auto name = s.text("material");
@@ -314,96 +314,23 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
       if (!(hi[a] > lo[a])) g.fail(g.node("region_max"), "region_max must be greater than region_min on every axis");
     const Vec3 vel = g.vec3("velocity").value_or(Vec3{0, 0, 0});
     Random rng(g.count("seed").value_or(scene.seed) * 0x9E3779B97F4A7C15ull + p.size());
-    auto radius = [&] {
-      if (r_min == r_max) return r_min;
-      if (distribution == "uniform") return rng.uniform(r_min, r_max);
-      // Log-normal with median sqrt(r_min r_max) and [r_min, r_max] at ±2σ, truncated.
-      const double mu = 0.5 * std::log(r_min * r_max), sigma = 0.25 * std::log(r_max / r_min);
-      for (;;) {
-        const double r = std::exp(mu + sigma * rng.normal());
-        if (r >= r_min && r <= r_max) return r;
+    const RadiusDef radius{r_min, r_max, distribution == "lognormal"};
+    GeneratedSpheres made;
+    try {
+      if (kind == "lattice") {
+        if (g.has("count")) g.fail(g.node("count"), "a lattice takes 'spacing', not 'count'");
+        made = generate_lattice({{lo, hi}, g.positive("spacing"), radius}, rng);
+      } else {
+        if (g.has("spacing")) g.fail(g.node("spacing"), "random placement takes 'count', not 'spacing'");
+        const auto wanted = g.count("count");
+        if (!wanted) g.fail("missing key 'count'");
+        made = generate_random_packing({{lo, hi}, *wanted, radius}, rng, {p.x, p.y, p.z, p.radius});
       }
-    };
-    if (kind == "lattice") {
-      if (g.has("count")) g.fail(g.node("count"), "a lattice takes 'spacing', not 'count'");
-      const double spacing = g.positive("spacing");
-      if (spacing < 2.0 * r_max)
-        g.fail(g.node("spacing"), "spacing " + std::to_string(spacing) + " is below the largest diameter " +
-                                      std::to_string(2.0 * r_max) + ": the particles would overlap");
-      std::uint64_t cells[3];
-      for (int a = 0; a < 3; ++a) {
-        const double room = hi[a] - lo[a] - 2.0 * r_max;
-        const auto along = room < 0 ? std::optional<std::uint64_t>(0) : count_from_double(room / spacing + 1e-9, kMaxGenerated);
-        if (!along) g.fail("the lattice would hold more than 10^8 particles");
-        cells[a] = room < 0 ? 0 : *along + 1;
-      }
-      if (!checked_product({cells[0], cells[1], cells[2]}, kMaxGenerated))
-        g.fail("the lattice would hold more than 10^8 particles");
-      for (std::uint64_t k = 0; k < cells[2]; ++k)
-        for (std::uint64_t j = 0; j < cells[1]; ++j)
-          for (std::uint64_t i = 0; i < cells[0]; ++i)
-            add(g, *t, radius(), mat,
-                {lo[0] + r_max + spacing * double(i), lo[1] + r_max + spacing * double(j), lo[2] + r_max + spacing * double(k)},
-                vel, {0, 0, 0});
-    } else {
-      if (g.has("spacing")) g.fail(g.node("spacing"), "random placement takes 'count', not 'spacing'");
-      const auto wanted = g.count("count");
-      if (!wanted) g.fail("missing key 'count'");
-      if (*wanted > kMaxGenerated) g.fail(g.node("count"), "count " + std::to_string(*wanted) + " is above the limit of 10^8 particles");
-      // Random sequential addition without overlap, with a coarse grid of the particles placed
-      // so far (by this and by earlier tables; cells fit the largest pair).
-      double existing_max = 0.0;
-      for (double r : p.radius) existing_max = std::max(existing_max, r);
-      const double cell = 2.0 * std::max(r_max, existing_max);
-      constexpr std::uint64_t kMaxBins = 50'000'000;
-      std::uint64_t dims[3];
-      for (int a = 0; a < 3; ++a) {
-        const auto along = count_from_double((hi[a] - lo[a]) / cell, kMaxBins);
-        if (!along) g.fail("the region is too large for random placement at this radius");
-        dims[a] = std::max<std::uint64_t>(1, *along);
-      }
-      if (!checked_product({dims[0], dims[1], dims[2]}, kMaxBins))
-        g.fail("the region is too large for random placement at this radius");
-      std::vector<std::vector<std::size_t>> bins(dims[0] * dims[1] * dims[2]);
-      auto bin_of = [&](const Vec3& x, int a) {
-        return std::min<std::uint64_t>(dims[a] - 1, static_cast<std::uint64_t>(std::max(0.0, (x[a] - lo[a]) / cell)));
-      };
-      for (std::size_t q = 0; q < p.size(); ++q) {
-        const Vec3 at{p.x[q], p.y[q], p.z[q]};
-        bins[bin_of(at, 0) + dims[0] * (bin_of(at, 1) + dims[1] * bin_of(at, 2))].push_back(q);
-      }
-      std::uint64_t attempts = 0, placed = 0;
-      const std::uint64_t max_attempts = 1000 + 200 * *wanted;
-      while (placed < *wanted) {
-        if (++attempts > max_attempts)
-          g.fail("could place only " + std::to_string(placed) + " of " + std::to_string(*wanted) +
-                 " particles without overlap in the region; enlarge it or lower 'count'");
-        const double r = radius();
-        Vec3 x;
-        bool fits = true;
-        for (int a = 0; a < 3; ++a) {
-          if (hi[a] - lo[a] < 2.0 * r) fits = false;
-          x[a] = rng.uniform(lo[a] + r, hi[a] - r);
-        }
-        if (!fits) g.fail("the region is smaller than one particle");
-        const std::uint64_t b[3] = {bin_of(x, 0), bin_of(x, 1), bin_of(x, 2)};
-        for (std::uint64_t k = b[2] ? b[2] - 1 : 0; fits && k <= std::min(b[2] + 1, dims[2] - 1); ++k)
-          for (std::uint64_t j = b[1] ? b[1] - 1 : 0; fits && j <= std::min(b[1] + 1, dims[1] - 1); ++j)
-            for (std::uint64_t i = b[0] ? b[0] - 1 : 0; fits && i <= std::min(b[0] + 1, dims[0] - 1); ++i)
-              for (std::size_t q : bins[i + dims[0] * (j + dims[1] * k)]) {
-                const double dx = p.x[q] - x[0], dy = p.y[q] - x[1], dz = p.z[q] - x[2];
-                const double reach = p.radius[q] + r;
-                if (dx * dx + dy * dy + dz * dz < reach * reach) {
-                  fits = false;
-                  break;
-                }
-              }
-        if (!fits) continue;
-        bins[b[0] + dims[0] * (b[1] + dims[1] * b[2])].push_back(p.size());
-        add(g, *t, r, mat, x, vel, {0, 0, 0});
-        ++placed;
-      }
+    } catch (const GenerateError& e) {
+      if (e.key().empty()) g.fail(e.what());
+      g.fail(g.node(e.key()), e.what());
     }
+    for (std::size_t k = 0; k < made.centre.size(); ++k) add(g, *t, made.radius[k], mat, made.centre[k], vel, {0, 0, 0});
     if (shape >= 0) {
       const bool turn = g.flag("random_orientation").value_or(true);
       Random spin_rng(g.count("seed").value_or(scene.seed) * 0xD1B54A32D192ED03ull + first_generated);

@@ -61,6 +61,11 @@ struct PairCoefficients {
 /// Rayleigh time step of a sphere: π r sqrt(ρ/G) / (0.1631 ν + 0.8766).
 [[nodiscard]] double rayleigh_time_step(double radius, const Material& m);
 
+/// Elastic energy stored in a contact at overlap delta (statistics): Hertz's (2/5) F_n δ, or the
+/// linear spring's ½ k_n δ².
+[[nodiscard]] double contact_elastic_energy(ContactLaw law, const LinearStiffness& linear, const PairCoefficients& c,
+                                            double delta, double r_star, double m_star);
+
 /// Linear law's normal stiffness for a pair (derived or given).
 [[nodiscard]] double linear_normal_stiffness(const LinearStiffness& s, const PairCoefficients& c,
                                              double r_star, double m_star);

@@ -25,7 +25,6 @@ struct ClosestOnTriangle {
 /// The point of triangle (a, b, c) closest to p. A degenerate triangle (an edge or a point)
 /// gives the closest point of what it degenerates to, classified as an edge or a vertex.
 [[nodiscard]] inline ClosestOnTriangle closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  auto sub = [](const Vec3& u, const Vec3& v) { return Vec3{u[0] - v[0], u[1] - v[1], u[2] - v[2]}; };
   auto along = [](const Vec3& o, const Vec3& d, double t) { return Vec3{o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]}; };
   const Vec3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
   const double d1 = dot(ab, ap), d2 = dot(ac, ap);

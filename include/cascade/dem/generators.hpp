@@ -1,0 +1,77 @@
+#pragma once
+/// \file The scene builder's generators, callable without a scene file: a lattice filling a
+/// box, random sequential addition without overlap, the walls of a box. The scene reader's
+/// [[generate]] tables call them (docs/scene-format.md); benchmarks and tests build scenes with
+/// them directly. Each draws its radii (and positions) from the Random it is given, in a fixed
+/// order: the same seed gives the same spheres.
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/math.hpp"
+#include "cascade/core/random.hpp"
+#include "cascade/dem/dem_system.hpp"
+#include "cascade/grid/uniform_grid.hpp"
+
+namespace cascade {
+
+/// Radii of generated spheres: one value (min == max), uniform in [min, max], or log-normal
+/// with median sqrt(min max) and [min, max] at ±2σ, truncated.
+struct RadiusDef {
+  double min = 0, max = 0;
+  bool lognormal = false;
+};
+
+/// A simple cubic lattice in `region`: centres max radius from its faces, `spacing` apart
+/// (at least the largest diameter).
+struct LatticeDef {
+  Box region;
+  double spacing = 0;
+  RadiusDef radius;
+};
+
+/// `count` spheres placed at random in `region`, each where it overlaps neither the spheres
+/// placed before it nor `existing` ones; gives up after 1000 + 200·count attempts.
+struct RandomPackingDef {
+  Box region;
+  std::uint64_t count = 0;
+  RadiusDef radius;
+};
+
+/// What a generator places, in placement order.
+struct GeneratedSpheres {
+  std::vector<Vec3> centre;
+  std::vector<double> radius;
+};
+
+/// The spheres already in a scene (positions and radii), for the random packing's overlap test.
+struct ExistingSpheres {
+  std::span<const double> x, y, z, radius;
+};
+
+/// A generator's refusal: the message, and the setting it is about ("spacing", "count"; empty:
+/// the generator as a whole), so that the scene reader can point at its line.
+class GenerateError : public Error {
+ public:
+  GenerateError(std::string key, const std::string& message) : Error(message), key_(std::move(key)) {}
+  [[nodiscard]] const std::string& key() const { return key_; }
+
+ private:
+  std::string key_;
+};
+
+/// At most this many spheres from one generator (10^8).
+inline constexpr std::uint64_t kMaxGenerated = 100'000'000;
+
+[[nodiscard]] GeneratedSpheres generate_lattice(const LatticeDef& def, Random& rng);
+
+/// The six inner faces of a box as plane walls (the scene's `type = "box"`), labelled
+/// "LABEL x-min", "LABEL x-max", ... .
+[[nodiscard]] std::vector<Wall> box_walls(const Box& box, int material, const std::string& label);
+[[nodiscard]] GeneratedSpheres generate_random_packing(const RandomPackingDef& def, Random& rng,
+                                                       const ExistingSpheres& existing);
+
+}  // namespace cascade

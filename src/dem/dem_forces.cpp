@@ -1,0 +1,421 @@
+// DemSystem: the force pass (spatial strategy: list entries in batches for the SIMD law, shares for the partners; pairs strategy: each pair once, then summed) and wall contacts.
+#include "cascade/dem/dem_system.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <numbers>
+#include <string>
+#include <type_traits>
+
+#include "cascade/core/balanced_chunks.hpp"
+#include "cascade/core/checked.hpp"
+#include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+#include "contact_batch.hpp"
+#include "dem_system_detail.hpp"
+
+namespace cascade {
+
+using namespace dem_detail;
+
+namespace {
+
+// What a particle contact reads besides the positions, as plain pointers: through the
+// Particles references the compiler would reload every array's address after each store.
+struct ContactArrays {
+  const double *vx, *vy, *vz, *wx, *wy, *wz, *radius, *inv_mass, *inv_inertia;
+  const std::int32_t* material;
+  explicit ContactArrays(const Particles& p)
+      : vx(p.vx.data()), vy(p.vy.data()), vz(p.vz.data()), wx(p.wx.data()), wy(p.wy.data()), wz(p.wz.data()),
+        radius(p.radius.data()), inv_mass(p.inv_mass.data()), inv_inertia(p.inv_inertia.data()),
+        material(p.material.data()) {}
+};
+
+// The contact of owner i and partner j that touch (d = x_j - x_i, minimum image, d2 = |d|²),
+// with i's force and torque and j's torque (torque_b); advances the spring xi by dt.
+[[gnu::noinline]] contact::ContactForces<double> particle_contact(const ContactArrays& a, std::size_t i, std::size_t j,
+                                                                  const double* d, double d2, const PairCoefficients& c,
+                                                                  ContactLaw law, const LinearStiffness& lin,
+                                                                  double* xi, double dt) {
+  contact::ContactPoint<double> in = contact::sphere_pair<double>(
+      {d[0], d[1], d[2]}, d2, {a.vx[i], a.vy[i], a.vz[i]}, {a.wx[i], a.wy[i], a.wz[i]}, a.radius[i], a.inv_mass[i],
+      a.inv_inertia[i], {a.vx[j], a.vy[j], a.vz[j]}, {a.wx[j], a.wy[j], a.wz[j]}, a.radius[j], a.inv_mass[j],
+      a.inv_inertia[j]);
+  in.linear_kn = law == ContactLaw::kLinear ? linear_normal_stiffness(lin, c, in.r_star, in.m_star) : 0.0;
+  return contact_force(law, lin, c, in, xi, dt);
+}
+
+}  // namespace
+
+void DemSystem::wall_contacts(std::size_t i, double* f, double* t) {
+  const Particles& p = p_;
+  const double ri = p.radius[i];
+  for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
+    const Wall& wall = s_.walls[wall_[k]];
+    const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
+    const double dist = dot(rel, wall.normal.data());
+    double* xi = &wall_xi_[3 * std::size_t{k}];
+    const double overlap = ri - dist;
+    if (!(overlap > 0.0)) {
+      xi[0] = xi[1] = xi[2] = 0.0;
+      continue;
+    }
+    contact::ContactPoint<double> in = contact::sphere_on_fixed<double>(
+        overlap, {wall.normal[0], wall.normal[1], wall.normal[2]}, {p.vx[i], p.vy[i], p.vz[i]},
+        {p.wx[i], p.wy[i], p.wz[i]}, ri, p.inv_mass[i], p.inv_inertia[i]);
+    const PairCoefficients& c = coefficients(p.material[i], wall.material >= 0 ? wall.material : static_cast<int>(nm_));
+    in.linear_kn = s_.law == ContactLaw::kLinear ? linear_normal_stiffness(s_.linear, c, in.r_star, in.m_star) : 0.0;
+    const auto out = contact_force(s_.law, s_.linear, c, in, xi, s_.dt);
+    f[0] += out.force.x, f[1] += out.force.y, f[2] += out.force.z;
+    t[0] += out.torque_a.x, t[1] += out.torque_a.y, t[2] += out.torque_a.z;
+  }
+}
+
+dem_detail::ContactSources DemSystem::contact_sources() {
+  const Particles& p = p_;
+  return {p.vx.data(), p.vy.data(), p.vz.data(), p.wx.data(), p.wy.data(), p.wz.data(), p.radius.data(),
+          p.inv_mass.data(), p.inv_inertia.data(), p.material.data(), coefficients_.data(),
+          static_cast<std::int32_t>(nm_ + 1), xi_.data()};
+}
+
+void DemSystem::init_forces(std::size_t b, std::size_t e) {
+  // The start of each owned particle's sums (then its row, then the shares), so that the entry
+  // pass only adds: zero (which the first half kick already left, once it has read the forces),
+  // then the walls of the few particles near one. Gravity is the kick's.
+  double* __restrict fx = p_.fx.data();
+  double* __restrict fy = p_.fy.data();
+  double* __restrict fz = p_.fz.data();
+  double* __restrict tx = p_.tx.data();
+  double* __restrict ty = p_.ty.data();
+  double* __restrict tz = p_.tz.data();
+  if (!forces_clear_) {
+#pragma omp simd
+    for (std::size_t i = b; i < e; ++i) fx[i] = fy[i] = fz[i] = tx[i] = ty[i] = tz[i] = 0.0;
+  }
+  if (s_.law == ContactLaw::kHertzMindlin)
+    batched_wall_contacts<ContactLaw::kHertzMindlin>(b, e);
+  else
+    batched_wall_contacts<ContactLaw::kLinear>(b, e);
+}
+
+template <ContactLaw kLaw>
+void DemSystem::batched_wall_contacts(std::size_t b, std::size_t e) {
+  // The wall candidates of the particles near a wall in [b, e): the overlap test here, the
+  // touching ones in batches for the SIMD law (contact_batch.hpp); each particle's walls are
+  // added in candidate order, as wall_contacts adds them.
+  using dem_detail::kContactBatch;
+  const Particles& p = p_;
+  const dem_detail::ContactSources src = contact_sources();
+  double* __restrict fx = p_.fx.data();
+  double* __restrict fy = p_.fy.data();
+  double* __restrict fz = p_.fz.data();
+  double* __restrict tx = p_.tx.data();
+  double* __restrict ty = p_.ty.data();
+  double* __restrict tz = p_.tz.data();
+  dem_detail::WallBatch batch;
+  auto flush = [&] {
+    if (any_rolling_)
+      dem_detail::wall_batch<kLaw, true>(batch, src, wall_xi_.data(), s_.linear, s_.dt);
+    else
+      dem_detail::wall_batch<kLaw, false>(batch, src, wall_xi_.data(), s_.linear, s_.dt);
+    for (int l = 0; l < batch.count; ++l) {
+      const std::size_t i = batch.i[l];
+      fx[i] += batch.force[0][l], fy[i] += batch.force[1][l], fz[i] += batch.force[2][l];
+      tx[i] += batch.torque[0][l], ty[i] += batch.torque[1][l], tz[i] += batch.torque[2][l];
+    }
+    batch.count = 0;
+  };
+  const auto first = std::lower_bound(near_wall_.begin(), near_wall_.end(), b);
+  const auto last = std::lower_bound(first, near_wall_.end(), e);
+  for (auto it = first; it != last; ++it) {
+    const std::size_t i = *it;
+    const double ri = p.radius[i];
+    for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
+      const Wall& wall = s_.walls[wall_[k]];
+      const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
+      const double overlap = ri - dot(rel, wall.normal.data());
+      if (!(overlap > 0.0)) {
+        double* xi = &wall_xi_[3 * std::size_t{k}];
+        xi[0] = xi[1] = xi[2] = 0.0;
+        continue;
+      }
+      if (batch.count == kContactBatch) flush();
+      const int l = batch.count++;
+      const std::size_t pair = coefficient_index(p.material[i], wall.material >= 0 ? wall.material : static_cast<int>(nm_));
+      batch.i[l] = static_cast<std::uint32_t>(i), batch.candidate[l] = k, batch.overlap[l] = overlap;
+      batch.coefficients[l] = static_cast<std::uint32_t>(pair);
+      for (int a = 0; a < 3; ++a) batch.normal[a][l] = wall.normal[a];
+      if constexpr (kLaw == ContactLaw::kLinear)  // r* and m* as wall_contacts has them
+        batch.linear_kn[l] = linear_normal_stiffness(s_.linear, coefficients_[pair], ri, 1.0 / p.inv_mass[i]);
+    }
+  }
+  flush();
+}
+
+template <bool kOwnedRows>
+std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
+  // The law and the periodic wrap as template arguments: the hot loop tests neither.
+  constexpr ContactLaw kHertz = ContactLaw::kHertzMindlin, kLinear = ContactLaw::kLinear;
+  if (s_.law == kHertz)
+    return any_periodic_ ? scan_entries<kOwnedRows, kHertz, true>(b, e, pos, end) : scan_entries<kOwnedRows, kHertz, false>(b, e, pos, end);
+  return any_periodic_ ? scan_entries<kOwnedRows, kLinear, true>(b, e, pos, end) : scan_entries<kOwnedRows, kLinear, false>(b, e, pos, end);
+}
+
+template <bool kOwnedRows, ContactLaw kLaw, bool kWrap>
+std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
+  // The hot loop of a DEM step, over list entries rather than rows: no row-length branch, and
+  // most entries, which do not touch, cost only the distance test. Touching entries wait in a
+  // batch for the SIMD contact kernel (contact_batch.hpp), then add to their owners' sums in
+  // memory in entry order (that is in the row's order) and leave their shares. The spring is
+  // only written when a contact has just opened (the kSpringSet bit, not three float compares).
+  using dem_detail::ContactBatch;
+  using dem_detail::kContactBatch;
+  const Particles& p = p_;
+  const double* __restrict px = p.x.data();
+  const double* __restrict py = p.y.data();
+  const double* __restrict pz = p.z.data();
+  const double* __restrict pr = p.radius.data();
+  std::uint32_t* __restrict list = nbr_.data();
+  const std::uint32_t* __restrict owner = owner_.data();
+  double* __restrict springs = xi_.data();
+  const std::size_t capacity = shares_.size() / 6, n_own = n_own_;
+  const double L[3] = {period_[0], period_[1], period_[2]};
+  const double iL[3] = {inv_period_[0], inv_period_[1], inv_period_[2]};
+  ContactBatch batch;
+  for (std::size_t k = b; k < e; ++k) {
+    const std::uint32_t entry_k = list[k];
+    const std::uint32_t j = partner_of(entry_k), i = owner[k];
+    double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+    if constexpr (kWrap) {
+      dx -= L[0] * std::nearbyint(dx * iL[0]);
+      dy -= L[1] * std::nearbyint(dy * iL[1]);
+      dz -= L[2] * std::nearbyint(dz * iL[2]);
+    }
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double reach = pr[i] + pr[j];
+    if (d2 < reach * reach) [[unlikely]] {
+      const bool shared = j < n_own;  // a ghost's share would go unused
+      if (shared && pos == end) {
+        // The next block of the store, unless it is full: then the caller grows it and resumes here.
+        std::atomic_ref<std::size_t> next(share_next_);
+        std::size_t start = next.load(std::memory_order_relaxed);
+        do {
+          if (start + kShareBlock > capacity) {
+            contact_batch<kOwnedRows, kLaw>(batch);
+            return k;
+          }
+        } while (!next.compare_exchange_weak(start, start + kShareBlock, std::memory_order_relaxed));
+        pos = start, end = start + kShareBlock;
+      }
+      const int l = batch.count++;
+      batch.entry[l] = static_cast<std::uint32_t>(k), batch.i[l] = i, batch.j[l] = j;
+      batch.share[l] = shared ? static_cast<std::uint32_t>(pos++) : kNoShare;
+      batch.d[0][l] = dx, batch.d[1][l] = dy, batch.d[2][l] = dz, batch.d2[l] = d2;
+      if (!(entry_k & kSpringSet)) list[k] = entry_k | kSpringSet;
+      if (batch.count == kContactBatch) contact_batch<kOwnedRows, kLaw>(batch);
+    } else if (entry_k & kSpringSet) [[unlikely]] {
+      double* xi = springs + 3 * k;
+      xi[0] = xi[1] = xi[2] = 0.0;  // the contact opened: its spring is released
+      list[k] = j;
+    }
+  }
+  contact_batch<kOwnedRows, kLaw>(batch);
+  return e;
+}
+
+template <bool kOwnedRows, ContactLaw kLaw>
+void DemSystem::contact_batch(dem_detail::ContactBatch& b) {
+  // The law on every lane, then in lane (= entry) order: the owner's sums, the partner's share.
+  const int count = b.count;
+  if (count == 0) return;
+  const Particles& p = p_;
+  const dem_detail::ContactSources src = contact_sources();
+  if constexpr (kLaw == ContactLaw::kLinear)
+    for (int l = 0; l < count; ++l) {
+      const std::size_t i = b.i[l], j = b.j[l];  // r* and m* as particle_contact computes them
+      const double ri = p.radius[i], rj = p.radius[j];
+      b.linear_kn[l] = linear_normal_stiffness(s_.linear, coefficients(p.material[i], p.material[j]), ri * rj / (ri + rj),
+                                               1.0 / (p.inv_mass[i] + p.inv_mass[j]));
+    }
+  // Without rolling friction anywhere the kernel leaves out its square root and divisions.
+  if (any_rolling_)
+    dem_detail::contact_batch<kLaw, true>(b, src, s_.linear, s_.dt);
+  else
+    dem_detail::contact_batch<kLaw, false>(b, src, s_.linear, s_.dt);
+  double* __restrict shares = shares_.data();
+  std::uint8_t* has_share = has_share_.data();
+  std::uint32_t* __restrict share_at = share_at_.data();
+  double* __restrict fx = p_.fx.data();
+  double* __restrict fy = p_.fy.data();
+  double* __restrict fz = p_.fz.data();
+  double* __restrict tx = p_.tx.data();
+  double* __restrict ty = p_.ty.data();
+  double* __restrict tz = p_.tz.data();
+  for (int l = 0; l < count; ++l) {
+    const std::size_t k = b.entry[l], i = b.i[l];
+    if constexpr (kOwnedRows) {
+      fx[i] += b.force[0][l], fy[i] += b.force[1][l], fz[i] += b.force[2][l];
+      tx[i] += b.torque[0][l], ty[i] += b.torque[1][l], tz[i] += b.torque[2][l];
+    }
+    if (b.share[l] != kNoShare) {
+      share_at[k] = b.share[l];
+      double* s = shares + 6 * std::size_t{b.share[l]};
+      for (int a = 0; a < 3; ++a) s[a] = -b.force[a][l], s[3 + a] = b.torque_b[a][l];
+      std::atomic_ref<std::uint8_t>(has_share[b.j[l]]).store(1, std::memory_order_relaxed);  // other rows may mark j too
+    }
+  }
+  b.count = 0;
+}
+
+void DemSystem::add_shares(std::size_t b, std::size_t e) {
+  // After every row: the shares of the pairs this particle is the partner of, by owner id
+  // (kSpringSet now says exactly which entries touch).
+  const std::uint32_t* __restrict rev_begin = rev_begin_.data();
+  const std::uint32_t* __restrict rev = rev_.data();
+  const std::uint32_t* __restrict list = nbr_.data();
+  const std::uint32_t* __restrict share_at = share_at_.data();
+  const double* __restrict shares = shares_.data();
+  double* __restrict fx = p_.fx.data();
+  double* __restrict fy = p_.fy.data();
+  double* __restrict fz = p_.fz.data();
+  double* __restrict tx = p_.tx.data();
+  double* __restrict ty = p_.ty.data();
+  double* __restrict tz = p_.tz.data();
+  std::uint8_t* __restrict has_share = has_share_.data();
+  for (std::size_t i = b; i < e; ++i) {
+    if (!has_share[i]) continue;  // most particles: no touching partner of lower id
+    has_share[i] = 0;
+    double f[3] = {fx[i], fy[i], fz[i]}, t[3] = {tx[i], ty[i], tz[i]};
+    for (std::uint32_t q = rev_begin[i]; q < rev_begin[i + 1]; ++q) {
+      const std::uint32_t k = rev[q];
+      if (!(list[k] & kSpringSet)) continue;
+      const double* s = shares + 6 * std::size_t{share_at[k]};
+      for (int a = 0; a < 3; ++a) f[a] += s[a], t[a] += s[3 + a];
+    }
+    fx[i] = f[0], fy[i] = f[1], fz[i] = f[2];
+    tx[i] = t[0], ty[i] = t[1], tz[i] = t[2];
+  }
+}
+
+void DemSystem::compute_forces() {
+  const std::size_t n_own = n_own_, n = p_.size();  // rows: the owned, then the ghosts (with a halo)
+  if (s_.strategy == ForceStrategy::kPairs) {
+    pair_strategy_forces();
+    return;
+  }
+  // Contacts are where the pile is dense, so equal chunks of slots are unequal work (1.8 : 1
+  // seen on the benchmark's settling box): the chunks follow the measured times. Each particle's
+  // sums are in an order fixed by ids, so the partition cannot change a result.
+  const int workers = workers_for(n_own);
+  force_chunks_.prepare(n_own, workers);
+  resume_.resize(static_cast<std::size_t>(workers));
+  // Worker w's entries: those of its owned rows, then those of its share of the ghost rows.
+  const std::uint32_t* row = nbr_begin_.data();
+  auto own_entries = [&](int w) {
+    const IndexRange r = force_chunks_.chunk(w);
+    return IndexRange{row[r.begin], row[r.end]};
+  };
+  auto ghost_entries = [&](int w) {
+    const IndexRange r = chunk_of(n - n_own, workers, w);
+    return IndexRange{row[n_own + r.begin], row[n_own + r.end]};
+  };
+  for (int w = 0; w < workers; ++w) resume_[static_cast<std::size_t>(w)] = {own_entries(w).begin, ghost_entries(w).begin, 0, 0};
+  // A pile that settles after an impact may not rebuild for a long time: the store is also
+  // looked at every kStoreCheck steps (here, where no share is pending).
+  if (++steps_since_store_check_ >= kStoreCheck) give_back_shares();
+  if (shares_.empty()) resize_with_slack(shares_, 6 * (nbr_.size() / 8 + kShareBlock * static_cast<std::size_t>(workers)));
+  share_next_ = 0;
+  for (bool first = true;; first = false) {
+    run_workers(workers, [&](int w) {
+      std::array<std::size_t, 4>& next = resume_[static_cast<std::size_t>(w)];
+      const double start = omp_get_wtime();
+      if (first) init_forces(force_chunks_.chunk(w).begin, force_chunks_.chunk(w).end);
+      const std::size_t own_end = own_entries(w).end;
+      next[0] = scan_entries<true>(next[0], own_end, next[2], next[3]);
+      if (next[0] == own_end) next[1] = scan_entries<false>(next[1], ghost_entries(w).end, next[2], next[3]);
+      force_chunks_.record(w, omp_get_wtime() - start);
+    });
+    std::size_t processed = 0;
+    for (int w = 0; w < workers; ++w) {
+      const auto& next = resume_[static_cast<std::size_t>(w)];
+      processed += (next[0] - own_entries(w).begin) + (next[1] - ghost_entries(w).begin);
+    }
+    if (processed == nbr_.size()) break;
+    // The store was full: grow it (keeping the shares written) by an eighth and finish the
+    // entries left. Its capacity is memory a dense pile keeps: rebuild() gives back what a
+    // passing peak left (docs/dem.md).
+    const std::size_t need = share_next_ + share_next_ / 8 + kShareBlock * static_cast<std::size_t>(workers);
+    shares_.reserve(6 * need);
+    shares_.resize(6 * need);
+  }
+  share_peak_ = std::max(share_peak_, share_next_);
+  forces_clear_ = false;
+  shares_pending_ = true;  // added by the next second half kick (kick_pass), or finish_forces()
+  force_chunks_.rebalance();
+}
+
+void DemSystem::pair_strategy_forces() {
+  // Each pair once: both sides' force and torque into the entry (the partner's exactly what its
+  // own evaluation would give), then per particle the same sums as the spatial strategy, in
+  // the same order. Without a halo (refused for this strategy): every slot is owned.
+  const std::size_t n = n_own_;
+  const Particles& p = p_;
+  const ContactArrays arrays(p);
+  const double* x = p.x.data();
+  const double* y = p.y.data();
+  const double* z = p.z.data();
+  const std::uint32_t* nbr = nbr_.data();
+  double* entry = entry_force_.data();
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i)
+      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+        const std::uint32_t j = partner_of(nbr[k]);
+        double d[3] = {x[j] - x[i], y[j] - y[i], z[j] - z[i]};
+        min_image(d);
+        const double d2 = dot(d, d);
+        const double reach = arrays.radius[i] + arrays.radius[j];
+        double* r = entry + 12 * std::size_t{k};
+        double* xi = &xi_[3 * std::size_t{k}];
+        if (d2 < reach * reach) {
+          const auto out = particle_contact(arrays, i, j, d, d2, coefficients(p.material[i], p.material[j]), s_.law,
+                                            s_.linear, xi, s_.dt);
+          const double f[3] = {out.force.x, out.force.y, out.force.z};
+          const double ta[3] = {out.torque_a.x, out.torque_a.y, out.torque_a.z};
+          const double tb[3] = {out.torque_b.x, out.torque_b.y, out.torque_b.z};
+          for (int a = 0; a < 3; ++a) r[a] = f[a], r[3 + a] = ta[a], r[6 + a] = -f[a], r[9 + a] = tb[a];
+        } else {
+          for (int a = 0; a < 12; ++a) r[a] = 0.0;
+          xi[0] = xi[1] = xi[2] = 0.0;
+        }
+      }
+  });
+  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) {
+      double f[3] = {0.0, 0.0, 0.0};  // gravity: added by the kick
+      double t[3] = {0, 0, 0};
+      wall_contacts(i, f, t);
+      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+        const double* r = entry + 12 * std::size_t{k};
+        for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
+      }
+      for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) {
+        const double* r = entry + 12 * std::size_t{rev_[q]} + 6;
+        for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
+      }
+      p_.fx[i] = f[0], p_.fy[i] = f[1], p_.fz[i] = f[2];
+      p_.tx[i] = t[0], p_.ty[i] = t[1], p_.tz[i] = t[2];
+    }
+  });
+}
+
+void DemSystem::prepare_pair_strategy() {
+  if (s_.strategy != ForceStrategy::kPairs) return;
+  resize_with_slack(entry_force_, 12 * nbr_.size());
+}
+
+}  // namespace cascade

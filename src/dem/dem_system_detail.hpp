@@ -1,0 +1,44 @@
+#pragma once
+/// \file What the files of DemSystem (dem_system, dem_rebuild, dem_forces, dem_integrate,
+/// dem_state .cpp) share: the neighbour-list entry's flag bit, the share store's constants and
+/// the scalar contact law. Internal to src/dem.
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+#include "cascade/dem/contact_model.hpp"
+
+namespace cascade::dem_detail {
+
+inline std::string vec_text(double a, double b, double c) {
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "(%.6g, %.6g, %.6g)", a, b, c);
+  return buf;
+}
+
+// The top bit of a neighbour-list entry is set while its spring may be non-zero (clear: the
+// spring is exactly zero). An entry that does not touch then costs the row scan its 4 bytes,
+// not 4 + the spring's 24: at 6 entries per sphere that is most of the scan's memory traffic.
+constexpr std::uint32_t kSpringSet = 0x80000000u;
+constexpr std::uint32_t partner_of(std::uint32_t entry) { return entry & ~kSpringSet; }
+
+constexpr std::size_t kShareBlock = 64;  // shares a worker takes from the store at a time
+constexpr std::size_t kStoreCheck = 1000;  // steps between looks at the share store's size (give_back_shares)
+constexpr std::uint32_t kNoShare = 0xffffffffu;  // a batch lane whose partner is a ghost
+
+// The scalar law: contact_model.hpp's evaluate with V = double, dispatched on the law at run
+// time (the batched kernels take it as a template argument). One source for the scalar and
+// the SIMD evaluation, so both give the same bits.
+inline contact::ContactForces<double> contact_force(ContactLaw law, const LinearStiffness& linear, const PairCoefficients& pc,
+                                             const contact::ContactPoint<double>& in, double* xi, double dt) {
+  const auto c = contact::Coefficients<double>::of(pc);
+  const contact::Lanes3<double> spring{xi[0], xi[1], xi[2]};
+  const auto out = law == ContactLaw::kHertzMindlin
+                       ? contact::evaluate<ContactLaw::kHertzMindlin, true>(in, c, linear.tangential_ratio, dt, spring)
+                       : contact::evaluate<ContactLaw::kLinear, true>(in, c, linear.tangential_ratio, dt, spring);
+  xi[0] = out.spring.x, xi[1] = out.spring.y, xi[2] = out.spring.z;
+  return out;
+}
+
+}  // namespace cascade::dem_detail

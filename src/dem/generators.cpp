@@ -1,0 +1,134 @@
+#include "cascade/dem/generators.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+#include "cascade/core/checked.hpp"
+
+namespace cascade {
+
+namespace {
+
+double draw_radius(const RadiusDef& r, Random& rng) {
+  if (r.min == r.max) return r.min;
+  if (!r.lognormal) return rng.uniform(r.min, r.max);
+  const double mu = 0.5 * std::log(r.min * r.max), sigma = 0.25 * std::log(r.max / r.min);
+  for (;;) {
+    const double x = std::exp(mu + sigma * rng.normal());
+    if (x >= r.min && x <= r.max) return x;
+  }
+}
+
+}  // namespace
+
+GeneratedSpheres generate_lattice(const LatticeDef& def, Random& rng) {
+  const double r_max = def.radius.max, spacing = def.spacing;
+  const Vec3 lo = def.region.min, hi = def.region.max;
+  if (spacing < 2.0 * r_max)
+    throw GenerateError("spacing", "spacing " + std::to_string(spacing) + " is below the largest diameter " +
+                                       std::to_string(2.0 * r_max) + ": the particles would overlap");
+  std::uint64_t cells[3];
+  for (int a = 0; a < 3; ++a) {
+    const double room = hi[a] - lo[a] - 2.0 * r_max;
+    const auto along = room < 0 ? std::optional<std::uint64_t>(0) : count_from_double(room / spacing + 1e-9, kMaxGenerated);
+    if (!along) throw GenerateError("", "the lattice would hold more than 10^8 particles");
+    cells[a] = room < 0 ? 0 : *along + 1;
+  }
+  if (!checked_product({cells[0], cells[1], cells[2]}, kMaxGenerated))
+    throw GenerateError("", "the lattice would hold more than 10^8 particles");
+  GeneratedSpheres out;
+  for (std::uint64_t k = 0; k < cells[2]; ++k)
+    for (std::uint64_t j = 0; j < cells[1]; ++j)
+      for (std::uint64_t i = 0; i < cells[0]; ++i) {
+        out.radius.push_back(draw_radius(def.radius, rng));
+        out.centre.push_back({lo[0] + r_max + spacing * double(i), lo[1] + r_max + spacing * double(j),
+                              lo[2] + r_max + spacing * double(k)});
+      }
+  return out;
+}
+
+std::vector<Wall> box_walls(const Box& box, int material, const std::string& label) {
+  static const char* kFace[6] = {"x-min", "x-max", "y-min", "y-max", "z-min", "z-max"};
+  std::vector<Wall> walls;
+  for (int a = 0; a < 3; ++a) {
+    Vec3 n{0, 0, 0};
+    n[a] = 1.0;
+    walls.push_back(Wall{box.min, n, material, label + " " + kFace[2 * a]});
+    n[a] = -1.0;
+    walls.push_back(Wall{box.max, n, material, label + " " + kFace[2 * a + 1]});
+  }
+  return walls;
+}
+
+GeneratedSpheres generate_random_packing(const RandomPackingDef& def, Random& rng, const ExistingSpheres& existing) {
+  const std::uint64_t wanted = def.count;
+  if (wanted > kMaxGenerated)
+    throw GenerateError("count", "count " + std::to_string(wanted) + " is above the limit of 10^8 particles");
+  const Vec3 lo = def.region.min, hi = def.region.max;
+  // Random sequential addition with a coarse grid of the spheres placed so far (existing ones
+  // and this generator's; cells fit the largest pair).
+  double existing_max = 0.0;
+  for (double r : existing.radius) existing_max = std::max(existing_max, r);
+  const double cell = 2.0 * std::max(def.radius.max, existing_max);
+  constexpr std::uint64_t kMaxBins = 50'000'000;
+  std::uint64_t dims[3];
+  for (int a = 0; a < 3; ++a) {
+    const auto along = count_from_double((hi[a] - lo[a]) / cell, kMaxBins);
+    if (!along) throw GenerateError("", "the region is too large for random placement at this radius");
+    dims[a] = std::max<std::uint64_t>(1, *along);
+  }
+  if (!checked_product({dims[0], dims[1], dims[2]}, kMaxBins))
+    throw GenerateError("", "the region is too large for random placement at this radius");
+  std::vector<std::vector<std::size_t>> bins(dims[0] * dims[1] * dims[2]);
+  auto bin_of = [&](const Vec3& x, int a) {
+    return std::min<std::uint64_t>(dims[a] - 1, static_cast<std::uint64_t>(std::max(0.0, (x[a] - lo[a]) / cell)));
+  };
+  const std::size_t n_old = existing.x.size();
+  GeneratedSpheres out;
+  // Sphere q: an existing one below n_old, else this generator's q - n_old.
+  auto centre = [&](std::size_t q) {
+    return q < n_old ? Vec3{existing.x[q], existing.y[q], existing.z[q]} : out.centre[q - n_old];
+  };
+  auto radius_of = [&](std::size_t q) { return q < n_old ? existing.radius[q] : out.radius[q - n_old]; };
+  for (std::size_t q = 0; q < n_old; ++q) {
+    const Vec3 at = centre(q);
+    bins[bin_of(at, 0) + dims[0] * (bin_of(at, 1) + dims[1] * bin_of(at, 2))].push_back(q);
+  }
+  std::uint64_t attempts = 0, placed = 0;
+  const std::uint64_t max_attempts = 1000 + 200 * wanted;
+  while (placed < wanted) {
+    if (++attempts > max_attempts)
+      throw GenerateError("", "could place only " + std::to_string(placed) + " of " + std::to_string(wanted) +
+                                  " particles without overlap in the region; enlarge it or lower 'count'");
+    const double r = draw_radius(def.radius, rng);
+    Vec3 x;
+    bool fits = true;
+    for (int a = 0; a < 3; ++a) {
+      if (hi[a] - lo[a] < 2.0 * r) fits = false;
+      x[a] = rng.uniform(lo[a] + r, hi[a] - r);
+    }
+    if (!fits) throw GenerateError("", "the region is smaller than one particle");
+    const std::uint64_t b[3] = {bin_of(x, 0), bin_of(x, 1), bin_of(x, 2)};
+    for (std::uint64_t k = b[2] ? b[2] - 1 : 0; fits && k <= std::min(b[2] + 1, dims[2] - 1); ++k)
+      for (std::uint64_t j = b[1] ? b[1] - 1 : 0; fits && j <= std::min(b[1] + 1, dims[1] - 1); ++j)
+        for (std::uint64_t i = b[0] ? b[0] - 1 : 0; fits && i <= std::min(b[0] + 1, dims[0] - 1); ++i)
+          for (std::size_t q : bins[i + dims[0] * (j + dims[1] * k)]) {
+            const Vec3 c = centre(q);
+            const double dx = c[0] - x[0], dy = c[1] - x[1], dz = c[2] - x[2];
+            const double reach = radius_of(q) + r;
+            if (dx * dx + dy * dy + dz * dz < reach * reach) {
+              fits = false;
+              break;
+            }
+          }
+    if (!fits) continue;
+    bins[b[0] + dims[0] * (b[1] + dims[1] * b[2])].push_back(n_old + out.centre.size());
+    out.centre.push_back(x);
+    out.radius.push_back(r);
+    ++placed;
+  }
+  return out;
+}
+
+}  // namespace cascade

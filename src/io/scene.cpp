@@ -44,6 +44,25 @@ struct Origin {
   std::string what;
 };
 
+// What the particle tables leave for the assembly: per particle its table (for messages), its
+// shape (-1: a sphere), orientation, and whether the sphere overlap check applies (not to
+// explicit mesh particles, which may sit closer than their bounding spheres: the mesh system
+// checks them exactly).
+struct ParticleOrigins {
+  std::vector<Origin> origin;
+  std::vector<int> shape_of;
+  std::vector<std::array<double, 4>> orientation_of;
+  std::vector<bool> sphere_checked;
+};
+
+// A [[walls]] table of type "mesh".
+struct MeshWall {
+  MeshShape shape;
+  int material;
+  Vec3 position, velocity;
+  std::size_t line;
+};
+
 }  // namespace
 
 /// A uniformly random rotation (Shoemake 1992).
@@ -88,42 +107,12 @@ MeshShape parse_shape(const Section& sh, const std::string& base_dir, std::uint6
   }
 }
 
-Scene parse_scene(std::string_view text, std::string_view name, const std::string& base_dir) {
-  Scene scene;
-  scene.source = std::string(name);
-  const std::string_view file = scene.source;
-  check_toml_depth(text, file);
-  toml::table root;
-  try {
-    root = toml::parse(text, file);
-  } catch (const toml::parse_error& e) {
-    throw input_error(file, e.source().begin.line, std::string(e.description()));
-  }
-  if (const toml::table* model = table(root, "model", file)) {
-    Section m(*model, "[model]", file);
-    const std::string kind = m.text("kind").value_or("dem");
-    if (kind == "sph" || kind == "spring-mass" || kind == "fire" || kind == "vortex") {
-      scene.model.kind = kind == "sph"      ? ModelKind::kSph
-                         : kind == "fire"   ? ModelKind::kFire
-                         : kind == "vortex" ? ModelKind::kVortex
-                                            : ModelKind::kSpringMass;
-      parse_model_scene(root, scene, base_dir);
-      return scene;
-    }
-    if (kind != "dem")
-      m.fail(m.node("kind"), "kind must be \"dem\", \"sph\", \"spring-mass\", \"vortex\" or \"fire\", got \"" + kind + "\"");
-    m.check_unknown({"kind"});
-  }
-  {
-    Section top(root, "scene", file);
-    top.check_unknown({"simulation", "domain", "materials", "shapes", "particles", "generate", "walls", "output",
-                       "model", "broadphase", "parallel", "probes", "render"});
-  }
-  scene.probes = parse_probes(root, file);
-  scene.render = parse_render(root, file);
+namespace {
 
+// [simulation]: the time step and the run's length, gravity, the contact law and its keys, the
+// seed, the mesh particles' narrow phase.
+void parse_simulation(const toml::table& root, std::string_view file, Scene& scene) {
   DemSettings& st = scene.settings;
-  // [simulation]
   const toml::table* sim = table(root, "simulation", file);
   if (!sim) throw input_error(file, 1, "missing [simulation] table");
   Section s(*sim, "[simulation]", file);
@@ -151,7 +140,11 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     ms.method = *m;
   }
 
-  // [parallel]
+}
+
+// [parallel]: the force strategy and the process grid.
+void parse_parallel(const toml::table& root, std::string_view file, Scene& scene) {
+  DemSettings& st = scene.settings;
   if (const toml::table* par = table(root, "parallel", file)) {
     Section q(*par, "[parallel]", file);
     q.check_unknown({"strategy", "ranks", "balance_threshold"});
@@ -174,7 +167,9 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     }
   }
 
-  // [domain]
+}
+
+void parse_domain(const toml::table& root, std::string_view file, DemSettings& st) {
   const toml::table* dom = table(root, "domain", file);
   if (!dom) throw input_error(file, 1, "missing [domain] table");
   Section d(*dom, "[domain]", file);
@@ -190,7 +185,9 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     for (std::size_t i = 0; i < 3; ++i) st.periodic[i] = (*a)[i].value<bool>().value();
   }
 
-  // [broadphase]
+}
+
+void parse_broadphase(const toml::table& root, std::string_view file, DemSettings& st) {
   if (const toml::table* bp = table(root, "broadphase", file)) {
     Section b(*bp, "[broadphase]", file);
     b.check_unknown({"kind", "ratio", "levels"});
@@ -208,7 +205,9 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     }
   }
 
-  // [[materials]]
+}
+
+void parse_materials(const toml::table& root, std::string_view file, DemSettings& st) {
   for (const toml::table* t : tables(root, "materials", file)) {
     Section m(*t, "[[materials]]", file);
     m.check_unknown({"name", "density", "youngs_modulus", "poisson_ratio", "restitution", "friction", "rolling_friction"});
@@ -231,7 +230,18 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   }
   if (st.materials.empty()) throw input_error(file, 1, "no [[materials]]: at least one material is needed");
 
-  // [[shapes]]
+}
+
+// [[shapes]], [[particles]] and [[generate]] (the generators are the scene builder's:
+// dem/generators.hpp), and no two spheres overlapping at the start.
+ParticleOrigins parse_particles(const toml::table& root, std::string_view file, const std::string& base_dir,
+                                Scene& scene) {
+  DemSettings& st = scene.settings;
+  ParticleOrigins placed;
+  std::vector<Origin>& origin = placed.origin;
+  std::vector<int>& shape_of = placed.shape_of;
+  std::vector<std::array<double, 4>>& orientation_of = placed.orientation_of;
+  std::vector<bool>& sphere_checked = placed.sphere_checked;
   std::vector<MeshShape>& shapes = scene.mesh.shapes;
   for (const toml::table* t : tables(root, "shapes", file))
     shapes.push_back(parse_shape(Section(*t, "[[shapes]]", file), base_dir, scene.seed, shapes));
@@ -245,14 +255,10 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     sec.fail(sec.node("shape"), "unknown shape '" + *n + "'");
   };
 
-  std::vector<Origin> origin;
   Particles& p = scene.particles;
   // Per particle: its shape (-1: a sphere), orientation, and whether the sphere overlap check
   // applies (not to explicit mesh particles, which may sit closer than their bounding
   // spheres: the mesh system checks them exactly).
-  std::vector<int> shape_of;
-  std::vector<std::array<double, 4>> orientation_of;
-  std::vector<bool> sphere_checked;
   auto add = [&](const Section& sec, const toml::node& at, double r, int mat, Vec3 pos, Vec3 vel, Vec3 spin) {
     for (int a = 0; a < 3; ++a)
       if (!st.periodic[a] && (pos[a] - r < st.domain.min[a] || pos[a] + r > st.domain.max[a]))
@@ -361,13 +367,12 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     }
   }
 
-  // [[walls]]
-  struct MeshWall {
-    MeshShape shape;
-    int material;
-    Vec3 position, velocity;
-    std::size_t line;
-  };
+  return placed;
+}
+
+// [[walls]]: planes and boxes into the settings; mesh walls returned (they become fixed bodies).
+std::vector<MeshWall> parse_walls(const toml::table& root, std::string_view file, const std::string& base_dir,
+                                  DemSettings& st) {
   std::vector<MeshWall> mesh_walls;
   for (const toml::table* t : tables(root, "walls", file)) {
     Section w(*t, "[[walls]]", file);
@@ -397,7 +402,12 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     }
   }
 
-  // [output]
+  return mesh_walls;
+}
+
+// [output]: trajectory ids are particles' places in the scene (0 .. count - 1).
+void parse_output(const toml::table& root, std::string_view file, Scene& scene) {
+  const Particles& p = scene.particles;
   if (const toml::table* out = table(root, "output", file)) {
     Section o(*out, "[output]", file);
     o.check_unknown({"dir", "every", "trajectory", "checkpoint_every", "keep_checkpoints"});
@@ -414,9 +424,20 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     }
   }
 
-  // A scene of mesh particles (every particle has a shape: they become rigid bodies), of
-  // spheres, or of both (or spheres with mesh walls): a world of both groups, coupled by
-  // sphere–body contacts (docs/world.md).
+}
+
+// The groups: mesh particles (every particle has a shape: rigid bodies), spheres, or both (or
+// spheres with mesh walls): a world of both groups coupled by sphere–body contacts
+// (docs/world.md); keys the scene's groups would not use are refused by name.
+void assemble_groups(const toml::table& root, std::string_view file, const ParticleOrigins& placed,
+                     std::vector<MeshWall>& mesh_walls, Scene& scene) {
+  DemSettings& st = scene.settings;
+  MeshSettings& ms = scene.mesh.settings;
+  std::vector<MeshShape>& shapes = scene.mesh.shapes;
+  const Particles& p = scene.particles;
+  const std::vector<int>& shape_of = placed.shape_of;
+  const std::vector<std::array<double, 4>>& orientation_of = placed.orientation_of;
+  const toml::table* sim = table(root, "simulation", file);
   const bool any_shape = std::any_of(shape_of.begin(), shape_of.end(), [](int k) { return k >= 0; });
   const bool any_sphere = std::any_of(shape_of.begin(), shape_of.end(), [](int k) { return k < 0; });
   const bool world = any_sphere && (any_shape || !mesh_walls.empty());
@@ -488,6 +509,53 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     // Shapes defined but unused: harmless, but say so rather than silently ignoring them.
     throw input_error(file, 1, "[[shapes]] are defined but no particle uses one (give particles 'shape = NAME')");
   }
+}
+
+}  // namespace
+
+Scene parse_scene(std::string_view text, std::string_view name, const std::string& base_dir) {
+  Scene scene;
+  scene.source = std::string(name);
+  const std::string_view file = scene.source;
+  check_toml_depth(text, file);
+  toml::table root;
+  try {
+    root = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    throw input_error(file, e.source().begin.line, std::string(e.description()));
+  }
+  if (const toml::table* model = table(root, "model", file)) {
+    Section m(*model, "[model]", file);
+    const std::string kind = m.text("kind").value_or("dem");
+    if (kind == "sph" || kind == "spring-mass" || kind == "fire" || kind == "vortex") {
+      scene.model.kind = kind == "sph"      ? ModelKind::kSph
+                         : kind == "fire"   ? ModelKind::kFire
+                         : kind == "vortex" ? ModelKind::kVortex
+                                            : ModelKind::kSpringMass;
+      parse_model_scene(root, scene, base_dir);
+      return scene;
+    }
+    if (kind != "dem")
+      m.fail(m.node("kind"), "kind must be \"dem\", \"sph\", \"spring-mass\", \"vortex\" or \"fire\", got \"" + kind + "\"");
+    m.check_unknown({"kind"});
+  }
+  {
+    Section top(root, "scene", file);
+    top.check_unknown({"simulation", "domain", "materials", "shapes", "particles", "generate", "walls", "output",
+                       "model", "broadphase", "parallel", "probes", "render"});
+  }
+  scene.probes = parse_probes(root, file);
+  scene.render = parse_render(root, file);
+
+  parse_simulation(root, file, scene);
+  parse_parallel(root, file, scene);
+  parse_domain(root, file, scene.settings);
+  parse_broadphase(root, file, scene.settings);
+  parse_materials(root, file, scene.settings);
+  const ParticleOrigins placed = parse_particles(root, file, base_dir, scene);
+  std::vector<MeshWall> mesh_walls = parse_walls(root, file, base_dir, scene.settings);
+  parse_output(root, file, scene);
+  assemble_groups(root, file, placed, mesh_walls, scene);
   return scene;
 }
 

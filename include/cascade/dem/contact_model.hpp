@@ -167,8 +167,9 @@ struct ContactForces {
 /// The whole law at one contact point: kLaw's normal model, the viscoelastic normal force, the
 /// tangential spring (advanced in place) and, with kRolling, the rolling torque (without, no
 /// pair has rolling friction and the term is left out). `tangential_ratio`: the linear law's
-/// k_t / k_n. Everything by value: a loop under `#pragma omp simd` turns a local whose address
-/// is taken into an array per lane, and GCC then no longer vectorises the loop.
+/// k_t / k_n. Arguments by value: no aliasing for the compiler to fear, and the form a GPU
+/// kernel or a `#pragma omp simd` loop body handles best (there a local whose address is taken
+/// becomes an array per lane, which GCC 12 does not vectorise).
 template <ContactLaw kLaw, bool kRolling, class V>
 [[gnu::always_inline]] inline ContactForces<V> evaluate(const ContactPoint<V> p, const Coefficients<V> c,
                                                         double tangential_ratio, double dt, const Lanes3<V> spring) {
@@ -196,9 +197,9 @@ template <ContactLaw kLaw, bool kRolling, class V>
     m = select(cap < m, cap, m);
     const Lanes3<V> a = out.torque_a, b = out.torque_b;
     out.torque_a = {select(roll, a.x - m * u.x / w_safe, a.x), select(roll, a.y - m * u.y / w_safe, a.y),
-         select(roll, a.z - m * u.z / w_safe, a.z)};
+                    select(roll, a.z - m * u.z / w_safe, a.z)};
     out.torque_b = {select(roll, b.x - m * -u.x / w_safe, b.x), select(roll, b.y - m * -u.y / w_safe, b.y),
-         select(roll, b.z - m * -u.z / w_safe, b.z)};
+                    select(roll, b.z - m * -u.z / w_safe, b.z)};
   }
   return out;
 }

@@ -45,6 +45,12 @@ int main(int argc, char** argv) {
     const int status = action();
     cascade::finalize_processes();
     return status;
+  } catch (const cascade::CollectiveError& e) {
+    // Every process has it: each says why before the first to finish ends the others.
+    std::fprintf(stderr, "cascade: error%s: %s\n", rank.c_str(), e.what());
+    std::fflush(stderr);
+    (void)cascade::on_any_process(true);
+    return failed(1);
   } catch (const cascade::Error& e) {
     std::fprintf(stderr, "cascade: error%s: %s\n", rank.c_str(), e.what());
     return failed(1);

@@ -136,8 +136,11 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
       progress.finish_line();
       std::signal(SIGINT, previous);
       const std::string path = save(last_good);
-      throw Error(std::string(e.what()) + "\nthe last good state (step " + std::to_string(last_good.step) +
-                  ") is in " + path + "; resume with --resume after fixing the scene");
+      const std::string message = std::string(e.what()) + "\nthe last good state (step " +
+                                  std::to_string(last_good.step) + ") is in " + path +
+                                  "; resume with --resume after fixing the scene";
+      if (dynamic_cast<const CollectiveError*>(&e)) throw CollectiveError(message);
+      throw Error(message);
     }
     const std::uint64_t step = sys.step_count();
     if (step % every == 0 || step == scene.steps) {

@@ -183,10 +183,10 @@ void DemSystem::kick_and_drift(bool finish_previous) {
   const Particles& p = p_;
   if (const std::uint64_t who = first_bad(bad); who != kNone) {
     if (bad >= n_own_ || p.id[bad] != who)
-      throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(who) +
+      throw CollectiveError("step " + std::to_string(step_) + ": particle " + std::to_string(who) +
                   " left the domain (reported by the process that owns it)");
     const bool finite = std::isfinite(p.x[bad]) && std::isfinite(p.y[bad]) && std::isfinite(p.z[bad]);
-    throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +
+    throw CollectiveError("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +
                 (finite ? " left the domain at " : " has a non-finite position ") + vec_text(p.x[bad], p.y[bad], p.z[bad]));
   }
   if (halo_) max_move2 = halo_->max(max_move2);  // every process rebuilds at the same steps
@@ -202,9 +202,9 @@ void DemSystem::throw_if_blown_up(std::size_t bad) const {
   const Particles& p = p_;
   if (const std::uint64_t who = first_bad(bad); who != kNone) {
     if (bad >= n_own_ || p.id[bad] != who)
-      throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(who) +
+      throw CollectiveError("step " + std::to_string(step_) + ": particle " + std::to_string(who) +
                   " blew up (reported by the process that owns it); reduce dt or check the overlaps");
-    throw Error("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +
+    throw CollectiveError("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +
                 " blew up: velocity " + vec_text(p.vx[bad], p.vy[bad], p.vz[bad]) + " (limit " +
                 std::to_string(s_.max_speed) + " m/s); reduce dt or check the overlaps");
   }

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "cascade/core/error.hpp"
 
@@ -32,11 +34,13 @@ World::World(WorldDef&& def, int)
   // A sphere that starts deep in a body or a mesh wall (a generator's region crossing a wall)
   // would be shot out at the first step: refused, as for plane walls.
   const Particles& p = spheres_.particles();
+  std::vector<std::pair<std::uint32_t, double>> radius_of(spheres_.owned_count());  // by id
+  for (std::size_t s = 0; s < radius_of.size(); ++s) radius_of[s] = {p.id[s], p.radius[s]};
+  std::sort(radius_of.begin(), radius_of.end());
   for (const SphereBodyContacts::Contact& c : coupling_.contacts()) {
     const MeshShape& shape = bodies_.shapes()[static_cast<std::size_t>(bodies_.bodies().shape[c.body])];
-    double radius = 0;
-    for (std::size_t s = 0; s < spheres_.owned_count(); ++s)
-      if (p.id[s] == c.sphere) radius = p.radius[s];
+    const auto at = std::lower_bound(radius_of.begin(), radius_of.end(), std::pair{c.sphere, 0.0});
+    const double radius = at->second;  // every contact's sphere is one of them
     const double depth = c.overlap - shape.margin;
     if (depth > 0.02 * radius)
       throw Error("particle " + std::to_string(c.sphere) + " starts " + std::to_string(100.0 * depth / radius) +

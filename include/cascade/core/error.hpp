@@ -14,6 +14,14 @@ class Error : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// An error every process of a run throws at the same step (found by a collective check: a
+/// particle out of the domain or blown up). Before the run ends, every process can then say
+/// why: none is cut short by another's exit.
+class CollectiveError : public Error {
+ public:
+  using Error::Error;
+};
+
 /// An error located in an input file: the message reads "FILE:LINE: MESSAGE".
 [[nodiscard]] Error input_error(std::string_view file, std::size_t line, std::string_view message);
 

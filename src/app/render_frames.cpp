@@ -106,8 +106,12 @@ RenderSummary render_frames(const std::string& dir, const RenderOptions& o) {
   } else {
     // One camera for the whole sequence: fitted to the first and the last frame.
     render::Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-    bounds(read_frame_vtp(dir + "/" + series[std::size_t(first)].second), lo, hi);
-    if (last != first) bounds(read_frame_vtp(dir + "/" + series[std::size_t(last)].second), lo, hi);
+    for (const long k : {first, last}) {
+      const std::string& file = series[std::size_t(k)].second;
+      bounds(read_frame_vtp(dir + "/" + file), lo, hi);
+      const std::string bodies = dir + "/bodies_" + step_of(file) + ".vtp";  // a world's
+      if (std::filesystem::exists(bodies)) bounds(read_frame_vtp(bodies), lo, hi);
+    }
     if (!(lo[0] <= hi[0])) lo = {-1, -1, -1}, hi = {1, 1, 1};  // empty frames
     camera = render::fit_camera(lo, hi, double(o.width) / o.height);
   }
@@ -140,6 +144,17 @@ RenderSummary render_frames(const std::string& dir, const RenderOptions& o) {
       d.vertices = vertices;
       d.triangles = f.triangles;
       if (f.cell_data.count("id")) d.scalar = f.cell_data.at("id");
+    }
+    // A world's bodies (bodies_NNNNNN.vtp beside the spheres' frame) drawn with the spheres.
+    Frame body_frame;
+    const std::string body_file = dir + "/bodies_" + step_of(series[std::size_t(k)].second) + ".vtp";
+    if (style == render::Style::kSpheres && std::filesystem::exists(body_file)) {
+      body_frame = read_frame_vtp(body_file);
+      for (std::size_t i = 0; i < body_frame.points; ++i)
+        vertices.push_back({body_frame.position[3 * i], body_frame.position[3 * i + 1], body_frame.position[3 * i + 2]});
+      d.vertices = vertices;
+      d.triangles = body_frame.triangles;
+      if (body_frame.cell_data.count("material")) d.triangle_scalar = body_frame.cell_data.at("material");
     }
     const auto t0 = std::chrono::steady_clock::now();
     const render::Image img = render::render(d, style, camera, o.width, o.height);

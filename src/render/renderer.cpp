@@ -104,10 +104,9 @@ double radius_of(const Drawable& d, std::size_t i) { return d.radius.empty() ? d
 // Light from the upper left, behind the camera (view space, pointing towards the light).
 const Vec3 kLight = normalized({-0.4, 0.6, -0.7});
 
-Image spheres(const Drawable& d, const View& v, int w, int h) {
-  Image img = blank(w, h);
-  background(img);
-  std::vector<double> depth(static_cast<std::size_t>(w) * h, std::numeric_limits<double>::infinity());
+// The spheres into img where they are nearer than `depth` (view-space depth per pixel).
+void draw_spheres(const Drawable& d, const View& v, Image& img, std::vector<double>& depth) {
+  const int w = img.width, h = img.height;
   const Vec3 half = normalized({kLight[0], kLight[1], kLight[2] - 1.0});
   by_rows(h, [&](int r0, int r1) {
     for (std::size_t i = 0; i < d.x.size(); ++i) {
@@ -127,13 +126,11 @@ Image spheres(const Drawable& d, const View& v, int w, int h) {
       });
     }
   });
-  return img;
 }
 
-Image meshes(const Drawable& d, const View& v, int w, int h) {
-  Image img = blank(w, h);
-  background(img);
-  std::vector<double> depth(static_cast<std::size_t>(w) * h, std::numeric_limits<double>::infinity());
+// The triangles into img where they are nearer than `depth`; `scalar` colours them per triangle.
+void draw_meshes(const Drawable& d, std::span<const double> scalar, const View& v, Image& img, std::vector<double>& depth) {
+  const int w = img.width, h = img.height;
   const Vec3 light_world = normalized({v.right[0] * kLight[0] + v.up[0] * kLight[1] + v.forward[0] * kLight[2],
                                        v.right[1] * kLight[0] + v.up[1] * kLight[1] + v.forward[1] * kLight[2],
                                        v.right[2] * kLight[0] + v.up[2] * kLight[1] + v.forward[2] * kLight[2]});
@@ -154,7 +151,7 @@ Image meshes(const Drawable& d, const View& v, int w, int h) {
       const Vec3& c = d.vertices[tri[2]];
       const Vec3 n = normalized(cross({b[0] - a[0], b[1] - a[1], b[2] - a[2]}, {c[0] - a[0], c[1] - a[1], c[2] - a[2]}));
       const double shade = 0.2 + 0.8 * std::abs(dot(n, light_world));  // two-sided
-      const auto base = palette(d.scalar.empty() ? 0.0 : d.scalar[t]);
+      const auto base = palette(scalar.empty() ? 0.0 : scalar[t]);
       const double area = (sx[1] - sx[0]) * (sy[2] - sy[0]) - (sx[2] - sx[0]) * (sy[1] - sy[0]);
       if (std::abs(area) < 1e-12) continue;
       const int y0 = std::max(r0, int(std::floor(std::min({sy[0], sy[1], sy[2]}))));
@@ -176,6 +173,24 @@ Image meshes(const Drawable& d, const View& v, int w, int h) {
         }
     }
   });
+}
+
+// Spheres, and the triangles of any meshes among them (a world of spheres and bodies), in one
+// depth buffer.
+Image spheres(const Drawable& d, const View& v, int w, int h) {
+  Image img = blank(w, h);
+  background(img);
+  std::vector<double> depth(static_cast<std::size_t>(w) * h, std::numeric_limits<double>::infinity());
+  draw_spheres(d, v, img, depth);
+  if (!d.triangles.empty()) draw_meshes(d, d.triangle_scalar, v, img, depth);
+  return img;
+}
+
+Image meshes(const Drawable& d, const View& v, int w, int h) {
+  Image img = blank(w, h);
+  background(img);
+  std::vector<double> depth(static_cast<std::size_t>(w) * h, std::numeric_limits<double>::infinity());
+  draw_meshes(d, d.scalar, v, img, depth);
   return img;
 }
 

@@ -48,6 +48,29 @@ TEST(Renderer, ASphereCoversTheCentreAndTheNearerOneWins) {
   EXPECT_EQ(img.at(100 - int(0.3 / 5 * focal), 50), only_first.at(100 - int(0.3 / 5 * focal), 50));
 }
 
+// Spheres with mesh bodies (a world): one depth buffer, so a sphere in front of a square hides
+// it, the square hides a sphere behind it, and the square shows where no sphere is.
+TEST(Renderer, SpheresAndMeshesShareOneDepthBuffer) {
+  const double x[] = {0, 0.6}, y[] = {-1.0, 1.0}, z[] = {0, 0}, r[] = {0.2, 0.2}, material[] = {1, 1};
+  const Vec3 v[] = {{-1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {-1, 0, 1}};  // a square in the plane y = 0
+  const std::array<std::uint32_t, 3> t[] = {{0, 1, 2}, {0, 2, 3}};
+  const double square_material[] = {0, 0};
+  Drawable d;
+  d.x = x, d.y = y, d.z = z, d.radius = r, d.scalar = material;
+  d.vertices = v, d.triangles = t, d.triangle_scalar = square_material;
+  const Image img = render(d, Style::kSpheres, looking_down_y(5), 200, 100);
+  const Image empty = render(Drawable{}, Style::kSpheres, looking_down_y(5), 200, 100);
+  const double focal = 50 / std::tan(20 * 3.14159265358979 / 180);
+  const auto front = img.at(100, 50);  // the sphere at y = -1, in front of the square
+  EXPECT_GT(front[2], front[0]) << "blue sphere (material 1)";
+  const auto square = img.at(100 - int(0.6 / 5 * focal), 50);  // the square alone
+  EXPECT_NE(square, empty.at(100 - int(0.6 / 5 * focal), 50));
+  EXPECT_GT(square[0], square[2]) << "orange square (material 0)";
+  const auto behind = img.at(100 + int(0.6 / 6 * focal), 50);  // the sphere at y = +1 is hidden
+  EXPECT_GT(behind[0], behind[2]) << "the square, not the sphere behind it";
+  EXPECT_EQ(img.at(0, 0), empty.at(0, 0));
+}
+
 TEST(Renderer, PicturesDoNotDependOnTheThreadCount) {
   std::vector<double> x, y, z, t;
   for (int i = 0; i < 500; ++i) {

@@ -40,7 +40,8 @@ struct Image {
 enum class Style { kSpheres, kMesh, kFire, kWater };
 
 /// What to draw: points with radii (spheres, splats), a scalar per point (fire: temperature [K];
-/// spheres: a colour index such as the material), and triangles (meshes).
+/// spheres: a colour index such as the material), and triangles (meshes; with kSpheres both are
+/// drawn, nearer hiding farther).
 struct Drawable {
   std::span<const double> x, y, z;
   std::span<const double> radius;          ///< per point; empty: `uniform_radius`
@@ -48,6 +49,9 @@ struct Drawable {
   std::span<const double> scalar;          ///< fire: temperature; spheres: colour index
   std::span<const Vec3> vertices;          ///< meshes
   std::span<const std::array<std::uint32_t, 3>> triangles;
+  /// kSpheres with triangles too (spheres with mesh bodies): the triangles' colour index; the
+  /// kMesh style colours them by `scalar`.
+  std::span<const double> triangle_scalar;
 };
 
 /// Renders on all threads (rows are split between the workers; the picture does not depend on

@@ -8,6 +8,7 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/contact_model.hpp"
 #include "cascade/narrowphase/point_triangle.hpp"
+#include "dem_system_detail.hpp"
 
 namespace cascade {
 
@@ -26,15 +27,6 @@ bool ordered(const SphereBodyContacts::Contact& a, const SphereBodyContacts::Con
 }
 
 }  // namespace
-
-SphereBodyContacts::SphereBodyContacts(ContactLaw law, LinearStiffness linear, const std::vector<Material>& materials)
-    : law_(law), linear_(linear), materials_(materials) {
-  const std::size_t nm = materials_.size();
-  coefficients_.resize(nm * (nm + 1));
-  for (std::size_t a = 0; a < nm; ++a)
-    for (std::size_t b = 0; b <= nm; ++b)
-      coefficients_[a * (nm + 1) + b] = pair_coefficients(law_, materials_[a], b < nm ? &materials_[b] : nullptr);
-}
 
 void SphereBodyContacts::place_triangles(const MeshSystem& bodies) {
   const RigidBodies& rb = bodies.bodies();
@@ -206,10 +198,10 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   std::sort(merged_.begin(), merged_.end(), [](const Found& a, const Found& b) { return ordered(a.contact, b.contact); });
   if (merged_.empty()) return;
 
-  // Slots by id, for the contacts' spheres (the list is sorted by id: one pass).
   const RigidBodies& rb = bodies.bodies();
   DemSystem::ForceArrays f = spheres.coupled_forces();
-  const std::size_t nm = materials_.size();
+  const ContactLaw law = spheres.settings().law;
+  const LinearStiffness& linear = spheres.settings().linear;
   contacts_.resize(merged_.size());
   for (std::size_t k = 0; k < merged_.size(); ++k) {
     Contact& c = contacts_[k];
@@ -234,18 +226,11 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
     in.lever_a = r;
     in.lever_b = 0.0;  // the body's torque follows from the contact point (below)
     in.inv_inertia_sum = p.inv_inertia[s];
-    const int mb = rb.material[c.body];
-    const PairCoefficients& pc =
-        coefficients_[static_cast<std::size_t>(p.material[s]) * (nm + 1) + (mb >= 0 ? static_cast<std::size_t>(mb) : nm)];
-    in.linear_kn = law_ == ContactLaw::kLinear ? linear_normal_stiffness(linear_, pc, in.r_star, in.m_star) : 0.0;
+    const PairCoefficients& pc = spheres.contact_coefficients(p.material[s], rb.material[c.body]);
+    in.linear_kn = law == ContactLaw::kLinear ? linear_normal_stiffness(linear, pc, in.r_star, in.m_star) : 0.0;
     const Contact* before = previous(c);
-    const contact::Lanes3<double> spring = before ? contact::Lanes3<double>{before->spring[0], before->spring[1], before->spring[2]}
-                                                  : contact::Lanes3<double>{0, 0, 0};
-    const auto coefficients = contact::Coefficients<double>::of(pc);
-    const auto out = law_ == ContactLaw::kHertzMindlin
-                         ? contact::evaluate<ContactLaw::kHertzMindlin, true>(in, coefficients, linear_.tangential_ratio, dt, spring)
-                         : contact::evaluate<ContactLaw::kLinear, true>(in, coefficients, linear_.tangential_ratio, dt, spring);
-    c.spring = {out.spring.x, out.spring.y, out.spring.z};
+    c.spring = before ? before->spring : Vec3{0, 0, 0};
+    const auto out = dem_detail::contact_force(law, linear, pc, in, c.spring.data(), dt);  // advances c.spring
     f.fx[s] += out.force.x, f.fy[s] += out.force.y, f.fz[s] += out.force.z;
     f.tx[s] += out.torque_a.x, f.ty[s] += out.torque_a.y, f.tz[s] += out.torque_a.z;
     const Vec3 on_body{-out.force.x, -out.force.y, -out.force.z};
@@ -253,7 +238,7 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
     bodies.add_force(c.body, on_body, {moment[0] + out.torque_b.x, moment[1] + out.torque_b.y, moment[2] + out.torque_b.z});
     ++stats_.contacts;
     stats_.max_overlap = std::max(stats_.max_overlap, c.overlap);
-    stats_.elastic += contact_elastic_energy(law_, linear_, pc, c.overlap, in.r_star, in.m_star);
+    stats_.elastic += contact_elastic_energy(law, linear, pc, c.overlap, in.r_star, in.m_star);
   }
 }
 

@@ -26,8 +26,7 @@ World::World(WorldDef def)
 
 World::World(WorldDef&& def, int)
     : spheres_(std::move(def.spheres), std::move(def.particles)),
-      bodies_(std::move(def.bodies), std::move(def.shapes), std::move(def.rigid_bodies)),
-      coupling_(spheres_.settings().law, spheres_.settings().linear, spheres_.settings().materials) {
+      bodies_(std::move(def.bodies), std::move(def.shapes), std::move(def.rigid_bodies)) {
   // The groups' constructors computed their own forces; the first half kick needs the
   // coupling's too (its springs start, as theirs did, advanced by one dt).
   coupling_.add_forces(spheres_, bodies_, spheres_.settings().dt);

@@ -167,6 +167,11 @@ class DemSystem {
     std::uint32_t id = 0;
   };
   [[nodiscard]] RestOverlap rest_overlap() const { return rest_overlap_; }
+  /// The contact coefficients of materials a and b (b < 0: a rigid body without material), as
+  /// every contact of this system uses them (and contacts with other groups too).
+  [[nodiscard]] const PairCoefficients& contact_coefficients(int a, int b) const {
+    return coefficients(a, b < 0 ? static_cast<int>(nm_) : b);
+  }
   /// Neighbour-list rebuilds so far.
   [[nodiscard]] std::uint64_t rebuilds() const { return rebuilds_; }
   /// Bytes held by the particles, the grid, the neighbour list and the contact history.

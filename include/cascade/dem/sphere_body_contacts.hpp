@@ -19,12 +19,10 @@ namespace cascade {
 
 class SphereBodyContacts {
  public:
-  /// `materials`: the scene's (spheres and bodies index the same list).
-  SphereBodyContacts(ContactLaw law, LinearStiffness linear, const std::vector<Material>& materials);
-
   /// Finds the contacts of the current positions and adds their forces to both systems (call
   /// between their start_step() and finish_step()); advances the contacts' tangential springs
-  /// by dt. Allocates nothing once its buffers have grown.
+  /// by dt. The law and the pair coefficients are the spheres' (both groups index one list of
+  /// materials). Allocates nothing once its buffers have grown.
   void add_forces(DemSystem& spheres, MeshSystem& bodies, double dt);
 
   /// One contact of the last add_forces, in the order forces were summed (by sphere id, body,
@@ -64,11 +62,6 @@ class SphereBodyContacts {
   void sphere_contacts(const DemSystem& spheres, const MeshSystem& bodies, std::size_t slot,
                        std::vector<Candidate>& near, std::vector<Found>& out) const;
   [[nodiscard]] const Contact* previous(const Contact& c) const;  // the same contact last step, if any
-
-  ContactLaw law_;
-  LinearStiffness linear_;
-  std::vector<Material> materials_;
-  std::vector<PairCoefficients> coefficients_;  // [sphere material * (nm + 1) + body material (nm: rigid)]
 
   // World triangles of every body: vertices, owner, index in its shape, bounding sphere grown
   // by the owner's margin.

@@ -180,7 +180,7 @@ std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& p
   const double* __restrict py = p.y.data();
   const double* __restrict pz = p.z.data();
   const double* __restrict pr = p.radius.data();
-  std::uint32_t* __restrict list = nbr_.data();
+  std::uint32_t* __restrict list = list_.mutable_index();
   const std::uint32_t* __restrict owner = owner_.data();
   double* __restrict springs = xi_.data();
   const std::size_t capacity = shares_.size() / 6, n_own = n_own_;
@@ -277,7 +277,7 @@ void DemSystem::add_shares(std::size_t b, std::size_t e) {
   // (kSpringSet now says exactly which entries touch).
   const std::uint32_t* __restrict rev_begin = rev_begin_.data();
   const std::uint32_t* __restrict rev = rev_.data();
-  const std::uint32_t* __restrict list = nbr_.data();
+  const std::uint32_t* __restrict list = list_.index();
   const std::uint32_t* __restrict share_at = share_at_.data();
   const double* __restrict shares = shares_.data();
   double* __restrict fx = p_.fx.data();
@@ -315,7 +315,7 @@ void DemSystem::compute_forces() {
   force_chunks_.prepare(n_own, workers);
   resume_.resize(static_cast<std::size_t>(workers));
   // Worker w's entries: those of its owned rows, then those of its share of the ghost rows.
-  const std::uint32_t* row = nbr_begin_.data();
+  const std::uint32_t* row = list_.begin();
   auto own_entries = [&](int w) {
     const IndexRange r = force_chunks_.chunk(w);
     return IndexRange{row[r.begin], row[r.end]};
@@ -328,7 +328,7 @@ void DemSystem::compute_forces() {
   // A pile that settles after an impact may not rebuild for a long time: the store is also
   // looked at every kStoreCheck steps (here, where no share is pending).
   if (++steps_since_store_check_ >= kStoreCheck) give_back_shares();
-  if (shares_.empty()) resize_with_slack(shares_, 6 * (nbr_.size() / 8 + kShareBlock * static_cast<std::size_t>(workers)));
+  if (shares_.empty()) resize_with_slack(shares_, 6 * (list_.entries() / 8 + kShareBlock * static_cast<std::size_t>(workers)));
   share_next_ = 0;
   for (bool first = true;; first = false) {
     run_workers(workers, [&](int w) {
@@ -345,7 +345,7 @@ void DemSystem::compute_forces() {
       const auto& next = resume_[static_cast<std::size_t>(w)];
       processed += (next[0] - own_entries(w).begin) + (next[1] - ghost_entries(w).begin);
     }
-    if (processed == nbr_.size()) break;
+    if (processed == list_.entries()) break;
     // The store was full: grow it (keeping the shares written) by an eighth and finish the
     // entries left. Its capacity is memory a dense pile keeps: rebuild() gives back what a
     // passing peak left (docs/dem.md).
@@ -369,11 +369,11 @@ void DemSystem::pair_strategy_forces() {
   const double* x = p.x.data();
   const double* y = p.y.data();
   const double* z = p.z.data();
-  const std::uint32_t* nbr = nbr_.data();
+  const std::uint32_t* nbr = list_.index();
   double* entry = entry_force_.data();
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i)
-      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+      for (std::uint32_t k = list_.begin()[i]; k < list_.begin()[i + 1]; ++k) {
         const std::uint32_t j = partner_of(nbr[k]);
         double d[3] = {x[j] - x[i], y[j] - y[i], z[j] - z[i]};
         min_image(d);
@@ -399,7 +399,7 @@ void DemSystem::pair_strategy_forces() {
       double f[3] = {0.0, 0.0, 0.0};  // gravity: added by the kick
       double t[3] = {0, 0, 0};
       wall_contacts(i, f, t);
-      for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+      for (std::uint32_t k = list_.begin()[i]; k < list_.begin()[i + 1]; ++k) {
         const double* r = entry + 12 * std::size_t{k};
         for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
       }
@@ -415,7 +415,7 @@ void DemSystem::pair_strategy_forces() {
 
 void DemSystem::prepare_pair_strategy() {
   if (s_.strategy != ForceStrategy::kPairs) return;
-  resize_with_slack(entry_force_, 12 * nbr_.size());
+  resize_with_slack(entry_force_, 12 * list_.entries());
 }
 
 }  // namespace cascade

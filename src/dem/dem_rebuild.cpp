@@ -31,7 +31,7 @@ void DemSystem::keep_history() {
   hist_.clear();
   for (std::size_t i = 0; i < n_own_; ++i) {
     for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) hist_.keep(p_.id[owner_[rev_[q]]], &xi_[3 * std::size_t{rev_[q]}]);
-    for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) hist_.keep(p_.id[partner_of(nbr_[k])], &xi_[3 * std::size_t{k}]);
+    for (std::uint32_t k = list_.begin()[i]; k < list_.begin()[i + 1]; ++k) hist_.keep(p_.id[partner_of(list_.index()[k])], &xi_[3 * std::size_t{k}]);
     for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) hist_.keep(kWallTag | wall_[k], &wall_xi_[3 * std::size_t{k}]);
     hist_.end_row();
   }
@@ -163,28 +163,16 @@ void DemSystem::rebuild(bool carry) {
   const std::uint32_t* id = p_.id.data();
   const std::uint32_t* slot = halo_ ? slot_.data() : nullptr;  // grid slot -> slot (null: the same)
   auto listed = [id, n_own](std::uint32_t i, std::uint32_t j) { return id[i] < id[j] && (i < n_own || j < n_own); };
-  nbr_begin_.assign(n + 1, 0);
-  std::uint32_t* begin = nbr_begin_.data();
   if (s_.broadphase == BroadPhase::kUniform) {
-    // Two passes over the grid (count, then fill), written in place at the exact size; all
-    // partners of one particle come from the same worker.
+    // Directed scans of the grid within the largest reach, each pair kept within its own.
     auto at = [slot](std::uint32_t k) { return slot ? slot[k] : k; };
-    grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
-      const std::uint32_t i = at(q.i), j = at(q.j);
+    list_.build_directed(grid_, spec.cell_size, n, at, [&](std::uint32_t i, std::uint32_t j, double r2) {
       const double reach = r[i] + r[j] + skin;
-      if (q.r2 <= reach * reach && listed(i, j)) ++begin[i + 1];
-    });
-    for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
-    resize_with_slack(nbr_, begin[n]);
-    std::uint32_t* list = nbr_.data();
-    grid_.for_each_neighbor(spec.cell_size, [&](int, const PairGeometry& q) {
-      const std::uint32_t i = at(q.i), j = at(q.j);
-      const double reach = r[i] + r[j] + skin;
-      if (q.r2 <= reach * reach && listed(i, j)) list[begin[i]++] = j;
+      return r2 <= reach * reach && listed(i, j);
     });
   } else {
     // The multilevel grid finds each pair once (reach = 2 r + skin: neighbours within
-    // r_i + r_j + skin); per-worker lists, then into the lower id's row.
+    // r_i + r_j + skin).
     resize_for_overwrite(reach_, n);
     for (std::size_t i = 0; i < n; ++i) reach_[i] = 2.0 * r[i] + skin;
     MultilevelSpec ms;
@@ -197,36 +185,14 @@ void DemSystem::rebuild(bool carry) {
     const double* my = halo_ ? by_.data() : p_.y.data();
     const double* mz = halo_ ? bz_.data() : p_.z.data();
     multilevel_.build({mx, n}, {my, n}, {mz, n}, std::span<const double>(reach_.data(), n), ms);
-    const int workers = thread_count();
-    worker_pairs_.resize(static_cast<std::size_t>(workers));
-    for (auto& w : worker_pairs_) w.clear();
-    multilevel_.for_each_pair_parallel([&](int w, const LevelPair& q) {
-      worker_pairs_[static_cast<std::size_t>(w)].push_back({q.i, q.j});
-    });
-    for (const auto& w : worker_pairs_)
-      for (const auto& [a, b] : w) {
-        if (listed(a, b)) ++begin[a + 1];
-        if (listed(b, a)) ++begin[b + 1];
-      }
-    for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
-    resize_with_slack(nbr_, begin[n]);
-    std::uint32_t* list = nbr_.data();
-    for (const auto& w : worker_pairs_)
-      for (const auto& [a, b] : w) {
-        if (listed(a, b)) list[begin[a]++] = b;
-        if (listed(b, a)) list[begin[b]++] = a;
-      }
+    list_.build_from_levels(multilevel_, n, [&](std::uint32_t i, std::uint32_t j, double) { return listed(i, j); });
   }
-  for (std::size_t i = n; i > 0; --i) begin[i] = begin[i - 1];  // the fill advanced each start
-  begin[0] = 0;
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i)
-      std::sort(nbr_.begin() + begin[i], nbr_.begin() + begin[i + 1],
-                [id](std::uint32_t u, std::uint32_t v) { return id[u] < id[v]; });
-  });
+  list_.sort_rows([id](std::uint32_t u) { return id[u]; });
+  const std::uint32_t* begin = list_.begin();
   // Each entry's owner (the force pass runs over entries), and the reverse list, each row in
   // ascending owner id.
-  const std::size_t entries = nbr_.size();
+  const std::size_t entries = list_.entries();
+  const std::uint32_t* nbr = list_.index();
   resize_with_slack(owner_, entries);
   resize_with_slack(share_at_, entries);
   for (std::size_t i = 0; i < n; ++i)
@@ -235,11 +201,11 @@ void DemSystem::rebuild(bool carry) {
   has_share_.assign(n_own, 0);
   std::uint32_t* rbegin = rev_begin_.data();
   for (std::size_t k = 0; k < entries; ++k)
-    if (nbr_[k] < n_own) ++rbegin[nbr_[k] + 1];
+    if (nbr[k] < n_own) ++rbegin[nbr[k] + 1];
   for (std::size_t i = 0; i < n_own; ++i) rbegin[i + 1] += rbegin[i];
   resize_with_slack(rev_, rbegin[n_own]);
   for (std::size_t k = 0; k < entries; ++k)
-    if (nbr_[k] < n_own) rev_[rbegin[nbr_[k]]++] = static_cast<std::uint32_t>(k);
+    if (nbr[k] < n_own) rev_[rbegin[nbr[k]]++] = static_cast<std::uint32_t>(k);
   for (std::size_t i = n_own; i > 0; --i) rbegin[i] = rbegin[i - 1];
   rbegin[0] = 0;
   const std::uint32_t* owner = owner_.data();
@@ -252,20 +218,21 @@ void DemSystem::rebuild(bool carry) {
   std::fill(xi_.begin(), xi_.end(), 0.0);
   if (xi_.capacity() >= n && scratch_.capacity() > 0) std::vector<double>().swap(scratch_);  // xi_ serves from now on
   if (carry) {
+    std::uint32_t* list = list_.mutable_index();
     // The springs are kept as the pair's owner sees them, in both particles' rows of hist_: a
     // ghost's row finds its spring in the owned partner's.
     parallel_for(n, [&](std::size_t b, std::size_t e, int) {
       for (std::size_t i = b; i < e; ++i) {
-        for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
+        for (std::uint32_t k = begin[i]; k < begin[i + 1]; ++k) {
           double* xi = &xi_[3 * std::size_t{k}];
-          const std::uint32_t j = nbr_[k];
+          const std::uint32_t j = list[k];
           if (i < n_own)
             carried(from[i], id[j], xi);  // from[i]: the index particle i had before the reordering
           else
             carried(from[j], id[i], xi);
           if ((std::bit_cast<std::uint64_t>(xi[0]) | std::bit_cast<std::uint64_t>(xi[1]) |
                std::bit_cast<std::uint64_t>(xi[2])) != 0)
-            nbr_[k] |= kSpringSet;
+            list[k] |= kSpringSet;
         }
       }
     });

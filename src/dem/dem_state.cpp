@@ -36,15 +36,15 @@ DemSystem::State DemSystem::gather_state() const {
   for (std::size_t i = 0; i < n_own_; ++i) {
     for_each_array(p_, [&](const AlignedVector<double>& a) { mine.push_back(a[i]); });
     mine.insert(mine.end(), {double(p_.id[i]), double(p_.material[i]), double(x0_[i]), double(y0_[i]), double(z0_[i]),
-                             double(rev_begin_[i + 1] - rev_begin_[i] + nbr_begin_[i + 1] - nbr_begin_[i])});
+                             double(rev_begin_[i + 1] - rev_begin_[i] + list_.begin()[i + 1] - list_.begin()[i])});
     // Every partner in id order, each spring as particle i sees it: first the lower ids (the
     // owner's spring, negated), then the row.
     for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) {
       const std::size_t k = rev_[q];
       mine.insert(mine.end(), {double(p_.id[owner_[rev_[q]]]), -xi_[3 * k], -xi_[3 * k + 1], -xi_[3 * k + 2]});
     }
-    for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k)
-      mine.insert(mine.end(), {double(p_.id[partner_of(nbr_[k])]), xi_[3 * k], xi_[3 * k + 1], xi_[3 * k + 2]});
+    for (std::uint32_t k = list_.begin()[i]; k < list_.begin()[i + 1]; ++k)
+      mine.insert(mine.end(), {double(p_.id[partner_of(list_.index()[k])]), xi_[3 * k], xi_[3 * k + 1], xi_[3 * k + 2]});
     mine.push_back(double(wall_begin_[i + 1] - wall_begin_[i]));
     for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k)
       mine.insert(mine.end(), {double(wall_[k]), wall_xi_[3 * k], wall_xi_[3 * k + 1], wall_xi_[3 * k + 2]});

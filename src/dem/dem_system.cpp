@@ -265,8 +265,8 @@ DemStats DemSystem::stats() const {
     st.rotational += 0.5 * inertia * (p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]);
     st.potential -= m * (s_.gravity[0] * p_.x[i] + s_.gravity[1] * p_.y[i] + s_.gravity[2] * p_.z[i]);
     const double ri = p_.radius[i];
-    for (std::uint32_t k = nbr_begin_[i]; k < nbr_begin_[i + 1]; ++k) {
-      const std::uint32_t j = partner_of(nbr_[k]);  // each pair once: in the lower id's row
+    for (std::uint32_t k = list_.begin()[i]; k < list_.begin()[i + 1]; ++k) {
+      const std::uint32_t j = partner_of(list_.index()[k]);  // each pair once: in the lower id's row
       double d[3] = {p_.x[j] - p_.x[i], p_.y[j] - p_.y[i], p_.z[j] - p_.z[i]};
       min_image(d);
       const double overlap = ri + p_.radius[j] - std::sqrt(dot(d, d));
@@ -303,11 +303,10 @@ std::size_t DemSystem::memory_bytes() const {
   // Everything the system holds, scratch for rebuilds included.
   doubles += hist_.xi.capacity() + scratch_.capacity() + entry_force_.capacity() + shares_.capacity() +
              bx_.capacity() + by_.capacity() + bz_.capacity();
-  std::size_t words = p_.id.capacity() + p_.material.capacity() + nbr_begin_.capacity() +
-                      nbr_.capacity() + wall_begin_.capacity() + wall_.capacity() +
+  std::size_t words = p_.id.capacity() + p_.material.capacity() + wall_begin_.capacity() + wall_.capacity() +
                       rev_begin_.capacity() + rev_.capacity() + owner_.capacity() + share_at_.capacity() + hist_.begin.capacity() +
                       hist_.key.capacity() + near_wall_.capacity() + from_.capacity() + slot_.capacity() + x0_.capacity() + y0_.capacity() + z0_.capacity();  // floats
-  return doubles * sizeof(double) + words * 4 + has_share_.capacity() + grid_.memory_bytes();
+  return doubles * sizeof(double) + words * 4 + has_share_.capacity() + grid_.memory_bytes() + list_.memory_bytes();
 }
 
 }  // namespace cascade

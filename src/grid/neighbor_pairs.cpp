@@ -7,6 +7,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/grid/cell_size.hpp"
 #include "cascade/grid/multilevel_grid.hpp"
+#include "cascade/grid/neighbor_list.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 
 namespace cascade {
@@ -39,18 +40,10 @@ std::vector<IdPair> neighbor_pairs(std::span<const double> x, std::span<const do
     spec.periodic = {true, true, true};
     spec.cell_size = std::min(spec.cell_size, length / 2.0);
   }
-  const int workers = thread_count();
-  std::vector<std::vector<IdPair>> found(static_cast<std::size_t>(workers));
-  auto collect = [&] {
-    std::size_t total = 0;
-    for (const auto& f : found) total += f.size();
-    std::vector<IdPair> pairs;
-    pairs.reserve(total);
-    for (const auto& f : found) pairs.insert(pairs.end(), f.begin(), f.end());
-    std::sort(pairs.begin(), pairs.end());
-    return pairs;
-  };
-
+  // Each pair once, in the row of its lower index, rows ascending: the rows, read in order,
+  // are the sorted pairs.
+  NeighborList list;
+  auto lower_first = [](std::uint32_t a, std::uint32_t b) { return a < b; };
   if (query.method == BroadPhase::kMultilevel) {
     // Reach = interaction diameter: pairs within (reach_i + reach_j) / 2.
     std::vector<double> reach(n, cutoff);
@@ -61,31 +54,25 @@ std::vector<IdPair> neighbor_pairs(std::span<const double> x, std::span<const do
     ms.periodic = spec.periodic;
     MultilevelGrid grid;
     grid.build(x, y, z, reach, ms);
-    grid.for_each_pair_parallel([&](int w, const LevelPair& p) {
-      found[static_cast<std::size_t>(w)].emplace_back(std::min(p.i, p.j), std::max(p.i, p.j));
-    });
-    return collect();
+    list.build_from_levels(grid, n, [&](std::uint32_t a, std::uint32_t b, double) { return lower_first(a, b); });
+  } else {
+    UniformGrid grid;
+    grid.build(x, y, z, spec);
+    const std::span<const std::uint32_t> order = grid.sorted_order();
+    list.build_directed(grid, cutoff, n, [order](std::uint32_t k) { return order[k]; },
+                        [&](std::uint32_t a, std::uint32_t b, double r2) {
+                          if (!lower_first(a, b)) return false;
+                          if (!radii) return true;
+                          const double reach = r[a] + r[b] + query.margin;
+                          return r2 <= reach * reach;
+                        });
   }
-
-  UniformGrid grid;
-  grid.build(x, y, z, spec);
-
-  std::vector<double> sorted_r;
-  if (radii) {
-    sorted_r.resize(n);
-    grid.gather(r, std::span<double>(sorted_r));
-  }
-  const std::span<const std::uint32_t> order = grid.sorted_order();
-  grid.for_each_pair_parallel(cutoff, [&](int w, const PairGeometry& p) {
-    if (radii) {
-      const double reach = sorted_r[p.i] + sorted_r[p.j] + query.margin;
-      if (p.r2 > reach * reach) return;
-    }
-    const std::uint32_t a = order[p.i], b = order[p.j];
-    found[static_cast<std::size_t>(w)].emplace_back(std::min(a, b), std::max(a, b));
-  });
-
-  return collect();
+  list.sort_rows([](std::uint32_t k) { return k; });
+  std::vector<IdPair> pairs;
+  pairs.reserve(list.entries());
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t j : list.row(i)) pairs.emplace_back(static_cast<std::uint32_t>(i), j);
+  return pairs;
 }
 
 }  // namespace cascade

@@ -9,23 +9,8 @@
 namespace cascade {
 
 void VerletList::build(const UniformGrid& grid, double reach) {
-  // Two scans of the grid (counts, then partners written in place): a rebuild runs every few
-  // steps, and no per-worker copy of the list is needed.
+  list_.build_full(grid, reach);
   const std::size_t n = grid.size();
-  resize_with_slack(begin_, n + 1);
-  std::fill(begin_.begin(), begin_.end(), 0u);
-  std::uint32_t* count = begin_.data() + 1;
-  grid.for_each_neighbor_batch(reach, [&](int, const NeighborBatch& b) { count[b.i] += b.count; });
-  for (std::size_t i = 0; i < n; ++i) begin_[i + 1] += begin_[i];
-  resize_with_slack(index_, begin_[n] + kPadding);
-  std::fill(index_.begin() + begin_[n], index_.end(), 0u);
-  cursor_.assign(static_cast<std::size_t>(thread_count()), Cursor{});
-  grid.for_each_neighbor_batch(reach, [&](int w, const NeighborBatch& b) {
-    Cursor& c = cursor_[static_cast<std::size_t>(w)];
-    if (c.i != b.i) c.i = b.i, c.at = begin_[b.i];  // a particle's batches come one after another
-    std::memcpy(index_.data() + c.at, b.j, b.count * sizeof(std::uint32_t));
-    c.at += b.count;
-  });
   resize_with_slack(x0_, n), resize_with_slack(y0_, n), resize_with_slack(z0_, n);
   std::memcpy(x0_.data(), grid.sorted_x(), n * sizeof(double));
   std::memcpy(y0_.data(), grid.sorted_y(), n * sizeof(double));
@@ -53,9 +38,7 @@ bool VerletList::moved(const double* x, const double* y, const double* z, double
 }
 
 std::size_t VerletList::memory_bytes() const {
-  std::size_t bytes = (begin_.capacity() + index_.capacity()) * sizeof(std::uint32_t) +
-                      (x0_.capacity() + y0_.capacity() + z0_.capacity()) * sizeof(double);
-  return bytes;
+  return list_.memory_bytes() + (x0_.capacity() + y0_.capacity() + z0_.capacity()) * sizeof(double);
 }
 
 }  // namespace cascade

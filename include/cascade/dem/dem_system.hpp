@@ -17,6 +17,7 @@
 #include "cascade/dem/contact_law.hpp"
 #include "cascade/dem/halo.hpp"
 #include "cascade/grid/multilevel_grid.hpp"
+#include "cascade/grid/neighbor_list.hpp"
 #include "cascade/grid/neighbor_pairs.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 
@@ -269,11 +270,12 @@ class DemSystem {
   UniformGrid grid_;             // sorts the particles; finds the pairs with kUniform
   MultilevelGrid multilevel_;    // finds the pairs with kMultilevel
   AlignedVector<double> reach_;
-  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> worker_pairs_;
   // Neighbour list, half: each pair once, in the row of its lower id, rows in ascending partner
-  // id (CSR by slot; with a halo ghosts have rows too, for their owned partners). The reverse
-  // list: for each owned particle the entries where it is the partner, in ascending owner id.
-  std::vector<std::uint32_t> nbr_begin_, nbr_, rev_begin_, rev_;
+  // id (CSR by slot; with a halo ghosts have rows too, for their owned partners); an entry's
+  // kSpringSet bit says its spring is set. The reverse list: for each owned particle the
+  // entries where it is the partner, in ascending owner id.
+  NeighborList list_;
+  std::vector<std::uint32_t> rev_begin_, rev_;
   BalancedChunks force_chunks_;  // the force loop's slots per worker, by measured time
   BalancedChunks kick_chunks_;   // the kick's (which adds the shares), by measured time
   AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles, as the owner sees it

@@ -3,13 +3,15 @@
 /// cutoff + skin, kept for as long as no particle has moved more than half the skin (LAMMPS'
 /// rule), so that the 27-cell scan runs once per rebuild instead of once per step. Directed
 /// (each pair in both directions, so an owner-computes force loop needs no atomics), in CSR
-/// form by grid slot, partners in the grid's stencil order.
+/// form by grid slot, partners in the grid's stencil order: a NeighborList (build_full) and the
+/// positions it was built from.
 
 #include <cstdint>
 #include <span>
 #include <vector>
 
 #include "cascade/core/aligned_vector.hpp"
+#include "cascade/grid/neighbor_list.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 
 namespace cascade {
@@ -21,13 +23,12 @@ class VerletList {
   void build(const UniformGrid& grid, double reach);
 
   /// Partners of slot i.
-  [[nodiscard]] std::span<const std::uint32_t> neighbors(std::size_t i) const {
-    return {index_.data() + begin_[i], begin_[i + 1] - begin_[i]};
-  }
-  [[nodiscard]] const std::uint32_t* begin() const { return begin_.data(); }
-  [[nodiscard]] const std::uint32_t* index() const { return index_.data(); }
-  [[nodiscard]] std::size_t size() const { return begin_.empty() ? 0 : begin_.size() - 1; }
-  [[nodiscard]] std::size_t entries() const { return size() == 0 ? 0 : begin_.back(); }
+  [[nodiscard]] std::span<const std::uint32_t> neighbors(std::size_t i) const { return list_.row(i); }
+  [[nodiscard]] const std::uint32_t* begin() const { return list_.begin(); }
+  [[nodiscard]] const std::uint32_t* index() const { return list_.index(); }
+  [[nodiscard]] std::size_t size() const { return list_.size(); }
+  [[nodiscard]] std::size_t entries() const { return list_.entries(); }
+  [[nodiscard]] const NeighborList& list() const { return list_; }
 
   /// Whether some particle moved more than `half_skin` from its position at the last build
   /// (x, y, z indexed by slot; `period` > 0 on periodic axes for the minimum image).
@@ -43,15 +44,11 @@ class VerletList {
   }
 
   /// The partner array is readable this many entries past its end (SIMD loads of a tail).
-  static constexpr std::size_t kPadding = 16;
+  static constexpr std::size_t kPadding = NeighborList::kPadding;
 
  private:
-  AlignedVector<std::uint32_t> begin_, index_;
+  NeighborList list_;
   AlignedVector<double> x0_, y0_, z0_;
-  struct alignas(64) Cursor {  // per worker, one cache line each: where its particle's partners go
-    std::uint32_t i = ~std::uint32_t{0}, at = 0;
-  };
-  std::vector<Cursor> cursor_;
 };
 
 }  // namespace cascade

@@ -13,7 +13,8 @@ endfunction()
 cascade_unit_test(test_core core/test_parallel.cpp core/test_random.cpp)
 cascade_unit_test(test_grid grid/test_uniform_grid.cpp grid/test_neighbor_pairs.cpp grid/test_multilevel_grid.cpp
                  grid/test_neighbor_list.cpp)
-cascade_unit_test(test_dem dem/test_impacts.cpp dem/test_friction.cpp dem/test_mesh_bodies.cpp dem/test_contact_model.cpp dem/test_sphere_body.cpp dem/test_generators.cpp)
+cascade_unit_test(test_dem dem/test_impacts.cpp dem/test_friction.cpp dem/test_mesh_bodies.cpp dem/test_contact_model.cpp dem/test_sphere_body.cpp dem/test_generators.cpp
+                  dem/test_wall_motion.cpp)
 cascade_unit_test(test_models models/test_sph.cpp models/test_spring_mass.cpp models/test_probes.cpp
                   models/test_fire.cpp models/test_vortex.cpp)
 # The ThreadSanitizer build (preset tsan) has only these suites: the ones that run threads.
@@ -23,6 +24,7 @@ endif()
 cascade_unit_test(test_io io/test_points_csv.cpp io/test_pairs_csv.cpp io/test_scene.cpp io/test_mesh_scene.cpp
                   io/test_triangle_pairs_csv.cpp io/test_model_scene.cpp io/test_dem_checkpoint.cpp
                   io/test_malformed_inputs.cpp)
+target_compile_definitions(test_io PRIVATE CASCADE_SCENES="${PROJECT_SOURCE_DIR}/scenes")
 cascade_unit_test(test_geometry geometry/test_mesh.cpp)
 cascade_unit_test(test_narrowphase narrowphase/test_triangle_distance.cpp)
 cascade_unit_test(test_render render/test_renderer.cpp)

@@ -202,6 +202,34 @@ class ProbeValues {
   std::vector<double> values_;
 };
 
+// stats.csv columns NAME_fx, NAME_fy, NAME_fz, NAME_tx, NAME_ty, NAME_tz of every mesh wall
+// after the probes': the force the particles exert on it and its torque about its axis point
+// (a turning wall) or its position (docs/scene-format.md).
+class WallLoads {
+ public:
+  WallLoads(const MeshScene& mesh, const MeshSystem& sys, std::vector<std::string> probe_columns)
+      : columns_(std::move(probe_columns)) {
+    const RigidBodies& b = sys.bodies();
+    for (const auto& [id, name] : mesh.wall_names) {
+      for (std::size_t i = 0; i < b.size(); ++i)
+        if (b.id[i] == id) slots_.push_back(i);
+      for (const char* c : {"_fx", "_fy", "_fz", "_tx", "_ty", "_tz"}) columns_.push_back(name + c);
+    }
+  }
+  [[nodiscard]] const std::vector<std::string>& columns() const { return columns_; }
+  std::span<const double> operator()(const MeshSystem& sys, std::span<const double> probes) {
+    values_.assign(probes.begin(), probes.end());
+    const RigidBodies& b = sys.bodies();
+    for (std::size_t i : slots_) values_.insert(values_.end(), {b.fx[i], b.fy[i], b.fz[i], b.tx[i], b.ty[i], b.tz[i]});
+    return values_;
+  }
+
+ private:
+  std::vector<std::string> columns_;
+  std::vector<std::size_t> slots_;
+  std::vector<double> values_;
+};
+
 std::vector<Wall> as_walls(const std::vector<Plane>& planes) {
   std::vector<Wall> walls;
   for (const Plane& p : planes) walls.push_back(Wall{p.point, p.normal, -1, p.label});
@@ -347,14 +375,15 @@ int run_mesh(Scene& scene, const RunOptions& o) {
   write_walls_vtp(dir, scene.mesh.settings.walls, scene.mesh.settings.domain);
   PvdSeries series(dir);
   if (resuming) continue_outputs(dir, sys.step_count(), {&series});
-  StatsCsv stats(dir, resuming, models::probe_columns(scene.probes));
+  WallLoads loads(scene.mesh, sys, models::probe_columns(scene.probes));
+  StatsCsv stats(dir, resuming, loads.columns());
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
   ProbeValues probes(scene.probes);
   const LoopResult r = time_loop(
       sys, scene, resuming, n, scene.mesh.settings.dt, "mesh bodies",
       [&] {
         series.add(sys.time(), write_mesh_particles_vtp(dir, sys));
-        stats.write(sys, probes(probe_input(sys.bodies(), scene.mesh.settings.gravity)));
+        stats.write(sys, loads(sys, probes(probe_input(sys.bodies(), scene.mesh.settings.gravity))));
         trajectory.write(sys);
       },
       [&](const MeshSystem::State& st) { return write_mesh_checkpoint(dir, st, sys); });
@@ -386,7 +415,8 @@ int run_world(Scene& scene, const RunOptions& o) {
   write_walls_vtp(dir, scene.settings);
   PvdSeries spheres(dir), bodies(dir, "bodies.pvd");
   if (resuming) continue_outputs(dir, world.step_count(), {&spheres, &bodies});
-  StatsCsv stats(dir, resuming, models::probe_columns(scene.probes));
+  WallLoads loads(scene.mesh, world.bodies(), models::probe_columns(scene.probes));
+  StatsCsv stats(dir, resuming, loads.columns());
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
   ProbeValues probes(scene.probes);
   const LoopResult r = time_loop(
@@ -396,7 +426,7 @@ int run_world(Scene& scene, const RunOptions& o) {
         spheres.add(world.time(), write_particles_vtp(dir, state));
         bodies.add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
         stats.write(world.stats(), world.step_count(), world.time(),
-                    probes(probe_input(state.particles, scene.settings.gravity)));
+                    loads(world.bodies(), probes(probe_input(state.particles, scene.settings.gravity))));
         trajectory.write(state);
       },
       [&](const World::State& st) { return write_world_checkpoint(dir, st, world); });

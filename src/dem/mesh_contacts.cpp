@@ -241,7 +241,9 @@ void MeshSystem::compute_forces() {
       for (const auto& c : sc.merged) {
         const double weight = c.depth / depth_sum;
         const Vec3 ra = sub(c.point, xa), rb = sub(c.point, xb);
-        const Vec3 v_rel = sub(add(va, cross(wa, ra)), plane ? Vec3{} : add(vb, cross(wb, rb)));
+        Vec3 v_rel = sub(add(va, cross(wa, ra)), plane ? Vec3{} : add(vb, cross(wb, rb)));
+        if (has_surface_velocity(a)) v_rel = add(v_rel, surface_velocity(a, c.normal));  // a belt
+        if (!plane && has_surface_velocity(b)) v_rel = sub(v_rel, surface_velocity(b, c.normal));
         const double vn = dot(v_rel, c.normal);  // < 0 approaching
         const double fn = std::max(0.0, weight * (k * c.depth - gamma * vn));
         const Vec3 vt = sub(v_rel, mul(c.normal, vn));

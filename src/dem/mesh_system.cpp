@@ -120,6 +120,7 @@ MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, Rig
     if (wall.material >= static_cast<int>(s_.materials.size())) throw Error(wall.label + ": unknown material");
   }
   check_bodies();
+  set_up_motions();
   const std::size_t nm = s_.materials.size();
   damping_.assign((nm + 1) * (nm + 1), 0.0);
   friction_.assign((nm + 1) * (nm + 1), 0.0);
@@ -203,10 +204,75 @@ void MeshSystem::restore(State st, bool forces_from_state) {
   b_ = std::move(st.bodies);
   step_ = st.step;
   time_ = st.time;
+  for (std::size_t k = 0; k < motions_.size(); ++k) spin_[k] = motions_[k].at(time_).angular_velocity;
   check_bodies();  // centres inside the domain
   update_world_triangles();
   compute_forces();
   if (forces_from_state) b_.fx = saved.fx, b_.fy = saved.fy, b_.fz = saved.fz, b_.tx = saved.tx, b_.ty = saved.ty, b_.tz = saved.tz;
+}
+
+void MeshSystem::set_up_motions() {
+  motion_of_.assign(b_.size(), -1);
+  for (const WallMotionOf& m : s_.wall_motions) {
+    std::size_t i = 0;
+    while (i < b_.size() && b_.id[i] != m.body_id) ++i;
+    if (i == b_.size()) throw Error("a wall motion names body " + std::to_string(m.body_id) + ", which does not exist");
+    const std::string who = body_name(b_, i);
+    if (!shapes_[static_cast<std::size_t>(b_.shape[i])].wall)
+      throw Error(who + ": only walls (fixed mesh bodies) have a prescribed motion");
+    if (motion_of_[i] >= 0) throw Error(who + ": two prescribed motions");
+    validate(m.motion, who);
+    motion_of_[i] = static_cast<std::int32_t>(motions_.size());
+    motions_.push_back(m.motion);
+    const Vec3& sv = m.motion.surface_velocity;
+    turning_.push_back(m.motion.turns() ? 1 : 0);
+    surface_.push_back(sv[0] != 0 || sv[1] != 0 || sv[2] != 0 ? 1 : 0);
+    if (turning_.back()) {
+      // A turning wall is kept about its axis point: its own copy of the shape, shifted so
+      // that the axis point is the body's position, about which it rotates.
+      const Vec3 d = sub(m.motion.axis_point, {b_.x[i], b_.y[i], b_.z[i]});
+      MeshShape sh = shapes_[static_cast<std::size_t>(b_.shape[i])];
+      for (geometry::Vec3& v : sh.mesh.vertices) v = sub(v, d);
+      sh.radius = geometry::bounding_radius(sh.mesh);
+      triangle_spheres(sh);
+      shapes_.push_back(std::move(sh));
+      b_.shape[i] = static_cast<std::int32_t>(shapes_.size() - 1);
+      b_.x[i] = m.motion.axis_point[0], b_.y[i] = m.motion.axis_point[1], b_.z[i] = m.motion.axis_point[2];
+    }
+    const Twist now = m.motion.at(time_);
+    b_.vx[i] = now.velocity[0], b_.vy[i] = now.velocity[1], b_.vz[i] = now.velocity[2];
+    spin_.push_back(now.angular_velocity);
+  }
+}
+
+void MeshSystem::move_walls() {
+  const double h = s_.dt;
+  for (std::size_t i = 0; i < b_.size(); ++i) {
+    if (b_.inv_mass[i] > 0) continue;
+    const std::int32_t k = motion_of_[i];
+    if (k < 0 || (!motions_[static_cast<std::size_t>(k)].scheduled() && !turning_[static_cast<std::size_t>(k)])) {
+      b_.x[i] += h * b_.vx[i], b_.y[i] += h * b_.vy[i], b_.z[i] += h * b_.vz[i];  // a constant velocity
+      continue;
+    }
+    // Midpoint velocities over the step (exact on each linear piece of a schedule), then the
+    // velocities at its end, which the contacts of this step feel.
+    const WallMotion& m = motions_[static_cast<std::size_t>(k)];
+    const Twist mid = m.at(time_ + 0.5 * h), end = m.at(time_ + h);
+    b_.x[i] += h * mid.velocity[0], b_.y[i] += h * mid.velocity[1], b_.z[i] += h * mid.velocity[2];
+    if (turning_[static_cast<std::size_t>(k)]) {
+      Quat q = multiply(rotation_over(mid.angular_velocity, h), {b_.qw[i], b_.qx[i], b_.qy[i], b_.qz[i]});
+      const double qn = 1.0 / std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+      b_.qw[i] = q[0] * qn, b_.qx[i] = q[1] * qn, b_.qy[i] = q[2] * qn, b_.qz[i] = q[3] * qn;
+    }
+    b_.vx[i] = end.velocity[0], b_.vy[i] = end.velocity[1], b_.vz[i] = end.velocity[2];
+    spin_[static_cast<std::size_t>(k)] = end.angular_velocity;
+  }
+}
+
+Vec3 MeshSystem::surface_velocity(std::size_t i, const Vec3& normal) const {
+  if (!has_surface_velocity(i)) return {0, 0, 0};
+  const Vec3& v = motions_[static_cast<std::size_t>(motion_of_[i])].surface_velocity;
+  return sub(v, mul(normal, dot(v, normal) / dot(normal, normal)));
 }
 
 double MeshSystem::stiffness(double m_star, double margin_sum) const {
@@ -245,7 +311,7 @@ Vec3 MeshSystem::world_vertex(std::size_t i, std::size_t k) const {
 }
 
 Vec3 MeshSystem::angular_velocity(std::size_t i) const {
-  if (!(b_.inv_mass[i] > 0)) return {0, 0, 0};
+  if (!(b_.inv_mass[i] > 0)) return motion_of_[i] >= 0 ? spin_[static_cast<std::size_t>(motion_of_[i])] : Vec3{0, 0, 0};
   const Quat q{b_.qw[i], b_.qx[i], b_.qy[i], b_.qz[i]};
   const Vec3 pi = rotate_back(q, {b_.lx[i], b_.ly[i], b_.lz[i]});
   return rotate(q, {pi[0] / b_.i1[i], pi[1] / b_.i2[i], pi[2] / b_.i3[i]});
@@ -268,8 +334,9 @@ void MeshSystem::update_world_triangles() {
       const MeshShape& sh = shapes_[static_cast<std::size_t>(b_.shape[i])];
       const Quat q{b_.qw[i], b_.qx[i], b_.qy[i], b_.qz[i]};
       const Vec3 x{b_.x[i], b_.y[i], b_.z[i]};
+      const bool fixed_frame = sh.wall && !(motion_of_[i] >= 0 && turning_[static_cast<std::size_t>(motion_of_[i])]);
       for (std::size_t k = 0; k < sh.mesh.vertices.size(); ++k) {
-        const Vec3 w = sh.wall ? add(sh.mesh.vertices[k], x) : add(rotate(q, sh.mesh.vertices[k]), x);
+        const Vec3 w = fixed_frame ? add(sh.mesh.vertices[k], x) : add(rotate(q, sh.mesh.vertices[k]), x);
         const std::size_t v = vert_begin_[i] + k;
         vx_[v] = w[0], vy_[v] = w[1], vz_[v] = w[2];
       }
@@ -281,7 +348,7 @@ void MeshSystem::update_world_triangles() {
           world_.coordinate(3 * c + 1)[slot] = vy_[v];
           world_.coordinate(3 * c + 2)[slot] = vz_[v];
         }
-        const Vec3 m = sh.wall ? add(sh.triangle_centre[t], x) : add(rotate(q, sh.triangle_centre[t]), x);
+        const Vec3 m = fixed_frame ? add(sh.triangle_centre[t], x) : add(rotate(q, sh.triangle_centre[t]), x);
         centre_x_[slot] = m[0], centre_y_[slot] = m[1], centre_z_[slot] = m[2];
       }
     }
@@ -296,11 +363,9 @@ void MeshSystem::step() {
 void MeshSystem::start_step() {
   const double h = s_.dt, half = 0.5 * h;
   const std::size_t n = b_.size();
+  move_walls();
   for (std::size_t i = 0; i < n; ++i) {
-    if (!(b_.inv_mass[i] > 0)) {  // a wall moves with its prescribed velocity
-      b_.x[i] += h * b_.vx[i], b_.y[i] += h * b_.vy[i], b_.z[i] += h * b_.vz[i];
-      continue;
-    }
+    if (!(b_.inv_mass[i] > 0)) continue;  // walls: moved above
     const double im = b_.inv_mass[i];
     b_.vx[i] += half * im * b_.fx[i], b_.vy[i] += half * im * b_.fy[i], b_.vz[i] += half * im * b_.fz[i];
     b_.lx[i] += half * b_.tx[i], b_.ly[i] += half * b_.ty[i], b_.lz[i] += half * b_.tz[i];

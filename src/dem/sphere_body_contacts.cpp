@@ -33,11 +33,11 @@ void SphereBodyContacts::place_triangles(const MeshSystem& bodies) {
   std::size_t count = 0;
   for (std::size_t i = 0; i < rb.size(); ++i)
     count += bodies.shapes()[static_cast<std::size_t>(rb.shape[i])].mesh.triangles.size();
-  for (auto* a : {&ax_, &ay_, &az_, &bx_, &by_, &bz_, &cx_, &cy_, &cz_, &centre_x_, &centre_y_, &centre_z_, &reach_})
+  for (auto* a : {&ax_, &ay_, &az_, &bx_, &by_, &bz_, &cx_, &cy_, &cz_, &centre_x_, &centre_y_, &centre_z_, &reach_,
+                  &lo_x_, &lo_y_, &lo_z_, &hi_x_, &hi_y_, &hi_z_})
     a->resize(count);
   tri_body_.resize(count);
   tri_index_.resize(count);
-  max_reach_ = 0;
   std::size_t t = 0;
   for (std::size_t i = 0; i < rb.size(); ++i) {
     const MeshShape& sh = bodies.shapes()[static_cast<std::size_t>(rb.shape[i])];
@@ -51,7 +51,9 @@ void SphereBodyContacts::place_triangles(const MeshSystem& bodies) {
       centre_x_[t] = m[0], centre_y_[t] = m[1], centre_z_[t] = m[2];
       const double r = std::sqrt(std::max({dot(sub(a, m), sub(a, m)), dot(sub(b, m), sub(b, m)), dot(sub(c, m), sub(c, m))}));
       reach_[t] = r + sh.margin;
-      max_reach_ = std::max(max_reach_, reach_[t]);
+      lo_x_[t] = std::min({a[0], b[0], c[0]}) - sh.margin, hi_x_[t] = std::max({a[0], b[0], c[0]}) + sh.margin;
+      lo_y_[t] = std::min({a[1], b[1], c[1]}) - sh.margin, hi_y_[t] = std::max({a[1], b[1], c[1]}) + sh.margin;
+      lo_z_[t] = std::min({a[2], b[2], c[2]}) - sh.margin, hi_z_[t] = std::max({a[2], b[2], c[2]}) + sh.margin;
       tri_body_[t] = static_cast<std::uint32_t>(i);
       tri_index_[t] = static_cast<std::uint32_t>(k);
     }
@@ -65,10 +67,10 @@ void SphereBodyContacts::sphere_contacts(const DemSystem& spheres, const MeshSys
   const double r = p.radius[s];
   // The triangles whose grown bounding sphere reaches the sphere, by (body, triangle).
   near.clear();
-  grid_.for_each_near(x[0], x[1], x[2], r + max_reach_, [&](const PairGeometry& g) {
-    const std::uint32_t t = grid_.sorted_order()[g.j];
+  for (const std::uint32_t t : bins_.at(x[0], x[1], x[2])) {
     const double reach = r + reach_[t];
-    if (g.r2 > reach * reach) return;
+    const double ex = centre_x_[t] - x[0], ey = centre_y_[t] - x[1], ez = centre_z_[t] - x[2];
+    if (ex * ex + ey * ey + ez * ez > reach * reach) continue;
     Candidate c;
     c.body = tri_body_[t], c.triangle = tri_index_[t];
     const auto q = narrowphase::closest_on_triangle(x, {ax_[t], ay_[t], az_[t]}, {bx_[t], by_[t], bz_[t]},
@@ -76,7 +78,7 @@ void SphereBodyContacts::sphere_contacts(const DemSystem& spheres, const MeshSys
     const MeshShape& sh = bodies.shapes()[static_cast<std::size_t>(bodies.bodies().shape[c.body])];
     const Vec3 d = sub(q.point, x);
     c.distance = std::sqrt(dot(d, d));
-    if (!(c.distance < r + sh.margin)) return;
+    if (!(c.distance < r + sh.margin)) continue;
     c.closest = q.point;
     c.feature = q.feature;
     const auto& tri = sh.mesh.triangles[c.triangle];
@@ -91,7 +93,7 @@ void SphereBodyContacts::sphere_contacts(const DemSystem& spheres, const MeshSys
       case TriangleFeature::kFace: c.u = c.v = 0; break;
     }
     near.push_back(c);
-  });
+  }
   std::sort(near.begin(), near.end(), [](const Candidate& a, const Candidate& b) {
     return a.body != b.body ? a.body < b.body : a.triangle < b.triangle;
   });
@@ -177,13 +179,15 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   stats_ = Stats{};
   const std::size_t n = spheres.owned_count();
   if (tri_body_.empty() || n == 0) return;
-  GridSpec spec;
   double r_max = 0;
   const Particles& p = spheres.particles();
   for (std::size_t s = 0; s < n; ++s) r_max = std::max(r_max, p.radius[s]);
-  spec.cell_size = max_reach_ + r_max;
-  grid_.build({centre_x_.data(), centre_x_.size()}, {centre_y_.data(), centre_y_.size()},
-              {centre_z_.data(), centre_z_.size()}, spec);
+  // The boxes grown by the largest radius: a sphere touching a triangle has its centre in it.
+  const std::size_t nt = tri_body_.size();
+  for (auto* a : {&lo_x_, &lo_y_, &lo_z_}) for (std::size_t t = 0; t < nt; ++t) (*a)[t] -= r_max;
+  for (auto* a : {&hi_x_, &hi_y_, &hi_z_}) for (std::size_t t = 0; t < nt; ++t) (*a)[t] += r_max;
+  bins_.build({lo_x_.data(), nt}, {lo_y_.data(), nt}, {lo_z_.data(), nt}, {hi_x_.data(), nt}, {hi_y_.data(), nt},
+              {hi_z_.data(), nt}, 2.0 * r_max > 0 ? 2.0 * r_max : 1.0);
   const int workers = thread_count();
   near_.resize(static_cast<std::size_t>(workers));
   found_.resize(static_cast<std::size_t>(workers));
@@ -211,7 +215,8 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
     const Vec3 wb = bodies.angular_velocity(c.body);
     const Vec3 lever_b = sub(c.point, xb);
     const Vec3 spin_b = cross(wb, lever_b);
-    const Vec3 vb{rb.vx[c.body] + spin_b[0], rb.vy[c.body] + spin_b[1], rb.vz[c.body] + spin_b[2]};
+    Vec3 vb{rb.vx[c.body] + spin_b[0], rb.vy[c.body] + spin_b[1], rb.vz[c.body] + spin_b[2]};
+    if (bodies.has_surface_velocity(c.body)) vb = add(vb, bodies.surface_velocity(c.body, c.normal));  // a belt
     const double r = p.radius[s];
     const Vec3 ws{p.wx[s], p.wy[s], p.wz[s]};
     const Vec3 spin_s = cross(ws, {r * c.normal[0], r * c.normal[1], r * c.normal[2]});

@@ -194,3 +194,73 @@ file = "x.stl"
 
 }  // namespace
 }  // namespace cascade
+
+namespace cascade {
+namespace {
+
+// A drum: spheres in a mesh wall that turns about an axis point on a schedule, and a belt.
+TEST(MeshScene, MeshWallsMoveTurnAndCarryASurfaceVelocity) {
+  const std::string dir = std::string(CASCADE_SCENES);
+  const std::string head = kHead + R"(
+[[particles]]
+radius = 0.005
+material = "rock"
+position = [0, 0, 0]
+)";
+  const Scene s = parse_scene(head + R"(
+[[walls]]
+type = "mesh"
+name = "drum"
+file = "meshes/drum.obj"
+axis_point = [0, 0.01, 0]
+motion = [{ time = 0, angular_velocity = [0, 0, 0] }, { time = 1, angular_velocity = [0, 2, 0], velocity = [0, 0, 1] }]
+
+[[walls]]
+type = "mesh"
+file = "meshes/drum.obj"
+position = [0, 0, 0.5]
+scale = 0.5
+surface_velocity = [1, 0, 0]
+
+[[walls]]
+type = "mesh"
+file = "meshes/drum.obj"
+position = [0, 0, -0.5]
+scale = 0.5
+velocity = [0, 0, 0.1]
+)", "s.toml", dir);
+  ASSERT_TRUE(s.is_world());
+  const auto& motions = s.mesh.settings.wall_motions;
+  ASSERT_EQ(motions.size(), 2u) << "a constant velocity needs no motion";
+  EXPECT_EQ(motions[0].motion.schedule.size(), 2u);
+  EXPECT_EQ(motions[0].motion.schedule[1].angular_velocity[1], 2.0);
+  EXPECT_EQ(motions[0].motion.axis_point[1], 0.01);
+  EXPECT_EQ(motions[1].motion.surface_velocity[0], 1.0);
+  EXPECT_EQ(motions[1].motion.axis_point[2], 0.5) << "the axis point defaults to the wall's position";
+  ASSERT_EQ(s.mesh.wall_names.size(), 3u);
+  EXPECT_EQ(s.mesh.wall_names[0].second, "drum");
+  EXPECT_EQ(s.mesh.wall_names[1].second, "wall1");
+  EXPECT_EQ(s.mesh.bodies.vz.back(), 0.1);
+
+  auto error = [&](const std::string& walls) { return error_of(head + walls, dir); };
+  std::string e = error("[[walls]]\ntype = \"mesh\"\nfile = \"meshes/drum.obj\"\nvelocity = [0, 0, 1]\n"
+                        "motion = [{ time = 0, velocity = [0, 0, 1] }]\n");
+  EXPECT_NE(e.find("give either 'velocity' or a 'motion' schedule"), std::string::npos) << e;
+  e = error("[[walls]]\ntype = \"mesh\"\nfile = \"meshes/drum.obj\"\n"
+            "motion = [{ time = 1, velocity = [0, 0, 1] }, { time = 0.5 }]\n");
+  EXPECT_NE(e.find("s.toml:"), std::string::npos) << e;
+  EXPECT_NE(e.find("must increase"), std::string::npos) << e;
+  e = error("[[walls]]\ntype = \"mesh\"\nfile = \"meshes/drum.obj\"\nmotion = [{ velocity = [0, 0, 1] }]\n");
+  EXPECT_NE(e.find("time"), std::string::npos) << e;
+  e = error("[[walls]]\ntype = \"mesh\"\nfile = \"meshes/drum.obj\"\nmotion = [{ time = 0, spin = [0, 0, 1] }]\n");
+  EXPECT_NE(e.find("unknown key 'spin'"), std::string::npos) << e;
+  e = error("[[walls]]\ntype = \"plane\"\npoint = [0, 0, -0.5]\nnormal = [0, 0, 1]\nangular_velocity = [0, 0, 1]\n");
+  EXPECT_NE(e.find("a plane wall cannot move"), std::string::npos) << e;
+  e = error("[[walls]]\ntype = \"mesh\"\nname = \"my drum\"\nfile = \"meshes/drum.obj\"\n");
+  EXPECT_NE(e.find("column prefix"), std::string::npos) << e;
+  e = error("[[walls]]\ntype = \"mesh\"\nfile = \"meshes/drum.obj\"\nangular_velocity = [0, nan, 0]\n");
+  EXPECT_NE(e.find("finite"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace cascade

@@ -13,6 +13,7 @@
 
 #include "cascade/core/aligned_vector.hpp"
 #include "cascade/dem/contact_law.hpp"
+#include "cascade/dem/wall_motion.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/geometry/mesh.hpp"
 #include "cascade/grid/multilevel_grid.hpp"
@@ -63,6 +64,12 @@ struct RigidBodies {
            Vec3 position, std::array<double, 4> orientation, Vec3 velocity, Vec3 spin);
 };
 
+/// A wall's prescribed motion, for the body with this id.
+struct WallMotionOf {
+  std::uint32_t body_id = 0;
+  WallMotion motion;
+};
+
 struct MeshSettings {
   double dt = 0;
   Vec3 gravity{0, 0, 0};
@@ -78,6 +85,10 @@ struct MeshSettings {
   /// Triangle distances: exact by default (its SIMD kernel is as fast as the penalty method
   /// here and never needs a fallback; docs/narrowphase.md).
   narrowphase::Method method = narrowphase::Method::kExact;
+  /// Prescribed motions of walls (fixed bodies) by body id; a wall without one moves with its
+  /// constant velocity. A wall that turns is moved to its axis point: its position (bodies().x)
+  /// is then the axis point's, and its torque is taken about it.
+  std::vector<WallMotionOf> wall_motions;
 };
 
 struct MeshStats {
@@ -128,8 +139,15 @@ class MeshSystem {
   [[nodiscard]] const MeshTimings& timings() const { return timings_; }
   /// World-frame vertex k of body i.
   [[nodiscard]] Vec3 world_vertex(std::size_t i, std::size_t k) const;
-  /// Angular velocity of body i in the world frame.
+  /// Angular velocity of body i in the world frame (a wall's prescribed one).
   [[nodiscard]] Vec3 angular_velocity(std::size_t i) const;
+  /// A wall's surface velocity (WallMotion::surface_velocity) in the plane normal to `normal`:
+  /// what a contact there feels besides the wall's rigid motion; zero for other bodies.
+  [[nodiscard]] Vec3 surface_velocity(std::size_t i, const Vec3& normal) const;
+  /// Whether body i has a surface velocity (the contacts then add surface_velocity()).
+  [[nodiscard]] bool has_surface_velocity(std::size_t i) const {
+    return motion_of_[i] >= 0 && surface_[static_cast<std::size_t>(motion_of_[i])];
+  }
   /// Total linear and angular momentum (about the origin) of the moving bodies.
   [[nodiscard]] std::array<Vec3, 2> momentum() const;
 
@@ -157,6 +175,8 @@ class MeshSystem {
  private:
   void update_world_triangles();
   void compute_forces();
+  void set_up_motions();
+  void move_walls();
   void pair_contacts(std::uint32_t a, std::uint32_t b, int worker);
   void wall_contacts(std::uint32_t a, int wall, int worker);
   void check_bodies() const;
@@ -172,6 +192,12 @@ class MeshSystem {
   MeshTimings timings_;
   std::vector<double> damping_;   // dimensionless restitution damping per material pair
   std::vector<double> friction_;  // sliding friction per material pair
+  // Prescribed wall motions: per body its index into motions_ (-1: none); per motion its
+  // current angular velocity, whether it turns (triangles rotate), whether its surface moves.
+  std::vector<std::int32_t> motion_of_;
+  std::vector<WallMotion> motions_;
+  std::vector<Vec3> spin_;
+  std::vector<std::uint8_t> turning_, surface_;
 
   // World triangles, packed per body: body i owns [tri_begin_[i], tri_begin_[i+1]), padded.
   std::vector<std::size_t> tri_begin_;

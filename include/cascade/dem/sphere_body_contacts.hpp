@@ -12,7 +12,7 @@
 #include "cascade/dem/contact_law.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
-#include "cascade/grid/uniform_grid.hpp"
+#include "cascade/grid/box_bins.hpp"
 #include "cascade/narrowphase/point_triangle.hpp"
 
 namespace cascade {
@@ -68,8 +68,10 @@ class SphereBodyContacts {
   AlignedVector<double> ax_, ay_, az_, bx_, by_, bz_, cx_, cy_, cz_;
   AlignedVector<double> centre_x_, centre_y_, centre_z_, reach_;
   std::vector<std::uint32_t> tri_body_, tri_index_;
-  double max_reach_ = 0;
-  UniformGrid grid_;  // over the triangles' centres
+  // Each triangle's box grown by the largest sphere radius and its margin, binned: a sphere's
+  // centre cell lists every triangle it may touch.
+  AlignedVector<double> lo_x_, lo_y_, lo_z_, hi_x_, hi_y_, hi_z_;
+  BoxBins bins_;
 
   std::vector<std::vector<Candidate>> near_;     // per worker
   std::vector<std::vector<Found>> found_;        // per worker

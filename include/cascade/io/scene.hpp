@@ -44,6 +44,9 @@ struct MeshScene {
   MeshSettings settings;
   std::vector<MeshShape> shapes;  ///< particle shapes, then the mesh walls
   RigidBodies bodies;             ///< particles (ids 0, 1, ... in scene order), then mesh walls
+  /// The mesh walls' names (key `name`, default "wallK" with K its place among the [[walls]]
+  /// tables, from 0) by body id: the columns of their force and torque in stats.csv.
+  std::vector<std::pair<std::uint32_t, std::string>> wall_names;
 };
 
 /// Which model a scene runs ([model] kind).

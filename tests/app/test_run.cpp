@@ -4,6 +4,7 @@
 
 #include <expat.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <cmath>
@@ -351,6 +352,77 @@ TEST(Run, WorldScenesResumeBitForBitOnAnyThreadCount) {
                                   (mesh / "checkpoint_000010.bin").string());
   EXPECT_NE(wrong.status, 0);
   EXPECT_NE(wrong.output.find("not a Cascade checkpoint"), std::string::npos) << wrong.output;
+}
+
+// Three beads on the floor of a drum that spins up from rest: they resume bit for bit on any
+// thread count, and stats.csv carries the drum's force and torque, which the beads' friction
+// makes turn against the drum's spin.
+TEST(Run, ARotatingDrumResumesBitForBitAndReportsItsTorque) {
+  const std::string scene = write("drum.toml", R"([simulation]
+dt = 1e-5
+steps = 2000
+gravity = [0, 0, -9.81]
+[domain]
+min = [-0.06, -0.03, -0.06]
+max = [0.06, 0.03, 0.06]
+[[materials]]
+name = "glass"
+density = 2500
+youngs_modulus = 5e7
+poisson_ratio = 0.25
+restitution = 0.5
+friction = 0.5
+[[particles]]
+radius = 0.002
+material = "glass"
+position = [0.001, -0.01, -0.0478]
+[[particles]]
+radius = 0.002
+material = "glass"
+position = [0.001, 0.0, -0.0478]
+[[particles]]
+radius = 0.002
+material = "glass"
+position = [0.001, 0.01, -0.0478]
+[[walls]]
+type = "mesh"
+name = "drum"
+file = ")" + std::string(CASCADE_SCENES) + R"(/meshes/drum.obj"
+material = "glass"
+motion = [{ time = 0, angular_velocity = [0, 0, 0] }, { time = 0.01, angular_velocity = [0, 3, 0] }]
+[output]
+every = 500
+checkpoint_every = 1000
+)");
+  const auto whole = scratch("drum_whole"), split = scratch("drum_split"), one = scratch("drum_one");
+  ASSERT_EQ(run("run " + scene + " --out " + whole.string()).status, 0);
+  ASSERT_EQ(run("run " + scene + " --threads 1 --out " + one.string()).status, 0);
+  ASSERT_EQ(run("run " + scene + " --steps 1000 --out " + split.string()).status, 0);
+  const CommandResult r =
+      run("run " + scene + " --out " + split.string() + " --resume " + (split / "checkpoint_001000.bin").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(slurp(whole / "checkpoint_002000.bin"), slurp(split / "checkpoint_002000.bin"));
+  EXPECT_EQ(slurp(whole / "checkpoint_002000.bin"), slurp(one / "checkpoint_002000.bin"));
+  EXPECT_EQ(slurp(whole / "stats.csv"), slurp(split / "stats.csv"));
+  EXPECT_EQ(slurp(whole / "bodies_002000.vtp"), slurp(split / "bodies_002000.vtp"));
+  // The last row: the drum carries the beads' weight (fz = -3 m g on it) and the friction that
+  // drags them along turns against its spin (+y): a negative torque about y.
+  std::ifstream in(whole / "stats.csv");
+  std::string header, line, last;
+  std::getline(in, header);
+  while (std::getline(in, line)) last = line;
+  std::vector<std::string> names, values;
+  for (std::stringstream h(header); std::getline(h, line, ',');) names.push_back(line);
+  for (std::stringstream v(last); std::getline(v, line, ',');) values.push_back(line);
+  ASSERT_EQ(names.size(), values.size()) << header;
+  auto column = [&](const std::string& n) {
+    const auto at = std::find(names.begin(), names.end(), n);
+    EXPECT_NE(at, names.end()) << n << " in " << header;
+    return at == names.end() ? 0.0 : std::stod(values[static_cast<std::size_t>(at - names.begin())]);
+  };
+  const double weight = 3 * 2500 * 4.0 / 3.0 * 3.14159265358979 * 8e-9 * 9.81;
+  EXPECT_NEAR(column("drum_fz"), -weight, 0.05 * weight);
+  EXPECT_LT(column("drum_ty"), 0.0);
 }
 
 TEST(Run, ResumingFromACheckpointGivesTheSameTrajectoryBitForBit) {

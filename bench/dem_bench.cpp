@@ -106,7 +106,7 @@ DemBenchScene dem_bench_world(std::size_t n) {
   if (full_layers > 0) {
     Random unused(1);  // one radius: the lattice draws nothing
     const GeneratedSpheres lattice =
-        generate_lattice({{{0, 0, 0}, {width, width, double(full_layers) * kSpacing}}, kSpacing, {kRadius, kRadius}}, unused);
+        generate_lattice({{{0, 0, 0}, {width, width, double(full_layers) * kSpacing}}, kSpacing, {kRadius, kRadius, false, {}}}, unused);
     for (std::size_t k = 0; k < lattice.centre.size(); ++k)
       scene.particles.add(static_cast<std::uint32_t>(scene.particles.size()), lattice.radius[k], beads, 0,
                           lattice.centre[k], {0, 0, 0}, {0, 0, 0});

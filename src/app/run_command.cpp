@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <csignal>
+#include <functional>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -89,9 +90,18 @@ struct LoopResult {
   std::uint64_t steps_done = 0;
 };
 
+// What happens at step boundaries besides stepping (insertion and outlets): `next(step)` is the
+// first step after `step` with work, `at(step)` does it, `keep()` remembers its state with the
+// last good one.
+struct Boundaries {
+  std::function<std::uint64_t(std::uint64_t)> next;
+  std::function<void(std::uint64_t)> at;
+  std::function<void()> keep;
+};
+
 template <class System, class Frame, class Checkpoint>
 LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t n, double dt, const char* noun,
-                     Frame&& frame, Checkpoint&& checkpoint, double warn_above = 0.15) {
+                     Frame&& frame, Checkpoint&& checkpoint, double warn_above = 0.15, const Boundaries& between = {}) {
   const double ratio = dt / sys.critical_time_step();
   const bool root = process_rank() == 0;  // the others run quietly
   if (ratio > warn_above && root)
@@ -113,7 +123,9 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
     note_progress(sys.step_count(), path);  // for the message should another process be lost
     return path;
   };
+  if (between.at) between.at(sys.step_count());  // what is due where the run starts (or resumes)
   typename System::State last_good = sys.state();
+  if (between.keep) between.keep();
   g_interrupted = 0;
   auto previous = std::signal(SIGINT, on_interrupt);
   const std::uint64_t first = sys.step_count();
@@ -128,6 +140,7 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
       const std::uint64_t now = sys.step_count();
       std::uint64_t next = std::min({scene.steps, (now / every + 1) * every, now + kChunk});
       if (const std::uint64_t c = scene.output.checkpoint_every; c > 0) next = std::min(next, (now / c + 1) * c);
+      if (between.next) next = std::min(next, between.next(now));
       if constexpr (requires { sys.advance(next - now); })
         sys.advance(next - now);
       else
@@ -146,8 +159,20 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
     if (step % every == 0 || step == scene.steps) {
       frame();
       last_good = sys.state();
+      if (between.keep) between.keep();
     }
     if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0) save(sys.state());
+    // Insertion and outlets after the frame and the checkpoint of this step: a run resumed
+    // from that checkpoint does them first, the same way.
+    if (between.at && step < scene.steps) {
+      try {
+        between.at(step);
+      } catch (const Error& e) {
+        progress.finish_line();
+        std::signal(SIGINT, previous);
+        throw Error(std::string(e.what()) + " (at step " + std::to_string(step) + ")");
+      }
+    }
     if (root) progress.update(step, sys.time());
     note_progress(step, "");
     // Under mpirun every process must leave the loop at the same step (the state is gathered).
@@ -228,6 +253,62 @@ class WallLoads {
   std::vector<std::string> columns_;
   std::vector<std::size_t> slots_;
   std::vector<double> values_;
+};
+
+// A checkpoint of another scene: without insertion or outlets the particle count is the scene's.
+void check_count(std::size_t in_checkpoint, std::size_t in_scene, const class FlowRun& flow, const std::string& path);
+
+// [[insert]] and [[remove]] for a system with add/remove (a DemSystem or a World): the flow,
+// its counters at the last good state, and the stats columns.
+class FlowRun {
+ public:
+  FlowRun(const Scene& scene, std::uint64_t first_id)
+      : flow_(scene.inserts, scene.removes, scene.settings.materials, scene.settings.walls, scene.settings.dt, first_id) {}
+  [[nodiscard]] bool empty() const { return flow_.empty(); }
+  template <class System, class Add, class Remove>
+  Boundaries boundaries(System& sys, Add&& add, Remove&& remove) {
+    if (flow_.empty()) return {};
+    return {[this](std::uint64_t step) { return flow_.next_due(step); },
+            [this, &sys, add, remove](std::uint64_t step) {
+              if (!flow_.due(step)) return;
+              FlowChanges c = flow_.changes(particles_of(sys), step, sys.time());
+              if (!c.removed.empty()) remove(c.removed);
+              if (c.added.size() > 0) add(c.added);
+            },
+            [this, &sys] { kept_ = flow_.state(), kept_step_ = sys.step_count(); }};
+  }
+  /// The counters that go with a state of step `step`: those kept with the last good state of
+  /// that step (taken before that step's insertion), else the current ones (a checkpoint is
+  /// written before its step's insertion).
+  [[nodiscard]] const FlowState* state_for(std::uint64_t step) const {
+    return step == kept_step_ ? &kept_ : &flow_.state();
+  }
+  void restore(FlowState st) { flow_.restore(std::move(st)); }
+  [[nodiscard]] const ParticleFlow& flow() const { return flow_; }
+
+ private:
+  static const Particles& particles_of(const DemSystem& s) { return s.particles(); }
+  static const Particles& particles_of(const World& w) { return w.spheres().particles(); }
+  ParticleFlow flow_;
+  FlowState kept_;
+  std::uint64_t kept_step_ = ~std::uint64_t{0};
+};
+
+void check_count(std::size_t in_checkpoint, std::size_t in_scene, const FlowRun& flow, const std::string& path) {
+  if (flow.empty() && in_checkpoint != in_scene)
+    throw Error(path + ": checkpoint: it holds " + std::to_string(in_checkpoint) + " particles, the scene " +
+                std::to_string(in_scene));
+}
+
+// The stats.csv columns of probes, walls and flow, in that order, and a row's values.
+struct ExtraColumns {
+  std::vector<std::string> names;
+  std::vector<double> values;
+  std::span<const double> with_flow(std::span<const double> before, const ParticleFlow& flow) {
+    values.assign(before.begin(), before.end());
+    flow.values(values);
+    return values;
+  }
 };
 
 std::vector<Wall> as_walls(const std::vector<Plane>& planes) {
@@ -402,6 +483,7 @@ int run_mesh(Scene& scene, const RunOptions& o) {
 int run_world(Scene& scene, const RunOptions& o) {
   const std::string& dir = scene.output.dir;
   const std::size_t n = scene.particles.size() + scene.mesh.bodies.size();
+  const std::size_t spheres_at_start = scene.particles.size();
   std::unique_ptr<World> system;
   try {
     system = std::make_unique<World>(WorldDef{scene.settings, std::move(scene.particles), scene.mesh.settings,
@@ -411,14 +493,26 @@ int run_world(Scene& scene, const RunOptions& o) {
   }
   World& world = *system;
   const bool resuming = !o.resume.empty();
-  if (resuming) world.restore(read_world_checkpoint(o.resume, world));
+  FlowRun flow(scene, n);
+  if (resuming) {
+    FlowState counters;
+    World::State state = read_world_checkpoint(o.resume, world, &counters);
+    check_count(state.spheres.particles.size(), spheres_at_start, flow, o.resume);
+    world.restore(std::move(state));
+    flow.restore(std::move(counters));
+  }
   write_walls_vtp(dir, scene.settings);
   PvdSeries spheres(dir), bodies(dir, "bodies.pvd");
   if (resuming) continue_outputs(dir, world.step_count(), {&spheres, &bodies});
   WallLoads loads(scene.mesh, world.bodies(), models::probe_columns(scene.probes));
-  StatsCsv stats(dir, resuming, loads.columns());
+  ExtraColumns extra{loads.columns(), {}};
+  for (const std::string& c : flow.flow().columns()) extra.names.push_back(c);
+  StatsCsv stats(dir, resuming, extra.names);
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
   ProbeValues probes(scene.probes);
+  const Boundaries between = flow.boundaries(
+      world, [&](const Particles& added) { world.add_spheres(added); },
+      [&](std::span<const std::uint32_t> ids) { world.remove_spheres(ids); });
   const LoopResult r = time_loop(
       world, scene, resuming, n, scene.settings.dt, "particles (spheres and mesh bodies)",
       [&] {
@@ -426,10 +520,12 @@ int run_world(Scene& scene, const RunOptions& o) {
         spheres.add(world.time(), write_particles_vtp(dir, state));
         bodies.add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
         stats.write(world.stats(), world.step_count(), world.time(),
-                    loads(world.bodies(), probes(probe_input(state.particles, scene.settings.gravity))));
+                    extra.with_flow(loads(world.bodies(), probes(probe_input(state.particles, scene.settings.gravity))),
+                                    flow.flow()));
         trajectory.write(state);
       },
-      [&](const World::State& st) { return write_world_checkpoint(dir, st, world); });
+      [&](const World::State& st) { return write_world_checkpoint(dir, st, world, flow.state_for(st.spheres.step)); },
+      0.15, between);
   const DemStats st = world.stats();
   print_rate(world.step_count(), world.time(), r, n);
   std::printf("contacts %zu (sphere-body %zu), max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts,
@@ -478,6 +574,8 @@ int run_scene(Scene& scene, const RunOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create the output directory (" + ec.message() + ")");
+  if (process_count() > 1 && (!scene.inserts.empty() || !scene.removes.empty()))
+    throw Error(scene.source + ": [[insert]] and [[remove]] run on one process for now; start it without mpirun");
   if (process_count() > 1 && (scene.model.kind != ModelKind::kDem || scene.is_mesh()))
     throw Error(scene.source + ": only sphere DEM scenes run on several processes; start it without mpirun");
   if (scene.model.kind != ModelKind::kDem) return run_model(scene, o);
@@ -503,7 +601,14 @@ int run_scene(Scene& scene, const RunOptions& o) {
                  "weight: are the materials' youngs_modulus [Pa] and density [kg/m^3] right?\n",
                  sink.id, 100.0 * sink.fraction);
   const bool resuming = !o.resume.empty();
-  if (resuming) sys.restore(read_checkpoint(o.resume, scene.settings));
+  FlowRun flow(scene, n);
+  if (resuming) {
+    FlowState counters;
+    DemSystem::State state = read_checkpoint(o.resume, scene.settings, &counters);
+    check_count(state.particles.size(), n, flow, o.resume);
+    sys.restore(std::move(state));
+    flow.restore(std::move(counters));
+  }
   std::optional<PvdSeries> series;
   std::optional<StatsCsv> stats;
   std::optional<TrajectoryCsv> trajectory;
@@ -511,10 +616,16 @@ int run_scene(Scene& scene, const RunOptions& o) {
     write_walls_vtp(dir, scene.settings);
     series.emplace(dir);
     if (resuming) continue_outputs(dir, sys.step_count(), {&*series});
-    stats.emplace(dir, resuming, models::probe_columns(scene.probes));
+    std::vector<std::string> columns = models::probe_columns(scene.probes);
+    for (const std::string& c : flow.flow().columns()) columns.push_back(c);
+    stats.emplace(dir, resuming, columns);
     trajectory.emplace(dir, scene.output.trajectory, resuming);
   }
   ProbeValues probes(scene.probes);
+  ExtraColumns extra;
+  const Boundaries between = flow.boundaries(
+      sys, [&](const Particles& added) { sys.add_particles(added); },
+      [&](std::span<const std::uint32_t> ids) { sys.remove_particles(ids); });
   const LoopResult r = time_loop(
       sys, scene, resuming, n, scene.settings.dt, "particles",
       [&] {
@@ -522,12 +633,14 @@ int run_scene(Scene& scene, const RunOptions& o) {
         const DemStats now = sys.stats();
         if (!root) return;
         series->add(sys.time(), write_particles_vtp(dir, state));
-        stats->write(now, sys.step_count(), sys.time(), probes(probe_input(state.particles, scene.settings.gravity)));
+        stats->write(now, sys.step_count(), sys.time(),
+                     extra.with_flow(probes(probe_input(state.particles, scene.settings.gravity)), flow.flow()));
         trajectory->write(state);
       },
       [&](const DemSystem::State& st) {
-        return root ? write_checkpoint(dir, st, scene.settings) : std::string("(written by process 0)");
-      });
+        return root ? write_checkpoint(dir, st, scene.settings, flow.state_for(st.step)) : std::string("(written by process 0)");
+      },
+      0.15, between);
   const DemStats st = sys.stats();
   print_rate(sys.step_count(), sys.time(), r, n);
   std::printf("contacts %zu, max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts, st.max_overlap,

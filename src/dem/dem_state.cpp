@@ -105,8 +105,6 @@ DemSystem::State DemSystem::gather_state() const {
 
 void DemSystem::restore(State st) {
   const std::size_t n = st.particles.size();
-  if (n != n_total_) throw Error("checkpoint: it holds " + std::to_string(n) +
-                                 " particles, the scene " + std::to_string(n_total_));
   if (st.nbr_begin.size() != n + 1 || !valid_row_starts(st.nbr_begin, st.nbr.size()) ||
       st.xi.size() != 3 * st.nbr.size() || st.wall_begin.size() != n + 1 ||
       !valid_row_starts(st.wall_begin, st.wall.size()) || st.wall_xi.size() != 3 * st.wall.size() ||
@@ -143,7 +141,14 @@ void DemSystem::restore(State st) {
     hist_.end_row();
   }
   n_own_ = p_.size();
+  n_total_ = n;
   check_particles();
+  // Particles inserted after the start may be larger or stiffer than the scene's first ones.
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    max_radius_ = std::max(max_radius_, p_.radius[i]);
+    dt_critical_ = std::min(dt_critical_, critical_step_of(i));
+  }
+  if (halo_) max_radius_ = halo_->max(max_radius_), dt_critical_ = -halo_->max(-dt_critical_);  // the same everywhere
   shares_pending_ = false;  // the checkpoint's forces are complete
   forces_clear_ = false;
   step_ = st.step;

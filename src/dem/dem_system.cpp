@@ -136,31 +136,15 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
   dt_critical_ = std::numeric_limits<double>::infinity();
   const double g = std::sqrt(dot(s_.gravity.data(), s_.gravity.data()));
   for (std::size_t i = 0; i < p_.size(); ++i) {
-    const Material& m = s_.materials[static_cast<std::size_t>(p_.material[i])];
     const double r = p_.radius[i], mass = 1.0 / p_.inv_mass[i];
     const PairCoefficients& floor = coefficients(p_.material[i], static_cast<int>(nm_));
     const double sink = s_.law == ContactLaw::kHertzMindlin
                             ? std::pow(3.0 * mass * g / (4.0 * floor.e_star * std::sqrt(r)), 2.0 / 3.0)
                             : mass * g / linear_normal_stiffness(s_.linear, floor, r, mass);
     if (sink / r > rest_overlap_.fraction) rest_overlap_ = {sink / r, p_.id[i]};
-    if (s_.law == ContactLaw::kHertzMindlin) {
-      dt_critical_ = std::min(dt_critical_, rayleigh_time_step(r, m));
-    } else {
-      const int mi = p_.material[i];
-      const double k_pp = linear_normal_stiffness(s_.linear, coefficients(mi, mi), 0.5 * r, 0.5 * mass);
-      const double k_pw = linear_normal_stiffness(s_.linear, coefficients(mi, static_cast<int>(nm_)), r, mass);
-      dt_critical_ = std::min({dt_critical_, std::sqrt(0.5 * mass / k_pp), std::sqrt(mass / k_pw)});
-    }
+    dt_critical_ = std::min(dt_critical_, critical_step_of(i));
   }
-  if (s_.dt > 0.3 * dt_critical_ && !s_.allow_large_dt) {
-    char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "dt = %.4g s exceeds 0.3 of the critical time step %.4g s (%s): use dt <= %.4g s, "
-                  "or set force_dt = true in [simulation]",
-                  s_.dt, dt_critical_,
-                  s_.law == ContactLaw::kHertzMindlin ? "Rayleigh" : "sqrt(m*/k)", 0.3 * dt_critical_);
-    throw Error(buf);
-  }
+  check_time_step();
   check_walls_at_start();
   n_own_ = n_total_ = p_.size();
   if (halo_) {
@@ -195,6 +179,28 @@ void DemSystem::finish_forces() {
   if (!shares_pending_) return;
   parallel_for(n_own_, [&](std::size_t b, std::size_t e, int) { add_shares(b, e); });
   shares_pending_ = false;
+}
+
+double DemSystem::critical_step_of(std::size_t i) const {
+  const Material& m = s_.materials[static_cast<std::size_t>(p_.material[i])];
+  const double r = p_.radius[i], mass = 1.0 / p_.inv_mass[i];
+  if (s_.law == ContactLaw::kHertzMindlin) return rayleigh_time_step(r, m);
+  const int mi = p_.material[i];
+  const double k_pp = linear_normal_stiffness(s_.linear, coefficients(mi, mi), 0.5 * r, 0.5 * mass);
+  const double k_pw = linear_normal_stiffness(s_.linear, coefficients(mi, static_cast<int>(nm_)), r, mass);
+  return std::min(std::sqrt(0.5 * mass / k_pp), std::sqrt(mass / k_pw));
+}
+
+void DemSystem::check_time_step() const {
+  if (s_.dt > 0.3 * dt_critical_ && !s_.allow_large_dt) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "dt = %.4g s exceeds 0.3 of the critical time step %.4g s (%s): use dt <= %.4g s, "
+                  "or set force_dt = true in [simulation]",
+                  s_.dt, dt_critical_,
+                  s_.law == ContactLaw::kHertzMindlin ? "Rayleigh" : "sqrt(m*/k)", 0.3 * dt_critical_);
+    throw Error(buf);
+  }
 }
 
 void DemSystem::check_particles() const {

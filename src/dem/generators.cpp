@@ -10,7 +10,56 @@ namespace cascade {
 
 namespace {
 
+// A unit vector normal to `a` and a third completing the frame.
+std::array<Vec3, 2> frame_of(const Vec3& a) {
+  const Vec3 t = std::abs(a[0]) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+  Vec3 u = cross(a, t);
+  const double l = std::sqrt(dot(u, u));
+  u = {u[0] / l, u[1] / l, u[2] / l};
+  return {u, cross(a, u)};
+}
+
+}  // namespace
+
+void validate_psd(const std::vector<std::array<double, 2>>& psd) {
+  if (psd.size() < 2) throw GenerateError("psd", "a sieve curve needs at least two points [diameter, fraction]");
+  for (std::size_t k = 0; k < psd.size(); ++k) {
+    const double d = psd[k][0], f = psd[k][1];
+    if (!(d > 0) || !std::isfinite(d)) throw GenerateError("psd", "point " + std::to_string(k + 1) + ": the diameter must be a positive number");
+    if (!(f >= 0 && f <= 1)) throw GenerateError("psd", "point " + std::to_string(k + 1) + ": the mass fraction must be in [0, 1]");
+    if (k > 0 && !(d > psd[k - 1][0]))
+      throw GenerateError("psd", "point " + std::to_string(k + 1) + ": the diameters must increase");
+    if (k > 0 && f < psd[k - 1][1])
+      throw GenerateError("psd", "point " + std::to_string(k + 1) + ": the cumulative fractions must not decrease");
+  }
+  if (psd.back()[1] != 1.0) throw GenerateError("psd", "the last cumulative mass fraction must be 1");
+}
+
 double draw_radius(const RadiusDef& r, Random& rng) {
+  if (!r.psd.empty()) {
+    // Between points k and k+1 the mass is even in d, so the number density goes as d^-3: a
+    // class is drawn by its share of the number, a diameter in it by the inverse of
+    // N(d) ∝ d_k^-2 - d^-2. A class's number per unit mass is (a^-2 - b^-2) / (2 (b - a)).
+    const auto& c = r.psd;
+    double total = 0;
+    for (std::size_t k = 0; k + 1 < c.size(); ++k) {
+      const double a = c[k][0], b = c[k + 1][0];
+      total += (c[k + 1][1] - c[k][1]) * (1 / (a * a) - 1 / (b * b)) / (2 * (b - a));
+    }
+    double pick = rng.uniform() * total;
+    const double u = rng.uniform();
+    for (std::size_t k = 0; k + 1 < c.size(); ++k) {
+      const double a = c[k][0], b = c[k + 1][0];
+      const double w = (c[k + 1][1] - c[k][1]) * (1 / (a * a) - 1 / (b * b)) / (2 * (b - a));
+      if (pick < w || k + 2 == c.size()) {
+        if (!(w > 0)) continue;
+        const double inv2 = 1 / (a * a) - u * (1 / (a * a) - 1 / (b * b));
+        return 0.5 * std::clamp(1 / std::sqrt(inv2), a, b);
+      }
+      pick -= w;
+    }
+    return 0.5 * c.back()[0];
+  }
   if (r.min == r.max) return r.min;
   if (!r.lognormal) return rng.uniform(r.min, r.max);
   const double mu = 0.5 * std::log(r.min * r.max), sigma = 0.25 * std::log(r.max / r.min);
@@ -20,7 +69,22 @@ double draw_radius(const RadiusDef& r, Random& rng) {
   }
 }
 
-}  // namespace
+bool Cylinder::contains(const Vec3& x) const {
+  const Vec3 d = sub(x, base);
+  const double h = dot(d, axis);
+  const Vec3 radial = sub(d, mul(axis, h));
+  return h >= 0 && h <= length && dot(radial, radial) <= radius * radius;
+}
+
+Box Cylinder::bounds() const {
+  Box b;
+  for (int a = 0; a < 3; ++a) {
+    const double spread = radius * std::sqrt(std::max(0.0, 1 - axis[a] * axis[a]));
+    const double end = base[a] + length * axis[a];
+    b.min[a] = std::min(base[a], end) - spread, b.max[a] = std::max(base[a], end) + spread;
+  }
+  return b;
+}
 
 GeneratedSpheres generate_lattice(const LatticeDef& def, Random& rng) {
   const double r_max = def.radius.max, spacing = def.spacing;
@@ -65,7 +129,10 @@ GeneratedSpheres generate_random_packing(const RandomPackingDef& def, Random& rn
   const std::uint64_t wanted = def.count;
   if (wanted > kMaxGenerated)
     throw GenerateError("count", "count " + std::to_string(wanted) + " is above the limit of 10^8 particles");
-  const Vec3 lo = def.region.min, hi = def.region.max;
+  const Box region = def.cylinder ? def.cylinder->bounds() : def.region;
+  const Vec3 lo = region.min, hi = region.max;
+  std::array<Vec3, 2> across{};
+  if (def.cylinder) across = frame_of(def.cylinder->axis);
   // Random sequential addition with a coarse grid of the spheres placed so far (existing ones
   // and this generator's; cells fit the largest pair).
   double existing_max = 0.0;
@@ -98,17 +165,29 @@ GeneratedSpheres generate_random_packing(const RandomPackingDef& def, Random& rn
   std::uint64_t attempts = 0, placed = 0;
   const std::uint64_t max_attempts = 1000 + 200 * wanted;
   while (placed < wanted) {
-    if (++attempts > max_attempts)
+    if (++attempts > max_attempts) {
+      if (def.best_effort) break;
       throw GenerateError("", "could place only " + std::to_string(placed) + " of " + std::to_string(wanted) +
                                   " particles without overlap in the region; enlarge it or lower 'count'");
+    }
     const double r = draw_radius(def.radius, rng);
     Vec3 x;
     bool fits = true;
-    for (int a = 0; a < 3; ++a) {
-      if (hi[a] - lo[a] < 2.0 * r) fits = false;
-      x[a] = rng.uniform(lo[a] + r, hi[a] - r);
+    if (def.cylinder) {
+      // Uniform in the cylinder shrunk by r: radius sqrt(u), angle, height.
+      const Cylinder& c = *def.cylinder;
+      if (c.radius < r || c.length < 2.0 * r) throw GenerateError("", "the region is smaller than one particle");
+      const double rho = (c.radius - r) * std::sqrt(rng.uniform()), phi = 2.0 * 3.14159265358979323846 * rng.uniform();
+      const double h = rng.uniform(r, c.length - r);
+      const double u = rho * std::cos(phi), v = rho * std::sin(phi);
+      for (int a = 0; a < 3; ++a) x[a] = c.base[a] + h * c.axis[a] + u * across[0][a] + v * across[1][a];
+    } else {
+      for (int a = 0; a < 3; ++a) {
+        if (hi[a] - lo[a] < 2.0 * r) fits = false;
+        x[a] = rng.uniform(lo[a] + r, hi[a] - r);
+      }
+      if (!fits) throw GenerateError("", "the region is smaller than one particle");
     }
-    if (!fits) throw GenerateError("", "the region is smaller than one particle");
     const std::uint64_t b[3] = {bin_of(x, 0), bin_of(x, 1), bin_of(x, 2)};
     for (std::uint64_t k = b[2] ? b[2] - 1 : 0; fits && k <= std::min(b[2] + 1, dims[2] - 1); ++k)
       for (std::uint64_t j = b[1] ? b[1] - 1 : 0; fits && j <= std::min(b[1] + 1, dims[1] - 1); ++j)

@@ -288,10 +288,12 @@ namespace {
 
 constexpr char kMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'K', 'P', 'T'};
 // Sphere checkpoints: version 2 keeps the forces without gravity (Particles); version 1 (with
-// it) is read and converted.
-constexpr std::uint32_t kSphereVersion = 2;
+// it) is read and converted; version 3 adds the counters of insertion and outlets.
+constexpr std::uint32_t kSphereVersion = 3;
 constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E', 'S', 'H'};
-// A World (spheres and mesh bodies): named sections "spheres", "bodies", "sphere-body".
+// A World (spheres and mesh bodies): named sections "spheres", "bodies", "sphere-body", and
+// from version 2 "flow".
+constexpr std::uint32_t kWorldVersion = 2;
 constexpr char kWorldMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'W', 'R', 'L', 'D'};
 
 /// Every array of the bodies, in checkpoint order (B: RigidBodies or const RigidBodies).
@@ -368,6 +370,27 @@ DemSystem::State get_spheres(Reader& r, std::uint32_t version, const DemSettings
   return st;
 }
 
+// Insertion and outlet counters (the same layout in sphere and world checkpoints).
+void put_flow(Writer& w, const FlowState* flow) {
+  const FlowState none;
+  const FlowState& f = flow ? *flow : none;
+  w.value(f.next_id);
+  w.array(f.inserted);
+  w.array(f.inserted_mass);
+  w.array(f.removed);
+  w.array(f.removed_mass);
+}
+
+FlowState get_flow(Reader& r) {
+  FlowState f;
+  f.next_id = r.value<std::uint64_t>();
+  r.array(f.inserted);
+  r.array(f.inserted_mass);
+  r.array(f.removed);
+  r.array(f.removed_mass);
+  return f;
+}
+
 void put_bodies(Writer& w, const MeshSystem::State& st, const MeshSystem& sys) {
   w.value<std::uint64_t>(st.bodies.size());
   w.value<std::uint64_t>(sys.shapes().size());
@@ -405,16 +428,28 @@ void expect_section(Reader& r, const SectionName& name, const std::string& path)
 constexpr SectionName kSpheresSection = {'s', 'p', 'h', 'e', 'r', 'e', 's', 0, 0, 0, 0, 0};
 constexpr SectionName kBodiesSection = {'b', 'o', 'd', 'i', 'e', 's', 0, 0, 0, 0, 0, 0};
 constexpr SectionName kContactsSection = {'s', 'p', 'h', 'e', 'r', 'e', '-', 'b', 'o', 'd', 'y', 0};
+constexpr SectionName kFlowSection = {'f', 'l', 'o', 'w', 0, 0, 0, 0, 0, 0, 0, 0};
 
 }  // namespace
 
-std::string write_checkpoint(const std::string& dir, const DemSystem::State& st, const DemSettings& s) {
-  return write_checkpoint_file(dir, st.step, kMagic, [&](Writer& w) { put_spheres(w, st, s); }, kSphereVersion);
+std::string write_checkpoint(const std::string& dir, const DemSystem::State& st, const DemSettings& s,
+                             const FlowState* flow) {
+  return write_checkpoint_file(dir, st.step, kMagic, [&](Writer& w) {
+    put_spheres(w, st, s);
+    put_flow(w, flow);
+  }, kSphereVersion);
 }
 
-DemSystem::State read_checkpoint(const std::string& path, const DemSettings& s) {
+DemSystem::State read_checkpoint(const std::string& path, const DemSettings& s, FlowState* flow) {
   return read_checkpoint_file(
-      path, kMagic, [&](Reader& r, std::uint32_t version) { return get_spheres(r, version, s, path); }, kSphereVersion, 1);
+      path, kMagic,
+      [&](Reader& r, std::uint32_t version) {
+        DemSystem::State st = get_spheres(r, version, s, path);
+        FlowState f = version >= 3 ? get_flow(r) : FlowState{};
+        if (flow) *flow = std::move(f);
+        return st;
+      },
+      kSphereVersion, 1);
 }
 
 std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::State& st, const MeshSystem& sys) {
@@ -425,7 +460,8 @@ MeshSystem::State read_mesh_checkpoint(const std::string& path, const MeshSystem
   return read_checkpoint_file(path, kMeshMagic, [&](Reader& r) { return get_bodies(r, sys, path); });
 }
 
-std::string write_world_checkpoint(const std::string& dir, const World::State& st, const World& world) {
+std::string write_world_checkpoint(const std::string& dir, const World::State& st, const World& world,
+                                   const FlowState* flow) {
   return write_checkpoint_file(dir, st.spheres.step, kWorldMagic, [&](Writer& w) {
     put_section(w, kSpheresSection);
     put_spheres(w, st.spheres, world.spheres().settings());
@@ -439,11 +475,13 @@ std::string write_world_checkpoint(const std::string& dir, const World::State& s
                        c.spring[0], c.spring[1], c.spring[2]})
         w.value(v);
     }
-  });
+    put_section(w, kFlowSection);
+    put_flow(w, flow);
+  }, kWorldVersion);
 }
 
-World::State read_world_checkpoint(const std::string& path, const World& world) {
-  return read_checkpoint_file(path, kWorldMagic, [&](Reader& r) {
+World::State read_world_checkpoint(const std::string& path, const World& world, FlowState* flow) {
+  return read_checkpoint_file(path, kWorldMagic, [&](Reader& r, std::uint32_t version) {
     World::State st;
     expect_section(r, kSpheresSection, path);
     st.spheres = get_spheres(r, kSphereVersion, world.spheres().settings(), path);
@@ -464,8 +502,14 @@ World::State read_world_checkpoint(const std::string& path, const World& world) 
       if (c.body >= world.bodies().bodies().size())
         throw Error(path + ": damaged checkpoint (a sphere–body contact names body " + std::to_string(c.body) + ")");
     }
+    FlowState f;
+    if (version >= 2) {
+      expect_section(r, kFlowSection, path);
+      f = get_flow(r);
+    }
+    if (flow) *flow = std::move(f);
     return st;
-  });
+  }, kWorldVersion, 1);
 }
 
 }  // namespace cascade

@@ -27,17 +27,6 @@ using namespace scene_detail;
 namespace {
 
 
-int material_index(const Section& s, const std::vector<Material>& materials, bool required) {
-  const auto name = s.text("material");
-  if (!name) {
-    if (required) s.fail("missing key 'material'");
-    return -1;
-  }
-  for (std::size_t m = 0; m < materials.size(); ++m)
-    if (materials[m].name == *name) return static_cast<int>(m);
-  s.fail(s.node("material"), "unknown material '" + *name + "'");
-}
-
 // Where each particle came from, for overlap messages.
 struct Origin {
   std::size_t line;
@@ -364,7 +353,7 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
       if (!(hi[a] > lo[a])) g.fail(g.node("region_max"), "region_max must be greater than region_min on every axis");
     const Vec3 vel = g.vec3("velocity").value_or(Vec3{0, 0, 0});
     Random rng(g.count("seed").value_or(scene.seed) * 0x9E3779B97F4A7C15ull + p.size());
-    const RadiusDef radius{r_min, r_max, distribution == "lognormal"};
+    const RadiusDef radius{r_min, r_max, distribution == "lognormal", {}};
     GeneratedSpheres made;
     try {
       if (kind == "lattice") {
@@ -374,7 +363,7 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
         if (g.has("spacing")) g.fail(g.node("spacing"), "random placement takes 'count', not 'spacing'");
         const auto wanted = g.count("count");
         if (!wanted) g.fail("missing key 'count'");
-        made = generate_random_packing({{lo, hi}, *wanted, radius}, rng, {p.x, p.y, p.z, p.radius});
+        made = generate_random_packing({{lo, hi}, *wanted, radius, {}, false}, rng, {p.x, p.y, p.z, p.radius});
       }
     } catch (const GenerateError& e) {
       if (e.key().empty()) g.fail(e.what());
@@ -392,7 +381,8 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
       g.fail(g.node("random_orientation"), "'random_orientation' needs a 'shape'");
     }
   }
-  if (p.size() == 0) throw input_error(file, 1, "no particles: add [[particles]] or [[generate]] tables");
+  if (p.size() == 0 && !root.contains("insert"))
+    throw input_error(file, 1, "no particles: add [[particles]], [[generate]] or [[insert]] tables");
 
   // No two particles may overlap at the start (generated sets are checked against each other
   // and against explicit particles; across periodic boundaries this check is not made).
@@ -491,7 +481,7 @@ void assemble_groups(const toml::table& root, std::string_view file, const Parti
   const toml::table* sim = table(root, "simulation", file);
   const bool any_shape = std::any_of(shape_of.begin(), shape_of.end(), [](int k) { return k >= 0; });
   const bool any_sphere = std::any_of(shape_of.begin(), shape_of.end(), [](int k) { return k < 0; });
-  const bool world = any_sphere && (any_shape || !mesh_walls.empty());
+  const bool world = (any_sphere || !scene.inserts.empty()) && (any_shape || !mesh_walls.empty());
   const bool bodies_only = any_shape && !any_sphere;
 
   // Keys the scene's model would not use are refused by name: nothing in a scene is ignored.
@@ -595,7 +585,7 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   {
     Section top(root, "scene", file);
     top.check_unknown({"simulation", "domain", "materials", "shapes", "particles", "generate", "walls", "output",
-                       "model", "broadphase", "parallel", "probes", "render"});
+                       "model", "broadphase", "parallel", "probes", "render", "insert", "remove"});
   }
   scene.probes = parse_probes(root, file);
   scene.render = parse_render(root, file);
@@ -608,6 +598,7 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   const ParticleOrigins placed = parse_particles(root, file, base_dir, scene);
   std::vector<MeshWall> mesh_walls = parse_walls(root, file, base_dir, scene.settings);
   parse_output(root, file, scene);
+  parse_flow(root, file, scene);
   assemble_groups(root, file, placed, mesh_walls, scene);
   return scene;
 }

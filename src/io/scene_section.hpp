@@ -143,6 +143,21 @@ class Section {
   std::string_view file_;
 };
 
+// The index of the section's 'material' in `materials` (-1 when absent and not required).
+inline int material_index(const Section& s, const std::vector<Material>& materials, bool required) {
+  const auto name = s.text("material");
+  if (!name) {
+    if (required) s.fail("missing key 'material'");
+    return -1;
+  }
+  for (std::size_t m = 0; m < materials.size(); ++m)
+    if (materials[m].name == *name) return static_cast<int>(m);
+  s.fail(s.node("material"), "unknown material '" + *name + "'");
+}
+
+/// [[insert]] and [[remove]] (src/io/flow_scene.cpp): into scene.inserts and scene.removes.
+void parse_flow(const toml::table& root, std::string_view file, Scene& scene);
+
 // The array of tables under `key` (absent: empty); anything else is an error.
 inline std::vector<const toml::table*> tables(const toml::table& root, std::string_view key,
                                        std::string_view file) {

@@ -425,6 +425,99 @@ checkpoint_every = 1000
   EXPECT_LT(column("drum_ty"), 0.0);
 }
 
+// Spheres inserted at a rate (by number and by mass, a sieve curve) fall into an outlet: the
+// run resumes bit for bit from a checkpoint between batches, and on one thread gives the same
+// bits; stats.csv counts what came in and what left.
+TEST(Run, InsertionAndAnOutletResumeBitForBitAndAreCounted) {
+  const std::string scene = write("flow.toml", R"([simulation]
+dt = 1e-5
+steps = 6000
+gravity = [0, 0, -9.81]
+[domain]
+min = [0, 0, -0.05]
+max = [0.05, 0.05, 0.1]
+[[materials]]
+name = "glass"
+density = 2500
+youngs_modulus = 5e7
+poisson_ratio = 0.25
+restitution = 0.5
+friction = 0.5
+[[materials]]
+name = "steel"
+density = 7800
+youngs_modulus = 5e7
+poisson_ratio = 0.3
+restitution = 0.5
+[[insert]]
+name = "feed"
+material = "glass"
+radius_min = 0.0015
+radius_max = 0.002
+region_min = [0.005, 0.005, 0.0]
+region_max = [0.045, 0.045, 0.05]
+rate = 5000
+stop = 0.04
+velocity = [0, 0, -2]
+velocity_spread = 0.1
+every = 500
+[[insert]]
+name = "heavy"
+material = "steel"
+psd = [[0.003, 0.0], [0.004, 0.5], [0.005, 1.0]]
+cylinder = { base = [0.025, 0.025, 0.06], axis = [0, 0, 1], radius = 0.015, length = 0.02 }
+mass_rate = 0.05
+[[remove]]
+name = "outlet"
+region_min = [0, 0, -0.05]
+region_max = [0.05, 0.05, -0.01]
+[[walls]]
+type = "box"
+min = [0, 0, -0.05]
+max = [0.05, 0.05, 0.1]
+[output]
+every = 1000
+checkpoint_every = 3000
+)");
+  const auto whole = scratch("flow_whole"), split = scratch("flow_split"), one = scratch("flow_one");
+  CommandResult r = run("run " + scene + " --out " + whole.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_EQ(run("run " + scene + " --threads 1 --out " + one.string()).status, 0);
+  ASSERT_EQ(run("run " + scene + " --steps 3000 --out " + split.string()).status, 0);
+  r = run("run " + scene + " --out " + split.string() + " --resume " + (split / "checkpoint_003000.bin").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(slurp(whole / "checkpoint_006000.bin"), slurp(split / "checkpoint_006000.bin"));
+  EXPECT_EQ(slurp(whole / "checkpoint_006000.bin"), slurp(one / "checkpoint_006000.bin"));
+  EXPECT_EQ(slurp(whole / "stats.csv"), slurp(split / "stats.csv"));
+  std::ifstream in(whole / "stats.csv");
+  std::string header, line, last;
+  std::getline(in, header);
+  while (std::getline(in, line)) last = line;
+  std::vector<std::string> names, values;
+  for (std::stringstream h(header); std::getline(h, line, ',');) names.push_back(line);
+  for (std::stringstream v(last); std::getline(v, line, ',');) values.push_back(line);
+  ASSERT_EQ(names.size(), values.size()) << header;
+  auto column = [&](const std::string& n) {
+    const auto at = std::find(names.begin(), names.end(), n);
+    EXPECT_NE(at, names.end()) << n << " in " << header;
+    return at == names.end() ? -1.0 : std::stod(values[static_cast<std::size_t>(at - names.begin())]);
+  };
+  EXPECT_EQ(column("feed_inserted"), 200.0);  // 5000/s for 0.04 s
+  EXPECT_GT(column("heavy_inserted"), 5.0);
+  EXPECT_GT(column("outlet_count"), 0.0);
+  EXPECT_GT(column("outlet_mass_glass"), 0.0);
+  // Without insertion a checkpoint of another particle count is another scene's.
+  const auto pile = scratch("flow_pile");
+  ASSERT_EQ(run("run " + kPile + " --steps 10 --out " + pile.string()).status, 0);
+  std::string fewer = slurp(kPile);
+  fewer.replace(fewer.find("count = 400"), 11, "count = 300");
+  const std::string fewer_scene = write("fewer.toml", fewer);
+  const CommandResult wrong = run("run " + fewer_scene + " --steps 20 --out " + scratch("flow_wrong").string() +
+                                  " --resume " + (pile / "checkpoint_000010.bin").string());
+  EXPECT_NE(wrong.status, 0);
+  EXPECT_NE(wrong.output.find("particles, the scene"), std::string::npos) << wrong.output;
+}
+
 TEST(Run, ResumingFromACheckpointGivesTheSameTrajectoryBitForBit) {
   const auto a = scratch("resume_a"), b = scratch("resume_b");
   CommandResult r = run("run " + kPile + " --steps 4000 --out " + a.string());

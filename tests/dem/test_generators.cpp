@@ -14,13 +14,13 @@ namespace {
 
 TEST(Generators, ALatticeFillsItsBox) {
   Random rng(1);
-  const GeneratedSpheres g = generate_lattice({{{0, 0, 0}, {1.0, 0.5, 0.25}}, 0.1, {0.05, 0.05}}, rng);
+  const GeneratedSpheres g = generate_lattice({{{0, 0, 0}, {1.0, 0.5, 0.25}}, 0.1, {0.05, 0.05, false, {}}}, rng);
   ASSERT_EQ(g.centre.size(), 10u * 5u * 2u);  // (room / spacing) + 1 per axis
   EXPECT_DOUBLE_EQ(g.centre[0][0], 0.05);
   EXPECT_DOUBLE_EQ(g.centre.back()[0], 0.95);
   EXPECT_DOUBLE_EQ(g.centre.back()[2], 0.15);
   try {
-    (void)generate_lattice({{{0, 0, 0}, {1, 1, 1}}, 0.05, {0.03, 0.03}}, rng);
+    (void)generate_lattice({{{0, 0, 0}, {1, 1, 1}}, 0.05, {0.03, 0.03, false, {}}}, rng);
     FAIL();
   } catch (const GenerateError& e) {
     EXPECT_EQ(e.key(), "spacing");
@@ -30,7 +30,7 @@ TEST(Generators, ALatticeFillsItsBox) {
 TEST(Generators, ARandomPackingNeverOverlapsItselfOrWhatIsThere) {
   Random rng(7);
   const std::vector<double> x{0.5}, y{0.5}, z{0.5}, r{0.2};
-  const GeneratedSpheres g = generate_random_packing({{{0, 0, 0}, {1, 1, 1}}, 300, {0.02, 0.04, true}}, rng, {x, y, z, r});
+  const GeneratedSpheres g = generate_random_packing({{{0, 0, 0}, {1, 1, 1}}, 300, {0.02, 0.04, true, {}}, {}, false}, rng, {x, y, z, r});
   ASSERT_EQ(g.centre.size(), 300u);
   for (std::size_t a = 0; a < g.centre.size(); ++a) {
     EXPECT_GE(g.radius[a], 0.02);
@@ -44,7 +44,7 @@ TEST(Generators, ARandomPackingNeverOverlapsItselfOrWhatIsThere) {
   }
   try {
     Random again(7);
-    (void)generate_random_packing({{{0, 0, 0}, {0.1, 0.1, 0.1}}, 1000, {0.02, 0.02}}, again, {});
+    (void)generate_random_packing({{{0, 0, 0}, {0.1, 0.1, 0.1}}, 1000, {0.02, 0.02, false, {}}, {}, false}, again, {});
     FAIL();
   } catch (const GenerateError& e) {
     EXPECT_EQ(e.key(), "");

@@ -43,9 +43,12 @@ std::string slurp(const fs::path& path) {
 }
 
 // The checkpoint at `path` with its format version (after the 12-byte magic) replaced.
+// The file relabelled as `version`; for versions before 3 without the flow counters of a run
+// with no insertion (next id, four empty arrays: 40 bytes before the 12-byte trailer).
 fs::path with_version(const fs::path& path, std::uint32_t version) {
   std::string bytes = slurp(path);
   std::memcpy(&bytes[12], &version, sizeof version);
+  if (version < 3) bytes.erase(bytes.size() - 12 - 40, 40);
   char name[32];  // (std::string concatenation here draws a false -Wrestrict from GCC 12)
   std::snprintf(name, sizeof name, "v%u.bin", static_cast<unsigned>(version));
   const fs::path out = path.parent_path() / name;
@@ -77,12 +80,15 @@ TEST(SphereCheckpoint, VersionOneForcesLoseTheirGravityAndNewerVersionsAreRefuse
     EXPECT_EQ(old.particles.x[i], now.particles.x[i]);
   }
 
-  const fs::path newer = with_version(file, 3);
+  const DemSystem::State two = read_checkpoint(with_version(file, 2).string(), s);
+  EXPECT_EQ(two.particles.fz, now.particles.fz) << "version 2: the same, without the flow counters";
+
+  const fs::path newer = with_version(file, 4);
   try {
     (void)read_checkpoint(newer.string(), s);
-    FAIL() << "a version 3 checkpoint was read";
+    FAIL() << "a version 4 checkpoint was read";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(newer.string() + ": checkpoint format version 3, this Cascade reads versions 1 to 2"),
+    EXPECT_NE(std::string(e.what()).find(newer.string() + ": checkpoint format version 4, this Cascade reads versions 1 to 3"),
               std::string::npos) << e.what();
   }
   fs::remove_all(dir);

@@ -241,3 +241,67 @@ TEST(Scene, KeysTheModelWouldIgnoreAreRefusedByName) {
 
 }  // namespace
 }  // namespace cascade
+
+namespace cascade {
+namespace {
+
+// [[insert]] and [[remove]]: a scene may start empty and fill; every mistake is named.
+TEST(Scene, InsertAndRemoveTablesAreReadAndTheirMistakesNamed) {
+  const std::string insert = R"(
+[[insert]]
+name = "feed"
+material = "glass"
+psd = [[0.002, 0.0], [0.004, 1.0]]
+cylinder = { base = [0.5, 0.5, 0.5], axis = [0, 0, 2], radius = 0.2, length = 0.3 }
+mass_rate = 0.5
+start = 0.1
+velocity = [0, 0, -1]
+[[remove]]
+region_min = [0, 0, 0]
+region_max = [1, 1, 0.1]
+every = 7
+)";
+  const Scene s = parse_scene(kHead + insert, "s.toml");
+  EXPECT_EQ(s.particles.size(), 0u) << "a scene may start empty and be filled";
+  ASSERT_EQ(s.inserts.size(), 1u);
+  EXPECT_EQ(s.inserts[0].radius.min, 0.001);
+  ASSERT_TRUE(s.inserts[0].region.cylinder.has_value());
+  EXPECT_EQ(s.inserts[0].region.cylinder->axis[2], 1.0) << "the axis is normalised";
+  EXPECT_EQ(s.inserts[0].every, 10000u) << "batches every 0.01 s by default";
+  ASSERT_EQ(s.removes.size(), 1u);
+  EXPECT_EQ(s.removes[0].name, "outlet0");
+  EXPECT_EQ(s.removes[0].every, 7u);
+  EXPECT_NEAR(s.settings.skin, 0.3 * 0.001, 1e-15) << "the skin follows the smallest sphere to come";
+
+  auto error = [&](const std::string& table) { return error_of(kHead + table); };
+  const std::string base = "[[insert]]\nmaterial = \"glass\"\nradius = 0.01\nregion_min = [0, 0, 0]\nregion_max = [1, 1, 1]\n";
+  std::string e = error(base);
+  EXPECT_NE(e.find("give one of 'rate'"), std::string::npos) << e;
+  e = error(base + "rate = 10\nmass_rate = 1\n");
+  EXPECT_NE(e.find("give one of 'rate'"), std::string::npos) << e;
+  e = error(base + "rate = -1\n");
+  EXPECT_NE(e.find("s.toml:"), std::string::npos) << e;
+  e = error(base + "rate = 10\nstop = 0\n");
+  EXPECT_NE(e.find("stop must be a time after start"), std::string::npos) << e;
+  e = error(base + "rate = 10\nradius_min = 0.01\n");
+  EXPECT_NE(e.find("give the sizes as one of"), std::string::npos) << e;
+  e = error(base + "rate = 10\ncylinder = { base = [0, 0, 0], radius = 1, length = 1 }\n");
+  EXPECT_NE(e.find("not both"), std::string::npos) << e;
+  e = error(base + "rate = 10\nflow = 3\n");
+  EXPECT_NE(e.find("unknown key 'flow'"), std::string::npos) << e;
+  e = error(base + "rate = 10\nname = \"my feed\"\n");
+  EXPECT_NE(e.find("column prefix"), std::string::npos) << e;
+  e = error("[[insert]]\nmaterial = \"glass\"\npsd = [[0.004, 0.0], [0.002, 1.0]]\nregion_min = [0, 0, 0]\n"
+            "region_max = [1, 1, 1]\nrate = 10\n");
+  EXPECT_NE(e.find("diameters must increase"), std::string::npos) << e;
+  e = error("[[insert]]\nmaterial = \"glass\"\nradius = 1e-6\nregion_min = [0, 0, 0]\nregion_max = [1, 1, 1]\nrate = 10\n");
+  EXPECT_NE(e.find("need dt <="), std::string::npos) << e;
+  const std::string one = "[[particles]]\nradius = 0.01\nmaterial = \"glass\"\nposition = [0.5, 0.5, 0.5]\n";
+  e = error(one + "[[remove]]\nregion_min = [0, 0, 0]\nregion_max = [1, 1, 0]\n");
+  EXPECT_NE(e.find("region_max must be greater"), std::string::npos) << e;
+  e = error(one + "[[remove]]\nregion_min = [0, 0, 0]\nregion_max = [1, 1, 1]\nevery = 0\n");
+  EXPECT_NE(e.find("every"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace cascade

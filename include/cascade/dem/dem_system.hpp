@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -197,11 +198,22 @@ class DemSystem {
     }
   };
   [[nodiscard]] State state() const;
-  /// Replaces the dynamic state; throws cascade::Error if it does not fit these settings.
+  /// Replaces the dynamic state; throws cascade::Error if it does not fit these settings. The
+  /// particle count may differ from the system's (a run with insertion or removal).
   void restore(State state);
+
+  /// Between steps: adds particles (insertion), with ids no particle has; they join the
+  /// neighbour list at once (a rebuild). cascade::Error, leaving the system as it was, for an
+  /// invalid particle (as at construction), a reused id, or one too small for dt. One process.
+  void add_particles(const Particles& added);
+  /// Between steps: removes the particles with these ids (an outlet); unknown ids are
+  /// ignored. Their springs go with them; the rest continue unchanged. One process.
+  void remove_particles(std::span<const std::uint32_t> ids);
 
  private:
   void check_particles() const;
+  [[nodiscard]] double critical_step_of(std::size_t slot) const;  // Rayleigh (Hertz) or sqrt(m*/k) (linear)
+  void check_time_step() const;  // dt against 0.3 of dt_critical_
   void check_walls_at_start() const;  // no particle behind a plane wall or deep in one
   void keep_history();     // the set springs of the owned particles into hist_, by partner id
   void rebuild(bool carry);  // (exchange,) reorder, grid, neighbour list, hist_ carried over

@@ -5,7 +5,9 @@
 /// them directly. Each draws its radii (and positions) from the Random it is given, in a fixed
 /// order: the same seed gives the same spheres.
 
+#include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -23,6 +25,26 @@ namespace cascade {
 struct RadiusDef {
   double min = 0, max = 0;
   bool lognormal = false;
+  /// A sieve curve by mass instead: (diameter [m], cumulative mass fraction) in ascending
+  /// order, the last fraction 1; between points the mass is spread evenly over the diameter.
+  /// min and max are then half its first and last diameters (psd_radius_range).
+  std::vector<std::array<double, 2>> psd;
+};
+
+/// Checks a sieve curve (at least two points, diameters > 0 and increasing, fractions in
+/// [0, 1], not decreasing, the last 1); GenerateError("psd", ...) otherwise.
+void validate_psd(const std::vector<std::array<double, 2>>& psd);
+
+/// One radius drawn from the definition (by number, so that a sieve curve holds by mass).
+[[nodiscard]] double draw_radius(const RadiusDef& radius, Random& rng);
+
+/// A cylinder: the disc of `radius` around `base`, swept `length` along the unit `axis`.
+struct Cylinder {
+  Vec3 base{};
+  Vec3 axis{0, 0, 1};
+  double radius = 0, length = 0;
+  [[nodiscard]] bool contains(const Vec3& x) const;
+  [[nodiscard]] Box bounds() const;
 };
 
 /// A simple cubic lattice in `region`: centres max radius from its faces, `spacing` apart
@@ -39,6 +61,10 @@ struct RandomPackingDef {
   Box region;
   std::uint64_t count = 0;
   RadiusDef radius;
+  /// Inside this cylinder instead of the box (`region` is then ignored).
+  std::optional<Cylinder> cylinder;
+  /// Place as many as fit in the attempts instead of refusing (insertion during a run).
+  bool best_effort = false;
 };
 
 /// What a generator places, in placement order.

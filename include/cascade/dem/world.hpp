@@ -37,6 +37,9 @@ class World {
   }
 
   [[nodiscard]] const DemSystem& spheres() const { return spheres_; }
+  /// Between steps: spheres entering and leaving (dem/particle_flow.hpp; DemSystem::add_particles).
+  void add_spheres(const Particles& added) { spheres_.add_particles(added); }
+  void remove_spheres(std::span<const std::uint32_t> ids) { spheres_.remove_particles(ids); }
   [[nodiscard]] const MeshSystem& bodies() const { return bodies_; }
   [[nodiscard]] const SphereBodyContacts& coupling() const { return coupling_; }
   [[nodiscard]] std::uint64_t step_count() const { return spheres_.step_count(); }

@@ -10,6 +10,7 @@
 
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
+#include "cascade/dem/particle_flow.hpp"
 #include "cascade/dem/world.hpp"
 
 namespace cascade {
@@ -87,12 +88,16 @@ class TrajectoryCsv {
 
 /// Writes DIR/checkpoint_NNNNNN.bin (binary, versioned, with the neighbour list and the
 /// contact history); returns its path.
+/// With `flow`, the counters of the run's insertion and outlets (version 3).
 std::string write_checkpoint(const std::string& dir, const DemSystem::State& state,
-                             const DemSettings& settings);
+                             const DemSettings& settings, const FlowState* flow = nullptr);
 
-/// Reads a checkpoint written for a scene with the same particle count, materials and walls;
-/// throws cascade::Error for a missing, truncated, foreign or mismatched file.
-[[nodiscard]] DemSystem::State read_checkpoint(const std::string& path, const DemSettings& settings);
+/// Reads a checkpoint written for a scene with the same materials and walls (and, without
+/// insertion or outlets, particle count: the caller checks); throws cascade::Error for a
+/// missing, truncated, foreign or mismatched file. `flow` receives the flow's counters (empty
+/// for checkpoints before version 3).
+[[nodiscard]] DemSystem::State read_checkpoint(const std::string& path, const DemSettings& settings,
+                                               FlowState* flow = nullptr);
 
 /// The same for mesh scenes: DIR/checkpoint_NNNNNN.bin with the bodies' complete state.
 std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::State& state, const MeshSystem& system);
@@ -100,7 +105,8 @@ std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::Stat
 
 /// The same for a World (spheres with mesh bodies): "CASCADE-WRLD" with the sections
 /// "spheres", "bodies" and "sphere-body" (the contacts' springs), each as above.
-std::string write_world_checkpoint(const std::string& dir, const World::State& state, const World& world);
-[[nodiscard]] World::State read_world_checkpoint(const std::string& path, const World& world);
+std::string write_world_checkpoint(const std::string& dir, const World::State& state, const World& world,
+                                   const FlowState* flow = nullptr);
+[[nodiscard]] World::State read_world_checkpoint(const std::string& path, const World& world, FlowState* flow = nullptr);
 
 }  // namespace cascade

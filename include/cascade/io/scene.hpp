@@ -10,6 +10,7 @@
 
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
+#include "cascade/dem/particle_flow.hpp"
 #include "cascade/models/fire.hpp"
 #include "cascade/models/probes.hpp"
 #include "cascade/models/sph.hpp"
@@ -74,7 +75,10 @@ struct Scene {
   MeshScene mesh;
   [[nodiscard]] bool is_mesh() const { return mesh.bodies.size() > 0; }
   /// Spheres and mesh bodies (or mesh walls) together: a World (dem/world.hpp).
-  [[nodiscard]] bool is_world() const { return is_mesh() && particles.size() > 0; }
+  [[nodiscard]] bool is_world() const { return is_mesh() && (particles.size() > 0 || !inserts.empty()); }
+  /// [[insert]] and [[remove]]: spheres entering and leaving during the run (dem/particle_flow.hpp).
+  std::vector<InsertDef> inserts;
+  std::vector<RemoveDef> removes;
   ModelScene model;
   std::vector<models::Probe> probes;  ///< [[probes]]: columns of stats.csv
   RenderSettings render;

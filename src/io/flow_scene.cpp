@@ -1,0 +1,154 @@
+// [[insert]] and [[remove]]: spheres entering a region at a rate, and leaving through an outlet.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "cascade/dem/contact_law.hpp"
+#include "cascade/dem/generators.hpp"
+#include "cascade/dem/particle_flow.hpp"
+#include "scene_section.hpp"
+
+namespace cascade::scene_detail {
+
+namespace {
+
+// A box (region_min, region_max) or a cylinder = { base, axis, radius, length }.
+FlowRegion parse_region(const Section& s, const toml::table& t, std::string_view file) {
+  FlowRegion region;
+  if (s.has("cylinder")) {
+    if (s.has("region_min") || s.has("region_max"))
+      s.fail(s.node("cylinder"), "give either 'region_min' and 'region_max' (a box) or 'cylinder', not both");
+    const toml::table* c = s.node("cylinder").as_table();
+    if (!c) s.fail(s.node("cylinder"), "'cylinder' must be a table: cylinder = { base = [x, y, z], axis = [0, 0, 1], radius = R, length = L }");
+    Section cyl(*c, s.name() + " cylinder", file);
+    cyl.check_unknown({"base", "axis", "radius", "length"});
+    Cylinder k;
+    k.base = cyl.required_vec3("base");
+    k.axis = cyl.vec3("axis").value_or(Vec3{0, 0, 1});
+    const double len = std::sqrt(dot(k.axis, k.axis));
+    if (!(len > 0) || !std::isfinite(len)) cyl.fail(cyl.node("axis"), "the axis must be a non-zero vector");
+    k.axis = {k.axis[0] / len, k.axis[1] / len, k.axis[2] / len};
+    k.radius = cyl.positive("radius");
+    k.length = cyl.positive("length");
+    region.cylinder = k;
+    return region;
+  }
+  (void)t;
+  region.box = {s.required_vec3("region_min"), s.required_vec3("region_max")};
+  for (int a = 0; a < 3; ++a)
+    if (!(region.box.max[a] > region.box.min[a]))
+      s.fail(s.node("region_max"), "region_max must be greater than region_min on every axis");
+  return region;
+}
+
+// radius, radius_min + radius_max (+ distribution), or psd = [[d, cumulative mass fraction], ...].
+RadiusDef parse_sizes(const Section& s) {
+  RadiusDef r;
+  const int given = int(s.has("radius")) + int(s.has("radius_min") || s.has("radius_max")) + int(s.has("psd"));
+  if (given != 1) s.fail("give the sizes as one of: 'radius', 'radius_min' and 'radius_max', or a sieve curve 'psd'");
+  if (s.has("psd")) {
+    const toml::array* a = s.node("psd").as_array();
+    if (!a) s.fail(s.node("psd"), "'psd' must be a list of [diameter, cumulative mass fraction] pairs");
+    for (const toml::node& e : *a) {
+      const toml::array* pair = e.as_array();
+      if (!pair || pair->size() != 2 || !(*pair)[0].is_number() || !(*pair)[1].is_number())
+        s.fail(e, "each point of 'psd' is [diameter [m], cumulative mass fraction]");
+      r.psd.push_back({(*pair)[0].value<double>().value(), (*pair)[1].value<double>().value()});
+    }
+    try {
+      validate_psd(r.psd);
+    } catch (const GenerateError& e) {
+      s.fail(s.node("psd"), e.what());
+    }
+    r.min = 0.5 * r.psd.front()[0], r.max = 0.5 * r.psd.back()[0];
+    return r;
+  }
+  if (s.has("radius")) {
+    r.min = r.max = s.positive("radius");
+  } else {
+    r.min = s.positive("radius_min");
+    r.max = s.positive("radius_max");
+    if (r.max < r.min) s.fail(s.node("radius_max"), "radius_max must be >= radius_min");
+  }
+  const std::string distribution = s.text("distribution").value_or("uniform");
+  if (distribution != "uniform" && distribution != "lognormal")
+    s.fail(s.node("distribution"), "distribution must be \"uniform\" or \"lognormal\"");
+  r.lognormal = distribution == "lognormal";
+  return r;
+}
+
+std::string flow_name(const Section& s, const std::string& fallback) {
+  const std::string name = s.text("name").value_or(fallback);
+  if (name.empty() || name.find_first_of(" ,\"\t\n") != std::string::npos)
+    s.fail(s.node("name"), "a name is a column prefix in stats.csv: non-empty, without spaces, commas or quotes");
+  return name;
+}
+
+std::uint64_t steps_between(const Section& s, double dt, double fallback_seconds) {
+  if (s.has("every")) {
+    const auto n = s.count_in("every", 1, std::uint64_t{1} << 40);
+    return *n;
+  }
+  return std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(fallback_seconds / dt)));
+}
+
+}  // namespace
+
+void parse_flow(const toml::table& root, std::string_view file, Scene& scene) {
+  DemSettings& st = scene.settings;
+  const double dt = st.dt;
+  for (const toml::table* t : tables(root, "insert", file)) {
+    Section s(*t, "[[insert]]", file);
+    s.check_unknown({"name", "material", "radius", "radius_min", "radius_max", "distribution", "psd", "region_min",
+                     "region_max", "cylinder", "rate", "mass_rate", "start", "stop", "count", "every", "velocity",
+                     "velocity_spread", "seed"});
+    InsertDef d;
+    d.name = flow_name(s, "insert" + std::to_string(scene.inserts.size()));
+    d.material = material_index(s, st.materials, true);
+    d.radius = parse_sizes(s);
+    d.region = parse_region(s, *t, file);
+    if (s.has("rate") == s.has("mass_rate")) s.fail("give one of 'rate' [particles/s] or 'mass_rate' [kg/s]");
+    if (s.has("rate")) d.rate = s.positive("rate");
+    if (s.has("mass_rate")) d.mass_rate = s.positive("mass_rate");
+    d.start = s.number("start").value_or(0.0);
+    if (!(d.start >= 0) || !std::isfinite(d.start)) s.fail(s.node("start"), "start must be a time >= 0 [s]");
+    if (s.has("stop")) {
+      d.stop = s.required_number("stop");
+      if (!(d.stop > d.start) || !std::isfinite(d.stop)) s.fail(s.node("stop"), "stop must be a time after start [s]");
+    }
+    d.total = s.count("count").value_or(0);
+    d.every = steps_between(s, dt, 0.01);
+    d.velocity = s.vec3("velocity").value_or(Vec3{0, 0, 0});
+    d.velocity_spread = s.number("velocity_spread").value_or(0.0);
+    if (!(d.velocity_spread >= 0) || !std::isfinite(d.velocity_spread))
+      s.fail(s.node("velocity_spread"), "velocity_spread must be a speed >= 0 [m/s]");
+    d.seed = s.count("seed").value_or(scene.seed) * 0x9E3779B97F4A7C15ull + scene.inserts.size();
+    // The smallest sphere it brings sets the time step the scene needs.
+    const Material& m = st.materials[static_cast<std::size_t>(d.material)];
+    if (st.law == ContactLaw::kHertzMindlin && !st.allow_large_dt && dt > 0.3 * rayleigh_time_step(d.radius.min, m))
+      s.fail("its smallest spheres (radius " + std::to_string(d.radius.min) + " m) need dt <= " +
+             std::to_string(0.3 * rayleigh_time_step(d.radius.min, m)) +
+             " s (0.3 of their Rayleigh step), or force_dt = true in [simulation]");
+    scene.inserts.push_back(d);
+  }
+  for (const toml::table* t : tables(root, "remove", file)) {
+    Section s(*t, "[[remove]]", file);
+    s.check_unknown({"name", "region_min", "region_max", "cylinder", "every"});
+    RemoveDef d;
+    d.name = flow_name(s, "outlet" + std::to_string(scene.removes.size()));
+    d.region = parse_region(s, *t, file);
+    d.every = steps_between(s, dt, 0.001);
+    scene.removes.push_back(d);
+  }
+  if (scene.inserts.empty()) return;
+  // The neighbour-list skin defaults to 0.3 of the smallest radius: of the spheres to come too.
+  if (!(st.skin > 0)) {
+    double smallest = std::numeric_limits<double>::infinity();
+    for (double r : scene.particles.radius) smallest = std::min(smallest, r);
+    for (const InsertDef& d : scene.inserts) smallest = std::min(smallest, d.radius.min);
+    st.skin = 0.3 * smallest;
+  }
+}
+
+}  // namespace cascade::scene_detail

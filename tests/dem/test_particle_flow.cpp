@@ -1,0 +1,185 @@
+// Insertion and outlets (dem/particle_flow.hpp): a sieve curve holds by mass, an insert keeps
+// its rate (by number and by mass) without overlap and the same for a seed, an outlet counts
+// per material, and a DemSystem takes particles in and out between steps — refusing a reused
+// id and staying as it was.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/random.hpp"
+#include "cascade/dem/particle_flow.hpp"
+
+namespace cascade {
+namespace {
+
+Material glass(const char* name = "glass", double density = 2500) {
+  Material m;
+  m.name = name;
+  m.density = density;
+  m.youngs_modulus = 5e7;
+  m.poisson_ratio = 0.25;
+  m.restitution = 0.5;
+  m.friction = 0.5;
+  return m;
+}
+
+TEST(ParticleFlow, ASieveCurveHoldsByMass) {
+  RadiusDef r;
+  r.psd = {{0.001, 0.0}, {0.002, 0.3}, {0.004, 1.0}};
+  validate_psd(r.psd);
+  Random rng(3);
+  double below = 0, total = 0;
+  for (int k = 0; k < 200000; ++k) {
+    const double x = draw_radius(r, rng);
+    ASSERT_GE(x, 0.0005);
+    ASSERT_LE(x, 0.002);
+    const double m = x * x * x;
+    total += m;
+    if (2 * x <= 0.002) below += m;
+  }
+  EXPECT_NEAR(below / total, 0.3, 0.01);
+  EXPECT_THROW(validate_psd({{0.002, 0.0}, {0.001, 1.0}}), GenerateError);
+  EXPECT_THROW(validate_psd({{0.001, 0.0}, {0.002, 0.9}}), GenerateError);
+}
+
+// Particles accumulated from a flow's batches (no motion), as a run would hold them.
+struct Accumulated {
+  Particles p;
+  void apply(const FlowChanges& c) {
+    std::vector<std::uint32_t> gone = c.removed;
+    std::sort(gone.begin(), gone.end());
+    Particles kept;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (!std::binary_search(gone.begin(), gone.end(), p.id[i])) kept.append(p, i);
+    for (std::size_t i = 0; i < c.added.size(); ++i) kept.append(c.added, i);
+    p = std::move(kept);
+  }
+};
+
+InsertDef box_insert(double rate, double mass_rate) {
+  InsertDef d;
+  d.name = "feed";
+  d.region.box = {{0, 0, 0}, {0.05, 0.05, 0.05}};
+  d.radius = {0.001, 0.002, false, {}};
+  d.rate = rate, d.mass_rate = mass_rate;
+  d.every = 50;
+  d.velocity = {0, 0, -1};
+  d.velocity_spread = 0.1;
+  d.seed = 9;
+  return d;
+}
+
+TEST(ParticleFlow, AnInsertKeepsItsRateWithoutOverlapAndTheSameForASeed) {
+  const double dt = 1e-4;
+  auto run = [&](std::uint64_t steps) {
+    ParticleFlow flow({box_insert(2000, 0)}, {}, {glass()}, {}, dt, 10);
+    Accumulated a;
+    for (std::uint64_t s = 0; s <= steps; ++s)
+      if (flow.due(s)) a.apply(flow.changes(a.p, s, double(s) * dt));
+    return a.p;
+  };
+  const Particles p = run(2500);  // t = 0.25 s: 500 particles
+  ASSERT_EQ(p.size(), 500u);
+  EXPECT_EQ(p.id.front(), 10u);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    EXPECT_GE(p.x[i] - p.radius[i], 0.0);
+    EXPECT_LE(p.z[i] + p.radius[i], 0.05);
+    EXPECT_NEAR(p.vz[i], -1.0, 0.1 + 1e-12);
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+      ASSERT_GE(std::sqrt(dx * dx + dy * dy + dz * dz), p.radius[i] + p.radius[j]) << i << " and " << j << " overlap";
+    }
+  }
+  const Particles again = run(2500);
+  EXPECT_EQ(p.x, again.x);
+  EXPECT_EQ(p.radius, again.radius);
+}
+
+TEST(ParticleFlow, AMassRateIsKeptToWithinOneParticle) {
+  const double dt = 1e-4, rate = 0.02;  // 20 g/s
+  ParticleFlow flow({box_insert(0, rate)}, {}, {glass()}, {}, dt, 0);
+  Accumulated a;
+  for (std::uint64_t s = 0; s <= 3000; ++s)
+    if (flow.due(s)) a.apply(flow.changes(a.p, s, double(s) * dt));
+  double mass = 0;
+  for (std::size_t i = 0; i < a.p.size(); ++i) mass += 1.0 / a.p.inv_mass[i];
+  const double biggest = 2500 * 4.0 / 3.0 * std::numbers::pi * 8e-9;
+  EXPECT_GE(mass, rate * 0.3 - 1e-12);
+  EXPECT_LE(mass, rate * 0.3 + biggest);
+  EXPECT_EQ(flow.state().inserted_mass[0], mass);
+}
+
+TEST(ParticleFlow, AnOutletCountsWhatLeavesPerMaterial) {
+  RemoveDef out;
+  out.name = "outlet";
+  out.region.box = {{-1, -1, -1}, {1, 1, 0}};
+  ParticleFlow flow({}, {out}, {glass(), glass("steel", 7800)}, {}, 1e-4, 0);
+  Particles p;
+  const Material g = glass(), s = glass("steel", 7800);
+  p.add(0, 0.01, g, 0, {0, 0, -0.5}, {}, {});
+  p.add(1, 0.01, s, 1, {0, 0, -0.2}, {}, {});
+  p.add(2, 0.01, g, 0, {0, 0, 0.5}, {}, {});
+  const FlowChanges c = flow.changes(p, 0, 0.0);
+  EXPECT_EQ(c.removed, (std::vector<std::uint32_t>{0, 1}));
+  EXPECT_EQ(flow.state().removed, (std::vector<std::uint64_t>{1, 1}));
+  EXPECT_DOUBLE_EQ(flow.state().removed_mass[1], 1.0 / p.inv_mass[1]);
+  std::vector<double> v;
+  flow.values(v);
+  EXPECT_EQ(flow.columns(), (std::vector<std::string>{"outlet_count", "outlet_mass", "outlet_mass_glass", "outlet_mass_steel"}));
+  EXPECT_EQ(v[0], 2.0);
+  FlowState wrong;
+  EXPECT_THROW(flow.restore(wrong), Error);
+}
+
+DemSettings box_settings() {
+  DemSettings s;
+  s.dt = 1e-5;
+  s.gravity = {0, 0, -9.81};
+  s.materials = {glass()};
+  s.domain = {{0, 0, 0}, {0.05, 0.05, 0.1}};
+  s.walls = box_walls(s.domain, -1, "box");
+  return s;
+}
+
+TEST(ParticleFlow, ADemSystemTakesParticlesInAndOutBetweenSteps) {
+  Particles start;
+  const Material g = glass();
+  for (std::uint32_t i = 0; i < 20; ++i)
+    start.add(i, 0.002, g, 0, {0.005 + 0.0045 * (i % 10), 0.025, 0.0021 + 0.005 * (i / 10)}, {}, {});
+  DemSystem sys(box_settings(), start);
+  for (int k = 0; k < 2000; ++k) sys.step();
+  // A reused id is refused and changes nothing: the run continues as its twin's.
+  DemSystem twin = sys;
+  Particles bad;
+  bad.add(3, 0.002, g, 0, {0.025, 0.025, 0.08}, {}, {});
+  EXPECT_THROW(sys.add_particles(bad), Error);
+  for (int k = 0; k < 100; ++k) sys.step(), twin.step();
+  EXPECT_EQ(sys.state().particles.x, twin.state().particles.x);
+  // In: two more, dropped onto the lower row; out: the upper row.
+  Particles more;
+  more.add(100, 0.002, g, 0, {0.02, 0.025, 0.012}, {}, {});
+  more.add(101, 0.0025, g, 0, {0.03, 0.025, 0.012}, {}, {});
+  sys.add_particles(more);
+  EXPECT_EQ(sys.particles().size(), 22u);
+  const std::vector<std::uint32_t> upper{10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 999};
+  sys.remove_particles(upper);
+  EXPECT_EQ(sys.particles().size(), 12u);
+  for (std::uint32_t id : sys.particles().id) EXPECT_TRUE(id < 10 || id >= 100) << id;
+  for (int k = 0; k < 10000; ++k) sys.step();
+  const DemSystem::State st = sys.state();
+  ASSERT_EQ(st.particles.size(), 12u);
+  // The newcomers landed on the lower row: every particle rests above the floor.
+  for (std::size_t i = 0; i < st.particles.size(); ++i) EXPECT_LT(st.particles.z[i], 0.0095) << st.particles.id[i];
+  // A state with other particles than at the start restores (resume of a run with insertion).
+  DemSystem other(box_settings(), start);
+  other.restore(st);
+  sys.step(), other.step();
+  EXPECT_EQ(sys.state().particles.x, other.state().particles.x);
+}
+
+}  // namespace
+}  // namespace cascade

@@ -642,7 +642,7 @@ int run_scene(Scene& scene, const RunOptions& o) {
       },
       0.15, between);
   const DemStats st = sys.stats();
-  print_rate(sys.step_count(), sys.time(), r, n);
+  print_rate(sys.step_count(), sys.time(), r, flow.empty() ? n : sys.particles().size());
   std::printf("contacts %zu, max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts, st.max_overlap,
               static_cast<unsigned long long>(sys.rebuilds()));
   print_energies(st.kinetic, st.rotational, st.potential, st.elastic);

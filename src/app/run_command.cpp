@@ -97,7 +97,21 @@ struct Boundaries {
   std::function<std::uint64_t(std::uint64_t)> next;
   std::function<void(std::uint64_t)> at;
   std::function<void()> keep;
+  std::function<bool(std::uint64_t)> checkpoint;  // an [[events]] checkpoint at this step
 };
+
+// Both hooks in turn (events first, then insertion and outlets).
+Boundaries both(Boundaries a, Boundaries b) {
+  if (!a.at) return b;
+  if (!b.at) return a;
+  return {[a, b](std::uint64_t s) { return std::min(a.next(s), b.next(s)); },
+          [a, b](std::uint64_t s) { a.at(s), b.at(s); },
+          [a, b] {
+            if (a.keep) a.keep();
+            if (b.keep) b.keep();
+          },
+          [a, b](std::uint64_t s) { return (a.checkpoint && a.checkpoint(s)) || (b.checkpoint && b.checkpoint(s)); }};
+}
 
 template <class System, class Frame, class Checkpoint>
 LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t n, double dt, const char* noun,
@@ -164,6 +178,9 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
     if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0) save(sys.state());
     // Insertion and outlets after the frame and the checkpoint of this step: a run resumed
     // from that checkpoint does them first, the same way.
+    if (between.checkpoint && between.checkpoint(step) && !(scene.output.checkpoint_every > 0 &&
+                                                            step % scene.output.checkpoint_every == 0))
+      save(sys.state());
     if (between.at && step < scene.steps) {
       try {
         between.at(step);
@@ -253,6 +270,68 @@ class WallLoads {
   std::vector<std::string> columns_;
   std::vector<std::size_t> slots_;
   std::vector<double> values_;
+};
+
+// [[events]] at their step boundaries, after that step's frame and checkpoints (an event
+// checkpoint too): a checkpoint of step S holds the state before the events of S. A run that
+// resumes from S replays the events before S on the fresh system before it restores the state.
+class EventRun {
+ public:
+  explicit EventRun(const Scene& scene) : scene_(scene) {}
+  template <class System>
+  void replay_before(System& sys, std::uint64_t step) {
+    while (next_ < scene_.events.size() && scene_.events[next_].step < step) apply(sys, scene_.events[next_++]);
+  }
+  template <class System>
+  Boundaries boundaries(System& sys) {
+    if (scene_.events.empty()) return {};
+    return {[this](std::uint64_t step) {
+              for (std::size_t k = next_; k < scene_.events.size(); ++k)
+                if (scene_.events[k].step > step) return scene_.events[k].step;
+              return ~std::uint64_t{0};
+            },
+            [this, &sys](std::uint64_t step) {
+              while (next_ < scene_.events.size() && scene_.events[next_].step <= step) apply(sys, scene_.events[next_++]);
+            },
+            {},
+            [this](std::uint64_t step) {
+              for (std::size_t k = next_; k < scene_.events.size() && scene_.events[k].step <= step; ++k)
+                if (scene_.events[k].step == step && scene_.events[k].action == EventDef::Action::kCheckpoint) return true;
+              return false;
+            }};
+  }
+
+ private:
+  template <class System>
+  void apply(System& sys, const EventDef& e) {
+    switch (e.action) {
+      case EventDef::Action::kRemoveWall:
+      case EventDef::Action::kAddWall: {
+        const bool on = e.action == EventDef::Action::kAddWall;
+        const WallRef& w = scene_.walls[e.wall];
+        for (std::size_t p : w.planes) set_plane(sys, p, on);
+        if (w.body_id) set_body(sys, *w.body_id, on);
+        break;
+      }
+      case EventDef::Action::kGravity: sys.set_gravity(e.gravity); break;
+      case EventDef::Action::kMaterial: sys.set_material(static_cast<std::size_t>(e.material), e.values); break;
+      case EventDef::Action::kCheckpoint: break;
+    }
+  }
+  static void set_plane(DemSystem& s, std::size_t p, bool on) { s.set_wall_active(p, on); }
+  static void set_plane(World& w, std::size_t p, bool on) { w.set_plane_active(p, on); }
+  static void set_plane(MeshSystem& m, std::size_t p, bool on) { m.set_plane_active(p, on); }
+  static std::size_t body_index(const RigidBodies& b, std::uint32_t id) {
+    for (std::size_t i = 0; i < b.size(); ++i)
+      if (b.id[i] == id) return i;
+    throw Error("no body with id " + std::to_string(id));
+  }
+  static void set_body(DemSystem&, std::uint32_t, bool) {}  // (a sphere scene has no mesh wall)
+  static void set_body(World& w, std::uint32_t id, bool on) { w.set_body_active(body_index(w.bodies().bodies(), id), on); }
+  static void set_body(MeshSystem& m, std::uint32_t id, bool on) { m.set_active(body_index(m.bodies(), id), on); }
+
+  const Scene& scene_;
+  std::size_t next_ = 0;
 };
 
 // A checkpoint of another scene: without insertion or outlets the particle count is the scene's.
@@ -452,7 +531,12 @@ int run_mesh(Scene& scene, const RunOptions& o) {
   }
   MeshSystem& sys = *system;
   const bool resuming = !o.resume.empty();
-  if (resuming) sys.restore(read_mesh_checkpoint(o.resume, sys));
+  EventRun events(scene);
+  if (resuming) {
+    MeshSystem::State state = read_mesh_checkpoint(o.resume, sys);
+    events.replay_before(sys, state.step);
+    sys.restore(std::move(state));
+  }
   write_walls_vtp(dir, scene.mesh.settings.walls, scene.mesh.settings.domain);
   PvdSeries series(dir);
   if (resuming) continue_outputs(dir, sys.step_count(), {&series});
@@ -460,6 +544,7 @@ int run_mesh(Scene& scene, const RunOptions& o) {
   StatsCsv stats(dir, resuming, loads.columns());
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
   ProbeValues probes(scene.probes);
+  const Boundaries between = events.boundaries(sys);
   const LoopResult r = time_loop(
       sys, scene, resuming, n, scene.mesh.settings.dt, "mesh bodies",
       [&] {
@@ -467,7 +552,7 @@ int run_mesh(Scene& scene, const RunOptions& o) {
         stats.write(sys, loads(sys, probes(probe_input(sys.bodies(), scene.mesh.settings.gravity))));
         trajectory.write(sys);
       },
-      [&](const MeshSystem::State& st) { return write_mesh_checkpoint(dir, st, sys); });
+      [&](const MeshSystem::State& st) { return write_mesh_checkpoint(dir, st, sys); }, 0.15, between);
   const MeshStats st = sys.stats();
   const MeshTimings& t = sys.timings();
   print_rate(sys.step_count(), sys.time(), r, n);
@@ -494,10 +579,12 @@ int run_world(Scene& scene, const RunOptions& o) {
   World& world = *system;
   const bool resuming = !o.resume.empty();
   FlowRun flow(scene, n);
+  EventRun events(scene);
   if (resuming) {
     FlowState counters;
     World::State state = read_world_checkpoint(o.resume, world, &counters);
     check_count(state.spheres.particles.size(), spheres_at_start, flow, o.resume);
+    events.replay_before(world, state.spheres.step);
     world.restore(std::move(state));
     flow.restore(std::move(counters));
   }
@@ -510,9 +597,9 @@ int run_world(Scene& scene, const RunOptions& o) {
   StatsCsv stats(dir, resuming, extra.names);
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
   ProbeValues probes(scene.probes);
-  const Boundaries between = flow.boundaries(
+  const Boundaries between = both(events.boundaries(world), flow.boundaries(
       world, [&](const Particles& added) { world.add_spheres(added); },
-      [&](std::span<const std::uint32_t> ids) { world.remove_spheres(ids); });
+      [&](std::span<const std::uint32_t> ids) { world.remove_spheres(ids); }));
   const LoopResult r = time_loop(
       world, scene, resuming, n, scene.settings.dt, "particles (spheres and mesh bodies)",
       [&] {
@@ -574,6 +661,8 @@ int run_scene(Scene& scene, const RunOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create the output directory (" + ec.message() + ")");
+  if (process_count() > 1 && !scene.events.empty())
+    throw Error(scene.source + ": [[events]] run on one process for now; start it without mpirun");
   if (process_count() > 1 && (!scene.inserts.empty() || !scene.removes.empty()))
     throw Error(scene.source + ": [[insert]] and [[remove]] run on one process for now; start it without mpirun");
   if (process_count() > 1 && (scene.model.kind != ModelKind::kDem || scene.is_mesh()))
@@ -602,10 +691,12 @@ int run_scene(Scene& scene, const RunOptions& o) {
                  sink.id, 100.0 * sink.fraction);
   const bool resuming = !o.resume.empty();
   FlowRun flow(scene, n);
+  EventRun events(scene);
   if (resuming) {
     FlowState counters;
     DemSystem::State state = read_checkpoint(o.resume, scene.settings, &counters);
     check_count(state.particles.size(), n, flow, o.resume);
+    events.replay_before(sys, state.step);
     sys.restore(std::move(state));
     flow.restore(std::move(counters));
   }
@@ -623,9 +714,9 @@ int run_scene(Scene& scene, const RunOptions& o) {
   }
   ProbeValues probes(scene.probes);
   ExtraColumns extra;
-  const Boundaries between = flow.boundaries(
+  const Boundaries between = both(events.boundaries(sys), flow.boundaries(
       sys, [&](const Particles& added) { sys.add_particles(added); },
-      [&](std::span<const std::uint32_t> ids) { sys.remove_particles(ids); });
+      [&](std::span<const std::uint32_t> ids) { sys.remove_particles(ids); }));
   const LoopResult r = time_loop(
       sys, scene, resuming, n, scene.settings.dt, "particles",
       [&] {

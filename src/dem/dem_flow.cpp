@@ -1,4 +1,5 @@
-// DemSystem: particles added and removed between steps (insertion, outlets).
+// DemSystem: particles added and removed, walls and materials changed between steps (insertion,
+// outlets, staged runs).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -6,8 +7,11 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/dem/dem_system.hpp"
+#include "dem_system_detail.hpp"
 
 namespace cascade {
+
+using dem_detail::check_material;
 
 void DemSystem::add_particles(const Particles& added) {
   if (added.size() == 0) return;
@@ -65,6 +69,24 @@ void DemSystem::remove_particles(std::span<const std::uint32_t> ids) {
   hist_ = std::move(kept);
   n_own_ = n_total_ = to;
   rebuild(true);
+}
+
+void DemSystem::set_wall_active(std::size_t wall, bool active) {
+  if (wall >= s_.walls.size()) throw Error("no plane wall " + std::to_string(wall));
+  if ((wall_active_[wall] != 0) == active) return;
+  keep_history();
+  wall_active_[wall] = active ? 1 : 0;
+  rebuild(true);  // the wall candidates without it (its springs are not carried) or with it
+}
+
+void DemSystem::set_material(std::size_t index, const Material& m) {
+  if (index >= s_.materials.size()) throw Error("no material " + std::to_string(index));
+  const Material& old = s_.materials[index];
+  if (m.density != old.density || m.youngs_modulus != old.youngs_modulus || m.poisson_ratio != old.poisson_ratio)
+    throw Error("material " + old.name + ": density and elastic constants cannot change during a run");
+  check_material(m, index);
+  s_.materials[index] = m;
+  compute_coefficients();
 }
 
 }  // namespace cascade

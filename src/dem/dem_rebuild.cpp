@@ -243,6 +243,7 @@ void DemSystem::rebuild(bool carry) {
   wall_.clear();
   for (std::size_t i = 0; i < n_own; ++i) {
     for (std::size_t w = 0; w < nw; ++w) {
+      if (!wall_active_[w]) continue;
       const Wall& wall = s_.walls[w];
       const double dist = (p_.x[i] - wall.point[0]) * wall.normal[0] + (p_.y[i] - wall.point[1]) * wall.normal[1] +
                           (p_.z[i] - wall.point[2]) * wall.normal[2];

@@ -23,26 +23,6 @@ namespace cascade {
 
 using namespace dem_detail;
 
-namespace {
-
-void check_material(const Material& m, std::size_t index) {
-  const std::string who = "material " + std::to_string(index) + " ('" + m.name + "')";
-  auto positive = [&](double v, const char* what) {
-    if (!(v > 0.0) || !std::isfinite(v)) throw Error(who + ": " + what + " must be a positive number");
-  };
-  positive(m.density, "density");
-  positive(m.youngs_modulus, "youngs_modulus");
-  if (!(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5))
-    throw Error(who + ": poisson_ratio must lie in (-1, 0.5)");
-  if (!(m.restitution > 0.0 && m.restitution <= 1.0))
-    throw Error(who + ": restitution must lie in (0, 1]");
-  if (!(m.friction >= 0.0) || !std::isfinite(m.friction))
-    throw Error(who + ": friction must be a number >= 0");
-  if (!(m.rolling_friction >= 0.0) || !std::isfinite(m.rolling_friction))
-    throw Error(who + ": rolling_friction must be a number >= 0");
-}
-
-}  // namespace
 
 void Particles::add(std::uint32_t pid, double r, const Material& m, int material_index,
                     Vec3 position, Vec3 velocity, Vec3 spin) {
@@ -100,15 +80,8 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
       throw Error(wall.label + ": unknown material");
   }
   nm_ = s_.materials.size();
-  coefficients_.resize((nm_ + 1) * (nm_ + 1));
-  for (std::size_t a = 0; a <= nm_; ++a)
-    for (std::size_t b = 0; b <= nm_; ++b) {
-      if (a == nm_ && b == nm_) continue;
-      const Material& ma = s_.materials[a == nm_ ? b : a];
-      const Material* mb = (a == nm_ || b == nm_) ? nullptr : &s_.materials[b];
-      coefficients_[a * (nm_ + 1) + b] = pair_coefficients(s_.law, ma, mb);
-      any_rolling_ = any_rolling_ || coefficients_[a * (nm_ + 1) + b].rolling_friction > 0.0;
-    }
+  compute_coefficients();
+  wall_active_.assign(s_.walls.size(), 1);
   check_particles();
 
   max_radius_ = 0.0;
@@ -179,6 +152,19 @@ void DemSystem::finish_forces() {
   if (!shares_pending_) return;
   parallel_for(n_own_, [&](std::size_t b, std::size_t e, int) { add_shares(b, e); });
   shares_pending_ = false;
+}
+
+void DemSystem::compute_coefficients() {
+  coefficients_.resize((nm_ + 1) * (nm_ + 1));
+  any_rolling_ = false;
+  for (std::size_t a = 0; a <= nm_; ++a)
+    for (std::size_t b = 0; b <= nm_; ++b) {
+      if (a == nm_ && b == nm_) continue;
+      const Material& ma = s_.materials[a == nm_ ? b : a];
+      const Material* mb = (a == nm_ || b == nm_) ? nullptr : &s_.materials[b];
+      coefficients_[a * (nm_ + 1) + b] = pair_coefficients(s_.law, ma, mb);
+      any_rolling_ = any_rolling_ || coefficients_[a * (nm_ + 1) + b].rolling_friction > 0.0;
+    }
 }
 
 double DemSystem::critical_step_of(std::size_t i) const {

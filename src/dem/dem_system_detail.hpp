@@ -3,13 +3,34 @@
 /// dem_state .cpp) share: the neighbour-list entry's flag bit, the share store's constants and
 /// the scalar contact law. Internal to src/dem.
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <string>
 
+#include "cascade/core/error.hpp"
 #include "cascade/dem/contact_model.hpp"
 
 namespace cascade::dem_detail {
+
+// A material the sphere law can use: errors name it by index and name.
+inline void check_material(const Material& m, std::size_t index) {
+  const std::string who = "material " + std::to_string(index) + " ('" + m.name + "')";
+  auto positive = [&](double v, const char* what) {
+    if (!(v > 0.0) || !std::isfinite(v)) throw Error(who + ": " + what + " must be a positive number");
+  };
+  positive(m.density, "density");
+  positive(m.youngs_modulus, "youngs_modulus");
+  if (!(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5))
+    throw Error(who + ": poisson_ratio must lie in (-1, 0.5)");
+  if (!(m.restitution > 0.0 && m.restitution <= 1.0))
+    throw Error(who + ": restitution must lie in (0, 1]");
+  if (!(m.friction >= 0.0) || !std::isfinite(m.friction))
+    throw Error(who + ": friction must be a number >= 0");
+  if (!(m.rolling_friction >= 0.0) || !std::isfinite(m.rolling_friction))
+    throw Error(who + ": rolling_friction must be a number >= 0");
+}
+
 
 inline std::string vec_text(double a, double b, double c) {
   char buf[128];

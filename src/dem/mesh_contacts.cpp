@@ -143,7 +143,8 @@ void MeshSystem::compute_forces() {
   // whole box): each is paired with the moving bodies its bounding sphere reaches.
   moving_.clear();
   fixed_.clear();
-  for (std::uint32_t i = 0; i < n; ++i) (b_.inv_mass[i] > 0 ? moving_ : fixed_).push_back(i);
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (active_[i]) (b_.inv_mass[i] > 0 ? moving_ : fixed_).push_back(i);
   const std::size_t nm_bodies = moving_.size();
   for (std::size_t k = 0; k < nm_bodies; ++k) {
     const std::uint32_t i = moving_[k];
@@ -179,6 +180,7 @@ void MeshSystem::compute_forces() {
     if (!(b_.inv_mass[i] > 0)) continue;
     const MeshShape& s = shapes_[static_cast<std::size_t>(b_.shape[i])];
     for (std::size_t w = 0; w < s_.walls.size(); ++w) {
+      if (!plane_active_[w]) continue;
       const Wall& wall = s_.walls[w];
       const double d = dot(wall.normal, sub({b_.x[i], b_.y[i], b_.z[i]}, wall.point));
       if (d < s.radius + s.margin) wall_pairs_.emplace_back(i, static_cast<int>(w));

@@ -121,18 +121,9 @@ MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, Rig
   }
   check_bodies();
   set_up_motions();
-  const std::size_t nm = s_.materials.size();
-  damping_.assign((nm + 1) * (nm + 1), 0.0);
-  friction_.assign((nm + 1) * (nm + 1), 0.0);
-  for (std::size_t i = 0; i <= nm; ++i)
-    for (std::size_t j = 0; j <= nm; ++j) {
-      if (i == nm && j == nm) continue;
-      const Material& a = s_.materials[i < nm ? i : j];
-      const Material* b = i < nm && j < nm ? &s_.materials[j] : nullptr;
-      const PairCoefficients c = pair_coefficients(ContactLaw::kLinear, a, b);
-      damping_[i * (nm + 1) + j] = c.damping;
-      friction_[i * (nm + 1) + j] = c.friction;
-    }
+  active_.assign(b_.size(), 1);
+  plane_active_.assign(s_.walls.size(), 1);
+  compute_coefficients();
   // Critical time step sqrt(m*/k) over the pairs that can occur: the lightest pair of moving
   // bodies and the lightest body against a wall.
   double m_min = std::numeric_limits<double>::infinity(), eps_min = m_min;
@@ -209,6 +200,41 @@ void MeshSystem::restore(State st, bool forces_from_state) {
   update_world_triangles();
   compute_forces();
   if (forces_from_state) b_.fx = saved.fx, b_.fy = saved.fy, b_.fz = saved.fz, b_.tx = saved.tx, b_.ty = saved.ty, b_.tz = saved.tz;
+}
+
+void MeshSystem::compute_coefficients() {
+  const std::size_t nm = s_.materials.size();
+  damping_.assign((nm + 1) * (nm + 1), 0.0);
+  friction_.assign((nm + 1) * (nm + 1), 0.0);
+  for (std::size_t i = 0; i <= nm; ++i)
+    for (std::size_t j = 0; j <= nm; ++j) {
+      if (i == nm && j == nm) continue;
+      const Material& a = s_.materials[i < nm ? i : j];
+      const Material* b = i < nm && j < nm ? &s_.materials[j] : nullptr;
+      const PairCoefficients c = pair_coefficients(ContactLaw::kLinear, a, b);
+      damping_[i * (nm + 1) + j] = c.damping;
+      friction_[i * (nm + 1) + j] = c.friction;
+    }
+}
+
+void MeshSystem::set_active(std::size_t body, bool active) {
+  if (body >= b_.size()) throw Error("no body " + std::to_string(body));
+  if (b_.inv_mass[body] > 0) throw Error(body_name(b_, body) + ": only walls (fixed bodies) are taken out or put back");
+  active_[body] = active ? 1 : 0;
+}
+
+void MeshSystem::set_plane_active(std::size_t wall, bool active) {
+  if (wall >= s_.walls.size()) throw Error("no plane wall " + std::to_string(wall));
+  plane_active_[wall] = active ? 1 : 0;
+}
+
+void MeshSystem::set_material(std::size_t index, const Material& m) {
+  if (index >= s_.materials.size()) throw Error("no material " + std::to_string(index));
+  const Material& old = s_.materials[index];
+  if (m.density != old.density || m.youngs_modulus != old.youngs_modulus || m.poisson_ratio != old.poisson_ratio)
+    throw Error("material " + old.name + ": density and elastic constants cannot change during a run");
+  s_.materials[index] = m;
+  compute_coefficients();
 }
 
 void MeshSystem::set_up_motions() {

@@ -32,7 +32,7 @@ void SphereBodyContacts::place_triangles(const MeshSystem& bodies) {
   const RigidBodies& rb = bodies.bodies();
   std::size_t count = 0;
   for (std::size_t i = 0; i < rb.size(); ++i)
-    count += bodies.shapes()[static_cast<std::size_t>(rb.shape[i])].mesh.triangles.size();
+    if (bodies.active(i)) count += bodies.shapes()[static_cast<std::size_t>(rb.shape[i])].mesh.triangles.size();
   for (auto* a : {&ax_, &ay_, &az_, &bx_, &by_, &bz_, &cx_, &cy_, &cz_, &centre_x_, &centre_y_, &centre_z_, &reach_,
                   &lo_x_, &lo_y_, &lo_z_, &hi_x_, &hi_y_, &hi_z_})
     a->resize(count);
@@ -40,6 +40,7 @@ void SphereBodyContacts::place_triangles(const MeshSystem& bodies) {
   tri_index_.resize(count);
   std::size_t t = 0;
   for (std::size_t i = 0; i < rb.size(); ++i) {
+    if (!bodies.active(i)) continue;  // a wall taken out
     const MeshShape& sh = bodies.shapes()[static_cast<std::size_t>(rb.shape[i])];
     for (std::size_t k = 0; k < sh.mesh.triangles.size(); ++k, ++t) {
       const auto& tri = sh.mesh.triangles[k];

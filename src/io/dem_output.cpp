@@ -52,6 +52,7 @@ std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& s
   const auto& shapes = sys.shapes();
   std::size_t nv = 0, nt = 0;
   for (std::size_t i = 0; i < b.size(); ++i) {
+    if (!sys.active(i)) continue;  // a wall taken out
     nv += shapes[static_cast<std::size_t>(b.shape[i])].mesh.vertices.size();
     nt += shapes[static_cast<std::size_t>(b.shape[i])].mesh.triangles.size();
   }
@@ -62,6 +63,7 @@ std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& s
   std::vector<std::int32_t> cell_material, cell_fixed;
   pos.reserve(nv), vel.reserve(nv), tris.reserve(nt);
   for (std::size_t i = 0; i < b.size(); ++i) {
+    if (!sys.active(i)) continue;
     const MeshShape& sh = shapes[static_cast<std::size_t>(b.shape[i])];
     const std::size_t base = pos.size();
     const Vec3 w = sys.angular_velocity(i);

@@ -1,4 +1,5 @@
-// [[insert]] and [[remove]]: spheres entering a region at a rate, and leaving through an outlet.
+// What changes during a run: [[insert]] and [[remove]] (spheres entering a region at a rate,
+// leaving through an outlet) and [[events]] (staged runs).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -149,6 +150,109 @@ void parse_flow(const toml::table& root, std::string_view file, Scene& scene) {
     for (const InsertDef& d : scene.inserts) smallest = std::min(smallest, d.radius.min);
     st.skin = 0.3 * smallest;
   }
+}
+
+void parse_events(const toml::table& root, std::string_view file, Scene& scene) {
+  const double dt = scene.settings.dt;
+  // Walls that start out (active = false) are taken out before the first step.
+  for (std::size_t w = 0; w < scene.walls.size(); ++w)
+    if (!scene.walls[w].active) {
+      EventDef e;
+      e.action = EventDef::Action::kRemoveWall;
+      e.wall = w;
+      scene.events.push_back(e);
+    }
+  for (const toml::table* t : tables(root, "events", file)) {
+    Section s(*t, "[[events]]", file);
+    s.check_unknown({"time", "step", "action", "wall", "gravity", "material", "friction", "rolling_friction",
+                     "restitution", "velocity", "angular_velocity"});
+    EventDef e;
+    e.line = s.line();
+    if (s.has("time") == s.has("step")) s.fail("give the event's 'time' [s] or its 'step', one of the two");
+    if (s.has("time")) {
+      const double time = s.required_number("time");
+      if (!(time >= 0) || !std::isfinite(time) || time / dt > 1e15) s.fail(s.node("time"), "time must be a number >= 0 [s]");
+      e.step = static_cast<std::uint64_t>(std::llround(time / dt));
+    } else {
+      e.step = *s.count("step");
+    }
+    const std::string action = s.text("action").value_or("");
+    auto wall = [&]() {
+      const auto name = s.text("wall");
+      if (!name) s.fail("this action needs 'wall' (the name of a [[walls]] table)");
+      for (std::size_t w = 0; w < scene.walls.size(); ++w)
+        if (scene.walls[w].name == *name) return w;
+      std::string names;
+      for (const WallRef& r : scene.walls) names += (names.empty() ? "" : ", ") + r.name;
+      s.fail(s.node("wall"), "no wall named '" + *name + "' (the walls: " + (names.empty() ? "none" : names) + ")");
+    };
+    auto only = [&](std::initializer_list<const char*> keys) {
+      for (const char* k : {"wall", "gravity", "material", "friction", "rolling_friction", "restitution", "velocity",
+                            "angular_velocity"})
+        if (s.has(k) && std::find_if(keys.begin(), keys.end(), [&](const char* a) { return std::string(a) == k; }) == keys.end())
+          s.fail(s.node(k), "'" + std::string(k) + "' does not go with action = \"" + action + "\"");
+    };
+    if (action == "remove_wall" || action == "add_wall") {
+      only({"wall"});
+      e.action = action == "remove_wall" ? EventDef::Action::kRemoveWall : EventDef::Action::kAddWall;
+      e.wall = wall();
+    } else if (action == "gravity") {
+      only({"gravity"});
+      e.action = EventDef::Action::kGravity;
+      e.gravity = s.required_vec3("gravity");
+    } else if (action == "material") {
+      only({"material", "friction", "rolling_friction", "restitution"});
+      e.action = EventDef::Action::kMaterial;
+      e.material = material_index(s, scene.settings.materials, true);
+      e.values = scene.settings.materials[static_cast<std::size_t>(e.material)];
+      // Earlier events on this material come first: their values carry on.
+      for (const EventDef& before : scene.events)
+        if (before.action == EventDef::Action::kMaterial && before.material == e.material && before.step <= e.step)
+          e.values = before.values;
+      if (s.has("friction")) e.values.friction = s.required_number("friction");
+      if (s.has("rolling_friction")) e.values.rolling_friction = s.required_number("rolling_friction");
+      if (s.has("restitution")) e.values.restitution = s.required_number("restitution");
+      if (!(e.values.friction >= 0) || !(e.values.rolling_friction >= 0) ||
+          !(e.values.restitution > 0 && e.values.restitution <= 1))
+        s.fail("friction and rolling_friction must be >= 0, restitution in (0, 1]");
+    } else if (action == "motion") {
+      // A mesh wall's velocity and angular velocity from then on: a step into its schedule.
+      only({"wall", "velocity", "angular_velocity"});
+      const WallRef& ref = scene.walls[wall()];
+      if (!ref.body_id) s.fail(s.node("wall"), "only a mesh wall moves ('" + ref.name + "' is a plane or a box)");
+      if (!s.has("velocity") && !s.has("angular_velocity")) s.fail("give 'velocity' and/or 'angular_velocity'");
+      auto& motions = scene.mesh.settings.wall_motions;
+      auto it = std::find_if(motions.begin(), motions.end(), [&](const WallMotionOf& m) { return m.body_id == *ref.body_id; });
+      if (it == motions.end()) {
+        const RigidBodies& b = scene.mesh.bodies;
+        std::size_t i = 0;
+        while (b.id[i] != *ref.body_id) ++i;
+        WallMotion m;
+        m.velocity = {b.vx[i], b.vy[i], b.vz[i]};
+        m.axis_point = {b.x[i], b.y[i], b.z[i]};
+        motions.push_back({*ref.body_id, m});
+        it = motions.end() - 1;
+      }
+      WallMotion& m = it->motion;
+      const double at = double(e.step) * dt;
+      const Twist before = m.at(at);
+      if (!m.scheduled()) m.schedule = {{0.0, m.velocity, m.angular_velocity}};
+      std::erase_if(m.schedule, [&](const MotionKey& k) { return k.time >= at; });
+      m.schedule.push_back({at, before.velocity, before.angular_velocity});
+      m.schedule.push_back({at + dt, s.vec3("velocity").value_or(before.velocity),
+                            s.vec3("angular_velocity").value_or(before.angular_velocity)});
+      continue;  // in the schedule: nothing left to do during the run
+    } else if (action == "checkpoint") {
+      only({});
+      e.action = EventDef::Action::kCheckpoint;
+    } else {
+      s.fail(s.has("action") ? s.node("action") : *t,
+             "action must be \"remove_wall\", \"add_wall\", \"motion\", \"gravity\", \"material\" or \"checkpoint\"");
+    }
+    scene.events.push_back(e);
+  }
+  std::stable_sort(scene.events.begin(), scene.events.end(),
+                   [](const EventDef& a, const EventDef& b) { return a.step < b.step; });
 }
 
 }  // namespace cascade::scene_detail

@@ -406,7 +406,7 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
 
 // [[walls]]: planes and boxes into the settings; mesh walls returned (they become fixed bodies).
 std::vector<MeshWall> parse_walls(const toml::table& root, std::string_view file, const std::string& base_dir,
-                                  DemSettings& st) {
+                                  DemSettings& st, std::vector<WallRef>& refs) {
   std::vector<MeshWall> mesh_walls;
   std::size_t wall_index = 0;
   for (const toml::table* t : tables(root, "walls", file)) {
@@ -416,11 +416,15 @@ std::vector<MeshWall> parse_walls(const toml::table& root, std::string_view file
       for (const char* key : {"velocity", "angular_velocity", "axis_point", "surface_velocity", "motion"})
         if (w.has(key))
           w.fail(w.node(key), "a " + kind + " wall cannot move (moving walls are mesh walls: type = \"mesh\" with '" + key + "')");
-    if (kind == "plane") w.check_unknown({"type", "point", "normal", "material", "name"});
-    else if (kind == "box") w.check_unknown({"type", "min", "max", "material", "name"});
+    if (kind == "plane") w.check_unknown({"type", "point", "normal", "material", "name", "active"});
+    else if (kind == "box") w.check_unknown({"type", "min", "max", "material", "name", "active"});
     else w.check_unknown({"type", "material", "file", "scale", "margin", "position", "velocity", "angular_velocity",
-                          "axis_point", "surface_velocity", "motion", "name"});
-    const std::string wall_name = w.text("name").value_or("wall" + std::to_string(wall_index++));
+                          "axis_point", "surface_velocity", "motion", "name", "active"});
+    const std::string wall_name = w.text("name").value_or("wall" + std::to_string(wall_index));
+    ++wall_index;
+    for (const WallRef& earlier : refs)
+      if (earlier.name == wall_name) w.fail(w.has("name") ? w.node("name") : *t, "a second wall named '" + wall_name + "'");
+    const bool active = w.flag("active").value_or(true);
     if (w.has("name") && (wall_name.empty() || wall_name.find_first_of(" ,\"\t\n") != std::string::npos))
       w.fail(w.node("name"), "a wall's name is a column prefix in stats.csv: non-empty, without spaces, commas or quotes");
     if (kind == "mesh") {
@@ -432,12 +436,18 @@ std::vector<MeshWall> parse_walls(const toml::table& root, std::string_view file
       const Vec3 position = w.vec3("position").value_or(Vec3{0, 0, 0});
       mesh_walls.push_back({MeshShape::boundary("wall at line " + std::to_string(w.line()), mesh, margin), wall_material,
                             position, parse_wall_motion(w, *t, file, position), wall_name, w.line()});
+      refs.push_back({wall_name, {}, std::nullopt, active});  // its body id when the groups are assembled
       continue;
     }
     const std::string type = w.text("type").value_or("");
     const int mat = material_index(w, st.materials, false);
     if (type == "plane" || type == "box") {
-      for (const Plane& q : wall_planes(w, type)) st.walls.push_back(Wall{q.point, q.normal, mat, q.label});
+      WallRef ref{wall_name, {}, std::nullopt, active};
+      for (const Plane& q : wall_planes(w, type)) {
+        ref.planes.push_back(st.walls.size());
+        st.walls.push_back(Wall{q.point, q.normal, mat, q.label});
+      }
+      refs.push_back(std::move(ref));
     } else {
       w.fail(w.has("type") ? w.node("type") : *t, "key 'type' must be \"plane\", \"box\" or \"mesh\"");
     }
@@ -542,6 +552,8 @@ void assemble_groups(const toml::table& root, std::string_view file, const Parti
                  w.material, w.position, {1, 0, 0, 0}, w.motion.at(0.0).velocity, {0, 0, 0});
       if (beyond_constant_velocity(w.motion)) ms.wall_motions.push_back({id, w.motion});
       scene.mesh.wall_names.emplace_back(id, w.name);
+      for (WallRef& ref : scene.walls)
+        if (ref.name == w.name) ref.body_id = id;
     }
     for (std::uint32_t id : scene.output.trajectory)
       if (world && shape_of[id] >= 0)
@@ -585,7 +597,7 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   {
     Section top(root, "scene", file);
     top.check_unknown({"simulation", "domain", "materials", "shapes", "particles", "generate", "walls", "output",
-                       "model", "broadphase", "parallel", "probes", "render", "insert", "remove"});
+                       "model", "broadphase", "parallel", "probes", "render", "insert", "remove", "events"});
   }
   scene.probes = parse_probes(root, file);
   scene.render = parse_render(root, file);
@@ -596,10 +608,11 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   parse_broadphase(root, file, scene.settings);
   parse_materials(root, file, scene.settings);
   const ParticleOrigins placed = parse_particles(root, file, base_dir, scene);
-  std::vector<MeshWall> mesh_walls = parse_walls(root, file, base_dir, scene.settings);
+  std::vector<MeshWall> mesh_walls = parse_walls(root, file, base_dir, scene.settings, scene.walls);
   parse_output(root, file, scene);
   parse_flow(root, file, scene);
   assemble_groups(root, file, placed, mesh_walls, scene);
+  parse_events(root, file, scene);
   return scene;
 }
 

@@ -157,6 +157,9 @@ inline int material_index(const Section& s, const std::vector<Material>& materia
 
 /// [[insert]] and [[remove]] (src/io/flow_scene.cpp): into scene.inserts and scene.removes.
 void parse_flow(const toml::table& root, std::string_view file, Scene& scene);
+/// [[events]] (src/io/flow_scene.cpp), once the groups are assembled: into scene.events (a
+/// change of a mesh wall's motion goes into its schedule).
+void parse_events(const toml::table& root, std::string_view file, Scene& scene);
 
 // The array of tables under `key` (absent: empty); anything else is an error.
 inline std::vector<const toml::table*> tables(const toml::table& root, std::string_view key,

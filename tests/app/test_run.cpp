@@ -401,10 +401,10 @@ checkpoint_every = 1000
   const CommandResult r =
       run("run " + scene + " --out " + split.string() + " --resume " + (split / "checkpoint_001000.bin").string());
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_EQ(slurp(whole / "checkpoint_002000.bin"), slurp(split / "checkpoint_002000.bin"));
-  EXPECT_EQ(slurp(whole / "checkpoint_002000.bin"), slurp(one / "checkpoint_002000.bin"));
-  EXPECT_EQ(slurp(whole / "stats.csv"), slurp(split / "stats.csv"));
-  EXPECT_EQ(slurp(whole / "bodies_002000.vtp"), slurp(split / "bodies_002000.vtp"));
+  EXPECT_TRUE(slurp(whole / "checkpoint_002000.bin") == slurp(split / "checkpoint_002000.bin"));
+  EXPECT_TRUE(slurp(whole / "checkpoint_002000.bin") == slurp(one / "checkpoint_002000.bin"));
+  EXPECT_TRUE(slurp(whole / "stats.csv") == slurp(split / "stats.csv"));
+  EXPECT_TRUE(slurp(whole / "bodies_002000.vtp") == slurp(split / "bodies_002000.vtp"));
   // The last row: the drum carries the beads' weight (fz = -3 m g on it) and the friction that
   // drags them along turns against its spin (+y): a negative torque about y.
   std::ifstream in(whole / "stats.csv");
@@ -486,9 +486,9 @@ checkpoint_every = 3000
   ASSERT_EQ(run("run " + scene + " --steps 3000 --out " + split.string()).status, 0);
   r = run("run " + scene + " --out " + split.string() + " --resume " + (split / "checkpoint_003000.bin").string());
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_EQ(slurp(whole / "checkpoint_006000.bin"), slurp(split / "checkpoint_006000.bin"));
-  EXPECT_EQ(slurp(whole / "checkpoint_006000.bin"), slurp(one / "checkpoint_006000.bin"));
-  EXPECT_EQ(slurp(whole / "stats.csv"), slurp(split / "stats.csv"));
+  EXPECT_TRUE(slurp(whole / "checkpoint_006000.bin") == slurp(split / "checkpoint_006000.bin"));
+  EXPECT_TRUE(slurp(whole / "checkpoint_006000.bin") == slurp(one / "checkpoint_006000.bin"));
+  EXPECT_TRUE(slurp(whole / "stats.csv") == slurp(split / "stats.csv"));
   std::ifstream in(whole / "stats.csv");
   std::string header, line, last;
   std::getline(in, header);
@@ -516,6 +516,91 @@ checkpoint_every = 3000
                                   " --resume " + (pile / "checkpoint_000010.bin").string());
   EXPECT_NE(wrong.status, 0);
   EXPECT_NE(wrong.output.find("particles, the scene"), std::string::npos) << wrong.output;
+}
+
+// A staged run: beads rest on a floor; a catch plane below is put in, the floor taken out (the
+// beads fall), gravity doubled and friction changed, a checkpoint written by an event; the run
+// resumed from that checkpoint ends with the same bits, and the floor is gone for it too.
+TEST(Run, EventsStageARunAndResumeBitForBit) {
+  const std::string scene = write("staged.toml", R"([simulation]
+dt = 1e-5
+steps = 800
+gravity = [0, 0, -9.81]
+[domain]
+min = [0, 0, -0.1]
+max = [0.1, 0.1, 0.1]
+[[materials]]
+name = "glass"
+density = 2500
+youngs_modulus = 5e7
+poisson_ratio = 0.25
+restitution = 0.5
+friction = 0.5
+[[generate]]
+kind = "lattice"
+material = "glass"
+radius = 0.002
+spacing = 0.005
+region_min = [0.01, 0.01, 0.0]
+region_max = [0.09, 0.09, 0.0041]
+[[walls]]
+type = "plane"
+name = "floor"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+[[walls]]
+type = "plane"
+name = "catch"
+point = [0, 0, -0.05]
+normal = [0, 0, 1]
+active = false
+[[events]]
+time = 0.001
+action = "add_wall"
+wall = "catch"
+[[events]]
+step = 300
+action = "remove_wall"
+wall = "floor"
+[[events]]
+step = 300
+action = "checkpoint"
+[[events]]
+time = 0.005
+action = "gravity"
+gravity = [0, 0, -19.62]
+[[events]]
+time = 0.005
+action = "material"
+material = "glass"
+friction = 0.2
+[output]
+every = 100
+)");
+  const auto whole = scratch("staged_whole"), split = scratch("staged_split");
+  CommandResult r = run("run " + scene + " --out " + whole.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_TRUE(std::filesystem::exists(whole / "checkpoint_000300.bin")) << "the event's checkpoint";
+  ASSERT_EQ(run("run " + scene + " --steps 300 --out " + split.string()).status, 0);
+  r = run("run " + scene + " --out " + split.string() + " --resume " + (whole / "checkpoint_000300.bin").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(slurp(whole / "checkpoint_000800.bin") == slurp(split / "checkpoint_000800.bin"));
+  EXPECT_TRUE(slurp(whole / "stats.csv") == slurp(split / "stats.csv"));
+  // On the floor until step 300 (every bead touches it), falling freely after.
+  std::ifstream in(whole / "stats.csv");
+  std::string line;
+  std::getline(in, line);
+  std::map<long, long> contacts;
+  while (std::getline(in, line)) {
+    std::vector<std::string> v;
+    for (std::stringstream row(line); std::getline(row, line, ',');) v.push_back(line);
+    contacts[std::stol(v[0])] = std::stol(v[6]);
+  }
+  EXPECT_GT(contacts[200], 200);
+  EXPECT_EQ(contacts[800], 0);
+  const auto bad = write("bad_event.toml", slurp(scene) + "[[events]]\ntime = 0.1\naction = \"remove_wall\"\nwall = \"roof\"\n");
+  const std::string e = run("run " + bad.string()).output;
+  EXPECT_NE(e.find("no wall named 'roof' (the walls: floor, catch)"), std::string::npos) << e;
 }
 
 TEST(Run, ResumingFromACheckpointGivesTheSameTrajectoryBitForBit) {

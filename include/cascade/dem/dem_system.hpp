@@ -210,10 +210,19 @@ class DemSystem {
   /// ignored. Their springs go with them; the rest continue unchanged. One process.
   void remove_particles(std::span<const std::uint32_t> ids);
 
+  /// Between steps (staged runs): gravity from now on; a plane wall taken out (inactive: no
+  /// contacts, its springs dropped) or put back; a material's friction, restitution, rolling
+  /// friction (its elastic constants and density stay: cascade::Error if they differ).
+  void set_gravity(const Vec3& g) { s_.gravity = g; }
+  void set_wall_active(std::size_t wall, bool active);
+  [[nodiscard]] bool wall_active(std::size_t wall) const { return wall_active_[wall] != 0; }
+  void set_material(std::size_t index, const Material& m);
+
  private:
   void check_particles() const;
   [[nodiscard]] double critical_step_of(std::size_t slot) const;  // Rayleigh (Hertz) or sqrt(m*/k) (linear)
   void check_time_step() const;  // dt against 0.3 of dt_critical_
+  void compute_coefficients();   // coefficients_ and any_rolling_ from the materials
   void check_walls_at_start() const;  // no particle behind a plane wall or deep in one
   void keep_history();     // the set springs of the owned particles into hist_, by partner id
   void rebuild(bool carry);  // (exchange,) reorder, grid, neighbour list, hist_ carried over
@@ -277,6 +286,7 @@ class DemSystem {
   // Coefficients per material pair (and per material against a rigid wall: index nm).
   std::size_t nm_ = 0;
   std::vector<PairCoefficients> coefficients_;  // (nm + 1) x (nm + 1)
+  std::vector<std::uint8_t> wall_active_;        // per plane wall: 0 once taken out
   bool any_rolling_ = false;                     // some pair has rolling friction
 
   UniformGrid grid_;             // sorts the particles; finds the pairs with kUniform

@@ -144,6 +144,13 @@ class MeshSystem {
   /// A wall's surface velocity (WallMotion::surface_velocity) in the plane normal to `normal`:
   /// what a contact there feels besides the wall's rigid motion; zero for other bodies.
   [[nodiscard]] Vec3 surface_velocity(std::size_t i, const Vec3& normal) const;
+  /// Staged runs, between steps: gravity from now on; a wall (fixed body) taken out (no
+  /// contacts, not in the frames) or put back; a material's friction and restitution.
+  void set_gravity(const Vec3& g) { s_.gravity = g; }
+  void set_active(std::size_t body, bool active);
+  [[nodiscard]] bool active(std::size_t body) const { return active_[body] != 0; }
+  void set_plane_active(std::size_t wall, bool active);
+  void set_material(std::size_t index, const Material& m);
   /// Whether body i has a surface velocity (the contacts then add surface_velocity()).
   [[nodiscard]] bool has_surface_velocity(std::size_t i) const {
     return motion_of_[i] >= 0 && surface_[static_cast<std::size_t>(motion_of_[i])];
@@ -194,6 +201,9 @@ class MeshSystem {
   std::vector<double> friction_;  // sliding friction per material pair
   // Prescribed wall motions: per body its index into motions_ (-1: none); per motion its
   // current angular velocity, whether it turns (triangles rotate), whether its surface moves.
+  std::vector<std::uint8_t> active_;        // per body: 0 for a wall taken out
+  std::vector<std::uint8_t> plane_active_;  // per plane wall: 0 once taken out
+  void compute_coefficients();        // damping_ and friction_ from the materials
   std::vector<std::int32_t> motion_of_;
   std::vector<WallMotion> motions_;
   std::vector<Vec3> spin_;

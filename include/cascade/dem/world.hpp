@@ -40,6 +40,14 @@ class World {
   /// Between steps: spheres entering and leaving (dem/particle_flow.hpp; DemSystem::add_particles).
   void add_spheres(const Particles& added) { spheres_.add_particles(added); }
   void remove_spheres(std::span<const std::uint32_t> ids) { spheres_.remove_particles(ids); }
+  /// Staged runs, between steps: gravity, a plane wall out or back (for both groups), a mesh
+  /// wall out or back, a material's friction and restitution (both groups share the list).
+  void set_gravity(const Vec3& g) { spheres_.set_gravity(g), bodies_.set_gravity(g); }
+  void set_plane_active(std::size_t wall, bool active) {
+    spheres_.set_wall_active(wall, active), bodies_.set_plane_active(wall, active);
+  }
+  void set_body_active(std::size_t body, bool active) { bodies_.set_active(body, active); }
+  void set_material(std::size_t index, const Material& m) { spheres_.set_material(index, m), bodies_.set_material(index, m); }
   [[nodiscard]] const MeshSystem& bodies() const { return bodies_; }
   [[nodiscard]] const SphereBodyContacts& coupling() const { return coupling_; }
   [[nodiscard]] std::uint64_t step_count() const { return spheres_.step_count(); }

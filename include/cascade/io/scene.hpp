@@ -50,6 +50,26 @@ struct MeshScene {
   std::vector<std::pair<std::uint32_t, std::string>> wall_names;
 };
 
+/// A [[walls]] table by name.
+struct WallRef {
+  std::string name;
+  std::vector<std::size_t> planes;
+  std::optional<std::uint32_t> body_id;
+  bool active = true;
+};
+
+/// One [[events]] entry: at the step boundary `step` (from `time` or `step`), in file order.
+struct EventDef {
+  enum class Action { kRemoveWall, kAddWall, kGravity, kMaterial, kCheckpoint };
+  std::uint64_t step = 0;
+  Action action = Action::kCheckpoint;
+  std::size_t wall = 0;   ///< index into Scene::walls
+  Vec3 gravity{};
+  int material = -1;      ///< kMaterial: the index, and its values from then on
+  Material values;
+  std::size_t line = 0;
+};
+
 /// Which model a scene runs ([model] kind).
 enum class ModelKind { kDem, kSph, kSpringMass, kFire, kVortex };
 
@@ -79,6 +99,11 @@ struct Scene {
   /// [[insert]] and [[remove]]: spheres entering and leaving during the run (dem/particle_flow.hpp).
   std::vector<InsertDef> inserts;
   std::vector<RemoveDef> removes;
+  /// Every [[walls]] table by its name (`name`, default "wallK"): its planes (indices into
+  /// settings.walls; a box has six) or its mesh wall (a body id), and whether it starts active.
+  std::vector<WallRef> walls;
+  /// [[events]] in the order they happen (staged runs).
+  std::vector<EventDef> events;
   ModelScene model;
   std::vector<models::Probe> probes;  ///< [[probes]]: columns of stats.csv
   RenderSettings render;

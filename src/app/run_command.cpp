@@ -589,8 +589,8 @@ int run_world(Scene& scene, const RunOptions& o) {
     flow.restore(std::move(counters));
   }
   write_walls_vtp(dir, scene.settings);
-  PvdSeries spheres(dir), bodies(dir, "bodies.pvd");
-  if (resuming) continue_outputs(dir, world.step_count(), {&spheres, &bodies});
+  PvdSeries spheres(dir), bodies(dir, "bodies.pvd"), contact_series(dir, "contacts.pvd");
+  if (resuming) continue_outputs(dir, world.step_count(), {&spheres, &bodies, &contact_series});
   WallLoads loads(scene.mesh, world.bodies(), models::probe_columns(scene.probes));
   ExtraColumns extra{loads.columns(), {}};
   for (const std::string& c : flow.flow().columns()) extra.names.push_back(c);
@@ -604,7 +604,20 @@ int run_world(Scene& scene, const RunOptions& o) {
       world, scene, resuming, n, scene.settings.dt, "particles (spheres and mesh bodies)",
       [&] {
         const DemSystem::State state = world.spheres().state();
-        spheres.add(world.time(), write_particles_vtp(dir, state));
+        if (scene.output.contacts || scene.output.stress) {
+          std::vector<ContactRecord> records = world.spheres().contact_records();
+          for (const ContactRecord& c : body_contact_records(world.coupling().contacts(), world.bodies().bodies()))
+            records.push_back(c);
+          if (scene.output.contacts) contact_series.add(world.time(), write_contacts(dir, state, records));
+          if (scene.output.stress) {
+            const ContactFields fields = contact_fields(state, records);
+            spheres.add(world.time(), write_particles_vtp(dir, state, &fields));
+          } else {
+            spheres.add(world.time(), write_particles_vtp(dir, state));
+          }
+        } else {
+          spheres.add(world.time(), write_particles_vtp(dir, state));
+        }
         bodies.add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
         stats.write(world.stats(), world.step_count(), world.time(),
                     extra.with_flow(loads(world.bodies(), probes(probe_input(state.particles, scene.settings.gravity))),
@@ -661,6 +674,8 @@ int run_scene(Scene& scene, const RunOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create the output directory (" + ec.message() + ")");
+  if (process_count() > 1 && (scene.output.contacts || scene.output.stress))
+    throw Error(scene.source + ": [output] contacts and stress are written on one process for now; start it without mpirun");
   if (process_count() > 1 && !scene.events.empty())
     throw Error(scene.source + ": [[events]] run on one process for now; start it without mpirun");
   if (process_count() > 1 && (!scene.inserts.empty() || !scene.removes.empty()))
@@ -700,13 +715,14 @@ int run_scene(Scene& scene, const RunOptions& o) {
     sys.restore(std::move(state));
     flow.restore(std::move(counters));
   }
-  std::optional<PvdSeries> series;
+  std::optional<PvdSeries> series, contact_series;
   std::optional<StatsCsv> stats;
   std::optional<TrajectoryCsv> trajectory;
   if (root) {
     write_walls_vtp(dir, scene.settings);
     series.emplace(dir);
-    if (resuming) continue_outputs(dir, sys.step_count(), {&*series});
+    contact_series.emplace(dir, "contacts.pvd");
+    if (resuming) continue_outputs(dir, sys.step_count(), {&*series, &*contact_series});
     std::vector<std::string> columns = models::probe_columns(scene.probes);
     for (const std::string& c : flow.flow().columns()) columns.push_back(c);
     stats.emplace(dir, resuming, columns);
@@ -723,7 +739,14 @@ int run_scene(Scene& scene, const RunOptions& o) {
         const DemSystem::State state = sys.state();  // collective: every process calls it
         const DemStats now = sys.stats();
         if (!root) return;
-        series->add(sys.time(), write_particles_vtp(dir, state));
+        if (scene.output.contacts || scene.output.stress) {
+          const std::vector<ContactRecord> records = sys.contact_records();
+          if (scene.output.contacts) contact_series->add(sys.time(), write_contacts(dir, state, records));
+          const ContactFields fields = scene.output.stress ? contact_fields(state, records) : ContactFields{};
+          series->add(sys.time(), write_particles_vtp(dir, state, scene.output.stress ? &fields : nullptr));
+        } else {
+          series->add(sys.time(), write_particles_vtp(dir, state));
+        }
         stats->write(now, sys.step_count(), sys.time(),
                      extra.with_flow(probes(probe_input(state.particles, scene.settings.gravity)), flow.flow()));
         trajectory->write(state);

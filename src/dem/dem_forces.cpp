@@ -418,4 +418,63 @@ void DemSystem::prepare_pair_strategy() {
   resize_with_slack(entry_force_, 12 * list_.entries());
 }
 
+std::vector<DemSystem::ContactRecord> DemSystem::contact_records() const {
+  std::vector<ContactRecord> out;
+  const Particles& p = p_;
+  const ContactArrays arrays(p);
+  const std::uint32_t* nbr = list_.index();
+  auto split = [](ContactRecord& c, const auto& f) {
+    const Vec3 force{f.x, f.y, f.z};
+    const double fn = dot(force, c.normal);
+    c.normal_force = mul(c.normal, fn);
+    c.tangential_force = sub(force, c.normal_force);
+  };
+  for (std::size_t i = 0; i < n_own_; ++i) {
+    const double ri = p.radius[i];
+    for (std::uint32_t k = list_.begin()[i]; k < list_.begin()[i + 1]; ++k) {
+      const std::uint32_t j = partner_of(nbr[k]);
+      double d[3] = {p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
+      min_image(d);
+      const double d2 = dot(d, d), reach = ri + p.radius[j];
+      if (!(d2 < reach * reach)) continue;
+      double xi[3] = {xi_[3 * std::size_t{k}], xi_[3 * std::size_t{k} + 1], xi_[3 * std::size_t{k} + 2]};
+      const auto f = particle_contact(arrays, i, j, d, d2, coefficients(p.material[i], p.material[j]), s_.law, s_.linear,
+                                      xi, 0.0);  // dt 0: the spring as the last step left it
+      ContactRecord c;
+      const double dist = std::sqrt(d2);
+      c.id = p.id[i], c.partner = p.id[j];
+      c.overlap = reach - dist;
+      c.normal = dist > 0 ? Vec3{d[0] / dist, d[1] / dist, d[2] / dist} : Vec3{0, 0, 1};
+      c.point = add({p.x[i], p.y[i], p.z[i]}, mul(c.normal, ri - 0.5 * c.overlap));
+      split(c, f.force);
+      out.push_back(c);
+    }
+    for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
+      const Wall& wall = s_.walls[wall_[k]];
+      const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
+      const double overlap = ri - dot(rel, wall.normal.data());
+      if (!(overlap > 0.0)) continue;
+      double xi[3] = {wall_xi_[3 * std::size_t{k}], wall_xi_[3 * std::size_t{k} + 1], wall_xi_[3 * std::size_t{k} + 2]};
+      contact::ContactPoint<double> in = contact::sphere_on_fixed<double>(
+          overlap, {wall.normal[0], wall.normal[1], wall.normal[2]}, {p.vx[i], p.vy[i], p.vz[i]},
+          {p.wx[i], p.wy[i], p.wz[i]}, ri, p.inv_mass[i], p.inv_inertia[i]);
+      const PairCoefficients& pc = coefficients(p.material[i], wall.material >= 0 ? wall.material : static_cast<int>(nm_));
+      in.linear_kn = s_.law == ContactLaw::kLinear ? linear_normal_stiffness(s_.linear, pc, in.r_star, in.m_star) : 0.0;
+      const auto f = contact_force(s_.law, s_.linear, pc, in, xi, 0.0);
+      ContactRecord c;
+      c.id = p.id[i], c.kind = ContactRecord::Partner::kPlane, c.partner = wall_[k];
+      c.overlap = overlap;
+      c.normal = {-wall.normal[0], -wall.normal[1], -wall.normal[2]};
+      c.point = add({p.x[i], p.y[i], p.z[i]}, mul(c.normal, ri - 0.5 * overlap));
+      split(c, f.force);
+      out.push_back(c);
+    }
+  }
+  std::sort(out.begin(), out.end(), [](const ContactRecord& a, const ContactRecord& b) {
+    if (a.id != b.id) return a.id < b.id;
+    return a.kind != b.kind ? a.kind < b.kind : a.partner < b.partner;
+  });
+  return out;
+}
+
 }  // namespace cascade

@@ -238,6 +238,7 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
     c.spring = before ? before->spring : Vec3{0, 0, 0};
     const auto out = dem_detail::contact_force(law, linear, pc, in, c.spring.data(), dt);  // advances c.spring
     f.fx[s] += out.force.x, f.fy[s] += out.force.y, f.fz[s] += out.force.z;
+    c.force = {out.force.x, out.force.y, out.force.z};
     f.tx[s] += out.torque_a.x, f.ty[s] += out.torque_a.y, f.tz[s] += out.torque_a.z;
     const Vec3 on_body{-out.force.x, -out.force.y, -out.force.z};
     const Vec3 moment = cross(lever_b, on_body);

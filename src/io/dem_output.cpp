@@ -18,7 +18,7 @@ namespace cascade {
 
 using namespace io_detail;
 
-std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state) {
+std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state, const ContactFields* fields) {
   const Particles& p = state.particles;
   const std::size_t n = p.size();
   const std::string name = frame_name(state.step);
@@ -39,6 +39,12 @@ std::string write_particles_vtp(const std::string& dir, const DemSystem::State& 
   data_array(f, "Float64", "angular_velocity", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", w[c][i]); });
   data_array(f, "Float64", "force", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", state.force(i)[c]); });
   data_array(f, "Int32", "material", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%d ", p.material[i]); });
+  if (fields) {
+    data_array(f, "Float64", "stress", 9, n, [&](std::FILE* o, std::size_t i, int c) {
+      std::fprintf(o, "%.9g ", fields->stress[i][static_cast<std::size_t>(c)]);
+    });
+    data_array(f, "UInt32", "coordination", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%u ", fields->coordination[i]); });
+  }
   std::fputs("      </PointData>\n      <Verts>\n", f);
   data_array(f, "Int64", "connectivity", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i); });
   data_array(f, "Int64", "offsets", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i + 1); });

@@ -461,7 +461,9 @@ void parse_output(const toml::table& root, std::string_view file, Scene& scene) 
   const Particles& p = scene.particles;
   if (const toml::table* out = table(root, "output", file)) {
     Section o(*out, "[output]", file);
-    o.check_unknown({"dir", "every", "trajectory", "checkpoint_every", "keep_checkpoints"});
+    o.check_unknown({"dir", "every", "trajectory", "checkpoint_every", "keep_checkpoints", "contacts", "stress"});
+    scene.output.contacts = o.flag("contacts").value_or(false);
+    scene.output.stress = o.flag("stress").value_or(false);
     read_output(o, scene.output);
     if (o.has("trajectory")) {
       const toml::array* a = o.node("trajectory").as_array();

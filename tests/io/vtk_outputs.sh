@@ -11,11 +11,19 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 dirs=()
-for scene in settling_pile cubes-on-plane spheres-on-cubes sph-dam-break spring-mass-jelly fire-campfire vortex-ring vortex-smoke-ring; do
+for scene in settling_pile cubes-on-plane spheres-on-cubes rotating-drum sph-dam-break spring-mass-jelly fire-campfire vortex-ring vortex-smoke-ring; do
   "$cascade" run "$scenes/$scene.toml" --steps 20 --out "$work/$scene" > "$work/$scene.log" 2>&1 ||
     { cat "$work/$scene.log"; fail "$scene did not run"; }
   dirs+=("$work/$scene")
 done
+
+# Contacts as lines and the particles' stress and coordination ([output] contacts, stress).
+forces="$work/forces.toml"
+sed 's/^\[output\]/[output]\ncontacts = true\nstress = true/' "$scenes/settling_pile.toml" > "$forces"
+"$cascade" run "$forces" --steps 400 --out "$work/forces" > "$work/forces.log" 2>&1 || { cat "$work/forces.log"; fail "contacts output"; }
+ls "$work/forces"/contacts_*.vtp > /dev/null 2>&1 || fail "no contacts_NNNNNN.vtp"
+ls "$work/forces"/contacts_*.csv > /dev/null 2>&1 || fail "no contacts_NNNNNN.csv"
+dirs+=("$work/forces")
 
 # Resumed into its own folder: 40 steps with frames every 10 and checkpoints every 20, resumed
 # from step 20 (the rows and frames after it dropped first), must equal the uninterrupted run.

@@ -210,6 +210,22 @@ class DemSystem {
   /// ignored. Their springs go with them; the rest continue unchanged. One process.
   void remove_particles(std::span<const std::uint32_t> ids);
 
+  /// One contact now (output for analysis): the particle, its partner (another particle, a
+  /// plane wall or, in a World, a mesh body), the point (mid-overlap), the unit normal from the particle
+  /// towards the partner, the force on the particle (normal and tangential parts) and the
+  /// overlap. The forces are the law's at the current positions, velocities and springs.
+  struct ContactRecord {
+    enum class Partner : std::uint8_t { kParticle, kPlane, kBody };
+    std::uint32_t id = 0;
+    Partner kind = Partner::kParticle;
+    std::uint32_t partner = 0;  ///< a particle's id, a plane wall's index or a mesh body's id
+    Vec3 point{}, normal{}, normal_force{}, tangential_force{};
+    double overlap = 0;
+  };
+  /// Every particle and plane contact of the owned particles, each pair once (in the row of its
+  /// lower id), by (id, kind, partner). Allocates (output, not the step).
+  [[nodiscard]] std::vector<ContactRecord> contact_records() const;
+
   /// Between steps (staged runs): gravity from now on; a plane wall taken out (inactive: no
   /// contacts, its springs dropped) or put back; a material's friction, restitution, rolling
   /// friction (its elastic constants and density stay: cascade::Error if they differ).

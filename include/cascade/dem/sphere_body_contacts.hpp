@@ -33,6 +33,7 @@ class SphereBodyContacts {
     Vec3 point{}, normal{};
     double overlap = 0;
     Vec3 spring{};
+    Vec3 force{};  ///< on the sphere (output; not in checkpoints: zero after a restore until the next step)
   };
   [[nodiscard]] const std::vector<Contact>& contacts() const { return contacts_; }
 

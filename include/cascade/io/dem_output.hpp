@@ -11,6 +11,7 @@
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
 #include "cascade/dem/particle_flow.hpp"
+#include "cascade/io/contact_output.hpp"
 #include "cascade/dem/world.hpp"
 
 namespace cascade {
@@ -18,7 +19,9 @@ namespace cascade {
 /// particles_NNNNNN.vtp for a state (DemSystem::state(): every particle, in id order; point
 /// data: id, radius, velocity, angular_velocity, force, material). Returns the file name
 /// (without the directory).
-std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state);
+/// With `fields`: also point data `stress` (9 components, row-major) and `coordination`.
+std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state,
+                                const ContactFields* fields = nullptr);
 
 /// particles_NNNNNN.vtp for a mesh scene (PREFIX_NNNNNN.vtp: bodies_ in a scene that also has
 /// spheres): every body's triangles as polygons (cell data: id, material, fixed; point data:

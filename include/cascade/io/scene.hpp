@@ -28,6 +28,10 @@ struct OutputSettings {
   /// Checkpoints kept in `dir`: the newest this many named checkpoint_NNNNNN.bin (a checkpoint
   /// renamed by the user is never removed); 0 keeps all.
   std::uint64_t keep_checkpoints = 3;
+  /// Every frame also contacts_NNNNNN.vtp and .csv (DEM scenes).
+  bool contacts = false;
+  /// Every frame's particles also carry the Love–Weber stress and the coordination number.
+  bool stress = false;
 };
 
 /// The [render] table: pictures of the frames when the run ends (docs/rendering.md).

@@ -1,0 +1,36 @@
+#pragma once
+/// \file Output for analysis from the contacts of a frame ([output] contacts, stress; formats in
+/// docs/output.md): every contact as a VTK line (force chains in ParaView) and a CSV row, and per
+/// particle the Love–Weber stress σ = (1/V) Σ_c (x_c − x) ⊗ f_c and the coordination number.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cascade/dem/dem_system.hpp"
+#include "cascade/dem/sphere_body_contacts.hpp"
+
+namespace cascade {
+
+using ContactRecord = DemSystem::ContactRecord;
+
+/// The sphere–body contacts of a World as records (partner kind kBody, the body's id).
+[[nodiscard]] std::vector<ContactRecord> body_contact_records(const std::vector<SphereBodyContacts::Contact>& contacts,
+                                                              const RigidBodies& bodies);
+
+/// Per particle of `state` (its order): stress (row-major 3 × 3 [Pa]; tension positive, so the
+/// pressure is −trace / 3) over the particle's own volume, and its number of contacts.
+struct ContactFields {
+  std::vector<std::array<double, 9>> stress;
+  std::vector<std::uint32_t> coordination;
+};
+[[nodiscard]] ContactFields contact_fields(const DemSystem::State& state, const std::vector<ContactRecord>& contacts);
+
+/// DIR/contacts_NNNNNN.vtp (a line per contact from the particle's centre to its partner's, or to
+/// the contact point for a wall or a body; cell data id, partner_kind, partner, force,
+/// normal_force, tangential_force, overlap) and DIR/contacts_NNNNNN.csv; returns the .vtp name.
+std::string write_contacts(const std::string& dir, const DemSystem::State& state,
+                           const std::vector<ContactRecord>& contacts);
+
+}  // namespace cascade

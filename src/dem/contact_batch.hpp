@@ -43,7 +43,7 @@ inline constexpr std::uint32_t kCoefficientDoubles = sizeof(PairCoefficients) / 
 static_assert(sizeof(PairCoefficients) == kCoefficientDoubles * sizeof(double), "PairCoefficients holds doubles only");
 
 // The coefficients of kLanes lanes, gathered from the table by row offsets (in doubles).
-template <class Mask>
+template <bool kExtras, class Mask>
 [[gnu::always_inline]] inline contact::Coefficients<simd::Vec> gather_coefficients(const PairCoefficients* table,
                                                                                   const std::uint32_t* row, Mask m) {
   const double* t = reinterpret_cast<const double*>(table);
@@ -51,15 +51,17 @@ template <class Mask>
     const std::size_t offset = static_cast<std::size_t>(&(table->*member) - t);
     return simd::gather(t + offset, row, m);
   };
+  // Rolling friction and cohesion only where some pair has them: two gathers fewer otherwise.
   return {field(&PairCoefficients::e_star), field(&PairCoefficients::g_star), field(&PairCoefficients::damping),
           field(&PairCoefficients::tangential_damping_ratio), field(&PairCoefficients::friction),
-          field(&PairCoefficients::rolling_friction)};
+          kExtras ? field(&PairCoefficients::rolling_friction) : simd::Vec(0.0),
+          kExtras ? field(&PairCoefficients::cohesion) : simd::Vec(0.0)};
 }
 
 /// The contact law for lanes [0, b.count) of `b`, kLanes at a time in simd::Vec (contact_model's
-/// evaluate; the scalar callers instantiate the same source with double). kRolling: some pair
-/// has rolling friction (without, the term is left out).
-template <ContactLaw kLaw, bool kRolling>
+/// evaluate; the scalar callers instantiate the same source with double). kExtras: some pair
+/// has rolling friction or cohesion (without, the terms are left out).
+template <ContactLaw kLaw, bool kExtras>
 void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiffness& linear, double dt) {
   using simd::Vec;
   constexpr int kLanes = static_cast<int>(Vec::kLanes);
@@ -87,7 +89,7 @@ void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiff
         at(src.inv_mass, j), at(src.inv_inertia, j));
     if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = Vec::load(b.linear_kn + l0);
     const std::uint32_t* k3 = spring + l0;
-    const auto out = contact::evaluate<kLaw, kRolling>(p, gather_coefficients(src.coefficients, row + l0, m),
+    const auto out = contact::evaluate<kLaw, kExtras>(p, gather_coefficients<kExtras>(src.coefficients, row + l0, m),
                                                        linear.tangential_ratio, dt,
                                                        at3(src.springs, src.springs + 1, src.springs + 2, k3));
     out.spring.x.store(out_spring[0] + l0), out.spring.y.store(out_spring[1] + l0), out.spring.z.store(out_spring[2] + l0);
@@ -114,7 +116,7 @@ struct WallBatch {
 
 /// The wall contacts of lanes [0, b.count), kLanes at a time: a rigid plane (infinite mass and
 /// radius), the particle on side A.
-template <ContactLaw kLaw, bool kRolling>
+template <ContactLaw kLaw, bool kExtras>
 void wall_batch(WallBatch& b, const ContactSources& src, double* wall_springs, const LinearStiffness& linear, double dt) {
   using simd::Vec;
   constexpr int kLanes = static_cast<int>(Vec::kLanes);
@@ -137,7 +139,7 @@ void wall_batch(WallBatch& b, const ContactSources& src, double* wall_springs, c
         at(src.inv_inertia, i));
     if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = Vec::load(b.linear_kn + l0);
     const std::uint32_t* k3 = spring + l0;
-    const auto out = contact::evaluate<kLaw, kRolling>(p, gather_coefficients(src.coefficients, row + l0, m),
+    const auto out = contact::evaluate<kLaw, kExtras>(p, gather_coefficients<kExtras>(src.coefficients, row + l0, m),
                                                        linear.tangential_ratio, dt,
                                                        at3(wall_springs, wall_springs + 1, wall_springs + 2, k3));
     out.spring.x.store(out_spring[0] + l0), out.spring.y.store(out_spring[1] + l0), out.spring.z.store(out_spring[2] + l0);

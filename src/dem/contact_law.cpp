@@ -25,6 +25,7 @@ PairCoefficients pair_coefficients(ContactLaw law, const Material& a, const Mate
   c.restitution = b ? 0.5 * (a.restitution + b->restitution) : a.restitution;
   c.friction = b ? 0.5 * (a.friction + b->friction) : a.friction;
   c.rolling_friction = b ? 0.5 * (a.rolling_friction + b->rolling_friction) : a.rolling_friction;
+  c.cohesion = b ? std::sqrt(a.cohesion_energy_density * b->cohesion_energy_density) : a.cohesion_energy_density;
   c.damping = restitution_damping(law, c.restitution);
   c.tangential_damping_ratio = std::sqrt(4.0 * c.g_star / c.e_star);
   return c;

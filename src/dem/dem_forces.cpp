@@ -119,7 +119,7 @@ void DemSystem::batched_wall_contacts(std::size_t b, std::size_t e) {
   double* __restrict tz = p_.tz.data();
   dem_detail::WallBatch batch;
   auto flush = [&] {
-    if (any_rolling_)
+    if (any_extras_)
       dem_detail::wall_batch<kLaw, true>(batch, src, wall_xi_.data(), s_.linear, s_.dt);
     else
       dem_detail::wall_batch<kLaw, false>(batch, src, wall_xi_.data(), s_.linear, s_.dt);
@@ -243,7 +243,7 @@ void DemSystem::contact_batch(dem_detail::ContactBatch& b) {
                                                1.0 / (p.inv_mass[i] + p.inv_mass[j]));
     }
   // Without rolling friction anywhere the kernel leaves out its square root and divisions.
-  if (any_rolling_)
+  if (any_extras_)
     dem_detail::contact_batch<kLaw, true>(b, src, s_.linear, s_.dt);
   else
     dem_detail::contact_batch<kLaw, false>(b, src, s_.linear, s_.dt);

@@ -156,14 +156,15 @@ void DemSystem::finish_forces() {
 
 void DemSystem::compute_coefficients() {
   coefficients_.resize((nm_ + 1) * (nm_ + 1));
-  any_rolling_ = false;
+  any_extras_ = false;
   for (std::size_t a = 0; a <= nm_; ++a)
     for (std::size_t b = 0; b <= nm_; ++b) {
       if (a == nm_ && b == nm_) continue;
       const Material& ma = s_.materials[a == nm_ ? b : a];
       const Material* mb = (a == nm_ || b == nm_) ? nullptr : &s_.materials[b];
       coefficients_[a * (nm_ + 1) + b] = pair_coefficients(s_.law, ma, mb);
-      any_rolling_ = any_rolling_ || coefficients_[a * (nm_ + 1) + b].rolling_friction > 0.0;
+      const PairCoefficients& c = coefficients_[a * (nm_ + 1) + b];
+      any_extras_ = any_extras_ || c.rolling_friction > 0.0 || c.cohesion > 0.0;
     }
 }
 

@@ -29,6 +29,8 @@ inline void check_material(const Material& m, std::size_t index) {
     throw Error(who + ": friction must be a number >= 0");
   if (!(m.rolling_friction >= 0.0) || !std::isfinite(m.rolling_friction))
     throw Error(who + ": rolling_friction must be a number >= 0");
+  if (!(m.cohesion_energy_density >= 0.0) || !std::isfinite(m.cohesion_energy_density))
+    throw Error(who + ": cohesion_energy_density must be a number >= 0 [J/m^3]");
 }
 
 

@@ -165,7 +165,7 @@ void parse_events(const toml::table& root, std::string_view file, Scene& scene) 
   for (const toml::table* t : tables(root, "events", file)) {
     Section s(*t, "[[events]]", file);
     s.check_unknown({"time", "step", "action", "wall", "gravity", "material", "friction", "rolling_friction",
-                     "restitution", "velocity", "angular_velocity"});
+                     "restitution", "cohesion_energy_density", "velocity", "angular_velocity"});
     EventDef e;
     e.line = s.line();
     if (s.has("time") == s.has("step")) s.fail("give the event's 'time' [s] or its 'step', one of the two");
@@ -187,8 +187,8 @@ void parse_events(const toml::table& root, std::string_view file, Scene& scene) 
       s.fail(s.node("wall"), "no wall named '" + *name + "' (the walls: " + (names.empty() ? "none" : names) + ")");
     };
     auto only = [&](std::initializer_list<const char*> keys) {
-      for (const char* k : {"wall", "gravity", "material", "friction", "rolling_friction", "restitution", "velocity",
-                            "angular_velocity"})
+      for (const char* k : {"wall", "gravity", "material", "friction", "rolling_friction", "restitution",
+                            "cohesion_energy_density", "velocity", "angular_velocity"})
         if (s.has(k) && std::find_if(keys.begin(), keys.end(), [&](const char* a) { return std::string(a) == k; }) == keys.end())
           s.fail(s.node(k), "'" + std::string(k) + "' does not go with action = \"" + action + "\"");
     };
@@ -201,7 +201,7 @@ void parse_events(const toml::table& root, std::string_view file, Scene& scene) 
       e.action = EventDef::Action::kGravity;
       e.gravity = s.required_vec3("gravity");
     } else if (action == "material") {
-      only({"material", "friction", "rolling_friction", "restitution"});
+      only({"material", "friction", "rolling_friction", "restitution", "cohesion_energy_density"});
       e.action = EventDef::Action::kMaterial;
       e.material = material_index(s, scene.settings.materials, true);
       e.values = scene.settings.materials[static_cast<std::size_t>(e.material)];
@@ -212,9 +212,10 @@ void parse_events(const toml::table& root, std::string_view file, Scene& scene) 
       if (s.has("friction")) e.values.friction = s.required_number("friction");
       if (s.has("rolling_friction")) e.values.rolling_friction = s.required_number("rolling_friction");
       if (s.has("restitution")) e.values.restitution = s.required_number("restitution");
-      if (!(e.values.friction >= 0) || !(e.values.rolling_friction >= 0) ||
+      if (s.has("cohesion_energy_density")) e.values.cohesion_energy_density = s.required_number("cohesion_energy_density");
+      if (!(e.values.friction >= 0) || !(e.values.rolling_friction >= 0) || !(e.values.cohesion_energy_density >= 0) ||
           !(e.values.restitution > 0 && e.values.restitution <= 1))
-        s.fail("friction and rolling_friction must be >= 0, restitution in (0, 1]");
+        s.fail("friction, rolling_friction and cohesion_energy_density must be >= 0, restitution in (0, 1]");
     } else if (action == "motion") {
       // A mesh wall's velocity and angular velocity from then on: a step into its schedule.
       only({"wall", "velocity", "angular_velocity"});

@@ -243,7 +243,8 @@ void parse_broadphase(const toml::table& root, std::string_view file, DemSetting
 void parse_materials(const toml::table& root, std::string_view file, DemSettings& st) {
   for (const toml::table* t : tables(root, "materials", file)) {
     Section m(*t, "[[materials]]", file);
-    m.check_unknown({"name", "density", "youngs_modulus", "poisson_ratio", "restitution", "friction", "rolling_friction"});
+    m.check_unknown({"name", "density", "youngs_modulus", "poisson_ratio", "restitution", "friction", "rolling_friction",
+                     "cohesion_energy_density"});
     Material mat;
     mat.name = m.text("name").value_or("");
     if (mat.name.empty()) m.fail("missing key 'name'");
@@ -259,6 +260,9 @@ void parse_materials(const toml::table& root, std::string_view file, DemSettings
     if (mat.friction < 0.0) m.fail(m.node("friction"), "friction must be >= 0");
     mat.rolling_friction = m.number("rolling_friction").value_or(0.0);
     if (mat.rolling_friction < 0.0) m.fail(m.node("rolling_friction"), "rolling_friction must be >= 0");
+    mat.cohesion_energy_density = m.number("cohesion_energy_density").value_or(0.0);
+    if (!(mat.cohesion_energy_density >= 0.0) || !std::isfinite(mat.cohesion_energy_density))
+      m.fail(m.node("cohesion_energy_density"), "cohesion_energy_density must be a number >= 0 [J/m^3]");
     st.materials.push_back(mat);
   }
   if (st.materials.empty()) throw input_error(file, 1, "no [[materials]]: at least one material is needed");

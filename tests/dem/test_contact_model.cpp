@@ -44,8 +44,10 @@ Case random_case(std::mt19937_64& rng) {
                                      inv_mass2 / (0.4 * r2 * r2));
   k.p.linear_kn = 1e4 * (0.5 + pos(rng));
   const double rolling = pos(rng) < 0.3 ? 0.0 : 0.1 * pos(rng);  // some pairs without
+  const double cohesion = pos(rng) < 0.5 ? 0.0 : 1e5 * pos(rng);  // SJKR on half of them
   k.c = {1e8 * (0.5 + pos(rng)), 4e7 * (0.5 + pos(rng)), 0.5 * pos(rng), 0.8 + 0.1 * pos(rng), 0.6 * pos(rng),
-         rolling};
+         rolling, cohesion};
+  if (pos(rng) < 0.3) k.p.lever_b = 0.0;  // a wall or a mesh face: the plane's contact area
   // Springs: none (a new contact), small (sticks), or long (slides: beyond the cone).
   const double kind = pos(rng);
   const double scale = kind < 0.25 ? 0.0 : kind < 0.6 ? 1e-8 : 1e-4;
@@ -67,7 +69,7 @@ Vec pack(const Case* cases, F field) {
   return Vec::load(x);
 }
 
-template <ContactLaw kLaw, bool kRolling>
+template <ContactLaw kLaw, bool kExtras>
 void expect_simd_equals_scalar(std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   constexpr double kDt = 1e-6, kRatio = 2.0 / 7.0;
@@ -85,13 +87,13 @@ void expect_simd_equals_scalar(std::uint64_t seed) {
     p.inv_inertia_sum = CASCADE_PACK(p.inv_inertia_sum), p.linear_kn = CASCADE_PACK(p.linear_kn);
     Coefficients<Vec> c{CASCADE_PACK(c.e_star), CASCADE_PACK(c.g_star), CASCADE_PACK(c.damping),
                         CASCADE_PACK(c.tangential_damping_ratio), CASCADE_PACK(c.friction),
-                        CASCADE_PACK(c.rolling_friction)};
+                        CASCADE_PACK(c.rolling_friction), CASCADE_PACK(c.cohesion)};
     Lanes3<Vec> spring{CASCADE_PACK(spring.x), CASCADE_PACK(spring.y), CASCADE_PACK(spring.z)};
 #undef CASCADE_PACK
-    const auto wide = contact::evaluate<kLaw, kRolling>(p, c, kRatio, kDt, spring);
+    const auto wide = contact::evaluate<kLaw, kExtras>(p, c, kRatio, kDt, spring);
     for (std::size_t l = 0; l < kLanes; ++l) {
       const Case& k = cases[l];
-      const auto one = contact::evaluate<kLaw, kRolling>(k.p, k.c, kRatio, kDt, k.spring);
+      const auto one = contact::evaluate<kLaw, kExtras>(k.p, k.c, kRatio, kDt, k.spring);
       const double scalar[] = {one.fn, one.force.x, one.force.y, one.force.z, one.torque_a.x, one.torque_a.y,
                                one.torque_a.z, one.torque_b.x, one.torque_b.y, one.torque_b.z, one.spring.x,
                                one.spring.y, one.spring.z};
@@ -115,7 +117,7 @@ TEST(ContactModel, AtRestTheNormalForceIsTheElasticOne) {
   ContactPoint<double> p{};
   p.delta = 2e-6, p.n = {0, 0, 1}, p.r_star = 1e-3, p.m_star = 1e-5, p.lever_a = 1e-3, p.lever_b = 1e-3;
   p.inv_inertia_sum = 1e6, p.linear_kn = 3e4;
-  const Coefficients<double> c{1e8, 4e7, 0.3, 0.9, 0.5, 0.1};
+  const Coefficients<double> c{1e8, 4e7, 0.3, 0.9, 0.5, 0.1, 0.0};
   Lanes3<double> spring{0, 0, 0};
   const auto hertz = contact::evaluate<ContactLaw::kHertzMindlin, true>(p, c, 2.0 / 7.0, 1e-6, spring);
   EXPECT_NEAR(hertz.fn, 4.0 / 3.0 * 1e8 * std::sqrt(1e-3) * std::pow(2e-6, 1.5), 1e-12 * hertz.fn);
@@ -131,7 +133,7 @@ TEST(ContactModel, AContactNeverPulls) {
   ContactPoint<double> p{};
   p.delta = 1e-7, p.n = {0, 0, 1}, p.v_rel = {0, 0, 10.0}, p.r_star = 1e-3, p.m_star = 1e-5;
   p.lever_a = p.lever_b = 1e-3, p.inv_inertia_sum = 1e6, p.linear_kn = 3e4;
-  const Coefficients<double> c{1e8, 4e7, 0.5, 0.9, 0.5, 0.0};
+  const Coefficients<double> c{1e8, 4e7, 0.5, 0.9, 0.5, 0.0, 0.0};
   Lanes3<double> spring{0, 0, 0};
   EXPECT_EQ((contact::evaluate<ContactLaw::kHertzMindlin, true>(p, c, 2.0 / 7.0, 1e-6, spring).fn), 0.0);
   EXPECT_EQ((contact::evaluate<ContactLaw::kLinear, true>(p, c, 2.0 / 7.0, 1e-6, spring).fn), 0.0);
@@ -144,7 +146,7 @@ TEST(ContactModel, SlidingPutsTheForceOnTheConeAgainstTheSlip) {
   ContactPoint<double> p{};
   p.delta = 2e-6, p.n = {0, 0, 1}, p.v_rel = {-3.0, 0, 0}, p.r_star = 1e-3, p.m_star = 1e-5;
   p.lever_a = p.lever_b = 1e-3, p.inv_inertia_sum = 1e6;
-  const Coefficients<double> c{1e8, 4e7, 0.3, 0.9, 0.4, 0.0};
+  const Coefficients<double> c{1e8, 4e7, 0.3, 0.9, 0.4, 0.0, 0.0};
   Lanes3<double> spring{0, 0, 0};
   double fn = 0;
   for (int s = 0; s < 50; ++s) {
@@ -164,7 +166,7 @@ TEST(ContactModel, RollingTorqueOpposesTheSpinAndCannotReverseIt) {
   ContactPoint<double> p{};
   p.delta = 2e-6, p.n = {0, 0, 1}, p.r_star = 1e-3, p.m_star = 1e-5, p.lever_a = p.lever_b = 1e-3;
   p.inv_inertia_sum = 1e6, p.w_rel = {0, 2.0, 0};
-  const Coefficients<double> c{1e8, 4e7, 0.3, 0.9, 0.4, 0.5};
+  const Coefficients<double> c{1e8, 4e7, 0.3, 0.9, 0.4, 0.5, 0.0};
   Lanes3<double> spring{0, 0, 0};
   const double dt = 1e-6;
   const auto out = contact::evaluate<ContactLaw::kHertzMindlin, true>(p, c, 2.0 / 7.0, dt, spring);

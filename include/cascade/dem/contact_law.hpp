@@ -15,6 +15,9 @@ struct Material {
   double restitution = 0.5;      ///< coefficient of normal restitution e in (0, 1]
   double friction = 0.0;         ///< Coulomb sliding friction μ >= 0
   double rolling_friction = 0.0; ///< rolling friction μ_r >= 0 (constant directional torque)
+  /// Simplified JKR cohesion (LIGGGHTS' `cohesion sjkr`): an attraction k·A over the contact
+  /// area A while in contact, k the cohesion energy density [J/m³]; 0: none.
+  double cohesion_energy_density = 0.0;
 };
 
 enum class ContactLaw { kHertzMindlin, kLinear };
@@ -41,10 +44,13 @@ struct PairCoefficients {
   double damping = 0.0;
   /// Hertz–Mindlin: tangential over normal damping, sqrt(k_t / S_n) = sqrt(4 G* / E*).
   double tangential_damping_ratio = 0.0;
+  /// SJKR cohesion energy density k [J/m³] of the pair: sqrt(k_a k_b); a's own against a rigid wall.
+  double cohesion = 0.0;
 };
 
 /// Coefficients for materials a and b (b == nullptr: a rigid wall that only contributes its
-/// geometry). Restitution and friction coefficients are the arithmetic means of the two.
+/// geometry). Restitution and friction coefficients are the arithmetic means of the two, the
+/// cohesion energy density the geometric mean.
 [[nodiscard]] PairCoefficients pair_coefficients(ContactLaw law, const Material& a,
                                                  const Material* b);
 

@@ -62,10 +62,10 @@ struct ContactPoint {
 /// The pair's coefficients, lane by lane (PairCoefficients).
 template <class V>
 struct Coefficients {
-  V e_star, g_star, damping, tangential_damping_ratio, friction, rolling_friction;
+  V e_star, g_star, damping, tangential_damping_ratio, friction, rolling_friction, cohesion;
   static Coefficients of(const PairCoefficients& c) {
     return {V(c.e_star), V(c.g_star), V(c.damping), V(c.tangential_damping_ratio), V(c.friction),
-            V(c.rolling_friction)};
+            V(c.rolling_friction), V(c.cohesion)};
   }
 };
 
@@ -165,12 +165,12 @@ struct ContactForces {
 };
 
 /// The whole law at one contact point: kLaw's normal model, the viscoelastic normal force, the
-/// tangential spring (advanced in place) and, with kRolling, the rolling torque (without, no
-/// pair has rolling friction and the term is left out). `tangential_ratio`: the linear law's
+/// tangential spring (advanced in place) and, with kExtras, the SJKR cohesion and the rolling
+/// torque (without, no pair has cohesion or rolling friction and the terms are left out). `tangential_ratio`: the linear law's
 /// k_t / k_n. Arguments by value: no aliasing for the compiler to fear, and the form a GPU
 /// kernel or a `#pragma omp simd` loop body handles best (there a local whose address is taken
 /// becomes an array per lane, which GCC 12 does not vectorise).
-template <ContactLaw kLaw, bool kRolling, class V>
+template <ContactLaw kLaw, bool kExtras, class V>
 [[gnu::always_inline]] inline ContactForces<V> evaluate(const ContactPoint<V> p, const Coefficients<V> c,
                                                         double tangential_ratio, double dt, const Lanes3<V> spring) {
   const Stiffness<V> k = NormalModel<kLaw>::stiffness(p, c, tangential_ratio);
@@ -185,7 +185,22 @@ template <ContactLaw kLaw, bool kRolling, class V>
   const Lanes3<V> arm = cross(p.n, ft);  // the torque of ft about a centre at lever 1 along n
   out.torque_a = {p.lever_a * arm.x, p.lever_a * arm.y, p.lever_a * arm.z};
   out.torque_b = {p.lever_b * arm.x, p.lever_b * arm.y, p.lever_b * arm.z};
-  if constexpr (kRolling) {
+  if constexpr (kExtras) {
+    // SJKR cohesion: an attraction k A towards B over the contact area A — of the two spheres'
+    // intersection circle (B's radius lever_b > 0, as LIGGGHTS' cohesion sjkr) or of a sphere
+    // cut by a plane (lever_b = 0: a wall or a mesh face). Pairs without it keep their bits.
+    const V ra = p.lever_a, rb = p.lever_b;
+    const auto sphere = rb > V(0.0);
+    const V dist = ra + rb - p.delta;
+    const V dist_safe = select(sphere, dist, V(1.0));
+    const V pair_area = V(0.25 * 3.14159265358979323846) * p.delta * (dist + ra - rb) * (dist - ra + rb) *
+                        (dist + ra + rb) / (dist_safe * dist_safe);
+    const V plane_area = V(3.14159265358979323846) * p.delta * (V(2.0) * ra - p.delta);
+    const V pull = c.cohesion * select(sphere, pair_area, plane_area);
+    const auto cohesive = c.cohesion > V(0.0);
+    const Lanes3<V> f = out.force;
+    out.force = {select(cohesive, f.x + pull * p.n.x, f.x), select(cohesive, f.y + pull * p.n.y, f.y),
+                 select(cohesive, f.z + pull * p.n.z, f.z)};
     // Rolling friction: a torque of magnitude μ_r r* F_n against the relative rotation,
     // limited so that it cannot reverse it within one step; B sees the opposite spin.
     const Lanes3<V> u = p.w_rel;

@@ -238,7 +238,7 @@ class DemSystem {
   void check_particles() const;
   [[nodiscard]] double critical_step_of(std::size_t slot) const;  // Rayleigh (Hertz) or sqrt(m*/k) (linear)
   void check_time_step() const;  // dt against 0.3 of dt_critical_
-  void compute_coefficients();   // coefficients_ and any_rolling_ from the materials
+  void compute_coefficients();   // coefficients_ and any_extras_ from the materials
   void check_walls_at_start() const;  // no particle behind a plane wall or deep in one
   void keep_history();     // the set springs of the owned particles into hist_, by partner id
   void rebuild(bool carry);  // (exchange,) reorder, grid, neighbour list, hist_ carried over
@@ -303,7 +303,7 @@ class DemSystem {
   std::size_t nm_ = 0;
   std::vector<PairCoefficients> coefficients_;  // (nm + 1) x (nm + 1)
   std::vector<std::uint8_t> wall_active_;        // per plane wall: 0 once taken out
-  bool any_rolling_ = false;                     // some pair has rolling friction
+  bool any_extras_ = false;                     // some pair has rolling friction or cohesion
 
   UniformGrid grid_;             // sorts the particles; finds the pairs with kUniform
   MultilevelGrid multilevel_;    // finds the pairs with kMultilevel

@@ -8,6 +8,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/generators.hpp"
+#include "cascade/dem/world.hpp"
 #include "cascade/parallel/processes.hpp"
 
 namespace cascade::bench {
@@ -114,6 +115,58 @@ DemBenchScene dem_bench_world(std::size_t n) {
   return scene;
 }
 
+namespace {
+
+// The floor as a mesh wall: the box's footprint cut into m x m squares of two triangles each,
+// about o.triangles in all, in place of the z-min plane; the scene runs as a World.
+DemBenchResult run_mesh_floor_bench(const DemBenchOptions& o, DemBenchScene scene) {
+  if (process_count() > 1) throw Error("bench dem: --wall mesh runs on one process");
+  if (o.triangles < 2 || o.triangles > 100'000'000) throw Error("bench dem: --triangles must be 2 .. 10^8");
+  DemSettings& s = scene.settings;
+  std::erase_if(s.walls, [](const Wall& w) { return w.normal[2] > 0.5; });  // the floor
+  const auto m = static_cast<std::size_t>(std::ceil(std::sqrt(double(o.triangles) / 2.0)));
+  const double w = s.domain.max[0] - s.domain.min[0], h = s.domain.max[1] - s.domain.min[1];
+  geometry::TriangleMesh floor;
+  for (std::size_t j = 0; j <= m; ++j)
+    for (std::size_t i = 0; i <= m; ++i)
+      floor.vertices.push_back({s.domain.min[0] + w * double(i) / double(m), s.domain.min[1] + h * double(j) / double(m), 0.0});
+  for (std::size_t j = 0; j < m; ++j)
+    for (std::size_t i = 0; i < m; ++i) {
+      const auto a = static_cast<std::uint32_t>(j * (m + 1) + i), b = a + 1, c = a + static_cast<std::uint32_t>(m + 1), d = c + 1;
+      floor.triangles.push_back({a, b, d});
+      floor.triangles.push_back({a, d, c});
+    }
+  WorldDef def;
+  def.spheres = s;
+  def.particles = std::move(scene.particles);
+  def.bodies.dt = s.dt;
+  def.bodies.gravity = s.gravity;
+  def.bodies.materials = s.materials;
+  def.bodies.walls = s.walls;
+  def.bodies.domain = s.domain;
+  def.bodies.domain.min[2] -= 1.0;  // the floor's body position may sit on the box's edge
+  def.shapes = {MeshShape::boundary("floor", floor, 0.0)};
+  def.rigid_bodies.add(static_cast<std::uint32_t>(def.particles.size()), def.shapes[0], 0, &def.bodies.materials[0], 0,
+                       {0, 0, 0}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  const std::size_t n = def.particles.size();
+  World world(std::move(def));
+  world.advance(o.settle_steps);
+  const auto t0 = std::chrono::steady_clock::now();
+  world.advance(o.steps);
+  DemBenchResult r;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.n = n, r.ratio = o.ratio, r.broadphase = o.broadphase, r.rebuild_every_step = o.rebuild_every_step;
+  r.strategy = o.strategy, r.steps = o.steps, r.threads = thread_count(), r.dt = s.dt;
+  r.particle_steps_per_s = double(n) * double(o.steps) / r.seconds;
+  r.contacts = world.stats().contacts;
+  r.bytes_per_particle = double(world.spheres().memory_bytes()) / double(n);
+  r.wall = "mesh";
+  r.triangles = 2 * m * m;
+  return r;
+}
+
+}  // namespace
+
 DemBenchResult run_dem_bench(const DemBenchOptions& o) {
   if (o.n == 0) throw Error("bench dem: --n must be at least 1");
   if (o.threads > 0) set_thread_count(o.threads);
@@ -157,6 +210,8 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
     scene.particles = std::move(kept);
   }
   const std::size_t n = scene.particles.size();
+  if (o.wall != "plane" && o.wall != "mesh") throw Error("bench dem: --wall must be plane or mesh");
+  if (o.wall == "mesh") return run_mesh_floor_bench(o, std::move(scene));
   // Under mpirun: the box split over the processes (every one times the same steps; the
   // slowest counts).
   std::unique_ptr<Halo> halo = make_halo(scene.settings, DecompositionSettings{});
@@ -201,11 +256,11 @@ std::string to_json(const DemBenchResult& r) {
                 "\"particle_steps_per_s\": %.6g, \"contacts\": %zu, \"rebuilds\": %llu, \"bytes_per_particle\": %.1f, "
                 "\"ratio\": %.6g, \"broadphase\": \"%s\", \"rebuild_every_step\": %s, \"strategy\": \"%s\", "
                 "\"processes\": %d, \"imbalance\": %.4g, \"halo_bytes_per_step\": %.6g, \"halo_messages_per_step\": %.4g, "
-                "\"ghosts\": %.6g}",
+                "\"ghosts\": %.6g, \"wall\": \"%s\", \"triangles\": %zu}",
                 r.n, static_cast<unsigned long long>(r.steps), r.threads, r.dt, r.seconds, r.particle_steps_per_s,
                 r.contacts, static_cast<unsigned long long>(r.rebuilds), r.bytes_per_particle, r.ratio,
                 r.broadphase.c_str(), r.rebuild_every_step ? "true" : "false", r.strategy.c_str(), r.processes,
-                r.imbalance, r.halo_bytes_per_step, r.halo_messages_per_step, r.ghosts);
+                r.imbalance, r.halo_bytes_per_step, r.halo_messages_per_step, r.ghosts, r.wall.c_str(), r.triangles);
   return buf;
 }
 

@@ -20,6 +20,10 @@ struct DemBenchOptions {
   std::string broadphase = "uniform";  ///< "uniform" | "multilevel"
   bool rebuild_every_step = false;     ///< the baseline for the Verlet list (no skin)
   std::string strategy = "spatial";    ///< "spatial" | "pairs": the parallel force loop
+  /// "plane" | "mesh": the floor as a plane wall, or as a triangulated mesh wall of about
+  /// `triangles` triangles (spheres against STL geometry: a World).
+  std::string wall = "plane";
+  std::size_t triangles = 100'000;
 };
 
 struct DemBenchResult {
@@ -41,6 +45,8 @@ struct DemBenchResult {
   double halo_bytes_per_step = 0;  ///< sent by process 0 per step (ghost refresh)
   double halo_messages_per_step = 0;
   double ghosts = 0;               ///< ghost copies held by process 0
+  std::string wall = "plane";
+  std::size_t triangles = 0;       ///< of the mesh floor
 };
 
 /// The scene as a TOML text, so that `cascade run` and other codes can be fed the same.

@@ -148,6 +148,11 @@ void add_bench_command(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"spatial", "pairs"}));
   dem->add_flag("--rebuild-every-step", d->bench.rebuild_every_step,
                 "rebuild the grid and the neighbour list every step, no skin (the Verlet list's baseline)");
+  dem->add_option("--wall", d->bench.wall, "the floor: plane | mesh (a triangulated mesh wall; spheres against STL "
+                                           "geometry), default plane")
+      ->check(CLI::IsMember({"plane", "mesh"}));
+  dem->add_option("--triangles", d->bench.triangles, "--wall mesh: about this many triangles in the floor (default 100000)")
+      ->check(CLI::PositiveNumber);
   dem->add_flag("--json", d->json, "print one JSON object");
   dem->add_flag("--print-scene", d->print_scene, "print the scene as TOML instead of running it");
   dem->callback([d, &action] { action = [d] { return run_bench_dem(*d); }; });

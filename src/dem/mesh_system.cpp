@@ -123,6 +123,7 @@ MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, Rig
   set_up_motions();
   active_.assign(b_.size(), 1);
   plane_active_.assign(s_.walls.size(), 1);
+  note_layout_change();
   compute_coefficients();
   // Critical time step sqrt(m*/k) over the pairs that can occur: the lightest pair of moving
   // bodies and the lightest body against a wall.
@@ -196,6 +197,7 @@ void MeshSystem::restore(State st, bool forces_from_state) {
   step_ = st.step;
   time_ = st.time;
   for (std::size_t k = 0; k < motions_.size(); ++k) spin_[k] = motions_[k].at(time_).angular_velocity;
+  note_layout_change();
   check_bodies();  // centres inside the domain
   update_world_triangles();
   compute_forces();
@@ -221,6 +223,7 @@ void MeshSystem::set_active(std::size_t body, bool active) {
   if (body >= b_.size()) throw Error("no body " + std::to_string(body));
   if (b_.inv_mass[body] > 0) throw Error(body_name(b_, body) + ": only walls (fixed bodies) are taken out or put back");
   active_[body] = active ? 1 : 0;
+  note_layout_change();
 }
 
 void MeshSystem::set_plane_active(std::size_t wall, bool active) {
@@ -354,9 +357,20 @@ std::array<Vec3, 2> MeshSystem::momentum() const {
   return {p, l};
 }
 
+void MeshSystem::note_layout_change() {
+  placed_.assign(b_.size(), 0);
+  still_ = true;
+  for (std::size_t i = 0; i < b_.size(); ++i)
+    if (active_[i] && moves(i)) still_ = false;
+  ++layout_version_;
+}
+
 void MeshSystem::update_world_triangles() {
+  // A body whose triangles cannot move (a wall at rest) is placed once, not every step.
   parallel_for(b_.size(), [&](std::size_t begin, std::size_t end, int) {
     for (std::size_t i = begin; i < end; ++i) {
+      if (placed_[i]) continue;
+      if (!moves(i)) placed_[i] = 1;
       const MeshShape& sh = shapes_[static_cast<std::size_t>(b_.shape[i])];
       const Quat q{b_.qw[i], b_.qx[i], b_.qy[i], b_.qz[i]};
       const Vec3 x{b_.x[i], b_.y[i], b_.z[i]};

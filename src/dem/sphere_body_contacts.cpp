@@ -174,21 +174,24 @@ const SphereBodyContacts::Contact* SphereBodyContacts::previous(const Contact& c
 }
 
 void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, double dt) {
-  place_triangles(bodies);
   std::swap(previous_, contacts_);
   contacts_.clear();
   stats_ = Stats{};
   const std::size_t n = spheres.owned_count();
-  if (tri_body_.empty() || n == 0) return;
   double r_max = 0;
   const Particles& p = spheres.particles();
   for (std::size_t s = 0; s < n; ++s) r_max = std::max(r_max, p.radius[s]);
-  // The boxes grown by the largest radius: a sphere touching a triangle has its centre in it.
-  const std::size_t nt = tri_body_.size();
-  for (auto* a : {&lo_x_, &lo_y_, &lo_z_}) for (std::size_t t = 0; t < nt; ++t) (*a)[t] -= r_max;
-  for (auto* a : {&hi_x_, &hi_y_, &hi_z_}) for (std::size_t t = 0; t < nt; ++t) (*a)[t] += r_max;
-  bins_.build({lo_x_.data(), nt}, {lo_y_.data(), nt}, {lo_z_.data(), nt}, {hi_x_.data(), nt}, {hi_y_.data(), nt},
-              {hi_z_.data(), nt}, 2.0 * r_max > 0 ? 2.0 * r_max : 1.0);
+  if (!(cached_ && bodies.still() && bodies.layout_version() == cached_layout_ && r_max == cached_reach_)) {
+    place_triangles(bodies);
+    // The boxes grown by the largest radius: a sphere touching a triangle has its centre in it.
+    const std::size_t nt = tri_body_.size();
+    for (auto* a : {&lo_x_, &lo_y_, &lo_z_}) for (std::size_t t = 0; t < nt; ++t) (*a)[t] -= r_max;
+    for (auto* a : {&hi_x_, &hi_y_, &hi_z_}) for (std::size_t t = 0; t < nt; ++t) (*a)[t] += r_max;
+    bins_.build({lo_x_.data(), nt}, {lo_y_.data(), nt}, {lo_z_.data(), nt}, {hi_x_.data(), nt}, {hi_y_.data(), nt},
+                {hi_z_.data(), nt}, 2.0 * r_max > 0 ? 2.0 * r_max : 1.0);
+    cached_ = bodies.still(), cached_layout_ = bodies.layout_version(), cached_reach_ = r_max;
+  }
+  if (tri_body_.empty() || n == 0) return;
   const int workers = thread_count();
   near_.resize(static_cast<std::size_t>(workers));
   found_.resize(static_cast<std::size_t>(workers));

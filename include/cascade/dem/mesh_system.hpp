@@ -150,6 +150,14 @@ class MeshSystem {
   void set_active(std::size_t body, bool active);
   [[nodiscard]] bool active(std::size_t body) const { return active_[body] != 0; }
   void set_plane_active(std::size_t wall, bool active);
+  /// Whether body i's triangles can move (a free body, a wall with a velocity or a motion).
+  [[nodiscard]] bool moves(std::size_t i) const {
+    return b_.inv_mass[i] > 0 || motion_of_[i] >= 0 || b_.vx[i] != 0 || b_.vy[i] != 0 || b_.vz[i] != 0;
+  }
+  /// Whether no active body moves: the world triangles stay as they are.
+  [[nodiscard]] bool still() const { return still_; }
+  /// Changes whenever the placed triangles may change besides motion (a wall in or out, a restore).
+  [[nodiscard]] std::uint64_t layout_version() const { return layout_version_; }
   void set_material(std::size_t index, const Material& m);
   /// Whether body i has a surface velocity (the contacts then add surface_velocity()).
   [[nodiscard]] bool has_surface_velocity(std::size_t i) const {
@@ -202,6 +210,10 @@ class MeshSystem {
   // Prescribed wall motions: per body its index into motions_ (-1: none); per motion its
   // current angular velocity, whether it turns (triangles rotate), whether its surface moves.
   std::vector<std::uint8_t> active_;        // per body: 0 for a wall taken out
+  std::vector<std::uint8_t> placed_;        // per body: its world triangles are in place and cannot move
+  bool still_ = false;                      // no active body moves
+  std::uint64_t layout_version_ = 0;
+  void note_layout_change();                // placed_ cleared, still_ recomputed, version bumped
   std::vector<std::uint8_t> plane_active_;  // per plane wall: 0 once taken out
   void compute_coefficients();        // damping_ and friction_ from the materials
   std::vector<std::int32_t> motion_of_;

@@ -73,6 +73,11 @@ class SphereBodyContacts {
   // centre cell lists every triangle it may touch.
   AlignedVector<double> lo_x_, lo_y_, lo_z_, hi_x_, hi_y_, hi_z_;
   BoxBins bins_;
+  // While no body moves, the triangles and their bins of the last step serve again: the layout
+  // and the largest radius they were built for.
+  bool cached_ = false;
+  std::uint64_t cached_layout_ = 0;
+  double cached_reach_ = -1;
 
   std::vector<std::vector<Candidate>> near_;     // per worker
   std::vector<std::vector<Found>> found_;        // per worker

@@ -10,7 +10,7 @@ namespace cascade::app {
 
 namespace {
 struct RenderCommandOptions {
-  std::string dir, size = "1280x720", camera, frames = ":", video, style = "auto";
+  std::string dir, size = "1280x720", camera, frames = ":", video, style = "auto", color = "material";
   bool surface = false;
 };
 
@@ -20,12 +20,16 @@ int run_render(const RenderCommandOptions& c) {
   if (!c.camera.empty()) o.camera = parse_camera(c.camera);
   parse_frames(c.frames, o);
   o.style = c.style;
+  o.color = c.color;
   o.video = c.video;
   o.surface = c.surface;
   const RenderSummary s = render_frames(c.dir, o);
   std::printf("%zu picture(s) in %s/render, %dx%d, %.3f s per frame to draw (%zu points in the last); last: %s\n",
               s.frames, c.dir.c_str(), o.width, o.height, s.frames ? s.seconds / double(s.frames) : 0.0, s.points,
               s.last_picture.c_str());
+  if (o.color != "material" && o.color != "id")
+    std::printf("colour: %s from %.6g (dark blue, bottom of the bar) to %.6g (yellow, top)\n", o.color.c_str(), s.color_min,
+                s.color_max);
   if (!o.video.empty()) std::printf("video: %s\n", o.video.c_str());
   return 0;
 }
@@ -45,6 +49,8 @@ void add_render_command(CLI::App& app, Action& action) {
   cmd->add_option("--video", o->video, "also make this .mp4 from the pictures (needs ffmpeg)");
   cmd->add_flag("--surface", o->surface, "also write the water's surface (marching tetrahedra over the kernel-summed "
                                         "density) as render/surface_NNNNNN.obj");
+  cmd->add_option("--color", o->color, "spheres coloured by: material (default) | id | velocity | stress (pressure) | "
+                                       "coordination | any point field of the frames; a colour map with a bar");
   cmd->add_option("--style", o->style, "auto | spheres | mesh | fire | water (default auto: from the frame's fields)")
       ->check(CLI::IsMember({"auto", "spheres", "mesh", "fire", "water"}));
   cmd->callback([o, &action] { action = [o] { return run_render(*o); }; });

@@ -92,6 +92,35 @@ void parse_frames(const std::string& text, RenderOptions& o) {
   }
 }
 
+namespace {
+
+// One number per point of the frame for --color: the field itself, a vector's length, or a
+// tensor's pressure (−trace / 3).
+std::vector<double> field_values(const Frame& f, const std::string& name, const std::string& file) {
+  if (!f.has(name)) {
+    std::string names;
+    for (const auto& [n, v] : f.point_data) names += (names.empty() ? "" : ", ") + n;
+    throw Error(file + ": no point field '" + name + "' to colour by (the frame has: " + names + ")" +
+                (name == "stress" || name == "coordination" ? "; run the scene with [output] stress = true" : ""));
+  }
+  const std::vector<double>& v = f.point_data.at(name);
+  const std::size_t c = f.points > 0 ? v.size() / f.points : 1;
+  std::vector<double> out(f.points);
+  for (std::size_t i = 0; i < f.points; ++i) {
+    const double* x = v.data() + c * i;
+    if (c == 9) out[i] = -(x[0] + x[4] + x[8]) / 3.0;
+    else if (c == 1) out[i] = x[0];
+    else {
+      double s = 0;
+      for (std::size_t k = 0; k < c; ++k) s += x[k] * x[k];
+      out[i] = std::sqrt(s);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 RenderSummary render_frames(const std::string& dir, const RenderOptions& o) {
   const auto series = read_pvd(dir + "/particles.pvd");
   const long n = static_cast<long>(series.size());
@@ -116,13 +145,24 @@ RenderSummary render_frames(const std::string& dir, const RenderOptions& o) {
     camera = render::fit_camera(lo, hi, double(o.width) / o.height);
   }
   RenderSummary summary;
+  // A continuous colour: its range over the first and the last frame (one scale for the film).
+  const bool by_field = o.color != "material" && o.color != "id";
+  if (by_field) {
+    double lo = 1e300, hi = -1e300;
+    for (const long k : {first, last}) {
+      const std::string file = dir + "/" + series[std::size_t(k)].second;
+      for (double v : field_values(read_frame_vtp(file), o.color, file)) lo = std::min(lo, v), hi = std::max(hi, v);
+    }
+    if (!(lo <= hi)) lo = 0, hi = 1;
+    summary.color_min = lo, summary.color_max = hi;
+  }
   for (long k = first; k <= last; ++k) {
     const Frame f = read_frame_vtp(dir + "/" + series[std::size_t(k)].second);
     const render::Style style = style_of(f, o.style);
     std::vector<double> x(f.points), y(f.points), z(f.points);
     for (std::size_t i = 0; i < f.points; ++i) x[i] = f.position[3 * i], y[i] = f.position[3 * i + 1], z[i] = f.position[3 * i + 2];
     std::vector<render::Vec3> vertices;
-    std::vector<double> vorticity_colour;  // must outlive d
+    std::vector<double> vorticity_colour, values;  // must outlive d
     render::Drawable d;
     d.x = x, d.y = y, d.z = z;
     if (f.has("radius")) d.radius = f.point_data.at("radius");
@@ -136,14 +176,19 @@ RenderSummary render_frames(const std::string& dir, const RenderOptions& o) {
         for (double q : w) vorticity_colour.push_back(500 + 2000 * (top > 0 ? q / top : 0));
         d.scalar = vorticity_colour;
       }
-    } else if (style == render::Style::kSpheres && f.has("material")) {
-      d.scalar = f.point_data.at("material");
+    } else if (style == render::Style::kSpheres && by_field) {
+      values = field_values(f, o.color, dir + "/" + series[std::size_t(k)].second);
+      d.value = values;
+      d.value_min = summary.color_min, d.value_max = summary.color_max;
+    } else if (style == render::Style::kSpheres && f.has(o.color)) {
+      d.scalar = f.point_data.at(o.color);
     }
     if (style == render::Style::kMesh) {
       for (std::size_t i = 0; i < f.points; ++i) vertices.push_back({x[i], y[i], z[i]});
       d.vertices = vertices;
       d.triangles = f.triangles;
       if (f.cell_data.count("id")) d.scalar = f.cell_data.at("id");
+      if (f.cell_data.count("fixed")) d.triangle_translucent = f.cell_data.at("fixed");  // walls see-through
     }
     // A world's bodies (bodies_NNNNNN.vtp beside the spheres' frame) drawn with the spheres.
     Frame body_frame;
@@ -155,6 +200,7 @@ RenderSummary render_frames(const std::string& dir, const RenderOptions& o) {
       d.vertices = vertices;
       d.triangles = body_frame.triangles;
       if (body_frame.cell_data.count("material")) d.triangle_scalar = body_frame.cell_data.at("material");
+      if (body_frame.cell_data.count("fixed")) d.triangle_translucent = body_frame.cell_data.at("fixed");
     }
     const auto t0 = std::chrono::steady_clock::now();
     const render::Image img = render::render(d, style, camera, o.width, o.height);

@@ -15,6 +15,10 @@ struct RenderOptions {
   std::string style = "auto";            ///< auto | spheres | mesh | fire | water
   std::string video;                     ///< an .mp4 to make with ffmpeg, if not empty
   bool surface = false;                  ///< also the water's surface, render/surface_NNNNNN.obj
+  /// Spheres coloured by: "material" (default), "id", or a field of the frames — "velocity",
+  /// "stress" (the pressure −trace/3), "coordination" or any point-data name (a vector by its
+  /// length) — through a colour map with a bar, over the range of the first and last frames.
+  std::string color = "material";
 };
 
 /// Renders DIR/particles.pvd's frames into DIR/render/frame_NNNNNN.png (NNNNNN as in the frame's
@@ -24,6 +28,7 @@ struct RenderSummary {
   double seconds = 0;
   std::size_t points = 0;  ///< of the last frame
   std::string last_picture;
+  double color_min = 0, color_max = 0;  ///< the field's range (a continuous --color)
 };
 RenderSummary render_frames(const std::string& dir, const RenderOptions& options);
 

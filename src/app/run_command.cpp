@@ -643,6 +643,7 @@ void render_after_run(const Scene& scene) {
   r.first = scene.render.all_frames ? 0 : -1;
   r.last = -1;
   r.style = scene.render.style;
+  r.color = scene.render.color;
   if (scene.render.camera) {
     const auto& c = *scene.render.camera;
     render::Camera cam;

@@ -59,7 +59,7 @@ RenderSettings parse_render(const toml::table& root, std::string_view file) {
   const toml::table* t = table(root, "render", file);
   if (!t) return r;
   Section s(*t, "[render]", file);
-  s.check_unknown({"size", "frames", "camera", "fov", "style"});
+  s.check_unknown({"size", "frames", "camera", "fov", "style", "color"});
   r.enabled = true;
   if (s.has("size")) {
     const toml::array* a = s.node("size").as_array();
@@ -85,6 +85,8 @@ RenderSettings parse_render(const toml::table& root, std::string_view file) {
     if (!(*f > 1 && *f < 170)) s.fail(s.node("fov"), "fov must lie in 1 .. 170 degrees");
     r.fov_degrees = *f;
   }
+  r.color = s.text("color").value_or("material");
+  if (r.color.empty()) s.fail(s.node("color"), "color must name a field (material, id, velocity, stress, ...)");
   r.style = s.text("style").value_or("auto");
   if (r.style != "auto" && r.style != "spheres" && r.style != "mesh" && r.style != "fire" && r.style != "water")
     s.fail(s.node("style"), "style must be \"auto\", \"spheres\", \"mesh\", \"fire\" or \"water\"");

@@ -78,6 +78,23 @@ std::array<double, 3> palette(double s) {
   return {colours[k][0], colours[k][1], colours[k][2]};
 }
 
+}  // namespace
+
+std::array<double, 3> colour_map(double t) {
+  // A perceptually even ramp (close to viridis): five stops, linear between them.
+  static const double stops[5][3] = {{0.267, 0.005, 0.329}, {0.229, 0.322, 0.546}, {0.128, 0.567, 0.551},
+                                     {0.369, 0.789, 0.383}, {0.993, 0.906, 0.144}};
+  if (!(t >= 0)) t = 0;  // (NaN too)
+  if (t > 1) t = 1;
+  const double x = 4 * t;
+  const int k = std::min(3, int(x));
+  const double f = x - k;
+  return {stops[k][0] + f * (stops[k + 1][0] - stops[k][0]), stops[k][1] + f * (stops[k + 1][1] - stops[k][1]),
+          stops[k][2] + f * (stops[k + 1][2] - stops[k][2])};
+}
+
+namespace {
+
 // Sky: a vertical gradient, lighter towards the top.
 std::array<double, 3> sky(double t) {  // t in [-1, 1]: view direction's vertical component
   const double a = 0.5 * (t + 1.0);
@@ -113,7 +130,9 @@ void draw_spheres(const Drawable& d, const View& v, Image& img, std::vector<doub
       Disc disc;
       if (!project(v, d.x[i], d.y[i], d.z[i], radius_of(d, i), disc)) continue;
       if (disc.sy + disc.rs < r0 || disc.sy - disc.rs > r1) continue;
-      const auto base = palette(d.scalar.empty() ? 0.0 : d.scalar[i]);
+      const auto base = !d.value.empty()
+                            ? colour_map((d.value[i] - d.value_min) / (d.value_max > d.value_min ? d.value_max - d.value_min : 1.0))
+                            : palette(d.scalar.empty() ? 0.0 : d.scalar[i]);
       cover(disc, w, r0, r1, [&](int px, int py, double u, double q) {
         const double nz = std::sqrt(std::max(0.0, 1.0 - u * u - q * q));
         const double z = disc.z - disc.r * nz;
@@ -129,13 +148,16 @@ void draw_spheres(const Drawable& d, const View& v, Image& img, std::vector<doub
 }
 
 // The triangles into img where they are nearer than `depth`; `scalar` colours them per triangle.
-void draw_meshes(const Drawable& d, std::span<const double> scalar, const View& v, Image& img, std::vector<double>& depth) {
+void draw_meshes(const Drawable& d, std::span<const double> scalar, const View& v, Image& img, std::vector<double>& depth,
+                 bool translucent_pass = false) {
   const int w = img.width, h = img.height;
   const Vec3 light_world = normalized({v.right[0] * kLight[0] + v.up[0] * kLight[1] + v.forward[0] * kLight[2],
                                        v.right[1] * kLight[0] + v.up[1] * kLight[1] + v.forward[1] * kLight[2],
                                        v.right[2] * kLight[0] + v.up[2] * kLight[1] + v.forward[2] * kLight[2]});
   by_rows(h, [&](int r0, int r1) {
     for (std::size_t t = 0; t < d.triangles.size(); ++t) {
+      const bool see_through = !d.triangle_translucent.empty() && d.triangle_translucent[t] != 0;
+      if (see_through != translucent_pass) continue;  // opaque ones first, then the see-through over them
       const auto& tri = d.triangles[t];
       double sx[3], sy[3], sz[3];
       bool visible = true;
@@ -168,11 +190,30 @@ void draw_meshes(const Drawable& d, std::span<const double> scalar, const View& 
           const double z = w0 * sz[0] + w1 * sz[1] + w2 * sz[2];
           const std::size_t k = std::size_t(py) * w + px;
           if (!(z < depth[k])) continue;
+          if (see_through) {  // blended over what is behind, which stays visible (no depth written)
+            constexpr float kOpacity = 0.35f;
+            for (int ch = 0; ch < 3; ++ch)
+              img.rgb[3 * k + ch] = kOpacity * float(base[ch] * shade) + (1 - kOpacity) * img.rgb[3 * k + ch];
+            continue;
+          }
           depth[k] = z;
           for (int ch = 0; ch < 3; ++ch) img.rgb[3 * k + ch] = float(base[ch] * shade);
         }
     }
   });
+}
+
+// The colour map as a bar along the right edge, low values at the bottom, with a dark frame.
+void colour_bar(Image& img) {
+  const int h = img.height, w = img.width;
+  const int x0 = w - std::max(12, w / 40) - std::max(8, w / 80), x1 = w - std::max(8, w / 80);
+  const int y0 = h / 8, y1 = h - h / 8;
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x) {
+      const bool frame = y == y0 || y == y1 || x == x0 || x == x1;
+      const auto c = colour_map(double(y1 - y) / std::max(1, y1 - y0));
+      for (int k = 0; k < 3; ++k) img.rgb[3 * (std::size_t(y) * w + x) + k] = frame ? 0.05f : float(c[k]);
+    }
 }
 
 // Spheres, and the triangles of any meshes among them (a world of spheres and bodies), in one
@@ -182,7 +223,11 @@ Image spheres(const Drawable& d, const View& v, int w, int h) {
   background(img);
   std::vector<double> depth(static_cast<std::size_t>(w) * h, std::numeric_limits<double>::infinity());
   draw_spheres(d, v, img, depth);
-  if (!d.triangles.empty()) draw_meshes(d, d.triangle_scalar, v, img, depth);
+  if (!d.triangles.empty()) {
+    draw_meshes(d, d.triangle_scalar, v, img, depth);
+    draw_meshes(d, d.triangle_scalar, v, img, depth, true);
+  }
+  if (!d.value.empty()) colour_bar(img);
   return img;
 }
 
@@ -191,6 +236,7 @@ Image meshes(const Drawable& d, const View& v, int w, int h) {
   background(img);
   std::vector<double> depth(static_cast<std::size_t>(w) * h, std::numeric_limits<double>::infinity());
   draw_meshes(d, d.scalar, v, img, depth);
+  draw_meshes(d, d.scalar, v, img, depth, true);
   return img;
 }
 

@@ -71,6 +71,36 @@ TEST(Renderer, SpheresAndMeshesShareOneDepthBuffer) {
   EXPECT_EQ(img.at(0, 0), empty.at(0, 0));
 }
 
+// A see-through wall (a fixed body) shows the sphere behind it, tinted; the colour map runs
+// from dark blue to yellow and the bar stands at the right edge.
+TEST(Renderer, WallsAreSeeThroughAndFieldsHaveAColourBar) {
+  const double x[] = {0}, y[] = {1.0}, z[] = {0}, r[] = {0.3}, speed[] = {1.0};
+  const Vec3 v[] = {{-1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {-1, 0, 1}};
+  const std::array<std::uint32_t, 3> t[] = {{0, 1, 2}, {0, 2, 3}};
+  const double square_material[] = {0, 0}, fixed[] = {1, 1};
+  Drawable d;
+  d.x = x, d.y = y, d.z = z, d.radius = r;
+  d.vertices = v, d.triangles = t, d.triangle_scalar = square_material;
+  const Image opaque = render(d, Style::kSpheres, looking_down_y(5), 200, 100);
+  d.triangle_translucent = fixed;
+  const Image see_through = render(d, Style::kSpheres, looking_down_y(5), 200, 100);
+  Drawable alone = d;
+  alone.triangles = {};
+  const Image sphere = render(alone, Style::kSpheres, looking_down_y(5), 200, 100);
+  const auto behind = see_through.at(100, 50), hidden = opaque.at(100, 50), bare = sphere.at(100, 50);
+  EXPECT_NE(behind, hidden) << "the sphere shows through the wall";
+  for (int c = 0; c < 3; ++c)  // a mix of the sphere and the wall
+    EXPECT_NEAR(behind[c], 0.35f * hidden[c] + 0.65f * bare[c], 1e-5f);
+  // By a field: the colour map's ends, and the bar.
+  d.value = speed, d.value_min = 0, d.value_max = 1;
+  const Image field = render(d, Style::kSpheres, looking_down_y(5), 200, 100);
+  const auto low = colour_map(0), high = colour_map(1);
+  EXPECT_LT(low[0] + low[1], low[2] + 0.1) << "dark blue";
+  EXPECT_GT(high[0] + high[1], 1.8) << "yellow";
+  const auto top = field.at(200 - 12, 100 / 8 + 2), bottom = field.at(200 - 12, 100 - 100 / 8 - 2);
+  EXPECT_GT(top[1], bottom[1]) << "the bar: high values at the top";
+}
+
 TEST(Renderer, PicturesDoNotDependOnTheThreadCount) {
   std::vector<double> x, y, z, t;
   for (int i = 0; i < 500; ++i) {

@@ -42,6 +42,7 @@ struct RenderSettings {
   std::optional<std::array<double, 6>> camera;  ///< eye, target; absent: fitted
   double fov_degrees = 40;
   std::string style = "auto";
+  std::string color = "material";  ///< spheres coloured by (cascade render --color)
 };
 
 /// A scene of triangulated particles ([[shapes]] and particles with `shape = NAME`).

@@ -52,7 +52,16 @@ struct Drawable {
   /// kSpheres with triangles too (spheres with mesh bodies): the triangles' colour index; the
   /// kMesh style colours them by `scalar`.
   std::span<const double> triangle_scalar;
+  /// Spheres coloured by a continuous field instead (`value`, one per point, through a
+  /// blue–green–yellow map from `value_min` to `value_max`), with a colour bar at the right.
+  std::span<const double> value;
+  double value_min = 0, value_max = 1;
+  /// Per triangle: drawn see-through (walls: 0.35 opacity over what is behind them) when set.
+  std::span<const double> triangle_translucent;
 };
+
+/// The colour map of continuous fields: t in [0, 1] from dark blue through green to yellow.
+[[nodiscard]] std::array<double, 3> colour_map(double t);
 
 /// Renders on all threads (rows are split between the workers; the picture does not depend on
 /// the thread count).

@@ -354,7 +354,8 @@ class FlowRun {
               if (!c.removed.empty()) remove(c.removed);
               if (c.added.size() > 0) add(c.added);
             },
-            [this, &sys] { kept_ = flow_.state(), kept_step_ = sys.step_count(); }};
+            [this, &sys] { kept_ = flow_.state(), kept_step_ = sys.step_count(); },
+            {}};
   }
   /// The counters that go with a state of step `step`: those kept with the last good state of
   /// that step (taken before that step's insertion), else the current ones (a checkpoint is

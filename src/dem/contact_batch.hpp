@@ -51,11 +51,15 @@ template <bool kExtras, class Mask>
     const std::size_t offset = static_cast<std::size_t>(&(table->*member) - t);
     return simd::gather(t + offset, row, m);
   };
-  // Rolling friction and cohesion only where some pair has them: two gathers fewer otherwise.
+  // Rolling friction, cohesion and liquid bridges only where some pair has them: five gathers
+  // fewer otherwise.
   return {field(&PairCoefficients::e_star), field(&PairCoefficients::g_star), field(&PairCoefficients::damping),
           field(&PairCoefficients::tangential_damping_ratio), field(&PairCoefficients::friction),
           kExtras ? field(&PairCoefficients::rolling_friction) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::cohesion) : simd::Vec(0.0)};
+          kExtras ? field(&PairCoefficients::cohesion) : simd::Vec(0.0),
+          kExtras ? field(&PairCoefficients::bridge_tension) : simd::Vec(0.0),
+          kExtras ? field(&PairCoefficients::bridge_volume) : simd::Vec(0.0),
+          kExtras ? field(&PairCoefficients::rupture) : simd::Vec(0.0)};
 }
 
 /// The contact law for lanes [0, b.count) of `b`, kLanes at a time in simd::Vec (contact_model's

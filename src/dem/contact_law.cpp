@@ -26,6 +26,15 @@ PairCoefficients pair_coefficients(ContactLaw law, const Material& a, const Mate
   c.friction = b ? 0.5 * (a.friction + b->friction) : a.friction;
   c.rolling_friction = b ? 0.5 * (a.rolling_friction + b->rolling_friction) : a.rolling_friction;
   c.cohesion = b ? std::sqrt(a.cohesion_energy_density * b->cohesion_energy_density) : a.cohesion_energy_density;
+  auto mean = [&](double Material::*f) { return b ? 0.5 * (a.*f + b->*f) : a.*f; };
+  c.bridge_volume = mean(&Material::liquid_volume);
+  if (c.bridge_volume > 0.0 && mean(&Material::surface_tension) > 0.0) {
+    const double theta = mean(&Material::contact_angle) * std::numbers::pi / 180.0;
+    c.bridge_tension = 2.0 * std::numbers::pi * mean(&Material::surface_tension) * std::cos(theta);
+    c.rupture = (1.0 + 0.5 * theta) * std::cbrt(c.bridge_volume);
+  } else {
+    c.bridge_volume = 0.0;
+  }
   c.damping = restitution_damping(law, c.restitution);
   c.tangential_damping_ratio = std::sqrt(4.0 * c.g_star / c.e_star);
   return c;

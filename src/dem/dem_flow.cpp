@@ -86,7 +86,12 @@ void DemSystem::set_material(std::size_t index, const Material& m) {
     throw Error("material " + old.name + ": density and elastic constants cannot change during a run");
   check_material(m, index);
   s_.materials[index] = m;
+  const double range = range_;
   compute_coefficients();
+  if (range_ != range) {  // a longer (or shorter) bridge: the list's reach follows
+    keep_history();
+    rebuild(true);
+  }
 }
 
 }  // namespace cascade

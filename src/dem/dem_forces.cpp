@@ -61,7 +61,7 @@ void DemSystem::wall_contacts(std::size_t i, double* f, double* t) {
     const double dist = dot(rel, wall.normal.data());
     double* xi = &wall_xi_[3 * std::size_t{k}];
     const double overlap = ri - dist;
-    if (!(overlap > 0.0)) {
+    if (!(overlap > -range_)) {
       xi[0] = xi[1] = xi[2] = 0.0;
       continue;
     }
@@ -139,7 +139,7 @@ void DemSystem::batched_wall_contacts(std::size_t b, std::size_t e) {
       const Wall& wall = s_.walls[wall_[k]];
       const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
       const double overlap = ri - dot(rel, wall.normal.data());
-      if (!(overlap > 0.0)) {
+      if (!(overlap > -range_)) {
         double* xi = &wall_xi_[3 * std::size_t{k}];
         xi[0] = xi[1] = xi[2] = 0.0;
         continue;
@@ -186,6 +186,7 @@ std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& p
   const std::size_t capacity = shares_.size() / 6, n_own = n_own_;
   const double L[3] = {period_[0], period_[1], period_[2]};
   const double iL[3] = {inv_period_[0], inv_period_[1], inv_period_[2]};
+  const double range = range_;
   ContactBatch batch;
   for (std::size_t k = b; k < e; ++k) {
     const std::uint32_t entry_k = list[k];
@@ -197,7 +198,7 @@ std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& p
       dz -= L[2] * std::nearbyint(dz * iL[2]);
     }
     const double d2 = dx * dx + dy * dy + dz * dz;
-    const double reach = pr[i] + pr[j];
+    const double reach = pr[i] + pr[j] + range;  // (range: liquid bridges; 0 without)
     if (d2 < reach * reach) [[unlikely]] {
       const bool shared = j < n_own;  // a ghost's share would go unused
       if (shared && pos == end) {
@@ -378,7 +379,7 @@ void DemSystem::pair_strategy_forces() {
         double d[3] = {x[j] - x[i], y[j] - y[i], z[j] - z[i]};
         min_image(d);
         const double d2 = dot(d, d);
-        const double reach = arrays.radius[i] + arrays.radius[j];
+        const double reach = arrays.radius[i] + arrays.radius[j] + range_;
         double* r = entry + 12 * std::size_t{k};
         double* xi = &xi_[3 * std::size_t{k}];
         if (d2 < reach * reach) {

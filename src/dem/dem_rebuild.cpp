@@ -70,7 +70,7 @@ void DemSystem::rebuild(bool carry) {
   };
 
   GridSpec spec;
-  spec.cell_size = 2.0 * max_radius_ + skin_;
+  spec.cell_size = 2.0 * max_radius_ + skin_ + range_;
   spec.domain = s_.domain;
   spec.periodic = s_.periodic;
   const double* gx = p_.x.data();
@@ -159,7 +159,7 @@ void DemSystem::rebuild(bool carry) {
   // whichever broad phase found the pairs, however the particles are stored and however the
   // domain is split between processes.
   const double* r = p_.radius.data();
-  const double skin = skin_;
+  const double skin = skin_ + range_;  // the list holds pairs within reach of a liquid bridge too
   const std::uint32_t* id = p_.id.data();
   const std::uint32_t* slot = halo_ ? slot_.data() : nullptr;  // grid slot -> slot (null: the same)
   auto listed = [id, n_own](std::uint32_t i, std::uint32_t j) { return id[i] < id[j] && (i < n_own || j < n_own); };
@@ -247,7 +247,7 @@ void DemSystem::rebuild(bool carry) {
       const Wall& wall = s_.walls[w];
       const double dist = (p_.x[i] - wall.point[0]) * wall.normal[0] + (p_.y[i] - wall.point[1]) * wall.normal[1] +
                           (p_.z[i] - wall.point[2]) * wall.normal[2];
-      if (dist < p_.radius[i] + skin_) wall_.push_back(static_cast<std::uint32_t>(w));
+      if (dist < p_.radius[i] + skin_ + range_) wall_.push_back(static_cast<std::uint32_t>(w));
     }
     wall_begin_[i + 1] = static_cast<std::uint32_t>(wall_.size());
   }

@@ -157,6 +157,7 @@ void DemSystem::finish_forces() {
 void DemSystem::compute_coefficients() {
   coefficients_.resize((nm_ + 1) * (nm_ + 1));
   any_extras_ = false;
+  range_ = 0;
   for (std::size_t a = 0; a <= nm_; ++a)
     for (std::size_t b = 0; b <= nm_; ++b) {
       if (a == nm_ && b == nm_) continue;
@@ -164,7 +165,8 @@ void DemSystem::compute_coefficients() {
       const Material* mb = (a == nm_ || b == nm_) ? nullptr : &s_.materials[b];
       coefficients_[a * (nm_ + 1) + b] = pair_coefficients(s_.law, ma, mb);
       const PairCoefficients& c = coefficients_[a * (nm_ + 1) + b];
-      any_extras_ = any_extras_ || c.rolling_friction > 0.0 || c.cohesion > 0.0;
+      any_extras_ = any_extras_ || c.rolling_friction > 0.0 || c.cohesion > 0.0 || c.bridge_volume > 0.0;
+      if (c.bridge_volume > 0.0) range_ = std::max(range_, c.rupture);
     }
 }
 

@@ -31,6 +31,9 @@ inline void check_material(const Material& m, std::size_t index) {
     throw Error(who + ": rolling_friction must be a number >= 0");
   if (!(m.cohesion_energy_density >= 0.0) || !std::isfinite(m.cohesion_energy_density))
     throw Error(who + ": cohesion_energy_density must be a number >= 0 [J/m^3]");
+  if (!(m.surface_tension >= 0.0) || !std::isfinite(m.surface_tension) || !(m.liquid_volume >= 0.0) ||
+      !std::isfinite(m.liquid_volume) || !(m.contact_angle >= 0.0 && m.contact_angle < 90.0))
+    throw Error(who + ": surface_tension and liquid_volume must be numbers >= 0, contact_angle in [0, 90) degrees");
 }
 
 

@@ -65,11 +65,11 @@ void SphereBodyContacts::sphere_contacts(const DemSystem& spheres, const MeshSys
                                          std::vector<Candidate>& near, std::vector<Found>& out) const {
   const Particles& p = spheres.particles();
   const Vec3 x{p.x[s], p.y[s], p.z[s]};
-  const double r = p.radius[s];
+  const double r = p.radius[s], range = spheres.interaction_range();
   // The triangles whose grown bounding sphere reaches the sphere, by (body, triangle).
   near.clear();
   for (const std::uint32_t t : bins_.at(x[0], x[1], x[2])) {
-    const double reach = r + reach_[t];
+    const double reach = r + reach_[t] + range;
     const double ex = centre_x_[t] - x[0], ey = centre_y_[t] - x[1], ez = centre_z_[t] - x[2];
     if (ex * ex + ey * ey + ez * ez > reach * reach) continue;
     Candidate c;
@@ -79,7 +79,7 @@ void SphereBodyContacts::sphere_contacts(const DemSystem& spheres, const MeshSys
     const MeshShape& sh = bodies.shapes()[static_cast<std::size_t>(bodies.bodies().shape[c.body])];
     const Vec3 d = sub(q.point, x);
     c.distance = std::sqrt(dot(d, d));
-    if (!(c.distance < r + sh.margin)) continue;
+    if (!(c.distance < r + sh.margin + range)) continue;  // (range: a liquid bridge's reach)
     c.closest = q.point;
     c.feature = q.feature;
     const auto& tri = sh.mesh.triangles[c.triangle];
@@ -153,7 +153,7 @@ void SphereBodyContacts::sphere_contacts(const DemSystem& spheres, const MeshSys
       n = {-outward[0], -outward[1], -outward[2]};
       overlap = r + sh.margin;
     }
-    if (!(overlap > 0.0)) continue;
+    if (!(overlap > -range)) continue;
     out_c.normal = n;
     out_c.overlap = overlap;
     out_c.point = {x[0] + r * n[0], x[1] + r * n[1], x[2] + r * n[2]};
@@ -181,6 +181,7 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   double r_max = 0;
   const Particles& p = spheres.particles();
   for (std::size_t s = 0; s < n; ++s) r_max = std::max(r_max, p.radius[s]);
+  r_max += spheres.interaction_range();  // how far from a triangle a centre may still feel it
   if (!(cached_ && bodies.still() && bodies.layout_version() == cached_layout_ && r_max == cached_reach_)) {
     place_triangles(bodies);
     // The boxes grown by the largest radius: a sphere touching a triangle has its centre in it.

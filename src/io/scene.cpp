@@ -244,7 +244,7 @@ void parse_materials(const toml::table& root, std::string_view file, DemSettings
   for (const toml::table* t : tables(root, "materials", file)) {
     Section m(*t, "[[materials]]", file);
     m.check_unknown({"name", "density", "youngs_modulus", "poisson_ratio", "restitution", "friction", "rolling_friction",
-                     "cohesion_energy_density"});
+                     "cohesion_energy_density", "surface_tension", "contact_angle", "liquid_volume"});
     Material mat;
     mat.name = m.text("name").value_or("");
     if (mat.name.empty()) m.fail("missing key 'name'");
@@ -263,6 +263,18 @@ void parse_materials(const toml::table& root, std::string_view file, DemSettings
     mat.cohesion_energy_density = m.number("cohesion_energy_density").value_or(0.0);
     if (!(mat.cohesion_energy_density >= 0.0) || !std::isfinite(mat.cohesion_energy_density))
       m.fail(m.node("cohesion_energy_density"), "cohesion_energy_density must be a number >= 0 [J/m^3]");
+    mat.surface_tension = m.number("surface_tension").value_or(0.0);
+    mat.contact_angle = m.number("contact_angle").value_or(0.0);
+    mat.liquid_volume = m.number("liquid_volume").value_or(0.0);
+    if (!(mat.surface_tension >= 0.0) || !std::isfinite(mat.surface_tension))
+      m.fail(m.node("surface_tension"), "surface_tension must be a number >= 0 [N/m]");
+    if (!(mat.contact_angle >= 0.0 && mat.contact_angle < 90.0))
+      m.fail(m.node("contact_angle"), "contact_angle must lie in [0, 90) degrees (a wetting liquid)");
+    if (!(mat.liquid_volume >= 0.0) || !std::isfinite(mat.liquid_volume))
+      m.fail(m.node("liquid_volume"), "liquid_volume must be a number >= 0 [m^3 per bridge]");
+    if ((mat.liquid_volume > 0.0) != (mat.surface_tension > 0.0))
+      m.fail(m.has("liquid_volume") ? m.node("liquid_volume") : m.node("surface_tension"),
+             "a liquid bridge needs both liquid_volume and surface_tension");
     st.materials.push_back(mat);
   }
   if (st.materials.empty()) throw input_error(file, 1, "no [[materials]]: at least one material is needed");

@@ -106,3 +106,67 @@ TEST(Cohesion, ASphereHangsUnderACeilingAndDoesNotCreepOnAFloor) {
 
 }  // namespace
 }  // namespace cascade
+
+namespace cascade {
+namespace {
+
+Material water_wet() {
+  Material m;
+  m.name = "wet";
+  m.density = 2500;
+  m.youngs_modulus = 1e7;
+  m.poisson_ratio = 0.3;
+  m.restitution = 0.3;
+  m.friction = 0.5;
+  m.surface_tension = 0.072;
+  m.contact_angle = 0;
+  m.liquid_volume = 1e-12;  // 1 nl: rupture at V^{1/3} = 0.1 mm
+  return m;
+}
+
+// Willett et al. (2000), equal spheres: F = 2π R γ cos θ / (1 + 2.1 S + 10 S²), S = (s/2) √(R/V).
+TEST(LiquidBridge, TheForceFollowsWillettsCurveUntilItRuptures) {
+  const Material m = water_wet();
+  const PairCoefficients pc = pair_coefficients(ContactLaw::kHertzMindlin, m, &m);
+  EXPECT_NEAR(pc.rupture, 1e-4, 1e-12);
+  const double r = 1e-3, gamma = 0.072, volume = 1e-12;
+  const auto c = Coefficients<double>::of(pc);
+  for (double gap : {0.0, 1e-5, 3e-5, 6e-5, 9e-5, 1.1e-4}) {
+    const double d = 2 * r + gap;
+    const auto p = contact::sphere_pair<double>({d, 0, 0}, d * d, {0, 0, 0}, {0, 0, 0}, r, 1.0, 1.0, {0, 0, 0}, {0, 0, 0},
+                                                r, 1.0, 1.0);
+    const auto out = contact::evaluate<ContactLaw::kHertzMindlin, true>(p, c, 0.0, 1e-6, {0, 0, 0});
+    const double s = 0.5 * gap * std::sqrt(r / volume);
+    const double expected = gap < 1e-4 ? 2 * std::numbers::pi * r * gamma / (1 + 2.1 * s + 10 * s * s) : 0.0;
+    EXPECT_NEAR(out.force.x, expected, 1e-12) << "gap " << gap;  // towards the partner (+x)
+    EXPECT_EQ(out.force.y, 0.0);
+    EXPECT_EQ(out.spring.x, 0.0) << "apart: no spring";
+  }
+}
+
+TEST(LiquidBridge, TwoWetSpheresApartAreDrawnTogetherAndDryOnesStay) {
+  for (bool wet : {true, false}) {
+    DemSettings s;
+    s.dt = 2e-6;
+    Material dry = water_wet();
+    dry.liquid_volume = 0, dry.surface_tension = 0;
+    s.materials = {wet ? water_wet() : dry};
+    s.domain = {{-0.01, -0.01, -0.01}, {0.01, 0.01, 0.01}};
+    Particles p;
+    const double r = 1e-3;
+    p.add(0, r, s.materials[0], 0, {-r - 2e-5, 0, 0}, {}, {});
+    p.add(1, r, s.materials[0], 0, {r + 2e-5, 0, 0}, {}, {});
+    DemSystem sys(s, p);
+    for (int k = 0; k < 5000; ++k) sys.step();
+    const auto st = sys.state();
+    const double gap = st.particles.x[1] - st.particles.x[0] - 2 * r;
+    if (wet) {
+      EXPECT_LT(gap, 0.0) << "the bridge pulled them into contact";
+    } else {
+      EXPECT_NEAR(gap, 4e-5, 1e-15) << "no force at a distance";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace cascade

@@ -28,11 +28,14 @@ struct Case {
   Lanes3<double> spring;
 };
 
-Case random_case(std::mt19937_64& rng) {
+// extras: rolling friction, SJKR cohesion and liquid bridges on some pairs, and pairs apart
+// within a bridge's reach (only the kExtras law sees those).
+Case random_case(std::mt19937_64& rng, bool extras = true) {
   std::uniform_real_distribution<double> u(-1.0, 1.0), pos(0.0, 1.0);
   Case k;
   const double r1 = 1e-3 * (0.5 + pos(rng)), r2 = 1e-3 * (0.5 + pos(rng));
-  const double overlap = 1e-5 * pos(rng);
+  const bool wet = extras && pos(rng) < 0.4, apart = wet && pos(rng) < 0.5;
+  const double overlap = apart ? -1e-4 * pos(rng) : 1e-5 * pos(rng);
   Lanes3<double> d{u(rng), u(rng), u(rng)};
   const double len = std::sqrt(contact::dot(d, d));
   const double dist = r1 + r2 - overlap;
@@ -48,6 +51,7 @@ Case random_case(std::mt19937_64& rng) {
   k.c = {1e8 * (0.5 + pos(rng)), 4e7 * (0.5 + pos(rng)), 0.5 * pos(rng), 0.8 + 0.1 * pos(rng), 0.6 * pos(rng),
          rolling, cohesion};
   if (pos(rng) < 0.3) k.p.lever_b = 0.0;  // a wall or a mesh face: the plane's contact area
+  if (wet) k.c.bridge_tension = 0.45 * pos(rng), k.c.bridge_volume = 1e-12 * (0.5 + pos(rng)), k.c.rupture = 8e-5;
   // Springs: none (a new contact), small (sticks), or long (slides: beyond the cone).
   const double kind = pos(rng);
   const double scale = kind < 0.25 ? 0.0 : kind < 0.6 ? 1e-8 : 1e-4;
@@ -75,7 +79,7 @@ void expect_simd_equals_scalar(std::uint64_t seed) {
   constexpr double kDt = 1e-6, kRatio = 2.0 / 7.0;
   for (int round = 0; round < 500; ++round) {
     Case cases[kLanes];
-    for (auto& c : cases) c = random_case(rng);
+    for (auto& c : cases) c = random_case(rng, kExtras);
 #define CASCADE_PACK(expr) pack(cases, [](const Case& k) { return k.expr; })
     ContactPoint<Vec> p;
     p.delta = CASCADE_PACK(p.delta);
@@ -87,7 +91,8 @@ void expect_simd_equals_scalar(std::uint64_t seed) {
     p.inv_inertia_sum = CASCADE_PACK(p.inv_inertia_sum), p.linear_kn = CASCADE_PACK(p.linear_kn);
     Coefficients<Vec> c{CASCADE_PACK(c.e_star), CASCADE_PACK(c.g_star), CASCADE_PACK(c.damping),
                         CASCADE_PACK(c.tangential_damping_ratio), CASCADE_PACK(c.friction),
-                        CASCADE_PACK(c.rolling_friction), CASCADE_PACK(c.cohesion)};
+                        CASCADE_PACK(c.rolling_friction), CASCADE_PACK(c.cohesion),
+                        CASCADE_PACK(c.bridge_tension), CASCADE_PACK(c.bridge_volume), CASCADE_PACK(c.rupture)};
     Lanes3<Vec> spring{CASCADE_PACK(spring.x), CASCADE_PACK(spring.y), CASCADE_PACK(spring.z)};
 #undef CASCADE_PACK
     const auto wide = contact::evaluate<kLaw, kExtras>(p, c, kRatio, kDt, spring);

@@ -18,6 +18,11 @@ struct Material {
   /// Simplified JKR cohesion (LIGGGHTS' `cohesion sjkr`): an attraction k·A over the contact
   /// area A while in contact, k the cohesion energy density [J/m³]; 0: none.
   double cohesion_energy_density = 0.0;
+  /// A liquid bridge between wet surfaces (Willett et al. 2000): the liquid's surface tension
+  /// γ [N/m], its contact angle θ [degrees] and the volume of one bridge V [m³]; 0 volume: dry.
+  double surface_tension = 0.0;
+  double contact_angle = 0.0;
+  double liquid_volume = 0.0;
 };
 
 enum class ContactLaw { kHertzMindlin, kLinear };
@@ -46,6 +51,11 @@ struct PairCoefficients {
   double tangential_damping_ratio = 0.0;
   /// SJKR cohesion energy density k [J/m³] of the pair: sqrt(k_a k_b); a's own against a rigid wall.
   double cohesion = 0.0;
+  /// The liquid bridge (means of the two materials; a's own against a rigid wall): 2π γ cos θ,
+  /// the bridge volume V and the rupture distance (1 + θ/2) V^{1/3} (Lian et al. 1993).
+  double bridge_tension = 0.0;
+  double bridge_volume = 0.0;
+  double rupture = 0.0;
 };
 
 /// Coefficients for materials a and b (b == nullptr: a rigid wall that only contributes its

@@ -31,6 +31,12 @@ template <class M>
   return a & b;
 }
 [[gnu::always_inline]] inline bool both(bool a, bool b) { return a && b; }
+/// Either mask (lane-wise or).
+template <class M>
+[[gnu::always_inline]] inline M either(const M& a, const M& b) {
+  return a | b;
+}
+[[gnu::always_inline]] inline bool either(bool a, bool b) { return a || b; }
 
 /// Three components, each a lane value.
 template <class V>
@@ -63,9 +69,10 @@ struct ContactPoint {
 template <class V>
 struct Coefficients {
   V e_star, g_star, damping, tangential_damping_ratio, friction, rolling_friction, cohesion;
+  V bridge_tension{0.0}, bridge_volume{0.0}, rupture{0.0};
   static Coefficients of(const PairCoefficients& c) {
     return {V(c.e_star), V(c.g_star), V(c.damping), V(c.tangential_damping_ratio), V(c.friction),
-            V(c.rolling_friction), V(c.cohesion)};
+            V(c.rolling_friction), V(c.cohesion), V(c.bridge_tension), V(c.bridge_volume), V(c.rupture)};
   }
 };
 
@@ -171,8 +178,12 @@ struct ContactForces {
 /// kernel or a `#pragma omp simd` loop body handles best (there a local whose address is taken
 /// becomes an array per lane, which GCC 12 does not vectorise).
 template <ContactLaw kLaw, bool kExtras, class V>
-[[gnu::always_inline]] inline ContactForces<V> evaluate(const ContactPoint<V> p, const Coefficients<V> c,
+[[gnu::always_inline]] inline ContactForces<V> evaluate(const ContactPoint<V> p_in, const Coefficients<V> c,
                                                         double tangential_ratio, double dt, const Lanes3<V> spring) {
+  // With liquid bridges a pair may be evaluated apart (δ < 0, within the rupture distance):
+  // the solid law then sees no overlap, no spring (below), and only the bridge pulls.
+  ContactPoint<V> p = p_in;
+  if constexpr (kExtras) p.delta = select(p_in.delta > V(0.0), p_in.delta, V(0.0));
   const Stiffness<V> k = NormalModel<kLaw>::stiffness(p, c, tangential_ratio);
   const V vn = dot(p.v_rel, p.n);
   const V fn = viscoelastic_normal(k, vn);
@@ -196,11 +207,24 @@ template <ContactLaw kLaw, bool kExtras, class V>
     const V pair_area = V(0.25 * 3.14159265358979323846) * p.delta * (dist + ra - rb) * (dist - ra + rb) *
                         (dist + ra + rb) / (dist_safe * dist_safe);
     const V plane_area = V(3.14159265358979323846) * p.delta * (V(2.0) * ra - p.delta);
-    const V pull = c.cohesion * select(sphere, pair_area, plane_area);
-    const auto cohesive = c.cohesion > V(0.0);
+    V pull = c.cohesion * select(sphere, pair_area, plane_area);
+    // The liquid bridge (Willett et al. 2000): F = 2π R γ cos θ / (1 + 2.1 S + 10 S²) with
+    // S = (s/2) √(R/V), s the gap, R = 2 r* (a sphere on a plane: 2 r), until s reaches the
+    // rupture distance; in contact s = 0.
+    const V gap = select(p_in.delta < V(0.0), -p_in.delta, V(0.0));
+    const auto wet = c.bridge_volume > V(0.0);
+    const V radius = V(2.0) * p.r_star;
+    const V s_plus = V(0.5) * gap * vsqrt(radius / select(wet, c.bridge_volume, V(1.0)));
+    const V bridge = c.bridge_tension * radius / (V(1.0) + V(2.1) * s_plus + V(10.0) * s_plus * s_plus);
+    pull = pull + select(both(wet, gap < c.rupture), bridge, V(0.0));
+    const auto cohesive = either(both(c.cohesion > V(0.0), p_in.delta > V(0.0)), wet);
     const Lanes3<V> f = out.force;
     out.force = {select(cohesive, f.x + pull * p.n.x, f.x), select(cohesive, f.y + pull * p.n.y, f.y),
                  select(cohesive, f.z + pull * p.n.z, f.z)};
+    // Apart, the spring is let go (it starts afresh at the next touch).
+    const auto touching = p_in.delta > V(0.0);
+    out.spring = {select(touching, out.spring.x, V(0.0)), select(touching, out.spring.y, V(0.0)),
+                  select(touching, out.spring.z, V(0.0))};
     // Rolling friction: a torque of magnitude μ_r r* F_n against the relative rotation,
     // limited so that it cannot reverse it within one step; B sees the opposite spin.
     const Lanes3<V> u = p.w_rel;

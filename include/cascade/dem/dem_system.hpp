@@ -232,6 +232,9 @@ class DemSystem {
   void set_gravity(const Vec3& g) { s_.gravity = g; }
   void set_wall_active(std::size_t wall, bool active);
   [[nodiscard]] bool wall_active(std::size_t wall) const { return wall_active_[wall] != 0; }
+  /// How far apart two surfaces still interact (the longest liquid bridge's rupture distance;
+  /// 0: only in contact).
+  [[nodiscard]] double interaction_range() const { return range_; }
   void set_material(std::size_t index, const Material& m);
 
  private:
@@ -303,6 +306,7 @@ class DemSystem {
   std::size_t nm_ = 0;
   std::vector<PairCoefficients> coefficients_;  // (nm + 1) x (nm + 1)
   std::vector<std::uint8_t> wall_active_;        // per plane wall: 0 once taken out
+  double range_ = 0;  // how far apart surfaces still interact: the longest liquid bridge (0: in contact only)
   bool any_extras_ = false;                     // some pair has rolling friction or cohesion
 
   UniformGrid grid_;             // sorts the particles; finds the pairs with kUniform

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <csignal>
-#include <functional>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -20,13 +19,12 @@
 #include "commands.hpp"
 #include "default_scene.hpp"
 #include "render_frames.hpp"
+#include "run_hooks.hpp"
+#include "time_loop.hpp"
 
 namespace cascade::app {
 
 namespace {
-
-volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void on_interrupt(int) { g_interrupted = 1; }
 
 struct RunOptions {
   std::string scene;
@@ -35,179 +33,6 @@ struct RunOptions {
   std::optional<std::uint64_t> steps;
   std::string resume;
 };
-
-using Clock = std::chrono::steady_clock;
-
-// Step, simulated time, steps/s and ETA: redrawn in place on a terminal, otherwise a plain
-// line every tenth of the run.
-class Progress {
- public:
-  Progress(std::uint64_t first, std::uint64_t last)
-      : first_(first), last_(last), terminal_(isatty(STDERR_FILENO) != 0), start_(Clock::now()), shown_(start_) {}
-  void update(std::uint64_t step, double time) {
-    const auto now = Clock::now();
-    const bool due = terminal_ ? now - shown_ > std::chrono::milliseconds(200)
-                               : (step - first_) * 10 / std::max<std::uint64_t>(1, last_ - first_) > tenth_;
-    if (!due && step != last_) return;
-    shown_ = now;
-    tenth_ = (step - first_) * 10 / std::max<std::uint64_t>(1, last_ - first_);
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
-    const double rate = elapsed > 0 ? double(step - first_) / elapsed : 0.0;
-    const double eta = rate > 0 ? double(last_ - step) / rate : 0.0;
-    const double fraction = double(step - first_) / double(std::max<std::uint64_t>(1, last_ - first_));
-    if (terminal_) {
-      char bar[31];
-      const int filled = static_cast<int>(fraction * 30);
-      for (int i = 0; i < 30; ++i) bar[i] = i < filled ? '#' : '.';
-      bar[30] = 0;
-      std::fprintf(stderr, "\r[%s] step %llu/%llu  t = %.4g s  %.0f steps/s  ETA %.0f s   ", bar,
-                   static_cast<unsigned long long>(step), static_cast<unsigned long long>(last_), time, rate, eta);
-      if (step == last_) std::fputc('\n', stderr);
-    } else {
-      std::fprintf(stderr, "step %llu/%llu (%3.0f%%)  t = %.4g s  %.0f steps/s  ETA %.0f s\n",
-                   static_cast<unsigned long long>(step), static_cast<unsigned long long>(last_), 100 * fraction,
-                   time, rate, eta);
-    }
-    std::fflush(stderr);
-  }
-  void finish_line() const {
-    if (terminal_) std::fputc('\n', stderr);
-  }
-
- private:
-  std::uint64_t first_, last_;
-  bool terminal_;
-  Clock::time_point start_, shown_;
-  std::uint64_t tenth_ = 0;
-};
-
-// The time loop both kinds of scene share: frames every `every` steps, the last good state kept
-// (written as a checkpoint if the run blows up), checkpoints every `checkpoint_every` steps and
-// at the end, Ctrl-C saving the state. `checkpoint(state)` writes one and returns its path.
-struct LoopResult {
-  int status = 0;
-  double wall = 0;
-  std::uint64_t steps_done = 0;
-};
-
-// What happens at step boundaries besides stepping (insertion and outlets): `next(step)` is the
-// first step after `step` with work, `at(step)` does it, `keep()` remembers its state with the
-// last good one.
-struct Boundaries {
-  std::function<std::uint64_t(std::uint64_t)> next;
-  std::function<void(std::uint64_t)> at;
-  std::function<void()> keep;
-  std::function<bool(std::uint64_t)> checkpoint;  // an [[events]] checkpoint at this step
-};
-
-// Both hooks in turn (events first, then insertion and outlets).
-Boundaries both(Boundaries a, Boundaries b) {
-  if (!a.at) return b;
-  if (!b.at) return a;
-  return {[a, b](std::uint64_t s) { return std::min(a.next(s), b.next(s)); },
-          [a, b](std::uint64_t s) { a.at(s), b.at(s); },
-          [a, b] {
-            if (a.keep) a.keep();
-            if (b.keep) b.keep();
-          },
-          [a, b](std::uint64_t s) { return (a.checkpoint && a.checkpoint(s)) || (b.checkpoint && b.checkpoint(s)); }};
-}
-
-template <class System, class Frame, class Checkpoint>
-LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t n, double dt, const char* noun,
-                     Frame&& frame, Checkpoint&& checkpoint, double warn_above = 0.15, const Boundaries& between = {}) {
-  const double ratio = dt / sys.critical_time_step();
-  const bool root = process_rank() == 0;  // the others run quietly
-  if (ratio > warn_above && root)
-    std::fprintf(stderr, "cascade run: warning: dt is %.2f of the critical time step %.3g s (above %.2g)\n", ratio,
-                 sys.critical_time_step(), warn_above);
-  if (sys.step_count() > scene.steps)
-    throw Error("the checkpoint is at step " + std::to_string(sys.step_count()) + ", beyond the run's " +
-                std::to_string(scene.steps) + " steps");
-  const std::uint64_t every = scene.output.every > 0 ? scene.output.every : std::max<std::uint64_t>(1, scene.steps / 100);
-  if (!resuming) frame();
-  if (root)
-    std::fprintf(stderr, "cascade run: %s, %zu %s, %llu steps of %.3g s (%.2f of the critical step), %d process(es) x %d thread(s), output in %s\n",
-                 scene.source.c_str(), n, noun, static_cast<unsigned long long>(scene.steps), dt, ratio, process_count(),
-                 thread_count(), scene.output.dir.c_str());
-  // Every checkpoint written, then the old ones beyond [output] keep_checkpoints removed.
-  auto save = [&](const typename System::State& state) {
-    const std::string path = checkpoint(state);
-    if (root && scene.output.keep_checkpoints > 0) prune_checkpoints(scene.output.dir, scene.output.keep_checkpoints, path);
-    note_progress(sys.step_count(), path);  // for the message should another process be lost
-    return path;
-  };
-  if (between.at) between.at(sys.step_count());  // what is due where the run starts (or resumes)
-  typename System::State last_good = sys.state();
-  if (between.keep) between.keep();
-  g_interrupted = 0;
-  auto previous = std::signal(SIGINT, on_interrupt);
-  const std::uint64_t first = sys.step_count();
-  Progress progress(first, scene.steps);
-  const auto start = Clock::now();
-  LoopResult r;
-  while (sys.step_count() < scene.steps) {
-    try {
-      // Up to the next frame, checkpoint or the end, and at most kChunk steps between looks at
-      // the progress bar and Ctrl-C; a system with advance() runs them with fused kick passes.
-      constexpr std::uint64_t kChunk = 32;
-      const std::uint64_t now = sys.step_count();
-      std::uint64_t next = std::min({scene.steps, (now / every + 1) * every, now + kChunk});
-      if (const std::uint64_t c = scene.output.checkpoint_every; c > 0) next = std::min(next, (now / c + 1) * c);
-      if (between.next) next = std::min(next, between.next(now));
-      if constexpr (requires { sys.advance(next - now); })
-        sys.advance(next - now);
-      else
-        for (std::uint64_t s = now; s < next; ++s) sys.step();
-    } catch (const Error& e) {
-      progress.finish_line();
-      std::signal(SIGINT, previous);
-      const std::string path = save(last_good);
-      const std::string message = std::string(e.what()) + "\nthe last good state (step " +
-                                  std::to_string(last_good.step) + ") is in " + path +
-                                  "; resume with --resume after fixing the scene";
-      if (dynamic_cast<const CollectiveError*>(&e)) throw CollectiveError(message);
-      throw Error(message);
-    }
-    const std::uint64_t step = sys.step_count();
-    if (step % every == 0 || step == scene.steps) {
-      frame();
-      last_good = sys.state();
-      if (between.keep) between.keep();
-    }
-    if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0) save(sys.state());
-    // Insertion and outlets after the frame and the checkpoint of this step: a run resumed
-    // from that checkpoint does them first, the same way.
-    if (between.checkpoint && between.checkpoint(step) && !(scene.output.checkpoint_every > 0 &&
-                                                            step % scene.output.checkpoint_every == 0))
-      save(sys.state());
-    if (between.at && step < scene.steps) {
-      try {
-        between.at(step);
-      } catch (const Error& e) {
-        progress.finish_line();
-        std::signal(SIGINT, previous);
-        throw Error(std::string(e.what()) + " (at step " + std::to_string(step) + ")");
-      }
-    }
-    if (root) progress.update(step, sys.time());
-    note_progress(step, "");
-    // Under mpirun every process must leave the loop at the same step (the state is gathered).
-    if (process_count() > 1 ? on_any_process(g_interrupted != 0) : g_interrupted != 0) {
-      progress.finish_line();
-      const std::string path = save(sys.state());
-      std::fprintf(stderr, "cascade run: interrupted at step %llu; state saved in %s\n",
-                   static_cast<unsigned long long>(step), path.c_str());
-      r.status = 130;
-      break;
-    }
-  }
-  std::signal(SIGINT, previous);
-  if (r.status == 0) save(sys.state());  // the final state
-  r.wall = std::chrono::duration<double>(Clock::now() - start).count();
-  r.steps_done = sys.step_count() - first;
-  return r;
-}
 
 void print_energies(double kinetic, double rotational, double potential, double elastic) {
   std::printf("energy [J]: kinetic %.6g, rotational %.6g, potential %.6g, elastic %.6g, total %.6g\n", kinetic,
@@ -242,153 +67,6 @@ class ProbeValues {
  private:
   const std::vector<models::Probe>& probes_;
   std::vector<double> values_;
-};
-
-// stats.csv columns NAME_fx, NAME_fy, NAME_fz, NAME_tx, NAME_ty, NAME_tz of every mesh wall
-// after the probes': the force the particles exert on it and its torque about its axis point
-// (a turning wall) or its position (docs/scene-format.md).
-class WallLoads {
- public:
-  WallLoads(const MeshScene& mesh, const MeshSystem& sys, std::vector<std::string> probe_columns)
-      : columns_(std::move(probe_columns)) {
-    const RigidBodies& b = sys.bodies();
-    for (const auto& [id, name] : mesh.wall_names) {
-      for (std::size_t i = 0; i < b.size(); ++i)
-        if (b.id[i] == id) slots_.push_back(i);
-      for (const char* c : {"_fx", "_fy", "_fz", "_tx", "_ty", "_tz"}) columns_.push_back(name + c);
-    }
-  }
-  [[nodiscard]] const std::vector<std::string>& columns() const { return columns_; }
-  std::span<const double> operator()(const MeshSystem& sys, std::span<const double> probes) {
-    values_.assign(probes.begin(), probes.end());
-    const RigidBodies& b = sys.bodies();
-    for (std::size_t i : slots_) values_.insert(values_.end(), {b.fx[i], b.fy[i], b.fz[i], b.tx[i], b.ty[i], b.tz[i]});
-    return values_;
-  }
-
- private:
-  std::vector<std::string> columns_;
-  std::vector<std::size_t> slots_;
-  std::vector<double> values_;
-};
-
-// [[events]] at their step boundaries, after that step's frame and checkpoints (an event
-// checkpoint too): a checkpoint of step S holds the state before the events of S. A run that
-// resumes from S replays the events before S on the fresh system before it restores the state.
-class EventRun {
- public:
-  explicit EventRun(const Scene& scene) : scene_(scene) {}
-  template <class System>
-  void replay_before(System& sys, std::uint64_t step) {
-    while (next_ < scene_.events.size() && scene_.events[next_].step < step) apply(sys, scene_.events[next_++]);
-  }
-  template <class System>
-  Boundaries boundaries(System& sys) {
-    if (scene_.events.empty()) return {};
-    return {[this](std::uint64_t step) {
-              for (std::size_t k = next_; k < scene_.events.size(); ++k)
-                if (scene_.events[k].step > step) return scene_.events[k].step;
-              return ~std::uint64_t{0};
-            },
-            [this, &sys](std::uint64_t step) {
-              while (next_ < scene_.events.size() && scene_.events[next_].step <= step) apply(sys, scene_.events[next_++]);
-            },
-            {},
-            [this](std::uint64_t step) {
-              for (std::size_t k = next_; k < scene_.events.size() && scene_.events[k].step <= step; ++k)
-                if (scene_.events[k].step == step && scene_.events[k].action == EventDef::Action::kCheckpoint) return true;
-              return false;
-            }};
-  }
-
- private:
-  template <class System>
-  void apply(System& sys, const EventDef& e) {
-    switch (e.action) {
-      case EventDef::Action::kRemoveWall:
-      case EventDef::Action::kAddWall: {
-        const bool on = e.action == EventDef::Action::kAddWall;
-        const WallRef& w = scene_.walls[e.wall];
-        for (std::size_t p : w.planes) set_plane(sys, p, on);
-        if (w.body_id) set_body(sys, *w.body_id, on);
-        break;
-      }
-      case EventDef::Action::kGravity: sys.set_gravity(e.gravity); break;
-      case EventDef::Action::kMaterial: sys.set_material(static_cast<std::size_t>(e.material), e.values); break;
-      case EventDef::Action::kCheckpoint: break;
-    }
-  }
-  static void set_plane(DemSystem& s, std::size_t p, bool on) { s.set_wall_active(p, on); }
-  static void set_plane(World& w, std::size_t p, bool on) { w.set_plane_active(p, on); }
-  static void set_plane(MeshSystem& m, std::size_t p, bool on) { m.set_plane_active(p, on); }
-  static std::size_t body_index(const RigidBodies& b, std::uint32_t id) {
-    for (std::size_t i = 0; i < b.size(); ++i)
-      if (b.id[i] == id) return i;
-    throw Error("no body with id " + std::to_string(id));
-  }
-  static void set_body(DemSystem&, std::uint32_t, bool) {}  // (a sphere scene has no mesh wall)
-  static void set_body(World& w, std::uint32_t id, bool on) { w.set_body_active(body_index(w.bodies().bodies(), id), on); }
-  static void set_body(MeshSystem& m, std::uint32_t id, bool on) { m.set_active(body_index(m.bodies(), id), on); }
-
-  const Scene& scene_;
-  std::size_t next_ = 0;
-};
-
-// A checkpoint of another scene: without insertion or outlets the particle count is the scene's.
-void check_count(std::size_t in_checkpoint, std::size_t in_scene, const class FlowRun& flow, const std::string& path);
-
-// [[insert]] and [[remove]] for a system with add/remove (a DemSystem or a World): the flow,
-// its counters at the last good state, and the stats columns.
-class FlowRun {
- public:
-  FlowRun(const Scene& scene, std::uint64_t first_id)
-      : flow_(scene.inserts, scene.removes, scene.settings.materials, scene.settings.walls, scene.settings.dt, first_id) {}
-  [[nodiscard]] bool empty() const { return flow_.empty(); }
-  template <class System, class Add, class Remove>
-  Boundaries boundaries(System& sys, Add&& add, Remove&& remove) {
-    if (flow_.empty()) return {};
-    return {[this](std::uint64_t step) { return flow_.next_due(step); },
-            [this, &sys, add, remove](std::uint64_t step) {
-              if (!flow_.due(step)) return;
-              FlowChanges c = flow_.changes(particles_of(sys), step, sys.time());
-              if (!c.removed.empty()) remove(c.removed);
-              if (c.added.size() > 0) add(c.added);
-            },
-            [this, &sys] { kept_ = flow_.state(), kept_step_ = sys.step_count(); },
-            {}};
-  }
-  /// The counters that go with a state of step `step`: those kept with the last good state of
-  /// that step (taken before that step's insertion), else the current ones (a checkpoint is
-  /// written before its step's insertion).
-  [[nodiscard]] const FlowState* state_for(std::uint64_t step) const {
-    return step == kept_step_ ? &kept_ : &flow_.state();
-  }
-  void restore(FlowState st) { flow_.restore(std::move(st)); }
-  [[nodiscard]] const ParticleFlow& flow() const { return flow_; }
-
- private:
-  static const Particles& particles_of(const DemSystem& s) { return s.particles(); }
-  static const Particles& particles_of(const World& w) { return w.spheres().particles(); }
-  ParticleFlow flow_;
-  FlowState kept_;
-  std::uint64_t kept_step_ = ~std::uint64_t{0};
-};
-
-void check_count(std::size_t in_checkpoint, std::size_t in_scene, const FlowRun& flow, const std::string& path) {
-  if (flow.empty() && in_checkpoint != in_scene)
-    throw Error(path + ": checkpoint: it holds " + std::to_string(in_checkpoint) + " particles, the scene " +
-                std::to_string(in_scene));
-}
-
-// The stats.csv columns of probes, walls and flow, in that order, and a row's values.
-struct ExtraColumns {
-  std::vector<std::string> names;
-  std::vector<double> values;
-  std::span<const double> with_flow(std::span<const double> before, const ParticleFlow& flow) {
-    values.assign(before.begin(), before.end());
-    flow.values(values);
-    return values;
-  }
 };
 
 std::vector<Wall> as_walls(const std::vector<Plane>& planes) {
@@ -788,3 +466,4 @@ void add_run_command(CLI::App& app, Action& action) {
 }
 
 }  // namespace cascade::app
+

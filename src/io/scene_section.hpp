@@ -155,6 +155,23 @@ inline int material_index(const Section& s, const std::vector<Material>& materia
   s.fail(s.node("material"), "unknown material '" + *name + "'");
 }
 
+// A [[walls]] table of type "mesh".
+struct MeshWall {
+  MeshShape shape;
+  int material;
+  Vec3 position;
+  WallMotion motion;
+  std::string name;
+  std::size_t line;
+};
+
+/// [[walls]] (src/io/walls_scene.cpp): planes and boxes into the settings, every table's name
+/// into `refs`; the mesh walls returned (they become fixed bodies when the groups are assembled).
+std::vector<MeshWall> parse_walls(const toml::table& root, std::string_view file, const std::string& base_dir,
+                                  DemSettings& st, std::vector<WallRef>& refs);
+/// Whether a wall's motion needs more than a constant velocity (which RigidBodies holds itself).
+bool beyond_constant_velocity(const WallMotion& m);
+
 /// [[insert]] and [[remove]] (src/io/flow_scene.cpp): into scene.inserts and scene.removes.
 void parse_flow(const toml::table& root, std::string_view file, Scene& scene);
 /// [[events]] (src/io/flow_scene.cpp), once the groups are assembled: into scene.events (a

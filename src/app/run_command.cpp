@@ -268,8 +268,8 @@ int run_world(Scene& scene, const RunOptions& o) {
     flow.restore(std::move(counters));
   }
   write_walls_vtp(dir, scene.settings);
-  PvdSeries spheres(dir), bodies(dir, "bodies.pvd"), contact_series(dir, "contacts.pvd");
-  if (resuming) continue_outputs(dir, world.step_count(), {&spheres, &bodies, &contact_series});
+  PvdSeries spheres(dir), bodies(dir, "bodies.pvd"), contact_series(dir, "contacts.pvd"), field_series(dir, "fields.pvd");
+  if (resuming) continue_outputs(dir, world.step_count(), {&spheres, &bodies, &contact_series, &field_series});
   WallLoads loads(scene.mesh, world.bodies(), models::probe_columns(scene.probes));
   ExtraColumns extra{loads.columns(), {}};
   for (const std::string& c : flow.flow().columns()) extra.names.push_back(c);
@@ -283,11 +283,14 @@ int run_world(Scene& scene, const RunOptions& o) {
       world, scene, resuming, n, scene.settings.dt, "particles (spheres and mesh bodies)",
       [&] {
         const DemSystem::State state = world.spheres().state();
-        if (scene.output.contacts || scene.output.stress) {
+        if (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0) {
           std::vector<ContactRecord> records = world.spheres().contact_records();
           for (const ContactRecord& c : body_contact_records(world.coupling().contacts(), world.bodies().bodies()))
             records.push_back(c);
           if (scene.output.contacts) contact_series.add(world.time(), write_contacts(dir, state, records));
+          if (scene.output.fields.cell > 0)
+            field_series.add(world.time(), write_fields_vti(dir, state.step, coarse_grain(state, records, scene.settings.domain,
+                                                                                           scene.output.fields)));
           if (scene.output.stress) {
             const ContactFields fields = contact_fields(state, records);
             spheres.add(world.time(), write_particles_vtp(dir, state, &fields));
@@ -354,8 +357,8 @@ int run_scene(Scene& scene, const RunOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create the output directory (" + ec.message() + ")");
-  if (process_count() > 1 && (scene.output.contacts || scene.output.stress))
-    throw Error(scene.source + ": [output] contacts and stress are written on one process for now; start it without mpirun");
+  if (process_count() > 1 && (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0))
+    throw Error(scene.source + ": [output] contacts, stress and fields are written on one process for now; start it without mpirun");
   if (process_count() > 1 && !scene.events.empty())
     throw Error(scene.source + ": [[events]] run on one process for now; start it without mpirun");
   if (process_count() > 1 && (!scene.inserts.empty() || !scene.removes.empty()))
@@ -395,14 +398,15 @@ int run_scene(Scene& scene, const RunOptions& o) {
     sys.restore(std::move(state));
     flow.restore(std::move(counters));
   }
-  std::optional<PvdSeries> series, contact_series;
+  std::optional<PvdSeries> series, contact_series, field_series;
   std::optional<StatsCsv> stats;
   std::optional<TrajectoryCsv> trajectory;
   if (root) {
     write_walls_vtp(dir, scene.settings);
     series.emplace(dir);
     contact_series.emplace(dir, "contacts.pvd");
-    if (resuming) continue_outputs(dir, sys.step_count(), {&*series, &*contact_series});
+    field_series.emplace(dir, "fields.pvd");
+    if (resuming) continue_outputs(dir, sys.step_count(), {&*series, &*contact_series, &*field_series});
     std::vector<std::string> columns = models::probe_columns(scene.probes);
     for (const std::string& c : flow.flow().columns()) columns.push_back(c);
     stats.emplace(dir, resuming, columns);
@@ -419,9 +423,12 @@ int run_scene(Scene& scene, const RunOptions& o) {
         const DemSystem::State state = sys.state();  // collective: every process calls it
         const DemStats now = sys.stats();
         if (!root) return;
-        if (scene.output.contacts || scene.output.stress) {
+        if (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0) {
           const std::vector<ContactRecord> records = sys.contact_records();
           if (scene.output.contacts) contact_series->add(sys.time(), write_contacts(dir, state, records));
+          if (scene.output.fields.cell > 0)
+            field_series->add(sys.time(), write_fields_vti(dir, state.step, coarse_grain(state, records, scene.settings.domain,
+                                                                                            scene.output.fields)));
           const ContactFields fields = scene.output.stress ? contact_fields(state, records) : ContactFields{};
           series->add(sys.time(), write_particles_vtp(dir, state, scene.output.stress ? &fields : nullptr));
         } else {

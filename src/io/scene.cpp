@@ -373,9 +373,21 @@ void parse_output(const toml::table& root, std::string_view file, Scene& scene) 
   const Particles& p = scene.particles;
   if (const toml::table* out = table(root, "output", file)) {
     Section o(*out, "[output]", file);
-    o.check_unknown({"dir", "every", "trajectory", "checkpoint_every", "keep_checkpoints", "contacts", "stress"});
+    o.check_unknown({"dir", "every", "trajectory", "checkpoint_every", "keep_checkpoints", "contacts", "stress", "fields"});
     scene.output.contacts = o.flag("contacts").value_or(false);
     scene.output.stress = o.flag("stress").value_or(false);
+    if (o.has("fields")) {
+      const toml::table* t = o.node("fields").as_table();
+      if (!t) o.fail(o.node("fields"), "fields must be a table: fields = { cell = 0.005, width = 0.003 } [m]");
+      Section fs(*t, "[output] fields", file);
+      fs.check_unknown({"cell", "width"});
+      scene.output.fields.cell = fs.positive("cell");
+      if (fs.has("width")) scene.output.fields.width = fs.positive("width");
+      const Box& d = scene.settings.domain;
+      double points = 1;
+      for (int a = 0; a < 3; ++a) points *= std::floor((d.max[a] - d.min[a]) / scene.output.fields.cell) + 1;
+      if (points > 1e7) fs.fail(fs.node("cell"), "the cell puts more than 10^7 grid points in the domain");
+    }
     read_output(o, scene.output);
     if (o.has("trajectory")) {
       const toml::array* a = o.node("trajectory").as_array();

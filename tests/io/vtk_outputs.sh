@@ -17,12 +17,14 @@ for scene in settling_pile cubes-on-plane spheres-on-cubes rotating-drum hopper-
   dirs+=("$work/$scene")
 done
 
-# Contacts as lines and the particles' stress and coordination ([output] contacts, stress).
+# Contacts as lines, the particles' stress and coordination, coarse-grained fields ([output]
+# contacts, stress, fields).
 forces="$work/forces.toml"
-sed 's/^\[output\]/[output]\ncontacts = true\nstress = true/' "$scenes/settling_pile.toml" > "$forces"
+sed 's/^\[output\]/[output]\ncontacts = true\nstress = true\nfields = { cell = 0.005 }/' "$scenes/settling_pile.toml" > "$forces"
 "$cascade" run "$forces" --steps 400 --out "$work/forces" > "$work/forces.log" 2>&1 || { cat "$work/forces.log"; fail "contacts output"; }
 ls "$work/forces"/contacts_*.vtp > /dev/null 2>&1 || fail "no contacts_NNNNNN.vtp"
 ls "$work/forces"/contacts_*.csv > /dev/null 2>&1 || fail "no contacts_NNNNNN.csv"
+ls "$work/forces"/fields_*.vti > /dev/null 2>&1 || fail "no fields_NNNNNN.vti"
 dirs+=("$work/forces")
 
 # Resumed into its own folder: 40 steps with frames every 10 and checkpoints every 20, resumed

@@ -12,7 +12,7 @@ import sys
 import xml.etree.ElementTree as ET
 
 from vtkmodules.vtkCommonCore import vtkCommand
-from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
+from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLPolyDataReader
 
 
 class Errors:
@@ -53,6 +53,9 @@ def check_vtp(path):
     data = read_vtp(path)
     points = int(piece.get("NumberOfPoints"))
     verts, polys = int(piece.get("NumberOfVerts", "0")), int(piece.get("NumberOfPolys", "0"))
+    lines = int(piece.get("NumberOfLines", "0"))
+    if data.GetNumberOfLines() != lines:
+        fail(path, f"VTK read {data.GetNumberOfLines()} lines, the file declares {lines}")
     if data.GetNumberOfPoints() != points:
         fail(path, f"VTK read {data.GetNumberOfPoints()} points, the file declares {points}")
     if data.GetNumberOfVerts() != verts or data.GetNumberOfPolys() != polys:
@@ -92,6 +95,36 @@ def check_vtp(path):
     return points, verts + polys
 
 
+def check_vti(path):
+    """Coarse-grained fields: the grid's point count and every array's values."""
+    piece = ET.parse(path).getroot().find("ImageData/Piece")
+    if piece is None:
+        fail(path, "no ImageData Piece")
+    reader = vtkXMLImageDataReader()
+    errors = Errors()
+    reader.AddObserver(vtkCommand.ErrorEvent, errors)
+    reader.AddObserver(vtkCommand.WarningEvent, errors)
+    reader.SetFileName(path)
+    reader.Update()
+    if errors.messages or reader.GetErrorCode() != 0:
+        fail(path, f"VTK's reader reported {errors.messages or reader.GetErrorCode()}")
+    data = reader.GetOutput()
+    extent = [int(v) for v in piece.get("Extent").split()]
+    points = (extent[1] + 1) * (extent[3] + 1) * (extent[5] + 1)
+    if data.GetNumberOfPoints() != points:
+        fail(path, f"VTK read {data.GetNumberOfPoints()} points, the extent declares {points}")
+    for array in piece.findall("PointData/DataArray"):
+        read = data.GetPointData().GetArray(array.get("Name"))
+        want = text_values(array)
+        if read is None or read.GetNumberOfTuples() * read.GetNumberOfComponents() != len(want):
+            fail(path, f"array {array.get('Name')} not read whole")
+        comps = read.GetNumberOfComponents()
+        for k in range(0, len(want), max(1, len(want) // 97)):
+            if read.GetComponent(k // comps, k % comps) != want[k]:
+                fail(path, f"array {array.get('Name')}: value {k} differs")
+    return points
+
+
 def check_pvd(path):
     root = ET.parse(path).getroot()
     if root.get("type") != "Collection":
@@ -106,7 +139,7 @@ def check_pvd(path):
         frame = os.path.join(os.path.dirname(path), f.get("file"))
         if not os.path.exists(frame):
             fail(path, f"names {f.get('file')}, which does not exist")
-        check_vtp(frame)
+        check_vti(frame) if frame.endswith(".vti") else check_vtp(frame)
     return len(frames)
 
 
@@ -120,6 +153,8 @@ def main(dirs):
             fail(d, "no .vtp or no .pvd files")
         for p in vtps:
             check_vtp(p)
+        for p in sorted(glob.glob(os.path.join(d, "*.vti"))):
+            check_vti(p)
         frames = sum(check_pvd(p) for p in pvds)
         print(f"{d}: {len(vtps)} .vtp files and {len(pvds)} series ({frames} frames) read by VTK "
               f"{__import__('vtkmodules.vtkCommonCore').vtkCommonCore.vtkVersion.GetVTKVersion()}")

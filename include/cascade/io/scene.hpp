@@ -11,6 +11,7 @@
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
 #include "cascade/dem/particle_flow.hpp"
+#include "cascade/io/coarse_grain.hpp"
 #include "cascade/models/fire.hpp"
 #include "cascade/models/probes.hpp"
 #include "cascade/models/sph.hpp"
@@ -32,6 +33,8 @@ struct OutputSettings {
   bool contacts = false;
   /// Every frame's particles also carry the Love–Weber stress and the coordination number.
   bool stress = false;
+  /// Coarse-grained fields every frame (fields_NNNNNN.vti) when fields.cell > 0.
+  CoarseGrainSettings fields;
 };
 
 /// The [render] table: pictures of the frames when the run ends (docs/rendering.md).

@@ -272,6 +272,8 @@ int run_world(Scene& scene, const RunOptions& o) {
   if (resuming) continue_outputs(dir, world.step_count(), {&spheres, &bodies, &contact_series, &field_series});
   WallLoads loads(scene.mesh, world.bodies(), models::probe_columns(scene.probes));
   ExtraColumns extra{loads.columns(), {}};
+  const PlaneLoads planes(scene);
+  for (const std::string& c : planes.columns()) extra.names.push_back(c);
   for (const std::string& c : flow.flow().columns()) extra.names.push_back(c);
   StatsCsv stats(dir, resuming, extra.names);
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
@@ -283,8 +285,9 @@ int run_world(Scene& scene, const RunOptions& o) {
       world, scene, resuming, n, scene.settings.dt, "particles (spheres and mesh bodies)",
       [&] {
         const DemSystem::State state = world.spheres().state();
-        if (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0) {
-          std::vector<ContactRecord> records = world.spheres().contact_records();
+        std::vector<ContactRecord> records;
+        if (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0 || !planes.empty()) {
+          records = world.spheres().contact_records();
           for (const ContactRecord& c : body_contact_records(world.coupling().contacts(), world.bodies().bodies()))
             records.push_back(c);
           if (scene.output.contacts) contact_series.add(world.time(), write_contacts(dir, state, records));
@@ -302,8 +305,8 @@ int run_world(Scene& scene, const RunOptions& o) {
         }
         bodies.add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
         stats.write(world.stats(), world.step_count(), world.time(),
-                    extra.with_flow(loads(world.bodies(), probes(probe_input(state.particles, scene.settings.gravity))),
-                                    flow.flow()));
+                    extra.with(loads(world.bodies(), probes(probe_input(state.particles, scene.settings.gravity))), planes,
+                               records, flow.flow()));
         trajectory.write(state);
       },
       [&](const World::State& st) { return write_world_checkpoint(dir, st, world, flow.state_for(st.spheres.step)); },
@@ -399,6 +402,7 @@ int run_scene(Scene& scene, const RunOptions& o) {
     flow.restore(std::move(counters));
   }
   std::optional<PvdSeries> series, contact_series, field_series;
+  const PlaneLoads planes(scene);
   std::optional<StatsCsv> stats;
   std::optional<TrajectoryCsv> trajectory;
   if (root) {
@@ -408,6 +412,7 @@ int run_scene(Scene& scene, const RunOptions& o) {
     field_series.emplace(dir, "fields.pvd");
     if (resuming) continue_outputs(dir, sys.step_count(), {&*series, &*contact_series, &*field_series});
     std::vector<std::string> columns = models::probe_columns(scene.probes);
+    for (const std::string& c : planes.columns()) columns.push_back(c);
     for (const std::string& c : flow.flow().columns()) columns.push_back(c);
     stats.emplace(dir, resuming, columns);
     trajectory.emplace(dir, scene.output.trajectory, resuming);
@@ -423,8 +428,9 @@ int run_scene(Scene& scene, const RunOptions& o) {
         const DemSystem::State state = sys.state();  // collective: every process calls it
         const DemStats now = sys.stats();
         if (!root) return;
-        if (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0) {
-          const std::vector<ContactRecord> records = sys.contact_records();
+        std::vector<ContactRecord> records;
+        if (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0 || !planes.empty()) {
+          records = sys.contact_records();
           if (scene.output.contacts) contact_series->add(sys.time(), write_contacts(dir, state, records));
           if (scene.output.fields.cell > 0)
             field_series->add(sys.time(), write_fields_vti(dir, state.step, coarse_grain(state, records, scene.settings.domain,
@@ -435,7 +441,7 @@ int run_scene(Scene& scene, const RunOptions& o) {
           series->add(sys.time(), write_particles_vtp(dir, state));
         }
         stats->write(now, sys.step_count(), sys.time(),
-                     extra.with_flow(probes(probe_input(state.particles, scene.settings.gravity)), flow.flow()));
+                     extra.with(probes(probe_input(state.particles, scene.settings.gravity)), planes, records, flow.flow()));
         trajectory->write(state);
       },
       [&](const DemSystem::State& st) {

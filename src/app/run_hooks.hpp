@@ -43,6 +43,47 @@ class WallLoads {
   std::vector<double> values_;
 };
 
+// stats.csv columns NAME_fx ... NAME_tz of every named plane or box wall: the force the
+// particles exert on it (its planes together) and their torque about its planes' mean point,
+// summed from the frame's contacts.
+class PlaneLoads {
+ public:
+  PlaneLoads(const Scene& scene) {
+    for (const WallRef& w : scene.walls) {
+      if (!w.named || w.planes.empty()) continue;
+      Vec3 ref{0, 0, 0};
+      for (std::size_t p : w.planes) ref = add(ref, scene.settings.walls[p].point);
+      walls_.push_back({w.planes, mul(ref, 1.0 / double(w.planes.size()))});
+      for (const char* c : {"_fx", "_fy", "_fz", "_tx", "_ty", "_tz"}) columns_.push_back(w.name + c);
+    }
+  }
+  [[nodiscard]] bool empty() const { return walls_.empty(); }
+  [[nodiscard]] const std::vector<std::string>& columns() const { return columns_; }
+  /// The values, after `before`'s (an empty `contacts` gives zeros).
+  void values(const std::vector<ContactRecord>& contacts, std::vector<double>& out) const {
+    for (const Loaded& w : walls_) {
+      Vec3 f{0, 0, 0}, t{0, 0, 0};
+      for (const ContactRecord& c : contacts) {
+        if (c.kind != ContactRecord::Partner::kPlane ||
+            std::find(w.planes.begin(), w.planes.end(), c.partner) == w.planes.end())
+          continue;
+        const Vec3 on_wall = mul(add(c.normal_force, c.tangential_force), -1.0);
+        f = add(f, on_wall);
+        t = add(t, cross(sub(c.point, w.ref), on_wall));
+      }
+      out.insert(out.end(), {f[0], f[1], f[2], t[0], t[1], t[2]});
+    }
+  }
+
+ private:
+  struct Loaded {
+    std::vector<std::size_t> planes;
+    Vec3 ref;
+  };
+  std::vector<Loaded> walls_;
+  std::vector<std::string> columns_;
+};
+
 // [[events]] at their step boundaries, after that step's frame and checkpoints (an event
 // checkpoint too): a checkpoint of step S holds the state before the events of S. A run that
 // resumes from S replays the events before S on the fresh system before it restores the state.
@@ -151,12 +192,14 @@ inline void check_count(std::size_t in_checkpoint, std::size_t in_scene, const F
                 std::to_string(in_scene));
 }
 
-// The stats.csv columns of probes, walls and flow, in that order, and a row's values.
+// The stats.csv columns of probes, mesh walls, plane walls and flow, in that order, and a row's values.
 struct ExtraColumns {
   std::vector<std::string> names;
   std::vector<double> values;
-  std::span<const double> with_flow(std::span<const double> before, const ParticleFlow& flow) {
+  std::span<const double> with(std::span<const double> before, const PlaneLoads& planes,
+                               const std::vector<ContactRecord>& contacts, const ParticleFlow& flow) {
     values.assign(before.begin(), before.end());
+    planes.values(contacts, values);
     flow.values(values);
     return values;
   }

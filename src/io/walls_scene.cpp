@@ -86,13 +86,13 @@ std::vector<MeshWall> parse_walls(const toml::table& root, std::string_view file
       const Vec3 position = w.vec3("position").value_or(Vec3{0, 0, 0});
       mesh_walls.push_back({MeshShape::boundary("wall at line " + std::to_string(w.line()), mesh, margin), wall_material,
                             position, parse_wall_motion(w, *t, file, position), wall_name, w.line()});
-      refs.push_back({wall_name, {}, std::nullopt, active});  // its body id when the groups are assembled
+      refs.push_back({wall_name, {}, std::nullopt, active, w.has("name")});  // its body id when the groups are assembled
       continue;
     }
     const std::string type = w.text("type").value_or("");
     const int mat = material_index(w, st.materials, false);
     if (type == "plane" || type == "box") {
-      WallRef ref{wall_name, {}, std::nullopt, active};
+      WallRef ref{wall_name, {}, std::nullopt, active, w.has("name")};
       for (const Plane& q : wall_planes(w, type)) {
         ref.planes.push_back(st.walls.size());
         st.walls.push_back(Wall{q.point, q.normal, mat, q.label});

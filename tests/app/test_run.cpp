@@ -590,14 +590,22 @@ every = 100
   std::ifstream in(whole / "stats.csv");
   std::string line;
   std::getline(in, line);
+  std::vector<std::string> names;
+  for (std::stringstream h(line); std::getline(h, line, ',');) names.push_back(line);
+  const auto floor_fz = std::find(names.begin(), names.end(), "floor_fz");
+  ASSERT_NE(floor_fz, names.end()) << "a named plane's load columns";
   std::map<long, long> contacts;
+  std::map<long, double> load;
   while (std::getline(in, line)) {
     std::vector<std::string> v;
     for (std::stringstream row(line); std::getline(row, line, ',');) v.push_back(line);
     contacts[std::stol(v[0])] = std::stol(v[6]);
+    load[std::stol(v[0])] = std::stod(v[static_cast<std::size_t>(floor_fz - names.begin())]);
   }
   EXPECT_GT(contacts[200], 200);
   EXPECT_EQ(contacts[800], 0);
+  EXPECT_LT(load[200], 0.0) << "the beads press the floor down";
+  EXPECT_EQ(load[800], 0.0) << "the floor is gone";
   const auto bad = write("bad_event.toml", slurp(scene) + "[[events]]\ntime = 0.1\naction = \"remove_wall\"\nwall = \"roof\"\n");
   const std::string e = run("run " + bad.string()).output;
   EXPECT_NE(e.find("no wall named 'roof' (the walls: floor, catch)"), std::string::npos) << e;

@@ -64,6 +64,7 @@ struct WallRef {
   std::vector<std::size_t> planes;
   std::optional<std::uint32_t> body_id;
   bool active = true;
+  bool named = false;  ///< `name` given: a plane or box wall then has its load columns in stats.csv
 };
 
 /// One [[events]] entry: at the step boundary `step` (from `time` or `step`), in file order.

@@ -312,7 +312,7 @@ int run_world(Scene& scene, const RunOptions& o) {
       [&](const World::State& st) { return write_world_checkpoint(dir, st, world, flow.state_for(st.spheres.step)); },
       0.15, between);
   const DemStats st = world.stats();
-  print_rate(world.step_count(), world.time(), r, n);
+  print_rate(world.step_count(), world.time(), r, flow.empty() ? n : world.spheres().particles().size() + world.bodies().bodies().size());
   std::printf("contacts %zu (sphere-body %zu), max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts,
               world.coupling().stats().contacts, st.max_overlap,
               static_cast<unsigned long long>(world.spheres().rebuilds()));

@@ -99,7 +99,7 @@ inline std::uint32_t scan_candidates(const double* __restrict xs, const double* 
     hits.dy[k] = dy;
     hits.dz[k] = dz;
     hits.r2[k] = r2;
-    k += (r2 <= cutoff2) & (j != skip) ? 1u : 0u;
+    k += ((r2 <= cutoff2) & (j != skip)) ? 1u : 0u;
   }
 #endif
   return k;

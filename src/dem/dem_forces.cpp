@@ -159,14 +159,24 @@ void DemSystem::batched_wall_contacts(std::size_t b, std::size_t e) {
 
 template <bool kOwnedRows>
 std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
-  // The law and the periodic wrap as template arguments: the hot loop tests neither.
+  // The law, the periodic wrap and the liquid bridges' reach as template arguments: the hot
+  // loop tests none of them.
   constexpr ContactLaw kHertz = ContactLaw::kHertzMindlin, kLinear = ContactLaw::kLinear;
+  if (range_ > 0.0) {
+    if (s_.law == kHertz)
+      return any_periodic_ ? scan_entries<kOwnedRows, kHertz, true, true>(b, e, pos, end)
+                           : scan_entries<kOwnedRows, kHertz, false, true>(b, e, pos, end);
+    return any_periodic_ ? scan_entries<kOwnedRows, kLinear, true, true>(b, e, pos, end)
+                         : scan_entries<kOwnedRows, kLinear, false, true>(b, e, pos, end);
+  }
   if (s_.law == kHertz)
-    return any_periodic_ ? scan_entries<kOwnedRows, kHertz, true>(b, e, pos, end) : scan_entries<kOwnedRows, kHertz, false>(b, e, pos, end);
-  return any_periodic_ ? scan_entries<kOwnedRows, kLinear, true>(b, e, pos, end) : scan_entries<kOwnedRows, kLinear, false>(b, e, pos, end);
+    return any_periodic_ ? scan_entries<kOwnedRows, kHertz, true, false>(b, e, pos, end)
+                         : scan_entries<kOwnedRows, kHertz, false, false>(b, e, pos, end);
+  return any_periodic_ ? scan_entries<kOwnedRows, kLinear, true, false>(b, e, pos, end)
+                       : scan_entries<kOwnedRows, kLinear, false, false>(b, e, pos, end);
 }
 
-template <bool kOwnedRows, ContactLaw kLaw, bool kWrap>
+template <bool kOwnedRows, ContactLaw kLaw, bool kWrap, bool kBridges>
 std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
   // The hot loop of a DEM step, over list entries rather than rows: no row-length branch, and
   // most entries, which do not touch, cost only the distance test. Touching entries wait in a
@@ -198,7 +208,8 @@ std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& p
       dz -= L[2] * std::nearbyint(dz * iL[2]);
     }
     const double d2 = dx * dx + dy * dy + dz * dz;
-    const double reach = pr[i] + pr[j] + range;  // (range: liquid bridges; 0 without)
+    double reach = pr[i] + pr[j];
+    if constexpr (kBridges) reach += range;  // pairs apart within a liquid bridge's reach
     if (d2 < reach * reach) [[unlikely]] {
       const bool shared = j < n_own;  // a ghost's share would go unused
       if (shared && pos == end) {

@@ -265,7 +265,8 @@ class DemSystem {
   void init_forces(std::size_t b, std::size_t e);
   template <bool kOwnedRows>
   std::size_t scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end);  // [pos, end): the worker's block of shares
-  template <bool kOwnedRows, ContactLaw kLaw, bool kWrap>  // the scan, for one law, with or without periodic axes
+  template <bool kOwnedRows, ContactLaw kLaw, bool kWrap, bool kBridges>  // the scan, for one law, with or without
+                                                                        // periodic axes and liquid bridges
   std::size_t scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end);
   template <bool kOwnedRows, ContactLaw kLaw>
   void contact_batch(dem_detail::ContactBatch& batch);  // the batch's contacts, into sums and shares; empties it

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <cmath>
 #include <map>
@@ -354,6 +355,24 @@ TEST(Run, WorldScenesResumeBitForBitOnAnyThreadCount) {
   EXPECT_NE(wrong.output.find("not a Cascade checkpoint"), std::string::npos) << wrong.output;
 }
 
+// The last row of a stats.csv by column name (a missing column fails the test and reads -1).
+std::function<double(const std::string&)> last_stats_row(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string header, line, last;
+  std::getline(in, header);
+  while (std::getline(in, line)) last = line;
+  std::vector<std::string> names, values;
+  for (std::stringstream h(header); std::getline(h, line, ',');) names.push_back(line);
+  for (std::stringstream v(last); std::getline(v, line, ',');) values.push_back(line);
+  EXPECT_EQ(names.size(), values.size()) << header;
+  return [names, values, header](const std::string& n) {
+    const auto at = std::find(names.begin(), names.end(), n);
+    EXPECT_NE(at, names.end()) << n << " in " << header;
+    const auto k = static_cast<std::size_t>(at - names.begin());
+    return at == names.end() || k >= values.size() ? -1.0 : std::stod(values[k]);
+  };
+}
+
 // Three beads on the floor of a drum that spins up from rest: they resume bit for bit on any
 // thread count, and stats.csv carries the drum's force and torque, which the beads' friction
 // makes turn against the drum's spin.
@@ -407,19 +426,7 @@ checkpoint_every = 1000
   EXPECT_TRUE(slurp(whole / "bodies_002000.vtp") == slurp(split / "bodies_002000.vtp"));
   // The last row: the drum carries the beads' weight (fz = -3 m g on it) and the friction that
   // drags them along turns against its spin (+y): a negative torque about y.
-  std::ifstream in(whole / "stats.csv");
-  std::string header, line, last;
-  std::getline(in, header);
-  while (std::getline(in, line)) last = line;
-  std::vector<std::string> names, values;
-  for (std::stringstream h(header); std::getline(h, line, ',');) names.push_back(line);
-  for (std::stringstream v(last); std::getline(v, line, ',');) values.push_back(line);
-  ASSERT_EQ(names.size(), values.size()) << header;
-  auto column = [&](const std::string& n) {
-    const auto at = std::find(names.begin(), names.end(), n);
-    EXPECT_NE(at, names.end()) << n << " in " << header;
-    return at == names.end() ? 0.0 : std::stod(values[static_cast<std::size_t>(at - names.begin())]);
-  };
+  const auto column = last_stats_row(whole / "stats.csv");
   const double weight = 3 * 2500 * 4.0 / 3.0 * 3.14159265358979 * 8e-9 * 9.81;
   EXPECT_NEAR(column("drum_fz"), -weight, 0.05 * weight);
   EXPECT_LT(column("drum_ty"), 0.0);
@@ -489,19 +496,7 @@ checkpoint_every = 3000
   EXPECT_TRUE(slurp(whole / "checkpoint_006000.bin") == slurp(split / "checkpoint_006000.bin"));
   EXPECT_TRUE(slurp(whole / "checkpoint_006000.bin") == slurp(one / "checkpoint_006000.bin"));
   EXPECT_TRUE(slurp(whole / "stats.csv") == slurp(split / "stats.csv"));
-  std::ifstream in(whole / "stats.csv");
-  std::string header, line, last;
-  std::getline(in, header);
-  while (std::getline(in, line)) last = line;
-  std::vector<std::string> names, values;
-  for (std::stringstream h(header); std::getline(h, line, ',');) names.push_back(line);
-  for (std::stringstream v(last); std::getline(v, line, ',');) values.push_back(line);
-  ASSERT_EQ(names.size(), values.size()) << header;
-  auto column = [&](const std::string& n) {
-    const auto at = std::find(names.begin(), names.end(), n);
-    EXPECT_NE(at, names.end()) << n << " in " << header;
-    return at == names.end() ? -1.0 : std::stod(values[static_cast<std::size_t>(at - names.begin())]);
-  };
+  const auto column = last_stats_row(whole / "stats.csv");
   EXPECT_EQ(column("feed_inserted"), 200.0);  // 5000/s for 0.04 s
   EXPECT_GT(column("heavy_inserted"), 5.0);
   EXPECT_GT(column("outlet_count"), 0.0);

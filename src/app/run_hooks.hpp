@@ -162,7 +162,10 @@ class FlowRun {
     return {[this](std::uint64_t step) { return flow_.next_due(step); },
             [this, &sys, add, remove](std::uint64_t step) {
               if (!flow_.due(step)) return;
-              FlowChanges c = flow_.changes(particles_of(sys), step, sys.time());
+              const DemSystem& spheres = spheres_of(sys);
+              active_.resize(spheres.settings().walls.size());
+              for (std::size_t w = 0; w < active_.size(); ++w) active_[w] = spheres.wall_active(w) ? 1 : 0;
+              FlowChanges c = flow_.changes(spheres.particles(), step, sys.time(), active_);
               if (!c.removed.empty()) remove(c.removed);
               if (c.added.size() > 0) add(c.added);
             },
@@ -179,9 +182,10 @@ class FlowRun {
   [[nodiscard]] const ParticleFlow& flow() const { return flow_; }
 
  private:
-  static const Particles& particles_of(const DemSystem& s) { return s.particles(); }
-  static const Particles& particles_of(const World& w) { return w.spheres().particles(); }
+  static const DemSystem& spheres_of(const DemSystem& s) { return s; }
+  static const DemSystem& spheres_of(const World& w) { return w.spheres(); }
   ParticleFlow flow_;
+  std::vector<std::uint8_t> active_;  // the plane walls in, at a batch
   FlowState kept_;
   std::uint64_t kept_step_ = ~std::uint64_t{0};
 };

@@ -83,7 +83,8 @@ std::uint64_t ParticleFlow::next_due(std::uint64_t step) const {
   return next;
 }
 
-FlowChanges ParticleFlow::changes(const Particles& now, std::uint64_t step, double time) {
+FlowChanges ParticleFlow::changes(const Particles& now, std::uint64_t step, double time,
+                                  std::span<const std::uint8_t> plane_active) {
   FlowChanges out;
   const std::size_t nm = materials_.size();
   // Outlets first: what is in them leaves, counted by the first outlet that holds it.
@@ -128,8 +129,9 @@ FlowChanges ParticleFlow::changes(const Particles& now, std::uint64_t step, doub
       const Vec3& x = g.centre[q];
       const double r = g.radius[q];
       bool clear = true;
-      for (const Wall& w : walls_)
-        if (dot(sub(x, w.point), w.normal) < r) clear = false;
+      for (std::size_t k2 = 0; k2 < walls_.size(); ++k2)  // the planes that are in
+        if ((plane_active.empty() || plane_active[k2]) && dot(sub(x, walls_[k2].point), walls_[k2].normal) < r)
+          clear = false;
       if (!clear) continue;
       if (d.mass_rate > 0 && state_.inserted_mass[k] >= target_mass) break;
       Vec3 v = d.velocity;

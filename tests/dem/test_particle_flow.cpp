@@ -99,6 +99,24 @@ TEST(ParticleFlow, AnInsertKeepsItsRateWithoutOverlapAndTheSameForASeed) {
   EXPECT_EQ(p.radius, again.radius);
 }
 
+// A plane wall keeps inserted particles on its side while it is in, not once it is out.
+TEST(ParticleFlow, InsertedParticlesStayOnThePlanesThatAreIn) {
+  const Wall divider{{0, 0, 0.025}, {0, 0, 1}, -1, "divider"};
+  for (std::uint8_t in : {std::uint8_t{1}, std::uint8_t{0}}) {
+    ParticleFlow flow({box_insert(2000, 0)}, {}, {glass()}, {divider}, 1e-4, 0);
+    const std::uint8_t active[] = {in};
+    const FlowChanges c = flow.changes(Particles{}, 1000, 0.1, active);
+    ASSERT_GT(c.added.size(), 50u);
+    double lowest = 1;
+    for (std::size_t i = 0; i < c.added.size(); ++i) lowest = std::min(lowest, c.added.z[i] - c.added.radius[i]);
+    if (in) {
+      EXPECT_GE(lowest, 0.025) << "above the divider";
+    } else {
+      EXPECT_LT(lowest, 0.025) << "the divider is out";
+    }
+  }
+}
+
 TEST(ParticleFlow, AMassRateIsKeptToWithinOneParticle) {
   const double dt = 1e-4, rate = 0.02;  // 20 g/s
   ParticleFlow flow({box_insert(0, rate)}, {}, {glass()}, {}, dt, 0);

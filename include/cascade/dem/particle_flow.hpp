@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -75,9 +76,11 @@ class ParticleFlow {
   [[nodiscard]] bool due(std::uint64_t step) const;
   /// The first step after `step` at which something is due (UINT64_MAX: never).
   [[nodiscard]] std::uint64_t next_due(std::uint64_t step) const;
-  /// The changes due at the boundary after `step` steps (time `time`), given the particles now;
-  /// the counters advance as if they were applied (apply them: remove, then add).
-  [[nodiscard]] FlowChanges changes(const Particles& now, std::uint64_t step, double time);
+  /// The changes due at the boundary after `step` steps (time `time`), given the particles now
+  /// and which plane walls are in (`plane_active`, one per wall; empty: all); the counters
+  /// advance as if they were applied (apply them: remove, then add).
+  [[nodiscard]] FlowChanges changes(const Particles& now, std::uint64_t step, double time,
+                                    std::span<const std::uint8_t> plane_active = {});
 
   [[nodiscard]] const FlowState& state() const { return state_; }
   /// cascade::Error if the counters do not fit these inserts, outlets and materials.

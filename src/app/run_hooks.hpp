@@ -146,9 +146,6 @@ class EventRun {
   std::size_t next_ = 0;
 };
 
-// A checkpoint of another scene: without insertion or outlets the particle count is the scene's.
-inline void check_count(std::size_t in_checkpoint, std::size_t in_scene, const class FlowRun& flow, const std::string& path);
-
 // [[insert]] and [[remove]] for a system with add/remove (a DemSystem or a World): the flow,
 // its counters at the last good state, and the stats columns.
 class FlowRun {
@@ -190,6 +187,7 @@ class FlowRun {
   std::uint64_t kept_step_ = ~std::uint64_t{0};
 };
 
+// A checkpoint of another scene: without insertion or outlets the particle count is the scene's.
 inline void check_count(std::size_t in_checkpoint, std::size_t in_scene, const FlowRun& flow, const std::string& path) {
   if (flow.empty() && in_checkpoint != in_scene)
     throw Error(path + ": checkpoint: it holds " + std::to_string(in_checkpoint) + " particles, the scene " +

@@ -111,13 +111,7 @@ namespace cascade {
 namespace {
 
 Material water_wet() {
-  Material m;
-  m.name = "wet";
-  m.density = 2500;
-  m.youngs_modulus = 1e7;
-  m.poisson_ratio = 0.3;
-  m.restitution = 0.3;
-  m.friction = 0.5;
+  Material m = wet(0.0);  // the same glass, wet with water instead of SJKR-cohesive
   m.surface_tension = 0.072;
   m.contact_angle = 0;
   m.liquid_volume = 1e-12;  // 1 nl: rupture at V^{1/3} = 0.1 mm

@@ -112,8 +112,9 @@ int run_model(Scene& scene, const RunOptions& o) {
     ModelStatsCsv stats(dir, resuming, sys, models::probe_columns(scene.probes));
     const LoopResult r = time_loop(
         sys, scene, resuming, count, sys.settings().dt, "vortons",
-        [&] {
-          if (sys.passive()) {
+        [&](bool files) {
+          if (!files) {
+          } else if (sys.passive()) {
             series.add(sys.time(), write_model_vtp(dir, *sys.passive()));
             vortons.add(sys.time(), write_model_vtp(dir, sys, "vortons"));
           } else {
@@ -139,8 +140,8 @@ int run_model(Scene& scene, const RunOptions& o) {
     ModelStatsCsv stats(dir, resuming, sys, models::probe_columns(scene.probes));
     const LoopResult r = time_loop(
         sys, scene, resuming, sys.settings().emitters.size(), sys.settings().dt, "fire emitters",
-        [&] {
-          series.add(sys.time(), write_model_vtp(dir, sys));
+        [&](bool files) {
+          if (files) series.add(sys.time(), write_model_vtp(dir, sys));
           stats.write(sys, probes(probe_input(sys.particles(), sys.mass(), sys.settings().gravity)));
         },
         [&](const models::FireSystem::State& st) { return write_fire_checkpoint(dir, st); }, 1.0);
@@ -160,8 +161,8 @@ int run_model(Scene& scene, const RunOptions& o) {
     ModelStatsCsv stats(dir, resuming, sys, models::probe_columns(scene.probes));
     const LoopResult r = time_loop(
         sys, scene, resuming, n, sys.settings().dt, "SPH particles",
-        [&] {
-          series.add(sys.time(), write_model_vtp(dir, sys));
+        [&](bool files) {
+          if (files) series.add(sys.time(), write_model_vtp(dir, sys));
           stats.write(sys, probes(probe_input(sys.particles(), sys.mass(), sys.settings().gravity)));
         },
         [&](const models::ModelState& st) { return write_model_checkpoint(dir, st, true); },
@@ -185,8 +186,8 @@ int run_model(Scene& scene, const RunOptions& o) {
   ModelStatsCsv stats(dir, resuming, sys, models::probe_columns(scene.probes));
   const LoopResult r = time_loop(
       sys, scene, resuming, n, sys.settings().dt, "spring-mass particles",
-      [&] {
-        series.add(sys.time(), write_model_vtp(dir, sys));
+      [&](bool files) {
+        if (files) series.add(sys.time(), write_model_vtp(dir, sys));
         stats.write(sys, probes(probe_input(sys.particles(), sys.mass(), sys.settings().gravity)));
       },
       [&](const models::ModelState& st) { return write_model_checkpoint(dir, st, false); });
@@ -226,10 +227,10 @@ int run_mesh(Scene& scene, const RunOptions& o) {
   const Boundaries between = events.boundaries(sys);
   const LoopResult r = time_loop(
       sys, scene, resuming, n, scene.mesh.settings.dt, "mesh bodies",
-      [&] {
-        series.add(sys.time(), write_mesh_particles_vtp(dir, sys));
+      [&](bool files) {
+        if (files) series.add(sys.time(), write_mesh_particles_vtp(dir, sys));
         stats.write(sys, loads(sys, probes(probe_input(sys.bodies(), scene.mesh.settings.gravity))));
-        trajectory.write(sys);
+        if (files) trajectory.write(sys);
       },
       [&](const MeshSystem::State& st) { return write_mesh_checkpoint(dir, st, sys); }, 0.15, between);
   const MeshStats st = sys.stats();
@@ -283,10 +284,12 @@ int run_world(Scene& scene, const RunOptions& o) {
       [&](std::span<const std::uint32_t> ids) { world.remove_spheres(ids); }));
   const LoopResult r = time_loop(
       world, scene, resuming, n, scene.settings.dt, "particles (spheres and mesh bodies)",
-      [&] {
+      [&](bool files) {
         const DemSystem::State state = world.spheres().state();
         std::vector<ContactRecord> records;
-        if (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0 || !planes.empty()) {
+        if (!files) {
+          if (!planes.empty()) records = world.spheres().contact_records();  // the planes' loads
+        } else if (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0 || !planes.empty()) {
           records = world.spheres().contact_records();
           for (const ContactRecord& c : body_contact_records(world.coupling().contacts(), world.bodies().bodies()))
             records.push_back(c);
@@ -303,11 +306,11 @@ int run_world(Scene& scene, const RunOptions& o) {
         } else {
           spheres.add(world.time(), write_particles_vtp(dir, state));
         }
-        bodies.add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
+        if (files) bodies.add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
         stats.write(world.stats(), world.step_count(), world.time(),
                     extra.with(loads(world.bodies(), probes(probe_input(state.particles, scene.settings.gravity))), planes,
                                records, flow.flow()));
-        trajectory.write(state);
+        if (files) trajectory.write(state);
       },
       [&](const World::State& st) { return write_world_checkpoint(dir, st, world, flow.state_for(st.spheres.step)); },
       0.15, between);
@@ -424,12 +427,14 @@ int run_scene(Scene& scene, const RunOptions& o) {
       [&](std::span<const std::uint32_t> ids) { sys.remove_particles(ids); }));
   const LoopResult r = time_loop(
       sys, scene, resuming, n, scene.settings.dt, "particles",
-      [&] {
+      [&](bool files) {
         const DemSystem::State state = sys.state();  // collective: every process calls it
         const DemStats now = sys.stats();
         if (!root) return;
         std::vector<ContactRecord> records;
-        if (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0 || !planes.empty()) {
+        if (!files) {
+          if (!planes.empty()) records = sys.contact_records();  // the planes' loads
+        } else if (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0 || !planes.empty()) {
           records = sys.contact_records();
           if (scene.output.contacts) contact_series->add(sys.time(), write_contacts(dir, state, records));
           if (scene.output.fields.cell > 0)
@@ -442,7 +447,7 @@ int run_scene(Scene& scene, const RunOptions& o) {
         }
         stats->write(now, sys.step_count(), sys.time(),
                      extra.with(probes(probe_input(state.particles, scene.settings.gravity)), planes, records, flow.flow()));
-        trajectory->write(state);
+        if (files) trajectory->write(state);
       },
       [&](const DemSystem::State& st) {
         return root ? write_checkpoint(dir, st, scene.settings, flow.state_for(st.step)) : std::string("(written by process 0)");

@@ -67,7 +67,8 @@ class Progress {
   std::uint64_t tenth_ = 0;
 };
 
-// The time loop both kinds of scene share: frames every `every` steps, the last good state kept
+// The time loop both kinds of scene share: frames every `every` steps (`frame(true)`: the
+// files and a stats.csv row; `frame(false)`, every `stats_every` steps between: the row), the last good state kept
 // (written as a checkpoint if the run blows up), checkpoints every `checkpoint_every` steps and
 // at the end, Ctrl-C saving the state. `checkpoint(state)` writes one and returns its path.
 struct LoopResult {
@@ -111,7 +112,8 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
     throw Error("the checkpoint is at step " + std::to_string(sys.step_count()) + ", beyond the run's " +
                 std::to_string(scene.steps) + " steps");
   const std::uint64_t every = scene.output.every > 0 ? scene.output.every : std::max<std::uint64_t>(1, scene.steps / 100);
-  if (!resuming) frame();
+  const std::uint64_t rows = scene.output.stats_every;  // stats.csv rows between frames; 0: none
+  if (!resuming) frame(true);
   if (root)
     std::fprintf(stderr, "cascade run: %s, %zu %s, %llu steps of %.3g s (%.2f of the critical step), %d process(es) x %d thread(s), output in %s\n",
                  scene.source.c_str(), n, noun, static_cast<unsigned long long>(scene.steps), dt, ratio, process_count(),
@@ -140,6 +142,7 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
       const std::uint64_t now = sys.step_count();
       std::uint64_t next = std::min({scene.steps, (now / every + 1) * every, now + kChunk});
       if (const std::uint64_t c = scene.output.checkpoint_every; c > 0) next = std::min(next, (now / c + 1) * c);
+      if (rows > 0) next = std::min(next, (now / rows + 1) * rows);
       if (between.next) next = std::min(next, between.next(now));
       if constexpr (requires { sys.advance(next - now); })
         sys.advance(next - now);
@@ -157,9 +160,11 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
     }
     const std::uint64_t step = sys.step_count();
     if (step % every == 0 || step == scene.steps) {
-      frame();
+      frame(true);
       last_good = sys.state();
       if (between.keep) between.keep();
+    } else if (rows > 0 && step % rows == 0) {
+      frame(false);  // a stats.csv row only
     }
     if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0) save(sys.state());
     // Insertion and outlets after the frame and the checkpoint of this step: a run resumed

@@ -373,7 +373,7 @@ void parse_output(const toml::table& root, std::string_view file, Scene& scene) 
   const Particles& p = scene.particles;
   if (const toml::table* out = table(root, "output", file)) {
     Section o(*out, "[output]", file);
-    o.check_unknown({"dir", "every", "trajectory", "checkpoint_every", "keep_checkpoints", "contacts", "stress", "fields"});
+    o.check_unknown({"dir", "every", "stats_every", "trajectory", "checkpoint_every", "keep_checkpoints", "contacts", "stress", "fields"});
     scene.output.contacts = o.flag("contacts").value_or(false);
     scene.output.stress = o.flag("stress").value_or(false);
     if (o.has("fields")) {

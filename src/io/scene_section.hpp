@@ -294,6 +294,10 @@ inline void read_output(const Section& o, OutputSettings& out) {
     if (*every == 0) o.fail(o.node("every"), "key 'every' must be >= 1 (leave it out for about 100 frames a run)");
     out.every = *every;
   }
+  if (const auto rows = o.count("stats_every")) {
+    if (*rows == 0) o.fail(o.node("stats_every"), "key 'stats_every' must be >= 1 (leave it out for a row at each frame only)");
+    out.stats_every = *rows;
+  }
   out.checkpoint_every = o.count("checkpoint_every").value_or(0);
   out.keep_checkpoints = o.count("keep_checkpoints").value_or(out.keep_checkpoints);
 }

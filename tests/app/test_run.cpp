@@ -5,6 +5,7 @@
 #include <expat.h>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <functional>
 #include <fstream>
@@ -484,6 +485,7 @@ min = [0, 0, -0.05]
 max = [0.05, 0.05, 0.1]
 [output]
 every = 1000
+stats_every = 250
 checkpoint_every = 3000
 )");
   const auto whole = scratch("flow_whole"), split = scratch("flow_split"), one = scratch("flow_one");
@@ -496,6 +498,15 @@ checkpoint_every = 3000
   EXPECT_TRUE(slurp(whole / "checkpoint_006000.bin") == slurp(split / "checkpoint_006000.bin"));
   EXPECT_TRUE(slurp(whole / "checkpoint_006000.bin") == slurp(one / "checkpoint_006000.bin"));
   EXPECT_TRUE(slurp(whole / "stats.csv") == slurp(split / "stats.csv"));
+  // stats_every = 250: a row every 250 steps (the frames' steps among them), each once.
+  std::ifstream rows(whole / "stats.csv");
+  std::vector<long> steps;
+  for (std::string line; std::getline(rows, line);)
+    if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0]))) steps.push_back(std::stol(line));
+  ASSERT_EQ(steps.size(), 25u);
+  for (std::size_t k = 0; k < steps.size(); ++k) EXPECT_EQ(steps[k], 250 * static_cast<long>(k));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(whole), {}),
+            std::distance(std::filesystem::directory_iterator(split), {}));
   const auto column = last_stats_row(whole / "stats.csv");
   EXPECT_EQ(column("feed_inserted"), 200.0);  // 5000/s for 0.04 s
   EXPECT_GT(column("heavy_inserted"), 5.0);

@@ -24,6 +24,7 @@ namespace cascade {
 struct OutputSettings {
   std::string dir = "out";
   std::uint64_t every = 0;              ///< steps between frames; 0: about 100 frames per run
+  std::uint64_t stats_every = 0;        ///< steps between stats.csv rows besides the frames'; 0: at frames only
   std::vector<std::uint32_t> trajectory;  ///< particle ids written to trajectory.csv every frame
   std::uint64_t checkpoint_every = 0;   ///< steps between checkpoints; 0: none (but on errors)
   /// Checkpoints kept in `dir`: the newest this many named checkpoint_NNNNNN.bin (a checkpoint

@@ -59,7 +59,8 @@ template <bool kExtras, class Mask>
           kExtras ? field(&PairCoefficients::cohesion) : simd::Vec(0.0),
           kExtras ? field(&PairCoefficients::bridge_tension) : simd::Vec(0.0),
           kExtras ? field(&PairCoefficients::bridge_volume) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::rupture) : simd::Vec(0.0)};
+          kExtras ? field(&PairCoefficients::rupture) : simd::Vec(0.0),
+          kExtras ? field(&PairCoefficients::adhesion) : simd::Vec(0.0)};
 }
 
 /// The contact law for lanes [0, b.count) of `b`, kLanes at a time in simd::Vec (contact_model's

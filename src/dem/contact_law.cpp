@@ -26,6 +26,7 @@ PairCoefficients pair_coefficients(ContactLaw law, const Material& a, const Mate
   c.friction = b ? 0.5 * (a.friction + b->friction) : a.friction;
   c.rolling_friction = b ? 0.5 * (a.rolling_friction + b->rolling_friction) : a.rolling_friction;
   c.cohesion = b ? std::sqrt(a.cohesion_energy_density * b->cohesion_energy_density) : a.cohesion_energy_density;
+  c.adhesion = b ? std::sqrt(a.work_of_adhesion * b->work_of_adhesion) : a.work_of_adhesion;
   auto mean = [&](double Material::*f) { return b ? 0.5 * (a.*f + b->*f) : a.*f; };
   c.bridge_volume = mean(&Material::liquid_volume);
   if (c.bridge_volume > 0.0 && mean(&Material::surface_tension) > 0.0) {

@@ -33,6 +33,7 @@ void DemSystem::add_particles(const Particles& added) {
       max_radius_ = std::max(max_radius_, p_.radius[i]);
       dt_critical_ = std::min(dt_critical_, critical_step_of(i));
     }
+    update_range();
     check_time_step();
     for (int a = 0; a < 3; ++a)
       if (s_.periodic[a] && 2.0 * (2.0 * max_radius_ + skin_) > s_.domain.max[a] - s_.domain.min[a])
@@ -42,6 +43,7 @@ void DemSystem::add_particles(const Particles& added) {
     hist_.begin.resize(rows_before);
     n_own_ = n_total_ = before;
     max_radius_ = max_radius_before, dt_critical_ = dt_critical_before;
+    update_range();
     throw;
   }
   rebuild(true);

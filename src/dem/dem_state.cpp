@@ -149,6 +149,7 @@ void DemSystem::restore(State st) {
     dt_critical_ = std::min(dt_critical_, critical_step_of(i));
   }
   if (halo_) max_radius_ = halo_->max(max_radius_), dt_critical_ = -halo_->max(-dt_critical_);  // the same everywhere
+  update_range();
   shares_pending_ = false;  // the checkpoint's forces are complete
   forces_clear_ = false;
   step_ = st.step;

@@ -87,6 +87,7 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
   max_radius_ = 0.0;
   double min_radius = std::numeric_limits<double>::infinity();
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r), min_radius = std::min(min_radius, r);
+  update_range();
   // Default skin from the smallest spheres: a skin sized for the large ones would give every
   // small sphere dozens of list entries in a polydisperse packing.
   skin_ = s_.skin > 0.0 ? s_.skin : 0.3 * (p_.size() > 0 ? min_radius : 1.0);
@@ -157,7 +158,7 @@ void DemSystem::finish_forces() {
 void DemSystem::compute_coefficients() {
   coefficients_.resize((nm_ + 1) * (nm_ + 1));
   any_extras_ = false;
-  range_ = 0;
+  bridge_range_ = jkr_break_ = 0;
   for (std::size_t a = 0; a <= nm_; ++a)
     for (std::size_t b = 0; b <= nm_; ++b) {
       if (a == nm_ && b == nm_) continue;
@@ -165,9 +166,22 @@ void DemSystem::compute_coefficients() {
       const Material* mb = (a == nm_ || b == nm_) ? nullptr : &s_.materials[b];
       coefficients_[a * (nm_ + 1) + b] = pair_coefficients(s_.law, ma, mb);
       const PairCoefficients& c = coefficients_[a * (nm_ + 1) + b];
-      any_extras_ = any_extras_ || c.rolling_friction > 0.0 || c.cohesion > 0.0 || c.bridge_volume > 0.0;
-      if (c.bridge_volume > 0.0) range_ = std::max(range_, c.rupture);
+      any_extras_ = any_extras_ || c.rolling_friction > 0.0 || c.cohesion > 0.0 || c.bridge_volume > 0.0 || c.adhesion > 0.0;
+      if (c.bridge_volume > 0.0) bridge_range_ = std::max(bridge_range_, c.rupture);
+      if (c.adhesion > 0.0 && s_.law != ContactLaw::kHertzMindlin)
+        throw Error("material " + ma.name + ": work_of_adhesion (JKR) needs contact_law = \"hertz-mindlin\"");
+      // δc = −(3/4) (π² w² R* / E*²)^{1/3} (contact_model.hpp jkr_normal)
+      if (c.adhesion > 0.0)
+        jkr_break_ = std::max(jkr_break_, 0.75 * std::cbrt(std::numbers::pi * std::numbers::pi * c.adhesion * c.adhesion /
+                                                          (c.e_star * c.e_star)));
     }
+  update_range();
+}
+
+void DemSystem::update_range() {
+  // R* <= the largest radius (a sphere on a wall); a little over the break so that the step
+  // that breaks the neck still sees the pair.
+  range_ = std::max(bridge_range_, 1.01 * jkr_break_ * std::cbrt(max_radius_));
 }
 
 double DemSystem::critical_step_of(std::size_t i) const {

@@ -34,6 +34,8 @@ inline void check_material(const Material& m, std::size_t index) {
   if (!(m.surface_tension >= 0.0) || !std::isfinite(m.surface_tension) || !(m.liquid_volume >= 0.0) ||
       !std::isfinite(m.liquid_volume) || !(m.contact_angle >= 0.0 && m.contact_angle < 90.0))
     throw Error(who + ": surface_tension and liquid_volume must be numbers >= 0, contact_angle in [0, 90) degrees");
+  if (!(m.work_of_adhesion >= 0.0) || !std::isfinite(m.work_of_adhesion))
+    throw Error(who + ": work_of_adhesion must be a number >= 0 [J/m^2]");
 }
 
 

@@ -165,7 +165,7 @@ void parse_events(const toml::table& root, std::string_view file, Scene& scene) 
   for (const toml::table* t : tables(root, "events", file)) {
     Section s(*t, "[[events]]", file);
     s.check_unknown({"time", "step", "action", "wall", "gravity", "material", "friction", "rolling_friction",
-                     "restitution", "cohesion_energy_density", "velocity", "angular_velocity"});
+                     "restitution", "cohesion_energy_density", "work_of_adhesion", "velocity", "angular_velocity"});
     EventDef e;
     e.line = s.line();
     if (s.has("time") == s.has("step")) s.fail("give the event's 'time' [s] or its 'step', one of the two");
@@ -188,7 +188,7 @@ void parse_events(const toml::table& root, std::string_view file, Scene& scene) 
     };
     auto only = [&](std::initializer_list<const char*> keys) {
       for (const char* k : {"wall", "gravity", "material", "friction", "rolling_friction", "restitution",
-                            "cohesion_energy_density", "velocity", "angular_velocity"})
+                            "cohesion_energy_density", "work_of_adhesion", "velocity", "angular_velocity"})
         if (s.has(k) && std::find_if(keys.begin(), keys.end(), [&](const char* a) { return std::string(a) == k; }) == keys.end())
           s.fail(s.node(k), "'" + std::string(k) + "' does not go with action = \"" + action + "\"");
     };
@@ -201,7 +201,7 @@ void parse_events(const toml::table& root, std::string_view file, Scene& scene) 
       e.action = EventDef::Action::kGravity;
       e.gravity = s.required_vec3("gravity");
     } else if (action == "material") {
-      only({"material", "friction", "rolling_friction", "restitution", "cohesion_energy_density"});
+      only({"material", "friction", "rolling_friction", "restitution", "cohesion_energy_density", "work_of_adhesion"});
       e.action = EventDef::Action::kMaterial;
       e.material = material_index(s, scene.settings.materials, true);
       e.values = scene.settings.materials[static_cast<std::size_t>(e.material)];
@@ -213,9 +213,12 @@ void parse_events(const toml::table& root, std::string_view file, Scene& scene) 
       if (s.has("rolling_friction")) e.values.rolling_friction = s.required_number("rolling_friction");
       if (s.has("restitution")) e.values.restitution = s.required_number("restitution");
       if (s.has("cohesion_energy_density")) e.values.cohesion_energy_density = s.required_number("cohesion_energy_density");
+      if (s.has("work_of_adhesion")) e.values.work_of_adhesion = s.required_number("work_of_adhesion");
       if (!(e.values.friction >= 0) || !(e.values.rolling_friction >= 0) || !(e.values.cohesion_energy_density >= 0) ||
-          !(e.values.restitution > 0 && e.values.restitution <= 1))
-        s.fail("friction, rolling_friction and cohesion_energy_density must be >= 0, restitution in (0, 1]");
+          !(e.values.work_of_adhesion >= 0) || !(e.values.restitution > 0 && e.values.restitution <= 1))
+        s.fail("friction, rolling_friction, cohesion_energy_density and work_of_adhesion must be >= 0, restitution in (0, 1]");
+      if (e.values.work_of_adhesion > 0 && scene.settings.law != ContactLaw::kHertzMindlin)
+        s.fail(s.node("work_of_adhesion"), "work_of_adhesion (JKR adhesion) needs contact_law = \"hertz-mindlin\"");
     } else if (action == "motion") {
       // A mesh wall's velocity and angular velocity from then on: a step into its schedule.
       only({"wall", "velocity", "angular_velocity"});

@@ -192,7 +192,8 @@ void parse_materials(const toml::table& root, std::string_view file, DemSettings
   for (const toml::table* t : tables(root, "materials", file)) {
     Section m(*t, "[[materials]]", file);
     m.check_unknown({"name", "density", "youngs_modulus", "poisson_ratio", "restitution", "friction", "rolling_friction",
-                     "cohesion_energy_density", "surface_tension", "contact_angle", "liquid_volume"});
+                     "cohesion_energy_density", "surface_tension", "contact_angle", "liquid_volume",
+                     "work_of_adhesion"});
     Material mat;
     mat.name = m.text("name").value_or("");
     if (mat.name.empty()) m.fail("missing key 'name'");
@@ -223,6 +224,11 @@ void parse_materials(const toml::table& root, std::string_view file, DemSettings
     if ((mat.liquid_volume > 0.0) != (mat.surface_tension > 0.0))
       m.fail(m.has("liquid_volume") ? m.node("liquid_volume") : m.node("surface_tension"),
              "a liquid bridge needs both liquid_volume and surface_tension");
+    mat.work_of_adhesion = m.number("work_of_adhesion").value_or(0.0);
+    if (!(mat.work_of_adhesion >= 0.0) || !std::isfinite(mat.work_of_adhesion))
+      m.fail(m.node("work_of_adhesion"), "work_of_adhesion must be a number >= 0 [J/m^2]");
+    if (mat.work_of_adhesion > 0.0 && st.law != ContactLaw::kHertzMindlin)
+      m.fail(m.node("work_of_adhesion"), "work_of_adhesion (JKR adhesion) needs contact_law = \"hertz-mindlin\"");
     st.materials.push_back(mat);
   }
   if (st.materials.empty()) throw input_error(file, 1, "no [[materials]]: at least one material is needed");

@@ -28,14 +28,17 @@ struct Case {
   Lanes3<double> spring;
 };
 
-// extras: rolling friction, SJKR cohesion and liquid bridges on some pairs, and pairs apart
-// within a bridge's reach (only the kExtras law sees those).
+// extras: rolling friction, SJKR cohesion, liquid bridges and JKR adhesion on some pairs, and
+// pairs apart within a bridge's reach or a JKR neck's, attached or not (only the kExtras law
+// sees those).
 Case random_case(std::mt19937_64& rng, bool extras = true) {
   std::uniform_real_distribution<double> u(-1.0, 1.0), pos(0.0, 1.0);
   Case k;
   const double r1 = 1e-3 * (0.5 + pos(rng)), r2 = 1e-3 * (0.5 + pos(rng));
   const bool wet = extras && pos(rng) < 0.4, apart = wet && pos(rng) < 0.5;
-  const double overlap = apart ? -1e-4 * pos(rng) : 1e-5 * pos(rng);
+  const bool jkr = extras && !wet && pos(rng) < 0.4, neck = jkr && pos(rng) < 0.5;
+  // A JKR neck (w up to 0.05 J/m², E* ~ 1e8 Pa) breaks at gaps of about 1e-7 m: some beyond.
+  const double overlap = apart ? -1e-4 * pos(rng) : neck ? -1.5e-7 * pos(rng) : 1e-5 * pos(rng);
   Lanes3<double> d{u(rng), u(rng), u(rng)};
   const double len = std::sqrt(contact::dot(d, d));
   const double dist = r1 + r2 - overlap;
@@ -52,10 +55,13 @@ Case random_case(std::mt19937_64& rng, bool extras = true) {
          rolling, cohesion};
   if (pos(rng) < 0.3) k.p.lever_b = 0.0;  // a wall or a mesh face: the plane's contact area
   if (wet) k.c.bridge_tension = 0.45 * pos(rng), k.c.bridge_volume = 1e-12 * (0.5 + pos(rng)), k.c.rupture = 8e-5;
-  // Springs: none (a new contact), small (sticks), or long (slides: beyond the cone).
+  if (jkr) k.c.adhesion = 0.05 * pos(rng);
+  // Springs: none (a new contact), small (sticks), or long (slides: beyond the cone); a JKR
+  // contact may be marked attached with a zero spring.
   const double kind = pos(rng);
   const double scale = kind < 0.25 ? 0.0 : kind < 0.6 ? 1e-8 : 1e-4;
   k.spring = vec(scale);
+  if (jkr && kind < 0.12) k.spring = {-0.0, 0.0, 0.0};
   return k;
 }
 
@@ -92,7 +98,8 @@ void expect_simd_equals_scalar(std::uint64_t seed) {
     Coefficients<Vec> c{CASCADE_PACK(c.e_star), CASCADE_PACK(c.g_star), CASCADE_PACK(c.damping),
                         CASCADE_PACK(c.tangential_damping_ratio), CASCADE_PACK(c.friction),
                         CASCADE_PACK(c.rolling_friction), CASCADE_PACK(c.cohesion),
-                        CASCADE_PACK(c.bridge_tension), CASCADE_PACK(c.bridge_volume), CASCADE_PACK(c.rupture)};
+                        CASCADE_PACK(c.bridge_tension), CASCADE_PACK(c.bridge_volume), CASCADE_PACK(c.rupture),
+                        CASCADE_PACK(c.adhesion)};
     Lanes3<Vec> spring{CASCADE_PACK(spring.x), CASCADE_PACK(spring.y), CASCADE_PACK(spring.z)};
 #undef CASCADE_PACK
     const auto wide = contact::evaluate<kLaw, kExtras>(p, c, kRatio, kDt, spring);

@@ -44,6 +44,11 @@ inline double gather(const double* base, const std::uint32_t* idx, bool m) { ret
 inline double reduce_add(double a) { return a; }
 /// Round to the nearest integer, ties to even (as std::nearbyint in the default mode).
 inline double vround(double a) { return std::nearbyint(a); }
+/// Whether the sign bit is set (-0.0 included): a flag a stored value can carry.
+inline bool sign_set(double a) { return std::signbit(a); }
+/// The cube root, lane by lane std::cbrt itself (no instruction rounds it: the Vec versions
+/// call the same function per lane, so the bits agree).
+inline double vcbrt(double a) { return std::cbrt(a); }
 
 #if defined(CASCADE_SIMD_AVX512)
 
@@ -92,6 +97,7 @@ inline double reduce_add(Vec a) {
   a.store(x);
   return ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7]));
 }
+inline Mask sign_set(Vec a) { return {_mm512_cmplt_epi64_mask(_mm512_castpd_si512(a.v), _mm512_setzero_si512())}; }
 
 #elif defined(CASCADE_SIMD_AVX2)
 
@@ -152,6 +158,9 @@ inline double reduce_add(Vec a) {
   a.store(x);
   return (x[0] + x[1]) + (x[2] + x[3]);
 }
+inline Mask sign_set(Vec a) {
+  return {_mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_setzero_si256(), _mm256_castpd_si256(a.v)))};
+}
 
 #else
 
@@ -203,8 +212,18 @@ inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
 }
 inline double reduce_add(Vec a) { return (a.v[0] + a.v[1]) + (a.v[2] + a.v[3]); }
 inline Vec vround(Vec a) { return {std::nearbyint(a.v[0]), std::nearbyint(a.v[1]), std::nearbyint(a.v[2]), std::nearbyint(a.v[3])}; }
+inline Mask sign_set(Vec a) {
+  return {{std::signbit(a.v[0]), std::signbit(a.v[1]), std::signbit(a.v[2]), std::signbit(a.v[3])}};
+}
 
 #endif
+
+inline Vec vcbrt(Vec a) {
+  alignas(64) double x[Vec::kLanes];
+  a.store(x);
+  for (double& v : x) v = std::cbrt(v);
+  return Vec::load(x);
+}
 
 /// The mask type of a lane type: `bool` for `double`, `Mask` for `Vec`.
 template <class V>

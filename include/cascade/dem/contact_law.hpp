@@ -23,6 +23,10 @@ struct Material {
   double surface_tension = 0.0;
   double contact_angle = 0.0;
   double liquid_volume = 0.0;
+  /// JKR adhesion (Johnson, Kendall & Roberts 1971): the work of adhesion w = Δγ [J/m²] (for
+  /// two surfaces of one solid, twice its surface energy); the pull-off force is 1.5 π w R*.
+  /// 0: none. Hertz–Mindlin law only.
+  double work_of_adhesion = 0.0;
 };
 
 enum class ContactLaw { kHertzMindlin, kLinear };
@@ -56,6 +60,8 @@ struct PairCoefficients {
   double bridge_tension = 0.0;
   double bridge_volume = 0.0;
   double rupture = 0.0;
+  /// JKR work of adhesion w of the pair [J/m²]: sqrt(w_a w_b); a's own against a rigid wall.
+  double adhesion = 0.0;
 };
 
 /// Coefficients for materials a and b (b == nullptr: a rigid wall that only contributes its

@@ -9,6 +9,7 @@
 ///   + viscoelastic normal force (dashpot, no attraction)
 ///   + tangential (Mindlin spring with history, the Coulomb cone; docs/dem.md)
 ///   + rolling (constant directional torque, limited per step; in `evaluate`)
+///   + adhesion: JKR (replaces Hertz's elastic force, with hysteresis), SJKR, liquid bridges
 ///
 /// `evaluate` composes them for one contact point given its kinematics (ContactPoint); the
 /// callers (sphere pairs, plane walls, sphere–mesh-body contacts, in scalar loops or batches)
@@ -23,7 +24,10 @@
 namespace cascade::contact {
 
 using simd::select;
+using simd::vmax;
 using simd::vsqrt;
+
+inline constexpr double kPi = 3.14159265358979323846;
 
 /// Both masks (for V = double, a bool: `&` of two bools would be an int).
 template <class M>
@@ -69,10 +73,11 @@ struct ContactPoint {
 template <class V>
 struct Coefficients {
   V e_star, g_star, damping, tangential_damping_ratio, friction, rolling_friction, cohesion;
-  V bridge_tension{0.0}, bridge_volume{0.0}, rupture{0.0};
+  V bridge_tension{0.0}, bridge_volume{0.0}, rupture{0.0}, adhesion{0.0};
   static Coefficients of(const PairCoefficients& c) {
     return {V(c.e_star), V(c.g_star), V(c.damping), V(c.tangential_damping_ratio), V(c.friction),
-            V(c.rolling_friction), V(c.cohesion), V(c.bridge_tension), V(c.bridge_volume), V(c.rupture)};
+            V(c.rolling_friction), V(c.cohesion), V(c.bridge_tension), V(c.bridge_volume), V(c.rupture),
+            V(c.adhesion)};
   }
 };
 
@@ -162,6 +167,56 @@ template <class V>
   return {ft0, ft1, ft2};
 }
 
+/// JKR adhesion (Johnson, Kendall & Roberts 1971) at overlap δ: the contact radius a and the
+/// elastic normal force, attraction included. With a0 the contact radius at zero load,
+/// a0³ = 9π w R*² / (2 E*), and y = √(a / a0), the overlap in units of a0²/R* is
+/// Δ = y⁴ − (2/3) y and the force in units of 6π w R* is y⁶ − y³ (its minimum, −1/4, is the
+/// pull-off force 1.5 π w R* under load control). A contact forms when the surfaces touch
+/// (δ > 0) and holds, drawn out into a neck, until Δ falls to its minimum
+/// Δc = −6^{−1/3} / 2 (δc = −(3/4) (π² w² R* / E*²)^{1/3}): the hysteresis the caller keeps
+/// in `was_attached`. y is the largest root, found by 10 Newton steps from above (g(y) =
+/// y⁴ − (2/3) y − Δ is convex and increasing there: the steps descend monotonically; to
+/// 1e-16 except within 1 % of Δc, where the root is double and they slow down).
+inline constexpr double kJkrBreak = -0.27516060407455223;  // Δc = −(1/2) 6^{−1/3}
+
+template <class V>
+struct Jkr {
+  simd::mask_t<V> attached;
+  V a, fn_elastic;
+};
+
+template <class V>
+[[gnu::always_inline]] inline Jkr<V> jkr_normal(const V delta, const V r_star, const Coefficients<V>& c,
+                                                const simd::mask_t<V> was_attached) {
+  const auto on = c.adhesion > V(0.0);
+  const V a0 = simd::vcbrt(V(4.5 * kPi) * c.adhesion * r_star * r_star / c.e_star);
+  const V unit = select(on, r_star / select(on, a0 * a0, V(1.0)), V(0.0));  // 1 / (a0² / R*)
+  const V big_delta = delta * unit;
+  const V target = vmax(big_delta, V(kJkrBreak));  // below Δc there is no root: Newton stays defined
+  const V q = vsqrt(vsqrt(vmax(target, V(0.0))));
+  const V q_safe = vmax(q, V(0.5));
+  V y = vmax(V(1.0), q + V(1.0 / 3.0) / (q_safe * q_safe));  // g(y) >= 0 (docs/dem.md)
+  for (int step = 0; step < 10; ++step) {
+    const V y3 = y * y * y;
+    y = y - (y3 * y - V(2.0 / 3.0) * y - target) / (V(4.0) * y3 - V(2.0 / 3.0));
+  }
+  const V y3 = y * y * y;
+  Jkr<V> j;
+  j.attached = both(on, either(delta > V(0.0), both(was_attached, big_delta > V(kJkrBreak))));
+  j.a = a0 * y * y;
+  j.fn_elastic = V(6.0 * kPi) * c.adhesion * r_star * (y3 * y3 - y3);
+  return j;
+}
+
+/// Whether a stored spring says "attached": any component non-zero, or the mark (−0, +0, +0)
+/// an attached contact with a zero spring is stored as (negated, as the partner sees it, it is
+/// still marked). Only JKR contacts apart need it: one touching is attached anyway.
+template <class V>
+[[gnu::always_inline]] inline simd::mask_t<V> spring_marked(const Lanes3<V>& s) {
+  return either(either(either(s.x != V(0.0), s.y != V(0.0)), either(s.z != V(0.0), simd::sign_set(s.x))),
+                either(simd::sign_set(s.y), simd::sign_set(s.z)));
+}
+
 /// What a contact gives: the force on A (on B: exactly its negative), the torques on A and
 /// on B, the normal force F_n >= 0 and the spring advanced by one step.
 template <class V>
@@ -172,7 +227,7 @@ struct ContactForces {
 };
 
 /// The whole law at one contact point: kLaw's normal model, the viscoelastic normal force, the
-/// tangential spring (advanced in place) and, with kExtras, the SJKR cohesion and the rolling
+/// tangential spring (advanced in place) and, with kExtras, JKR adhesion (Hertz–Mindlin), the SJKR cohesion and the rolling
 /// torque (without, no pair has cohesion or rolling friction and the terms are left out). `tangential_ratio`: the linear law's
 /// k_t / k_n. Arguments by value: no aliasing for the compiler to fear, and the form a GPU
 /// kernel or a `#pragma omp simd` loop body handles best (there a local whose address is taken
@@ -184,13 +239,36 @@ template <ContactLaw kLaw, bool kExtras, class V>
   // the solid law then sees no overlap, no spring (below), and only the bridge pulls.
   ContactPoint<V> p = p_in;
   if constexpr (kExtras) p.delta = select(p_in.delta > V(0.0), p_in.delta, V(0.0));
-  const Stiffness<V> k = NormalModel<kLaw>::stiffness(p, c, tangential_ratio);
+  Stiffness<V> k = NormalModel<kLaw>::stiffness(p, c, tangential_ratio);
   const V vn = dot(p.v_rel, p.n);
-  const V fn = viscoelastic_normal(k, vn);
+  V fn = viscoelastic_normal(k, vn);
+  V load = fn;  // what the Coulomb cone and the rolling torque scale with
+  auto bonded = p_in.delta > V(0.0);  // the spring is kept (kExtras)
+  auto zero_marked = V(1.0) < V(0.0);  // attached with a zero spring: stored marked
+  if constexpr (kExtras && kLaw == ContactLaw::kHertzMindlin) {
+    // JKR pairs: its force and contact radius instead of Hertz's, Hertz's damping and Mindlin's
+    // stiffness at that radius, no clamp (the neck pulls), and the cone and rolling scaled by
+    // |F + 2 F_pull-off| (Thornton & Yin 1991, as LAMMPS GRANULAR's jkr).
+    const auto jkr = c.adhesion > V(0.0);
+    if (simd::any(jkr)) {
+      const Jkr<V> j = jkr_normal(p_in.delta, p.r_star, c, spring_marked(spring));
+      const V gamma_n = c.damping * vsqrt(V(4.0 / 3.0) * p.m_star * c.e_star * j.a);
+      const V fn_jkr = j.fn_elastic - gamma_n * vn;
+      const V shifted = j.fn_elastic + V(3.0 * kPi) * c.adhesion * p.r_star;
+      const auto on = j.attached;
+      k.kt = select(jkr, select(on, V(8.0) * c.g_star * j.a, V(0.0)), k.kt);
+      k.gamma_n = select(jkr, select(on, gamma_n, V(0.0)), k.gamma_n);
+      k.gamma_t = select(jkr, select(on, gamma_n * c.tangential_damping_ratio, V(0.0)), k.gamma_t);
+      fn = select(jkr, select(on, fn_jkr, V(0.0)), fn);
+      load = select(jkr, select(on, select(shifted < V(0.0), V(0.0) - shifted, shifted), V(0.0)), load);
+      bonded = either(both(jkr, on), both(!jkr, bonded));
+      zero_marked = on;
+    }
+  }
   const Lanes3<V> vt{p.v_rel.x - vn * p.n.x, p.v_rel.y - vn * p.n.y, p.v_rel.z - vn * p.n.z};
   ContactForces<V> out;
   out.spring = spring;
-  const Lanes3<V> ft = mindlin_tangential(out.spring, p.n, vt, k, c.friction * fn, dt);
+  const Lanes3<V> ft = mindlin_tangential(out.spring, p.n, vt, k, c.friction * load, dt);
   out.fn = fn;
   out.force = {ft.x - fn * p.n.x, ft.y - fn * p.n.y, ft.z - fn * p.n.z};
   const Lanes3<V> arm = cross(p.n, ft);  // the torque of ft about a centre at lever 1 along n
@@ -221,17 +299,19 @@ template <ContactLaw kLaw, bool kExtras, class V>
     const Lanes3<V> f = out.force;
     out.force = {select(cohesive, f.x + pull * p.n.x, f.x), select(cohesive, f.y + pull * p.n.y, f.y),
                  select(cohesive, f.z + pull * p.n.z, f.z)};
-    // Apart, the spring is let go (it starts afresh at the next touch).
-    const auto touching = p_in.delta > V(0.0);
-    out.spring = {select(touching, out.spring.x, V(0.0)), select(touching, out.spring.y, V(0.0)),
-                  select(touching, out.spring.z, V(0.0))};
+    // Apart, the spring is let go (it starts afresh at the next touch) unless a JKR neck holds;
+    // an attached contact whose spring is zero is stored marked (spring_marked).
+    out.spring = {select(bonded, out.spring.x, V(0.0)), select(bonded, out.spring.y, V(0.0)),
+                  select(bonded, out.spring.z, V(0.0))};
+    const auto unmarked = !spring_marked(out.spring);
+    out.spring.x = select(both(zero_marked, unmarked), V(-0.0), out.spring.x);
     // Rolling friction: a torque of magnitude μ_r r* F_n against the relative rotation,
     // limited so that it cannot reverse it within one step; B sees the opposite spin.
     const Lanes3<V> u = p.w_rel;
     const V w = vsqrt(dot(u, u));
     const auto roll = both(c.rolling_friction > V(0.0), w > V(0.0));
     const V w_safe = select(roll, w, V(1.0));
-    V m = c.rolling_friction * p.r_star * fn;
+    V m = c.rolling_friction * p.r_star * load;
     const V cap = w / (V(dt) * p.inv_inertia_sum);
     m = select(cap < m, cap, m);
     const Lanes3<V> a = out.torque_a, b = out.torque_b;

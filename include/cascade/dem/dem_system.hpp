@@ -241,7 +241,8 @@ class DemSystem {
   void check_particles() const;
   [[nodiscard]] double critical_step_of(std::size_t slot) const;  // Rayleigh (Hertz) or sqrt(m*/k) (linear)
   void check_time_step() const;  // dt against 0.3 of dt_critical_
-  void compute_coefficients();   // coefficients_ and any_extras_ from the materials
+  void compute_coefficients();   // coefficients_, any_extras_ and range_ from the materials
+  void update_range();           // range_ from the materials and the largest radius
   void check_walls_at_start() const;  // no particle behind a plane wall or deep in one
   void keep_history();     // the set springs of the owned particles into hist_, by partner id
   void rebuild(bool carry);  // (exchange,) reorder, grid, neighbour list, hist_ carried over
@@ -307,7 +308,9 @@ class DemSystem {
   std::size_t nm_ = 0;
   std::vector<PairCoefficients> coefficients_;  // (nm + 1) x (nm + 1)
   std::vector<std::uint8_t> wall_active_;        // per plane wall: 0 once taken out
-  double range_ = 0;  // how far apart surfaces still interact: the longest liquid bridge (0: in contact only)
+  double range_ = 0;  // how far apart surfaces still interact: a liquid bridge or a JKR neck (0: in contact only)
+  double bridge_range_ = 0;  // the longest liquid bridge
+  double jkr_break_ = 0;     // a JKR neck breaks at a gap of jkr_break_ R*^{1/3}: the largest of the pairs
   bool any_extras_ = false;                     // some pair has rolling friction or cohesion
 
   UniformGrid grid_;             // sorts the particles; finds the pairs with kUniform

@@ -5,6 +5,7 @@
 /// reductions. src/parallel implements it on MPI; the force code never sees MPI. docs/parallel.md.
 
 #include <array>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -24,7 +25,10 @@ struct CarriedHistory {
   void clear() { begin.assign(1, 0), key.clear(), xi.clear(); }
   /// Adds a spring to the current row; `only_set`: springs that are zero (no contact) are left out.
   void keep(std::uint32_t partner, const double* spring, bool only_set = true) {
-    if (only_set && spring[0] == 0.0 && spring[1] == 0.0 && spring[2] == 0.0) return;
+    // Bits, not values: a JKR contact held apart with a zero spring is stored as (−0, 0, 0).
+    if (only_set && (std::bit_cast<std::uint64_t>(spring[0]) | std::bit_cast<std::uint64_t>(spring[1]) |
+                     std::bit_cast<std::uint64_t>(spring[2])) == 0)
+      return;
     key.push_back(partner);
     xi.insert(xi.end(), spring, spring + 3);
   }

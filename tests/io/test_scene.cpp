@@ -178,6 +178,15 @@ count = 50
     t.replace(t.find("contact_law") == std::string::npos ? t.find("gravity") : 0, 0, "contact_law = \"magic\"\n");
     expect(t, "contact_law must be");
   }
+  {
+    std::string t = kHead + particle;
+    t.replace(t.find("friction = 0.4"), 14, "friction = 0.4\nwork_of_adhesion = -1");
+    expect(t, "s.toml:18: [[materials]]: work_of_adhesion must be a number >= 0 [J/m^2]");
+    t = kHead + particle;
+    t.replace(t.find("friction = 0.4"), 14, "friction = 0.4\nwork_of_adhesion = 0.05");
+    t.replace(t.find("gravity"), 0, "contact_law = \"linear\"\n");
+    expect(t, "s.toml:19: [[materials]]: work_of_adhesion (JKR adhesion) needs contact_law = \"hertz-mindlin\"");
+  }
 }
 
 }  // namespace

@@ -26,14 +26,15 @@ class WallLoads {
     for (const auto& [id, name] : mesh.wall_names) {
       for (std::size_t i = 0; i < b.size(); ++i)
         if (b.id[i] == id) slots_.push_back(i);
-      for (const char* c : {"_fx", "_fy", "_fz", "_tx", "_ty", "_tz"}) columns_.push_back(name + c);
+      for (const char* c : {"_fx", "_fy", "_fz", "_tx", "_ty", "_tz", "_power"}) columns_.push_back(name + c);
     }
   }
   [[nodiscard]] const std::vector<std::string>& columns() const { return columns_; }
   std::span<const double> operator()(const MeshSystem& sys, std::span<const double> probes) {
     values_.assign(probes.begin(), probes.end());
     const RigidBodies& b = sys.bodies();
-    for (std::size_t i : slots_) values_.insert(values_.end(), {b.fx[i], b.fy[i], b.fz[i], b.tx[i], b.ty[i], b.tz[i]});
+    for (std::size_t i : slots_)
+      values_.insert(values_.end(), {b.fx[i], b.fy[i], b.fz[i], b.tx[i], b.ty[i], b.tz[i], sys.power(i)});
     return values_;
   }
 

@@ -298,6 +298,12 @@ void MeshSystem::move_walls() {
   }
 }
 
+double MeshSystem::power(std::size_t i) const {
+  const Vec3 w = angular_velocity(i);
+  return -(b_.fx[i] * b_.vx[i] + b_.fy[i] * b_.vy[i] + b_.fz[i] * b_.vz[i] + b_.tx[i] * w[0] + b_.ty[i] * w[1] +
+           b_.tz[i] * w[2]);
+}
+
 Vec3 MeshSystem::surface_velocity(std::size_t i, const Vec3& normal) const {
   if (!has_surface_velocity(i)) return {0, 0, 0};
   const Vec3& v = motions_[static_cast<std::size_t>(motion_of_[i])].surface_velocity;

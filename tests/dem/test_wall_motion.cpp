@@ -5,7 +5,9 @@
 // friction force mu m g.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <utility>
 #include <numbers>
 #include <string>
 
@@ -132,6 +134,60 @@ TEST(WallMotion, ASphereOnAConveyorBeltEndsRollingAtTwoSeventhsOfItsSpeed) {
   EXPECT_NEAR(p.vx[0], 2.0 * U / 7.0, 0.01 * 2.0 * U / 7.0);
   EXPECT_NEAR(p.wy[0] * r, 2.0 * U / 7.0 - U, 0.01 * U);  // rolls: the contact point moves with the belt
   EXPECT_EQ(world.bodies().world_vertex(0, 2)[0], 0.5) << "the belt's triangles do not move";
+}
+
+// A closed box of frictionless, perfectly elastic beads under gravity, stirred by a paddle
+// turning about the vertical axis: nothing dissipates, so the work the paddle's prescribed
+// motion does (the power −(F·v + T·ω) integrated over the steps) is the change of the beads'
+// kinetic, rotational, potential and elastic energy.
+TEST(WallMotion, ThePaddlesWorkIsTheChangeOfTheBeadsEnergy) {
+  const double r = 0.004, dt = 2e-5, half = 0.05;
+  WorldDef def;
+  Material bead = rubber();
+  bead.friction = 0, bead.restitution = 1.0;
+  def.spheres.dt = dt;
+  def.spheres.gravity = {0, 0, -9.81};
+  def.spheres.materials = {bead};
+  def.spheres.domain = {{-half, -half, 0}, {half, half, 0.1}};
+  const std::array<std::pair<Vec3, Vec3>, 5> sides{{{{-half, 0, 0}, {1, 0, 0}}, {{half, 0, 0}, {-1, 0, 0}},
+                                                    {{0, -half, 0}, {0, 1, 0}}, {{0, half, 0}, {0, -1, 0}},
+                                                    {{0, 0, 0}, {0, 0, 1}}}};
+  for (const auto& [point, normal] : sides) def.spheres.walls.push_back(Wall{point, normal, -1, "box"});
+  std::uint32_t id = 0;
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 10; ++j)
+      for (int k = 0; k < 2; ++k)
+        def.particles.add(id++, r, bead, 0, {-0.045 + 0.01 * i, -0.045 + 0.01 * j, 0.005 + 0.01 * k}, {0, 0, 0}, {0, 0, 0});
+  def.bodies.dt = dt;
+  def.bodies.gravity = def.spheres.gravity;
+  def.bodies.materials = def.spheres.materials;
+  def.bodies.domain = def.spheres.domain;
+  WallMotion spin;
+  spin.angular_velocity = {0, 0, 8.0};
+  spin.axis_point = {0, 0, 0};
+  def.bodies.wall_motions = {{id, spin}};
+  // A vertical paddle through the axis, 8 cm wide and 2 cm high, its lower edge 2 mm up.
+  const geometry::TriangleMesh paddle{{{-0.04, 0.0005, 0.002}, {0.04, 0.0005, 0.002}, {0.04, 0.0005, 0.022},
+                                       {-0.04, 0.0005, 0.022}},
+                                      {{0, 1, 2}, {0, 2, 3}}};
+  def.shapes = {MeshShape::boundary("paddle", paddle, 0)};
+  def.rigid_bodies.add(id, def.shapes[0], 0, &def.bodies.materials[0], 0, {0, 0, 0}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  World world(def);
+  auto energy = [&] {
+    const DemStats st = world.stats();
+    return st.kinetic + st.rotational + st.potential + st.elastic;
+  };
+  const double start = energy();
+  double work = 0, before = world.bodies().power(0);
+  for (int k = 0; k < 20000; ++k) {  // 0.4 s: about half a turn
+    world.step();
+    const double after = world.bodies().power(0);
+    work += 0.5 * (before + after) * dt;
+    before = after;
+  }
+  const double gained = energy() - start;
+  EXPECT_GT(work, 0.005) << "the paddle must have stirred the beads for the test to test anything";
+  EXPECT_NEAR(gained, work, 0.01 * work);
 }
 
 }  // namespace

@@ -141,6 +141,10 @@ class MeshSystem {
   [[nodiscard]] Vec3 world_vertex(std::size_t i, std::size_t k) const;
   /// Angular velocity of body i in the world frame (a wall's prescribed one).
   [[nodiscard]] Vec3 angular_velocity(std::size_t i) const;
+  /// The power [W] body i's rigid motion delivers to what touches it: −(F·v + T·ω), F and T the
+  /// force and torque on it (about its position) of the last step, v and ω its velocity and
+  /// angular velocity (a surface velocity's part is not in it).
+  [[nodiscard]] double power(std::size_t i) const;
   /// A wall's surface velocity (WallMotion::surface_velocity) in the plane normal to `normal`:
   /// what a contact there feels besides the wall's rigid motion; zero for other bodies.
   [[nodiscard]] Vec3 surface_velocity(std::size_t i, const Vec3& normal) const;

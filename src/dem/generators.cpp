@@ -86,6 +86,24 @@ Box Cylinder::bounds() const {
   return b;
 }
 
+Box SweptFace::bounds() const {
+  Box b{{1e300, 1e300, 1e300}, {-1e300, -1e300, -1e300}};
+  for (const auto& t : triangles)
+    for (const Vec3& v : t)
+      for (const Vec3& p : {v, add(v, mul(direction, length))})
+        for (int a = 0; a < 3; ++a) b.min[a] = std::min(b.min[a], p[a]), b.max[a] = std::max(b.max[a], p[a]);
+  return b;
+}
+
+double SweptFace::area() const {
+  double total = 0;
+  for (const auto& t : triangles) {
+    const Vec3 c = cross(sub(t[1], t[0]), sub(t[2], t[0]));
+    total += 0.5 * std::sqrt(dot(c, c));
+  }
+  return total;
+}
+
 GeneratedSpheres generate_lattice(const LatticeDef& def, Random& rng) {
   const double r_max = def.radius.max, spacing = def.spacing;
   const Vec3 lo = def.region.min, hi = def.region.max;
@@ -129,7 +147,17 @@ GeneratedSpheres generate_random_packing(const RandomPackingDef& def, Random& rn
   const std::uint64_t wanted = def.count;
   if (wanted > kMaxGenerated)
     throw GenerateError("count", "count " + std::to_string(wanted) + " is above the limit of 10^8 particles");
-  const Box region = def.cylinder ? def.cylinder->bounds() : def.region;
+  const Box region = def.cylinder ? def.cylinder->bounds() : def.face ? def.face->bounds() : def.region;
+  // A face: its triangles' cumulative areas, to pick one by area.
+  std::vector<double> cumulative;
+  if (def.face) {
+    double total = 0;
+    for (const auto& t : def.face->triangles) {
+      const Vec3 c = cross(sub(t[1], t[0]), sub(t[2], t[0]));
+      cumulative.push_back(total += 0.5 * std::sqrt(dot(c, c)));
+    }
+    if (!(total > 0)) throw GenerateError("", "the face has no area");
+  }
   const Vec3 lo = region.min, hi = region.max;
   std::array<Vec3, 2> across{};
   if (def.cylinder) across = frame_of(def.cylinder->axis);
@@ -181,6 +209,18 @@ GeneratedSpheres generate_random_packing(const RandomPackingDef& def, Random& rn
       const double h = rng.uniform(r, c.length - r);
       const double u = rho * std::cos(phi), v = rho * std::sin(phi);
       for (int a = 0; a < 3; ++a) x[a] = c.base[a] + h * c.axis[a] + u * across[0][a] + v * across[1][a];
+    } else if (def.face) {
+      // A triangle by area, a point uniform in it (the square-root map), then the height.
+      const SweptFace& f = *def.face;
+      if (f.length < 2.0 * r) throw GenerateError("", "the layer in front of the face is thinner than one particle");
+      const double pick = rng.uniform() * cumulative.back();
+      const std::size_t t = std::min<std::size_t>(
+          static_cast<std::size_t>(std::upper_bound(cumulative.begin(), cumulative.end(), pick) - cumulative.begin()),
+          cumulative.size() - 1);
+      const double s = std::sqrt(rng.uniform()), w = rng.uniform(), h = rng.uniform(r, f.length - r);
+      const auto& tri = f.triangles[t];
+      for (int a = 0; a < 3; ++a)
+        x[a] = (1 - s) * tri[0][a] + s * (1 - w) * tri[1][a] + s * w * tri[2][a] + h * f.direction[a];
     } else {
       for (int a = 0; a < 3; ++a) {
         if (hi[a] - lo[a] < 2.0 * r) fits = false;

@@ -41,7 +41,15 @@ ParticleFlow::ParticleFlow(std::vector<InsertDef> inserts, std::vector<RemoveDef
   for (const InsertDef& d : inserts_) {
     const std::string who = d.name;
     if (d.material < 0 || d.material >= static_cast<int>(materials_.size())) throw Error(who + ": unknown material");
-    if (!d.region.cylinder && !finite_box(d.region.box)) throw Error(who + ": the region must be a box with min < max");
+    if (!d.region.cylinder && !d.region.face && !finite_box(d.region.box))
+      throw Error(who + ": the region must be a box with min < max");
+    if (d.region.face) {
+      const SweptFace& f = *d.region.face;
+      if (f.triangles.empty() || !(f.area() > 0) || !std::isfinite(f.area())) throw Error(who + ": the face has no area");
+      if (!(f.length >= 2.0 * d.radius.max) || !std::isfinite(f.length))
+        throw Error(who + ": the layer in front of the face ('length') must hold its largest sphere (2 r_max)");
+      if (!(std::abs(dot(f.direction, f.direction) - 1.0) < 1e-9)) throw Error(who + ": the direction must be a unit vector");
+    }
     if (!(d.rate >= 0) || !(d.mass_rate >= 0) || !std::isfinite(d.rate) || !std::isfinite(d.mass_rate) ||
         (d.rate > 0) == (d.mass_rate > 0))
       throw Error(who + ": give one of 'rate' [particles/s] or 'mass_rate' [kg/s], a positive number");
@@ -57,6 +65,7 @@ ParticleFlow::ParticleFlow(std::vector<InsertDef> inserts, std::vector<RemoveDef
     mean_mass_.push_back(sum / kSample);
   }
   for (const RemoveDef& d : removes_) {
+    if (d.region.face) throw Error(d.name + ": an outlet is a box or a cylinder, not a face");
     if (!d.region.cylinder && !finite_box(d.region.box)) throw Error(d.name + ": the region must be a box with min < max");
     if (d.every == 0) throw Error(d.name + ": 'every' must be at least 1 step");
   }
@@ -118,6 +127,7 @@ FlowChanges ParticleFlow::changes(const Particles& now, std::uint64_t step, doub
     RandomPackingDef pack;
     pack.region = d.region.box;
     pack.cylinder = d.region.cylinder;
+    pack.face = d.region.face;
     pack.count = wanted;
     pack.radius = d.radius;
     pack.best_effort = true;

@@ -43,6 +43,31 @@ FlowRegion parse_region(const Section& s, const toml::table& t, std::string_view
   return region;
 }
 
+// A face of a mesh (file, scale, position) swept `length` (default: the largest diameter, 1.5
+// times) along `direction` (default: the velocity's): particles appear in front of it.
+SweptFace parse_face(const Section& s, const std::string& base_dir, double r_max) {
+  if (s.has("region_min") || s.has("region_max") || s.has("cylinder"))
+    s.fail(s.node("file"), "give one region: 'file' (a mesh face), 'region_min' and 'region_max', or 'cylinder'");
+  const geometry::TriangleMesh mesh = mesh_file(s, base_dir);
+  const Vec3 at = s.vec3("position").value_or(Vec3{0, 0, 0});
+  SweptFace f;
+  for (const auto& tri : mesh.triangles) {
+    std::array<Vec3, 3> t;
+    for (int k = 0; k < 3; ++k) t[k] = add(mesh.vertices[tri[k]], at);
+    f.triangles.push_back(t);
+  }
+  if (!(f.area() > 0)) s.fail(s.node("file"), "the face has no area");
+  Vec3 d = s.vec3("direction").value_or(s.vec3("velocity").value_or(Vec3{0, 0, 0}));
+  const double len = std::sqrt(dot(d, d));
+  if (!(len > 0) || !std::isfinite(len))
+    s.fail(s.has("direction") ? s.node("direction") : s.node("file"),
+           "a face needs the direction particles enter along: 'direction', or a non-zero 'velocity'");
+  f.direction = {d[0] / len, d[1] / len, d[2] / len};
+  f.length = s.has("length") ? s.positive("length") : 3.0 * r_max;
+  if (f.length < 2.0 * r_max) s.fail(s.node("length"), "length must hold the largest sphere (at least 2 radius_max)");
+  return f;
+}
+
 // radius, radius_min + radius_max (+ distribution), or psd = [[d, cumulative mass fraction], ...].
 RadiusDef parse_sizes(const Section& s) {
   RadiusDef r;
@@ -96,19 +121,25 @@ std::uint64_t steps_between(const Section& s, double dt, double fallback_seconds
 
 }  // namespace
 
-void parse_flow(const toml::table& root, std::string_view file, Scene& scene) {
+void parse_flow(const toml::table& root, std::string_view file, const std::string& base_dir, Scene& scene) {
   DemSettings& st = scene.settings;
   const double dt = st.dt;
   for (const toml::table* t : tables(root, "insert", file)) {
     Section s(*t, "[[insert]]", file);
     s.check_unknown({"name", "material", "radius", "radius_min", "radius_max", "distribution", "psd", "region_min",
-                     "region_max", "cylinder", "rate", "mass_rate", "start", "stop", "count", "every", "velocity",
-                     "velocity_spread", "seed"});
+                     "region_max", "cylinder", "file", "scale", "position", "direction", "length", "rate", "mass_rate",
+                     "start", "stop", "count", "every", "velocity", "velocity_spread", "seed"});
     InsertDef d;
     d.name = flow_name(s, "insert" + std::to_string(scene.inserts.size()));
     d.material = material_index(s, st.materials, true);
     d.radius = parse_sizes(s);
-    d.region = parse_region(s, *t, file);
+    if (s.has("file")) {
+      d.region.face = parse_face(s, base_dir, d.radius.max);
+    } else {
+      for (const char* k : {"scale", "position", "direction", "length"})
+        if (s.has(k)) s.fail(s.node(k), "'" + std::string(k) + "' goes with a face: file = \"inlet.stl\"");
+      d.region = parse_region(s, *t, file);
+    }
     if (s.has("rate") == s.has("mass_rate")) s.fail("give one of 'rate' [particles/s] or 'mass_rate' [kg/s]");
     if (s.has("rate")) d.rate = s.positive("rate");
     if (s.has("mass_rate")) d.mass_rate = s.positive("mass_rate");

@@ -542,7 +542,7 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   const ParticleOrigins placed = parse_particles(root, file, base_dir, scene);
   std::vector<MeshWall> mesh_walls = parse_walls(root, file, base_dir, scene.settings, scene.walls);
   parse_output(root, file, scene);
-  parse_flow(root, file, scene);
+  parse_flow(root, file, base_dir, scene);
   assemble_groups(root, file, placed, mesh_walls, scene);
   parse_events(root, file, scene);
   return scene;

@@ -173,7 +173,7 @@ std::vector<MeshWall> parse_walls(const toml::table& root, std::string_view file
 bool beyond_constant_velocity(const WallMotion& m);
 
 /// [[insert]] and [[remove]] (src/io/flow_scene.cpp): into scene.inserts and scene.removes.
-void parse_flow(const toml::table& root, std::string_view file, Scene& scene);
+void parse_flow(const toml::table& root, std::string_view file, const std::string& base_dir, Scene& scene);
 /// [[events]] (src/io/flow_scene.cpp), once the groups are assembled: into scene.events (a
 /// change of a mesh wall's motion goes into its schedule).
 void parse_events(const toml::table& root, std::string_view file, Scene& scene);

@@ -99,6 +99,51 @@ TEST(ParticleFlow, AnInsertKeepsItsRateWithoutOverlapAndTheSameForASeed) {
   EXPECT_EQ(p.radius, again.radius);
 }
 
+// Insertion in front of a mesh face (an inlet): a square tilted 30 degrees about x, particles
+// swept along its normal. Every particle lies in the layer (its centre over the square,
+// r to length − r in front of it), none overlap, the rate holds, and the face is covered
+// evenly by area: each of its two triangles gets its share.
+TEST(ParticleFlow, AFaceInsertFillsTheLayerInFrontOfItEvenly) {
+  const double c = std::cos(std::numbers::pi / 6), sn = std::sin(std::numbers::pi / 6);
+  auto on_square = [&](double u, double v) { return Vec3{u, c * v, sn * v}; };  // (u, v) in the tilted plane
+  const Vec3 normal{0, -sn, c};
+  InsertDef d = box_insert(4000, 0);
+  SweptFace f;
+  // Two triangles in the plane, one twice the other's area: (0,0) (0.06,0) (0.06,0.06) below
+  // the diagonal, (0,0) (0.06,0.06) (0,0.03) above it.
+  f.triangles = {{on_square(0, 0), on_square(0.06, 0), on_square(0.06, 0.06)},
+                 {on_square(0, 0), on_square(0.06, 0.06), on_square(0, 0.03)}};
+  f.direction = normal;
+  f.length = 0.02;
+  d.region.face = f;
+  ParticleFlow flow({d}, {}, {glass()}, {}, 1e-4, 0);
+  Accumulated a;
+  for (std::uint64_t s = 0; s <= 1500; ++s)
+    if (flow.due(s)) a.apply(flow.changes(a.p, s, double(s) * 1e-4));
+  const Particles& p = a.p;
+  ASSERT_EQ(p.size(), 600u);  // 4000/s for 0.15 s
+  int lower = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const Vec3 x{p.x[i], p.y[i], p.z[i]};
+    const double h = dot(x, normal);  // height over the face's plane (through the origin)
+    const double v = (x[1] - h * normal[1]) / c, u = x[0];
+    EXPECT_GE(h, p.radius[i] - 1e-12);
+    EXPECT_LE(h, 0.02 - p.radius[i] + 1e-12);
+    const bool below = v <= u + 1e-12 && v >= -1e-12 && u <= 0.06 + 1e-12;
+    const bool above = v >= u - 1e-12 && u >= -1e-12 && v <= 0.03 + 0.5 * u + 1e-12;
+    EXPECT_TRUE(below || above) << "particle " << i << " is not over the face: u " << u << ", v " << v;
+    if (v < u) ++lower;
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      const double dx = p.x[i] - p.x[j], dy = p.y[i] - p.y[j], dz = p.z[i] - p.z[j];
+      ASSERT_GE(std::sqrt(dx * dx + dy * dy + dz * dz), p.radius[i] + p.radius[j]) << i << " and " << j << " overlap";
+    }
+  }
+  EXPECT_NEAR(lower, 400, 40) << "two thirds of the face's area, two thirds of the particles (3.5 sigma)";
+  InsertDef thin = d;
+  thin.region.face->length = 0.003;  // thinner than the largest sphere
+  EXPECT_THROW(ParticleFlow({thin}, {}, {glass()}, {}, 1e-4, 0), Error);
+}
+
 // A plane wall keeps inserted particles on its side while it is in, not once it is out.
 TEST(ParticleFlow, InsertedParticlesStayOnThePlanesThatAreIn) {
   const Wall divider{{0, 0, 0.025}, {0, 0, 1}, -1, "divider"};

@@ -2,6 +2,10 @@
 // file, the line and the key.
 #include <gtest/gtest.h>
 
+#include <fstream>
+
+#include <filesystem>
+
 #include <string>
 
 #include "cascade/core/error.hpp"
@@ -310,6 +314,35 @@ every = 7
   EXPECT_NE(e.find("region_max must be greater"), std::string::npos) << e;
   e = error(one + "[[remove]]\nregion_min = [0, 0, 0]\nregion_max = [1, 1, 1]\nevery = 0\n");
   EXPECT_NE(e.find("every"), std::string::npos) << e;
+
+  // A face of a mesh: particles enter in front of it, along the velocity (or `direction`).
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "cascade_scene_face";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "inlet.obj") << "v 0 0 0\nv 0.2 0 0\nv 0.2 0.2 0\nv 0 0.2 0\nf 1 2 3\nf 1 3 4\n";
+  const std::string face = "[[insert]]\nmaterial = \"glass\"\nradius = 0.01\nfile = \"inlet.obj\"\n"
+                           "position = [0.4, 0.4, 0.9]\nrate = 100\n";
+  const Scene f = parse_scene(kHead + face + "velocity = [0, 0, -2]\n", "s.toml", dir.string());
+  ASSERT_TRUE(f.inserts[0].region.face.has_value());
+  EXPECT_EQ(f.inserts[0].region.face->triangles.size(), 2u);
+  EXPECT_DOUBLE_EQ(f.inserts[0].region.face->triangles[0][1][0], 0.6) << "shifted by position";
+  EXPECT_EQ(f.inserts[0].region.face->direction[2], -1.0) << "along the velocity";
+  EXPECT_NEAR(f.inserts[0].region.face->length, 0.03, 1e-15) << "default: 1.5 largest diameters";
+  auto face_error = [&](const std::string& extra) {
+    try {
+      (void)parse_scene(kHead + face + extra, "s.toml", dir.string());
+    } catch (const Error& err) {
+      return std::string(err.what());
+    }
+    return std::string("no error");
+  };
+  e = face_error("");
+  EXPECT_NE(e.find("a face needs the direction particles enter along"), std::string::npos) << e;
+  e = face_error("direction = [0, 0, -1]\nlength = 0.01\n");
+  EXPECT_NE(e.find("length must hold the largest sphere"), std::string::npos) << e;
+  e = face_error("velocity = [0, 0, -1]\nregion_min = [0, 0, 0]\nregion_max = [1, 1, 1]\n");
+  EXPECT_NE(e.find("give one region"), std::string::npos) << e;
+  e = error(base + "rate = 10\nlength = 0.1\n");
+  EXPECT_NE(e.find("'length' goes with a face"), std::string::npos) << e;
 }
 
 }  // namespace

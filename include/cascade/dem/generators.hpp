@@ -47,6 +47,16 @@ struct Cylinder {
   [[nodiscard]] Box bounds() const;
 };
 
+/// A face of a triangle mesh (an inlet) swept `length` along the unit `direction`: the layer
+/// in front of it that particles entering through it are placed in.
+struct SweptFace {
+  std::vector<std::array<Vec3, 3>> triangles;
+  Vec3 direction{0, 0, -1};
+  double length = 0;
+  [[nodiscard]] Box bounds() const;
+  [[nodiscard]] double area() const;
+};
+
 /// A simple cubic lattice in `region`: centres max radius from its faces, `spacing` apart
 /// (at least the largest diameter).
 struct LatticeDef {
@@ -65,6 +75,9 @@ struct RandomPackingDef {
   std::optional<Cylinder> cylinder;
   /// Place as many as fit in the attempts instead of refusing (insertion during a run).
   bool best_effort = false;
+  /// Or in front of this face: a point of it (uniform by area), then r to length − r along
+  /// its direction.
+  std::optional<SweptFace> face;
 };
 
 /// What a generator places, in placement order.

@@ -17,10 +17,12 @@
 
 namespace cascade {
 
-/// Where particles enter or leave: a box, or a cylinder.
+/// Where particles enter or leave: a box, or a cylinder; particles also enter in front of a
+/// mesh face (inserts only).
 struct FlowRegion {
   Box box;
   std::optional<Cylinder> cylinder;
+  std::optional<SweptFace> face;
   [[nodiscard]] bool contains(const Vec3& x) const;
 };
 

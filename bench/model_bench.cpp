@@ -7,6 +7,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
 #include "cascade/core/random.hpp"
+#include "cascade/dem/generators.hpp"
 #include "cascade/models/fire.hpp"
 #include "cascade/models/sph.hpp"
 #include "cascade/models/spring_mass.hpp"
@@ -30,18 +31,6 @@ void cube(ParticleSet& p, std::size_t n, const Vec3& corner, double spacing, dou
               {corner[0] + spacing * (double(i) + 0.5 + jitter * rng.uniform(-1, 1)),
                corner[1] + spacing * (double(j) + 0.5 + jitter * rng.uniform(-1, 1)), corner[2] + spacing * (double(k) + 0.5)},
               {0, 0, 0});
-}
-
-std::vector<Plane> box_walls(const Box& b) {
-  std::vector<Plane> w;
-  for (int a = 0; a < 3; ++a) {
-    Vec3 n{0, 0, 0};
-    n[a] = 1;
-    w.push_back(Plane{b.min, n, "box"});
-    n[a] = -1;
-    w.push_back(Plane{b.max, n, "box"});
-  }
-  return w;
 }
 
 // The figures every model reports, from the timed seconds of o.steps steps.
@@ -90,7 +79,7 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
     s.shear = 0.1;
     s.gravity = {0, 0, -9.81};
     s.domain.box = {{0, 0, 0}, {2, 2, 2}};
-    s.walls = box_walls(s.domain.box);
+    s.walls = box_walls(s.domain.box, -1, "box");
     const double m = s.density * 4.0 / 3.0 * 3.14159265358979 * std::pow(s.radius, 3);
     s.dt = 0.1 * std::sqrt(0.5 * m / s.spring);
     ParticleSet p;
@@ -110,7 +99,7 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
     // The tank's walls, and the domain one kernel width beyond them: a particle may come up to
     // the first wall layer (half a spacing behind the wall) without leaving the domain.
     const Box tank{{0, 0, 0}, {3 * L, L, 2 * L}};
-    s.walls = box_walls(tank);
+    s.walls = box_walls(tank, -1, "box");
     const double margin = 3 * s.spacing;
     s.domain.box = {{-margin, -margin, -margin}, {3 * L + margin, L + margin, 2 * L + margin}};
     ParticleSet p;

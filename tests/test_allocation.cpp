@@ -161,7 +161,7 @@ TEST(ModelAllocation, ModelStepsAllocateNothingAfterWarmUp) {
     s.spacing = 0.01;
     s.gravity = {0, 0, -9.81};
     s.domain.box = {{0, 0, 0}, {0.2, 0.1, 0.2}};
-    s.walls = {Plane{{0, 0, 0}, {0, 0, 1}, "floor"}, Plane{{0, 0, 0}, {1, 0, 0}, "left"}, Plane{{0.2, 0, 0}, {-1, 0, 0}, "right"}};
+    s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}, Wall{{0, 0, 0}, {1, 0, 0}, -1, "left"}, Wall{{0.2, 0, 0}, {-1, 0, 0}, -1, "right"}};
     s.domain.periodic = {false, true, false};
     s.dt = 1e-4;
     models::ParticleSet p;
@@ -182,7 +182,7 @@ TEST(ModelAllocation, ModelStepsAllocateNothingAfterWarmUp) {
     s.radius = 0.01, s.spring = 8000, s.damping = 0.5, s.dt = 5e-5;
     s.gravity = {0, 0, -9.81};
     s.domain.box = {{0, 0, 0}, {0.3, 0.3, 0.6}};
-    s.walls = {Plane{{0, 0, 0}, {0, 0, 1}, "floor"}};
+    s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
     models::ParticleSet p;
     for (int k = 0; k < 10; ++k)
       for (int j = 0; j < 8; ++j)

@@ -69,12 +69,6 @@ class ProbeValues {
   std::vector<double> values_;
 };
 
-std::vector<Wall> as_walls(const std::vector<Plane>& planes) {
-  std::vector<Wall> walls;
-  for (const Plane& p : planes) walls.push_back(Wall{p.point, p.normal, -1, p.label});
-  return walls;
-}
-
 // Resuming into the folder of the run that wrote the checkpoint continues its output: the CSV
 // rows and the frames of the series after the checkpoint's step are dropped (the resumed run
 // writes them again), the rest kept.
@@ -156,7 +150,7 @@ int run_model(Scene& scene, const RunOptions& o) {
     models::SphSystem& sys = *sys_ptr;
     if (resuming) sys.restore(read_model_checkpoint(o.resume, n, true));
     if (resuming) continue_outputs(dir, sys.step_count(), {&series});
-    write_walls_vtp(dir, as_walls(sys.settings().walls), sys.settings().domain.box);
+    write_walls_vtp(dir, sys.settings().walls, sys.settings().domain.box);
     write_boundary_vtp(dir, sys);
     ModelStatsCsv stats(dir, resuming, sys, models::probe_columns(scene.probes));
     const LoopResult r = time_loop(
@@ -182,7 +176,7 @@ int run_model(Scene& scene, const RunOptions& o) {
   models::SpringMassSystem& sys = *sys_ptr;
   if (resuming) sys.restore(read_model_checkpoint(o.resume, n, false));
   if (resuming) continue_outputs(dir, sys.step_count(), {&series});
-  write_walls_vtp(dir, as_walls(sys.settings().walls), sys.settings().domain.box);
+  write_walls_vtp(dir, sys.settings().walls, sys.settings().domain.box);
   ModelStatsCsv stats(dir, resuming, sys, models::probe_columns(scene.probes));
   const LoopResult r = time_loop(
       sys, scene, resuming, n, sys.settings().dt, "spring-mass particles",

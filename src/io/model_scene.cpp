@@ -449,13 +449,13 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
   }
 
   // [[walls]]: planes and boxes (containers), no material: the model's own law applies.
-  std::vector<Plane> walls;
+  std::vector<Wall> walls;
   for (const toml::table* t : tables(root, "walls", file)) {
     Section w(*t, "[[walls]]", file);
     w.check_unknown({"type", "point", "normal", "min", "max"});
     const std::string type = w.text("type").value_or("");
     if (type == "plane" || type == "box") {
-      for (const Plane& p : wall_planes(w, type)) walls.push_back(p);
+      for (const Wall& p : wall_planes(w, type)) walls.push_back(p);
     } else {
       w.fail(w.has("type") ? w.node("type") : *t, "key 'type' must be \"plane\" or \"box\" (mesh walls are for DEM)");
     }
@@ -487,7 +487,7 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
           for (int a = 0; a < 3; ++a)
             if (!(x[a] >= domain.box.min[a] && x[a] <= domain.box.max[a]))
               throw input_error(file, b.line, b.what + ": the block reaches outside the domain");
-          for (const Plane& w : walls)
+          for (const Wall& w : walls)
             if (dot({x[0] - w.point[0], x[1] - w.point[1], x[2] - w.point[2]}, w.normal) < 0)
               throw input_error(file, b.line, b.what + ": the block reaches behind the " + w.label);
           const Vec3 r{x[0] - centre[0], x[1] - centre[1], x[2] - centre[2]};

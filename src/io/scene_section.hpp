@@ -219,15 +219,15 @@ inline geometry::TriangleMesh mesh_file(const Section& s, const std::string& bas
 
 /// The planes of a [[walls]] table of type "plane" (point, normal: made unit) or "box" (min,
 /// max: its six inner faces), labelled "wall at line N" (and the face).
-inline std::vector<Plane> wall_planes(const Section& w, const std::string& type) {
+inline std::vector<Wall> wall_planes(const Section& w, const std::string& type) {
   const std::string label = "wall at line " + std::to_string(w.line());
-  std::vector<Plane> planes;
+  std::vector<Wall> planes;
   if (type == "plane") {
     Vec3 n = w.required_vec3("normal");
     const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     if (!(len > 0)) w.fail(w.node("normal"), "the normal must not be zero");
     for (double& c : n) c /= len;
-    planes.push_back(Plane{w.required_vec3("point"), n, label});
+    planes.push_back(Wall{w.required_vec3("point"), n, -1, label});
   } else {
     const Vec3 lo = w.required_vec3("min"), hi = w.required_vec3("max");
     for (int a = 0; a < 3; ++a)
@@ -236,9 +236,9 @@ inline std::vector<Plane> wall_planes(const Section& w, const std::string& type)
     for (int a = 0; a < 3; ++a) {
       Vec3 n{0, 0, 0};
       n[a] = 1.0;
-      planes.push_back(Plane{lo, n, label + " " + kFace[2 * a]});
+      planes.push_back(Wall{lo, n, -1, label + " " + kFace[2 * a]});
       n[a] = -1.0;
-      planes.push_back(Plane{hi, n, label + " " + kFace[2 * a + 1]});
+      planes.push_back(Wall{hi, n, -1, label + " " + kFace[2 * a + 1]});
     }
   }
   return planes;

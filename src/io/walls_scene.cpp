@@ -93,7 +93,7 @@ std::vector<MeshWall> parse_walls(const toml::table& root, std::string_view file
     const int mat = material_index(w, st.materials, false);
     if (type == "plane" || type == "box") {
       WallRef ref{wall_name, {}, std::nullopt, active, w.has("name")};
-      for (const Plane& q : wall_planes(w, type)) {
+      for (const Wall& q : wall_planes(w, type)) {
         ref.planes.push_back(st.walls.size());
         st.walls.push_back(Wall{q.point, q.normal, mat, q.label});
       }

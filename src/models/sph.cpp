@@ -70,7 +70,7 @@ SphSystem::SphSystem(SphSettings settings, ParticleSet fluid) : s_(std::move(set
                 " of h/c = " + std::to_string(critical_time_step()) + " s (sound speed " + std::to_string(c_) +
                 " m/s); the limit is " + std::to_string(kMaxCourant) + " (dt <= " +
                 std::to_string(kMaxCourant * critical_time_step()) + " s), or set force_dt = true");
-  for (Plane& w : s_.walls) {
+  for (Wall& w : s_.walls) {
     const double len = std::sqrt(dot(w.normal, w.normal));
     if (!(len > 0)) throw Error(w.label + ": the normal must not be zero");
     for (double& c : w.normal) c /= len;
@@ -81,7 +81,7 @@ SphSystem::SphSystem(SphSettings settings, ParticleSet fluid) : s_(std::move(set
     for (int a = 0; a < 3; ++a)
       if (!(x[a] >= box.min[a] && x[a] <= box.max[a]))
         throw Error("fluid particle " + std::to_string(p_.id[i]) + " lies outside the domain");
-    for (const Plane& w : s_.walls)
+    for (const Wall& w : s_.walls)
       if (dot({x[0] - w.point[0], x[1] - w.point[1], x[2] - w.point[2]}, w.normal) < 0)
         throw Error("fluid particle " + std::to_string(p_.id[i]) + " starts behind " + w.label);
   }
@@ -116,7 +116,7 @@ void SphSystem::sample_walls() {
         const Vec3 x{box.min[0] + (double(i) + 0.5) * dx, box.min[1] + (double(j) + 0.5) * dx,
                      box.min[2] + (double(k) + 0.5) * dx};
         double deepest = 1e300;
-        for (const Plane& w : s_.walls)
+        for (const Wall& w : s_.walls)
           deepest = std::min(deepest, dot({x[0] - w.point[0], x[1] - w.point[1], x[2] - w.point[2]}, w.normal));
         if (deepest < 0 && deepest >= -h) b_.add(id++, x, {0, 0, 0});
       }

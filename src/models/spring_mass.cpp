@@ -37,7 +37,7 @@ SpringMassSystem::SpringMassSystem(SpringMassSettings settings, ParticleSet part
       throw Error("particle ids must be 0 .. n-1, each once (particle " + std::to_string(p_.id[i]) + ")");
     slot_of_id_[p_.id[i]] = static_cast<std::uint32_t>(i);
   }
-  for (Plane& w : s_.walls) {
+  for (Wall& w : s_.walls) {
     const double len = std::sqrt(dot3(w.normal.data(), w.normal.data()));
     if (!(len > 0)) throw Error(w.label + ": the normal must not be zero");
     for (double& c : w.normal) c /= len;
@@ -106,7 +106,7 @@ void SpringMassSystem::evaluate() {
     for (std::size_t i = b; i < e; ++i) {
       double f[3] = {0, 0, 0};
       const double v[3] = {vx[i], vy[i], vz[i]};
-      for (const Plane& w : s_.walls) {
+      for (const Wall& w : s_.walls) {
         const double d = (x[i] - w.point[0]) * w.normal[0] + (y[i] - w.point[1]) * w.normal[1] + (z[i] - w.point[2]) * w.normal[2];
         if (d >= r) continue;
         // The wall as a particle at rest touching at distance r: the same law, normal -n_w.
@@ -250,7 +250,7 @@ SpringMassStats SpringMassSystem::stats() const {
       st.elastic += 0.5 * k * (reach - dist) * (reach - dist) + 0.5 * ka * (r2 - reach * reach);
     }
   for (std::size_t i = 0; i < p_.size(); ++i) {
-    for (const Plane& w : s_.walls) {
+    for (const Wall& w : s_.walls) {
       const double d = (p_.x[i] - w.point[0]) * w.normal[0] + (p_.y[i] - w.point[1]) * w.normal[1] +
                        (p_.z[i] - w.point[2]) * w.normal[2];
       if (d < r) st.elastic += 0.5 * k * (r - d) * (r - d), ++st.contacts;

@@ -29,8 +29,8 @@ inline SphSystem dam_break(double L, int cells, double alpha = 0.02) {
   s.gravity = {0, 0, -9.81};
   s.domain.box = {{-0.25 * L, 0, -0.25 * L}, {4.25 * L, 8 * dx, 3 * L}};
   s.domain.periodic = {false, true, false};
-  s.walls = {Plane{{0, 0, 0}, {1, 0, 0}, "left wall"}, Plane{{4 * L, 0, 0}, {-1, 0, 0}, "right wall"},
-             Plane{{0, 0, 0}, {0, 0, 1}, "floor"}};
+  s.walls = {Wall{{0, 0, 0}, {1, 0, 0}, -1, "left wall"}, Wall{{4 * L, 0, 0}, {-1, 0, 0}, -1, "right wall"},
+             Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
   s.dt = 1.0;  // replaced below, once the sound speed is known
   s.allow_large_dt = true;
   ParticleSet p;

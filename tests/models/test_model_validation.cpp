@@ -36,7 +36,7 @@ void hydrostatic(SphSettings::Solver solver, double dt_factor, double max_speed)
   s.gravity = {0, 0, -9.81};
   s.domain.box = {{0, 0, -0.05}, {8 * dx, 8 * dx, 0.4}};
   s.domain.periodic = {true, true, false};
-  s.walls = {Plane{{0, 0, 0}, {0, 0, 1}, "floor"}};
+  s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
   s.viscosity = 0.1;
   s.gravity_ramp = 0.5;
   s.dt = 1e-3;

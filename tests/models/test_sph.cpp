@@ -95,7 +95,7 @@ TEST(Sph, RejectsATimeStepAboveTheCourantLimitAndParticlesBehindWalls) {
   }
   s.dt = 1e-4;
   s.domain.periodic = {true, true, false};
-  s.walls = {Plane{{0, 0, 0.05}, {0, 0, 1}, "wall at line 7"}};
+  s.walls = {Wall{{0, 0, 0.05}, {0, 0, 1}, -1, "wall at line 7"}};
   EXPECT_THROW({ SphSystem sys(s, p); }, Error);
 }
 
@@ -131,9 +131,9 @@ TEST(Sph, IisphHoldsACollapsingBlockInAClosedBoxAtFourTimesTheStep) {
   for (int a = 0; a < 3; ++a) {
     Vec3 n{0, 0, 0};
     n[a] = 1;
-    s.walls.push_back(Plane{tank.min, n, "box"});
+    s.walls.push_back(Wall{tank.min, n, -1, "box"});
     n[a] = -1;
-    s.walls.push_back(Plane{tank.max, n, "box"});
+    s.walls.push_back(Wall{tank.max, n, -1, "box"});
   }
   ParticleSet p;
   test::fill_block(p, {0, 0, 0}, {0.12, 0.12, 0.12}, 0.01);

@@ -63,9 +63,9 @@ TEST(SpringMass, AWaterColumnSettlesWithEnergyDecayingMonotonically) {
   const double r = 0.01;
   SpringMassSettings s = water(r);
   s.gravity = {0, 0, -9.81};
-  s.walls = {Plane{{0, 0, 0}, {1, 0, 0}, "x-min"}, Plane{{0.1, 0, 0}, {-1, 0, 0}, "x-max"},
-             Plane{{0, 0, 0}, {0, 1, 0}, "y-min"}, Plane{{0, 0.1, 0}, {0, -1, 0}, "y-max"},
-             Plane{{0, 0, 0}, {0, 0, 1}, "floor"}};
+  s.walls = {Wall{{0, 0, 0}, {1, 0, 0}, -1, "x-min"}, Wall{{0.1, 0, 0}, {-1, 0, 0}, -1, "x-max"},
+             Wall{{0, 0, 0}, {0, 1, 0}, -1, "y-min"}, Wall{{0, 0.1, 0}, {0, -1, 0}, -1, "y-max"},
+             Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
   ParticleSet p;
   Random rng(7);
   for (int k = 0; k < 20; ++k)
@@ -141,7 +141,7 @@ TEST(SpringMass, ResultsDoNotDependOnTheThreadCount) {
     set_thread_count(threads);
     SpringMassSettings s = water(0.01);
     s.gravity = {0, 0, -9.81};
-    s.walls = {Plane{{0, 0, 0}, {0, 0, 1}, "floor"}};
+    s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
     ParticleSet p;
     test::fill_block(p, {0.3, 0.3, 0.0}, {0.5, 0.5, 0.2}, 0.021);
     SpringMassSystem sys(s, p);

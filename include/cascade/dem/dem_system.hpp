@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cascade/core/math.hpp"
+#include "cascade/core/wall.hpp"
 #include "cascade/core/aligned_vector.hpp"
 #include "cascade/core/balanced_chunks.hpp"
 #include "cascade/dem/contact_law.hpp"
@@ -30,13 +31,6 @@ struct ContactSources;
 }
 
 
-/// An infinite plane; particles live on the side the normal points to.
-struct Wall {
-  Vec3 point{};
-  Vec3 normal{0, 0, 1};       ///< unit length
-  int material = -1;          ///< index into DemSettings::materials; -1: rigid
-  std::string label;          ///< for messages and walls.vtp ("wall 2", "box 0 x-min")
-};
 
 /// How the force loop runs in parallel (seed 001 compares the two). Each pair is evaluated once,
 /// by its lower id. Over space: each worker takes a run of particles in grid order and the list

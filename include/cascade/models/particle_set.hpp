@@ -12,17 +12,10 @@
 
 #include "cascade/core/math.hpp"
 #include "cascade/core/aligned_vector.hpp"
+#include "cascade/core/wall.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 
 namespace cascade {
-
-
-/// An infinite plane; particles live on the side the normal points to.
-struct Plane {
-  Vec3 point{};
-  Vec3 normal{0, 0, 1};  ///< unit length
-  std::string label;     ///< for messages ("wall at line 12")
-};
 
 }  // namespace cascade
 

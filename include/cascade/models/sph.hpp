@@ -38,7 +38,7 @@ struct SphSettings {
   double kernel_width = 0;     ///< support radius [m]; 0: 3 dx
   double sound_speed = 0;      ///< numerical speed of sound [m/s]; 0: 10 · sqrt(2 |g| H), H the fluid's height
   double viscosity = 0.02;     ///< Monaghan's α
-  std::vector<Plane> walls;    ///< each sampled by boundary particles behind it
+  std::vector<Wall> walls;    ///< each sampled by boundary particles behind it
   /// Gravity rises smoothly from 0 to its full value over this time [s] (Adami et al. 2012):
   /// water then settles into hydrostatic equilibrium without ringing. 0: full from the start.
   double gravity_ramp = 0;

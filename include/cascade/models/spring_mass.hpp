@@ -26,7 +26,7 @@ struct SpringMassSettings {
   double attraction = 0;      ///< [N/m] on the separation while touching
   double bond_stiffness = 0;  ///< soft-body springs [N/m]
   double bond_damping = 0;    ///< soft-body springs, along the bond [N s/m]
-  std::vector<Plane> walls;
+  std::vector<Wall> walls;
   bool allow_large_dt = false;
   /// Verlet-list skin [m]: partners within 2 r + skin are listed, and the grid is rebuilt (and
   /// the particles re-sorted) once one has moved skin / 2. 0 chooses 0.4 r.

@@ -267,6 +267,7 @@ void DemSystem::rebuild(bool carry) {
   give_back_shares();
   prepare_pair_strategy();
   ++rebuilds_;
+  ++list_version_;
 }
 
 }  // namespace cascade

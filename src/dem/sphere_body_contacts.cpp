@@ -61,14 +61,52 @@ void SphereBodyContacts::place_triangles(const MeshSystem& bodies) {
   }
 }
 
+void SphereBodyContacts::reachable(const DemSystem& spheres, std::size_t s, double extra,
+                                   std::vector<std::uint32_t>& out) const {
+  const Particles& p = spheres.particles();
+  const double x = p.x[s], y = p.y[s], z = p.z[s];
+  const double r = p.radius[s] + spheres.interaction_range() + extra;
+  out.clear();
+  for (const std::uint32_t t : bins_.at(x, y, z)) {
+    const double reach = r + reach_[t];
+    const double ex = centre_x_[t] - x, ey = centre_y_[t] - y, ez = centre_z_[t] - z;
+    if (ex * ex + ey * ey + ez * ez <= reach * reach) out.push_back(t);
+  }
+}
+
+void SphereBodyContacts::build_candidates(const DemSystem& spheres) {
+  // Counted, then written, both in parallel: the rows in slot order whatever the threads.
+  const std::size_t n = spheres.owned_count();
+  const double skin = spheres.skin();
+  reach_scratch_.resize(static_cast<std::size_t>(thread_count()));
+  candidate_begin_.assign(n + 1, 0);
+  parallel_for(n, [&](std::size_t b, std::size_t e, int w) {
+    std::vector<std::uint32_t>& tmp = reach_scratch_[static_cast<std::size_t>(w)];
+    for (std::size_t s = b; s < e; ++s) {
+      reachable(spheres, s, skin, tmp);
+      candidate_begin_[s + 1] = static_cast<std::uint32_t>(tmp.size());
+    }
+  });
+  for (std::size_t s = 0; s < n; ++s) candidate_begin_[s + 1] += candidate_begin_[s];
+  candidates_.resize(candidate_begin_[n]);
+  parallel_for(n, [&](std::size_t b, std::size_t e, int w) {
+    std::vector<std::uint32_t>& tmp = reach_scratch_[static_cast<std::size_t>(w)];
+    for (std::size_t s = b; s < e; ++s) {
+      reachable(spheres, s, skin, tmp);
+      std::copy(tmp.begin(), tmp.end(), candidates_.begin() + candidate_begin_[s]);
+    }
+  });
+}
+
 void SphereBodyContacts::sphere_contacts(const DemSystem& spheres, const MeshSystem& bodies, std::size_t s,
-                                         std::vector<Candidate>& near, std::vector<Found>& out) const {
+                                         std::span<const std::uint32_t> triangles, std::vector<Candidate>& near,
+                                         std::vector<Found>& out) const {
   const Particles& p = spheres.particles();
   const Vec3 x{p.x[s], p.y[s], p.z[s]};
   const double r = p.radius[s], range = spheres.interaction_range();
   // The triangles whose grown bounding sphere reaches the sphere, by (body, triangle).
   near.clear();
-  for (const std::uint32_t t : bins_.at(x[0], x[1], x[2])) {
+  for (const std::uint32_t t : triangles) {
     const double reach = r + reach_[t] + range;
     const double ex = centre_x_[t] - x[0], ey = centre_y_[t] - x[1], ez = centre_z_[t] - x[2];
     if (ex * ex + ey * ey + ez * ez > reach * reach) continue;
@@ -182,7 +220,12 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   const Particles& p = spheres.particles();
   for (std::size_t s = 0; s < n; ++s) r_max = std::max(r_max, p.radius[s]);
   r_max += spheres.interaction_range();  // how far from a triangle a centre may still feel it
-  if (!(cached_ && bodies.still() && bodies.layout_version() == cached_layout_ && r_max == cached_reach_)) {
+  // While the bodies stay still, each sphere's candidates from its last rebuild: the bins grown
+  // by the skin too.
+  const bool still = bodies.still();
+  if (still) r_max += spheres.skin();
+  if (!(cached_ && still && bodies.layout_version() == cached_layout_ && r_max == cached_reach_)) {
+    candidates_ok_ = false;
     place_triangles(bodies);
     // The boxes grown by the largest radius: a sphere touching a triangle has its centre in it.
     const std::size_t nt = tri_body_.size();
@@ -197,9 +240,22 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   near_.resize(static_cast<std::size_t>(workers));
   found_.resize(static_cast<std::size_t>(workers));
   for (auto& f : found_) f.clear();
+  if (still && !(candidates_ok_ && candidates_version_ == spheres.list_version() &&
+                 candidates_layout_ == bodies.layout_version() && candidates_reach_ == r_max)) {
+    build_candidates(spheres);
+    candidates_ok_ = true, candidates_version_ = spheres.list_version();
+    candidates_layout_ = bodies.layout_version(), candidates_reach_ = r_max;
+  }
+  // The same triangles pass the tests below either way (the candidates hold every one within
+  // reach): the contacts, and so the results, do not depend on which way they were found.
   parallel_for(n, [&](std::size_t b, std::size_t e, int w) {
-    for (std::size_t s = b; s < e; ++s)
-      sphere_contacts(spheres, bodies, s, near_[static_cast<std::size_t>(w)], found_[static_cast<std::size_t>(w)]);
+    for (std::size_t s = b; s < e; ++s) {
+      const Particles& p = spheres.particles();
+      const std::span<const std::uint32_t> triangles =
+          still ? std::span<const std::uint32_t>(candidates_.data() + candidate_begin_[s], candidate_begin_[s + 1] - candidate_begin_[s])
+                : bins_.at(p.x[s], p.y[s], p.z[s]);
+      sphere_contacts(spheres, bodies, s, triangles, near_[static_cast<std::size_t>(w)], found_[static_cast<std::size_t>(w)]);
+    }
   });
   merged_.clear();
   for (const auto& f : found_) merged_.insert(merged_.end(), f.begin(), f.end());

@@ -237,5 +237,49 @@ TEST(SphereBody, APourOntoCubesResumesBitForBitAndIgnoresTheThreadCount) {
   expect_same(straight.state(), single.state());
 }
 
+// Spheres poured onto a mesh floor (800 triangles): while it stays still, each sphere's
+// triangles come from candidate lists kept from its last neighbour-list rebuild; the same floor
+// given a motion of zero velocity is searched afresh every step. The two runs, and one
+// restored halfway, give the same bits.
+WorldDef pour_on_mesh_floor(bool searched_every_step) {
+  WorldDef def = pour();
+  def.spheres.walls.clear();
+  def.bodies.walls.clear();
+  def.rigid_bodies = RigidBodies{};
+  geometry::TriangleMesh floor;
+  constexpr int kCells = 20;
+  for (int j = 0; j <= kCells; ++j)
+    for (int i = 0; i <= kCells; ++i) floor.vertices.push_back({-0.1 + 0.01 * i, -0.1 + 0.01 * j, 0.06});
+  for (int j = 0; j < kCells; ++j)
+    for (int i = 0; i < kCells; ++i) {
+      const std::uint32_t a = std::uint32_t(j * (kCells + 1) + i), b = a + 1, c = a + kCells + 2, d = a + kCells + 1;
+      floor.triangles.push_back({a, b, c});
+      floor.triangles.push_back({a, c, d});
+    }
+  def.shapes = {MeshShape::boundary("floor", floor, 0)};
+  const std::uint32_t id = static_cast<std::uint32_t>(def.particles.size());
+  def.rigid_bodies.add(id, def.shapes[0], 0, &def.bodies.materials[0], 0, {0, 0, 0}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  if (searched_every_step) def.bodies.wall_motions = {{id, WallMotion{}}};  // "moves": no candidate lists
+  return def;
+}
+
+TEST(SphereBody, CandidateListsOfAStillWallGiveTheContactsOfAFreshSearch) {
+  World kept(pour_on_mesh_floor(false)), searched(pour_on_mesh_floor(true));
+  std::size_t most = 0;
+  World::State half;
+  for (int s = 0; s < 8000; ++s) {
+    kept.step(), searched.step();
+    most = std::max(most, kept.coupling().contacts().size());
+    if (s == 3999) half = kept.state();
+  }
+  EXPECT_GT(most, 50u) << "the spheres land on the floor";
+  EXPECT_GT(kept.spheres().rebuilds(), 5u) << "through several rebuilds";
+  expect_same(kept.state(), searched.state());
+  World resumed(pour_on_mesh_floor(false));
+  resumed.restore(half);
+  resumed.advance(4000);
+  expect_same(kept.state(), resumed.state());
+}
+
 }  // namespace
 }  // namespace cascade

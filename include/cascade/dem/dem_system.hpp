@@ -170,6 +170,11 @@ class DemSystem {
   }
   /// Neighbour-list rebuilds so far.
   [[nodiscard]] std::uint64_t rebuilds() const { return rebuilds_; }
+  /// Changes at every rebuild (storage order, particles in or out, a restore), never repeats:
+  /// what a list kept by slot from the last rebuild is valid for.
+  [[nodiscard]] std::uint64_t list_version() const { return list_version_; }
+  /// The neighbour-list skin: no particle moves more than half of it between rebuilds.
+  [[nodiscard]] double skin() const { return skin_; }
   /// Bytes held by the particles, the grid, the neighbour list and the contact history.
   [[nodiscard]] std::size_t memory_bytes() const;
 
@@ -297,6 +302,7 @@ class DemSystem {
   double skin_ = 0;
   double max_radius_ = 0;
   std::uint64_t rebuilds_ = 0;
+  std::uint64_t list_version_ = 0;  // rebuilds in this object's life (rebuilds_ is restored from checkpoints)
 
   // Coefficients per material pair (and per material against a rigid wall: index nm).
   std::size_t nm_ = 0;

@@ -6,6 +6,7 @@
 /// triangles see it, and the validation.
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "cascade/core/aligned_vector.hpp"
@@ -60,8 +61,13 @@ class SphereBodyContacts {
     std::uint32_t slot;
   };
   void place_triangles(const MeshSystem& bodies);
+  // The triangles (indices into the placed ones) whose bounding sphere, grown by `extra`, the
+  // sphere in `slot` reaches: from the bins, into `out`.
+  void reachable(const DemSystem& spheres, std::size_t slot, double extra, std::vector<std::uint32_t>& out) const;
+  void build_candidates(const DemSystem& spheres);
   void sphere_contacts(const DemSystem& spheres, const MeshSystem& bodies, std::size_t slot,
-                       std::vector<Candidate>& near, std::vector<Found>& out) const;
+                       std::span<const std::uint32_t> triangles, std::vector<Candidate>& near,
+                       std::vector<Found>& out) const;
   [[nodiscard]] const Contact* previous(const Contact& c) const;  // the same contact last step, if any
 
   // World triangles of every body: vertices, owner, index in its shape, bounding sphere grown
@@ -78,6 +84,15 @@ class SphereBodyContacts {
   bool cached_ = false;
   std::uint64_t cached_layout_ = 0;
   double cached_reach_ = -1;
+
+  // While the bodies stay still: per sphere slot, the triangles within its reach plus the
+  // spheres' skin at their last neighbour-list rebuild (no sphere moves half a skin before the
+  // next), CSR; valid for that list version, layout and reach.
+  std::vector<std::uint32_t> candidate_begin_, candidates_;
+  std::uint64_t candidates_version_ = 0, candidates_layout_ = 0;
+  double candidates_reach_ = -1;
+  bool candidates_ok_ = false;
+  std::vector<std::vector<std::uint32_t>> reach_scratch_;  // per worker
 
   std::vector<std::vector<Candidate>> near_;     // per worker
   std::vector<std::vector<Found>> found_;        // per worker

@@ -62,19 +62,26 @@ void SphereBodyContacts::place_triangles(const MeshSystem& bodies) {
 }
 
 void SphereBodyContacts::reachable(const DemSystem& spheres, std::size_t s, double extra,
-                                   std::vector<std::uint32_t>& out) const {
+                                   std::vector<std::uint32_t>& out, const MeshSystem& bodies) const {
+  // The bounding-sphere test, then the triangle's own distance (the per-step test with the
+  // extra reach): only the triangles the sphere may touch before it moves `extra` / 2.
   const Particles& p = spheres.particles();
-  const double x = p.x[s], y = p.y[s], z = p.z[s];
+  const Vec3 x{p.x[s], p.y[s], p.z[s]};
   const double r = p.radius[s] + spheres.interaction_range() + extra;
   out.clear();
-  for (const std::uint32_t t : bins_.at(x, y, z)) {
+  for (const std::uint32_t t : bins_.at(x[0], x[1], x[2])) {
     const double reach = r + reach_[t];
-    const double ex = centre_x_[t] - x, ey = centre_y_[t] - y, ez = centre_z_[t] - z;
-    if (ex * ex + ey * ey + ez * ez <= reach * reach) out.push_back(t);
+    const double ex = centre_x_[t] - x[0], ey = centre_y_[t] - x[1], ez = centre_z_[t] - x[2];
+    if (ex * ex + ey * ey + ez * ez > reach * reach) continue;
+    const auto q = narrowphase::closest_on_triangle(x, {ax_[t], ay_[t], az_[t]}, {bx_[t], by_[t], bz_[t]},
+                                                    {cx_[t], cy_[t], cz_[t]});
+    const Vec3 d = sub(q.point, x);
+    const double margin = bodies.shapes()[static_cast<std::size_t>(bodies.bodies().shape[tri_body_[t]])].margin;
+    if (dot(d, d) < (r + margin) * (r + margin)) out.push_back(t);
   }
 }
 
-void SphereBodyContacts::build_candidates(const DemSystem& spheres) {
+void SphereBodyContacts::build_candidates(const DemSystem& spheres, const MeshSystem& bodies) {
   // Counted, then written, both in parallel: the rows in slot order whatever the threads.
   const std::size_t n = spheres.owned_count();
   const double skin = spheres.skin();
@@ -83,7 +90,7 @@ void SphereBodyContacts::build_candidates(const DemSystem& spheres) {
   parallel_for(n, [&](std::size_t b, std::size_t e, int w) {
     std::vector<std::uint32_t>& tmp = reach_scratch_[static_cast<std::size_t>(w)];
     for (std::size_t s = b; s < e; ++s) {
-      reachable(spheres, s, skin, tmp);
+      reachable(spheres, s, skin, tmp, bodies);
       candidate_begin_[s + 1] = static_cast<std::uint32_t>(tmp.size());
     }
   });
@@ -92,7 +99,7 @@ void SphereBodyContacts::build_candidates(const DemSystem& spheres) {
   parallel_for(n, [&](std::size_t b, std::size_t e, int w) {
     std::vector<std::uint32_t>& tmp = reach_scratch_[static_cast<std::size_t>(w)];
     for (std::size_t s = b; s < e; ++s) {
-      reachable(spheres, s, skin, tmp);
+      reachable(spheres, s, skin, tmp, bodies);
       std::copy(tmp.begin(), tmp.end(), candidates_.begin() + candidate_begin_[s]);
     }
   });
@@ -242,7 +249,7 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   for (auto& f : found_) f.clear();
   if (still && !(candidates_ok_ && candidates_version_ == spheres.list_version() &&
                  candidates_layout_ == bodies.layout_version() && candidates_reach_ == r_max)) {
-    build_candidates(spheres);
+    build_candidates(spheres, bodies);
     candidates_ok_ = true, candidates_version_ = spheres.list_version();
     candidates_layout_ = bodies.layout_version(), candidates_reach_ = r_max;
   }

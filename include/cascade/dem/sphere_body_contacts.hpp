@@ -61,10 +61,11 @@ class SphereBodyContacts {
     std::uint32_t slot;
   };
   void place_triangles(const MeshSystem& bodies);
-  // The triangles (indices into the placed ones) whose bounding sphere, grown by `extra`, the
-  // sphere in `slot` reaches: from the bins, into `out`.
-  void reachable(const DemSystem& spheres, std::size_t slot, double extra, std::vector<std::uint32_t>& out) const;
-  void build_candidates(const DemSystem& spheres);
+  // The triangles (indices into the placed ones) the sphere in `slot`, grown by `extra`,
+  // reaches: from the bins, into `out`.
+  void reachable(const DemSystem& spheres, std::size_t slot, double extra, std::vector<std::uint32_t>& out,
+                 const MeshSystem& bodies) const;
+  void build_candidates(const DemSystem& spheres, const MeshSystem& bodies);
   void sphere_contacts(const DemSystem& spheres, const MeshSystem& bodies, std::size_t slot,
                        std::span<const std::uint32_t> triangles, std::vector<Candidate>& near,
                        std::vector<Found>& out) const;

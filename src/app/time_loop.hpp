@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -25,11 +26,16 @@ inline void on_interrupt(int) { g_interrupted = 1; }
 using Clock = std::chrono::steady_clock;
 
 // Step, simulated time, steps/s and ETA: redrawn in place on a terminal, otherwise a plain
-// line every tenth of the run.
+// line every tenth of the run. The rate is the recent one — over the last few seconds on a
+// terminal, over the last tenth otherwise — so that the ETA follows a run that slows down as
+// its contacts build up (a settling pile) instead of the average since the start.
 class Progress {
  public:
   Progress(std::uint64_t first, std::uint64_t last)
-      : first_(first), last_(last), terminal_(isatty(STDERR_FILENO) != 0), start_(Clock::now()), shown_(start_) {}
+      : first_(first), last_(last), terminal_(isatty(STDERR_FILENO) != 0), start_(Clock::now()), shown_(start_) {
+    samples_[0] = {first, start_};
+    count_ = 1;
+  }
   void update(std::uint64_t step, double time) {
     const auto now = Clock::now();
     const bool due = terminal_ ? now - shown_ > std::chrono::milliseconds(200)
@@ -37,9 +43,19 @@ class Progress {
     if (!due && step != last_) return;
     shown_ = now;
     tenth_ = (step - first_) * 10 / std::max<std::uint64_t>(1, last_ - first_);
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
-    const double rate = elapsed > 0 ? double(step - first_) / elapsed : 0.0;
+    // The oldest sample kept (a terminal keeps 30, about 6 s; plain lines the last one).
+    const Sample& from = samples_[count_ < kSamples ? 0 : next_];
+    const double span = std::chrono::duration<double>(now - from.at).count();
+    const double rate = span > 0 ? double(step - from.step) / span : 0.0;
     const double eta = rate > 0 ? double(last_ - step) / rate : 0.0;
+    if (terminal_ && count_ < kSamples) {
+      samples_[count_++] = {step, now};
+    } else if (terminal_) {
+      samples_[next_] = {step, now};  // over the oldest
+      next_ = (next_ + 1) % kSamples;
+    } else {
+      samples_[0] = {step, now};
+    }
     const double fraction = double(step - first_) / double(std::max<std::uint64_t>(1, last_ - first_));
     if (terminal_) {
       char bar[31];
@@ -61,10 +77,17 @@ class Progress {
   }
 
  private:
+  struct Sample {
+    std::uint64_t step;
+    Clock::time_point at;
+  };
+  static constexpr std::size_t kSamples = 30;
   std::uint64_t first_, last_;
   bool terminal_;
   Clock::time_point start_, shown_;
   std::uint64_t tenth_ = 0;
+  std::array<Sample, kSamples> samples_{};
+  std::size_t count_ = 0, next_ = 0;  // samples kept; once full, the slot of the oldest
 };
 
 // The time loop both kinds of scene share: frames every `every` steps (`frame(true)`: the

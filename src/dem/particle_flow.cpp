@@ -50,9 +50,13 @@ ParticleFlow::ParticleFlow(std::vector<InsertDef> inserts, std::vector<RemoveDef
         throw Error(who + ": the layer in front of the face ('length') must hold its largest sphere (2 r_max)");
       if (!(std::abs(dot(f.direction, f.direction) - 1.0) < 1e-9)) throw Error(who + ": the direction must be a unit vector");
     }
-    if (!(d.rate >= 0) || !(d.mass_rate >= 0) || !std::isfinite(d.rate) || !std::isfinite(d.mass_rate) ||
-        (d.rate > 0) == (d.mass_rate > 0))
+    if (d.refill >= 0) {
+      if (d.refill >= static_cast<int>(removes_.size())) throw Error(who + ": 'refill' names no outlet");
+      if (d.rate != 0 || d.mass_rate != 0) throw Error(who + ": 'refill' replaces 'rate' and 'mass_rate'");
+    } else if (!(d.rate >= 0) || !(d.mass_rate >= 0) || !std::isfinite(d.rate) || !std::isfinite(d.mass_rate) ||
+               (d.rate > 0) == (d.mass_rate > 0)) {
       throw Error(who + ": give one of 'rate' [particles/s] or 'mass_rate' [kg/s], a positive number");
+    }
     if (!std::isfinite(d.start) || d.start < 0 || !(d.stop > d.start))
       throw Error(who + ": 'stop' must come after 'start' (times >= 0)");
     if (d.every == 0) throw Error(who + ": 'every' must be at least 1 step");
@@ -114,8 +118,16 @@ FlowChanges ParticleFlow::changes(const Particles& now, std::uint64_t step, doub
     const InsertDef& d = inserts_[k];
     if (step % d.every != 0 || !(time > d.start)) continue;
     const double elapsed = std::min(time, d.stop) - d.start;
-    double wanted_f = d.rate > 0 ? std::floor(d.rate * elapsed) - double(state_.inserted[k])
-                                 : std::ceil((d.mass_rate * elapsed - state_.inserted_mass[k]) / mean_mass_[k]);
+    double wanted_f = 0;
+    if (d.refill >= 0) {  // what the outlet has taken so far (this boundary's included), less what came back
+      if (time > d.stop) continue;
+      std::uint64_t taken = 0;
+      for (std::size_t m = 0; m < nm; ++m) taken += state_.removed[static_cast<std::size_t>(d.refill) * nm + m];
+      wanted_f = double(taken) - double(state_.inserted[k]);
+    } else {
+      wanted_f = d.rate > 0 ? std::floor(d.rate * elapsed) - double(state_.inserted[k])
+                            : std::ceil((d.mass_rate * elapsed - state_.inserted_mass[k]) / mean_mass_[k]);
+    }
     if (d.total > 0) wanted_f = std::min(wanted_f, double(d.total) - double(state_.inserted[k]));
     if (!(wanted_f >= 1)) continue;
     const auto wanted = static_cast<std::uint64_t>(std::min(wanted_f, 1e6));  // at most 10^6 per batch

@@ -124,11 +124,17 @@ std::uint64_t steps_between(const Section& s, double dt, double fallback_seconds
 void parse_flow(const toml::table& root, std::string_view file, const std::string& base_dir, Scene& scene) {
   DemSettings& st = scene.settings;
   const double dt = st.dt;
+  struct Refill {
+    std::size_t insert;
+    std::string outlet;
+    int line;
+  };
+  std::vector<Refill> refills;  // resolved once the outlets are read
   for (const toml::table* t : tables(root, "insert", file)) {
     Section s(*t, "[[insert]]", file);
     s.check_unknown({"name", "material", "radius", "radius_min", "radius_max", "distribution", "psd", "region_min",
                      "region_max", "cylinder", "file", "scale", "position", "direction", "length", "rate", "mass_rate",
-                     "start", "stop", "count", "every", "velocity", "velocity_spread", "seed"});
+                     "refill", "start", "stop", "count", "every", "velocity", "velocity_spread", "seed"});
     InsertDef d;
     d.name = flow_name(s, "insert" + std::to_string(scene.inserts.size()));
     d.material = material_index(s, st.materials, true);
@@ -140,9 +146,11 @@ void parse_flow(const toml::table& root, std::string_view file, const std::strin
         if (s.has(k)) s.fail(s.node(k), "'" + std::string(k) + "' goes with a face: file = \"inlet.stl\"");
       d.region = parse_region(s, *t, file);
     }
-    if (s.has("rate") == s.has("mass_rate")) s.fail("give one of 'rate' [particles/s] or 'mass_rate' [kg/s]");
+    if (int(s.has("rate")) + int(s.has("mass_rate")) + int(s.has("refill")) != 1)
+      s.fail("give one of 'rate' [particles/s], 'mass_rate' [kg/s] or 'refill' (an outlet's name)");
     if (s.has("rate")) d.rate = s.positive("rate");
     if (s.has("mass_rate")) d.mass_rate = s.positive("mass_rate");
+    if (s.has("refill")) refills.push_back({scene.inserts.size(), *s.text("refill"), s.line()});
     d.start = s.number("start").value_or(0.0);
     if (!(d.start >= 0) || !std::isfinite(d.start)) s.fail(s.node("start"), "start must be a time >= 0 [s]");
     if (s.has("stop")) {
@@ -172,6 +180,14 @@ void parse_flow(const toml::table& root, std::string_view file, const std::strin
     d.region = parse_region(s, *t, file);
     d.every = steps_between(s, dt, 0.001);
     scene.removes.push_back(d);
+  }
+  for (const Refill& r : refills) {
+    int found = -1;
+    for (std::size_t o = 0; o < scene.removes.size(); ++o)
+      if (scene.removes[o].name == r.outlet) found = static_cast<int>(o);
+    if (found < 0)
+      throw input_error(file, r.line, "[[insert]]: refill = \"" + r.outlet + "\" names no [[remove]] outlet");
+    scene.inserts[r.insert].refill = found;
   }
   if (scene.inserts.empty()) return;
   // The neighbour-list skin defaults to 0.3 of the smallest radius: of the spheres to come too.

@@ -198,6 +198,35 @@ TEST(ParticleFlow, AnOutletCountsWhatLeavesPerMaterial) {
   EXPECT_THROW(flow.restore(wrong), Error);
 }
 
+// A refill insert brings back as many particles as its outlet took (a silo kept at constant
+// fill): none before the outlet takes any, then the outlet's count at each batch.
+TEST(ParticleFlow, ARefillInsertReplacesWhatItsOutletTook) {
+  RemoveDef out;
+  out.name = "outlet";
+  out.region.box = {{0, 0, -0.1}, {0.05, 0.05, 0}};
+  InsertDef back = box_insert(0, 0);
+  back.name = "refill";
+  back.refill = 0;
+  back.every = 10;
+  ParticleFlow flow({back}, {out}, {glass()}, {}, 1e-4, 100);
+  Particles p;
+  for (std::uint32_t k = 0; k < 7; ++k) p.add(k, 0.001, glass(), 0, {0.005 + 0.005 * k, 0.02, -0.05}, {}, {});
+  const FlowChanges nothing = flow.changes(Particles{}, 10, 0.001);
+  EXPECT_EQ(nothing.added.size(), 0u) << "the outlet has taken nothing";
+  const FlowChanges c = flow.changes(p, 20, 0.002);
+  EXPECT_EQ(c.removed.size(), 7u);
+  EXPECT_EQ(c.added.size(), 7u) << "the seven that left come back in the region";
+  for (std::size_t i = 0; i < c.added.size(); ++i) EXPECT_GE(c.added.z[i], 0.0);
+  EXPECT_EQ(flow.state().inserted[0], 7u);
+  EXPECT_EQ(flow.changes(Particles{}, 30, 0.003).added.size(), 0u) << "and no more";
+  InsertDef both = back;
+  both.rate = 10;
+  EXPECT_THROW(ParticleFlow({both}, {out}, {glass()}, {}, 1e-4, 0), Error);
+  InsertDef dangling = back;
+  dangling.refill = 3;
+  EXPECT_THROW(ParticleFlow({dangling}, {out}, {glass()}, {}, 1e-4, 0), Error);
+}
+
 DemSettings box_settings() {
   DemSettings s;
   s.dt = 1e-5;

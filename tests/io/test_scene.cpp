@@ -341,6 +341,10 @@ every = 7
   EXPECT_NE(e.find("length must hold the largest sphere"), std::string::npos) << e;
   e = face_error("velocity = [0, 0, -1]\nregion_min = [0, 0, 0]\nregion_max = [1, 1, 1]\n");
   EXPECT_NE(e.find("give one region"), std::string::npos) << e;
+  e = error(base + "refill = \"drain\"\n");
+  EXPECT_NE(e.find("refill = \"drain\" names no [[remove]] outlet"), std::string::npos) << e;
+  e = error(base + "refill = \"drain\"\nrate = 3\n");
+  EXPECT_NE(e.find("give one of 'rate'"), std::string::npos) << e;
   e = error(base + "rate = 10\nlength = 0.1\n");
   EXPECT_NE(e.find("'length' goes with a face"), std::string::npos) << e;
 }

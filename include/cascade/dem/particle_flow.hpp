@@ -32,7 +32,8 @@ struct InsertDef {
   int material = 0;
   RadiusDef radius;
   double rate = 0;           ///< particles per second, or
-  double mass_rate = 0;      ///< kg per second (one of the two > 0)
+  double mass_rate = 0;      ///< kg per second (one of the two > 0), or
+  int refill = -1;           ///< as many as the outlet with this index has taken (a constant fill)
   double start = 0;          ///< [s]
   double stop = std::numeric_limits<double>::infinity();
   std::uint64_t total = 0;   ///< at most this many particles in all; 0: no limit

@@ -359,8 +359,6 @@ int run_scene(Scene& scene, const RunOptions& o) {
   if (ec) throw Error(dir + ": cannot create the output directory (" + ec.message() + ")");
   if (process_count() > 1 && (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0))
     throw Error(scene.source + ": [output] contacts, stress and fields are written on one process for now; start it without mpirun");
-  if (process_count() > 1 && !scene.events.empty())
-    throw Error(scene.source + ": [[events]] run on one process for now; start it without mpirun");
   if (process_count() > 1 && (!scene.inserts.empty() || !scene.removes.empty()))
     throw Error(scene.source + ": [[insert]] and [[remove]] run on one process for now; start it without mpirun");
   if (process_count() > 1 && (scene.model.kind != ModelKind::kDem || scene.is_mesh()))

@@ -20,6 +20,47 @@ for np in 2 4; do
 done
 echo "1, 2 and 4 processes: the same final state"
 
+# A staged run ([[events]]: a plane put in and taken out, gravity tilted, friction changed,
+# a checkpoint by an event) on 2 processes ends where one process does, and resumes from the
+# event's checkpoint on 4.
+staged=$work/staged.toml
+cat "$pile" > "$staged"
+cat >> "$staged" <<'EOF'
+[[walls]]
+type = "plane"
+name = "shelf"
+point = [0, 0, -0.001]
+normal = [0, 0, 1]
+active = false
+[[events]]
+step = 500
+action = "add_wall"
+wall = "shelf"
+[[events]]
+step = 1000
+action = "remove_wall"
+wall = "shelf"
+[[events]]
+step = 1500
+action = "gravity"
+gravity = [3.0, 0, -9.3]
+[[events]]
+step = 2000
+action = "material"
+material = "beads"
+friction = 0.2
+[[events]]
+step = 2500
+action = "checkpoint"
+EOF
+"$cascade" run "$staged" --steps 3000 --threads 1 --out "$work/staged1" > /dev/null 2>&1 || fail "the staged run on one process"
+mpi 2 "$cascade" run "$staged" --steps 3000 --out "$work/staged2" > "$work/staged2.log" 2>&1 || { cat "$work/staged2.log"; fail "the staged run on 2 processes"; }
+cmp "$work/staged1/checkpoint_003000.bin" "$work/staged2/checkpoint_003000.bin" || fail "events on 2 processes: another state"
+mpi 4 "$cascade" run "$staged" --steps 3000 --out "$work/staged4" --resume "$work/staged2/checkpoint_002500.bin" > /dev/null 2>&1 ||
+  fail "the staged run resumed on 4 processes"
+cmp "$work/staged1/checkpoint_003000.bin" "$work/staged4/checkpoint_003000.bin" || fail "events resumed on 4 processes: another state"
+echo "a staged run on 2 processes, and resumed on 4 from its event's checkpoint: the one-process state"
+
 # The 2-process checkpoint at step 2000 continued on 1 and on 4 processes.
 "$cascade" run "$pile" --steps 3000 --threads 1 --out "$work/r1" --resume "$work/np2/checkpoint_002000.bin" > /dev/null 2>&1
 mpi 4 "$cascade" run "$pile" --steps 3000 --out "$work/r4" --resume "$work/np2/checkpoint_002000.bin" > /dev/null 2>&1

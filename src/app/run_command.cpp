@@ -357,8 +357,6 @@ int run_scene(Scene& scene, const RunOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create the output directory (" + ec.message() + ")");
-  if (process_count() > 1 && (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0))
-    throw Error(scene.source + ": [output] contacts, stress and fields are written on one process for now; start it without mpirun");
   if (process_count() > 1 && (!scene.inserts.empty() || !scene.removes.empty()))
     throw Error(scene.source + ": [[insert]] and [[remove]] run on one process for now; start it without mpirun");
   if (process_count() > 1 && (scene.model.kind != ModelKind::kDem || scene.is_mesh()))
@@ -422,12 +420,17 @@ int run_scene(Scene& scene, const RunOptions& o) {
       [&](bool files) {
         const DemSystem::State state = sys.state();  // collective: every process calls it
         const DemStats now = sys.stats();
-        if (!root) return;
+        const bool want_records = !planes.empty() || (files && (scene.output.contacts || scene.output.stress ||
+                                                                scene.output.fields.cell > 0));
         std::vector<ContactRecord> records;
+        if (want_records) {
+          sys.refresh_ghosts();  // the pairs across processes with their partners' velocities now
+          records = sys.contact_records();  // collective too
+        }
+        if (!root) return;
         if (!files) {
-          if (!planes.empty()) records = sys.contact_records();  // the planes' loads
-        } else if (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0 || !planes.empty()) {
-          records = sys.contact_records();
+          // a stats.csv row: the planes' loads need only the records
+        } else if (want_records) {
           if (scene.output.contacts) contact_series->add(sys.time(), write_contacts(dir, state, records));
           if (scene.output.fields.cell > 0)
             field_series->add(sys.time(), write_fields_vti(dir, state.step, coarse_grain(state, records, scene.settings.domain,

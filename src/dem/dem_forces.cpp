@@ -482,6 +482,31 @@ std::vector<DemSystem::ContactRecord> DemSystem::contact_records() const {
       out.push_back(c);
     }
   }
+  if (halo_) {
+    // Every process's records on the first (each pair is in the row of its lower id, which one
+    // process owns: none twice), as 16 doubles each (ids below 2^31 are exact).
+    constexpr std::size_t kDoubles = 16;
+    std::vector<double> mine;
+    mine.reserve(out.size() * kDoubles);
+    for (const ContactRecord& c : out) {
+      mine.insert(mine.end(), {double(c.id), double(static_cast<int>(c.kind)), double(c.partner), c.overlap});
+      for (const Vec3* v : {&c.point, &c.normal, &c.normal_force, &c.tangential_force}) mine.insert(mine.end(), v->begin(), v->end());
+    }
+    const std::vector<char> bytes = halo_->gather({reinterpret_cast<const char*>(mine.data()), mine.size() * sizeof(double)});
+    out.clear();
+    if (!halo_->root()) return out;
+    std::vector<double> all(bytes.size() / sizeof(double));
+    std::memcpy(all.data(), bytes.data(), all.size() * sizeof(double));
+    for (std::size_t q = 0; q + kDoubles <= all.size(); q += kDoubles) {
+      ContactRecord c;
+      c.id = static_cast<std::uint32_t>(all[q]), c.kind = static_cast<ContactRecord::Partner>(static_cast<int>(all[q + 1]));
+      c.partner = static_cast<std::uint32_t>(all[q + 2]), c.overlap = all[q + 3];
+      std::size_t at = q + 4;
+      for (Vec3* v : {&c.point, &c.normal, &c.normal_force, &c.tangential_force})
+        for (double& x : *v) x = all[at++];
+      out.push_back(c);
+    }
+  }
   std::sort(out.begin(), out.end(), [](const ContactRecord& a, const ContactRecord& b) {
     if (a.id != b.id) return a.id < b.id;
     return a.kind != b.kind ? a.kind < b.kind : a.partner < b.partner;

@@ -61,6 +61,18 @@ mpi 4 "$cascade" run "$staged" --steps 3000 --out "$work/staged4" --resume "$wor
 cmp "$work/staged1/checkpoint_003000.bin" "$work/staged4/checkpoint_003000.bin" || fail "events resumed on 4 processes: another state"
 echo "a staged run on 2 processes, and resumed on 4 from its event's checkpoint: the one-process state"
 
+# Contacts, stress and coarse-grained fields on 2 processes: the records of every process
+# gathered on the first, the same files as one process writes.
+analysed=$work/analysed.toml
+sed 's/^\[output\]/[output]\ncontacts = true\nstress = true\nfields = { cell = 0.005 }/' "$pile" > "$analysed"
+"$cascade" run "$analysed" --steps 20000 --threads 1 --out "$work/an1" > /dev/null 2>&1 || fail "the analysed run on one process"
+mpi 2 "$cascade" run "$analysed" --steps 20000 --out "$work/an2" > "$work/an2.log" 2>&1 || { cat "$work/an2.log"; fail "the analysed run on 2 processes"; }
+for f in contacts_020000.csv contacts_020000.vtp fields_020000.vti particles_020000.vtp; do
+  cmp "$work/an1/$f" "$work/an2/$f" || fail "2 processes write another $f"
+done
+[ "$(wc -l < "$work/an1/contacts_020000.csv")" -gt 300 ] || fail "too few contacts to compare"
+echo "contacts, stress and fields on 2 processes: the one-process files"
+
 # The 2-process checkpoint at step 2000 continued on 1 and on 4 processes.
 "$cascade" run "$pile" --steps 3000 --threads 1 --out "$work/r1" --resume "$work/np2/checkpoint_002000.bin" > /dev/null 2>&1
 mpi 4 "$cascade" run "$pile" --steps 3000 --out "$work/r4" --resume "$work/np2/checkpoint_002000.bin" > /dev/null 2>&1

@@ -222,8 +222,16 @@ class DemSystem {
     double overlap = 0;
   };
   /// Every particle and plane contact of the owned particles, each pair once (in the row of its
-  /// lower id), by (id, kind, partner). Allocates (output, not the step).
+  /// lower id), by (id, kind, partner). With a halo, collective: the first process gets every
+  /// process's, the others none; the ghosts' velocities are those of their last refresh (between
+  /// steps, the middle of the step: call refresh_ghosts() first for the owners' own). Allocates
+  /// (output, not the step).
   [[nodiscard]] std::vector<ContactRecord> contact_records() const;
+  /// With a halo, the ghosts' positions, velocities and spins from their owners now (collective;
+  /// the next step refreshes them anyway, so results do not change). Without, nothing.
+  void refresh_ghosts() {
+    if (halo_) halo_->refresh(p_);
+  }
 
   /// Between steps (staged runs): gravity from now on; a plane wall taken out (inactive: no
   /// contacts, its springs dropped) or put back; a material's friction, restitution, rolling

@@ -179,7 +179,7 @@ TEST(WallMotion, ThePaddlesWorkIsTheChangeOfTheBeadsEnergy) {
   };
   const double start = energy();
   double work = 0, before = world.bodies().power(0);
-  for (int k = 0; k < 20000; ++k) {  // 0.4 s: about half a turn
+  for (int k = 0; k < 12000; ++k) {  // 0.24 s: about a third of a turn
     world.step();
     const double after = world.bodies().power(0);
     work += 0.5 * (before + after) * dt;

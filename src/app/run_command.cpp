@@ -107,11 +107,10 @@ int run_model(Scene& scene, const RunOptions& o) {
     const LoopResult r = time_loop(
         sys, scene, resuming, count, sys.settings().dt, "vortons",
         [&](bool files) {
-          if (!files) {
-          } else if (sys.passive()) {
+          if (files && sys.passive()) {
             series.add(sys.time(), write_model_vtp(dir, *sys.passive()));
             vortons.add(sys.time(), write_model_vtp(dir, sys, "vortons"));
-          } else {
+          } else if (files) {
             series.add(sys.time(), write_model_vtp(dir, sys));
           }
           stats.write(sys, probes(probe_input(sys.particles(), sys.mass(), sys.settings().gravity)));
@@ -428,16 +427,14 @@ int run_scene(Scene& scene, const RunOptions& o) {
           records = sys.contact_records();  // collective too
         }
         if (!root) return;
-        if (!files) {
-          // a stats.csv row: the planes' loads need only the records
-        } else if (want_records) {
+        if (files && want_records) {
           if (scene.output.contacts) contact_series->add(sys.time(), write_contacts(dir, state, records));
           if (scene.output.fields.cell > 0)
             field_series->add(sys.time(), write_fields_vti(dir, state.step, coarse_grain(state, records, scene.settings.domain,
                                                                                             scene.output.fields)));
           const ContactFields fields = scene.output.stress ? contact_fields(state, records) : ContactFields{};
           series->add(sys.time(), write_particles_vtp(dir, state, scene.output.stress ? &fields : nullptr));
-        } else {
+        } else if (files) {
           series->add(sys.time(), write_particles_vtp(dir, state));
         }
         stats->write(now, sys.step_count(), sys.time(),

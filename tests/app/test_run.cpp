@@ -505,8 +505,10 @@ checkpoint_every = 3000
     if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0]))) steps.push_back(std::stol(line));
   ASSERT_EQ(steps.size(), 25u);
   for (std::size_t k = 0; k < steps.size(); ++k) EXPECT_EQ(steps[k], 250 * static_cast<long>(k));
-  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(whole), {}),
-            std::distance(std::filesystem::directory_iterator(split), {}));
+  int frames = 0;
+  for (const auto& f : std::filesystem::directory_iterator(whole))
+    frames += f.path().filename().string().starts_with("particles_") ? 1 : 0;
+  EXPECT_EQ(frames, 7) << "frames every 1000 steps only (0 ... 6000)";
   const auto column = last_stats_row(whole / "stats.csv");
   EXPECT_EQ(column("feed_inserted"), 200.0);  // 5000/s for 0.04 s
   EXPECT_GT(column("heavy_inserted"), 5.0);

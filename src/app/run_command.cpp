@@ -356,8 +356,6 @@ int run_scene(Scene& scene, const RunOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create the output directory (" + ec.message() + ")");
-  if (process_count() > 1 && (!scene.inserts.empty() || !scene.removes.empty()))
-    throw Error(scene.source + ": [[insert]] and [[remove]] run on one process for now; start it without mpirun");
   if (process_count() > 1 && (scene.model.kind != ModelKind::kDem || scene.is_mesh()))
     throw Error(scene.source + ": only sphere DEM scenes run on several processes; start it without mpirun");
   if (scene.model.kind != ModelKind::kDem) return run_model(scene, o);

@@ -163,9 +163,10 @@ class FlowRun {
               const DemSystem& spheres = spheres_of(sys);
               active_.resize(spheres.settings().walls.size());
               for (std::size_t w = 0; w < active_.size(); ++w) active_[w] = spheres.wall_active(w) ? 1 : 0;
-              FlowChanges c = flow_.changes(spheres.particles(), step, sys.time(), active_);
-              if (!c.removed.empty()) remove(c.removed);
-              if (c.added.size() > 0) add(c.added);
+              FlowChanges c = flow_.changes(spheres.particles(), step, sys.time(), active_, spheres.owned_count(),
+                                            halo_of(sys));
+              if (c.removed_anywhere > 0) remove(c.removed);  // with several processes, on every one
+              if (c.added_anywhere > 0) add(c.added);
             },
             [this, &sys] { kept_ = flow_.state(), kept_step_ = sys.step_count(); },
             {}};
@@ -182,6 +183,8 @@ class FlowRun {
  private:
   static const DemSystem& spheres_of(const DemSystem& s) { return s; }
   static const DemSystem& spheres_of(const World& w) { return w.spheres(); }
+  static Halo* halo_of(const DemSystem& s) { return s.halo(); }
+  static Halo* halo_of(const World&) { return nullptr; }  // (one process)
   ParticleFlow flow_;
   std::vector<std::uint8_t> active_;  // the plane walls in, at a batch
   FlowState kept_;

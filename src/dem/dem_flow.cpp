@@ -13,45 +13,67 @@ namespace cascade {
 
 using dem_detail::check_material;
 
+std::size_t DemSystem::all_processes(std::size_t count) const {
+  double v[1] = {double(count)};
+  if (halo_) halo_->sum(v);
+  return static_cast<std::size_t>(v[0]);
+}
+
 void DemSystem::add_particles(const Particles& added) {
-  if (added.size() == 0) return;
-  if (halo_) throw Error("particles are inserted on one process only (for now): start the scene without mpirun");
-  // The springs by slot, then the new particles with empty rows; on any error the system is
-  // restored as it was.
+  // With a halo every process calls this at the same boundary (with the new particles it owns,
+  // perhaps none): the lists are rebuilt together.
+  if (added.size() == 0 && !halo_) return;
+  // The springs by slot, then the new particles with empty rows (owned: before the ghosts); on
+  // any error the system is restored as it was.
   keep_history();
+  p_.truncate(n_own_);
   const std::size_t before = p_.size();
   const std::size_t rows_before = hist_.begin.size();
   const double max_radius_before = max_radius_, dt_critical_before = dt_critical_;
+  std::string refused;
   try {
     for (std::size_t i = 0; i < added.size(); ++i) {
       p_.append(added, i);
       hist_.end_row();
     }
-    n_own_ = n_total_ = p_.size();
+    n_own_ = p_.size();
     check_particles();
     for (std::size_t i = before; i < p_.size(); ++i) {
       max_radius_ = std::max(max_radius_, p_.radius[i]);
       dt_critical_ = std::min(dt_critical_, critical_step_of(i));
     }
+  } catch (const Error& e) {
+    refused = e.what();
+  }
+  if (halo_) {  // every process learns whether one refused, and the largest and stiffest particle
+    if (halo_->max(refused.empty() ? 0.0 : 1.0) > 0 && refused.empty()) refused = "another process refused an inserted particle";
+    max_radius_ = halo_->max(max_radius_), dt_critical_ = -halo_->max(-dt_critical_);
+  }
+  try {
+    if (!refused.empty()) throw Error(refused);
     update_range();
     check_time_step();
     for (int a = 0; a < 3; ++a)
       if (s_.periodic[a] && 2.0 * (2.0 * max_radius_ + skin_) > s_.domain.max[a] - s_.domain.min[a])
         throw Error("domain: a periodic extent must be at least twice the largest diameter plus the skin");
-  } catch (const Error&) {
+  } catch (const Error& e) {
     p_.truncate(before);
     hist_.begin.resize(rows_before);
-    n_own_ = n_total_ = before;
+    n_own_ = before;
     max_radius_ = max_radius_before, dt_critical_ = dt_critical_before;
     update_range();
-    throw;
+    if (!halo_) throw;
+    rebuild(true);  // the ghosts back
+    throw CollectiveError(e.what());
   }
+  n_total_ += all_processes(added.size());
   rebuild(true);
 }
 
 void DemSystem::remove_particles(std::span<const std::uint32_t> ids) {
-  if (ids.empty()) return;
-  if (halo_) throw Error("particles are removed on one process only (for now): start the scene without mpirun");
+  // With a halo every process calls this at the same boundary (with the ids it owns, perhaps
+  // none): the lists are rebuilt together.
+  if (ids.empty() && !halo_) return;
   std::vector<std::uint32_t> gone(ids.begin(), ids.end());
   std::sort(gone.begin(), gone.end());
   keep_history();
@@ -66,10 +88,12 @@ void DemSystem::remove_particles(std::span<const std::uint32_t> ids) {
     if (to != i) p_.copy_slot(i, to);
     ++to;
   }
-  if (to == n_own_) return;  // none of them here
+  if (to == n_own_ && !halo_) return;  // none of them here
+  const std::size_t removed = n_own_ - to;
   p_.truncate(to);
   hist_ = std::move(kept);
-  n_own_ = n_total_ = to;
+  n_own_ = to;
+  n_total_ -= all_processes(removed);
   rebuild(true);
 }
 

@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/random.hpp"
+#include "cascade/dem/halo.hpp"
 
 namespace cascade {
 
@@ -96,24 +98,51 @@ std::uint64_t ParticleFlow::next_due(std::uint64_t step) const {
   return next;
 }
 
+namespace {
+
+// Doubles of every process, concatenated in process order (one process: its own).
+std::vector<double> everywhere(std::vector<double> mine, Halo* halo) {
+  if (!halo) return mine;
+  const std::vector<char> bytes = halo->all_gather({reinterpret_cast<const char*>(mine.data()), mine.size() * sizeof(double)});
+  std::vector<double> all(bytes.size() / sizeof(double));
+  std::memcpy(all.data(), bytes.data(), all.size() * sizeof(double));
+  return all;
+}
+
+}  // namespace
+
 FlowChanges ParticleFlow::changes(const Particles& now, std::uint64_t step, double time,
-                                  std::span<const std::uint8_t> plane_active) {
+                                  std::span<const std::uint8_t> plane_active, std::size_t owned, Halo* halo) {
   FlowChanges out;
   const std::size_t nm = materials_.size();
-  // Outlets first: what is in them leaves, counted by the first outlet that holds it.
-  for (std::size_t o = 0; o < removes_.size(); ++o) {
-    if (step % removes_[o].every != 0) continue;
-    for (std::size_t i = 0; i < now.size(); ++i) {
-      if (!removes_[o].region.contains({now.x[i], now.y[i], now.z[i]})) continue;
-      if (std::find(out.removed.begin(), out.removed.end(), now.id[i]) != out.removed.end()) continue;
+  const std::size_t n = std::min(owned, now.size());
+  // Outlets first: what is in them leaves, counted by the first outlet that holds it. The
+  // counters add up every process's, in id order: the same sums on any process count.
+  std::vector<double> gone;  // (id, counter, mass) of what leaves here
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t o = 0; o < removes_.size(); ++o) {
+      if (step % removes_[o].every != 0 || !removes_[o].region.contains({now.x[i], now.y[i], now.z[i]})) continue;
       out.removed.push_back(now.id[i]);
-      const std::size_t k = o * nm + static_cast<std::size_t>(now.material[i]);
-      ++state_.removed[k];
-      state_.removed_mass[k] += 1.0 / now.inv_mass[i];
+      gone.insert(gone.end(), {double(now.id[i]), double(o * nm + static_cast<std::size_t>(now.material[i])), 1.0 / now.inv_mass[i]});
+      break;
     }
+  if (!removes_.empty()) {
+    gone = everywhere(std::move(gone), halo);
+    std::vector<std::size_t> order(gone.size() / 3);
+    for (std::size_t q = 0; q < order.size(); ++q) order[q] = 3 * q;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return gone[a] < gone[b]; });
+    for (const std::size_t q : order) {
+      const auto k = static_cast<std::size_t>(gone[q + 1]);
+      ++state_.removed[k];
+      state_.removed_mass[k] += gone[q + 2];
+    }
+    out.removed_anywhere = order.size();
   }
-  // Then each insert due: as many as its rate asks for by now, where they fit.
-  std::vector<double> ex, ey, ez, er;
+  // Then each insert due: as many as its rate asks for by now, where they fit. The particles
+  // that could overlap a new one (near a due insert's region) come from every process; every
+  // process places the same batch and keeps the new particles it owns.
+  std::vector<std::uint64_t> wanted(inserts_.size(), 0);
+  bool any = false;
   for (std::size_t k = 0; k < inserts_.size(); ++k) {
     const InsertDef& d = inserts_[k];
     if (step % d.every != 0 || !(time > d.start)) continue;
@@ -130,23 +159,42 @@ FlowChanges ParticleFlow::changes(const Particles& now, std::uint64_t step, doub
     }
     if (d.total > 0) wanted_f = std::min(wanted_f, double(d.total) - double(state_.inserted[k]));
     if (!(wanted_f >= 1)) continue;
-    const auto wanted = static_cast<std::uint64_t>(std::min(wanted_f, 1e6));  // at most 10^6 per batch
-    if (ex.empty() && now.size() > 0) {
-      ex.assign(now.x.begin(), now.x.end()), ey.assign(now.y.begin(), now.y.end());
-      ez.assign(now.z.begin(), now.z.end()), er.assign(now.radius.begin(), now.radius.end());
+    wanted[k] = static_cast<std::uint64_t>(std::min(wanted_f, 1e6));  // at most 10^6 per batch
+    any = true;
+  }
+  if (!any) return out;
+  std::vector<double> near;  // (x, y, z, r) of the particles here that a new one could touch
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < inserts_.size(); ++k) {
+      if (wanted[k] == 0) continue;
+      const FlowRegion& g = inserts_[k].region;
+      const Box b = g.cylinder ? g.cylinder->bounds() : g.face ? g.face->bounds() : g.box;
+      const double reach = now.radius[i] + inserts_[k].radius.max;
+      bool inside = true;
+      const double x[3] = {now.x[i], now.y[i], now.z[i]};
+      for (int a = 0; a < 3; ++a) inside = inside && x[a] >= b.min[a] - reach && x[a] <= b.max[a] + reach;
+      if (!inside) continue;
+      near.insert(near.end(), {x[0], x[1], x[2], now.radius[i]});
+      break;
     }
-    // (ex.. also hold the particles earlier inserts placed in this batch.)
+  near = everywhere(std::move(near), halo);
+  std::vector<double> ex, ey, ez, er;  // (they also take the particles earlier inserts placed in this batch)
+  for (std::size_t q = 0; q + 4 <= near.size(); q += 4)
+    ex.push_back(near[q]), ey.push_back(near[q + 1]), ez.push_back(near[q + 2]), er.push_back(near[q + 3]);
+  for (std::size_t k = 0; k < inserts_.size(); ++k) {
+    if (wanted[k] == 0) continue;
+    const InsertDef& d = inserts_[k];
     RandomPackingDef pack;
     pack.region = d.region.box;
     pack.cylinder = d.region.cylinder;
     pack.face = d.region.face;
-    pack.count = wanted;
+    pack.count = wanted[k];
     pack.radius = d.radius;
     pack.best_effort = true;
     Random rng = batch_random(d.seed, step);
     const GeneratedSpheres g = generate_random_packing(pack, rng, {ex, ey, ez, er});
     const Material& m = materials_[static_cast<std::size_t>(d.material)];
-    const double target_mass = d.mass_rate * elapsed;
+    const double target_mass = d.mass_rate * (std::min(time, d.stop) - d.start);
     for (std::size_t q = 0; q < g.centre.size(); ++q) {
       const Vec3& x = g.centre[q];
       const double r = g.radius[q];
@@ -159,7 +207,9 @@ FlowChanges ParticleFlow::changes(const Particles& now, std::uint64_t step, doub
       Vec3 v = d.velocity;
       for (double& c : v) c += d.velocity_spread * (2.0 * rng.uniform() - 1.0);
       if (state_.next_id >= 0x80000000u) throw Error(d.name + ": particle ids are used up (2^31)");
-      out.added.add(static_cast<std::uint32_t>(state_.next_id++), r, m, d.material, x, v, {0, 0, 0});
+      const auto id = static_cast<std::uint32_t>(state_.next_id++);
+      if (!halo || halo->owns(x[0], x[1], x[2])) out.added.add(id, r, m, d.material, x, v, {0, 0, 0});
+      ++out.added_anywhere;
       ex.push_back(x[0]), ey.push_back(x[1]), ez.push_back(x[2]), er.push_back(r);
       ++state_.inserted[k];
       state_.inserted_mass[k] += sphere_mass(r, m);

@@ -155,6 +155,23 @@ class MpiHalo final : public Halo {
                 MPI_COMM_WORLD);
     return all;
   }
+  std::vector<char> all_gather(std::span<const char> bytes) override {
+    const long long mine = static_cast<long long>(bytes.size());
+    std::vector<long long> sizes(static_cast<std::size_t>(size_));
+    MPI_Allgather(&mine, 1, MPI_LONG_LONG, sizes.data(), 1, MPI_LONG_LONG, MPI_COMM_WORLD);
+    std::vector<int> counts(static_cast<std::size_t>(size_)), displs(static_cast<std::size_t>(size_));
+    long long total = 0;
+    for (int r = 0; r < size_; ++r) {
+      if (total + sizes[static_cast<std::size_t>(r)] > 2147483647LL) throw CollectiveError("exchanging between processes: more than 2 GiB");
+      displs[static_cast<std::size_t>(r)] = static_cast<int>(total);
+      counts[static_cast<std::size_t>(r)] = static_cast<int>(sizes[static_cast<std::size_t>(r)]);
+      total += sizes[static_cast<std::size_t>(r)];
+    }
+    std::vector<char> all(static_cast<std::size_t>(total));
+    MPI_Allgatherv(bytes.data(), static_cast<int>(mine), MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE,
+                   MPI_COMM_WORLD);
+    return all;
+  }
   bool root() const override { return rank_ == 0; }
 
   DecompositionReport figures(std::size_t n_owned_now) {

@@ -73,6 +73,68 @@ done
 [ "$(wc -l < "$work/an1/contacts_020000.csv")" -gt 300 ] || fail "too few contacts to compare"
 echo "contacts, stress and fields on 2 processes: the one-process files"
 
+# Insertion and an outlet on 2 and 4 processes: every process places the same batches (the
+# particles near the regions from all of them) and keeps its own; the outlet's counters add up
+# every process's in id order; a 2-process checkpoint resumes on 1.
+flow=$work/flow.toml
+cat > "$flow" <<'EOF'
+[simulation]
+dt = 1e-5
+steps = 6000
+gravity = [0, 0, -9.81]
+[domain]
+min = [0, 0, -0.05]
+max = [0.06, 0.06, 0.1]
+[[materials]]
+name = "glass"
+density = 2500
+youngs_modulus = 5e7
+poisson_ratio = 0.25
+restitution = 0.5
+friction = 0.5
+[[insert]]
+name = "feed"
+material = "glass"
+radius_min = 0.0015
+radius_max = 0.002
+region_min = [0.005, 0.005, 0.0]
+region_max = [0.055, 0.055, 0.05]
+rate = 8000
+stop = 0.04
+velocity = [0, 0, -2]
+velocity_spread = 0.1
+every = 500
+[[insert]]
+name = "back"
+material = "glass"
+radius = 0.0018
+region_min = [0.005, 0.005, 0.06]
+region_max = [0.055, 0.055, 0.09]
+refill = "outlet"
+every = 200
+[[remove]]
+name = "outlet"
+region_min = [0, 0, -0.05]
+region_max = [0.06, 0.06, -0.02]
+[[walls]]
+type = "box"
+min = [0, 0, -0.05]
+max = [0.06, 0.06, 0.1]
+[output]
+every = 1000
+checkpoint_every = 3000
+EOF
+"$cascade" run "$flow" --threads 1 --out "$work/flow1" > /dev/null 2>&1 || fail "the flow run on one process"
+for np in 2 4; do
+  mpi "$np" "$cascade" run "$flow" --out "$work/flow$np" > "$work/flow$np.log" 2>&1 || { cat "$work/flow$np.log"; fail "the flow run on $np processes"; }
+  cmp "$work/flow1/checkpoint_006000.bin" "$work/flow$np/checkpoint_006000.bin" || fail "insertion and outlets on $np processes: another state"
+done
+"$cascade" run "$flow" --threads 1 --out "$work/flowr" --resume "$work/flow2/checkpoint_003000.bin" > /dev/null 2>&1 || fail "resuming the 2-process flow on one"
+cmp "$work/flow1/checkpoint_006000.bin" "$work/flowr/checkpoint_006000.bin" || fail "the 2-process flow resumed on 1 process: another state"
+out=$(tail -n 1 "$work/flow1/stats.csv" | awk -F, '{print $NF}')
+awk "BEGIN { exit !($out > 0) }" || fail "nothing left through the outlet: the test would not test it"
+echo "insertion, a refill and an outlet on 2 and 4 processes, and resumed on 1: the one-process state"
+
 # The 2-process checkpoint at step 2000 continued on 1 and on 4 processes.
 "$cascade" run "$pile" --steps 3000 --threads 1 --out "$work/r1" --resume "$work/np2/checkpoint_002000.bin" > /dev/null 2>&1
 mpi 4 "$cascade" run "$pile" --steps 3000 --out "$work/r4" --resume "$work/np2/checkpoint_002000.bin" > /dev/null 2>&1

@@ -147,6 +147,8 @@ class DemSystem {
   /// The owned particles come first (owned_count()); with a halo, ghost copies follow.
   [[nodiscard]] const Particles& particles() const { return p_; }
   [[nodiscard]] std::size_t owned_count() const { return n_own_; }
+  /// The decomposition this system runs in (nullptr: one process).
+  [[nodiscard]] Halo* halo() const { return halo_; }
   [[nodiscard]] const DemSettings& settings() const { return s_; }
   [[nodiscard]] std::uint64_t step_count() const { return step_; }
   [[nodiscard]] double time() const { return time_; }
@@ -203,10 +205,13 @@ class DemSystem {
 
   /// Between steps: adds particles (insertion), with ids no particle has; they join the
   /// neighbour list at once (a rebuild). cascade::Error, leaving the system as it was, for an
-  /// invalid particle (as at construction), a reused id, or one too small for dt. One process.
+  /// invalid particle (as at construction), a reused id (on this process), or one too small
+  /// for dt. With a halo, collective: every process passes the new particles it owns (perhaps
+  /// none), and a refusal on one is a CollectiveError on all.
   void add_particles(const Particles& added);
   /// Between steps: removes the particles with these ids (an outlet); unknown ids are
-  /// ignored. Their springs go with them; the rest continue unchanged. One process.
+  /// ignored. Their springs go with them; the rest continue unchanged. With a halo,
+  /// collective: every process passes the ids it owns (perhaps none).
   void remove_particles(std::span<const std::uint32_t> ids);
 
   /// One contact now (output for analysis): the particle, its partner (another particle, a
@@ -250,6 +255,7 @@ class DemSystem {
   void check_time_step() const;  // dt against 0.3 of dt_critical_
   void compute_coefficients();   // coefficients_, any_extras_ and range_ from the materials
   void update_range();           // range_ from the materials and the largest radius
+  [[nodiscard]] std::size_t all_processes(std::size_t count) const;  // summed over the processes (collective)
   void check_walls_at_start() const;  // no particle behind a plane wall or deep in one
   void keep_history();     // the set springs of the owned particles into hist_, by partner id
   void rebuild(bool carry);  // (exchange,) reorder, grid, neighbour list, hist_ carried over

@@ -71,6 +71,8 @@ class Halo {
   /// Concatenation of every process's bytes, in process order, on the first process
   /// (empty elsewhere).
   [[nodiscard]] virtual std::vector<char> gather(std::span<const char> bytes) = 0;
+  /// The same concatenation on every process.
+  [[nodiscard]] virtual std::vector<char> all_gather(std::span<const char> bytes) = 0;
   [[nodiscard]] virtual bool root() const = 0;
 };
 

@@ -17,6 +17,8 @@
 
 namespace cascade {
 
+class Halo;
+
 /// Where particles enter or leave: a box, or a cylinder; particles also enter in front of a
 /// mesh face (inserts only).
 struct FlowRegion {
@@ -59,11 +61,14 @@ struct FlowState {
   std::vector<double> removed_mass;
 };
 
-/// What one step boundary changes: the ids to remove, then the particles to add.
+/// What one step boundary changes: the ids to remove, then the particles to add — those of
+/// this process; and how many leave and come in on all processes together (with several, every
+/// process must apply a change that is not empty somewhere: it rebuilds their lists together).
 struct FlowChanges {
   std::vector<std::uint32_t> removed;
   Particles added;
-  [[nodiscard]] bool empty() const { return removed.empty() && added.size() == 0; }
+  std::size_t removed_anywhere = 0, added_anywhere = 0;
+  [[nodiscard]] bool empty() const { return removed_anywhere == 0 && added_anywhere == 0; }
 };
 
 class ParticleFlow {
@@ -80,10 +85,13 @@ class ParticleFlow {
   /// The first step after `step` at which something is due (UINT64_MAX: never).
   [[nodiscard]] std::uint64_t next_due(std::uint64_t step) const;
   /// The changes due at the boundary after `step` steps (time `time`), given the particles now
-  /// and which plane walls are in (`plane_active`, one per wall; empty: all); the counters
-  /// advance as if they were applied (apply them: remove, then add).
+  /// (the first `owned` are this process's) and which plane walls are in (`plane_active`, one
+  /// per wall; empty: all); the counters advance as if they were applied (apply them: remove,
+  /// then add). With a `halo`, collective: every process calls it at the same boundaries and
+  /// gets the same counters, its own removals and the new particles it owns.
   [[nodiscard]] FlowChanges changes(const Particles& now, std::uint64_t step, double time,
-                                    std::span<const std::uint8_t> plane_active = {});
+                                    std::span<const std::uint8_t> plane_active = {},
+                                    std::size_t owned = std::numeric_limits<std::size_t>::max(), Halo* halo = nullptr);
 
   [[nodiscard]] const FlowState& state() const { return state_; }
   /// cascade::Error if the counters do not fit these inserts, outlets and materials.

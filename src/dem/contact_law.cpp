@@ -96,6 +96,7 @@ double rayleigh_time_step(double radius, const Material& m) {
 
 double contact_elastic_energy(ContactLaw law, const LinearStiffness& linear, const PairCoefficients& c, double delta,
                               double r_star, double m_star) {
+  if (!(delta > 0.0)) return 0.0;  // apart (a liquid bridge, a JKR neck): no solid overlap
   if (law == ContactLaw::kHertzMindlin) return 0.4 * (4.0 / 3.0) * c.e_star * std::sqrt(r_star) * std::pow(delta, 2.5);
   return 0.5 * linear_normal_stiffness(linear, c, r_star, m_star) * delta * delta;
 }

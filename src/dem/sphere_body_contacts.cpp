@@ -310,6 +310,7 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
     const Vec3 on_body{-out.force.x, -out.force.y, -out.force.z};
     const Vec3 moment = cross(lever_b, on_body);
     bodies.add_force(c.body, on_body, {moment[0] + out.torque_b.x, moment[1] + out.torque_b.y, moment[2] + out.torque_b.z});
+    if (!(c.overlap > 0.0)) continue;  // apart (a bridge, a neck): not counted as a contact
     ++stats_.contacts;
     stats_.max_overlap = std::max(stats_.max_overlap, c.overlap);
     stats_.elastic += contact_elastic_energy(law, linear, pc, c.overlap, in.r_star, in.m_star);

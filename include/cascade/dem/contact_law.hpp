@@ -84,7 +84,7 @@ struct PairCoefficients {
 [[nodiscard]] double rayleigh_time_step(double radius, const Material& m);
 
 /// Elastic energy stored in a contact at overlap delta (statistics): Hertz's (2/5) F_n δ, or the
-/// linear spring's ½ k_n δ².
+/// linear spring's ½ k_n δ²; 0 apart (δ <= 0).
 [[nodiscard]] double contact_elastic_energy(ContactLaw law, const LinearStiffness& linear, const PairCoefficients& c,
                                             double delta, double r_star, double m_star);
 

@@ -281,5 +281,26 @@ TEST(SphereBody, CandidateListsOfAStillWallGiveTheContactsOfAFreshSearch) {
   expect_same(kept.state(), resumed.state());
 }
 
+// A wet sphere 30 µm above a mesh floor: the liquid bridge pulls it, but the pair is apart —
+// no solid contact in the stats, and no elastic energy (it was NaN: Hertz at a negative overlap).
+TEST(SphereBody, APairApartIsNoContactInTheStats) {
+  WorldDef def = pour_on_mesh_floor(false);
+  def.particles = Particles{};
+  Material wet = def.spheres.materials[0];
+  wet.surface_tension = 0.072, wet.liquid_volume = 1e-12;
+  def.spheres.materials = {wet};
+  def.bodies.materials = def.spheres.materials;
+  def.particles.add(0, 0.006, wet, 0, {0, 0, 0.06 + 0.006 + 3e-5}, {0, 0, 0}, {0, 0, 0});
+  World world(def);
+  world.step();
+  const DemStats st = world.stats();
+  EXPECT_TRUE(std::isfinite(st.elastic));
+  EXPECT_EQ(st.contacts, 0u);
+  // Willett's bridge to a plane (R = 2 r = 12 mm, S = (s/2) √(R/V)), gravity not in the force.
+  const double R = 0.012, gap = 3e-5, S = 0.5 * gap * std::sqrt(R / 1e-12);
+  const double willett = 2 * std::numbers::pi * R * 0.072 / (1 + 2.1 * S + 10 * S * S);
+  EXPECT_NEAR(world.spheres().particles().fz[0], -willett, 1e-4 * willett) << "the bridge pulls it to the floor (the gap of the step: 1e-5 less)";
+}
+
 }  // namespace
 }  // namespace cascade

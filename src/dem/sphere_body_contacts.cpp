@@ -257,7 +257,6 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   // reach): the contacts, and so the results, do not depend on which way they were found.
   parallel_for(n, [&](std::size_t b, std::size_t e, int w) {
     for (std::size_t s = b; s < e; ++s) {
-      const Particles& p = spheres.particles();
       const std::span<const std::uint32_t> triangles =
           still ? std::span<const std::uint32_t>(candidates_.data() + candidate_begin_[s], candidate_begin_[s + 1] - candidate_begin_[s])
                 : bins_.at(p.x[s], p.y[s], p.z[s]);

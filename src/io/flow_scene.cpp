@@ -127,7 +127,7 @@ void parse_flow(const toml::table& root, std::string_view file, const std::strin
   struct Refill {
     std::size_t insert;
     std::string outlet;
-    int line;
+    std::size_t line;
   };
   std::vector<Refill> refills;  // resolved once the outlets are read
   for (const toml::table* t : tables(root, "insert", file)) {

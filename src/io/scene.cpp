@@ -333,7 +333,7 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
         if (g.has("spacing")) g.fail(g.node("spacing"), "random placement takes 'count', not 'spacing'");
         const auto wanted = g.count("count");
         if (!wanted) g.fail("missing key 'count'");
-        made = generate_random_packing({{lo, hi}, *wanted, radius, {}, false}, rng, {p.x, p.y, p.z, p.radius});
+        made = generate_random_packing({{lo, hi}, *wanted, radius, {}, false, {}}, rng, {p.x, p.y, p.z, p.radius});
       }
     } catch (const GenerateError& e) {
       if (e.key().empty()) g.fail(e.what());

@@ -30,7 +30,7 @@ TEST(Generators, ALatticeFillsItsBox) {
 TEST(Generators, ARandomPackingNeverOverlapsItselfOrWhatIsThere) {
   Random rng(7);
   const std::vector<double> x{0.5}, y{0.5}, z{0.5}, r{0.2};
-  const GeneratedSpheres g = generate_random_packing({{{0, 0, 0}, {1, 1, 1}}, 300, {0.02, 0.04, true, {}}, {}, false}, rng, {x, y, z, r});
+  const GeneratedSpheres g = generate_random_packing({{{0, 0, 0}, {1, 1, 1}}, 300, {0.02, 0.04, true, {}}, {}, false, {}}, rng, {x, y, z, r});
   ASSERT_EQ(g.centre.size(), 300u);
   for (std::size_t a = 0; a < g.centre.size(); ++a) {
     EXPECT_GE(g.radius[a], 0.02);
@@ -44,7 +44,7 @@ TEST(Generators, ARandomPackingNeverOverlapsItselfOrWhatIsThere) {
   }
   try {
     Random again(7);
-    (void)generate_random_packing({{{0, 0, 0}, {0.1, 0.1, 0.1}}, 1000, {0.02, 0.02, false, {}}, {}, false}, again, {});
+    (void)generate_random_packing({{{0, 0, 0}, {0.1, 0.1, 0.1}}, 1000, {0.02, 0.02, false, {}}, {}, false, {}}, again, {});
     FAIL();
   } catch (const GenerateError& e) {
     EXPECT_EQ(e.key(), "");

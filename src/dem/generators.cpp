@@ -190,10 +190,14 @@ GeneratedSpheres generate_random_packing(const RandomPackingDef& def, Random& rn
     const Vec3 at = centre(q);
     bins[bin_of(at, 0) + dims[0] * (bin_of(at, 1) + dims[1] * bin_of(at, 2))].push_back(q);
   }
-  std::uint64_t attempts = 0, placed = 0;
+  std::uint64_t attempts = 0, placed = 0, tests = 0;
   const std::uint64_t max_attempts = 1000 + 200 * wanted;
+  // The overlap tests too are bounded: spheres much larger than the region, or crowded into a
+  // few bins, would otherwise cost every attempt a look at all placed so far (a scene that
+  // asks the impossible must be refused in a moment, not after minutes).
+  const std::uint64_t max_tests = 1'000'000 + 2000 * wanted;
   while (placed < wanted) {
-    if (++attempts > max_attempts) {
+    if (++attempts > max_attempts || tests > max_tests) {
       if (def.best_effort) break;
       throw GenerateError("", "could place only " + std::to_string(placed) + " of " + std::to_string(wanted) +
                                   " particles without overlap in the region; enlarge it or lower 'count'");
@@ -233,6 +237,7 @@ GeneratedSpheres generate_random_packing(const RandomPackingDef& def, Random& rn
       for (std::uint64_t j = b[1] ? b[1] - 1 : 0; fits && j <= std::min(b[1] + 1, dims[1] - 1); ++j)
         for (std::uint64_t i = b[0] ? b[0] - 1 : 0; fits && i <= std::min(b[0] + 1, dims[0] - 1); ++i)
           for (std::size_t q : bins[i + dims[0] * (j + dims[1] * k)]) {
+            ++tests;
             const Vec3 c = centre(q);
             const double dx = c[0] - x[0], dy = c[1] - x[1], dz = c[2] - x[2];
             const double reach = radius_of(q) + r;

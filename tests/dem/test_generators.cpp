@@ -70,5 +70,17 @@ TEST(Generators, TheBenchmarkSceneBuiltInCodeIsItsTomlText) {
   }
 }
 
+// Spheres up to half the region's width, 4,000 of them: most attempts fail, and each would
+// look at every sphere placed so far (they share a few bins); the overlap tests are bounded,
+// so the impossible request is refused at once (the fuzzer found it taking minutes).
+TEST(Generators, AnImpossibleRandomPackingIsRefusedAtOnce) {
+  Random rng(1);
+  RandomPackingDef def;
+  def.region = {{0.005, 0.005, 0.05}, {0.095, 0.095, 0.29}};
+  def.count = 4000;
+  def.radius = {1.5e-3, 4.5e-2, false, {}};
+  EXPECT_THROW((void)generate_random_packing(def, rng, {}), GenerateError);
+}
+
 }  // namespace
 }  // namespace cascade

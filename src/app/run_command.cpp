@@ -338,18 +338,32 @@ void render_after_run(const Scene& scene) {
               s.last_picture.c_str());
 }
 
-int run_scene(Scene& scene, const RunOptions& o);
+int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo);
 
 int run(const RunOptions& o) {
   if (o.threads > 0) set_thread_count(o.threads);
   if (process_rank() != 0) std::freopen("/dev/null", "w", stdout);  // one summary, from the first process
-  Scene scene = o.scene.empty() ? parse_scene(kDefaultScene, "built-in default scene") : load_scene(o.scene);
-  const int status = run_scene(scene, o);
+  // With several processes each builds only the spheres of its sub-domain (docs/parallel.md).
+  std::unique_ptr<Halo> halo;
+  ShareOf share;
+  if (process_count() > 1)
+    share = [&halo](const Scene& s) -> std::optional<SceneShare> {
+      if (s.model.kind != ModelKind::kDem) return std::nullopt;
+      try {
+        halo = make_halo(s.settings, s.parallel);
+      } catch (const Error& e) {
+        throw Error(s.source + ": " + e.what());
+      }
+      return SceneShare{[h = halo.get()](Vec3 x) { return h->owns(x[0], x[1], x[2]); }, halo->owned_box()};
+    };
+  Scene scene = o.scene.empty() ? parse_scene(kDefaultScene, "built-in default scene", ".", share)
+                                : load_scene(o.scene, share);
+  const int status = run_scene(scene, o, std::move(halo));
   if (status == 0 && process_rank() == 0) render_after_run(scene);
   return status;
 }
 
-int run_scene(Scene& scene, const RunOptions& o) {
+int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo) {
   if (!o.out.empty()) scene.output.dir = o.out;
   if (o.steps) scene.steps = *o.steps;
   const std::string& dir = scene.output.dir;
@@ -362,14 +376,13 @@ int run_scene(Scene& scene, const RunOptions& o) {
   if (scene.is_world()) return run_world(scene, o);
   if (scene.is_mesh()) return run_mesh(scene, o);
 
-  // With several processes every one reads the scene and keeps the particles of its
-  // sub-domain; the first writes the output from states gathered to it (docs/parallel.md).
-  const std::size_t n = scene.particles.size();
+  // With several processes each holds the particles of its sub-domain (its share of the
+  // scene, or all of them when the scene was built whole) and writes its piece of the output.
+  const std::size_t n = scene.sphere_count;
   const bool root = process_rank() == 0;
-  std::unique_ptr<Halo> halo;
   std::unique_ptr<DemSystem> system;
   try {
-    halo = make_halo(scene.settings, scene.parallel);
+    if (!halo) halo = make_halo(scene.settings, scene.parallel);
     system = std::make_unique<DemSystem>(scene.settings, std::move(scene.particles), halo.get());
   } catch (const Error& e) {
     throw Error(scene.source + ": " + e.what());

@@ -83,15 +83,28 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
   compute_coefficients();
   wall_active_.assign(s_.walls.size(), 1);
   check_particles();
+  n_own_ = p_.size();
+  if (halo_) {
+    // Each process was given all particles or its share (a scene generated per process):
+    // it keeps the owned ones (the rebuild fetches ghosts); what depends on all particles is
+    // reduced over the processes, so either way every process sets up the same system.
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < n_own_; ++i)
+      if (halo_->owns(p_.x[i], p_.y[i], p_.z[i])) p_.copy_slot(i, kept++);
+    n_own_ = kept;
+    p_.truncate(kept);
+  }
+  n_total_ = all_processes(n_own_);
 
   max_radius_ = 0.0;
   double min_radius = std::numeric_limits<double>::infinity();
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r), min_radius = std::min(min_radius, r);
+  if (halo_) max_radius_ = halo_->max(max_radius_), min_radius = -halo_->max(-min_radius);
   update_range();
   // Default skin from the smallest spheres: a skin sized for the large ones would give every
   // small sphere dozens of list entries in a polydisperse packing.
-  skin_ = s_.skin > 0.0 ? s_.skin : 0.3 * (p_.size() > 0 ? min_radius : 1.0);
-  if (s_.rebuild_every_step) skin_ = 1e-9 * (p_.size() > 0 ? min_radius : 1.0);  // lists of current contacts
+  skin_ = s_.skin > 0.0 ? s_.skin : 0.3 * (n_total_ > 0 ? min_radius : 1.0);
+  if (s_.rebuild_every_step) skin_ = 1e-9 * (n_total_ > 0 ? min_radius : 1.0);  // lists of current contacts
   // The reference positions are floats: rebuild once a particle may have moved half the skin,
   // less what rounding the references can hide (|x - float(x)| <= |x| 2^-24 on each axis).
   double rounding2 = 0.0;
@@ -118,18 +131,16 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
     if (sink / r > rest_overlap_.fraction) rest_overlap_ = {sink / r, p_.id[i]};
     dt_critical_ = std::min(dt_critical_, critical_step_of(i));
   }
+  if (halo_) {
+    dt_critical_ = -halo_->max(-dt_critical_);
+    // The deepest sink anywhere, and of the particles that sink so deep the lowest id.
+    const double deepest = halo_->max(rest_overlap_.fraction);
+    const std::uint64_t who = halo_->min(rest_overlap_.fraction == deepest ? rest_overlap_.id : ~std::uint64_t{0});
+    rest_overlap_ = {deepest, static_cast<std::uint32_t>(who)};
+  }
   check_time_step();
   check_walls_at_start();
-  n_own_ = n_total_ = p_.size();
-  if (halo_) {
-    // Every process was given all particles: keep the owned ones (the rebuild fetches ghosts).
-    std::size_t kept = 0;
-    for (std::size_t i = 0; i < n_own_; ++i)
-      if (halo_->owns(p_.x[i], p_.y[i], p_.z[i])) p_.copy_slot(i, kept++);
-    n_own_ = kept;
-    p_.truncate(kept);
-  }
-  // The arrays were grown particle by particle (up to 2x the size), or hold every process's
+  // The arrays were grown particle by particle (up to 2x the size), or held every process's
   // particles: keep exactly what is used.
   for_each_array(p_, [](AlignedVector<double>& a) { a.shrink_to_fit(); });
   p_.id.shrink_to_fit();

@@ -105,6 +105,15 @@ double SweptFace::area() const {
 }
 
 GeneratedSpheres generate_lattice(const LatticeDef& def, Random& rng) {
+  GeneratedSpheres out;
+  for_each_lattice_sphere(def, rng, [&](Vec3 c, double r) {
+    out.centre.push_back(c);
+    out.radius.push_back(r);
+  });
+  return out;
+}
+
+void for_each_lattice_sphere(const LatticeDef& def, Random& rng, const std::function<void(Vec3, double)>& f) {
   const double r_max = def.radius.max, spacing = def.spacing;
   const Vec3 lo = def.region.min, hi = def.region.max;
   if (spacing < 2.0 * r_max)
@@ -119,15 +128,13 @@ GeneratedSpheres generate_lattice(const LatticeDef& def, Random& rng) {
   }
   if (!checked_product({cells[0], cells[1], cells[2]}, kMaxGenerated))
     throw GenerateError("", "the lattice would hold more than 10^8 particles");
-  GeneratedSpheres out;
   for (std::uint64_t k = 0; k < cells[2]; ++k)
     for (std::uint64_t j = 0; j < cells[1]; ++j)
       for (std::uint64_t i = 0; i < cells[0]; ++i) {
-        out.radius.push_back(draw_radius(def.radius, rng));
-        out.centre.push_back({lo[0] + r_max + spacing * double(i), lo[1] + r_max + spacing * double(j),
-                              lo[2] + r_max + spacing * double(k)});
+        const double r = draw_radius(def.radius, rng);
+        f({lo[0] + r_max + spacing * double(i), lo[1] + r_max + spacing * double(j), lo[2] + r_max + spacing * double(k)},
+          r);
       }
-  return out;
 }
 
 std::vector<Wall> box_walls(const Box& box, int material, const std::string& label) {

@@ -27,7 +27,7 @@ using namespace scene_detail;
 namespace {
 
 
-// Where each particle came from, for overlap messages.
+// Where a particle came from, for overlap messages: its table's line and kind.
 struct Origin {
   std::size_t line;
   std::string what;
@@ -38,7 +38,9 @@ struct Origin {
 // explicit mesh particles, which may sit closer than their bounding spheres: the mesh system
 // checks them exactly).
 struct ParticleOrigins {
-  std::vector<Origin> origin;
+  std::vector<Origin> tables;           // each particle table once
+  std::vector<std::uint32_t> table_of;  // per kept particle, its index in `tables`
+  bool any_sphere = false;              // on any process
   std::vector<int> shape_of;
   std::vector<std::array<double, 4>> orientation_of;
   std::vector<bool> sphere_checked;
@@ -238,10 +240,9 @@ void parse_materials(const toml::table& root, std::string_view file, DemSettings
 // [[shapes]], [[particles]] and [[generate]] (the generators are the scene builder's:
 // dem/generators.hpp), and no two spheres overlapping at the start.
 ParticleOrigins parse_particles(const toml::table& root, std::string_view file, const std::string& base_dir,
-                                Scene& scene) {
+                                const ShareOf& share_of, Scene& scene) {
   DemSettings& st = scene.settings;
   ParticleOrigins placed;
-  std::vector<Origin>& origin = placed.origin;
   std::vector<int>& shape_of = placed.shape_of;
   std::vector<std::array<double, 4>>& orientation_of = placed.orientation_of;
   std::vector<bool>& sphere_checked = placed.sphere_checked;
@@ -259,17 +260,58 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
   };
 
   Particles& p = scene.particles;
+  // With several processes each keeps its share (SceneShare), and of the others those near its
+  // box (`near`: position, radius, id, table) for the overlap check; `everywhere` holds every
+  // sphere's position and radius only while a random packing that must avoid them is to come.
+  const std::optional<SceneShare> share = share_of && shapes.empty() ? share_of(scene) : std::nullopt;
+  struct Near {
+    std::vector<double> x, y, z, r;
+    std::vector<std::uint32_t> id, table;
+  } near;
+  struct Everywhere {
+    std::vector<double> x, y, z, r;
+  } everywhere;
+  const toml::array* generate_tables = root["generate"].as_array();
+  std::size_t random_tables_left = 0;
+  if (share && generate_tables)
+    for (const toml::node& g : *generate_tables)
+      if (const toml::table* t = g.as_table(); t && t->get("kind") && t->get("kind")->value_or(std::string()) == "random")
+        ++random_tables_left;
+  std::uint64_t next_id = 0;
+  auto near_box = [&](Vec3 pos, double r) {
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double out = std::max({share->box.min[a] - pos[a], pos[a] - share->box.max[a], 0.0});
+      d2 += out * out;
+    }
+    return d2 < 4.0 * r * r;
+  };
   // Per particle: its shape (-1: a sphere), orientation, and whether the sphere overlap check
   // applies (not to explicit mesh particles, which may sit closer than their bounding
   // spheres: the mesh system checks them exactly).
   auto add = [&](const Section& sec, const toml::node& at, double r, int mat, Vec3 pos, Vec3 vel, Vec3 spin) {
     for (int a = 0; a < 3; ++a)
       if (!st.periodic[a] && (pos[a] - r < st.domain.min[a] || pos[a] + r > st.domain.max[a]))
-        sec.fail(at, "particle " + std::to_string(p.size()) + " at (" + std::to_string(pos[0]) + ", " +
+        sec.fail(at, "particle " + std::to_string(next_id) + " at (" + std::to_string(pos[0]) + ", " +
                          std::to_string(pos[1]) + ", " + std::to_string(pos[2]) + ") with radius " +
                          std::to_string(r) + " does not fit inside the domain");
-    p.add(static_cast<std::uint32_t>(p.size()), r, st.materials[static_cast<std::size_t>(mat)], mat, pos, vel, spin);
-    origin.push_back({line_of(at), sec.name()});
+    if (next_id >= 0x80000000u) sec.fail(at, "more than 2^31 - 1 particles");
+    const auto id = static_cast<std::uint32_t>(next_id++);
+    if (placed.tables.empty() || placed.tables.back().line != line_of(at)) placed.tables.push_back({line_of(at), sec.name()});
+    const auto table = static_cast<std::uint32_t>(placed.tables.size() - 1);
+    if (random_tables_left > 0) {
+      everywhere.x.push_back(pos[0]), everywhere.y.push_back(pos[1]), everywhere.z.push_back(pos[2]);
+      everywhere.r.push_back(r);
+    }
+    if (share && !share->owns(pos)) {
+      if (near_box(pos, r)) {
+        near.x.push_back(pos[0]), near.y.push_back(pos[1]), near.z.push_back(pos[2]), near.r.push_back(r);
+        near.id.push_back(id), near.table.push_back(table);
+      }
+      return;
+    }
+    p.add(id, r, st.materials[static_cast<std::size_t>(mat)], mat, pos, vel, spin);
+    placed.table_of.push_back(table);
     shape_of.push_back(-1);
     orientation_of.push_back({1, 0, 0, 0});
     sphere_checked.push_back(true);
@@ -322,24 +364,31 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
     for (int a = 0; a < 3; ++a)
       if (!(hi[a] > lo[a])) g.fail(g.node("region_max"), "region_max must be greater than region_min on every axis");
     const Vec3 vel = g.vec3("velocity").value_or(Vec3{0, 0, 0});
-    Random rng(g.count("seed").value_or(scene.seed) * 0x9E3779B97F4A7C15ull + p.size());
+    const std::uint64_t first_id = next_id;
+    Random rng(g.count("seed").value_or(scene.seed) * 0x9E3779B97F4A7C15ull + first_id);
     const RadiusDef radius{r_min, r_max, distribution == "lognormal", {}};
-    GeneratedSpheres made;
     try {
       if (kind == "lattice") {
         if (g.has("count")) g.fail(g.node("count"), "a lattice takes 'spacing', not 'count'");
-        made = generate_lattice({{lo, hi}, g.positive("spacing"), radius}, rng);
+        // Streamed: a process that builds its share never holds the whole lattice.
+        for_each_lattice_sphere({{lo, hi}, g.positive("spacing"), radius}, rng,
+                                [&](Vec3 c, double r) { add(g, *t, r, mat, c, vel, {0, 0, 0}); });
       } else {
         if (g.has("spacing")) g.fail(g.node("spacing"), "random placement takes 'count', not 'spacing'");
         const auto wanted = g.count("count");
         if (!wanted) g.fail("missing key 'count'");
-        made = generate_random_packing({{lo, hi}, *wanted, radius, {}, false, {}}, rng, {p.x, p.y, p.z, p.radius});
+        // Sequential: each placement depends on all before it, so every process draws the
+        // whole packing (40 bytes a sphere while it lasts) and keeps its share.
+        const ExistingSpheres before = share ? ExistingSpheres{everywhere.x, everywhere.y, everywhere.z, everywhere.r}
+                                             : ExistingSpheres{p.x, p.y, p.z, p.radius};
+        const GeneratedSpheres made = generate_random_packing({{lo, hi}, *wanted, radius, {}, false, {}}, rng, before);
+        if (random_tables_left > 0 && --random_tables_left == 0) everywhere = {};
+        for (std::size_t k = 0; k < made.centre.size(); ++k) add(g, *t, made.radius[k], mat, made.centre[k], vel, {0, 0, 0});
       }
     } catch (const GenerateError& e) {
       if (e.key().empty()) g.fail(e.what());
       g.fail(g.node(e.key()), e.what());
     }
-    for (std::size_t k = 0; k < made.centre.size(); ++k) add(g, *t, made.radius[k], mat, made.centre[k], vel, {0, 0, 0});
     if (shape >= 0) {
       const bool turn = g.flag("random_orientation").value_or(true);
       Random spin_rng(g.count("seed").value_or(scene.seed) * 0xD1B54A32D192ED03ull + first_generated);
@@ -351,23 +400,46 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
       g.fail(g.node("random_orientation"), "'random_orientation' needs a 'shape'");
     }
   }
-  if (p.size() == 0 && !root.contains("insert"))
+  if (next_id == 0 && !root.contains("insert"))
     throw input_error(file, 1, "no particles: add [[particles]], [[generate]] or [[insert]] tables");
+  scene.sphere_count = next_id;  // for now: assemble_groups moves mesh particles out
+  placed.any_sphere = share ? next_id > 0 : std::any_of(shape_of.begin(), shape_of.end(), [](int k) { return k < 0; });
 
   // No two particles may overlap at the start (generated sets are checked against each other
-  // and against explicit particles; across periodic boundaries this check is not made).
+  // and against explicit particles; across periodic boundaries this check is not made). With a
+  // share: those it keeps, with each other and with the others near its box. Two that overlap
+  // are within twice the larger radius of each other, so the process that keeps the smaller
+  // one holds the larger among its near ones.
   {
     NeighborQuery q;
-    std::vector<double> r(p.radius.begin(), p.radius.end());
-    const std::vector<double> x(p.x.begin(), p.x.end()), y(p.y.begin(), p.y.end()), z(p.z.begin(), p.z.end());
+    std::vector<double> x(p.x.begin(), p.x.end()), y(p.y.begin(), p.y.end()), z(p.z.begin(), p.z.end()),
+        r(p.radius.begin(), p.radius.end());
+    std::vector<std::uint32_t> id(p.id.begin(), p.id.end()), table(placed.table_of);
+    std::vector<bool> checked(sphere_checked);
+    const std::size_t kept = x.size();
+    x.insert(x.end(), near.x.begin(), near.x.end()), y.insert(y.end(), near.y.begin(), near.y.end());
+    z.insert(z.end(), near.z.begin(), near.z.end()), r.insert(r.end(), near.r.begin(), near.r.end());
+    id.insert(id.end(), near.id.begin(), near.id.end()), table.insert(table.end(), near.table.begin(), near.table.end());
+    checked.resize(x.size(), true);
+    std::optional<std::pair<std::uint32_t, std::uint32_t>> first;  // the pair of lowest ids: the same on every process
     for (const IdPair& pair : neighbor_pairs(x, y, z, r, q)) {
       const auto [a, b] = pair;
-      if (!sphere_checked[a] || !sphere_checked[b]) continue;
+      if (!checked[a] || !checked[b] || (a >= kept && b >= kept)) continue;
       const double dx = x[b] - x[a], dy = y[b] - y[a], dz = z[b] - z[a];
-      if (dx * dx + dy * dy + dz * dz < (r[a] + r[b]) * (r[a] + r[b]))
-        throw input_error(file, origin[b].line,
-                          origin[b].what + ": particle " + std::to_string(b) + " overlaps particle " +
-                              std::to_string(a) + " (" + origin[a].what + ", line " + std::to_string(origin[a].line) + ")");
+      if (dx * dx + dy * dy + dz * dz < (r[a] + r[b]) * (r[a] + r[b])) {
+        const auto lo = std::min(id[a], id[b]), hi = std::max(id[a], id[b]);
+        if (!first || std::pair{hi, lo} < std::pair{first->second, first->first}) first = {lo, hi};
+      }
+    }
+    if (first) {
+      auto at = [&](std::uint32_t pid) {
+        return static_cast<std::size_t>(std::find(id.begin(), id.end(), pid) - id.begin());
+      };
+      const Origin& oa = placed.tables[table[at(first->first)]];
+      const Origin& ob = placed.tables[table[at(first->second)]];
+      throw input_error(file, ob.line,
+                        ob.what + ": particle " + std::to_string(first->second) + " overlaps particle " +
+                            std::to_string(first->first) + " (" + oa.what + ", line " + std::to_string(oa.line) + ")");
     }
   }
 
@@ -376,7 +448,6 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
 
 // [output]: trajectory ids are particles' places in the scene (0 .. count - 1).
 void parse_output(const toml::table& root, std::string_view file, Scene& scene) {
-  const Particles& p = scene.particles;
   if (const toml::table* out = table(root, "output", file)) {
     Section o(*out, "[output]", file);
     o.check_unknown({"dir", "every", "stats_every", "trajectory", "checkpoint_every", "keep_checkpoints", "contacts", "stress", "fields"});
@@ -400,8 +471,8 @@ void parse_output(const toml::table& root, std::string_view file, Scene& scene) 
       if (!a) o.fail(o.node("trajectory"), "key 'trajectory' must be an array of particle ids");
       for (const toml::node& e : *a) {
         if (!e.is_integer() || e.value<std::int64_t>().value() < 0 ||
-            static_cast<std::uint64_t>(e.value<std::int64_t>().value()) >= p.size())
-          o.fail(e, "trajectory ids must be particle ids from 0 to " + std::to_string(p.size() - 1));
+            static_cast<std::uint64_t>(e.value<std::int64_t>().value()) >= scene.sphere_count)
+          o.fail(e, "trajectory ids must be particle ids from 0 to " + std::to_string(scene.sphere_count - 1));
         scene.output.trajectory.push_back(static_cast<std::uint32_t>(e.value<std::int64_t>().value()));
       }
     }
@@ -422,7 +493,7 @@ void assemble_groups(const toml::table& root, std::string_view file, const Parti
   const std::vector<std::array<double, 4>>& orientation_of = placed.orientation_of;
   const toml::table* sim = table(root, "simulation", file);
   const bool any_shape = std::any_of(shape_of.begin(), shape_of.end(), [](int k) { return k >= 0; });
-  const bool any_sphere = std::any_of(shape_of.begin(), shape_of.end(), [](int k) { return k < 0; });
+  const bool any_sphere = placed.any_sphere;
   const bool world = (any_sphere || !scene.inserts.empty()) && (any_shape || !mesh_walls.empty());
   const bool bodies_only = any_shape && !any_sphere;
 
@@ -475,7 +546,7 @@ void assemble_groups(const toml::table& root, std::string_view file, const Parti
       bodies.add(static_cast<std::uint32_t>(i), sh, shape_of[i], &st.materials[static_cast<std::size_t>(mat)], mat,
                  {p.x[i], p.y[i], p.z[i]}, orientation_of[i], {p.vx[i], p.vy[i], p.vz[i]}, {p.wx[i], p.wy[i], p.wz[i]});
     }
-    std::size_t wall_id = p.size();  // mesh walls: the ids after the particles'
+    std::size_t wall_id = scene.sphere_count;  // mesh walls: the ids after the particles'
     for (MeshWall& w : mesh_walls) {
       shapes.push_back(std::move(w.shape));
       const int index = static_cast<int>(shapes.size() - 1);
@@ -491,6 +562,7 @@ void assemble_groups(const toml::table& root, std::string_view file, const Parti
       if (world && shape_of[id] >= 0)
         throw input_error(file, 1, "[output] trajectory: particle " + std::to_string(id) +
                                        " is a mesh body; in a scene with spheres and bodies trajectory.csv follows spheres");
+    scene.sphere_count -= p.size() - spheres.size();
     scene.particles = std::move(spheres);
   } else if (!shapes.empty()) {
     // Shapes defined but unused: harmless, but say so rather than silently ignoring them.
@@ -500,7 +572,7 @@ void assemble_groups(const toml::table& root, std::string_view file, const Parti
 
 }  // namespace
 
-Scene parse_scene(std::string_view text, std::string_view name, const std::string& base_dir) {
+Scene parse_scene(std::string_view text, std::string_view name, const std::string& base_dir, const ShareOf& share) {
   Scene scene;
   scene.source = std::string(name);
   const std::string_view file = scene.source;
@@ -539,7 +611,7 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   parse_domain(root, file, scene.settings);
   parse_broadphase(root, file, scene.settings);
   parse_materials(root, file, scene.settings);
-  const ParticleOrigins placed = parse_particles(root, file, base_dir, scene);
+  const ParticleOrigins placed = parse_particles(root, file, base_dir, share, scene);
   std::vector<MeshWall> mesh_walls = parse_walls(root, file, base_dir, scene.settings, scene.walls);
   parse_output(root, file, scene);
   parse_flow(root, file, base_dir, scene);
@@ -548,12 +620,12 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   return scene;
 }
 
-Scene load_scene(const std::string& path) {
+Scene load_scene(const std::string& path, const ShareOf& share) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open the scene file");
   std::ostringstream text;
   text << in.rdbuf();
-  return parse_scene(text.str(), path, std::filesystem::path(path).parent_path().string());
+  return parse_scene(text.str(), path, std::filesystem::path(path).parent_path().string(), share);
 }
 
 }  // namespace cascade

@@ -2,6 +2,7 @@
 // file, the line and the key.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include <filesystem>
@@ -123,6 +124,98 @@ region_max = [1, 1, 1]
 count = 3000
 )", "s.toml");
   EXPECT_EQ(s.particles.size(), 3020u);
+}
+
+// Built in shares (one per octant, as processes would), a scene gives every process the
+// spheres of its box with the ids and values of the whole scene: together exactly the whole.
+TEST(Scene, SharesTogetherAreTheWholeSceneWithItsIds) {
+  const std::string text = kHead + R"(
+[[particles]]
+material = "glass"
+radius = 0.02
+position = [0.5, 0.5, 0.5]
+
+[[generate]]
+kind = "lattice"
+material = "glass"
+radius_min = 0.005
+radius_max = 0.01
+region_min = [0, 0, 0]
+region_max = [1, 1, 0.4]
+spacing = 0.05
+
+[[generate]]
+kind = "random"
+material = "glass"
+radius = 0.01
+region_min = [0, 0, 0.45]
+region_max = [1, 1, 1]
+count = 2000
+)";
+  const Scene whole = parse_scene(text, "s.toml");
+  ASSERT_EQ(whole.sphere_count, whole.particles.size());
+  std::vector<int> seen(whole.particles.size(), 0);
+  std::size_t held = 0;
+  for (int octant = 0; octant < 8; ++octant) {
+    Box box;
+    for (int a = 0; a < 3; ++a) {
+      const bool upper = (octant >> a) & 1;
+      box.min[a] = upper ? 0.5 : 0.0;
+      box.max[a] = upper ? 1.0 : 0.5;
+    }
+    auto owns = [box](Vec3 x) {
+      for (int a = 0; a < 3; ++a)
+        if (x[a] < box.min[a] || (x[a] >= box.max[a] && box.max[a] < 1.0)) return false;
+      return true;
+    };
+    const Scene part = parse_scene(text, "s.toml", ".", [&](const Scene&) { return SceneShare{owns, box}; });
+    EXPECT_EQ(part.sphere_count, whole.sphere_count);
+    held += part.particles.size();
+    for (std::size_t i = 0; i < part.particles.size(); ++i) {
+      const std::uint32_t id = part.particles.id[i];
+      ASSERT_LT(id, whole.particles.size());
+      ++seen[id];
+      EXPECT_TRUE(owns({part.particles.x[i], part.particles.y[i], part.particles.z[i]}));
+      for (auto member : kParticleArrays) EXPECT_EQ((part.particles.*member)[i], (whole.particles.*member)[id]) << id;
+      EXPECT_EQ(part.particles.material[i], whole.particles.material[id]);
+    }
+  }
+  EXPECT_EQ(held, whole.particles.size());
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<std::ptrdiff_t>(seen.size()));
+}
+
+// Two spheres that overlap across a share's border are found (by the share that keeps the
+// smaller one at least), with the message the whole scene gives; under mpirun one process's
+// error ends them all.
+TEST(Scene, OverlapAcrossSharesIsFoundByTheShareThatHoldsEither) {
+  const std::string text = kHead + R"(
+[[particles]]
+material = "glass"
+radius = 0.05
+position = [0.46, 0.5, 0.5]
+
+[[particles]]
+material = "glass"
+radius = 0.01
+position = [0.52, 0.5, 0.5]
+)";
+  const std::string whole = error_of(text);
+  ASSERT_NE(whole.find("particle 1 overlaps particle 0"), std::string::npos) << whole;
+  int found = 0;
+  for (int side = 0; side < 2; ++side) {
+    const Box box{{side ? 0.5 : 0.0, 0, 0}, {side ? 1.0 : 0.5, 1, 1}};
+    auto owns = [box](Vec3 x) { return x[0] >= box.min[0] && (x[0] < box.max[0] || box.max[0] == 1.0); };
+    std::string got;
+    try {
+      (void)parse_scene(text, "s.toml", ".", [&](const Scene&) { return SceneShare{owns, box}; });
+    } catch (const Error& e) {
+      got = e.what();
+    }
+    if (got.empty()) continue;
+    EXPECT_EQ(got, whole) << "share " << side;
+    ++found;
+  }
+  EXPECT_GE(found, 1);
 }
 
 TEST(Scene, DurationGivesTheStepCount) {

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -106,6 +107,9 @@ class GenerateError : public Error {
 inline constexpr std::uint64_t kMaxGenerated = 100'000'000;
 
 [[nodiscard]] GeneratedSpheres generate_lattice(const LatticeDef& def, Random& rng);
+/// The same spheres, in the same order, handed to `f(centre, radius)` one by one without being
+/// stored: a process that builds only its share of a large lattice holds none of the rest.
+void for_each_lattice_sphere(const LatticeDef& def, Random& rng, const std::function<void(Vec3, double)>& f);
 
 /// The six inner faces of a box as plane walls (the scene's `type = "box"`), labelled
 /// "LABEL x-min", "LABEL x-max", ... .

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -102,6 +103,8 @@ struct Scene {
   std::string source;  ///< file name (or "built-in default scene") used in messages
   DemSettings settings;
   Particles particles;  ///< spheres; for a mesh scene empty (the bodies are in `mesh`)
+  /// Spheres in the scene: particles.size(), or with a ShareOf over all processes.
+  std::size_t sphere_count = 0;
   MeshScene mesh;
   [[nodiscard]] bool is_mesh() const { return mesh.bodies.size() > 0; }
   /// Spheres and mesh bodies (or mesh walls) together: a World (dem/world.hpp).
@@ -123,13 +126,26 @@ struct Scene {
   DecompositionSettings parallel;  ///< [parallel] ranks, balance_threshold (several processes)
 };
 
+/// The part of a sphere scene one process builds (several processes, docs/parallel.md): the
+/// spheres at the positions it owns. The others are drawn and counted (ids stay the scene's
+/// places) but not kept, except those within two of their radii of `box`, for the overlap check
+/// at the start. `box` must hold every position `owns` accepts.
+struct SceneShare {
+  std::function<bool(Vec3)> owns;
+  Box box;
+};
+/// Called once a scene's settings are read, before its particles: the share this process
+/// builds, or none (every particle). A scene with [[shapes]] is always built whole.
+using ShareOf = std::function<std::optional<SceneShare>(const Scene&)>;
+
 /// Parses a scene; `name` prefixes every error ("NAME:LINE: message"). Throws cascade::Error
 /// for malformed TOML, an unknown table or key, a wrong type, a missing or invalid value, a
 /// particle outside the domain or overlapping generated particles. Mesh files named by the
 /// scene are read relative to `base_dir`.
-[[nodiscard]] Scene parse_scene(std::string_view text, std::string_view name, const std::string& base_dir = ".");
+[[nodiscard]] Scene parse_scene(std::string_view text, std::string_view name, const std::string& base_dir = ".",
+                                const ShareOf& share = {});
 
 /// Reads and parses a scene file.
-[[nodiscard]] Scene load_scene(const std::string& path);
+[[nodiscard]] Scene load_scene(const std::string& path, const ShareOf& share = {});
 
 }  // namespace cascade

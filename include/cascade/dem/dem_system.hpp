@@ -203,6 +203,29 @@ class DemSystem {
   /// particle count may differ from the system's (a run with insertion or removal).
   void restore(State state);
 
+  /// This process's part of the state, not gathered (not collective): its owned particles in id
+  /// order as records of doubles — per particle the kParticleArrays, id, material, position at
+  /// the last rebuild, the partner count, (partner id, spring as this particle sees it) per
+  /// partner, the wall count, (wall, spring) per wall. The parts of all processes together are
+  /// the state (parallel checkpoints: one file per process, docs/parallel.md).
+  struct LocalState {
+    std::uint64_t step = 0, rebuilds = 0;
+    double time = 0;
+    std::uint64_t total = 0;  ///< particles on all processes
+    std::size_t count = 0;    ///< particles in `records`
+    std::vector<double> records;
+    static constexpr std::size_t kId = kParticleArrays.size(), kMaterial = kId + 1, kReference = kId + 2,
+                                 kPartners = kId + 5;
+    /// The length of the record that starts at `at`, or 0 if it would run past the end (a
+    /// damaged file). Its first three doubles are the position.
+    [[nodiscard]] static std::size_t record_length(std::span<const double> records, std::size_t at);
+  };
+  [[nodiscard]] LocalState local_state() const;
+  /// Replaces the dynamic state by the union of what every process passes (collective with a
+  /// halo; each particle from one process, whichever: the rebuild sends it to its owner).
+  /// cascade::Error as restore(State), and for records that are damaged.
+  void restore(LocalState state);
+
   /// Between steps: adds particles (insertion), with ids no particle has; they join the
   /// neighbour list at once (a rebuild). cascade::Error, leaving the system as it was, for an
   /// invalid particle (as at construction), a reused id (on this process), or one too small

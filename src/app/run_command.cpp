@@ -5,7 +5,9 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -340,6 +342,18 @@ void render_after_run(const Scene& scene) {
 
 int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo);
 
+// With several processes the time loop keeps and saves each process's own part of the state
+// (the last good one, checkpoints): nothing is gathered for them.
+struct OwnParts {
+  DemSystem& sys;
+  using State = DemSystem::LocalState;
+  [[nodiscard]] State state() const { return sys.local_state(); }
+  [[nodiscard]] double critical_time_step() const { return sys.critical_time_step(); }
+  [[nodiscard]] std::uint64_t step_count() const { return sys.step_count(); }
+  [[nodiscard]] double time() const { return sys.time(); }
+  void advance(std::uint64_t steps) { sys.advance(steps); }
+};
+
 int run(const RunOptions& o) {
   if (o.threads > 0) set_thread_count(o.threads);
   if (process_rank() != 0) std::freopen("/dev/null", "w", stdout);  // one summary, from the first process
@@ -394,14 +408,28 @@ int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo) {
                  "weight: are the materials' youngs_modulus [Pa] and density [kg/m^3] right?\n",
                  sink.id, 100.0 * sink.fraction);
   const bool resuming = !o.resume.empty();
+  // Several processes write parallel checkpoints (a piece each and an index); any checkpoint
+  // resumes on any process count.
+  const bool in_parts = halo != nullptr;
   FlowRun flow(scene, n);
   EventRun events(scene);
   if (resuming) {
     FlowState counters;
-    DemSystem::State state = read_checkpoint(o.resume, scene.settings, &counters);
-    check_count(state.particles.size(), n, flow, o.resume);
-    events.replay_before(sys, state.step);
-    sys.restore(std::move(state));
+    if (is_checkpoint_index(o.resume)) {
+      constexpr double kInf = std::numeric_limits<double>::infinity();
+      const Box everywhere{{-kInf, -kInf, -kInf}, {kInf, kInf, kInf}};
+      DemSystem::LocalState state = read_checkpoint_pieces(
+          o.resume, scene.settings, &counters,
+          [&](Vec3 x) { return !halo || halo->owns(x[0], x[1], x[2]); }, halo ? halo->owned_box() : everywhere);
+      check_count(state.total, n, flow, o.resume);
+      events.replay_before(sys, state.step);
+      sys.restore(std::move(state));
+    } else {
+      DemSystem::State state = read_checkpoint(o.resume, scene.settings, &counters);
+      check_count(state.particles.size(), n, flow, o.resume);
+      events.replay_before(sys, state.step);
+      sys.restore(std::move(state));
+    }
     flow.restore(std::move(counters));
   }
   std::optional<PvdSeries> series, contact_series, field_series;
@@ -425,9 +453,7 @@ int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo) {
   const Boundaries between = both(events.boundaries(sys), flow.boundaries(
       sys, [&](const Particles& added) { sys.add_particles(added); },
       [&](std::span<const std::uint32_t> ids) { sys.remove_particles(ids); }));
-  const LoopResult r = time_loop(
-      sys, scene, resuming, n, scene.settings.dt, "particles",
-      [&](bool files) {
+  auto frame = [&](bool files) {
         const DemSystem::State state = sys.state();  // collective: every process calls it
         const DemStats now = sys.stats();
         const bool want_records = !planes.empty() || (files && (scene.output.contacts || scene.output.stress ||
@@ -451,11 +477,27 @@ int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo) {
         stats->write(now, sys.step_count(), sys.time(),
                      extra.with(probes(probe_input(state.particles, scene.settings.gravity)), planes, records, flow.flow()));
         if (files) trajectory->write(state);
-      },
-      [&](const DemSystem::State& st) {
-        return root ? write_checkpoint(dir, st, scene.settings, flow.state_for(st.step)) : std::string("(written by process 0)");
-      },
-      0.15, between);
+  };
+  LoopResult r;
+  if (in_parts) {
+    OwnParts parts{sys};
+    r = time_loop(parts, scene, resuming, n, scene.settings.dt, "particles", frame,
+                  [&](const DemSystem::LocalState& st) {
+                    const std::string path = checkpoint_path(dir, st.step);
+                    const CheckpointPiece mine = write_checkpoint_piece(path, process_rank(), st);
+                    // Gathered after every process wrote its piece: the index comes last.
+                    const std::vector<char> bytes = halo->gather({reinterpret_cast<const char*>(&mine), sizeof mine});
+                    std::vector<CheckpointPiece> pieces(bytes.size() / sizeof mine);
+                    std::memcpy(pieces.data(), bytes.data(), pieces.size() * sizeof mine);
+                    if (root) write_checkpoint_index(dir, st, scene.settings, flow.state_for(st.step), pieces);
+                    return path;
+                  },
+                  0.15, between);
+  } else {
+    r = time_loop(sys, scene, resuming, n, scene.settings.dt, "particles", frame,
+                  [&](const DemSystem::State& st) { return write_checkpoint(dir, st, scene.settings, flow.state_for(st.step)); },
+                  0.15, between);
+  }
   const DemStats st = sys.stats();
   print_rate(sys.step_count(), sys.time(), r, flow.empty() ? n : sys.particles().size());
   std::printf("contacts %zu, max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts, st.max_overlap,

@@ -174,11 +174,14 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
     } catch (const Error& e) {
       progress.finish_line();
       std::signal(SIGINT, previous);
+      // An error on one process only cannot wait for the others to write their parts.
+      const bool collective = dynamic_cast<const CollectiveError*>(&e) != nullptr;
+      if (process_count() > 1 && !collective) throw;
       const std::string path = save(last_good);
       const std::string message = std::string(e.what()) + "\nthe last good state (step " +
                                   std::to_string(last_good.step) + ") is in " + path +
                                   "; resume with --resume after fixing the scene";
-      if (dynamic_cast<const CollectiveError*>(&e)) throw CollectiveError(message);
+      if (collective) throw CollectiveError(message);
       throw Error(message);
     }
     const std::uint64_t step = sys.step_count();

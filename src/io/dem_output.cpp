@@ -211,8 +211,13 @@ void prune_checkpoints(const std::string& dir, std::uint64_t keep, const std::st
     found.emplace_back(std::strtoull(digits.c_str(), nullptr, 10), e.path());
   }
   std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-  for (std::size_t k = keep; k < found.size(); ++k)
-    if (!std::filesystem::equivalent(found[k].second, just_written, ec)) std::filesystem::remove(found[k].second, ec);
+  for (std::size_t k = keep; k < found.size(); ++k) {
+    if (std::filesystem::equivalent(found[k].second, just_written, ec)) continue;
+    std::filesystem::remove(found[k].second, ec);
+    // A parallel checkpoint's pieces (NAME.p0, NAME.p1, ...) go with their index.
+    for (std::uint64_t piece = 0; std::filesystem::remove(found[k].second.string() + ".p" + std::to_string(piece), ec); ++piece) {
+    }
+  }
 }
 
 void trim_outputs_after(const std::string& dir, std::uint64_t step) {
@@ -446,6 +451,136 @@ std::string write_checkpoint(const std::string& dir, const DemSystem::State& st,
     put_spheres(w, st, s);
     put_flow(w, flow);
   }, kSphereVersion);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Parallel checkpoints: an index ("CASCADE-CIDX": the step, the counters, each piece's count
+// and bounds) and a piece per process ("CASCADE-CPCE": its particles as records).
+
+namespace {
+
+constexpr char kIndexMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'I', 'D', 'X'};
+constexpr char kPieceMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'P', 'C', 'E'};
+constexpr std::uint32_t kPiecesVersion = 1;
+constexpr std::uint64_t kMaxPieces = 1u << 20;
+
+std::string piece_path(const std::string& index_path, std::uint64_t piece) {
+  return index_path + ".p" + std::to_string(piece);
+}
+
+}  // namespace
+
+std::string checkpoint_path(const std::string& dir, std::uint64_t step) { return checkpoint_file_name(dir, step); }
+
+CheckpointPiece write_checkpoint_piece(const std::string& index_path, int piece, const DemSystem::LocalState& st) {
+  using L = DemSystem::LocalState;
+  CheckpointPiece out;
+  out.count = st.count;
+  out.bounds = {{1, 1, 1}, {0, 0, 0}};
+  for (std::size_t q = 0, k = 0; k < st.count; ++k, q += L::record_length(st.records, q))
+    for (int a = 0; a < 3; ++a) {
+      const double v = st.records[q + static_cast<std::size_t>(a)];
+      out.bounds.min[a] = k == 0 ? v : std::min(out.bounds.min[a], v);
+      out.bounds.max[a] = k == 0 ? v : std::max(out.bounds.max[a], v);
+    }
+  write_container(piece_path(index_path, static_cast<std::uint64_t>(piece)), kPieceMagic, [&](Writer& w) {
+    w.value(st.step);
+    w.value<std::uint64_t>(static_cast<std::uint64_t>(piece));
+    w.value<std::uint64_t>(st.count);
+    w.array(st.records);
+  }, kPiecesVersion);
+  return out;
+}
+
+std::string write_checkpoint_index(const std::string& dir, const DemSystem::LocalState& st, const DemSettings& s,
+                                   const FlowState* flow, std::span<const CheckpointPiece> pieces) {
+  return write_checkpoint_file(dir, st.step, kIndexMagic, [&](Writer& w) {
+    w.value<std::uint64_t>(s.materials.size());
+    w.value<std::uint64_t>(s.walls.size());
+    w.value(st.step);
+    w.value(st.rebuilds);
+    w.value(st.time);
+    w.value(st.total);
+    w.value<std::uint64_t>(pieces.size());
+    for (const CheckpointPiece& p : pieces) {
+      w.value(p.count);
+      w.raw(p.bounds.min.data(), 3 * sizeof(double));
+      w.raw(p.bounds.max.data(), 3 * sizeof(double));
+    }
+    put_flow(w, flow);
+  }, kPiecesVersion);
+}
+
+bool is_checkpoint_index(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char got[12] = {};
+  return in.read(got, sizeof got) && std::memcmp(got, kIndexMagic, sizeof got) == 0;
+}
+
+DemSystem::LocalState read_checkpoint_pieces(const std::string& path, const DemSettings& s, FlowState* flow,
+                                             const std::function<bool(Vec3)>& keep, const Box& box) {
+  using L = DemSystem::LocalState;
+  DemSystem::LocalState st;
+  std::vector<CheckpointPiece> pieces;
+  read_checkpoint_file(path, kIndexMagic, [&](Reader& r) {
+    const auto nm = r.value<std::uint64_t>(), nw = r.value<std::uint64_t>();
+    if (nm != s.materials.size() || nw != s.walls.size())
+      throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(nm) + " materials and " +
+                  std::to_string(nw) + " walls, this scene has " + std::to_string(s.materials.size()) + " and " +
+                  std::to_string(s.walls.size()));
+    st.step = r.value<std::uint64_t>();
+    st.rebuilds = r.value<std::uint64_t>();
+    st.time = r.value<double>();
+    st.total = r.value<std::uint64_t>();
+    const auto n = r.value<std::uint64_t>();
+    constexpr std::uint64_t kPieceBytes = 8 + 6 * sizeof(double);
+    if (n == 0 || n > kMaxPieces || n > r.left() / kPieceBytes) throw Error(path + ": damaged checkpoint index (piece count)");
+    pieces.resize(n);
+    std::uint64_t sum = 0;
+    for (CheckpointPiece& p : pieces) {
+      p.count = r.value<std::uint64_t>();
+      r.raw(p.bounds.min.data(), 3 * sizeof(double));
+      r.raw(p.bounds.max.data(), 3 * sizeof(double));
+      if (p.count >= 0x80000000ull) throw Error(path + ": damaged checkpoint index (a piece's count)");
+      sum += p.count;
+    }
+    if (sum != st.total) throw Error(path + ": damaged checkpoint index (the pieces' counts do not add up)");
+    FlowState f = get_flow(r);
+    if (flow) *flow = std::move(f);
+    return 0;
+  }, kPiecesVersion, kPiecesVersion);
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
+    const CheckpointPiece& p = pieces[k];
+    bool meets = p.count > 0;
+    for (int a = 0; a < 3; ++a)
+      meets = meets && !(p.bounds.max[a] < box.min[a]) && !(p.bounds.min[a] > box.max[a]);
+    if (!meets) continue;
+    const std::string file = piece_path(path, k);
+    read_checkpoint_file(file, kPieceMagic, [&](Reader& r) {
+      const auto step = r.value<std::uint64_t>(), index = r.value<std::uint64_t>(), count = r.value<std::uint64_t>();
+      if (step != st.step || index != k || count != p.count)
+        throw Error(file + ": this piece belongs to another checkpoint (step " + std::to_string(step) + ", piece " +
+                    std::to_string(index) + ", " + std::to_string(count) + " particles; the index says step " +
+                    std::to_string(st.step) + ", piece " + std::to_string(k) + ", " + std::to_string(p.count) + ")");
+      std::vector<double> records;
+      r.array(records);
+      // This process's particles of the piece, record by record.
+      std::uint64_t seen = 0;
+      for (std::size_t q = 0; q < records.size(); ++seen) {
+        const std::size_t len = L::record_length(records, q);
+        if (len == 0) throw Error(file + ": damaged checkpoint piece (a particle's record)");
+        if (keep({records[q], records[q + 1], records[q + 2]})) {
+          st.records.insert(st.records.end(), records.begin() + static_cast<std::ptrdiff_t>(q),
+                            records.begin() + static_cast<std::ptrdiff_t>(q + len));
+          ++st.count;
+        }
+        q += len;
+      }
+      if (seen != count) throw Error(file + ": damaged checkpoint piece (its count and its records differ)");
+      return 0;
+    }, kPiecesVersion, kPiecesVersion);
+  }
+  return st;
 }
 
 DemSystem::State read_checkpoint(const std::string& path, const DemSettings& s, FlowState* flow) {

@@ -137,12 +137,15 @@ class Reader {
 /// DIR/checkpoint_NNNNNN.bin: magic, version, what `body` writes, the magic again as a trailer
 /// (a cut-off file is recognised); written as an AtomicFile, so a crash mid-write leaves the
 /// previous checkpoint intact.
-template <class Body>
-std::string write_checkpoint_file(const std::string& dir, std::uint64_t step, const char (&magic)[12], Body&& body,
-                                  std::uint32_t version = kCheckpointVersion) {
+inline std::string checkpoint_file_name(const std::string& dir, std::uint64_t step) {
   char name[64];
   std::snprintf(name, sizeof name, "checkpoint_%06" PRIu64 ".bin", step);
-  const std::string path = dir + "/" + name;
+  return dir + "/" + name;
+}
+
+/// The container at `path` (a checkpoint's piece: another name).
+template <class Body>
+void write_container(const std::string& path, const char (&magic)[12], Body&& body, std::uint32_t version) {
   AtomicFile file(path, true);
   Writer w(file.get());
   w.raw(magic, sizeof magic);
@@ -150,6 +153,13 @@ std::string write_checkpoint_file(const std::string& dir, std::uint64_t step, co
   body(w);
   w.raw(magic, sizeof magic);
   file.commit(true);  // the directory too: the checkpoint a resume needs must survive a power loss
+}
+
+template <class Body>
+std::string write_checkpoint_file(const std::string& dir, std::uint64_t step, const char (&magic)[12], Body&& body,
+                                  std::uint32_t version = kCheckpointVersion) {
+  const std::string path = checkpoint_file_name(dir, step);
+  write_container(path, magic, body, version);
   return path;
 }
 

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <fstream>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -94,6 +95,30 @@ class TrajectoryCsv {
 /// With `flow`, the counters of the run's insertion and outlets (version 3).
 std::string write_checkpoint(const std::string& dir, const DemSystem::State& state,
                              const DemSettings& settings, const FlowState* flow = nullptr);
+
+/// Parallel checkpoints (several processes, docs/parallel.md and docs/output.md): each process
+/// writes its part as DIR/checkpoint_NNNNNN.bin.pK (K its rank), then the first writes
+/// DIR/checkpoint_NNNNNN.bin, the index a run resumes from, once every piece is in place: a
+/// crash leaves either a whole checkpoint or none of that step.
+struct CheckpointPiece {
+  std::uint64_t count = 0;  ///< particles in the piece
+  Box bounds{{0, 0, 0}, {0, 0, 0}};  ///< of their positions (empty piece: min > max)
+};
+[[nodiscard]] std::string checkpoint_path(const std::string& dir, std::uint64_t step);
+/// Writes piece `piece` of the checkpoint whose index is `index_path`.
+CheckpointPiece write_checkpoint_piece(const std::string& index_path, int piece, const DemSystem::LocalState& state);
+/// Writes the index (step, counters, and every piece's count and bounds); returns its path.
+std::string write_checkpoint_index(const std::string& dir, const DemSystem::LocalState& state, const DemSettings& settings,
+                                   const FlowState* flow, std::span<const CheckpointPiece> pieces);
+/// Whether `path` is the index of a parallel checkpoint (else a checkpoint in one file).
+[[nodiscard]] bool is_checkpoint_index(const std::string& path);
+/// Reads a parallel checkpoint's index and, one at a time, the pieces whose bounds meet `box`,
+/// keeping the particles at positions `keep` accepts (a process's share; on one process
+/// every particle). cascade::Error for a missing, truncated, foreign, mismatched or damaged
+/// index or piece, naming the file.
+[[nodiscard]] DemSystem::LocalState read_checkpoint_pieces(const std::string& path, const DemSettings& settings,
+                                                           FlowState* flow, const std::function<bool(Vec3)>& keep,
+                                                           const Box& box);
 
 /// Reads a checkpoint written for a scene with the same materials and walls (and, without
 /// insertion or outlets, particle count: the caller checks); throws cascade::Error for a

@@ -107,6 +107,6 @@ if(CASCADE_MPI)
   endforeach()
   add_test(NAME mpi.cli_processes
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/parallel/cli_processes.sh $<TARGET_FILE:cascade_cli>
-                   ${PROJECT_SOURCE_DIR}/scenes ${MPIEXEC_BIN})
+                   ${PROJECT_SOURCE_DIR}/scenes ${MPIEXEC_BIN} ${CASCADE_SYSTEM_PYTHON})
   set_tests_properties(mpi.cli_processes PROPERTIES LABELS unit TIMEOUT 600)
 endif()

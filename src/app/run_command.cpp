@@ -453,15 +453,26 @@ int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo) {
   const Boundaries between = both(events.boundaries(sys), flow.boundaries(
       sys, [&](const Particles& added) { sys.add_particles(added); },
       [&](std::span<const std::uint32_t> ids) { sys.remove_particles(ids); }));
+  // Several processes write a frame in pieces (one each, and a .pvtp), gathering nothing; the
+  // analysis outputs that need every particle in one place (probes, trajectory, contacts,
+  // stress, fields) gather them on the first process.
+  const bool frame_in_pieces = in_parts && !scene.output.stress;
   auto frame = [&](bool files) {
-        const DemSystem::State state = sys.state();  // collective: every process calls it
-        const DemStats now = sys.stats();
         const bool want_records = !planes.empty() || (files && (scene.output.contacts || scene.output.stress ||
                                                                 scene.output.fields.cell > 0));
+        const bool whole = !in_parts || !scene.probes.empty() || want_records || (files && !scene.output.trajectory.empty());
+        const DemSystem::State state = whole ? sys.state() : DemSystem::State{};  // collective: every process calls it
+        const DemStats now = sys.stats();
         std::vector<ContactRecord> records;
         if (want_records) {
           sys.refresh_ghosts();  // the pairs across processes with their partners' velocities now
           records = sys.contact_records();  // collective too
+        }
+        if (files && frame_in_pieces) {
+          write_particles_piece(dir, sys.owned_particles(), process_rank());
+          const char done = 1;
+          (void)halo->gather({&done, 1});  // every piece is in place before the index names it
+          if (root) series->add(sys.time(), write_particles_pvtp(dir, sys.step_count(), process_count()));
         }
         if (!root) return;
         if (files && want_records) {
@@ -470,8 +481,8 @@ int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo) {
             field_series->add(sys.time(), write_fields_vti(dir, state.step, coarse_grain(state, records, scene.settings.domain,
                                                                                             scene.output.fields)));
           const ContactFields fields = scene.output.stress ? contact_fields(state, records) : ContactFields{};
-          series->add(sys.time(), write_particles_vtp(dir, state, scene.output.stress ? &fields : nullptr));
-        } else if (files) {
+          if (!frame_in_pieces) series->add(sys.time(), write_particles_vtp(dir, state, scene.output.stress ? &fields : nullptr));
+        } else if (files && !frame_in_pieces) {
           series->add(sys.time(), write_particles_vtp(dir, state));
         }
         stats->write(now, sys.step_count(), sys.time(),

@@ -70,6 +70,17 @@ DemSystem::LocalState DemSystem::local_state() const {
   return st;
 }
 
+DemSystem::State DemSystem::owned_particles() const {
+  std::vector<std::uint32_t> order(n_own_);
+  for (std::size_t i = 0; i < n_own_; ++i) order[i] = static_cast<std::uint32_t>(i);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return p_.id[a] < p_.id[b]; });
+  State st;
+  st.step = step_, st.rebuilds = rebuilds_, st.time = time_;
+  st.gravity = s_.gravity;
+  for (const std::uint32_t i : order) st.particles.append(p_, i);
+  return st;
+}
+
 DemSystem::State DemSystem::gather_state() const {
   // The state in id order, whatever the storage order and the process count: checkpoints and
   // frames of equal states are equal files. The records of every process, on the first.

@@ -1,6 +1,7 @@
 #include "cascade/io/dem_output.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
@@ -18,11 +19,25 @@ namespace cascade {
 
 using namespace io_detail;
 
-std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state, const ContactFields* fields) {
+namespace {
+
+// The arrays of a particle frame, in file order (a .pvtp index declares them again).
+struct FrameArray {
+  const char* type;
+  const char* name;
+  int components;
+};
+constexpr std::array<FrameArray, 6> kParticleFrameArrays = {{{"UInt32", "id", 1},
+                                                             {"Float64", "radius", 1},
+                                                             {"Float64", "velocity", 3},
+                                                             {"Float64", "angular_velocity", 3},
+                                                             {"Float64", "force", 3},
+                                                             {"Int32", "material", 1}}};
+
+void write_particles_to(const std::string& path, const DemSystem::State& state, const ContactFields* fields) {
   const Particles& p = state.particles;
   const std::size_t n = p.size();
-  const std::string name = frame_name(state.step);
-  AtomicFile file(dir + "/" + name);
+  AtomicFile file(path);
   std::FILE* f = file.get();
   std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
   std::fprintf(f, "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"0\" "
@@ -49,6 +64,44 @@ std::string write_particles_vtp(const std::string& dir, const DemSystem::State& 
   data_array(f, "Int64", "connectivity", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i); });
   data_array(f, "Int64", "offsets", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i + 1); });
   std::fputs("      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", f);
+  file.commit();
+}
+
+std::string piece_name(std::uint64_t step, int piece) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "pieces/particles_%06" PRIu64 "_p%d.vtp", step, piece);
+  return buf;
+}
+
+}  // namespace
+
+std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state, const ContactFields* fields) {
+  const std::string name = frame_name(state.step);
+  write_particles_to(dir + "/" + name, state, fields);
+  return name;
+}
+
+void write_particles_piece(const std::string& dir, const DemSystem::State& state, int piece) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir + "/pieces", ec);
+  if (ec) throw Error(dir + "/pieces: cannot create the folder of the frames' pieces (" + ec.message() + ")");
+  write_particles_to(dir + "/" + piece_name(state.step, piece), state, nullptr);
+}
+
+std::string write_particles_pvtp(const std::string& dir, std::uint64_t step, int pieces) {
+  char name[96];
+  std::snprintf(name, sizeof name, "particles_%06" PRIu64 ".pvtp", step);
+  AtomicFile file(dir + "/" + name);
+  std::FILE* f = file.get();
+  std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+             "  <PPolyData GhostLevel=\"0\">\n    <PPoints>\n"
+             "      <PDataArray type=\"Float64\" Name=\"position\" NumberOfComponents=\"3\"/>\n    </PPoints>\n"
+             "    <PPointData Scalars=\"radius\" Vectors=\"velocity\">\n", f);
+  for (const FrameArray& a : kParticleFrameArrays)
+    std::fprintf(f, "      <PDataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\"/>\n", a.type, a.name, a.components);
+  std::fputs("    </PPointData>\n", f);
+  for (int k = 0; k < pieces; ++k) std::fprintf(f, "    <Piece Source=\"%s\"/>\n", piece_name(step, k).c_str());
+  std::fputs("  </PPolyData>\n</VTKFile>\n", f);
   file.commit();
   return name;
 }

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -29,10 +30,49 @@ std::string attribute(const std::string& tag, const std::string& name) {
   return tag.substr(at + key.size(), end - at - key.size());
 }
 
+Frame read_polydata(const std::string& path, const std::string& text);
+
+// A .pvtp (several processes' frame): its pieces, read and joined in order. Only sphere
+// frames come in pieces (points and point data; no triangles).
+Frame read_pieces(const std::string& path, const std::string& text) {
+  Frame f;
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  std::size_t pos = 0, pieces = 0;
+  while ((pos = text.find("<Piece", pos)) != std::string::npos) {
+    const auto close = text.find('>', pos);
+    if (close == std::string::npos) throw Error(path + ": truncated XML");
+    const std::string source = attribute(text.substr(pos, close - pos), "Source");
+    pos = close;
+    if (source.empty() || source.front() == '/' || source.find("..") != std::string::npos)
+      throw Error(path + ": a Piece's Source \"" + source.substr(0, 60) + "\" is not a file beside it");
+    const std::string file = (dir / source).string();
+    const Frame piece = read_polydata(file, slurp(file));  // a piece is never an index itself
+    if (!piece.triangles.empty()) throw Error(path + ": piece " + source + " holds triangles (only sphere frames come in pieces)");
+    if (pieces++ > 0 && piece.point_data.size() != f.point_data.size())
+      throw Error(path + ": piece " + source + " holds other arrays than the first piece");
+    f.points += piece.points;
+    f.position.insert(f.position.end(), piece.position.begin(), piece.position.end());
+    for (const auto& [name, values] : piece.point_data) {
+      if (pieces > 1 && !f.has(name)) throw Error(path + ": piece " + source + " holds other arrays than the first piece");
+      std::vector<double>& all = f.point_data[name];
+      all.insert(all.end(), values.begin(), values.end());
+    }
+  }
+  if (pieces == 0) throw Error(path + ": no pieces");
+  return f;
+}
+
 }  // namespace
 
 Frame read_frame_vtp(const std::string& path) {
   const std::string text = slurp(path);
+  if (text.find("<VTKFile type=\"PPolyData\"") != std::string::npos) return read_pieces(path, text);
+  return read_polydata(path, text);
+}
+
+namespace {
+
+Frame read_polydata(const std::string& path, const std::string& text) {
   if (text.find("<VTKFile type=\"PolyData\"") == std::string::npos) throw Error(path + ": not a VTK PolyData file");
   Frame f;
   std::size_t pos = 0;
@@ -110,6 +150,8 @@ Frame read_frame_vtp(const std::string& path) {
                     std::to_string(f.triangles.size()) + " triangles");
   return f;
 }
+
+}  // namespace
 
 std::vector<std::pair<double, std::string>> read_pvd(const std::string& path) {
   const std::string text = slurp(path);

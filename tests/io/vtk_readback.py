@@ -4,7 +4,13 @@ and checks what it gets against the file's own text: the points and cells each p
 one array's values, and every frame a .pvd names. Exits non-zero, naming the file, on the
 first reader error or mismatch.
 
+A frame of several processes (.pvtp) is read with VTK's parallel reader: its points are its
+pieces' (each checked as a .vtp) in piece order. With --same A B, two frames (.vtp or .pvtp)
+must hold the same particles: by id, every position and point array equal to the last bit of
+what the files hold (a frame of N processes against one of one process).
+
 Usage: vtk_readback.py DIR [DIR ...]   (Debian's python3-vtk9, installed by scripts/bootstrap)
+       vtk_readback.py --same FRAME FRAME
 """
 import glob
 import os
@@ -12,7 +18,7 @@ import sys
 import xml.etree.ElementTree as ET
 
 from vtkmodules.vtkCommonCore import vtkCommand
-from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLPolyDataReader
+from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLPolyDataReader, vtkXMLPPolyDataReader
 
 
 class Errors:
@@ -30,7 +36,7 @@ def fail(path, message):
 
 
 def read_vtp(path):
-    reader = vtkXMLPolyDataReader()
+    reader = vtkXMLPPolyDataReader() if path.endswith(".pvtp") else vtkXMLPolyDataReader()
     errors = Errors()
     reader.AddObserver(vtkCommand.ErrorEvent, errors)
     reader.AddObserver(vtkCommand.WarningEvent, errors)
@@ -95,6 +101,69 @@ def check_vtp(path):
     return points, verts + polys
 
 
+def check_pvtp(path):
+    """A frame in pieces: VTK reads every piece it names, and the whole is the pieces in order."""
+    root = ET.parse(path).getroot()
+    if root.get("type") != "PPolyData":
+        fail(path, "not a VTK PPolyData file")
+    sources = [p.get("Source") for p in root.findall("PPolyData/Piece")]
+    if not sources:
+        fail(path, "no pieces")
+    declared = [a.get("Name") for a in root.findall("PPolyData/PPointData/PDataArray")]
+    points, positions = 0, []
+    for source in sources:
+        piece = os.path.join(os.path.dirname(path), source)
+        if not os.path.exists(piece):
+            fail(path, f"names the piece {source}, which does not exist")
+        n, _ = check_vtp(piece)
+        points += n
+        positions += text_values(ET.parse(piece).getroot().find("PolyData/Piece/Points/DataArray"))
+        names = [a.get("Name") for a in ET.parse(piece).getroot().findall("PolyData/Piece/PointData/DataArray")]
+        if names != declared:
+            fail(path, f"piece {source} holds the arrays {names}, the index declares {declared}")
+    data = read_vtp(path)
+    if data.GetNumberOfPoints() != points:
+        fail(path, f"VTK read {data.GetNumberOfPoints()} points, the pieces hold {points}")
+    got = data.GetPoints()
+    for i in range(points):
+        if list(got.GetPoint(i)) != positions[3 * i:3 * i + 3]:
+            fail(path, f"point {i} reads {got.GetPoint(i)}, the pieces hold {positions[3 * i:3 * i + 3]}")
+    for name in declared:
+        if data.GetPointData().GetArray(name) is None:
+            fail(path, f"VTK did not read the array {name}")
+    return points, points
+
+
+def by_id(path):
+    """{id: (position, {array: values})} of a particle frame, as VTK reads it."""
+    data = read_vtp(path)
+    arrays = data.GetPointData()
+    ids = arrays.GetArray("id")
+    if ids is None:
+        fail(path, "no id array")
+    out = {}
+    for i in range(data.GetNumberOfPoints()):
+        values = {}
+        for a in range(arrays.GetNumberOfArrays()):
+            arr = arrays.GetArray(a)
+            values[arr.GetName()] = tuple(arr.GetComponent(i, c) for c in range(arr.GetNumberOfComponents()))
+        key = int(ids.GetComponent(i, 0))
+        if key in out:
+            fail(path, f"particle {key} appears twice")
+        out[key] = (tuple(data.GetPoint(i)), values)
+    return out
+
+
+def same(a, b):
+    pa, pb = by_id(a), by_id(b)
+    if pa.keys() != pb.keys():
+        fail(b, f"holds {len(pb)} particles, {a} holds {len(pa)} (ids differ)")
+    for key in sorted(pa):
+        if pa[key] != pb[key]:
+            fail(b, f"particle {key}: {pb[key]}, {a} holds {pa[key]}")
+    print(f"{a} and {b}: the same {len(pa)} particles")
+
+
 def check_vti(path):
     """Coarse-grained fields: the grid's point count and every array's values."""
     piece = ET.parse(path).getroot().find("ImageData/Piece")
@@ -139,15 +208,25 @@ def check_pvd(path):
         frame = os.path.join(os.path.dirname(path), f.get("file"))
         if not os.path.exists(frame):
             fail(path, f"names {f.get('file')}, which does not exist")
-        check_vti(frame) if frame.endswith(".vti") else check_vtp(frame)
+        if frame.endswith(".vti"):
+            check_vti(frame)
+        elif frame.endswith(".pvtp"):
+            check_pvtp(frame)
+        else:
+            check_vtp(frame)
     return len(frames)
 
 
 def main(dirs):
     if not dirs:
         sys.exit(__doc__)
+    if dirs[0] == "--same":
+        if len(dirs) != 3:
+            sys.exit(__doc__)
+        same(dirs[1], dirs[2])
+        return
     for d in dirs:
-        vtps = sorted(glob.glob(os.path.join(d, "*.vtp")))
+        vtps = sorted(glob.glob(os.path.join(d, "*.vtp")) + glob.glob(os.path.join(d, "pieces", "*.vtp")))
         pvds = sorted(glob.glob(os.path.join(d, "*.pvd")))
         if not vtps or not pvds:
             fail(d, "no .vtp or no .pvd files")
@@ -155,6 +234,8 @@ def main(dirs):
             check_vtp(p)
         for p in sorted(glob.glob(os.path.join(d, "*.vti"))):
             check_vti(p)
+        for p in sorted(glob.glob(os.path.join(d, "*.pvtp"))):
+            check_pvtp(p)
         frames = sum(check_pvd(p) for p in pvds)
         print(f"{d}: {len(vtps)} .vtp files and {len(pvds)} series ({frames} frames) read by VTK "
               f"{__import__('vtkmodules.vtkCommonCore').vtkCommonCore.vtkVersion.GetVTKVersion()}")

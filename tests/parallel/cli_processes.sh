@@ -1,22 +1,27 @@
 #!/usr/bin/env bash
 # `cascade run` under mpirun, end to end (ctest runs it with the binary, the scenes folder and
-# mpirun): 1, 2 and 4 processes write the same final frame, byte for byte, each process building
-# only its share of the scene; several processes write parallel checkpoints (a piece each and
-# an index), which resume on 1 process to the one-process checkpoint byte for byte and on 4 to
-# its frame; a run that blows up stops every process with the message and leaves a checkpoint
-# that resumes.
+# mpirun, and Debian's python3 with VTK): 1, 2 and 4 processes end with the same particles, each
+# process building only its share of the scene and writing its piece of every frame (.pvtp,
+# compared by VTK's reader, id by id, to the one-process .vtp); several processes write
+# parallel checkpoints (a piece each and an index), which resume on 1 process to the
+# one-process checkpoint byte for byte and on 4 to its frame; a run that blows up stops every
+# process with the message and leaves a checkpoint that resumes.
 set -euo pipefail
-cascade=$1 scenes=$2 mpirun=$3
+cascade=$1 scenes=$2 mpirun=$3 python=$4
+readback=$(dirname "$0")/../io/vtk_readback.py
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 mpi() { local np=$1; shift; "$mpirun" --allow-run-as-root --oversubscribe -np "$np" -x OMP_NUM_THREADS=1 "$@"; }
 fail() { echo "FAIL: $*" >&2; exit 1; }
+# Two frames with the same particles, read by VTK (a .pvtp of N processes against a .vtp of one).
+same() { "$python" "$readback" --same "$1" "$2" > /dev/null || fail "$3"; }
 pile=$scenes/settling_pile.toml
 
 "$cascade" run "$pile" --steps 3000 --threads 1 --out "$work/one" > /dev/null 2>&1
 for np in 2 4; do
   mpi "$np" "$cascade" run "$pile" --steps 3000 --out "$work/np$np" > "$work/np$np.log" 2>&1 || { cat "$work/np$np.log"; fail "$np processes"; }
-  cmp "$work/one/particles_003000.vtp" "$work/np$np/particles_003000.vtp" || fail "$np processes write another frame"
+  same "$work/one/particles_003000.vtp" "$work/np$np/particles_003000.pvtp" "$np processes end in another state"
+  "$python" "$readback" "$work/np$np" > /dev/null || fail "$np processes: VTK cannot read the frames"
   for k in $(seq 0 $((np - 1))); do
     [ -s "$work/np$np/checkpoint_003000.bin.p$k" ] || fail "$np processes: piece $k of the checkpoint is missing"
   done
@@ -60,10 +65,10 @@ action = "checkpoint"
 EOF
 "$cascade" run "$staged" --steps 3000 --threads 1 --out "$work/staged1" > /dev/null 2>&1 || fail "the staged run on one process"
 mpi 2 "$cascade" run "$staged" --steps 3000 --out "$work/staged2" > "$work/staged2.log" 2>&1 || { cat "$work/staged2.log"; fail "the staged run on 2 processes"; }
-cmp "$work/staged1/particles_003000.vtp" "$work/staged2/particles_003000.vtp" || fail "events on 2 processes: another state"
+same "$work/staged1/particles_003000.vtp" "$work/staged2/particles_003000.pvtp" "events on 2 processes: another state"
 mpi 4 "$cascade" run "$staged" --steps 3000 --out "$work/staged4" --resume "$work/staged2/checkpoint_002500.bin" > /dev/null 2>&1 ||
   fail "the staged run resumed on 4 processes"
-cmp "$work/staged1/particles_003000.vtp" "$work/staged4/particles_003000.vtp" || fail "events resumed on 4 processes: another state"
+same "$work/staged1/particles_003000.vtp" "$work/staged4/particles_003000.pvtp" "events resumed on 4 processes: another state"
 "$cascade" run "$staged" --steps 3000 --threads 1 --out "$work/staged1r" --resume "$work/staged2/checkpoint_002500.bin" > /dev/null 2>&1 ||
   fail "the staged run resumed on 1 process"
 cmp "$work/staged1/checkpoint_003000.bin" "$work/staged1r/checkpoint_003000.bin" || fail "events resumed on 1 process: another state"
@@ -135,7 +140,7 @@ EOF
 "$cascade" run "$flow" --threads 1 --out "$work/flow1" > /dev/null 2>&1 || fail "the flow run on one process"
 for np in 2 4; do
   mpi "$np" "$cascade" run "$flow" --out "$work/flow$np" > "$work/flow$np.log" 2>&1 || { cat "$work/flow$np.log"; fail "the flow run on $np processes"; }
-  cmp "$work/flow1/particles_006000.vtp" "$work/flow$np/particles_006000.vtp" || fail "insertion and outlets on $np processes: another state"
+  same "$work/flow1/particles_006000.vtp" "$work/flow$np/particles_006000.pvtp" "insertion and outlets on $np processes: another state"
 done
 "$cascade" run "$flow" --threads 1 --out "$work/flowr" --resume "$work/flow2/checkpoint_003000.bin" > /dev/null 2>&1 || fail "resuming the 2-process flow on one"
 cmp "$work/flow1/checkpoint_006000.bin" "$work/flowr/checkpoint_006000.bin" || fail "the 2-process flow resumed on 1 process: another state"
@@ -147,7 +152,7 @@ echo "insertion, a refill and an outlet on 2 and 4 processes, and resumed on 1: 
 "$cascade" run "$pile" --steps 3000 --threads 1 --out "$work/r1" --resume "$work/np2/checkpoint_002000.bin" > /dev/null 2>&1
 mpi 4 "$cascade" run "$pile" --steps 3000 --out "$work/r4" --resume "$work/np2/checkpoint_002000.bin" > /dev/null 2>&1
 cmp "$work/one/checkpoint_003000.bin" "$work/r1/checkpoint_003000.bin" || fail "resumed on 1 process: another state"
-cmp "$work/one/particles_003000.vtp" "$work/r4/particles_003000.vtp" || fail "resumed on 4 processes: another state"
+same "$work/one/particles_003000.vtp" "$work/r4/particles_003000.pvtp" "resumed on 4 processes: another state"
 # A piece that is missing or belongs to another checkpoint is named.
 cp -r "$work/np2" "$work/broken"
 cp "$work/np2/checkpoint_002000.bin.p1" "$work/broken/checkpoint_003000.bin.p1"

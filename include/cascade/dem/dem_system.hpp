@@ -221,6 +221,9 @@ class DemSystem {
     [[nodiscard]] static std::size_t record_length(std::span<const double> records, std::size_t at);
   };
   [[nodiscard]] LocalState local_state() const;
+  /// The owned particles in id order, without the neighbour rows (a process's piece of a frame;
+  /// not collective).
+  [[nodiscard]] State owned_particles() const;
   /// Replaces the dynamic state by the union of what every process passes (collective with a
   /// halo; each particle from one process, whichever: the rebuild sends it to its owner).
   /// cascade::Error as restore(State), and for records that are damaged.

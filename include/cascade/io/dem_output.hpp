@@ -23,6 +23,11 @@ namespace cascade {
 /// With `fields`: also point data `stress` (9 components, row-major) and `coordination`.
 std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state,
                                 const ContactFields* fields = nullptr);
+/// Several processes: each writes its particles (DemSystem::owned_particles()) as
+/// DIR/pieces/particles_NNNNNN_pK.vtp, then the first writes DIR/particles_NNNNNN.pvtp naming
+/// the `pieces` pieces (ParaView reads it as one data set); returns the .pvtp's name.
+void write_particles_piece(const std::string& dir, const DemSystem::State& state, int piece);
+std::string write_particles_pvtp(const std::string& dir, std::uint64_t step, int pieces);
 
 /// particles_NNNNNN.vtp for a mesh scene (PREFIX_NNNNNN.vtp: bodies_ in a scene that also has
 /// spheres): every body's triangles as polygons (cell data: id, material, fixed; point data:

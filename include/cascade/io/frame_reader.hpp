@@ -20,7 +20,8 @@ struct Frame {
   [[nodiscard]] bool has(const std::string& name) const { return point_data.count(name) > 0; }
 };
 
-/// Throws cascade::Error naming the file when it is missing or not a frame Cascade wrote.
+/// Throws cascade::Error naming the file when it is missing or not a frame Cascade wrote. A
+/// .pvtp (a frame of several processes) gives its pieces joined, in piece order.
 [[nodiscard]] Frame read_frame_vtp(const std::string& path);
 
 /// The (time, file) entries of a particles.pvd, in order.

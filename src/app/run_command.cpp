@@ -5,6 +5,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -342,6 +343,18 @@ void render_after_run(const Scene& scene) {
 
 int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo);
 
+// The most memory this process has held (resident, bytes): Linux's VmHWM; 0 where unknown.
+double peak_memory_bytes() {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (!f) return 0;
+  char line[256];
+  double kib = 0;
+  while (std::fgets(line, sizeof line, f))
+    if (std::strncmp(line, "VmHWM:", 6) == 0) kib = std::strtod(line + 6, nullptr);
+  std::fclose(f);
+  return kib * 1024.0;
+}
+
 // With several processes the time loop keeps and saves each process's own part of the state
 // (the last good one, checkpoints): nothing is gathered for them.
 struct OwnParts {
@@ -514,6 +527,15 @@ int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo) {
   std::printf("contacts %zu, max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts, st.max_overlap,
               static_cast<unsigned long long>(sys.rebuilds()));
   print_energies(st.kinetic, st.rotational, st.potential, st.elastic);
+  const double peak = peak_memory_bytes();
+  if (halo) {
+    double total[1] = {peak};
+    halo->sum(total);
+    std::printf("peak memory per process: largest %.0f MB, mean %.0f MB\n", halo->max(peak) / 1e6,
+                total[0] / process_count() / 1e6);
+  } else if (peak > 0) {
+    std::printf("peak memory %.0f MB\n", peak / 1e6);
+  }
   if (halo) {
     const DecompositionReport d = report(*halo);
     std::printf("processes %d (%d x %d x %d), particle imbalance %.1f %% (max / mean - 1), boundaries moved %d times; "

@@ -185,14 +185,23 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
       throw Error(message);
     }
     const std::uint64_t step = sys.step_count();
+    // One copy of the state besides the system's at any time (a large run's memory): the old
+    // last good state goes before the new one is taken, and a checkpoint's state becomes it.
+    const bool checkpoint_now = scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0;
     if (step % every == 0 || step == scene.steps) {
+      last_good = {};  // (the frame makes copies of its own; a frame that fails ends the run anyway)
       frame(true);
-      last_good = sys.state();
+      if (!checkpoint_now) last_good = sys.state();
       if (between.keep) between.keep();
     } else if (rows > 0 && step % rows == 0) {
       frame(false);  // a stats.csv row only
     }
-    if (scene.output.checkpoint_every > 0 && step % scene.output.checkpoint_every == 0) save(sys.state());
+    if (checkpoint_now) {
+      last_good = {};
+      last_good = sys.state();
+      save(last_good);
+      if (between.keep) between.keep();
+    }
     // Insertion and outlets after the frame and the checkpoint of this step: a run resumed
     // from that checkpoint does them first, the same way.
     if (between.checkpoint && between.checkpoint(step) && !(scene.output.checkpoint_every > 0 &&
@@ -220,7 +229,10 @@ LoopResult time_loop(System& sys, const Scene& scene, bool resuming, std::size_t
     }
   }
   std::signal(SIGINT, previous);
-  if (r.status == 0) save(sys.state());  // the final state
+  if (r.status == 0) {  // the final state
+    last_good = {};
+    save(sys.state());
+  }
   r.wall = std::chrono::duration<double>(Clock::now() - start).count();
   r.steps_done = sys.step_count() - first;
   return r;

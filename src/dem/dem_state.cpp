@@ -51,6 +51,12 @@ DemSystem::LocalState DemSystem::local_state() const {
   LocalState st;
   st.step = step_, st.rebuilds = rebuilds_, st.time = time_, st.total = n_total_, st.count = n_own_;
   std::vector<double>& mine = st.records;
+  std::size_t size = 0;  // reserved whole: a growing vector would hold up to twice the state
+  for (std::size_t i = 0; i < n_own_; ++i)
+    size += LocalState::kPartners + 2 +
+            4 * std::size_t{rev_begin_[i + 1] - rev_begin_[i] + list_.begin()[i + 1] - list_.begin()[i] +
+                            wall_begin_[i + 1] - wall_begin_[i]};
+  mine.reserve(size);
   for (const std::uint32_t i : order) {
     for_each_array(p_, [&](const AlignedVector<double>& a) { mine.push_back(a[i]); });
     mine.insert(mine.end(), {double(p_.id[i]), double(p_.material[i]), double(x0_[i]), double(y0_[i]), double(z0_[i]),

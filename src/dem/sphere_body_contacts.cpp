@@ -81,6 +81,22 @@ void SphereBodyContacts::reachable(const DemSystem& spheres, std::size_t s, doub
   }
 }
 
+bool SphereBodyContacts::vertices_within(double distance) const {
+  const double limit2 = distance * distance;
+  const std::size_t nt = ax_.size();
+  if (found_ax_.size() != nt) return false;
+  for (std::size_t t = 0; t < nt; ++t) {
+    auto moved2 = [&](double x, double y, double z, double x0, double y0, double z0) {
+      return (x - x0) * (x - x0) + (y - y0) * (y - y0) + (z - z0) * (z - z0);
+    };
+    if (moved2(ax_[t], ay_[t], az_[t], found_ax_[t], found_ay_[t], found_az_[t]) > limit2 ||
+        moved2(bx_[t], by_[t], bz_[t], found_bx_[t], found_by_[t], found_bz_[t]) > limit2 ||
+        moved2(cx_[t], cy_[t], cz_[t], found_cx_[t], found_cy_[t], found_cz_[t]) > limit2)
+      return false;
+  }
+  return true;
+}
+
 void SphereBodyContacts::build_candidates(const DemSystem& spheres, const MeshSystem& bodies) {
   // Counted, then written, both in parallel: the rows in slot order whatever the threads.
   const std::size_t n = spheres.owned_count();
@@ -227,39 +243,58 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   const Particles& p = spheres.particles();
   for (std::size_t s = 0; s < n; ++s) r_max = std::max(r_max, p.radius[s]);
   r_max += spheres.interaction_range();  // how far from a triangle a centre may still feel it
-  // While the bodies stay still, each sphere's candidates from its last rebuild: the bins grown
-  // by the skin too.
+  // The bins hold each triangle's box grown by the radius and the skin: while the bodies stay
+  // still, each sphere's candidates from its last rebuild come from them; while they move, they
+  // serve until a triangle has moved out of its binned box by more than the skin.
   const bool still = bodies.still();
-  if (still) r_max += spheres.skin();
-  if (!(cached_ && still && bodies.layout_version() == cached_layout_ && r_max == cached_reach_)) {
+  const double grow = r_max + spheres.skin();
+  bool rebuild = !(cached_ && bodies.layout_version() == cached_layout_ && grow == cached_reach_);
+  if (rebuild || !still) place_triangles(bodies);
+  const std::size_t nt = tri_body_.size();
+  if (!rebuild && !still)
+    for (std::size_t t = 0; t < nt && !rebuild; ++t)
+      rebuild = lo_x_[t] - r_max < bin_lo_x_[t] || lo_y_[t] - r_max < bin_lo_y_[t] || lo_z_[t] - r_max < bin_lo_z_[t] ||
+                hi_x_[t] + r_max > bin_hi_x_[t] || hi_y_[t] + r_max > bin_hi_y_[t] || hi_z_[t] + r_max > bin_hi_z_[t];
+  if (rebuild) {
     candidates_ok_ = false;
-    place_triangles(bodies);
-    // The boxes grown by the largest radius: a sphere touching a triangle has its centre in it.
-    const std::size_t nt = tri_body_.size();
-    for (auto* a : {&lo_x_, &lo_y_, &lo_z_}) for (std::size_t t = 0; t < nt; ++t) (*a)[t] -= r_max;
-    for (auto* a : {&hi_x_, &hi_y_, &hi_z_}) for (std::size_t t = 0; t < nt; ++t) (*a)[t] += r_max;
-    bins_.build({lo_x_.data(), nt}, {lo_y_.data(), nt}, {lo_z_.data(), nt}, {hi_x_.data(), nt}, {hi_y_.data(), nt},
-                {hi_z_.data(), nt}, 2.0 * r_max > 0 ? 2.0 * r_max : 1.0);
-    cached_ = bodies.still(), cached_layout_ = bodies.layout_version(), cached_reach_ = r_max;
+    // A sphere touching a triangle has its centre in the box grown by the largest radius.
+    for (auto [from, to] : {std::pair{&lo_x_, &bin_lo_x_}, {&lo_y_, &bin_lo_y_}, {&lo_z_, &bin_lo_z_}}) {
+      to->resize(nt);
+      for (std::size_t t = 0; t < nt; ++t) (*to)[t] = (*from)[t] - grow;
+    }
+    for (auto [from, to] : {std::pair{&hi_x_, &bin_hi_x_}, {&hi_y_, &bin_hi_y_}, {&hi_z_, &bin_hi_z_}}) {
+      to->resize(nt);
+      for (std::size_t t = 0; t < nt; ++t) (*to)[t] = (*from)[t] + grow;
+    }
+    bins_.build({bin_lo_x_.data(), nt}, {bin_lo_y_.data(), nt}, {bin_lo_z_.data(), nt}, {bin_hi_x_.data(), nt},
+                {bin_hi_y_.data(), nt}, {bin_hi_z_.data(), nt}, 2.0 * grow > 0 ? 2.0 * grow : 1.0);
+    cached_ = true, cached_layout_ = bodies.layout_version(), cached_reach_ = grow;
   }
   if (tri_body_.empty() || n == 0) return;
   const int workers = thread_count();
   near_.resize(static_cast<std::size_t>(workers));
   found_.resize(static_cast<std::size_t>(workers));
   for (auto& f : found_) f.clear();
-  if (still && !(candidates_ok_ && candidates_version_ == spheres.list_version() &&
-                 candidates_layout_ == bodies.layout_version() && candidates_reach_ == r_max)) {
+  // Each sphere's candidates (the triangles within its reach plus the skin) serve while no
+  // sphere has moved half a skin since they were found (the neighbour list's version) and no
+  // vertex half a skin (moving bodies: a drum turns a half skin in hundreds of steps).
+  bool fresh = candidates_ok_ && candidates_version_ == spheres.list_version() &&
+               candidates_layout_ == bodies.layout_version() && candidates_reach_ == grow;
+  if (fresh && !still) fresh = vertices_within(0.5 * spheres.skin());
+  if (!fresh) {
     build_candidates(spheres, bodies);
     candidates_ok_ = true, candidates_version_ = spheres.list_version();
-    candidates_layout_ = bodies.layout_version(), candidates_reach_ = r_max;
+    candidates_layout_ = bodies.layout_version(), candidates_reach_ = grow;
+    for (auto [now, then] : {std::pair{&ax_, &found_ax_}, {&ay_, &found_ay_}, {&az_, &found_az_}, {&bx_, &found_bx_},
+                             {&by_, &found_by_}, {&bz_, &found_bz_}, {&cx_, &found_cx_}, {&cy_, &found_cy_}, {&cz_, &found_cz_}})
+      then->assign(now->begin(), now->end());
   }
-  // The same triangles pass the tests below either way (the candidates hold every one within
-  // reach): the contacts, and so the results, do not depend on which way they were found.
+  // The same triangles pass the tests below however the candidates were found (they hold every
+  // one within reach): the contacts, and so the results, do not depend on it.
   parallel_for(n, [&](std::size_t b, std::size_t e, int w) {
     for (std::size_t s = b; s < e; ++s) {
-      const std::span<const std::uint32_t> triangles =
-          still ? std::span<const std::uint32_t>(candidates_.data() + candidate_begin_[s], candidate_begin_[s + 1] - candidate_begin_[s])
-                : bins_.at(p.x[s], p.y[s], p.z[s]);
+      const std::span<const std::uint32_t> triangles(candidates_.data() + candidate_begin_[s],
+                                                     candidate_begin_[s + 1] - candidate_begin_[s]);
       sphere_contacts(spheres, bodies, s, triangles, near_[static_cast<std::size_t>(w)], found_[static_cast<std::size_t>(w)]);
     }
   });

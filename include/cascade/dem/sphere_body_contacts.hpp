@@ -70,26 +70,30 @@ class SphereBodyContacts {
                        std::span<const std::uint32_t> triangles, std::vector<Candidate>& near,
                        std::vector<Found>& out) const;
   [[nodiscard]] const Contact* previous(const Contact& c) const;  // the same contact last step, if any
+  [[nodiscard]] bool vertices_within(double distance) const;  // every vertex within `distance` of found_*
 
   // World triangles of every body: vertices, owner, index in its shape, bounding sphere grown
   // by the owner's margin.
   AlignedVector<double> ax_, ay_, az_, bx_, by_, bz_, cx_, cy_, cz_;
   AlignedVector<double> centre_x_, centre_y_, centre_z_, reach_;
   std::vector<std::uint32_t> tri_body_, tri_index_;
-  // Each triangle's box grown by the largest sphere radius and its margin, binned: a sphere's
-  // centre cell lists every triangle it may touch.
+  // Each triangle's box (grown by its body's margin) now, and as binned: grown further by the
+  // largest sphere radius and the spheres' skin, so that a sphere's centre cell lists every
+  // triangle it may touch. The bins serve while every triangle's box grown by the radius alone
+  // stays inside its binned box (a turning drum moves a skin in hundreds of steps), for the
+  // layout and the reach they were built for.
   AlignedVector<double> lo_x_, lo_y_, lo_z_, hi_x_, hi_y_, hi_z_;
+  AlignedVector<double> bin_lo_x_, bin_lo_y_, bin_lo_z_, bin_hi_x_, bin_hi_y_, bin_hi_z_;
   BoxBins bins_;
-  // While no body moves, the triangles and their bins of the last step serve again: the layout
-  // and the largest radius they were built for.
   bool cached_ = false;
   std::uint64_t cached_layout_ = 0;
   double cached_reach_ = -1;
 
-  // While the bodies stay still: per sphere slot, the triangles within its reach plus the
-  // spheres' skin at their last neighbour-list rebuild (no sphere moves half a skin before the
-  // next), CSR; valid for that list version, layout and reach.
+  // Per sphere slot, the triangles within its reach plus the spheres' skin when they were found,
+  // CSR; valid for that list version (no sphere moves half a skin before the next), layout and
+  // reach, while no vertex has moved half a skin from where it was then (found_*).
   std::vector<std::uint32_t> candidate_begin_, candidates_;
+  AlignedVector<double> found_ax_, found_ay_, found_az_, found_bx_, found_by_, found_bz_, found_cx_, found_cy_, found_cz_;
   std::uint64_t candidates_version_ = 0, candidates_layout_ = 0;
   double candidates_reach_ = -1;
   bool candidates_ok_ = false;

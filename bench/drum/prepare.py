@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """Writes what LIGGGHTS needs to run Cascade's drum: the drum mesh as an ASCII STL, and the
-spheres of Cascade's first frame (the same positions and radii) as a LIGGGHTS data file.
+spheres of a Cascade frame (positions, radii, velocities, spins) as a LIGGGHTS data file.
 
-Usage: prepare.py DRUM.obj CASCADE_OUTDIR LIGGGHTS_DIR [density]
+Usage: prepare.py DRUM.obj FRAME.vtp LIGGGHTS_DIR [density]
 """
 import os
 import sys
@@ -37,17 +37,22 @@ def frame_to_data(vtp, data, density):
     pos = [float(v) for v in piece.find("Points/DataArray").text.split()]
     arrays = {a.get("Name"): a.text.split() for a in piece.findall("PointData/DataArray")}
     n = int(piece.get("NumberOfPoints"))
+    ids = [int(v) + 1 for v in arrays["id"]]
+    v, w = [float(x) for x in arrays["velocity"]], [float(x) for x in arrays["angular_velocity"]]
     with open(data, "w") as f:
-        f.write("LIGGGHTS data file: the spheres of Cascade's first frame\n\n%d atoms\n2 atom types\n\n" % n)
+        f.write("LIGGGHTS data file: the spheres of a Cascade frame\n\n%d atoms\n2 atom types\n\n" % n)
         f.write("-0.06 0.06 xlo xhi\n-0.03 0.03 ylo yhi\n-0.06 0.06 zlo zhi\n\nAtoms\n\n")
         for i in range(n):
-            f.write("%d 1 %r %s %r %r %r\n" % (int(arrays["id"][i]) + 1, 2 * float(arrays["radius"][i]), density,
+            f.write("%d 1 %r %s %r %r %r\n" % (ids[i], 2 * float(arrays["radius"][i]), density,
                                                  pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]))
+        f.write("\nVelocities\n\n")
+        for i in range(n):
+            f.write("%d %r %r %r %r %r %r\n" % ((ids[i],) + tuple(v[3 * i:3 * i + 3]) + tuple(w[3 * i:3 * i + 3])))
 
 
 if __name__ == "__main__":
     if len(sys.argv) < 4:
         sys.exit(__doc__)
     obj_to_stl(sys.argv[1], os.path.join(sys.argv[3], "drum.stl"))
-    frame_to_data(os.path.join(sys.argv[2], "particles_000000.vtp"), os.path.join(sys.argv[3], "particles.data"),
+    frame_to_data(sys.argv[2], os.path.join(sys.argv[3], "particles.data"),
                   sys.argv[4] if len(sys.argv) > 4 else "2500")

@@ -471,15 +471,15 @@ int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo) {
   // stress, fields) gather them on the first process.
   const bool frame_in_pieces = in_parts && !scene.output.stress;
   auto frame = [&](bool files) {
-        const bool want_records = !planes.empty() || (files && (scene.output.contacts || scene.output.stress ||
-                                                                scene.output.fields.cell > 0));
-        const bool whole = !in_parts || !scene.probes.empty() || want_records || (files && !scene.output.trajectory.empty());
+        const bool contact_files = files && (scene.output.contacts || scene.output.stress || scene.output.fields.cell > 0);
+        const bool want_records = !planes.empty() || contact_files;
+        const bool whole = !in_parts || !scene.probes.empty() || contact_files || (files && !scene.output.trajectory.empty());
         const DemSystem::State state = whole ? sys.state() : DemSystem::State{};  // collective: every process calls it
         const DemStats now = sys.stats();
         std::vector<ContactRecord> records;
         if (want_records) {
           sys.refresh_ghosts();  // the pairs across processes with their partners' velocities now
-          records = sys.contact_records();  // collective too
+          records = sys.contact_records(!contact_files);  // collective too; for wall loads alone, the wall contacts
         }
         if (files && frame_in_pieces) {
           write_particles_piece(dir, sys.owned_particles(), process_rank());

@@ -430,7 +430,7 @@ void DemSystem::prepare_pair_strategy() {
   resize_with_slack(entry_force_, 12 * list_.entries());
 }
 
-std::vector<DemSystem::ContactRecord> DemSystem::contact_records() const {
+std::vector<DemSystem::ContactRecord> DemSystem::contact_records(bool walls_only) const {
   std::vector<ContactRecord> out;
   const Particles& p = p_;
   const ContactArrays arrays(p);
@@ -443,7 +443,7 @@ std::vector<DemSystem::ContactRecord> DemSystem::contact_records() const {
   };
   for (std::size_t i = 0; i < n_own_; ++i) {
     const double ri = p.radius[i];
-    for (std::uint32_t k = list_.begin()[i]; k < list_.begin()[i + 1]; ++k) {
+    for (std::uint32_t k = list_.begin()[i]; k < (walls_only ? list_.begin()[i] : list_.begin()[i + 1]); ++k) {
       const std::uint32_t j = partner_of(nbr[k]);
       double d[3] = {p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
       min_image(d);

@@ -15,12 +15,18 @@ mpi() { local np=$1; shift; "$mpirun" --allow-run-as-root --oversubscribe -np "$
 fail() { echo "FAIL: $*" >&2; exit 1; }
 # Two frames with the same particles, read by VTK (a .pvtp of N processes against a .vtp of one).
 same() { "$python" "$readback" --same "$1" "$2" > /dev/null || fail "$3"; }
-pile=$scenes/settling_pile.toml
+# The settling pile with its box named: stats.csv has the box's load columns (box_fx ...).
+pile=$work/settling_pile.toml
+sed 's/^type = "box"/type = "box"\nname = "box"/' "$scenes/settling_pile.toml" > "$pile"
+# A named wall's load columns (from the wall contacts of every process) equal one process's.
+loads() { awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i ~ /^box_/) keep[i] = 1 }
+                   { line = ""; for (i = 1; i <= NF; i++) if (i in keep) line = line $i ","; print line }' "$1"; }
 
 "$cascade" run "$pile" --steps 3000 --threads 1 --out "$work/one" > /dev/null 2>&1
 for np in 2 4; do
   mpi "$np" "$cascade" run "$pile" --steps 3000 --out "$work/np$np" > "$work/np$np.log" 2>&1 || { cat "$work/np$np.log"; fail "$np processes"; }
   same "$work/one/particles_003000.vtp" "$work/np$np/particles_003000.pvtp" "$np processes end in another state"
+  [ "$(loads "$work/one/stats.csv")" = "$(loads "$work/np$np/stats.csv")" ] || fail "$np processes: other wall loads"
   "$python" "$readback" "$work/np$np" > /dev/null || fail "$np processes: VTK cannot read the frames"
   for k in $(seq 0 $((np - 1))); do
     [ -s "$work/np$np/checkpoint_003000.bin.p$k" ] || fail "$np processes: piece $k of the checkpoint is missing"
@@ -28,7 +34,8 @@ for np in 2 4; do
   [ ! -e "$work/np$np/checkpoint_003000.bin.p$np" ] || fail "$np processes: more pieces than processes"
     grep -q "^processes $np " "$work/np$np.log" || fail "no decomposition summary"
 done
-echo "1, 2 and 4 processes: the same final state"
+[ "$(loads "$work/one/stats.csv" | sort -u | wc -l)" -gt 2 ] || fail "the box carried no load: the check would not check"
+echo "1, 2 and 4 processes: the same final state and wall loads"
 
 # A staged run ([[events]]: a plane put in and taken out, gravity tilted, friction changed,
 # a checkpoint by an event) on 2 processes ends where one process does, and resumes from the

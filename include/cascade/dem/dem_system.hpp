@@ -257,7 +257,9 @@ class DemSystem {
   /// process's, the others none; the ghosts' velocities are those of their last refresh (between
   /// steps, the middle of the step: call refresh_ghosts() first for the owners' own). Allocates
   /// (output, not the step).
-  [[nodiscard]] std::vector<ContactRecord> contact_records() const;
+  /// `walls_only`: the plane contacts alone (the loads on named walls in stats.csv: a
+  /// process gathers no particle pairs for them).
+  [[nodiscard]] std::vector<ContactRecord> contact_records(bool walls_only = false) const;
   /// With a halo, the ghosts' positions, velocities and spins from their owners now (collective;
   /// the next step refreshes them anyway, so results do not change). Without, nothing.
   void refresh_ghosts() {

@@ -128,8 +128,8 @@ struct Scene {
 
 /// The part of a sphere scene one process builds (several processes, docs/parallel.md): the
 /// spheres at the positions it owns. The others are drawn and counted (ids stay the scene's
-/// places) but not kept, except those within two of their radii of `box`, for the overlap check
-/// at the start. `box` must hold every position `owns` accepts.
+/// places) but not kept, except those within two of their radii of `box` (the owned
+/// sub-domain), for the overlap check at the start.
 struct SceneShare {
   std::function<bool(Vec3)> owns;
   Box box;

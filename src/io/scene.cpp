@@ -378,7 +378,7 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
         const auto wanted = g.count("count");
         if (!wanted) g.fail("missing key 'count'");
         // Sequential: each placement depends on all before it, so every process draws the
-        // whole packing (40 bytes a sphere while it lasts) and keeps its share.
+        // whole packing (32 bytes a sphere while it lasts) and keeps its share.
         const ExistingSpheres before = share ? ExistingSpheres{everywhere.x, everywhere.y, everywhere.z, everywhere.r}
                                              : ExistingSpheres{p.x, p.y, p.z, p.radius};
         const GeneratedSpheres made = generate_random_packing({{lo, hi}, *wanted, radius, {}, false, {}}, rng, before);

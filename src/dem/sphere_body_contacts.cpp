@@ -243,52 +243,54 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   const Particles& p = spheres.particles();
   for (std::size_t s = 0; s < n; ++s) r_max = std::max(r_max, p.radius[s]);
   r_max += spheres.interaction_range();  // how far from a triangle a centre may still feel it
-  // The bins hold each triangle's box grown by the radius and the skin: while the bodies stay
-  // still, each sphere's candidates from its last rebuild come from them; while they move, they
-  // serve until a triangle has moved out of its binned box by more than the skin.
+  // Each sphere's candidates (the triangles within its reach plus the skin) serve while no
+  // sphere has moved half a skin since they were found (the neighbour list's version) and no
+  // vertex half a skin (moving bodies: a drum turns a half skin in hundreds of steps).
   const bool still = bodies.still();
-  const double grow = r_max + spheres.skin();
-  bool rebuild = !(cached_ && bodies.layout_version() == cached_layout_ && grow == cached_reach_);
-  if (rebuild || !still) place_triangles(bodies);
-  const std::size_t nt = tri_body_.size();
-  if (!rebuild && !still)
+  const double skin = spheres.skin(), bin_grow = r_max + 2.0 * skin;
+  bool fresh = candidates_ok_ && candidates_version_ == spheres.list_version() &&
+               candidates_layout_ == bodies.layout_version() && candidates_reach_ == bin_grow;
+  // Still bodies keep the triangles of a placement made while they were still.
+  if (!still || !placed_still_) place_triangles(bodies);
+  placed_still_ = still;
+  if (fresh && !still) fresh = vertices_within(0.5 * skin);
+  if (!fresh) {
+    // The candidates come from bins of each triangle's box grown by the radius and two skins;
+    // they serve while every box grown by the radius and one skin (the candidates' reach) stays
+    // inside its binned box.
+    bool rebuild = !(cached_ && bodies.layout_version() == cached_layout_ && bin_grow == cached_reach_);
+    if (rebuild && still) place_triangles(bodies);  // (a wall taken out or put back)
+    const std::size_t nt = tri_body_.size();
+    const double need = r_max + skin;
     for (std::size_t t = 0; t < nt && !rebuild; ++t)
-      rebuild = lo_x_[t] - r_max < bin_lo_x_[t] || lo_y_[t] - r_max < bin_lo_y_[t] || lo_z_[t] - r_max < bin_lo_z_[t] ||
-                hi_x_[t] + r_max > bin_hi_x_[t] || hi_y_[t] + r_max > bin_hi_y_[t] || hi_z_[t] + r_max > bin_hi_z_[t];
-  if (rebuild) {
-    candidates_ok_ = false;
-    // A sphere touching a triangle has its centre in the box grown by the largest radius.
-    for (auto [from, to] : {std::pair{&lo_x_, &bin_lo_x_}, {&lo_y_, &bin_lo_y_}, {&lo_z_, &bin_lo_z_}}) {
-      to->resize(nt);
-      for (std::size_t t = 0; t < nt; ++t) (*to)[t] = (*from)[t] - grow;
+      rebuild = lo_x_[t] - need < bin_lo_x_[t] || lo_y_[t] - need < bin_lo_y_[t] || lo_z_[t] - need < bin_lo_z_[t] ||
+                hi_x_[t] + need > bin_hi_x_[t] || hi_y_[t] + need > bin_hi_y_[t] || hi_z_[t] + need > bin_hi_z_[t];
+    if (rebuild) {
+      for (auto [from, to] : {std::pair{&lo_x_, &bin_lo_x_}, {&lo_y_, &bin_lo_y_}, {&lo_z_, &bin_lo_z_}}) {
+        to->resize(nt);
+        for (std::size_t t = 0; t < nt; ++t) (*to)[t] = (*from)[t] - bin_grow;
+      }
+      for (auto [from, to] : {std::pair{&hi_x_, &bin_hi_x_}, {&hi_y_, &bin_hi_y_}, {&hi_z_, &bin_hi_z_}}) {
+        to->resize(nt);
+        for (std::size_t t = 0; t < nt; ++t) (*to)[t] = (*from)[t] + bin_grow;
+      }
+      bins_.build({bin_lo_x_.data(), nt}, {bin_lo_y_.data(), nt}, {bin_lo_z_.data(), nt}, {bin_hi_x_.data(), nt},
+                  {bin_hi_y_.data(), nt}, {bin_hi_z_.data(), nt}, 2.0 * bin_grow > 0 ? 2.0 * bin_grow : 1.0);
+      cached_ = true, cached_layout_ = bodies.layout_version(), cached_reach_ = bin_grow;
     }
-    for (auto [from, to] : {std::pair{&hi_x_, &bin_hi_x_}, {&hi_y_, &bin_hi_y_}, {&hi_z_, &bin_hi_z_}}) {
-      to->resize(nt);
-      for (std::size_t t = 0; t < nt; ++t) (*to)[t] = (*from)[t] + grow;
-    }
-    bins_.build({bin_lo_x_.data(), nt}, {bin_lo_y_.data(), nt}, {bin_lo_z_.data(), nt}, {bin_hi_x_.data(), nt},
-                {bin_hi_y_.data(), nt}, {bin_hi_z_.data(), nt}, 2.0 * grow > 0 ? 2.0 * grow : 1.0);
-    cached_ = true, cached_layout_ = bodies.layout_version(), cached_reach_ = grow;
+    if (!tri_body_.empty() && n > 0) build_candidates(spheres, bodies);
+    candidates_ok_ = !tri_body_.empty() && n > 0;
+    candidates_version_ = spheres.list_version();
+    candidates_layout_ = bodies.layout_version(), candidates_reach_ = bin_grow;
+    for (auto [now, then] : {std::pair{&ax_, &found_ax_}, {&ay_, &found_ay_}, {&az_, &found_az_}, {&bx_, &found_bx_},
+                             {&by_, &found_by_}, {&bz_, &found_bz_}, {&cx_, &found_cx_}, {&cy_, &found_cy_}, {&cz_, &found_cz_}})
+      then->assign(now->begin(), now->end());
   }
   if (tri_body_.empty() || n == 0) return;
   const int workers = thread_count();
   near_.resize(static_cast<std::size_t>(workers));
   found_.resize(static_cast<std::size_t>(workers));
   for (auto& f : found_) f.clear();
-  // Each sphere's candidates (the triangles within its reach plus the skin) serve while no
-  // sphere has moved half a skin since they were found (the neighbour list's version) and no
-  // vertex half a skin (moving bodies: a drum turns a half skin in hundreds of steps).
-  bool fresh = candidates_ok_ && candidates_version_ == spheres.list_version() &&
-               candidates_layout_ == bodies.layout_version() && candidates_reach_ == grow;
-  if (fresh && !still) fresh = vertices_within(0.5 * spheres.skin());
-  if (!fresh) {
-    build_candidates(spheres, bodies);
-    candidates_ok_ = true, candidates_version_ = spheres.list_version();
-    candidates_layout_ = bodies.layout_version(), candidates_reach_ = grow;
-    for (auto [now, then] : {std::pair{&ax_, &found_ax_}, {&ay_, &found_ay_}, {&az_, &found_az_}, {&bx_, &found_bx_},
-                             {&by_, &found_by_}, {&bz_, &found_bz_}, {&cx_, &found_cx_}, {&cy_, &found_cy_}, {&cz_, &found_cz_}})
-      then->assign(now->begin(), now->end());
-  }
   // The same triangles pass the tests below however the candidates were found (they hold every
   // one within reach): the contacts, and so the results, do not depend on it.
   parallel_for(n, [&](std::size_t b, std::size_t e, int w) {

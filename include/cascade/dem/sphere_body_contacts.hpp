@@ -78,13 +78,14 @@ class SphereBodyContacts {
   AlignedVector<double> centre_x_, centre_y_, centre_z_, reach_;
   std::vector<std::uint32_t> tri_body_, tri_index_;
   // Each triangle's box (grown by its body's margin) now, and as binned: grown further by the
-  // largest sphere radius and the spheres' skin, so that a sphere's centre cell lists every
-  // triangle it may touch. The bins serve while every triangle's box grown by the radius alone
-  // stays inside its binned box (a turning drum moves a skin in hundreds of steps), for the
-  // layout and the reach they were built for.
+  // largest sphere radius and two skins, so that a sphere's centre cell lists every triangle
+  // within its candidates' reach. The bins serve the candidates' builds while every triangle's
+  // box grown by the radius and one skin stays inside its binned box, for the layout and the
+  // reach they were built for.
   AlignedVector<double> lo_x_, lo_y_, lo_z_, hi_x_, hi_y_, hi_z_;
   AlignedVector<double> bin_lo_x_, bin_lo_y_, bin_lo_z_, bin_hi_x_, bin_hi_y_, bin_hi_z_;
   BoxBins bins_;
+  bool placed_still_ = false;  // the triangles were placed while every body was still
   bool cached_ = false;
   std::uint64_t cached_layout_ = 0;
   double cached_reach_ = -1;

@@ -198,6 +198,9 @@ int run_model(Scene& scene, const RunOptions& o) {
 // the summary.
 int run_mesh(Scene& scene, const RunOptions& o) {
   const std::string& dir = scene.output.dir;
+  if (scene.output.energy)
+    throw Error(scene.source + ": [output] energy: the energy ledger counts the contacts of spheres (with each other, "
+                               "plane walls, mesh walls and mesh bodies); a scene of mesh bodies alone has none");
   std::unique_ptr<MeshSystem> system;
   const std::size_t n = scene.mesh.bodies.size();
   try {
@@ -267,12 +270,12 @@ int run_world(Scene& scene, const RunOptions& o) {
   write_walls_vtp(dir, scene.settings);
   PvdSeries spheres(dir), bodies(dir, "bodies.pvd"), contact_series(dir, "contacts.pvd"), field_series(dir, "fields.pvd");
   if (resuming) continue_outputs(dir, world.step_count(), {&spheres, &bodies, &contact_series, &field_series});
-  WallLoads loads(scene.mesh, world.bodies(), models::probe_columns(scene.probes));
+  WallLoads loads(scene.mesh, world.bodies(), models::probe_columns(scene.probes), scene.output.energy ? &world : nullptr);
   ExtraColumns extra{loads.columns(), {}};
   const PlaneLoads planes(scene);
   for (const std::string& c : planes.columns()) extra.names.push_back(c);
   for (const std::string& c : flow.flow().columns()) extra.names.push_back(c);
-  StatsCsv stats(dir, resuming, extra.names);
+  StatsCsv stats(dir, resuming, extra.names, scene.output.energy);
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
   ProbeValues probes(scene.probes);
   const Boundaries between = both(events.boundaries(world), flow.boundaries(
@@ -458,7 +461,7 @@ int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo) {
     std::vector<std::string> columns = models::probe_columns(scene.probes);
     for (const std::string& c : planes.columns()) columns.push_back(c);
     for (const std::string& c : flow.flow().columns()) columns.push_back(c);
-    stats.emplace(dir, resuming, columns);
+    stats.emplace(dir, resuming, columns, scene.output.energy);
     trajectory.emplace(dir, scene.output.trajectory, resuming);
   }
   ProbeValues probes(scene.probes);

@@ -15,31 +15,37 @@
 
 namespace cascade::app {
 
-// stats.csv columns NAME_fx, NAME_fy, NAME_fz, NAME_tx, NAME_ty, NAME_tz of every mesh wall
-// after the probes': the force the particles exert on it and its torque about its axis point
-// (a turning wall) or its position (docs/scene-format.md).
+// stats.csv columns NAME_fx, NAME_fy, NAME_fz, NAME_tx, NAME_ty, NAME_tz, NAME_power of every
+// mesh wall after the probes': the force the particles exert on it, its torque about its axis
+// point (a turning wall) or its position, its power (docs/scene-format.md); with the energy
+// ledger of a world (`world`) also NAME_work, the work its prescribed motion has done.
 class WallLoads {
  public:
-  WallLoads(const MeshScene& mesh, const MeshSystem& sys, std::vector<std::string> probe_columns)
-      : columns_(std::move(probe_columns)) {
+  WallLoads(const MeshScene& mesh, const MeshSystem& sys, std::vector<std::string> probe_columns,
+            const World* world = nullptr)
+      : columns_(std::move(probe_columns)), world_(world) {
     const RigidBodies& b = sys.bodies();
     for (const auto& [id, name] : mesh.wall_names) {
       for (std::size_t i = 0; i < b.size(); ++i)
         if (b.id[i] == id) slots_.push_back(i);
       for (const char* c : {"_fx", "_fy", "_fz", "_tx", "_ty", "_tz", "_power"}) columns_.push_back(name + c);
+      if (world_) columns_.push_back(name + "_work");
     }
   }
   [[nodiscard]] const std::vector<std::string>& columns() const { return columns_; }
   std::span<const double> operator()(const MeshSystem& sys, std::span<const double> probes) {
     values_.assign(probes.begin(), probes.end());
     const RigidBodies& b = sys.bodies();
-    for (std::size_t i : slots_)
+    for (std::size_t i : slots_) {
       values_.insert(values_.end(), {b.fx[i], b.fy[i], b.fz[i], b.tx[i], b.ty[i], b.tz[i], sys.power(i)});
+      if (world_) values_.push_back(world_->wall_work(i));
+    }
     return values_;
   }
 
  private:
   std::vector<std::string> columns_;
+  const World* world_;
   std::vector<std::size_t> slots_;
   std::vector<double> values_;
 };

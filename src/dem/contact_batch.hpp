@@ -24,8 +24,10 @@ struct ContactBatch {
   alignas(64) std::uint32_t entry[kContactBatch], i[kContactBatch], j[kContactBatch], share[kContactBatch];
   alignas(64) double d[3][kContactBatch], d2[kContactBatch];
   alignas(64) double linear_kn[kContactBatch];  // the linear law's k_n (a pow: outside the SIMD loop)
-  // Out: the force and torque on i, the torque on j (j's force is -force).
+  // Out: the force and torque on i, the torque on j (j's force is -force), and with the energy
+  // ledger the energy each contact dissipated.
   alignas(64) double force[3][kContactBatch], torque[3][kContactBatch], torque_b[3][kContactBatch];
+  alignas(64) double dissipated[kContactBatch];
 };
 
 /// Where the kernel reads each side's state (gathered lane by lane, by particle index), the
@@ -65,8 +67,9 @@ template <bool kExtras, class Mask>
 
 /// The contact law for lanes [0, b.count) of `b`, kLanes at a time in simd::Vec (contact_model's
 /// evaluate; the scalar callers instantiate the same source with double). kExtras: some pair
-/// has rolling friction or cohesion (without, the terms are left out).
-template <ContactLaw kLaw, bool kExtras>
+/// has rolling friction or cohesion (without, the terms are left out). kLedger: each contact's
+/// dissipated energy into b.dissipated.
+template <ContactLaw kLaw, bool kExtras, bool kLedger>
 void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiffness& linear, double dt) {
   using simd::Vec;
   constexpr int kLanes = static_cast<int>(Vec::kLanes);
@@ -102,6 +105,7 @@ void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiff
     out.torque_a.x.store(b.torque[0] + l0), out.torque_a.y.store(b.torque[1] + l0), out.torque_a.z.store(b.torque[2] + l0);
     out.torque_b.x.store(b.torque_b[0] + l0), out.torque_b.y.store(b.torque_b[1] + l0);
     out.torque_b.z.store(b.torque_b[2] + l0);
+    if constexpr (kLedger) out.dissipated.store(b.dissipated + l0);
   }
   for (int l = 0; l < count; ++l)
     for (int a = 0; a < 3; ++a) src.springs[spring[l] + a] = out_spring[a][l];
@@ -115,13 +119,14 @@ struct WallBatch {
   alignas(64) std::uint32_t i[kContactBatch], candidate[kContactBatch], coefficients[kContactBatch];
   alignas(64) double overlap[kContactBatch], normal[3][kContactBatch];
   alignas(64) double linear_kn[kContactBatch];  // the linear law's k_n
-  // Out: the force and torque on the particle.
+  // Out: the force and torque on the particle, and with the energy ledger what it dissipated.
   alignas(64) double force[3][kContactBatch], torque[3][kContactBatch];
+  alignas(64) double dissipated[kContactBatch];
 };
 
 /// The wall contacts of lanes [0, b.count), kLanes at a time: a rigid plane (infinite mass and
 /// radius), the particle on side A.
-template <ContactLaw kLaw, bool kExtras>
+template <ContactLaw kLaw, bool kExtras, bool kLedger>
 void wall_batch(WallBatch& b, const ContactSources& src, double* wall_springs, const LinearStiffness& linear, double dt) {
   using simd::Vec;
   constexpr int kLanes = static_cast<int>(Vec::kLanes);
@@ -150,6 +155,7 @@ void wall_batch(WallBatch& b, const ContactSources& src, double* wall_springs, c
     out.spring.x.store(out_spring[0] + l0), out.spring.y.store(out_spring[1] + l0), out.spring.z.store(out_spring[2] + l0);
     out.force.x.store(b.force[0] + l0), out.force.y.store(b.force[1] + l0), out.force.z.store(b.force[2] + l0);
     out.torque_a.x.store(b.torque[0] + l0), out.torque_a.y.store(b.torque[1] + l0), out.torque_a.z.store(b.torque[2] + l0);
+    if constexpr (kLedger) out.dissipated.store(b.dissipated + l0);
   }
   for (int l = 0; l < count; ++l)
     for (int a = 0; a < 3; ++a) wall_springs[spring[l] + a] = out_spring[a][l];

@@ -73,6 +73,7 @@ void DemSystem::wall_contacts(std::size_t i, double* f, double* t) {
     const auto out = contact_force(s_.law, s_.linear, c, in, xi, s_.dt);
     f[0] += out.force.x, f[1] += out.force.y, f[2] += out.force.z;
     t[0] += out.torque_a.x, t[1] += out.torque_a.y, t[2] += out.torque_a.z;
+    if (s_.energy_ledger) step_dissipated_[i] += out.dissipated;
   }
 }
 
@@ -97,6 +98,7 @@ void DemSystem::init_forces(std::size_t b, std::size_t e) {
 #pragma omp simd
     for (std::size_t i = b; i < e; ++i) fx[i] = fy[i] = fz[i] = tx[i] = ty[i] = tz[i] = 0.0;
   }
+  if (s_.energy_ledger) std::fill(step_dissipated_.begin() + b, step_dissipated_.begin() + e, 0.0);
   if (s_.law == ContactLaw::kHertzMindlin)
     batched_wall_contacts<ContactLaw::kHertzMindlin>(b, e);
   else
@@ -118,15 +120,20 @@ void DemSystem::batched_wall_contacts(std::size_t b, std::size_t e) {
   double* __restrict ty = p_.ty.data();
   double* __restrict tz = p_.tz.data();
   dem_detail::WallBatch batch;
+  const bool ledger = s_.energy_ledger;
   auto flush = [&] {
+    double* wall_springs = wall_xi_.data();
     if (any_extras_)
-      dem_detail::wall_batch<kLaw, true>(batch, src, wall_xi_.data(), s_.linear, s_.dt);
+      ledger ? dem_detail::wall_batch<kLaw, true, true>(batch, src, wall_springs, s_.linear, s_.dt)
+             : dem_detail::wall_batch<kLaw, true, false>(batch, src, wall_springs, s_.linear, s_.dt);
     else
-      dem_detail::wall_batch<kLaw, false>(batch, src, wall_xi_.data(), s_.linear, s_.dt);
+      ledger ? dem_detail::wall_batch<kLaw, false, true>(batch, src, wall_springs, s_.linear, s_.dt)
+             : dem_detail::wall_batch<kLaw, false, false>(batch, src, wall_springs, s_.linear, s_.dt);
     for (int l = 0; l < batch.count; ++l) {
       const std::size_t i = batch.i[l];
       fx[i] += batch.force[0][l], fy[i] += batch.force[1][l], fz[i] += batch.force[2][l];
       tx[i] += batch.torque[0][l], ty[i] += batch.torque[1][l], tz[i] += batch.torque[2][l];
+      if (ledger) step_dissipated_[i] += batch.dissipated[l];
     }
     batch.count = 0;
   };
@@ -254,11 +261,18 @@ void DemSystem::contact_batch(dem_detail::ContactBatch& b) {
       b.linear_kn[l] = linear_normal_stiffness(s_.linear, coefficients(p.material[i], p.material[j]), ri * rj / (ri + rj),
                                                1.0 / (p.inv_mass[i] + p.inv_mass[j]));
     }
-  // Without rolling friction anywhere the kernel leaves out its square root and divisions.
+  // Without rolling friction anywhere the kernel leaves out its square root and divisions;
+  // without the ledger, the dissipated energy. A pair's energy is its owner's (a ghost row's
+  // pairs are its own process's).
+  const bool ledger = kOwnedRows && s_.energy_ledger;
   if (any_extras_)
-    dem_detail::contact_batch<kLaw, true>(b, src, s_.linear, s_.dt);
+    ledger ? dem_detail::contact_batch<kLaw, true, true>(b, src, s_.linear, s_.dt)
+           : dem_detail::contact_batch<kLaw, true, false>(b, src, s_.linear, s_.dt);
   else
-    dem_detail::contact_batch<kLaw, false>(b, src, s_.linear, s_.dt);
+    ledger ? dem_detail::contact_batch<kLaw, false, true>(b, src, s_.linear, s_.dt)
+           : dem_detail::contact_batch<kLaw, false, false>(b, src, s_.linear, s_.dt);
+  if (ledger)
+    for (int l = 0; l < count; ++l) step_dissipated_[b.i[l]] += b.dissipated[l];
   double* __restrict shares = shares_.data();
   std::uint8_t* has_share = has_share_.data();
   std::uint32_t* __restrict share_at = share_at_.data();
@@ -314,10 +328,19 @@ void DemSystem::add_shares(std::size_t b, std::size_t e) {
   }
 }
 
+void DemSystem::add_to_ledger() {
+  if (!s_.energy_ledger) return;
+  double sum = 0;  // in slot order, one thread: the same on any thread count
+  for (std::size_t i = 0; i < n_own_; ++i) sum += step_dissipated_[i];
+  dissipated_ += sum;
+}
+
 void DemSystem::compute_forces() {
   const std::size_t n_own = n_own_, n = p_.size();  // rows: the owned, then the ghosts (with a halo)
+  if (s_.energy_ledger && step_dissipated_.size() < n_own) resize_with_slack(step_dissipated_, n_own);  // after growth only
   if (s_.strategy == ForceStrategy::kPairs) {
     pair_strategy_forces();
+    add_to_ledger();
     return;
   }
   // Contacts are where the pile is dense, so equal chunks of slots are unequal work (1.8 : 1
@@ -366,6 +389,7 @@ void DemSystem::compute_forces() {
     shares_.resize(6 * need);
   }
   share_peak_ = std::max(share_peak_, share_next_);
+  add_to_ledger();
   forces_clear_ = false;
   shares_pending_ = true;  // added by the next second half kick (kick_pass), or finish_forces()
   force_chunks_.rebalance();
@@ -383,8 +407,10 @@ void DemSystem::pair_strategy_forces() {
   const double* z = p.z.data();
   const std::uint32_t* nbr = list_.index();
   double* entry = entry_force_.data();
+  const bool ledger = s_.energy_ledger;
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i)
+    for (std::size_t i = b; i < e; ++i) {
+      if (ledger) step_dissipated_[i] = 0.0;
       for (std::uint32_t k = list_.begin()[i]; k < list_.begin()[i + 1]; ++k) {
         const std::uint32_t j = partner_of(nbr[k]);
         double d[3] = {x[j] - x[i], y[j] - y[i], z[j] - z[i]};
@@ -400,11 +426,13 @@ void DemSystem::pair_strategy_forces() {
           const double ta[3] = {out.torque_a.x, out.torque_a.y, out.torque_a.z};
           const double tb[3] = {out.torque_b.x, out.torque_b.y, out.torque_b.z};
           for (int a = 0; a < 3; ++a) r[a] = f[a], r[3 + a] = ta[a], r[6 + a] = -f[a], r[9 + a] = tb[a];
+          if (ledger) step_dissipated_[i] += out.dissipated;
         } else {
           for (int a = 0; a < 12; ++a) r[a] = 0.0;
           xi[0] = xi[1] = xi[2] = 0.0;
         }
       }
+    }
   });
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {

@@ -50,6 +50,7 @@ DemSystem::LocalState DemSystem::local_state() const {
   std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return p_.id[a] < p_.id[b]; });
   LocalState st;
   st.step = step_, st.rebuilds = rebuilds_, st.time = time_, st.total = n_total_, st.count = n_own_;
+  st.dissipated = dissipated_;
   std::vector<double>& mine = st.records;
   std::size_t size = 0;  // reserved whole: a growing vector would hold up to twice the state
   for (std::size_t i = 0; i < n_own_; ++i)
@@ -94,6 +95,8 @@ DemSystem::State DemSystem::gather_state() const {
   State st;
   st.step = step_, st.rebuilds = rebuilds_, st.time = time_;
   st.gravity = s_.gravity;
+  st.dissipated = dissipated_;
+  if (halo_) halo_->sum({&st.dissipated, 1});
   std::vector<double> all = local_state().records;
   if (halo_) {
     const std::vector<char> bytes = halo_->gather({reinterpret_cast<const char*>(all.data()), all.size() * sizeof(double)});
@@ -151,6 +154,7 @@ void DemSystem::restore(State st) {
   const Particles& q = st.particles;
   LocalState local;
   local.step = st.step, local.rebuilds = st.rebuilds, local.time = st.time, local.total = n;
+  local.dissipated = st.dissipated;
   std::vector<double>& r = local.records;
   for (std::size_t i = 0; i < n; ++i) {
     if (halo_ && !halo_->owns(q.x[i], q.y[i], q.z[i])) continue;
@@ -183,6 +187,7 @@ void DemSystem::restore(LocalState st) {
   }
   if (at.size() != st.count) throw Error("checkpoint: the particle count and the records differ");
   if (!std::isfinite(st.time) || st.time < 0.0) throw Error("checkpoint: the time is not a finite number >= 0");
+  if (!std::isfinite(st.dissipated)) throw Error("checkpoint: the dissipated energy is not a finite number");
   // (Positions, velocities, radii and masses are checked per particle below, naming it.)
   auto whole = [](double v, double below) { return v >= 0.0 && v < below && v == std::floor(v); };
   auto finite = [](const double* v, std::size_t n) { return std::all_of(v, v + n, [](double x) { return std::isfinite(x); }); };
@@ -249,6 +254,7 @@ void DemSystem::restore(LocalState st) {
   forces_clear_ = false;
   step_ = st.step;
   time_ = st.time;
+  dissipated_ = !halo_ || halo_->root() ? st.dissipated : 0.0;  // the whole ledger, once
   rebuild(true);
   rebuilds_ = st.rebuilds;
   // The positions of the last rebuild from the records, found by id: the rebuilds stay at the

@@ -308,11 +308,12 @@ DemStats DemSystem::stats() const {
       st.elastic += contact_elastic_energy(s_.law, s_.linear, coefficients(p_.material[i], wm), overlap, ri, m);
     }
   }
+  st.dissipated = dissipated_;
   if (halo_) {
-    double sums[5] = {st.kinetic, st.rotational, st.potential, st.elastic, double(st.contacts)};
+    double sums[6] = {st.kinetic, st.rotational, st.potential, st.elastic, double(st.contacts), st.dissipated};
     halo_->sum(sums);
     st.kinetic = sums[0], st.rotational = sums[1], st.potential = sums[2], st.elastic = sums[3];
-    st.contacts = static_cast<std::size_t>(sums[4]);
+    st.contacts = static_cast<std::size_t>(sums[4]), st.dissipated = sums[5];
     st.max_overlap = halo_->max(st.max_overlap);
   }
   return st;
@@ -321,7 +322,7 @@ DemStats DemSystem::stats() const {
 std::size_t DemSystem::memory_bytes() const {
   std::size_t doubles = kParticleArrays.size() * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity();
   // Everything the system holds, scratch for rebuilds included.
-  doubles += hist_.xi.capacity() + scratch_.capacity() + entry_force_.capacity() + shares_.capacity() +
+  doubles += hist_.xi.capacity() + scratch_.capacity() + entry_force_.capacity() + shares_.capacity() + step_dissipated_.capacity() +
              bx_.capacity() + by_.capacity() + bz_.capacity();
   std::size_t words = p_.id.capacity() + p_.material.capacity() + wall_begin_.capacity() + wall_.capacity() +
                       rev_begin_.capacity() + rev_.capacity() + owner_.capacity() + share_at_.capacity() + hist_.begin.capacity() +

@@ -237,7 +237,7 @@ const SphereBodyContacts::Contact* SphereBodyContacts::previous(const Contact& c
 void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, double dt) {
   std::swap(previous_, contacts_);
   contacts_.clear();
-  stats_ = Stats{};
+  stats_ = Stats{0, 0, 0, stats_.dissipated};  // the ledger runs on
   const std::size_t n = spheres.owned_count();
   double r_max = 0;
   const Particles& p = spheres.particles();
@@ -310,6 +310,7 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   DemSystem::ForceArrays f = spheres.coupled_forces();
   const ContactLaw law = spheres.settings().law;
   const LinearStiffness& linear = spheres.settings().linear;
+  const bool ledger = spheres.settings().energy_ledger;
   contacts_.resize(merged_.size());
   for (std::size_t k = 0; k < merged_.size(); ++k) {
     Contact& c = contacts_[k];
@@ -346,6 +347,7 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
     const Vec3 on_body{-out.force.x, -out.force.y, -out.force.z};
     const Vec3 moment = cross(lever_b, on_body);
     bodies.add_force(c.body, on_body, {moment[0] + out.torque_b.x, moment[1] + out.torque_b.y, moment[2] + out.torque_b.z});
+    if (ledger) stats_.dissipated += out.dissipated;  // in the contacts' order: by ids
     if (!(c.overlap > 0.0)) continue;  // apart (a bridge, a neck): not counted as a contact
     ++stats_.contacts;
     stats_.max_overlap = std::max(stats_.max_overlap, c.overlap);
@@ -353,7 +355,9 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   }
 }
 
-void SphereBodyContacts::restore(std::vector<Contact> contacts) {
+void SphereBodyContacts::restore(std::vector<Contact> contacts, double dissipated) {
+  if (!std::isfinite(dissipated)) throw Error("checkpoint: the sphere–body contacts' dissipated energy is not a finite number");
+  stats_.dissipated = dissipated;
   for (const Contact& c : contacts)
     for (double v : {c.spring[0], c.spring[1], c.spring[2], c.normal[0], c.normal[1], c.normal[2], c.overlap})
       if (!std::isfinite(v))

@@ -30,6 +30,7 @@ World::World(WorldDef&& def, int)
   // The groups' constructors computed their own forces; the first half kick needs the
   // coupling's too (its springs start, as theirs did, advanced by one dt).
   coupling_.add_forces(spheres_, bodies_, spheres_.settings().dt);
+  start_ledger();
   // A sphere that starts deep in a body or a mesh wall (a generator's region crossing a wall)
   // would be shot out at the first step: refused, as for plane walls.
   const Particles& p = spheres_.particles();
@@ -56,6 +57,25 @@ void World::step() {
   coupling_.add_forces(spheres_, bodies_, spheres_.settings().dt);
   bodies_.finish_step();
   spheres_.finish_step();
+  if (wall_work_.empty()) return;
+  // The forces of one evaluation act for a step about it (velocity Verlet's two half kicks): the
+  // trapezoid over the steps' powers is the work of those impulses.
+  const double dt = spheres_.settings().dt;
+  for (std::size_t i = 0; i < wall_work_.size(); ++i) {
+    if (bodies_.bodies().inv_mass[i] > 0.0) continue;  // a free body: its motion is not prescribed
+    const double now = bodies_.power(i);
+    wall_work_[i] += 0.5 * (wall_power_[i] + now) * dt;
+    wall_power_[i] = now;
+  }
+}
+
+void World::start_ledger() {
+  if (!spheres_.settings().energy_ledger) return;
+  const std::size_t n = bodies_.bodies().size();
+  wall_work_.resize(n, 0.0);
+  wall_power_.assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!(bodies_.bodies().inv_mass[i] > 0.0)) wall_power_[i] = bodies_.power(i);
 }
 
 double World::critical_time_step() const {
@@ -72,6 +92,7 @@ DemStats World::stats() const {
   s.elastic += b.elastic + c.elastic;
   s.contacts += b.contacts + c.contacts;
   s.max_overlap = std::max({s.max_overlap, b.max_overlap, c.max_overlap});
+  s.dissipated += c.dissipated;
   return s;
 }
 
@@ -79,7 +100,15 @@ void World::restore(State st) {
   if (st.spheres.step != st.bodies.step) throw Error("a world's state must hold both groups at one step");
   spheres_.restore(std::move(st.spheres));
   bodies_.restore(std::move(st.bodies), true);
-  coupling_.restore(std::move(st.contacts));
+  coupling_.restore(std::move(st.contacts), st.coupling_dissipated);
+  if (!spheres_.settings().energy_ledger) return;
+  if (!st.wall_work.empty() && st.wall_work.size() != bodies_.bodies().size())
+    throw Error("checkpoint: the wall work is kept for " + std::to_string(st.wall_work.size()) + " bodies, the world has " +
+                std::to_string(bodies_.bodies().size()));
+  for (double w : st.wall_work)
+    if (!std::isfinite(w)) throw Error("checkpoint: a wall's work is not a finite number");
+  wall_work_ = std::move(st.wall_work);
+  start_ledger();  // the power of the restored forces: the step that wrote them
 }
 
 }  // namespace cascade

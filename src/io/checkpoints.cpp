@@ -25,12 +25,13 @@ namespace {
 
 constexpr char kMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'K', 'P', 'T'};
 // Sphere checkpoints: version 2 keeps the forces without gravity (Particles); version 1 (with
-// it) is read and converted; version 3 adds the counters of insertion and outlets.
-constexpr std::uint32_t kSphereVersion = 3;
+// it) is read and converted; version 3 adds the counters of insertion and outlets; version 4
+// the energy ledger's dissipated energy (after the spheres' arrays).
+constexpr std::uint32_t kSphereVersion = 4;
 constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E', 'S', 'H'};
-// A World (spheres and mesh bodies): named sections "spheres", "bodies", "sphere-body", and
-// from version 2 "flow".
-constexpr std::uint32_t kWorldVersion = 2;
+// A World (spheres and mesh bodies): named sections "spheres", "bodies", "sphere-body", from
+// version 2 "flow", from version 3 "energy" (and the spheres' section as sphere version 4).
+constexpr std::uint32_t kWorldVersion = 3;
 constexpr char kWorldMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'W', 'R', 'L', 'D'};
 
 /// Every array of the bodies, in checkpoint order (B: RigidBodies or const RigidBodies).
@@ -71,6 +72,7 @@ void put_spheres(Writer& w, const DemSystem::State& st, const DemSettings& s) {
   w.array(st.x0);
   w.array(st.y0);
   w.array(st.z0);
+  w.value(st.dissipated);
 }
 
 DemSystem::State get_spheres(Reader& r, std::uint32_t version, const DemSettings& s, const std::string& path) {
@@ -98,6 +100,7 @@ DemSystem::State get_spheres(Reader& r, std::uint32_t version, const DemSettings
   r.array(st.x0, n);
   r.array(st.y0, n);
   r.array(st.z0, n);
+  if (version >= 4) st.dissipated = r.value<double>();
   st.gravity = s.gravity;
   if (version == 1)  // forces with gravity: without it, as this Cascade keeps them
     for (std::size_t i = 0; i < n; ++i) {
@@ -166,6 +169,7 @@ constexpr SectionName kSpheresSection = {'s', 'p', 'h', 'e', 'r', 'e', 's', 0, 0
 constexpr SectionName kBodiesSection = {'b', 'o', 'd', 'i', 'e', 's', 0, 0, 0, 0, 0, 0};
 constexpr SectionName kContactsSection = {'s', 'p', 'h', 'e', 'r', 'e', '-', 'b', 'o', 'd', 'y', 0};
 constexpr SectionName kFlowSection = {'f', 'l', 'o', 'w', 0, 0, 0, 0, 0, 0, 0, 0};
+constexpr SectionName kEnergySection = {'e', 'n', 'e', 'r', 'g', 'y', 0, 0, 0, 0, 0, 0};
 
 }  // namespace
 
@@ -186,6 +190,8 @@ namespace {
 constexpr char kIndexMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'I', 'D', 'X'};
 constexpr char kPieceMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'P', 'C', 'E'};
 constexpr std::uint32_t kPiecesVersion = 1;
+// The index: version 2 adds each piece's part of the energy ledger.
+constexpr std::uint32_t kIndexVersion = 2;
 constexpr std::uint64_t kMaxPieces = 1u << 20;
 
 std::string piece_path(const std::string& index_path, std::uint64_t piece) {
@@ -200,6 +206,7 @@ CheckpointPiece write_checkpoint_piece(const std::string& index_path, int piece,
   using L = DemSystem::LocalState;
   CheckpointPiece out;
   out.count = st.count;
+  out.dissipated = st.dissipated;
   out.bounds = {{1, 1, 1}, {0, 0, 0}};
   for (std::size_t q = 0, k = 0; k < st.count; ++k, q += L::record_length(st.records, q))
     for (int a = 0; a < 3; ++a) {
@@ -230,9 +237,10 @@ std::string write_checkpoint_index(const std::string& dir, const DemSystem::Loca
       w.value(p.count);
       w.raw(p.bounds.min.data(), 3 * sizeof(double));
       w.raw(p.bounds.max.data(), 3 * sizeof(double));
+      w.value(p.dissipated);
     }
     put_flow(w, flow);
-  }, kPiecesVersion);
+  }, kIndexVersion);
 }
 
 bool is_checkpoint_index(const std::string& path) {
@@ -246,7 +254,7 @@ DemSystem::LocalState read_checkpoint_pieces(const std::string& path, const DemS
   using L = DemSystem::LocalState;
   DemSystem::LocalState st;
   std::vector<CheckpointPiece> pieces;
-  read_checkpoint_file(path, kIndexMagic, [&](Reader& r) {
+  read_checkpoint_file(path, kIndexMagic, [&](Reader& r, std::uint32_t version) {
     const auto nm = r.value<std::uint64_t>(), nw = r.value<std::uint64_t>();
     if (nm != s.materials.size() || nw != s.walls.size())
       throw Error(path + ": the checkpoint was written for a scene with " + std::to_string(nm) + " materials and " +
@@ -257,7 +265,7 @@ DemSystem::LocalState read_checkpoint_pieces(const std::string& path, const DemS
     st.time = r.value<double>();
     st.total = r.value<std::uint64_t>();
     const auto n = r.value<std::uint64_t>();
-    constexpr std::uint64_t kPieceBytes = 8 + 6 * sizeof(double);
+    const std::uint64_t kPieceBytes = 8 + (version >= 2 ? 7 : 6) * sizeof(double);
     if (n == 0 || n > kMaxPieces || n > r.left() / kPieceBytes) throw Error(path + ": damaged checkpoint index (piece count)");
     pieces.resize(n);
     std::uint64_t sum = 0;
@@ -265,6 +273,8 @@ DemSystem::LocalState read_checkpoint_pieces(const std::string& path, const DemS
       p.count = r.value<std::uint64_t>();
       r.raw(p.bounds.min.data(), 3 * sizeof(double));
       r.raw(p.bounds.max.data(), 3 * sizeof(double));
+      if (version >= 2) p.dissipated = r.value<double>();
+      st.dissipated += p.dissipated;  // the whole ledger (a restore gives it to the first process)
       if (p.count >= 0x80000000ull) throw Error(path + ": damaged checkpoint index (a piece's count)");
       sum += p.count;
     }
@@ -272,7 +282,7 @@ DemSystem::LocalState read_checkpoint_pieces(const std::string& path, const DemS
     FlowState f = get_flow(r);
     if (flow) *flow = std::move(f);
     return 0;
-  }, kPiecesVersion, kPiecesVersion);
+  }, kIndexVersion, 1);
   for (std::size_t k = 0; k < pieces.size(); ++k) {
     const CheckpointPiece& p = pieces[k];
     bool meets = p.count > 0;
@@ -344,6 +354,9 @@ std::string write_world_checkpoint(const std::string& dir, const World::State& s
     }
     put_section(w, kFlowSection);
     put_flow(w, flow);
+    put_section(w, kEnergySection);
+    w.value(st.coupling_dissipated);
+    w.array(st.wall_work);
   }, kWorldVersion);
 }
 
@@ -351,7 +364,7 @@ World::State read_world_checkpoint(const std::string& path, const World& world, 
   return read_checkpoint_file(path, kWorldMagic, [&](Reader& r, std::uint32_t version) {
     World::State st;
     expect_section(r, kSpheresSection, path);
-    st.spheres = get_spheres(r, kSphereVersion, world.spheres().settings(), path);
+    st.spheres = get_spheres(r, version >= 3 ? 4 : 3, world.spheres().settings(), path);
     expect_section(r, kBodiesSection, path);
     st.bodies = get_bodies(r, world.bodies(), path);
     if (st.spheres.step != st.bodies.step)
@@ -375,6 +388,11 @@ World::State read_world_checkpoint(const std::string& path, const World& world, 
       f = get_flow(r);
     }
     if (flow) *flow = std::move(f);
+    if (version >= 3) {
+      expect_section(r, kEnergySection, path);
+      st.coupling_dissipated = r.value<double>();
+      r.array(st.wall_work);
+    }
     return st;
   }, kWorldVersion, 1);
 }

@@ -279,27 +279,34 @@ void trim_outputs_after(const std::string& dir, std::uint64_t step) {
   for (const char* name : {"stats.csv", "trajectory.csv"}) trim_csv_after(dir + "/" + name, step);
 }
 
-StatsCsv::StatsCsv(const std::string& dir, bool append, const std::vector<std::string>& probes) {
+StatsCsv::StatsCsv(const std::string& dir, bool append, const std::vector<std::string>& probes, bool dissipated)
+    : dissipated_(dissipated) {
   std::string header = "step,time,kinetic,rotational,potential,elastic,contacts,max_overlap";
+  if (dissipated) header += ",dissipated";
   for (const std::string& p : probes) header += "," + p;
   open_csv(out_, dir + "/stats.csv", header.c_str(), append);
 }
 
 void StatsCsv::write(const MeshSystem& sys, std::span<const double> probes) {
   const MeshStats s = sys.stats();
-  row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap, probes);
+  row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap, nullptr,
+      probes);
 }
 
 void StatsCsv::write(const DemStats& s, std::uint64_t step, double time, std::span<const double> probes) {
-  row(step, time, {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap, probes);
+  row(step, time, {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap, &s.dissipated, probes);
 }
 
 void StatsCsv::row(std::uint64_t step, double time, const std::array<double, 4>& energies, std::size_t contacts,
-                   double max_overlap, std::span<const double> probes) {
+                   double max_overlap, const double* dissipated, std::span<const double> probes) {
   char buf[320];
   std::snprintf(buf, sizeof buf, "%" PRIu64 ",%.9g,%.9g,%.9g,%.9g,%.9g,%zu,%.9g", step, time, energies[0],
                 energies[1], energies[2], energies[3], contacts, max_overlap);
   out_ << buf;
+  if (dissipated_) {
+    std::snprintf(buf, sizeof buf, ",%.9g", dissipated ? *dissipated : 0.0);
+    out_ << buf;
+  }
   for (double v : probes) {
     std::snprintf(buf, sizeof buf, ",%.9g", v);
     out_ << buf;

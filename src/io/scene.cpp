@@ -450,8 +450,11 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
 void parse_output(const toml::table& root, std::string_view file, Scene& scene) {
   if (const toml::table* out = table(root, "output", file)) {
     Section o(*out, "[output]", file);
-    o.check_unknown({"dir", "every", "stats_every", "trajectory", "checkpoint_every", "keep_checkpoints", "contacts", "stress", "fields"});
+    o.check_unknown({"dir", "every", "stats_every", "trajectory", "checkpoint_every", "keep_checkpoints", "contacts", "stress",
+                     "fields", "energy"});
     scene.output.contacts = o.flag("contacts").value_or(false);
+    scene.output.energy = o.flag("energy").value_or(false);
+    scene.settings.energy_ledger = scene.output.energy;
     scene.output.stress = o.flag("stress").value_or(false);
     if (o.has("fields")) {
       const toml::table* t = o.node("fields").as_table();

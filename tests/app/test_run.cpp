@@ -433,6 +433,88 @@ checkpoint_every = 1000
   EXPECT_LT(column("drum_ty"), 0.0);
 }
 
+// Every row of a stats.csv, by column name.
+std::vector<std::map<std::string, double>> stats_rows(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string header, line, cell;
+  std::getline(in, header);
+  std::vector<std::string> names;
+  for (std::stringstream h(header); std::getline(h, cell, ',');) names.push_back(cell);
+  std::vector<std::map<std::string, double>> rows;
+  while (std::getline(in, line)) {
+    std::map<std::string, double> row;
+    std::size_t k = 0;
+    for (std::stringstream v(line); std::getline(v, cell, ',') && k < names.size(); ++k) row[names[k]] = std::stod(cell);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// The energy ledger end to end ([output] energy): 150 beads settle in the closed drum of
+// scenes/meshes/drum.obj, which then spins up to 4 rad/s and turns. Between the row where it
+// starts and the last, the drum's work (drum_work) is the change of the beads' energy plus what
+// their contacts dissipated (dissipated), within 1 %; the columns resume bit for bit.
+TEST(Run, TheEnergyLedgerOfARotatingDrumBalances) {
+  const std::string scene = write("ledger_drum.toml", R"([simulation]
+dt = 1e-5
+steps = 30000
+gravity = [0, 0, -9.81]
+[domain]
+min = [-0.06, -0.03, -0.06]
+max = [0.06, 0.03, 0.06]
+[[materials]]
+name = "glass"
+density = 2500
+youngs_modulus = 5e7
+poisson_ratio = 0.25
+restitution = 0.5
+friction = 0.5
+rolling_friction = 0.02
+[[generate]]
+kind = "random"
+material = "glass"
+radius_min = 0.0018
+radius_max = 0.0022
+region_min = [-0.03, -0.02, -0.04]
+region_max = [0.03, 0.02, -0.01]
+count = 150
+seed = 3
+[[walls]]
+type = "mesh"
+name = "drum"
+file = ")" + std::string(CASCADE_SCENES) + R"(/meshes/drum.obj"
+material = "glass"
+axis_point = [0, 0, 0]
+motion = [{ time = 0, angular_velocity = [0, 0, 0] }, { time = 0.1, angular_velocity = [0, 0, 0] },
+          { time = 0.15, angular_velocity = [0, 4, 0] }]
+[output]
+every = 10000
+stats_every = 1000
+checkpoint_every = 20000
+energy = true
+)");
+  const auto whole = scratch("ledger_whole"), split = scratch("ledger_split");
+  ASSERT_EQ(run("run " + scene + " --out " + whole.string()).status, 0);
+  ASSERT_EQ(run("run " + scene + " --steps 20000 --out " + split.string()).status, 0);
+  const CommandResult r =
+      run("run " + scene + " --out " + split.string() + " --resume " + (split / "checkpoint_020000.bin").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(slurp(whole / "stats.csv") == slurp(split / "stats.csv"));
+  const auto rows = stats_rows(whole / "stats.csv");
+  ASSERT_FALSE(rows.empty());
+  const auto start = std::find_if(rows.begin(), rows.end(), [](const auto& row) { return row.at("step") == 10000; });
+  ASSERT_NE(start, rows.end());
+  const auto& end = rows.back();
+  auto energy = [](const std::map<std::string, double>& row) {
+    return row.at("kinetic") + row.at("rotational") + row.at("potential") + row.at("elastic");
+  };
+  EXPECT_EQ(start->at("drum_work"), 0.0) << "the drum stands still while the beads settle";
+  const double work = end.at("drum_work") - start->at("drum_work");
+  const double dissipated = end.at("dissipated") - start->at("dissipated");
+  EXPECT_GT(dissipated, 0.5 * work) << "the turning drum must have tumbled the beads for the test to test anything";
+  EXPECT_NEAR(energy(end) - energy(*start) + dissipated, work, 0.01 * work);
+}
+
 // Spheres inserted at a rate (by number and by mass, a sieve curve) fall into an outlet: the
 // run resumes bit for bit from a checkpoint between batches, and on one thread gives the same
 // bits; stats.csv counts what came in and what left.

@@ -108,11 +108,11 @@ void expect_simd_equals_scalar(std::uint64_t seed) {
       const auto one = contact::evaluate<kLaw, kExtras>(k.p, k.c, kRatio, kDt, k.spring);
       const double scalar[] = {one.fn, one.force.x, one.force.y, one.force.z, one.torque_a.x, one.torque_a.y,
                                one.torque_a.z, one.torque_b.x, one.torque_b.y, one.torque_b.z, one.spring.x,
-                               one.spring.y, one.spring.z};
+                               one.spring.y, one.spring.z, one.dissipated};
       const Vec* simd_values[] = {&wide.fn, &wide.force.x, &wide.force.y, &wide.force.z,
                                   &wide.torque_a.x, &wide.torque_a.y, &wide.torque_a.z, &wide.torque_b.x,
                                   &wide.torque_b.y, &wide.torque_b.z, &wide.spring.x, &wide.spring.y,
-                                  &wide.spring.z};
+                                  &wide.spring.z, &wide.dissipated};
       for (std::size_t q = 0; q < std::size(scalar); ++q)
         ASSERT_EQ(std::bit_cast<std::uint64_t>(scalar[q]), std::bit_cast<std::uint64_t>(lane(*simd_values[q], l)))
             << "round " << round << " lane " << l << " value " << q;

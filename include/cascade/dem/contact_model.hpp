@@ -131,10 +131,12 @@ template <class V>
 /// displacement relative to A) is turned into the tangent plane keeping its length, advanced by
 /// v_t dt; the force is k_t ξ + γ_t v_t, and in gross sliding it is put on the cone with the
 /// spring alone holding it (docs/dem.md "The tangential dashpot in sliding"). Returns the
-/// tangential force on A; advances `spring` in place.
+/// tangential force on A; advances `spring` in place; `turned`: the spring once turned, before
+/// the step's advance (what it held: the energy ledger's start).
 template <class V>
 [[gnu::always_inline]] inline Lanes3<V> mindlin_tangential(Lanes3<V>& spring, const Lanes3<V>& n, const Lanes3<V>& vt,
-                                                           const Stiffness<V>& k, const V& limit, double dt) {
+                                                           const Stiffness<V>& k, const V& limit, double dt,
+                                                           Lanes3<V>& turned) {
   V x0 = spring.x, x1 = spring.y, x2 = spring.z;
   const V xi_len2 = x0 * x0 + x1 * x1 + x2 * x2;
   const auto has_length = xi_len2 > V(0.0);
@@ -145,6 +147,7 @@ template <class V>
   const auto rescale = both(has_length, len2 > V(0.0));
   const V scale = vsqrt(xi_len2 / select(rescale, len2, V(1.0)));
   x0 = select(rescale, x0 * scale, x0), x1 = select(rescale, x1 * scale, x1), x2 = select(rescale, x2 * scale, x2);
+  turned = {x0, x1, x2};
   const V step(dt);
   x0 = x0 + vt.x * step, x1 = x1 + vt.y * step, x2 = x2 + vt.z * step;
   V ft0 = k.kt * x0 + k.gamma_t * vt.x, ft1 = k.kt * x1 + k.gamma_t * vt.y, ft2 = k.kt * x2 + k.gamma_t * vt.z;
@@ -218,12 +221,20 @@ template <class V>
 }
 
 /// What a contact gives: the force on A (on B: exactly its negative), the torques on A and
-/// on B, the normal force F_n >= 0 and the spring advanced by one step.
+/// on B, the normal force F_n >= 0, the spring advanced by one step and the energy the step
+/// dissipated (J; callers that do not keep it leave its few operations to the compiler to drop):
+///   normal: (F_elastic − F_n) v_n dt — the dashpot, and what the clamp at zero lets go;
+///   tangential: F_t·v_t dt − Δ(k_t |ξ|² / 2) — the dashpot and the slip on the cone (the work
+///     the force did on the relative motion less what the spring now holds more);
+///   rolling: M |ω_rel| dt.
+/// Adhesion and bridges are left out: their forces are conservative until a neck or a bridge
+/// breaks (docs/dem.md "The energy ledger").
 template <class V>
 struct ContactForces {
   Lanes3<V> force, torque_a, torque_b;
   V fn;
   Lanes3<V> spring;
+  V dissipated;
 };
 
 /// The whole law at one contact point: kLaw's normal model, the viscoelastic normal force, the
@@ -242,6 +253,7 @@ template <ContactLaw kLaw, bool kExtras, class V>
   Stiffness<V> k = NormalModel<kLaw>::stiffness(p, c, tangential_ratio);
   const V vn = dot(p.v_rel, p.n);
   V fn = viscoelastic_normal(k, vn);
+  V fn_elastic = k.fn_elastic;  // the ledger's conservative part of fn
   V load = fn;  // what the Coulomb cone and the rolling torque scale with
   auto bonded = p_in.delta > V(0.0);  // the spring is kept (kExtras)
   auto zero_marked = V(1.0) < V(0.0);  // attached with a zero spring: stored marked
@@ -260,6 +272,7 @@ template <ContactLaw kLaw, bool kExtras, class V>
       k.gamma_n = select(jkr, select(on, gamma_n, V(0.0)), k.gamma_n);
       k.gamma_t = select(jkr, select(on, gamma_n * c.tangential_damping_ratio, V(0.0)), k.gamma_t);
       fn = select(jkr, select(on, fn_jkr, V(0.0)), fn);
+      fn_elastic = select(jkr, select(on, j.fn_elastic, V(0.0)), fn_elastic);
       load = select(jkr, select(on, select(shifted < V(0.0), V(0.0) - shifted, shifted), V(0.0)), load);
       bonded = either(both(jkr, on), both(!jkr, bonded));
       zero_marked = on;
@@ -268,7 +281,9 @@ template <ContactLaw kLaw, bool kExtras, class V>
   const Lanes3<V> vt{p.v_rel.x - vn * p.n.x, p.v_rel.y - vn * p.n.y, p.v_rel.z - vn * p.n.z};
   ContactForces<V> out;
   out.spring = spring;
-  const Lanes3<V> ft = mindlin_tangential(out.spring, p.n, vt, k, c.friction * load, dt);
+  V rolled(0.0);  // the rolling torque's power
+  Lanes3<V> turned;
+  const Lanes3<V> ft = mindlin_tangential(out.spring, p.n, vt, k, c.friction * load, dt, turned);
   out.fn = fn;
   out.force = {ft.x - fn * p.n.x, ft.y - fn * p.n.y, ft.z - fn * p.n.z};
   const Lanes3<V> arm = cross(p.n, ft);  // the torque of ft about a centre at lever 1 along n
@@ -319,7 +334,33 @@ template <ContactLaw kLaw, bool kExtras, class V>
                     select(roll, a.z - m * u.z / w_safe, a.z)};
     out.torque_b = {select(roll, b.x - m * -u.x / w_safe, b.x), select(roll, b.y - m * -u.y / w_safe, b.y),
                     select(roll, b.z - m * -u.z / w_safe, b.z)};
+    rolled = select(roll, m * w, V(0.0));
   }
+  // The ledger: the step's work on the relative motion less what the springs now hold more.
+  // The tangential spring held k_t |ξ|² / 2 with k_t at the overlap before the drift
+  // (δ + v_n dt: Hertz's k_t grows with it; JKR lanes take this step's). Its force acts, in
+  // velocity Verlet, over half of this drift and half of the next: its work over the drift is
+  // the mean of the last and this step's spring force times v_t dt, not this step's alone
+  // (which would count k_t |v_t dt|² / 2 a step as lost, first order in dt).
+  const V step(dt);
+  V kt_before = k.kt;
+  if constexpr (kLaw == ContactLaw::kHertzMindlin) {
+    const V hertz = V(8.0) * c.g_star * vsqrt(p.r_star * vmax(p.delta + vn * step, V(0.0)));
+    if constexpr (kExtras)
+      kt_before = select(c.adhesion > V(0.0), k.kt, hertz);
+    else
+      kt_before = hertz;
+  }
+  const Lanes3<V> xi = out.spring;
+  const V held = k.kt * dot(xi, xi) - kt_before * dot(turned, turned);
+  const Lanes3<V> grown{k.kt * xi.x - kt_before * turned.x, k.kt * xi.y - kt_before * turned.y,
+                        k.kt * xi.z - kt_before * turned.z};
+  // A contact that began during this drift (δ − v_n dt > 0 before it, v_n < 0) was in contact
+  // over δ of it: the step's rate counts for that part.
+  const V approach = V(0.0) - vn * step;
+  const V part = select(approach > p.delta, p.delta / select(approach > p.delta, approach, V(1.0)), V(1.0));
+  out.dissipated = ((fn_elastic - fn) * vn + dot(ft, vt) - V(0.5) * dot(grown, vt) + rolled) * step * part -
+                   V(0.5) * held;
   return out;
 }
 

@@ -66,6 +66,9 @@ struct DemSettings {
   /// step with no skin (the contacts, and so the results, are the same).
   bool rebuild_every_step = false;
   ForceStrategy strategy = ForceStrategy::kSpatial;  ///< scene: [parallel] strategy
+  /// Keep the energy ledger: the energy the contacts dissipate (DemStats::dissipated; the
+  /// scene's `[output] energy`). Off, the force pass does not compute it.
+  bool energy_ledger = false;
 };
 
 /// Per-particle state in structure-of-arrays form. Index = storage slot (reordered for
@@ -108,6 +111,9 @@ struct DemStats {
   double kinetic = 0, rotational = 0, potential = 0, elastic = 0;
   std::size_t contacts = 0;    ///< particle–particle and particle–wall contacts
   double max_overlap = 0;      ///< largest overlap [m]
+  /// With the energy ledger: the energy the contacts have dissipated since the run began [J]
+  /// (damping, friction, rolling friction; contact_model.hpp's ContactForces).
+  double dissipated = 0;
 };
 
 /// The sphere DEM solver.
@@ -192,6 +198,7 @@ class DemSystem {
     std::vector<std::uint32_t> nbr_begin, nbr, wall_begin, wall;
     std::vector<double> xi, wall_xi, x0, y0, z0;
     Vec3 gravity{0, 0, 0};  // of the settings (not in particles.fx: see Particles)
+    double dissipated = 0;  ///< the energy ledger's total (every process's)
     /// The whole force on particle i: contacts, walls and gravity.
     [[nodiscard]] Vec3 force(std::size_t i) const {
       const double m = 1.0 / particles.inv_mass[i];
@@ -213,6 +220,9 @@ class DemSystem {
     double time = 0;
     std::uint64_t total = 0;  ///< particles on all processes
     std::size_t count = 0;    ///< particles in `records`
+    /// The energy ledger: this process's part when written; when read, the whole (a restore
+    /// gives it to the first process).
+    double dissipated = 0;
     std::vector<double> records;
     static constexpr std::size_t kId = kParticleArrays.size(), kMaterial = kId + 1, kReference = kId + 2,
                                  kPartners = kId + 5;
@@ -319,6 +329,7 @@ class DemSystem {
   template <ContactLaw kLaw>
   void batched_wall_contacts(std::size_t b, std::size_t e);  // those of [b, e), added to the forces (SIMD)
   void pair_strategy_forces();  // compute_forces for ForceStrategy::kPairs
+  void add_to_ledger();  // this evaluation's step_dissipated_ into dissipated_ (slot order)
   [[nodiscard]] std::size_t coefficient_index(int a, int b) const {  // materials a, b (nm: a rigid wall)
     return static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b);
   }
@@ -383,6 +394,10 @@ class DemSystem {
   // Per worker: next entry of its owned rows, of its ghost rows; its block of the share store.
   std::vector<std::array<std::size_t, 4>> resume_;
   AlignedVector<double> entry_force_;  // pairs strategy: both sides' force and torque per entry, 12 doubles
+  // The energy ledger (settings' energy_ledger): what each owned particle's contacts (its row's
+  // pairs, its walls) dissipated in the last evaluation, and the sum of all evaluations.
+  AlignedVector<double> step_dissipated_;
+  double dissipated_ = 0;
   // Wall candidates (walls within r + skin at the last rebuild): CSR by slot.
   std::vector<std::uint32_t> wall_begin_, wall_;
   AlignedVector<double> wall_xi_;   // tangential spring per wall candidate, 3 doubles

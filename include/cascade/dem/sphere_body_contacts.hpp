@@ -41,12 +41,14 @@ class SphereBodyContacts {
   struct Stats {
     std::size_t contacts = 0;
     double elastic = 0, max_overlap = 0;
+    double dissipated = 0;  ///< since the run began, with the spheres' energy ledger [J]
   };
   [[nodiscard]] Stats stats() const { return stats_; }
 
   /// The springs are the whole state (checkpoints): restoring the contacts of a state continues
-  /// a run bit for bit. Throws cascade::Error for a spring that is not finite.
-  void restore(std::vector<Contact> contacts);
+  /// a run bit for bit; `dissipated`: the ledger's value then. Throws cascade::Error for a
+  /// spring that is not finite.
+  void restore(std::vector<Contact> contacts, double dissipated = 0.0);
 
  private:
   struct Candidate {  // a triangle within reach of a sphere

@@ -54,8 +54,13 @@ class World {
   [[nodiscard]] double time() const { return spheres_.time(); }
   /// The smaller of the groups' critical time steps (a group without moving members has none).
   [[nodiscard]] double critical_time_step() const;
-  /// Energies and contacts of both groups and their coupling, summed (max_overlap: the largest).
+  /// Energies and contacts of both groups and their coupling, summed (max_overlap: the largest;
+  /// dissipated: the spheres' contacts and the sphere–body contacts, with the energy ledger).
   [[nodiscard]] DemStats stats() const;
+  /// With the energy ledger (the spheres' settings): the work body i's prescribed motion has
+  /// done on what touches it since the run began [J] — the power −(F·v + T·ω) summed over the
+  /// steps by the trapezoid rule; 0 for a body that is not a wall, and without the ledger.
+  [[nodiscard]] double wall_work(std::size_t body) const { return body < wall_work_.size() ? wall_work_[body] : 0.0; }
 
   /// Everything a restart needs: restoring it continues the run bit for bit.
   struct State {
@@ -63,9 +68,12 @@ class World {
     DemSystem::State spheres;
     MeshSystem::State bodies;
     std::vector<SphereBodyContacts::Contact> contacts;
+    double coupling_dissipated = 0;  ///< the sphere–body contacts' part of the ledger
+    std::vector<double> wall_work;   ///< per body (wall_work), with the ledger
   };
   [[nodiscard]] State state() const {
-    return {spheres_.step_count(), spheres_.state(), bodies_.state(), coupling_.contacts()};
+    return {spheres_.step_count(), spheres_.state(), bodies_.state(), coupling_.contacts(), coupling_.stats().dissipated,
+            wall_work_};
   }
   /// Throws cascade::Error if the state does not fit this world.
   void restore(State state);
@@ -75,6 +83,9 @@ class World {
   DemSystem spheres_;
   MeshSystem bodies_;
   SphereBodyContacts coupling_;
+  // The ledger's wall work: per body, the work so far and the power at the last step.
+  std::vector<double> wall_work_, wall_power_;
+  void start_ledger();  // wall_power_ from the current forces
 };
 
 }  // namespace cascade

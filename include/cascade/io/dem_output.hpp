@@ -69,7 +69,8 @@ void trim_outputs_after(const std::string& dir, std::uint64_t step);
 /// column per probe value (`probes`: the column names).
 class StatsCsv {
  public:
-  StatsCsv(const std::string& dir, bool append, const std::vector<std::string>& probes = {});
+  /// `dissipated`: the energy ledger's column after max_overlap (DemStats::dissipated).
+  StatsCsv(const std::string& dir, bool append, const std::vector<std::string>& probes = {}, bool dissipated = false);
   /// One row (DemSystem::stats() is collective with several processes: the caller takes it).
   void write(const DemStats& stats, std::uint64_t step, double time, std::span<const double> probes = {});
   void write(const MeshSystem& system, std::span<const double> probes = {});
@@ -77,8 +78,9 @@ class StatsCsv {
  private:
   /// One line; energies: kinetic, rotational, potential, elastic.
   void row(std::uint64_t step, double time, const std::array<double, 4>& energies, std::size_t contacts,
-           double max_overlap, std::span<const double> probes);
+           double max_overlap, const double* dissipated, std::span<const double> probes);
   std::ofstream out_;
+  bool dissipated_ = false;
 };
 
 /// trajectory.csv: step,time,id,x,y,z,vx,vy,vz,wx,wy,wz,fx,fy,fz for the listed ids.
@@ -108,6 +110,7 @@ std::string write_checkpoint(const std::string& dir, const DemSystem::State& sta
 struct CheckpointPiece {
   std::uint64_t count = 0;  ///< particles in the piece
   Box bounds{{0, 0, 0}, {0, 0, 0}};  ///< of their positions (empty piece: min > max)
+  double dissipated = 0;  ///< the process's part of the energy ledger
 };
 [[nodiscard]] std::string checkpoint_path(const std::string& dir, std::uint64_t step);
 /// Writes piece `piece` of the checkpoint whose index is `index_path`.

@@ -37,6 +37,9 @@ struct OutputSettings {
   bool stress = false;
   /// Coarse-grained fields every frame (fields_NNNNNN.vti) when fields.cell > 0.
   CoarseGrainSettings fields;
+  /// The energy ledger: stats.csv gains `dissipated` and every named mesh wall `NAME_work`
+  /// (docs/output.md "The energy ledger"; DemSettings::energy_ledger).
+  bool energy = false;
 };
 
 /// The [render] table: pictures of the frames when the run ends (docs/rendering.md).

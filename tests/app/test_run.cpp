@@ -513,6 +513,15 @@ energy = true
   const double dissipated = end.at("dissipated") - start->at("dissipated");
   EXPECT_GT(dissipated, 0.5 * work) << "the turning drum must have tumbled the beads for the test to test anything";
   EXPECT_NEAR(energy(end) - energy(*start) + dissipated, work, 0.01 * work);
+
+  // Mesh bodies alone have no sphere contacts for the ledger to count: refused, saying why.
+  std::string crash = slurp(std::string(CASCADE_SCENES) + "/two-particles-crash.toml");
+  crash.replace(crash.find("[output]"), 8, "[output]\nenergy = true");
+  const CommandResult refused = run("run " + write("ledger_mesh.toml", crash).string() + " --out " +
+                                    scratch("ledger_mesh").string());
+  EXPECT_EQ(refused.status, 1);
+  EXPECT_NE(refused.output.find("[output] energy: the energy ledger counts the contacts of spheres"), std::string::npos)
+      << refused.output;
 }
 
 // Spheres inserted at a rate (by number and by mass, a sieve curve) fall into an outlet: the

@@ -65,7 +65,7 @@ TEST(EnergyLedger, AHeadOnImpactDissipatesWhatRestitutionTakes) {
     const DemStats after = sys.stats();
     const double lost = before - energy(after);
     EXPECT_NEAR(after.dissipated, lost, 1e-3 * lost) << "law " << static_cast<int>(law);
-    EXPECT_NEAR(after.dissipated, (1 - e * e) * before, 0.02 * before) << "restitution e of the relative speed";
+    EXPECT_NEAR(after.dissipated, (1 - e * e) * before, 0.005 * before) << "restitution e of the relative speed";
   }
 }
 
@@ -92,7 +92,7 @@ TEST(EnergyLedger, ObliqueImpactsWithFrictionAndSpinLoseWhatTheLedgerCounts) {
     const DemStats after = sys.stats();
     const double lost = before - energy(after);
     EXPECT_GT(lost, 0.2 * before);
-    EXPECT_NEAR(after.dissipated, lost, 5e-3 * lost)
+    EXPECT_NEAR(after.dissipated, lost, 2e-3 * lost)
         << "law " << static_cast<int>(c.law) << ", vx " << c.velocity[0] << ", spin " << c.spin[1];
   }
 }

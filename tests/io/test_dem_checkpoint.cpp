@@ -1,5 +1,6 @@
 // Sphere checkpoints across format versions: version 1 kept the forces with gravity, version 2
-// (this Cascade) without it; a version 1 file is converted, one from a newer Cascade refused.
+// without it, version 3 added the flow counters, version 4 (this Cascade) the energy ledger; a
+// version 1 file is converted, one from a newer Cascade refused.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -43,11 +44,13 @@ std::string slurp(const fs::path& path) {
 }
 
 // The checkpoint at `path` with its format version (after the 12-byte magic) replaced.
-// The file relabelled as `version`; for versions before 3 without the flow counters of a run
-// with no insertion (next id, four empty arrays: 40 bytes before the 12-byte trailer).
+// The file relabelled as `version`; before version 4 without the ledger (a double before the
+// flow counters), before 3 without the flow counters of a run with no insertion (next id, four
+// empty arrays: 40 bytes before the 12-byte trailer).
 fs::path with_version(const fs::path& path, std::uint32_t version) {
   std::string bytes = slurp(path);
   std::memcpy(&bytes[12], &version, sizeof version);
+  if (version < 4) bytes.erase(bytes.size() - 12 - 40 - 8, 8);
   if (version < 3) bytes.erase(bytes.size() - 12 - 40, 40);
   char name[32];  // (std::string concatenation here draws a false -Wrestrict from GCC 12)
   std::snprintf(name, sizeof name, "v%u.bin", static_cast<unsigned>(version));
@@ -59,7 +62,8 @@ fs::path with_version(const fs::path& path, std::uint32_t version) {
 TEST(SphereCheckpoint, VersionOneForcesLoseTheirGravityAndNewerVersionsAreRefused) {
   const fs::path dir = fs::temp_directory_path() / ("cascade_ckpt_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const DemSettings s = resting_on_a_plane();
+  DemSettings s = resting_on_a_plane();
+  s.energy_ledger = true;
   Particles p;
   p.add(0, 0.001, s.materials[0], 0, {0, 0, 0.000999}, {0, 0, 0}, {0, 0, 0});  // pressed into the floor
   p.add(1, 0.001, s.materials[0], 0, {0.05, 0, 0.05}, {0, 0, 0}, {0, 0, 0});   // falling
@@ -71,6 +75,8 @@ TEST(SphereCheckpoint, VersionOneForcesLoseTheirGravityAndNewerVersionsAreRefuse
   EXPECT_GT(now.particles.fz[0], 0.0) << "the floor pushes";
   EXPECT_EQ(now.particles.fz[1], 0.0) << "gravity is not in the stored force";
   EXPECT_EQ(now.gravity, s.gravity);
+  EXPECT_GT(now.dissipated, 0.0) << "the floor's dashpot";
+  EXPECT_EQ(now.dissipated, sys.stats().dissipated);
 
   const DemSystem::State old = read_checkpoint(with_version(file, 1).string(), s);
   for (std::size_t i = 0; i < 2; ++i) {
@@ -82,13 +88,16 @@ TEST(SphereCheckpoint, VersionOneForcesLoseTheirGravityAndNewerVersionsAreRefuse
 
   const DemSystem::State two = read_checkpoint(with_version(file, 2).string(), s);
   EXPECT_EQ(two.particles.fz, now.particles.fz) << "version 2: the same, without the flow counters";
+  const DemSystem::State three = read_checkpoint(with_version(file, 3).string(), s);
+  EXPECT_EQ(three.particles.fz, now.particles.fz) << "version 3: the same, without the ledger";
+  EXPECT_EQ(three.dissipated, 0.0);
 
-  const fs::path newer = with_version(file, 4);
+  const fs::path newer = with_version(file, 5);
   try {
     (void)read_checkpoint(newer.string(), s);
-    FAIL() << "a version 4 checkpoint was read";
+    FAIL() << "a version 5 checkpoint was read";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(newer.string() + ": checkpoint format version 4, this Cascade reads versions 1 to 3"),
+    EXPECT_NE(std::string(e.what()).find(newer.string() + ": checkpoint format version 5, this Cascade reads versions 1 to 4"),
               std::string::npos) << e.what();
   }
   fs::remove_all(dir);

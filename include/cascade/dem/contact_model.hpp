@@ -224,8 +224,8 @@ template <class V>
 /// on B, the normal force F_n >= 0, the spring advanced by one step and the energy the step
 /// dissipated (J; callers that do not keep it leave its few operations to the compiler to drop):
 ///   normal: (F_elastic − F_n) v_n dt — the dashpot, and what the clamp at zero lets go;
-///   tangential: F_t·v_t dt − Δ(k_t |ξ|² / 2) — the dashpot and the slip on the cone (the work
-///     the force did on the relative motion less what the spring now holds more);
+///   tangential: the force's work over the drift less what the spring now holds more,
+///     Δ(k_t |ξ|² / 2) — the dashpot and the slip on the cone;
 ///   rolling: M |ω_rel| dt.
 /// Adhesion and bridges are left out: their forces are conservative until a neck or a bridge
 /// breaks (docs/dem.md "The energy ledger").
@@ -355,8 +355,8 @@ template <ContactLaw kLaw, bool kExtras, class V>
   const V held = k.kt * dot(xi, xi) - kt_before * dot(turned, turned);
   const Lanes3<V> grown{k.kt * xi.x - kt_before * turned.x, k.kt * xi.y - kt_before * turned.y,
                         k.kt * xi.z - kt_before * turned.z};
-  // A contact that began during this drift (δ − v_n dt > 0 before it, v_n < 0) was in contact
-  // over δ of it: the step's rate counts for that part.
+  // A contact that began during this drift (apart before it: δ + v_n dt < 0) was in contact
+  // over δ of it: the step's rates count for that part.
   const V approach = V(0.0) - vn * step;
   const V part = select(approach > p.delta, p.delta / select(approach > p.delta, approach, V(1.0)), V(1.0));
   out.dissipated = ((fn_elastic - fn) * vn + dot(ft, vt) - V(0.5) * dot(grown, vt) + rolled) * step * part -

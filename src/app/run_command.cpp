@@ -198,9 +198,6 @@ int run_model(Scene& scene, const RunOptions& o) {
 // the summary.
 int run_mesh(Scene& scene, const RunOptions& o) {
   const std::string& dir = scene.output.dir;
-  if (scene.output.energy)
-    throw Error(scene.source + ": [output] energy: the energy ledger counts the contacts of spheres (with each other, "
-                               "plane walls, mesh walls and mesh bodies); a scene of mesh bodies alone has none");
   std::unique_ptr<MeshSystem> system;
   const std::size_t n = scene.mesh.bodies.size();
   try {
@@ -220,7 +217,7 @@ int run_mesh(Scene& scene, const RunOptions& o) {
   PvdSeries series(dir);
   if (resuming) continue_outputs(dir, sys.step_count(), {&series});
   WallLoads loads(scene.mesh, sys, models::probe_columns(scene.probes));
-  StatsCsv stats(dir, resuming, loads.columns());
+  StatsCsv stats(dir, resuming, loads.columns(), scene.output.energy);
   TrajectoryCsv trajectory(dir, scene.output.trajectory, resuming);
   ProbeValues probes(scene.probes);
   const Boundaries between = events.boundaries(sys);

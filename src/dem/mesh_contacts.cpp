@@ -194,6 +194,7 @@ void MeshSystem::compute_forces() {
   resize_with_slack(results_, total);
   for (Scratch& sc : scratch_) sc.contacts.clear();
   const std::size_t nm = s_.materials.size();
+  const bool ledger = s_.energy_ledger;
   parallel_for(total, [&](std::size_t begin, std::size_t end, int w) {
     Scratch& sc = scratch_[static_cast<std::size_t>(w)];
     for (std::size_t p = begin; p < end; ++p) {
@@ -258,6 +259,12 @@ void MeshSystem::compute_forces() {
         for (int d = 0; d < 3; ++d) r.torque_a[d] += ta[d], r.torque_b[d] -= tb[d];
         r.elastic += 0.5 * weight * k * c.depth * c.depth;
         r.max_depth = std::max(r.max_depth, c.depth);
+        if (ledger) {
+          // The dashpot (and what the clamp lets go) and the friction, which holds nothing; a
+          // contact that began during the drift counts for its part of it (dem_system.hpp's).
+          const double approach = -vn * s_.dt, part = approach > c.depth ? c.depth / approach : 1.0;
+          r.dissipated += ((weight * k * c.depth - fn) * vn + ft * vt_len) * s_.dt * part;
+        }
       }
       sc.contacts.insert(sc.contacts.end(), sc.merged.begin(), sc.merged.end());
     }
@@ -269,6 +276,7 @@ void MeshSystem::compute_forces() {
     b_.tx[i] = b_.ty[i] = b_.tz[i] = 0;
   }
   MeshStats st;
+  st.dissipated = stats_.dissipated;  // the ledger runs on
   for (std::size_t p = 0; p < total; ++p) {
     const PairResult& r = results_[p];
     if (r.contacts == 0) continue;
@@ -282,6 +290,7 @@ void MeshSystem::compute_forces() {
     }
     st.contacts += r.contacts;
     st.elastic += r.elastic;
+    st.dissipated += r.dissipated;
     st.max_overlap = std::max(st.max_overlap, r.max_depth);
   }
   contacts_.clear();

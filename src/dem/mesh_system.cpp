@@ -200,7 +200,9 @@ void MeshSystem::restore(State st, bool forces_from_state) {
   note_layout_change();
   check_bodies();  // centres inside the domain
   update_world_triangles();
+  if (!std::isfinite(st.dissipated)) throw Error("the state's dissipated energy is not a finite number");
   compute_forces();
+  stats_.dissipated = st.dissipated;  // the forces were the state's step's: counted there
   if (forces_from_state) b_.fx = saved.fx, b_.fy = saved.fy, b_.fz = saved.fz, b_.tx = saved.tx, b_.ty = saved.ty, b_.tz = saved.tz;
 }
 

@@ -92,7 +92,7 @@ DemStats World::stats() const {
   s.elastic += b.elastic + c.elastic;
   s.contacts += b.contacts + c.contacts;
   s.max_overlap = std::max({s.max_overlap, b.max_overlap, c.max_overlap});
-  s.dissipated += c.dissipated;
+  s.dissipated += b.dissipated + c.dissipated;
   return s;
 }
 

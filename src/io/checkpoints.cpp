@@ -29,6 +29,8 @@ constexpr char kMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'K', '
 // the energy ledger's dissipated energy (after the spheres' arrays).
 constexpr std::uint32_t kSphereVersion = 4;
 constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E', 'S', 'H'};
+// Mesh checkpoints: version 2 adds the energy ledger after the bodies.
+constexpr std::uint32_t kMeshVersion = 2;
 // A World (spheres and mesh bodies): named sections "spheres", "bodies", "sphere-body", from
 // version 2 "flow", from version 3 "energy" (and the spheres' section as sphere version 4).
 constexpr std::uint32_t kWorldVersion = 3;
@@ -330,11 +332,18 @@ DemSystem::State read_checkpoint(const std::string& path, const DemSettings& s, 
 }
 
 std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::State& st, const MeshSystem& sys) {
-  return write_checkpoint_file(dir, st.step, kMeshMagic, [&](Writer& w) { put_bodies(w, st, sys); });
+  return write_checkpoint_file(dir, st.step, kMeshMagic, [&](Writer& w) {
+    put_bodies(w, st, sys);
+    w.value(st.dissipated);
+  }, kMeshVersion);
 }
 
 MeshSystem::State read_mesh_checkpoint(const std::string& path, const MeshSystem& sys) {
-  return read_checkpoint_file(path, kMeshMagic, [&](Reader& r) { return get_bodies(r, sys, path); });
+  return read_checkpoint_file(path, kMeshMagic, [&](Reader& r, std::uint32_t version) {
+    MeshSystem::State st = get_bodies(r, sys, path);
+    if (version >= 2) st.dissipated = r.value<double>();
+    return st;
+  }, kMeshVersion, 1);
 }
 
 std::string write_world_checkpoint(const std::string& dir, const World::State& st, const World& world,
@@ -355,6 +364,7 @@ std::string write_world_checkpoint(const std::string& dir, const World::State& s
     put_section(w, kFlowSection);
     put_flow(w, flow);
     put_section(w, kEnergySection);
+    w.value(st.bodies.dissipated);
     w.value(st.coupling_dissipated);
     w.array(st.wall_work);
   }, kWorldVersion);
@@ -390,6 +400,7 @@ World::State read_world_checkpoint(const std::string& path, const World& world, 
     if (flow) *flow = std::move(f);
     if (version >= 3) {
       expect_section(r, kEnergySection, path);
+      st.bodies.dissipated = r.value<double>();
       st.coupling_dissipated = r.value<double>();
       r.array(st.wall_work);
     }

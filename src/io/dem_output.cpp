@@ -289,8 +289,8 @@ StatsCsv::StatsCsv(const std::string& dir, bool append, const std::vector<std::s
 
 void StatsCsv::write(const MeshSystem& sys, std::span<const double> probes) {
   const MeshStats s = sys.stats();
-  row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap, nullptr,
-      probes);
+  row(sys.step_count(), sys.time(), {s.kinetic, s.rotational, s.potential, s.elastic}, s.contacts, s.max_overlap,
+      &s.dissipated, probes);
 }
 
 void StatsCsv::write(const DemStats& s, std::uint64_t step, double time, std::span<const double> probes) {

@@ -454,7 +454,7 @@ void parse_output(const toml::table& root, std::string_view file, Scene& scene) 
                      "fields", "energy"});
     scene.output.contacts = o.flag("contacts").value_or(false);
     scene.output.energy = o.flag("energy").value_or(false);
-    scene.settings.energy_ledger = scene.output.energy;
+    scene.settings.energy_ledger = scene.mesh.settings.energy_ledger = scene.output.energy;
     scene.output.stress = o.flag("stress").value_or(false);
     if (o.has("fields")) {
       const toml::table* t = o.node("fields").as_table();

@@ -453,7 +453,8 @@ std::vector<std::map<std::string, double>> stats_rows(const std::filesystem::pat
 // The energy ledger end to end ([output] energy): 150 beads settle in the closed drum of
 // scenes/meshes/drum.obj, which then spins up to 4 rad/s and turns. Between the row where it
 // starts and the last, the drum's work (drum_work) is the change of the beads' energy plus what
-// their contacts dissipated (dissipated), within 1 %; the columns resume bit for bit.
+// their contacts dissipated (dissipated), within 1 %; the columns resume bit for bit. And mesh
+// bodies alone.
 TEST(Run, TheEnergyLedgerOfARotatingDrumBalances) {
   const std::string scene = write("ledger_drum.toml", R"([simulation]
 dt = 1e-5
@@ -514,14 +515,30 @@ energy = true
   EXPECT_GT(dissipated, 0.5 * work) << "the turning drum must have tumbled the beads for the test to test anything";
   EXPECT_NEAR(energy(end) - energy(*start) + dissipated, work, 0.01 * work);
 
-  // Mesh bodies alone have no sphere contacts for the ledger to count: refused, saying why.
+  // Mesh bodies alone (two granulates crashing, scenes/two-particles-crash.toml): the energy
+  // they lose is what their contacts dissipated — the penalty law shares its stiffness among a
+  // contact's points by depth, so its spring is not quite conservative: within 3 %.
   std::string crash = slurp(std::string(CASCADE_SCENES) + "/two-particles-crash.toml");
   crash.replace(crash.find("[output]"), 8, "[output]\nenergy = true");
-  const CommandResult refused = run("run " + write("ledger_mesh.toml", crash).string() + " --out " +
-                                    scratch("ledger_mesh").string());
-  EXPECT_EQ(refused.status, 1);
-  EXPECT_NE(refused.output.find("[output] energy: the energy ledger counts the contacts of spheres"), std::string::npos)
-      << refused.output;
+  const auto crashed = scratch("ledger_mesh");
+  ASSERT_EQ(run("run " + write("ledger_mesh.toml", crash).string() + " --out " + crashed.string()).status, 0);
+  const auto bodies = stats_rows(crashed / "stats.csv");
+  ASSERT_GE(bodies.size(), 2u);
+  const double lost = energy(bodies.front()) - energy(bodies.back());
+  EXPECT_GT(lost, 0.3 * energy(bodies.front())) << "the crash must have dissipated for the test to test anything";
+  EXPECT_NEAR(bodies.back().at("dissipated"), lost, 0.03 * lost);
+
+  // Spheres poured onto cubes resting on a plane (scenes/spheres-on-cubes.toml, 0.2 s): every
+  // contact kind of a world at once.
+  std::string pour = slurp(std::string(CASCADE_SCENES) + "/spheres-on-cubes.toml");
+  pour.replace(pour.find("[output]"), 8, "[output]\nenergy = true");
+  const auto poured = scratch("ledger_world");
+  ASSERT_EQ(run("run " + write("ledger_world.toml", pour).string() + " --steps 20000 --out " + poured.string()).status, 0);
+  const auto world = stats_rows(poured / "stats.csv");
+  ASSERT_GE(world.size(), 2u);
+  const double spent = energy(world.front()) - energy(world.back());
+  EXPECT_GT(spent, 0.05) << "the spheres must have fallen and come to rest (0.2 J) for the test to test anything";
+  EXPECT_NEAR(world.back().at("dissipated"), spent, 0.015 * spent);
 }
 
 // Spheres inserted at a rate (by number and by mass, a sieve curve) fall into an outlet: the

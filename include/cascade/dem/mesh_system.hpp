@@ -89,12 +89,17 @@ struct MeshSettings {
   /// constant velocity. A wall that turns is moved to its axis point: its position (bodies().x)
   /// is then the axis point's, and its torque is taken about it.
   std::vector<WallMotionOf> wall_motions;
+  /// Keep the energy ledger: what body contacts dissipate (MeshStats::dissipated).
+  bool energy_ledger = false;
 };
 
 struct MeshStats {
   double kinetic = 0, rotational = 0, potential = 0, elastic = 0;
   std::size_t contacts = 0;   ///< merged contact points
   double max_overlap = 0;     ///< deepest ε_A + ε_B − d
+  /// With the energy ledger: what the body contacts (pairs and planes) have dissipated since
+  /// the run began [J] — the dashpot and the friction.
+  double dissipated = 0;
 };
 
 /// Where a step's contact detection spends its time (seconds, summed over steps).
@@ -176,8 +181,9 @@ class MeshSystem {
     RigidBodies bodies;
     std::uint64_t step = 0;
     double time = 0;
+    double dissipated = 0;  ///< the energy ledger
   };
-  [[nodiscard]] State state() const { return {b_, step_, time_}; }
+  [[nodiscard]] State state() const { return {b_, step_, time_, stats_.dissipated}; }
   /// Replaces the state; throws cascade::Error if it does not fit (other bodies or shapes).
   /// The forces are computed from it, or with `forces_from_state` taken from it (a World, whose
   /// bodies also feel forces this system does not compute).
@@ -245,6 +251,7 @@ class MeshSystem {
     double torque_a[3], torque_b[3];
     double elastic;
     double max_depth;
+    double dissipated;  // with the ledger
     std::uint32_t contacts;
   };
   std::vector<PairResult> results_;

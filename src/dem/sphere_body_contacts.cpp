@@ -238,6 +238,7 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   std::swap(previous_, contacts_);
   contacts_.clear();
   stats_ = Stats{0, 0, 0, stats_.dissipated};  // the ledger runs on
+  if (spheres.settings().energy_ledger) surface_power_.assign(bodies.bodies().size(), 0.0);  // keeps its capacity
   const std::size_t n = spheres.owned_count();
   double r_max = 0;
   const Particles& p = spheres.particles();
@@ -321,7 +322,8 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
     const Vec3 lever_b = sub(c.point, xb);
     const Vec3 spin_b = cross(wb, lever_b);
     Vec3 vb{rb.vx[c.body] + spin_b[0], rb.vy[c.body] + spin_b[1], rb.vz[c.body] + spin_b[2]};
-    if (bodies.has_surface_velocity(c.body)) vb = add(vb, bodies.surface_velocity(c.body, c.normal));  // a belt
+    Vec3 belt{0, 0, 0};
+    if (bodies.has_surface_velocity(c.body)) vb = add(vb, belt = bodies.surface_velocity(c.body, c.normal));  // a belt
     const double r = p.radius[s];
     const Vec3 ws{p.wx[s], p.wy[s], p.wz[s]};
     const Vec3 spin_s = cross(ws, {r * c.normal[0], r * c.normal[1], r * c.normal[2]});
@@ -347,7 +349,10 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
     const Vec3 on_body{-out.force.x, -out.force.y, -out.force.z};
     const Vec3 moment = cross(lever_b, on_body);
     bodies.add_force(c.body, on_body, {moment[0] + out.torque_b.x, moment[1] + out.torque_b.y, moment[2] + out.torque_b.z});
-    if (ledger) stats_.dissipated += out.dissipated;  // in the contacts' order: by ids
+    if (ledger) {
+      stats_.dissipated += out.dissipated;  // in the contacts' order: by ids
+      surface_power_[c.body] += out.force.x * belt[0] + out.force.y * belt[1] + out.force.z * belt[2];
+    }
     if (!(c.overlap > 0.0)) continue;  // apart (a bridge, a neck): not counted as a contact
     ++stats_.contacts;
     stats_.max_overlap = std::max(stats_.max_overlap, c.overlap);

@@ -63,19 +63,21 @@ void World::step() {
   const double dt = spheres_.settings().dt;
   for (std::size_t i = 0; i < wall_work_.size(); ++i) {
     if (bodies_.bodies().inv_mass[i] > 0.0) continue;  // a free body: its motion is not prescribed
-    const double now = bodies_.power(i);
+    const double now = wall_power(i);
     wall_work_[i] += 0.5 * (wall_power_[i] + now) * dt;
     wall_power_[i] = now;
   }
 }
 
+double World::wall_power(std::size_t i) const { return bodies_.power(i) + coupling_.surface_power(i); }
+
 void World::start_ledger() {
   if (!spheres_.settings().energy_ledger) return;
   const std::size_t n = bodies_.bodies().size();
-  wall_work_.resize(n, 0.0);
+  wall_work_.assign(n, 0.0);
   wall_power_.assign(n, 0.0);
   for (std::size_t i = 0; i < n; ++i)
-    if (!(bodies_.bodies().inv_mass[i] > 0.0)) wall_power_[i] = bodies_.power(i);
+    if (!(bodies_.bodies().inv_mass[i] > 0.0)) wall_power_[i] = wall_power(i);
 }
 
 double World::critical_time_step() const {
@@ -102,13 +104,22 @@ void World::restore(State st) {
   bodies_.restore(std::move(st.bodies), true);
   coupling_.restore(std::move(st.contacts), st.coupling_dissipated);
   if (!spheres_.settings().energy_ledger) return;
-  if (!st.wall_work.empty() && st.wall_work.size() != bodies_.bodies().size())
+  const std::size_t n = bodies_.bodies().size();
+  if (st.wall_work.empty() && st.wall_power.empty()) {  // written without the ledger: it starts here
+    wall_work_.assign(n, 0.0);
+    wall_power_.assign(n, 0.0);
+    for (std::size_t i = 0; i < n; ++i)  // (a belt's part of the restored step is not known)
+      if (!(bodies_.bodies().inv_mass[i] > 0.0)) wall_power_[i] = bodies_.power(i);
+    return;
+  }
+  if (st.wall_work.size() != n || st.wall_power.size() != n)
     throw Error("checkpoint: the wall work is kept for " + std::to_string(st.wall_work.size()) + " bodies, the world has " +
-                std::to_string(bodies_.bodies().size()));
-  for (double w : st.wall_work)
-    if (!std::isfinite(w)) throw Error("checkpoint: a wall's work is not a finite number");
+                std::to_string(n));
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(st.wall_work[i]) || !std::isfinite(st.wall_power[i]))
+      throw Error("checkpoint: a wall's work or power is not a finite number");
   wall_work_ = std::move(st.wall_work);
-  start_ledger();  // the power of the restored forces: the step that wrote them
+  wall_power_ = std::move(st.wall_power);
 }
 
 }  // namespace cascade

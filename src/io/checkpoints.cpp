@@ -367,6 +367,7 @@ std::string write_world_checkpoint(const std::string& dir, const World::State& s
     w.value(st.bodies.dissipated);
     w.value(st.coupling_dissipated);
     w.array(st.wall_work);
+    w.array(st.wall_power);
   }, kWorldVersion);
 }
 
@@ -403,6 +404,7 @@ World::State read_world_checkpoint(const std::string& path, const World& world, 
       st.bodies.dissipated = r.value<double>();
       st.coupling_dissipated = r.value<double>();
       r.array(st.wall_work);
+      r.array(st.wall_power);
     }
     return st;
   }, kWorldVersion, 1);

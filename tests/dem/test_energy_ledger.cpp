@@ -199,6 +199,40 @@ TEST(EnergyLedger, APaddlesWorkIsTheChangeOfEnergyPlusTheDissipation) {
   EXPECT_EQ(std::bit_cast<std::uint64_t>(resumed.wall_work(0)), std::bit_cast<std::uint64_t>(work));
 }
 
+// A sphere dropped on a conveyor belt (a mesh wall whose surface moves at U, its triangles
+// still): it slides until it rolls at 2U/7; the belt's work (its surface velocity's Σ F·u) is
+// the sphere's energy gained plus what the sliding dissipated — half and half.
+TEST(EnergyLedger, ABeltsWorkIsTheEnergyGainedPlusTheSliding) {
+  const double r = 0.01, U = 0.5, dt = 2e-5;
+  Material rubber = glass(0.3, 0.4);
+  rubber.density = 1200, rubber.youngs_modulus = 1e7, rubber.poisson_ratio = 0.4;
+  WorldDef def;
+  def.spheres.dt = dt;
+  def.spheres.gravity = {0, 0, -9.81};
+  def.spheres.materials = {rubber};
+  def.spheres.domain = {{-1, -1, -0.1}, {1, 1, 1}};
+  def.spheres.energy_ledger = true;
+  def.particles.add(0, r, rubber, 0, {0, 0, r - 5e-7}, {0, 0, 0}, {0, 0, 0});
+  def.bodies.dt = dt;
+  def.bodies.gravity = def.spheres.gravity;
+  def.bodies.materials = def.spheres.materials;
+  def.bodies.domain = def.spheres.domain;
+  WallMotion belt;
+  belt.surface_velocity = {U, 0, 0};
+  def.bodies.wall_motions = {{1, belt}};
+  const geometry::TriangleMesh plate{{{-0.5, -0.5, 0}, {0.5, -0.5, 0}, {0.5, 0.5, 0}, {-0.5, 0.5, 0}}, {{0, 1, 2}, {0, 2, 3}}};
+  def.shapes = {MeshShape::boundary("belt", plate, 0)};
+  def.rigid_bodies.add(1, def.shapes[0], 0, &def.bodies.materials[0], 0, {0, 0, 0}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  World world(std::move(def));
+  const double start = energy(world.stats());
+  for (int k = 0; k < 5000; ++k) world.step();  // 0.1 s: rolling after about 36 ms
+  const DemStats end = world.stats();
+  const double work = world.wall_work(0), gained = energy(end) - start;
+  EXPECT_NEAR(world.spheres().particles().vx[0], 2.0 * U / 7.0, 0.01 * U) << "rolling";
+  EXPECT_NEAR(gained, 0.5 * work, 0.02 * work) << "a sliding start spends as much as it gives";
+  EXPECT_NEAR(gained + end.dissipated, work, 0.01 * work);
+}
+
 TEST(EnergyLedger, OffItCountsNothing) {
   DemSettings s = box_settings(0.1, 2e-7, glass(0.5, 0.3));
   s.energy_ledger = false;

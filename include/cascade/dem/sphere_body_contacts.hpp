@@ -44,6 +44,11 @@ class SphereBodyContacts {
     double dissipated = 0;  ///< since the run began, with the spheres' energy ledger [J]
   };
   [[nodiscard]] Stats stats() const { return stats_; }
+  /// With the energy ledger: the power body i's surface velocity (a belt) delivered to the
+  /// spheres in the last add_forces, Σ F·u over its contacts [W] (MeshSystem::power leaves it out).
+  [[nodiscard]] double surface_power(std::size_t body) const {
+    return body < surface_power_.size() ? surface_power_[body] : 0.0;
+  }
 
   /// The springs are the whole state (checkpoints): restoring the contacts of a state continues
   /// a run bit for bit; `dissipated`: the ledger's value then. Throws cascade::Error for a
@@ -107,6 +112,7 @@ class SphereBodyContacts {
   std::vector<Found> merged_;                    // all workers', sorted
   std::vector<Contact> contacts_, previous_;     // this step's and the last step's, sorted
   Stats stats_;
+  std::vector<double> surface_power_;  // per body, with the ledger
 };
 
 }  // namespace cascade

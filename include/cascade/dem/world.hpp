@@ -58,8 +58,9 @@ class World {
   /// dissipated: the spheres' contacts and the sphere–body contacts, with the energy ledger).
   [[nodiscard]] DemStats stats() const;
   /// With the energy ledger (the spheres' settings): the work body i's prescribed motion has
-  /// done on what touches it since the run began [J] — the power −(F·v + T·ω) summed over the
-  /// steps by the trapezoid rule; 0 for a body that is not a wall, and without the ledger.
+  /// done on what touches it since the run began [J] — the power −(F·v + T·ω), and a belt's
+  /// Σ F·u (SphereBodyContacts::surface_power), summed over the steps by the trapezoid rule; 0
+  /// for a body that is not a wall, and without the ledger.
   [[nodiscard]] double wall_work(std::size_t body) const { return body < wall_work_.size() ? wall_work_[body] : 0.0; }
 
   /// Everything a restart needs: restoring it continues the run bit for bit.
@@ -70,10 +71,11 @@ class World {
     std::vector<SphereBodyContacts::Contact> contacts;
     double coupling_dissipated = 0;  ///< the sphere–body contacts' part of the ledger
     std::vector<double> wall_work;   ///< per body (wall_work), with the ledger
+    std::vector<double> wall_power;  ///< per body, the power at this step (the next trapezoid's start)
   };
   [[nodiscard]] State state() const {
     return {spheres_.step_count(), spheres_.state(), bodies_.state(), coupling_.contacts(), coupling_.stats().dissipated,
-            wall_work_};
+            wall_work_, wall_power_};
   }
   /// Throws cascade::Error if the state does not fit this world.
   void restore(State state);
@@ -86,6 +88,7 @@ class World {
   // The ledger's wall work: per body, the work so far and the power at the last step.
   std::vector<double> wall_work_, wall_power_;
   void start_ledger();  // wall_power_ from the current forces
+  [[nodiscard]] double wall_power(std::size_t body) const;  // the ledger's: the motion's and a belt's
 };
 
 }  // namespace cascade

@@ -1,4 +1,4 @@
-// DemSystem: particles added and removed, walls and materials changed between steps (insertion,
+// DemEngine (the sphere DEM behind DemSystem): particles added and removed, walls and materials changed between steps (insertion,
 // outlets, staged runs).
 #include <algorithm>
 #include <cmath>
@@ -6,20 +6,20 @@
 #include <string>
 
 #include "cascade/core/error.hpp"
-#include "cascade/dem/dem_system.hpp"
+#include "dem_engine.hpp"
 #include "dem_system_detail.hpp"
 
 namespace cascade {
 
 using dem_detail::check_material;
 
-std::size_t DemSystem::all_processes(std::size_t count) const {
+std::size_t DemEngine::all_processes(std::size_t count) const {
   double v[1] = {double(count)};
   if (halo_) halo_->sum(v);
   return static_cast<std::size_t>(v[0]);
 }
 
-void DemSystem::add_particles(const Particles& added) {
+void DemEngine::add_particles(const Particles& added) {
   // With a halo every process calls this at the same boundary (with the new particles it owns,
   // perhaps none): the lists are rebuilt together.
   if (added.size() == 0 && !halo_) return;
@@ -70,7 +70,7 @@ void DemSystem::add_particles(const Particles& added) {
   rebuild(true);
 }
 
-void DemSystem::remove_particles(std::span<const std::uint32_t> ids) {
+void DemEngine::remove_particles(std::span<const std::uint32_t> ids) {
   // With a halo every process calls this at the same boundary (with the ids it owns, perhaps
   // none): the lists are rebuilt together.
   if (ids.empty() && !halo_) return;
@@ -97,7 +97,7 @@ void DemSystem::remove_particles(std::span<const std::uint32_t> ids) {
   rebuild(true);
 }
 
-void DemSystem::set_wall_active(std::size_t wall, bool active) {
+void DemEngine::set_wall_active(std::size_t wall, bool active) {
   if (wall >= s_.walls.size()) throw Error("no plane wall " + std::to_string(wall));
   if ((wall_active_[wall] != 0) == active) return;
   keep_history();
@@ -105,7 +105,7 @@ void DemSystem::set_wall_active(std::size_t wall, bool active) {
   rebuild(true);  // the wall candidates without it (its springs are not carried) or with it
 }
 
-void DemSystem::set_material(std::size_t index, const Material& m) {
+void DemEngine::set_material(std::size_t index, const Material& m) {
   if (index >= s_.materials.size()) throw Error("no material " + std::to_string(index));
   const Material& old = s_.materials[index];
   if (m.density != old.density || m.youngs_modulus != old.youngs_modulus || m.poisson_ratio != old.poisson_ratio)

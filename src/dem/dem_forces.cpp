@@ -1,5 +1,5 @@
-// DemSystem: the force pass (spatial strategy: list entries in batches for the SIMD law, shares for the partners; pairs strategy: each pair once, then summed) and wall contacts.
-#include "cascade/dem/dem_system.hpp"
+// DemEngine (the sphere DEM behind DemSystem): the force pass (spatial strategy: list entries in batches for the SIMD law, shares for the partners; pairs strategy: each pair once, then summed) and wall contacts.
+#include "dem_engine.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -52,7 +52,7 @@ struct ContactArrays {
 
 }  // namespace
 
-void DemSystem::wall_contacts(std::size_t i, double* f, double* t) {
+void DemEngine::wall_contacts(std::size_t i, double* f, double* t) {
   const Particles& p = p_;
   const double ri = p.radius[i];
   for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
@@ -77,14 +77,14 @@ void DemSystem::wall_contacts(std::size_t i, double* f, double* t) {
   }
 }
 
-dem_detail::ContactSources DemSystem::contact_sources() {
+dem_detail::ContactSources DemEngine::contact_sources() {
   const Particles& p = p_;
   return {p.vx.data(), p.vy.data(), p.vz.data(), p.wx.data(), p.wy.data(), p.wz.data(), p.radius.data(),
           p.inv_mass.data(), p.inv_inertia.data(), p.material.data(), coefficients_.data(),
           static_cast<std::int32_t>(nm_ + 1), xi_.data()};
 }
 
-void DemSystem::init_forces(std::size_t b, std::size_t e) {
+void DemEngine::init_forces(std::size_t b, std::size_t e) {
   // The start of each owned particle's sums (then its row, then the shares), so that the entry
   // pass only adds: zero (which the first half kick already left, once it has read the forces),
   // then the walls of the few particles near one. Gravity is the kick's.
@@ -106,7 +106,7 @@ void DemSystem::init_forces(std::size_t b, std::size_t e) {
 }
 
 template <ContactLaw kLaw>
-void DemSystem::batched_wall_contacts(std::size_t b, std::size_t e) {
+void DemEngine::batched_wall_contacts(std::size_t b, std::size_t e) {
   // The wall candidates of the particles near a wall in [b, e): the overlap test here, the
   // touching ones in batches for the SIMD law (contact_batch.hpp); each particle's walls are
   // added in candidate order, as wall_contacts adds them.
@@ -165,7 +165,7 @@ void DemSystem::batched_wall_contacts(std::size_t b, std::size_t e) {
 }
 
 template <bool kOwnedRows>
-std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
+std::size_t DemEngine::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
   // The law, the periodic wrap and the liquid bridges' reach as template arguments: the hot
   // loop tests none of them.
   constexpr ContactLaw kHertz = ContactLaw::kHertzMindlin, kLinear = ContactLaw::kLinear;
@@ -184,7 +184,7 @@ std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& p
 }
 
 template <bool kOwnedRows, ContactLaw kLaw, bool kWrap, bool kBridges>
-std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
+std::size_t DemEngine::scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end) {
   // The hot loop of a DEM step, over list entries rather than rows: no row-length branch, and
   // most entries, which do not touch, cost only the distance test. Touching entries wait in a
   // batch for the SIMD contact kernel (contact_batch.hpp), then add to their owners' sums in
@@ -248,7 +248,7 @@ std::size_t DemSystem::scan_entries(std::size_t b, std::size_t e, std::size_t& p
 }
 
 template <bool kOwnedRows, ContactLaw kLaw>
-void DemSystem::contact_batch(dem_detail::ContactBatch& b) {
+void DemEngine::contact_batch(dem_detail::ContactBatch& b) {
   // The law on every lane, then in lane (= entry) order: the owner's sums, the partner's share.
   const int count = b.count;
   if (count == 0) return;
@@ -298,7 +298,7 @@ void DemSystem::contact_batch(dem_detail::ContactBatch& b) {
   b.count = 0;
 }
 
-void DemSystem::add_shares(std::size_t b, std::size_t e) {
+void DemEngine::add_shares(std::size_t b, std::size_t e) {
   // After every row: the shares of the pairs this particle is the partner of, by owner id
   // (kSpringSet now says exactly which entries touch).
   const std::uint32_t* __restrict rev_begin = rev_begin_.data();
@@ -328,14 +328,14 @@ void DemSystem::add_shares(std::size_t b, std::size_t e) {
   }
 }
 
-void DemSystem::add_to_ledger() {
+void DemEngine::add_to_ledger() {
   if (!s_.energy_ledger) return;
   double sum = 0;  // in slot order, one thread: the same on any thread count
   for (std::size_t i = 0; i < n_own_; ++i) sum += step_dissipated_[i];
   dissipated_ += sum;
 }
 
-void DemSystem::compute_forces() {
+void DemEngine::compute_forces() {
   const std::size_t n_own = n_own_, n = p_.size();  // rows: the owned, then the ghosts (with a halo)
   if (s_.energy_ledger && step_dissipated_.size() < n_own) resize_with_slack(step_dissipated_, n_own);  // after growth only
   if (s_.strategy == ForceStrategy::kPairs) {
@@ -395,7 +395,7 @@ void DemSystem::compute_forces() {
   force_chunks_.rebalance();
 }
 
-void DemSystem::pair_strategy_forces() {
+void DemEngine::pair_strategy_forces() {
   // Each pair once: both sides' force and torque into the entry (the partner's exactly what its
   // own evaluation would give), then per particle the same sums as the spatial strategy, in
   // the same order. Without a halo (refused for this strategy): every slot is owned.
@@ -453,12 +453,12 @@ void DemSystem::pair_strategy_forces() {
   });
 }
 
-void DemSystem::prepare_pair_strategy() {
+void DemEngine::prepare_pair_strategy() {
   if (s_.strategy != ForceStrategy::kPairs) return;
   resize_with_slack(entry_force_, 12 * list_.entries());
 }
 
-std::vector<DemSystem::ContactRecord> DemSystem::contact_records(bool walls_only) const {
+std::vector<DemEngine::ContactRecord> DemEngine::contact_records(bool walls_only) const {
   std::vector<ContactRecord> out;
   const Particles& p = p_;
   const ContactArrays arrays(p);

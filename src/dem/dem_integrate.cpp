@@ -1,5 +1,5 @@
-// DemSystem: velocity Verlet (the fused kick passes, drift, domain and blow-up checks) and the step phases.
-#include "cascade/dem/dem_system.hpp"
+// DemEngine (the sphere DEM behind DemSystem): velocity Verlet (the fused kick passes, drift, domain and blow-up checks) and the step phases.
+#include "dem_engine.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -23,19 +23,19 @@ namespace cascade {
 
 using namespace dem_detail;
 
-void DemSystem::step() { advance(1); }
+void DemEngine::step() { advance(1); }
 
-void DemSystem::start_step() {
+void DemEngine::start_step() {
   kick_and_drift(false);
   compute_forces();
 }
 
-void DemSystem::finish_step() {
+void DemEngine::finish_step() {
   const std::size_t bad = kick_pass<true, false>();
   throw_if_blown_up(bad);
 }
 
-void DemSystem::advance(std::uint64_t steps) {
+void DemEngine::advance(std::uint64_t steps) {
   for (std::uint64_t s = 0; s < steps; ++s) {
     kick_and_drift(s > 0);
     compute_forces();
@@ -48,7 +48,7 @@ void DemSystem::advance(std::uint64_t steps) {
 }
 
 template <bool kSecondHalf, bool kFirstHalf, bool kWrap>
-void DemSystem::kick_range(std::size_t b, std::size_t e, double& max_move2, std::size_t& blown, std::size_t& outside) {
+void DemEngine::kick_range(std::size_t b, std::size_t e, double& max_move2, std::size_t& blown, std::size_t& outside) {
   // One restrict pointer per array and no branch in the loop, so that it vectorises: it
   // streams the whole state once per step.
   const std::size_t n = n_own_;
@@ -134,7 +134,7 @@ void DemSystem::kick_range(std::size_t b, std::size_t e, double& max_move2, std:
 }
 
 template <bool kSecondHalf, bool kFirstHalf>
-std::size_t DemSystem::kick_pass(double* max_move2_out, std::size_t* outside_out) {
+std::size_t DemEngine::kick_pass(double* max_move2_out, std::size_t* outside_out) {
   // After a rebuild: other slots, perhaps other particles (migration), perhaps moved arrays;
   // kick_range reads everything afresh.
   const std::size_t n = n_own_;
@@ -169,7 +169,7 @@ std::size_t DemSystem::kick_pass(double* max_move2_out, std::size_t* outside_out
   return blown;
 }
 
-void DemSystem::kick_and_drift(bool finish_previous) {
+void DemEngine::kick_and_drift(bool finish_previous) {
   double max_move2 = 0.0;
   std::size_t bad = n_own_;
   if (finish_previous) {
@@ -198,7 +198,7 @@ void DemSystem::kick_and_drift(bool finish_previous) {
   }
 }
 
-void DemSystem::throw_if_blown_up(std::size_t bad) const {
+void DemEngine::throw_if_blown_up(std::size_t bad) const {
   const Particles& p = p_;
   if (const std::uint64_t who = first_bad(bad); who != kNone) {
     if (bad >= n_own_ || p.id[bad] != who)
@@ -210,7 +210,7 @@ void DemSystem::throw_if_blown_up(std::size_t bad) const {
   }
 }
 
-std::uint64_t DemSystem::first_bad(std::size_t bad) const {
+std::uint64_t DemEngine::first_bad(std::size_t bad) const {
   // Without a halo: the slot's id. With one: the smallest such id of any process, so that every
   // process stops at the same step with the same particle.
   const std::uint64_t mine = bad < n_own_ ? p_.id[bad] : kNone;

@@ -1,5 +1,5 @@
-// DemSystem: the neighbour-list rebuild (exchange, reorder into grid order, the half list and its reverse, wall candidates, springs carried over by id).
-#include "cascade/dem/dem_system.hpp"
+// DemEngine (the sphere DEM behind DemSystem): the neighbour-list rebuild (exchange, reorder into grid order, the half list and its reverse, wall candidates, springs carried over by id).
+#include "dem_engine.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -23,7 +23,7 @@ namespace cascade {
 
 using namespace dem_detail;
 
-void DemSystem::keep_history() {
+void DemEngine::keep_history() {
   // The springs that are set (contacts), one compact row per owned slot: particle partners by
   // id (each spring as the pair's owner, the lower id, sees it, in the rows of both particles:
   // whichever of them a process owns after the rebuild finds it), then walls tagged
@@ -37,7 +37,7 @@ void DemSystem::keep_history() {
   }
 }
 
-void DemSystem::broadphase_positions() {
+void DemEngine::broadphase_positions() {
   // Ghosts keep their wrapped positions (the forces take the minimum image, as one process
   // does); the broad phase sees the image nearest this sub-domain on the periodic axes that
   // are split between processes.
@@ -58,7 +58,7 @@ void DemSystem::broadphase_positions() {
   }
 }
 
-void DemSystem::rebuild(bool carry) {
+void DemEngine::rebuild(bool carry) {
   const std::size_t nw = s_.walls.size();
   // The old spring of the particle now in slot i (it was at index o) with `key`, or none.
   auto carried = [&](std::uint32_t o, std::uint32_t key, double* xi) {

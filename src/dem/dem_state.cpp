@@ -1,5 +1,5 @@
-// DemSystem: the complete state in id order (gathered over processes) and its restore.
-#include "cascade/dem/dem_system.hpp"
+// DemEngine (the sphere DEM behind DemSystem): the complete state in id order (gathered over processes) and its restore.
+#include "dem_engine.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -24,7 +24,7 @@ namespace cascade {
 
 using namespace dem_detail;
 
-DemSystem::State DemSystem::state() const { return gather_state(); }
+DemEngine::State DemEngine::state() const { return gather_state(); }
 
 std::size_t DemSystem::LocalState::record_length(std::span<const double> r, std::size_t at) {
   // Counts are checked against what is left before they are used: a damaged file gives 0.
@@ -42,7 +42,7 @@ std::size_t DemSystem::LocalState::record_length(std::span<const double> r, std:
   return q <= r.size() ? q - at : 0;
 }
 
-DemSystem::LocalState DemSystem::local_state() const {
+DemEngine::LocalState DemEngine::local_state() const {
   // Every owned particle as one record of doubles (ids and counts are exact in a double), in
   // id order whatever the storage order: equal states give equal files.
   std::vector<std::uint32_t> order(n_own_);
@@ -77,7 +77,7 @@ DemSystem::LocalState DemSystem::local_state() const {
   return st;
 }
 
-DemSystem::State DemSystem::owned_particles() const {
+DemEngine::State DemEngine::owned_particles() const {
   std::vector<std::uint32_t> order(n_own_);
   for (std::size_t i = 0; i < n_own_; ++i) order[i] = static_cast<std::uint32_t>(i);
   std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return p_.id[a] < p_.id[b]; });
@@ -88,7 +88,7 @@ DemSystem::State DemSystem::owned_particles() const {
   return st;
 }
 
-DemSystem::State DemSystem::gather_state() const {
+DemEngine::State DemEngine::gather_state() const {
   // The state in id order, whatever the storage order and the process count: checkpoints and
   // frames of equal states are equal files. The records of every process, on the first.
   using L = LocalState;
@@ -141,7 +141,7 @@ DemSystem::State DemSystem::gather_state() const {
   return st;
 }
 
-void DemSystem::restore(State st) {
+void DemEngine::restore(State st) {
   const std::size_t n = st.particles.size();
   if (st.nbr_begin.size() != n + 1 || !valid_row_starts(st.nbr_begin, st.nbr.size()) ||
       st.xi.size() != 3 * st.nbr.size() || st.wall_begin.size() != n + 1 ||
@@ -173,7 +173,7 @@ void DemSystem::restore(State st) {
   restore(std::move(local));
 }
 
-void DemSystem::restore(LocalState st) {
+void DemEngine::restore(LocalState st) {
   using L = LocalState;
   const std::vector<double>& r = st.records;
   // The records: their layout, and every value a number the system can take.

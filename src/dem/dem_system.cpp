@@ -1,5 +1,5 @@
-// DemSystem: construction and the checks of a scene's particles and walls, statistics.
-#include "cascade/dem/dem_system.hpp"
+// DemEngine (the sphere DEM behind DemSystem): construction and the checks of a scene's particles and walls, statistics.
+#include "dem_engine.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -56,7 +56,7 @@ void Particles::truncate(std::size_t n) {
   material.resize(n);
 }
 
-DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
+DemEngine::DemEngine(DemSettings settings, Particles particles, Halo* halo)
     : s_(std::move(settings)), p_(std::move(particles)), halo_(halo) {
   if (halo_ && s_.strategy == ForceStrategy::kPairs)
     throw Error("[parallel] strategy = \"pairs\" needs the whole neighbour list in one process; use \"spatial\" "
@@ -150,7 +150,7 @@ DemSystem::DemSystem(DemSettings settings, Particles particles, Halo* halo)
   finish_forces();
 }
 
-void DemSystem::give_back_shares() {
+void DemEngine::give_back_shares() {
   // The share store after a peak of contacts (an impact) holds far more than the pile now
   // needs: past twice the most any step since the last look took, it is given back (the
   // factor two keeps a steady pile from giving back and taking again).
@@ -160,13 +160,13 @@ void DemSystem::give_back_shares() {
   steps_since_store_check_ = 0;
 }
 
-void DemSystem::finish_forces() {
+void DemEngine::finish_forces() {
   if (!shares_pending_) return;
   parallel_for(n_own_, [&](std::size_t b, std::size_t e, int) { add_shares(b, e); });
   shares_pending_ = false;
 }
 
-void DemSystem::compute_coefficients() {
+void DemEngine::compute_coefficients() {
   coefficients_.resize((nm_ + 1) * (nm_ + 1));
   any_extras_ = false;
   bridge_range_ = jkr_break_ = 0;
@@ -189,13 +189,13 @@ void DemSystem::compute_coefficients() {
   update_range();
 }
 
-void DemSystem::update_range() {
+void DemEngine::update_range() {
   // R* <= the largest radius (a sphere on a wall); a little over the break so that the step
   // that breaks the neck still sees the pair.
   range_ = std::max(bridge_range_, 1.01 * jkr_break_ * std::cbrt(max_radius_));
 }
 
-double DemSystem::critical_step_of(std::size_t i) const {
+double DemEngine::critical_step_of(std::size_t i) const {
   const Material& m = s_.materials[static_cast<std::size_t>(p_.material[i])];
   const double r = p_.radius[i], mass = 1.0 / p_.inv_mass[i];
   if (s_.law == ContactLaw::kHertzMindlin) return rayleigh_time_step(r, m);
@@ -205,7 +205,7 @@ double DemSystem::critical_step_of(std::size_t i) const {
   return std::min(std::sqrt(0.5 * mass / k_pp), std::sqrt(mass / k_pw));
 }
 
-void DemSystem::check_time_step() const {
+void DemEngine::check_time_step() const {
   if (s_.dt > 0.3 * dt_critical_ && !s_.allow_large_dt) {
     char buf[256];
     std::snprintf(buf, sizeof buf,
@@ -217,7 +217,7 @@ void DemSystem::check_time_step() const {
   }
 }
 
-void DemSystem::check_particles() const {
+void DemEngine::check_particles() const {
   const std::size_t n = p_.size();
   for (std::size_t i = 0; i < n; ++i) {
     const std::string who = "particle " + std::to_string(p_.id[i]);
@@ -246,7 +246,7 @@ void DemSystem::check_particles() const {
   if (twin != ids.end()) throw Error("particle " + std::to_string(*twin) + ": the id is given to two particles");
 }
 
-void DemSystem::check_walls_at_start() const {
+void DemEngine::check_walls_at_start() const {
   // A particle behind a plane, or deep in one, is a mistake in the scene: left to run it is
   // launched at tens of m/s, or leaves the domain with no hint. A touch (a lattice laid on
   // the floor, a pile restarted) is fine: up to kStartOverlap of the radius.
@@ -276,7 +276,7 @@ void DemSystem::check_walls_at_start() const {
 }
 
 
-DemStats DemSystem::stats() const {
+DemStats DemEngine::stats() const {
   DemStats st;
   const std::size_t n = n_own_;
   for (std::size_t i = 0; i < n; ++i) {
@@ -319,7 +319,7 @@ DemStats DemSystem::stats() const {
   return st;
 }
 
-std::size_t DemSystem::memory_bytes() const {
+std::size_t DemEngine::memory_bytes() const {
   std::size_t doubles = kParticleArrays.size() * p_.x.capacity() + xi_.capacity() + wall_xi_.capacity();
   // Everything the system holds, scratch for rebuilds included.
   doubles += hist_.xi.capacity() + scratch_.capacity() + entry_force_.capacity() + shares_.capacity() + step_dissipated_.capacity() +

@@ -1,5 +1,5 @@
 #pragma once
-/// \file What the files of DemSystem (dem_system, dem_rebuild, dem_forces, dem_integrate,
+/// \file What the files of DemEngine (dem_system, dem_rebuild, dem_forces, dem_integrate,
 /// dem_state .cpp) share: the neighbour-list entry's flag bit, the share store's constants and
 /// the scalar contact law. Internal to src/dem.
 

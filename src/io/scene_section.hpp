@@ -18,6 +18,7 @@
 
 #include "cascade/core/math.hpp"
 #include "cascade/core/error.hpp"
+#include "cascade/core/random.hpp"
 #include "cascade/geometry/shapes.hpp"
 #include "cascade/io/scene.hpp"
 #include "cascade/grid/uniform_grid.hpp"
@@ -164,6 +165,35 @@ struct MeshWall {
   std::string name;
   std::size_t line;
 };
+
+// Where a particle came from, for overlap messages: its table's line and kind.
+struct Origin {
+  std::size_t line;
+  std::string what;
+};
+
+// What the particle tables leave for the assembly: per particle its table (for messages), its
+// shape (-1: a sphere), orientation, and whether the sphere overlap check applies (not to
+// explicit mesh particles, which may sit closer than their bounding spheres: the mesh system
+// checks them exactly).
+struct ParticleOrigins {
+  std::vector<Origin> tables;           // each particle table once
+  std::vector<std::uint32_t> table_of;  // per kept particle, its index in `tables`
+  bool any_sphere = false;              // on any process
+  std::vector<int> shape_of;
+  std::vector<std::array<double, 4>> orientation_of;
+  std::vector<bool> sphere_checked;
+};
+
+/// A uniformly random rotation (Shoemake 1992).
+std::array<double, 4> random_rotation(Random& rng);
+/// A [[shapes]] table: a closed mesh from a file or a generator, with its margin.
+MeshShape parse_shape(const Section& sh, const std::string& base_dir, std::uint64_t scene_seed,
+                      const std::vector<MeshShape>& earlier);
+/// [[shapes]], [[particles]] and [[generate]] (src/io/particles_scene.cpp): the shapes and the
+/// particles this process keeps (`share_of`) into the scene, and where each came from.
+ParticleOrigins parse_particles(const toml::table& root, std::string_view file, const std::string& base_dir,
+                                const ShareOf& share_of, Scene& scene);
 
 /// [[walls]] (src/io/walls_scene.cpp): planes and boxes into the settings, every table's name
 /// into `refs`; the mesh walls returned (they become fixed bodies when the groups are assembled).

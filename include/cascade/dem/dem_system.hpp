@@ -5,6 +5,7 @@
 /// any process count). See docs/dem.md.
 
 #include <array>
+#include <memory>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -15,22 +16,13 @@
 #include "cascade/core/math.hpp"
 #include "cascade/core/wall.hpp"
 #include "cascade/core/aligned_vector.hpp"
-#include "cascade/core/balanced_chunks.hpp"
 #include "cascade/dem/contact_law.hpp"
 #include "cascade/dem/halo.hpp"
-#include "cascade/grid/multilevel_grid.hpp"
-#include "cascade/grid/neighbor_list.hpp"
-#include "cascade/grid/neighbor_pairs.hpp"
-#include "cascade/grid/uniform_grid.hpp"
+#include "cascade/grid/neighbor_pairs.hpp"  // BroadPhase
 
 namespace cascade {
 
-namespace dem_detail {
-struct ContactBatch;
-struct ContactSources;
-}
-
-
+class DemEngine;
 
 /// How the force loop runs in parallel (seed 001 compares the two). Each pair is evaluated once,
 /// by its lower id. Over space: each worker takes a run of particles in grid order and the list
@@ -124,6 +116,11 @@ class DemSystem {
   /// docs/parallel.md) every process passes all particles and keeps those it owns; the halo
   /// must outlive the system.
   DemSystem(DemSettings settings, Particles particles, Halo* halo = nullptr);
+  DemSystem(const DemSystem& other);  ///< an independent copy (the same run from here)
+  DemSystem& operator=(const DemSystem& other);
+  DemSystem(DemSystem&&) noexcept;
+  DemSystem& operator=(DemSystem&&) noexcept;
+  ~DemSystem();
 
   /// Advances one time step. Throws cascade::Error naming the particle and the step when a
   /// particle leaves a non-periodic domain or blows up (NaN, speed above max_speed).
@@ -146,23 +143,21 @@ class DemSystem {
   struct ForceArrays {
     double *fx, *fy, *fz, *tx, *ty, *tz;
   };
-  [[nodiscard]] ForceArrays coupled_forces() {
-    return {p_.fx.data(), p_.fy.data(), p_.fz.data(), p_.tx.data(), p_.ty.data(), p_.tz.data()};
-  }
+  [[nodiscard]] ForceArrays coupled_forces();
 
   /// The owned particles come first (owned_count()); with a halo, ghost copies follow.
-  [[nodiscard]] const Particles& particles() const { return p_; }
-  [[nodiscard]] std::size_t owned_count() const { return n_own_; }
+  [[nodiscard]] const Particles& particles() const;
+  [[nodiscard]] std::size_t owned_count() const;
   /// The decomposition this system runs in (nullptr: one process).
-  [[nodiscard]] Halo* halo() const { return halo_; }
-  [[nodiscard]] const DemSettings& settings() const { return s_; }
-  [[nodiscard]] std::uint64_t step_count() const { return step_; }
-  [[nodiscard]] double time() const { return time_; }
+  [[nodiscard]] Halo* halo() const;
+  [[nodiscard]] const DemSettings& settings() const;
+  [[nodiscard]] std::uint64_t step_count() const;
+  [[nodiscard]] double time() const;
   /// Over all processes (collective with a halo).
   [[nodiscard]] DemStats stats() const;
   /// Smallest critical time step over particles and pairs (Rayleigh for Hertz, sqrt(m*/k) for
   /// the linear law).
-  [[nodiscard]] double critical_time_step() const { return dt_critical_; }
+  [[nodiscard]] double critical_time_step() const;
   /// The sphere that would sink deepest into a rigid floor under its own weight (Hertz or the
   /// linear law, with this run's gravity), as a fraction of its radius, and its id: a large
   /// value means implausible material data (E = 70 Pa for aluminium), worth a warning.
@@ -170,19 +165,17 @@ class DemSystem {
     double fraction = 0;
     std::uint32_t id = 0;
   };
-  [[nodiscard]] RestOverlap rest_overlap() const { return rest_overlap_; }
+  [[nodiscard]] RestOverlap rest_overlap() const;
   /// The contact coefficients of materials a and b (b < 0: a rigid body without material), as
   /// every contact of this system uses them (and contacts with other groups too).
-  [[nodiscard]] const PairCoefficients& contact_coefficients(int a, int b) const {
-    return coefficients(a, b < 0 ? static_cast<int>(nm_) : b);
-  }
+  [[nodiscard]] const PairCoefficients& contact_coefficients(int a, int b) const;
   /// Neighbour-list rebuilds so far.
-  [[nodiscard]] std::uint64_t rebuilds() const { return rebuilds_; }
+  [[nodiscard]] std::uint64_t rebuilds() const;
   /// Changes at every rebuild (storage order, particles in or out, a restore), never repeats:
   /// what a list kept by slot from the last rebuild is valid for.
-  [[nodiscard]] std::uint64_t list_version() const { return list_version_; }
+  [[nodiscard]] std::uint64_t list_version() const;
   /// The neighbour-list skin: no particle moves more than half of it between rebuilds.
-  [[nodiscard]] double skin() const { return skin_; }
+  [[nodiscard]] double skin() const;
   /// Bytes held by the particles, the grid, the neighbour list and the contact history.
   [[nodiscard]] std::size_t memory_bytes() const;
 
@@ -272,145 +265,21 @@ class DemSystem {
   [[nodiscard]] std::vector<ContactRecord> contact_records(bool walls_only = false) const;
   /// With a halo, the ghosts' positions, velocities and spins from their owners now (collective;
   /// the next step refreshes them anyway, so results do not change). Without, nothing.
-  void refresh_ghosts() {
-    if (halo_) halo_->refresh(p_);
-  }
+  void refresh_ghosts();
 
   /// Between steps (staged runs): gravity from now on; a plane wall taken out (inactive: no
   /// contacts, its springs dropped) or put back; a material's friction, restitution, rolling
   /// friction (its elastic constants and density stay: cascade::Error if they differ).
-  void set_gravity(const Vec3& g) { s_.gravity = g; }
+  void set_gravity(const Vec3& g);
   void set_wall_active(std::size_t wall, bool active);
-  [[nodiscard]] bool wall_active(std::size_t wall) const { return wall_active_[wall] != 0; }
+  [[nodiscard]] bool wall_active(std::size_t wall) const;
   /// How far apart two surfaces still interact (the longest liquid bridge's rupture distance;
   /// 0: only in contact).
-  [[nodiscard]] double interaction_range() const { return range_; }
+  [[nodiscard]] double interaction_range() const;
   void set_material(std::size_t index, const Material& m);
 
  private:
-  void check_particles() const;
-  [[nodiscard]] double critical_step_of(std::size_t slot) const;  // Rayleigh (Hertz) or sqrt(m*/k) (linear)
-  void check_time_step() const;  // dt against 0.3 of dt_critical_
-  void compute_coefficients();   // coefficients_, any_extras_ and range_ from the materials
-  void update_range();           // range_ from the materials and the largest radius
-  [[nodiscard]] std::size_t all_processes(std::size_t count) const;  // summed over the processes (collective)
-  void check_walls_at_start() const;  // no particle behind a plane wall or deep in one
-  void keep_history();     // the set springs of the owned particles into hist_, by partner id
-  void rebuild(bool carry);  // (exchange,) reorder, grid, neighbour list, hist_ carried over
-  void broadphase_positions();  // bx_, by_, bz_: ghosts moved to the periodic image nearest this sub-domain
-  [[nodiscard]] State gather_state() const;
-  [[nodiscard]] std::uint64_t first_bad(std::size_t bad) const;  // the id at slot bad (any process), or none
-  void compute_forces();   // forces and torques; advances the tangential springs by dt
-  // The kick passes: kSecondHalf the previous step's second half kick (returns the first slot
-  // that blew up, or n_own_), kFirstHalf this step's first half kick and drift (the largest
-  // squared move since the last rebuild, the first slot out of the domain).
-  template <bool kSecondHalf, bool kFirstHalf>
-  std::size_t kick_pass(double* max_move2 = nullptr, std::size_t* outside = nullptr);
-  template <bool kSecondHalf, bool kFirstHalf, bool kWrap>  // one worker's slots [b, e) of kick_pass
-  void kick_range(std::size_t b, std::size_t e, double& max_move2, std::size_t& blown, std::size_t& outside);
-  void kick_and_drift(bool finish_previous);  // a step up to the forces: the kicks, the drift, checks, rebuild or refresh
-  void throw_if_blown_up(std::size_t bad) const;  // collective with a halo
-  void prepare_pair_strategy();  // per-entry results of both sides (pairs strategy)
-  // The spatial strategy: init_forces starts the sums of owned rows [b, e) (walls);
-  // scan_entries adds list entries [b, e) (of owned rows, or of ghost rows, which only hand out
-  // shares) and returns e, or the entry it stopped at when the share store was full.
-  void init_forces(std::size_t b, std::size_t e);
-  template <bool kOwnedRows>
-  std::size_t scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end);  // [pos, end): the worker's block of shares
-  template <bool kOwnedRows, ContactLaw kLaw, bool kWrap, bool kBridges>  // the scan, for one law, with or without
-                                                                        // periodic axes and liquid bridges
-  std::size_t scan_entries(std::size_t b, std::size_t e, std::size_t& pos, std::size_t& end);
-  template <bool kOwnedRows, ContactLaw kLaw>
-  void contact_batch(dem_detail::ContactBatch& batch);  // the batch's contacts, into sums and shares; empties it
-  [[nodiscard]] dem_detail::ContactSources contact_sources();  // what the batched laws read (and the springs they advance)
-  void add_shares(std::size_t b, std::size_t e);  // the partners' shares into f and t of [b, e)
-  void finish_forces();  // the pending shares added (where no second half kick follows compute_forces)
-  void wall_contacts(std::size_t i, double* f, double* t);  // particle i's, into f and t (pairs strategy)
-  template <ContactLaw kLaw>
-  void batched_wall_contacts(std::size_t b, std::size_t e);  // those of [b, e), added to the forces (SIMD)
-  void pair_strategy_forces();  // compute_forces for ForceStrategy::kPairs
-  void add_to_ledger();  // this evaluation's step_dissipated_ into dissipated_ (slot order)
-  [[nodiscard]] std::size_t coefficient_index(int a, int b) const {  // materials a, b (nm: a rigid wall)
-    return static_cast<std::size_t>(a) * (nm_ + 1) + static_cast<std::size_t>(b);
-  }
-  [[nodiscard]] const PairCoefficients& coefficients(int a, int b) const { return coefficients_[coefficient_index(a, b)]; }
-
-  // Minimum image on the periodic axes (d = x_j - x_i); the one rule for forces and stats.
-  void min_image(double* d) const {
-    if (!any_periodic_) return;
-    for (int a = 0; a < 3; ++a) d[a] -= period_[a] * std::nearbyint(d[a] * inv_period_[a]);
-  }
-
-  DemSettings s_;
-  Particles p_;
-  Halo* halo_ = nullptr;
-  std::size_t n_own_ = 0;    // owned particles: slots [0, n_own_); ghosts after them
-  std::size_t n_total_ = 0;  // particles over all processes
-  double period_[3]{}, inv_period_[3]{};  // domain extent on periodic axes, 0 elsewhere
-  bool any_periodic_ = false;
-  std::uint64_t step_ = 0;
-  double time_ = 0;
-  double dt_critical_ = 0;
-  RestOverlap rest_overlap_;
-  double skin_ = 0;
-  double max_radius_ = 0;
-  std::uint64_t rebuilds_ = 0;
-  std::uint64_t list_version_ = 0;  // rebuilds in this object's life (rebuilds_ is restored from checkpoints)
-
-  // Coefficients per material pair (and per material against a rigid wall: index nm).
-  std::size_t nm_ = 0;
-  std::vector<PairCoefficients> coefficients_;  // (nm + 1) x (nm + 1)
-  std::vector<std::uint8_t> wall_active_;        // per plane wall: 0 once taken out
-  double range_ = 0;  // how far apart surfaces still interact: a liquid bridge or a JKR neck (0: in contact only)
-  double bridge_range_ = 0;  // the longest liquid bridge
-  double jkr_break_ = 0;     // a JKR neck breaks at a gap of jkr_break_ R*^{1/3}: the largest of the pairs
-  bool any_extras_ = false;                     // some pair has rolling friction or cohesion
-
-  UniformGrid grid_;             // sorts the particles; finds the pairs with kUniform
-  MultilevelGrid multilevel_;    // finds the pairs with kMultilevel
-  AlignedVector<double> reach_;
-  // Neighbour list, half: each pair once, in the row of its lower id, rows in ascending partner
-  // id (CSR by slot; with a halo ghosts have rows too, for their owned partners); an entry's
-  // kSpringSet bit says its spring is set. The reverse list: for each owned particle the
-  // entries where it is the partner, in ascending owner id.
-  NeighborList list_;
-  std::vector<std::uint32_t> rev_begin_, rev_;
-  BalancedChunks force_chunks_;  // the force loop's slots per worker, by measured time
-  BalancedChunks kick_chunks_;   // the kick's (which adds the shares), by measured time
-  AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles, as the owner sees it
-  std::vector<std::uint32_t> owner_;  // per entry: the row it is in
-  // Spatial strategy: the partner's share of each touching entry (-force, partner's torque: 6
-  // doubles) in a store that workers take in blocks; share_at_ says where (while the entry's
-  // kSpringSet bit says it touches). Grown, and the scan resumed, when a step needs more.
-  std::vector<std::uint32_t> share_at_;
-  std::vector<std::uint8_t> has_share_;  // per owned particle: some share waits for it
-  AlignedVector<double> shares_;
-  std::size_t share_next_ = 0;  // the next free share (taken with atomic_ref)
-  std::size_t share_peak_ = 0;  // the most shares a step took since the store was last looked at
-  std::size_t steps_since_store_check_ = 0;
-  void give_back_shares();  // the share store shrunk to what recent steps took, if far larger
-  bool shares_pending_ = false;  // compute_forces left shares for the next kick to add
-  bool forces_clear_ = false;    // the first half kick left every force and torque zero
-  // Per worker: next entry of its owned rows, of its ghost rows; its block of the share store.
-  std::vector<std::array<std::size_t, 4>> resume_;
-  AlignedVector<double> entry_force_;  // pairs strategy: both sides' force and torque per entry, 12 doubles
-  // The energy ledger (settings' energy_ledger): what each owned particle's contacts (its row's
-  // pairs, its walls) dissipated in the last evaluation, and the sum of all evaluations.
-  AlignedVector<double> step_dissipated_;
-  double dissipated_ = 0;
-  // Wall candidates (walls within r + skin at the last rebuild): CSR by slot.
-  std::vector<std::uint32_t> wall_begin_, wall_;
-  AlignedVector<double> wall_xi_;   // tangential spring per wall candidate, 3 doubles
-  std::vector<std::uint32_t> near_wall_;  // the owned slots with wall candidates, ascending
-  AlignedVector<float> x0_, y0_, z0_;  // positions at the last rebuild (rounding in move_limit2_)
-  double move_limit2_ = 0;             // squared displacement that triggers a rebuild
-  // Scratch for rebuilds (kept to avoid reallocation).
-  CarriedHistory hist_;                 // springs by old slot (and across processes)
-  std::vector<double> scratch_;  // reordering, while xi_ is too short to serve
-  std::vector<std::uint32_t> from_, slot_;  // new slot -> old index; grid slot -> new slot
-  AlignedVector<double> bx_, by_, bz_;  // broad-phase positions (with a halo)
-  static constexpr std::uint32_t kWallTag = 0x80000000u;  // in hist_.key: a wall, not a particle id
-  static constexpr std::uint64_t kNone = ~std::uint64_t{0};
+  std::unique_ptr<DemEngine> e_;  // everything else: src/dem/dem_engine.hpp
 };
 
 }  // namespace cascade

@@ -97,7 +97,7 @@ void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiff
         at(src.inv_mass, j), at(src.inv_inertia, j));
     if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = Vec::load(b.linear_kn + l0);
     const std::uint32_t* k3 = spring + l0;
-    const auto out = contact::evaluate<kLaw, kExtras>(p, gather_coefficients<kExtras>(src.coefficients, row + l0, m),
+    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras>(src.coefficients, row + l0, m),
                                                        linear.tangential_ratio, dt,
                                                        at3(src.springs, src.springs + 1, src.springs + 2, k3));
     out.spring.x.store(out_spring[0] + l0), out.spring.y.store(out_spring[1] + l0), out.spring.z.store(out_spring[2] + l0);
@@ -149,7 +149,7 @@ void wall_batch(WallBatch& b, const ContactSources& src, double* wall_springs, c
         at(src.inv_inertia, i));
     if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = Vec::load(b.linear_kn + l0);
     const std::uint32_t* k3 = spring + l0;
-    const auto out = contact::evaluate<kLaw, kExtras>(p, gather_coefficients<kExtras>(src.coefficients, row + l0, m),
+    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras>(src.coefficients, row + l0, m),
                                                        linear.tangential_ratio, dt,
                                                        at3(wall_springs, wall_springs + 1, wall_springs + 2, k3));
     out.spring.x.store(out_spring[0] + l0), out.spring.y.store(out_spring[1] + l0), out.spring.z.store(out_spring[2] + l0);

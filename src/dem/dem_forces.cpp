@@ -41,13 +41,13 @@ struct ContactArrays {
 [[gnu::noinline]] contact::ContactForces<double> particle_contact(const ContactArrays& a, std::size_t i, std::size_t j,
                                                                   const double* d, double d2, const PairCoefficients& c,
                                                                   ContactLaw law, const LinearStiffness& lin,
-                                                                  double* xi, double dt) {
+                                                                  double* xi, double dt, bool ledger = false) {
   contact::ContactPoint<double> in = contact::sphere_pair<double>(
       {d[0], d[1], d[2]}, d2, {a.vx[i], a.vy[i], a.vz[i]}, {a.wx[i], a.wy[i], a.wz[i]}, a.radius[i], a.inv_mass[i],
       a.inv_inertia[i], {a.vx[j], a.vy[j], a.vz[j]}, {a.wx[j], a.wy[j], a.wz[j]}, a.radius[j], a.inv_mass[j],
       a.inv_inertia[j]);
   in.linear_kn = law == ContactLaw::kLinear ? linear_normal_stiffness(lin, c, in.r_star, in.m_star) : 0.0;
-  return contact_force(law, lin, c, in, xi, dt);
+  return contact_force(law, lin, c, in, xi, dt, ledger);
 }
 
 }  // namespace
@@ -70,7 +70,7 @@ void DemEngine::wall_contacts(std::size_t i, double* f, double* t) {
         {p.wx[i], p.wy[i], p.wz[i]}, ri, p.inv_mass[i], p.inv_inertia[i]);
     const PairCoefficients& c = coefficients(p.material[i], wall.material >= 0 ? wall.material : static_cast<int>(nm_));
     in.linear_kn = s_.law == ContactLaw::kLinear ? linear_normal_stiffness(s_.linear, c, in.r_star, in.m_star) : 0.0;
-    const auto out = contact_force(s_.law, s_.linear, c, in, xi, s_.dt);
+    const auto out = contact_force(s_.law, s_.linear, c, in, xi, s_.dt, s_.energy_ledger);
     f[0] += out.force.x, f[1] += out.force.y, f[2] += out.force.z;
     t[0] += out.torque_a.x, t[1] += out.torque_a.y, t[2] += out.torque_a.z;
     if (s_.energy_ledger) step_dissipated_[i] += out.dissipated;
@@ -421,7 +421,7 @@ void DemEngine::pair_strategy_forces() {
         double* xi = &xi_[3 * std::size_t{k}];
         if (d2 < reach * reach) {
           const auto out = particle_contact(arrays, i, j, d, d2, coefficients(p.material[i], p.material[j]), s_.law,
-                                            s_.linear, xi, s_.dt);
+                                            s_.linear, xi, s_.dt, ledger);
           const double f[3] = {out.force.x, out.force.y, out.force.z};
           const double ta[3] = {out.torque_a.x, out.torque_a.y, out.torque_a.z};
           const double tb[3] = {out.torque_b.x, out.torque_b.y, out.torque_b.z};

@@ -58,13 +58,19 @@ constexpr std::uint32_t kNoShare = 0xffffffffu;  // a batch lane whose partner i
 // The scalar law: contact_model.hpp's evaluate with V = double, dispatched on the law at run
 // time (the batched kernels take it as a template argument). One source for the scalar and
 // the SIMD evaluation, so both give the same bits.
+// `ledger`: the energy dissipated too (else out.dissipated is 0, at no cost).
 inline contact::ContactForces<double> contact_force(ContactLaw law, const LinearStiffness& linear, const PairCoefficients& pc,
-                                             const contact::ContactPoint<double>& in, double* xi, double dt) {
+                                             const contact::ContactPoint<double>& in, double* xi, double dt,
+                                             bool ledger = false) {
+  using contact::evaluate;
   const auto c = contact::Coefficients<double>::of(pc);
   const contact::Lanes3<double> spring{xi[0], xi[1], xi[2]};
-  const auto out = law == ContactLaw::kHertzMindlin
-                       ? contact::evaluate<ContactLaw::kHertzMindlin, true>(in, c, linear.tangential_ratio, dt, spring)
-                       : contact::evaluate<ContactLaw::kLinear, true>(in, c, linear.tangential_ratio, dt, spring);
+  const double ratio = linear.tangential_ratio;
+  constexpr ContactLaw kHertz = ContactLaw::kHertzMindlin, kLinear = ContactLaw::kLinear;
+  const auto out = law == kHertz ? (ledger ? evaluate<kHertz, true, true>(in, c, ratio, dt, spring)
+                                           : evaluate<kHertz, true, false>(in, c, ratio, dt, spring))
+                                 : (ledger ? evaluate<kLinear, true, true>(in, c, ratio, dt, spring)
+                                           : evaluate<kLinear, true, false>(in, c, ratio, dt, spring));
   xi[0] = out.spring.x, xi[1] = out.spring.y, xi[2] = out.spring.z;
   return out;
 }

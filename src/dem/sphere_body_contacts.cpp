@@ -342,7 +342,7 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
     in.linear_kn = law == ContactLaw::kLinear ? linear_normal_stiffness(linear, pc, in.r_star, in.m_star) : 0.0;
     const Contact* before = previous(c);
     c.spring = before ? before->spring : Vec3{0, 0, 0};
-    const auto out = dem_detail::contact_force(law, linear, pc, in, c.spring.data(), dt);  // advances c.spring
+    const auto out = dem_detail::contact_force(law, linear, pc, in, c.spring.data(), dt, ledger);  // advances c.spring
     f.fx[s] += out.force.x, f.fy[s] += out.force.y, f.fz[s] += out.force.z;
     c.force = {out.force.x, out.force.y, out.force.z};
     f.tx[s] += out.torque_a.x, f.ty[s] += out.torque_a.y, f.tz[s] += out.torque_a.z;

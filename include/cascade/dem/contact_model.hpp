@@ -238,12 +238,12 @@ struct ContactForces {
 };
 
 /// The whole law at one contact point: kLaw's normal model, the viscoelastic normal force, the
-/// tangential spring (advanced in place) and, with kExtras, JKR adhesion (Hertz–Mindlin), the SJKR cohesion and the rolling
+/// tangential spring (advanced in place), with kLedger the energy dissipated, and, with kExtras, JKR adhesion (Hertz–Mindlin), the SJKR cohesion and the rolling
 /// torque (without, no pair has cohesion or rolling friction and the terms are left out). `tangential_ratio`: the linear law's
 /// k_t / k_n. Arguments by value: no aliasing for the compiler to fear, and the form a GPU
 /// kernel or a `#pragma omp simd` loop body handles best (there a local whose address is taken
 /// becomes an array per lane, which GCC 12 does not vectorise).
-template <ContactLaw kLaw, bool kExtras, class V>
+template <ContactLaw kLaw, bool kExtras, bool kLedger = true, class V>
 [[gnu::always_inline]] inline ContactForces<V> evaluate(const ContactPoint<V> p_in, const Coefficients<V> c,
                                                         double tangential_ratio, double dt, const Lanes3<V> spring) {
   // With liquid bridges a pair may be evaluated apart (δ < 0, within the rupture distance):
@@ -336,31 +336,35 @@ template <ContactLaw kLaw, bool kExtras, class V>
                     select(roll, b.z - m * -u.z / w_safe, b.z)};
     rolled = select(roll, m * w, V(0.0));
   }
-  // The ledger: the step's work on the relative motion less what the springs now hold more.
-  // The tangential spring held k_t |ξ|² / 2 with k_t at the overlap before the drift
-  // (δ + v_n dt: Hertz's k_t grows with it; JKR lanes take this step's). Its force acts, in
-  // velocity Verlet, over half of this drift and half of the next: its work over the drift is
-  // the mean of the last and this step's spring force times v_t dt, not this step's alone
-  // (which would count k_t |v_t dt|² / 2 a step as lost, first order in dt).
-  const V step(dt);
-  V kt_before = k.kt;
-  if constexpr (kLaw == ContactLaw::kHertzMindlin) {
-    const V hertz = V(8.0) * c.g_star * vsqrt(p.r_star * vmax(p.delta + vn * step, V(0.0)));
-    if constexpr (kExtras)
-      kt_before = select(c.adhesion > V(0.0), k.kt, hertz);
-    else
-      kt_before = hertz;
+  if constexpr (!kLedger) {
+    out.dissipated = V(0.0);  // (the force pass without the energy ledger: none of its operations)
+  } else {
+    // The ledger: the step's work on the relative motion less what the springs now hold more.
+    // The tangential spring held k_t |ξ|² / 2 with k_t at the overlap before the drift
+    // (δ + v_n dt: Hertz's k_t grows with it; JKR lanes take this step's). Its force acts, in
+    // velocity Verlet, over half of this drift and half of the next: its work over the drift is
+    // the mean of the last and this step's spring force times v_t dt, not this step's alone
+    // (which would count k_t |v_t dt|² / 2 a step as lost, first order in dt).
+    const V step(dt);
+    V kt_before = k.kt;
+    if constexpr (kLaw == ContactLaw::kHertzMindlin) {
+      const V hertz = V(8.0) * c.g_star * vsqrt(p.r_star * vmax(p.delta + vn * step, V(0.0)));
+      if constexpr (kExtras)
+        kt_before = select(c.adhesion > V(0.0), k.kt, hertz);
+      else
+        kt_before = hertz;
+    }
+    const Lanes3<V> xi = out.spring;
+    const V held = k.kt * dot(xi, xi) - kt_before * dot(turned, turned);
+    const Lanes3<V> grown{k.kt * xi.x - kt_before * turned.x, k.kt * xi.y - kt_before * turned.y,
+                          k.kt * xi.z - kt_before * turned.z};
+    // A contact that began during this drift (apart before it: δ + v_n dt < 0) was in contact
+    // over δ of it: the step's rates count for that part.
+    const V approach = V(0.0) - vn * step;
+    const V part = select(approach > p.delta, p.delta / select(approach > p.delta, approach, V(1.0)), V(1.0));
+    out.dissipated = ((fn_elastic - fn) * vn + dot(ft, vt) - V(0.5) * dot(grown, vt) + rolled) * step * part -
+                     V(0.5) * held;
   }
-  const Lanes3<V> xi = out.spring;
-  const V held = k.kt * dot(xi, xi) - kt_before * dot(turned, turned);
-  const Lanes3<V> grown{k.kt * xi.x - kt_before * turned.x, k.kt * xi.y - kt_before * turned.y,
-                        k.kt * xi.z - kt_before * turned.z};
-  // A contact that began during this drift (apart before it: δ + v_n dt < 0) was in contact
-  // over δ of it: the step's rates count for that part.
-  const V approach = V(0.0) - vn * step;
-  const V part = select(approach > p.delta, p.delta / select(approach > p.delta, approach, V(1.0)), V(1.0));
-  out.dissipated = ((fn_elastic - fn) * vn + dot(ft, vt) - V(0.5) * dot(grown, vt) + rolled) * step * part -
-                   V(0.5) * held;
   return out;
 }
 

@@ -92,6 +92,22 @@ TEST(SphereCheckpoint, VersionOneForcesLoseTheirGravityAndNewerVersionsAreRefuse
   EXPECT_EQ(three.particles.fz, now.particles.fz) << "version 3: the same, without the ledger";
   EXPECT_EQ(three.dissipated, 0.0);
 
+  // A damaged ledger (not a number) is refused by the restore, saying what.
+  {
+    std::string bytes = slurp(file);
+    const double nan = std::nan("");
+    std::memcpy(&bytes[bytes.size() - 12 - 40 - 8], &nan, sizeof nan);
+    const fs::path damaged = dir / "damaged_ledger.bin";
+    std::ofstream(damaged, std::ios::binary) << bytes;
+    DemSystem fresh(s, p);
+    try {
+      fresh.restore(read_checkpoint(damaged.string(), s));
+      FAIL() << "a ledger that is not a number was restored";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("the dissipated energy is not a finite number"), std::string::npos) << e.what();
+    }
+  }
+
   const fs::path newer = with_version(file, 5);
   try {
     (void)read_checkpoint(newer.string(), s);

@@ -170,6 +170,20 @@ if "$cascade" run "$pile" --steps 3100 --threads 1 --out "$work/rb" --resume "$w
 grep -q "checkpoint_003000.bin.p1: cannot open the checkpoint" "$work/rb.log" || { cat "$work/rb.log"; fail "the missing piece is not named"; }
 echo "a 2-process checkpoint resumes on 1 and 4 processes to the same state"
 
+# The energy ledger ([output] energy) on 2 processes, resumed on one from their checkpoint: the
+# dissipated energy one process counts (each pair's by the process that owns its lower id;
+# summed over the processes, so equal to rounding).
+ledger=$work/ledger.toml
+sed 's/^\[output\]/[output]\nenergy = true/' "$pile" > "$ledger"
+last_of() { awk -F, -v name="$1" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == name) c = i } END { print $c }' "$2"; }
+"$cascade" run "$ledger" --steps 3000 --threads 1 --out "$work/e1" > /dev/null 2>&1 || fail "the ledger on one process"
+mpi 2 "$cascade" run "$ledger" --steps 2000 --out "$work/e2" > /dev/null 2>&1 || fail "the ledger on 2 processes"
+"$cascade" run "$ledger" --steps 3000 --threads 1 --out "$work/e2" --resume "$work/e2/checkpoint_002000.bin" > /dev/null 2>&1 ||
+  fail "the ledger's 2-process checkpoint resumed on one"
+d1=$(last_of dissipated "$work/e1/stats.csv") d2=$(last_of dissipated "$work/e2/stats.csv")
+awk "BEGIN { d = $d1 - $d2; exit !($d1 > 0 && d * d <= 4e-18 * $d1 * $d1) }" || fail "the ledger: $d2 J on 2 processes, $d1 J on one"
+echo "the energy ledger on 2 processes and resumed on one: $d2 J dissipated, as one process counts"
+
 # A blow-up (dt forced to 30x the limit): every process names the particle; the last good
 # state is on disk and resumes.
 sed -e 's/^dt = .*/dt = 5e-4/' -e 's/^\[simulation\]/[simulation]\nforce_dt = true/' "$pile" > "$work/bad.toml"

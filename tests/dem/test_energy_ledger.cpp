@@ -16,6 +16,7 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/world.hpp"
+#include "support/paddle_box.hpp"
 
 namespace cascade {
 namespace {
@@ -143,37 +144,8 @@ TEST(EnergyLedger, ASettlingPileLosesWhatItsContactsDissipate) {
 // friction: its work is their energy's change plus what their contacts dissipated; the world's
 // ledger continues bit for bit from a restored state.
 TEST(EnergyLedger, APaddlesWorkIsTheChangeOfEnergyPlusTheDissipation) {
-  const double r = 0.004, dt = 2e-5, half = 0.05;
-  WorldDef def;
-  const Material bead = glass(0.5, 0.4);
-  def.spheres.dt = dt;
-  def.spheres.gravity = {0, 0, -9.81};
-  def.spheres.materials = {bead};
-  def.spheres.domain = {{-half, -half, 0}, {half, half, 0.1}};
-  def.spheres.energy_ledger = true;
-  const std::array<std::pair<Vec3, Vec3>, 5> sides{{{{-half, 0, 0}, {1, 0, 0}}, {{half, 0, 0}, {-1, 0, 0}},
-                                                    {{0, -half, 0}, {0, 1, 0}}, {{0, half, 0}, {0, -1, 0}},
-                                                    {{0, 0, 0}, {0, 0, 1}}}};
-  for (const auto& [point, normal] : sides) def.spheres.walls.push_back(Wall{point, normal, -1, "box"});
-  std::uint32_t id = 0;
-  for (int i = 0; i < 10; ++i)
-    for (int j = 0; j < 10; ++j)
-      for (int k = 0; k < 2; ++k)
-        def.particles.add(id++, r, bead, 0, {-0.045 + 0.01 * i, -0.045 + 0.01 * j, 0.00401 + 0.0081 * k}, {0, 0, 0},
-                          {0, 0, 0});
-  def.bodies.dt = dt;
-  def.bodies.gravity = def.spheres.gravity;
-  def.bodies.materials = def.spheres.materials;
-  def.bodies.domain = def.spheres.domain;
-  WallMotion spin;
-  spin.angular_velocity = {0, 0, 8.0};
-  spin.axis_point = {0, 0, 0};
-  def.bodies.wall_motions = {{id, spin}};
-  const geometry::TriangleMesh paddle{{{-0.04, 0.0005, 0.002}, {0.04, 0.0005, 0.002}, {0.04, 0.0005, 0.022},
-                                       {-0.04, 0.0005, 0.022}},
-                                      {{0, 1, 2}, {0, 2, 3}}};
-  def.shapes = {MeshShape::boundary("paddle", paddle, 0)};
-  def.rigid_bodies.add(id, def.shapes[0], 0, &def.bodies.materials[0], 0, {0, 0, 0}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  const double dt = 2e-5;
+  WorldDef def = testing::paddle_in_a_box(glass(0.5, 0.4), 0.00401, 0.0081, true);
   const WorldDef copy = def;
   World world(std::move(def));
   const double start = energy(world.stats());

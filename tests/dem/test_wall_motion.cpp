@@ -13,6 +13,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/dem/world.hpp"
+#include "support/paddle_box.hpp"
 
 namespace cascade {
 namespace {
@@ -141,37 +142,10 @@ TEST(WallMotion, ASphereOnAConveyorBeltEndsRollingAtTwoSeventhsOfItsSpeed) {
 // motion does (the power −(F·v + T·ω) integrated over the steps) is the change of the beads'
 // kinetic, rotational, potential and elastic energy.
 TEST(WallMotion, ThePaddlesWorkIsTheChangeOfTheBeadsEnergy) {
-  const double r = 0.004, dt = 2e-5, half = 0.05;
-  WorldDef def;
+  const double dt = 2e-5;
   Material bead = rubber();
   bead.friction = 0, bead.restitution = 1.0;
-  def.spheres.dt = dt;
-  def.spheres.gravity = {0, 0, -9.81};
-  def.spheres.materials = {bead};
-  def.spheres.domain = {{-half, -half, 0}, {half, half, 0.1}};
-  const std::array<std::pair<Vec3, Vec3>, 5> sides{{{{-half, 0, 0}, {1, 0, 0}}, {{half, 0, 0}, {-1, 0, 0}},
-                                                    {{0, -half, 0}, {0, 1, 0}}, {{0, half, 0}, {0, -1, 0}},
-                                                    {{0, 0, 0}, {0, 0, 1}}}};
-  for (const auto& [point, normal] : sides) def.spheres.walls.push_back(Wall{point, normal, -1, "box"});
-  std::uint32_t id = 0;
-  for (int i = 0; i < 10; ++i)
-    for (int j = 0; j < 10; ++j)
-      for (int k = 0; k < 2; ++k)
-        def.particles.add(id++, r, bead, 0, {-0.045 + 0.01 * i, -0.045 + 0.01 * j, 0.005 + 0.01 * k}, {0, 0, 0}, {0, 0, 0});
-  def.bodies.dt = dt;
-  def.bodies.gravity = def.spheres.gravity;
-  def.bodies.materials = def.spheres.materials;
-  def.bodies.domain = def.spheres.domain;
-  WallMotion spin;
-  spin.angular_velocity = {0, 0, 8.0};
-  spin.axis_point = {0, 0, 0};
-  def.bodies.wall_motions = {{id, spin}};
-  // A vertical paddle through the axis, 8 cm wide and 2 cm high, its lower edge 2 mm up.
-  const geometry::TriangleMesh paddle{{{-0.04, 0.0005, 0.002}, {0.04, 0.0005, 0.002}, {0.04, 0.0005, 0.022},
-                                       {-0.04, 0.0005, 0.022}},
-                                      {{0, 1, 2}, {0, 2, 3}}};
-  def.shapes = {MeshShape::boundary("paddle", paddle, 0)};
-  def.rigid_bodies.add(id, def.shapes[0], 0, &def.bodies.materials[0], 0, {0, 0, 0}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  WorldDef def = testing::paddle_in_a_box(bead, 0.005, 0.01, false);
   World world(def);
   auto energy = [&] {
     const DemStats st = world.stats();

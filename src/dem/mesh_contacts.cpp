@@ -11,6 +11,7 @@
 #include "cascade/core/checked.hpp"
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
+#include "cascade/dem/contact_model.hpp"
 #include "mesh_detail.hpp"
 
 namespace cascade {
@@ -130,8 +131,33 @@ void MeshSystem::wall_contacts(std::uint32_t a, int wall, int worker) {
   merge_contacts(sc.raw, sc.merged, sa.margin);
 }
 
-void MeshSystem::compute_forces() {
+const MeshSystem::Contact* MeshSystem::previous(const Contact& c, double margin) const {
+  // The last step's contacts of the same pair (sorted by pair); of those within the margin of
+  // this one the nearest (the first of equals): a contact point moves far less than the margin
+  // in a step, and two of one pair are at least the margin apart (merge_contacts).
+  const auto range = std::equal_range(previous_.begin(), previous_.end(), c, [](const Contact& x, const Contact& y) {
+    return x.a != y.a ? x.a < y.a : x.b < y.b;
+  });
+  const Contact* best = nullptr;
+  double best_d2 = margin * margin;
+  for (auto it = range.first; it != range.second; ++it) {
+    const Vec3 d = sub(it->point, c.point);
+    const double d2 = dot(d, d);
+    if (d2 < best_d2) best_d2 = d2, best = &*it;
+  }
+  return best;
+}
+
+void MeshSystem::compute_forces(bool advance) {
   const std::size_t n = b_.size();
+  // Last step's contacts, by pair, for the springs they carry (a restore: the state's).
+  std::swap(previous_, contacts_);
+  // (By pair, then point: an order of the contacts themselves, not of the workers that found
+  // them; std::sort allocates nothing.)
+  std::sort(previous_.begin(), previous_.end(), [](const Contact& x, const Contact& y) {
+    if (x.a != y.a) return x.a < y.a;
+    return x.b != y.b ? x.b < y.b : x.point < y.point;
+  });
   // Broad phase: bounding spheres (radius + margin) through the multilevel grid.
   const auto t0 = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < n; ++i) {
@@ -194,7 +220,7 @@ void MeshSystem::compute_forces() {
   resize_with_slack(results_, total);
   for (Scratch& sc : scratch_) sc.contacts.clear();
   const std::size_t nm = s_.materials.size();
-  const bool ledger = s_.energy_ledger;
+  const bool ledger = advance && s_.energy_ledger;
   parallel_for(total, [&](std::size_t begin, std::size_t end, int w) {
     Scratch& sc = scratch_[static_cast<std::size_t>(w)];
     for (std::size_t p = begin; p < end; ++p) {
@@ -232,39 +258,46 @@ void MeshSystem::compute_forces() {
       const double m_star = 1.0 / inv_m;
       const double k = stiffness(m_star, margin);
       const std::size_t pair_material = ia * (nm + 1) + static_cast<std::size_t>(mat_b);
-      const double gamma = damping_[pair_material] * std::sqrt(k * m_star);
-      const double gamma_t = 2.0 * std::sqrt(k * m_star);  // tangential: critical damping
-      const double mu = friction_[pair_material];
-      const Vec3 va{b_.vx[a], b_.vy[a], b_.vz[a]}, wa = angular_velocity(a), xa{b_.x[a], b_.y[a], b_.z[a]};
-      // The pair's stiffness is shared by its contact points in proportion to their depth:
-      // the total force does not depend on how many points sample the contact, and a point
+      // The sphere law's evaluator (contact_model.hpp) at each point: the linear spring k and
+      // its dashpot, Mindlin's tangential spring (k_t = ratio k) with its history and the
+      // Coulomb cone. The pair's stiffness is shared by its points in proportion to their
+      // depth (the weight w: k and m* both scaled by w, so the dashpot is w D sqrt(k m*)): the
+      // total force does not depend on how many points sample the contact, and a point
       // entering or leaving (depth 0) changes nothing abruptly.
+      contact::Coefficients<double> law{};
+      law.damping = damping_[pair_material];
+      law.friction = friction_[pair_material];
+      const Vec3 va{b_.vx[a], b_.vy[a], b_.vz[a]}, wa = angular_velocity(a), xa{b_.x[a], b_.y[a], b_.z[a]};
       double depth_sum = 0;
       for (const auto& c : sc.merged) depth_sum += c.depth;
-      for (const auto& c : sc.merged) {
+      for (auto& c : sc.merged) {
         const double weight = c.depth / depth_sum;
         const Vec3 ra = sub(c.point, xa), rb = sub(c.point, xb);
         Vec3 v_rel = sub(add(va, cross(wa, ra)), plane ? Vec3{} : add(vb, cross(wb, rb)));
         if (has_surface_velocity(a)) v_rel = add(v_rel, surface_velocity(a, c.normal));  // a belt
         if (!plane && has_surface_velocity(b)) v_rel = sub(v_rel, surface_velocity(b, c.normal));
-        const double vn = dot(v_rel, c.normal);  // < 0 approaching
-        const double fn = std::max(0.0, weight * (k * c.depth - gamma * vn));
-        const Vec3 vt = sub(v_rel, mul(c.normal, vn));
-        const double vt_len = std::sqrt(dot(vt, vt));
-        const double ft = std::min(weight * gamma_t * vt_len, mu * fn);
-        Vec3 f = mul(c.normal, fn);
-        if (vt_len > 0) f = sub(f, mul(vt, ft / vt_len));
+        contact::ContactPoint<double> in{};
+        in.delta = c.depth;
+        in.n = {-c.normal[0], -c.normal[1], -c.normal[2]};  // from a to b
+        in.v_rel = {-v_rel[0], -v_rel[1], -v_rel[2]};       // b's point relative to a's
+        in.w_rel = {0, 0, 0};
+        in.m_star = weight * m_star;
+        in.linear_kn = weight * k;
+        const Contact* before = previous(c, margin);
+        const contact::Lanes3<double> spring{before ? before->spring[0] : 0.0, before ? before->spring[1] : 0.0,
+                                             before ? before->spring[2] : 0.0};
+        constexpr ContactLaw kLinear = ContactLaw::kLinear;
+        const double dt = advance ? s_.dt : 0.0;
+        const auto out = ledger ? contact::evaluate<kLinear, false, true>(in, law, s_.tangential_ratio, dt, spring)
+                                : contact::evaluate<kLinear, false, false>(in, law, s_.tangential_ratio, dt, spring);
+        if (advance) c.spring = {out.spring.x, out.spring.y, out.spring.z};
+        const Vec3 f{out.force.x, out.force.y, out.force.z};  // on a
         for (int d = 0; d < 3; ++d) r.force[d] += f[d];
         const Vec3 ta = cross(ra, f), tb = cross(rb, f);
         for (int d = 0; d < 3; ++d) r.torque_a[d] += ta[d], r.torque_b[d] -= tb[d];
         r.elastic += 0.5 * weight * k * c.depth * c.depth;
         r.max_depth = std::max(r.max_depth, c.depth);
-        if (ledger) {
-          // The dashpot (and what the clamp lets go) and the friction, which holds nothing; a
-          // contact that began during the drift counts for its part of it (dem_system.hpp's).
-          const double approach = -vn * s_.dt, part = approach > c.depth ? c.depth / approach : 1.0;
-          r.dissipated += ((weight * k * c.depth - fn) * vn + ft * vt_len) * s_.dt * part;
-        }
+        r.dissipated += out.dissipated;
       }
       sc.contacts.insert(sc.contacts.end(), sc.merged.begin(), sc.merged.end());
     }

@@ -177,7 +177,7 @@ MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, Rig
   }
 }
 
-void MeshSystem::restore(State st, bool forces_from_state) {
+void MeshSystem::restore(State st) {
   const RigidBodies& n = st.bodies;
   if (n.size() != b_.size()) throw Error("the state has " + std::to_string(n.size()) + " bodies, this scene " + std::to_string(b_.size()));
   if (n.shape != b_.shape || n.material != b_.material || n.id != b_.id)
@@ -192,7 +192,16 @@ void MeshSystem::restore(State st, bool forces_from_state) {
     if (!(n.qw[i] * n.qw[i] + n.qx[i] * n.qx[i] + n.qy[i] * n.qy[i] + n.qz[i] * n.qz[i] > 0.5))
       throw Error(body_name(n, i) + ": the state's orientation is not a unit quaternion");
   if (!std::isfinite(st.time) || st.time < 0.0) throw Error("the state's time is not a finite number >= 0");
-  const RigidBodies saved = forces_from_state ? st.bodies : RigidBodies{};
+  for (const Contact& c : st.contacts) {
+    const bool plane = c.b > std::numeric_limits<std::uint32_t>::max() - s_.walls.size();
+    if (c.a >= n.size() || (!plane && (c.b >= n.size() || c.b <= c.a)))
+      throw Error("the state holds a contact of bodies " + std::to_string(c.a) + " and " + std::to_string(c.b) +
+                  ", which this scene does not have");
+    for (double v : {c.point[0], c.point[1], c.point[2], c.normal[0], c.normal[1], c.normal[2], c.depth, c.spring[0],
+                     c.spring[1], c.spring[2]})
+      if (!std::isfinite(v)) throw Error("the state holds a contact with a number that is not finite");
+  }
+  const RigidBodies forces = st.bodies;  // the state's forces are the ones to go on with
   b_ = std::move(st.bodies);
   step_ = st.step;
   time_ = st.time;
@@ -201,9 +210,13 @@ void MeshSystem::restore(State st, bool forces_from_state) {
   check_bodies();  // centres inside the domain
   update_world_triangles();
   if (!std::isfinite(st.dissipated)) throw Error("the state's dissipated energy is not a finite number");
-  compute_forces();
-  stats_.dissipated = st.dissipated;  // the forces were the state's step's: counted there
-  if (forces_from_state) b_.fx = saved.fx, b_.fy = saved.fy, b_.fz = saved.fz, b_.tx = saved.tx, b_.ty = saved.ty, b_.tz = saved.tz;
+  // The contacts and their statistics from the state's springs, advanced by nothing; then the
+  // state's contacts and forces as they were (the springs' next step starts from them).
+  contacts_ = st.contacts;
+  compute_forces(false);
+  contacts_ = std::move(st.contacts);
+  stats_.dissipated = st.dissipated;
+  b_.fx = forces.fx, b_.fy = forces.fy, b_.fz = forces.fz, b_.tx = forces.tx, b_.ty = forces.ty, b_.tz = forces.tz;
 }
 
 void MeshSystem::compute_coefficients() {

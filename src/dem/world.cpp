@@ -101,7 +101,7 @@ DemStats World::stats() const {
 void World::restore(State st) {
   if (st.spheres.step != st.bodies.step) throw Error("a world's state must hold both groups at one step");
   spheres_.restore(std::move(st.spheres));
-  bodies_.restore(std::move(st.bodies), true);
+  bodies_.restore(std::move(st.bodies));
   coupling_.restore(std::move(st.contacts), st.coupling_dissipated);
   if (!spheres_.settings().energy_ledger) return;
   const std::size_t n = bodies_.bodies().size();

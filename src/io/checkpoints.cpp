@@ -29,7 +29,7 @@ constexpr char kMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'C', 'K', '
 // the energy ledger's dissipated energy (after the spheres' arrays).
 constexpr std::uint32_t kSphereVersion = 4;
 constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E', 'S', 'H'};
-// Mesh checkpoints: version 2 adds the energy ledger after the bodies.
+// Mesh checkpoints: version 2 adds the contacts' springs and the energy ledger after the bodies.
 constexpr std::uint32_t kMeshVersion = 2;
 // A World (spheres and mesh bodies): named sections "spheres", "bodies", "sphere-body", from
 // version 2 "flow", from version 3 "energy" (and the spheres' section as sphere version 4).
@@ -133,6 +133,7 @@ FlowState get_flow(Reader& r) {
   return f;
 }
 
+// The bodies' arrays, then (mesh version 2, world version 3) their contacts with the springs.
 void put_bodies(Writer& w, const MeshSystem::State& st, const MeshSystem& sys) {
   w.value<std::uint64_t>(st.bodies.size());
   w.value<std::uint64_t>(sys.shapes().size());
@@ -141,9 +142,16 @@ void put_bodies(Writer& w, const MeshSystem::State& st, const MeshSystem& sys) {
   w.value(st.step);
   w.value(st.time);
   for_each_body_array(st.bodies, [&](const auto& a) { w.array(a); });
+  w.value<std::uint64_t>(st.contacts.size());
+  for (const MeshSystem::Contact& c : st.contacts) {
+    w.value(c.a), w.value(c.b);
+    for (double v : {c.point[0], c.point[1], c.point[2], c.normal[0], c.normal[1], c.normal[2], c.depth, c.spring[0],
+                     c.spring[1], c.spring[2]})
+      w.value(v);
+  }
 }
 
-MeshSystem::State get_bodies(Reader& r, const MeshSystem& sys, const std::string& path) {
+MeshSystem::State get_bodies(Reader& r, const MeshSystem& sys, const std::string& path, bool with_contacts) {
   const auto n = r.value<std::uint64_t>(), ns = r.value<std::uint64_t>(), nm = r.value<std::uint64_t>(),
              nw = r.value<std::uint64_t>();
   if (n != sys.bodies().size() || ns != sys.shapes().size() || nm != sys.settings().materials.size() ||
@@ -155,6 +163,17 @@ MeshSystem::State get_bodies(Reader& r, const MeshSystem& sys, const std::string
   st.step = r.value<std::uint64_t>();
   st.time = r.value<double>();
   for_each_body_array(st.bodies, [&](auto& a) { r.array(a, n); });
+  if (!with_contacts) return st;  // an older file: the springs start at zero
+  const auto count = r.value<std::uint64_t>();
+  constexpr std::uint64_t kContactBytes = 2 * 4 + 10 * 8;
+  if (count > r.left() / kContactBytes) throw Error(path + ": truncated checkpoint (the bodies' contacts)");
+  st.contacts.resize(count);
+  for (MeshSystem::Contact& c : st.contacts) {
+    c.a = r.value<std::uint32_t>(), c.b = r.value<std::uint32_t>();
+    for (double* v : {&c.point[0], &c.point[1], &c.point[2], &c.normal[0], &c.normal[1], &c.normal[2], &c.depth,
+                      &c.spring[0], &c.spring[1], &c.spring[2]})
+      *v = r.value<double>();
+  }
   return st;
 }
 
@@ -340,7 +359,7 @@ std::string write_mesh_checkpoint(const std::string& dir, const MeshSystem::Stat
 
 MeshSystem::State read_mesh_checkpoint(const std::string& path, const MeshSystem& sys) {
   return read_checkpoint_file(path, kMeshMagic, [&](Reader& r, std::uint32_t version) {
-    MeshSystem::State st = get_bodies(r, sys, path);
+    MeshSystem::State st = get_bodies(r, sys, path, version >= 2);
     if (version >= 2) st.dissipated = r.value<double>();
     return st;
   }, kMeshVersion, 1);
@@ -377,7 +396,7 @@ World::State read_world_checkpoint(const std::string& path, const World& world, 
     expect_section(r, kSpheresSection, path);
     st.spheres = get_spheres(r, version >= 3 ? 4 : 3, world.spheres().settings(), path);
     expect_section(r, kBodiesSection, path);
-    st.bodies = get_bodies(r, world.bodies(), path);
+    st.bodies = get_bodies(r, world.bodies(), path, version >= 3);
     if (st.spheres.step != st.bodies.step)
       throw Error(path + ": damaged checkpoint (the spheres and the bodies are at different steps)");
     expect_section(r, kContactsSection, path);

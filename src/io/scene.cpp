@@ -234,8 +234,8 @@ void assemble_groups(const toml::table& root, std::string_view file, const Parti
         if (keys.has(key)) keys.fail(keys.node(key), "key '" + std::string(key) + "' " + why);
     };
     if (bodies_only) {
-      refuse({"contact_law", "skin", "tangential_stiffness_ratio"},
-             "does not apply to mesh particles (their contacts are a spring-dashpot in the margin: docs/mesh-dem.md)");
+      refuse({"contact_law", "skin"},
+             "does not apply to mesh particles (their contacts are a linear spring-dashpot in the margin: docs/mesh-dem.md)");
       for (const char* table_name : {"parallel", "broadphase"})
         if (const toml::node* n = root.get(table_name))
           throw input_error(file, line_of(*n), std::string("[") + table_name + "] applies to sphere scenes, not to mesh particles");
@@ -261,6 +261,7 @@ void assemble_groups(const toml::table& root, std::string_view file, const Parti
     ms.domain = st.domain;
     ms.normal_stiffness = st.linear.normal;
     ms.characteristic_speed = st.linear.characteristic_speed;
+    ms.tangential_ratio = st.linear.tangential_ratio;
     ms.allow_large_dt = st.allow_large_dt;
     ms.max_speed = st.max_speed;
     RigidBodies& bodies = scene.mesh.bodies;

@@ -109,6 +109,34 @@ TEST(MeshBodies, ACubeOnAPlaneComesToRestAndStays) {
   EXPECT_EQ(sys.stats().contacts, 4u) << "the four corners";
 }
 
+// A cube on a plane under gravity tilted by 20° (a slope): with μ = 0.5 > tan 20° its contacts'
+// tangential springs hold it (static friction: no creep); with μ = 0.2 it slides with
+// a = g (sin θ − μ cos θ).
+TEST(MeshBodies, ACubeHoldsOnASlopeItsFrictionCarriesAndSlidesDownASteeperOne) {
+  const double h = 0.05, eps = 0.001, theta = 20.0 * std::numbers::pi / 180.0, g = 9.81;
+  std::vector<MeshShape> shapes{MeshShape::particle("cube", geometry::box({h, h, h}), eps)};
+  for (const double mu : {0.5, 0.2}) {
+    MeshSettings s = settings(2e-5, {g * std::sin(theta), 0, -g * std::cos(theta)});
+    s.materials = {steel(0.5, mu)};
+    s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
+    RigidBodies b;
+    b.add(0, shapes[0], 0, &s.materials[0], 0, {0, 0, h + eps - 1e-6}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+    MeshSystem sys(s, shapes, b);
+    for (int i = 0; i < 10000; ++i) sys.step();  // 0.2 s: settled, or sliding
+    const double x1 = sys.bodies().x[0], v1 = sys.bodies().vx[0];
+    for (int i = 0; i < 10000; ++i) sys.step();
+    const double x2 = sys.bodies().x[0], v2 = sys.bodies().vx[0];
+    if (mu > std::tan(theta)) {
+      EXPECT_LT(std::abs(x2 - x1), 1e-7) << "static friction holds the cube: no creep";
+      EXPECT_LT(std::abs(v2), 1e-5);
+      EXPECT_NEAR(sys.bodies().qw[0], 1.0, 1e-6) << "no tipping";
+    } else {
+      const double a = g * (std::sin(theta) - mu * std::cos(theta));
+      EXPECT_NEAR((v2 - v1) / 0.2, a, 0.01 * a) << "sliding on the cone";
+    }
+  }
+}
+
 class HeadOnCubes : public ::testing::TestWithParam<double> {};
 
 TEST_P(HeadOnCubes, ReboundWithTheConfiguredRestitution) {

@@ -91,6 +91,8 @@ struct MeshSettings {
   std::vector<WallMotionOf> wall_motions;
   /// Keep the energy ledger: what body contacts dissipate (MeshStats::dissipated).
   bool energy_ledger = false;
+  /// The tangential spring's stiffness over the normal one (the contact law's k_t / k_n).
+  double tangential_ratio = 2.0 / 7.0;
 };
 
 struct MeshStats {
@@ -175,31 +177,37 @@ class MeshSystem {
   /// Total linear and angular momentum (about the origin) of the moving bodies.
   [[nodiscard]] std::array<Vec3, 2> momentum() const;
 
-  /// The complete dynamic state (forces follow from it): restoring it continues the run bit
-  /// for bit (checkpoints).
+  /// One contact point after merging: its pair, point, normal and depth, and the tangential
+  /// spring it carries from step to step (a contact of the last step of the same pair within
+  /// the pair's margin is the same contact; docs/mesh-dem.md).
+  struct Contact {
+    std::uint32_t a, b;   ///< body indices; b = UINT32_MAX - wall for a plane wall
+    Vec3 point, normal;   ///< normal from b to a
+    double depth;
+    Vec3 spring{};        ///< b's tangential displacement relative to a (contact_model.hpp)
+  };
+  [[nodiscard]] const std::vector<Contact>& contacts() const { return contacts_; }
+
+  /// The complete dynamic state, forces and contact springs included: restoring it continues
+  /// the run bit for bit (checkpoints).
   struct State {
     RigidBodies bodies;
     std::uint64_t step = 0;
     double time = 0;
     double dissipated = 0;  ///< the energy ledger
+    std::vector<Contact> contacts;  ///< with their springs
   };
-  [[nodiscard]] State state() const { return {b_, step_, time_, stats_.dissipated}; }
-  /// Replaces the state; throws cascade::Error if it does not fit (other bodies or shapes).
-  /// The forces are computed from it, or with `forces_from_state` taken from it (a World, whose
-  /// bodies also feel forces this system does not compute).
-  void restore(State state, bool forces_from_state = false);
-
-  /// One contact point after merging (for tests and output).
-  struct Contact {
-    std::uint32_t a, b;   ///< body indices; b = UINT32_MAX - wall for a plane wall
-    Vec3 point, normal;   ///< normal from b to a
-    double depth;
-  };
-  [[nodiscard]] const std::vector<Contact>& contacts() const { return contacts_; }
+  [[nodiscard]] State state() const { return {b_, step_, time_, stats_.dissipated, contacts_}; }
+  /// Replaces the state; throws cascade::Error if it does not fit (other bodies or shapes, a
+  /// contact naming no body or wall, a number that is not finite). The forces are the state's.
+  void restore(State state);
 
  private:
   void update_world_triangles();
-  void compute_forces();
+  // Contacts and forces; `advance`: the springs by dt and the ledger (not for a restore, which
+  // only recomputes the statistics of the state it was given).
+  void compute_forces(bool advance = true);
+  [[nodiscard]] const Contact* previous(const Contact& c, double margin) const;  // the same contact last step
   void set_up_motions();
   void move_walls();
   void pair_contacts(std::uint32_t a, std::uint32_t b, int worker);
@@ -268,7 +276,7 @@ class MeshSystem {
     double pre_check = 0, triangles = 0;
   };
   std::vector<Scratch> scratch_;
-  std::vector<Contact> contacts_;
+  std::vector<Contact> contacts_, previous_;  // this step's; the last step's, sorted by pair
 };
 
 }  // namespace cascade

@@ -516,7 +516,7 @@ energy = true
   EXPECT_NEAR(energy(end) - energy(*start) + dissipated, work, 0.01 * work);
 
   // Mesh bodies alone (two granulates crashing, scenes/two-particles-crash.toml): the energy
-  // they lose is what their contacts dissipated — the penalty law shares its stiffness among a
+  // they lose is what their contacts dissipated — the pair's stiffness is shared among a
   // contact's points by depth, so its spring is not quite conservative: within 3 %.
   std::string crash = slurp(std::string(CASCADE_SCENES) + "/two-particles-crash.toml");
   crash.replace(crash.find("[output]"), 8, "[output]\nenergy = true");

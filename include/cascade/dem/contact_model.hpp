@@ -12,7 +12,8 @@
 ///   + adhesion: JKR (replaces Hertz's elastic force, with hysteresis), SJKR, liquid bridges
 ///
 /// `evaluate` composes them for one contact point given its kinematics (ContactPoint); the
-/// callers (sphere pairs, plane walls, sphere–mesh-body contacts, in scalar loops or batches)
+/// callers (sphere pairs, plane walls, sphere–mesh-body and mesh body–body contacts, in scalar
+/// loops or batches)
 /// only build the kinematics and scatter the result. A new normal model is a struct with
 /// `stiffness()`; docs/architecture.md "A new contact law" has the recipe.
 

@@ -231,6 +231,31 @@ TEST(MeshBodies, BadInputIsNamed) {
   } catch (const Error& err) {
     EXPECT_NE(std::string(err.what()).find("body 4"), std::string::npos) << err.what();
   }
+  // A state whose contacts name a body the scene lacks, or hold a spring that is not a number.
+  RigidBodies one;
+  one.add(5, shapes[0], 0, &ok.materials[0], 0, {0, 0, 0}, {1, 0, 0, 0}, {0, 0, 0}, {0, 0, 0});
+  MeshSystem sys(ok, shapes, one);
+  MeshSystem::State st = sys.state();
+  st.contacts.push_back({0, 7, {0, 0, 0}, {0, 0, 1}, 1e-5, {0, 0, 0}});
+  try {
+    sys.restore(st);
+    FAIL() << "a contact with body 7 of 1 was restored";
+  } catch (const Error& err) {
+    EXPECT_NE(std::string(err.what()).find("a contact of bodies 0 and 7, which this scene does not have"), std::string::npos)
+        << err.what();
+  }
+  st.contacts.back().b = 0xffffffffu;  // the first plane wall: the scene has none
+  EXPECT_THROW(sys.restore(st), Error);
+  ok.walls = {Wall{{0, 0, -1}, {0, 0, 1}, -1, "floor"}};
+  MeshSystem floored(ok, shapes, one);
+  st = floored.state();
+  st.contacts.push_back({0, 0xffffffffu, {0, 0, 0}, {0, 0, 1}, 1e-5, {std::nan(""), 0, 0}});
+  try {
+    floored.restore(st);
+    FAIL() << "a spring that is not a number was restored";
+  } catch (const Error& err) {
+    EXPECT_NE(std::string(err.what()).find("a contact with a number that is not finite"), std::string::npos) << err.what();
+  }
 }
 
 }  // namespace

@@ -37,9 +37,13 @@ struct RunOptions {
   std::string resume;
 };
 
-void print_energies(double kinetic, double rotational, double potential, double elastic) {
-  std::printf("energy [J]: kinetic %.6g, rotational %.6g, potential %.6g, elastic %.6g, total %.6g\n", kinetic,
+// `dissipated`: the energy ledger's, when the scene keeps it ([output] energy).
+void print_energies(double kinetic, double rotational, double potential, double elastic,
+                    std::optional<double> dissipated = std::nullopt) {
+  std::printf("energy [J]: kinetic %.6g, rotational %.6g, potential %.6g, elastic %.6g, total %.6g", kinetic,
               rotational, potential, elastic, kinetic + rotational + potential + elastic);
+  if (dissipated) std::printf("; dissipated since the start %.6g", *dissipated);
+  std::printf("\n");
 }
 
 void print_rate(std::uint64_t steps, double time, const LoopResult& r, std::size_t n) {
@@ -235,7 +239,8 @@ int run_mesh(Scene& scene, const RunOptions& o) {
   std::printf("contacts %zu, max overlap %.3g m; contact detection: broad phase %.3f s, pre-check %.3f s, "
               "triangles %.3f s (%llu triangle pairs)\n", st.contacts, st.max_overlap, t.broad_phase, t.pre_check,
               t.triangles, static_cast<unsigned long long>(t.triangle_pairs));
-  print_energies(st.kinetic, st.rotational, st.potential, st.elastic);
+  print_energies(st.kinetic, st.rotational, st.potential, st.elastic,
+                 scene.output.energy ? std::optional<double>(st.dissipated) : std::nullopt);
   return r.status;
 }
 
@@ -315,7 +320,8 @@ int run_world(Scene& scene, const RunOptions& o) {
   std::printf("contacts %zu (sphere-body %zu), max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts,
               world.coupling().stats().contacts, st.max_overlap,
               static_cast<unsigned long long>(world.spheres().rebuilds()));
-  print_energies(st.kinetic, st.rotational, st.potential, st.elastic);
+  print_energies(st.kinetic, st.rotational, st.potential, st.elastic,
+                 scene.output.energy ? std::optional<double>(st.dissipated) : std::nullopt);
   return r.status;
 }
 
@@ -526,7 +532,8 @@ int run_scene(Scene& scene, const RunOptions& o, std::unique_ptr<Halo> halo) {
   print_rate(sys.step_count(), sys.time(), r, flow.empty() ? n : sys.particles().size());
   std::printf("contacts %zu, max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts, st.max_overlap,
               static_cast<unsigned long long>(sys.rebuilds()));
-  print_energies(st.kinetic, st.rotational, st.potential, st.elastic);
+  print_energies(st.kinetic, st.rotational, st.potential, st.elastic,
+                 scene.output.energy ? std::optional<double>(st.dissipated) : std::nullopt);
   const double peak = peak_memory_bytes();
   if (halo) {
     double total[1] = {peak};

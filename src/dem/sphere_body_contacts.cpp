@@ -1,8 +1,10 @@
-#include "cascade/dem/sphere_body_contacts.hpp"
+#include "sphere_body_engine.hpp"
 
 #include <algorithm>
+#include <memory>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
@@ -28,7 +30,7 @@ bool ordered(const SphereBodyContacts::Contact& a, const SphereBodyContacts::Con
 
 }  // namespace
 
-void SphereBodyContacts::place_triangles(const MeshSystem& bodies) {
+void SphereBodyEngine::place_triangles(const MeshSystem& bodies) {
   const RigidBodies& rb = bodies.bodies();
   std::size_t count = 0;
   for (std::size_t i = 0; i < rb.size(); ++i)
@@ -61,7 +63,7 @@ void SphereBodyContacts::place_triangles(const MeshSystem& bodies) {
   }
 }
 
-void SphereBodyContacts::reachable(const DemSystem& spheres, std::size_t s, double extra,
+void SphereBodyEngine::reachable(const DemSystem& spheres, std::size_t s, double extra,
                                    std::vector<std::uint32_t>& out, const MeshSystem& bodies) const {
   // The bounding-sphere test, then the triangle's own distance (the per-step test with the
   // extra reach): only the triangles the sphere may touch before it moves `extra` / 2.
@@ -81,7 +83,7 @@ void SphereBodyContacts::reachable(const DemSystem& spheres, std::size_t s, doub
   }
 }
 
-bool SphereBodyContacts::vertices_within(double distance) const {
+bool SphereBodyEngine::vertices_within(double distance) const {
   const double limit2 = distance * distance;
   const std::size_t nt = ax_.size();
   if (found_ax_.size() != nt) return false;
@@ -97,7 +99,7 @@ bool SphereBodyContacts::vertices_within(double distance) const {
   return true;
 }
 
-void SphereBodyContacts::build_candidates(const DemSystem& spheres, const MeshSystem& bodies) {
+void SphereBodyEngine::build_candidates(const DemSystem& spheres, const MeshSystem& bodies) {
   // Counted, then written, both in parallel: the rows in slot order whatever the threads.
   const std::size_t n = spheres.owned_count();
   const double skin = spheres.skin();
@@ -121,7 +123,7 @@ void SphereBodyContacts::build_candidates(const DemSystem& spheres, const MeshSy
   });
 }
 
-void SphereBodyContacts::sphere_contacts(const DemSystem& spheres, const MeshSystem& bodies, std::size_t s,
+void SphereBodyEngine::sphere_contacts(const DemSystem& spheres, const MeshSystem& bodies, std::size_t s,
                                          std::span<const std::uint32_t> triangles, std::vector<Candidate>& near,
                                          std::vector<Found>& out) const {
   const Particles& p = spheres.particles();
@@ -222,7 +224,7 @@ void SphereBodyContacts::sphere_contacts(const DemSystem& spheres, const MeshSys
   }
 }
 
-const SphereBodyContacts::Contact* SphereBodyContacts::previous(const Contact& c) const {
+const SphereBodyContacts::Contact* SphereBodyEngine::previous(const Contact& c) const {
   auto key_less = [](const Contact& a, const Contact& b) { return a.sphere != b.sphere ? a.sphere < b.sphere : a.body < b.body; };
   auto range = std::equal_range(previous_.begin(), previous_.end(), c, key_less);
   const Contact* best = nullptr;
@@ -234,7 +236,7 @@ const SphereBodyContacts::Contact* SphereBodyContacts::previous(const Contact& c
   return best;
 }
 
-void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, double dt) {
+void SphereBodyEngine::add_forces(DemSystem& spheres, MeshSystem& bodies, double dt) {
   std::swap(previous_, contacts_);
   contacts_.clear();
   stats_ = Stats{0, 0, 0, stats_.dissipated};  // the ledger runs on
@@ -360,7 +362,7 @@ void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, doub
   }
 }
 
-void SphereBodyContacts::restore(std::vector<Contact> contacts, double dissipated) {
+void SphereBodyEngine::restore(std::vector<Contact> contacts, double dissipated) {
   if (!std::isfinite(dissipated)) throw Error("checkpoint: the sphere–body contacts' dissipated energy is not a finite number");
   stats_.dissipated = dissipated;
   for (const Contact& c : contacts)
@@ -370,6 +372,19 @@ void SphereBodyContacts::restore(std::vector<Contact> contacts, double dissipate
                     std::to_string(c.body) + " holds a number that is not finite");
   std::sort(contacts.begin(), contacts.end(), ordered);
   contacts_ = std::move(contacts);
+}
+
+// SphereBodyContacts: the public face, each call handed to its engine.
+SphereBodyContacts::SphereBodyContacts() : e_(std::make_unique<SphereBodyEngine>()) {}
+SphereBodyContacts::SphereBodyContacts(SphereBodyContacts&&) noexcept = default;
+SphereBodyContacts& SphereBodyContacts::operator=(SphereBodyContacts&&) noexcept = default;
+SphereBodyContacts::~SphereBodyContacts() = default;
+void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, double dt) { e_->add_forces(spheres, bodies, dt); }
+const std::vector<SphereBodyContacts::Contact>& SphereBodyContacts::contacts() const { return e_->contacts(); }
+SphereBodyContacts::Stats SphereBodyContacts::stats() const { return e_->stats(); }
+double SphereBodyContacts::surface_power(std::size_t body) const { return e_->surface_power(body); }
+void SphereBodyContacts::restore(std::vector<Contact> contacts, double dissipated) {
+  e_->restore(std::move(contacts), dissipated);
 }
 
 }  // namespace cascade

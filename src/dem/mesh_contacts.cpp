@@ -1,6 +1,6 @@
 // MeshSystem: contact detection (multilevel grid over bounding spheres, per-triangle pre-check,
 // SIMD triangle distances), merged contact points and the forces, summed in pair order.
-#include "cascade/dem/mesh_system.hpp"
+#include "mesh_engine.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -23,7 +23,7 @@ namespace {
 /// Keeps the deepest of contacts closer than `radius` to each other: several triangle pairs
 /// report the same geometric contact (the triangles around a vertex or along an edge), and
 /// counting it once per pair would multiply its force by the number of pairs.
-void merge_contacts(std::vector<MeshSystem::Contact>& raw, std::vector<MeshSystem::Contact>& merged, double radius) {
+void merge_contacts(std::vector<MeshEngine::Contact>& raw, std::vector<MeshEngine::Contact>& merged, double radius) {
   std::sort(raw.begin(), raw.end(), [](const auto& a, const auto& b) {
     if (a.depth != b.depth) return a.depth > b.depth;
     return a.point < b.point;  // a total order: the result does not depend on the input order
@@ -45,7 +45,7 @@ void merge_contacts(std::vector<MeshSystem::Contact>& raw, std::vector<MeshSyste
 
 }  // namespace
 
-void MeshSystem::pair_contacts(std::uint32_t a, std::uint32_t b, int worker) {
+void MeshEngine::pair_contacts(std::uint32_t a, std::uint32_t b, int worker) {
   Scratch& sc = scratch_[static_cast<std::size_t>(worker)];
   const MeshShape& sa = shapes_[static_cast<std::size_t>(b_.shape[a])];
   const MeshShape& sb = shapes_[static_cast<std::size_t>(b_.shape[b])];
@@ -115,7 +115,7 @@ void MeshSystem::pair_contacts(std::uint32_t a, std::uint32_t b, int worker) {
   sc.triangles += seconds_since(t1);
 }
 
-void MeshSystem::wall_contacts(std::uint32_t a, int wall, int worker) {
+void MeshEngine::wall_contacts(std::uint32_t a, int wall, int worker) {
   Scratch& sc = scratch_[static_cast<std::size_t>(worker)];
   const MeshShape& sa = shapes_[static_cast<std::size_t>(b_.shape[a])];
   const Wall& w = s_.walls[static_cast<std::size_t>(wall)];
@@ -131,7 +131,7 @@ void MeshSystem::wall_contacts(std::uint32_t a, int wall, int worker) {
   merge_contacts(sc.raw, sc.merged, sa.margin);
 }
 
-const MeshSystem::Contact* MeshSystem::previous(const Contact& c, double margin) const {
+const MeshEngine::Contact* MeshEngine::previous(const Contact& c, double margin) const {
   // The last step's contacts of the same pair (sorted by pair); of those within the margin of
   // this one the nearest (the first of equals): a contact point moves far less than the margin
   // in a step, and two of one pair are at least the margin apart (merge_contacts).
@@ -148,7 +148,7 @@ const MeshSystem::Contact* MeshSystem::previous(const Contact& c, double margin)
   return best;
 }
 
-void MeshSystem::compute_forces(bool advance) {
+void MeshEngine::compute_forces(bool advance) {
   const std::size_t n = b_.size();
   // Last step's contacts, by pair, for the springs they carry (a restore: the state's).
   std::swap(previous_, contacts_);

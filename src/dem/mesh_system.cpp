@@ -1,4 +1,4 @@
-#include "cascade/dem/mesh_system.hpp"
+#include "mesh_engine.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -110,7 +110,7 @@ void RigidBodies::add(std::uint32_t body_id, const MeshShape& s, int shape_index
 
 // ---- the system -------------------------------------------------------------------------
 
-MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, RigidBodies bodies)
+MeshEngine::MeshEngine(MeshSettings settings, std::vector<MeshShape> shapes, RigidBodies bodies)
     : s_(std::move(settings)), shapes_(std::move(shapes)), b_(std::move(bodies)) {
   if (!(s_.dt > 0) || !std::isfinite(s_.dt)) throw Error("dt must be a positive number");
   for (Wall& wall : s_.walls) {
@@ -177,7 +177,7 @@ MeshSystem::MeshSystem(MeshSettings settings, std::vector<MeshShape> shapes, Rig
   }
 }
 
-void MeshSystem::restore(State st) {
+void MeshEngine::restore(State st) {
   const RigidBodies& n = st.bodies;
   if (n.size() != b_.size()) throw Error("the state has " + std::to_string(n.size()) + " bodies, this scene " + std::to_string(b_.size()));
   if (n.shape != b_.shape || n.material != b_.material || n.id != b_.id)
@@ -219,7 +219,7 @@ void MeshSystem::restore(State st) {
   b_.fx = forces.fx, b_.fy = forces.fy, b_.fz = forces.fz, b_.tx = forces.tx, b_.ty = forces.ty, b_.tz = forces.tz;
 }
 
-void MeshSystem::compute_coefficients() {
+void MeshEngine::compute_coefficients() {
   const std::size_t nm = s_.materials.size();
   damping_.assign((nm + 1) * (nm + 1), 0.0);
   friction_.assign((nm + 1) * (nm + 1), 0.0);
@@ -234,19 +234,19 @@ void MeshSystem::compute_coefficients() {
     }
 }
 
-void MeshSystem::set_active(std::size_t body, bool active) {
+void MeshEngine::set_active(std::size_t body, bool active) {
   if (body >= b_.size()) throw Error("no body " + std::to_string(body));
   if (b_.inv_mass[body] > 0) throw Error(body_name(b_, body) + ": only walls (fixed bodies) are taken out or put back");
   active_[body] = active ? 1 : 0;
   note_layout_change();
 }
 
-void MeshSystem::set_plane_active(std::size_t wall, bool active) {
+void MeshEngine::set_plane_active(std::size_t wall, bool active) {
   if (wall >= s_.walls.size()) throw Error("no plane wall " + std::to_string(wall));
   plane_active_[wall] = active ? 1 : 0;
 }
 
-void MeshSystem::set_material(std::size_t index, const Material& m) {
+void MeshEngine::set_material(std::size_t index, const Material& m) {
   if (index >= s_.materials.size()) throw Error("no material " + std::to_string(index));
   const Material& old = s_.materials[index];
   if (m.density != old.density || m.youngs_modulus != old.youngs_modulus || m.poisson_ratio != old.poisson_ratio)
@@ -255,7 +255,7 @@ void MeshSystem::set_material(std::size_t index, const Material& m) {
   compute_coefficients();
 }
 
-void MeshSystem::set_up_motions() {
+void MeshEngine::set_up_motions() {
   motion_of_.assign(b_.size(), -1);
   for (const WallMotionOf& m : s_.wall_motions) {
     std::size_t i = 0;
@@ -289,7 +289,7 @@ void MeshSystem::set_up_motions() {
   }
 }
 
-void MeshSystem::move_walls() {
+void MeshEngine::move_walls() {
   const double h = s_.dt;
   for (std::size_t i = 0; i < b_.size(); ++i) {
     if (b_.inv_mass[i] > 0) continue;
@@ -313,25 +313,25 @@ void MeshSystem::move_walls() {
   }
 }
 
-double MeshSystem::power(std::size_t i) const {
+double MeshEngine::power(std::size_t i) const {
   const Vec3 w = angular_velocity(i);
   return -(b_.fx[i] * b_.vx[i] + b_.fy[i] * b_.vy[i] + b_.fz[i] * b_.vz[i] + b_.tx[i] * w[0] + b_.ty[i] * w[1] +
            b_.tz[i] * w[2]);
 }
 
-Vec3 MeshSystem::surface_velocity(std::size_t i, const Vec3& normal) const {
+Vec3 MeshEngine::surface_velocity(std::size_t i, const Vec3& normal) const {
   if (!has_surface_velocity(i)) return {0, 0, 0};
   const Vec3& v = motions_[static_cast<std::size_t>(motion_of_[i])].surface_velocity;
   return sub(v, mul(normal, dot(v, normal) / dot(normal, normal)));
 }
 
-double MeshSystem::stiffness(double m_star, double margin_sum) const {
+double MeshEngine::stiffness(double m_star, double margin_sum) const {
   if (s_.normal_stiffness > 0) return s_.normal_stiffness;
   const double half = 0.5 * margin_sum;
   return m_star * (s_.characteristic_speed / half) * (s_.characteristic_speed / half);
 }
 
-void MeshSystem::check_bodies() const {
+void MeshEngine::check_bodies() const {
   for (std::size_t i = 0; i < b_.size(); ++i) {
     const std::string who = body_name(b_, i);
     if (b_.shape[i] < 0 || b_.shape[i] >= static_cast<int>(shapes_.size())) throw Error(who + ": unknown shape");
@@ -355,19 +355,19 @@ void MeshSystem::check_bodies() const {
   }
 }
 
-Vec3 MeshSystem::world_vertex(std::size_t i, std::size_t k) const {
+Vec3 MeshEngine::world_vertex(std::size_t i, std::size_t k) const {
   const std::size_t v = vert_begin_[i] + k;
   return {vx_[v], vy_[v], vz_[v]};
 }
 
-Vec3 MeshSystem::angular_velocity(std::size_t i) const {
+Vec3 MeshEngine::angular_velocity(std::size_t i) const {
   if (!(b_.inv_mass[i] > 0)) return motion_of_[i] >= 0 ? spin_[static_cast<std::size_t>(motion_of_[i])] : Vec3{0, 0, 0};
   const Quat q{b_.qw[i], b_.qx[i], b_.qy[i], b_.qz[i]};
   const Vec3 pi = rotate_back(q, {b_.lx[i], b_.ly[i], b_.lz[i]});
   return rotate(q, {pi[0] / b_.i1[i], pi[1] / b_.i2[i], pi[2] / b_.i3[i]});
 }
 
-std::array<Vec3, 2> MeshSystem::momentum() const {
+std::array<Vec3, 2> MeshEngine::momentum() const {
   Vec3 p{}, l{};
   for (std::size_t i = 0; i < b_.size(); ++i) {
     if (!(b_.inv_mass[i] > 0)) continue;
@@ -378,7 +378,7 @@ std::array<Vec3, 2> MeshSystem::momentum() const {
   return {p, l};
 }
 
-void MeshSystem::note_layout_change() {
+void MeshEngine::note_layout_change() {
   placed_.assign(b_.size(), 0);
   still_ = true;
   for (std::size_t i = 0; i < b_.size(); ++i)
@@ -386,7 +386,7 @@ void MeshSystem::note_layout_change() {
   ++layout_version_;
 }
 
-void MeshSystem::update_world_triangles() {
+void MeshEngine::update_world_triangles() {
   // A body whose triangles cannot move (a wall at rest) is placed once, not every step.
   parallel_for(b_.size(), [&](std::size_t begin, std::size_t end, int) {
     for (std::size_t i = begin; i < end; ++i) {
@@ -416,12 +416,12 @@ void MeshSystem::update_world_triangles() {
   }, 16);
 }
 
-void MeshSystem::step() {
+void MeshEngine::step() {
   start_step();
   finish_step();
 }
 
-void MeshSystem::start_step() {
+void MeshEngine::start_step() {
   const double h = s_.dt, half = 0.5 * h;
   const std::size_t n = b_.size();
   move_walls();
@@ -460,7 +460,7 @@ void MeshSystem::start_step() {
   compute_forces();
 }
 
-void MeshSystem::finish_step() {
+void MeshEngine::finish_step() {
   const double h = s_.dt, half = 0.5 * h;
   const std::size_t n = b_.size();
   for (std::size_t i = 0; i < n; ++i) {

@@ -30,7 +30,7 @@ bool ordered(const SphereBodyContacts::Contact& a, const SphereBodyContacts::Con
 
 }  // namespace
 
-void SphereBodyEngine::place_triangles(const MeshSystem& bodies) {
+void SphereBodyEngine::place_triangles(const MeshEngine& bodies) {
   const RigidBodies& rb = bodies.bodies();
   std::size_t count = 0;
   for (std::size_t i = 0; i < rb.size(); ++i)
@@ -63,13 +63,15 @@ void SphereBodyEngine::place_triangles(const MeshSystem& bodies) {
   }
 }
 
-void SphereBodyEngine::reachable(const DemSystem& spheres, std::size_t s, double extra,
-                                   std::vector<std::uint32_t>& out, const MeshSystem& bodies) const {
+void SphereBodyEngine::reachable(const DemEngine& spheres, std::size_t s, double extra,
+                                   std::vector<std::uint32_t>& out, const MeshEngine& bodies) const {
   // The bounding-sphere test, then the triangle's own distance (the per-step test with the
   // extra reach): only the triangles the sphere may touch before it moves `extra` / 2.
   const Particles& p = spheres.particles();
   const Vec3 x{p.x[s], p.y[s], p.z[s]};
   const double r = p.radius[s] + spheres.interaction_range() + extra;
+  const std::vector<MeshShape>& shapes = bodies.shapes();  // (once: calls through the interface)
+  const RigidBodies& rb = bodies.bodies();
   out.clear();
   for (const std::uint32_t t : bins_.at(x[0], x[1], x[2])) {
     const double reach = r + reach_[t];
@@ -78,7 +80,7 @@ void SphereBodyEngine::reachable(const DemSystem& spheres, std::size_t s, double
     const auto q = narrowphase::closest_on_triangle(x, {ax_[t], ay_[t], az_[t]}, {bx_[t], by_[t], bz_[t]},
                                                     {cx_[t], cy_[t], cz_[t]});
     const Vec3 d = sub(q.point, x);
-    const double margin = bodies.shapes()[static_cast<std::size_t>(bodies.bodies().shape[tri_body_[t]])].margin;
+    const double margin = shapes[static_cast<std::size_t>(rb.shape[tri_body_[t]])].margin;
     if (dot(d, d) < (r + margin) * (r + margin)) out.push_back(t);
   }
 }
@@ -99,7 +101,7 @@ bool SphereBodyEngine::vertices_within(double distance) const {
   return true;
 }
 
-void SphereBodyEngine::build_candidates(const DemSystem& spheres, const MeshSystem& bodies) {
+void SphereBodyEngine::build_candidates(const DemEngine& spheres, const MeshEngine& bodies) {
   // Counted, then written, both in parallel: the rows in slot order whatever the threads.
   const std::size_t n = spheres.owned_count();
   const double skin = spheres.skin();
@@ -123,12 +125,14 @@ void SphereBodyEngine::build_candidates(const DemSystem& spheres, const MeshSyst
   });
 }
 
-void SphereBodyEngine::sphere_contacts(const DemSystem& spheres, const MeshSystem& bodies, std::size_t s,
+void SphereBodyEngine::sphere_contacts(const DemEngine& spheres, const MeshEngine& bodies, std::size_t s,
                                          std::span<const std::uint32_t> triangles, std::vector<Candidate>& near,
                                          std::vector<Found>& out) const {
   const Particles& p = spheres.particles();
   const Vec3 x{p.x[s], p.y[s], p.z[s]};
   const double r = p.radius[s], range = spheres.interaction_range();
+  const std::vector<MeshShape>& shapes = bodies.shapes();  // (once: calls through the interface)
+  const RigidBodies& rb = bodies.bodies();
   // The triangles whose grown bounding sphere reaches the sphere, by (body, triangle).
   near.clear();
   for (const std::uint32_t t : triangles) {
@@ -139,7 +143,7 @@ void SphereBodyEngine::sphere_contacts(const DemSystem& spheres, const MeshSyste
     c.body = tri_body_[t], c.triangle = tri_index_[t];
     const auto q = narrowphase::closest_on_triangle(x, {ax_[t], ay_[t], az_[t]}, {bx_[t], by_[t], bz_[t]},
                                                     {cx_[t], cy_[t], cz_[t]});
-    const MeshShape& sh = bodies.shapes()[static_cast<std::size_t>(bodies.bodies().shape[c.body])];
+    const MeshShape& sh = shapes[static_cast<std::size_t>(rb.shape[c.body])];
     const Vec3 d = sub(q.point, x);
     c.distance = std::sqrt(dot(d, d));
     if (!(c.distance < r + sh.margin + range)) continue;  // (range: a liquid bridge's reach)
@@ -165,7 +169,7 @@ void SphereBodyEngine::sphere_contacts(const DemSystem& spheres, const MeshSyste
   // vertex; it counts once, and not at all where a triangle around it is touched on its face
   // (or, for a vertex, on an edge through it): that triangle's contact is the real one.
   auto has_vertex = [&](const Candidate& c, std::uint32_t vertex) {
-    const MeshShape& sh = bodies.shapes()[static_cast<std::size_t>(bodies.bodies().shape[c.body])];
+    const MeshShape& sh = shapes[static_cast<std::size_t>(rb.shape[c.body])];
     const auto& tri = sh.mesh.triangles[c.triangle];
     return tri[0] == vertex || tri[1] == vertex || tri[2] == vertex;
   };
@@ -188,7 +192,7 @@ void SphereBodyEngine::sphere_contacts(const DemSystem& spheres, const MeshSyste
       }
     }
     if (!keep) continue;
-    const MeshShape& sh = bodies.shapes()[static_cast<std::size_t>(bodies.bodies().shape[c.body])];
+    const MeshShape& sh = shapes[static_cast<std::size_t>(rb.shape[c.body])];
     Contact out_c;
     out_c.sphere = p.id[s], out_c.body = c.body, out_c.triangle = c.triangle;
     Vec3 n{};
@@ -236,7 +240,7 @@ const SphereBodyContacts::Contact* SphereBodyEngine::previous(const Contact& c) 
   return best;
 }
 
-void SphereBodyEngine::add_forces(DemSystem& spheres, MeshSystem& bodies, double dt) {
+void SphereBodyEngine::add_forces(DemEngine& spheres, MeshEngine& bodies, double dt) {
   std::swap(previous_, contacts_);
   contacts_.clear();
   stats_ = Stats{0, 0, 0, stats_.dissipated};  // the ledger runs on
@@ -379,7 +383,9 @@ SphereBodyContacts::SphereBodyContacts() : e_(std::make_unique<SphereBodyEngine>
 SphereBodyContacts::SphereBodyContacts(SphereBodyContacts&&) noexcept = default;
 SphereBodyContacts& SphereBodyContacts::operator=(SphereBodyContacts&&) noexcept = default;
 SphereBodyContacts::~SphereBodyContacts() = default;
-void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, double dt) { e_->add_forces(spheres, bodies, dt); }
+void SphereBodyContacts::add_forces(DemSystem& spheres, MeshSystem& bodies, double dt) {
+  e_->add_forces(*spheres.e_, *bodies.e_, dt);
+}
 const std::vector<SphereBodyContacts::Contact>& SphereBodyContacts::contacts() const { return e_->contacts(); }
 SphereBodyContacts::Stats SphereBodyContacts::stats() const { return e_->stats(); }
 double SphereBodyContacts::surface_power(std::size_t body) const { return e_->surface_power(body); }

@@ -10,6 +10,8 @@
 
 #include "cascade/core/aligned_vector.hpp"
 #include "cascade/dem/sphere_body_contacts.hpp"
+#include "dem_engine.hpp"
+#include "mesh_engine.hpp"
 #include "cascade/grid/box_bins.hpp"
 #include "cascade/narrowphase/point_triangle.hpp"
 
@@ -17,8 +19,9 @@ namespace cascade {
 
 class SphereBodyEngine {
  public:
-  // SphereBodyContacts' interface (its header documents each call).
-  void add_forces(DemSystem& spheres, MeshSystem& bodies, double dt);
+  // SphereBodyContacts' interface (its header documents each call), on the groups' engines:
+  // the coupling calls their accessors per contact, which inline there.
+  void add_forces(DemEngine& spheres, MeshEngine& bodies, double dt);
   using Contact = SphereBodyContacts::Contact;
   [[nodiscard]] const std::vector<Contact>& contacts() const { return contacts_; }
   using Stats = SphereBodyContacts::Stats;
@@ -40,13 +43,13 @@ class SphereBodyEngine {
     Contact contact;
     std::uint32_t slot;
   };
-  void place_triangles(const MeshSystem& bodies);
+  void place_triangles(const MeshEngine& bodies);
   // The triangles (indices into the placed ones) the sphere in `slot`, grown by `extra`,
   // reaches: from the bins, into `out`.
-  void reachable(const DemSystem& spheres, std::size_t slot, double extra, std::vector<std::uint32_t>& out,
-                 const MeshSystem& bodies) const;
-  void build_candidates(const DemSystem& spheres, const MeshSystem& bodies);
-  void sphere_contacts(const DemSystem& spheres, const MeshSystem& bodies, std::size_t slot,
+  void reachable(const DemEngine& spheres, std::size_t slot, double extra, std::vector<std::uint32_t>& out,
+                 const MeshEngine& bodies) const;
+  void build_candidates(const DemEngine& spheres, const MeshEngine& bodies);
+  void sphere_contacts(const DemEngine& spheres, const MeshEngine& bodies, std::size_t slot,
                        std::span<const std::uint32_t> triangles, std::vector<Candidate>& near,
                        std::vector<Found>& out) const;
   [[nodiscard]] const Contact* previous(const Contact& c) const;  // the same contact last step, if any

@@ -279,6 +279,7 @@ class DemSystem {
   void set_material(std::size_t index, const Material& m);
 
  private:
+  friend class SphereBodyContacts;  // hands the engines to its own (src/dem)
   std::unique_ptr<DemEngine> e_;  // everything else: src/dem/dem_engine.hpp
 };
 

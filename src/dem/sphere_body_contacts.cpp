@@ -70,7 +70,7 @@ void SphereBodyEngine::reachable(const DemEngine& spheres, std::size_t s, double
   const Particles& p = spheres.particles();
   const Vec3 x{p.x[s], p.y[s], p.z[s]};
   const double r = p.radius[s] + spheres.interaction_range() + extra;
-  const std::vector<MeshShape>& shapes = bodies.shapes();  // (once: calls through the interface)
+  const std::vector<MeshShape>& shapes = bodies.shapes();
   const RigidBodies& rb = bodies.bodies();
   out.clear();
   for (const std::uint32_t t : bins_.at(x[0], x[1], x[2])) {
@@ -131,7 +131,7 @@ void SphereBodyEngine::sphere_contacts(const DemEngine& spheres, const MeshEngin
   const Particles& p = spheres.particles();
   const Vec3 x{p.x[s], p.y[s], p.z[s]};
   const double r = p.radius[s], range = spheres.interaction_range();
-  const std::vector<MeshShape>& shapes = bodies.shapes();  // (once: calls through the interface)
+  const std::vector<MeshShape>& shapes = bodies.shapes();
   const RigidBodies& rb = bodies.bodies();
   // The triangles whose grown bounding sphere reaches the sphere, by (body, triangle).
   near.clear();

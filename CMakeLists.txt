@@ -76,11 +76,12 @@ add_subdirectory(src/models)
 add_subdirectory(src/io)
 add_subdirectory(src/render)
 add_subdirectory(src/parallel)
+add_subdirectory(src/run)
 
 # The public library: everything a user's own driver links against.
 add_library(cascade INTERFACE)
 target_link_libraries(cascade INTERFACE cascade_core cascade_grid cascade_geometry cascade_narrowphase cascade_dem
-                      cascade_models cascade_io cascade_render cascade_parallel)
+                      cascade_models cascade_io cascade_render cascade_parallel cascade_run)
 
 add_subdirectory(bench)
 add_subdirectory(src/app)

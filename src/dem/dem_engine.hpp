@@ -71,6 +71,7 @@ class DemEngine {
   [[nodiscard]] bool wall_active(std::size_t wall) const { return wall_active_[wall] != 0; }
   [[nodiscard]] double interaction_range() const { return range_; }
   void set_material(std::size_t index, const Material& m);
+  void set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v);
 
  private:
   void check_particles() const;

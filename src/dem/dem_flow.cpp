@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <unordered_map>
 
 #include "cascade/core/error.hpp"
 #include "dem_engine.hpp"
@@ -118,6 +119,29 @@ void DemEngine::set_material(std::size_t index, const Material& m) {
     keep_history();
     rebuild(true);
   }
+}
+
+void DemEngine::set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v) {
+  if (v.size() != 3 * ids.size())
+    throw Error("velocities: " + std::to_string(v.size()) + " values for " + std::to_string(ids.size()) +
+                " particles (three per particle are needed)");
+  std::unordered_map<std::uint32_t, std::size_t> slot;
+  slot.reserve(n_own_);
+  for (std::size_t i = 0; i < n_own_; ++i) slot.emplace(p_.id[i], i);
+  std::vector<std::size_t> at(ids.size());
+  for (std::size_t k = 0; k < ids.size(); ++k) {  // every check before anything changes
+    const auto it = slot.find(ids[k]);
+    if (it == slot.end()) throw Error("velocities: no particle has id " + std::to_string(ids[k]));
+    const double* u = &v[3 * k];
+    if (!std::isfinite(u[0]) || !std::isfinite(u[1]) || !std::isfinite(u[2]))
+      throw Error("velocities: particle " + std::to_string(ids[k]) + ": the velocity is not a finite number");
+    if (std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) > s_.max_speed)
+      throw Error("velocities: particle " + std::to_string(ids[k]) + ": the speed is above max_speed (" +
+                  std::to_string(s_.max_speed) + " m/s)");
+    at[k] = it->second;
+  }
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    p_.vx[at[k]] = v[3 * k], p_.vy[at[k]] = v[3 * k + 1], p_.vz[at[k]] = v[3 * k + 2];
 }
 
 }  // namespace cascade

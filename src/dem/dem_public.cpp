@@ -58,5 +58,8 @@ void DemSystem::set_wall_active(std::size_t wall, bool active) { e_->set_wall_ac
 bool DemSystem::wall_active(std::size_t wall) const { return e_->wall_active(wall); }
 double DemSystem::interaction_range() const { return e_->interaction_range(); }
 void DemSystem::set_material(std::size_t index, const Material& m) { e_->set_material(index, m); }
+void DemSystem::set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v) {
+  e_->set_velocities(ids, v);
+}
 
 }  // namespace cascade

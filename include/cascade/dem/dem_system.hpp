@@ -277,6 +277,10 @@ class DemSystem {
   /// 0: only in contact).
   [[nodiscard]] double interaction_range() const;
   void set_material(std::size_t index, const Material& m);
+  /// Between steps: the velocities of the particles with these ids (`v`: vx, vy, vz per id)
+  /// [m/s]. cascade::Error, changing nothing, for an id no owned particle has, a value that is
+  /// not finite, or a speed above settings().max_speed; ids may repeat (the last wins).
+  void set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v);
 
  private:
   friend class SphereBodyContacts;  // hands the engines to its own (src/dem)

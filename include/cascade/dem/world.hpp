@@ -40,6 +40,10 @@ class World {
   /// Between steps: spheres entering and leaving (dem/particle_flow.hpp; DemSystem::add_particles).
   void add_spheres(const Particles& added) { spheres_.add_particles(added); }
   void remove_spheres(std::span<const std::uint32_t> ids) { spheres_.remove_particles(ids); }
+  /// Between steps: spheres' velocities (DemSystem::set_velocities).
+  void set_sphere_velocities(std::span<const std::uint32_t> ids, std::span<const double> v) {
+    spheres_.set_velocities(ids, v);
+  }
   /// Staged runs, between steps: gravity, a plane wall out or back (for both groups), a mesh
   /// wall out or back, a material's friction and restitution (both groups share the list).
   void set_gravity(const Vec3& g) { spheres_.set_gravity(g), bodies_.set_gravity(g); }

@@ -1,7 +1,7 @@
 #pragma once
 // What `cascade run` does at step boundaries and adds to stats.csv besides the systems' own
 // numbers: mesh walls' loads, [[events]] (staged runs), [[insert]] and [[remove]] (the flow).
-// Used by run_command.cpp only.
+// Internal to src/run.
 #include <algorithm>
 #include <span>
 #include <string>
@@ -13,7 +13,7 @@
 #include "cascade/io/scene.hpp"
 #include "time_loop.hpp"
 
-namespace cascade::app {
+namespace cascade::run_detail {
 
 // stats.csv columns NAME_fx, NAME_fy, NAME_fz, NAME_tx, NAME_ty, NAME_tz, NAME_power of every
 // mesh wall after the probes': the force the particles exert on it, its torque about its axis
@@ -217,4 +217,4 @@ struct ExtraColumns {
   }
 };
 
-}  // namespace cascade::app
+}  // namespace cascade::run_detail

@@ -1,0 +1,102 @@
+#pragma once
+/// \file A run of any scene: the system of its kind (spheres, mesh bodies, a world of both, SPH,
+/// spring-mass, fire, vortons) with what its [output], [[events]], [[insert]] and [[remove]]
+/// ask for at the step boundaries — frames, stats.csv, checkpoints, staged changes, the flow.
+/// `cascade run` and the Python module drive it; each kind is one entry of simulation_kinds().
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+
+#include "cascade/core/math.hpp"
+#include "cascade/io/scene.hpp"
+
+namespace cascade {
+
+class DemSystem;
+class MeshSystem;
+class World;
+class Halo;
+namespace models {
+class ParticleSet;
+}
+
+/// What the command line (or a Python call) adds to the scene.
+struct RunOptions {
+  std::string out;                     ///< output folder instead of the scene's [output] dir
+  std::optional<std::uint64_t> steps;  ///< the run's length instead of the scene's
+  std::string resume;                  ///< a checkpoint of this scene to continue from
+  bool quiet = false;                  ///< no banner and no progress line on stderr
+};
+
+struct RunResult {
+  int status = 0;  ///< 0, or 130 when Ctrl-C stopped it (the state saved)
+  double wall = 0;  ///< seconds spent stepping
+  std::uint64_t steps_done = 0;
+};
+
+class Simulation {
+ public:
+  virtual ~Simulation() = default;
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  /// The scene as read (its particles handed to the system).
+  [[nodiscard]] const Scene& scene() const { return scene_; }
+  /// The name of the kind (simulation_kinds()).
+  [[nodiscard]] virtual const char* kind() const = 0;
+  [[nodiscard]] virtual std::uint64_t step_count() const = 0;
+  [[nodiscard]] virtual double time() const = 0;
+  [[nodiscard]] virtual double dt() const = 0;
+
+  /// Steps to step `last`, writing on the way what the scene's [output] asks for and applying
+  /// its events and flow; the first call also writes the first frame. Stepping past the scene's
+  /// `steps` goes on the same way. cascade::Error if the run blows up (the last good state is
+  /// saved; the message names the checkpoint).
+  virtual RunResult run_to(std::uint64_t last) = 0;
+  /// Writes a checkpoint of the current state into the output folder; its path.
+  virtual std::string checkpoint() = 0;
+  /// Where the last run_to that Ctrl-C stopped saved the state.
+  [[nodiscard]] virtual const std::string& interrupted_at() const = 0;
+  /// The end of a `cascade run`: the final checkpoint and the summary lines on stdout
+  /// (`result`: what run_to returned).
+  virtual void finish(const RunResult& result) = 0;
+
+  /// Gravity from now on (as an [[events]] gravity change); cascade::Error for a kind without it.
+  virtual void set_gravity(const Vec3& g) = 0;
+  [[nodiscard]] virtual Vec3 gravity() const = 0;
+
+  /// Between steps: the velocities of the spheres with these ids (`v`: vx, vy, vz per id)
+  /// [m/s]; cascade::Error naming an unknown id or a value that is not finite, or for a kind
+  /// without spheres (nothing changes then).
+  virtual void set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v) = 0;
+
+  /// The groups the scene holds (nullptr where it has none of that kind).
+  [[nodiscard]] virtual const DemSystem* spheres() const { return nullptr; }
+  [[nodiscard]] virtual const MeshSystem* bodies() const { return nullptr; }
+  [[nodiscard]] virtual const World* world() const { return nullptr; }
+  [[nodiscard]] virtual const models::ParticleSet* model_particles() const { return nullptr; }
+
+ protected:
+  explicit Simulation(Scene scene) : scene_(std::move(scene)) {}
+  Scene scene_;
+};
+
+/// One kind of scene: its name, whether a scene is of it, and how to make its run (`halo`: the
+/// domain decomposition a sphere scene read per process was cut for, else nullptr).
+struct SimulationKind {
+  const char* name;
+  bool (*accepts)(const Scene&);
+  bool several_processes;  ///< runs under mpirun
+  std::unique_ptr<Simulation> (*make)(Scene scene, const RunOptions& options, std::unique_ptr<Halo> halo);
+};
+/// Every kind, in the order they are asked (the first that accepts a scene runs it).
+[[nodiscard]] std::span<const SimulationKind> simulation_kinds();
+
+/// The run of `scene`: options applied, the output folder created, the system of its kind built
+/// (cascade::Error naming the scene for bad input), a checkpoint restored when resuming.
+[[nodiscard]] std::unique_ptr<Simulation> make_simulation(Scene scene, const RunOptions& options,
+                                                          std::unique_ptr<Halo> halo = nullptr);
+
+}  // namespace cascade

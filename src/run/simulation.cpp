@@ -1,0 +1,37 @@
+// The registry of kinds and the set-up every run shares.
+#include "cascade/run/simulation.hpp"
+
+#include <array>
+#include <filesystem>
+
+#include "cascade/core/error.hpp"
+#include "cascade/dem/halo.hpp"
+#include "cascade/parallel/processes.hpp"
+#include "kinds.hpp"
+
+namespace cascade {
+
+std::span<const SimulationKind> simulation_kinds() {
+  using namespace run_detail;
+  // The models first (a [model] kind decides), then a world before mesh particles alone.
+  static const std::array<SimulationKind, 7> kinds{kVortexKind, kFireKind, kSphKind, kSpringMassKind,
+                                                   kWorldKind,  kMeshKind, kSphereKind};
+  return kinds;
+}
+
+std::unique_ptr<Simulation> make_simulation(Scene scene, const RunOptions& options, std::unique_ptr<Halo> halo) {
+  if (!options.out.empty()) scene.output.dir = options.out;
+  if (options.steps) scene.steps = *options.steps;
+  std::error_code ec;
+  std::filesystem::create_directories(scene.output.dir, ec);
+  if (ec) throw Error(scene.output.dir + ": cannot create the output directory (" + ec.message() + ")");
+  for (const SimulationKind& kind : simulation_kinds()) {
+    if (!kind.accepts(scene)) continue;
+    if (process_count() > 1 && !kind.several_processes)
+      throw Error(scene.source + ": only sphere DEM scenes run on several processes; start it without mpirun");
+    return kind.make(std::move(scene), options, std::move(halo));
+  }
+  throw Error(scene.source + ": no kind of run takes this scene");  // (every scene is one of them)
+}
+
+}  // namespace cascade

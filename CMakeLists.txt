@@ -19,6 +19,28 @@ option(CASCADE_TSAN "Build with ThreadSanitizer (clang with libomp; run with OMP
 option(CASCADE_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; ASan + UBSan)" OFF)
 option(CASCADE_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(CASCADE_BUILD_BENCHMARKS "Build the Google Benchmark micro benchmarks" ON)
+# The Python module needs pybind11 (Debian: pybind11-dev) and Python's headers (python3-dev);
+# not in the sanitizer and fuzz builds (an extension loaded by a plain python3).
+# Debian's system Python 3 (the one python3-numpy installs into), whatever python3 comes first
+# on the PATH; pybind11 through CMake's FindPython.
+find_program(CASCADE_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(CASCADE_SYSTEM_PYTHON)
+  set(Python_EXECUTABLE ${CASCADE_SYSTEM_PYTHON})
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python 3.9 COMPONENTS Interpreter Development.Module QUIET)
+  if(Python_FOUND)
+    find_package(pybind11 CONFIG QUIET)
+  endif()
+endif()
+if(pybind11_FOUND AND NOT CASCADE_SANITIZE AND NOT CASCADE_TSAN AND NOT CASCADE_FUZZ)
+  set(cascade_python_default ON)
+else()
+  set(cascade_python_default OFF)
+endif()
+option(CASCADE_PYTHON "Build the Python module `cascade` (python/, docs/python.md)" ${cascade_python_default})
+if(CASCADE_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)  # the static layers go into the extension module too
+endif()
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(CLI11 CONFIG REQUIRED)
@@ -85,6 +107,9 @@ target_link_libraries(cascade INTERFACE cascade_core cascade_grid cascade_geomet
 
 add_subdirectory(bench)
 add_subdirectory(src/app)
+if(CASCADE_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(CASCADE_BUILD_TESTS)
   enable_testing()

@@ -54,6 +54,15 @@ add_test(NAME vtk.readers_open_every_output
                  ${CASCADE_SYSTEM_PYTHON})
 set_tests_properties(vtk.readers_open_every_output PROPERTIES LABELS unit TIMEOUT 600)
 
+# The Python module (python/): pytest against the command line and brute force, in Debian's
+# system Python, importing the package from this build.
+if(CASCADE_PYTHON)
+  add_test(NAME python.module COMMAND ${CASCADE_SYSTEM_PYTHON} -m pytest -q -p no:cacheprovider
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python.module PROPERTIES LABELS "unit;python" TIMEOUT 600
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;CASCADE_BINARY=$<TARGET_FILE:cascade_cli>;CASCADE_SCENES=${PROJECT_SOURCE_DIR}/scenes")
+endif()
+
 # Layering: no layer includes a higher one (core → grid → io → app).
 add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
          -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)

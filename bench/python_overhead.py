@@ -1,0 +1,105 @@
+#!/usr/bin/env python3
+"""What driving Cascade from Python costs (issue 20's targets), one JSON object on stdout.
+
+1. A sphere run (`cascade bench dem`'s scene, 10^5 spheres by default) stepped from Python with
+   a per-step callback that reads the positions (views, no copies), against the same scene run
+   by `cascade run`: the stepping time of each (the command line's "wall time", Python's
+   run() call), rounds interleaved, medians and their ratio.
+2. cascade.neighbors on 10^6 uniform points (1.43 per cutoff^3, as `cascade bench grid`),
+   against `cascade bench grid`'s build + all pairs plus the copy of the result.
+
+    PYTHONPATH=build/release/python python3 bench/python_overhead.py --binary build/release/cascade
+"""
+
+import argparse
+import json
+import os
+import re
+import statistics
+import subprocess
+import tempfile
+import time
+
+import numpy as np
+
+import cascade
+
+
+def cli_stepping_seconds(binary, scene, steps, threads, out):
+    run = subprocess.run([binary, "run", scene, "--steps", str(steps), "--threads", str(threads), "--out", out],
+                         check=True, capture_output=True, text=True)
+    return float(re.search(r"wall time ([0-9.]+) s", run.stdout).group(1))
+
+
+def python_stepping_seconds(scene, steps, threads, out):
+    cascade.set_threads(threads)
+    world = cascade.load(scene, out=out, steps=steps)
+    world.step(0)  # the first frame, as the command line writes it before its clock starts
+    sums = []
+
+    def read_positions(w):
+        s = w.spheres
+        sums.append(float(s.z[0]) + float(s.x[-1]))  # touches the views
+
+    start = time.perf_counter()
+    world.run(callback=read_positions, every=1)
+    seconds = time.perf_counter() - start
+    assert len(sums) == steps
+    return seconds
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--binary", default="build/release/cascade")
+    parser.add_argument("--n", type=int, default=100000, help="spheres")
+    parser.add_argument("--steps", type=int, default=300)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--points", type=int, default=1000000)
+    args = parser.parse_args()
+    tmp = tempfile.mkdtemp(prefix="cascade-python-overhead-")
+    scene = os.path.join(tmp, "dem.toml")
+    with open(scene, "w") as f:
+        f.write(subprocess.run([args.binary, "bench", "dem", "--n", str(args.n), "--print-scene"], check=True,
+                               capture_output=True, text=True).stdout)
+        f.write(f"\n[output]\nevery = {args.steps}\n")  # frames at the start and the end only
+    cli, py = [], []
+    for r in range(args.rounds):  # interleaved, the order alternating
+        first, second = (cli, py) if r % 2 == 0 else (py, cli)
+        for which in (first, second):
+            out = os.path.join(tmp, f"run{r}{'c' if which is cli else 'p'}")
+            which.append(cli_stepping_seconds(args.binary, scene, args.steps, args.threads, out) if which is cli
+                         else python_stepping_seconds(scene, args.steps, args.threads, out))
+
+    rng = np.random.default_rng(1)
+    points = rng.uniform(0, 1, (args.points, 3))
+    cutoff = (1.43 / args.points) ** (1 / 3)
+    cascade.set_threads(args.threads)
+    grid, nb = [], []
+    for r in range(args.rounds):
+        bench = json.loads(subprocess.run([args.binary, "bench", "grid", "--n", str(args.points), "--no-peers",
+                                           "--threads", str(args.threads), "--repeat", "1", "--json"],
+                                          check=True, capture_output=True, text=True).stdout)
+        grid.append(bench["total_s"])
+        start = time.perf_counter()
+        pairs = cascade.neighbors(points, radius=cutoff)
+        nb.append(time.perf_counter() - start)
+    start = time.perf_counter()
+    np.array(pairs, copy=True)
+    copy_s = time.perf_counter() - start
+
+    cli_s, py_s = statistics.median(cli), statistics.median(py)
+    grid_s, nb_s = statistics.median(grid), statistics.median(nb)
+    print(json.dumps({
+        "cpu": next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), ""),
+        "threads": args.threads,
+        "run": {"spheres": args.n, "steps": args.steps, "rounds": args.rounds, "cli_s": cli, "python_s": py,
+                "cli_median_s": cli_s, "python_median_s": py_s, "python_over_cli": py_s / cli_s},
+        "neighbors": {"points": args.points, "pairs": int(len(pairs)), "bench_grid_median_s": grid_s,
+                      "result_copy_s": copy_s, "neighbors_median_s": nb_s,
+                      "neighbors_over_grid_plus_copy": nb_s / (grid_s + copy_s)},
+    }, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,371 @@
+// The Python module `cascade._cascade` (pybind11): a run of any scene (`World`), the engine's
+// particle arrays as read-only NumPy views, and the grid's neighbour search on NumPy points.
+// The Python package around it (python/cascade/) adds the scene tables as Python objects.
+// docs/python.md describes the API.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <csignal>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
+#include "cascade/dem/dem_system.hpp"
+#include "cascade/dem/mesh_system.hpp"
+#include "cascade/grid/neighbor_pairs.hpp"
+#include "cascade/io/scene.hpp"
+#include "cascade/models/particle_set.hpp"
+#include "cascade/run/simulation.hpp"
+
+namespace py = pybind11;
+
+namespace cascade::python {
+
+namespace {
+
+// A read-only 1-D view of n elements at `data`, keeping `owner` (the World) alive.
+template <class T>
+py::array view(const T* data, std::size_t n, const py::object& owner) {
+  static const T kEmpty{};
+  py::array a(py::dtype::of<T>(), {static_cast<py::ssize_t>(n)}, {static_cast<py::ssize_t>(sizeof(T))},
+              n > 0 ? data : &kEmpty, owner);
+  a.attr("setflags")(py::arg("write") = false);
+  return a;
+}
+
+// The world of a Python user: a Simulation, stepped with the GIL released.
+class PyWorld {
+ public:
+  PyWorld(const std::string& text, const std::string& name, const std::string& base_dir, std::optional<std::string> out,
+          std::optional<std::uint64_t> steps, std::optional<std::string> resume, bool quiet) {
+    RunOptions o;
+    if (out) o.out = *out;
+    o.steps = steps;
+    if (resume) o.resume = *resume;
+    o.quiet = quiet;
+    Scene scene = parse_scene(text, name, base_dir);
+    sim_ = make_simulation(std::move(scene), o);
+  }
+
+  Simulation& sim() { return *sim_; }
+  [[nodiscard]] const Simulation& sim() const { return *sim_; }
+
+  // Steps to `last`; Ctrl-C during the steps saves the state and raises KeyboardInterrupt.
+  void run_to(std::uint64_t last) {
+    RunResult r;
+    {
+      py::gil_scoped_release free;
+      r = sim_->run_to(last);
+    }
+    if (r.status == 130) interrupted(sim_->interrupted_at());
+  }
+  [[noreturn]] static void interrupted(const std::string& saved) {
+    PyErr_SetString(PyExc_KeyboardInterrupt, ("the state is saved in " + saved).c_str());
+    throw py::error_already_set();
+  }
+
+  void step(std::uint64_t n) { run_to(sim_->step_count() + n); }
+
+  // The sphere group (AttributeError for a scene without spheres).
+  [[nodiscard]] const DemSystem& spheres() const {
+    const DemSystem* s = sim_->spheres();
+    if (!s) throw py::attribute_error("this scene (" + std::string(sim_->kind()) + ") has no spheres");
+    return *s;
+  }
+
+ private:
+  std::unique_ptr<Simulation> sim_;
+};
+
+// The spheres of a world as arrays: read-only views on the engine's own storage, in storage
+// order (which changes at neighbour-list rebuilds: `stamp` changes with it).
+class Spheres {
+ public:
+  explicit Spheres(py::object world) : world_(std::move(world)) {}
+  [[nodiscard]] const DemSystem& sys() const { return world_.cast<PyWorld&>().spheres(); }
+  [[nodiscard]] std::size_t size() const { return sys().owned_count(); }
+  py::array column(const AlignedVector<double> Particles::*member) const {
+    return view((sys().particles().*member).data(), size(), world_);
+  }
+  py::array ids() const { return view(sys().particles().id.data(), size(), world_); }
+  py::array materials() const { return view(sys().particles().material.data(), size(), world_); }
+  [[nodiscard]] std::uint64_t stamp() const { return sys().list_version(); }
+  // (n, 3) copies of three columns.
+  py::array_t<double> stacked(const AlignedVector<double> Particles::*a, const AlignedVector<double> Particles::*b,
+                              const AlignedVector<double> Particles::*c) const {
+    const Particles& p = sys().particles();
+    const std::size_t n = size();
+    py::array_t<double> out({static_cast<py::ssize_t>(n), py::ssize_t{3}});
+    auto w = out.mutable_unchecked<2>();
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto k = static_cast<py::ssize_t>(i);
+      w(k, 0) = (p.*a)[i], w(k, 1) = (p.*b)[i], w(k, 2) = (p.*c)[i];
+    }
+    return out;
+  }
+  // The storage slots of these ids now (KeyError for an id no sphere has).
+  py::array_t<std::int64_t> index_of(const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& ids) const {
+    const Particles& p = sys().particles();
+    std::unordered_map<std::uint32_t, std::int64_t> slot;
+    slot.reserve(size());
+    for (std::size_t i = 0; i < size(); ++i) slot.emplace(p.id[i], static_cast<std::int64_t>(i));
+    py::array_t<std::int64_t> out(ids.size());
+    auto w = out.mutable_unchecked<1>();
+    const auto r = ids.unchecked();
+    for (py::ssize_t k = 0; k < ids.size(); ++k) {
+      const std::int64_t id = ids.data()[k];
+      const auto it = id >= 0 && id <= std::int64_t{UINT32_MAX} ? slot.find(static_cast<std::uint32_t>(id)) : slot.end();
+      if (it == slot.end()) throw py::key_error("no sphere has id " + std::to_string(id));
+      w(k) = it->second;
+    }
+    (void)r;
+    return out;
+  }
+  [[nodiscard]] const py::object& world() const { return world_; }
+
+ private:
+  py::object world_;
+};
+
+// Mesh bodies (or mesh walls) as arrays, the same way.
+class Bodies {
+ public:
+  explicit Bodies(py::object world) : world_(std::move(world)) {}
+  [[nodiscard]] const RigidBodies& bodies() const {
+    const MeshSystem* m = world_.cast<PyWorld&>().sim().bodies();
+    if (!m) throw py::attribute_error("this scene has no mesh bodies");
+    return m->bodies();
+  }
+  py::array column(const AlignedVector<double> RigidBodies::*member) const {
+    const RigidBodies& b = bodies();
+    return view((b.*member).data(), b.size(), world_);
+  }
+  py::array ids() const { return view(bodies().id.data(), bodies().size(), world_); }
+
+ private:
+  py::object world_;
+};
+
+// A particle model's particles (SPH, spring-mass, fire, vortons).
+class ModelParticles {
+ public:
+  explicit ModelParticles(py::object world) : world_(std::move(world)) {}
+  [[nodiscard]] const models::ParticleSet& set() const {
+    const models::ParticleSet* p = world_.cast<PyWorld&>().sim().model_particles();
+    if (!p) throw py::attribute_error("this scene has no model particles");
+    return *p;
+  }
+  py::array column(const AlignedVector<double> models::ParticleSet::*member) const {
+    return view((set().*member).data(), set().size(), world_);
+  }
+  py::array ids() const { return view(set().id.data(), set().size(), world_); }
+
+ private:
+  py::object world_;
+};
+
+// Every contact of the spheres now (particle pairs and plane walls), as arrays.
+py::dict contacts(PyWorld& w) {
+  const std::vector<DemSystem::ContactRecord> records = w.spheres().contact_records();
+  const auto n = static_cast<py::ssize_t>(records.size());
+  py::array_t<std::uint32_t> id(n), partner(n);
+  py::array_t<std::uint8_t> kind(n);
+  py::array_t<double> overlap(n);
+  py::array_t<double> point({n, py::ssize_t{3}}), normal({n, py::ssize_t{3}}), fn({n, py::ssize_t{3}}),
+      ft({n, py::ssize_t{3}});
+  auto pw = point.mutable_unchecked<2>(), nw = normal.mutable_unchecked<2>(), fnw = fn.mutable_unchecked<2>(),
+       ftw = ft.mutable_unchecked<2>();
+  for (py::ssize_t k = 0; k < n; ++k) {
+    const DemSystem::ContactRecord& c = records[static_cast<std::size_t>(k)];
+    id.mutable_at(k) = c.id, partner.mutable_at(k) = c.partner, kind.mutable_at(k) = static_cast<std::uint8_t>(c.kind);
+    overlap.mutable_at(k) = c.overlap;
+    for (py::ssize_t d = 0; d < 3; ++d) {
+      const auto u = static_cast<std::size_t>(d);
+      pw(k, d) = c.point[u], nw(k, d) = c.normal[u], fnw(k, d) = c.normal_force[u], ftw(k, d) = c.tangential_force[u];
+    }
+  }
+  py::dict out;
+  out["id"] = id, out["partner"] = partner, out["kind"] = kind, out["point"] = point, out["normal"] = normal;
+  out["normal_force"] = fn, out["tangential_force"] = ft, out["overlap"] = overlap;
+  return out;
+}
+
+using Points = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// Every pair (i, j), i < j, within the distance, sorted: exactly `cascade neighbors`'s pairs.
+py::array_t<std::int64_t> neighbors(const Points& points, std::optional<double> radius, std::optional<Points> radii,
+                                    double margin, std::optional<double> periodic, const std::string& method) {
+  if (points.ndim() != 2 || points.shape(1) != 3) throw py::value_error("points must be an (n, 3) array");
+  const auto n = static_cast<std::size_t>(points.shape(0));
+  std::vector<double> x(n), y(n), z(n), r;
+  const auto p = points.unchecked<2>();
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto k = static_cast<py::ssize_t>(i);
+    x[i] = p(k, 0), y[i] = p(k, 1), z[i] = p(k, 2);
+  }
+  NeighborQuery q;
+  q.margin = margin;
+  q.periodic_length = periodic;
+  if (method != "uniform" && method != "multilevel")
+    throw py::value_error("method must be \"uniform\" or \"multilevel\", got \"" + method + "\"");
+  q.method = method == "multilevel" ? BroadPhase::kMultilevel : BroadPhase::kUniform;
+  if (radii) {
+    if (radius) throw py::value_error("give radius or radii, not both");
+    if (radii->ndim() != 1 || static_cast<std::size_t>(radii->shape(0)) != n)
+      throw py::value_error("radii must be a 1-D array with one radius per point");
+    r.assign(radii->data(), radii->data() + n);
+  } else {
+    if (!radius) throw py::value_error("give the search distance: radius=R, or radii=one per point");
+    q.radius = *radius;
+  }
+  std::vector<IdPair> pairs;
+  {
+    py::gil_scoped_release free;
+    pairs = neighbor_pairs(x, y, z, r, q);
+  }
+  py::array_t<std::int64_t> out({static_cast<py::ssize_t>(pairs.size()), py::ssize_t{2}});
+  auto w = out.mutable_unchecked<2>();
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const auto i = static_cast<py::ssize_t>(k);
+    w(i, 0) = pairs[k].first, w(i, 1) = pairs[k].second;
+  }
+  return out;
+}
+
+}  // namespace
+
+}  // namespace cascade::python
+
+PYBIND11_MODULE(_cascade, m) {
+  using namespace cascade;
+  using namespace cascade::python;
+  m.doc() = "Cascade's engine: runs of any scene, particle arrays as NumPy views, the grid's neighbour search.";
+  // Errors meant for the user (bad input, a run that blew up): the same messages as the command line.
+  static py::exception<Error> error(m, "Error", PyExc_ValueError);
+  error.attr("__module__") = "cascade";
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const Error& e) {
+      error(e.what());
+    }
+  });
+
+  m.def("set_threads", [](int n) {
+    if (n < 1) throw py::value_error("threads must be at least 1");
+    set_thread_count(n);
+  }, py::arg("n"), "Worker threads for every following step (results do not depend on it).");
+  m.def("threads", [] { return thread_count(); }, "Worker threads the steps use.");
+  m.def("neighbors", &neighbors, py::arg("points"), py::kw_only(), py::arg("radius") = py::none(),
+        py::arg("radii") = py::none(), py::arg("margin") = 0.0, py::arg("periodic") = py::none(),
+        py::arg("method") = "uniform",
+        "Every pair (i, j), i < j, of points within radius + margin (or r_i + r_j + margin with radii), sorted, "
+        "as an (m, 2) int64 array: the pairs of `cascade neighbors`. periodic=L: the cube [0, L)^3 with "
+        "minimum-image distances. method: \"uniform\" or \"multilevel\".");
+
+  py::class_<PyWorld>(m, "_World")
+      .def(py::init<const std::string&, const std::string&, const std::string&, std::optional<std::string>,
+                    std::optional<std::uint64_t>, std::optional<std::string>, bool>(),
+           py::arg("text"), py::arg("name"), py::arg("base_dir"), py::arg("out"), py::arg("steps"), py::arg("resume"),
+           py::arg("quiet"))
+      .def("step", &PyWorld::step, py::arg("n") = 1,
+           "Advances n steps (frames, stats.csv rows, checkpoints, events and the flow on the way, as `cascade run`).")
+      .def("checkpoint", [](PyWorld& w) { return w.sim().checkpoint(); },
+           "Writes a checkpoint of the current state into the output folder; returns its path.")
+      .def("finish", [](PyWorld& w) { w.sim().finish(RunResult{}); },
+           "Ends the run as `cascade run` does: the final checkpoint and the summary lines on stdout.")
+      .def_property_readonly("kind", [](const PyWorld& w) { return std::string(w.sim().kind()); })
+      .def_property_readonly("step_count", [](const PyWorld& w) { return w.sim().step_count(); })
+      .def_property_readonly("time", [](const PyWorld& w) { return w.sim().time(); }, "simulated time [s]")
+      .def_property_readonly("dt", [](const PyWorld& w) { return w.sim().dt(); }, "time step [s]")
+      .def_property_readonly("steps", [](const PyWorld& w) { return w.sim().scene().steps; }, "the scene's run length")
+      .def_property_readonly("output_dir", [](const PyWorld& w) { return w.sim().scene().output.dir; })
+      .def_property(
+          "gravity", [](const PyWorld& w) { const Vec3 g = w.sim().gravity(); return py::make_tuple(g[0], g[1], g[2]); },
+          [](PyWorld& w, const std::array<double, 3>& g) {
+            if (!std::isfinite(g[0]) || !std::isfinite(g[1]) || !std::isfinite(g[2]))
+              throw py::value_error("gravity must be three finite numbers [m/s^2]");
+            w.sim().set_gravity({g[0], g[1], g[2]});
+          },
+          "gravity [m/s^2]; setting it applies from the next step (as an [[events]] gravity change)")
+      .def("_set_velocities", [](PyWorld& w, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& ids,
+                                 const Points& v) {
+        if (ids.ndim() != 1) throw py::value_error("ids must be a 1-D array");
+        if (v.ndim() != 2 || v.shape(1) != 3 || v.shape(0) != ids.shape(0))
+          throw py::value_error("velocities must be an (n, 3) array, one row per id");
+        std::vector<std::uint32_t> id(static_cast<std::size_t>(ids.size()));
+        for (std::size_t k = 0; k < id.size(); ++k) {
+          const std::int64_t i = ids.data()[k];
+          if (i < 0 || i > std::int64_t{UINT32_MAX}) throw py::key_error("no sphere has id " + std::to_string(i));
+          id[k] = static_cast<std::uint32_t>(i);
+        }
+        w.sim().set_velocities(id, {v.data(), static_cast<std::size_t>(v.size())});
+      })
+      .def("_contacts", &contacts);
+
+  py::class_<Spheres>(m, "Spheres", "The spheres as read-only arrays in storage order (see stamp and index_of).")
+      .def(py::init<py::object>())
+      .def("__len__", &Spheres::size)
+      .def_property_readonly("x", [](const Spheres& s) { return s.column(&Particles::x); })
+      .def_property_readonly("y", [](const Spheres& s) { return s.column(&Particles::y); })
+      .def_property_readonly("z", [](const Spheres& s) { return s.column(&Particles::z); })
+      .def_property_readonly("vx", [](const Spheres& s) { return s.column(&Particles::vx); })
+      .def_property_readonly("vy", [](const Spheres& s) { return s.column(&Particles::vy); })
+      .def_property_readonly("vz", [](const Spheres& s) { return s.column(&Particles::vz); })
+      .def_property_readonly("wx", [](const Spheres& s) { return s.column(&Particles::wx); })
+      .def_property_readonly("wy", [](const Spheres& s) { return s.column(&Particles::wy); })
+      .def_property_readonly("wz", [](const Spheres& s) { return s.column(&Particles::wz); })
+      .def_property_readonly("fx", [](const Spheres& s) { return s.column(&Particles::fx); })
+      .def_property_readonly("fy", [](const Spheres& s) { return s.column(&Particles::fy); })
+      .def_property_readonly("fz", [](const Spheres& s) { return s.column(&Particles::fz); })
+      .def_property_readonly("tx", [](const Spheres& s) { return s.column(&Particles::tx); })
+      .def_property_readonly("ty", [](const Spheres& s) { return s.column(&Particles::ty); })
+      .def_property_readonly("tz", [](const Spheres& s) { return s.column(&Particles::tz); })
+      .def_property_readonly("radius", [](const Spheres& s) { return s.column(&Particles::radius); })
+      .def_property_readonly("inv_mass", [](const Spheres& s) { return s.column(&Particles::inv_mass); })
+      .def_property_readonly("ids", &Spheres::ids)
+      .def_property_readonly("material", &Spheres::materials)
+      .def_property_readonly("stamp", &Spheres::stamp)
+      .def_property_readonly("positions", [](const Spheres& s) { return s.stacked(&Particles::x, &Particles::y, &Particles::z); })
+      .def_property_readonly("velocities", [](const Spheres& s) { return s.stacked(&Particles::vx, &Particles::vy, &Particles::vz); })
+      .def_property_readonly("spins", [](const Spheres& s) { return s.stacked(&Particles::wx, &Particles::wy, &Particles::wz); })
+      .def_property_readonly("forces", [](const Spheres& s) { return s.stacked(&Particles::fx, &Particles::fy, &Particles::fz); })
+      .def("index_of", &Spheres::index_of, py::arg("ids"));
+
+  py::class_<Bodies>(m, "Bodies", "Mesh bodies and mesh walls as read-only arrays.")
+      .def(py::init<py::object>())
+      .def("__len__", [](const Bodies& b) { return b.bodies().size(); })
+      .def_property_readonly("x", [](const Bodies& b) { return b.column(&RigidBodies::x); })
+      .def_property_readonly("y", [](const Bodies& b) { return b.column(&RigidBodies::y); })
+      .def_property_readonly("z", [](const Bodies& b) { return b.column(&RigidBodies::z); })
+      .def_property_readonly("vx", [](const Bodies& b) { return b.column(&RigidBodies::vx); })
+      .def_property_readonly("vy", [](const Bodies& b) { return b.column(&RigidBodies::vy); })
+      .def_property_readonly("vz", [](const Bodies& b) { return b.column(&RigidBodies::vz); })
+      .def_property_readonly("qw", [](const Bodies& b) { return b.column(&RigidBodies::qw); })
+      .def_property_readonly("qx", [](const Bodies& b) { return b.column(&RigidBodies::qx); })
+      .def_property_readonly("qy", [](const Bodies& b) { return b.column(&RigidBodies::qy); })
+      .def_property_readonly("qz", [](const Bodies& b) { return b.column(&RigidBodies::qz); })
+      .def_property_readonly("fx", [](const Bodies& b) { return b.column(&RigidBodies::fx); })
+      .def_property_readonly("fy", [](const Bodies& b) { return b.column(&RigidBodies::fy); })
+      .def_property_readonly("fz", [](const Bodies& b) { return b.column(&RigidBodies::fz); })
+      .def_property_readonly("mass", [](const Bodies& b) { return b.column(&RigidBodies::mass); })
+      .def_property_readonly("ids", &Bodies::ids);
+
+  py::class_<ModelParticles>(m, "ModelParticles", "A particle model's particles (SPH, spring-mass, fire, vortons).")
+      .def(py::init<py::object>())
+      .def("__len__", [](const ModelParticles& p) { return p.set().size(); })
+      .def_property_readonly("x", [](const ModelParticles& p) { return p.column(&models::ParticleSet::x); })
+      .def_property_readonly("y", [](const ModelParticles& p) { return p.column(&models::ParticleSet::y); })
+      .def_property_readonly("z", [](const ModelParticles& p) { return p.column(&models::ParticleSet::z); })
+      .def_property_readonly("vx", [](const ModelParticles& p) { return p.column(&models::ParticleSet::vx); })
+      .def_property_readonly("vy", [](const ModelParticles& p) { return p.column(&models::ParticleSet::vy); })
+      .def_property_readonly("vz", [](const ModelParticles& p) { return p.column(&models::ParticleSet::vz); })
+      .def_property_readonly("ids", &ModelParticles::ids);
+}

@@ -10,6 +10,7 @@
 #include <csignal>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -200,19 +201,21 @@ py::dict contacts(PyWorld& w) {
 using Points = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 // Every pair (i, j), i < j, within the distance, sorted: exactly `cascade neighbors`'s pairs.
+// One search's grid and buffers are kept for the next (a repeated search allocates only its
+// result); the lock keeps two Python threads from sharing them at once.
 py::array_t<std::int64_t> neighbors(const Points& points, std::optional<double> radius, std::optional<Points> radii,
-                                    double margin, std::optional<double> periodic, const std::string& method) {
+                                    double margin, std::optional<double> periodic, const std::string& method,
+                                    bool sorted) {
+  static std::mutex lock;
+  static NeighborSearch search;
+  static std::vector<double> x, y, z, r;
   if (points.ndim() != 2 || points.shape(1) != 3) throw py::value_error("points must be an (n, 3) array");
   const auto n = static_cast<std::size_t>(points.shape(0));
-  std::vector<double> x(n), y(n), z(n), r;
-  const auto p = points.unchecked<2>();
-  for (std::size_t i = 0; i < n; ++i) {
-    const auto k = static_cast<py::ssize_t>(i);
-    x[i] = p(k, 0), y[i] = p(k, 1), z[i] = p(k, 2);
-  }
+  if (n > std::size_t{UINT32_MAX}) throw py::value_error("at most 2^32 - 1 points");
   NeighborQuery q;
   q.margin = margin;
   q.periodic_length = periodic;
+  q.sorted = sorted;
   if (method != "uniform" && method != "multilevel")
     throw py::value_error("method must be \"uniform\" or \"multilevel\", got \"" + method + "\"");
   q.method = method == "multilevel" ? BroadPhase::kMultilevel : BroadPhase::kUniform;
@@ -220,21 +223,30 @@ py::array_t<std::int64_t> neighbors(const Points& points, std::optional<double> 
     if (radius) throw py::value_error("give radius or radii, not both");
     if (radii->ndim() != 1 || static_cast<std::size_t>(radii->shape(0)) != n)
       throw py::value_error("radii must be a 1-D array with one radius per point");
-    r.assign(radii->data(), radii->data() + n);
   } else {
     if (!radius) throw py::value_error("give the search distance: radius=R, or radii=one per point");
     q.radius = *radius;
   }
-  std::vector<IdPair> pairs;
-  {
-    py::gil_scoped_release free;
-    pairs = neighbor_pairs(x, y, z, r, q);
+  py::gil_scoped_release free;
+  std::lock_guard<std::mutex> one_at_a_time(lock);
+  x.resize(n), y.resize(n), z.resize(n), r.resize(radii ? n : 0);
+  const double* p = points.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    x[i] = p[3 * i], y[i] = p[3 * i + 1], z[i] = p[3 * i + 2];
+    if (!std::isfinite(x[i]) || !std::isfinite(y[i]) || !std::isfinite(z[i]))
+      throw Error("neighbors: point " + std::to_string(i) + " is not three finite numbers");
+    if (radii) {
+      r[i] = radii->data()[i];
+      if (!std::isfinite(r[i]) || r[i] < 0) throw Error("neighbors: the radius of point " + std::to_string(i) + " is not a finite number >= 0");
+    }
   }
+  const std::span<const IdPair> pairs = search.pairs(x, y, z, r, q);
+  py::gil_scoped_acquire held;
   py::array_t<std::int64_t> out({static_cast<py::ssize_t>(pairs.size()), py::ssize_t{2}});
-  auto w = out.mutable_unchecked<2>();
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const auto i = static_cast<py::ssize_t>(k);
-    w(i, 0) = pairs[k].first, w(i, 1) = pairs[k].second;
+  std::int64_t* w = out.mutable_data();
+  {
+    py::gil_scoped_release copying;
+    for (std::size_t k = 0; k < pairs.size(); ++k) w[2 * k] = pairs[k].first, w[2 * k + 1] = pairs[k].second;
   }
   return out;
 }
@@ -265,10 +277,11 @@ PYBIND11_MODULE(_cascade, m) {
   m.def("threads", [] { return thread_count(); }, "Worker threads the steps use.");
   m.def("neighbors", &neighbors, py::arg("points"), py::kw_only(), py::arg("radius") = py::none(),
         py::arg("radii") = py::none(), py::arg("margin") = 0.0, py::arg("periodic") = py::none(),
-        py::arg("method") = "uniform",
+        py::arg("method") = "uniform", py::arg("sorted") = true,
         "Every pair (i, j), i < j, of points within radius + margin (or r_i + r_j + margin with radii), sorted, "
         "as an (m, 2) int64 array: the pairs of `cascade neighbors`. periodic=L: the cube [0, L)^3 with "
-        "minimum-image distances. method: \"uniform\" or \"multilevel\".");
+        "minimum-image distances. method: \"uniform\" or \"multilevel\". sorted=False: the same pairs in "
+        "the grid's order (fixed by the points), faster.");
 
   py::class_<PyWorld>(m, "_World")
       .def(py::init<const std::string&, const std::string&, const std::string&, std::optional<std::string>,

@@ -1,9 +1,9 @@
 """A hopper discharge rate analysed with NumPy: scenes/hopper-discharge.toml run from Python
 (glass beads, d = 5 mm, poured into a square hopper whose gate is taken away at t = 0.5 s), the
 mass still in the domain sampled every 2 ms by a callback, and the mass flow rate fitted to the
-steady part of the discharge. Beverloo's correlation for the outlet, W = C rho_b sqrt(g)
-(D - k d)^(5/2) with C = 0.58, k = 1.5 and a bulk density 0.6 rho, is printed beside it (a
-square outlet of side D: an estimate, not a validation).
+steady part of the discharge. Beverloo's correlation, W = C rho_b sqrt(g) (D - k d)^(5/2) with
+C = 0.58, k = 1.5 and a bulk density 0.6 rho, is printed beside it, scaled by 4/pi for the
+square outlet of side D (its area over the circle's: an estimate, not a validation).
 
     python3 examples/python/hopper_discharge.py [--out DIR] [--until SECONDS]
 """
@@ -41,7 +41,7 @@ def main():
         return
     slope, _ = np.polyfit(t[flowing], m[flowing], 1)
     rho, d, outlet, g = 2500.0, 5e-3, 0.05, 9.81
-    beverloo = 0.58 * 0.6 * rho * math.sqrt(g) * (outlet - 1.5 * d) ** 2.5
+    beverloo = 4 / math.pi * 0.58 * 0.6 * rho * math.sqrt(g) * (outlet - 1.5 * d) ** 2.5
     print(f"beads in the hopper at the gate's opening: {m[np.searchsorted(t, 0.5)]:.4f} kg")
     print(f"mass flow rate {-slope:.4f} kg/s over t = {t[flowing][0]:.3f}..{t[flowing][-1]:.3f} s "
           f"(Beverloo's estimate {beverloo:.4f} kg/s)")

@@ -11,7 +11,8 @@ class Error(ValueError):
 def set_threads(n: int) -> None: ...
 def threads() -> int: ...
 def neighbors(points: npt.ArrayLike, *, radius: Optional[float] = None, radii: Optional[npt.ArrayLike] = None,
-              margin: float = 0.0, periodic: Optional[float] = None, method: str = "uniform") -> npt.NDArray[np.int64]:
+              margin: float = 0.0, periodic: Optional[float] = None, method: str = "uniform",
+              sorted: bool = True) -> npt.NDArray[np.int64]:
     """Every pair (i, j), i < j, within radius + margin (or r_i + r_j + margin), sorted: (m, 2) int64."""
 
 class _World:

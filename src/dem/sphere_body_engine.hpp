@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cascade/core/aligned_vector.hpp"
+#include "cascade/core/parallel.hpp"
 #include "cascade/dem/sphere_body_contacts.hpp"
 #include "dem_engine.hpp"
 #include "mesh_engine.hpp"
@@ -81,10 +82,10 @@ class SphereBodyEngine {
   std::uint64_t candidates_version_ = 0, candidates_layout_ = 0;
   double candidates_reach_ = -1;
   bool candidates_ok_ = false;
-  std::vector<std::vector<std::uint32_t>> reach_scratch_;  // per worker
+  std::vector<PerWorker<std::vector<std::uint32_t>>> reach_scratch_;
 
-  std::vector<std::vector<Candidate>> near_;     // per worker
-  std::vector<std::vector<Found>> found_;        // per worker
+  std::vector<PerWorker<std::vector<Candidate>>> near_;
+  std::vector<PerWorker<std::vector<Found>>> found_;
   std::vector<Found> merged_;                    // all workers', sorted
   std::vector<Contact> contacts_, previous_;     // this step's and the last step's, sorted
   Stats stats_;

@@ -1,10 +1,12 @@
 // neighbor_pairs (the engine of `cascade neighbors`) against brute force.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
 #include "cascade/core/error.hpp"
+#include "cascade/core/parallel.hpp"
 #include "cascade/core/random.hpp"
 #include "cascade/grid/neighbor_pairs.hpp"
 #include "support/brute_force.hpp"
@@ -94,6 +96,36 @@ TEST(NeighborPairs, RejectsInvalidQueries) {
   EXPECT_THROW((void)neighbor_pairs(c.x, c.y, c.z, c.r, m), Error);
   std::vector<double> short_r(c.r.begin(), c.r.end() - 1);
   EXPECT_THROW((void)neighbor_pairs(c.x, c.y, c.z, short_r, NeighborQuery{}), Error);
+}
+
+// A search kept for the next gives the same pairs as a fresh one (its buffers only grow and
+// shrink), sorted or in the grid's order, and the grid's order does not depend on the threads.
+TEST(NeighborPairs, ARepeatedSearchAndTheUnsortedOrderGiveTheSamePairsOnAnyThreadCount) {
+  const int threads = thread_count();
+  NeighborSearch search;
+  const Cloud big = random_cloud(3000, 6.0, 0.05, 0.2, 17), small = random_cloud(200, 3.0, 0.05, 0.2, 19);
+  NeighborQuery q;
+  q.margin = 0.02;
+  std::vector<IdPair> unsorted_one_thread;
+  for (int t : {1, 2, 3}) {
+    set_thread_count(t);
+    SCOPED_TRACE(t);
+    for (const Cloud* c : {&big, &small, &big}) {
+      const std::vector<IdPair> expected = expected_with_radii(*c, 0.02);
+      q.sorted = true;
+      const std::span<const IdPair> sorted = search.pairs(c->x, c->y, c->z, c->r, q);
+      EXPECT_EQ(std::vector<IdPair>(sorted.begin(), sorted.end()), expected);
+      q.sorted = false;
+      const std::span<const IdPair> found = search.pairs(c->x, c->y, c->z, c->r, q);
+      std::vector<IdPair> unsorted(found.begin(), found.end());
+      for (const IdPair& p : unsorted) EXPECT_LT(p.first, p.second);
+      if (c == &big && t == 1) unsorted_one_thread = unsorted;
+      if (c == &big) EXPECT_EQ(unsorted, unsorted_one_thread);  // the grid's order, whatever the threads
+      std::sort(unsorted.begin(), unsorted.end());
+      EXPECT_EQ(unsorted, expected);
+    }
+  }
+  set_thread_count(threads);
 }
 
 }  // namespace

@@ -229,6 +229,9 @@ def test_neighbors_are_exactly_the_brute_force_pairs():
         assert pairs.dtype == np.int64 and pairs.shape[1] == 2
         assert np.array_equal(pairs, brute_force(points, 0.05))
     assert np.array_equal(cascade.neighbors(points, radius=0.05, periodic=1.0), brute_force(points, 0.05, 1.0))
+    unsorted = cascade.neighbors(points, radius=0.05, sorted=False)  # the same pairs in the grid's order
+    assert np.all(unsorted[:, 0] < unsorted[:, 1])
+    assert np.array_equal(unsorted[np.lexsort((unsorted[:, 1], unsorted[:, 0]))], brute_force(points, 0.05))
     radii = rng.uniform(0.005, 0.03, 1500)
     pairs = cascade.neighbors(points, radii=radii, margin=0.001)
     d = np.linalg.norm(points[pairs[:, 0]] - points[pairs[:, 1]], axis=1)
@@ -242,6 +245,12 @@ def test_neighbors_are_exactly_the_brute_force_pairs():
         cascade.neighbors(np.zeros((4, 2)), radius=0.1)
     with pytest.raises(ValueError, match="radius or radii"):
         cascade.neighbors(points, radius=0.1, radii=radii)
+    bad = points.copy()
+    bad[7, 1] = np.nan
+    with pytest.raises(cascade.Error, match="point 7 is not three finite numbers"):
+        cascade.neighbors(bad, radius=0.1)
+    with pytest.raises(cascade.Error, match="the radius of point 3"):
+        cascade.neighbors(points, radii=np.where(np.arange(1500) == 3, -1.0, radii))
 
 
 def test_neighbors_equal_the_command_line(tmp_path):

@@ -63,4 +63,13 @@ void parallel_for(std::size_t n, F&& fn, std::size_t grain = 512) {
   });
 }
 
+/// A worker's own T (a vector it appends to, a counter) alone on its cache lines: used as the
+/// element of a per-worker array. Plain neighbouring elements share a line, and workers writing
+/// them (a vector's end pointer at every push) stall each other — collecting grid pairs into
+/// per-worker vectors ran 2.3 times slower on 2 threads that way (measured).
+template <class T>
+struct alignas(64) PerWorker : T {
+  using T::T;
+};
+
 }  // namespace cascade

@@ -87,7 +87,7 @@ class NeighborList {
 
   AlignedVector<std::uint32_t> begin_, index_;
   std::size_t entries_ = 0;
-  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> worker_pairs_;  // build_from_levels
+  std::vector<PerWorker<std::vector<std::pair<std::uint32_t, std::uint32_t>>>> worker_pairs_;  // build_from_levels
   struct alignas(64) Cursor {  // per worker, one cache line each: where its row's partners go
     std::uint32_t i = ~std::uint32_t{0}, at = 0;
   };

@@ -4,6 +4,7 @@
 /// numbers.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <utility>
@@ -29,6 +30,10 @@ struct NeighborQuery {
   double margin = 0.0;
   /// Periodic cube [0, L)^3 with minimum-image distances; absent: open space.
   std::optional<double> periodic_length;
+  /// false: the same pairs (i < j) in the order the grid finds them — fixed by the points, not
+  /// the thread count — without the sort by (i, j) (uniform grid only; the multilevel grid's
+  /// pairs are always sorted).
+  bool sorted = true;
 };
 
 /// Every pair (i, j), i < j, within the query's distance, sorted by (i, j). `r` is either empty
@@ -39,5 +44,22 @@ struct NeighborQuery {
                                                  std::span<const double> z,
                                                  std::span<const double> r,
                                                  const NeighborQuery& query);
+
+/// neighbor_pairs for a caller that searches again and again (the Python module): the grid and
+/// every buffer are kept from one search to the next, so a repeated search of a similar size
+/// allocates nothing. The pairs are valid until the next search. Not for concurrent use.
+class NeighborSearch {
+ public:
+  NeighborSearch();
+  ~NeighborSearch();
+  NeighborSearch(NeighborSearch&&) noexcept;
+  NeighborSearch& operator=(NeighborSearch&&) noexcept;
+  std::span<const IdPair> pairs(std::span<const double> x, std::span<const double> y, std::span<const double> z,
+                                std::span<const double> r, const NeighborQuery& query);
+
+ private:
+  struct Buffers;
+  std::unique_ptr<Buffers> b_;
+};
 
 }  // namespace cascade

@@ -6,6 +6,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <csignal>
 #include <cstdint>
@@ -20,7 +22,10 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
+#include "cascade/dem/world.hpp"
 #include "cascade/grid/neighbor_pairs.hpp"
+#include "cascade/io/coarse_grain.hpp"
+#include "cascade/io/contact_output.hpp"
 #include "cascade/io/scene.hpp"
 #include "cascade/models/particle_set.hpp"
 #include "cascade/run/simulation.hpp"
@@ -172,9 +177,18 @@ class ModelParticles {
   py::object world_;
 };
 
-// Every contact of the spheres now (particle pairs and plane walls), as arrays.
+// Every contact of the spheres now: particle pairs, plane walls and, in a world, mesh bodies.
+std::vector<DemSystem::ContactRecord> contact_records(PyWorld& w) {
+  std::vector<DemSystem::ContactRecord> records = w.spheres().contact_records();
+  if (const World* world = w.sim().world())
+    for (const DemSystem::ContactRecord& c : body_contact_records(world->coupling().contacts(), world->bodies().bodies()))
+      records.push_back(c);
+  return records;
+}
+
+// The contacts as arrays.
 py::dict contacts(PyWorld& w) {
-  const std::vector<DemSystem::ContactRecord> records = w.spheres().contact_records();
+  const std::vector<DemSystem::ContactRecord> records = contact_records(w);
   const auto n = static_cast<py::ssize_t>(records.size());
   py::array_t<std::uint32_t> id(n), partner(n);
   py::array_t<std::uint8_t> kind(n);
@@ -195,6 +209,37 @@ py::dict contacts(PyWorld& w) {
   py::dict out;
   out["id"] = id, out["partner"] = partner, out["kind"] = kind, out["point"] = point, out["normal"] = normal;
   out["normal_force"] = fn, out["tangential_force"] = ft, out["overlap"] = overlap;
+  return out;
+}
+
+// The coarse-grained fields of the spheres now (io/coarse_grain.hpp) on a grid over `box`
+// (default: the domain) as arrays indexed [z, y, x].
+py::dict fields(PyWorld& w, double cell, double width, std::optional<std::array<double, 6>> box) {
+  if (!std::isfinite(cell) || !(cell > 0)) throw py::value_error("cell must be a positive length [m]");
+  if (!std::isfinite(width) || width < 0) throw py::value_error("width must be a finite length >= 0 [m] (0: the cell)");
+  Box region = w.sim().scene().settings.domain;
+  if (box) {
+    region = Box{{(*box)[0], (*box)[1], (*box)[2]}, {(*box)[3], (*box)[4], (*box)[5]}};
+    for (int a = 0; a < 3; ++a)
+      if (!std::isfinite(region.min[a]) || !std::isfinite(region.max[a]) || !(region.max[a] > region.min[a]))
+        throw py::value_error("box must be (xmin, ymin, zmin, xmax, ymax, zmax) with max > min");
+  }
+  const DemSystem::State state = w.spheres().state();
+  const CoarseGrainedFields f = coarse_grain(state, contact_records(w), region, CoarseGrainSettings{cell, width});
+  const auto nz = static_cast<py::ssize_t>(f.dims[2]), ny = static_cast<py::ssize_t>(f.dims[1]),
+             nx = static_cast<py::ssize_t>(f.dims[0]);
+  auto array = [&](const std::vector<double>& v, std::vector<py::ssize_t> shape) {
+    py::array_t<double> a(shape);
+    std::copy(v.begin(), v.end(), a.mutable_data());
+    return a;
+  };
+  py::dict out;
+  out["density"] = array(f.density, {nz, ny, nx});
+  out["velocity"] = array(f.velocity, {nz, ny, nx, 3});
+  out["kinetic_stress"] = array(f.kinetic_stress, {nz, ny, nx, 3, 3});
+  out["contact_stress"] = array(f.contact_stress, {nz, ny, nx, 3, 3});
+  out["origin"] = py::make_tuple(f.origin[0], f.origin[1], f.origin[2]);
+  out["spacing"] = f.spacing;
   return out;
 }
 
@@ -321,11 +366,13 @@ PYBIND11_MODULE(_cascade, m) {
         }
         w.sim().set_velocities(id, {v.data(), static_cast<std::size_t>(v.size())});
       })
-      .def("_contacts", &contacts);
+      .def("_contacts", &contacts)
+      .def("_fields", &fields);
 
   py::class_<Spheres>(m, "Spheres", "The spheres as read-only arrays in storage order (see stamp and index_of).")
       .def(py::init<py::object>())
       .def("__len__", &Spheres::size)
+      .def("__repr__", [](const Spheres& s) { return "<cascade.Spheres: " + std::to_string(s.size()) + " spheres, stamp " + std::to_string(s.stamp()) + ">"; })
       .def_property_readonly("x", [](const Spheres& s) { return s.column(&Particles::x); })
       .def_property_readonly("y", [](const Spheres& s) { return s.column(&Particles::y); })
       .def_property_readonly("z", [](const Spheres& s) { return s.column(&Particles::z); })

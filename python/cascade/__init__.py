@@ -103,6 +103,14 @@ class World(_cascade._World):
         tangential_force ((n, 3), the force on the sphere `id` [N]) and overlap [m]."""
         return self._contacts()
 
+    def fields(self, cell: float, width: float = 0.0, box=None) -> dict:
+        """The coarse-grained fields of the spheres now (docs/output.md, as MercuryCG): a
+        Gaussian kernel of standard deviation `width` [m] (0: the cell) on a grid of points
+        every `cell` [m] over `box` (xmin, ymin, zmin, xmax, ymax, zmax; default the domain).
+        Arrays indexed [z, y, x]: density [kg/m^3], velocity (.., 3) [m/s], kinetic_stress and
+        contact_stress (.., 3, 3) [Pa, tension positive]; origin and spacing of the grid."""
+        return self._fields(float(cell), float(width), None if box is None else tuple(float(v) for v in box))
+
     def __repr__(self) -> str:
         return (f"<cascade.World {self.kind}: step {self.step_count} of {self.steps}, t = {self.time:.6g} s, "
                 f"dt = {self.dt:.3g} s, output in {self.output_dir!r}>")

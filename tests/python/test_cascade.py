@@ -152,6 +152,40 @@ def test_a_callback_that_changes_gravity_is_the_gravity_event_of_a_staged_run(tm
     assert c.step_count == 120
 
 
+def test_contacts_and_coarse_grained_fields_as_arrays(tmp_path):
+    world = cascade.World(out=tmp_path, **(PILE | {"output": {"every": 100000}}))
+    world.step(3000)  # the lowest beads on the floor, the first on each other
+    c = world.contacts()
+    n = len(c["id"])
+    assert n > 0 and c["point"].shape == (n, 3) and c["normal_force"].shape == (n, 3)
+    assert set(np.unique(c["kind"])) <= {0, 1}
+    walls = c["kind"] == 1
+    # Every contact of a sphere with the box is counted once, its normal force pushing the sphere in.
+    assert np.all(np.einsum("ij,ij->i", c["normal_force"][walls], c["normal"][walls]) <= 0)
+    # A box reaching the kernels' cut (3 w) past the domain: no sphere's weight falls outside it.
+    f = world.fields(cell=3e-3, box=(-0.009, -0.009, -0.009, 0.039, 0.039, 0.069))
+    s = world.spheres
+    assert f["density"].ndim == 3 and f["velocity"].shape == f["density"].shape + (3,)
+    assert f["contact_stress"].shape == f["density"].shape + (3, 3)
+    # Each sphere's weights sum to one over the grid's lattice: the fields hold the mass.
+    assert np.isclose(f["density"].sum() * f["spacing"] ** 3, np.sum(1.0 / s.inv_mass), rtol=1e-9)
+    with pytest.raises(ValueError, match="cell"):
+        world.fields(cell=0)
+
+
+def test_the_steps_release_the_gil(tmp_path):
+    import threading
+    world = cascade.World(out=tmp_path, **(PILE | {"output": {"every": 100000}}))
+    runner = threading.Thread(target=world.step, args=(3000,))
+    count = 0
+    runner.start()
+    while runner.is_alive():
+        count += 1  # runs only while the steps do not hold the GIL
+    runner.join()
+    assert world.step_count == 3000
+    assert count > 1000
+
+
 def test_a_checkpoint_resumes_bit_for_bit(tmp_path):
     scene = tmp_path / "pile.toml"
     scene.write_text(PILE_TOML)

@@ -64,6 +64,9 @@ target_compile_options(cascade_options INTERFACE -ffp-contract=off)
 # No errno from the math functions (Cascade never reads it): a square root is then one
 # instruction, and loops with one vectorise (the batched contact law). The values are the same.
 target_compile_options(cascade_options INTERFACE -fno-math-errno)
+# Position-independent code (the Python module's static layers) may otherwise not inline or
+# call directly a function another shared object could replace: 5 % slower DEM steps, measured.
+target_compile_options(cascade_options INTERFACE -fno-semantic-interposition)
 if(CASCADE_ARCH)
   target_compile_options(cascade_options INTERFACE -march=${CASCADE_ARCH})
 endif()

@@ -3,8 +3,9 @@
 
 1. A sphere run (`cascade bench dem`'s scene, 10^5 spheres by default) stepped from Python with
    a per-step callback that reads the positions (views, no copies), against the same scene run
-   by `cascade run`: the stepping time of each (the command line's "wall time", Python's
-   run() call), rounds interleaved, medians and their ratio.
+   by `cascade run` and by one Python run() call without a callback: the stepping time of each
+   (the command line's "wall time", Python's run() call), rounds interleaved, medians and
+   their ratios.
 2. cascade.neighbors on 10^6 uniform points (1.43 per cutoff^3, as `cascade bench grid`),
    against `cascade bench grid`'s build + all pairs plus the copy of the result.
 
@@ -31,7 +32,7 @@ def cli_stepping_seconds(binary, scene, steps, threads, out):
     return float(re.search(r"wall time ([0-9.]+) s", run.stdout).group(1))
 
 
-def python_stepping_seconds(scene, steps, threads, out):
+def python_stepping_seconds(scene, steps, threads, out, callback):
     cascade.set_threads(threads)
     world = cascade.load(scene, out=out, steps=steps)
     world.step(0)  # the first frame, as the command line writes it before its clock starts
@@ -42,9 +43,12 @@ def python_stepping_seconds(scene, steps, threads, out):
         sums.append(float(s.z[0]) + float(s.x[-1]))  # touches the views
 
     start = time.perf_counter()
-    world.run(callback=read_positions, every=1)
+    if callback:
+        world.run(callback=read_positions, every=1)
+    else:
+        world.run()  # one call, no callback: what Python adds to the steps is only this call
     seconds = time.perf_counter() - start
-    assert len(sums) == steps
+    assert len(sums) == (steps if callback else 0)
     return seconds
 
 
@@ -63,13 +67,15 @@ def main():
         f.write(subprocess.run([args.binary, "bench", "dem", "--n", str(args.n), "--print-scene"], check=True,
                                capture_output=True, text=True).stdout)
         f.write(f"\n[output]\nevery = {args.steps}\n")  # frames at the start and the end only
-    cli, py = [], []
+    cli, py, plain = [], [], []
     for r in range(args.rounds):  # interleaved, the order alternating
-        first, second = (cli, py) if r % 2 == 0 else (py, cli)
-        for which in (first, second):
-            out = os.path.join(tmp, f"run{r}{'c' if which is cli else 'p'}")
-            which.append(cli_stepping_seconds(args.binary, scene, args.steps, args.threads, out) if which is cli
-                         else python_stepping_seconds(scene, args.steps, args.threads, out))
+        order = (cli, py, plain) if r % 2 == 0 else (plain, py, cli)
+        for k, which in enumerate(order):
+            out = os.path.join(tmp, f"run{r}-{k}")
+            if which is cli:
+                which.append(cli_stepping_seconds(args.binary, scene, args.steps, args.threads, out))
+            else:
+                which.append(python_stepping_seconds(scene, args.steps, args.threads, out, which is py))
 
     rng = np.random.default_rng(1)
     points = rng.uniform(0, 1, (args.points, 3))
@@ -94,7 +100,9 @@ def main():
         "cpu": next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), ""),
         "threads": args.threads,
         "run": {"spheres": args.n, "steps": args.steps, "rounds": args.rounds, "cli_s": cli, "python_s": py,
-                "cli_median_s": cli_s, "python_median_s": py_s, "python_over_cli": py_s / cli_s},
+                "python_no_callback_s": plain, "cli_median_s": cli_s, "python_median_s": py_s,
+                "python_no_callback_median_s": statistics.median(plain), "python_over_cli": py_s / cli_s,
+                "callback_over_no_callback": py_s / statistics.median(plain)},
         "neighbors": {"points": args.points, "pairs": int(len(pairs)), "bench_grid_median_s": grid_s,
                       "result_copy_s": copy_s, "neighbors_median_s": nb_s,
                       "neighbors_over_grid_plus_copy": nb_s / (grid_s + copy_s)},

@@ -77,7 +77,10 @@ class PyWorld {
     throw py::error_already_set();
   }
 
-  void step(std::uint64_t n) { run_to(sim_->step_count() + n); }
+  void step(std::uint64_t n) {
+    if (n > UINT64_MAX - sim_->step_count()) throw py::value_error("n is too large: the step count would overflow");
+    run_to(sim_->step_count() + n);
+  }
 
   // The sphere group (AttributeError for a scene without spheres).
   [[nodiscard]] const DemSystem& spheres() const {
@@ -335,7 +338,7 @@ PYBIND11_MODULE(_cascade, m) {
            py::arg("quiet"))
       .def("step", &PyWorld::step, py::arg("n") = 1,
            "Advances n steps (frames, stats.csv rows, checkpoints, events and the flow on the way, as `cascade run`).")
-      .def("checkpoint", [](PyWorld& w) { return w.sim().checkpoint(); },
+      .def("_checkpoint", [](PyWorld& w) { return w.sim().checkpoint(); },
            "Writes a checkpoint of the current state into the output folder; returns its path.")
       .def("finish", [](PyWorld& w) { w.sim().finish(RunResult{}); },
            "Ends the run as `cascade run` does: the final checkpoint and the summary lines on stdout.")

@@ -6,6 +6,7 @@ Units are SI throughout (m, s, kg, N, Pa, J). docs/python.md describes the API.
 
 import math
 import os
+import shutil
 from typing import Any, Callable, Optional
 
 import numpy as np
@@ -73,6 +74,17 @@ class World(_cascade._World):
             if str(e).startswith("the state is saved in "):
                 raise  # (the steps saved it)
             raise KeyboardInterrupt("the state is saved in " + self.checkpoint()) from None
+
+    def checkpoint(self, path=None) -> str:
+        """Writes a checkpoint of the current state — checkpoint_NNNNNN.bin in the output
+        folder, or moved to `path` — and returns its path. Resume it with
+        cascade.resume(path, scene) or World(resume=path, ...)."""
+        written = self._checkpoint()
+        if path is None:
+            return written
+        path = os.fspath(path)
+        shutil.move(written, path)  # a rename where both are on one file system
+        return path
 
     @property
     def spheres(self) -> "_cascade.Spheres":

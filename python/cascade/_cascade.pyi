@@ -20,8 +20,7 @@ class _World:
                  resume: Optional[str], quiet: bool) -> None: ...
     def step(self, n: int = 1) -> None:
         """Advances n steps (frames, stats.csv rows, checkpoints, events and the flow on the way)."""
-    def checkpoint(self) -> str:
-        """Writes a checkpoint of the current state into the output folder; its path."""
+    def _checkpoint(self) -> str: ...
     def finish(self) -> None:
         """The final checkpoint and the summary lines on stdout, as `cascade run` ends."""
     @property

@@ -92,9 +92,6 @@ class Progress {
   std::size_t count_ = 0, next_ = 0;  // samples kept; once full, the slot of the oldest
 };
 
-// Frames every [output] every steps (with a stats.csv row; a row alone every stats_every steps
-// between), the last good state kept (written as a checkpoint if the run blows up),
-// checkpoints every checkpoint_every steps and at the end, Ctrl-C saving the state.
 using LoopResult = RunResult;
 
 // What happens at step boundaries besides stepping (insertion and outlets): `next(step)` is the
@@ -121,10 +118,14 @@ inline Boundaries both(Boundaries a, Boundaries b) {
 }
 
 // The time loop of one run, in pieces: run_to(last) steps to `last` (the first call starts the
-// run: its first frame, the banner, what is due at the first step), save() writes a checkpoint of
-// the current state, finish() the final one. `cascade run` calls run_to(steps) once; the Python
-// module as often as its user steps. `frame(files)` writes a frame (true) or a stats.csv row
-// alone (false); `checkpoint(state)` writes one and returns its path.
+// run: its first frame, the banner, what is due at the first step), save_now() writes a
+// checkpoint of the current state, finish() the final one. `cascade run` calls run_to(steps)
+// once; the Python module as often as its user steps. On the way: frames every [output] every
+// steps (`frame(true)`: the files and a stats.csv row; `frame(false)`, every stats_every steps
+// between: the row), the last good state kept (written as a checkpoint if the run blows up),
+// checkpoints every checkpoint_every steps, the boundary work (events, flow) of every step
+// before the scene's last, Ctrl-C saving the state. `checkpoint(state)` writes one and returns
+// its path.
 template <class System>
 class TimeLoop {
  public:

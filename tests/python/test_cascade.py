@@ -191,7 +191,8 @@ def test_a_checkpoint_resumes_bit_for_bit(tmp_path):
     scene.write_text(PILE_TOML)
     through = cascade.load(scene, out=tmp_path / "through")
     through.step(150)
-    saved = through.checkpoint()
+    saved = through.checkpoint(tmp_path / "halfway.bin")
+    assert saved == str(tmp_path / "halfway.bin") and Path(saved).exists()
     through.step(150)
     resumed = cascade.resume(saved, scene, out=tmp_path / "resumed")
     assert resumed.step_count == 150

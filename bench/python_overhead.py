@@ -2,10 +2,10 @@
 """What driving Cascade from Python costs (issue 20's targets), one JSON object on stdout.
 
 1. A sphere run (`cascade bench dem`'s scene, 10^5 spheres by default) stepped from Python with
-   a per-step callback that reads the positions (views, no copies), against the same scene run
-   by `cascade run` and by one Python run() call without a callback: the stepping time of each
-   (the command line's "wall time", Python's run() call), rounds interleaved, medians and
-   their ratios.
+   a per-step callback that reads the positions (views, no copies), against the same steps run
+   by `cascade run` and by one Python step() call without a callback: the time of steps S..2S
+   (S = --steps; the command line's "wall time" of a run to 2S less that of a run to S, both
+   ending with a frame), rounds interleaved, medians and their ratios.
 2. cascade.neighbors on 10^6 uniform points (1.43 per cutoff^3, as `cascade bench grid`),
    against `cascade bench grid`'s build + all pairs plus the copy of the result.
 
@@ -27,15 +27,22 @@ import cascade
 
 
 def cli_stepping_seconds(binary, scene, steps, threads, out):
-    run = subprocess.run([binary, "run", scene, "--steps", str(steps), "--threads", str(threads), "--out", out],
-                         check=True, capture_output=True, text=True)
-    return float(re.search(r"wall time ([0-9.]+) s", run.stdout).group(1))
+    """Steps `steps` to 2 `steps`: the command line's stepping time of a run to 2 steps less that
+    of a run to `steps` (each ends with a frame, whose writing a frame of 10^5 spheres takes
+    longer than the steps: it must not count)."""
+    wall = []
+    for last in (steps, 2 * steps):
+        run = subprocess.run([binary, "run", scene, "--steps", str(last), "--threads", str(threads), "--out", out],
+                             check=True, capture_output=True, text=True)
+        wall.append(float(re.search(r"wall time ([0-9.]+) s", run.stdout).group(1)))
+    return wall[1] - wall[0]
 
 
 def python_stepping_seconds(scene, steps, threads, out, callback):
+    """Steps `steps` to 2 `steps` from Python (the scene runs longer: no frame on the way)."""
     cascade.set_threads(threads)
-    world = cascade.load(scene, out=out, steps=steps)
-    world.step(0)  # the first frame, as the command line writes it before its clock starts
+    world = cascade.load(scene, out=out, steps=100 * steps)
+    world.step(steps)
     sums = []
 
     def read_positions(w):
@@ -44,11 +51,11 @@ def python_stepping_seconds(scene, steps, threads, out, callback):
 
     start = time.perf_counter()
     if callback:
-        world.run(callback=read_positions, every=1)
+        world.run(until=world.time + steps * world.dt, callback=read_positions, every=1)
     else:
-        world.run()  # one call, no callback: what Python adds to the steps is only this call
+        world.step(steps)  # one call, no callback: what Python adds to the steps is only this call
     seconds = time.perf_counter() - start
-    assert len(sums) == (steps if callback else 0)
+    assert world.step_count == 2 * steps and len(sums) == (steps if callback else 0)
     return seconds
 
 
@@ -66,7 +73,7 @@ def main():
     with open(scene, "w") as f:
         f.write(subprocess.run([args.binary, "bench", "dem", "--n", str(args.n), "--print-scene"], check=True,
                                capture_output=True, text=True).stdout)
-        f.write(f"\n[output]\nevery = {args.steps}\n")  # frames at the start and the end only
+        f.write(f"\n[output]\nevery = {1000 * args.steps}\n")  # frames at the start and the end only
     cli, py, plain = [], [], []
     for r in range(args.rounds):  # interleaved, the order alternating
         order = (cli, py, plain) if r % 2 == 0 else (plain, py, cli)

@@ -42,7 +42,8 @@ py::array view(const T* data, std::size_t n, const py::object& owner) {
   static const T kEmpty{};
   py::array a(py::dtype::of<T>(), {static_cast<py::ssize_t>(n)}, {static_cast<py::ssize_t>(sizeof(T))},
               n > 0 ? data : &kEmpty, owner);
-  a.attr("setflags")(py::arg("write") = false);
+  // Read-only without a Python call (the flag NumPy's setflags(write=False) clears).
+  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
   return a;
 }
 

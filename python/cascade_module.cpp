@@ -324,6 +324,11 @@ PYBIND11_MODULE(_cascade, m) {
     set_thread_count(n);
   }, py::arg("n"), "Worker threads for every following step (results do not depend on it).");
   m.def("threads", [] { return thread_count(); }, "Worker threads the steps use.");
+  m.def("_recorded_scene", [](const std::string& folder) -> py::object {
+    const std::optional<SceneRecord> r = read_scene_record(folder);
+    if (!r) return py::none();
+    return py::make_tuple(r->path, py::bytes(r->text), r->base_dir);
+  });
   m.def("neighbors", &neighbors, py::arg("points"), py::kw_only(), py::arg("radius") = py::none(),
         py::arg("radii") = py::none(), py::arg("margin") = 0.0, py::arg("periodic") = py::none(),
         py::arg("method") = "uniform", py::arg("sorted") = true,

@@ -150,6 +150,18 @@ def load(path, *, out: Optional[str] = None, steps: Optional[int] = None, resume
     return World._from_text(text, path, os.path.dirname(path), out, steps, resume, quiet)
 
 
-def resume(checkpoint, scene, *, out: Optional[str] = None, steps: Optional[int] = None, quiet: bool = True) -> World:
-    """The run of `scene` (a file) continued from `checkpoint`, as `cascade run SCENE --resume CHECKPOINT`."""
-    return load(scene, out=out, steps=steps, resume=checkpoint, quiet=quiet)
+def resume(checkpoint, scene=None, *, out: Optional[str] = None, steps: Optional[int] = None,
+           quiet: bool = True) -> World:
+    """The run continued from `checkpoint`, as `cascade run [SCENE] --resume CHECKPOINT`: of the
+    scene file `scene`, or without it of the scene the run recorded beside its output
+    (cascade_scene.toml), into the checkpoint's folder unless `out` says otherwise."""
+    checkpoint = os.fspath(checkpoint)
+    if scene is not None:
+        return load(scene, out=out, steps=steps, resume=checkpoint, quiet=quiet)
+    folder = os.path.dirname(os.path.abspath(checkpoint))
+    recorded = _cascade._recorded_scene(folder)
+    if recorded is None:
+        raise Error(f"{checkpoint}: no scene given and none recorded beside it (cascade_scene.toml): "
+                    "give the scene, resume(checkpoint, scene)")
+    path, text, base_dir = recorded
+    return World._from_text(text, path, base_dir, folder if out is None else out, steps, checkpoint, quiet)

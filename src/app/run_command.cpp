@@ -1,5 +1,6 @@
 // `cascade run [SCENE.toml] [--out DIR] [--threads N] [--steps N] [--resume CHECKPOINT]`
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -62,10 +63,18 @@ int run(const CommandOptions& o) {
       }
       return SceneShare{[h = halo.get()](Vec3 x) { return h->owns(x[0], x[1], x[2]); }, halo->owned_box()};
     };
-  Scene scene = o.scene.empty() ? parse_scene(kDefaultScene, "built-in default scene", ".", share)
-                                : load_scene(o.scene, share);
+  // Without a scene file: resuming, the scene recorded beside the checkpoint; else the default.
+  std::optional<SceneRecord> recorded;
+  if (o.scene.empty() && !o.run.resume.empty())
+    recorded = read_scene_record(std::filesystem::path(o.run.resume).parent_path().string());
+  Scene scene = !o.scene.empty() ? load_scene(o.scene, share)
+                : recorded      ? parse_scene(recorded->text, recorded->path, recorded->base_dir, share)
+                                : parse_scene(kDefaultScene, "built-in default scene", ".", share);
+  // A recorded scene goes on in its own folder (the checkpoint's), unless --out says otherwise.
+  RunOptions options = o.run;
+  if (recorded && options.out.empty()) options.out = std::filesystem::path(o.run.resume).parent_path().string();
   // Every kind of scene runs the same way (src/run: one entry per kind).
-  const std::unique_ptr<Simulation> sim = make_simulation(std::move(scene), o.run, std::move(halo));
+  const std::unique_ptr<Simulation> sim = make_simulation(std::move(scene), options, std::move(halo));
   const RunResult r = sim->run_to(sim->scene().steps);
   sim->finish(r);
   if (r.status == 0 && process_rank() == 0) render_after_run(sim->scene());
@@ -83,7 +92,9 @@ void add_run_command(CLI::App& app, Action& action) {
   cmd->add_option("--out", o->run.out, "output directory (default: the scene's [output] dir)");
   cmd->add_option("--threads", o->threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
   cmd->add_option("--steps", o->run.steps, "total number of steps, overriding the scene");
-  cmd->add_option("--resume", o->run.resume, "continue from a checkpoint written by a run of the same scene");
+  cmd->add_option("--resume", o->run.resume,
+                  "continue from a checkpoint written by a run of the same scene (without SCENE: the scene recorded "
+                  "beside the checkpoint, cascade_scene.toml, going on in the checkpoint's folder)");
   cmd->callback([o, &action] { action = [o] { return run(*o); }; });
 }
 

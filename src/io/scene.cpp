@@ -12,6 +12,7 @@
 #include <toml++/toml.h>
 
 #include "cascade/core/checked.hpp"
+#include "cascade/core/atomic_file.hpp"
 #include "cascade/core/error.hpp"
 #include "cascade/core/random.hpp"
 #include "cascade/dem/generators.hpp"
@@ -305,6 +306,8 @@ void assemble_groups(const toml::table& root, std::string_view file, const Parti
 Scene parse_scene(std::string_view text, std::string_view name, const std::string& base_dir, const ShareOf& share) {
   Scene scene;
   scene.source = std::string(name);
+  scene.text = std::string(text);
+  scene.base_dir = base_dir;
   const std::string_view file = scene.source;
   check_toml_depth(text, file);
   toml::table root;
@@ -356,6 +359,37 @@ Scene load_scene(const std::string& path, const ShareOf& share) {
   std::ostringstream text;
   text << in.rdbuf();
   return parse_scene(text.str(), path, std::filesystem::path(path).parent_path().string(), share);
+}
+
+namespace {
+constexpr std::string_view kRecordName = "cascade_scene.toml";
+constexpr std::string_view kRecordHeader = "# cascade: the scene of this run; its file names are relative to: ";
+}  // namespace
+
+void write_scene_record(const std::string& dir, const Scene& scene) {
+  const std::filesystem::path path = std::filesystem::path(dir) / kRecordName;
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && std::filesystem::equivalent(path, scene.source, ec)) return;
+  std::string base = std::filesystem::absolute(scene.base_dir.empty() ? "." : scene.base_dir, ec).lexically_normal().string();
+  if (ec || base.find_first_of("\n\r") != std::string::npos) base = ".";
+  AtomicFile file(path.string(), true);
+  std::fprintf(file.get(), "%s%s\n", kRecordHeader.data(), base.c_str());
+  std::fwrite(scene.text.data(), 1, scene.text.size(), file.get());
+  file.commit();
+}
+
+std::optional<SceneRecord> read_scene_record(const std::string& dir) {
+  const std::filesystem::path path = std::filesystem::path(dir) / kRecordName;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::string header;
+  std::getline(in, header);
+  if (!header.starts_with(kRecordHeader))
+    throw Error(path.string() + ": not a scene record of cascade (its first line must be the comment it writes)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  // (a blank first line for the header: an error names the line of the record file)
+  return SceneRecord{path.string(), "\n" + text.str(), header.substr(kRecordHeader.size())};
 }
 
 }  // namespace cascade

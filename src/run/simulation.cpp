@@ -25,6 +25,9 @@ std::unique_ptr<Simulation> make_simulation(Scene scene, const RunOptions& optio
   std::error_code ec;
   std::filesystem::create_directories(scene.output.dir, ec);
   if (ec) throw Error(scene.output.dir + ": cannot create the output directory (" + ec.message() + ")");
+  // The scene beside its output: a checkpoint there resumes without naming it.
+  if (process_rank() == 0) write_scene_record(scene.output.dir, scene);
+  std::string().swap(scene.text);  // (a scene of many listed particles: its text is large)
   for (const SimulationKind& kind : simulation_kinds()) {
     if (!kind.accepts(scene)) continue;
     if (process_count() > 1 && !kind.several_processes)

@@ -737,6 +737,15 @@ TEST(Run, ResumingFromACheckpointGivesTheSameTrajectoryBitForBit) {
   ASSERT_FALSE(final_a.empty());
   EXPECT_TRUE(final_a == final_b) << "the resumed run ended in a different state";
   EXPECT_EQ(slurp(a / "particles_004000.vtp"), slurp(b / "particles_004000.vtp"));
+  // Without the scene file: the scene the run recorded beside its output.
+  const auto c = scratch("resume_c");
+  EXPECT_EQ(slurp(a / "cascade_scene.toml").find("# cascade: the scene of this run"), 0u);
+  r = run("run --steps 4000 --out " + c.string() + " --resume " + (a / "checkpoint_002000.bin").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(slurp(c / "checkpoint_004000.bin") == final_a) << "resumed from the recorded scene: another state";
+  r = run("run --steps 3000 --resume " + (a / "checkpoint_002000.bin").string());  // on in a/ itself
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(a / "checkpoint_003000.bin")) << r.output;
 }
 
 TEST(Run, OneAndTwoThreadsGiveTheSameFinalState) {

@@ -198,6 +198,16 @@ def test_a_checkpoint_resumes_bit_for_bit(tmp_path):
     assert resumed.step_count == 150
     resumed.step(150)
     assert_same_bits(by_id(resumed), by_id(through))
+    # Without the scene: the one the run recorded beside its output (a World from Python
+    # objects too), continuing into the checkpoint's folder.
+    built = cascade.World(out=tmp_path / "built", **PILE)
+    built.step(150)
+    alone = cascade.resume(built.checkpoint())
+    assert alone.output_dir == str(tmp_path / "built") and alone.step_count == 150
+    alone.step(150)
+    assert_same_bits(by_id(alone), by_id(through))
+    with pytest.raises(cascade.Error, match="no scene given and none recorded"):
+        cascade.resume(saved)  # halfway.bin lies in tmp_path, where no run wrote
 
 
 def test_ctrl_c_saves_the_state_then_raises_keyboard_interrupt(tmp_path):

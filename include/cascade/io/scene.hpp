@@ -104,6 +104,9 @@ struct ModelScene {
 /// not kDem). Particle ids are their places in the scene, whichever group they join.
 struct Scene {
   std::string source;  ///< file name (or "built-in default scene") used in messages
+  /// The text it was read from and the folder its file names are relative to (what
+  /// write_scene_record keeps beside the run's output; the run frees the text once written).
+  std::string text, base_dir;
   DemSettings settings;
   Particles particles;  ///< spheres; for a mesh scene empty (the bodies are in `mesh`)
   /// Spheres in the scene: particles.size(), or with a ShareOf over all processes.
@@ -150,5 +153,16 @@ using ShareOf = std::function<std::optional<SceneShare>(const Scene&)>;
 
 /// Reads and parses a scene file.
 [[nodiscard]] Scene load_scene(const std::string& path, const ShareOf& share = {});
+
+/// DIR/cascade_scene.toml: the scene's text after a comment naming its base folder, written
+/// with the run's output so that a checkpoint in DIR resumes without naming its scene
+/// (`cascade run --resume DIR/checkpoint_NNNNNN.bin`, Python's `cascade.resume(checkpoint)`).
+/// Nothing is written over the scene's own file (a scene named so in its output folder).
+void write_scene_record(const std::string& dir, const Scene& scene);
+struct SceneRecord {
+  std::string path, text, base_dir;
+};
+/// The scene recorded in DIR, if there is one.
+[[nodiscard]] std::optional<SceneRecord> read_scene_record(const std::string& dir);
 
 }  // namespace cascade

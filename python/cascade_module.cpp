@@ -71,6 +71,8 @@ class PyWorld {
       py::gil_scoped_release free;
       r = sim_->run_to(last);
     }
+    so_far_ = r;  // (the loop's totals since the start: what finish() reports)
+    so_far_.status = 0;
     if (r.status == 130) interrupted(sim_->interrupted_at());
   }
   [[noreturn]] static void interrupted(const std::string& saved) {
@@ -90,8 +92,11 @@ class PyWorld {
     return *s;
   }
 
+  [[nodiscard]] const RunResult& so_far() const { return so_far_; }
+
  private:
   std::unique_ptr<Simulation> sim_;
+  RunResult so_far_;
 };
 
 // The spheres of a world as arrays: read-only views on the engine's own storage, in storage
@@ -346,7 +351,7 @@ PYBIND11_MODULE(_cascade, m) {
            "Advances n steps (frames, stats.csv rows, checkpoints, events and the flow on the way, as `cascade run`).")
       .def("_checkpoint", [](PyWorld& w) { return w.sim().checkpoint(); },
            "Writes a checkpoint of the current state into the output folder; returns its path.")
-      .def("finish", [](PyWorld& w) { w.sim().finish(RunResult{}); },
+      .def("finish", [](PyWorld& w) { w.sim().finish(w.so_far()); },
            "Ends the run as `cascade run` does: the final checkpoint and the summary lines on stdout.")
       .def_property_readonly("kind", [](const PyWorld& w) { return std::string(w.sim().kind()); })
       .def_property_readonly("step_count", [](const PyWorld& w) { return w.sim().step_count(); })

@@ -30,12 +30,14 @@ struct RunOptions {
   bool quiet = false;                  ///< no banner and no progress line on stderr
 };
 
+/// What a run's stepping did so far.
 struct RunResult {
-  int status = 0;  ///< 0, or 130 when Ctrl-C stopped it (the state saved)
+  int status = 0;   ///< 0, or 130 when Ctrl-C stopped it (the state saved)
   double wall = 0;  ///< seconds spent stepping
   std::uint64_t steps_done = 0;
 };
 
+/// A run of one scene, whichever kind (make_simulation builds it).
 class Simulation {
  public:
   virtual ~Simulation() = default;
@@ -51,9 +53,10 @@ class Simulation {
   [[nodiscard]] virtual double dt() const = 0;
 
   /// Steps to step `last`, writing on the way what the scene's [output] asks for and applying
-  /// its events and flow; the first call also writes the first frame. Stepping past the scene's
-  /// `steps` goes on the same way. cascade::Error if the run blows up (the last good state is
-  /// saved; the message names the checkpoint).
+  /// its events and flow; the first call also writes the first frame. Past the scene's `steps`
+  /// frames and rows go on, its events and flow do not. cascade::Error if the run blows up (the
+  /// last good state is saved; the message names the checkpoint). The result's wall time and
+  /// steps count from the first call.
   virtual RunResult run_to(std::uint64_t last) = 0;
   /// Writes a checkpoint of the current state into the output folder; its path.
   virtual std::string checkpoint() = 0;

@@ -133,17 +133,14 @@ class Spheres {
     for (std::size_t i = 0; i < size(); ++i) slot.emplace(p.id[i], static_cast<std::int64_t>(i));
     py::array_t<std::int64_t> out(ids.size());
     auto w = out.mutable_unchecked<1>();
-    const auto r = ids.unchecked();
     for (py::ssize_t k = 0; k < ids.size(); ++k) {
       const std::int64_t id = ids.data()[k];
       const auto it = id >= 0 && id <= std::int64_t{UINT32_MAX} ? slot.find(static_cast<std::uint32_t>(id)) : slot.end();
       if (it == slot.end()) throw py::key_error("no sphere has id " + std::to_string(id));
       w(k) = it->second;
     }
-    (void)r;
     return out;
   }
-  [[nodiscard]] const py::object& world() const { return world_; }
 
  private:
   py::object world_;

@@ -6,6 +6,7 @@
 set(CASCADE_PYTHON_PACKAGE ${PROJECT_BINARY_DIR}/python/cascade)
 pybind11_add_module(cascade_python MODULE NO_EXTRAS cascade_module.cpp)
 target_link_libraries(cascade_python PRIVATE cascade)
+target_compile_definitions(cascade_python PRIVATE CASCADE_VERSION="${PROJECT_VERSION}")
 set_target_properties(cascade_python PROPERTIES OUTPUT_NAME _cascade LIBRARY_OUTPUT_DIRECTORY ${CASCADE_PYTHON_PACKAGE})
 foreach(f __init__.py _toml.py __init__.pyi _cascade.pyi py.typed)
   configure_file(cascade/${f} ${CASCADE_PYTHON_PACKAGE}/${f} COPYONLY)

@@ -310,6 +310,7 @@ PYBIND11_MODULE(_cascade, m) {
   using namespace cascade;
   using namespace cascade::python;
   m.doc() = "Cascade's engine: runs of any scene, particle arrays as NumPy views, the grid's neighbour search.";
+  m.attr("__version__") = CASCADE_VERSION;  // the project's, as `cascade --version` prints it
   // Errors meant for the user (bad input, a run that blew up): the same messages as the command line.
   static py::exception<Error> error(m, "Error", PyExc_ValueError);
   error.attr("__module__") = "cascade";

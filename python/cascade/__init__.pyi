@@ -3,7 +3,7 @@
 import os
 from typing import Any, Callable, Optional, Union
 
-from ._cascade import Bodies, Error, ModelParticles, Spheres, _World, neighbors, set_threads, threads
+from ._cascade import Bodies, Error, ModelParticles, Spheres, _World, __version__, neighbors, set_threads, threads
 
 _Path = Union[str, os.PathLike]
 

@@ -5,6 +5,8 @@ from typing import Optional, Tuple, Union
 import numpy as np
 import numpy.typing as npt
 
+__version__: str
+
 class Error(ValueError):
     """Bad input or a run that blew up: the message the command line prints (FILE:LINE: ...)."""
 

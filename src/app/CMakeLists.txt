@@ -7,6 +7,7 @@ add_executable(cascade_cli main.cpp neighbors_command.cpp bench_command.cpp run_
                render_frames.cpp
                ${CMAKE_CURRENT_BINARY_DIR}/default_scene.cpp)
 target_include_directories(cascade_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(cascade_cli PRIVATE CASCADE_VERSION="${PROJECT_VERSION}")
 set_target_properties(cascade_cli PROPERTIES OUTPUT_NAME cascade
                       RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(cascade_cli PRIVATE cascade cascade_bench CLI11::CLI11)

@@ -24,7 +24,7 @@ int failed(int status) {
 int main(int argc, char** argv) {
   cascade::init_processes(argc, argv);
   CLI::App app{"Cascade: grid-based contact detection and particle simulation", "cascade"};
-  app.set_version_flag("--version", "cascade 0.1.0");
+  app.set_version_flag("--version", "cascade " CASCADE_VERSION);  // the project's version (CMakeLists.txt)
   app.require_subcommand(0, 1);
   cascade::app::Action action;
   cascade::app::add_run_command(app, action);

@@ -324,6 +324,11 @@ def test_every_kind_of_scene_runs_from_python(tmp_path):
     assert "cascade.World world: step 10 of 10" in repr(cubes)
 
 
+def test_the_version_is_the_command_lines():
+    cli = subprocess.run([BINARY, "--version"], check=True, capture_output=True, text=True).stdout.split()
+    assert cli == ["cascade", cascade.__version__]
+
+
 def test_to_toml_writes_numbers_that_read_back_exactly():
     text = cascade.to_toml(simulation={"dt": 0.1 + 0.2, "steps": 3, "flag": True, "name": 'a"b\\c'},
                            output={"dir": Path("o")}, skipped=None)

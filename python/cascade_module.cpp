@@ -68,6 +68,7 @@ class PyWorld {
   void run_to(std::uint64_t last) {
     RunResult r;
     {
+      sim_->leave_steps_open(kick_views == 0);
       py::gil_scoped_release free;
       r = sim_->run_to(last);
     }
@@ -79,6 +80,11 @@ class PyWorld {
     PyErr_SetString(PyExc_KeyboardInterrupt, ("the state is saved in " + saved).c_str());
     throw py::error_already_set();
   }
+
+  // Views of the spheres' velocities, spins, forces or torques alive now (kick_view_owner):
+  // while there are none, a call may leave its last step's second half kick open, fused into the
+  // next call's first pass (what reading positions between single steps would otherwise cost).
+  int kick_views = 0;
 
   void step(std::uint64_t n) {
     if (n > UINT64_MAX - sim_->step_count()) throw py::value_error("n is too large: the step count would overflow");
@@ -99,23 +105,48 @@ class PyWorld {
   RunResult so_far_;
 };
 
+// The owner of a view of a kick column: it keeps the world alive and counts itself in
+// PyWorld::kick_views while it lives (numpy's slices of the view keep it too).
+py::capsule kick_view_owner(const py::object& world) {
+  struct Owner {
+    py::object world;
+  };
+  ++world.cast<PyWorld&>().kick_views;
+  return py::capsule(new Owner{world}, [](void* p) {
+    auto* owner = static_cast<Owner*>(p);
+    --owner->world.cast<PyWorld&>().kick_views;
+    delete owner;
+  });
+}
+
 // The spheres of a world as arrays: read-only views on the engine's own storage, in storage
 // order (which changes at neighbour-list rebuilds: `stamp` changes with it).
 class Spheres {
  public:
+  using Column = AlignedVector<double> Particles::*;
   explicit Spheres(py::object world) : world_(std::move(world)) {}
   [[nodiscard]] const DemSystem& sys() const { return world_.cast<PyWorld&>().spheres(); }
   [[nodiscard]] std::size_t size() const { return sys().owned_count(); }
-  py::array column(const AlignedVector<double> Particles::*member) const {
-    return view((sys().particles().*member).data(), size(), world_);
+  // Velocities, spins, forces and torques: what an open step's last half kick changes.
+  static bool kicked(Column c) {
+    for (Column k : {&Particles::vx, &Particles::vy, &Particles::vz, &Particles::wx, &Particles::wy, &Particles::wz,
+                     &Particles::fx, &Particles::fy, &Particles::fz, &Particles::tx, &Particles::ty, &Particles::tz})
+      if (c == k) return true;
+    return false;
   }
-  py::array ids() const { return view(sys().particles().id.data(), size(), world_); }
-  py::array materials() const { return view(sys().particles().material.data(), size(), world_); }
+  // The arrays as they are: the open step closed first when a kick column is read.
+  [[nodiscard]] const Particles& arrays(bool kick) const { return kick ? sys().particles() : sys().open_particles(); }
+  py::array column(Column member) const {
+    const bool kick = kicked(member);
+    const double* data = (arrays(kick).*member).data();
+    return kick ? view(data, size(), kick_view_owner(world_)) : view(data, size(), world_);
+  }
+  py::array ids() const { return view(sys().open_particles().id.data(), size(), world_); }
+  py::array materials() const { return view(sys().open_particles().material.data(), size(), world_); }
   [[nodiscard]] std::uint64_t stamp() const { return sys().list_version(); }
   // (n, 3) copies of three columns.
-  py::array_t<double> stacked(const AlignedVector<double> Particles::*a, const AlignedVector<double> Particles::*b,
-                              const AlignedVector<double> Particles::*c) const {
-    const Particles& p = sys().particles();
+  py::array_t<double> stacked(Column a, Column b, Column c) const {
+    const Particles& p = arrays(kicked(a));
     const std::size_t n = size();
     py::array_t<double> out({static_cast<py::ssize_t>(n), py::ssize_t{3}});
     auto w = out.mutable_unchecked<2>();
@@ -127,7 +158,7 @@ class Spheres {
   }
   // The storage slots of these ids now (KeyError for an id no sphere has).
   py::array_t<std::int64_t> index_of(const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& ids) const {
-    const Particles& p = sys().particles();
+    const Particles& p = sys().open_particles();
     std::unordered_map<std::uint32_t, std::int64_t> slot;
     slot.reserve(size());
     for (std::size_t i = 0; i < size(); ++i) slot.emplace(p.id[i], static_cast<std::int64_t>(i));

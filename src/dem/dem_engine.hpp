@@ -28,7 +28,9 @@ class DemEngine {
   // DemSystem's interface (its header documents each call).
   DemEngine(DemSettings settings, Particles particles, Halo* halo = nullptr);
   void step();
-  void advance(std::uint64_t steps);
+  void advance(std::uint64_t steps, bool leave_open = false);
+  void close_step();
+  [[nodiscard]] bool step_open() const { return kick_pending_; }
   void start_step();
   void finish_step();
   using ForceArrays = DemSystem::ForceArrays;
@@ -175,6 +177,7 @@ class DemEngine {
   std::size_t share_peak_ = 0;  // the most shares a step took since the store was last looked at
   std::size_t steps_since_store_check_ = 0;
   void give_back_shares();  // the share store shrunk to what recent steps took, if far larger
+  bool kick_pending_ = false;   // advance(steps, true) left the last step's second half kick for later
   bool shares_pending_ = false;  // compute_forces left shares for the next kick to add
   bool forces_clear_ = false;    // the first half kick left every force and torque zero
   // Per worker: next entry of its owned rows, of its ghost rows; its block of the share store.

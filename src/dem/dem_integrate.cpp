@@ -26,7 +26,9 @@ using namespace dem_detail;
 void DemEngine::step() { advance(1); }
 
 void DemEngine::start_step() {
-  kick_and_drift(false);
+  const bool finish_previous = kick_pending_;  // an open step's last half kick, fused with this one's first
+  kick_pending_ = false;
+  kick_and_drift(finish_previous);
   compute_forces();
 }
 
@@ -35,16 +37,30 @@ void DemEngine::finish_step() {
   throw_if_blown_up(bad);
 }
 
-void DemEngine::advance(std::uint64_t steps) {
+void DemEngine::advance(std::uint64_t steps, bool leave_open) {
   for (std::uint64_t s = 0; s < steps; ++s) {
-    kick_and_drift(s > 0);
+    const bool finish_previous = s > 0 || kick_pending_;
+    kick_pending_ = false;
+    kick_and_drift(finish_previous);
     compute_forces();
   }
-  if (steps > 0) {
-    // The last step's second half kick, alone; its blow-up check reports this step.
-    const std::size_t bad = kick_pass<true, false>();
-    throw_if_blown_up(bad);
+  if (steps == 0) return;
+  // With a halo the step is always closed: closing later, from one process's accessor, would
+  // be a collective call the others do not make.
+  if (leave_open && halo_ == nullptr) {
+    kick_pending_ = true;
+    return;
   }
+  // The last step's second half kick, alone; its blow-up check reports this step.
+  const std::size_t bad = kick_pass<true, false>();
+  throw_if_blown_up(bad);
+}
+
+void DemEngine::close_step() {
+  if (!kick_pending_) return;
+  kick_pending_ = false;
+  const std::size_t bad = kick_pass<true, false>();
+  throw_if_blown_up(bad);
 }
 
 template <bool kSecondHalf, bool kFirstHalf, bool kWrap>

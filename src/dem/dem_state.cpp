@@ -251,6 +251,7 @@ void DemEngine::restore(LocalState st) {
   if (halo_) max_radius_ = halo_->max(max_radius_), dt_critical_ = -halo_->max(-dt_critical_);  // the same everywhere
   update_range();
   shares_pending_ = false;  // the checkpoint's forces are complete
+  kick_pending_ = false;    // and its velocities
   forces_clear_ = false;
   step_ = st.step;
   time_ = st.time;

@@ -104,6 +104,9 @@ class SphereRun final : public Simulation {
   }
   [[nodiscard]] const DemSystem* spheres() const override { return sys_.get(); }
   RunResult run_to(std::uint64_t last) override { return pieces_ ? pieces_->run_to(last) : whole_->run_to(last); }
+  void leave_steps_open(bool open) override {
+    if (whole_) whole_->leave_steps_open(open);  // (the pieces' OwnParts always close: a halo)
+  }
   std::string checkpoint() override { return pieces_ ? pieces_->save_now() : whole_->save_now(); }
   [[nodiscard]] const std::string& interrupted_at() const override {
     return pieces_ ? pieces_->interrupted_at() : whole_->interrupted_at();

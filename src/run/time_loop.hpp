@@ -159,7 +159,11 @@ class TimeLoop {
         if (checkpoint_every > 0) next = std::min(next, (now / checkpoint_every + 1) * checkpoint_every);
         if (rows > 0) next = std::min(next, (now / rows + 1) * rows);
         if (between_.next) next = std::min(next, between_.next(now));
-        if constexpr (requires { sys_.advance(next - now); })
+        if constexpr (requires { sys_.advance(next - now, System::StepEnd::kOpen); }) {
+          // The call's last step may stay open where nothing below reads or changes it.
+          const bool open = leave_open_ && next == last && !work_at(next, rows, checkpoint_every);
+          sys_.advance(next - now, open ? System::StepEnd::kOpen : System::StepEnd::kClosed);
+        } else if constexpr (requires { sys_.advance(next - now); })
           sys_.advance(next - now);
         else
           for (std::uint64_t s = now; s < next; ++s) sys_.step();
@@ -239,6 +243,9 @@ class TimeLoop {
     last_good_ = {};
     return save(sys_.state());
   }
+  /// Whether run_to may leave its last step open (Simulation::leave_steps_open; systems with
+  /// advance(steps, StepEnd)).
+  void leave_steps_open(bool open) { leave_open_ = open; }
   /// Where the last interrupted run_to saved the state.
   [[nodiscard]] const std::string& interrupted_at() const { return interrupted_at_; }
 
@@ -262,6 +269,13 @@ class TimeLoop {
     if (between_.keep) between_.keep();
     progress_.emplace(sys_.step_count(), scene_.steps);
   }
+  // Whether the loop writes or changes anything at the end of `step` (a frame, a stats.csv row,
+  // a checkpoint, events or flow).
+  [[nodiscard]] bool work_at(std::uint64_t step, std::uint64_t rows, std::uint64_t checkpoint_every) const {
+    return step % every_ == 0 || step == scene_.steps || (rows > 0 && step % rows == 0) ||
+           (checkpoint_every > 0 && step % checkpoint_every == 0) ||
+           (between_.checkpoint && between_.checkpoint(step)) || (between_.at && step < scene_.steps);
+  }
   // Every checkpoint written, then the old ones beyond [output] keep_checkpoints removed.
   std::string save(const State& state) {
     const std::string path = checkpoint_(state);
@@ -284,6 +298,7 @@ class TimeLoop {
   bool quiet_;
   std::uint64_t every_;
   bool started_ = false;
+  bool leave_open_ = false;
   State last_good_{};
   std::optional<Progress> progress_;
   LoopResult result_;

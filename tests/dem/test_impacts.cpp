@@ -573,25 +573,57 @@ TEST(Advance, GivesTheStateOfSteppingOneByOneBitForBit) {
   m.rolling_friction = 0.05, m.friction = 0.4, m.restitution = 0.6;
   const DemSettings s = pile_box(m);
   const Particles p = tumbling_pile(m, 5, 5);
-  DemSystem one(s, p), fused(s, p);
+  DemSystem one(s, p), fused(s, p), open(s, p);
   std::size_t most = 0;
   for (int step = 0; step < 3000; ++step) {
     one.step();
     most = std::max(most, one.stats().contacts);
   }
-  for (std::uint64_t chunk : {1, 2, 7, 490, 1500, 1000}) fused.advance(chunk);
+  // `open` leaves each call's last half kick for the next (its positions are already the
+  // step's), one call closing it by reading the velocities.
+  for (std::uint64_t chunk : {1, 2, 7, 490, 1500, 1000}) {
+    fused.advance(chunk);
+    open.advance(chunk, DemSystem::StepEnd::kOpen);
+    ASSERT_TRUE(open.step_open());
+    const Particles &f = fused.particles(), &o = open.open_particles();
+    ASSERT_EQ(f.size(), o.size());
+    for (std::size_t i = 0; i < f.size(); ++i) ASSERT_TRUE(f.x[i] == o.x[i] && f.z[i] == o.z[i] && f.id[i] == o.id[i]);
+    if (chunk == 490) {
+      ASSERT_EQ(open.particles().vz, fused.particles().vz);  // closed by the reading
+      ASSERT_FALSE(open.step_open());
+    }
+  }
   fused.advance(0);  // nothing
   ASSERT_EQ(fused.step_count(), 3000u);
   EXPECT_GT(most, 40u);
   EXPECT_GT(one.rebuilds(), 1u);
   EXPECT_EQ(one.rebuilds(), fused.rebuilds());
-  const DemSystem::State a = one.state(), b = fused.state();
-  ASSERT_EQ(a.particles.size(), b.particles.size());
-  for (auto array : kParticleArrays)
-    for (std::size_t i = 0; i < a.particles.size(); ++i) ASSERT_EQ((a.particles.*array)[i], (b.particles.*array)[i]) << i;
-  EXPECT_EQ(a.nbr, b.nbr);
-  EXPECT_EQ(a.xi, b.xi);
-  EXPECT_EQ(a.wall_xi, b.wall_xi);
+  for (const DemSystem* other : {&fused, &open}) {
+    const DemSystem::State a = one.state(), b = other->state();
+    ASSERT_EQ(a.particles.size(), b.particles.size());
+    for (auto array : kParticleArrays)
+      for (std::size_t i = 0; i < a.particles.size(); ++i) ASSERT_EQ((a.particles.*array)[i], (b.particles.*array)[i]) << i;
+    EXPECT_EQ(a.nbr, b.nbr);
+    EXPECT_EQ(a.xi, b.xi);
+    EXPECT_EQ(a.wall_xi, b.wall_xi);
+  }
+  EXPECT_FALSE(open.step_open());
+}
+
+TEST(Advance, AnOpenStepIsClosedWithTheGravityItRanUnder) {
+  // Gravity changed between two calls applies from the next step: the open step's last half
+  // kick (given by set_gravity before the change) keeps the old one.
+  const DemSettings s = pile_box(glass());
+  const Particles p = tumbling_pile(glass(), 3, 3);
+  DemSystem closed(s, p), open(s, p);
+  closed.advance(200);
+  open.advance(200, DemSystem::StepEnd::kOpen);
+  closed.set_gravity({1.5, 0, -9.0});
+  open.set_gravity({1.5, 0, -9.0});
+  closed.advance(300);
+  open.advance(300, DemSystem::StepEnd::kOpen);
+  const DemSystem::State a = closed.state(), b = open.state();
+  for (auto array : kParticleArrays) ASSERT_EQ(a.particles.*array, b.particles.*array);
 }
 
 TEST(Advance, ReportsABlowUpAtTheStepItHappened) {
@@ -607,21 +639,27 @@ TEST(Advance, ReportsABlowUpAtTheStepItHappened) {
   Particles p;
   p.add(0, 0.01, steel, 0, {-0.0105, 0, 0}, {1, 0, 0}, {0, 0, 0});
   p.add(1, 0.01, steel, 0, {0.0105, 0, 0}, {-1, 0, 0}, {0, 0, 0});
-  auto message = [&](bool fused) {
+  enum How { kStepped, kFused, kOpen };
+  auto message = [&](How how) {
     DemSystem sys(s, p);
     try {
-      if (fused)
+      if (how == kFused) {
         sys.advance(100);
-      else
+      } else if (how == kOpen) {
+        for (int i = 0; i < 100; ++i) sys.advance(1, DemSystem::StepEnd::kOpen);
+        sys.close_step();
+      } else {
         for (int i = 0; i < 100; ++i) sys.step();
+      }
     } catch (const Error& e) {
       return std::string(e.what());
     }
     return std::string("no error");
   };
-  const std::string stepped = message(false);
+  const std::string stepped = message(kStepped);
   EXPECT_NE(stepped.find("blew up"), std::string::npos) << stepped;
-  EXPECT_EQ(message(true), stepped);
+  EXPECT_EQ(message(kFused), stepped);
+  EXPECT_EQ(message(kOpen), stepped);
 }
 
 }  // namespace

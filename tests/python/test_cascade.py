@@ -130,6 +130,30 @@ def test_the_arrays_are_views_on_the_engines_storage(tmp_path):
     assert np.array_equal(world.spheres.positions[:, 2], world.spheres.z)
 
 
+def test_single_steps_reading_positions_are_the_same_bits_and_views_see_whole_steps(tmp_path):
+    # Steps one at a time with only positions read between them (each call's last half kick
+    # left open, fused into the next call) give the one call's checkpoint byte for byte.
+    one = cascade.World(out=tmp_path / "one", **PILE)
+    one.step(250)
+    each = cascade.World(out=tmp_path / "each", **PILE)
+    lowest = []
+    for _ in range(250):
+        each.step(1)
+        lowest.append(float(each.spheres.z.min()))
+    assert lowest[-1] < lowest[0]
+    assert Path(each.checkpoint()).read_bytes() == Path(one.checkpoint()).read_bytes()
+    # A velocity view kept across a step shows the whole step before anything else is read.
+    vz = each.spheres.vz
+    each.step(1)
+    seen = vz.copy()
+    one.step(1)
+    one.checkpoint()  # (closes its step)
+    assert seen.tobytes() == one.spheres.vz.tobytes() == each.spheres.velocities[:, 2].tobytes()
+    del vz
+    each.step(3), one.step(3)
+    assert Path(each.checkpoint()).read_bytes() == Path(one.checkpoint()).read_bytes()
+
+
 def test_a_callback_that_changes_gravity_is_the_gravity_event_of_a_staged_run(tmp_path):
     staged = PILE | {"events": [dict(step=120, action="gravity", gravity=[2.0, 0, -9.6])]}
     a = cascade.World(out=tmp_path / "a", **staged)

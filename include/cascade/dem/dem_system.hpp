@@ -126,10 +126,22 @@ class DemSystem {
   /// particle leaves a non-periodic domain or blows up (NaN, speed above max_speed).
   void step();
 
+  /// How advance() leaves its last step: closed (the second half kick given), or open (that
+  /// kick left for later, so that the next call fuses it with its first pass).
+  enum class StepEnd : std::uint8_t { kClosed, kOpen };
   /// Advances `steps` time steps: the same state, bit for bit, as `steps` calls of step(),
   /// in less time — between two steps of one call, the second half kick of the one and the
-  /// first half kick and drift of the next are one pass over the particles.
-  void advance(std::uint64_t steps);
+  /// first half kick and drift of the next are one pass over the particles. With
+  /// StepEnd::kOpen (a driver that steps a few at a time and reads positions in between, as a
+  /// Python callback does) the last step's second half kick waits: the next advance() or
+  /// start_step() fuses it, and every other call gives it first (close_step()), so that what
+  /// they read or change is the whole step's — except open_particles(). The same bits either
+  /// way. With a halo the step is always closed.
+  void advance(std::uint64_t steps, StepEnd end = StepEnd::kClosed);
+  /// Gives an open step its second half kick (and its blow-up check: cascade::Error as step());
+  /// nothing if none is open.
+  void close_step();
+  [[nodiscard]] bool step_open() const;
 
   /// One step in two phases, for a World that adds forces of other groups (sphere–body
   /// contacts): start_step() moves the particles (first half kick, drift, neighbour list) and
@@ -145,8 +157,12 @@ class DemSystem {
   };
   [[nodiscard]] ForceArrays coupled_forces();
 
-  /// The owned particles come first (owned_count()); with a halo, ghost copies follow.
+  /// The owned particles come first (owned_count()); with a halo, ghost copies follow. Closes
+  /// an open step (not thread-safe then).
   [[nodiscard]] const Particles& particles() const;
+  /// The particles as they are, an open step left open: positions, radii, ids, materials and
+  /// masses are the step's; velocities, spins, forces and torques lack its last half kick.
+  [[nodiscard]] const Particles& open_particles() const;
   [[nodiscard]] std::size_t owned_count() const;
   /// The decomposition this system runs in (nullptr: one process).
   [[nodiscard]] Halo* halo() const;
@@ -285,6 +301,7 @@ class DemSystem {
  private:
   friend class SphereBodyContacts;  // hands the engines to its own (src/dem)
   std::unique_ptr<DemEngine> e_;  // everything else: src/dem/dem_engine.hpp
+  DemEngine& closed() const;      // e_, an open step closed first
 };
 
 }  // namespace cascade

@@ -58,6 +58,12 @@ class Simulation {
   /// last good state is saved; the message names the checkpoint). The result's wall time and
   /// steps count from the first call.
   virtual RunResult run_to(std::uint64_t last) = 0;
+  /// From now on, whether run_to may leave its last step open (DemSystem::advance with
+  /// StepEnd::kOpen: that step's second half kick fused into the next call's first pass) where
+  /// nothing is written or changed at that step — for a driver that steps a few at a time and
+  /// reads only positions in between. Every other call closes it first; the same bits either
+  /// way. Sphere scenes on one process; the other kinds always close their steps.
+  virtual void leave_steps_open(bool open) { (void)open; }
   /// Writes a checkpoint of the current state into the output folder; its path.
   virtual std::string checkpoint() = 0;
   /// Where the last run_to that Ctrl-C stopped saved the state.

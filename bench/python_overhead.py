@@ -4,8 +4,8 @@
 1. A sphere run (`cascade bench dem`'s scene, 10^5 spheres by default) stepped from Python with
    a per-step callback that reads the positions (views, no copies), against the same steps run
    by `cascade run` and by one Python step() call without a callback: the time of steps S..2S
-   (S = --steps; the command line's "wall time" of a run to 2S less that of a run to S, both
-   ending with a frame), rounds interleaved, medians and their ratios.
+   (S = --steps; the command line's "time in the steps" of a run to 2S less that of a run to
+   S; Python's whole call, perf_counter around it), rounds interleaved, medians and ratios.
 2. cascade.neighbors on 10^6 uniform points (1.43 per cutoff^3, as `cascade bench grid`),
    against `cascade bench grid`'s build + all pairs plus the copy of the result.
 
@@ -27,14 +27,14 @@ import cascade
 
 
 def cli_stepping_seconds(binary, scene, steps, threads, out):
-    """Steps `steps` to 2 `steps`: the command line's stepping time of a run to 2 steps less that
-    of a run to `steps` (each ends with a frame, whose writing a frame of 10^5 spheres takes
-    longer than the steps: it must not count)."""
+    """Steps `steps` to 2 `steps`: the command line's "time in the steps" (its summary line: the
+    steps alone, without the frames at the end, whose writing takes longer than the steps for
+    10^5 spheres) of a run to 2 steps less that of a run to `steps`."""
     wall = []
     for last in (steps, 2 * steps):
         run = subprocess.run([binary, "run", scene, "--steps", str(last), "--threads", str(threads), "--out", out],
                              check=True, capture_output=True, text=True)
-        wall.append(float(re.search(r"wall time ([0-9.]+) s", run.stdout).group(1)))
+        wall.append(float(re.search(r"time in the steps ([0-9.]+) s", run.stdout).group(1)))
     return wall[1] - wall[0]
 
 
@@ -49,6 +49,7 @@ def python_stepping_seconds(scene, steps, threads, out, callback):
         s = w.spheres
         sums.append(float(s.z[0]) + float(s.x[-1]))  # touches the views
 
+    in_steps = world._in_steps
     start = time.perf_counter()
     if callback:
         world.run(until=world.time + steps * world.dt, callback=read_positions, every=1)
@@ -56,7 +57,7 @@ def python_stepping_seconds(scene, steps, threads, out, callback):
         world.step(steps)  # one call, no callback: what Python adds to the steps is only this call
     seconds = time.perf_counter() - start
     assert world.step_count == 2 * steps and len(sums) == (steps if callback else 0)
-    return seconds
+    return seconds, world._in_steps - in_steps
 
 
 def main():
@@ -74,7 +75,7 @@ def main():
         f.write(subprocess.run([args.binary, "bench", "dem", "--n", str(args.n), "--print-scene"], check=True,
                                capture_output=True, text=True).stdout)
         f.write(f"\n[output]\nevery = {1000 * args.steps}\n")  # frames at the start and the end only
-    cli, py, plain = [], [], []
+    cli, py, plain, py_in_steps = [], [], [], []
     for r in range(args.rounds):  # interleaved, the order alternating
         order = (cli, py, plain) if r % 2 == 0 else (plain, py, cli)
         for k, which in enumerate(order):
@@ -82,7 +83,10 @@ def main():
             if which is cli:
                 which.append(cli_stepping_seconds(args.binary, scene, args.steps, args.threads, out))
             else:
-                which.append(python_stepping_seconds(scene, args.steps, args.threads, out, which is py))
+                seconds, in_steps = python_stepping_seconds(scene, args.steps, args.threads, out, which is py)
+                which.append(seconds)
+                if which is py:
+                    py_in_steps.append(in_steps)
 
     rng = np.random.default_rng(1)
     points = rng.uniform(0, 1, (args.points, 3))
@@ -109,7 +113,11 @@ def main():
         "run": {"spheres": args.n, "steps": args.steps, "rounds": args.rounds, "cli_s": cli, "python_s": py,
                 "python_no_callback_s": plain, "cli_median_s": cli_s, "python_median_s": py_s,
                 "python_no_callback_median_s": statistics.median(plain), "python_over_cli": py_s / cli_s,
-                "callback_over_no_callback": py_s / statistics.median(plain)},
+                "callback_over_no_callback": py_s / statistics.median(plain),
+                # The same call's time in the engine's steps: what Python and its callback add,
+                # without the noise of comparing two processes.
+                "python_in_steps_s": py_in_steps,
+                "python_over_its_steps": statistics.median(p / q for p, q in zip(py, py_in_steps))},
         "neighbors": {"points": args.points, "pairs": int(len(pairs)), "bench_grid_median_s": grid_s,
                       "result_copy_s": copy_s, "neighbors_median_s": nb_s,
                       "neighbors_over_grid_plus_copy": nb_s / (grid_s + copy_s)},

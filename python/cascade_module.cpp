@@ -382,6 +382,8 @@ PYBIND11_MODULE(_cascade, m) {
            "Writes a checkpoint of the current state into the output folder; returns its path.")
       .def("finish", [](PyWorld& w) { w.sim().finish(w.so_far()); },
            "Ends the run as `cascade run` does: the final checkpoint and the summary lines on stdout.")
+      .def_property_readonly("_in_steps", [](const PyWorld& w) { return w.so_far().in_steps; },
+                             "seconds spent in the steps themselves so far (the command line's \"time in the steps\")")
       .def_property_readonly("kind", [](const PyWorld& w) { return std::string(w.sim().kind()); })
       .def_property_readonly("step_count", [](const PyWorld& w) { return w.sim().step_count(); })
       .def_property_readonly("time", [](const PyWorld& w) { return w.sim().time(); }, "simulated time [s]")

@@ -2,6 +2,7 @@
 // What the kinds' runs share: the summary lines, the probes' input, resuming into the folder of
 // the run that wrote the checkpoint, and the base that hands a run's calls to its TimeLoop.
 // Internal to src/run.
+#include <algorithm>
 #include <cstdio>
 #include <initializer_list>
 #include <optional>
@@ -34,6 +35,8 @@ inline void print_rate(std::uint64_t steps, double time, const RunResult& r, std
   std::printf("steps %llu, simulated time %.6g s, wall time %.3f s, %.3g particle-steps/s\n",
               static_cast<unsigned long long>(steps), time, r.wall,
               r.wall > 0 ? double(r.steps_done) * double(n) / r.wall : 0.0);
+  std::printf("time in the steps %.4f s, at step boundaries (frames, rows, checkpoints, events, flow) %.4f s\n",
+              r.in_steps, std::max(0.0, r.wall - r.in_steps));
 }
 
 // The probes' values for the current state (empty without probes).

@@ -143,7 +143,13 @@ class TimeLoop {
   LoopResult run_to(std::uint64_t last) {
     if (!started_) begin();
     g_interrupted = 0;
-    auto previous = std::signal(SIGINT, on_interrupt);
+    // A call of one step leaves Ctrl-C to the caller's handler (Python's: KeyboardInterrupt
+    // right after the step): two system calls fewer for a driver that steps one at a time.
+    const bool catching = last > sys_.step_count() + 1;
+    auto previous = catching ? std::signal(SIGINT, on_interrupt) : SIG_ERR;
+    auto restore_handler = [&] {
+      if (catching) std::signal(SIGINT, previous);
+    };
     const std::uint64_t rows = scene_.output.stats_every;  // stats.csv rows between frames; 0: none
     const auto start = Clock::now();
     const std::uint64_t first = sys_.step_count();
@@ -159,17 +165,20 @@ class TimeLoop {
         if (checkpoint_every > 0) next = std::min(next, (now / checkpoint_every + 1) * checkpoint_every);
         if (rows > 0) next = std::min(next, (now / rows + 1) * rows);
         if (between_.next) next = std::min(next, between_.next(now));
+        const auto stepping = Clock::now();
         if constexpr (requires { sys_.advance(next - now, System::StepEnd::kOpen); }) {
-          // The call's last step may stay open where nothing below reads or changes it.
-          const bool open = leave_open_ && next == last && !work_at(next, rows, checkpoint_every);
+          // A chunk's last step stays open where nothing below reads or changes it (the next
+          // chunk fuses its half kick), the call's last only if the caller asked for it.
+          const bool open = (next != last || leave_open_) && !work_at(next, rows, checkpoint_every);
           sys_.advance(next - now, open ? System::StepEnd::kOpen : System::StepEnd::kClosed);
         } else if constexpr (requires { sys_.advance(next - now); })
           sys_.advance(next - now);
         else
           for (std::uint64_t s = now; s < next; ++s) sys_.step();
+        result_.in_steps += std::chrono::duration<double>(Clock::now() - stepping).count();
       } catch (const Error& e) {
         if (!quiet_) progress_->finish_line();
-        std::signal(SIGINT, previous);
+        restore_handler();
         // An error on one process only cannot wait for the others to write their parts.
         const bool collective = dynamic_cast<const CollectiveError*>(&e) != nullptr;
         if (process_count() > 1 && !collective) throw;
@@ -206,7 +215,7 @@ class TimeLoop {
           between_.at(step);
         } catch (const Error& e) {
           if (!quiet_) progress_->finish_line();
-          std::signal(SIGINT, previous);
+          restore_handler();
           throw Error(std::string(e.what()) + " (at step " + std::to_string(step) + ")");
         }
       }
@@ -224,7 +233,7 @@ class TimeLoop {
         break;
       }
     }
-    std::signal(SIGINT, previous);
+    restore_handler();
     result_.wall += std::chrono::duration<double>(Clock::now() - start).count();
     result_.steps_done += sys_.step_count() - first;
     LoopResult r = result_;

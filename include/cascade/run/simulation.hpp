@@ -33,7 +33,8 @@ struct RunOptions {
 /// What a run's stepping did so far.
 struct RunResult {
   int status = 0;   ///< 0, or 130 when Ctrl-C stopped it (the state saved)
-  double wall = 0;  ///< seconds spent stepping
+  double wall = 0;  ///< seconds spent stepping, with what was written and done on the way
+  double in_steps = 0;  ///< of `wall`, the seconds in the steps themselves (not output, events, flow)
   std::uint64_t steps_done = 0;
 };
 

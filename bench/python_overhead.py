@@ -92,15 +92,16 @@ def main():
     points = rng.uniform(0, 1, (args.points, 3))
     cutoff = (1.43 / args.points) ** (1 / 3)
     cascade.set_threads(args.threads)
-    grid, nb = [], []
+    grid, nb, nb_unsorted = [], [], []
     for r in range(args.rounds):
         bench = json.loads(subprocess.run([args.binary, "bench", "grid", "--n", str(args.points), "--no-peers",
                                            "--threads", str(args.threads), "--repeat", "1", "--json"],
                                           check=True, capture_output=True, text=True).stdout)
         grid.append(bench["total_s"])
-        start = time.perf_counter()
-        pairs = cascade.neighbors(points, radius=cutoff)
-        nb.append(time.perf_counter() - start)
+        for which in ((nb_unsorted, nb) if r % 2 == 0 else (nb, nb_unsorted)):  # the order alternating
+            start = time.perf_counter()
+            pairs = cascade.neighbors(points, radius=cutoff, sorted=which is nb)
+            which.append(time.perf_counter() - start)
     start = time.perf_counter()
     np.array(pairs, copy=True)
     copy_s = time.perf_counter() - start
@@ -120,7 +121,10 @@ def main():
                 "python_over_its_steps": statistics.median(p / q for p, q in zip(py, py_in_steps))},
         "neighbors": {"points": args.points, "pairs": int(len(pairs)), "bench_grid_median_s": grid_s,
                       "result_copy_s": copy_s, "neighbors_median_s": nb_s,
-                      "neighbors_over_grid_plus_copy": nb_s / (grid_s + copy_s)},
+                      "neighbors_over_grid_plus_copy": nb_s / (grid_s + copy_s),
+                      # sorted=False: the same pairs in the grid's order, without the sort by (i, j)
+                      "unsorted_median_s": statistics.median(nb_unsorted),
+                      "unsorted_over_grid_plus_copy": statistics.median(nb_unsorted) / (grid_s + copy_s)},
     }, indent=1))
 
 

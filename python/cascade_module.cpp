@@ -322,13 +322,13 @@ py::array_t<std::int64_t> neighbors(const Points& points, std::optional<double> 
       if (!std::isfinite(r[i]) || r[i] < 0) throw Error("neighbors: the radius of point " + std::to_string(i) + " is not a finite number >= 0");
     }
   }
-  const std::span<const IdPair> pairs = search.pairs(x, y, z, r, q);
+  const std::size_t m = search.find(x, y, z, r, q);
   py::gil_scoped_acquire held;
-  py::array_t<std::int64_t> out({static_cast<py::ssize_t>(pairs.size()), py::ssize_t{2}});
+  py::array_t<std::int64_t> out({static_cast<py::ssize_t>(m), py::ssize_t{2}});
   std::int64_t* w = out.mutable_data();
   {
-    py::gil_scoped_release copying;
-    for (std::size_t k = 0; k < pairs.size(); ++k) w[2 * k] = pairs[k].first, w[2 * k + 1] = pairs[k].second;
+    py::gil_scoped_release writing;
+    search.write({w, 2 * m});  // the pairs straight into the array, in parallel
   }
   return out;
 }

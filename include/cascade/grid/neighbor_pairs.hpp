@@ -56,6 +56,12 @@ class NeighborSearch {
   NeighborSearch& operator=(NeighborSearch&&) noexcept;
   std::span<const IdPair> pairs(std::span<const double> x, std::span<const double> y, std::span<const double> z,
                                 std::span<const double> r, const NeighborQuery& query);
+  /// The same search in two parts, for a caller with storage of its own (a NumPy array): find()
+  /// returns the number of pairs, write() puts them there as i, j, i, j, … (2 × count values),
+  /// in the query's order — in one parallel pass, without a copy of its own.
+  std::size_t find(std::span<const double> x, std::span<const double> y, std::span<const double> z,
+                   std::span<const double> r, const NeighborQuery& query);
+  void write(std::span<std::int64_t> out);
 
  private:
   struct Buffers;

@@ -281,6 +281,21 @@ py::dict fields(PyWorld& w, double cell, double width, std::optional<std::array<
 }
 
 using Points = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using Ids = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
+
+// The ids of a setter's rows (KeyError for one no sphere can have), with an (n, 3) array of values.
+std::vector<std::uint32_t> checked_ids(const Ids& ids, const Points& values, const char* what) {
+  if (ids.ndim() != 1) throw py::value_error("ids must be a 1-D array");
+  if (values.ndim() != 2 || values.shape(1) != 3 || values.shape(0) != ids.shape(0))
+    throw py::value_error(std::string(what) + " must be an (n, 3) array, one row per id");
+  std::vector<std::uint32_t> id(static_cast<std::size_t>(ids.size()));
+  for (std::size_t k = 0; k < id.size(); ++k) {
+    const std::int64_t i = ids.data()[k];
+    if (i < 0 || i > std::int64_t{UINT32_MAX}) throw py::key_error("no sphere has id " + std::to_string(i));
+    id[k] = static_cast<std::uint32_t>(i);
+  }
+  return id;
+}
 
 // Every pair (i, j), i < j, within the distance, sorted: exactly `cascade neighbors`'s pairs.
 // One search's grid and buffers are kept for the next (a repeated search allocates only its
@@ -398,18 +413,13 @@ PYBIND11_MODULE(_cascade, m) {
             w.sim().set_gravity({g[0], g[1], g[2]});
           },
           "gravity [m/s^2]; setting it applies from the next step (as an [[events]] gravity change)")
-      .def("_set_velocities", [](PyWorld& w, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& ids,
-                                 const Points& v) {
-        if (ids.ndim() != 1) throw py::value_error("ids must be a 1-D array");
-        if (v.ndim() != 2 || v.shape(1) != 3 || v.shape(0) != ids.shape(0))
-          throw py::value_error("velocities must be an (n, 3) array, one row per id");
-        std::vector<std::uint32_t> id(static_cast<std::size_t>(ids.size()));
-        for (std::size_t k = 0; k < id.size(); ++k) {
-          const std::int64_t i = ids.data()[k];
-          if (i < 0 || i > std::int64_t{UINT32_MAX}) throw py::key_error("no sphere has id " + std::to_string(i));
-          id[k] = static_cast<std::uint32_t>(i);
-        }
+      .def("_set_velocities", [](PyWorld& w, const Ids& ids, const Points& v) {
+        const std::vector<std::uint32_t> id = checked_ids(ids, v, "velocities");
         w.sim().set_velocities(id, {v.data(), static_cast<std::size_t>(v.size())});
+      })
+      .def("_set_positions", [](PyWorld& w, const Ids& ids, const Points& x) {
+        const std::vector<std::uint32_t> id = checked_ids(ids, x, "positions");
+        w.sim().set_positions(id, {x.data(), static_cast<std::size_t>(x.size())});
       })
       .def("_contacts", &contacts)
       .def("_fields", &fields);

@@ -109,6 +109,16 @@ class World(_cascade._World):
         v = np.asarray(velocities, dtype=np.float64).reshape(-1, 3) if np.size(velocities) else np.zeros((0, 3))
         self._set_velocities(ids, v)
 
+    def set_positions(self, ids, positions) -> None:
+        """Between steps: places the spheres with these ids at `positions` [m] ((n, 3) array), as
+        if taken out and inserted there: each keeps its id, size, velocity and spin and loses its
+        contact history; a periodic axis wraps. cascade.Error naming an unknown id, a value that
+        is not finite or a position outside the domain; nothing changes then. The storage order
+        (stamp) changes: take views again."""
+        ids = np.asarray(ids, dtype=np.int64).reshape(-1)
+        x = np.asarray(positions, dtype=np.float64).reshape(-1, 3) if np.size(positions) else np.zeros((0, 3))
+        self._set_positions(ids, x)
+
     def contacts(self) -> dict:
         """Every contact of the spheres now, each pair once: arrays id, partner, kind (0 a
         sphere, 1 a plane wall, 2 a mesh body), point, normal, normal_force,

@@ -74,6 +74,7 @@ class DemEngine {
   [[nodiscard]] double interaction_range() const { return range_; }
   void set_material(std::size_t index, const Material& m);
   void set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v);
+  void set_positions(std::span<const std::uint32_t> ids, std::span<const double> x);
 
  private:
   void check_particles() const;

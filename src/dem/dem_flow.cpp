@@ -1,6 +1,8 @@
 // DemEngine (the sphere DEM behind DemSystem): particles added and removed, walls and materials changed between steps (insertion,
 // outlets, staged runs).
 #include <algorithm>
+#include <array>
+#include <map>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -142,6 +144,50 @@ void DemEngine::set_velocities(std::span<const std::uint32_t> ids, std::span<con
   }
   for (std::size_t k = 0; k < ids.size(); ++k)
     p_.vx[at[k]] = v[3 * k], p_.vy[at[k]] = v[3 * k + 1], p_.vz[at[k]] = v[3 * k + 2];
+}
+
+void DemEngine::set_positions(std::span<const std::uint32_t> ids, std::span<const double> x) {
+  if (halo_) throw Error("positions: cannot be set while the particles are shared among processes");
+  if (x.size() != 3 * ids.size())
+    throw Error("positions: " + std::to_string(x.size()) + " values for " + std::to_string(ids.size()) +
+                " particles (three per particle are needed)");
+  std::unordered_map<std::uint32_t, std::size_t> slot;
+  slot.reserve(n_own_);
+  for (std::size_t i = 0; i < n_own_; ++i) slot.emplace(p_.id[i], i);
+  // Every check before anything changes; the last position given to an id wins.
+  std::map<std::uint32_t, std::array<double, 3>> to;
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    const auto it = slot.find(ids[k]);
+    if (it == slot.end()) throw Error("positions: no particle has id " + std::to_string(ids[k]));
+    std::array<double, 3> c{x[3 * k], x[3 * k + 1], x[3 * k + 2]};
+    for (int a = 0; a < 3; ++a) {
+      if (!std::isfinite(c[a]))
+        throw Error("positions: particle " + std::to_string(ids[k]) + ": the position is not a finite number");
+      const double lo = s_.domain.min[a], hi = s_.domain.max[a];
+      if (s_.periodic[a]) {
+        c[a] -= (hi - lo) * std::floor((c[a] - lo) / (hi - lo));
+        if (!(c[a] < hi)) c[a] = lo;  // (rounding at the top)
+      } else if (c[a] < lo || c[a] > hi) {
+        throw Error("positions: particle " + std::to_string(ids[k]) + ": " + dem_detail::vec_text(x[3 * k], x[3 * k + 1], x[3 * k + 2]) +
+                    " is outside the domain");
+      }
+    }
+    to[ids[k]] = c;
+  }
+  if (to.empty()) return;
+  // Taken out and inserted at their new places: the paths of the flow, which drop the springs
+  // and rebuild the list. (Nothing below can refuse them: they passed as particles before.)
+  Particles moved;
+  std::vector<std::uint32_t> gone;
+  for (const auto& [id, c] : to) {
+    moved.append(p_, slot.at(id));
+    const std::size_t m = moved.size() - 1;
+    moved.x[m] = c[0], moved.y[m] = c[1], moved.z[m] = c[2];
+    moved.fx[m] = moved.fy[m] = moved.fz[m] = moved.tx[m] = moved.ty[m] = moved.tz[m] = 0.0;
+    gone.push_back(id);
+  }
+  remove_particles(gone);
+  add_particles(moved);
 }
 
 }  // namespace cascade

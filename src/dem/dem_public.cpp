@@ -71,5 +71,8 @@ void DemSystem::set_material(std::size_t index, const Material& m) { closed().se
 void DemSystem::set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v) {
   closed().set_velocities(ids, v);
 }
+void DemSystem::set_positions(std::span<const std::uint32_t> ids, std::span<const double> x) {
+  closed().set_positions(ids, x);
+}
 
 }  // namespace cascade

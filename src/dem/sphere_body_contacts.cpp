@@ -392,5 +392,6 @@ double SphereBodyContacts::surface_power(std::size_t body) const { return e_->su
 void SphereBodyContacts::restore(std::vector<Contact> contacts, double dissipated) {
   e_->restore(std::move(contacts), dissipated);
 }
+void SphereBodyContacts::forget(std::span<const std::uint32_t> spheres) { e_->forget(spheres); }
 
 }  // namespace cascade

@@ -4,6 +4,7 @@
 /// rebuilds, the per-worker scratch and the contacts of this and the last step. Its members
 /// are defined in sphere_body_contacts.cpp. Internal to src/dem.
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -31,6 +32,9 @@ class SphereBodyEngine {
     return body < surface_power_.size() ? surface_power_[body] : 0.0;
   }
   void restore(std::vector<Contact> contacts, double dissipated);
+  void forget(std::span<const std::uint32_t> spheres) {
+    std::erase_if(contacts_, [&](const Contact& c) { return std::find(spheres.begin(), spheres.end(), c.sphere) != spheres.end(); });
+  }
 
  private:
   struct Candidate {  // a triangle within reach of a sphere

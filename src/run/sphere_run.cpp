@@ -102,6 +102,9 @@ class SphereRun final : public Simulation {
   void set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v) override {
     sys_->set_velocities(ids, v);
   }
+  void set_positions(std::span<const std::uint32_t> ids, std::span<const double> x) override {
+    sys_->set_positions(ids, x);
+  }
   [[nodiscard]] const DemSystem* spheres() const override { return sys_.get(); }
   RunResult run_to(std::uint64_t last) override { return pieces_ ? pieces_->run_to(last) : whole_->run_to(last); }
   void leave_steps_open(bool open) override {

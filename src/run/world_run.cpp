@@ -68,6 +68,9 @@ class WorldRun final : public LoopedRun<World> {
   void set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v) override {
     world_->set_sphere_velocities(ids, v);
   }
+  void set_positions(std::span<const std::uint32_t> ids, std::span<const double> x) override {
+    world_->set_sphere_positions(ids, x);
+  }
   [[nodiscard]] const DemSystem* spheres() const override { return &world_->spheres(); }
   [[nodiscard]] const MeshSystem* bodies() const override { return &world_->bodies(); }
   [[nodiscard]] const World* world() const override { return world_.get(); }

@@ -273,5 +273,50 @@ TEST(ParticleFlow, ADemSystemTakesParticlesInAndOutBetweenSteps) {
   EXPECT_EQ(sys.state().particles.x, other.state().particles.x);
 }
 
+TEST(ParticleFlow, APlacedParticleKeepsItsMotionAndLosesItsSprings) {
+  // Two rows of beads on a floor, the upper one pushed sideways: sliding contacts with springs.
+  Particles start;
+  const Material g = glass();
+  for (std::uint32_t i = 0; i < 20; ++i)
+    start.add(i, 0.002, g, 0, {0.005 + 0.0045 * (i % 10), 0.025, 0.0021 + 0.005 * (i / 10)}, {}, {});
+  DemSystem sys(box_settings(), start);
+  sys.advance(8000);  // the upper row has landed on the lower one and stopped bouncing
+  std::vector<std::uint32_t> upper;
+  std::vector<double> push;
+  for (std::uint32_t i = 10; i < 20; ++i) upper.push_back(i), push.insert(push.end(), {0.02, 0, 0});
+  sys.set_velocities(upper, push);
+  for (int k = 0; k < 20; ++k) sys.step();
+  auto springs_of = [](const DemSystem::State& st, std::uint32_t id) {
+    double most = 0, others = 0;  // the largest spring of id's contacts, and of everyone else's
+    for (std::size_t i = 0; i < st.particles.size(); ++i)
+      for (std::uint32_t k = st.nbr_begin[i]; k < st.nbr_begin[i + 1]; ++k) {
+        const double v = std::abs(st.xi[3 * k]) + std::abs(st.xi[3 * k + 1]) + std::abs(st.xi[3 * k + 2]);
+        double& into = st.particles.id[i] == id || st.nbr[k] == id ? most : others;
+        into = std::max(into, v);
+      }
+    return std::pair{most, others};
+  };
+  const DemSystem::State before = sys.state();
+  ASSERT_GT(springs_of(before, 12).first, 0.0);
+  // Placed where it is: the same motion, no springs (others keep theirs); refusals change nothing.
+  const Particles& p = sys.particles();
+  const auto slot = static_cast<std::size_t>(std::find(p.id.begin(), p.id.end(), 12u) - p.id.begin());
+  const double at[3] = {p.x[slot], p.y[slot], p.z[slot]};
+  const double v[3] = {p.vx[slot], p.vy[slot], p.wz[slot]};
+  const std::uint32_t twelve[1] = {12};
+  EXPECT_THROW(sys.set_positions(twelve, std::vector<double>{0.01, 0.025, -0.001}), Error);  // below the floor
+  EXPECT_EQ(sys.state().xi, before.xi);
+  sys.set_positions(twelve, at);
+  const DemSystem::State after = sys.state();
+  EXPECT_EQ(springs_of(after, 12).first, 0.0);
+  EXPECT_EQ(springs_of(after, 12).second, springs_of(before, 12).second);
+  const Particles& q = sys.particles();
+  const auto now = static_cast<std::size_t>(std::find(q.id.begin(), q.id.end(), 12u) - q.id.begin());
+  EXPECT_TRUE(q.x[now] == at[0] && q.y[now] == at[1] && q.z[now] == at[2]);
+  EXPECT_TRUE(q.vx[now] == v[0] && q.vy[now] == v[1] && q.wz[now] == v[2]);
+  sys.step();  // and it runs on, touching its neighbours again
+  EXPECT_GT(springs_of(sys.state(), 12).first, 0.0);
+}
+
 }  // namespace
 }  // namespace cascade

@@ -115,6 +115,15 @@ TEST(NeighborPairs, ARepeatedSearchAndTheUnsortedOrderGiveTheSamePairsOnAnyThrea
       q.sorted = true;
       const std::span<const IdPair> sorted = search.pairs(c->x, c->y, c->z, c->r, q);
       EXPECT_EQ(std::vector<IdPair>(sorted.begin(), sorted.end()), expected);
+      // find() + write(): the same pairs into the caller's storage as i, j, i, j, ...
+      const std::size_t m = search.find(c->x, c->y, c->z, c->r, q);
+      ASSERT_EQ(m, expected.size());
+      std::vector<std::int64_t> flat(2 * m);
+      search.write(flat);
+      for (std::size_t k = 0; k < m; ++k)
+        ASSERT_TRUE(flat[2 * k] == expected[k].first && flat[2 * k + 1] == expected[k].second) << k;
+      flat.push_back(0);
+      EXPECT_THROW(search.write(flat), Error);  // not the pairs' size
       q.sorted = false;
       const std::span<const IdPair> found = search.pairs(c->x, c->y, c->z, c->r, q);
       std::vector<IdPair> unsorted(found.begin(), found.end());

@@ -260,6 +260,38 @@ def test_set_velocities_is_checked_and_takes_effect(tmp_path):
     assert (s.vx[slot], s.vy[slot], s.vz[slot]) == (0.1, -0.2, 0.3)  # nothing changed by a refusal
 
 
+def test_set_positions_is_checked_and_the_placed_sphere_falls_freely(tmp_path):
+    world = cascade.World(out=tmp_path, **PILE)
+    world.step(20)
+    before = by_id(world)
+    z0 = 0.052  # above the pile: nothing to touch for the next 100 steps
+    world.set_velocities([7], [[0, 0, 0]])
+    world.set_positions([7], [[0.015, 0.016, z0]])
+    after = by_id(world)
+    others = after["ids"] != 7
+    for k in ("x", "y", "z", "vx", "vz"):  # the others stay where they were
+        assert after[k][others].tobytes() == before[k][others].tobytes(), k
+    slot = world.spheres.index_of([7])[0]
+    s = world.spheres
+    assert (s.x[slot], s.y[slot], s.z[slot]) == (0.015, 0.016, z0)
+    assert s.fz[slot] == 0.0  # (placed: no force until the next step's evaluation)
+    world.step(100)
+    t = 100 * world.dt
+    s = world.spheres
+    slot = s.index_of([7])[0]
+    assert s.z[slot] == pytest.approx(z0 - 0.5 * 9.81 * t * t, rel=0, abs=1e-13)  # velocity Verlet, exact for g
+    assert s.vz[slot] == pytest.approx(-9.81 * t, rel=1e-12)
+    assert (s.x[slot], s.y[slot]) == (0.015, 0.016)
+    keep = by_id(world)
+    with pytest.raises(cascade.Error, match="no particle has id 500"):
+        world.set_positions([7, 500], [[0.01, 0.01, 0.05], [0.01, 0.01, 0.05]])
+    with pytest.raises(cascade.Error, match="particle 3: .* is outside the domain"):
+        world.set_positions([3], [[0.01, 0.01, 0.07]])
+    with pytest.raises(cascade.Error, match="particle 3: the position is not a finite number"):
+        world.set_positions([3], [[np.inf, 0.01, 0.01]])
+    assert_same_bits(by_id(world), keep)  # nothing changed by a refusal
+
+
 def test_bad_input_raises_the_command_lines_message(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(PILE_TOML.replace("youngs_modulus = 5e7", "youngs_modulus = -5e7"))

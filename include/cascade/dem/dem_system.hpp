@@ -297,6 +297,14 @@ class DemSystem {
   /// [m/s]. cascade::Error, changing nothing, for an id no owned particle has, a value that is
   /// not finite, or a speed above settings().max_speed; ids may repeat (the last wins).
   void set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v);
+  /// Between steps: places the particles with these ids at `x` (x, y, z per id) [m], as if
+  /// taken out and inserted there (add_particles): each keeps its id, size, material, velocity
+  /// and spin, loses its contact history (springs), and has no force until the next step's
+  /// evaluation; the others keep theirs (their forces are the last step's until then). A
+  /// periodic axis wraps the coordinate into the domain. cascade::Error, changing nothing, for
+  /// an id no particle has, a value that is not finite, or a position outside the domain (on an
+  /// axis that is not periodic); ids may repeat (the last wins). One process only.
+  void set_positions(std::span<const std::uint32_t> ids, std::span<const double> x);
 
  private:
   friend class SphereBodyContacts;  // hands the engines to its own (src/dem)

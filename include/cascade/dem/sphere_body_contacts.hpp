@@ -57,6 +57,9 @@ class SphereBodyContacts {
   /// a run bit for bit; `dissipated`: the ledger's value then. Throws cascade::Error for a
   /// spring that is not finite.
   void restore(std::vector<Contact> contacts, double dissipated = 0.0);
+  /// The contacts (and springs) of these spheres dropped: the next add_forces starts theirs
+  /// afresh (spheres placed elsewhere between steps).
+  void forget(std::span<const std::uint32_t> spheres);
 
  private:
   std::unique_ptr<SphereBodyEngine> e_;  // src/dem/sphere_body_engine.hpp

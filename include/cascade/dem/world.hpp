@@ -44,6 +44,12 @@ class World {
   void set_sphere_velocities(std::span<const std::uint32_t> ids, std::span<const double> v) {
     spheres_.set_velocities(ids, v);
   }
+  /// Between steps: spheres placed elsewhere (DemSystem::set_positions); their contacts with
+  /// the bodies are forgotten too.
+  void set_sphere_positions(std::span<const std::uint32_t> ids, std::span<const double> x) {
+    spheres_.set_positions(ids, x);
+    coupling_.forget(ids);
+  }
   /// Staged runs, between steps: gravity, a plane wall out or back (for both groups), a mesh
   /// wall out or back, a material's friction and restitution (both groups share the list).
   void set_gravity(const Vec3& g) { spheres_.set_gravity(g), bodies_.set_gravity(g); }

@@ -9,6 +9,7 @@
 #include <span>
 #include <string>
 
+#include "cascade/core/error.hpp"
 #include "cascade/core/math.hpp"
 #include "cascade/io/scene.hpp"
 
@@ -81,6 +82,13 @@ class Simulation {
   /// [m/s]; cascade::Error naming an unknown id or a value that is not finite, or for a kind
   /// without spheres (nothing changes then).
   virtual void set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v) = 0;
+  /// Between steps: the spheres with these ids placed at `x` (x, y, z per id) [m]
+  /// (DemSystem::set_positions); cascade::Error as set_velocities, and for a run on several
+  /// processes.
+  virtual void set_positions(std::span<const std::uint32_t> ids, std::span<const double> x) {
+    (void)ids, (void)x;
+    throw Error(scene_.source + ": this scene has no spheres whose positions could be set");
+  }
 
   /// The groups the scene holds (nullptr where it has none of that kind).
   [[nodiscard]] virtual const DemSystem* spheres() const { return nullptr; }

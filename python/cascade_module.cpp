@@ -47,6 +47,14 @@ py::array view(const T* data, std::size_t n, const py::object& owner) {
   return a;
 }
 
+template <class T>
+py::array read_only_copy(const T* data, std::size_t n) {
+  py::array_t<T> a(static_cast<py::ssize_t>(n));
+  std::copy(data, data + n, a.mutable_data());
+  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return a;
+}
+
 // The world of a Python user: a Simulation, stepped with the GIL released.
 class PyWorld {
  public:
@@ -69,6 +77,7 @@ class PyWorld {
     RunResult r;
     {
       sim_->leave_steps_open(kick_views == 0);
+      sim_->retain_replaced_storage(views > 0);
       py::gil_scoped_release free;
       r = sim_->run_to(last);
     }
@@ -81,10 +90,12 @@ class PyWorld {
     throw py::error_already_set();
   }
 
-  // Views of the spheres' velocities, spins, forces or torques alive now (kick_view_owner):
-  // while there are none, a call may leave its last step's second half kick open, fused into the
-  // next call's first pass (what reading positions between single steps would otherwise cost).
-  int kick_views = 0;
+  // Views of the spheres' arrays alive now (sphere_view_owner), and of those among them on
+  // velocities, spins, forces or torques. While any lives, arrays an insertion replaces stay
+  // allocated (the view reads memory, no longer updated); while none of the second kind does,
+  // a call may leave its last step's second half kick open, fused into the next call's first
+  // pass (what reading positions between single steps would otherwise cost).
+  int views = 0, kick_views = 0;
 
   void step(std::uint64_t n) {
     if (n > UINT64_MAX - sim_->step_count()) throw py::value_error("n is too large: the step count would overflow");
@@ -105,16 +116,20 @@ class PyWorld {
   RunResult so_far_;
 };
 
-// The owner of a view of a kick column: it keeps the world alive and counts itself in
-// PyWorld::kick_views while it lives (numpy's slices of the view keep it too).
-py::capsule kick_view_owner(const py::object& world) {
+// The owner of a view of a sphere array: it keeps the world alive and counts itself in
+// PyWorld::views (and kick_views, for a kick column) while it lives (NumPy's slices of the
+// view keep it too).
+py::capsule sphere_view_owner(const py::object& world, bool kick) {
   struct Owner {
     py::object world;
+    bool kick;
   };
-  ++world.cast<PyWorld&>().kick_views;
-  return py::capsule(new Owner{world}, [](void* p) {
+  PyWorld& w = world.cast<PyWorld&>();
+  ++w.views, w.kick_views += kick ? 1 : 0;
+  return py::capsule(new Owner{world, kick}, [](void* p) {
     auto* owner = static_cast<Owner*>(p);
-    --owner->world.cast<PyWorld&>().kick_views;
+    PyWorld& of = owner->world.cast<PyWorld&>();
+    --of.views, of.kick_views -= owner->kick ? 1 : 0;
     delete owner;
   });
 }
@@ -138,11 +153,12 @@ class Spheres {
   [[nodiscard]] const Particles& arrays(bool kick) const { return kick ? sys().particles() : sys().open_particles(); }
   py::array column(Column member) const {
     const bool kick = kicked(member);
-    const double* data = (arrays(kick).*member).data();
-    return kick ? view(data, size(), kick_view_owner(world_)) : view(data, size(), world_);
+    return view((arrays(kick).*member).data(), size(), sphere_view_owner(world_, kick));
   }
-  py::array ids() const { return view(sys().open_particles().id.data(), size(), world_); }
-  py::array materials() const { return view(sys().open_particles().material.data(), size(), world_); }
+  py::array ids() const { return view(sys().open_particles().id.data(), size(), sphere_view_owner(world_, false)); }
+  py::array materials() const {
+    return view(sys().open_particles().material.data(), size(), sphere_view_owner(world_, false));
+  }
   [[nodiscard]] std::uint64_t stamp() const { return sys().list_version(); }
   // (n, 3) copies of three columns.
   py::array_t<double> stacked(Column a, Column b, Column c) const {
@@ -196,7 +212,9 @@ class Bodies {
   py::object world_;
 };
 
-// A particle model's particles (SPH, spring-mass, fire, vortons).
+// A particle model's particles (SPH, spring-mass, fire, vortons): read-only copies, for the
+// models re-sort their arrays by swapping buffers and fire's grow as it emits — a view would
+// soon show another array, or freed memory.
 class ModelParticles {
  public:
   explicit ModelParticles(py::object world) : world_(std::move(world)) {}
@@ -206,9 +224,9 @@ class ModelParticles {
     return *p;
   }
   py::array column(const AlignedVector<double> models::ParticleSet::*member) const {
-    return view((set().*member).data(), set().size(), world_);
+    return read_only_copy((set().*member).data(), set().size());
   }
-  py::array ids() const { return view(set().id.data(), set().size(), world_); }
+  py::array ids() const { return read_only_copy(set().id.data(), set().size()); }
 
  private:
   py::object world_;
@@ -327,16 +345,29 @@ py::array_t<std::int64_t> neighbors(const Points& points, std::optional<double> 
   py::gil_scoped_release free;
   std::lock_guard<std::mutex> one_at_a_time(lock);
   x.resize(n), y.resize(n), z.resize(n), r.resize(radii ? n : 0);
+  // The points as the grid reads them (one array per axis), in parallel; the first bad point
+  // or radius is reported, whatever the thread count.
   const double* p = points.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    x[i] = p[3 * i], y[i] = p[3 * i + 1], z[i] = p[3 * i + 2];
-    if (!std::isfinite(x[i]) || !std::isfinite(y[i]) || !std::isfinite(z[i]))
-      throw Error("neighbors: point " + std::to_string(i) + " is not three finite numbers");
-    if (radii) {
-      r[i] = radii->data()[i];
-      if (!std::isfinite(r[i]) || r[i] < 0) throw Error("neighbors: the radius of point " + std::to_string(i) + " is not a finite number >= 0");
+  const double* given_r = radii ? radii->data() : nullptr;
+  std::vector<std::size_t> bad_point(static_cast<std::size_t>(thread_count()), n), bad_radius(bad_point);
+  parallel_for(n, [&](std::size_t b, std::size_t e, int w) {
+    std::size_t& point = bad_point[static_cast<std::size_t>(w)];
+    std::size_t& radius_at = bad_radius[static_cast<std::size_t>(w)];
+    for (std::size_t i = b; i < e; ++i) {
+      x[i] = p[3 * i], y[i] = p[3 * i + 1], z[i] = p[3 * i + 2];
+      if (!std::isfinite(x[i]) || !std::isfinite(y[i]) || !std::isfinite(z[i])) point = std::min(point, i);
+      if (given_r) {
+        r[i] = given_r[i];
+        if (!std::isfinite(r[i]) || r[i] < 0) radius_at = std::min(radius_at, i);
+      }
     }
-  }
+  }, 16384);
+  const std::size_t first_point = *std::min_element(bad_point.begin(), bad_point.end());
+  const std::size_t first_radius = *std::min_element(bad_radius.begin(), bad_radius.end());
+  if (first_point < n && first_point <= first_radius)
+    throw Error("neighbors: point " + std::to_string(first_point) + " is not three finite numbers");
+  if (first_radius < n)
+    throw Error("neighbors: the radius of point " + std::to_string(first_radius) + " is not a finite number >= 0");
   const std::size_t m = search.find(x, y, z, r, q);
   py::gil_scoped_acquire held;
   py::array_t<std::int64_t> out({static_cast<py::ssize_t>(m), py::ssize_t{2}});

@@ -75,6 +75,10 @@ class DemEngine {
   void set_material(std::size_t index, const Material& m);
   void set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v);
   void set_positions(std::span<const std::uint32_t> ids, std::span<const double> x);
+  void retain_replaced_storage(bool on) {
+    retain_replaced_ = on;
+    if (!on) retired_.clear();
+  }
 
  private:
   void check_particles() const;
@@ -178,6 +182,8 @@ class DemEngine {
   std::size_t share_peak_ = 0;  // the most shares a step took since the store was last looked at
   std::size_t steps_since_store_check_ = 0;
   void give_back_shares();  // the share store shrunk to what recent steps took, if far larger
+  bool retain_replaced_ = false;  // growth keeps the replaced arrays in retired_ (views on them live)
+  std::vector<Particles> retired_;
   bool kick_pending_ = false;   // advance(steps, true) left the last step's second half kick for later
   bool shares_pending_ = false;  // compute_forces left shares for the next kick to add
   bool forces_clear_ = false;    // the first half kick left every force and torque zero

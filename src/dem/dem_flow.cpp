@@ -31,6 +31,19 @@ void DemEngine::add_particles(const Particles& added) {
   keep_history();
   p_.truncate(n_own_);
   const std::size_t before = p_.size();
+  if (retain_replaced_) {
+    // Growth would free the arrays views were taken on: new ones instead, the old kept.
+    std::size_t room = std::min(p_.id.capacity(), p_.material.capacity());
+    for_each_array(p_, [&](const AlignedVector<double>& a) { room = std::min(room, a.capacity()); });
+    if (room < before + added.size()) {
+      Particles grown = p_;
+      const std::size_t capacity = 2 * (before + added.size());
+      for_each_array(grown, [&](AlignedVector<double>& a) { a.reserve(capacity); });
+      grown.id.reserve(capacity), grown.material.reserve(capacity);
+      retired_.push_back(std::move(p_));
+      p_ = std::move(grown);
+    }
+  }
   const std::size_t rows_before = hist_.begin.size();
   const double max_radius_before = max_radius_, dt_critical_before = dt_critical_;
   std::string refused;

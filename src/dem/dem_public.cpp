@@ -74,5 +74,6 @@ void DemSystem::set_velocities(std::span<const std::uint32_t> ids, std::span<con
 void DemSystem::set_positions(std::span<const std::uint32_t> ids, std::span<const double> x) {
   closed().set_positions(ids, x);
 }
+void DemSystem::retain_replaced_storage(bool on) { e_->retain_replaced_storage(on); }
 
 }  // namespace cascade

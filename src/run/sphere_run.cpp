@@ -107,6 +107,7 @@ class SphereRun final : public Simulation {
   }
   [[nodiscard]] const DemSystem* spheres() const override { return sys_.get(); }
   RunResult run_to(std::uint64_t last) override { return pieces_ ? pieces_->run_to(last) : whole_->run_to(last); }
+  void retain_replaced_storage(bool on) override { sys_->retain_replaced_storage(on); }
   void leave_steps_open(bool open) override {
     if (whole_) whole_->leave_steps_open(open);  // (the pieces' OwnParts always close: a halo)
   }

@@ -71,6 +71,7 @@ class WorldRun final : public LoopedRun<World> {
   void set_positions(std::span<const std::uint32_t> ids, std::span<const double> x) override {
     world_->set_sphere_positions(ids, x);
   }
+  void retain_replaced_storage(bool on) override { world_->retain_replaced_sphere_storage(on); }
   [[nodiscard]] const DemSystem* spheres() const override { return &world_->spheres(); }
   [[nodiscard]] const MeshSystem* bodies() const override { return &world_->bodies(); }
   [[nodiscard]] const World* world() const override { return world_.get(); }

@@ -318,5 +318,29 @@ TEST(ParticleFlow, APlacedParticleKeepsItsMotionAndLosesItsSprings) {
   EXPECT_GT(springs_of(sys.state(), 12).first, 0.0);
 }
 
+TEST(ParticleFlow, ArraysThatGrowthReplacesStayReadableWhileRetained) {
+  // What a NumPy view taken before an insertion reads (the Python module retains while views
+  // live): under AddressSanitizer a read of freed storage would fail this test.
+  Particles start;
+  const Material g = glass();
+  for (std::uint32_t i = 0; i < 4; ++i) start.add(i, 0.002, g, 0, {0.005 + 0.01 * i, 0.025, 0.01}, {}, {});
+  DemSystem sys(box_settings(), start);
+  sys.retain_replaced_storage(true);
+  const double* x = sys.particles().x.data();
+  const std::uint32_t* id = sys.particles().id.data();
+  const double x0 = x[0];
+  const std::uint32_t id0 = id[0];
+  Particles more;
+  for (std::uint32_t i = 0; i < 40; ++i) more.add(100 + i, 0.002, g, 0, {0.005 + 0.0045 * (i % 10), 0.01 + 0.01 * (i / 10), 0.05}, {}, {});
+  sys.add_particles(more);
+  ASSERT_NE(sys.particles().x.data(), x);  // replaced by larger arrays
+  EXPECT_EQ(x[0], x0);
+  EXPECT_EQ(id[0], id0);
+  sys.step();
+  EXPECT_EQ(x[0], x0);  // (kept as it was, not updated)
+  sys.retain_replaced_storage(false);  // given back now
+  EXPECT_EQ(sys.particles().size(), 44u);
+}
+
 }  // namespace
 }  // namespace cascade

@@ -305,6 +305,10 @@ class DemSystem {
   /// an id no particle has, a value that is not finite, or a position outside the domain (on an
   /// axis that is not periodic); ids may repeat (the last wins). One process only.
   void set_positions(std::span<const std::uint32_t> ids, std::span<const double> x);
+  /// While on, arrays that an insertion's growth replaces stay allocated (no longer updated)
+  /// until it is turned off, instead of being freed: what a NumPy view taken on them before
+  /// reads stays memory (the Python module turns it on while such views live).
+  void retain_replaced_storage(bool on);
 
  private:
   friend class SphereBodyContacts;  // hands the engines to its own (src/dem)

@@ -50,6 +50,7 @@ class World {
     spheres_.set_positions(ids, x);
     coupling_.forget(ids);
   }
+  void retain_replaced_sphere_storage(bool on) { spheres_.retain_replaced_storage(on); }
   /// Staged runs, between steps: gravity, a plane wall out or back (for both groups), a mesh
   /// wall out or back, a material's friction and restitution (both groups share the list).
   void set_gravity(const Vec3& g) { spheres_.set_gravity(g), bodies_.set_gravity(g); }

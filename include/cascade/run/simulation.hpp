@@ -66,6 +66,9 @@ class Simulation {
   /// reads only positions in between. Every other call closes it first; the same bits either
   /// way. Sphere scenes on one process; the other kinds always close their steps.
   virtual void leave_steps_open(bool open) { (void)open; }
+  /// From now on, whether the spheres' arrays that growth (insertion) replaces stay allocated
+  /// until this is turned off (DemSystem::retain_replaced_storage): for NumPy views on them.
+  virtual void retain_replaced_storage(bool on) { (void)on; }
   /// Writes a checkpoint of the current state into the output folder; its path.
   virtual std::string checkpoint() = 0;
   /// Where the last run_to that Ctrl-C stopped saved the state.

@@ -504,7 +504,7 @@ PYBIND11_MODULE(_cascade, m) {
       .def_property_readonly("mass", [](const Bodies& b) { return b.column(&RigidBodies::mass); })
       .def_property_readonly("ids", &Bodies::ids);
 
-  py::class_<ModelParticles>(m, "ModelParticles", "A particle model's particles (SPH, spring-mass, fire, vortons).")
+  py::class_<ModelParticles>(m, "ModelParticles", "A particle model's particles (SPH, spring-mass, fire, vortons): read-only copies.")
       .def(py::init<py::object>())
       .def("__len__", [](const ModelParticles& p) { return p.set().size(); })
       .def_property_readonly("x", [](const ModelParticles& p) { return p.column(&models::ParticleSet::x); })

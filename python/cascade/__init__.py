@@ -98,7 +98,8 @@ class World(_cascade._World):
 
     @property
     def particles(self) -> "_cascade.ModelParticles":
-        """A particle model's particles (SPH, spring-mass, fire, vortons) as read-only NumPy views."""
+        """A particle model's particles (SPH, spring-mass, fire, vortons) as read-only NumPy copies
+        (the models re-sort their arrays by swapping buffers: a view would soon show another)."""
         return _cascade.ModelParticles(self)
 
     def set_velocities(self, ids, velocities) -> None:

@@ -102,6 +102,7 @@ class Bodies:
     ids: npt.NDArray[np.uint32]
 
 class ModelParticles:
+    """Read-only copies of a particle model's arrays (taken at each attribute access)."""
     def __len__(self) -> int: ...
     x: _View
     y: _View

@@ -114,6 +114,9 @@ def main():
         "run": {"spheres": args.n, "steps": args.steps, "rounds": args.rounds, "cli_s": cli, "python_s": py,
                 "python_no_callback_s": plain, "cli_median_s": cli_s, "python_median_s": py_s,
                 "python_no_callback_median_s": statistics.median(plain), "python_over_cli": py_s / cli_s,
+                # The median of each round's ratio: on a machine whose speed drifts between
+                # rounds (a shared host) the fairer figure of the two.
+                "python_over_cli_paired": statistics.median(p / c for p, c in zip(py, cli)),
                 "callback_over_no_callback": py_s / statistics.median(plain),
                 # The same call's time in the engine's steps: what Python and its callback add,
                 # without the noise of comparing two processes.

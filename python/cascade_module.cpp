@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <stdexcept>
 #include <array>
 #include <cmath>
 #include <csignal>
@@ -69,13 +70,31 @@ class PyWorld {
     sim_ = make_simulation(std::move(scene), o);
   }
 
-  Simulation& sim() { return *sim_; }
-  [[nodiscard]] const Simulation& sim() const { return *sim_; }
+  // Everything but the step count and the time refuses to touch the run while another Python
+  // thread steps it (the steps run without the GIL): reading or changing it then would race.
+  Simulation& sim() {
+    check_idle();
+    return *sim_;
+  }
+  [[nodiscard]] const Simulation& sim() const {
+    check_idle();
+    return *sim_;
+  }
+  [[nodiscard]] const Simulation& sim_while_stepping() const { return *sim_; }  // step_count, time
+  void check_idle() const {
+    if (stepping_) throw std::runtime_error("this world is stepping in another thread: wait until that call returns");
+  }
 
   // Steps to `last`; Ctrl-C during the steps saves the state and raises KeyboardInterrupt.
   void run_to(std::uint64_t last) {
+    check_idle();
     RunResult r;
     {
+      struct Stepping {  // (reset after the GIL is back, also when the steps throw)
+        bool& flag;
+        explicit Stepping(bool& f) : flag(f) { flag = true; }
+        ~Stepping() { flag = false; }
+      } stepping(stepping_);
       sim_->leave_steps_open(kick_views == 0);
       sim_->retain_replaced_storage(views > 0);
       py::gil_scoped_release free;
@@ -98,13 +117,13 @@ class PyWorld {
   int views = 0, kick_views = 0;
 
   void step(std::uint64_t n) {
-    if (n > UINT64_MAX - sim_->step_count()) throw py::value_error("n is too large: the step count would overflow");
+    if (n > UINT64_MAX - sim().step_count()) throw py::value_error("n is too large: the step count would overflow");
     run_to(sim_->step_count() + n);
   }
 
   // The sphere group (AttributeError for a scene without spheres).
   [[nodiscard]] const DemSystem& spheres() const {
-    const DemSystem* s = sim_->spheres();
+    const DemSystem* s = sim().spheres();
     if (!s) throw py::attribute_error("this scene (" + std::string(sim_->kind()) + ") has no spheres");
     return *s;
   }
@@ -114,6 +133,7 @@ class PyWorld {
  private:
   std::unique_ptr<Simulation> sim_;
   RunResult so_far_;
+  bool stepping_ = false;  // (read and written with the GIL held)
 };
 
 // The owner of a view of a sphere array: it keeps the world alive and counts itself in
@@ -431,8 +451,10 @@ PYBIND11_MODULE(_cascade, m) {
       .def_property_readonly("_in_steps", [](const PyWorld& w) { return w.so_far().in_steps; },
                              "seconds spent in the steps themselves so far (the command line's \"time in the steps\")")
       .def_property_readonly("kind", [](const PyWorld& w) { return std::string(w.sim().kind()); })
-      .def_property_readonly("step_count", [](const PyWorld& w) { return w.sim().step_count(); })
-      .def_property_readonly("time", [](const PyWorld& w) { return w.sim().time(); }, "simulated time [s]")
+      .def_property_readonly("step_count", [](const PyWorld& w) { return w.sim_while_stepping().step_count(); },
+                             "steps done (may be read while another thread steps)")
+      .def_property_readonly("time", [](const PyWorld& w) { return w.sim_while_stepping().time(); },
+                             "simulated time [s] (may be read while another thread steps)")
       .def_property_readonly("dt", [](const PyWorld& w) { return w.sim().dt(); }, "time step [s]")
       .def_property_readonly("steps", [](const PyWorld& w) { return w.sim().scene().steps; }, "the scene's run length")
       .def_property_readonly("output_dir", [](const PyWorld& w) { return w.sim().scene().output.dir; })

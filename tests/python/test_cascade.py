@@ -203,11 +203,20 @@ def test_the_steps_release_the_gil(tmp_path):
     runner = threading.Thread(target=world.step, args=(3000,))
     count = 0
     runner.start()
+    refused = False
     while runner.is_alive():
         count += 1  # runs only while the steps do not hold the GIL
+        if not refused and runner.is_alive():
+            # The run cannot be touched meanwhile (it would race the steps), its clock can be read.
+            try:
+                world.spheres.x
+            except RuntimeError as e:
+                refused = "stepping in another thread" in str(e)
+            assert 0 <= world.step_count <= 3000
     runner.join()
     assert world.step_count == 3000
-    assert count > 1000
+    assert count > 1000 and refused
+    assert len(world.spheres.x) == 120  # and again once the steps are done
 
 
 def test_a_checkpoint_resumes_bit_for_bit(tmp_path):

@@ -75,6 +75,9 @@ class DemEngine {
   void set_material(std::size_t index, const Material& m);
   void set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v);
   void set_positions(std::span<const std::uint32_t> ids, std::span<const double> x);
+  // The owned slots of these ids (`values`: 3 per id); cascade::Error naming `what` otherwise.
+  [[nodiscard]] std::vector<std::size_t> owned_slots(std::span<const std::uint32_t> ids, std::size_t values,
+                                                     const char* what) const;
   void retain_replaced_storage(bool on) {
     retain_replaced_ = on;
     if (!on) retired_.clear();

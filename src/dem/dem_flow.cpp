@@ -136,24 +136,32 @@ void DemEngine::set_material(std::size_t index, const Material& m) {
   }
 }
 
-void DemEngine::set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v) {
-  if (v.size() != 3 * ids.size())
-    throw Error("velocities: " + std::to_string(v.size()) + " values for " + std::to_string(ids.size()) +
+std::vector<std::size_t> DemEngine::owned_slots(std::span<const std::uint32_t> ids, std::size_t values,
+                                                const char* what) const {
+  if (values != 3 * ids.size())
+    throw Error(std::string(what) + ": " + std::to_string(values) + " values for " + std::to_string(ids.size()) +
                 " particles (three per particle are needed)");
   std::unordered_map<std::uint32_t, std::size_t> slot;
   slot.reserve(n_own_);
   for (std::size_t i = 0; i < n_own_; ++i) slot.emplace(p_.id[i], i);
   std::vector<std::size_t> at(ids.size());
-  for (std::size_t k = 0; k < ids.size(); ++k) {  // every check before anything changes
+  for (std::size_t k = 0; k < ids.size(); ++k) {
     const auto it = slot.find(ids[k]);
-    if (it == slot.end()) throw Error("velocities: no particle has id " + std::to_string(ids[k]));
+    if (it == slot.end()) throw Error(std::string(what) + ": no particle has id " + std::to_string(ids[k]));
+    at[k] = it->second;
+  }
+  return at;
+}
+
+void DemEngine::set_velocities(std::span<const std::uint32_t> ids, std::span<const double> v) {
+  const std::vector<std::size_t> at = owned_slots(ids, v.size(), "velocities");
+  for (std::size_t k = 0; k < ids.size(); ++k) {  // every check before anything changes
     const double* u = &v[3 * k];
     if (!std::isfinite(u[0]) || !std::isfinite(u[1]) || !std::isfinite(u[2]))
       throw Error("velocities: particle " + std::to_string(ids[k]) + ": the velocity is not a finite number");
     if (std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) > s_.max_speed)
       throw Error("velocities: particle " + std::to_string(ids[k]) + ": the speed is above max_speed (" +
                   std::to_string(s_.max_speed) + " m/s)");
-    at[k] = it->second;
   }
   for (std::size_t k = 0; k < ids.size(); ++k)
     p_.vx[at[k]] = v[3 * k], p_.vy[at[k]] = v[3 * k + 1], p_.vz[at[k]] = v[3 * k + 2];
@@ -161,17 +169,10 @@ void DemEngine::set_velocities(std::span<const std::uint32_t> ids, std::span<con
 
 void DemEngine::set_positions(std::span<const std::uint32_t> ids, std::span<const double> x) {
   if (halo_) throw Error("positions: cannot be set while the particles are shared among processes");
-  if (x.size() != 3 * ids.size())
-    throw Error("positions: " + std::to_string(x.size()) + " values for " + std::to_string(ids.size()) +
-                " particles (three per particle are needed)");
-  std::unordered_map<std::uint32_t, std::size_t> slot;
-  slot.reserve(n_own_);
-  for (std::size_t i = 0; i < n_own_; ++i) slot.emplace(p_.id[i], i);
+  const std::vector<std::size_t> at = owned_slots(ids, x.size(), "positions");
   // Every check before anything changes; the last position given to an id wins.
-  std::map<std::uint32_t, std::array<double, 3>> to;
+  std::map<std::uint32_t, std::pair<std::size_t, std::array<double, 3>>> to;  // id: its slot, where it goes
   for (std::size_t k = 0; k < ids.size(); ++k) {
-    const auto it = slot.find(ids[k]);
-    if (it == slot.end()) throw Error("positions: no particle has id " + std::to_string(ids[k]));
     std::array<double, 3> c{x[3 * k], x[3 * k + 1], x[3 * k + 2]};
     for (int a = 0; a < 3; ++a) {
       if (!std::isfinite(c[a]))
@@ -185,15 +186,16 @@ void DemEngine::set_positions(std::span<const std::uint32_t> ids, std::span<cons
                     " is outside the domain");
       }
     }
-    to[ids[k]] = c;
+    to[ids[k]] = {at[k], c};
   }
   if (to.empty()) return;
   // Taken out and inserted at their new places: the paths of the flow, which drop the springs
   // and rebuild the list. (Nothing below can refuse them: they passed as particles before.)
   Particles moved;
   std::vector<std::uint32_t> gone;
-  for (const auto& [id, c] : to) {
-    moved.append(p_, slot.at(id));
+  for (const auto& [id, where] : to) {
+    const auto& [from, c] = where;
+    moved.append(p_, from);
     const std::size_t m = moved.size() - 1;
     moved.x[m] = c[0], moved.y[m] = c[1], moved.z[m] = c[2];
     moved.fx[m] = moved.fy[m] = moved.fz[m] = moved.tx[m] = moved.ty[m] = moved.tz[m] = 0.0;

@@ -64,7 +64,7 @@ class DemEngine {
   void add_particles(const Particles& added);
   void remove_particles(std::span<const std::uint32_t> ids);
   using ContactRecord = DemSystem::ContactRecord;
-  [[nodiscard]] std::vector<ContactRecord> contact_records(bool walls_only = false) const;
+  [[nodiscard]] std::vector<ContactRecord> contact_records(bool walls_only = false, bool gather = true) const;
   void refresh_ghosts() {
     if (halo_) halo_->refresh(p_);
   }

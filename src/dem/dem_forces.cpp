@@ -458,7 +458,7 @@ void DemEngine::prepare_pair_strategy() {
   resize_with_slack(entry_force_, 12 * list_.entries());
 }
 
-std::vector<DemEngine::ContactRecord> DemEngine::contact_records(bool walls_only) const {
+std::vector<DemEngine::ContactRecord> DemEngine::contact_records(bool walls_only, bool gather) const {
   std::vector<ContactRecord> out;
   const Particles& p = p_;
   const ContactArrays arrays(p);
@@ -510,7 +510,7 @@ std::vector<DemEngine::ContactRecord> DemEngine::contact_records(bool walls_only
       out.push_back(c);
     }
   }
-  if (halo_) {
+  if (halo_ && gather) {
     // Every process's records on the first (each pair is in the row of its lower id, which one
     // process owns: none twice), as 16 doubles each (ids below 2^31 are exact).
     constexpr std::size_t kDoubles = 16;

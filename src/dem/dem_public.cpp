@@ -61,6 +61,9 @@ void DemSystem::remove_particles(std::span<const std::uint32_t> ids) { closed().
 std::vector<DemSystem::ContactRecord> DemSystem::contact_records(bool walls_only) const {
   return closed().contact_records(walls_only);
 }
+std::vector<DemSystem::ContactRecord> DemSystem::local_contact_records() const {
+  return closed().contact_records(false, false);
+}
 void DemSystem::refresh_ghosts() { closed().refresh_ghosts(); }
 
 void DemSystem::set_gravity(const Vec3& g) { closed().set_gravity(g); }

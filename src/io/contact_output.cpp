@@ -4,7 +4,10 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
+#include <optional>
 
 #include "cascade/core/atomic_file.hpp"
 #include "output_files.hpp"
@@ -20,6 +23,8 @@ std::size_t slot_of(const Particles& p, std::uint32_t id) {
   const auto it = std::lower_bound(p.id.begin(), p.id.end(), id);
   return it != p.id.end() && *it == id ? static_cast<std::size_t>(it - p.id.begin()) : p.size();
 }
+
+constexpr const char* kContactCsvHeader = "id,partner_kind,partner,x,y,z,nx,ny,nz,normal_force,ftx,fty,ftz,overlap\n";
 
 const char* kind_name(ContactRecord::Partner k) {
   return k == ContactRecord::Partner::kParticle ? "particle" : k == ContactRecord::Partner::kPlane ? "plane" : "body";
@@ -74,23 +79,34 @@ ContactFields contact_fields(const DemSystem::State& state, const std::vector<Co
   return f;
 }
 
-std::string write_contacts(const std::string& dir, const DemSystem::State& state,
-                           const std::vector<ContactRecord>& contacts) {
-  const Particles& p = state.particles;
+namespace {
+
+// The cell arrays of a contacts file, in order (the .pvtp declares them).
+struct ContactArray {
+  const char* type;
+  const char* name;
+  int components;
+};
+constexpr ContactArray kContactArrays[] = {{"UInt32", "id", 1},           {"Int32", "partner_kind", 1},
+                                           {"UInt32", "partner", 1},      {"Float64", "force", 3},
+                                           {"Float64", "normal_force", 1}, {"Float64", "tangential_force", 3},
+                                           {"Float64", "overlap", 1}};
+
+// One set of contacts as a .vtp (a line per contact from the particle's centre to its partner's,
+// or to the contact point for a wall or a body; `centre(id)` a particle's position where known)
+// and a .csv, each written whole.
+template <class Centre>
+void write_contact_files(const std::string& vtp, const std::string& csv, const std::vector<ContactRecord>& contacts,
+                         Centre centre) {
   const std::size_t n = contacts.size();
-  // Line ends: the particle's centre and the partner's (a particle) or the contact point.
   std::vector<Vec3> ends(2 * n);
   for (std::size_t k = 0; k < n; ++k) {
     const ContactRecord& c = contacts[k];
-    const std::size_t i = slot_of(p, c.id);
-    ends[2 * k] = i < p.size() ? Vec3{p.x[i], p.y[i], p.z[i]} : c.point;
-    ends[2 * k + 1] = c.point;
-    if (c.kind == ContactRecord::Partner::kParticle)
-      if (const std::size_t j = slot_of(p, c.partner); j < p.size()) ends[2 * k + 1] = {p.x[j], p.y[j], p.z[j]};
+    ends[2 * k] = centre(c.id).value_or(c.point);
+    ends[2 * k + 1] = c.kind == ContactRecord::Partner::kParticle ? centre(c.partner).value_or(c.point) : c.point;
   }
-  const std::string name = frame_name(state.step, "contacts");
   {
-    AtomicFile file(dir + "/" + name);
+    AtomicFile file(vtp);
     std::FILE* f = file.get();
     std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
     std::fprintf(f, "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"%zu\" "
@@ -120,16 +136,122 @@ std::string write_contacts(const std::string& dir, const DemSystem::State& state
     std::fputs("      </Lines>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", f);
     file.commit();
   }
-  char csv[64];
-  std::snprintf(csv, sizeof csv, "contacts_%06" PRIu64 ".csv", state.step);
-  AtomicFile file(dir + "/" + csv);
+  AtomicFile file(csv);
   std::FILE* f = file.get();
-  std::fputs("id,partner_kind,partner,x,y,z,nx,ny,nz,normal_force,ftx,fty,ftz,overlap\n", f);
+  std::fputs(kContactCsvHeader, f);
   for (const ContactRecord& c : contacts)
     std::fprintf(f, "%u,%s,%u,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.9g,%.9g,%.9g,%.9g,%.9g\n", c.id, kind_name(c.kind),
                  c.partner, c.point[0], c.point[1], c.point[2], c.normal[0], c.normal[1], c.normal[2],
                  -dot(c.normal_force, c.normal), c.tangential_force[0], c.tangential_force[1], c.tangential_force[2],
                  c.overlap);
+  file.commit();
+}
+
+std::string contacts_name(std::uint64_t step, const char* extension) {
+  char name[64];
+  std::snprintf(name, sizeof name, "contacts_%06" PRIu64 ".%s", step, extension);
+  return name;
+}
+std::string contacts_piece_name(std::uint64_t step, int piece, const char* extension) {
+  char name[96];
+  std::snprintf(name, sizeof name, "pieces/contacts_%06" PRIu64 "_p%d.%s", step, piece, extension);
+  return name;
+}
+
+// The sort key of a contacts CSV row (id, partner kind, partner), read from its first fields.
+struct RowKey {
+  std::uint32_t id = 0;
+  int kind = 0;
+  std::uint32_t partner = 0;
+  auto operator<=>(const RowKey&) const = default;
+};
+RowKey row_key(const std::string& row, const std::string& file) {
+  RowKey k;
+  char kind[16] = {};
+  unsigned id = 0, partner = 0;
+  if (std::sscanf(row.c_str(), "%u,%15[a-z],%u,", &id, kind, &partner) != 3)
+    throw Error(file + ": a contacts row that does not start with id,partner_kind,partner: " + row.substr(0, 60));
+  k.id = id, k.partner = partner;
+  k.kind = std::string(kind) == "particle" ? 0 : std::string(kind) == "plane" ? 1 : 2;
+  return k;
+}
+
+}  // namespace
+
+std::string write_contacts(const std::string& dir, const DemSystem::State& state,
+                           const std::vector<ContactRecord>& contacts) {
+  const Particles& p = state.particles;
+  const std::string name = contacts_name(state.step, "vtp");
+  write_contact_files(dir + "/" + name, dir + "/" + contacts_name(state.step, "csv"), contacts,
+                      [&](std::uint32_t id) -> std::optional<Vec3> {
+                        const std::size_t i = slot_of(p, id);
+                        if (i == p.size()) return std::nullopt;
+                        return Vec3{p.x[i], p.y[i], p.z[i]};
+                      });
+  return name;
+}
+
+void write_contacts_piece(const std::string& dir, std::uint64_t step, const Particles& here,
+                          const std::vector<ContactRecord>& contacts, int piece) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir + "/pieces", ec);
+  if (ec) throw Error(dir + "/pieces: cannot create the folder of the contacts' pieces (" + ec.message() + ")");
+  std::vector<std::pair<std::uint32_t, std::size_t>> slot(here.size());  // (id, slot), by id
+  for (std::size_t i = 0; i < here.size(); ++i) slot[i] = {here.id[i], i};
+  std::sort(slot.begin(), slot.end());
+  write_contact_files(dir + "/" + contacts_piece_name(step, piece, "vtp"), dir + "/" + contacts_piece_name(step, piece, "csv"),
+                      contacts, [&](std::uint32_t id) -> std::optional<Vec3> {
+                        const auto it = std::lower_bound(slot.begin(), slot.end(), std::pair{id, std::size_t{0}});
+                        if (it == slot.end() || it->first != id) return std::nullopt;
+                        return Vec3{here.x[it->second], here.y[it->second], here.z[it->second]};
+                      });
+}
+
+std::string write_contacts_pvtp(const std::string& dir, std::uint64_t step, int pieces) {
+  // The pieces' rows merged in (id, partner kind, partner) order: the one-process CSV.
+  {
+    std::vector<std::ifstream> in(static_cast<std::size_t>(pieces));
+    std::vector<std::string> row(in.size()), file(in.size());
+    std::vector<bool> live(in.size());
+    std::vector<RowKey> key(in.size());
+    for (std::size_t k = 0; k < in.size(); ++k) {
+      file[k] = dir + "/" + contacts_piece_name(step, static_cast<int>(k), "csv");
+      in[k].open(file[k]);
+      std::string header;
+      if (!in[k] || !std::getline(in[k], header)) throw Error(file[k] + ": the contacts of a process are missing");
+      live[k] = static_cast<bool>(std::getline(in[k], row[k]));
+      if (live[k]) key[k] = row_key(row[k], file[k]);
+    }
+    AtomicFile out(dir + "/" + contacts_name(step, "csv"));
+    std::FILE* f = out.get();
+    std::fputs(kContactCsvHeader, f);
+    for (;;) {
+      std::size_t best = in.size();
+      for (std::size_t k = 0; k < in.size(); ++k)
+        if (live[k] && (best == in.size() || key[k] < key[best])) best = k;
+      if (best == in.size()) break;
+      std::fputs(row[best].c_str(), f);
+      std::fputc('\n', f);
+      live[best] = static_cast<bool>(std::getline(in[best], row[best]));
+      if (live[best]) key[best] = row_key(row[best], file[best]);
+    }
+    out.commit();
+    std::error_code ignored;  // (a piece left behind is only clutter)
+    for (const std::string& name : file) std::filesystem::remove(name, ignored);
+  }
+  const std::string name = contacts_name(step, "pvtp");
+  AtomicFile file(dir + "/" + name);
+  std::FILE* f = file.get();
+  std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+             "  <PPolyData GhostLevel=\"0\">\n    <PPoints>\n"
+             "      <PDataArray type=\"Float64\" Name=\"position\" NumberOfComponents=\"3\"/>\n    </PPoints>\n"
+             "    <PCellData Scalars=\"normal_force\" Vectors=\"force\">\n", f);
+  for (const ContactArray& a : kContactArrays)
+    std::fprintf(f, "      <PDataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\"/>\n", a.type, a.name, a.components);
+  std::fputs("    </PCellData>\n", f);
+  for (int k = 0; k < pieces; ++k)
+    std::fprintf(f, "    <Piece Source=\"%s\"/>\n", contacts_piece_name(step, k, "vtp").c_str());
+  std::fputs("  </PPolyData>\n</VTKFile>\n", f);
   file.commit();
   return name;
 }

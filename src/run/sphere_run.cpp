@@ -176,9 +176,9 @@ class SphereRun final : public Simulation {
     return path;
   }
 
-  // Several processes write a frame in pieces (one each, and a .pvtp), gathering nothing; the
-  // analysis outputs that need every particle in one place (probes, trajectory, contacts,
-  // stress, fields) gather them on the first process.
+  // Several processes write a frame and its contacts in pieces (one each, and a .pvtp),
+  // gathering nothing; the analysis outputs that need every particle in one place (probes,
+  // trajectory, stress, fields) gather them on the first process.
   void frame(bool files) {
     DemSystem& sys = *sys_;
     const OutputSettings& out = scene_.output;
@@ -186,25 +186,27 @@ class SphereRun final : public Simulation {
     const bool in_parts = halo_ != nullptr;
     const bool root = process_rank() == 0;
     const bool frame_in_pieces = in_parts && !out.stress;
-    const bool contact_files = files && (out.contacts || out.stress || out.fields.cell > 0);
+    const bool contacts_in_pieces = files && in_parts && out.contacts;
+    // The contacts gathered on the first process: for the stress, the fields, or one process's contacts file.
+    const bool contact_files = files && ((out.contacts && !in_parts) || out.stress || out.fields.cell > 0);
     const bool want_records = !planes_.empty() || contact_files;
     const bool whole = !in_parts || !scene_.probes.empty() || contact_files || (files && !out.trajectory.empty());
     const DemSystem::State state = whole ? sys.state() : DemSystem::State{};  // collective: every process calls it
     const DemStats now = sys.stats();
     std::vector<ContactRecord> records;
-    if (want_records) {
-      sys.refresh_ghosts();  // the pairs across processes with their partners' velocities now
-      records = sys.contact_records(!contact_files);  // collective too; for wall loads alone, the wall contacts
-    }
-    if (files && frame_in_pieces) {
-      write_particles_piece(dir, sys.owned_particles(), process_rank());
+    if (want_records || contacts_in_pieces) sys.refresh_ghosts();  // the pairs across processes with their partners' velocities now
+    if (want_records) records = sys.contact_records(!contact_files);  // collective too; for wall loads alone, the wall contacts
+    if (files && frame_in_pieces) write_particles_piece(dir, sys.owned_particles(), process_rank());
+    if (contacts_in_pieces) write_contacts_piece(dir, sys.step_count(), sys.particles(), sys.local_contact_records(), process_rank());
+    if ((files && frame_in_pieces) || contacts_in_pieces) {
       const char done = 1;
-      (void)halo_->gather({&done, 1});  // every piece is in place before the index names it
-      if (root) series_->add(sys.time(), write_particles_pvtp(dir, sys.step_count(), process_count()));
+      (void)halo_->gather({&done, 1});  // every piece is in place before an index names it
+      if (root && frame_in_pieces) series_->add(sys.time(), write_particles_pvtp(dir, sys.step_count(), process_count()));
+      if (root && contacts_in_pieces) contacts_->add(sys.time(), write_contacts_pvtp(dir, sys.step_count(), process_count()));
     }
     if (!root) return;
     if (files && want_records) {
-      if (out.contacts) contacts_->add(sys.time(), write_contacts(dir, state, records));
+      if (out.contacts && !in_parts) contacts_->add(sys.time(), write_contacts(dir, state, records));
       if (out.fields.cell > 0)
         fields_->add(sys.time(),
                      write_fields_vti(dir, state.step, coarse_grain(state, records, scene_.settings.domain, out.fields)));

@@ -7,10 +7,12 @@ first reader error or mismatch.
 A frame of several processes (.pvtp) is read with VTK's parallel reader: its points are its
 pieces' (each checked as a .vtp) in piece order. With --same A B, two frames (.vtp or .pvtp)
 must hold the same particles: by id, every position and point array equal to the last bit of
-what the files hold (a frame of N processes against one of one process).
+what the files hold (a frame of N processes against one of one process); --same-contacts A B
+the same for two contacts frames, contact by contact (id, partner kind, partner).
 
 Usage: vtk_readback.py DIR [DIR ...]   (Debian's python3-vtk9, installed by scripts/bootstrap)
        vtk_readback.py --same FRAME FRAME
+       vtk_readback.py --same-contacts CONTACTS CONTACTS
 """
 import glob
 import os
@@ -110,6 +112,7 @@ def check_pvtp(path):
     if not sources:
         fail(path, "no pieces")
     declared = [a.get("Name") for a in root.findall("PPolyData/PPointData/PDataArray")]
+    declared_cells = [a.get("Name") for a in root.findall("PPolyData/PCellData/PDataArray")]
     points, positions = 0, []
     for source in sources:
         piece = os.path.join(os.path.dirname(path), source)
@@ -121,6 +124,9 @@ def check_pvtp(path):
         names = [a.get("Name") for a in ET.parse(piece).getroot().findall("PolyData/Piece/PointData/DataArray")]
         if names != declared:
             fail(path, f"piece {source} holds the arrays {names}, the index declares {declared}")
+        cells = [a.get("Name") for a in ET.parse(piece).getroot().findall("PolyData/Piece/CellData/DataArray")]
+        if cells != declared_cells:
+            fail(path, f"piece {source} holds the cell arrays {cells}, the index declares {declared_cells}")
     data = read_vtp(path)
     if data.GetNumberOfPoints() != points:
         fail(path, f"VTK read {data.GetNumberOfPoints()} points, the pieces hold {points}")
@@ -131,6 +137,9 @@ def check_pvtp(path):
     for name in declared:
         if data.GetPointData().GetArray(name) is None:
             fail(path, f"VTK did not read the array {name}")
+    for name in declared_cells:
+        if data.GetCellData().GetArray(name) is None:
+            fail(path, f"VTK did not read the cell array {name}")
     return points, points
 
 
@@ -162,6 +171,35 @@ def same(a, b):
         if pa[key] != pb[key]:
             fail(b, f"particle {key}: {pb[key]}, {a} holds {pa[key]}")
     print(f"{a} and {b}: the same {len(pa)} particles")
+
+
+def contacts_by_key(path):
+    """{(id, partner_kind, partner): (line ends, {cell array: values})} of a contacts frame."""
+    data = read_vtp(path)
+    cells = data.GetCellData()
+    out = {}
+    for c in range(data.GetNumberOfCells()):
+        values = {}
+        for a in range(cells.GetNumberOfArrays()):
+            arr = cells.GetArray(a)
+            values[arr.GetName()] = tuple(arr.GetComponent(c, k) for k in range(arr.GetNumberOfComponents()))
+        key = (int(values["id"][0]), int(values["partner_kind"][0]), int(values["partner"][0]))
+        ids = data.GetCell(c).GetPointIds()
+        ends = tuple(tuple(data.GetPoint(ids.GetId(k))) for k in range(ids.GetNumberOfIds()))
+        if key in out:
+            fail(path, f"contact {key} appears twice")
+        out[key] = (ends, values)
+    return out
+
+
+def same_contacts(a, b):
+    ca, cb = contacts_by_key(a), contacts_by_key(b)
+    if ca.keys() != cb.keys():
+        fail(b, f"holds {len(cb)} contacts, {a} holds {len(ca)} (they differ)")
+    for key in sorted(ca):
+        if ca[key] != cb[key]:
+            fail(b, f"contact {key}: {cb[key]}, {a} holds {ca[key]}")
+    print(f"{a} and {b}: the same {len(ca)} contacts")
 
 
 def check_vti(path):
@@ -220,10 +258,10 @@ def check_pvd(path):
 def main(dirs):
     if not dirs:
         sys.exit(__doc__)
-    if dirs[0] == "--same":
+    if dirs[0] in ("--same", "--same-contacts"):
         if len(dirs) != 3:
             sys.exit(__doc__)
-        same(dirs[1], dirs[2])
+        (same if dirs[0] == "--same" else same_contacts)(dirs[1], dirs[2])
         return
     for d in dirs:
         vtps = sorted(glob.glob(os.path.join(d, "*.vtp")) + glob.glob(os.path.join(d, "pieces", "*.vtp")))

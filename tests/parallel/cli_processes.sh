@@ -81,15 +81,20 @@ same "$work/staged1/particles_003000.vtp" "$work/staged4/particles_003000.pvtp" 
 cmp "$work/staged1/checkpoint_003000.bin" "$work/staged1r/checkpoint_003000.bin" || fail "events resumed on 1 process: another state"
 echo "a staged run on 2 processes, and resumed on 4 from its event's checkpoint: the one-process state"
 
-# Contacts, stress and coarse-grained fields on 2 processes: the records of every process
-# gathered on the first, the same files as one process writes.
+# Contacts, stress and coarse-grained fields on 2 processes: the contacts in pieces (a .pvtp, and
+# the CSV merged into one process's order), the stress and fields from the records gathered on
+# the first — the same contacts, the same files as one process writes.
 analysed=$work/analysed.toml
 sed 's/^\[output\]/[output]\ncontacts = true\nstress = true\nfields = { cell = 0.005 }/' "$pile" > "$analysed"
 "$cascade" run "$analysed" --steps 20000 --threads 1 --out "$work/an1" > /dev/null 2>&1 || fail "the analysed run on one process"
 mpi 2 "$cascade" run "$analysed" --steps 20000 --out "$work/an2" > "$work/an2.log" 2>&1 || { cat "$work/an2.log"; fail "the analysed run on 2 processes"; }
-for f in contacts_020000.csv contacts_020000.vtp fields_020000.vti particles_020000.vtp; do
+for f in contacts_020000.csv fields_020000.vti particles_020000.vtp; do
   cmp "$work/an1/$f" "$work/an2/$f" || fail "2 processes write another $f"
 done
+"$python" "$readback" --same-contacts "$work/an1/contacts_020000.vtp" "$work/an2/contacts_020000.pvtp" > /dev/null ||
+  fail "2 processes' contact pieces hold other contacts"
+"$python" "$readback" "$work/an2" > /dev/null || fail "VTK cannot read the 2 processes' contacts"
+[ ! -e "$work/an2/pieces/contacts_020000_p0.csv" ] || fail "a contacts CSV piece was left behind"
 [ "$(wc -l < "$work/an1/contacts_020000.csv")" -gt 300 ] || fail "too few contacts to compare"
 echo "contacts, stress and fields on 2 processes: the one-process files"
 

@@ -279,6 +279,10 @@ class DemSystem {
   /// `walls_only`: the plane contacts alone (the loads on named walls in stats.csv: a
   /// process gathers no particle pairs for them).
   [[nodiscard]] std::vector<ContactRecord> contact_records(bool walls_only = false) const;
+  /// This process's part of contact_records(): the contacts in its owned particles' rows (over
+  /// all processes every pair once), sorted the same way; not collective (a piece of the
+  /// contacts output, docs/parallel.md). Without a halo, all of them.
+  [[nodiscard]] std::vector<ContactRecord> local_contact_records() const;
   /// With a halo, the ghosts' positions, velocities and spins from their owners now (collective;
   /// the next step refreshes them anyway, so results do not change). Without, nothing.
   void refresh_ghosts();

@@ -33,4 +33,14 @@ struct ContactFields {
 std::string write_contacts(const std::string& dir, const DemSystem::State& state,
                            const std::vector<ContactRecord>& contacts);
 
+/// Under several processes, each writes its own contacts (DemSystem::local_contact_records;
+/// `here`: its particles with their ghosts, for the lines' ends) as
+/// DIR/pieces/contacts_NNNNNN_pK.vtp and .csv; then, once every piece is in place, the first
+/// writes DIR/contacts_NNNNNN.pvtp naming the pieces and DIR/contacts_NNNNNN.csv — the pieces'
+/// rows merged into the order one process writes (their CSV pieces removed); returns the
+/// .pvtp's name. cascade::Error naming a piece that is missing.
+void write_contacts_piece(const std::string& dir, std::uint64_t step, const Particles& here,
+                          const std::vector<ContactRecord>& contacts, int piece);
+std::string write_contacts_pvtp(const std::string& dir, std::uint64_t step, int pieces);
+
 }  // namespace cascade

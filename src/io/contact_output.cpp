@@ -82,12 +82,7 @@ ContactFields contact_fields(const DemSystem::State& state, const std::vector<Co
 namespace {
 
 // The cell arrays of a contacts file, in order (the .pvtp declares them).
-struct ContactArray {
-  const char* type;
-  const char* name;
-  int components;
-};
-constexpr ContactArray kContactArrays[] = {{"UInt32", "id", 1},           {"Int32", "partner_kind", 1},
+constexpr FrameArray kContactArrays[] = {{"UInt32", "id", 1},           {"Int32", "partner_kind", 1},
                                            {"UInt32", "partner", 1},      {"Float64", "force", 3},
                                            {"Float64", "normal_force", 1}, {"Float64", "tangential_force", 3},
                                            {"Float64", "overlap", 1}};
@@ -240,19 +235,9 @@ std::string write_contacts_pvtp(const std::string& dir, std::uint64_t step, int 
     for (const std::string& name : file) std::filesystem::remove(name, ignored);
   }
   const std::string name = contacts_name(step, "pvtp");
-  AtomicFile file(dir + "/" + name);
-  std::FILE* f = file.get();
-  std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
-             "  <PPolyData GhostLevel=\"0\">\n    <PPoints>\n"
-             "      <PDataArray type=\"Float64\" Name=\"position\" NumberOfComponents=\"3\"/>\n    </PPoints>\n"
-             "    <PCellData Scalars=\"normal_force\" Vectors=\"force\">\n", f);
-  for (const ContactArray& a : kContactArrays)
-    std::fprintf(f, "      <PDataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\"/>\n", a.type, a.name, a.components);
-  std::fputs("    </PCellData>\n", f);
-  for (int k = 0; k < pieces; ++k)
-    std::fprintf(f, "    <Piece Source=\"%s\"/>\n", contacts_piece_name(step, k, "vtp").c_str());
-  std::fputs("  </PPolyData>\n</VTKFile>\n", f);
-  file.commit();
+  std::vector<std::string> sources;
+  for (int k = 0; k < pieces; ++k) sources.push_back(contacts_piece_name(step, k, "vtp"));
+  write_pvtp_index(dir + "/" + name, "PCellData", "Scalars=\"normal_force\" Vectors=\"force\"", kContactArrays, sources);
   return name;
 }
 

@@ -24,11 +24,6 @@ using namespace io_detail;
 namespace {
 
 // The arrays of a particle frame, in file order (a .pvtp index declares them again).
-struct FrameArray {
-  const char* type;
-  const char* name;
-  int components;
-};
 constexpr std::array<FrameArray, 6> kParticleFrameArrays = {{{"UInt32", "id", 1},
                                                              {"Float64", "radius", 1},
                                                              {"Float64", "velocity", 3},
@@ -93,18 +88,9 @@ void write_particles_piece(const std::string& dir, const DemSystem::State& state
 std::string write_particles_pvtp(const std::string& dir, std::uint64_t step, int pieces) {
   char name[96];
   std::snprintf(name, sizeof name, "particles_%06" PRIu64 ".pvtp", step);
-  AtomicFile file(dir + "/" + name);
-  std::FILE* f = file.get();
-  std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
-             "  <PPolyData GhostLevel=\"0\">\n    <PPoints>\n"
-             "      <PDataArray type=\"Float64\" Name=\"position\" NumberOfComponents=\"3\"/>\n    </PPoints>\n"
-             "    <PPointData Scalars=\"radius\" Vectors=\"velocity\">\n", f);
-  for (const FrameArray& a : kParticleFrameArrays)
-    std::fprintf(f, "      <PDataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\"/>\n", a.type, a.name, a.components);
-  std::fputs("    </PPointData>\n", f);
-  for (int k = 0; k < pieces; ++k) std::fprintf(f, "    <Piece Source=\"%s\"/>\n", piece_name(step, k).c_str());
-  std::fputs("  </PPolyData>\n</VTKFile>\n", f);
-  file.commit();
+  std::vector<std::string> sources;
+  for (int k = 0; k < pieces; ++k) sources.push_back(piece_name(step, k));
+  write_pvtp_index(dir + "/" + name, "PPointData", "Scalars=\"radius\" Vectors=\"velocity\"", kParticleFrameArrays, sources);
   return name;
 }
 

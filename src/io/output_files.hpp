@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "cascade/core/atomic_file.hpp"
 #include "cascade/core/error.hpp"
@@ -23,6 +24,33 @@ inline std::string frame_name(std::uint64_t step, const char* prefix = "particle
   char buf[96];
   std::snprintf(buf, sizeof buf, "%s_%06" PRIu64 ".vtp", prefix, step);
   return buf;
+}
+
+/// One data array of a frame: its VTK type, name and components (what a .pvtp declares).
+struct FrameArray {
+  const char* type;
+  const char* name;
+  int components;
+};
+
+/// DIR/NAME, a VTK parallel PolyData index: positions, `arrays` as point data
+/// (`section` "PPointData") or cell data ("PCellData", with its Scalars/Vectors attributes), and
+/// the pieces `sources` (names relative to DIR), written whole.
+template <class Arrays, class Sources>
+void write_pvtp_index(const std::string& path, const char* section, const char* attributes, const Arrays& arrays,
+                      const Sources& sources) {
+  AtomicFile file(path);
+  std::FILE* f = file.get();
+  std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+             "  <PPolyData GhostLevel=\"0\">\n    <PPoints>\n"
+             "      <PDataArray type=\"Float64\" Name=\"position\" NumberOfComponents=\"3\"/>\n    </PPoints>\n", f);
+  std::fprintf(f, "    <%s %s>\n", section, attributes);
+  for (const FrameArray& a : arrays)
+    std::fprintf(f, "      <PDataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\"/>\n", a.type, a.name, a.components);
+  std::fprintf(f, "    </%s>\n", section);
+  for (const std::string& source : sources) std::fprintf(f, "    <Piece Source=\"%s\"/>\n", source.c_str());
+  std::fputs("  </PPolyData>\n</VTKFile>\n", f);
+  file.commit();
 }
 
 template <class F>

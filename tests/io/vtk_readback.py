@@ -163,14 +163,18 @@ def by_id(path):
     return out
 
 
-def same(a, b):
-    pa, pb = by_id(a), by_id(b)
+def same_items(a, b, pa, pb, what):
+    """Two files' items, keyed alike, equal to the last bit."""
     if pa.keys() != pb.keys():
-        fail(b, f"holds {len(pb)} particles, {a} holds {len(pa)} (ids differ)")
+        fail(b, f"holds {len(pb)} {what}s, {a} holds {len(pa)} (they differ)")
     for key in sorted(pa):
         if pa[key] != pb[key]:
-            fail(b, f"particle {key}: {pb[key]}, {a} holds {pa[key]}")
-    print(f"{a} and {b}: the same {len(pa)} particles")
+            fail(b, f"{what} {key}: {pb[key]}, {a} holds {pa[key]}")
+    print(f"{a} and {b}: the same {len(pa)} {what}s")
+
+
+def same(a, b):
+    same_items(a, b, by_id(a), by_id(b), "particle")
 
 
 def contacts_by_key(path):
@@ -193,13 +197,7 @@ def contacts_by_key(path):
 
 
 def same_contacts(a, b):
-    ca, cb = contacts_by_key(a), contacts_by_key(b)
-    if ca.keys() != cb.keys():
-        fail(b, f"holds {len(cb)} contacts, {a} holds {len(ca)} (they differ)")
-    for key in sorted(ca):
-        if ca[key] != cb[key]:
-            fail(b, f"contact {key}: {cb[key]}, {a} holds {ca[key]}")
-    print(f"{a} and {b}: the same {len(ca)} contacts")
+    same_items(a, b, contacts_by_key(a), contacts_by_key(b), "contact")
 
 
 def check_vti(path):

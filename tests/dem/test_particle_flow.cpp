@@ -237,11 +237,18 @@ DemSettings box_settings() {
   return s;
 }
 
-TEST(ParticleFlow, ADemSystemTakesParticlesInAndOutBetweenSteps) {
+// Two rows of ten beads (ids 0-9 below, 10-19 above), each upper one over a lower one.
+Particles two_rows_of_beads() {
   Particles start;
   const Material g = glass();
   for (std::uint32_t i = 0; i < 20; ++i)
     start.add(i, 0.002, g, 0, {0.005 + 0.0045 * (i % 10), 0.025, 0.0021 + 0.005 * (i / 10)}, {}, {});
+  return start;
+}
+
+TEST(ParticleFlow, ADemSystemTakesParticlesInAndOutBetweenSteps) {
+  const Particles start = two_rows_of_beads();
+  const Material g = glass();
   DemSystem sys(box_settings(), start);
   for (int k = 0; k < 2000; ++k) sys.step();
   // A reused id is refused and changes nothing: the run continues as its twin's.
@@ -275,10 +282,7 @@ TEST(ParticleFlow, ADemSystemTakesParticlesInAndOutBetweenSteps) {
 
 TEST(ParticleFlow, APlacedParticleKeepsItsMotionAndLosesItsSprings) {
   // Two rows of beads on a floor, the upper one pushed sideways: sliding contacts with springs.
-  Particles start;
-  const Material g = glass();
-  for (std::uint32_t i = 0; i < 20; ++i)
-    start.add(i, 0.002, g, 0, {0.005 + 0.0045 * (i % 10), 0.025, 0.0021 + 0.005 * (i / 10)}, {}, {});
+  const Particles start = two_rows_of_beads();
   DemSystem sys(box_settings(), start);
   sys.advance(8000);  // the upper row has landed on the lower one and stopped bouncing
   std::vector<std::uint32_t> upper;

@@ -169,7 +169,7 @@ class TimeLoop {
         if constexpr (requires { sys_.advance(next - now, System::StepEnd::kOpen); }) {
           // A chunk's last step stays open where nothing below reads or changes it (the next
           // chunk fuses its half kick), the call's last only if the caller asked for it.
-          const bool open = (next != last || leave_open_) && !work_at(next, rows, checkpoint_every);
+          const bool open = (next != last || leave_open_) && !due_at(next, rows, checkpoint_every).any();
           sys_.advance(next - now, open ? System::StepEnd::kOpen : System::StepEnd::kClosed);
         } else if constexpr (requires { sys_.advance(next - now); })
           sys_.advance(next - now);
@@ -190,15 +190,16 @@ class TimeLoop {
         throw Error(message);
       }
       const std::uint64_t step = sys_.step_count();
+      const Due due = due_at(step, rows, checkpoint_every);
       // One copy of the state besides the system's at any time (a large run's memory): the old
       // last good state goes before the new one is taken, and a checkpoint's state becomes it.
-      const bool checkpoint_now = checkpoint_every > 0 && step % checkpoint_every == 0;
-      if (step % every_ == 0 || step == scene_.steps) {
+      const bool checkpoint_now = due.checkpoint;
+      if (due.frame) {
         last_good_ = {};  // (the frame makes copies of its own; a frame that fails ends the run anyway)
         frame_(true);
         if (!checkpoint_now) last_good_ = sys_.state();
         if (between_.keep) between_.keep();
-      } else if (rows > 0 && step % rows == 0) {
+      } else if (due.row) {
         frame_(false);  // a stats.csv row only
       }
       if (checkpoint_now) {
@@ -209,8 +210,8 @@ class TimeLoop {
       }
       // Insertion and outlets after the frame and the checkpoint of this step: a run resumed
       // from that checkpoint does them first, the same way.
-      if (between_.checkpoint && between_.checkpoint(step) && !checkpoint_now) save(sys_.state());
-      if (between_.at && step < scene_.steps) {
+      if (due.event_checkpoint && !checkpoint_now) save(sys_.state());
+      if (due.flow) {
         try {
           between_.at(step);
         } catch (const Error& e) {
@@ -278,12 +279,16 @@ class TimeLoop {
     if (between_.keep) between_.keep();
     progress_.emplace(sys_.step_count(), scene_.steps);
   }
-  // Whether the loop writes or changes anything at the end of `step` (a frame, a stats.csv row,
-  // a checkpoint, events or flow).
-  [[nodiscard]] bool work_at(std::uint64_t step, std::uint64_t rows, std::uint64_t checkpoint_every) const {
-    return step % every_ == 0 || step == scene_.steps || (rows > 0 && step % rows == 0) ||
-           (checkpoint_every > 0 && step % checkpoint_every == 0) ||
-           (between_.checkpoint && between_.checkpoint(step)) || (between_.at && step < scene_.steps);
+  // What the loop writes or changes at the end of `step`: a frame (with its stats.csv row), a
+  // row alone, a checkpoint, an [[events]] checkpoint, the boundary work (events, flow).
+  struct Due {
+    bool frame, row, checkpoint, event_checkpoint, flow;
+    [[nodiscard]] bool any() const { return frame || row || checkpoint || event_checkpoint || flow; }
+  };
+  [[nodiscard]] Due due_at(std::uint64_t step, std::uint64_t rows, std::uint64_t checkpoint_every) const {
+    const bool frame = step % every_ == 0 || step == scene_.steps;
+    return {frame, !frame && rows > 0 && step % rows == 0, checkpoint_every > 0 && step % checkpoint_every == 0,
+            between_.checkpoint && between_.checkpoint(step), between_.at && step < scene_.steps};
   }
   // Every checkpoint written, then the old ones beyond [output] keep_checkpoints removed.
   std::string save(const State& state) {

@@ -89,7 +89,7 @@ if(CASCADE_FUZZ)
 endif()
 target_link_libraries(cascade_options INTERFACE OpenMP::OpenMP_CXX)
 
-# One target per layer (core -> grid -> geometry -> narrowphase -> dem, grid -> models; both -> io;
+# One target per layer (core -> grid -> geometry -> narrowphase -> dem, grid -> models; both -> world -> io;
 # core -> render; io and render -> app);
 # tests/layering.cmake checks that no layer includes a higher one.
 add_subdirectory(src/core)
@@ -98,6 +98,7 @@ add_subdirectory(src/geometry)
 add_subdirectory(src/narrowphase)
 add_subdirectory(src/dem)
 add_subdirectory(src/models)
+add_subdirectory(src/world)
 add_subdirectory(src/io)
 add_subdirectory(src/render)
 add_subdirectory(src/parallel)
@@ -106,7 +107,7 @@ add_subdirectory(src/run)
 # The public library: everything a user's own driver links against.
 add_library(cascade INTERFACE)
 target_link_libraries(cascade INTERFACE cascade_core cascade_grid cascade_geometry cascade_narrowphase cascade_dem
-                      cascade_models cascade_io cascade_render cascade_parallel cascade_run)
+                      cascade_models cascade_world cascade_io cascade_render cascade_parallel cascade_run)
 
 add_subdirectory(bench)
 add_subdirectory(src/app)

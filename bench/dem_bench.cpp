@@ -8,7 +8,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/generators.hpp"
-#include "cascade/dem/world.hpp"
+#include "cascade/world/world.hpp"
 #include "cascade/parallel/processes.hpp"
 
 namespace cascade::bench {

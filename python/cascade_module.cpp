@@ -23,7 +23,7 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
-#include "cascade/dem/world.hpp"
+#include "cascade/world/world.hpp"
 #include "cascade/grid/neighbor_pairs.hpp"
 #include "cascade/io/coarse_grain.hpp"
 #include "cascade/io/contact_output.hpp"

@@ -1,20 +1,21 @@
 cmake_minimum_required(VERSION 3.25)
 # Fails if a layer includes a header of a layer above it. Order (low to high): core, grid,
-# geometry, narrowphase, dem, io; models (the particle models of seed 000) sit on the grid
-# beside geometry..dem, and only io and above see them; render (pictures) needs only core;
+# geometry, narrowphase, dem, world, io; models (the particle models of seed 000) sit on the
+# grid beside geometry..dem, and only world (the groups on one clock) and above see them; render (pictures) needs only core;
 # parallel (the processes of a run, MPI) implements the DEM's Halo and sits beside io; run (a
 # run of any scene: its kinds, time loop and outputs) sits on io and parallel.
-set(layers core grid geometry narrowphase dem models io render parallel run)
+set(layers core grid geometry narrowphase dem models world io render parallel run)
 set(allowed_core core)
 set(allowed_grid core grid)
 set(allowed_geometry core grid geometry)
 set(allowed_narrowphase core grid geometry narrowphase)
 set(allowed_dem core grid geometry narrowphase dem)
 set(allowed_models core grid models)
-set(allowed_io core grid geometry narrowphase dem models io)
+set(allowed_world core grid geometry narrowphase dem models world)
+set(allowed_io core grid geometry narrowphase dem models world io)
 set(allowed_render core grid render)
 set(allowed_parallel core grid geometry narrowphase dem parallel)
-set(allowed_run core grid geometry narrowphase dem models io parallel run)
+set(allowed_run core grid geometry narrowphase dem models world io parallel run)
 set(violations "")
 foreach(layer ${layers})
   file(GLOB_RECURSE files "${ROOT}/src/${layer}/*" "${ROOT}/include/cascade/${layer}/*")

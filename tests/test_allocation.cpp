@@ -11,7 +11,7 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
-#include "cascade/dem/world.hpp"
+#include "cascade/world/world.hpp"
 #include "cascade/geometry/shapes.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 #include "cascade/models/fire.hpp"

@@ -10,6 +10,7 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/core/simd.hpp"
 #include "cascade/grid/cell_size.hpp"
+#include "sph_detail.hpp"
 
 namespace cascade::models {
 
@@ -32,7 +33,8 @@ double lattice_sum(const WendlandC2& k, double dx) {
 
 }  // namespace
 
-SphSystem::SphSystem(SphSettings settings, ParticleSet fluid) : s_(std::move(settings)), p_(std::move(fluid)), kernel_(1.0) {
+SphSystem::SphSystem(SphSettings settings, ParticleSet fluid, std::span<const SphSolid> solids)
+    : s_(std::move(settings)), p_(std::move(fluid)), kernel_(1.0) {
   if (!(s_.dt > 0)) throw Error("[simulation] dt must be positive");
   if (!(s_.spacing > 0)) throw Error("[model] spacing must be positive");
   if (!(s_.rest_density > 0)) throw Error("[model] rest_density must be positive");
@@ -88,6 +90,19 @@ SphSystem::SphSystem(SphSettings settings, ParticleSet fluid) : s_(std::move(set
   skin_ = 0.1 * kernel_.h;
   neighbors_.configure(kernel_.h, skin_, s_.domain);
   sample_walls();
+  if (!solids.empty()) {
+    if (s_.solver == SphSettings::Solver::kIisph)
+      throw Error("[model] solver = \"iisph\" does not take spheres yet: use the weakly compressible solver");
+    set_solids(solids);
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      for (std::size_t k = 0; k < solids_.size(); ++k) {
+        const SphSolid& b = solids_[k];
+        const Vec3 d{p_.x[i] - b.centre[0], p_.y[i] - b.centre[1], p_.z[i] - b.centre[2]};
+        if (dot(d, d) < b.radius * b.radius)
+          throw Error("fluid particle " + std::to_string(p_.id[i]) + " starts inside sphere " + std::to_string(k) +
+                      " (the sphere's index in id order): leave the spheres out of the [[fluid]] blocks");
+      }
+  }
   evaluate();
 }
 
@@ -171,65 +186,29 @@ void SphSystem::list_boundary(const double* x, const double* y, const double* z)
     for (std::uint32_t k = fb_begin_[i]; k < fb_begin_[i + 1]; ++k) bf_index_[cursor_[fb_index_[k]]++] = i;
 }
 
+using sph_detail::kLanes;
+using sph_detail::Separation;
+using sph_detail::Vec;
+
 namespace {
-
-using simd::Vec;
-constexpr std::size_t kLanes = Vec::kLanes;
-
-// x_j - x_i over a run of list entries: gathered, wrapped on periodic axes.
-struct Separation {
-  const double* period;
-  bool periodic;
-  Vec operator()(const double* xs, const std::uint32_t* j, simd::Mask m, Vec xi, int axis) const {
-    Vec d = simd::gather(xs, j, m) - xi;
-    if (periodic && period[axis] > 0) d = d - Vec(period[axis]) * simd::vround(d * Vec(1.0 / period[axis]));
-    return d;
-  }
-};
-
+enum class Partner { kFluid, kWall, kSolid };
 }  // namespace
 
 void SphSystem::boundary_pressures(const double* p, const Vec3& gv) {
-  // Adami et al. 2012, eq. 27, walls at rest: the fluid's pressure Shepard-interpolated to the
-  // boundary particle plus the hydrostatic head between them. A wall then pushes as the fluid
-  // beside it would, also where that fluid's own pressure is 0 (a free surface meeting a wall).
-  const double h2 = kernel_.h * kernel_.h, inv_h = 1.0 / kernel_.h, rho0 = s_.rest_density, B = eos_b_;
-  const bool incompressible = s_.solver == SphSettings::Solver::kIisph;
-  const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
-  const double* bx = b_.x.data(), *by = b_.y.data(), *bz = b_.z.data();
-  const double* rho = rho_.data();
   const Separation sep{neighbors_.period(), neighbors_.period()[0] > 0 || neighbors_.period()[1] > 0 ||
                                                 neighbors_.period()[2] > 0};
-  parallel_for(b_.size(), [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t q = b; q < e; ++q) {
-      const Vec xb(bx[q]), yb(by[q]), zb(bz[q]);
-      Vec sw(0.0), sp(0.0), sg(0.0);
-      const std::uint32_t* j = bf_index_.data() + bf_begin_[q];
-      const std::uint32_t count = bf_begin_[q + 1] - bf_begin_[q];
-      for (std::uint32_t k = 0; k < count; k += kLanes) {
-        auto mask = simd::first_lanes<Vec>(count - k);
-        const Vec dx = sep(x, j + k, mask, xb, 0), dy = sep(y, j + k, mask, yb, 1), dz = sep(z, j + k, mask, zb, 2);
-        const Vec r2 = dx * dx + dy * dy + dz * dz;
-        mask = mask & (r2 < Vec(h2));
-        const Vec u = simd::vsqrt(r2) * Vec(inv_h), t = Vec(1.0) - u, t2 = t * t;
-        const Vec w = simd::select(mask, t2 * t2 * (Vec(1.0) + Vec(4.0) * u), Vec(0.0));
-        sw = sw + w;
-        sp = sp + simd::gather(p, j + k, mask) * w;
-        // g · (x_b - x_f) = -g · d
-        sg = sg - simd::gather(rho, j + k, mask) * (Vec(gv[0]) * dx + Vec(gv[1]) * dy + Vec(gv[2]) * dz) * w;
-      }
-      const double wsum = simd::reduce_add(sw);
-      const double pb = wsum > 0 ? std::max(0.0, (simd::reduce_add(sp) + simd::reduce_add(sg)) / wsum) : 0.0;
-      b_pressure_[q] = pb;
-      b_rho_[q] = incompressible ? rho0 : rho0 * std::pow(pb / B + 1.0, 1.0 / 7.0);
-      b_p_over_rho2_[q] = pb / (b_rho_[q] * b_rho_[q]);
-    }
-  }, 256);
+  const sph_detail::FluidAt fluid{p_.x.data(), p_.y.data(), p_.z.data(), rho_.data(), p, kernel_.h, s_.rest_density,
+                                  eos_b_, s_.solver == SphSettings::Solver::kIisph, sep};
+  sph_detail::BoundaryPressures walls{b_.x.data(), b_.y.data(), b_.z.data(), nullptr, nullptr, nullptr,
+                                      bf_begin_.data(), bf_index_.data(), b_pressure_.data(), b_rho_.data(),
+                                      b_p_over_rho2_.data(), b_.size()};
+  sph_detail::extrapolate_pressures(fluid, walls, gv);
 }
 
 void SphSystem::evaluate() {
   pressure_.resize(p_.size());  // IISPH starts from the last pressures: sorted with the particles
   if (neighbors_.update(p_, {&pressure_})) list_boundary(p_.x.data(), p_.y.data(), p_.z.data());
+  if (!solids_.empty()) list_solids();
   const double h = kernel_.h, h2 = h * h, inv_h = 1.0 / h;
   const std::size_t n = p_.size();
   rho_.resize(n), pressure_.resize(n), p_over_rho2_.resize(n);
@@ -264,6 +243,9 @@ void SphSystem::evaluate() {
       const Vec xi(x[i]), yi(y[i]), zi(z[i]);
       double sum = 1.0 + kernel_sum(x, y, z, index + begin[i], begin[i + 1] - begin[i], xi, yi, zi);
       sum += kernel_sum(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], xi, yi, zi);
+      if (!solids_.empty())
+        sum += kernel_sum(sb_.x.data(), sb_.y.data(), sb_.z.data(), fs_index_.data() + fs_begin_[i],
+                          fs_begin_[i + 1] - fs_begin_[i], xi, yi, zi);
       rho[i] = m * sigma * sum;
       if (incompressible) continue;
       // Tait equation of state; negative pressures (free surface, kernel truncation) are cut to
@@ -279,6 +261,7 @@ void SphSystem::evaluate() {
   }
   const Vec3 gv = gravity_now();
   boundary_pressures(p, gv);
+  if (!solids_.empty()) solid_pressures(p, gv);
   // Accelerations: symmetric pressure gradient and artificial viscosity (Monaghan 1992) for
   // approaching pairs, branch-free; dW/dr / r = -20 σ (1 - q)³ / h². Walls: velocity 0.
   const double alpha_c = s_.viscosity * c_, hs = 0.5 * h, eta2 = 0.01 * hs * hs;
@@ -290,18 +273,23 @@ void SphSystem::evaluate() {
       const Vec xi(x[i]), yi(y[i]), zi(z[i]), vxi(vx[i]), vyi(vy[i]), vzi(vz[i]), pi(p_rho2[i]), rhoi(rho[i]);
       Vec sx(0.0), sy(0.0), sz(0.0);
       auto accumulate = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* j,
-                            std::uint32_t count, bool fluid) {
+                            std::uint32_t count, Partner partner) {
         for (std::uint32_t q = 0; q < count; q += kLanes) {
           auto mask = simd::first_lanes<Vec>(count - q);
           const Vec dx = sep(xs, j + q, mask, xi, 0), dy = sep(ys, j + q, mask, yi, 1), dz = sep(zs, j + q, mask, zi, 2);
           const Vec r2 = dx * dx + dy * dy + dz * dz;
           mask = mask & (r2 < Vec(h2));
           Vec vr, pj, rhoj;
-          if (fluid) {
+          if (partner == Partner::kFluid) {
             vr = (simd::gather(vx, j + q, mask) - vxi) * dx + (simd::gather(vy, j + q, mask) - vyi) * dy +
                  (simd::gather(vz, j + q, mask) - vzi) * dz;
             pj = simd::gather(p_rho2, j + q, mask);
             rhoj = simd::gather(rho, j + q, mask);
+          } else if (partner == Partner::kSolid) {  // moving: v_b − v_i
+            vr = (simd::gather(sb_.vx.data(), j + q, mask) - vxi) * dx + (simd::gather(sb_.vy.data(), j + q, mask) - vyi) * dy +
+                 (simd::gather(sb_.vz.data(), j + q, mask) - vzi) * dz;
+            pj = simd::gather(sb_p_over_rho2_.data(), j + q, mask);
+            rhoj = simd::gather(sb_rho_.data(), j + q, mask);
           } else {
             vr = -(vxi * dx + vyi * dy + vzi * dz);
             pj = simd::gather(b_p_over_rho2_.data(), j + q, mask);
@@ -313,13 +301,17 @@ void SphSystem::evaluate() {
           sx = sx + f * dx, sy = sy + f * dy, sz = sz + f * dz;
         }
       };
-      accumulate(x, y, z, index + begin[i], begin[i + 1] - begin[i], true);
-      accumulate(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], false);
+      accumulate(x, y, z, index + begin[i], begin[i + 1] - begin[i], Partner::kFluid);
+      accumulate(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], Partner::kWall);
+      if (!solids_.empty())
+        accumulate(sb_.x.data(), sb_.y.data(), sb_.z.data(), fs_index_.data() + fs_begin_[i], fs_begin_[i + 1] - fs_begin_[i],
+                   Partner::kSolid);
       ax[i] = gv[0] + scale * simd::reduce_add(sx);
       ay[i] = gv[1] + scale * simd::reduce_add(sy);
       az[i] = gv[2] + scale * simd::reduce_add(sz);
     }
   }, 512);
+  if (!solids_.empty()) sum_solid_forces();
 }
 
 void SphSystem::solve_incompressible() {

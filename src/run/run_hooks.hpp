@@ -9,7 +9,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/dem/particle_flow.hpp"
-#include "cascade/dem/world.hpp"
+#include "cascade/world/world.hpp"
 #include "cascade/io/scene.hpp"
 #include "time_loop.hpp"
 

@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <memory>
 
-#include "cascade/dem/world.hpp"
+#include "cascade/world/world.hpp"
 #include "cascade/io/coarse_grain.hpp"
 #include "cascade/io/contact_output.hpp"
 #include "cascade/io/dem_output.hpp"

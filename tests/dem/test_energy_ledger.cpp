@@ -15,7 +15,7 @@
 
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/dem_system.hpp"
-#include "cascade/dem/world.hpp"
+#include "cascade/world/world.hpp"
 #include "support/paddle_box.hpp"
 
 namespace cascade {

@@ -1,4 +1,4 @@
-// Spheres against triangulated bodies in one World (dem/world.hpp): a sphere hitting a fixed
+// Spheres against triangulated bodies in one World (world/world.hpp): a sphere hitting a fixed
 // cube face-on (Hertz's contact time and the configured restitution), edge-on and corner-on
 // (the restitution, and one contact however many triangles see it), a sphere resting on a
 // free cube that rests on a plane (forces balance through both groups), and a pour of spheres
@@ -13,7 +13,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
-#include "cascade/dem/world.hpp"
+#include "cascade/world/world.hpp"
 #include "cascade/geometry/shapes.hpp"
 
 namespace cascade {

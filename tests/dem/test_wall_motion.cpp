@@ -12,7 +12,7 @@
 #include <string>
 
 #include "cascade/core/error.hpp"
-#include "cascade/dem/world.hpp"
+#include "cascade/world/world.hpp"
 #include "support/paddle_box.hpp"
 
 namespace cascade {

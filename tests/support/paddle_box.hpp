@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <utility>
 
-#include "cascade/dem/world.hpp"
+#include "cascade/world/world.hpp"
 
 namespace cascade::testing {
 

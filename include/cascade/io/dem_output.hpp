@@ -13,7 +13,7 @@
 #include "cascade/dem/mesh_system.hpp"
 #include "cascade/dem/particle_flow.hpp"
 #include "cascade/io/contact_output.hpp"
-#include "cascade/dem/world.hpp"
+#include "cascade/world/world.hpp"
 
 namespace cascade {
 

@@ -113,7 +113,7 @@ struct Scene {
   std::size_t sphere_count = 0;
   MeshScene mesh;
   [[nodiscard]] bool is_mesh() const { return mesh.bodies.size() > 0; }
-  /// Spheres and mesh bodies (or mesh walls) together: a World (dem/world.hpp).
+  /// Spheres and mesh bodies (or mesh walls) together: a World (world/world.hpp).
   [[nodiscard]] bool is_world() const { return is_mesh() && (particles.size() > 0 || !inserts.empty()); }
   /// [[insert]] and [[remove]]: spheres entering and leaving during the run (dem/particle_flow.hpp).
   std::vector<InsertDef> inserts;

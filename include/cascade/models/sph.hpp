@@ -56,6 +56,16 @@ struct SphSettings {
   bool allow_large_dt = false;
 };
 
+/// A ball that moves through the fluid (a sphere of a World, docs/world.md): the fluid sees it
+/// as boundary particles that move with it — the lattice points nearest its centre, as many as
+/// fill its volume, one kernel width deep — whose pressure is extrapolated from the fluid as
+/// for the walls (Adami et al. 2012, with the ball's acceleration), and it feels their reaction.
+struct SphSolid {
+  Vec3 centre{0, 0, 0}, velocity{0, 0, 0}, spin{0, 0, 0};
+  Vec3 acceleration{0, 0, 0};  ///< of its centre, for the pressure extrapolation
+  double radius = 0;           ///< at least 1.5 spacings (the fluid must resolve it)
+};
+
 struct SphStats {
   Energies energy;
   double max_density_error = 0;   ///< max |ρ/ρ0 - 1|
@@ -71,9 +81,18 @@ class SphSystem {
  public:
   /// Validates the settings (throws cascade::Error), samples the walls and evaluates the first
   /// densities and accelerations.
-  SphSystem(SphSettings settings, ParticleSet fluid);
+  SphSystem(SphSettings settings, ParticleSet fluid, std::span<const SphSolid> solids = {});
 
+  /// Where the solids are at the end of the coming step (call before step()): the same number
+  /// and radii as before (a change of either samples them anew). Throws cascade::Error for a
+  /// radius below 1.5 spacings or a pose that is not finite.
+  void set_solids(std::span<const SphSolid> solids);
   void step();
+  /// The fluid's force and torque (about the centre) on each solid, from the last evaluation.
+  [[nodiscard]] std::span<const Vec3> solid_forces() const { return solid_force_; }
+  [[nodiscard]] std::span<const Vec3> solid_torques() const { return solid_torque_; }
+  /// Boundary particles of the solids (positions and velocities of the last evaluation).
+  [[nodiscard]] const ParticleSet& solid_samples() const { return sb_; }
 
   [[nodiscard]] const ParticleSet& particles() const { return p_; }
   [[nodiscard]] const SphSettings& settings() const { return s_; }
@@ -118,6 +137,13 @@ class SphSystem {
   // The boundary particles' pressures from the fluid pressures p (b_pressure_, b_rho_, b_p_over_rho2_).
   void boundary_pressures(const double* p, const Vec3& gravity);
   void solve_incompressible();  // IISPH: pressures and accelerations from the densities
+  // Solids: their samples placed at the poses of set_solids, partners found in the fluid's
+  // grid of the last build (every step: they move), their pressures, and their forces.
+  void sample_solids();
+  void place_solids();
+  void list_solids();
+  void solid_pressures(const double* p, const Vec3& gravity);
+  void sum_solid_forces();
   [[nodiscard]] Vec3 gravity_now() const;
 
   SphSettings s_;
@@ -132,6 +158,14 @@ class SphSystem {
   AlignedVector<double> rho_, pressure_, p_over_rho2_, b_pressure_, b_rho_, b_p_over_rho2_;
   // Fluid → boundary (CSR by fluid slot) and boundary → fluid partners within h + skin.
   AlignedVector<std::uint32_t> fb_begin_, fb_index_, bf_begin_, bf_index_, cursor_;
+  // Solids: their poses, per sample the solid (sb_.id) and the offset from its centre; pressures
+  // as for the walls; sample → fluid and fluid → sample partners (sf_, fs_, every step).
+  std::vector<SphSolid> solids_;
+  ParticleSet sb_;
+  AlignedVector<double> sb_offset_[3], sb_pressure_, sb_rho_, sb_p_over_rho2_, sb_fx_, sb_fy_, sb_fz_;
+  std::vector<std::uint32_t> solid_begin_;  // samples of solid k: [solid_begin_[k], solid_begin_[k+1])
+  AlignedVector<std::uint32_t> sf_begin_, sf_index_, fs_begin_, fs_index_, fs_cursor_;
+  std::vector<Vec3> solid_force_, solid_torque_;
   // IISPH per particle: advected velocity and density, d_ii, a_ii, d_ii p_i + Σ_j d_ij p_j
   // (sum_dp_), next pressure.
   AlignedVector<double> vadv_[3], rho_adv_, dii_[3], aii_, sum_dp_[3], p_next_;

@@ -1,4 +1,4 @@
-#include "cascade/dem/world.hpp"
+#include "cascade/world/world.hpp"
 
 #include <algorithm>
 #include <cmath>

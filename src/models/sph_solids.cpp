@@ -1,0 +1,208 @@
+// Moving solids in the SPH fluid (the spheres of a World): sampled by boundary particles that
+// move with them, found in the fluid's grid every step, pushed on by the fluid's pressure and
+// viscosity and pushing back (docs/models.md, "Spheres in the fluid").
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <tuple>
+
+#include "cascade/core/error.hpp"
+#include "cascade/models/sph.hpp"
+#include "sph_detail.hpp"
+
+namespace cascade::models {
+
+using sph_detail::kLanes;
+using sph_detail::Separation;
+using sph_detail::Vec;
+
+namespace {
+
+bool finite(const Vec3& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
+
+// The lattice points (spacing dx, one at the centre) nearest a ball's centre, as many as fill
+// its volume (so that the fluid is kept out of the volume the ball really has), of which those
+// within `depth` of the outermost: what a fluid particle outside can reach.
+std::vector<std::array<double, 3>> ball_samples(double radius, double dx, double depth) {
+  const double volume = 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
+  const auto wanted = static_cast<std::size_t>(std::llround(volume / (dx * dx * dx)));
+  const int reach = static_cast<int>(std::ceil(radius / dx)) + 1;
+  std::vector<std::tuple<long, int, int, int>> points;  // (|k|², i, j, k): ties broken by position
+  for (int k = -reach; k <= reach; ++k)
+    for (int j = -reach; j <= reach; ++j)
+      for (int i = -reach; i <= reach; ++i) points.emplace_back(long(i) * i + long(j) * j + long(k) * k, i, j, k);
+  std::sort(points.begin(), points.end());
+  points.resize(std::min(wanted, points.size()));
+  std::vector<std::array<double, 3>> out;
+  if (points.empty()) return out;
+  const double outer = std::sqrt(double(std::get<0>(points.back()))) * dx;
+  for (const auto& [r2, i, j, k] : points)
+    if (std::sqrt(double(r2)) * dx >= outer - depth) out.push_back({i * dx, j * dx, k * dx});
+  return out;
+}
+
+}  // namespace
+
+void SphSystem::set_solids(std::span<const SphSolid> solids) {
+  bool same = solids.size() == solids_.size();
+  for (std::size_t k = 0; k < solids.size(); ++k) {
+    const SphSolid& b = solids[k];
+    if (!finite(b.centre) || !finite(b.velocity) || !finite(b.spin) || !finite(b.acceleration) || !std::isfinite(b.radius))
+      throw Error("sphere " + std::to_string(k) + " in the fluid: its position, velocity, spin or acceleration is not finite");
+    if (!(b.radius >= 1.5 * s_.spacing))
+      throw Error("sphere " + std::to_string(k) + " in the fluid has radius " + std::to_string(b.radius) +
+                  " m, below 1.5 times the fluid's spacing " + std::to_string(s_.spacing) +
+                  " m: the fluid cannot resolve it (make [model] spacing smaller)");
+    same = same && solids_[k].radius == b.radius;
+  }
+  solids_.assign(solids.begin(), solids.end());
+  if (!same) sample_solids();
+  place_solids();
+}
+
+void SphSystem::sample_solids() {
+  // One set of offsets per radius (a scene has few sizes), then every solid's samples in turn.
+  std::vector<std::pair<double, std::vector<std::array<double, 3>>>> by_radius;
+  sb_ = ParticleSet{};
+  for (int a = 0; a < 3; ++a) sb_offset_[a].clear();
+  solid_begin_.assign(1, 0);
+  for (std::uint32_t k = 0; k < solids_.size(); ++k) {
+    const double r = solids_[k].radius;
+    auto it = std::find_if(by_radius.begin(), by_radius.end(), [&](const auto& e) { return e.first == r; });
+    if (it == by_radius.end()) {
+      by_radius.emplace_back(r, ball_samples(r, s_.spacing, kernel_.h + s_.spacing));
+      it = by_radius.end() - 1;
+    }
+    for (const auto& o : it->second) {
+      sb_.add(k, solids_[k].centre, {0, 0, 0});
+      for (int a = 0; a < 3; ++a) sb_offset_[a].push_back(o[a]);
+    }
+    solid_begin_.push_back(static_cast<std::uint32_t>(sb_.size()));
+  }
+  const std::size_t ns = sb_.size();
+  for (auto* a : {&sb_pressure_, &sb_p_over_rho2_, &sb_fx_, &sb_fy_, &sb_fz_}) a->assign(ns, 0.0);
+  sb_rho_.assign(ns, s_.rest_density);
+  solid_force_.assign(solids_.size(), Vec3{0, 0, 0});
+  solid_torque_.assign(solids_.size(), Vec3{0, 0, 0});
+}
+
+void SphSystem::place_solids() {
+  // x = c + o, v = v_c + ω × o, a = a_c (wrapped into the domain on periodic axes, where the
+  // fluid's grid looks for them).
+  const Box& box = s_.domain.box;
+  parallel_for(sb_.size(), [&](std::size_t first, std::size_t end, int) {
+    for (std::size_t q = first; q < end; ++q) {
+      const SphSolid& b = solids_[sb_.id[q]];
+      const Vec3 o{sb_offset_[0][q], sb_offset_[1][q], sb_offset_[2][q]};
+      const Vec3 w = cross(b.spin, o);
+      double x[3] = {b.centre[0] + o[0], b.centre[1] + o[1], b.centre[2] + o[2]};
+      for (int a = 0; a < 3; ++a)
+        if (s_.domain.periodic[a]) {
+          const double length = box.max[a] - box.min[a];
+          x[a] -= length * std::floor((x[a] - box.min[a]) / length);
+        }
+      sb_.x[q] = x[0], sb_.y[q] = x[1], sb_.z[q] = x[2];
+      sb_.vx[q] = b.velocity[0] + w[0], sb_.vy[q] = b.velocity[1] + w[1], sb_.vz[q] = b.velocity[2] + w[2];
+      sb_.ax[q] = b.acceleration[0], sb_.ay[q] = b.acceleration[1], sb_.az[q] = b.acceleration[2];
+    }
+  }, 1024);
+}
+
+void SphSystem::list_solids() {
+  // Sample → fluid partners from the fluid's grid of the last build (the fluid has moved less
+  // than skin / 2 since, so h + skin finds every partner within h), in grid order; then the
+  // transpose, fluid → samples, in sample order. Every step: the solids move.
+  const std::size_t ns = sb_.size(), n = p_.size();
+  const double reach = kernel_.h + skin_;
+  const UniformGrid& grid = neighbors_.grid();
+  resize_with_slack(sf_begin_, ns + 1);
+  sf_begin_[0] = 0;
+  parallel_for(ns, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t q = b; q < e; ++q) {
+      std::uint32_t c = 0;
+      grid.for_each_near(sb_.x[q], sb_.y[q], sb_.z[q], reach, [&](const PairGeometry&) { ++c; });
+      sf_begin_[q + 1] = c;
+    }
+  }, 256);
+  for (std::size_t q = 0; q < ns; ++q) sf_begin_[q + 1] += sf_begin_[q];
+  resize_with_slack(sf_index_, sf_begin_[ns] + VerletList::kPadding);
+  parallel_for(ns, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t q = b; q < e; ++q) {
+      std::uint32_t at = sf_begin_[q];
+      grid.for_each_near(sb_.x[q], sb_.y[q], sb_.z[q], reach, [&](const PairGeometry& g) { sf_index_[at++] = g.j; });
+    }
+  }, 256);
+  resize_with_slack(fs_begin_, n + 1);
+  std::fill(fs_begin_.begin(), fs_begin_.begin() + static_cast<std::ptrdiff_t>(n + 1), 0u);
+  for (std::uint32_t k = 0; k < sf_begin_[ns]; ++k) ++fs_begin_[sf_index_[k] + 1];
+  for (std::size_t i = 0; i < n; ++i) fs_begin_[i + 1] += fs_begin_[i];
+  resize_with_slack(fs_index_, fs_begin_[n] + VerletList::kPadding);
+  resize_with_slack(fs_cursor_, n);
+  std::copy(fs_begin_.begin(), fs_begin_.begin() + static_cast<std::ptrdiff_t>(n), fs_cursor_.begin());
+  for (std::uint32_t q = 0; q < ns; ++q)
+    for (std::uint32_t k = sf_begin_[q]; k < sf_begin_[q + 1]; ++k) fs_index_[fs_cursor_[sf_index_[k]]++] = q;
+}
+
+void SphSystem::solid_pressures(const double* p, const Vec3& gv) {
+  const Separation sep{neighbors_.period(), neighbors_.period()[0] > 0 || neighbors_.period()[1] > 0 ||
+                                                neighbors_.period()[2] > 0};
+  const sph_detail::FluidAt fluid{p_.x.data(), p_.y.data(), p_.z.data(), rho_.data(), p, kernel_.h, s_.rest_density,
+                                  eos_b_, false, sep};
+  sph_detail::BoundaryPressures solids{sb_.x.data(), sb_.y.data(), sb_.z.data(), sb_.ax.data(), sb_.ay.data(),
+                                       sb_.az.data(), sf_begin_.data(), sf_index_.data(), sb_pressure_.data(),
+                                       sb_rho_.data(), sb_p_over_rho2_.data(), sb_.size()};
+  sph_detail::extrapolate_pressures(fluid, solids, gv);
+}
+
+void SphSystem::sum_solid_forces() {
+  // What each sample does to its fluid partners (evaluate's pair term, pressure and viscosity),
+  // reversed: F_q = -m a_iq m summed over i, here from q's side (d = x_i - x_q). Then per solid
+  // in sample order: the same bits on any thread count.
+  const double h = kernel_.h, h2 = h * h, inv_h = 1.0 / h, m = mass_;
+  const double alpha_c = s_.viscosity * c_, hs = 0.5 * h, eta2 = 0.01 * hs * hs;
+  const double scale = m * m * -20.0 * kernel_.sigma / h2;
+  const Separation sep{neighbors_.period(), neighbors_.period()[0] > 0 || neighbors_.period()[1] > 0 ||
+                                                neighbors_.period()[2] > 0};
+  const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
+  const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
+  const double* rho = rho_.data(), *p_rho2 = p_over_rho2_.data();
+  parallel_for(sb_.size(), [&](std::size_t first, std::size_t end, int) {
+    for (std::size_t q = first; q < end; ++q) {
+      const Vec xq(sb_.x[q]), yq(sb_.y[q]), zq(sb_.z[q]), vxq(sb_.vx[q]), vyq(sb_.vy[q]), vzq(sb_.vz[q]);
+      const Vec pq(sb_p_over_rho2_[q]), rhoq(sb_rho_[q]);
+      Vec sx(0.0), sy(0.0), sz(0.0);
+      const std::uint32_t* j = sf_index_.data() + sf_begin_[q];
+      const std::uint32_t count = sf_begin_[q + 1] - sf_begin_[q];
+      for (std::uint32_t k = 0; k < count; k += kLanes) {
+        auto mask = simd::first_lanes<Vec>(count - k);
+        const Vec dx = sep(x, j + k, mask, xq, 0), dy = sep(y, j + k, mask, yq, 1), dz = sep(z, j + k, mask, zq, 2);
+        const Vec r2 = dx * dx + dy * dy + dz * dz;
+        mask = mask & (r2 < Vec(h2));
+        const Vec vr = (simd::gather(vx, j + k, mask) - vxq) * dx + (simd::gather(vy, j + k, mask) - vyq) * dy +
+                       (simd::gather(vz, j + k, mask) - vzq) * dz;
+        const Vec pj = simd::gather(p_rho2, j + k, mask), rhoj = simd::gather(rho, j + k, mask);
+        const Vec t = Vec(1.0) - simd::vsqrt(r2) * Vec(inv_h);
+        const Vec visc = Vec(alpha_c * hs) * simd::vmax(-vr, Vec(0.0)) / ((r2 + Vec(eta2)) * Vec(0.5) * (rhoq + rhoj));
+        const Vec f = simd::select(mask, (pq + pj + visc) * (t * t * t), Vec(0.0));
+        sx = sx + f * dx, sy = sy + f * dy, sz = sz + f * dz;
+      }
+      sb_fx_[q] = scale * simd::reduce_add(sx);
+      sb_fy_[q] = scale * simd::reduce_add(sy);
+      sb_fz_[q] = scale * simd::reduce_add(sz);
+    }
+  }, 256);
+  for (std::size_t k = 0; k < solids_.size(); ++k) {
+    Vec3 f{0, 0, 0}, t{0, 0, 0};
+    for (std::uint32_t q = solid_begin_[k]; q < solid_begin_[k + 1]; ++q) {
+      const Vec3 fq{sb_fx_[q], sb_fy_[q], sb_fz_[q]};
+      const Vec3 tq = cross(Vec3{sb_offset_[0][q], sb_offset_[1][q], sb_offset_[2][q]}, fq);
+      for (int a = 0; a < 3; ++a) f[a] += fq[a], t[a] += tq[a];
+    }
+    solid_force_[k] = f, solid_torque_[k] = t;
+  }
+}
+
+}  // namespace cascade::models

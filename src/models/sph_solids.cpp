@@ -7,7 +7,6 @@
 #include <cmath>
 #include <numbers>
 #include <string>
-#include <tuple>
 
 #include "cascade/core/error.hpp"
 #include "cascade/models/sph.hpp"
@@ -24,23 +23,37 @@ namespace {
 bool finite(const Vec3& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
 
 // The lattice points (spacing dx, one at the centre) nearest a ball's centre, as many as fill
-// its volume (so that the fluid is kept out of the volume the ball really has), of which those
-// within `depth` of the outermost: what a fluid particle outside can reach.
+// its volume (so that the fluid is kept out of the volume the ball really has: within 1.5 % from
+// 2 spacings up, 6 % at 1.5), taken in whole sets of mirror images (±i, ±j, ±k) — a ball that
+// is its own mirror image along every axis, so that water at rest pushes it neither sideways
+// nor round (a set cut at one corner would) — of which those within `depth` of the outermost:
+// what a fluid particle outside can reach.
 std::vector<std::array<double, 3>> ball_samples(double radius, double dx, double depth) {
-  const double volume = 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
-  const auto wanted = static_cast<std::size_t>(std::llround(volume / (dx * dx * dx)));
+  const double wanted = 4.0 / 3.0 * std::numbers::pi * radius * radius * radius / (dx * dx * dx);
   const int reach = static_cast<int>(std::ceil(radius / dx)) + 1;
-  std::vector<std::tuple<long, int, int, int>> points;  // (|k|², i, j, k): ties broken by position
-  for (int k = -reach; k <= reach; ++k)
-    for (int j = -reach; j <= reach; ++j)
-      for (int i = -reach; i <= reach; ++i) points.emplace_back(long(i) * i + long(j) * j + long(k) * k, i, j, k);
-  std::sort(points.begin(), points.end());
-  points.resize(std::min(wanted, points.size()));
+  std::vector<std::array<int, 3>> sets;  // (|i|, |j|, |k|) by distance
+  for (int k = 0; k <= reach; ++k)
+    for (int j = 0; j <= reach; ++j)
+      for (int i = 0; i <= reach; ++i) sets.push_back({i, j, k});
+  const auto r2 = [](const std::array<int, 3>& c) { return long(c[0]) * c[0] + long(c[1]) * c[1] + long(c[2]) * c[2]; };
+  std::sort(sets.begin(), sets.end(), [&](const auto& a, const auto& b) { return std::pair{r2(a), a} < std::pair{r2(b), b}; });
+  const auto size = [](const std::array<int, 3>& c) { return (c[0] ? 2 : 1) * (c[1] ? 2 : 1) * (c[2] ? 2 : 1); };
+  double count = 0;
+  std::size_t taken = 0;
+  while (taken < sets.size() && count + size(sets[taken]) <= wanted + 0.5 * size(sets[taken])) count += size(sets[taken++]);
   std::vector<std::array<double, 3>> out;
-  if (points.empty()) return out;
-  const double outer = std::sqrt(double(std::get<0>(points.back()))) * dx;
-  for (const auto& [r2, i, j, k] : points)
-    if (std::sqrt(double(r2)) * dx >= outer - depth) out.push_back({i * dx, j * dx, k * dx});
+  if (taken == 0) return out;
+  const double outer = std::sqrt(double(r2(sets[taken - 1]))) * dx;
+  for (std::size_t t = 0; t < taken; ++t) {
+    const std::array<int, 3>& c = sets[t];
+    if (std::sqrt(double(r2(c))) * dx < outer - depth) continue;
+    for (int sk : {-1, 1})
+      for (int sj : {-1, 1})
+        for (int si : {-1, 1}) {
+          if ((!c[0] && si > 0) || (!c[1] && sj > 0) || (!c[2] && sk > 0)) continue;  // a zero has one sign
+          out.push_back({si * c[0] * dx, sj * c[1] * dx, sk * c[2] * dx});
+        }
+  }
   return out;
 }
 

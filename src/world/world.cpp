@@ -16,6 +16,15 @@ WorldDef checked(WorldDef def) {
   if (def.spheres.gravity != def.bodies.gravity) throw Error("a world's spheres and bodies must share one gravity");
   if (def.spheres.materials.size() != def.bodies.materials.size())
     throw Error("a world's spheres and bodies must share one list of materials");
+  if (def.fluid) {
+    const models::SphSettings& f = def.fluid->settings;
+    if (f.dt != def.spheres.dt) throw Error("a world's spheres and fluid must share one time step");
+    if (f.gravity != def.spheres.gravity) throw Error("a world's spheres and fluid must share one gravity");
+    for (int a = 0; a < 3; ++a)
+      if (f.domain.periodic[a] != def.spheres.periodic[a] || f.domain.box.min[a] != def.spheres.domain.min[a] ||
+          f.domain.box.max[a] != def.spheres.domain.max[a])
+        throw Error("a world's spheres and fluid must share one domain");
+  }
   return def;
 }
 
@@ -30,6 +39,12 @@ World::World(WorldDef&& def, int)
   // The groups' constructors computed their own forces; the first half kick needs the
   // coupling's too (its springs start, as theirs did, advanced by one dt).
   coupling_.add_forces(spheres_, bodies_, spheres_.settings().dt);
+  if (def.fluid) {
+    order_spheres();
+    fill_solids(false);  // at rest until the first step says otherwise
+    fluid_ = std::make_unique<models::SphSystem>(std::move(def.fluid->settings), std::move(def.fluid->particles), solids_);
+    add_fluid_forces();
+  }
   start_ledger();
   // A sphere that starts deep in a body or a mesh wall (a generator's region crossing a wall)
   // would be shot out at the first step: refused, as for plane walls.
@@ -51,10 +66,67 @@ World::World(WorldDef&& def, int)
   }
 }
 
+void World::order_spheres() {
+  const Particles& p = spheres_.open_particles();
+  const std::size_t n = spheres_.owned_count();
+  bool valid = by_id_.size() == n;
+  for (std::size_t k = 1; valid && k < n; ++k) valid = p.id[by_id_[k - 1]] < p.id[by_id_[k]];
+  if (valid) return;  // (the ids at the slots still ascend: the same spheres in the same slots)
+  by_id_.resize(n);
+  for (std::uint32_t s = 0; s < n; ++s) by_id_[s] = s;
+  std::sort(by_id_.begin(), by_id_.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+}
+
+void World::fill_solids(bool accelerations) {
+  // The spheres as they are after the drift: centres, half-step velocities and spins, and the
+  // acceleration of the half kick (2 (v½ − v) / dt = F/m + g, what the fluid's extrapolated
+  // pressures need of a moving wall).
+  const Particles& p = spheres_.open_particles();
+  const double two_over_dt = 2.0 / spheres_.settings().dt;
+  solids_.resize(by_id_.size());
+  for (std::size_t k = 0; k < by_id_.size(); ++k) {
+    const std::uint32_t s = by_id_[k];
+    models::SphSolid& b = solids_[k];
+    b.centre = {p.x[s], p.y[s], p.z[s]};
+    b.velocity = {p.vx[s], p.vy[s], p.vz[s]};
+    b.spin = {p.wx[s], p.wy[s], p.wz[s]};
+    b.radius = p.radius[s];
+    b.acceleration = {0, 0, 0};
+    if (accelerations)
+      for (int a = 0; a < 3; ++a) b.acceleration[a] = (b.velocity[a] - velocity_before_[3 * k + a]) * two_over_dt;
+  }
+}
+
+void World::add_fluid_forces() {
+  const DemSystem::ForceArrays f = spheres_.coupled_forces();
+  const std::span<const Vec3> force = fluid_->solid_forces(), torque = fluid_->solid_torques();
+  for (std::size_t k = 0; k < by_id_.size(); ++k) {
+    const std::uint32_t s = by_id_[k];
+    f.fx[s] += force[k][0], f.fy[s] += force[k][1], f.fz[s] += force[k][2];
+    f.tx[s] += torque[k][0], f.ty[s] += torque[k][1], f.tz[s] += torque[k][2];
+  }
+}
+
 void World::step() {
+  if (fluid_) {  // the velocities before the first half kick, by id
+    order_spheres();
+    const Particles& p = spheres_.open_particles();
+    velocity_before_.resize(3 * by_id_.size());
+    for (std::size_t k = 0; k < by_id_.size(); ++k) {
+      const std::uint32_t s = by_id_[k];
+      velocity_before_[3 * k] = p.vx[s], velocity_before_[3 * k + 1] = p.vy[s], velocity_before_[3 * k + 2] = p.vz[s];
+    }
+  }
   spheres_.start_step();
   bodies_.start_step();
   coupling_.add_forces(spheres_, bodies_, spheres_.settings().dt);
+  if (fluid_) {  // the fluid's step, with the spheres where they now are; its forces into theirs
+    order_spheres();
+    fill_solids(true);
+    fluid_->set_solids(solids_);
+    fluid_->step();
+    add_fluid_forces();
+  }
   bodies_.finish_step();
   spheres_.finish_step();
   if (wall_work_.empty()) return;
@@ -81,13 +153,26 @@ void World::start_ledger() {
 }
 
 double World::critical_time_step() const {
-  const double a = spheres_.critical_time_step(), b = bodies_.critical_time_step();
+  double a = spheres_.critical_time_step();
+  const double b = bodies_.critical_time_step();
+  if (fluid_) a = std::min(a, fluid_->critical_time_step());
   if (!(b > 0.0) || !std::isfinite(b)) return a;
   return std::min(a, b);
 }
 
+World::State World::state() const {
+  State st{spheres_.step_count(), spheres_.state(), bodies_.state(), coupling_.contacts(), coupling_.stats().dissipated,
+           wall_work_, wall_power_, std::nullopt, {}};
+  if (fluid_) st.fluid = fluid_->state(), st.solids = solids_;
+  return st;
+}
+
 DemStats World::stats() const {
   DemStats s = spheres_.stats();
+  if (fluid_) {  // the fluid's energies join the spheres' (its pressure energy is not counted)
+    const models::SphStats f = fluid_->stats();
+    s.kinetic += f.energy.kinetic, s.potential += f.energy.potential;
+  }
   const MeshStats b = bodies_.stats();
   const SphereBodyContacts::Stats c = coupling_.stats();
   s.kinetic += b.kinetic, s.rotational += b.rotational, s.potential += b.potential;
@@ -103,6 +188,21 @@ void World::restore(State st) {
   spheres_.restore(std::move(st.spheres));
   bodies_.restore(std::move(st.bodies));
   coupling_.restore(std::move(st.contacts), st.coupling_dissipated);
+  if (fluid_) {
+    if (!st.fluid) throw Error("checkpoint: this world has a fluid, the checkpoint none");
+    if (st.fluid->step != st.step) throw Error("checkpoint: the fluid and the spheres are at different steps");
+    if (st.solids.size() != spheres_.owned_count())
+      throw Error("checkpoint: the fluid saw " + std::to_string(st.solids.size()) + " spheres, the world has " +
+                  std::to_string(spheres_.owned_count()));
+    // The solids as the last evaluation saw them, so that the fluid's restored forces and
+    // accelerations are the through run's (the spheres' forces already hold them).
+    order_spheres();
+    solids_ = std::move(st.solids);
+    fluid_->set_solids(solids_);
+    fluid_->restore(std::move(*st.fluid));
+  } else if (st.fluid) {
+    throw Error("checkpoint: it holds a fluid, this world has none");
+  }
   if (!spheres_.settings().energy_ledger) return;
   const std::size_t n = bodies_.bodies().size();
   if (st.wall_work.empty() && st.wall_power.empty()) {  // written without the ledger: it starts here

@@ -96,6 +96,8 @@ class SphSystem {
 
   [[nodiscard]] const ParticleSet& particles() const { return p_; }
   [[nodiscard]] const SphSettings& settings() const { return s_; }
+  /// Between steps (a staged run): gravity from the next step on (the sound speed stays).
+  void set_gravity(const Vec3& g) { s_.gravity = g; }
   [[nodiscard]] std::span<const double> density() const { return rho_; }
   [[nodiscard]] std::span<const double> pressure() const { return pressure_; }
   /// Boundary particles (fixed) and their extrapolated pressures.

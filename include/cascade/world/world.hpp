@@ -11,18 +11,28 @@
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
 #include "cascade/dem/sphere_body_contacts.hpp"
+#include "cascade/models/sph.hpp"
 
 namespace cascade {
 
+/// An SPH fluid in a world: every sphere is a solid in it (models::SphSolid), pushed by the
+/// fluid's pressure and viscosity and pushing back. Its dt, gravity and domain must be the
+/// spheres'.
+struct FluidDef {
+  models::SphSettings settings;
+  models::ParticleSet particles;
+};
+
 /// What a world is made of: the spheres' settings and particles, the bodies' settings, shapes
-/// and bodies. Both settings must share dt, gravity and materials (the scene reader fills both
-/// from one scene).
+/// and bodies, and a fluid. The settings must share dt, gravity and materials (the scene reader
+/// fills them from one scene).
 struct WorldDef {
   DemSettings spheres;
   Particles particles;
   MeshSettings bodies;
   std::vector<MeshShape> shapes;
   RigidBodies rigid_bodies;
+  std::optional<FluidDef> fluid;
 };
 
 class World {
@@ -53,7 +63,10 @@ class World {
   void retain_replaced_sphere_storage(bool on) { spheres_.retain_replaced_storage(on); }
   /// Staged runs, between steps: gravity, a plane wall out or back (for both groups), a mesh
   /// wall out or back, a material's friction and restitution (both groups share the list).
-  void set_gravity(const Vec3& g) { spheres_.set_gravity(g), bodies_.set_gravity(g); }
+  void set_gravity(const Vec3& g) {
+    spheres_.set_gravity(g), bodies_.set_gravity(g);
+    if (fluid_) fluid_->set_gravity(g);
+  }
   void set_plane_active(std::size_t wall, bool active) {
     spheres_.set_wall_active(wall, active), bodies_.set_plane_active(wall, active);
   }
@@ -61,6 +74,8 @@ class World {
   void set_material(std::size_t index, const Material& m) { spheres_.set_material(index, m), bodies_.set_material(index, m); }
   [[nodiscard]] const MeshSystem& bodies() const { return bodies_; }
   [[nodiscard]] const SphereBodyContacts& coupling() const { return coupling_; }
+  /// The fluid, or nullptr.
+  [[nodiscard]] const models::SphSystem* fluid() const { return fluid_.get(); }
   [[nodiscard]] std::uint64_t step_count() const { return spheres_.step_count(); }
   [[nodiscard]] double time() const { return spheres_.time(); }
   /// The smaller of the groups' critical time steps (a group without moving members has none).
@@ -83,11 +98,12 @@ class World {
     double coupling_dissipated = 0;  ///< the sphere–body contacts' part of the ledger
     std::vector<double> wall_work;   ///< per body (wall_work), with the ledger
     std::vector<double> wall_power;  ///< per body, the power at this step (the next trapezoid's start)
+    /// With a fluid: its state, and the spheres as the fluid saw them at its last evaluation
+    /// (in id order: the half-step velocities and the accelerations its pressures used).
+    std::optional<models::ModelState> fluid;
+    std::vector<models::SphSolid> solids;
   };
-  [[nodiscard]] State state() const {
-    return {spheres_.step_count(), spheres_.state(), bodies_.state(), coupling_.contacts(), coupling_.stats().dissipated,
-            wall_work_, wall_power_};
-  }
+  [[nodiscard]] State state() const;
   /// Throws cascade::Error if the state does not fit this world.
   void restore(State state);
 
@@ -99,6 +115,15 @@ class World {
   // The ledger's wall work: per body, the work so far and the power at the last step.
   std::vector<double> wall_work_, wall_power_;
   void start_ledger();  // wall_power_ from the current forces
+  // The fluid and the spheres as its solids: slots in id order (renewed when the spheres'
+  // storage order changes), their velocities before the step, and the solids of the last step.
+  std::unique_ptr<models::SphSystem> fluid_;
+  std::vector<std::uint32_t> by_id_;
+  std::vector<double> velocity_before_;
+  std::vector<models::SphSolid> solids_;
+  void order_spheres();
+  void fill_solids(bool accelerations);  // solids_ from the spheres (after the drift)
+  void add_fluid_forces();                // the fluid's last forces into the spheres' sums
   [[nodiscard]] double wall_power(std::size_t body) const;  // the ledger's: the motion's and a belt's
 };
 

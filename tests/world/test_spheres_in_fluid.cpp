@@ -1,0 +1,159 @@
+// Spheres in an SPH fluid, one World (world/world.hpp): momentum exchanged exactly, the same
+// bits on any thread count and after a restore, and the scene checks.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+#include <string>
+
+#include "cascade/core/error.hpp"
+#include "cascade/world/world.hpp"
+
+namespace cascade {
+namespace {
+
+constexpr double kDx = 0.01;
+
+Material stone(double density) {
+  Material m;
+  m.name = "stone";
+  m.density = density;
+  m.youngs_modulus = 1e7;
+  m.poisson_ratio = 0.3;
+  m.restitution = 0.5;
+  m.friction = 0.3;
+  return m;
+}
+
+// A box of water 10 spacings on a side (periodic in x and y, floor at z = 0, or periodic on
+// every axis without gravity), fluid in [0, depth], the spheres' places left free.
+WorldDef tank(std::vector<std::pair<Vec3, double>> spheres, double density, bool closed, double depth = 10 * kDx,
+              Vec3 velocity = {0, 0, 0}) {
+  WorldDef def;
+  const double L = 10 * kDx, top = closed ? 3 * L : L;
+  def.spheres.materials = {stone(density)};
+  def.spheres.domain = {{0, 0, closed ? -0.05 : 0.0}, {L, L, top}};
+  def.spheres.periodic = {true, true, !closed};
+  def.spheres.gravity = closed ? Vec3{0, 0, -9.81} : Vec3{0, 0, 0};
+  if (closed) def.spheres.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
+  def.spheres.allow_large_dt = true;
+  for (std::size_t k = 0; k < spheres.size(); ++k)
+    def.particles.add(static_cast<std::uint32_t>(k), spheres[k].second, def.spheres.materials[0], 0, spheres[k].first,
+                      velocity, {0, 0, 0});
+  FluidDef fluid;
+  fluid.settings.spacing = kDx;
+  fluid.settings.gravity = def.spheres.gravity;
+  fluid.settings.domain.box = def.spheres.domain;
+  fluid.settings.domain.periodic = def.spheres.periodic;
+  fluid.settings.walls = def.spheres.walls;
+  fluid.settings.viscosity = 0.1;
+  fluid.settings.sound_speed = closed ? 0.0 : 10.0;
+  for (int k = 0; (k + 0.5) * kDx < depth; ++k)
+    for (int j = 0; j < 10; ++j)
+      for (int i = 0; i < 10; ++i) {
+        const Vec3 x{(i + 0.5) * kDx, (j + 0.5) * kDx, (k + 0.5) * kDx};
+        bool free = true;
+        for (const auto& [c, r] : spheres) {
+          const Vec3 d{x[0] - c[0], x[1] - c[1], x[2] - c[2]};
+          free = free && dot(d, d) >= (r + 0.5 * kDx) * (r + 0.5 * kDx);
+        }
+        if (free) fluid.particles.add(static_cast<std::uint32_t>(fluid.particles.size()), x, {0, 0, 0});
+      }
+  // One clock: the fluid's step (a quarter of h/c) rules; the spheres' is far longer.
+  {
+    models::SphSettings probe = fluid.settings;
+    probe.dt = 1e-3, probe.allow_large_dt = true;
+    def.spheres.dt = 0.25 * models::SphSystem(probe, fluid.particles).critical_time_step();
+  }
+  fluid.settings.dt = def.spheres.dt;
+  def.bodies.dt = def.spheres.dt;
+  def.bodies.gravity = def.spheres.gravity;
+  def.bodies.materials = def.spheres.materials;
+  def.bodies.domain = def.spheres.domain;
+  def.fluid = std::move(fluid);
+  return def;
+}
+
+Vec3 momentum(const World& w) {
+  Vec3 p{0, 0, 0};
+  const Particles& s = w.spheres().particles();
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (int a = 0; a < 3; ++a) p[a] += (a == 0 ? s.vx[i] : a == 1 ? s.vy[i] : s.vz[i]) / s.inv_mass[i];
+  const models::ParticleSet& f = w.fluid()->particles();
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    p[0] += w.fluid()->mass() * f.vx[i], p[1] += w.fluid()->mass() * f.vy[i], p[2] += w.fluid()->mass() * f.vz[i];
+  }
+  return p;
+}
+
+// A sphere shot through water at rest, all axes periodic, no gravity: it slows down, and the
+// momentum it loses is the water's. The two integrators differ (the fluid's symplectic Euler
+// gives it force k over step k + 1, velocity Verlet gives the sphere half of force k before and
+// half after), so the sum changes by exactly (F_N − F_0) dt / 2 over N steps, F the fluid's
+// force on the sphere — to rounding, since each pair's force and reaction are the same terms.
+TEST(FluidSpheres, ASphereShotThroughWaterGivesItItsMomentum) {
+  World world(tank({{{0.05, 0.05, 0.05}, 2 * kDx}}, 1000, false, 10 * kDx, {0.5, 0.2, 0}));
+  const Vec3 before = momentum(world), f0 = world.fluid()->solid_forces()[0];
+  const double v0 = world.spheres().particles().vx[0], dt = world.spheres().settings().dt;
+  world.advance(200);
+  const Vec3 after = momentum(world), fn = world.fluid()->solid_forces()[0];
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR(after[a] - before[a], 0.5 * dt * (fn[a] - f0[a]), 1e-12 * std::abs(before[0])) << "axis " << a;
+  EXPECT_GT(std::abs(f0[0]) * dt, 1e-4 * before[0]);  // (the check above is not void)
+  EXPECT_LT(world.spheres().particles().vx[0], 0.9 * v0);  // drag
+  EXPECT_GT(world.spheres().particles().vx[0], 0.0);
+}
+
+// Two stones sinking in a tank, touching the floor and each other: the same bits on one and two
+// threads, and a world restored from the state at step 150 ends where the one that went through
+// does.
+TEST(FluidSpheres, TheSameBitsOnAnyThreadCountAndAfterARestore) {
+  const auto def = [] {
+    return tank({{{0.03, 0.04, 0.05}, 2 * kDx}, {{0.045, 0.035, 0.1}, 1.5 * kDx}}, 2500, true);
+  };
+  auto run = [&](int threads, World::State* middle) {
+    omp_set_num_threads(threads);
+    World w(def());
+    w.advance(150);
+    if (middle) *middle = w.state();
+    w.advance(150);
+    return w.state();
+  };
+  World::State middle;
+  const World::State one = run(1, &middle), two = run(2, nullptr);
+  omp_set_num_threads(2);
+  World resumed(def());
+  resumed.restore(middle);
+  resumed.advance(150);
+  const World::State again = resumed.state();
+  for (const World::State* st : {&two, &again}) {
+    ASSERT_EQ(st->spheres.particles.size(), one.spheres.particles.size());
+    EXPECT_EQ(st->spheres.particles.z, one.spheres.particles.z);
+    EXPECT_EQ(st->spheres.particles.vz, one.spheres.particles.vz);
+    EXPECT_EQ(st->fluid->particles.x, one.fluid->particles.x);
+    EXPECT_EQ(st->fluid->particles.vz, one.fluid->particles.vz);
+  }
+  // They sank: the water pushed less than their weight.
+  EXPECT_LT(one.spheres.particles.z[0] + one.spheres.particles.z[1], 0.15);
+}
+
+TEST(FluidSpheres, TheFluidMustShareTheSpheresClockAndResolveThem) {
+  WorldDef small = tank({{{0.05, 0.05, 0.05}, 1.2 * kDx}}, 1000, false);
+  try {
+    World w(std::move(small));
+    FAIL() << "a sphere the fluid cannot resolve was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("below 1.5 times the fluid's spacing"), std::string::npos) << e.what();
+  }
+  WorldDef clock = tank({{{0.05, 0.05, 0.05}, 2 * kDx}}, 1000, false);
+  clock.fluid->settings.dt *= 0.5;
+  try {
+    World w(std::move(clock));
+    FAIL() << "a fluid with its own dt was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("one time step"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace cascade

@@ -32,8 +32,9 @@ constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E
 // Mesh checkpoints: version 2 adds the contacts' springs and the energy ledger after the bodies.
 constexpr std::uint32_t kMeshVersion = 2;
 // A World (spheres and mesh bodies): named sections "spheres", "bodies", "sphere-body", from
-// version 2 "flow", from version 3 "energy" (and the spheres' section as sphere version 4).
-constexpr std::uint32_t kWorldVersion = 3;
+// version 2 "flow", from version 3 "energy" (and the spheres' section as sphere version 4), from
+// version 4 whether a fluid follows, then its section "fluid" (its state and the solids).
+constexpr std::uint32_t kWorldVersion = 4;
 constexpr char kWorldMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'W', 'R', 'L', 'D'};
 
 /// Every array of the bodies, in checkpoint order (B: RigidBodies or const RigidBodies).
@@ -191,6 +192,8 @@ constexpr SectionName kBodiesSection = {'b', 'o', 'd', 'i', 'e', 's', 0, 0, 0, 0
 constexpr SectionName kContactsSection = {'s', 'p', 'h', 'e', 'r', 'e', '-', 'b', 'o', 'd', 'y', 0};
 constexpr SectionName kFlowSection = {'f', 'l', 'o', 'w', 0, 0, 0, 0, 0, 0, 0, 0};
 constexpr SectionName kEnergySection = {'e', 'n', 'e', 'r', 'g', 'y', 0, 0, 0, 0, 0, 0};
+constexpr SectionName kFluidSection = {'f', 'l', 'u', 'i', 'd', 0, 0, 0, 0, 0, 0, 0};
+constexpr std::size_t kSolidDoubles = 13;  // centre, velocity, spin, acceleration, radius
 
 }  // namespace
 
@@ -387,6 +390,16 @@ std::string write_world_checkpoint(const std::string& dir, const World::State& s
     w.value(st.coupling_dissipated);
     w.array(st.wall_work);
     w.array(st.wall_power);
+    w.value<std::uint8_t>(st.fluid ? 1 : 0);
+    if (!st.fluid) return;
+    put_section(w, kFluidSection);
+    put_model_state(w, *st.fluid);
+    std::vector<double> solids;
+    for (const models::SphSolid& b : st.solids) {
+      for (const Vec3* v : {&b.centre, &b.velocity, &b.spin, &b.acceleration}) solids.insert(solids.end(), v->begin(), v->end());
+      solids.push_back(b.radius);
+    }
+    w.array(solids);
   }, kWorldVersion);
 }
 
@@ -424,6 +437,25 @@ World::State read_world_checkpoint(const std::string& path, const World& world, 
       st.coupling_dissipated = r.value<double>();
       r.array(st.wall_work);
       r.array(st.wall_power);
+    }
+    const bool fluid = version >= 4 && r.value<std::uint8_t>() != 0;
+    if (fluid != (world.fluid() != nullptr))
+      throw Error(path + (fluid ? ": the checkpoint holds a fluid, this scene has none"
+                                : ": this scene has a fluid, the checkpoint (written without one) none"));
+    if (fluid) {
+      expect_section(r, kFluidSection, path);
+      st.fluid = get_model_state(r, world.fluid()->particles().size(), path);
+      std::vector<double> solids;
+      r.array(solids);
+      if (solids.size() % kSolidDoubles != 0) throw Error(path + ": damaged checkpoint (the fluid's solids)");
+      st.solids.resize(solids.size() / kSolidDoubles);
+      for (std::size_t k = 0; k < st.solids.size(); ++k) {
+        const double* v = solids.data() + kSolidDoubles * k;
+        models::SphSolid& b = st.solids[k];
+        for (int a = 0; a < 3; ++a)
+          b.centre[a] = v[a], b.velocity[a] = v[3 + a], b.spin[a] = v[6 + a], b.acceleration[a] = v[9 + a];
+        b.radius = v[12];
+      }
     }
     return st;
   }, kWorldVersion, 1);

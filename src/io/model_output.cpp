@@ -58,8 +58,8 @@ constexpr char kSpringMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'S', 
 
 }  // namespace
 
-std::string write_model_vtp(const std::string& dir, const models::SphSystem& sys) {
-  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(), 0.5 * sys.settings().spacing,
+std::string write_model_vtp(const std::string& dir, const models::SphSystem& sys, const char* prefix) {
+  return write_points_vtp(dir, frame_name(sys.step_count(), prefix), sys.particles(), 0.5 * sys.settings().spacing,
                           {{"density", sys.density()}, {"pressure", sys.pressure()}});
 }
 
@@ -153,29 +153,41 @@ void ModelStatsCsv::row(std::uint64_t step, double time, std::span<const double>
   out_.flush();
 }
 
+namespace io_detail {
+
+void put_model_state(Writer& w, const models::ModelState& st) {
+  w.value(st.step);
+  w.value(st.time);
+  const models::ParticleSet& p = st.particles;
+  for (const auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az}) w.array(*a);
+  w.array(p.id);
+  for (const auto* a : {&st.x0, &st.y0, &st.z0}) w.array(*a);
+}
+
+models::ModelState get_model_state(Reader& r, std::size_t particles, const std::string& path) {
+  models::ModelState st;
+  st.step = r.value<std::uint64_t>();
+  st.time = r.value<double>();
+  models::ParticleSet& p = st.particles;
+  for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az}) r.array(*a, particles);
+  r.array(p.id, particles);
+  for (auto* a : {&st.x0, &st.y0, &st.z0}) r.array(*a, particles);
+  for (std::uint32_t id : p.id)
+    if (id >= particles) throw Error(path + ": corrupt checkpoint (a particle id is out of range)");
+  return st;
+}
+
+}  // namespace io_detail
+
 std::string write_model_checkpoint(const std::string& dir, const models::ModelState& st, bool sph) {
   return write_checkpoint_file(dir, st.step, sph ? kSphMagic : kSpringMagic, [&](Writer& w) {
-    w.value(st.step);
-    w.value(st.time);
-    const models::ParticleSet& p = st.particles;
-    for (const auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az}) w.array(*a);
-    w.array(p.id);
-    for (const auto* a : {&st.x0, &st.y0, &st.z0}) w.array(*a);
+    put_model_state(w, st);
   });
 }
 
 models::ModelState read_model_checkpoint(const std::string& path, std::size_t particles, bool sph) {
   return read_checkpoint_file(path, sph ? kSphMagic : kSpringMagic, [&](Reader& r) {
-    models::ModelState st;
-    st.step = r.value<std::uint64_t>();
-    st.time = r.value<double>();
-    models::ParticleSet& p = st.particles;
-    for (auto* a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az}) r.array(*a, particles);
-    r.array(p.id, particles);
-    for (auto* a : {&st.x0, &st.y0, &st.z0}) r.array(*a, particles);
-    for (std::uint32_t id : p.id)
-      if (id >= particles) throw Error(path + ": corrupt checkpoint (a particle id is out of range)");
-    return st;
+    return get_model_state(r, particles, path);
   });
 }
 

@@ -3,6 +3,8 @@
 #include <cctype>
 #include <cmath>
 #include <numbers>
+#include <functional>
+#include <map>
 #include <string>
 
 #include <filesystem>
@@ -95,8 +97,43 @@ RenderSettings parse_render(const toml::table& root, std::string_view file) {
 
 namespace {
 
+// The SPH fluid's keys: [model] of an SPH scene (with `kind`), [sph] of a sphere scene with a
+// fluid (docs/world.md).
+void sph_keys(const Section& m, models::SphSettings& ss, bool with_kind) {
+  if (with_kind)
+    m.check_unknown({"kind", "spacing", "rest_density", "kernel_width", "sound_speed", "viscosity", "gravity_ramp", "solver",
+                     "max_density_tolerance", "relaxation", "density_tolerance", "max_iterations"});
+  else
+    m.check_unknown({"spacing", "rest_density", "kernel_width", "sound_speed", "viscosity", "gravity_ramp", "solver",
+                     "max_density_tolerance", "relaxation", "density_tolerance", "max_iterations"});
+  ss.spacing = m.positive("spacing");
+  if (m.has("rest_density")) ss.rest_density = m.positive("rest_density");
+  if (m.has("kernel_width")) ss.kernel_width = m.positive("kernel_width");
+  if (m.has("sound_speed")) ss.sound_speed = m.positive("sound_speed");
+  if (const auto v = m.number("viscosity")) {
+    if (*v < 0) m.fail(m.node("viscosity"), "viscosity must be >= 0");
+    ss.viscosity = *v;
+  }
+  if (const auto v = m.number("gravity_ramp")) {
+    if (*v < 0) m.fail(m.node("gravity_ramp"), "gravity_ramp must be >= 0");
+    ss.gravity_ramp = *v;
+  }
+  const std::string solver = m.text("solver").value_or("wcsph");
+  if (solver == "iisph") ss.solver = models::SphSettings::Solver::kIisph;
+  else if (solver != "wcsph")
+    m.fail(m.node("solver"), "solver must be \"wcsph\" (weakly compressible) or \"iisph\" (implicit incompressible), got \"" + solver + "\"");
+  if (const auto r = m.number("relaxation")) {
+    if (!(*r > 0 && *r <= 1)) m.fail(m.node("relaxation"), "relaxation must lie in (0, 1]");
+    ss.relaxation = *r;
+  }
+  if (m.has("density_tolerance")) ss.density_tolerance = m.positive("density_tolerance");
+  if (m.has("max_density_tolerance")) ss.max_density_tolerance = m.positive("max_density_tolerance");
+  if (const auto c = m.count("max_iterations")) {
+    if (*c < 1 || *c > 100000) m.fail(m.node("max_iterations"), "max_iterations must lie in 1 .. 100000");
+    ss.max_iterations = static_cast<int>(*c);
+  }
+}
 
-// A block [min, max] filled with a cubic lattice of spacing dx (points at min + (k + ½) dx).
 struct Block {
   Vec3 min, max, velocity, spin;
   std::size_t line;
@@ -114,6 +151,71 @@ Block parse_block(const Section& s, bool spin) {
 }  // namespace
 
 namespace {
+
+// Lattice blocks ([[fluid]], [[soft_bodies]]): each [min, max] filled with a cubic lattice of
+// spacing dx (points at min + (k + ½) dx), checked against the domain, the walls and the blocks
+// before it; soft bodies get springs to their lattice neighbours.
+struct LatticeBlocks {
+  std::string_view file;
+  double dx;
+  const Box& box;
+  const std::vector<Wall>& walls;
+  models::ParticleSet& p;
+  std::vector<models::Bond>* bonds;
+  std::vector<Block> blocks;
+  /// Lattice points it returns true for are left out (the spheres' places in a fluid).
+  std::function<bool(const Vec3&)> taken = {};
+  void fill(const Block& b, bool bonded) {
+    for (const Block& other : blocks) {
+      bool overlap = true;
+      for (int a = 0; a < 3; ++a) overlap = overlap && b.min[a] < other.max[a] && other.min[a] < b.max[a];
+      if (overlap)
+        throw input_error(file, b.line, b.what + ": the block overlaps the block at line " + std::to_string(other.line));
+    }
+    long count[3];
+    for (int a = 0; a < 3; ++a) count[a] = static_cast<long>(std::floor((b.max[a] - b.min[a]) / dx + 1e-9));
+    if (count[0] < 1 || count[1] < 1 || count[2] < 1)
+      throw input_error(file, b.line, b.what + ": the block is thinner than one particle spacing (" + std::to_string(dx) + " m)");
+    if (double(count[0]) * double(count[1]) * double(count[2]) + double(p.size()) > 2e9)
+      throw input_error(file, b.line, b.what + ": more than 2e9 particles");
+    const Vec3 centre{0.5 * (b.min[0] + b.max[0]), 0.5 * (b.min[1] + b.max[1]), 0.5 * (b.min[2] + b.max[2])};
+    const std::size_t first = p.size();
+    for (long k = 0; k < count[2]; ++k)
+      for (long j = 0; j < count[1]; ++j)
+        for (long i = 0; i < count[0]; ++i) {
+          const Vec3 x{b.min[0] + (double(i) + 0.5) * dx, b.min[1] + (double(j) + 0.5) * dx, b.min[2] + (double(k) + 0.5) * dx};
+          for (int a = 0; a < 3; ++a)
+            if (!(x[a] >= box.min[a] && x[a] <= box.max[a]))
+              throw input_error(file, b.line, b.what + ": the block reaches outside the domain");
+          for (const Wall& w : walls)
+            if (dot({x[0] - w.point[0], x[1] - w.point[1], x[2] - w.point[2]}, w.normal) < 0)
+              throw input_error(file, b.line, b.what + ": the block reaches behind the " + w.label);
+          if (taken && taken(x)) continue;
+          const Vec3 r{x[0] - centre[0], x[1] - centre[1], x[2] - centre[2]};
+          const Vec3 v{b.velocity[0] + b.spin[1] * r[2] - b.spin[2] * r[1], b.velocity[1] + b.spin[2] * r[0] - b.spin[0] * r[2],
+                       b.velocity[2] + b.spin[0] * r[1] - b.spin[1] * r[0]};
+          p.add(static_cast<std::uint32_t>(p.size()), x, v);
+        }
+    if (bonded) {
+      // Springs to the lattice neighbours along faces, edges and body diagonals: a cube that
+      // resists shear as well as stretch.
+      auto index = [&](long i, long j, long k) { return static_cast<std::uint32_t>(first + std::size_t(i + count[0] * (j + count[1] * k))); };
+      for (long k = 0; k < count[2]; ++k)
+        for (long j = 0; j < count[1]; ++j)
+          for (long i = 0; i < count[0]; ++i)
+            for (long c = 0; c <= 1; ++c)
+              for (long bb = -1; bb <= 1; ++bb)
+                for (long a = -1; a <= 1; ++a) {
+                  // Each neighbour once: the 13 offsets that come after (0, 0, 0) in lexicographic order.
+                  if (c == 0 && (bb < 0 || (bb == 0 && a <= 0))) continue;
+                  const long ii = i + a, jj = j + bb, kk = k + c;
+                  if (ii < 0 || jj < 0 || ii >= count[0] || jj >= count[1] || kk >= count[2]) continue;
+                  bonds->push_back({index(i, j, k), index(ii, jj, kk), dx * std::sqrt(double(a * a + bb * bb + c * c))});
+                }
+    }
+    blocks.push_back(b);
+  }
+};
 
 
 void parse_output(const toml::table& root, Scene& scene) {
@@ -374,34 +476,7 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
   models::SphSettings& ss = scene.model.sph;
   models::SpringMassSettings& sm = scene.model.spring_mass;
   if (sph) {
-    m.check_unknown({"kind", "spacing", "rest_density", "kernel_width", "sound_speed", "viscosity", "gravity_ramp", "solver", "max_density_tolerance",
-                     "relaxation", "density_tolerance", "max_iterations"});
-    ss.spacing = m.positive("spacing");
-    if (m.has("rest_density")) ss.rest_density = m.positive("rest_density");
-    if (m.has("kernel_width")) ss.kernel_width = m.positive("kernel_width");
-    if (m.has("sound_speed")) ss.sound_speed = m.positive("sound_speed");
-    if (const auto v = m.number("viscosity")) {
-      if (*v < 0) m.fail(m.node("viscosity"), "viscosity must be >= 0");
-      ss.viscosity = *v;
-    }
-    if (const auto v = m.number("gravity_ramp")) {
-      if (*v < 0) m.fail(m.node("gravity_ramp"), "gravity_ramp must be >= 0");
-      ss.gravity_ramp = *v;
-    }
-    const std::string solver = m.text("solver").value_or("wcsph");
-    if (solver == "iisph") ss.solver = models::SphSettings::Solver::kIisph;
-    else if (solver != "wcsph")
-      m.fail(m.node("solver"), "solver must be \"wcsph\" (weakly compressible) or \"iisph\" (implicit incompressible), got \"" + solver + "\"");
-    if (const auto r = m.number("relaxation")) {
-      if (!(*r > 0 && *r <= 1)) m.fail(m.node("relaxation"), "relaxation must lie in (0, 1]");
-      ss.relaxation = *r;
-    }
-    if (m.has("density_tolerance")) ss.density_tolerance = m.positive("density_tolerance");
-    if (m.has("max_density_tolerance")) ss.max_density_tolerance = m.positive("max_density_tolerance");
-    if (const auto c = m.count("max_iterations")) {
-      if (*c < 1 || *c > 100000) m.fail(m.node("max_iterations"), "max_iterations must lie in 1 .. 100000");
-      ss.max_iterations = static_cast<int>(*c);
-    }
+    sph_keys(m, ss, true);
   } else {
     m.check_unknown({"kind", "radius", "density", "spring", "damping", "shear", "attraction", "bond_stiffness",
                      "bond_damping"});
@@ -463,57 +538,9 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
 
   // [[fluid]] and [[soft_bodies]]: lattice blocks.
   const double dx = sph ? ss.spacing : 2.0 * sm.radius;
-  std::vector<Block> blocks;
   models::ParticleSet& p = scene.model.particles;
-  auto fill = [&](const Block& b, bool bonded) {
-    for (const Block& other : blocks) {
-      bool overlap = true;
-      for (int a = 0; a < 3; ++a) overlap = overlap && b.min[a] < other.max[a] && other.min[a] < b.max[a];
-      if (overlap)
-        throw input_error(file, b.line, b.what + ": the block overlaps the block at line " + std::to_string(other.line));
-    }
-    long count[3];
-    for (int a = 0; a < 3; ++a) count[a] = static_cast<long>(std::floor((b.max[a] - b.min[a]) / dx + 1e-9));
-    if (count[0] < 1 || count[1] < 1 || count[2] < 1)
-      throw input_error(file, b.line, b.what + ": the block is thinner than one particle spacing (" + std::to_string(dx) + " m)");
-    if (double(count[0]) * double(count[1]) * double(count[2]) + double(p.size()) > 2e9)
-      throw input_error(file, b.line, b.what + ": more than 2e9 particles");
-    const Vec3 centre{0.5 * (b.min[0] + b.max[0]), 0.5 * (b.min[1] + b.max[1]), 0.5 * (b.min[2] + b.max[2])};
-    const std::size_t first = p.size();
-    for (long k = 0; k < count[2]; ++k)
-      for (long j = 0; j < count[1]; ++j)
-        for (long i = 0; i < count[0]; ++i) {
-          const Vec3 x{b.min[0] + (double(i) + 0.5) * dx, b.min[1] + (double(j) + 0.5) * dx, b.min[2] + (double(k) + 0.5) * dx};
-          for (int a = 0; a < 3; ++a)
-            if (!(x[a] >= domain.box.min[a] && x[a] <= domain.box.max[a]))
-              throw input_error(file, b.line, b.what + ": the block reaches outside the domain");
-          for (const Wall& w : walls)
-            if (dot({x[0] - w.point[0], x[1] - w.point[1], x[2] - w.point[2]}, w.normal) < 0)
-              throw input_error(file, b.line, b.what + ": the block reaches behind the " + w.label);
-          const Vec3 r{x[0] - centre[0], x[1] - centre[1], x[2] - centre[2]};
-          const Vec3 v{b.velocity[0] + b.spin[1] * r[2] - b.spin[2] * r[1], b.velocity[1] + b.spin[2] * r[0] - b.spin[0] * r[2],
-                       b.velocity[2] + b.spin[0] * r[1] - b.spin[1] * r[0]};
-          p.add(static_cast<std::uint32_t>(p.size()), x, v);
-        }
-    if (bonded) {
-      // Springs to the lattice neighbours along faces, edges and body diagonals: a cube that
-      // resists shear as well as stretch.
-      auto index = [&](long i, long j, long k) { return static_cast<std::uint32_t>(first + std::size_t(i + count[0] * (j + count[1] * k))); };
-      for (long k = 0; k < count[2]; ++k)
-        for (long j = 0; j < count[1]; ++j)
-          for (long i = 0; i < count[0]; ++i)
-            for (long c = 0; c <= 1; ++c)
-              for (long bb = -1; bb <= 1; ++bb)
-                for (long a = -1; a <= 1; ++a) {
-                  // Each neighbour once: the 13 offsets that come after (0, 0, 0) in lexicographic order.
-                  if (c == 0 && (bb < 0 || (bb == 0 && a <= 0))) continue;
-                  const long ii = i + a, jj = j + bb, kk = k + c;
-                  if (ii < 0 || jj < 0 || ii >= count[0] || jj >= count[1] || kk >= count[2]) continue;
-                  scene.model.bonds.push_back({index(i, j, k), index(ii, jj, kk), dx * std::sqrt(double(a * a + bb * bb + c * c))});
-                }
-    }
-    blocks.push_back(b);
-  };
+  LatticeBlocks lattice{file, dx, domain.box, walls, p, &scene.model.bonds, {}, {}};
+  auto fill = [&](const Block& b, bool bonded) { lattice.fill(b, bonded); };
   for (const toml::table* t : tables(root, "fluid", file)) {
     Section f(*t, "[[fluid]]", file);
     f.check_unknown({"min", "max", "velocity"});
@@ -535,6 +562,60 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
   } else {
     sm.dt = dt, sm.gravity = gravity, sm.domain = domain, sm.walls = walls, sm.allow_large_dt = force_dt;
   }
+}
+
+// A fluid in a sphere scene (docs/world.md, "Spheres in a fluid"): [sph] holds the SPH keys of
+// an SPH scene's [model], [[fluid]] its lattice blocks, which leave out the spheres' places
+// (lattice points closer than r + spacing / 2 to a sphere's centre). dt, gravity, the domain
+// and the plane walls are the spheres'.
+void parse_fluid_group(const toml::table& root, Scene& scene) {
+  const std::string_view file = scene.source;
+  const toml::table* keys = table(root, "sph", file);
+  const bool blocks = root.contains("fluid");
+  if (!keys && !blocks) return;
+  if (!keys) throw input_error(file, line_of(*root.get("fluid")), "[[fluid]] blocks need an [sph] table (spacing, ...)");
+  if (!blocks) throw input_error(file, line_of(*keys), "[sph]: no fluid: add [[fluid]] blocks");
+  FluidDef fluid;
+  models::SphSettings& ss = fluid.settings;
+  sph_keys(Section(*keys, "[sph]", file), ss, false);
+  const DemSettings& st = scene.settings;
+  ss.dt = st.dt, ss.gravity = st.gravity, ss.walls = st.walls, ss.allow_large_dt = st.allow_large_dt;
+  ss.domain.box = st.domain, ss.domain.periodic = st.periodic, ss.domain.max_speed = st.max_speed;
+  // The spheres binned by cells of the largest reach, for the places the lattice leaves out.
+  const Particles& spheres = scene.particles;
+  double reach = 0;
+  for (std::size_t i = 0; i < spheres.size(); ++i) reach = std::max(reach, spheres.radius[i] + 0.5 * ss.spacing);
+  const double cell = std::max(reach, ss.spacing);
+  auto key = [&](const Vec3& x) {
+    std::array<std::int64_t, 3> c{};
+    for (int a = 0; a < 3; ++a) c[a] = static_cast<std::int64_t>(std::floor((x[a] - st.domain.min[a]) / cell));
+    return c;
+  };
+  std::map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>> bins;
+  for (std::uint32_t i = 0; i < spheres.size(); ++i) bins[key({spheres.x[i], spheres.y[i], spheres.z[i]})].push_back(i);
+  const auto taken = [&](const Vec3& x) {
+    const auto c = key(x);
+    for (std::int64_t dz = -1; dz <= 1; ++dz)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dx = -1; dx <= 1; ++dx) {
+          const auto at = bins.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          if (at == bins.end()) continue;
+          for (std::uint32_t i : at->second) {
+            const double r = spheres.radius[i] + 0.5 * ss.spacing;
+            const Vec3 d{x[0] - spheres.x[i], x[1] - spheres.y[i], x[2] - spheres.z[i]};
+            if (dot(d, d) < r * r) return true;
+          }
+        }
+    return false;
+  };
+  LatticeBlocks lattice{file, ss.spacing, st.domain, ss.walls, fluid.particles, nullptr, {}, taken};
+  for (const toml::table* t : tables(root, "fluid", file)) {
+    Section f(*t, "[[fluid]]", file);
+    f.check_unknown({"min", "max", "velocity"});
+    lattice.fill(parse_block(f, false), false);
+  }
+  if (fluid.particles.size() == 0) throw input_error(file, line_of(*root.get("fluid")), "[[fluid]]: the blocks hold no fluid particle");
+  scene.fluid = std::move(fluid);
 }
 
 }  // namespace cascade::scene_detail

@@ -17,6 +17,7 @@
 
 #include "cascade/core/atomic_file.hpp"
 #include "cascade/core/error.hpp"
+#include "cascade/models/particle_set.hpp"
 
 namespace cascade::io_detail {
 
@@ -225,5 +226,10 @@ auto read_checkpoint_file(const std::string& path, const char (&magic)[12], Body
   if (std::memcmp(got, magic, sizeof got) != 0) throw Error(path + ": corrupt checkpoint (bad trailer)");
   return result;
 }
+
+/// A particle model's state (the SPH and spring-mass checkpoints, a world's fluid section):
+/// step, time, the particles' arrays and the positions of the last list build; model_output.cpp.
+void put_model_state(Writer& w, const models::ModelState& st);
+[[nodiscard]] models::ModelState get_model_state(Reader& r, std::size_t particles, const std::string& path);
 
 }  // namespace cascade::io_detail

@@ -210,6 +210,20 @@ void parse_output(const toml::table& root, std::string_view file, Scene& scene) 
 
 }
 
+// What the mesh bodies share with the spheres in a world: the clock, gravity, materials, walls.
+void share_settings(const DemSettings& st, MeshSettings& ms) {
+    ms.dt = st.dt;
+    ms.gravity = st.gravity;
+    ms.materials = st.materials;
+    ms.walls = st.walls;
+    ms.domain = st.domain;
+    ms.normal_stiffness = st.linear.normal;
+    ms.characteristic_speed = st.linear.characteristic_speed;
+    ms.tangential_ratio = st.linear.tangential_ratio;
+    ms.allow_large_dt = st.allow_large_dt;
+    ms.max_speed = st.max_speed;
+}
+
 // The groups: mesh particles (every particle has a shape: rigid bodies), spheres, or both (or
 // spheres with mesh walls): a world of both groups coupled by sphere–body contacts
 // (docs/world.md); keys the scene's groups would not use are refused by name.
@@ -255,16 +269,7 @@ void assemble_groups(const toml::table& root, std::string_view file, const Parti
     if (st.periodic[0] || st.periodic[1] || st.periodic[2])
       throw input_error(file, 1, std::string("[domain]: periodic boundaries are not available for ") +
                                      (world ? "scenes with mesh bodies or mesh walls" : "mesh particles"));
-    ms.dt = st.dt;
-    ms.gravity = st.gravity;
-    ms.materials = st.materials;
-    ms.walls = st.walls;
-    ms.domain = st.domain;
-    ms.normal_stiffness = st.linear.normal;
-    ms.characteristic_speed = st.linear.characteristic_speed;
-    ms.tangential_ratio = st.linear.tangential_ratio;
-    ms.allow_large_dt = st.allow_large_dt;
-    ms.max_speed = st.max_speed;
+    share_settings(st, ms);
     RigidBodies& bodies = scene.mesh.bodies;
     Particles spheres;
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -301,6 +306,27 @@ void assemble_groups(const toml::table& root, std::string_view file, const Parti
   }
 }
 
+// What a world with a fluid cannot do yet, refused by name rather than run wrong.
+void check_fluid_world(const toml::table& root, std::string_view file, Scene& scene) {
+  const auto refuse = [&](const char* name, const std::string& why) {
+    if (const toml::node* n = root.get(name)) throw input_error(file, line_of(*n), why);
+  };
+  refuse("shapes", "[[shapes]]: mesh particles do not meet the fluid yet (a fluid takes spheres and plane or box walls)");
+  for (const toml::table* t : tables(root, "walls", file))
+    if (const auto type = (*t)["type"].value<std::string>(); type && *type == "mesh")
+      throw input_error(file, line_of(*t), "[[walls]]: a mesh wall does not hold the fluid yet (it sees plane and box walls)");
+  refuse("insert", "[[insert]]: spheres cannot enter a fluid during a run yet");
+  refuse("remove", "[[remove]]: spheres cannot leave a fluid during a run yet");
+  for (const EventDef& e : scene.events)
+    if (e.action == EventDef::Action::kRemoveWall || e.action == EventDef::Action::kAddWall)
+      throw input_error(file, e.line, "[[events]]: the fluid's walls cannot be taken out or put back yet");
+  if (scene.particles.size() == 0)
+    throw input_error(file, 1, "[sph] with no spheres: for water alone write [model] kind = \"sph\" (docs/models.md)");
+  if (scene.fluid->settings.solver == models::SphSettings::Solver::kIisph)
+    throw input_error(file, line_of(*root.get("sph")), "[sph]: solver = \"iisph\" does not take spheres yet: use \"wcsph\"");
+  share_settings(scene.settings, scene.mesh.settings);
+}
+
 }  // namespace
 
 Scene parse_scene(std::string_view text, std::string_view name, const std::string& base_dir, const ShareOf& share) {
@@ -334,7 +360,8 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   {
     Section top(root, "scene", file);
     top.check_unknown({"simulation", "domain", "materials", "shapes", "particles", "generate", "walls", "output",
-                       "model", "broadphase", "parallel", "probes", "render", "insert", "remove", "events"});
+                       "model", "broadphase", "parallel", "probes", "render", "insert", "remove", "events", "sph",
+                       "fluid"});
   }
   scene.probes = parse_probes(root, file);
   scene.render = parse_render(root, file);
@@ -349,7 +376,9 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   parse_output(root, file, scene);
   parse_flow(root, file, base_dir, scene);
   assemble_groups(root, file, placed, mesh_walls, scene);
+  parse_fluid_group(root, scene);
   parse_events(root, file, scene);
+  if (scene.fluid) check_fluid_world(root, file, scene);
   return scene;
 }
 

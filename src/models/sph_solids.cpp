@@ -157,6 +157,38 @@ void SphSystem::list_solids() {
   std::copy(fs_begin_.begin(), fs_begin_.begin() + static_cast<std::ptrdiff_t>(n), fs_cursor_.begin());
   for (std::uint32_t q = 0; q < ns; ++q)
     for (std::uint32_t k = sf_begin_[q]; k < sf_begin_[q + 1]; ++k) fs_index_[fs_cursor_[sf_index_[k]]++] = q;
+  // The walls' samples (fixed, in their grid's slot order) and the other solids' within h.
+  solids_grid_.build(sb_.x, sb_.y, sb_.z, model_grid_spec(kernel_.h, s_.domain));
+  const std::span<const std::uint32_t> sample_of = solids_grid_.sorted_order();
+  const double h = kernel_.h;
+  const auto list = [&](AlignedVector<std::uint32_t>& begin, AlignedVector<std::uint32_t>& index, auto&& each) {
+    resize_with_slack(begin, ns + 1);
+    begin[0] = 0;
+    parallel_for(ns, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t q = b; q < e; ++q) {
+        std::uint32_t c = 0;
+        each(q, [&](std::uint32_t) { ++c; });
+        begin[q + 1] = c;
+      }
+    }, 256);
+    for (std::size_t q = 0; q < ns; ++q) begin[q + 1] += begin[q];
+    resize_with_slack(index, begin[ns] + VerletList::kPadding);
+    parallel_for(ns, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t q = b; q < e; ++q) {
+        std::uint32_t at = begin[q];
+        each(q, [&](std::uint32_t j) { index[at++] = j; });
+      }
+    }, 256);
+  };
+  list(sw_begin_, sw_index_, [&](std::size_t q, auto&& add) {
+    if (b_.size() > 0) boundary_grid_.for_each_near(sb_.x[q], sb_.y[q], sb_.z[q], h, [&](const PairGeometry& g) { add(g.j); });
+  });
+  list(ss_begin_, ss_index_, [&](std::size_t q, auto&& add) {
+    solids_grid_.for_each_near(sb_.x[q], sb_.y[q], sb_.z[q], h, [&](const PairGeometry& g) {
+      const std::uint32_t j = sample_of[g.j];
+      if (sb_.id[j] != sb_.id[q]) add(j);
+    });
+  });
 }
 
 void SphSystem::solid_pressures(const double* p, const Vec3& gv) {
@@ -202,6 +234,24 @@ void SphSystem::sum_solid_forces() {
         const Vec f = simd::select(mask, (pq + pj + visc) * (t * t * t), Vec(0.0));
         sx = sx + f * dx, sy = sy + f * dy, sz = sz + f * dz;
       }
+      // Where no fluid fits between this solid and a wall or another solid, they push on each
+      // other with their pressures (the pressure term alone: friction is the contact law's).
+      const auto boundary = [&](const double* bx, const double* by, const double* bz, const double* b_p_rho2,
+                                const std::uint32_t* jb, std::uint32_t nb) {
+        for (std::uint32_t k = 0; k < nb; k += kLanes) {
+          auto mask = simd::first_lanes<Vec>(nb - k);
+          const Vec dx = sep(bx, jb + k, mask, xq, 0), dy = sep(by, jb + k, mask, yq, 1), dz = sep(bz, jb + k, mask, zq, 2);
+          const Vec r2 = dx * dx + dy * dy + dz * dz;
+          mask = mask & (r2 < Vec(h2));
+          const Vec t = Vec(1.0) - simd::vsqrt(r2) * Vec(inv_h);
+          const Vec f = simd::select(mask, (pq + simd::gather(b_p_rho2, jb + k, mask)) * (t * t * t), Vec(0.0));
+          sx = sx + f * dx, sy = sy + f * dy, sz = sz + f * dz;
+        }
+      };
+      boundary(b_.x.data(), b_.y.data(), b_.z.data(), b_p_over_rho2_.data(), sw_index_.data() + sw_begin_[q],
+               sw_begin_[q + 1] - sw_begin_[q]);
+      boundary(sb_.x.data(), sb_.y.data(), sb_.z.data(), sb_p_over_rho2_.data(), ss_index_.data() + ss_begin_[q],
+               ss_begin_[q + 1] - ss_begin_[q]);
       sb_fx_[q] = scale * simd::reduce_add(sx);
       sb_fy_[q] = scale * simd::reduce_add(sy);
       sb_fz_[q] = scale * simd::reduce_add(sz);

@@ -1,5 +1,6 @@
-// The run of spheres with mesh bodies (or mesh walls): a World. Frames: particles_NNNNNN.vtp
-// (spheres, particles.pvd) and bodies_NNNNNN.vtp (bodies.pvd); stats.csv sums both groups.
+// The run of spheres with mesh bodies (or mesh walls), or spheres in a fluid: a World. Frames:
+// particles_NNNNNN.vtp (spheres, particles.pvd), bodies_NNNNNN.vtp (bodies.pvd) and
+// fluid_NNNNNN.vtp (the fluid, fluid.pvd); stats.csv sums the groups.
 #include <cstdio>
 #include <memory>
 
@@ -7,6 +8,8 @@
 #include "cascade/io/coarse_grain.hpp"
 #include "cascade/io/contact_output.hpp"
 #include "cascade/io/dem_output.hpp"
+#include "cascade/io/model_output.hpp"
+#include "cascade/world/world.hpp"
 #include "kinds.hpp"
 #include "run_hooks.hpp"
 #include "run_support.hpp"
@@ -19,14 +22,15 @@ class WorldRun final : public LoopedRun<World> {
  public:
   WorldRun(Scene scene, const RunOptions& o)
       : LoopedRun(std::move(scene)),
-        n_(scene_.particles.size() + scene_.mesh.bodies.size()),
+        n_(scene_.particles.size() + scene_.mesh.bodies.size() + (scene_.fluid ? scene_.fluid->particles.size() : 0)),
         flow_(scene_, n_),
         events_(scene_),
         planes_(scene_) {
     const std::size_t spheres_at_start = scene_.particles.size();
     world_ = built(scene_, [&] {
       return std::make_unique<World>(WorldDef{scene_.settings, std::move(scene_.particles), scene_.mesh.settings,
-                                              std::move(scene_.mesh.shapes), std::move(scene_.mesh.bodies)});
+                                              std::move(scene_.mesh.shapes), std::move(scene_.mesh.bodies),
+                                              std::move(scene_.fluid)});
     });
     World& world = *world_;
     const std::string& dir = scene_.output.dir;
@@ -41,7 +45,9 @@ class WorldRun final : public LoopedRun<World> {
     write_walls_vtp(dir, scene_.settings);
     spheres_.emplace(dir), bodies_.emplace(dir, "bodies.pvd"), contacts_.emplace(dir, "contacts.pvd"),
         fields_.emplace(dir, "fields.pvd");
+    if (world.fluid()) fluid_.emplace(dir, "fluid.pvd");
     if (resuming(o)) continue_outputs(dir, world.step_count(), {&*spheres_, &*bodies_, &*contacts_, &*fields_});
+    if (resuming(o) && fluid_) fluid_->continue_from(world.step_count());
     loads_.emplace(scene_.mesh, world.bodies(), models::probe_columns(scene_.probes), scene_.output.energy ? &world : nullptr);
     extra_.names = loads_->columns();
     for (const std::string& c : planes_.columns()) extra_.names.push_back(c);
@@ -52,7 +58,8 @@ class WorldRun final : public LoopedRun<World> {
         world, [this](const Particles& added) { world_->add_spheres(added); },
         [this](std::span<const std::uint32_t> ids) { world_->remove_spheres(ids); }));
     loop_.emplace(
-        world, scene_, resuming(o), n_, scene_.settings.dt, "particles (spheres and mesh bodies)",
+        world, scene_, resuming(o), n_, scene_.settings.dt,
+        world.fluid() ? "particles (spheres and fluid)" : "particles (spheres and mesh bodies)",
         [this](bool files) { frame(files); },
         [this](const World::State& st) {
           return write_world_checkpoint(scene_.output.dir, st, *world_, flow_.state_for(st.spheres.step));
@@ -114,7 +121,9 @@ class WorldRun final : public LoopedRun<World> {
     } else {
       spheres_->add(world.time(), write_particles_vtp(dir, state));
     }
-    if (files) bodies_->add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
+    if (files && world.bodies().bodies().size() > 0)
+      bodies_->add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
+    if (files && fluid_) fluid_->add(world.time(), write_model_vtp(dir, *world.fluid(), "fluid"));
     stats_->write(world.stats(), world.step_count(), world.time(),
                   extra_.with((*loads_)(world.bodies(), probes_(probe_input(state.particles, state.gravity))), planes_,
                               records, flow_.flow()));
@@ -126,7 +135,7 @@ class WorldRun final : public LoopedRun<World> {
   FlowRun flow_;
   EventRun events_;
   const PlaneLoads planes_;
-  std::optional<PvdSeries> spheres_, bodies_, contacts_, fields_;
+  std::optional<PvdSeries> spheres_, bodies_, contacts_, fields_, fluid_;
   std::optional<WallLoads> loads_;
   ExtraColumns extra_;
   std::optional<StatsCsv> stats_;

@@ -109,6 +109,11 @@ void World::add_fluid_forces() {
 
 void World::step() {
   if (fluid_) {  // the velocities before the first half kick, by id
+    // One gravity: while the fluid's ramps up (gravity_ramp), the other groups' follows it.
+    if (spheres_.time() < fluid_->settings().gravity_ramp + spheres_.settings().dt) {
+      const Vec3 g = fluid_->gravity_now();
+      spheres_.set_gravity(g), bodies_.set_gravity(g);
+    }
     order_spheres();
     const Particles& p = spheres_.open_particles();
     velocity_before_.resize(3 * by_id_.size());
@@ -197,6 +202,10 @@ void World::restore(State st) {
     // The solids as the last evaluation saw them, so that the fluid's restored forces and
     // accelerations are the through run's (the spheres' forces already hold them).
     order_spheres();
+    const Particles& p = spheres_.open_particles();
+    for (std::size_t k = 0; k < by_id_.size(); ++k)
+      if (st.solids[k].radius != p.radius[by_id_[k]])
+        throw Error("checkpoint: the fluid saw sphere " + std::to_string(p.id[by_id_[k]]) + " with another radius");
     solids_ = std::move(st.solids);
     fluid_->set_solids(solids_);
     fluid_->restore(std::move(*st.fluid));

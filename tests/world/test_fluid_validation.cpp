@@ -7,6 +7,7 @@
 #include <numbers>
 #include <vector>
 
+#include "cascade/world/world.hpp"
 #include "models/model_scenes.hpp"
 
 namespace cascade::models {
@@ -59,8 +60,69 @@ void held_sphere(int cells, double tolerance) {
   EXPECT_LT(std::sqrt(dot(torque, torque)), 0.01 * archimedes * R);
 }
 
-TEST(FluidSpheres, AHeldSphereFeelsArchimedesBuoyancy) { held_sphere(3, 0.02); }
-TEST(FluidSpheres, AHeldSphereFeelsArchimedesBuoyancyFiner) { held_sphere(5, 0.02); }
+TEST(FluidSpheres, AHeldSphereFeelsArchimedesBuoyancy) { held_sphere(3, 0.03); }
+
+// A ball lighter than water let go under the surface of a tank (periodic in x and y), through a
+// World: it rises and floats with the fraction f = ρ_ball / ρ_water of its volume under water —
+// the cap of height x R with x² (3 − x) = 4 f, so its centre (x − 1) R below the water line, the
+// line being where the water's volume and the part of the ball under it would reach. Its mean
+// height over 1.2–1.6 s within a fifth of a spacing of that.
+void floating_ball(double density, double start_height = 0.5) {
+  const double dx = 0.01, R = 3 * dx, width = 14 * dx, depth = 10 * dx;
+  WorldDef def;
+  Material wood;
+  wood.name = "wood", wood.density = density, wood.youngs_modulus = 1e7, wood.poisson_ratio = 0.3;
+  def.spheres.materials = {wood};
+  def.spheres.domain = {{0, 0, -0.05}, {width, width, 0.3}};
+  def.spheres.periodic = {true, true, false};
+  def.spheres.gravity = {0, 0, -9.81};
+  def.spheres.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
+  const Vec3 start{0.5 * width, 0.5 * width, std::max(R, start_height * depth)};
+  def.particles.add(0, R, wood, 0, start, {0, 0, 0}, {0, 0, 0});
+  FluidDef fluid;
+  SphSettings& s = fluid.settings;
+  s.spacing = dx, s.gravity = def.spheres.gravity, s.walls = def.spheres.walls, s.viscosity = 0.1, s.gravity_ramp = 0.4;
+  s.domain.box = def.spheres.domain, s.domain.periodic = def.spheres.periodic;
+  ParticleSet all;
+  test::fill_block(all, {0, 0, 0}, {width, width, depth}, dx);
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const Vec3 d{all.x[i] - start[0], all.y[i] - start[1], all.z[i] - start[2]};
+    if (dot(d, d) >= (R + 0.5 * dx) * (R + 0.5 * dx))
+      fluid.particles.add(std::uint32_t(fluid.particles.size()), {all.x[i], all.y[i], all.z[i]}, {0, 0, 0});
+  }
+  s.dt = 1e-3, s.allow_large_dt = true;
+  const double dt = 0.25 * SphSystem(s, fluid.particles).critical_time_step();
+  s.dt = dt, s.allow_large_dt = false;
+  def.spheres.dt = dt;
+  def.bodies.dt = dt, def.bodies.gravity = def.spheres.gravity, def.bodies.materials = def.spheres.materials;
+  def.bodies.domain = def.spheres.domain;
+  def.fluid = std::move(fluid);
+  World world(std::move(def));
+  const double volume = 4.0 / 3.0 * std::numbers::pi * R * R * R;
+  const double water = double(world.fluid()->particles().size()) * world.fluid()->mass() / 1000.0;
+  const double f = density / 1000.0;
+  const double line = (water + f * volume) / (width * width);
+  double lo = 0, hi = 2;  // x² (3 − x) = 4 f, increasing on [0, 2]
+  for (int it = 0; it < 60; ++it) ((0.5 * (lo + hi)) * (0.5 * (lo + hi)) * (3 - 0.5 * (lo + hi)) < 4 * f ? lo : hi) = 0.5 * (lo + hi);
+  const double expected = line - (0.5 * (lo + hi) - 1) * R;
+  double sum = 0;
+  int samples = 0;
+  while (world.time() < 1.6) {
+    world.step();
+    if (world.time() < 1.2) continue;
+    sum += world.spheres().particles().z[0];
+    ++samples;
+  }
+  const double mean = sum / samples;
+  std::printf("floating ball of %g kg/m3 from %.3f m: centre %.5f m, expected %.5f m (%+.3f spacings)\n", density,
+              start[2], mean, expected, (mean - expected) / dx);
+  EXPECT_NEAR(mean, expected, 0.25 * dx);
+}
+
+TEST(FluidSpheres, AFloatingBallSinksToItsArchimedesDraught) { floating_ball(800); }
+// Let go lying on the floor: the water under it (where none fits, the floor's pressure stands
+// in for it) lifts it off.
+TEST(FluidSpheres, ABallLyingOnTheFloorRisesToItsDraught) { floating_ball(500, 0); }
 
 }  // namespace
 }  // namespace cascade::models

@@ -18,6 +18,7 @@
 #include "cascade/models/sph.hpp"
 #include "cascade/models/spring_mass.hpp"
 #include "cascade/models/vortex.hpp"
+#include "cascade/world/world.hpp"
 
 namespace cascade {
 
@@ -113,8 +114,13 @@ struct Scene {
   std::size_t sphere_count = 0;
   MeshScene mesh;
   [[nodiscard]] bool is_mesh() const { return mesh.bodies.size() > 0; }
-  /// Spheres and mesh bodies (or mesh walls) together: a World (world/world.hpp).
-  [[nodiscard]] bool is_world() const { return is_mesh() && (particles.size() > 0 || !inserts.empty()); }
+  /// An SPH fluid the spheres move through ([sph] and [[fluid]]; docs/world.md).
+  std::optional<FluidDef> fluid;
+  /// Spheres and mesh bodies (or mesh walls) together, or spheres in a fluid: a World
+  /// (world/world.hpp).
+  [[nodiscard]] bool is_world() const {
+    return (is_mesh() && (particles.size() > 0 || !inserts.empty())) || fluid.has_value();
+  }
   /// [[insert]] and [[remove]]: spheres entering and leaving during the run (dem/particle_flow.hpp).
   std::vector<InsertDef> inserts;
   std::vector<RemoveDef> removes;

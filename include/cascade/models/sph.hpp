@@ -98,6 +98,8 @@ class SphSystem {
   [[nodiscard]] const SphSettings& settings() const { return s_; }
   /// Between steps (a staged run): gravity from the next step on (the sound speed stays).
   void set_gravity(const Vec3& g) { s_.gravity = g; }
+  /// Gravity now: the settings', raised smoothly over gravity_ramp from the start.
+  [[nodiscard]] Vec3 gravity_now() const;
   [[nodiscard]] std::span<const double> density() const { return rho_; }
   [[nodiscard]] std::span<const double> pressure() const { return pressure_; }
   /// Boundary particles (fixed) and their extrapolated pressures.
@@ -146,7 +148,6 @@ class SphSystem {
   void list_solids();
   void solid_pressures(const double* p, const Vec3& gravity);
   void sum_solid_forces();
-  [[nodiscard]] Vec3 gravity_now() const;
 
   SphSettings s_;
   ParticleSet p_, b_;
@@ -167,6 +168,10 @@ class SphSystem {
   AlignedVector<double> sb_offset_[3], sb_pressure_, sb_rho_, sb_p_over_rho2_, sb_fx_, sb_fy_, sb_fz_;
   std::vector<std::uint32_t> solid_begin_;  // samples of solid k: [solid_begin_[k], solid_begin_[k+1])
   AlignedVector<std::uint32_t> sf_begin_, sf_index_, fs_begin_, fs_index_, fs_cursor_;
+  // Sample → the walls' and the other solids' samples within h (sw_, ss_): where no fluid fits
+  // between two surfaces, each pushes on the other with their pressures (in solids_grid_).
+  AlignedVector<std::uint32_t> sw_begin_, sw_index_, ss_begin_, ss_index_;
+  UniformGrid solids_grid_;
   std::vector<Vec3> solid_force_, solid_torque_;
   // IISPH per particle: advected velocity and density, d_ii, a_ii, d_ii p_i + Σ_j d_ij p_j
   // (sum_dp_), next pressure.

@@ -82,6 +82,10 @@ class WorldRun final : public LoopedRun<World> {
   [[nodiscard]] const DemSystem* spheres() const override { return &world_->spheres(); }
   [[nodiscard]] const MeshSystem* bodies() const override { return &world_->bodies(); }
   [[nodiscard]] const World* world() const override { return world_.get(); }
+  /// The fluid's particles, where the spheres are in one (Python's world.particles).
+  [[nodiscard]] const models::ParticleSet* model_particles() const override {
+    return world_->fluid() ? &world_->fluid()->particles() : nullptr;
+  }
   void finish(const RunResult& r) override {
     if (r.status == 0) loop_->finish();
     const World& world = *world_;

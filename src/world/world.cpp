@@ -195,7 +195,7 @@ void World::restore(State st) {
   coupling_.restore(std::move(st.contacts), st.coupling_dissipated);
   if (fluid_) {
     if (!st.fluid) throw Error("checkpoint: this world has a fluid, the checkpoint none");
-    if (st.fluid->step != st.step) throw Error("checkpoint: the fluid and the spheres are at different steps");
+    if (st.fluid->step != st.spheres.step) throw Error("checkpoint: the fluid and the spheres are at different steps");
     if (st.solids.size() != spheres_.owned_count())
       throw Error("checkpoint: the fluid saw " + std::to_string(st.solids.size()) + " spheres, the world has " +
                   std::to_string(spheres_.owned_count()));

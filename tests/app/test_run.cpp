@@ -356,6 +356,38 @@ TEST(Run, WorldScenesResumeBitForBitOnAnyThreadCount) {
   EXPECT_NE(wrong.output.find("not a Cascade checkpoint"), std::string::npos) << wrong.output;
 }
 
+// Spheres in water (scenes/stones-in-water.toml, checkpoints every 150 steps): resumed from a
+// checkpoint, on another thread count, the run ends in the same checkpoint bytes and frames as
+// the one that went through; a sphere scene's checkpoint is refused by name.
+TEST(Run, SpheresInAFluidResumeBitForBitOnAnyThreadCount) {
+  std::filesystem::path scene;
+  {
+    std::ifstream in(std::string(CASCADE_SCENES) + "/stones-in-water.toml");
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string s = text.str();
+    s.replace(s.find("checkpoint_every = 2000"), 23, "checkpoint_every = 150");
+    s.replace(s.find("every = 500"), 11, "every = 150");
+    scene = write("stones.toml", s);
+  }
+  const auto whole = scratch("fluid_whole"), split = scratch("fluid_split");
+  ASSERT_EQ(run("run " + scene.string() + " --steps 300 --out " + whole.string()).status, 0);
+  ASSERT_EQ(run("run " + scene.string() + " --steps 150 --threads 1 --out " + split.string()).status, 0);
+  const CommandResult r = run("run " + scene.string() + " --steps 300 --out " + split.string() + " --resume " +
+                              (split / "checkpoint_000150.bin").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(slurp(whole / "checkpoint_000300.bin"), slurp(split / "checkpoint_000300.bin"));
+  EXPECT_EQ(slurp(whole / "fluid_000300.vtp"), slurp(split / "fluid_000300.vtp"));
+  EXPECT_EQ(slurp(whole / "fluid.pvd"), slurp(split / "fluid.pvd"));
+  EXPECT_EQ(slurp(whole / "stats.csv"), slurp(split / "stats.csv"));
+  const auto pile = scratch("fluid_pile");
+  ASSERT_EQ(run("run " + std::string(CASCADE_SCENES) + "/settling_pile.toml --steps 10 --out " + pile.string()).status, 0);
+  const CommandResult wrong = run("run " + scene.string() + " --steps 20 --out " + split.string() + " --resume " +
+                                  (pile / "checkpoint_000010.bin").string());
+  EXPECT_NE(wrong.status, 0);
+  EXPECT_NE(wrong.output.find("not a Cascade checkpoint"), std::string::npos) << wrong.output;
+}
+
 // The last row of a stats.csv by column name (a missing column fails the test and reads -1).
 std::function<double(const std::string&)> last_stats_row(const std::filesystem::path& path) {
   std::ifstream in(path);

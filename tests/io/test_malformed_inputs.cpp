@@ -147,6 +147,25 @@ margin = 0.001
   EXPECT_NE(e.find("ranks"), std::string::npos) << e;
 }
 
+// A fluid in a sphere scene ([sph] + [[fluid]]): each half alone, what it cannot meet yet, and
+// its keys are refused by name and line.
+TEST(MalformedScene, AFluidAmongSpheresIsCheckedByName) {
+  const std::string sphere = "[[particles]]\nmaterial = \"glass\"\nradius = 0.05\nposition = [0.5, 0.5, 0.8]\n";
+  const std::string sph = "[sph]\nspacing = 0.02\n", block = "[[fluid]]\nmin = [0, 0, 0]\nmax = [1, 1, 0.4]\n";
+  std::string e = scene_error(kHead + sphere + block);
+  EXPECT_NE(e.find("[[fluid]] blocks need an [sph] table"), std::string::npos) << e;
+  e = scene_error(kHead + sphere + sph);
+  EXPECT_NE(e.find("[sph]: no fluid"), std::string::npos) << e;
+  e = scene_error(kHead + sphere + "[sph]\nspacing = 0.02\nkind = \"sph\"\n" + block);
+  EXPECT_NE(e.find("s.toml:19: [sph]: unknown key 'kind'"), std::string::npos) << e;
+  e = scene_error(kHead + sph + block);
+  EXPECT_NE(e.find("no particles"), std::string::npos) << e;
+  e = scene_error(kHead + sphere + "[sph]\nspacing = 0.02\nsolver = \"iisph\"\n" + block);
+  EXPECT_NE(e.find("iisph"), std::string::npos) << e;
+  e = scene_error(kHead + sphere + sph + "[[fluid]]\nmin = [0, 0, 0]\nmax = [1, 1, 1.2]\n");
+  EXPECT_NE(e.find("reaches outside the domain"), std::string::npos) << e;
+}
+
 TEST(MalformedScene, DeepKeysAndNestingAreRefusedBeforeParsing) {
   std::string key = "a";
   for (int i = 0; i < 50000; ++i) key += ".a";

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Every kind of file `cascade run` writes for ParaView — sphere, mesh, SPH, spring-mass, fire,
+# Every kind of file `cascade run` writes for ParaView — sphere, mesh, SPH (alone and a world's
+# fluid), spring-mass, fire,
 # vortex and passive-particle frames, walls.vtp, boundary.vtp, the .pvd series — read back with
 # VTK's own reader (tests/io/vtk_readback.py), after a short run of each example scene; then a
 # resumed run's series: every frame once, in order, the stats without a duplicate step.
@@ -11,7 +12,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 dirs=()
-for scene in settling_pile cubes-on-plane spheres-on-cubes rotating-drum hopper-discharge conveyor wet-granules sticky-powder sph-dam-break spring-mass-jelly fire-campfire vortex-ring vortex-smoke-ring; do
+for scene in settling_pile cubes-on-plane spheres-on-cubes stones-in-water rotating-drum hopper-discharge conveyor wet-granules sticky-powder sph-dam-break spring-mass-jelly fire-campfire vortex-ring vortex-smoke-ring; do
   "$cascade" run "$scenes/$scene.toml" --steps 20 --out "$work/$scene" > "$work/$scene.log" 2>&1 ||
     { cat "$work/$scene.log"; fail "$scene did not run"; }
   dirs+=("$work/$scene")

@@ -387,6 +387,11 @@ def test_every_kind_of_scene_runs_from_python(tmp_path):
     c = cubes.contacts()
     assert set(c) >= {"id", "partner", "kind", "point", "normal_force"} and c["point"].shape[1] == 3
     assert "cascade.World world: step 10 of 10" in repr(cubes)
+    water = cascade.load(scenes / "stones-in-water.toml", out=tmp_path / "water", steps=10)
+    z0 = water.spheres.positions[:, 2].copy()
+    water.step(10)
+    assert water.kind == "world" and len(water.spheres) == 6 and len(water.particles) > 1000
+    assert np.all(water.spheres.positions[:, 2] < z0)  # at first all fall: the pressure builds up from 0
 
 
 def test_the_version_is_the_command_lines():

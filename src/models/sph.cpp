@@ -238,23 +238,27 @@ void SphSystem::evaluate() {
   double* rho = rho_.data();
   double* p = pressure_.data();
   double* p_rho2 = p_over_rho2_.data();
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) {
-      const Vec xi(x[i]), yi(y[i]), zi(z[i]);
-      double sum = 1.0 + kernel_sum(x, y, z, index + begin[i], begin[i + 1] - begin[i], xi, yi, zi);
-      sum += kernel_sum(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], xi, yi, zi);
-      if (!solids_.empty())
-        sum += kernel_sum(sb_.x.data(), sb_.y.data(), sb_.z.data(), fs_index_.data() + fs_begin_[i],
-                          fs_begin_[i + 1] - fs_begin_[i], xi, yi, zi);
-      rho[i] = m * sigma * sum;
-      if (incompressible) continue;
-      // Tait equation of state; negative pressures (free surface, kernel truncation) are cut to
-      // 0 against the tensile instability.
-      const double r = rho[i] / rho0, r2 = r * r, r3 = r2 * r;
-      p[i] = std::max(0.0, B * (r3 * r3 * r - 1.0));
-      p_rho2[i] = p[i] / (rho[i] * rho[i]);
-    }
-  }, 512);
+  // (With and without solids as two instances: the test per particle cost 1.5 % measured.)
+  const auto densities = [&](auto with_solids) {
+    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t i = b; i < e; ++i) {
+        const Vec xi(x[i]), yi(y[i]), zi(z[i]);
+        double sum = 1.0 + kernel_sum(x, y, z, index + begin[i], begin[i + 1] - begin[i], xi, yi, zi);
+        sum += kernel_sum(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], xi, yi, zi);
+        if constexpr (with_solids)
+          sum += kernel_sum(sb_.x.data(), sb_.y.data(), sb_.z.data(), fs_index_.data() + fs_begin_[i],
+                            fs_begin_[i + 1] - fs_begin_[i], xi, yi, zi);
+        rho[i] = m * sigma * sum;
+        if (incompressible) continue;
+        // Tait equation of state; negative pressures (free surface, kernel truncation) are cut to
+        // 0 against the tensile instability.
+        const double r = rho[i] / rho0, r2 = r * r, r3 = r2 * r;
+        p[i] = std::max(0.0, B * (r3 * r3 * r - 1.0));
+        p_rho2[i] = p[i] / (rho[i] * rho[i]);
+      }
+    }, 512);
+  };
+  solids_.empty() ? densities(std::false_type{}) : densities(std::true_type{});
   if (incompressible) {
     solve_incompressible();
     return;
@@ -268,50 +272,57 @@ void SphSystem::evaluate() {
   const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
   double* ax = p_.ax.data(), *ay = p_.ay.data(), *az = p_.az.data();
   const double scale = m * -20.0 * sigma / h2;
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) {
-      const Vec xi(x[i]), yi(y[i]), zi(z[i]), vxi(vx[i]), vyi(vy[i]), vzi(vz[i]), pi(p_rho2[i]), rhoi(rho[i]);
-      Vec sx(0.0), sy(0.0), sz(0.0);
-      auto accumulate = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* j,
-                            std::uint32_t count, Partner partner) {
-        for (std::uint32_t q = 0; q < count; q += kLanes) {
-          auto mask = simd::first_lanes<Vec>(count - q);
-          const Vec dx = sep(xs, j + q, mask, xi, 0), dy = sep(ys, j + q, mask, yi, 1), dz = sep(zs, j + q, mask, zi, 2);
-          const Vec r2 = dx * dx + dy * dy + dz * dz;
-          mask = mask & (r2 < Vec(h2));
-          Vec vr, pj, rhoj;
-          if (partner == Partner::kFluid) {
-            vr = (simd::gather(vx, j + q, mask) - vxi) * dx + (simd::gather(vy, j + q, mask) - vyi) * dy +
-                 (simd::gather(vz, j + q, mask) - vzi) * dz;
-            pj = simd::gather(p_rho2, j + q, mask);
-            rhoj = simd::gather(rho, j + q, mask);
-          } else if (partner == Partner::kSolid) {  // moving: v_b − v_i
-            vr = (simd::gather(sb_.vx.data(), j + q, mask) - vxi) * dx + (simd::gather(sb_.vy.data(), j + q, mask) - vyi) * dy +
-                 (simd::gather(sb_.vz.data(), j + q, mask) - vzi) * dz;
-            pj = simd::gather(sb_p_over_rho2_.data(), j + q, mask);
-            rhoj = simd::gather(sb_rho_.data(), j + q, mask);
-          } else {
-            vr = -(vxi * dx + vyi * dy + vzi * dz);
-            pj = simd::gather(b_p_over_rho2_.data(), j + q, mask);
-            rhoj = simd::gather(b_rho_.data(), j + q, mask);
+  const auto accelerations = [&](auto with_solids) {
+    parallel_for(n, [&](std::size_t b, std::size_t e, int) {
+      for (std::size_t i = b; i < e; ++i) {
+        const Vec xi(x[i]), yi(y[i]), zi(z[i]), vxi(vx[i]), vyi(vy[i]), vzi(vz[i]), pi(p_rho2[i]), rhoi(rho[i]);
+        Vec sx(0.0), sy(0.0), sz(0.0);
+        auto accumulate = [&](const double* xs, const double* ys, const double* zs, const std::uint32_t* j,
+                              std::uint32_t count, Partner partner) {
+          for (std::uint32_t q = 0; q < count; q += kLanes) {
+            auto mask = simd::first_lanes<Vec>(count - q);
+            const Vec dx = sep(xs, j + q, mask, xi, 0), dy = sep(ys, j + q, mask, yi, 1), dz = sep(zs, j + q, mask, zi, 2);
+            const Vec r2 = dx * dx + dy * dy + dz * dz;
+            mask = mask & (r2 < Vec(h2));
+            Vec vr, pj, rhoj;
+            if (partner == Partner::kFluid) {
+              vr = (simd::gather(vx, j + q, mask) - vxi) * dx + (simd::gather(vy, j + q, mask) - vyi) * dy +
+                   (simd::gather(vz, j + q, mask) - vzi) * dz;
+              pj = simd::gather(p_rho2, j + q, mask);
+              rhoj = simd::gather(rho, j + q, mask);
+            } else if (partner == Partner::kSolid) {  // moving: v_b − v_i
+              vr = (simd::gather(sb_.vx.data(), j + q, mask) - vxi) * dx + (simd::gather(sb_.vy.data(), j + q, mask) - vyi) * dy +
+                   (simd::gather(sb_.vz.data(), j + q, mask) - vzi) * dz;
+              pj = simd::gather(sb_p_over_rho2_.data(), j + q, mask);
+              rhoj = simd::gather(sb_rho_.data(), j + q, mask);
+            } else {
+              vr = -(vxi * dx + vyi * dy + vzi * dz);
+              pj = simd::gather(b_p_over_rho2_.data(), j + q, mask);
+              rhoj = simd::gather(b_rho_.data(), j + q, mask);
+            }
+            const Vec t = Vec(1.0) - simd::vsqrt(r2) * Vec(inv_h);
+            const Vec visc = Vec(alpha_c * hs) * simd::vmax(-vr, Vec(0.0)) / ((r2 + Vec(eta2)) * Vec(0.5) * (rhoi + rhoj));
+            const Vec f = simd::select(mask, (pi + pj + visc) * (t * t * t), Vec(0.0));
+            sx = sx + f * dx, sy = sy + f * dy, sz = sz + f * dz;
           }
-          const Vec t = Vec(1.0) - simd::vsqrt(r2) * Vec(inv_h);
-          const Vec visc = Vec(alpha_c * hs) * simd::vmax(-vr, Vec(0.0)) / ((r2 + Vec(eta2)) * Vec(0.5) * (rhoi + rhoj));
-          const Vec f = simd::select(mask, (pi + pj + visc) * (t * t * t), Vec(0.0));
-          sx = sx + f * dx, sy = sy + f * dy, sz = sz + f * dz;
-        }
-      };
-      accumulate(x, y, z, index + begin[i], begin[i + 1] - begin[i], Partner::kFluid);
-      accumulate(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], Partner::kWall);
-      if (!solids_.empty())
-        accumulate(sb_.x.data(), sb_.y.data(), sb_.z.data(), fs_index_.data() + fs_begin_[i], fs_begin_[i + 1] - fs_begin_[i],
-                   Partner::kSolid);
-      ax[i] = gv[0] + scale * simd::reduce_add(sx);
-      ay[i] = gv[1] + scale * simd::reduce_add(sy);
-      az[i] = gv[2] + scale * simd::reduce_add(sz);
-    }
-  }, 512);
-  if (!solids_.empty()) sum_solid_forces();
+        };
+        accumulate(x, y, z, index + begin[i], begin[i + 1] - begin[i], Partner::kFluid);
+        accumulate(bx, by, bz, fb_index_.data() + fb_begin_[i], fb_begin_[i + 1] - fb_begin_[i], Partner::kWall);
+        if constexpr (with_solids)
+          accumulate(sb_.x.data(), sb_.y.data(), sb_.z.data(), fs_index_.data() + fs_begin_[i], fs_begin_[i + 1] - fs_begin_[i],
+                     Partner::kSolid);
+        ax[i] = gv[0] + scale * simd::reduce_add(sx);
+        ay[i] = gv[1] + scale * simd::reduce_add(sy);
+        az[i] = gv[2] + scale * simd::reduce_add(sz);
+      }
+    }, 512);
+  };
+  if (solids_.empty()) {
+    accelerations(std::false_type{});
+  } else {
+    accelerations(std::true_type{});
+    sum_solid_forces();
+  }
 }
 
 void SphSystem::solve_incompressible() {

@@ -194,6 +194,9 @@ constexpr SectionName kFlowSection = {'f', 'l', 'o', 'w', 0, 0, 0, 0, 0, 0, 0, 0
 constexpr SectionName kEnergySection = {'e', 'n', 'e', 'r', 'g', 'y', 0, 0, 0, 0, 0, 0};
 constexpr SectionName kFluidSection = {'f', 'l', 'u', 'i', 'd', 0, 0, 0, 0, 0, 0, 0};
 constexpr std::size_t kSolidDoubles = 13;  // centre, velocity, spin, acceleration, radius
+// Which fluid a world's checkpoint holds: 0 none, 1 SPH, 2 spring-mass.
+std::uint8_t fluid_kind(const World& world) { return world.fluid() ? 1 : world.spring_mass() ? 2 : 0; }
+constexpr const char* kFluidKinds[] = {"no fluid", "an SPH fluid", "spring-mass particles", "an unknown fluid"};
 
 }  // namespace
 
@@ -390,12 +393,12 @@ std::string write_world_checkpoint(const std::string& dir, const World::State& s
     w.value(st.coupling_dissipated);
     w.array(st.wall_work);
     w.array(st.wall_power);
-    w.value<std::uint8_t>(st.fluid ? 1 : 0);
+    w.value<std::uint8_t>(fluid_kind(world));
     if (!st.fluid) return;
     put_section(w, kFluidSection);
     put_model_state(w, *st.fluid);
     std::vector<double> solids;
-    for (const models::SphSolid& b : st.solids) {
+    for (const models::Solid& b : st.solids) {
       for (const Vec3* v : {&b.centre, &b.velocity, &b.spin, &b.acceleration}) solids.insert(solids.end(), v->begin(), v->end());
       solids.push_back(b.radius);
     }
@@ -438,20 +441,20 @@ World::State read_world_checkpoint(const std::string& path, const World& world, 
       r.array(st.wall_work);
       r.array(st.wall_power);
     }
-    const bool fluid = version >= 4 && r.value<std::uint8_t>() != 0;
-    if (fluid != (world.fluid() != nullptr))
-      throw Error(path + (fluid ? ": the checkpoint holds a fluid, this scene has none"
-                                : ": this scene has a fluid, the checkpoint (written without one) none"));
-    if (fluid) {
+    const std::uint8_t kind = version >= 4 ? r.value<std::uint8_t>() : 0;
+    if (kind != fluid_kind(world))
+      throw Error(path + ": the checkpoint holds " + kFluidKinds[std::min<std::uint8_t>(kind, 3)] + ", this scene " +
+                  kFluidKinds[fluid_kind(world)]);
+    if (kind != 0) {
       expect_section(r, kFluidSection, path);
-      st.fluid = get_model_state(r, world.fluid()->particles().size(), path);
+      st.fluid = get_model_state(r, world.fluid_particles()->size(), path);
       std::vector<double> solids;
       r.array(solids);
       if (solids.size() % kSolidDoubles != 0) throw Error(path + ": damaged checkpoint (the fluid's solids)");
       st.solids.resize(solids.size() / kSolidDoubles);
       for (std::size_t k = 0; k < st.solids.size(); ++k) {
         const double* v = solids.data() + kSolidDoubles * k;
-        models::SphSolid& b = st.solids[k];
+        models::Solid& b = st.solids[k];
         for (int a = 0; a < 3; ++a)
           b.centre[a] = v[a], b.velocity[a] = v[3 + a], b.spin[a] = v[6 + a], b.acceleration[a] = v[9 + a];
         b.radius = v[12];

@@ -63,8 +63,8 @@ std::string write_model_vtp(const std::string& dir, const models::SphSystem& sys
                           {{"density", sys.density()}, {"pressure", sys.pressure()}});
 }
 
-std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& sys) {
-  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(), sys.settings().radius, {});
+std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& sys, const char* prefix) {
+  return write_points_vtp(dir, frame_name(sys.step_count(), prefix), sys.particles(), sys.settings().radius, {});
 }
 
 std::string write_model_vtp(const std::string& dir, const models::FireSystem& sys) {

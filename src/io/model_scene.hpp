@@ -22,8 +22,9 @@ namespace cascade::scene_detail {
 /// has its source and the kind. Mesh files (surface emitters) are read relative to base_dir.
 void parse_model_scene(const toml::table& root, Scene& scene, const std::string& base_dir);
 
-/// [sph] and [[fluid]] of a sphere scene: its fluid (Scene::fluid), once the spheres, the
-/// domain and the walls are read; nothing without either table.
+/// [sph] or [spring_mass] and [[fluid]] (and [[soft_bodies]]) of a sphere scene: its fluid
+/// (Scene::fluid, Scene::spring_mass), once the spheres, the domain and the walls are read;
+/// nothing without these tables.
 void parse_fluid_group(const toml::table& root, Scene& scene);
 
 }  // namespace cascade::scene_detail

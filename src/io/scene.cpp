@@ -321,8 +321,8 @@ void check_fluid_world(const toml::table& root, std::string_view file, Scene& sc
     if (e.action == EventDef::Action::kRemoveWall || e.action == EventDef::Action::kAddWall)
       throw input_error(file, e.line, "[[events]]: the fluid's walls cannot be taken out or put back yet");
   if (scene.particles.size() == 0)
-    throw input_error(file, 1, "[sph] with no spheres: for water alone write [model] kind = \"sph\" (docs/models.md)");
-  if (scene.fluid->settings.solver == models::SphSettings::Solver::kIisph)
+    throw input_error(file, 1, "a fluid with no spheres: for water alone write [model] kind = \"sph\" or \"spring-mass\"");
+  if (scene.fluid && scene.fluid->settings.solver == models::SphSettings::Solver::kIisph)
     throw input_error(file, line_of(*root.get("sph")), "[sph]: solver = \"iisph\" does not take spheres yet: use \"wcsph\"");
   share_settings(scene.settings, scene.mesh.settings);
 }
@@ -361,7 +361,7 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     Section top(root, "scene", file);
     top.check_unknown({"simulation", "domain", "materials", "shapes", "particles", "generate", "walls", "output",
                        "model", "broadphase", "parallel", "probes", "render", "insert", "remove", "events", "sph",
-                       "fluid"});
+                       "spring_mass", "fluid", "soft_bodies"});
   }
   scene.probes = parse_probes(root, file);
   scene.render = parse_render(root, file);
@@ -378,7 +378,7 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   assemble_groups(root, file, placed, mesh_walls, scene);
   parse_fluid_group(root, scene);
   parse_events(root, file, scene);
-  if (scene.fluid) check_fluid_world(root, file, scene);
+  if (scene.fluid || scene.spring_mass) check_fluid_world(root, file, scene);
   return scene;
 }
 

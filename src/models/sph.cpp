@@ -33,7 +33,7 @@ double lattice_sum(const WendlandC2& k, double dx) {
 
 }  // namespace
 
-SphSystem::SphSystem(SphSettings settings, ParticleSet fluid, std::span<const SphSolid> solids)
+SphSystem::SphSystem(SphSettings settings, ParticleSet fluid, std::span<const Solid> solids)
     : s_(std::move(settings)), p_(std::move(fluid)), kernel_(1.0) {
   if (!(s_.dt > 0)) throw Error("[simulation] dt must be positive");
   if (!(s_.spacing > 0)) throw Error("[model] spacing must be positive");
@@ -96,7 +96,7 @@ SphSystem::SphSystem(SphSettings settings, ParticleSet fluid, std::span<const Sp
     set_solids(solids);
     for (std::size_t i = 0; i < p_.size(); ++i)
       for (std::size_t k = 0; k < solids_.size(); ++k) {
-        const SphSolid& b = solids_[k];
+        const Solid& b = solids_[k];
         const Vec3 d{p_.x[i] - b.centre[0], p_.y[i] - b.centre[1], p_.z[i] - b.centre[2]};
         if (dot(d, d) < b.radius * b.radius)
           throw Error("fluid particle " + std::to_string(p_.id[i]) + " starts inside sphere " + std::to_string(k) +

@@ -59,10 +59,10 @@ std::vector<std::array<double, 3>> ball_samples(double radius, double dx, double
 
 }  // namespace
 
-void SphSystem::set_solids(std::span<const SphSolid> solids) {
+void SphSystem::set_solids(std::span<const Solid> solids) {
   bool same = solids.size() == solids_.size();
   for (std::size_t k = 0; k < solids.size(); ++k) {
-    const SphSolid& b = solids[k];
+    const Solid& b = solids[k];
     if (!finite(b.centre) || !finite(b.velocity) || !finite(b.spin) || !finite(b.acceleration) || !std::isfinite(b.radius))
       throw Error("sphere " + std::to_string(k) + " in the fluid: its position, velocity, spin or acceleration is not finite");
     if (!(b.radius >= 1.5 * s_.spacing))
@@ -108,7 +108,7 @@ void SphSystem::place_solids() {
   const Box& box = s_.domain.box;
   parallel_for(sb_.size(), [&](std::size_t first, std::size_t end, int) {
     for (std::size_t q = first; q < end; ++q) {
-      const SphSolid& b = solids_[sb_.id[q]];
+      const Solid& b = solids_[sb_.id[q]];
       const Vec3 o{sb_offset_[0][q], sb_offset_[1][q], sb_offset_[2][q]};
       const Vec3 w = cross(b.spin, o);
       double x[3] = {b.centre[0] + o[0], b.centre[1] + o[1], b.centre[2] + o[2]};

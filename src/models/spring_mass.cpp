@@ -16,7 +16,8 @@ namespace {
 double dot3(const double* a, const double* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 }  // namespace
 
-SpringMassSystem::SpringMassSystem(SpringMassSettings settings, ParticleSet particles, std::vector<Bond> bonds)
+SpringMassSystem::SpringMassSystem(SpringMassSettings settings, ParticleSet particles, std::vector<Bond> bonds,
+                                   std::span<const Solid> solids)
     : s_(std::move(settings)), p_(std::move(particles)) {
   if (!(s_.dt > 0)) throw Error("[simulation] dt must be positive");
   if (!(s_.radius > 0)) throw Error("[model] radius must be positive");
@@ -74,6 +75,7 @@ SpringMassSystem::SpringMassSystem(SpringMassSettings settings, ParticleSet part
       if (!(x[a] >= s_.domain.box.min[a] && x[a] <= s_.domain.box.max[a]))
         throw Error("particle " + std::to_string(p_.id[i]) + " lies outside the domain");
   }
+  set_solids(solids);
   evaluate();
 }
 
@@ -177,6 +179,7 @@ void SpringMassSystem::evaluate() {
       }
     }
   }, 64);
+  if (!solids_.empty()) collide_solids();
 }
 
 void SpringMassSystem::build_lane_list() {

@@ -22,7 +22,8 @@ class WorldRun final : public LoopedRun<World> {
  public:
   WorldRun(Scene scene, const RunOptions& o)
       : LoopedRun(std::move(scene)),
-        n_(scene_.particles.size() + scene_.mesh.bodies.size() + (scene_.fluid ? scene_.fluid->particles.size() : 0)),
+        n_(scene_.particles.size() + scene_.mesh.bodies.size() + (scene_.fluid ? scene_.fluid->particles.size() : 0) +
+           (scene_.spring_mass ? scene_.spring_mass->particles.size() : 0)),
         flow_(scene_, n_),
         events_(scene_),
         planes_(scene_) {
@@ -30,7 +31,7 @@ class WorldRun final : public LoopedRun<World> {
     world_ = built(scene_, [&] {
       return std::make_unique<World>(WorldDef{scene_.settings, std::move(scene_.particles), scene_.mesh.settings,
                                               std::move(scene_.mesh.shapes), std::move(scene_.mesh.bodies),
-                                              std::move(scene_.fluid)});
+                                              std::move(scene_.fluid), std::move(scene_.spring_mass)});
     });
     World& world = *world_;
     const std::string& dir = scene_.output.dir;
@@ -45,7 +46,7 @@ class WorldRun final : public LoopedRun<World> {
     write_walls_vtp(dir, scene_.settings);
     spheres_.emplace(dir), bodies_.emplace(dir, "bodies.pvd"), contacts_.emplace(dir, "contacts.pvd"),
         fields_.emplace(dir, "fields.pvd");
-    if (world.fluid()) fluid_.emplace(dir, "fluid.pvd");
+    if (world.fluid_particles()) fluid_.emplace(dir, "fluid.pvd");
     if (resuming(o)) continue_outputs(dir, world.step_count(), {&*spheres_, &*bodies_, &*contacts_, &*fields_});
     if (resuming(o) && fluid_) fluid_->continue_from(world.step_count());
     loads_.emplace(scene_.mesh, world.bodies(), models::probe_columns(scene_.probes), scene_.output.energy ? &world : nullptr);
@@ -59,7 +60,7 @@ class WorldRun final : public LoopedRun<World> {
         [this](std::span<const std::uint32_t> ids) { world_->remove_spheres(ids); }));
     loop_.emplace(
         world, scene_, resuming(o), n_, scene_.settings.dt,
-        world.fluid() ? "particles (spheres and fluid)" : "particles (spheres and mesh bodies)",
+        world.fluid_particles() ? "particles (spheres and fluid)" : "particles (spheres and mesh bodies)",
         [this](bool files) { frame(files); },
         [this](const World::State& st) {
           return write_world_checkpoint(scene_.output.dir, st, *world_, flow_.state_for(st.spheres.step));
@@ -84,7 +85,7 @@ class WorldRun final : public LoopedRun<World> {
   [[nodiscard]] const World* world() const override { return world_.get(); }
   /// The fluid's particles, where the spheres are in one (Python's world.particles).
   [[nodiscard]] const models::ParticleSet* model_particles() const override {
-    return world_->fluid() ? &world_->fluid()->particles() : nullptr;
+    return world_->fluid_particles();
   }
   void finish(const RunResult& r) override {
     if (r.status == 0) loop_->finish();
@@ -127,7 +128,8 @@ class WorldRun final : public LoopedRun<World> {
     }
     if (files && world.bodies().bodies().size() > 0)
       bodies_->add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
-    if (files && fluid_) fluid_->add(world.time(), write_model_vtp(dir, *world.fluid(), "fluid"));
+    if (files && world.fluid()) fluid_->add(world.time(), write_model_vtp(dir, *world.fluid(), "fluid"));
+    if (files && world.spring_mass()) fluid_->add(world.time(), write_model_vtp(dir, *world.spring_mass(), "fluid"));
     stats_->write(world.stats(), world.step_count(), world.time(),
                   extra_.with((*loads_)(world.bodies(), probes_(probe_input(state.particles, state.gravity))), planes_,
                               records, flow_.flow()));

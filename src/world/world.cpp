@@ -16,15 +16,18 @@ WorldDef checked(WorldDef def) {
   if (def.spheres.gravity != def.bodies.gravity) throw Error("a world's spheres and bodies must share one gravity");
   if (def.spheres.materials.size() != def.bodies.materials.size())
     throw Error("a world's spheres and bodies must share one list of materials");
-  if (def.fluid) {
-    const models::SphSettings& f = def.fluid->settings;
-    if (f.dt != def.spheres.dt) throw Error("a world's spheres and fluid must share one time step");
-    if (f.gravity != def.spheres.gravity) throw Error("a world's spheres and fluid must share one gravity");
+  if (def.fluid && def.spring_mass) throw Error("a world holds one fluid: SPH or spring-mass, not both");
+  const auto same_clock = [&](double dt, const Vec3& gravity, const models::ModelDomain& domain) {
+    if (dt != def.spheres.dt) throw Error("a world's spheres and fluid must share one time step");
+    if (gravity != def.spheres.gravity) throw Error("a world's spheres and fluid must share one gravity");
     for (int a = 0; a < 3; ++a)
-      if (f.domain.periodic[a] != def.spheres.periodic[a] || f.domain.box.min[a] != def.spheres.domain.min[a] ||
-          f.domain.box.max[a] != def.spheres.domain.max[a])
+      if (domain.periodic[a] != def.spheres.periodic[a] || domain.box.min[a] != def.spheres.domain.min[a] ||
+          domain.box.max[a] != def.spheres.domain.max[a])
         throw Error("a world's spheres and fluid must share one domain");
-  }
+  };
+  if (def.fluid) same_clock(def.fluid->settings.dt, def.fluid->settings.gravity, def.fluid->settings.domain);
+  if (def.spring_mass)
+    same_clock(def.spring_mass->settings.dt, def.spring_mass->settings.gravity, def.spring_mass->settings.domain);
   return def;
 }
 
@@ -39,10 +42,15 @@ World::World(WorldDef&& def, int)
   // The groups' constructors computed their own forces; the first half kick needs the
   // coupling's too (its springs start, as theirs did, advanced by one dt).
   coupling_.add_forces(spheres_, bodies_, spheres_.settings().dt);
-  if (def.fluid) {
+  if (def.fluid || def.spring_mass) {
     order_spheres();
     fill_solids(false);  // at rest until the first step says otherwise
-    fluid_ = std::make_unique<models::SphSystem>(std::move(def.fluid->settings), std::move(def.fluid->particles), solids_);
+    if (def.fluid)
+      fluid_ = std::make_unique<models::SphSystem>(std::move(def.fluid->settings), std::move(def.fluid->particles), solids_);
+    if (def.spring_mass) {
+      spring_mass_ = std::make_unique<models::SpringMassSystem>(
+          std::move(def.spring_mass->settings), std::move(def.spring_mass->particles), std::move(def.spring_mass->bonds), solids_);
+    }
     add_fluid_forces();
   }
   start_ledger();
@@ -86,7 +94,7 @@ void World::fill_solids(bool accelerations) {
   solids_.resize(by_id_.size());
   for (std::size_t k = 0; k < by_id_.size(); ++k) {
     const std::uint32_t s = by_id_[k];
-    models::SphSolid& b = solids_[k];
+    models::Solid& b = solids_[k];
     b.centre = {p.x[s], p.y[s], p.z[s]};
     b.velocity = {p.vx[s], p.vy[s], p.vz[s]};
     b.spin = {p.wx[s], p.wy[s], p.wz[s]};
@@ -98,8 +106,13 @@ void World::fill_solids(bool accelerations) {
 }
 
 void World::add_fluid_forces() {
+  each_fluid([&](const auto& system) { add_forces_of(system); });
+}
+
+template <class System>
+void World::add_forces_of(const System& system) {
   const DemSystem::ForceArrays f = spheres_.coupled_forces();
-  const std::span<const Vec3> force = fluid_->solid_forces(), torque = fluid_->solid_torques();
+  const std::span<const Vec3> force = system.solid_forces(), torque = system.solid_torques();
   for (std::size_t k = 0; k < by_id_.size(); ++k) {
     const std::uint32_t s = by_id_[k];
     f.fx[s] += force[k][0], f.fy[s] += force[k][1], f.fz[s] += force[k][2];
@@ -108,9 +121,10 @@ void World::add_fluid_forces() {
 }
 
 void World::step() {
-  if (fluid_) {  // the velocities before the first half kick, by id
+  const bool fluid = fluid_ || spring_mass_;
+  if (fluid) {  // the velocities before the first half kick, by id
     // One gravity: while the fluid's ramps up (gravity_ramp), the other groups' follows it.
-    if (spheres_.time() < fluid_->settings().gravity_ramp + spheres_.settings().dt) {
+    if (fluid_ && spheres_.time() < fluid_->settings().gravity_ramp + spheres_.settings().dt) {
       const Vec3 g = fluid_->gravity_now();
       spheres_.set_gravity(g), bodies_.set_gravity(g);
     }
@@ -125,11 +139,13 @@ void World::step() {
   spheres_.start_step();
   bodies_.start_step();
   coupling_.add_forces(spheres_, bodies_, spheres_.settings().dt);
-  if (fluid_) {  // the fluid's step, with the spheres where they now are; its forces into theirs
+  if (fluid) {  // the fluid's step, with the spheres where they now are; its forces into theirs
     order_spheres();
     fill_solids(true);
-    fluid_->set_solids(solids_);
-    fluid_->step();
+    each_fluid([&](auto& system) {
+      system.set_solids(solids_);
+      system.step();
+    });
     add_fluid_forces();
   }
   bodies_.finish_step();
@@ -160,7 +176,7 @@ void World::start_ledger() {
 double World::critical_time_step() const {
   double a = spheres_.critical_time_step();
   const double b = bodies_.critical_time_step();
-  if (fluid_) a = std::min(a, fluid_->critical_time_step());
+  each_fluid([&](const auto& system) { a = std::min(a, system.critical_time_step()); });
   if (!(b > 0.0) || !std::isfinite(b)) return a;
   return std::min(a, b);
 }
@@ -169,6 +185,7 @@ World::State World::state() const {
   State st{spheres_.step_count(), spheres_.state(), bodies_.state(), coupling_.contacts(), coupling_.stats().dissipated,
            wall_work_, wall_power_, std::nullopt, {}};
   if (fluid_) st.fluid = fluid_->state(), st.solids = solids_;
+  if (spring_mass_) st.fluid = spring_mass_->state(), st.solids = solids_;
   return st;
 }
 
@@ -177,6 +194,11 @@ DemStats World::stats() const {
   if (fluid_) {  // the fluid's energies join the spheres' (its pressure energy is not counted)
     const models::SphStats f = fluid_->stats();
     s.kinetic += f.energy.kinetic, s.potential += f.energy.potential;
+  }
+  if (spring_mass_) {
+    const models::SpringMassStats f = spring_mass_->stats();
+    s.kinetic += f.energy.kinetic, s.potential += f.energy.potential, s.elastic += f.elastic;
+    s.contacts += f.contacts, s.max_overlap = std::max(s.max_overlap, f.max_overlap);
   }
   const MeshStats b = bodies_.stats();
   const SphereBodyContacts::Stats c = coupling_.stats();
@@ -193,7 +215,7 @@ void World::restore(State st) {
   spheres_.restore(std::move(st.spheres));
   bodies_.restore(std::move(st.bodies));
   coupling_.restore(std::move(st.contacts), st.coupling_dissipated);
-  if (fluid_) {
+  if (fluid_ || spring_mass_) {
     if (!st.fluid) throw Error("checkpoint: this world has a fluid, the checkpoint none");
     if (st.fluid->step != st.spheres.step) throw Error("checkpoint: the fluid and the spheres are at different steps");
     if (st.solids.size() != spheres_.owned_count())
@@ -207,8 +229,10 @@ void World::restore(State st) {
       if (st.solids[k].radius != p.radius[by_id_[k]])
         throw Error("checkpoint: the fluid saw sphere " + std::to_string(p.id[by_id_[k]]) + " with another radius");
     solids_ = std::move(st.solids);
-    fluid_->set_solids(solids_);
-    fluid_->restore(std::move(*st.fluid));
+    each_fluid([&](auto& system) {
+      system.set_solids(solids_);
+      system.restore(std::move(*st.fluid));
+    });
   } else if (st.fluid) {
     throw Error("checkpoint: it holds a fluid, this world has none");
   }

@@ -356,36 +356,45 @@ TEST(Run, WorldScenesResumeBitForBitOnAnyThreadCount) {
   EXPECT_NE(wrong.output.find("not a Cascade checkpoint"), std::string::npos) << wrong.output;
 }
 
-// Spheres in water (scenes/stones-in-water.toml, checkpoints every 150 steps): resumed from a
-// checkpoint, on another thread count, the run ends in the same checkpoint bytes and frames as
-// the one that went through; a sphere scene's checkpoint is refused by name.
+// Spheres in water (scenes/stones-in-water.toml) and marbles under a jelly
+// (scenes/jelly-on-marbles.toml), frames and checkpoints every 150 steps: resumed from a
+// checkpoint, on another thread count, a run ends in the same checkpoint bytes and frames as the
+// one that went through; a sphere scene's checkpoint, or the other scene's, is refused.
 TEST(Run, SpheresInAFluidResumeBitForBitOnAnyThreadCount) {
-  std::filesystem::path scene;
-  {
-    std::ifstream in(std::string(CASCADE_SCENES) + "/stones-in-water.toml");
+  std::map<std::string, std::filesystem::path> scenes;
+  for (const std::string name : {"stones-in-water", "jelly-on-marbles"}) {
+    std::ifstream in(std::string(CASCADE_SCENES) + "/" + name + ".toml");
     std::stringstream text;
     text << in.rdbuf();
     std::string s = text.str();
-    s.replace(s.find("checkpoint_every = 2000"), 23, "checkpoint_every = 150");
-    s.replace(s.find("every = 500"), 11, "every = 150");
-    scene = write("stones.toml", s);
+    const std::size_t every = s.find("\nevery = "), checkpoints = s.find("checkpoint_every = ");
+    ASSERT_NE(every, std::string::npos);
+    ASSERT_NE(checkpoints, std::string::npos);
+    s.replace(checkpoints, s.find('\n', checkpoints) - checkpoints, "checkpoint_every = 150");
+    s.replace(every, s.find('\n', every + 1) - every, "\nevery = 150");
+    scenes[name] = write(name + ".toml", s);
+    const auto whole = scratch(name + "_whole"), split = scratch(name + "_split");
+    ASSERT_EQ(run("run " + scenes[name].string() + " --steps 300 --out " + whole.string()).status, 0);
+    ASSERT_EQ(run("run " + scenes[name].string() + " --steps 150 --threads 1 --out " + split.string()).status, 0);
+    const CommandResult r = run("run " + scenes[name].string() + " --steps 300 --out " + split.string() + " --resume " +
+                                (split / "checkpoint_000150.bin").string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(slurp(whole / "checkpoint_000300.bin"), slurp(split / "checkpoint_000300.bin")) << name;
+    EXPECT_EQ(slurp(whole / "fluid_000300.vtp"), slurp(split / "fluid_000300.vtp")) << name;
+    EXPECT_EQ(slurp(whole / "fluid.pvd"), slurp(split / "fluid.pvd")) << name;
+    EXPECT_EQ(slurp(whole / "stats.csv"), slurp(split / "stats.csv")) << name;
   }
-  const auto whole = scratch("fluid_whole"), split = scratch("fluid_split");
-  ASSERT_EQ(run("run " + scene.string() + " --steps 300 --out " + whole.string()).status, 0);
-  ASSERT_EQ(run("run " + scene.string() + " --steps 150 --threads 1 --out " + split.string()).status, 0);
-  const CommandResult r = run("run " + scene.string() + " --steps 300 --out " + split.string() + " --resume " +
-                              (split / "checkpoint_000150.bin").string());
-  ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_EQ(slurp(whole / "checkpoint_000300.bin"), slurp(split / "checkpoint_000300.bin"));
-  EXPECT_EQ(slurp(whole / "fluid_000300.vtp"), slurp(split / "fluid_000300.vtp"));
-  EXPECT_EQ(slurp(whole / "fluid.pvd"), slurp(split / "fluid.pvd"));
-  EXPECT_EQ(slurp(whole / "stats.csv"), slurp(split / "stats.csv"));
   const auto pile = scratch("fluid_pile");
   ASSERT_EQ(run("run " + std::string(CASCADE_SCENES) + "/settling_pile.toml --steps 10 --out " + pile.string()).status, 0);
-  const CommandResult wrong = run("run " + scene.string() + " --steps 20 --out " + split.string() + " --resume " +
-                                  (pile / "checkpoint_000010.bin").string());
+  const auto out = scratch("fluid_wrong");
+  CommandResult wrong = run("run " + scenes["stones-in-water"].string() + " --steps 20 --out " + out.string() +
+                            " --resume " + (pile / "checkpoint_000010.bin").string());
   EXPECT_NE(wrong.status, 0);
   EXPECT_NE(wrong.output.find("not a Cascade checkpoint"), std::string::npos) << wrong.output;
+  wrong = run("run " + scenes["stones-in-water"].string() + " --steps 400 --out " + out.string() + " --resume " +
+              (scratch("jelly-on-marbles_split") / "checkpoint_000300.bin").string());
+  EXPECT_NE(wrong.status, 0);
+  EXPECT_NE(wrong.output.find("the checkpoint was written for a scene with"), std::string::npos) << wrong.output;
 }
 
 // The last row of a stats.csv by column name (a missing column fails the test and reads -1).

@@ -153,9 +153,13 @@ TEST(MalformedScene, AFluidAmongSpheresIsCheckedByName) {
   const std::string sphere = "[[particles]]\nmaterial = \"glass\"\nradius = 0.05\nposition = [0.5, 0.5, 0.8]\n";
   const std::string sph = "[sph]\nspacing = 0.02\n", block = "[[fluid]]\nmin = [0, 0, 0]\nmax = [1, 1, 0.4]\n";
   std::string e = scene_error(kHead + sphere + block);
-  EXPECT_NE(e.find("[[fluid]] blocks need an [sph] table"), std::string::npos) << e;
+  EXPECT_NE(e.find("lattice blocks need an [sph] or a [spring_mass] table"), std::string::npos) << e;
   e = scene_error(kHead + sphere + sph);
-  EXPECT_NE(e.find("[sph]: no fluid"), std::string::npos) << e;
+  EXPECT_NE(e.find("[sph]: no particles: add [[fluid]] blocks"), std::string::npos) << e;
+  e = scene_error(kHead + sphere + sph + "[spring_mass]\nradius = 0.01\nspring = 100\n" + block);
+  EXPECT_NE(e.find("a scene holds one fluid"), std::string::npos) << e;
+  e = scene_error(kHead + sphere + sph + block + "[[soft_bodies]]\nmin = [0, 0, 0.5]\nmax = [0.2, 0.2, 0.7]\n");
+  EXPECT_NE(e.find("[[soft_bodies]] are spring-mass lattices"), std::string::npos) << e;
   e = scene_error(kHead + sphere + "[sph]\nspacing = 0.02\nkind = \"sph\"\n" + block);
   EXPECT_NE(e.find("s.toml:19: [sph]: unknown key 'kind'"), std::string::npos) << e;
   e = scene_error(kHead + sph + block);

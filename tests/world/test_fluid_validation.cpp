@@ -34,7 +34,7 @@ void held_sphere(int cells, double tolerance) {
     const Vec3 d{all.x[i] - c[0], all.y[i] - c[1], all.z[i] - c[2]};
     if (dot(d, d) >= (R + 0.5 * dx) * (R + 0.5 * dx)) p.add(std::uint32_t(p.size()), {all.x[i], all.y[i], all.z[i]}, {0, 0, 0});
   }
-  SphSolid ball;
+  Solid ball;
   ball.centre = c, ball.radius = R;
   s.dt = 1e-3;
   s.allow_large_dt = true;

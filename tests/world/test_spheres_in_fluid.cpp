@@ -3,10 +3,14 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "cascade/core/error.hpp"
+#include "cascade/io/dem_output.hpp"
 #include "cascade/world/world.hpp"
 
 namespace cascade {
@@ -135,6 +139,85 @@ TEST(FluidSpheres, TheSameBitsOnAnyThreadCountAndAfterARestore) {
   }
   // They sank: the water pushed less than their weight.
   EXPECT_LT(one.spheres.particles.z[0] + one.spheres.particles.z[1], 0.15);
+}
+
+// Spring-mass particles (a lattice at rest, all axes periodic, no gravity) and a sphere shot
+// through them: they are pushed by their own law, the sphere by the opposite forces. The
+// momentum exchanged is exact but for the integrators' difference, as for SPH; the same bits on
+// one and two threads and after a restore.
+WorldDef springs_and_sphere() {
+  WorldDef def;
+  const double L = 0.1, r = 0.0025;
+  def.spheres.materials = {stone(1000)};
+  def.spheres.domain = {{0, 0, 0}, {L, L, L}};
+  def.spheres.periodic = {true, true, true};
+  def.spheres.dt = 2e-5;
+  def.particles.add(0, 0.01, def.spheres.materials[0], 0, {0.05, 0.05, 0.05}, {0.5, 0.2, 0.1}, {0, 0, 3});
+  SpringMassDef water;
+  water.settings.dt = def.spheres.dt;
+  water.settings.domain.box = def.spheres.domain;
+  water.settings.domain.periodic = def.spheres.periodic;
+  water.settings.radius = r;
+  water.settings.spring = 50, water.settings.damping = 0.002, water.settings.shear = 0.001;
+  for (int k = 0; k < 20; ++k)
+    for (int j = 0; j < 20; ++j)
+      for (int i = 0; i < 20; ++i) {
+        const Vec3 x{(i + 0.5) * 2 * r, (j + 0.5) * 2 * r, (k + 0.5) * 2 * r};
+        const Vec3 d{x[0] - 0.05, x[1] - 0.05, x[2] - 0.05};
+        if (dot(d, d) >= (0.01 + r) * (0.01 + r)) water.particles.add(std::uint32_t(water.particles.size()), x, {0, 0, 0});
+      }
+  def.bodies.dt = def.spheres.dt;
+  def.bodies.materials = def.spheres.materials;
+  def.bodies.domain = def.spheres.domain;
+  def.spring_mass = std::move(water);
+  return def;
+}
+
+TEST(FluidSpheres, SpringMassParticlesMeetASphereExchangingMomentum) {
+  auto momentum_of = [](const World& w) {
+    Vec3 p{0, 0, 0};
+    const Particles& s = w.spheres().particles();
+    p[0] += s.vx[0] / s.inv_mass[0], p[1] += s.vy[0] / s.inv_mass[0], p[2] += s.vz[0] / s.inv_mass[0];
+    const models::ParticleSet& f = w.spring_mass()->particles();
+    const double m = w.spring_mass()->mass();
+    for (std::size_t i = 0; i < f.size(); ++i) p[0] += m * f.vx[i], p[1] += m * f.vy[i], p[2] += m * f.vz[i];
+    return p;
+  };
+  omp_set_num_threads(2);
+  World world(springs_and_sphere());
+  const Vec3 before = momentum_of(world), f0 = world.spring_mass()->solid_forces()[0];
+  const double dt = world.spheres().settings().dt, v0 = world.spheres().particles().vx[0];
+  world.advance(300);
+  const World::State middle = world.state();
+  world.advance(300);
+  const Vec3 after = momentum_of(world), fn = world.spring_mass()->solid_forces()[0];
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR(after[a] - before[a], 0.5 * dt * (fn[a] - f0[a]), 1e-12 * std::abs(before[0])) << "axis " << a;
+  EXPECT_LT(world.spheres().particles().vx[0], 0.95 * v0);  // it pushed its way through
+  EXPECT_GT(world.stats().contacts, 0u);
+  const World::State through = world.state();
+  omp_set_num_threads(1);
+  World again(springs_and_sphere());
+  again.restore(middle);
+  again.advance(300);
+  omp_set_num_threads(2);
+  EXPECT_EQ(again.state().spheres.particles.x, through.spheres.particles.x);
+  EXPECT_EQ(again.state().spheres.particles.wz, through.spheres.particles.wz);
+  EXPECT_EQ(again.state().fluid->particles.vx, through.fluid->particles.vx);
+  // Its checkpoint, read by a world with an SPH fluid: refused by name.
+  const auto dir = std::filesystem::temp_directory_path() / ("cascade_fluid_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string path = write_world_checkpoint(dir.string(), through, world);
+  World sph(tank({{{0.05, 0.05, 0.05}, 2 * kDx}}, 1000, false));
+  try {
+    (void)read_world_checkpoint(path, sph);
+    FAIL() << "a spring-mass checkpoint was read into an SPH world";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("holds spring-mass particles, this scene an SPH fluid"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(read_world_checkpoint(path, world).fluid->particles.x, through.fluid->particles.x);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(FluidSpheres, TheFluidMustShareTheSpheresClockAndResolveThem) {

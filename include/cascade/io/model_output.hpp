@@ -19,7 +19,8 @@ namespace cascade {
 /// particles_NNNNNN.vtp: points with id and velocity, plus density and pressure for SPH (a
 /// world's fluid: fluid_NNNNNN.vtp). Returns the file name (without the directory).
 std::string write_model_vtp(const std::string& dir, const models::SphSystem& system, const char* prefix = "particles");
-std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& system);
+std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& system,
+                            const char* prefix = "particles");
 /// Fire: point data temperature [K] and age [s].
 std::string write_model_vtp(const std::string& dir, const models::FireSystem& system);
 

@@ -72,6 +72,15 @@ struct Energies {
 /// are periodic (otherwise the particles' bounding box), periodic axes.
 [[nodiscard]] GridSpec model_grid_spec(double cell, const ModelDomain& domain);
 
+/// A ball that moves through a model's particles (a sphere of a World, docs/world.md): SPH
+/// samples it by boundary particles that move with it, spring-mass particles collide with it;
+/// either gives the force and torque (about its centre) its particles exert on it.
+struct Solid {
+  Vec3 centre{0, 0, 0}, velocity{0, 0, 0}, spin{0, 0, 0};
+  Vec3 acceleration{0, 0, 0};  ///< of its centre (SPH's pressure extrapolation)
+  double radius = 0;
+};
+
 /// The dynamic state of a model (checkpoints): restoring it continues the run bit for bit.
 struct ModelState {
   ParticleSet particles;

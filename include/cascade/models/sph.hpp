@@ -56,16 +56,6 @@ struct SphSettings {
   bool allow_large_dt = false;
 };
 
-/// A ball that moves through the fluid (a sphere of a World, docs/world.md): the fluid sees it
-/// as boundary particles that move with it — the lattice points nearest its centre, as many as
-/// fill its volume, one kernel width deep — whose pressure is extrapolated from the fluid as
-/// for the walls (Adami et al. 2012, with the ball's acceleration), and it feels their reaction.
-struct SphSolid {
-  Vec3 centre{0, 0, 0}, velocity{0, 0, 0}, spin{0, 0, 0};
-  Vec3 acceleration{0, 0, 0};  ///< of its centre, for the pressure extrapolation
-  double radius = 0;           ///< at least 1.5 spacings (the fluid must resolve it)
-};
-
 struct SphStats {
   Energies energy;
   double max_density_error = 0;   ///< max |ρ/ρ0 - 1|
@@ -81,12 +71,15 @@ class SphSystem {
  public:
   /// Validates the settings (throws cascade::Error), samples the walls and evaluates the first
   /// densities and accelerations.
-  SphSystem(SphSettings settings, ParticleSet fluid, std::span<const SphSolid> solids = {});
+  SphSystem(SphSettings settings, ParticleSet fluid, std::span<const Solid> solids = {});
 
-  /// Where the solids are at the end of the coming step (call before step()): the same number
-  /// and radii as before (a change of either samples them anew). Throws cascade::Error for a
-  /// radius below 1.5 spacings or a pose that is not finite.
-  void set_solids(std::span<const SphSolid> solids);
+  /// Where the solids are at the end of the coming step (call before step()). The fluid sees a
+  /// solid as boundary particles that move with it — the lattice points nearest its centre, as
+  /// many as fill its volume, one kernel width deep — whose pressure is extrapolated from the
+  /// fluid as for the walls (Adami et al. 2012, with its acceleration), and it feels their
+  /// reaction. A change of number or radii samples them anew. Throws cascade::Error for a radius
+  /// below 1.5 spacings (the fluid must resolve it) or a pose that is not finite.
+  void set_solids(std::span<const Solid> solids);
   void step();
   /// The fluid's force and torque (about the centre) on each solid, from the last evaluation.
   [[nodiscard]] std::span<const Vec3> solid_forces() const { return solid_force_; }
@@ -163,7 +156,7 @@ class SphSystem {
   AlignedVector<std::uint32_t> fb_begin_, fb_index_, bf_begin_, bf_index_, cursor_;
   // Solids: their poses, per sample the solid (sb_.id) and the offset from its centre; pressures
   // as for the walls; sample → fluid and fluid → sample partners (sf_, fs_, every step).
-  std::vector<SphSolid> solids_;
+  std::vector<Solid> solids_;
   ParticleSet sb_;
   AlignedVector<double> sb_offset_[3], sb_pressure_, sb_rho_, sb_p_over_rho2_, sb_fx_, sb_fy_, sb_fz_;
   std::vector<std::uint32_t> solid_begin_;  // samples of solid k: [solid_begin_[k], solid_begin_[k+1])

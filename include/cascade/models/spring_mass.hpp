@@ -7,6 +7,7 @@
 /// grid cell is 2 r (cell_size::spring_mass). See docs/models.md.
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "cascade/models/particle_set.hpp"
@@ -49,9 +50,23 @@ struct SpringMassStats {
 class SpringMassSystem {
  public:
   /// Validates the settings and the bonds (throws cascade::Error naming the particle or bond).
-  SpringMassSystem(SpringMassSettings settings, ParticleSet particles, std::vector<Bond> bonds = {});
+  /// `solids`: as set_solids, from the first evaluation on.
+  SpringMassSystem(SpringMassSettings settings, ParticleSet particles, std::vector<Bond> bonds = {},
+                   std::span<const Solid> solids = {});
 
+  /// Where the solids (a World's spheres) are at the end of the coming step (call before
+  /// step()): a particle touching one (closer than r + R) is pushed by the particles' law —
+  /// Hooke on the overlap, damping and shear on the velocity relative to the ball's surface,
+  /// no attraction — and the ball by the opposite force at its surface point. Throws
+  /// cascade::Error for a radius that is not positive or a pose that is not finite.
+  void set_solids(std::span<const Solid> solids);
   void step();
+  /// The particles' force and torque (about the centre) on each solid, from the last evaluation.
+  [[nodiscard]] std::span<const Vec3> solid_forces() const { return solid_force_; }
+  [[nodiscard]] std::span<const Vec3> solid_torques() const { return solid_torque_; }
+  /// Between steps (a staged run): gravity from the next step on.
+  void set_gravity(const Vec3& g) { s_.gravity = g; }
+  [[nodiscard]] Vec3 gravity_now() const { return s_.gravity; }
 
   [[nodiscard]] const ParticleSet& particles() const { return p_; }
   [[nodiscard]] const SpringMassSettings& settings() const { return s_; }
@@ -71,6 +86,7 @@ class SpringMassSystem {
 
  private:
   void evaluate();  // when needed the sort into the grid and the list; then all accelerations
+  void collide_solids();  // the solids' contacts, after the particles' own (spring_mass_solids.cpp)
   void update_slots();  // slot_of_id_ after a sort
   void build_lane_list();  // the Verlet list regrouped, L particles side by side, after a build
   // d = x_j - x_i with the minimum image on periodic axes.
@@ -89,6 +105,8 @@ class SpringMassSystem {
   std::vector<std::uint32_t> bond_begin_, bond_partner_;
   std::vector<double> bond_rest_;
   std::vector<std::uint32_t> slot_of_id_;
+  std::vector<Solid> solids_;
+  std::vector<Vec3> solid_force_, solid_torque_;
 };
 
 }  // namespace cascade::models

@@ -12,10 +12,11 @@
 #include "cascade/dem/mesh_system.hpp"
 #include "cascade/dem/sphere_body_contacts.hpp"
 #include "cascade/models/sph.hpp"
+#include "cascade/models/spring_mass.hpp"
 
 namespace cascade {
 
-/// An SPH fluid in a world: every sphere is a solid in it (models::SphSolid), pushed by the
+/// An SPH fluid in a world: every sphere is a solid in it (models::Solid), pushed by the
 /// fluid's pressure and viscosity and pushing back. Its dt, gravity and domain must be the
 /// spheres'.
 struct FluidDef {
@@ -23,9 +24,18 @@ struct FluidDef {
   models::ParticleSet particles;
 };
 
+/// Spring-mass water (and soft bodies, bonded lattices of its particles) in a world: its
+/// particles collide with the spheres by their own law (models::SpringMassSystem::set_solids).
+/// Its dt, gravity and domain must be the spheres'.
+struct SpringMassDef {
+  models::SpringMassSettings settings;
+  models::ParticleSet particles;
+  std::vector<models::Bond> bonds;
+};
+
 /// What a world is made of: the spheres' settings and particles, the bodies' settings, shapes
-/// and bodies, and a fluid. The settings must share dt, gravity and materials (the scene reader
-/// fills them from one scene).
+/// and bodies, and a fluid (SPH or spring-mass, not both). The settings must share dt, gravity
+/// and materials (the scene reader fills them from one scene).
 struct WorldDef {
   DemSettings spheres;
   Particles particles;
@@ -33,6 +43,7 @@ struct WorldDef {
   std::vector<MeshShape> shapes;
   RigidBodies rigid_bodies;
   std::optional<FluidDef> fluid;
+  std::optional<SpringMassDef> spring_mass;
 };
 
 class World {
@@ -66,6 +77,7 @@ class World {
   void set_gravity(const Vec3& g) {
     spheres_.set_gravity(g), bodies_.set_gravity(g);
     if (fluid_) fluid_->set_gravity(g);
+    if (spring_mass_) spring_mass_->set_gravity(g);
   }
   void set_plane_active(std::size_t wall, bool active) {
     spheres_.set_wall_active(wall, active), bodies_.set_plane_active(wall, active);
@@ -74,8 +86,13 @@ class World {
   void set_material(std::size_t index, const Material& m) { spheres_.set_material(index, m), bodies_.set_material(index, m); }
   [[nodiscard]] const MeshSystem& bodies() const { return bodies_; }
   [[nodiscard]] const SphereBodyContacts& coupling() const { return coupling_; }
-  /// The fluid, or nullptr.
+  /// The SPH fluid, the spring-mass particles, or nullptr.
   [[nodiscard]] const models::SphSystem* fluid() const { return fluid_.get(); }
+  [[nodiscard]] const models::SpringMassSystem* spring_mass() const { return spring_mass_.get(); }
+  /// The particles of whichever of the two the world has, or nullptr.
+  [[nodiscard]] const models::ParticleSet* fluid_particles() const {
+    return fluid_ ? &fluid_->particles() : spring_mass_ ? &spring_mass_->particles() : nullptr;
+  }
   [[nodiscard]] std::uint64_t step_count() const { return spheres_.step_count(); }
   [[nodiscard]] double time() const { return spheres_.time(); }
   /// The smaller of the groups' critical time steps (a group without moving members has none).
@@ -98,10 +115,10 @@ class World {
     double coupling_dissipated = 0;  ///< the sphere–body contacts' part of the ledger
     std::vector<double> wall_work;   ///< per body (wall_work), with the ledger
     std::vector<double> wall_power;  ///< per body, the power at this step (the next trapezoid's start)
-    /// With a fluid: its state, and the spheres as the fluid saw them at its last evaluation
-    /// (in id order: the half-step velocities and the accelerations its pressures used).
+    /// With a fluid (SPH or spring-mass): its state, and the spheres as it saw them at its last
+    /// evaluation (in id order: the half-step velocities and the accelerations it used).
     std::optional<models::ModelState> fluid;
-    std::vector<models::SphSolid> solids;
+    std::vector<models::Solid> solids;
   };
   [[nodiscard]] State state() const;
   /// Throws cascade::Error if the state does not fit this world.
@@ -118,12 +135,20 @@ class World {
   // The fluid and the spheres as its solids: slots in id order (renewed when the spheres'
   // storage order changes), their velocities before the step, and the solids of the last step.
   std::unique_ptr<models::SphSystem> fluid_;
+  std::unique_ptr<models::SpringMassSystem> spring_mass_;
   std::vector<std::uint32_t> by_id_;
   std::vector<double> velocity_before_;
-  std::vector<models::SphSolid> solids_;
+  std::vector<models::Solid> solids_;
   void order_spheres();
   void fill_solids(bool accelerations);  // solids_ from the spheres (after the drift)
-  void add_fluid_forces();                // the fluid's last forces into the spheres' sums
+  template <class System>
+  void add_forces_of(const System& system);  // its last forces on the solids into the spheres' sums
+  void add_fluid_forces();                   // of the fluid the world has
+  template <class F>
+  void each_fluid(F&& f) const {  // f on the fluid the world has (SPH or spring-mass)
+    if (fluid_) f(*fluid_);
+    if (spring_mass_) f(*spring_mass_);
+  }
   [[nodiscard]] double wall_power(std::size_t body) const;  // the ledger's: the motion's and a belt's
 };
 

@@ -95,7 +95,6 @@ RenderSettings parse_render(const toml::table& root, std::string_view file) {
   return r;
 }
 
-namespace {
 
 // The SPH fluid's keys: [model] of an SPH scene (with `kind`), [sph] of a sphere scene with a
 // fluid (docs/world.md).
@@ -158,11 +157,6 @@ void spring_mass_keys(const Section& m, models::SpringMassSettings& sm, bool wit
   non_negative("bond_damping", sm.bond_damping);
 }
 
-struct Block {
-  Vec3 min, max, velocity, spin;
-  std::size_t line;
-  std::string what;
-};
 
 Block parse_block(const Section& s, bool spin) {
   Block b{s.required_vec3("min"), s.required_vec3("max"), s.vec3("velocity").value_or(Vec3{0, 0, 0}),
@@ -172,74 +166,58 @@ Block parse_block(const Section& s, bool spin) {
   return b;
 }
 
-}  // namespace
-
-namespace {
-
-// Lattice blocks ([[fluid]], [[soft_bodies]]): each [min, max] filled with a cubic lattice of
-// spacing dx (points at min + (k + ½) dx), checked against the domain, the walls and the blocks
-// before it; soft bodies get springs to their lattice neighbours.
-struct LatticeBlocks {
-  std::string_view file;
-  double dx;
-  const Box& box;
-  const std::vector<Wall>& walls;
-  models::ParticleSet& p;
-  std::vector<models::Bond>* bonds;
-  std::vector<Block> blocks;
-  /// Lattice points it returns true for are left out (the spheres' places in a fluid).
-  std::function<bool(const Vec3&)> taken = {};
-  void fill(const Block& b, bool bonded) {
-    for (const Block& other : blocks) {
-      bool overlap = true;
-      for (int a = 0; a < 3; ++a) overlap = overlap && b.min[a] < other.max[a] && other.min[a] < b.max[a];
-      if (overlap)
-        throw input_error(file, b.line, b.what + ": the block overlaps the block at line " + std::to_string(other.line));
-    }
-    long count[3];
-    for (int a = 0; a < 3; ++a) count[a] = static_cast<long>(std::floor((b.max[a] - b.min[a]) / dx + 1e-9));
-    if (count[0] < 1 || count[1] < 1 || count[2] < 1)
-      throw input_error(file, b.line, b.what + ": the block is thinner than one particle spacing (" + std::to_string(dx) + " m)");
-    if (double(count[0]) * double(count[1]) * double(count[2]) + double(p.size()) > 2e9)
-      throw input_error(file, b.line, b.what + ": more than 2e9 particles");
-    const Vec3 centre{0.5 * (b.min[0] + b.max[0]), 0.5 * (b.min[1] + b.max[1]), 0.5 * (b.min[2] + b.max[2])};
-    const std::size_t first = p.size();
+void LatticeBlocks::fill(const Block& b, bool bonded) {
+  for (const Block& other : blocks) {
+    bool overlap = true;
+    for (int a = 0; a < 3; ++a) overlap = overlap && b.min[a] < other.max[a] && other.min[a] < b.max[a];
+    if (overlap)
+      throw input_error(file, b.line, b.what + ": the block overlaps the block at line " + std::to_string(other.line));
+  }
+  long count[3];
+  for (int a = 0; a < 3; ++a) count[a] = static_cast<long>(std::floor((b.max[a] - b.min[a]) / dx + 1e-9));
+  if (count[0] < 1 || count[1] < 1 || count[2] < 1)
+    throw input_error(file, b.line, b.what + ": the block is thinner than one particle spacing (" + std::to_string(dx) + " m)");
+  if (double(count[0]) * double(count[1]) * double(count[2]) + double(p.size()) > 2e9)
+    throw input_error(file, b.line, b.what + ": more than 2e9 particles");
+  const Vec3 centre{0.5 * (b.min[0] + b.max[0]), 0.5 * (b.min[1] + b.max[1]), 0.5 * (b.min[2] + b.max[2])};
+  const std::size_t first = p.size();
+  for (long k = 0; k < count[2]; ++k)
+    for (long j = 0; j < count[1]; ++j)
+      for (long i = 0; i < count[0]; ++i) {
+        const Vec3 x{b.min[0] + (double(i) + 0.5) * dx, b.min[1] + (double(j) + 0.5) * dx, b.min[2] + (double(k) + 0.5) * dx};
+        for (int a = 0; a < 3; ++a)
+          if (!(x[a] >= box.min[a] && x[a] <= box.max[a]))
+            throw input_error(file, b.line, b.what + ": the block reaches outside the domain");
+        for (const Wall& w : walls)
+          if (dot({x[0] - w.point[0], x[1] - w.point[1], x[2] - w.point[2]}, w.normal) < 0)
+            throw input_error(file, b.line, b.what + ": the block reaches behind the " + w.label);
+        if (taken && taken(x)) continue;
+        const Vec3 r{x[0] - centre[0], x[1] - centre[1], x[2] - centre[2]};
+        const Vec3 v{b.velocity[0] + b.spin[1] * r[2] - b.spin[2] * r[1], b.velocity[1] + b.spin[2] * r[0] - b.spin[0] * r[2],
+                     b.velocity[2] + b.spin[0] * r[1] - b.spin[1] * r[0]};
+        p.add(static_cast<std::uint32_t>(p.size()), x, v);
+      }
+  if (bonded) {
+    // Springs to the lattice neighbours along faces, edges and body diagonals: a cube that
+    // resists shear as well as stretch.
+    auto index = [&](long i, long j, long k) { return static_cast<std::uint32_t>(first + std::size_t(i + count[0] * (j + count[1] * k))); };
     for (long k = 0; k < count[2]; ++k)
       for (long j = 0; j < count[1]; ++j)
-        for (long i = 0; i < count[0]; ++i) {
-          const Vec3 x{b.min[0] + (double(i) + 0.5) * dx, b.min[1] + (double(j) + 0.5) * dx, b.min[2] + (double(k) + 0.5) * dx};
-          for (int a = 0; a < 3; ++a)
-            if (!(x[a] >= box.min[a] && x[a] <= box.max[a]))
-              throw input_error(file, b.line, b.what + ": the block reaches outside the domain");
-          for (const Wall& w : walls)
-            if (dot({x[0] - w.point[0], x[1] - w.point[1], x[2] - w.point[2]}, w.normal) < 0)
-              throw input_error(file, b.line, b.what + ": the block reaches behind the " + w.label);
-          if (taken && taken(x)) continue;
-          const Vec3 r{x[0] - centre[0], x[1] - centre[1], x[2] - centre[2]};
-          const Vec3 v{b.velocity[0] + b.spin[1] * r[2] - b.spin[2] * r[1], b.velocity[1] + b.spin[2] * r[0] - b.spin[0] * r[2],
-                       b.velocity[2] + b.spin[0] * r[1] - b.spin[1] * r[0]};
-          p.add(static_cast<std::uint32_t>(p.size()), x, v);
-        }
-    if (bonded) {
-      // Springs to the lattice neighbours along faces, edges and body diagonals: a cube that
-      // resists shear as well as stretch.
-      auto index = [&](long i, long j, long k) { return static_cast<std::uint32_t>(first + std::size_t(i + count[0] * (j + count[1] * k))); };
-      for (long k = 0; k < count[2]; ++k)
-        for (long j = 0; j < count[1]; ++j)
-          for (long i = 0; i < count[0]; ++i)
-            for (long c = 0; c <= 1; ++c)
-              for (long bb = -1; bb <= 1; ++bb)
-                for (long a = -1; a <= 1; ++a) {
-                  // Each neighbour once: the 13 offsets that come after (0, 0, 0) in lexicographic order.
-                  if (c == 0 && (bb < 0 || (bb == 0 && a <= 0))) continue;
-                  const long ii = i + a, jj = j + bb, kk = k + c;
-                  if (ii < 0 || jj < 0 || ii >= count[0] || jj >= count[1] || kk >= count[2]) continue;
-                  bonds->push_back({index(i, j, k), index(ii, jj, kk), dx * std::sqrt(double(a * a + bb * bb + c * c))});
-                }
-    }
-    blocks.push_back(b);
+        for (long i = 0; i < count[0]; ++i)
+          for (long c = 0; c <= 1; ++c)
+            for (long bb = -1; bb <= 1; ++bb)
+              for (long a = -1; a <= 1; ++a) {
+                // Each neighbour once: the 13 offsets that come after (0, 0, 0) in lexicographic order.
+                if (c == 0 && (bb < 0 || (bb == 0 && a <= 0))) continue;
+                const long ii = i + a, jj = j + bb, kk = k + c;
+                if (ii < 0 || jj < 0 || ii >= count[0] || jj >= count[1] || kk >= count[2]) continue;
+                bonds->push_back({index(i, j, k), index(ii, jj, kk), dx * std::sqrt(double(a * a + bb * bb + c * c))});
+              }
   }
-};
+  blocks.push_back(b);
+}
+
+namespace {
 
 
 void parse_output(const toml::table& root, Scene& scene) {
@@ -258,6 +236,8 @@ Box closed_domain(const toml::table& root, std::string_view file) {
   d.check_unknown({"min", "max"});
   return box_of(d);
 }
+
+}  // namespace
 
 // [[emitters]] (fire, and the vortex model's passive particles).
 std::vector<models::Emitter> parse_emitters(const toml::table& root, std::string_view file, const std::string& base_dir) {
@@ -328,6 +308,8 @@ void fire_keys(const Section& m, models::FireSettings& f) {
   if (m.has("cell_size")) f.cell_size = m.positive("cell_size");
   f.seed = m.count("seed").value_or(1);
 }
+
+namespace {
 
 // [model] kind = "fire" with its [[emitters]]; [simulation], [domain] as for the other models.
 void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& base_dir) {
@@ -571,84 +553,6 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
   } else {
     sm.dt = dt, sm.gravity = gravity, sm.domain = domain, sm.walls = walls, sm.allow_large_dt = force_dt;
   }
-}
-
-// A fluid in a sphere scene (docs/world.md, "Spheres in a fluid"): [sph] holds the SPH keys of
-// an SPH scene's [model], or [spring_mass] the spring-mass keys; [[fluid]] (and for spring-mass
-// [[soft_bodies]]) its lattice blocks, which leave out the spheres' places (lattice points
-// closer to a sphere's centre than its radius plus half the spacing). dt, gravity, the domain
-// and the plane walls are the spheres'.
-void parse_fluid_group(const toml::table& root, Scene& scene) {
-  const std::string_view file = scene.source;
-  const toml::table* sph = table(root, "sph", file);
-  const toml::table* springs = table(root, "spring_mass", file);
-  const bool blocks = root.contains("fluid") || root.contains("soft_bodies");
-  if (!sph && !springs && !blocks) return;
-  if (sph && springs) throw input_error(file, line_of(*springs), "[spring_mass]: a scene holds one fluid, and [sph] is the other");
-  if (!sph && !springs)
-    throw input_error(file, line_of(*root.get(root.contains("fluid") ? "fluid" : "soft_bodies")),
-                      "lattice blocks need an [sph] or a [spring_mass] table (docs/world.md)");
-  const toml::table& keys = sph ? *sph : *springs;
-  if (!blocks) throw input_error(file, line_of(keys), std::string(sph ? "[sph]" : "[spring_mass]") + ": no particles: add [[fluid]] blocks");
-  if (sph && root.contains("soft_bodies"))
-    throw input_error(file, line_of(*root.get("soft_bodies")), "[[soft_bodies]] are spring-mass lattices: they need [spring_mass]");
-  const DemSettings& st = scene.settings;
-  models::ModelDomain domain;
-  domain.box = st.domain, domain.periodic = st.periodic, domain.max_speed = st.max_speed;
-  FluidDef fluid;
-  SpringMassDef spring_mass;
-  if (sph) {
-    models::SphSettings& ss = fluid.settings;
-    sph_keys(Section(keys, "[sph]", file), ss, false);
-    ss.dt = st.dt, ss.gravity = st.gravity, ss.walls = st.walls, ss.allow_large_dt = st.allow_large_dt, ss.domain = domain;
-  } else {
-    models::SpringMassSettings& sm = spring_mass.settings;
-    spring_mass_keys(Section(keys, "[spring_mass]", file), sm, false);
-    sm.dt = st.dt, sm.gravity = st.gravity, sm.walls = st.walls, sm.allow_large_dt = st.allow_large_dt, sm.domain = domain;
-  }
-  const double dx = sph ? fluid.settings.spacing : 2.0 * spring_mass.settings.radius;
-  // The spheres binned by cells of the largest reach, for the places the lattice leaves out.
-  const Particles& spheres = scene.particles;
-  double reach = 0;
-  for (std::size_t i = 0; i < spheres.size(); ++i) reach = std::max(reach, spheres.radius[i] + 0.5 * dx);
-  const double cell = std::max(reach, dx);
-  auto key = [&](const Vec3& x) {
-    std::array<std::int64_t, 3> c{};
-    for (int a = 0; a < 3; ++a) c[a] = static_cast<std::int64_t>(std::floor((x[a] - st.domain.min[a]) / cell));
-    return c;
-  };
-  std::map<std::array<std::int64_t, 3>, std::vector<std::uint32_t>> bins;
-  for (std::uint32_t i = 0; i < spheres.size(); ++i) bins[key({spheres.x[i], spheres.y[i], spheres.z[i]})].push_back(i);
-  const auto taken = [&](const Vec3& x) {
-    const auto c = key(x);
-    for (std::int64_t dz = -1; dz <= 1; ++dz)
-      for (std::int64_t dy = -1; dy <= 1; ++dy)
-        for (std::int64_t dw = -1; dw <= 1; ++dw) {
-          const auto at = bins.find({c[0] + dw, c[1] + dy, c[2] + dz});
-          if (at == bins.end()) continue;
-          for (std::uint32_t i : at->second) {
-            const double r = spheres.radius[i] + 0.5 * dx;
-            const Vec3 d{x[0] - spheres.x[i], x[1] - spheres.y[i], x[2] - spheres.z[i]};
-            if (dot(d, d) < r * r) return true;
-          }
-        }
-    return false;
-  };
-  models::ParticleSet& particles = sph ? fluid.particles : spring_mass.particles;
-  LatticeBlocks lattice{file, dx, st.domain, st.walls, particles, sph ? nullptr : &spring_mass.bonds, {}, taken};
-  for (const toml::table* t : tables(root, "fluid", file)) {
-    Section f(*t, "[[fluid]]", file);
-    f.check_unknown({"min", "max", "velocity"});
-    lattice.fill(parse_block(f, false), false);
-  }
-  for (const toml::table* t : tables(root, "soft_bodies", file)) {
-    Section f(*t, "[[soft_bodies]]", file);
-    f.check_unknown({"min", "max", "velocity", "angular_velocity"});
-    lattice.fill(parse_block(f, true), true);
-  }
-  if (particles.size() == 0) throw input_error(file, line_of(keys), "the lattice blocks hold no particle");
-  if (sph) scene.fluid = std::move(fluid);
-  else scene.spring_mass = std::move(spring_mass);
 }
 
 }  // namespace cascade::scene_detail

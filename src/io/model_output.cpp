@@ -67,8 +67,8 @@ std::string write_model_vtp(const std::string& dir, const models::SpringMassSyst
   return write_points_vtp(dir, frame_name(sys.step_count(), prefix), sys.particles(), sys.settings().radius, {});
 }
 
-std::string write_model_vtp(const std::string& dir, const models::FireSystem& sys) {
-  return write_points_vtp(dir, frame_name(sys.step_count()), sys.particles(), 0.5 * sys.settings().cell_size,
+std::string write_model_vtp(const std::string& dir, const models::FireSystem& sys, const char* prefix) {
+  return write_points_vtp(dir, frame_name(sys.step_count(), prefix), sys.particles(), 0.5 * sys.settings().cell_size,
                           {{"temperature", sys.temperature()}, {"age", sys.age()}});
 }
 
@@ -191,7 +191,7 @@ models::ModelState read_model_checkpoint(const std::string& path, std::size_t pa
   });
 }
 
-namespace {
+namespace io_detail {
 
 void write_fire_state(Writer& w, const models::FireSystem::State& st) {
   w.value(st.step);
@@ -221,7 +221,7 @@ models::FireSystem::State read_fire_state(Reader& r, std::size_t emitters) {
   return st;
 }
 
-}  // namespace
+}  // namespace io_detail
 
 std::string write_fire_checkpoint(const std::string& dir, const models::FireSystem::State& st) {
   return write_checkpoint_file(dir, st.step, kFireMagic, [&](Writer& w) { write_fire_state(w, st); });

@@ -64,5 +64,7 @@ struct LatticeBlocks {
 /// (Scene::fluid, Scene::spring_mass), once the spheres, the domain and the walls are read;
 /// nothing without these tables.
 void parse_fluid_group(const toml::table& root, Scene& scene);
+/// [fire] and [[emitters]] of a sphere scene: fire among the spheres (Scene::fire).
+void parse_fire_group(const toml::table& root, Scene& scene, const std::string& base_dir);
 
 }  // namespace cascade::scene_detail

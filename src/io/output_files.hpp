@@ -17,6 +17,7 @@
 
 #include "cascade/core/atomic_file.hpp"
 #include "cascade/core/error.hpp"
+#include "cascade/models/fire.hpp"
 #include "cascade/models/particle_set.hpp"
 
 namespace cascade::io_detail {
@@ -231,5 +232,8 @@ auto read_checkpoint_file(const std::string& path, const char (&magic)[12], Body
 /// step, time, the particles' arrays and the positions of the last list build; model_output.cpp.
 void put_model_state(Writer& w, const models::ModelState& st);
 [[nodiscard]] models::ModelState get_model_state(Reader& r, std::size_t particles, const std::string& path);
+/// Fire's state (the fire checkpoint, a world's fire section, a vortex run's passive particles).
+void write_fire_state(Writer& w, const models::FireSystem::State& st);
+[[nodiscard]] models::FireSystem::State read_fire_state(Reader& r, std::size_t emitters);
 
 }  // namespace cascade::io_detail

@@ -324,7 +324,6 @@ void check_fluid_world(const toml::table& root, std::string_view file, Scene& sc
     throw input_error(file, 1, "a fluid with no spheres: for water alone write [model] kind = \"sph\" or \"spring-mass\"");
   if (scene.fluid && scene.fluid->settings.solver == models::SphSettings::Solver::kIisph)
     throw input_error(file, line_of(*root.get("sph")), "[sph]: solver = \"iisph\" does not take spheres yet: use \"wcsph\"");
-  share_settings(scene.settings, scene.mesh.settings);
 }
 
 }  // namespace
@@ -361,7 +360,7 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     Section top(root, "scene", file);
     top.check_unknown({"simulation", "domain", "materials", "shapes", "particles", "generate", "walls", "output",
                        "model", "broadphase", "parallel", "probes", "render", "insert", "remove", "events", "sph",
-                       "spring_mass", "fluid", "soft_bodies"});
+                       "spring_mass", "fluid", "soft_bodies", "fire", "emitters"});
   }
   scene.probes = parse_probes(root, file);
   scene.render = parse_render(root, file);
@@ -377,8 +376,13 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   parse_flow(root, file, base_dir, scene);
   assemble_groups(root, file, placed, mesh_walls, scene);
   parse_fluid_group(root, scene);
+  parse_fire_group(root, scene, base_dir);
   parse_events(root, file, scene);
   if (scene.fluid || scene.spring_mass) check_fluid_world(root, file, scene);
+  if (scene.fire && scene.particles.size() == 0 && scene.inserts.empty())
+    throw input_error(file, 1, "[fire] with no spheres: for fire alone write [model] kind = \"fire\"");
+  // A world of spheres and a model: the (empty) bodies' group shares the spheres' clock.
+  if ((scene.fluid || scene.spring_mass || scene.fire) && !scene.is_mesh()) share_settings(scene.settings, scene.mesh.settings);
   return scene;
 }
 

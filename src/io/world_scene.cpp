@@ -1,5 +1,5 @@
 // The groups of seed 000's models in a sphere scene (docs/world.md): a fluid (SPH or
-// spring-mass) the spheres move through.
+// spring-mass) the spheres move through, and fire that flows round them.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -87,6 +87,24 @@ void parse_fluid_group(const toml::table& root, Scene& scene) {
   if (particles.size() == 0) throw input_error(file, line_of(keys), "the lattice blocks hold no particle");
   if (sph) scene.fluid = std::move(fluid);
   else scene.spring_mass = std::move(spring_mass);
+}
+
+// [fire] (the keys of a fire scene's [model] without `kind`) and [[emitters]] in a sphere scene:
+// fire among the spheres; dt, gravity and the domain (which fire particles leave) are theirs.
+void parse_fire_group(const toml::table& root, Scene& scene, const std::string& base_dir) {
+  const std::string_view file = scene.source;
+  const toml::table* keys = table(root, "fire", file);
+  if (!keys && !root.contains("emitters")) return;
+  if (!keys) throw input_error(file, line_of(*root.get("emitters")), "[[emitters]] need a [fire] table (docs/world.md)");
+  models::FireSettings f;
+  Section m(*keys, "[fire]", file);
+  m.check_unknown({"ambient_temperature", "cooling", "drag_time", "wind", "turbulence", "turbulence_scale", "particle_mass",
+                   "cell_size", "seed"});
+  fire_keys(m, f);
+  f.dt = scene.settings.dt, f.gravity = scene.settings.gravity, f.domain.box = scene.settings.domain;
+  f.emitters = parse_emitters(root, file, base_dir);
+  if (f.emitters.empty()) throw input_error(file, line_of(*keys), "[fire]: no [[emitters]]: a fire needs at least one");
+  scene.fire = std::move(f);
 }
 
 }  // namespace cascade::scene_detail

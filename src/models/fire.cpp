@@ -193,6 +193,7 @@ void FireSystem::step() {
       age_[i] += dt;
     }
   }, 2048);
+  if (!solids_.empty()) keep_out_of_solids();
   // Deaths (end of life, or out of the domain: smoke leaves the scene), keeping the order.
   const Box& box = s_.domain.box;
   std::size_t kept = 0;

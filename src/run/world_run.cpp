@@ -1,6 +1,7 @@
 // The run of spheres with mesh bodies (or mesh walls), or spheres in a fluid: a World. Frames:
 // particles_NNNNNN.vtp (spheres, particles.pvd), bodies_NNNNNN.vtp (bodies.pvd) and
-// fluid_NNNNNN.vtp (the fluid, fluid.pvd); stats.csv sums the groups.
+// fluid_NNNNNN.vtp (the fluid, fluid.pvd), fire_NNNNNN.vtp (fire.pvd); stats.csv sums the
+// groups (fire, massless, not).
 #include <cstdio>
 #include <memory>
 
@@ -31,7 +32,8 @@ class WorldRun final : public LoopedRun<World> {
     world_ = built(scene_, [&] {
       return std::make_unique<World>(WorldDef{scene_.settings, std::move(scene_.particles), scene_.mesh.settings,
                                               std::move(scene_.mesh.shapes), std::move(scene_.mesh.bodies),
-                                              std::move(scene_.fluid), std::move(scene_.spring_mass)});
+                                              std::move(scene_.fluid), std::move(scene_.spring_mass),
+                                              std::move(scene_.fire)});
     });
     World& world = *world_;
     const std::string& dir = scene_.output.dir;
@@ -47,8 +49,10 @@ class WorldRun final : public LoopedRun<World> {
     spheres_.emplace(dir), bodies_.emplace(dir, "bodies.pvd"), contacts_.emplace(dir, "contacts.pvd"),
         fields_.emplace(dir, "fields.pvd");
     if (world.fluid_particles()) fluid_.emplace(dir, "fluid.pvd");
+    if (world.fire()) fire_.emplace(dir, "fire.pvd");
     if (resuming(o)) continue_outputs(dir, world.step_count(), {&*spheres_, &*bodies_, &*contacts_, &*fields_});
     if (resuming(o) && fluid_) fluid_->continue_from(world.step_count());
+    if (resuming(o) && fire_) fire_->continue_from(world.step_count());
     loads_.emplace(scene_.mesh, world.bodies(), models::probe_columns(scene_.probes), scene_.output.energy ? &world : nullptr);
     extra_.names = loads_->columns();
     for (const std::string& c : planes_.columns()) extra_.names.push_back(c);
@@ -91,8 +95,10 @@ class WorldRun final : public LoopedRun<World> {
     if (r.status == 0) loop_->finish();
     const World& world = *world_;
     const DemStats st = world.stats();
+    // (fire particles come and go: their count now)
     print_rate(world.step_count(), world.time(), r,
-               flow_.empty() ? n_ : world.spheres().particles().size() + world.bodies().bodies().size());
+               (flow_.empty() ? n_ : world.spheres().particles().size() + world.bodies().bodies().size()) +
+                   (world.fire() ? world.fire()->particles().size() : 0));
     std::printf("contacts %zu (sphere-body %zu), max overlap %.3g m, neighbour-list rebuilds %llu\n", st.contacts,
                 world.coupling().stats().contacts, st.max_overlap,
                 static_cast<unsigned long long>(world.spheres().rebuilds()));
@@ -130,6 +136,7 @@ class WorldRun final : public LoopedRun<World> {
       bodies_->add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
     if (files && world.fluid()) fluid_->add(world.time(), write_model_vtp(dir, *world.fluid(), "fluid"));
     if (files && world.spring_mass()) fluid_->add(world.time(), write_model_vtp(dir, *world.spring_mass(), "fluid"));
+    if (files && world.fire()) fire_->add(world.time(), write_model_vtp(dir, *world.fire(), "fire"));
     stats_->write(world.stats(), world.step_count(), world.time(),
                   extra_.with((*loads_)(world.bodies(), probes_(probe_input(state.particles, state.gravity))), planes_,
                               records, flow_.flow()));
@@ -141,7 +148,7 @@ class WorldRun final : public LoopedRun<World> {
   FlowRun flow_;
   EventRun events_;
   const PlaneLoads planes_;
-  std::optional<PvdSeries> spheres_, bodies_, contacts_, fields_, fluid_;
+  std::optional<PvdSeries> spheres_, bodies_, contacts_, fields_, fluid_, fire_;
   std::optional<WallLoads> loads_;
   ExtraColumns extra_;
   std::optional<StatsCsv> stats_;

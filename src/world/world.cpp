@@ -28,6 +28,10 @@ WorldDef checked(WorldDef def) {
   if (def.fluid) same_clock(def.fluid->settings.dt, def.fluid->settings.gravity, def.fluid->settings.domain);
   if (def.spring_mass)
     same_clock(def.spring_mass->settings.dt, def.spring_mass->settings.gravity, def.spring_mass->settings.domain);
+  if (def.fire) {
+    if (def.fire->dt != def.spheres.dt) throw Error("a world's spheres and fire must share one time step");
+    if (def.fire->gravity != def.spheres.gravity) throw Error("a world's spheres and fire must share one gravity");
+  }
   return def;
 }
 
@@ -52,6 +56,12 @@ World::World(WorldDef&& def, int)
           std::move(def.spring_mass->settings), std::move(def.spring_mass->particles), std::move(def.spring_mass->bonds), solids_);
     }
     add_fluid_forces();
+  }
+  if (def.fire) {
+    order_spheres();
+    fill_solids(false);
+    fire_ = std::make_unique<models::FireSystem>(std::move(*def.fire));
+    fire_->set_solids(solids_);
   }
   start_ledger();
   // A sphere that starts deep in a body or a mesh wall (a generator's region crossing a wall)
@@ -122,7 +132,7 @@ void World::add_forces_of(const System& system) {
 
 void World::step() {
   const bool fluid = fluid_ || spring_mass_;
-  if (fluid) {  // the velocities before the first half kick, by id
+  if (fluid || fire_) {  // the velocities before the first half kick, by id
     // One gravity: while the fluid's ramps up (gravity_ramp), the other groups' follows it.
     if (fluid_ && spheres_.time() < fluid_->settings().gravity_ramp + spheres_.settings().dt) {
       const Vec3 g = fluid_->gravity_now();
@@ -139,7 +149,7 @@ void World::step() {
   spheres_.start_step();
   bodies_.start_step();
   coupling_.add_forces(spheres_, bodies_, spheres_.settings().dt);
-  if (fluid) {  // the fluid's step, with the spheres where they now are; its forces into theirs
+  if (fluid || fire_) {  // the fluid's step, with the spheres where they now are; its forces into theirs
     order_spheres();
     fill_solids(true);
     each_fluid([&](auto& system) {
@@ -147,6 +157,7 @@ void World::step() {
       system.step();
     });
     add_fluid_forces();
+    if (fire_) fire_->set_solids(solids_), fire_->step();  // (massless: nothing back)
   }
   bodies_.finish_step();
   spheres_.finish_step();
@@ -186,6 +197,7 @@ World::State World::state() const {
            wall_work_, wall_power_, std::nullopt, {}};
   if (fluid_) st.fluid = fluid_->state(), st.solids = solids_;
   if (spring_mass_) st.fluid = spring_mass_->state(), st.solids = solids_;
+  if (fire_) st.fire = fire_->state(), st.solids = solids_;
   return st;
 }
 
@@ -235,6 +247,21 @@ void World::restore(State st) {
     });
   } else if (st.fluid) {
     throw Error("checkpoint: it holds a fluid, this world has none");
+  }
+  if (fire_) {
+    if (!st.fire) throw Error("checkpoint: this world has fire, the checkpoint none");
+    if (st.fire->step != st.spheres.step) throw Error("checkpoint: the fire and the spheres are at different steps");
+    if (!fluid_ && !spring_mass_) {  // (with a fluid, its solids are restored above)
+      if (st.solids.size() != spheres_.owned_count())
+        throw Error("checkpoint: the fire saw " + std::to_string(st.solids.size()) + " spheres, the world has " +
+                    std::to_string(spheres_.owned_count()));
+      order_spheres();
+      solids_ = std::move(st.solids);
+    }
+    fire_->set_solids(solids_);
+    fire_->restore(std::move(*st.fire));
+  } else if (st.fire) {
+    throw Error("checkpoint: it holds fire, this world has none");
   }
   if (!spheres_.settings().energy_ledger) return;
   const std::size_t n = bodies_.bodies().size();

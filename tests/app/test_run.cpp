@@ -356,22 +356,25 @@ TEST(Run, WorldScenesResumeBitForBitOnAnyThreadCount) {
   EXPECT_NE(wrong.output.find("not a Cascade checkpoint"), std::string::npos) << wrong.output;
 }
 
-// Spheres in water (scenes/stones-in-water.toml) and marbles under a jelly
-// (scenes/jelly-on-marbles.toml), frames and checkpoints every 150 steps: resumed from a
+// Spheres in water (scenes/stones-in-water.toml), marbles under a jelly
+// (scenes/jelly-on-marbles.toml) and smoke round boulders (scenes/smoke-past-boulders.toml),
+// frames and checkpoints every 150 steps: resumed from a
 // checkpoint, on another thread count, a run ends in the same checkpoint bytes and frames as the
 // one that went through; a sphere scene's checkpoint, or the other scene's, is refused.
 TEST(Run, SpheresInAFluidResumeBitForBitOnAnyThreadCount) {
   std::map<std::string, std::filesystem::path> scenes;
-  for (const std::string name : {"stones-in-water", "jelly-on-marbles"}) {
+  for (const std::string name : {"stones-in-water", "jelly-on-marbles", "smoke-past-boulders"}) {
     std::ifstream in(std::string(CASCADE_SCENES) + "/" + name + ".toml");
     std::stringstream text;
     text << in.rdbuf();
     std::string s = text.str();
-    const std::size_t every = s.find("\nevery = "), checkpoints = s.find("checkpoint_every = ");
+    const std::size_t every = s.find("\nevery = ");
     ASSERT_NE(every, std::string::npos);
-    ASSERT_NE(checkpoints, std::string::npos);
-    s.replace(checkpoints, s.find('\n', checkpoints) - checkpoints, "checkpoint_every = 150");
-    s.replace(every, s.find('\n', every + 1) - every, "\nevery = 150");
+    s.replace(every, s.find('\n', every + 1) - every, "\nevery = 150\ncheckpoint_every = 150");
+    if (const std::size_t old = s.find("\ncheckpoint_every = 5"); old != std::string::npos)
+      s.erase(old, s.find('\n', old + 1) - old);
+    if (const std::size_t old = s.find("\ncheckpoint_every = 2"); old != std::string::npos)
+      s.erase(old, s.find('\n', old + 1) - old);
     scenes[name] = write(name + ".toml", s);
     const auto whole = scratch(name + "_whole"), split = scratch(name + "_split");
     ASSERT_EQ(run("run " + scenes[name].string() + " --steps 300 --out " + whole.string()).status, 0);
@@ -380,8 +383,9 @@ TEST(Run, SpheresInAFluidResumeBitForBitOnAnyThreadCount) {
                                 (split / "checkpoint_000150.bin").string());
     ASSERT_EQ(r.status, 0) << r.output;
     EXPECT_EQ(slurp(whole / "checkpoint_000300.bin"), slurp(split / "checkpoint_000300.bin")) << name;
-    EXPECT_EQ(slurp(whole / "fluid_000300.vtp"), slurp(split / "fluid_000300.vtp")) << name;
-    EXPECT_EQ(slurp(whole / "fluid.pvd"), slurp(split / "fluid.pvd")) << name;
+    const std::string group = name == "smoke-past-boulders" ? "fire" : "fluid";
+    EXPECT_EQ(slurp(whole / (group + "_000300.vtp")), slurp(split / (group + "_000300.vtp"))) << name;
+    EXPECT_EQ(slurp(whole / (group + ".pvd")), slurp(split / (group + ".pvd"))) << name;
     EXPECT_EQ(slurp(whole / "stats.csv"), slurp(split / "stats.csv")) << name;
   }
   const auto pile = scratch("fluid_pile");

@@ -220,6 +220,51 @@ TEST(FluidSpheres, SpringMassParticlesMeetASphereExchangingMomentum) {
   std::filesystem::remove_all(dir);
 }
 
+// Smoke blown against a sphere resting on the floor: no fire particle is ever inside it, many
+// lie on its surface, and without the sphere many pass where it was (the check can fail).
+TEST(FluidSpheres, FireFlowsRoundASphere) {
+  auto world_with = [](bool sphere) {
+    WorldDef def;
+    def.spheres.materials = {stone(2500)};
+    def.spheres.domain = {{-0.5, -0.5, 0}, {1.5, 0.5, 1}};
+    def.spheres.gravity = {0, 0, -9.81};
+    def.spheres.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}};
+    def.spheres.dt = 1e-3;
+    def.particles.add(0, 0.1, def.spheres.materials[0], 0, {0.4, 0, sphere ? 0.1 : 0.9}, {0, 0, 0}, {0, 0, 0});
+    models::FireSettings fire;
+    fire.dt = def.spheres.dt, fire.gravity = def.spheres.gravity, fire.domain.box = def.spheres.domain;
+    fire.wind = {1.0, 0, 0}, fire.drag_time = 0.02;
+    models::Emitter e;
+    e.kind = models::EmitterKind::kDisc, e.position = {0, 0, 0.1}, e.normal = {1, 0, 0}, e.radius = 0.08;
+    e.rate = 5000, e.lifetime = 1, e.temperature = 300, e.label = "[[emitters]] 1";
+    fire.emitters = {e};
+    def.fire = fire;
+    def.bodies.dt = def.spheres.dt, def.bodies.gravity = def.spheres.gravity;
+    def.bodies.materials = def.spheres.materials, def.bodies.domain = def.spheres.domain;
+    return def;
+  };
+  auto count = [](const World& w, const Vec3& c, double r) {
+    std::size_t inside = 0, surface = 0;
+    const models::ParticleSet& f = w.fire()->particles();
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const Vec3 d{f.x[i] - c[0], f.y[i] - c[1], f.z[i] - c[2]};
+      const double dist = std::sqrt(dot(d, d));
+      inside += dist < r * (1 - 1e-12), surface += dist < r + 0.005;
+    }
+    return std::pair{inside, surface};
+  };
+  World with(world_with(true)), without(world_with(false));
+  for (int s = 0; s < 500; ++s) {
+    with.step(), without.step();
+    const Particles& p = with.spheres().particles();
+    ASSERT_EQ(count(with, {p.x[0], p.y[0], p.z[0]}, 0.1).first, 0u) << "step " << s;
+  }
+  const Particles& p = with.spheres().particles();
+  EXPECT_GT(count(with, {p.x[0], p.y[0], p.z[0]}, 0.1).second, 100u);
+  EXPECT_GT(count(without, {p.x[0], p.y[0], p.z[0]}, 0.1).first, 100u);
+  EXPECT_EQ(with.spheres().particles().vx[0], 0.0);  // smoke is massless: the sphere feels nothing
+}
+
 TEST(FluidSpheres, TheFluidMustShareTheSpheresClockAndResolveThem) {
   WorldDef small = tank({{{0.05, 0.05, 0.05}, 1.2 * kDx}}, 1000, false);
   try {

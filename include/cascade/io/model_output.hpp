@@ -22,7 +22,7 @@ std::string write_model_vtp(const std::string& dir, const models::SphSystem& sys
 std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& system,
                             const char* prefix = "particles");
 /// Fire: point data temperature [K] and age [s].
-std::string write_model_vtp(const std::string& dir, const models::FireSystem& system);
+std::string write_model_vtp(const std::string& dir, const models::FireSystem& system, const char* prefix = "particles");
 
 /// Vortex: point data strength (|α| [m³/s]), vorticity (|α| / V [1/s]) and temperature [K];
 /// PREFIX_NNNNNN.vtp (vortons_ when the particles_ frames hold the passive fire particles).

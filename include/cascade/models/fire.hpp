@@ -7,6 +7,7 @@
 /// for any dt). The particles are kept in grid order for locality. See docs/models.md.
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -70,7 +71,17 @@ class FireSystem {
  public:
   FireSystem(FireSettings settings);
 
+  /// Where the solids (a World's spheres) are at the end of the coming step (call before
+  /// step()): a fire particle that moves into one is put back on its surface, its velocity into
+  /// the ball (relative to the ball's surface) taken away — smoke flows round a stone. Fire
+  /// particles are massless effects: the solids feel nothing. Throws cascade::Error for a
+  /// radius that is not positive or a pose that is not finite.
+  void set_solids(std::span<const Solid> solids);
   void step();
+  /// Zero: fire particles push nothing (the same calls as the fluids' for a World).
+  [[nodiscard]] std::span<const Vec3> solid_forces() const { return solid_zero_; }
+  [[nodiscard]] std::span<const Vec3> solid_torques() const { return solid_zero_; }
+  void set_gravity(const Vec3& g) { s_.gravity = g; }
 
   [[nodiscard]] const ParticleSet& particles() const { return p_; }
   [[nodiscard]] std::span<const double> temperature() const { return temperature_; }
@@ -122,6 +133,11 @@ class FireSystem {
   UniformGrid grid_;
   GridSorter sorter_;
   const VelocityField* field_ = nullptr;
+  std::vector<Solid> solids_;
+  std::vector<Vec3> solid_zero_;
+  UniformGrid solids_grid_;  // over the solids' centres, every step
+  AlignedVector<double> solid_x_[3];
+  void keep_out_of_solids();  // fire_solids.cpp
 };
 
 }  // namespace cascade::models

@@ -11,6 +11,7 @@
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
 #include "cascade/dem/sphere_body_contacts.hpp"
+#include "cascade/models/fire.hpp"
 #include "cascade/models/sph.hpp"
 #include "cascade/models/spring_mass.hpp"
 
@@ -44,6 +45,9 @@ struct WorldDef {
   RigidBodies rigid_bodies;
   std::optional<FluidDef> fluid;
   std::optional<SpringMassDef> spring_mass;
+  /// Fire (seed 000's non-interacting particles, with its emitters), kept out of the spheres:
+  /// smoke flows round them (models::FireSystem::set_solids). Beside a fluid or alone.
+  std::optional<models::FireSettings> fire;
 };
 
 class World {
@@ -77,6 +81,7 @@ class World {
   void set_gravity(const Vec3& g) {
     spheres_.set_gravity(g), bodies_.set_gravity(g);
     if (fluid_) fluid_->set_gravity(g);
+    if (fire_) fire_->set_gravity(g);
     if (spring_mass_) spring_mass_->set_gravity(g);
   }
   void set_plane_active(std::size_t wall, bool active) {
@@ -89,6 +94,7 @@ class World {
   /// The SPH fluid, the spring-mass particles, or nullptr.
   [[nodiscard]] const models::SphSystem* fluid() const { return fluid_.get(); }
   [[nodiscard]] const models::SpringMassSystem* spring_mass() const { return spring_mass_.get(); }
+  [[nodiscard]] const models::FireSystem* fire() const { return fire_.get(); }
   /// The particles of whichever of the two the world has, or nullptr.
   [[nodiscard]] const models::ParticleSet* fluid_particles() const {
     return fluid_ ? &fluid_->particles() : spring_mass_ ? &spring_mass_->particles() : nullptr;
@@ -119,6 +125,7 @@ class World {
     /// evaluation (in id order: the half-step velocities and the accelerations it used).
     std::optional<models::ModelState> fluid;
     std::vector<models::Solid> solids;
+    std::optional<models::FireSystem::State> fire;  ///< with fire
   };
   [[nodiscard]] State state() const;
   /// Throws cascade::Error if the state does not fit this world.
@@ -136,6 +143,7 @@ class World {
   // storage order changes), their velocities before the step, and the solids of the last step.
   std::unique_ptr<models::SphSystem> fluid_;
   std::unique_ptr<models::SpringMassSystem> spring_mass_;
+  std::unique_ptr<models::FireSystem> fire_;
   std::vector<std::uint32_t> by_id_;
   std::vector<double> velocity_before_;
   std::vector<models::Solid> solids_;

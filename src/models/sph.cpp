@@ -162,28 +162,10 @@ void SphSystem::list_boundary(const double* x, const double* y, const double* z)
   const double reach = kernel_.h + skin_;
   fb_begin_.assign(n + 1, 0);
   if (nb == 0) return;
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) {
-      std::uint32_t c = 0;
-      boundary_grid_.for_each_near(x[i], y[i], z[i], reach, [&](const PairGeometry&) { ++c; });
-      fb_begin_[i + 1] = c;
-    }
-  }, 1024);
-  for (std::size_t i = 0; i < n; ++i) fb_begin_[i + 1] += fb_begin_[i];
-  resize_with_slack(fb_index_, fb_begin_[n] + VerletList::kPadding);
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) {
-      std::uint32_t at = fb_begin_[i];
-      boundary_grid_.for_each_near(x[i], y[i], z[i], reach, [&](const PairGeometry& g) { fb_index_[at++] = g.j; });
-    }
-  }, 1024);
-  bf_begin_.assign(nb + 1, 0);
-  for (std::uint32_t k = 0; k < fb_begin_[n]; ++k) ++bf_begin_[fb_index_[k] + 1];
-  for (std::size_t q = 0; q < nb; ++q) bf_begin_[q + 1] += bf_begin_[q];
-  resize_with_slack(bf_index_, bf_begin_[nb] + VerletList::kPadding);
-  cursor_.assign(bf_begin_.begin(), bf_begin_.end() - 1);
-  for (std::uint32_t i = 0; i < n; ++i)
-    for (std::uint32_t k = fb_begin_[i]; k < fb_begin_[i + 1]; ++k) bf_index_[cursor_[fb_index_[k]]++] = i;
+  sph_detail::build_rows(n, fb_begin_, fb_index_, 1024, [&](std::size_t i, auto&& add) {
+    boundary_grid_.for_each_near(x[i], y[i], z[i], reach, [&](const PairGeometry& g) { add(g.j); });
+  });
+  sph_detail::transpose_rows(n, nb, fb_begin_.data(), fb_index_.data(), bf_begin_, bf_index_, cursor_);
 }
 
 using sph_detail::kLanes;

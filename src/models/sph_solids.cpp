@@ -131,59 +131,18 @@ void SphSystem::list_solids() {
   const std::size_t ns = sb_.size(), n = p_.size();
   const double reach = kernel_.h + skin_;
   const UniformGrid& grid = neighbors_.grid();
-  resize_with_slack(sf_begin_, ns + 1);
-  sf_begin_[0] = 0;
-  parallel_for(ns, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t q = b; q < e; ++q) {
-      std::uint32_t c = 0;
-      grid.for_each_near(sb_.x[q], sb_.y[q], sb_.z[q], reach, [&](const PairGeometry&) { ++c; });
-      sf_begin_[q + 1] = c;
-    }
-  }, 256);
-  for (std::size_t q = 0; q < ns; ++q) sf_begin_[q + 1] += sf_begin_[q];
-  resize_with_slack(sf_index_, sf_begin_[ns] + VerletList::kPadding);
-  parallel_for(ns, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t q = b; q < e; ++q) {
-      std::uint32_t at = sf_begin_[q];
-      grid.for_each_near(sb_.x[q], sb_.y[q], sb_.z[q], reach, [&](const PairGeometry& g) { sf_index_[at++] = g.j; });
-    }
-  }, 256);
-  resize_with_slack(fs_begin_, n + 1);
-  std::fill(fs_begin_.begin(), fs_begin_.begin() + static_cast<std::ptrdiff_t>(n + 1), 0u);
-  for (std::uint32_t k = 0; k < sf_begin_[ns]; ++k) ++fs_begin_[sf_index_[k] + 1];
-  for (std::size_t i = 0; i < n; ++i) fs_begin_[i + 1] += fs_begin_[i];
-  resize_with_slack(fs_index_, fs_begin_[n] + VerletList::kPadding);
-  resize_with_slack(fs_cursor_, n);
-  std::copy(fs_begin_.begin(), fs_begin_.begin() + static_cast<std::ptrdiff_t>(n), fs_cursor_.begin());
-  for (std::uint32_t q = 0; q < ns; ++q)
-    for (std::uint32_t k = sf_begin_[q]; k < sf_begin_[q + 1]; ++k) fs_index_[fs_cursor_[sf_index_[k]]++] = q;
+  sph_detail::build_rows(ns, sf_begin_, sf_index_, 256, [&](std::size_t q, auto&& add) {
+    grid.for_each_near(sb_.x[q], sb_.y[q], sb_.z[q], reach, [&](const PairGeometry& g) { add(g.j); });
+  });
+  sph_detail::transpose_rows(ns, n, sf_begin_.data(), sf_index_.data(), fs_begin_, fs_index_, fs_cursor_);
   // The walls' samples (fixed, in their grid's slot order) and the other solids' within h.
   solids_grid_.build(sb_.x, sb_.y, sb_.z, model_grid_spec(kernel_.h, s_.domain));
   const std::span<const std::uint32_t> sample_of = solids_grid_.sorted_order();
   const double h = kernel_.h;
-  const auto list = [&](AlignedVector<std::uint32_t>& begin, AlignedVector<std::uint32_t>& index, auto&& each) {
-    resize_with_slack(begin, ns + 1);
-    begin[0] = 0;
-    parallel_for(ns, [&](std::size_t b, std::size_t e, int) {
-      for (std::size_t q = b; q < e; ++q) {
-        std::uint32_t c = 0;
-        each(q, [&](std::uint32_t) { ++c; });
-        begin[q + 1] = c;
-      }
-    }, 256);
-    for (std::size_t q = 0; q < ns; ++q) begin[q + 1] += begin[q];
-    resize_with_slack(index, begin[ns] + VerletList::kPadding);
-    parallel_for(ns, [&](std::size_t b, std::size_t e, int) {
-      for (std::size_t q = b; q < e; ++q) {
-        std::uint32_t at = begin[q];
-        each(q, [&](std::uint32_t j) { index[at++] = j; });
-      }
-    }, 256);
-  };
-  list(sw_begin_, sw_index_, [&](std::size_t q, auto&& add) {
+  sph_detail::build_rows(ns, sw_begin_, sw_index_, 256, [&](std::size_t q, auto&& add) {
     if (b_.size() > 0) boundary_grid_.for_each_near(sb_.x[q], sb_.y[q], sb_.z[q], h, [&](const PairGeometry& g) { add(g.j); });
   });
-  list(ss_begin_, ss_index_, [&](std::size_t q, auto&& add) {
+  sph_detail::build_rows(ns, ss_begin_, ss_index_, 256, [&](std::size_t q, auto&& add) {
     solids_grid_.for_each_near(sb_.x[q], sb_.y[q], sb_.z[q], h, [&](const PairGeometry& g) {
       const std::uint32_t j = sample_of[g.j];
       if (sb_.id[j] != sb_.id[q]) add(j);

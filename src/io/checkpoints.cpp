@@ -33,8 +33,8 @@ constexpr char kMeshMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'M', 'E
 constexpr std::uint32_t kMeshVersion = 2;
 // A World (spheres and mesh bodies): named sections "spheres", "bodies", "sphere-body", from
 // version 2 "flow", from version 3 "energy" (and the spheres' section as sphere version 4), from
-// version 4 which fluid follows and whether fire does, then the sections "fluid" and "fire" (their
-// states) and the spheres as they saw them (the solids).
+// version 4 which fluid follows and whether fire and vortons do, then the sections "fluid", "fire"
+// and "vortex" (their states) and the spheres as they saw them (the solids).
 constexpr std::uint32_t kWorldVersion = 4;
 constexpr char kWorldMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'W', 'R', 'L', 'D'};
 
@@ -195,6 +195,7 @@ constexpr SectionName kFlowSection = {'f', 'l', 'o', 'w', 0, 0, 0, 0, 0, 0, 0, 0
 constexpr SectionName kEnergySection = {'e', 'n', 'e', 'r', 'g', 'y', 0, 0, 0, 0, 0, 0};
 constexpr SectionName kFluidSection = {'f', 'l', 'u', 'i', 'd', 0, 0, 0, 0, 0, 0, 0};
 constexpr SectionName kFireSection = {'f', 'i', 'r', 'e', 0, 0, 0, 0, 0, 0, 0, 0};
+constexpr SectionName kVortexSection = {'v', 'o', 'r', 't', 'e', 'x', 0, 0, 0, 0, 0, 0};
 constexpr std::size_t kSolidDoubles = 13;  // centre, velocity, spin, acceleration, radius
 // Which fluid a world's checkpoint holds: 0 none, 1 SPH, 2 spring-mass.
 std::uint8_t fluid_kind(const World& world) { return world.fluid() ? 1 : world.spring_mass() ? 2 : 0; }
@@ -397,7 +398,8 @@ std::string write_world_checkpoint(const std::string& dir, const World::State& s
     w.array(st.wall_power);
     w.value<std::uint8_t>(fluid_kind(world));
     w.value<std::uint8_t>(world.fire() ? 1 : 0);
-    if (!st.fluid && !st.fire) return;
+    w.value<std::uint8_t>(world.vortex() ? 1 : 0);
+    if (!st.fluid && !st.fire && !st.vortex) return;
     if (st.fluid) {
       put_section(w, kFluidSection);
       put_model_state(w, *st.fluid);
@@ -405,6 +407,10 @@ std::string write_world_checkpoint(const std::string& dir, const World::State& s
     if (st.fire) {
       put_section(w, kFireSection);
       write_fire_state(w, *st.fire);
+    }
+    if (st.vortex) {
+      put_section(w, kVortexSection);
+      write_vortex_state(w, *st.vortex);
     }
     std::vector<double> solids;
     for (const models::Solid& b : st.solids) {
@@ -457,6 +463,9 @@ World::State read_world_checkpoint(const std::string& path, const World& world, 
     const bool fire = version >= 4 && r.value<std::uint8_t>() != 0;
     if (fire != (world.fire() != nullptr))
       throw Error(path + (fire ? ": the checkpoint holds fire, this scene none" : ": this scene has fire, the checkpoint none"));
+    const bool vortex = version >= 4 && r.value<std::uint8_t>() != 0;
+    if (vortex != (world.vortex() != nullptr))
+      throw Error(path + (vortex ? ": the checkpoint holds vortons, this scene none" : ": this scene has vortons, the checkpoint none"));
     if (kind != 0) {
       expect_section(r, kFluidSection, path);
       st.fluid = get_model_state(r, world.fluid_particles()->size(), path);
@@ -465,7 +474,11 @@ World::State read_world_checkpoint(const std::string& path, const World& world, 
       expect_section(r, kFireSection, path);
       st.fire = read_fire_state(r, world.fire()->settings().emitters.size());
     }
-    if (kind != 0 || fire) {
+    if (vortex) {
+      expect_section(r, kVortexSection, path);
+      st.vortex = read_vortex_state(r, world.vortex()->vortons().size(), world.vortex()->settings().passive.emitters.size(), path);
+    }
+    if (kind != 0 || fire || vortex) {
       std::vector<double> solids;
       r.array(solids);
       if (solids.size() % kSolidDoubles != 0) throw Error(path + ": damaged checkpoint (the fluid's solids)");

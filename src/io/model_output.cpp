@@ -177,6 +177,32 @@ models::ModelState get_model_state(Reader& r, std::size_t particles, const std::
   return st;
 }
 
+void write_vortex_state(Writer& w, const models::VortexSystem::State& st) {
+  w.value(st.step);
+  w.value(st.time);
+  const models::Vortons& v = st.vortons;
+  for (const auto* a : {&v.p.x, &v.p.y, &v.p.z, &v.p.vx, &v.p.vy, &v.p.vz, &v.ax, &v.ay, &v.az, &v.temperature}) w.array(*a);
+  w.array(v.p.id);
+  w.value<std::uint8_t>(st.passive.random.empty() ? 0 : 1);
+  if (!st.passive.random.empty()) write_fire_state(w, st.passive);
+}
+
+models::VortexSystem::State read_vortex_state(Reader& r, std::size_t vortons, std::size_t emitters, const std::string& path) {
+  models::VortexSystem::State st;
+  st.step = r.value<std::uint64_t>();
+  st.time = r.value<double>();
+  models::Vortons& v = st.vortons;
+  for (auto* a : {&v.p.x, &v.p.y, &v.p.z, &v.p.vx, &v.p.vy, &v.p.vz, &v.ax, &v.ay, &v.az, &v.temperature}) r.array(*a, vortons);
+  r.array(v.p.id, vortons);
+  v.p.ax.assign(vortons, 0.0), v.p.ay.assign(vortons, 0.0), v.p.az.assign(vortons, 0.0);
+  const bool passive = r.value<std::uint8_t>() != 0;
+  if (passive != (emitters > 0))
+    throw Error(path + ": the checkpoint was written for a vortex scene " + (passive ? "with" : "without") +
+                " passive fire particles");
+  if (passive) st.passive = read_fire_state(r, emitters);
+  return st;
+}
+
 }  // namespace io_detail
 
 std::string write_model_checkpoint(const std::string& dir, const models::ModelState& st, bool sph) {
@@ -232,34 +258,11 @@ models::FireSystem::State read_fire_checkpoint(const std::string& path, std::siz
 }
 
 std::string write_vortex_checkpoint(const std::string& dir, const models::VortexSystem::State& st) {
-  return write_checkpoint_file(dir, st.step, kVortexMagic, [&](Writer& w) {
-    w.value(st.step);
-    w.value(st.time);
-    const models::Vortons& v = st.vortons;
-    for (const auto* a : {&v.p.x, &v.p.y, &v.p.z, &v.p.vx, &v.p.vy, &v.p.vz, &v.ax, &v.ay, &v.az, &v.temperature}) w.array(*a);
-    w.array(v.p.id);
-    w.value<std::uint8_t>(st.passive.random.empty() ? 0 : 1);
-    if (!st.passive.random.empty()) write_fire_state(w, st.passive);
-  });
+  return write_checkpoint_file(dir, st.step, kVortexMagic, [&](Writer& w) { write_vortex_state(w, st); });
 }
 
 models::VortexSystem::State read_vortex_checkpoint(const std::string& path, std::size_t vortons, std::size_t emitters) {
-  return read_checkpoint_file(path, kVortexMagic, [&](Reader& r) {
-    models::VortexSystem::State st;
-    st.step = r.value<std::uint64_t>();
-    st.time = r.value<double>();
-    models::Vortons& v = st.vortons;
-    for (auto* a : {&v.p.x, &v.p.y, &v.p.z, &v.p.vx, &v.p.vy, &v.p.vz, &v.ax, &v.ay, &v.az, &v.temperature})
-      r.array(*a, vortons);
-    r.array(v.p.id, vortons);
-    v.p.ax.assign(vortons, 0.0), v.p.ay.assign(vortons, 0.0), v.p.az.assign(vortons, 0.0);
-    const bool passive = r.value<std::uint8_t>() != 0;
-    if (passive != (emitters > 0))
-      throw Error(path + ": the checkpoint was written for a vortex scene " + (passive ? "with" : "without") +
-                  " passive fire particles");
-    if (passive) st.passive = read_fire_state(r, emitters);
-    return st;
-  });
+  return read_checkpoint_file(path, kVortexMagic, [&](Reader& r) { return read_vortex_state(r, vortons, emitters, path); });
 }
 
 }  // namespace cascade

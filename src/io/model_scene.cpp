@@ -339,19 +339,16 @@ void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& 
   parse_output(root, scene);
 }
 
-// [model] kind = "vortex": [[rings]] (thin vortex rings), [[vortons]] (single ones) and
-// [[lattices]] (blocks of vortons, e.g. a hot blob with no vorticity yet).
-void parse_vortex_scene(const toml::table& root, Scene& scene, const std::string& base_dir) {
-  const std::string_view file = scene.source;
-  {
-    Section top(root, "scene", file);
-    top.check_unknown({"model", "simulation", "domain", "rings", "vortons", "lattices", "probes", "output", "render",
-                       "emitters", "passive"});
-  }
-  models::VortexSettings& v = scene.model.vortex;
-  Section m(*root.get("model")->as_table(), "[model]", file);
-  m.check_unknown({"kind", "core", "volume", "viscosity", "stretching", "sum", "grid_cells", "ambient_temperature", "cooling",
-                   "velocity_cells"});
+}  // namespace
+
+// The vortex model's keys: [model] of a vortex scene (with `kind`), [vortex] of a sphere scene.
+void vortex_keys(const Section& m, models::VortexSettings& v, bool with_kind) {
+  if (with_kind)
+    m.check_unknown({"kind", "core", "volume", "viscosity", "stretching", "sum", "grid_cells", "ambient_temperature",
+                     "cooling", "velocity_cells"});
+  else
+    m.check_unknown({"core", "volume", "viscosity", "stretching", "sum", "grid_cells", "ambient_temperature", "cooling",
+                     "velocity_cells"});
   if (const auto c = m.count("velocity_cells")) {
     if (*c < 2 || *c > 512) m.fail(m.node("velocity_cells"), "velocity_cells must lie in 2 .. 512");
     v.velocity_cells = static_cast<int>(*c);
@@ -377,16 +374,11 @@ void parse_vortex_scene(const toml::table& root, Scene& scene, const std::string
     if (*x < 0) m.fail(m.node("cooling"), "cooling must be >= 0");
     v.cooling = *x;
   }
-  const toml::table* sim = table(root, "simulation", file);
-  if (!sim) throw input_error(file, 1, "missing [simulation] table");
-  Section s(*sim, "[simulation]", file);
-  s.check_unknown({"dt", "steps", "duration", "gravity", "force_dt"});
-  v.dt = s.positive("dt");
-  scene.steps = simulation_steps(s, v.dt);
-  v.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
-  v.allow_large_dt = s.flag("force_dt").value_or(false);
-  v.domain.box = closed_domain(root, file);
-  models::Vortons& out = scene.model.vortons;
+}
+
+// [[rings]] (thin vortex rings), [[vortons]] (single ones) and [[lattices]] (blocks of vortons)
+// into out, inside v's domain.
+void vortex_particles(const toml::table& root, std::string_view file, const models::VortexSettings& v, models::Vortons& out) {
   auto add = [&](const Section& sec, const Vec3& x, const Vec3& alpha, double t) {
     for (int a = 0; a < 3; ++a)
       if (!(x[a] >= v.domain.box.min[a] && x[a] <= v.domain.box.max[a]))
@@ -441,6 +433,10 @@ void parse_vortex_scene(const toml::table& root, Scene& scene, const std::string
           add(q, {lo[0] + (double(i) + 0.5) * h, lo[1] + (double(j) + 0.5) * h, lo[2] + (double(k) + 0.5) * h}, a, temp);
   }
   if (out.size() == 0) throw input_error(file, 1, "no vortons: add [[rings]], [[vortons]] or [[lattices]]");
+}
+
+// [passive] and [[emitters]]: the vortex model's passive fire particles.
+void vortex_passive(const toml::table& root, std::string_view file, const std::string& base_dir, models::VortexSettings& v) {
   // Passive fire particles: [[emitters]] with the fire keys in [passive]; they follow the air
   // closely unless drag_time says otherwise.
   v.passive.drag_time = 0.01;
@@ -453,6 +449,32 @@ void parse_vortex_scene(const toml::table& root, Scene& scene, const std::string
   v.passive.emitters = parse_emitters(root, file, base_dir);
   if (root.contains("passive") && v.passive.emitters.empty())
     throw input_error(file, line_of(*root.get("passive")), "[passive] needs [[emitters]]");
+}
+
+namespace {
+
+// [model] kind = "vortex": [[rings]] (thin vortex rings), [[vortons]] (single ones) and
+// [[lattices]] (blocks of vortons, e.g. a hot blob with no vorticity yet).
+void parse_vortex_scene(const toml::table& root, Scene& scene, const std::string& base_dir) {
+  const std::string_view file = scene.source;
+  {
+    Section top(root, "scene", file);
+    top.check_unknown({"model", "simulation", "domain", "rings", "vortons", "lattices", "probes", "output", "render",
+                       "emitters", "passive"});
+  }
+  models::VortexSettings& v = scene.model.vortex;
+  vortex_keys(Section(*root.get("model")->as_table(), "[model]", file), v, true);
+  const toml::table* sim = table(root, "simulation", file);
+  if (!sim) throw input_error(file, 1, "missing [simulation] table");
+  Section s(*sim, "[simulation]", file);
+  s.check_unknown({"dt", "steps", "duration", "gravity", "force_dt"});
+  v.dt = s.positive("dt");
+  scene.steps = simulation_steps(s, v.dt);
+  v.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
+  v.allow_large_dt = s.flag("force_dt").value_or(false);
+  v.domain.box = closed_domain(root, file);
+  vortex_particles(root, file, v, scene.model.vortons);
+  vortex_passive(root, file, base_dir, v);
   scene.probes = parse_probes(root, file);
   parse_output(root, scene);
 }

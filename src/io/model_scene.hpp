@@ -32,6 +32,11 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
 void sph_keys(const Section& m, models::SphSettings& ss, bool with_kind);
 void spring_mass_keys(const Section& m, models::SpringMassSettings& sm, bool with_kind);
 void fire_keys(const Section& m, models::FireSettings& f);
+/// The vortex keys of [model] (with `kind`) or [vortex]; the vortons of [[rings]], [[vortons]]
+/// and [[lattices]] inside v's domain; the passive particles of [passive] and [[emitters]].
+void vortex_keys(const Section& m, models::VortexSettings& v, bool with_kind);
+void vortex_particles(const toml::table& root, std::string_view file, const models::VortexSettings& v, models::Vortons& out);
+void vortex_passive(const toml::table& root, std::string_view file, const std::string& base_dir, models::VortexSettings& v);
 /// [[emitters]] of a fire or vortex scene (mesh files relative to base_dir).
 [[nodiscard]] std::vector<models::Emitter> parse_emitters(const toml::table& root, std::string_view file,
                                                           const std::string& base_dir);
@@ -66,5 +71,8 @@ struct LatticeBlocks {
 void parse_fluid_group(const toml::table& root, Scene& scene);
 /// [fire] and [[emitters]] of a sphere scene: fire among the spheres (Scene::fire).
 void parse_fire_group(const toml::table& root, Scene& scene, const std::string& base_dir);
+/// [vortex], [[rings]], [[vortons]], [[lattices]], [passive] and [[emitters]] of a sphere scene:
+/// vortons among the spheres (Scene::vortex).
+void parse_vortex_group(const toml::table& root, Scene& scene, const std::string& base_dir);
 
 }  // namespace cascade::scene_detail

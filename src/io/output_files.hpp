@@ -18,6 +18,7 @@
 #include "cascade/core/atomic_file.hpp"
 #include "cascade/core/error.hpp"
 #include "cascade/models/fire.hpp"
+#include "cascade/models/vortex.hpp"
 #include "cascade/models/particle_set.hpp"
 
 namespace cascade::io_detail {
@@ -235,5 +236,9 @@ void put_model_state(Writer& w, const models::ModelState& st);
 /// Fire's state (the fire checkpoint, a world's fire section, a vortex run's passive particles).
 void write_fire_state(Writer& w, const models::FireSystem::State& st);
 [[nodiscard]] models::FireSystem::State read_fire_state(Reader& r, std::size_t emitters);
+/// The vortons' state, with their passive particles (the vortex checkpoint, a world's section).
+void write_vortex_state(Writer& w, const models::VortexSystem::State& st);
+[[nodiscard]] models::VortexSystem::State read_vortex_state(Reader& r, std::size_t vortons, std::size_t emitters,
+                                                            const std::string& path);
 
 }  // namespace cascade::io_detail

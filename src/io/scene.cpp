@@ -360,7 +360,8 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
     Section top(root, "scene", file);
     top.check_unknown({"simulation", "domain", "materials", "shapes", "particles", "generate", "walls", "output",
                        "model", "broadphase", "parallel", "probes", "render", "insert", "remove", "events", "sph",
-                       "spring_mass", "fluid", "soft_bodies", "fire", "emitters"});
+                       "spring_mass", "fluid", "soft_bodies", "fire", "emitters", "vortex", "rings", "vortons", "lattices",
+                       "passive"});
   }
   scene.probes = parse_probes(root, file);
   scene.render = parse_render(root, file);
@@ -377,12 +378,14 @@ Scene parse_scene(std::string_view text, std::string_view name, const std::strin
   assemble_groups(root, file, placed, mesh_walls, scene);
   parse_fluid_group(root, scene);
   parse_fire_group(root, scene, base_dir);
+  parse_vortex_group(root, scene, base_dir);
   parse_events(root, file, scene);
   if (scene.fluid || scene.spring_mass) check_fluid_world(root, file, scene);
-  if (scene.fire && scene.particles.size() == 0 && scene.inserts.empty())
-    throw input_error(file, 1, "[fire] with no spheres: for fire alone write [model] kind = \"fire\"");
+  if ((scene.fire || scene.vortex) && scene.particles.size() == 0 && scene.inserts.empty())
+    throw input_error(file, 1, "[fire] or [vortex] with no spheres: for them alone write [model] kind = \"fire\" or \"vortex\"");
   // A world of spheres and a model: the (empty) bodies' group shares the spheres' clock.
-  if ((scene.fluid || scene.spring_mass || scene.fire) && !scene.is_mesh()) share_settings(scene.settings, scene.mesh.settings);
+  if ((scene.fluid || scene.spring_mass || scene.fire || scene.vortex) && !scene.is_mesh())
+    share_settings(scene.settings, scene.mesh.settings);
   return scene;
 }
 

@@ -1,5 +1,5 @@
 // The groups of seed 000's models in a sphere scene (docs/world.md): a fluid (SPH or
-// spring-mass) the spheres move through, and fire that flows round them.
+// spring-mass) the spheres move through, fire that flows round them, vortons whose flow they turn.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -94,7 +94,9 @@ void parse_fluid_group(const toml::table& root, Scene& scene) {
 void parse_fire_group(const toml::table& root, Scene& scene, const std::string& base_dir) {
   const std::string_view file = scene.source;
   const toml::table* keys = table(root, "fire", file);
-  if (!keys && !root.contains("emitters")) return;
+  if (keys && root.contains("vortex"))
+    throw input_error(file, line_of(*keys), "[fire]: a scene with [vortex] carries its fire as the vortons' passive particles ([passive])");
+  if (!keys && (!root.contains("emitters") || root.contains("vortex"))) return;
   if (!keys) throw input_error(file, line_of(*root.get("emitters")), "[[emitters]] need a [fire] table (docs/world.md)");
   models::FireSettings f;
   Section m(*keys, "[fire]", file);
@@ -105,6 +107,28 @@ void parse_fire_group(const toml::table& root, Scene& scene, const std::string& 
   f.emitters = parse_emitters(root, file, base_dir);
   if (f.emitters.empty()) throw input_error(file, line_of(*keys), "[fire]: no [[emitters]]: a fire needs at least one");
   scene.fire = std::move(f);
+}
+
+// [vortex] (the keys of a vortex scene's [model] without `kind`), its [[rings]], [[vortons]] and
+// [[lattices]], and [passive] with [[emitters]] in a sphere scene: vortons whose flow the
+// spheres turn; dt, gravity and the domain are the spheres'.
+void parse_vortex_group(const toml::table& root, Scene& scene, const std::string& base_dir) {
+  const std::string_view file = scene.source;
+  const toml::table* keys = table(root, "vortex", file);
+  if (!keys) {
+    for (const char* name : {"rings", "vortons", "lattices", "passive"})
+      if (const toml::node* n = root.get(name))
+        throw input_error(file, line_of(*n), std::string(name) + " need a [vortex] table (docs/world.md)");
+    return;
+  }
+  VortexDef def;
+  models::VortexSettings& v = def.settings;
+  vortex_keys(Section(*keys, "[vortex]", file), v, false);
+  v.dt = scene.settings.dt, v.gravity = scene.settings.gravity, v.allow_large_dt = scene.settings.allow_large_dt;
+  v.domain.box = scene.settings.domain;
+  vortex_particles(root, file, v, def.vortons);
+  vortex_passive(root, file, base_dir, v);
+  scene.vortex = std::move(def);
 }
 
 }  // namespace cascade::scene_detail

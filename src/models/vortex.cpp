@@ -253,13 +253,15 @@ void VortexSystem::step() {
   const std::size_t n = v_.size();
   const double dt = s_.dt, h = 0.5 * dt;
   // Midpoint rule: rates at the start (u0_, a0_: kept from the last step's end), a half step,
-  // rates there, the full step with those.
+  // rates there, the full step with those. Solids add their dipoles to the velocities.
+  if (!solids_.empty()) set_dipoles(), add_solid_velocity(v_, u0_);
   for (std::size_t i = 0; i < n; ++i) {
     mid_.p.x[i] = v_.p.x[i] + h * u0_[i][0], mid_.p.y[i] = v_.p.y[i] + h * u0_[i][1], mid_.p.z[i] = v_.p.z[i] + h * u0_[i][2];
     mid_.ax[i] = v_.ax[i] + h * a0_[i][0], mid_.ay[i] = v_.ay[i] + h * a0_[i][1], mid_.az[i] = v_.az[i] + h * a0_[i][2];
   }
   rates(mid_.p.x.data(), mid_.p.y.data(), mid_.p.z.data(), mid_.ax.data(), mid_.ay.data(), mid_.az.data(),
         v_.temperature.data(), u1_, a1_, s_.sum);
+  if (!solids_.empty()) add_solid_velocity(mid_, u1_);
   const double cool = std::exp(-s_.cooling * dt), ta = s_.ambient_temperature;
   for (std::size_t i = 0; i < n; ++i) {
     v_.p.x[i] += dt * u1_[i][0], v_.p.y[i] += dt * u1_[i][1], v_.p.z[i] += dt * u1_[i][2];
@@ -268,15 +270,18 @@ void VortexSystem::step() {
   }
   ++step_;
   time_ += dt;
+  if (!solids_.empty()) keep_vortons_out();
   rates(v_.p.x.data(), v_.p.y.data(), v_.p.z.data(), v_.ax.data(), v_.ay.data(), v_.az.data(), v_.temperature.data(), u0_,
         a0_, s_.sum);
   if (passive_) {
     sample_field();
     passive_->step();
   }
+  // (u0_ stays the vortons' own rates; the recorded velocities include the solids' dipoles)
   const Box& box = s_.domain.box;
   for (std::size_t i = 0; i < n; ++i) {
-    v_.p.vx[i] = u0_[i][0], v_.p.vy[i] = u0_[i][1], v_.p.vz[i] = u0_[i][2];
+    const Vec3 d = solids_.empty() ? Vec3{0, 0, 0} : solid_velocity_at({v_.p.x[i], v_.p.y[i], v_.p.z[i]});
+    v_.p.vx[i] = u0_[i][0] + d[0], v_.p.vy[i] = u0_[i][1] + d[1], v_.p.vz[i] = u0_[i][2] + d[2];
     const double p[3] = {v_.p.x[i], v_.p.y[i], v_.p.z[i]};
     for (int a = 0; a < 3; ++a)
       if (!(p[a] >= box.min[a] && p[a] <= box.max[a]))
@@ -311,10 +316,15 @@ void VortexSystem::sample_field() {
   field_.u.resize(field_.nodes[0] * field_.nodes[1] * field_.nodes[2]);
   const std::size_t nx = field_.nodes[0], ny = field_.nodes[1];
   parallel_for(field_.u.size(), [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t k = b; k < e; ++k)
-      field_.u[k] = velocity_at({field_.origin[0] + double(k % nx) * field_.spacing,
-                                 field_.origin[1] + double((k / nx) % ny) * field_.spacing,
-                                 field_.origin[2] + double(k / (nx * ny)) * field_.spacing});
+    for (std::size_t k = b; k < e; ++k) {
+      const Vec3 x{field_.origin[0] + double(k % nx) * field_.spacing, field_.origin[1] + double((k / nx) % ny) * field_.spacing,
+                   field_.origin[2] + double(k / (nx * ny)) * field_.spacing};
+      field_.u[k] = velocity_at(x);
+      if (!solids_.empty()) {
+        const Vec3 d = solid_velocity_at(x);
+        for (int a = 0; a < 3; ++a) field_.u[k][a] += d[a];
+      }
+    }
   }, 16);
 }
 

@@ -1,7 +1,8 @@
 // The run of spheres with mesh bodies (or mesh walls), or spheres in a fluid: a World. Frames:
 // particles_NNNNNN.vtp (spheres, particles.pvd), bodies_NNNNNN.vtp (bodies.pvd) and
-// fluid_NNNNNN.vtp (the fluid, fluid.pvd), fire_NNNNNN.vtp (fire.pvd); stats.csv sums the
-// groups (fire, massless, not).
+// fluid_NNNNNN.vtp (the fluid, fluid.pvd), fire_NNNNNN.vtp (fire or the vortons' passive
+// particles, fire.pvd), vortons_NNNNNN.vtp (vortons.pvd); stats.csv sums the groups (fire and
+// vortons, massless effects, not).
 #include <cstdio>
 #include <memory>
 
@@ -33,7 +34,7 @@ class WorldRun final : public LoopedRun<World> {
       return std::make_unique<World>(WorldDef{scene_.settings, std::move(scene_.particles), scene_.mesh.settings,
                                               std::move(scene_.mesh.shapes), std::move(scene_.mesh.bodies),
                                               std::move(scene_.fluid), std::move(scene_.spring_mass),
-                                              std::move(scene_.fire)});
+                                              std::move(scene_.fire), std::move(scene_.vortex)});
     });
     World& world = *world_;
     const std::string& dir = scene_.output.dir;
@@ -49,10 +50,12 @@ class WorldRun final : public LoopedRun<World> {
     spheres_.emplace(dir), bodies_.emplace(dir, "bodies.pvd"), contacts_.emplace(dir, "contacts.pvd"),
         fields_.emplace(dir, "fields.pvd");
     if (world.fluid_particles()) fluid_.emplace(dir, "fluid.pvd");
-    if (world.fire()) fire_.emplace(dir, "fire.pvd");
+    if (world.fire() || (world.vortex() && world.vortex()->passive())) fire_.emplace(dir, "fire.pvd");
+    if (world.vortex()) vortons_.emplace(dir, "vortons.pvd");
     if (resuming(o)) continue_outputs(dir, world.step_count(), {&*spheres_, &*bodies_, &*contacts_, &*fields_});
     if (resuming(o) && fluid_) fluid_->continue_from(world.step_count());
     if (resuming(o) && fire_) fire_->continue_from(world.step_count());
+    if (resuming(o) && vortons_) vortons_->continue_from(world.step_count());
     loads_.emplace(scene_.mesh, world.bodies(), models::probe_columns(scene_.probes), scene_.output.energy ? &world : nullptr);
     extra_.names = loads_->columns();
     for (const std::string& c : planes_.columns()) extra_.names.push_back(c);
@@ -137,6 +140,10 @@ class WorldRun final : public LoopedRun<World> {
     if (files && world.fluid()) fluid_->add(world.time(), write_model_vtp(dir, *world.fluid(), "fluid"));
     if (files && world.spring_mass()) fluid_->add(world.time(), write_model_vtp(dir, *world.spring_mass(), "fluid"));
     if (files && world.fire()) fire_->add(world.time(), write_model_vtp(dir, *world.fire(), "fire"));
+    if (files && world.vortex()) {
+      vortons_->add(world.time(), write_model_vtp(dir, *world.vortex(), "vortons"));
+      if (world.vortex()->passive()) fire_->add(world.time(), write_model_vtp(dir, *world.vortex()->passive(), "fire"));
+    }
     stats_->write(world.stats(), world.step_count(), world.time(),
                   extra_.with((*loads_)(world.bodies(), probes_(probe_input(state.particles, state.gravity))), planes_,
                               records, flow_.flow()));
@@ -148,7 +155,7 @@ class WorldRun final : public LoopedRun<World> {
   FlowRun flow_;
   EventRun events_;
   const PlaneLoads planes_;
-  std::optional<PvdSeries> spheres_, bodies_, contacts_, fields_, fluid_, fire_;
+  std::optional<PvdSeries> spheres_, bodies_, contacts_, fields_, fluid_, fire_, vortons_;
   std::optional<WallLoads> loads_;
   ExtraColumns extra_;
   std::optional<StatsCsv> stats_;

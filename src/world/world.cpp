@@ -32,6 +32,11 @@ WorldDef checked(WorldDef def) {
     if (def.fire->dt != def.spheres.dt) throw Error("a world's spheres and fire must share one time step");
     if (def.fire->gravity != def.spheres.gravity) throw Error("a world's spheres and fire must share one gravity");
   }
+  if (def.vortex) {
+    if (def.vortex->settings.dt != def.spheres.dt) throw Error("a world's spheres and vortons must share one time step");
+    if (def.vortex->settings.gravity != def.spheres.gravity) throw Error("a world's spheres and vortons must share one gravity");
+  }
+  if (def.fire && def.vortex) throw Error("a world holds fire or vortons (whose passive particles are fire), not both");
   return def;
 }
 
@@ -62,6 +67,12 @@ World::World(WorldDef&& def, int)
     fill_solids(false);
     fire_ = std::make_unique<models::FireSystem>(std::move(*def.fire));
     fire_->set_solids(solids_);
+  }
+  if (def.vortex) {
+    order_spheres();
+    fill_solids(false);
+    vortex_ = std::make_unique<models::VortexSystem>(std::move(def.vortex->settings), std::move(def.vortex->vortons));
+    vortex_->set_solids(solids_);
   }
   start_ledger();
   // A sphere that starts deep in a body or a mesh wall (a generator's region crossing a wall)
@@ -132,7 +143,8 @@ void World::add_forces_of(const System& system) {
 
 void World::step() {
   const bool fluid = fluid_ || spring_mass_;
-  if (fluid || fire_) {  // the velocities before the first half kick, by id
+  const bool effects = fire_ || vortex_;  // massless: the spheres feel nothing of them
+  if (fluid || effects) {  // the velocities before the first half kick, by id
     // One gravity: while the fluid's ramps up (gravity_ramp), the other groups' follows it.
     if (fluid_ && spheres_.time() < fluid_->settings().gravity_ramp + spheres_.settings().dt) {
       const Vec3 g = fluid_->gravity_now();
@@ -149,7 +161,7 @@ void World::step() {
   spheres_.start_step();
   bodies_.start_step();
   coupling_.add_forces(spheres_, bodies_, spheres_.settings().dt);
-  if (fluid || fire_) {  // the fluid's step, with the spheres where they now are; its forces into theirs
+  if (fluid || effects) {  // the fluid's step, with the spheres where they now are; its forces into theirs
     order_spheres();
     fill_solids(true);
     each_fluid([&](auto& system) {
@@ -157,7 +169,8 @@ void World::step() {
       system.step();
     });
     add_fluid_forces();
-    if (fire_) fire_->set_solids(solids_), fire_->step();  // (massless: nothing back)
+    if (fire_) fire_->set_solids(solids_), fire_->step();
+    if (vortex_) vortex_->set_solids(solids_), vortex_->step();
   }
   bodies_.finish_step();
   spheres_.finish_step();
@@ -198,6 +211,7 @@ World::State World::state() const {
   if (fluid_) st.fluid = fluid_->state(), st.solids = solids_;
   if (spring_mass_) st.fluid = spring_mass_->state(), st.solids = solids_;
   if (fire_) st.fire = fire_->state(), st.solids = solids_;
+  if (vortex_) st.vortex = vortex_->state(), st.solids = solids_;
   return st;
 }
 
@@ -248,20 +262,32 @@ void World::restore(State st) {
   } else if (st.fluid) {
     throw Error("checkpoint: it holds a fluid, this world has none");
   }
+  // Fire and vortons: their solids are the fluid's (restored above) or, alone, their own.
+  const auto effect_solids = [&](const char* what) {
+    if (fluid_ || spring_mass_) return;
+    if (st.solids.size() != spheres_.owned_count())
+      throw Error(std::string("checkpoint: the ") + what + " saw " + std::to_string(st.solids.size()) +
+                  " spheres, the world has " + std::to_string(spheres_.owned_count()));
+    order_spheres();
+    solids_ = std::move(st.solids);
+  };
   if (fire_) {
     if (!st.fire) throw Error("checkpoint: this world has fire, the checkpoint none");
     if (st.fire->step != st.spheres.step) throw Error("checkpoint: the fire and the spheres are at different steps");
-    if (!fluid_ && !spring_mass_) {  // (with a fluid, its solids are restored above)
-      if (st.solids.size() != spheres_.owned_count())
-        throw Error("checkpoint: the fire saw " + std::to_string(st.solids.size()) + " spheres, the world has " +
-                    std::to_string(spheres_.owned_count()));
-      order_spheres();
-      solids_ = std::move(st.solids);
-    }
+    effect_solids("fire");
     fire_->set_solids(solids_);
     fire_->restore(std::move(*st.fire));
   } else if (st.fire) {
     throw Error("checkpoint: it holds fire, this world has none");
+  }
+  if (vortex_) {
+    if (!st.vortex) throw Error("checkpoint: this world has vortons, the checkpoint none");
+    if (st.vortex->step != st.spheres.step) throw Error("checkpoint: the vortons and the spheres are at different steps");
+    effect_solids("vortons");
+    vortex_->set_solids(solids_);
+    vortex_->restore(std::move(*st.vortex));
+  } else if (st.vortex) {
+    throw Error("checkpoint: it holds vortons, this world has none");
   }
   if (!spheres_.settings().energy_ledger) return;
   const std::size_t n = bodies_.bodies().size();

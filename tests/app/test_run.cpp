@@ -357,35 +357,44 @@ TEST(Run, WorldScenesResumeBitForBitOnAnyThreadCount) {
 }
 
 // Spheres in water (scenes/stones-in-water.toml), marbles under a jelly
-// (scenes/jelly-on-marbles.toml) and smoke round boulders (scenes/smoke-past-boulders.toml),
-// frames and checkpoints every 150 steps: resumed from a
+// (scenes/jelly-on-marbles.toml), smoke round boulders (scenes/smoke-past-boulders.toml) and a
+// smoke ring meeting a ball (scenes/smoke-ring-meets-ball.toml), frames and checkpoints halfway: resumed from a
 // checkpoint, on another thread count, a run ends in the same checkpoint bytes and frames as the
 // one that went through; a sphere scene's checkpoint, or the other scene's, is refused.
 TEST(Run, SpheresInAFluidResumeBitForBitOnAnyThreadCount) {
   std::map<std::string, std::filesystem::path> scenes;
-  for (const std::string name : {"stones-in-water", "jelly-on-marbles", "smoke-past-boulders"}) {
+  const std::pair<const char*, int> runs[] = {
+      {"stones-in-water", 150}, {"jelly-on-marbles", 150}, {"smoke-past-boulders", 150}, {"smoke-ring-meets-ball", 20}};
+  for (const auto& [scene_name, half] : runs) {
+    const std::string name = scene_name, n = std::to_string(half), n2 = std::to_string(2 * half);
     std::ifstream in(std::string(CASCADE_SCENES) + "/" + name + ".toml");
     std::stringstream text;
     text << in.rdbuf();
     std::string s = text.str();
     const std::size_t every = s.find("\nevery = ");
     ASSERT_NE(every, std::string::npos);
-    s.replace(every, s.find('\n', every + 1) - every, "\nevery = 150\ncheckpoint_every = 150");
+    s.replace(every, s.find('\n', every + 1) - every, "\nevery = " + n + "\ncheckpoint_every = " + n);
     if (const std::size_t old = s.find("\ncheckpoint_every = 5"); old != std::string::npos)
       s.erase(old, s.find('\n', old + 1) - old);
     if (const std::size_t old = s.find("\ncheckpoint_every = 2"); old != std::string::npos)
       s.erase(old, s.find('\n', old + 1) - old);
     scenes[name] = write(name + ".toml", s);
     const auto whole = scratch(name + "_whole"), split = scratch(name + "_split");
-    ASSERT_EQ(run("run " + scenes[name].string() + " --steps 300 --out " + whole.string()).status, 0);
-    ASSERT_EQ(run("run " + scenes[name].string() + " --steps 150 --threads 1 --out " + split.string()).status, 0);
-    const CommandResult r = run("run " + scenes[name].string() + " --steps 300 --out " + split.string() + " --resume " +
-                                (split / "checkpoint_000150.bin").string());
+    ASSERT_EQ(run("run " + scenes[name].string() + " --steps " + n2 + " --out " + whole.string()).status, 0);
+    ASSERT_EQ(run("run " + scenes[name].string() + " --steps " + n + " --threads 1 --out " + split.string()).status, 0);
+    char checkpoint[32], frame[32];
+    std::snprintf(checkpoint, sizeof checkpoint, "checkpoint_%06d.bin", half);
+    const CommandResult r = run("run " + scenes[name].string() + " --steps " + n2 + " --out " + split.string() +
+                                " --resume " + (split / checkpoint).string());
     ASSERT_EQ(r.status, 0) << r.output;
-    EXPECT_EQ(slurp(whole / "checkpoint_000300.bin"), slurp(split / "checkpoint_000300.bin")) << name;
-    const std::string group = name == "smoke-past-boulders" ? "fire" : "fluid";
-    EXPECT_EQ(slurp(whole / (group + "_000300.vtp")), slurp(split / (group + "_000300.vtp"))) << name;
-    EXPECT_EQ(slurp(whole / (group + ".pvd")), slurp(split / (group + ".pvd"))) << name;
+    std::snprintf(checkpoint, sizeof checkpoint, "checkpoint_%06d.bin", 2 * half);
+    EXPECT_EQ(slurp(whole / checkpoint), slurp(split / checkpoint)) << name;
+    for (const std::string group : {"fluid", "fire", "vortons"}) {
+      std::snprintf(frame, sizeof frame, "_%06d.vtp", 2 * half);
+      if (!std::filesystem::exists(whole / (group + ".pvd"))) continue;
+      EXPECT_EQ(slurp(whole / (group + frame)), slurp(split / (group + frame))) << name << " " << group;
+      EXPECT_EQ(slurp(whole / (group + ".pvd")), slurp(split / (group + ".pvd"))) << name << " " << group;
+    }
     EXPECT_EQ(slurp(whole / "stats.csv"), slurp(split / "stats.csv")) << name;
   }
   const auto pile = scratch("fluid_pile");

@@ -12,7 +12,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 dirs=()
-for scene in settling_pile cubes-on-plane spheres-on-cubes stones-in-water jelly-on-marbles smoke-past-boulders rotating-drum hopper-discharge conveyor wet-granules sticky-powder sph-dam-break spring-mass-jelly fire-campfire vortex-ring vortex-smoke-ring; do
+for scene in settling_pile cubes-on-plane spheres-on-cubes stones-in-water jelly-on-marbles smoke-past-boulders smoke-ring-meets-ball rotating-drum hopper-discharge conveyor wet-granules sticky-powder sph-dam-break spring-mass-jelly fire-campfire vortex-ring vortex-smoke-ring; do
   "$cascade" run "$scenes/$scene.toml" --steps 20 --out "$work/$scene" > "$work/$scene.log" 2>&1 ||
     { cat "$work/$scene.log"; fail "$scene did not run"; }
   dirs+=("$work/$scene")

@@ -209,3 +209,50 @@ TEST(Vortex, RejectsATimeStepThatMovesAVortonMoreThanItsCore) {
 
 }  // namespace
 }  // namespace cascade::models
+
+namespace cascade::models {
+namespace {
+
+// A small ball at the centre of a ring, where the ring's flow is nearly uniform (0.5 m/s up):
+// with the ball's dipole the flow's normal part on its surface is gone but for the field's
+// variation across it (< 1 % of |U| here; without the dipole up to |U|), and a ball that moves
+// with the flow has no dipole. After steps, no vorton is inside a ball in the ring's path.
+TEST(Vortex, ASolidTurnsTheFlowRoundIt) {
+  VortexSystem v(ring_settings(VortexSum::kDirect), ring(1, 1, 512));
+  Solid ball;
+  ball.radius = 0.05;
+  v.set_solids({&ball, 1});
+  v.step();  // the dipoles are set at a step's start
+  const Vec3 u = v.velocity_at(ball.centre);
+  ASSERT_GT(u[2], 0.4);
+  double worst = 0, without = 0;
+  for (int k = 0; k < 200; ++k) {  // points on the surface (a Fibonacci sphere)
+    const double z = 1 - (2 * k + 1) / 200.0, r = std::sqrt(1 - z * z), phi = 2.39996323 * k;
+    const Vec3 n{r * std::cos(phi), r * std::sin(phi), z};
+    const Vec3 x{ball.radius * n[0], ball.radius * n[1], ball.radius * n[2]};
+    const Vec3 flow = v.velocity_at(x), dipole = v.solid_velocity_at(x);
+    worst = std::max(worst, std::abs(dot(Vec3{flow[0] + dipole[0], flow[1] + dipole[1], flow[2] + dipole[2]}, n)));
+    without = std::max(without, std::abs(dot(flow, n)));
+  }
+  EXPECT_LT(worst, 0.01 * u[2]);
+  EXPECT_GT(without, 0.9 * u[2]);
+  ball.velocity = u;  // carried with the flow: nothing to turn
+  v.set_solids({&ball, 1});
+  v.step();
+  const Vec3 d = v.solid_velocity_at({0.06, 0.01, 0.02});
+  EXPECT_LT(std::sqrt(dot(d, d)), 0.01 * u[2]);
+
+  VortexSystem path(ring_settings(VortexSum::kDirect), ring(1, 1, 512));
+  Solid rock;
+  rock.radius = 0.2, rock.centre = {1, 0, 0.3};  // on the core's path
+  path.set_solids({&rock, 1});
+  for (int s = 0; s < 80; ++s) path.step();
+  const Vortons& w = path.vortons();
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    const Vec3 r{w.p.x[i] - 1, w.p.y[i], w.p.z[i] - 0.3};
+    EXPECT_GE(std::sqrt(dot(r, r)), 0.2 * (1 - 1e-12)) << "vorton " << i;
+  }
+}
+
+}  // namespace
+}  // namespace cascade::models

@@ -121,11 +121,13 @@ struct Scene {
   std::optional<SpringMassDef> spring_mass;
   /// Fire among the spheres ([fire], [[emitters]]; docs/world.md).
   std::optional<models::FireSettings> fire;
+  /// Vortons among the spheres ([vortex] and its tables; docs/world.md).
+  std::optional<VortexDef> vortex;
   /// Spheres and mesh bodies (or mesh walls) together, or spheres in a fluid: a World
   /// (world/world.hpp).
   [[nodiscard]] bool is_world() const {
     return (is_mesh() && (particles.size() > 0 || !inserts.empty())) || fluid.has_value() || spring_mass.has_value() ||
-           fire.has_value();
+           fire.has_value() || vortex.has_value();
   }
   /// [[insert]] and [[remove]]: spheres entering and leaving during the run (dem/particle_flow.hpp).
   std::vector<InsertDef> inserts;

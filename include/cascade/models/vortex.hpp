@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "cascade/models/fire.hpp"
@@ -56,6 +57,23 @@ class VortexSystem {
   VortexSystem(const VortexSystem&) = delete;
   VortexSystem& operator=(const VortexSystem&) = delete;
 
+  /// Where the solids (a World's spheres) are at the end of the coming step (call before
+  /// step()). Each turns the flow round it as a sphere in potential flow does: a dipole
+  /// (R³ / 2 r³) (U − 3 (U·r̂) r̂) with U the vortons' velocity at its centre less its own, set at
+  /// the start of the step, added to what moves the vortons and the passive particles (not to
+  /// the stretching); vortons and passive particles that still enter one are put back on its
+  /// surface. Nothing acts back on the solids. Throws cascade::Error for a radius that is not
+  /// positive or a pose that is not finite.
+  void set_solids(std::span<const Solid> solids);
+  [[nodiscard]] std::span<const Vec3> solid_forces() const { return solid_zero_; }
+  [[nodiscard]] std::span<const Vec3> solid_torques() const { return solid_zero_; }
+  /// The solids' dipoles' velocity at a point (0 without solids).
+  [[nodiscard]] Vec3 solid_velocity_at(const Vec3& x) const;
+  /// Between steps (a staged run): gravity (buoyancy) from the next step on.
+  void set_gravity(const Vec3& g) {
+    s_.gravity = g;
+    if (passive_) passive_->set_gravity(g);
+  }
   void step();
 
   [[nodiscard]] const Vortons& vortons() const { return v_; }
@@ -119,6 +137,12 @@ class VortexSystem {
   Vortons mid_;
   std::unique_ptr<FireSystem> passive_;
   VelocityField field_;
+  // Solids (vortex_solids.cpp): their poses, their dipoles' U of this step.
+  std::vector<Solid> solids_;
+  std::vector<Vec3> dipole_, solid_zero_;
+  void set_dipoles();                                   // dipole_ from the vortons now
+  void add_solid_velocity(const Vortons& at, std::vector<Vec3>& u) const;  // u[i] += dipoles at vorton i
+  void keep_vortons_out();
 };
 
 }  // namespace cascade::models

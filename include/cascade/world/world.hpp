@@ -14,6 +14,7 @@
 #include "cascade/models/fire.hpp"
 #include "cascade/models/sph.hpp"
 #include "cascade/models/spring_mass.hpp"
+#include "cascade/models/vortex.hpp"
 
 namespace cascade {
 
@@ -34,6 +35,13 @@ struct SpringMassDef {
   std::vector<models::Bond> bonds;
 };
 
+/// Vortons in a world: the vortex model's settings (its passive fire included) and vortons. Its
+/// dt and gravity must be the spheres'.
+struct VortexDef {
+  models::VortexSettings settings;
+  models::Vortons vortons;
+};
+
 /// What a world is made of: the spheres' settings and particles, the bodies' settings, shapes
 /// and bodies, and a fluid (SPH or spring-mass, not both). The settings must share dt, gravity
 /// and materials (the scene reader fills them from one scene).
@@ -48,6 +56,9 @@ struct WorldDef {
   /// Fire (seed 000's non-interacting particles, with its emitters), kept out of the spheres:
   /// smoke flows round them (models::FireSystem::set_solids). Beside a fluid or alone.
   std::optional<models::FireSettings> fire;
+  /// Vortons (seed 000's vortex model, with its passive particles): each sphere turns their flow
+  /// round it as a dipole of potential flow does (models::VortexSystem::set_solids).
+  std::optional<VortexDef> vortex;
 };
 
 class World {
@@ -82,6 +93,7 @@ class World {
     spheres_.set_gravity(g), bodies_.set_gravity(g);
     if (fluid_) fluid_->set_gravity(g);
     if (fire_) fire_->set_gravity(g);
+    if (vortex_) vortex_->set_gravity(g);
     if (spring_mass_) spring_mass_->set_gravity(g);
   }
   void set_plane_active(std::size_t wall, bool active) {
@@ -95,6 +107,7 @@ class World {
   [[nodiscard]] const models::SphSystem* fluid() const { return fluid_.get(); }
   [[nodiscard]] const models::SpringMassSystem* spring_mass() const { return spring_mass_.get(); }
   [[nodiscard]] const models::FireSystem* fire() const { return fire_.get(); }
+  [[nodiscard]] const models::VortexSystem* vortex() const { return vortex_.get(); }
   /// The particles of whichever of the two the world has, or nullptr.
   [[nodiscard]] const models::ParticleSet* fluid_particles() const {
     return fluid_ ? &fluid_->particles() : spring_mass_ ? &spring_mass_->particles() : nullptr;
@@ -126,6 +139,7 @@ class World {
     std::optional<models::ModelState> fluid;
     std::vector<models::Solid> solids;
     std::optional<models::FireSystem::State> fire;  ///< with fire
+    std::optional<models::VortexSystem::State> vortex;  ///< with vortons
   };
   [[nodiscard]] State state() const;
   /// Throws cascade::Error if the state does not fit this world.
@@ -144,6 +158,7 @@ class World {
   std::unique_ptr<models::SphSystem> fluid_;
   std::unique_ptr<models::SpringMassSystem> spring_mass_;
   std::unique_ptr<models::FireSystem> fire_;
+  std::unique_ptr<models::VortexSystem> vortex_;
   std::vector<std::uint32_t> by_id_;
   std::vector<double> velocity_before_;
   std::vector<models::Solid> solids_;

@@ -280,8 +280,11 @@ void VortexSystem::step() {
   // (u0_ stays the vortons' own rates; the recorded velocities include the solids' dipoles)
   const Box& box = s_.domain.box;
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 d = solids_.empty() ? Vec3{0, 0, 0} : solid_velocity_at({v_.p.x[i], v_.p.y[i], v_.p.z[i]});
-    v_.p.vx[i] = u0_[i][0] + d[0], v_.p.vy[i] = u0_[i][1] + d[1], v_.p.vz[i] = u0_[i][2] + d[2];
+    v_.p.vx[i] = u0_[i][0], v_.p.vy[i] = u0_[i][1], v_.p.vz[i] = u0_[i][2];
+    if (!solids_.empty()) {
+      const Vec3 d = solid_velocity_at({v_.p.x[i], v_.p.y[i], v_.p.z[i]});
+      v_.p.vx[i] += d[0], v_.p.vy[i] += d[1], v_.p.vz[i] += d[2];
+    }
     const double p[3] = {v_.p.x[i], v_.p.y[i], v_.p.z[i]};
     for (int a = 0; a < 3; ++a)
       if (!(p[a] >= box.min[a] && p[a] <= box.max[a]))

@@ -1,6 +1,6 @@
 // Moving solids in the SPH fluid (the spheres of a World): sampled by boundary particles that
 // move with them, found in the fluid's grid every step, pushed on by the fluid's pressure and
-// viscosity and pushing back (docs/models.md, "Spheres in the fluid").
+// viscosity and pushing back (docs/world.md, "Spheres in a fluid").
 
 #include <algorithm>
 #include <array>
@@ -68,7 +68,7 @@ void SphSystem::set_solids(std::span<const Solid> solids) {
     if (!(b.radius >= 1.5 * s_.spacing))
       throw Error("sphere " + std::to_string(k) + " in the fluid has radius " + std::to_string(b.radius) +
                   " m, below 1.5 times the fluid's spacing " + std::to_string(s_.spacing) +
-                  " m: the fluid cannot resolve it (make [model] spacing smaller)");
+                  " m: the fluid cannot resolve it (a smaller spacing, or larger spheres)");
     same = same && solids_[k].radius == b.radius;
   }
   solids_.assign(solids.begin(), solids.end());

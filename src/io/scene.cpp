@@ -212,16 +212,16 @@ void parse_output(const toml::table& root, std::string_view file, Scene& scene) 
 
 // What the mesh bodies share with the spheres in a world: the clock, gravity, materials, walls.
 void share_settings(const DemSettings& st, MeshSettings& ms) {
-    ms.dt = st.dt;
-    ms.gravity = st.gravity;
-    ms.materials = st.materials;
-    ms.walls = st.walls;
-    ms.domain = st.domain;
-    ms.normal_stiffness = st.linear.normal;
-    ms.characteristic_speed = st.linear.characteristic_speed;
-    ms.tangential_ratio = st.linear.tangential_ratio;
-    ms.allow_large_dt = st.allow_large_dt;
-    ms.max_speed = st.max_speed;
+  ms.dt = st.dt;
+  ms.gravity = st.gravity;
+  ms.materials = st.materials;
+  ms.walls = st.walls;
+  ms.domain = st.domain;
+  ms.normal_stiffness = st.linear.normal;
+  ms.characteristic_speed = st.linear.characteristic_speed;
+  ms.tangential_ratio = st.linear.tangential_ratio;
+  ms.allow_large_dt = st.allow_large_dt;
+  ms.max_speed = st.max_speed;
 }
 
 // The groups: mesh particles (every particle has a shape: rigid bodies), spheres, or both (or

@@ -238,7 +238,7 @@ class SphereRun final : public Simulation {
 
 }  // namespace
 
-const SimulationKind kSphereKind{"spheres", [](const Scene& s) { return s.model.kind == ModelKind::kDem && !s.is_mesh(); },
+const SimulationKind kSphereKind{"spheres", [](const Scene& s) { return s.model.kind == ModelKind::kDem && !s.is_world() && !s.is_mesh(); },
                                  true, [](Scene scene, const RunOptions& o, std::unique_ptr<Halo> halo) -> std::unique_ptr<Simulation> {
                                    return std::make_unique<SphereRun>(std::move(scene), o, std::move(halo));
                                  }};

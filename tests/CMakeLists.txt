@@ -78,6 +78,12 @@ foreach(distribution uniform clustered)
                        PASS_REGULAR_EXPRESSION "\"pairs_agree\": true")
 endforeach()
 
+# The validation executables run in the release build only: the sanitizer build does not build
+# them (it runs the unit label).
+if(CASCADE_SANITIZE)
+  return()
+endif()
+
 # Validation: the exact triangle distance against FCL on a million random pairs.
 if(fcl_FOUND)
   add_executable(test_against_fcl narrowphase/test_against_fcl.cpp)

@@ -15,10 +15,12 @@ namespace {
 
 // Water at rest in an infinite tank (periodic in x and y, floor at z = 0), gravity ramped up
 // over 0.25 s, a sphere of radius `cells` spacings held at mid-depth: the fluid's force on it,
-// averaged over 0.5–0.8 s, is ρ g V within 3 % (V: the ball's volume; measured −2.3 % at 3
-// spacings, −1.3 % at 5: the error falls as dx / R), its sideways force and torque near zero.
+// averaged over 0.5–0.8 s, is ρ g V within 3 % (V: the ball's volume; measured −2.15 % at 3
+// spacings; in a tank twice as wide over 0.8–1.2 s −2.17 % at 3 and −1.85 % at 5), its sideways
+// force and torque near zero.
 void held_sphere(int cells, double tolerance) {
-  const double dx = 0.01, R = cells * dx, width = 4 * R + 6 * dx, H = 4 * R + 8 * dx;
+  // Periodic images two kernel widths apart; five spacings of water above it.
+  const double dx = 0.01, R = cells * dx, width = 2 * R + 6 * dx, H = 2 * R + 10 * dx;
   SphSettings s;
   s.spacing = dx;
   s.gravity = {0, 0, -9.81};

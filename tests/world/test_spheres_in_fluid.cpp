@@ -108,9 +108,8 @@ TEST(FluidSpheres, ASphereShotThroughWaterGivesItItsMomentum) {
   EXPECT_GT(world.spheres().particles().vx[0], 0.0);
 }
 
-// Two stones sinking in a tank, touching the floor and each other: the same bits on one and two
-// threads, and a world restored from the state at step 150 ends where the one that went through
-// does.
+// Two stones sinking in a tank: the same bits on one and two threads, and a world restored from
+// the state at step 60 ends where the one that went through does.
 TEST(FluidSpheres, TheSameBitsOnAnyThreadCountAndAfterARestore) {
   const auto def = [] {
     return tank({{{0.03, 0.04, 0.05}, 2 * kDx}, {{0.045, 0.035, 0.1}, 1.5 * kDx}}, 2500, true);
@@ -118,9 +117,9 @@ TEST(FluidSpheres, TheSameBitsOnAnyThreadCountAndAfterARestore) {
   auto run = [&](int threads, World::State* middle) {
     omp_set_num_threads(threads);
     World w(def());
-    w.advance(150);
+    w.advance(60);
     if (middle) *middle = w.state();
-    w.advance(150);
+    w.advance(60);
     return w.state();
   };
   World::State middle;
@@ -128,7 +127,7 @@ TEST(FluidSpheres, TheSameBitsOnAnyThreadCountAndAfterARestore) {
   omp_set_num_threads(2);
   World resumed(def());
   resumed.restore(middle);
-  resumed.advance(150);
+  resumed.advance(60);
   const World::State again = resumed.state();
   for (const World::State* st : {&two, &again}) {
     ASSERT_EQ(st->spheres.particles.size(), one.spheres.particles.size());

@@ -12,13 +12,7 @@
 namespace cascade::models {
 
 void FireSystem::set_solids(std::span<const Solid> solids) {
-  for (std::size_t k = 0; k < solids.size(); ++k) {
-    const Solid& b = solids[k];
-    for (const Vec3* v : {&b.centre, &b.velocity, &b.spin})
-      if (!std::isfinite((*v)[0]) || !std::isfinite((*v)[1]) || !std::isfinite((*v)[2]))
-        throw Error("sphere " + std::to_string(k) + " in the fire: its position, velocity or spin is not finite");
-    if (!(b.radius > 0) || !std::isfinite(b.radius)) throw Error("sphere " + std::to_string(k) + " in the fire: the radius must be positive");
-  }
+  check_solids(solids, "in the fire");
   solids_.assign(solids.begin(), solids.end());
   solid_zero_.assign(solids_.size(), Vec3{0, 0, 0});
 }

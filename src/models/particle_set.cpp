@@ -119,4 +119,15 @@ GridSpec model_grid_spec(double cell, const ModelDomain& d) {
   return spec;
 }
 
+void check_solids(std::span<const Solid> solids, const char* where) {
+  const auto finite = [](const Vec3& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); };
+  for (std::size_t k = 0; k < solids.size(); ++k) {
+    const Solid& b = solids[k];
+    if (!finite(b.centre) || !finite(b.velocity) || !finite(b.spin) || !finite(b.acceleration))
+      throw Error("sphere " + std::to_string(k) + " " + where + ": its position, velocity, spin or acceleration is not finite");
+    if (!(b.radius > 0) || !std::isfinite(b.radius))
+      throw Error("sphere " + std::to_string(k) + " " + where + ": the radius must be a positive number");
+  }
+}
+
 }  // namespace cascade::models

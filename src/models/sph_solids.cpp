@@ -20,8 +20,6 @@ using sph_detail::Vec;
 
 namespace {
 
-bool finite(const Vec3& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
-
 // The lattice points (spacing dx, one at the centre) nearest a ball's centre, as many as fill
 // its volume (so that the fluid is kept out of the volume the ball really has: within 1.5 % from
 // 2 spacings up, 6 % at 1.5), taken in whole sets of mirror images (±i, ±j, ±k) — a ball that
@@ -60,11 +58,10 @@ std::vector<std::array<double, 3>> ball_samples(double radius, double dx, double
 }  // namespace
 
 void SphSystem::set_solids(std::span<const Solid> solids) {
+  check_solids(solids, "in the fluid");
   bool same = solids.size() == solids_.size();
   for (std::size_t k = 0; k < solids.size(); ++k) {
     const Solid& b = solids[k];
-    if (!finite(b.centre) || !finite(b.velocity) || !finite(b.spin) || !finite(b.acceleration) || !std::isfinite(b.radius))
-      throw Error("sphere " + std::to_string(k) + " in the fluid: its position, velocity, spin or acceleration is not finite");
     if (!(b.radius >= 1.5 * s_.spacing))
       throw Error("sphere " + std::to_string(k) + " in the fluid has radius " + std::to_string(b.radius) +
                   " m, below 1.5 times the fluid's spacing " + std::to_string(s_.spacing) +

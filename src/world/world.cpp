@@ -207,7 +207,7 @@ double World::critical_time_step() const {
 
 World::State World::state() const {
   State st{spheres_.step_count(), spheres_.state(), bodies_.state(), coupling_.contacts(), coupling_.stats().dissipated,
-           wall_work_, wall_power_, std::nullopt, {}};
+           wall_work_, wall_power_, std::nullopt, {}, std::nullopt, std::nullopt};
   if (fluid_) st.fluid = fluid_->state(), st.solids = solids_;
   if (spring_mass_) st.fluid = spring_mass_->state(), st.solids = solids_;
   if (fire_) st.fire = fire_->state(), st.solids = solids_;

@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 #include <initializer_list>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -80,6 +81,10 @@ struct Solid {
   Vec3 acceleration{0, 0, 0};  ///< of its centre (SPH's pressure extrapolation)
   double radius = 0;
 };
+
+/// Throws cascade::Error naming the solid (its place, `where` it is: "in the fire") when a pose
+/// is not finite or a radius not positive: what every model's set_solids checks first.
+void check_solids(std::span<const Solid> solids, const char* where);
 
 /// The dynamic state of a model (checkpoints): restoring it continues the run bit for bit.
 struct ModelState {

@@ -1,6 +1,7 @@
 # The benchmark drivers behind `cascade bench` (and reused by the micro benchmarks and tests).
 add_library(cascade_bench STATIC point_sets.cpp peers.cpp grid_bench.cpp sphere_bench.cpp dem_bench.cpp
-            triangle_pairs.cpp narrowphase_bench.cpp mesh_bench.cpp model_bench.cpp render_bench.cpp)
+            triangle_pairs.cpp narrowphase_bench.cpp mesh_bench.cpp model_bench.cpp render_bench.cpp
+            frame_bench.cpp)
 target_include_directories(cascade_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cascade_bench PUBLIC cascade)
 if(nanoflann_FOUND)

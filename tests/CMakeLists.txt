@@ -24,7 +24,8 @@ if(CASCADE_TSAN)
 endif()
 cascade_unit_test(test_io io/test_points_csv.cpp io/test_pairs_csv.cpp io/test_scene.cpp io/test_mesh_scene.cpp
                   io/test_triangle_pairs_csv.cpp io/test_model_scene.cpp io/test_dem_checkpoint.cpp
-                  io/test_malformed_inputs.cpp io/test_contact_output.cpp io/test_coarse_grain.cpp)
+                  io/test_malformed_inputs.cpp io/test_contact_output.cpp io/test_coarse_grain.cpp
+                  io/test_vtk_frames.cpp)
 target_compile_definitions(test_io PRIVATE CASCADE_SCENES="${PROJECT_SOURCE_DIR}/scenes")
 cascade_unit_test(test_geometry geometry/test_mesh.cpp)
 cascade_unit_test(test_narrowphase narrowphase/test_triangle_distance.cpp)

@@ -16,6 +16,9 @@ import os
 import re
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from vtk_frame import read_piece  # noqa: E402  (bench/vtk_frame.py: ASCII and binary frames)
+
 
 def cascade_frames(d):
     import xml.etree.ElementTree as ET
@@ -27,9 +30,9 @@ def cascade_frames(d):
             files = [os.path.join(d, p.get("Source")) for p in ET.parse(path).getroot().findall("PPolyData/Piece")]
         spheres = []
         for f in files:
-            piece = ET.parse(f).getroot().find("PolyData/Piece")
-            pos = [float(v) for v in piece.find("Points/DataArray").text.split()]
-            r = [float(v) for v in piece.find("PointData/DataArray[@Name='radius']").text.split()]
+            piece, values = read_piece(f)
+            pos = values(piece.find("Points/DataArray"))
+            r = values(piece.find("PointData/DataArray[@Name='radius']"))
             spheres += [(pos[3 * i], pos[3 * i + 2], r[i]) for i in range(len(r))]
         out.append((step, spheres))
     return out

@@ -9,6 +9,7 @@
 #include "mesh_bench.hpp"
 #include "model_bench.hpp"
 #include "narrowphase_bench.hpp"
+#include "frame_bench.hpp"
 #include "render_bench.hpp"
 #include "render_frames.hpp"
 
@@ -71,6 +72,18 @@ int run_bench_render(RenderBenchCommand c) {
   parse_size(c.size, size);
   c.bench.width = size.width, c.bench.height = size.height;
   const bench::RenderBenchResult r = bench::run_render_bench(c.bench);
+  const std::string text = c.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  std::fputs(text.c_str(), stdout);
+  return 0;
+}
+
+struct FrameBenchCommand {
+  bench::FrameBenchOptions bench;
+  bool json = false;
+};
+
+int run_bench_frames(const FrameBenchCommand& c) {
+  const bench::FrameBenchResult r = bench::run_frame_bench(c.bench);
   const std::string text = c.json ? bench::to_json(r) + "\n" : bench::to_text(r);
   std::fputs(text.c_str(), stdout);
   return 0;
@@ -188,6 +201,17 @@ void add_bench_command(CLI::App& app, Action& action) {
   rend->add_option("--threads", rb->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
   rend->add_flag("--json", rb->json, "print one JSON object");
   rend->callback([rb, &action] { action = [rb] { return run_bench_render(*rb); }; });
+
+  auto fb = std::make_shared<FrameBenchCommand>();
+  CLI::App* frames = bench->add_subcommand(
+      "frames", "Seconds and bytes of one sphere frame, binary and ASCII, against its raw bytes on the same disk");
+  frames->add_option("--n", fb->bench.n, "spheres (default 1000000)")->check(CLI::PositiveNumber);
+  frames->add_option("--repeat", fb->bench.repeat, "repetitions, interleaved, medians reported (default 3)")
+      ->check(CLI::PositiveNumber);
+  frames->add_option("--threads", fb->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
+  frames->add_option("--dir", fb->bench.dir, "folder on the disk to measure (default: the current one)");
+  frames->add_flag("--json", fb->json, "print one JSON object");
+  frames->callback([fb, &action] { action = [fb] { return run_bench_frames(*fb); }; });
 
   auto np = std::make_shared<NarrowphaseOptions>();
   CLI::App* narrow = bench->add_subcommand(

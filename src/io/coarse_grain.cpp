@@ -105,27 +105,26 @@ CoarseGrainedFields coarse_grain(const DemSystem::State& state, const std::vecto
   return g;
 }
 
-std::string write_fields_vti(const std::string& dir, std::uint64_t step, const CoarseGrainedFields& g) {
+std::string write_fields_vti(const std::string& dir, std::uint64_t step, const CoarseGrainedFields& g, VtkFormat format) {
   char name[64];
   std::snprintf(name, sizeof name, "fields_%06" PRIu64 ".vti", step);
   AtomicFile file(dir + "/" + name);
-  std::FILE* f = file.get();
+  VtkXmlFile x(file.get(), format, "ImageData");
+  std::FILE* f = x.file();
   const std::size_t n = g.density.size();
-  std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
   std::fprintf(f, "  <ImageData WholeExtent=\"0 %zu 0 %zu 0 %zu\" Origin=\"%.17g %.17g %.17g\" Spacing=\"%.17g %.17g %.17g\">\n",
                g.dims[0] - 1, g.dims[1] - 1, g.dims[2] - 1, g.origin[0], g.origin[1], g.origin[2], g.spacing, g.spacing,
                g.spacing);
   std::fprintf(f, "    <Piece Extent=\"0 %zu 0 %zu 0 %zu\">\n      <PointData Scalars=\"density\" Vectors=\"velocity\">\n",
                g.dims[0] - 1, g.dims[1] - 1, g.dims[2] - 1);
-  data_array(f, "Float64", "density", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%.9g ", g.density[i]); });
-  data_array(f, "Float64", "velocity", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", g.velocity[3 * i + c]); });
-  data_array(f, "Float64", "kinetic_stress", 9, n, [&](std::FILE* o, std::size_t i, int c) {
-    std::fprintf(o, "%.9g ", g.kinetic_stress[9 * i + static_cast<std::size_t>(c)]);
-  });
-  data_array(f, "Float64", "contact_stress", 9, n, [&](std::FILE* o, std::size_t i, int c) {
-    std::fprintf(o, "%.9g ", g.contact_stress[9 * i + static_cast<std::size_t>(c)]);
-  });
-  std::fputs("      </PointData>\n    </Piece>\n  </ImageData>\n</VTKFile>\n", f);
+  x.array(VtkValues::field, "density", 1, n, [&](std::size_t i, int) { return g.density[i]; });
+  x.array(VtkValues::field, "velocity", 3, n, [&](std::size_t i, int c) { return g.velocity[3 * i + static_cast<std::size_t>(c)]; });
+  x.array(VtkValues::field, "kinetic_stress", 9, n,
+          [&](std::size_t i, int c) { return g.kinetic_stress[9 * i + static_cast<std::size_t>(c)]; });
+  x.array(VtkValues::field, "contact_stress", 9, n,
+          [&](std::size_t i, int c) { return g.contact_stress[9 * i + static_cast<std::size_t>(c)]; });
+  x.text("      </PointData>\n    </Piece>\n  </ImageData>\n");
+  x.finish();
   file.commit();
   return name;
 }

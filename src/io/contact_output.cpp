@@ -82,17 +82,17 @@ ContactFields contact_fields(const DemSystem::State& state, const std::vector<Co
 namespace {
 
 // The cell arrays of a contacts file, in order (the .pvtp declares them).
-constexpr FrameArray kContactArrays[] = {{"UInt32", "id", 1},           {"Int32", "partner_kind", 1},
-                                           {"UInt32", "partner", 1},      {"Float64", "force", 3},
-                                           {"Float64", "normal_force", 1}, {"Float64", "tangential_force", 3},
-                                           {"Float64", "overlap", 1}};
+constexpr FrameArray kContactArrays[] = {
+    {VtkValues::u32, "id", 1},             {VtkValues::i32, "partner_kind", 1},         {VtkValues::u32, "partner", 1},
+    {VtkValues::field, "force", 3},        {VtkValues::field, "normal_force", 1},
+    {VtkValues::field, "tangential_force", 3}, {VtkValues::field, "overlap", 1}};
 
 // One set of contacts as a .vtp (a line per contact from the particle's centre to its partner's,
 // or to the contact point for a wall or a body; `centre(id)` a particle's position where known)
 // and a .csv, each written whole.
 template <class Centre>
 void write_contact_files(const std::string& vtp, const std::string& csv, const std::vector<ContactRecord>& contacts,
-                         Centre centre) {
+                         Centre centre, VtkFormat format) {
   const std::size_t n = contacts.size();
   std::vector<Vec3> ends(2 * n);
   for (std::size_t k = 0; k < n; ++k) {
@@ -102,33 +102,27 @@ void write_contact_files(const std::string& vtp, const std::string& csv, const s
   }
   {
     AtomicFile file(vtp);
-    std::FILE* f = file.get();
-    std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
-    std::fprintf(f, "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"%zu\" "
-                    "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n", 2 * n, n);
-    std::fputs("      <Points>\n", f);
-    data_array(f, "Float64", "position", 3, 2 * n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.17g ", ends[i][c]); });
-    std::fputs("      </Points>\n      <CellData Scalars=\"normal_force\" Vectors=\"force\">\n", f);
-    data_array(f, "UInt32", "id", 1, n, [&](std::FILE* o, std::size_t k, int) { std::fprintf(o, "%u ", contacts[k].id); });
-    data_array(f, "Int32", "partner_kind", 1, n, [&](std::FILE* o, std::size_t k, int) {
-      std::fprintf(o, "%d ", static_cast<int>(contacts[k].kind));
-    });
-    data_array(f, "UInt32", "partner", 1, n, [&](std::FILE* o, std::size_t k, int) { std::fprintf(o, "%u ", contacts[k].partner); });
-    data_array(f, "Float64", "force", 3, n, [&](std::FILE* o, std::size_t k, int c) {
-      std::fprintf(o, "%.9g ", contacts[k].normal_force[c] + contacts[k].tangential_force[c]);
-    });
+    VtkXmlFile x(file.get(), format, "PolyData");
+    std::fprintf(x.file(), "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"%zu\" "
+                           "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n", 2 * n, n);
+    x.text("      <Points>\n");
+    x.array(VtkValues::position, "position", 3, 2 * n, [&](std::size_t i, int c) { return ends[i][c]; });
+    x.text("      </Points>\n      <CellData Scalars=\"normal_force\" Vectors=\"force\">\n");
+    x.array(VtkValues::u32, "id", 1, n, [&](std::size_t k, int) { return contacts[k].id; });
+    x.array(VtkValues::i32, "partner_kind", 1, n, [&](std::size_t k, int) { return static_cast<int>(contacts[k].kind); });
+    x.array(VtkValues::u32, "partner", 1, n, [&](std::size_t k, int) { return contacts[k].partner; });
+    x.array(VtkValues::field, "force", 3, n,
+            [&](std::size_t k, int c) { return contacts[k].normal_force[c] + contacts[k].tangential_force[c]; });
     // Signed: positive pushes the particles apart.
-    data_array(f, "Float64", "normal_force", 1, n, [&](std::FILE* o, std::size_t k, int) {
-      std::fprintf(o, "%.9g ", -dot(contacts[k].normal_force, contacts[k].normal));
-    });
-    data_array(f, "Float64", "tangential_force", 3, n, [&](std::FILE* o, std::size_t k, int c) {
-      std::fprintf(o, "%.9g ", contacts[k].tangential_force[c]);
-    });
-    data_array(f, "Float64", "overlap", 1, n, [&](std::FILE* o, std::size_t k, int) { std::fprintf(o, "%.9g ", contacts[k].overlap); });
-    std::fputs("      </CellData>\n      <Lines>\n", f);
-    data_array(f, "Int64", "connectivity", 1, 2 * n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i); });
-    data_array(f, "Int64", "offsets", 1, n, [&](std::FILE* o, std::size_t k, int) { std::fprintf(o, "%zu ", 2 * k + 2); });
-    std::fputs("      </Lines>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", f);
+    x.array(VtkValues::field, "normal_force", 1, n,
+            [&](std::size_t k, int) { return -dot(contacts[k].normal_force, contacts[k].normal); });
+    x.array(VtkValues::field, "tangential_force", 3, n, [&](std::size_t k, int c) { return contacts[k].tangential_force[c]; });
+    x.array(VtkValues::field, "overlap", 1, n, [&](std::size_t k, int) { return contacts[k].overlap; });
+    x.text("      </CellData>\n      <Lines>\n");
+    x.array(VtkValues::i64, "connectivity", 1, 2 * n, [&](std::size_t i, int) { return std::int64_t(i); });
+    x.array(VtkValues::i64, "offsets", 1, n, [&](std::size_t k, int) { return std::int64_t(2 * k + 2); });
+    x.text("      </Lines>\n    </Piece>\n  </PolyData>\n");
+    x.finish();
     file.commit();
   }
   AtomicFile file(csv);
@@ -174,7 +168,7 @@ RowKey row_key(const std::string& row, const std::string& file) {
 }  // namespace
 
 std::string write_contacts(const std::string& dir, const DemSystem::State& state,
-                           const std::vector<ContactRecord>& contacts) {
+                           const std::vector<ContactRecord>& contacts, VtkFormat format) {
   const Particles& p = state.particles;
   const std::string name = contacts_name(state.step, "vtp");
   write_contact_files(dir + "/" + name, dir + "/" + contacts_name(state.step, "csv"), contacts,
@@ -182,12 +176,12 @@ std::string write_contacts(const std::string& dir, const DemSystem::State& state
                         const std::size_t i = slot_of(p, id);
                         if (i == p.size()) return std::nullopt;
                         return Vec3{p.x[i], p.y[i], p.z[i]};
-                      });
+                      }, format);
   return name;
 }
 
 void write_contacts_piece(const std::string& dir, std::uint64_t step, const Particles& here,
-                          const std::vector<ContactRecord>& contacts, int piece) {
+                          const std::vector<ContactRecord>& contacts, int piece, VtkFormat format) {
   std::error_code ec;
   std::filesystem::create_directories(dir + "/pieces", ec);
   if (ec) throw Error(dir + "/pieces: cannot create the folder of the contacts' pieces (" + ec.message() + ")");
@@ -199,10 +193,10 @@ void write_contacts_piece(const std::string& dir, std::uint64_t step, const Part
                         const auto it = std::lower_bound(slot.begin(), slot.end(), std::pair{id, std::size_t{0}});
                         if (it == slot.end() || it->first != id) return std::nullopt;
                         return Vec3{here.x[it->second], here.y[it->second], here.z[it->second]};
-                      });
+                      }, format);
 }
 
-std::string write_contacts_pvtp(const std::string& dir, std::uint64_t step, int pieces) {
+std::string write_contacts_pvtp(const std::string& dir, std::uint64_t step, int pieces, VtkFormat format) {
   // The pieces' rows merged in (id, partner kind, partner) order: the one-process CSV.
   {
     std::vector<std::ifstream> in(static_cast<std::size_t>(pieces));
@@ -237,7 +231,7 @@ std::string write_contacts_pvtp(const std::string& dir, std::uint64_t step, int 
   const std::string name = contacts_name(step, "pvtp");
   std::vector<std::string> sources;
   for (int k = 0; k < pieces; ++k) sources.push_back(contacts_piece_name(step, k, "vtp"));
-  write_pvtp_index(dir + "/" + name, "PCellData", "Scalars=\"normal_force\" Vectors=\"force\"", kContactArrays, sources);
+  write_pvtp_index(dir + "/" + name, "PCellData", "Scalars=\"normal_force\" Vectors=\"force\"", kContactArrays, sources, format);
   return name;
 }
 

@@ -24,43 +24,43 @@ using namespace io_detail;
 namespace {
 
 // The arrays of a particle frame, in file order (a .pvtp index declares them again).
-constexpr std::array<FrameArray, 6> kParticleFrameArrays = {{{"UInt32", "id", 1},
-                                                             {"Float64", "radius", 1},
-                                                             {"Float64", "velocity", 3},
-                                                             {"Float64", "angular_velocity", 3},
-                                                             {"Float64", "force", 3},
-                                                             {"Int32", "material", 1}}};
+constexpr std::array<FrameArray, 6> kParticleFrameArrays = {{{VtkValues::u32, "id", 1},
+                                                             {VtkValues::field, "radius", 1},
+                                                             {VtkValues::field, "velocity", 3},
+                                                             {VtkValues::field, "angular_velocity", 3},
+                                                             {VtkValues::field, "force", 3},
+                                                             {VtkValues::i32, "material", 1}}};
 
-void write_particles_to(const std::string& path, const DemSystem::State& state, const ContactFields* fields) {
+void write_particles_to(const std::string& path, const DemSystem::State& state, const ContactFields* fields,
+                        VtkFormat format) {
   const Particles& p = state.particles;
   const std::size_t n = p.size();
   AtomicFile file(path);
-  std::FILE* f = file.get();
-  std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
-  std::fprintf(f, "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"0\" "
-                  "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n", n, n);
+  VtkXmlFile x(file.get(), format, "PolyData");
+  std::fprintf(x.file(), "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"0\" "
+                         "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n", n, n);
   const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
-  std::fputs("      <Points>\n", f);
-  data_array(f, "Float64", "position", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.17g ", pos[c][i]); });
-  std::fputs("      </Points>\n      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n", f);
-  data_array(f, "UInt32", "id", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%u ", p.id[i]); });
-  data_array(f, "Float64", "radius", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%.9g ", p.radius[i]); });
+  x.text("      <Points>\n");
+  x.array(VtkValues::position, "position", 3, n, [&](std::size_t i, int c) { return pos[c][i]; });
+  x.text("      </Points>\n      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n");
   const double* v[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
   const double* w[3] = {p.wx.data(), p.wy.data(), p.wz.data()};
-  data_array(f, "Float64", "velocity", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", v[c][i]); });
-  data_array(f, "Float64", "angular_velocity", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", w[c][i]); });
-  data_array(f, "Float64", "force", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", state.force(i)[c]); });
-  data_array(f, "Int32", "material", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%d ", p.material[i]); });
+  x.array(VtkValues::u32, "id", 1, n, [&](std::size_t i, int) { return p.id[i]; });
+  x.array(VtkValues::field, "radius", 1, n, [&](std::size_t i, int) { return p.radius[i]; });
+  x.array(VtkValues::field, "velocity", 3, n, [&](std::size_t i, int c) { return v[c][i]; });
+  x.array(VtkValues::field, "angular_velocity", 3, n, [&](std::size_t i, int c) { return w[c][i]; });
+  x.array(VtkValues::field, "force", 3, n, [&](std::size_t i, int c) { return state.force(i)[c]; });
+  x.array(VtkValues::i32, "material", 1, n, [&](std::size_t i, int) { return p.material[i]; });
   if (fields) {
-    data_array(f, "Float64", "stress", 9, n, [&](std::FILE* o, std::size_t i, int c) {
-      std::fprintf(o, "%.9g ", fields->stress[i][static_cast<std::size_t>(c)]);
-    });
-    data_array(f, "UInt32", "coordination", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%u ", fields->coordination[i]); });
+    x.array(VtkValues::field, "stress", 9, n,
+            [&](std::size_t i, int c) { return fields->stress[i][static_cast<std::size_t>(c)]; });
+    x.array(VtkValues::u32, "coordination", 1, n, [&](std::size_t i, int) { return fields->coordination[i]; });
   }
-  std::fputs("      </PointData>\n      <Verts>\n", f);
-  data_array(f, "Int64", "connectivity", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i); });
-  data_array(f, "Int64", "offsets", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i + 1); });
-  std::fputs("      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", f);
+  x.text("      </PointData>\n      <Verts>\n");
+  x.array(VtkValues::i64, "connectivity", 1, n, [&](std::size_t i, int) { return std::int64_t(i); });
+  x.array(VtkValues::i64, "offsets", 1, n, [&](std::size_t i, int) { return std::int64_t(i + 1); });
+  x.text("      </Verts>\n    </Piece>\n  </PolyData>\n");
+  x.finish();
   file.commit();
 }
 
@@ -72,29 +72,31 @@ std::string piece_name(std::uint64_t step, int piece) {
 
 }  // namespace
 
-std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state, const ContactFields* fields) {
+std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state, const ContactFields* fields,
+                                VtkFormat format) {
   const std::string name = frame_name(state.step);
-  write_particles_to(dir + "/" + name, state, fields);
+  write_particles_to(dir + "/" + name, state, fields, format);
   return name;
 }
 
-void write_particles_piece(const std::string& dir, const DemSystem::State& state, int piece) {
+void write_particles_piece(const std::string& dir, const DemSystem::State& state, int piece, VtkFormat format) {
   std::error_code ec;
   std::filesystem::create_directories(dir + "/pieces", ec);
   if (ec) throw Error(dir + "/pieces: cannot create the folder of the frames' pieces (" + ec.message() + ")");
-  write_particles_to(dir + "/" + piece_name(state.step, piece), state, nullptr);
+  write_particles_to(dir + "/" + piece_name(state.step, piece), state, nullptr, format);
 }
 
-std::string write_particles_pvtp(const std::string& dir, std::uint64_t step, int pieces) {
+std::string write_particles_pvtp(const std::string& dir, std::uint64_t step, int pieces, VtkFormat format) {
   char name[96];
   std::snprintf(name, sizeof name, "particles_%06" PRIu64 ".pvtp", step);
   std::vector<std::string> sources;
   for (int k = 0; k < pieces; ++k) sources.push_back(piece_name(step, k));
-  write_pvtp_index(dir + "/" + name, "PPointData", "Scalars=\"radius\" Vectors=\"velocity\"", kParticleFrameArrays, sources);
+  write_pvtp_index(dir + "/" + name, "PPointData", "Scalars=\"radius\" Vectors=\"velocity\"", kParticleFrameArrays, sources,
+                   format);
   return name;
 }
 
-std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& sys, const char* prefix) {
+std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& sys, const char* prefix, VtkFormat format) {
   const RigidBodies& b = sys.bodies();
   const auto& shapes = sys.shapes();
   std::size_t nv = 0, nt = 0;
@@ -130,30 +132,32 @@ std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& s
   }
   const std::string name = frame_name(sys.step_count(), prefix);
   AtomicFile file(dir + "/" + name);
-  std::FILE* f = file.get();
-  std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
-  std::fprintf(f, "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
-                  "NumberOfStrips=\"0\" NumberOfPolys=\"%zu\">\n      <Points>\n", nv, nt);
-  data_array(f, "Float64", "position", 3, nv, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.17g ", pos[i][c]); });
-  std::fputs("      </Points>\n      <PointData Vectors=\"velocity\">\n", f);
-  data_array(f, "Float64", "velocity", 3, nv, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", vel[i][c]); });
-  std::fputs("      </PointData>\n      <CellData Scalars=\"id\">\n", f);
-  data_array(f, "UInt32", "id", 1, nt, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%u ", cell_id[i]); });
-  data_array(f, "Int32", "material", 1, nt, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%d ", cell_material[i]); });
-  data_array(f, "Int32", "fixed", 1, nt, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%d ", cell_fixed[i]); });
-  std::fputs("      </CellData>\n      <Polys>\n", f);
+  VtkXmlFile x(file.get(), format, "PolyData");
+  std::fprintf(x.file(), "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
+                         "NumberOfStrips=\"0\" NumberOfPolys=\"%zu\">\n      <Points>\n", nv, nt);
+  x.array(VtkValues::position, "position", 3, nv, [&](std::size_t i, int c) { return pos[i][c]; });
+  x.text("      </Points>\n      <PointData Vectors=\"velocity\">\n");
+  x.array(VtkValues::field, "velocity", 3, nv, [&](std::size_t i, int c) { return vel[i][c]; });
+  x.text("      </PointData>\n      <CellData Scalars=\"id\">\n");
+  x.array(VtkValues::u32, "id", 1, nt, [&](std::size_t i, int) { return cell_id[i]; });
+  x.array(VtkValues::i32, "material", 1, nt, [&](std::size_t i, int) { return cell_material[i]; });
+  x.array(VtkValues::i32, "fixed", 1, nt, [&](std::size_t i, int) { return cell_fixed[i]; });
+  x.text("      </CellData>\n      <Polys>\n");
   // One component: VTK reads connectivity as a flat list cut by the offsets (a connectivity
   // of 3 components is refused by vtkXMLPolyDataReader, and ParaView shows nothing).
-  data_array(f, "Int64", "connectivity", 1, 3 * nt, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", tris[i / 3][i % 3]); });
-  data_array(f, "Int64", "offsets", 1, nt, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", 3 * (i + 1)); });
-  std::fputs("      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", f);
+  x.array(VtkValues::i64, "connectivity", 1, 3 * nt, [&](std::size_t i, int) { return std::int64_t(tris[i / 3][i % 3]); });
+  x.array(VtkValues::i64, "offsets", 1, nt, [&](std::size_t i, int) { return std::int64_t(3 * (i + 1)); });
+  x.text("      </Polys>\n    </Piece>\n  </PolyData>\n");
+  x.finish();
   file.commit();
   return name;
 }
 
-void write_walls_vtp(const std::string& dir, const DemSettings& s) { write_walls_vtp(dir, s.walls, s.domain); }
+void write_walls_vtp(const std::string& dir, const DemSettings& s, VtkFormat format) {
+  write_walls_vtp(dir, s.walls, s.domain, format);
+}
 
-void write_walls_vtp(const std::string& dir, const std::vector<Wall>& walls, const Box& domain) {
+void write_walls_vtp(const std::string& dir, const std::vector<Wall>& walls, const Box& domain, VtkFormat format) {
   struct {
     const std::vector<Wall>& walls;
     const Box& domain;
@@ -187,17 +191,17 @@ void write_walls_vtp(const std::string& dir, const std::vector<Wall>& walls, con
   }
   const std::size_t np = corners.size(), nq = s.walls.size();
   AtomicFile file(path);
-  std::FILE* f = file.get();
-  std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
-  std::fprintf(f, "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
-                  "NumberOfStrips=\"0\" NumberOfPolys=\"%zu\">\n      <Points>\n", np, nq);
-  data_array(f, "Float64", "position", 3, np, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.17g ", corners[i][c]); });
-  std::fputs("      </Points>\n      <CellData>\n", f);
-  data_array(f, "Int32", "material", 1, nq, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%d ", s.walls[i].material); });
-  std::fputs("      </CellData>\n      <Polys>\n", f);
-  data_array(f, "Int64", "connectivity", 1, 4 * nq, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i); });
-  data_array(f, "Int64", "offsets", 1, nq, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", 4 * (i + 1)); });
-  std::fputs("      </Polys>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", f);
+  VtkXmlFile x(file.get(), format, "PolyData");
+  std::fprintf(x.file(), "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
+                         "NumberOfStrips=\"0\" NumberOfPolys=\"%zu\">\n      <Points>\n", np, nq);
+  x.array(VtkValues::position, "position", 3, np, [&](std::size_t i, int c) { return corners[i][c]; });
+  x.text("      </Points>\n      <CellData>\n");
+  x.array(VtkValues::i32, "material", 1, nq, [&](std::size_t i, int) { return s.walls[i].material; });
+  x.text("      </CellData>\n      <Polys>\n");
+  x.array(VtkValues::i64, "connectivity", 1, 4 * nq, [&](std::size_t i, int) { return std::int64_t(i); });
+  x.array(VtkValues::i64, "offsets", 1, nq, [&](std::size_t i, int) { return std::int64_t(4 * (i + 1)); });
+  x.text("      </Polys>\n    </Piece>\n  </PolyData>\n");
+  x.finish();
   file.commit();
 }
 

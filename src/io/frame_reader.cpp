@@ -6,7 +6,13 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
+
+#include <zlib.h>
+
+#include <cstring>
+#include <limits>
 
 #include "cascade/core/error.hpp"
 
@@ -72,15 +78,131 @@ Frame read_frame_vtp(const std::string& path) {
 
 namespace {
 
+// The appended data of a binary file (`format="appended"` arrays): raw little-endian values,
+// each array a header (UInt32 or UInt64 integers: its byte count; zlib-compressed: blocks,
+// block size, the last block's size when partial, each block's compressed size) then its bytes.
+// Every size is checked against the file before anything is allocated; a block inflates to at
+// most its declared size, which may not exceed what deflate can give (1032 × its bytes).
+class AppendedData {
+ public:
+  AppendedData(const std::string& path, const std::string& text, std::size_t begin, const std::string& file_tag)
+      : path_(path), text_(text), begin_(begin) {
+    const std::string header = attribute(file_tag, "header_type");
+    if (header.empty() || header == "UInt32") word_ = 4;
+    else if (header == "UInt64") word_ = 8;
+    else throw Error(path + ": header_type \"" + header.substr(0, 30) + "\" is not UInt32 or UInt64");
+    const std::string compressor = attribute(file_tag, "compressor");
+    if (compressor == "vtkZLibDataCompressor") zlib_ = true;
+    else if (!compressor.empty()) throw Error(path + ": compressor \"" + compressor.substr(0, 40) + "\" is not understood (only zlib)");
+    if (attribute(file_tag, "byte_order") != "LittleEndian") throw Error(path + ": only LittleEndian binary data is understood");
+  }
+
+  /// The values of the array at `offset` of VTK type `type`, as doubles.
+  std::vector<double> values(const std::string& name, const std::string& offset_text, const std::string& type) const {
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long long offset = std::strtoull(offset_text.c_str(), &end, 10);
+    if (offset_text.empty() || *end != '\0' || errno == ERANGE || offset_text[0] == '-' || offset >= text_.size() - begin_)
+      throw Error(path_ + ": DataArray " + name + " has offset \"" + offset_text.substr(0, 30) + "\" outside the appended data");
+    std::size_t at = begin_ + offset;
+    const std::vector<unsigned char> bytes = zlib_ ? inflate_blocks(name, at) : plain(name, at);
+    return convert(name, bytes, type);
+  }
+
+ private:
+  std::uint64_t word(const std::string& name, std::size_t& at) const {
+    if (text_.size() - at < word_) throw Error(path_ + ": DataArray " + name + ": the appended data ends inside a header");
+    std::uint64_t v = 0;
+    for (std::size_t k = 0; k < word_; ++k) v |= std::uint64_t(static_cast<unsigned char>(text_[at + k])) << (8 * k);
+    at += word_;
+    return v;
+  }
+  std::vector<unsigned char> plain(const std::string& name, std::size_t at) const {
+    const std::uint64_t bytes = word(name, at);
+    if (bytes > text_.size() - at) throw Error(path_ + ": DataArray " + name + " runs past the end of the file");
+    return {text_.begin() + static_cast<std::ptrdiff_t>(at), text_.begin() + static_cast<std::ptrdiff_t>(at + bytes)};
+  }
+  std::vector<unsigned char> inflate_blocks(const std::string& name, std::size_t at) const {
+    const std::uint64_t blocks = word(name, at), block = word(name, at), last = word(name, at);
+    if (blocks > (text_.size() - at) / word_) throw Error(path_ + ": DataArray " + name + ": more blocks than the file holds");
+    std::vector<std::uint64_t> packed(blocks);
+    std::uint64_t total = 0;
+    for (auto& c : packed) {
+      c = word(name, at);
+      total += c;
+      if (c > text_.size()) throw Error(path_ + ": DataArray " + name + ": a block is larger than the file");
+    }
+    if (total > text_.size() - at) throw Error(path_ + ": DataArray " + name + " runs past the end of the file");
+    if (last > block) throw Error(path_ + ": DataArray " + name + ": its last block is larger than a block");
+    std::vector<unsigned char> out;
+    for (std::uint64_t b = 0; b < blocks; ++b) {
+      const std::uint64_t size = b + 1 == blocks && last != 0 ? last : block;
+      if (size / 1032 > packed[b] + 1)
+        throw Error(path_ + ": DataArray " + name + ": a block claims more bytes than zlib can inflate it to");
+      const std::size_t start = out.size();
+      out.resize(start + size);
+      uLongf length = static_cast<uLongf>(size);
+      const int status = uncompress(out.data() + start, &length, reinterpret_cast<const Bytef*>(text_.data() + at),
+                                    static_cast<uLong>(packed[b]));
+      if (status != Z_OK || length != size)
+        throw Error(path_ + ": DataArray " + name + ": block " + std::to_string(b) + " is not the zlib data it claims to be");
+      at += packed[b];
+    }
+    return out;
+  }
+  std::vector<double> convert(const std::string& name, const std::vector<unsigned char>& bytes, const std::string& type) const {
+    auto as = [&](auto zero) {
+      using T = decltype(zero);
+      if (bytes.size() % sizeof(T) != 0)
+        throw Error(path_ + ": DataArray " + name + " holds " + std::to_string(bytes.size()) + " bytes, not whole " + type + " values");
+      std::vector<double> v(bytes.size() / sizeof(T));
+      for (std::size_t k = 0; k < v.size(); ++k) {
+        T x;
+        std::memcpy(&x, bytes.data() + k * sizeof(T), sizeof(T));
+        v[k] = static_cast<double>(x);
+      }
+      return v;
+    };
+    if (type == "Float64") return as(double{});
+    if (type == "Float32") return as(float{});
+    if (type == "UInt32") return as(std::uint32_t{});
+    if (type == "Int32") return as(std::int32_t{});
+    if (type == "Int64") return as(std::int64_t{});
+    if (type == "UInt64") return as(std::uint64_t{});
+    if (type == "UInt8") return as(std::uint8_t{});
+    throw Error(path_ + ": DataArray " + name + " has type \"" + type.substr(0, 30) + "\", not one Cascade writes");
+  }
+
+  const std::string& path_;
+  const std::string& text_;
+  std::size_t begin_;
+  std::size_t word_ = 4;
+  bool zlib_ = false;
+};
+
 Frame read_polydata(const std::string& path, const std::string& text) {
   if (text.find("<VTKFile type=\"PolyData\"") == std::string::npos) throw Error(path + ": not a VTK PolyData file");
   Frame f;
   std::size_t pos = 0;
   std::string section;
   std::map<std::string, std::size_t> cell_components;
+  // Binary files: the XML ends where the appended data begins (after its '_').
+  std::optional<AppendedData> appended;
+  std::size_t xml_end = text.size();
+  if (const auto data = text.find("<AppendedData"); data != std::string::npos) {
+    const auto underscore = text.find('_', data);
+    const auto file_tag = text.find("<VTKFile");
+    if (underscore == std::string::npos || file_tag == std::string::npos || file_tag > data)
+      throw Error(path + ": AppendedData without its data");
+    const auto close = text.find('>', file_tag);
+    if (attribute(text.substr(data, text.find('>', data) - data), "encoding") != "raw")
+      throw Error(path + ": only raw appended data is understood (encoding=\"raw\")");
+    appended.emplace(path, text, underscore + 1, text.substr(file_tag, close - file_tag));
+    xml_end = data;
+  }
   for (;;) {
     const auto open = text.find('<', pos);
-    if (open == std::string::npos) break;
+    if (open == std::string::npos || open >= xml_end) break;
     const auto close = text.find('>', open);
     if (close == std::string::npos) throw Error(path + ": truncated XML");
     const std::string tag = text.substr(open + 1, close - open - 1);
@@ -97,19 +219,26 @@ Frame read_polydata(const std::string& path, const std::string& text) {
     }
     if (tag.rfind("DataArray", 0) != 0) continue;
     const std::string name = attribute(tag, "Name");
-    const auto end = text.find("</DataArray>", pos);
-    if (end == std::string::npos) throw Error(path + ": unterminated DataArray " + name);
     std::vector<double> values;
-    const char* p = text.c_str() + pos;
-    const char* stop = text.c_str() + end;
-    while (p < stop) {
-      char* next = nullptr;
-      const double v = std::strtod(p, &next);
-      if (next == p) break;
-      values.push_back(v);
-      p = next;
+    if (attribute(tag, "format") == "appended") {
+      if (!appended) throw Error(path + ": DataArray " + name + " is appended, but the file has no AppendedData");
+      values = appended->values(name, attribute(tag, "offset"), attribute(tag, "type"));
+    } else if (const std::string format = attribute(tag, "format"); !format.empty() && format != "ascii") {
+      throw Error(path + ": DataArray " + name + " has format \"" + format.substr(0, 30) + "\" (ascii or appended are understood)");
+    } else {
+      const auto end = text.find("</DataArray>", pos);
+      if (end == std::string::npos || end > xml_end) throw Error(path + ": unterminated DataArray " + name);
+      const char* p = text.c_str() + pos;
+      const char* stop = text.c_str() + end;
+      while (p < stop) {
+        char* next = nullptr;
+        const double v = std::strtod(p, &next);
+        if (next == p) break;
+        values.push_back(v);
+        p = next;
+      }
+      pos = end + 12;
     }
-    pos = end + 12;
     const std::string comps_text = attribute(tag, "NumberOfComponents");
     const int comps = comps_text.empty() ? 1 : std::atoi(comps_text.c_str());
     if (comps < 1 || comps > 9) throw Error(path + ": DataArray " + name + " has NumberOfComponents \"" + comps_text.substr(0, 30) + "\"");

@@ -20,27 +20,26 @@ struct Field {
 // Points with id, velocity, radius (the size a renderer draws them at) and scalar fields, as
 // VTK XML PolyData vertices.
 std::string write_points_vtp(const std::string& dir, const std::string& name, const models::ParticleSet& p,
-                             double radius, std::initializer_list<Field> fields) {
+                             double radius, std::initializer_list<Field> fields, VtkFormat format) {
   const std::size_t n = p.size();
   AtomicFile file(dir + "/" + name);
-  std::FILE* f = file.get();
-  std::fprintf(f, "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
-  std::fprintf(f, "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"0\" "
+  VtkXmlFile x(file.get(), format, "PolyData");
+  std::fprintf(x.file(), "  <PolyData>\n    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"%zu\" NumberOfLines=\"0\" "
                   "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n", n, n);
   const double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
   const double* v[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
-  std::fputs("      <Points>\n", f);
-  data_array(f, "Float64", "position", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.17g ", pos[c][i]); });
-  std::fputs("      </Points>\n      <PointData Vectors=\"velocity\">\n", f);
-  data_array(f, "UInt32", "id", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%u ", p.id[i]); });
-  data_array(f, "Float64", "velocity", 3, n, [&](std::FILE* o, std::size_t i, int c) { std::fprintf(o, "%.9g ", v[c][i]); });
-  data_array(f, "Float64", "radius", 1, n, [&](std::FILE* o, std::size_t, int) { std::fprintf(o, "%.9g ", radius); });
-  for (const Field& fl : fields)
-    data_array(f, "Float64", fl.name, 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%.9g ", fl.values[i]); });
-  std::fputs("      </PointData>\n      <Verts>\n", f);
-  data_array(f, "Int64", "connectivity", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i); });
-  data_array(f, "Int64", "offsets", 1, n, [&](std::FILE* o, std::size_t i, int) { std::fprintf(o, "%zu ", i + 1); });
-  std::fputs("      </Verts>\n    </Piece>\n  </PolyData>\n</VTKFile>\n", f);
+  x.text("      <Points>\n");
+  x.array(VtkValues::position, "position", 3, n, [&](std::size_t i, int c) { return pos[c][i]; });
+  x.text("      </Points>\n      <PointData Vectors=\"velocity\">\n");
+  x.array(VtkValues::u32, "id", 1, n, [&](std::size_t i, int) { return p.id[i]; });
+  x.array(VtkValues::field, "velocity", 3, n, [&](std::size_t i, int c) { return v[c][i]; });
+  x.array(VtkValues::field, "radius", 1, n, [&](std::size_t, int) { return radius; });
+  for (const Field& fl : fields) x.array(VtkValues::field, fl.name, 1, n, [&](std::size_t i, int) { return fl.values[i]; });
+  x.text("      </PointData>\n      <Verts>\n");
+  x.array(VtkValues::i64, "connectivity", 1, n, [&](std::size_t i, int) { return std::int64_t(i); });
+  x.array(VtkValues::i64, "offsets", 1, n, [&](std::size_t i, int) { return std::int64_t(i + 1); });
+  x.text("      </Verts>\n    </Piece>\n  </PolyData>\n");
+  x.finish();
   file.commit();
   return name;
 }
@@ -58,21 +57,21 @@ constexpr char kSpringMagic[12] = {'C', 'A', 'S', 'C', 'A', 'D', 'E', '-', 'S', 
 
 }  // namespace
 
-std::string write_model_vtp(const std::string& dir, const models::SphSystem& sys, const char* prefix) {
+std::string write_model_vtp(const std::string& dir, const models::SphSystem& sys, const char* prefix, VtkFormat format) {
   return write_points_vtp(dir, frame_name(sys.step_count(), prefix), sys.particles(), 0.5 * sys.settings().spacing,
-                          {{"density", sys.density()}, {"pressure", sys.pressure()}});
+                          {{"density", sys.density()}, {"pressure", sys.pressure()}}, format);
 }
 
-std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& sys, const char* prefix) {
-  return write_points_vtp(dir, frame_name(sys.step_count(), prefix), sys.particles(), sys.settings().radius, {});
+std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& sys, const char* prefix, VtkFormat format) {
+  return write_points_vtp(dir, frame_name(sys.step_count(), prefix), sys.particles(), sys.settings().radius, {}, format);
 }
 
-std::string write_model_vtp(const std::string& dir, const models::FireSystem& sys, const char* prefix) {
+std::string write_model_vtp(const std::string& dir, const models::FireSystem& sys, const char* prefix, VtkFormat format) {
   return write_points_vtp(dir, frame_name(sys.step_count(), prefix), sys.particles(), 0.5 * sys.settings().cell_size,
-                          {{"temperature", sys.temperature()}, {"age", sys.age()}});
+                          {{"temperature", sys.temperature()}, {"age", sys.age()}}, format);
 }
 
-std::string write_model_vtp(const std::string& dir, const models::VortexSystem& sys, const std::string& prefix) {
+std::string write_model_vtp(const std::string& dir, const models::VortexSystem& sys, const std::string& prefix, VtkFormat format) {
   const models::Vortons& v = sys.vortons();
   std::vector<double> strength(v.size()), vorticity(v.size());
   for (std::size_t i = 0; i < v.size(); ++i) {
@@ -82,11 +81,11 @@ std::string write_model_vtp(const std::string& dir, const models::VortexSystem& 
   std::string name = frame_name(sys.step_count());
   name.replace(0, name.find('_'), prefix);
   return write_points_vtp(dir, name, v.p, sys.settings().core,
-                          {{"strength", strength}, {"vorticity", vorticity}, {"temperature", v.temperature}});
+                          {{"strength", strength}, {"vorticity", vorticity}, {"temperature", v.temperature}}, format);
 }
 
-void write_boundary_vtp(const std::string& dir, const models::SphSystem& sys) {
-  write_points_vtp(dir, "boundary.vtp", sys.boundary(), 0.5 * sys.settings().spacing, {});
+void write_boundary_vtp(const std::string& dir, const models::SphSystem& sys, VtkFormat format) {
+  write_points_vtp(dir, "boundary.vtp", sys.boundary(), 0.5 * sys.settings().spacing, {}, format);
 }
 
 ModelStatsCsv::ModelStatsCsv(const std::string& dir, bool append, const models::SphSystem&,

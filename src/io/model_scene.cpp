@@ -223,7 +223,7 @@ namespace {
 void parse_output(const toml::table& root, Scene& scene) {
   if (const toml::table* out = table(root, "output", scene.source)) {
     Section o(*out, "[output]", scene.source);
-    o.check_unknown({"dir", "every", "stats_every", "checkpoint_every", "keep_checkpoints"});
+    o.check_unknown({"dir", "every", "stats_every", "checkpoint_every", "keep_checkpoints", "format"});
     read_output(o, scene.output);
   }
 }

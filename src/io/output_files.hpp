@@ -20,6 +20,7 @@
 #include "cascade/models/fire.hpp"
 #include "cascade/models/vortex.hpp"
 #include "cascade/models/particle_set.hpp"
+#include "vtk_xml.hpp"
 
 namespace cascade::io_detail {
 
@@ -29,19 +30,19 @@ inline std::string frame_name(std::uint64_t step, const char* prefix = "particle
   return buf;
 }
 
-/// One data array of a frame: its VTK type, name and components (what a .pvtp declares).
+/// One data array of a frame: what it holds, its name and components (what a .pvtp declares).
 struct FrameArray {
-  const char* type;
+  VtkValues values;
   const char* name;
   int components;
 };
 
 /// DIR/NAME, a VTK parallel PolyData index: positions, `arrays` as point data
 /// (`section` "PPointData") or cell data ("PCellData", with its Scalars/Vectors attributes), and
-/// the pieces `sources` (names relative to DIR), written whole.
+/// the pieces `sources` (names relative to DIR), written whole; the types those of `format`.
 template <class Arrays, class Sources>
 void write_pvtp_index(const std::string& path, const char* section, const char* attributes, const Arrays& arrays,
-                      const Sources& sources) {
+                      const Sources& sources, VtkFormat format) {
   AtomicFile file(path);
   std::FILE* f = file.get();
   std::fputs("<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
@@ -49,23 +50,12 @@ void write_pvtp_index(const std::string& path, const char* section, const char* 
              "      <PDataArray type=\"Float64\" Name=\"position\" NumberOfComponents=\"3\"/>\n    </PPoints>\n", f);
   std::fprintf(f, "    <%s %s>\n", section, attributes);
   for (const FrameArray& a : arrays)
-    std::fprintf(f, "      <PDataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\"/>\n", a.type, a.name, a.components);
+    std::fprintf(f, "      <PDataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\"/>\n", vtk_type(a.values, format),
+                 a.name, a.components);
   std::fprintf(f, "    </%s>\n", section);
   for (const std::string& source : sources) std::fprintf(f, "    <Piece Source=\"%s\"/>\n", source.c_str());
   std::fputs("  </PPolyData>\n</VTKFile>\n", f);
   file.commit();
-}
-
-template <class F>
-void data_array(std::FILE* f, const char* type, const char* name, int components, std::size_t n, F&& value) {
-  std::fprintf(f, "        <DataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\" format=\"ascii\">\n", type,
-               name, components);
-  for (std::size_t i = 0; i < n; ++i) {
-    std::fputs("          ", f);
-    for (int c = 0; c < components; ++c) value(f, i, c);
-    std::fputc('\n', f);
-  }
-  std::fputs("        </DataArray>\n", f);
 }
 
 // Opens a CSV for writing: a fresh file with its header, or (resuming) the existing one to

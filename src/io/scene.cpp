@@ -178,7 +178,7 @@ void parse_output(const toml::table& root, std::string_view file, Scene& scene) 
   if (const toml::table* out = table(root, "output", file)) {
     Section o(*out, "[output]", file);
     o.check_unknown({"dir", "every", "stats_every", "trajectory", "checkpoint_every", "keep_checkpoints", "contacts", "stress",
-                     "fields", "energy"});
+                     "fields", "energy", "format"});
     scene.output.contacts = o.flag("contacts").value_or(false);
     scene.output.energy = o.flag("energy").value_or(false);
     scene.settings.energy_ledger = scene.mesh.settings.energy_ledger = scene.output.energy;

@@ -328,6 +328,11 @@ inline void read_output(const Section& o, OutputSettings& out) {
     if (*rows == 0) o.fail(o.node("stats_every"), "key 'stats_every' must be >= 1 (leave it out for a row at each frame only)");
     out.stats_every = *rows;
   }
+  if (const auto format = o.text("format")) {
+    if (*format == "binary") out.format = VtkFormat::binary;
+    else if (*format == "ascii") out.format = VtkFormat::ascii;
+    else o.fail(o.node("format"), "format \"" + format->substr(0, 40) + "\" is not one of: binary, ascii");
+  }
   out.checkpoint_every = o.count("checkpoint_every").value_or(0);
   out.keep_checkpoints = o.count("keep_checkpoints").value_or(out.keep_checkpoints);
 }

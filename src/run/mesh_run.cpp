@@ -26,7 +26,7 @@ class MeshRun final : public LoopedRun<MeshSystem> {
       events_.replay_before(sys, state.step);
       sys.restore(std::move(state));
     }
-    write_walls_vtp(dir, scene_.mesh.settings.walls, scene_.mesh.settings.domain);
+    write_walls_vtp(dir, scene_.mesh.settings.walls, scene_.mesh.settings.domain, scene_.output.format);
     series_.emplace(dir);
     if (resuming(o)) continue_outputs(dir, sys.step_count(), {&*series_});
     loads_.emplace(scene_.mesh, sys, models::probe_columns(scene_.probes));
@@ -35,7 +35,7 @@ class MeshRun final : public LoopedRun<MeshSystem> {
     loop_.emplace(
         sys, scene_, resuming(o), n_, scene_.mesh.settings.dt, "mesh bodies",
         [this](bool files) {
-          if (files) series_->add(sys_->time(), write_mesh_particles_vtp(scene_.output.dir, *sys_));
+          if (files) series_->add(sys_->time(), write_mesh_particles_vtp(scene_.output.dir, *sys_, "particles", scene_.output.format));
           stats_->write(*sys_, (*loads_)(*sys_, probes_(probe_input(sys_->bodies(), sys_->settings().gravity))));
           if (files) trajectory_->write(*sys_);
         },

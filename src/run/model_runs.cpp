@@ -45,7 +45,7 @@ class ModelRun : public LoopedRun<System> {
   void row() { stats_->write(*sys_, probes_(probe_input(sys_->particles(), sys_->mass(), sys_->settings().gravity))); }
   // The frame of a model whose particles are the frame: particles.pvd and a stats.csv row.
   void frame(bool files) {
-    if (files) series_->add(sys_->time(), write_model_vtp(this->scene_.output.dir, *sys_));
+    if (files) series_->add(sys_->time(), write_model_vtp(this->scene_.output.dir, *sys_, "particles", this->scene_.output.format));
     row();
   }
 
@@ -71,10 +71,10 @@ class VortexRun final : public ModelRun<models::VortexSystem> {
         [this](bool files) {
           const std::string& dir = scene_.output.dir;
           if (files && sys_->passive()) {
-            series_->add(sys_->time(), write_model_vtp(dir, *sys_->passive()));
-            vortons_->add(sys_->time(), write_model_vtp(dir, *sys_, "vortons"));
+            series_->add(sys_->time(), write_model_vtp(dir, *sys_->passive(), "particles", scene_.output.format));
+            vortons_->add(sys_->time(), write_model_vtp(dir, *sys_, "vortons", scene_.output.format));
           } else if (files) {
-            series_->add(sys_->time(), write_model_vtp(dir, *sys_));
+            series_->add(sys_->time(), write_model_vtp(dir, *sys_, "particles", scene_.output.format));
           }
           row();
         },
@@ -126,8 +126,8 @@ class SphRun final : public ModelRun<models::SphSystem> {
     if (resuming(o)) sys_->restore(read_model_checkpoint(o.resume, n_, true));
     open_outputs(resuming(o));
     const std::string& dir = scene_.output.dir;
-    write_walls_vtp(dir, sys_->settings().walls, sys_->settings().domain.box);
-    write_boundary_vtp(dir, *sys_);
+    write_walls_vtp(dir, sys_->settings().walls, sys_->settings().domain.box, scene_.output.format);
+    write_boundary_vtp(dir, *sys_, scene_.output.format);
     loop_.emplace(
         *sys_, scene_, resuming(o), n_, sys_->settings().dt, "SPH particles", [this](bool files) { frame(files); },
         [this](const models::ModelState& st) { return write_model_checkpoint(scene_.output.dir, st, true); }, 0.3, Boundaries{},
@@ -159,7 +159,7 @@ class SpringMassRun final : public ModelRun<models::SpringMassSystem> {
     if (resuming(o)) sys_->restore(read_model_checkpoint(o.resume, n_, false));
     open_outputs(resuming(o));
     const std::string& dir = scene_.output.dir;
-    write_walls_vtp(dir, sys_->settings().walls, sys_->settings().domain.box);
+    write_walls_vtp(dir, sys_->settings().walls, sys_->settings().domain.box, scene_.output.format);
     loop_.emplace(
         *sys_, scene_, resuming(o), n_, sys_->settings().dt, "spring-mass particles",
         [this](bool files) { frame(files); },

@@ -64,7 +64,7 @@ class SphereRun final : public Simulation {
     if (resuming) restore(o.resume);
     const std::string& dir = scene_.output.dir;
     if (root) {
-      write_walls_vtp(dir, scene_.settings);
+      write_walls_vtp(dir, scene_.settings, scene_.output.format);
       series_.emplace(dir);
       contacts_.emplace(dir, "contacts.pvd");
       fields_.emplace(dir, "fields.pvd");
@@ -196,24 +196,25 @@ class SphereRun final : public Simulation {
     std::vector<ContactRecord> records;
     if (want_records || contacts_in_pieces) sys.refresh_ghosts();  // the pairs across processes with their partners' velocities now
     if (want_records) records = sys.contact_records(!contact_files);  // collective too; for wall loads alone, the wall contacts
-    if (files && frame_in_pieces) write_particles_piece(dir, sys.owned_particles(), process_rank());
-    if (contacts_in_pieces) write_contacts_piece(dir, sys.step_count(), sys.particles(), sys.local_contact_records(), process_rank());
+    if (files && frame_in_pieces) write_particles_piece(dir, sys.owned_particles(), process_rank(), scene_.output.format);
+    if (contacts_in_pieces) write_contacts_piece(dir, sys.step_count(), sys.particles(), sys.local_contact_records(), process_rank(),
+                                                 scene_.output.format);
     if ((files && frame_in_pieces) || contacts_in_pieces) {
       const char done = 1;
       (void)halo_->gather({&done, 1});  // every piece is in place before an index names it
-      if (root && frame_in_pieces) series_->add(sys.time(), write_particles_pvtp(dir, sys.step_count(), process_count()));
-      if (root && contacts_in_pieces) contacts_->add(sys.time(), write_contacts_pvtp(dir, sys.step_count(), process_count()));
+      if (root && frame_in_pieces) series_->add(sys.time(), write_particles_pvtp(dir, sys.step_count(), process_count(), scene_.output.format));
+      if (root && contacts_in_pieces) contacts_->add(sys.time(), write_contacts_pvtp(dir, sys.step_count(), process_count(), scene_.output.format));
     }
     if (!root) return;
     if (files && want_records) {
-      if (out.contacts && !in_parts) contacts_->add(sys.time(), write_contacts(dir, state, records));
+      if (out.contacts && !in_parts) contacts_->add(sys.time(), write_contacts(dir, state, records, scene_.output.format));
       if (out.fields.cell > 0)
         fields_->add(sys.time(),
-                     write_fields_vti(dir, state.step, coarse_grain(state, records, scene_.settings.domain, out.fields)));
+                     write_fields_vti(dir, state.step, coarse_grain(state, records, scene_.settings.domain, out.fields), scene_.output.format));
       const ContactFields fields = out.stress ? contact_fields(state, records) : ContactFields{};
-      if (!frame_in_pieces) series_->add(sys.time(), write_particles_vtp(dir, state, out.stress ? &fields : nullptr));
+      if (!frame_in_pieces) series_->add(sys.time(), write_particles_vtp(dir, state, out.stress ? &fields : nullptr, scene_.output.format));
     } else if (files && !frame_in_pieces) {
-      series_->add(sys.time(), write_particles_vtp(dir, state));
+      series_->add(sys.time(), write_particles_vtp(dir, state, nullptr, scene_.output.format));
     }
     stats_->write(now, sys.step_count(), sys.time(),
                   extra_.with(probes_(probe_input(state.particles, sys.settings().gravity)), planes_, records, flow_.flow()));

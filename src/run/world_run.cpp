@@ -46,7 +46,7 @@ class WorldRun final : public LoopedRun<World> {
       world.restore(std::move(state));
       flow_.restore(std::move(counters));
     }
-    write_walls_vtp(dir, scene_.settings);
+    write_walls_vtp(dir, scene_.settings, scene_.output.format);
     spheres_.emplace(dir), bodies_.emplace(dir, "bodies.pvd"), contacts_.emplace(dir, "contacts.pvd"),
         fields_.emplace(dir, "fields.pvd");
     if (world.fluid_particles()) fluid_.emplace(dir, "fluid.pvd");
@@ -122,27 +122,27 @@ class WorldRun final : public LoopedRun<World> {
       records = world.spheres().contact_records();
       for (const ContactRecord& c : body_contact_records(world.coupling().contacts(), world.bodies().bodies()))
         records.push_back(c);
-      if (out.contacts) contacts_->add(world.time(), write_contacts(dir, state, records));
+      if (out.contacts) contacts_->add(world.time(), write_contacts(dir, state, records, scene_.output.format));
       if (out.fields.cell > 0)
         fields_->add(world.time(),
-                     write_fields_vti(dir, state.step, coarse_grain(state, records, scene_.settings.domain, out.fields)));
+                     write_fields_vti(dir, state.step, coarse_grain(state, records, scene_.settings.domain, out.fields), scene_.output.format));
       if (out.stress) {
         const ContactFields fields = contact_fields(state, records);
-        spheres_->add(world.time(), write_particles_vtp(dir, state, &fields));
+        spheres_->add(world.time(), write_particles_vtp(dir, state, &fields, scene_.output.format));
       } else {
-        spheres_->add(world.time(), write_particles_vtp(dir, state));
+        spheres_->add(world.time(), write_particles_vtp(dir, state, nullptr, scene_.output.format));
       }
     } else {
-      spheres_->add(world.time(), write_particles_vtp(dir, state));
+      spheres_->add(world.time(), write_particles_vtp(dir, state, nullptr, scene_.output.format));
     }
     if (files && world.bodies().bodies().size() > 0)
-      bodies_->add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies"));
-    if (files && world.fluid()) fluid_->add(world.time(), write_model_vtp(dir, *world.fluid(), "fluid"));
-    if (files && world.spring_mass()) fluid_->add(world.time(), write_model_vtp(dir, *world.spring_mass(), "fluid"));
-    if (files && world.fire()) fire_->add(world.time(), write_model_vtp(dir, *world.fire(), "fire"));
+      bodies_->add(world.time(), write_mesh_particles_vtp(dir, world.bodies(), "bodies", scene_.output.format));
+    if (files && world.fluid()) fluid_->add(world.time(), write_model_vtp(dir, *world.fluid(), "fluid", scene_.output.format));
+    if (files && world.spring_mass()) fluid_->add(world.time(), write_model_vtp(dir, *world.spring_mass(), "fluid", scene_.output.format));
+    if (files && world.fire()) fire_->add(world.time(), write_model_vtp(dir, *world.fire(), "fire", scene_.output.format));
     if (files && world.vortex()) {
-      vortons_->add(world.time(), write_model_vtp(dir, *world.vortex(), "vortons"));
-      if (world.vortex()->passive()) fire_->add(world.time(), write_model_vtp(dir, *world.vortex()->passive(), "fire"));
+      vortons_->add(world.time(), write_model_vtp(dir, *world.vortex(), "vortons", scene_.output.format));
+      if (world.vortex()->passive()) fire_->add(world.time(), write_model_vtp(dir, *world.vortex()->passive(), "fire", scene_.output.format));
     }
     stats_->write(world.stats(), world.step_count(), world.time(),
                   extra_.with((*loads_)(world.bodies(), probes_(probe_input(state.particles, state.gravity))), planes_,

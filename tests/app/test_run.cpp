@@ -10,6 +10,7 @@
 #include <functional>
 #include <fstream>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <sstream>
 #include <string>
@@ -34,7 +35,9 @@ std::string slurp(const std::filesystem::path& p) {
 }
 
 // Parses XML with expat; collects for each DataArray Name the number of values it holds and
-// the attributes of every element.
+// the attributes of every element. A binary file's XML is what comes before its AppendedData
+// (raw bytes, not XML); an appended array's count is read from its zlib header (UInt64 blocks,
+// block size, last partial block) and its type's size.
 struct Xml {
   bool ok = false;
   std::string error;
@@ -42,11 +45,27 @@ struct Xml {
   std::vector<std::map<std::string, std::string>> elements;
   std::string current;
   std::string text;
+  std::string appended;
 };
 
-Xml parse_xml(const std::string& doc) {
+std::size_t appended_count(const std::string& appended, const std::map<std::string, std::string>& array) {
+  const std::size_t at = std::stoul(array.at("offset"));
+  std::uint64_t h[3] = {0, 0, 0};
+  if (appended.size() < at + sizeof h) return ~std::size_t{0};
+  std::memcpy(h, appended.data() + at, sizeof h);
+  const std::uint64_t bytes = h[0] == 0 ? 0 : (h[0] - 1) * h[1] + (h[2] != 0 ? h[2] : h[1]);
+  const std::string& type = array.at("type");
+  const std::size_t size = type == "Float64" || type == "Int64" ? 8 : 4;
+  return static_cast<std::size_t>(bytes / size);
+}
+
+Xml parse_xml(const std::string& file) {
+  const std::size_t data = file.find("<AppendedData");
+  const std::string doc = data == std::string::npos ? file : file.substr(0, data) + "</VTKFile>\n";
+  const std::string appended = data == std::string::npos ? "" : file.substr(file.find('_', data) + 1);
   Xml x;
   XML_Parser p = XML_ParserCreate(nullptr);
+  x.appended = appended;
   XML_SetUserData(p, &x);
   XML_SetElementHandler(
       p,
@@ -56,10 +75,12 @@ Xml parse_xml(const std::string& doc) {
         for (int i = 0; attr[i]; i += 2) a[attr[i]] = attr[i + 1];
         xml.elements.push_back(a);
         if (std::string(name) == "DataArray") xml.current = a["Name"], xml.text.clear();
+        if (std::string(name) == "DataArray" && a["format"] == "appended")
+          xml.values[a["Name"]] = appended_count(xml.appended, a), xml.current.clear();
       },
       [](void* d, const XML_Char* name) {
         auto& xml = *static_cast<Xml*>(d);
-        if (std::string(name) != "DataArray") return;
+        if (std::string(name) != "DataArray" || xml.current.empty()) return;
         std::istringstream in(xml.text);
         std::string token;
         std::size_t count = 0;

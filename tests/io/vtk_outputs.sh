@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Every kind of file `cascade run` writes for ParaView — sphere, mesh, SPH (alone and a world's
-# fluid), spring-mass, fire,
+# Every kind of file `cascade run` writes for ParaView, binary (the default) and ASCII — sphere,
+# mesh, SPH (alone and a world's fluid), spring-mass, fire,
 # vortex and passive-particle frames, walls.vtp, boundary.vtp, the .pvd series — read back with
 # VTK's own reader (tests/io/vtk_readback.py), after a short run of each example scene; then a
 # resumed run's series: every frame once, in order, the stats without a duplicate step.
@@ -27,6 +27,24 @@ ls "$work/forces"/contacts_*.vtp > /dev/null 2>&1 || fail "no contacts_NNNNNN.vt
 ls "$work/forces"/contacts_*.csv > /dev/null 2>&1 || fail "no contacts_NNNNNN.csv"
 ls "$work/forces"/fields_*.vti > /dev/null 2>&1 || fail "no fields_NNNNNN.vti"
 dirs+=("$work/forces")
+
+# The same files as text ([output] format = "ascii"): spheres with contacts, stress and fields,
+# a mesh scene, SPH with its boundary, a world with a fluid.
+with_ascii() {  # SCENE.toml -> a copy that writes ASCII
+  local out="$work/ascii-$(basename "$1")"
+  if grep -q '^\[output\]' "$1"; then sed 's/^\[output\]/[output]\nformat = "ascii"/' "$1" > "$out"
+  else { cat "$1"; printf '\n[output]\nformat = "ascii"\n'; } > "$out"; fi
+  echo "$out"
+}
+for scene in "$forces" "$scenes/cubes-on-plane.toml" "$scenes/sph-dam-break.toml" "$scenes/stones-in-water.toml"; do
+  name=ascii-$(basename "$scene" .toml)
+  "$cascade" run "$(with_ascii "$scene")" --steps 20 --out "$work/$name" > "$work/$name.log" 2>&1 ||
+    { cat "$work/$name.log"; fail "$name did not run"; }
+  grep -q 'format="ascii"' "$work/$name"/*_000000.vtp || fail "$name: its frames are not ASCII"
+  grep -q 'format="appended"' "$work/$name"/*.vtp && fail "$name: a binary frame among the ASCII ones"
+  dirs+=("$work/$name")
+done
+grep -q 'format="appended"' "$work/settling_pile/particles_000000.vtp" || fail "the default frames are not binary"
 
 # Resumed into its own folder: 40 steps with frames every 10 and checkpoints every 20, resumed
 # from step 20 (the rows and frames after it dropped first), must equal the uninterrupted run.

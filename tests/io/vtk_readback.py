@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Reads every VTK file in the given output folders with VTK's own readers (what ParaView uses)
-and checks what it gets against the file's own text: the points and cells each piece declares,
-one array's values, and every frame a .pvd names. Exits non-zero, naming the file, on the
+and checks what it gets against the file's own contents: the points and cells each piece declares,
+every array's values, and every frame a .pvd names. The contents are decoded here, independently
+of VTK: the text of ASCII arrays, or the appended bytes of binary ones (zlib blocks, struct). Exits non-zero, naming the file, on the
 first reader error or mismatch.
 
 A frame of several processes (.pvtp) is read with VTK's parallel reader: its points are its
@@ -16,8 +17,10 @@ Usage: vtk_readback.py DIR [DIR ...]   (Debian's python3-vtk9, installed by scri
 """
 import glob
 import os
+import struct
 import sys
 import xml.etree.ElementTree as ET
+import zlib
 
 from vtkmodules.vtkCommonCore import vtkCommand
 from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLPolyDataReader, vtkXMLPPolyDataReader
@@ -50,12 +53,55 @@ def read_vtp(path):
     return reader.GetOutput()
 
 
-def text_values(array):
-    return [float(v) for v in (array.text or "").split()]
+class VtkXml:
+    """A VTK XML file: its elements (ElementTree) and each DataArray's values, from its text
+    (format="ascii") or from the raw appended data after the XML (format="appended"; VTK's
+    header of UInt32 or UInt64 sizes, zlib blocks when the file names vtkZLibDataCompressor)."""
+
+    TYPES = {"Float64": "d", "Float32": "f", "UInt32": "I", "Int32": "i", "Int64": "q", "UInt64": "Q", "UInt8": "B"}
+
+    def __init__(self, path):
+        self.path = path
+        raw = open(path, "rb").read()
+        at = raw.find(b"<AppendedData")
+        if at < 0:
+            self.root, self.data = ET.fromstring(raw), None
+        else:
+            self.root = ET.fromstring(raw[:at] + b"</VTKFile>")
+            self.data = raw[raw.index(b"_", at) + 1:]
+
+    def find(self, where):
+        return self.root.find(where)
+
+    def values(self, array):
+        if array.get("format") != "appended":
+            return [float(v) for v in (array.text or "").split()]
+        word = 8 if self.root.get("header_type") == "UInt64" else 4
+        size = "<Q" if word == 8 else "<I"
+        at = int(array.get("offset"))
+        if self.root.get("compressor") == "vtkZLibDataCompressor":
+            blocks, block, last = struct.unpack_from("<" + size[1] * 3, self.data, at)
+            packed = struct.unpack_from("<" + size[1] * blocks, self.data, at + 3 * word)
+            at += (3 + blocks) * word
+            raw = b""
+            for b, length in enumerate(packed):
+                chunk = zlib.decompress(self.data[at:at + length])
+                want = last if b == blocks - 1 and last else block
+                if len(chunk) != want:
+                    fail(self.path, f"array {array.get('Name')}: block {b} inflates to {len(chunk)} bytes, not {want}")
+                raw += chunk
+                at += length
+        else:
+            (length,) = struct.unpack_from(size, self.data, at)
+            raw = self.data[at + word:at + word + length]
+        code = self.TYPES[array.get("type")]
+        return [float(v) for v in struct.unpack("<" + code * (len(raw) // struct.calcsize(code)), raw)]
 
 
 def check_vtp(path):
-    piece = ET.parse(path).getroot().find("PolyData/Piece")
+    xml = VtkXml(path)
+    text_values = xml.values
+    piece = xml.find("PolyData/Piece")
     if piece is None:
         fail(path, "no PolyData Piece")
     data = read_vtp(path)
@@ -120,11 +166,12 @@ def check_pvtp(path):
             fail(path, f"names the piece {source}, which does not exist")
         n, _ = check_vtp(piece)
         points += n
-        positions += text_values(ET.parse(piece).getroot().find("PolyData/Piece/Points/DataArray"))
-        names = [a.get("Name") for a in ET.parse(piece).getroot().findall("PolyData/Piece/PointData/DataArray")]
+        xml = VtkXml(piece)
+        positions += xml.values(xml.find("PolyData/Piece/Points/DataArray"))
+        names = [a.get("Name") for a in xml.root.findall("PolyData/Piece/PointData/DataArray")]
         if names != declared:
             fail(path, f"piece {source} holds the arrays {names}, the index declares {declared}")
-        cells = [a.get("Name") for a in ET.parse(piece).getroot().findall("PolyData/Piece/CellData/DataArray")]
+        cells = [a.get("Name") for a in xml.root.findall("PolyData/Piece/CellData/DataArray")]
         if cells != declared_cells:
             fail(path, f"piece {source} holds the cell arrays {cells}, the index declares {declared_cells}")
     data = read_vtp(path)
@@ -202,7 +249,9 @@ def same_contacts(a, b):
 
 def check_vti(path):
     """Coarse-grained fields: the grid's point count and every array's values."""
-    piece = ET.parse(path).getroot().find("ImageData/Piece")
+    xml = VtkXml(path)
+    text_values = xml.values
+    piece = xml.find("ImageData/Piece")
     if piece is None:
         fail(path, "no ImageData Piece")
     reader = vtkXMLImageDataReader()

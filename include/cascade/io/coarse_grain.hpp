@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "cascade/io/vtk_format.hpp"
+
 #include "cascade/core/math.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 #include "cascade/io/contact_output.hpp"
@@ -34,6 +36,7 @@ struct CoarseGrainedFields {
                                                const Box& box, const CoarseGrainSettings& settings);
 
 /// DIR/fields_NNNNNN.vti; returns its name.
-std::string write_fields_vti(const std::string& dir, std::uint64_t step, const CoarseGrainedFields& fields);
+std::string write_fields_vti(const std::string& dir, std::uint64_t step, const CoarseGrainedFields& fields,
+                             VtkFormat format = VtkFormat::binary);
 
 }  // namespace cascade

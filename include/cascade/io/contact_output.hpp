@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "cascade/io/vtk_format.hpp"
+
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/sphere_body_contacts.hpp"
 
@@ -31,7 +33,7 @@ struct ContactFields {
 /// the contact point for a wall or a body; cell data id, partner_kind, partner, force,
 /// normal_force, tangential_force, overlap) and DIR/contacts_NNNNNN.csv; returns the .vtp name.
 std::string write_contacts(const std::string& dir, const DemSystem::State& state,
-                           const std::vector<ContactRecord>& contacts);
+                           const std::vector<ContactRecord>& contacts, VtkFormat format = VtkFormat::binary);
 
 /// Under several processes, each writes its own contacts (DemSystem::local_contact_records;
 /// `here`: its particles with their ghosts, for the lines' ends) as
@@ -40,7 +42,8 @@ std::string write_contacts(const std::string& dir, const DemSystem::State& state
 /// rows merged into the order one process writes (their CSV pieces removed); returns the
 /// .pvtp's name. cascade::Error naming a piece that is missing.
 void write_contacts_piece(const std::string& dir, std::uint64_t step, const Particles& here,
-                          const std::vector<ContactRecord>& contacts, int piece);
-std::string write_contacts_pvtp(const std::string& dir, std::uint64_t step, int pieces);
+                          const std::vector<ContactRecord>& contacts, int piece, VtkFormat format = VtkFormat::binary);
+std::string write_contacts_pvtp(const std::string& dir, std::uint64_t step, int pieces,
+                                VtkFormat format = VtkFormat::binary);
 
 }  // namespace cascade

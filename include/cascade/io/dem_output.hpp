@@ -13,6 +13,7 @@
 #include "cascade/dem/mesh_system.hpp"
 #include "cascade/dem/particle_flow.hpp"
 #include "cascade/io/contact_output.hpp"
+#include "cascade/io/vtk_format.hpp"
 #include "cascade/world/world.hpp"
 
 namespace cascade {
@@ -22,21 +23,25 @@ namespace cascade {
 /// (without the directory).
 /// With `fields`: also point data `stress` (9 components, row-major) and `coordination`.
 std::string write_particles_vtp(const std::string& dir, const DemSystem::State& state,
-                                const ContactFields* fields = nullptr);
+                                const ContactFields* fields = nullptr, VtkFormat format = VtkFormat::binary);
 /// Several processes: each writes its particles (DemSystem::owned_particles()) as
 /// DIR/pieces/particles_NNNNNN_pK.vtp, then the first writes DIR/particles_NNNNNN.pvtp naming
 /// the `pieces` pieces (ParaView reads it as one data set); returns the .pvtp's name.
-void write_particles_piece(const std::string& dir, const DemSystem::State& state, int piece);
-std::string write_particles_pvtp(const std::string& dir, std::uint64_t step, int pieces);
+void write_particles_piece(const std::string& dir, const DemSystem::State& state, int piece,
+                           VtkFormat format = VtkFormat::binary);
+std::string write_particles_pvtp(const std::string& dir, std::uint64_t step, int pieces,
+                                 VtkFormat format = VtkFormat::binary);
 
 /// particles_NNNNNN.vtp for a mesh scene (PREFIX_NNNNNN.vtp: bodies_ in a scene that also has
 /// spheres): every body's triangles as polygons (cell data: id, material, fixed; point data:
 /// velocity of the surface point).
-std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& system, const char* prefix = "particles");
+std::string write_mesh_particles_vtp(const std::string& dir, const MeshSystem& system, const char* prefix = "particles",
+                                     VtkFormat format = VtkFormat::binary);
 
 /// walls.vtp: every plane wall as a quadrilateral clipped to the domain's size.
-void write_walls_vtp(const std::string& dir, const DemSettings& settings);
-void write_walls_vtp(const std::string& dir, const std::vector<Wall>& walls, const Box& domain);
+void write_walls_vtp(const std::string& dir, const DemSettings& settings, VtkFormat format = VtkFormat::binary);
+void write_walls_vtp(const std::string& dir, const std::vector<Wall>& walls, const Box& domain,
+                     VtkFormat format = VtkFormat::binary);
 
 /// particles.pvd (or another `name`), the time series ParaView opens; rewritten after every
 /// frame so that it is valid even if the run stops.

@@ -13,24 +13,27 @@
 #include "cascade/models/sph.hpp"
 #include "cascade/models/spring_mass.hpp"
 #include "cascade/models/vortex.hpp"
+#include "cascade/io/vtk_format.hpp"
 
 namespace cascade {
 
 /// particles_NNNNNN.vtp: points with id and velocity, plus density and pressure for SPH (a
 /// world's fluid: fluid_NNNNNN.vtp). Returns the file name (without the directory).
-std::string write_model_vtp(const std::string& dir, const models::SphSystem& system, const char* prefix = "particles");
+std::string write_model_vtp(const std::string& dir, const models::SphSystem& system, const char* prefix = "particles",
+                            VtkFormat format = VtkFormat::binary);
 std::string write_model_vtp(const std::string& dir, const models::SpringMassSystem& system,
-                            const char* prefix = "particles");
+                            const char* prefix = "particles", VtkFormat format = VtkFormat::binary);
 /// Fire: point data temperature [K] and age [s].
-std::string write_model_vtp(const std::string& dir, const models::FireSystem& system, const char* prefix = "particles");
+std::string write_model_vtp(const std::string& dir, const models::FireSystem& system, const char* prefix = "particles",
+                            VtkFormat format = VtkFormat::binary);
 
 /// Vortex: point data strength (|α| [m³/s]), vorticity (|α| / V [1/s]) and temperature [K];
 /// PREFIX_NNNNNN.vtp (vortons_ when the particles_ frames hold the passive fire particles).
 std::string write_model_vtp(const std::string& dir, const models::VortexSystem& system,
-                            const std::string& prefix = "particles");
+                            const std::string& prefix = "particles", VtkFormat format = VtkFormat::binary);
 
 /// boundary.vtp: the fixed particles that make up the SPH walls.
-void write_boundary_vtp(const std::string& dir, const models::SphSystem& system);
+void write_boundary_vtp(const std::string& dir, const models::SphSystem& system, VtkFormat format = VtkFormat::binary);
 
 /// stats.csv of a model run: step,time,kinetic,potential, then the model's columns
 /// (SPH: max_density_error,mean_density_error,max_speed; spring-mass: elastic,contacts,

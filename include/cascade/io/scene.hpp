@@ -41,6 +41,9 @@ struct OutputSettings {
   /// The energy ledger: stats.csv gains `dissipated` and every named mesh wall `NAME_work`
   /// (docs/output.md "The energy ledger"; DemSettings::energy_ledger).
   bool energy = false;
+  /// How the VTK files are written: `format = "binary"` (default; appended, zlib-compressed)
+  /// or "ascii" (docs/output.md).
+  VtkFormat format = VtkFormat::binary;
 };
 
 /// The [render] table: pictures of the frames when the run ends (docs/rendering.md).

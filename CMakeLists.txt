@@ -70,6 +70,18 @@ target_compile_options(cascade_options INTERFACE -fno-semantic-interposition)
 if(CASCADE_ARCH)
   target_compile_options(cascade_options INTERFACE -march=${CASCADE_ARCH})
 endif()
+# The SIMD kernels once per target (scalar, AVX2, AVX-512), the best the CPU runs chosen at
+# start-up (core/simd_targets.hpp): GCC on x86-64 only (its target pragma); elsewhere, or off,
+# the kernels are the compile-time target's alone.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set(cascade_dispatch_default ON)
+else()
+  set(cascade_dispatch_default OFF)
+endif()
+option(CASCADE_SIMD_DISPATCH "SIMD kernels for every target, chosen at run time (GCC, x86-64)" ${cascade_dispatch_default})
+if(CASCADE_SIMD_DISPATCH)
+  target_compile_definitions(cascade_options INTERFACE CASCADE_SIMD_DISPATCH=1)
+endif()
 if(CASCADE_SANITIZE)
   target_compile_options(cascade_options INTERFACE -fsanitize=address,undefined
                          -fno-sanitize-recover=undefined -fno-omit-frame-pointer)

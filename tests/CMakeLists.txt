@@ -11,7 +11,7 @@ function(cascade_unit_test name)
 endfunction()
 
 cascade_unit_test(test_core core/test_parallel.cpp core/test_random.cpp)
-cascade_unit_test(test_grid grid/test_uniform_grid.cpp grid/test_neighbor_pairs.cpp grid/test_multilevel_grid.cpp
+cascade_unit_test(test_grid grid/test_simd_targets.cpp grid/test_uniform_grid.cpp grid/test_neighbor_pairs.cpp grid/test_multilevel_grid.cpp
                  grid/test_neighbor_list.cpp grid/test_box_bins.cpp)
 cascade_unit_test(test_dem dem/test_impacts.cpp dem/test_friction.cpp dem/test_mesh_bodies.cpp dem/test_contact_model.cpp dem/test_sphere_body.cpp dem/test_generators.cpp
                   dem/test_wall_motion.cpp dem/test_particle_flow.cpp dem/test_cohesion.cpp

@@ -9,6 +9,7 @@
 #include "mesh_bench.hpp"
 #include "model_bench.hpp"
 #include "narrowphase_bench.hpp"
+#include "cascade/core/simd_targets.hpp"
 #include "frame_bench.hpp"
 #include "render_bench.hpp"
 #include "render_frames.hpp"
@@ -16,6 +17,14 @@
 namespace cascade::app {
 
 namespace {
+
+// Every benchmark names the SIMD target its kernels ran on (core/simd_targets.hpp): first key
+// of the JSON object, last line of the text.
+std::string with_simd_target(const std::string& json) {
+  return "{\"simd_target\": \"" + std::string(simd::target_name(simd::active_target())) + "\", " + json.substr(1);
+}
+std::string simd_line() { return std::string("simd target: ") + simd::target_name(simd::active_target()) + "\n"; }
+
 struct GridOptions {
   bench::GridBenchOptions bench;
   bool json = false;
@@ -25,7 +34,7 @@ struct GridOptions {
 int run_bench_grid(GridOptions o) {
   o.bench.peers = !o.no_peers;
   const bench::GridBenchResult r = bench::run_grid_bench(o.bench);
-  const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  const std::string text = o.json ? with_simd_target(bench::to_json(r)) + "\n" : bench::to_text(r) + simd_line();
   std::fputs(text.c_str(), stdout);
   if (!r.pairs_agree()) {
     std::fprintf(stderr, "cascade bench grid: the pair counts of the methods disagree\n");
@@ -45,7 +54,7 @@ int run_bench_dem(const DemOptions& o) {
     return 0;
   }
   const bench::DemBenchResult r = bench::run_dem_bench(o.bench);
-  const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  const std::string text = o.json ? with_simd_target(bench::to_json(r)) + "\n" : bench::to_text(r) + simd_line();
   if (process_rank() == 0) std::fputs(text.c_str(), stdout);
   return 0;
 }
@@ -56,7 +65,7 @@ struct ModelOptions {
 
 int run_bench_model(const ModelOptions& o) {
   const bench::ModelBenchResult r = bench::run_model_bench(o.bench);
-  const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  const std::string text = o.json ? with_simd_target(bench::to_json(r)) + "\n" : bench::to_text(r) + simd_line();
   std::fputs(text.c_str(), stdout);
   return 0;
 }
@@ -72,7 +81,7 @@ int run_bench_render(RenderBenchCommand c) {
   parse_size(c.size, size);
   c.bench.width = size.width, c.bench.height = size.height;
   const bench::RenderBenchResult r = bench::run_render_bench(c.bench);
-  const std::string text = c.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  const std::string text = c.json ? with_simd_target(bench::to_json(r)) + "\n" : bench::to_text(r) + simd_line();
   std::fputs(text.c_str(), stdout);
   return 0;
 }
@@ -84,7 +93,7 @@ struct FrameBenchCommand {
 
 int run_bench_frames(const FrameBenchCommand& c) {
   const bench::FrameBenchResult r = bench::run_frame_bench(c.bench);
-  const std::string text = c.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  const std::string text = c.json ? with_simd_target(bench::to_json(r)) + "\n" : bench::to_text(r) + simd_line();
   std::fputs(text.c_str(), stdout);
   return 0;
 }
@@ -96,7 +105,7 @@ struct NarrowphaseOptions {
 
 int run_bench_narrowphase(const NarrowphaseOptions& o) {
   const bench::NarrowphaseBenchResult r = bench::run_narrowphase_bench(o.bench);
-  const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  const std::string text = o.json ? with_simd_target(bench::to_json(r)) + "\n" : bench::to_text(r) + simd_line();
   std::fputs(text.c_str(), stdout);
   return 0;
 }
@@ -107,7 +116,7 @@ struct MeshOptions {
 
 int run_bench_mesh(const MeshOptions& o) {
   const bench::MeshBenchResult r = bench::run_mesh_bench(o.bench);
-  const std::string text = o.json ? bench::to_json(r) + "\n" : bench::to_text(r);
+  const std::string text = o.json ? with_simd_target(bench::to_json(r)) + "\n" : bench::to_text(r) + simd_line();
   std::fputs(text.c_str(), stdout);
   return 0;
 }

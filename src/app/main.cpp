@@ -5,6 +5,7 @@
 #include <string>
 
 #include "cascade/core/error.hpp"
+#include "cascade/core/simd_targets.hpp"
 #include "cascade/parallel/processes.hpp"
 #include "commands.hpp"
 
@@ -19,12 +20,28 @@ int failed(int status) {
   return status;
 }
 
+// "simd_target avx512 (this CPU runs: scalar avx2 avx512)": the kernels' target, chosen once.
+std::string simd_description() {
+  std::string s = std::string("simd_target ") + cascade::simd::target_name(cascade::simd::active_target()) + " (this CPU runs:";
+  for (cascade::simd::Target t : cascade::simd::supported_targets()) s += std::string(" ") + cascade::simd::target_name(t);
+  return s + (cascade::simd::kDispatch ? ")" : "; one target compiled in)");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   cascade::init_processes(argc, argv);
+  // The SIMD target first: a CASCADE_SIMD the CPU cannot honour stops here, named.
+  std::string simd;
+  try {
+    simd = simd_description();
+  } catch (const cascade::Error& e) {
+    std::fprintf(stderr, "cascade: error: %s\n", e.what());
+    return failed(2);
+  }
   CLI::App app{"Cascade: grid-based contact detection and particle simulation", "cascade"};
-  app.set_version_flag("--version", "cascade " CASCADE_VERSION);  // the project's version (CMakeLists.txt)
+  // The project's version (CMakeLists.txt) and the SIMD target.
+  app.set_version_flag("--version", "cascade " CASCADE_VERSION "\n" + simd);
   app.require_subcommand(0, 1);
   cascade::app::Action action;
   cascade::app::add_run_command(app, action);

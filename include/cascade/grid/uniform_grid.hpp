@@ -206,6 +206,9 @@ class UniformGrid {
   // Cells [begin, end) that worker w of `workers` owns: balanced by particle count.
   [[nodiscard]] IndexRange cells_of_worker(int workers, int w) const;
 
+  // The active SIMD target's visit (pair_kernel.inl); GridKernels reads the grid's arrays.
+  template <simd::Target>
+  friend struct GridKernels;
   template <bool Periodic, class Emit>
   void visit_cells(IndexRange cells, bool half, double cutoff2, Emit& emit) const;
   template <class Emit>
@@ -277,50 +280,9 @@ inline int UniformGrid::stencil_ranges(std::size_t c, CellCoord at, bool half,
 
 template <bool Periodic, class Emit>
 void UniformGrid::visit_cells(IndexRange cells, bool half, double cutoff2, Emit& emit) const {
-  const double* xs = pos_[0].data();
-  const double* ys = pos_[1].data();
-  const double* zs = pos_[2].data();
-  const detail::PeriodicImage image{{period_[0], period_[1], period_[2]},
-                                    {inv_period_[0], inv_period_[1], inv_period_[2]}};
-  detail::HitBuffer hits;
-  std::uint32_t i = 0;
-  auto flush = [&](std::uint32_t count) -> std::uint32_t {
-    if constexpr (std::is_invocable_v<Emit&, const NeighborBatch&>) {
-      if (count > 0) emit(NeighborBatch{i, count, hits.j, hits.dx, hits.dy, hits.dz, hits.r2});
-    } else {
-      for (std::uint32_t k = 0; k < count; ++k)
-        emit(PairGeometry{i, hits.j[k], hits.dx[k], hits.dy[k], hits.dz[k], hits.r2[k]});
-    }
-    return 0;
-  };
-  SlotRange ranges[kMaxRanges];
-  // Cell coordinates advance with c (x fastest), so no division per cell.
-  const std::size_t plane = std::size_t{dims_[0]} * dims_[1];
-  CellCoord at{static_cast<std::uint32_t>(cells.begin % dims_[0]),
-               static_cast<std::uint32_t>((cells.begin / dims_[0]) % dims_[1]),
-               static_cast<std::uint32_t>(cells.begin / plane)};
-  constexpr std::uint32_t kNoSkip = ~std::uint32_t{0};
-  for (std::size_t c = cells.begin; c < cells.end; ++c) {
-    if (c != cells.begin && ++at.x == dims_[0]) {
-      at.x = 0;
-      if (++at.y == dims_[1]) at.y = 0, ++at.z;
-    }
-    const std::uint32_t cb = start_[c], ce = start_[c + 1];
-    if (cb == ce) continue;
-    const int count = stencil_ranges(c, at, half, ranges);
-    for (i = cb; i < ce; ++i) {
-      const double p[3] = {xs[i], ys[i], zs[i]};
-      std::uint32_t k = 0;
-      for (int r = 0; r < count; ++r) {
-        // Half stencil: ranges[0] starts at the own cell, partners come after i. Full stencil:
-        // the particle itself is masked out.
-        const std::uint32_t b = half && r == 0 ? i + 1 : ranges[r].begin;
-        k = detail::scan_candidates<Periodic>(xs, ys, zs, p, b, ranges[r].end, half ? kNoSkip : i,
-                                              cutoff2, image, hits, k, flush);
-      }
-      flush(k);
-    }
-  }
+  simd::with_active_target([&](auto target) {
+    GridKernels<decltype(target)::value>::template visit_cells<Periodic>(*this, cells, half, cutoff2, emit);
+  });
 }
 
 template <class Emit>
@@ -378,30 +340,33 @@ void UniformGrid::for_each_in_box(double px, double py, double pz, double cutoff
   const double cutoff2 = cutoff * cutoff;
   const std::int64_t nx = dims_[0], ny = dims_[1], nz = dims_[2];
   std::uint32_t k = 0;
-  auto scan_run = [&](std::size_t row, std::int64_t x0, std::int64_t x1) {  // cells x0..x1 of a row
-    const std::uint32_t b = start_[row * static_cast<std::size_t>(nx) + static_cast<std::size_t>(x0)];
-    const std::uint32_t e = start_[row * static_cast<std::size_t>(nx) + static_cast<std::size_t>(x1) + 1];
-    if (any_periodic_)
-      k = detail::scan_candidates<true>(pos_[0].data(), pos_[1].data(), pos_[2].data(), p, b, e, kQueryPoint,
-                                        cutoff2, image, hits, k, flush);
-    else
-      k = detail::scan_candidates<false>(pos_[0].data(), pos_[1].data(), pos_[2].data(), p, b, e, kQueryPoint,
-                                         cutoff2, image, hits, k, flush);
-  };
-  for (std::int64_t dz = 0; dz < count[2]; ++dz) {
-    const std::int64_t cz = (first[2] + dz) % nz;
-    for (std::int64_t dy = 0; dy < count[1]; ++dy) {
-      const std::int64_t cy = (first[1] + dy) % ny;
-      const auto row = static_cast<std::size_t>(cy + ny * cz);
-      const std::int64_t x0 = first[0], x1 = first[0] + count[0] - 1;  // may pass the row's end
-      if (x1 < nx) {
-        scan_run(row, x0, x1);
-      } else {  // a periodic wrap: two runs
-        scan_run(row, x0, nx - 1);
-        scan_run(row, 0, x1 - nx);
+  simd::with_active_target([&](auto target) {
+    using Kernels = GridKernels<decltype(target)::value>;
+    auto scan_run = [&](std::size_t row, std::int64_t x0, std::int64_t x1) {  // cells x0..x1 of a row
+      const std::uint32_t b = start_[row * static_cast<std::size_t>(nx) + static_cast<std::size_t>(x0)];
+      const std::uint32_t e = start_[row * static_cast<std::size_t>(nx) + static_cast<std::size_t>(x1) + 1];
+      if (any_periodic_)
+        k = Kernels::template scan_candidates<true>(pos_[0].data(), pos_[1].data(), pos_[2].data(), p, b, e,
+                                                    kQueryPoint, cutoff2, image, hits, k, flush);
+      else
+        k = Kernels::template scan_candidates<false>(pos_[0].data(), pos_[1].data(), pos_[2].data(), p, b, e,
+                                                     kQueryPoint, cutoff2, image, hits, k, flush);
+    };
+    for (std::int64_t dz = 0; dz < count[2]; ++dz) {
+      const std::int64_t cz = (first[2] + dz) % nz;
+      for (std::int64_t dy = 0; dy < count[1]; ++dy) {
+        const std::int64_t cy = (first[1] + dy) % ny;
+        const auto row = static_cast<std::size_t>(cy + ny * cz);
+        const std::int64_t x0 = first[0], x1 = first[0] + count[0] - 1;  // may pass the row's end
+        if (x1 < nx) {
+          scan_run(row, x0, x1);
+        } else {  // a periodic wrap: two runs
+          scan_run(row, x0, nx - 1);
+          scan_run(row, 0, x1 - nx);
+        }
       }
     }
-  }
+  });
   flush(k);
 }
 
@@ -436,3 +401,7 @@ void UniformGrid::for_each_neighbor_batch(double cutoff, F&& f) const {
 }
 
 }  // namespace cascade
+
+// The pair kernel and cell visit, once per SIMD target.
+#define CASCADE_SIMD_KERNELS "cascade/grid/pair_kernel.inl"
+#include "cascade/core/simd_foreach_target.inl"

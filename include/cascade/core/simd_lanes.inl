@@ -1,0 +1,212 @@
+// The lane types of one SIMD target, included (without a guard) into the namespace of that
+// target: `simd` of the compile-time target by core/simd.hpp, and `simd` inside each
+// dispatched target's namespace by core/simd_targets.hpp's regions. CASCADE_LANES picks the
+// instructions: 2 AVX-512 (8 lanes), 1 AVX2 + FMA (4 lanes), 0 four scalar lanes in a struct.
+// The includer has included <cmath>, <cstddef>, <cstdint> and (x86) <immintrin.h>.
+
+// ---- scalar overloads: the same vocabulary for `double` ----------------------------------
+inline double select(bool m, double a, double b) { return m ? a : b; }
+inline double vmin(double a, double b) { return a < b ? a : b; }  // the x86 minpd rule
+inline double vmax(double a, double b) { return a > b ? a : b; }
+inline double vsqrt(double a) { return std::sqrt(a); }
+inline bool any(bool m) { return m; }
+inline double fmadd(double a, double b, double c) { return std::fma(a, b, c); }   ///< a·b + c
+inline double fmsub(double a, double b, double c) { return std::fma(a, b, -c); }  ///< a·b − c
+/// base[idx[lane]] for the lanes in m, 0 elsewhere: masked lanes are not dereferenced, but all
+/// kLanes indices must be readable.
+inline double gather(const double* base, const std::uint32_t* idx, bool m) { return m ? base[*idx] : 0.0; }
+/// The sum of the lanes, in a fixed order.
+inline double reduce_add(double a) { return a; }
+/// Round to the nearest integer, ties to even (as std::nearbyint in the default mode).
+inline double vround(double a) { return std::nearbyint(a); }
+/// Whether the sign bit is set (-0.0 included): a flag a stored value can carry.
+inline bool sign_set(double a) { return std::signbit(a); }
+/// The cube root, lane by lane std::cbrt itself (no instruction rounds it: the Vec versions
+/// call the same function per lane, so the bits agree).
+inline double vcbrt(double a) { return std::cbrt(a); }
+
+#if CASCADE_LANES == 2
+
+struct Mask {
+  __mmask8 m;
+  friend Mask operator&(Mask a, Mask b) { return {static_cast<__mmask8>(a.m & b.m)}; }
+  friend Mask operator|(Mask a, Mask b) { return {static_cast<__mmask8>(a.m | b.m)}; }
+  friend Mask operator!(Mask a) { return {static_cast<__mmask8>(~a.m)}; }
+};
+
+struct Vec {
+  static constexpr std::size_t kLanes = 8;
+  __m512d v;
+  Vec() = default;
+  Vec(double s) : v(_mm512_set1_pd(s)) {}  // NOLINT: broadcasts, as a scalar would convert
+  explicit Vec(__m512d x) : v(x) {}
+  static Vec load(const double* p) { return Vec(_mm512_load_pd(p)); }
+  void store(double* p) const { _mm512_store_pd(p, v); }
+  friend Vec operator+(Vec a, Vec b) { return Vec(_mm512_add_pd(a.v, b.v)); }
+  friend Vec operator-(Vec a, Vec b) { return Vec(_mm512_sub_pd(a.v, b.v)); }
+  friend Vec operator*(Vec a, Vec b) { return Vec(_mm512_mul_pd(a.v, b.v)); }
+  friend Vec operator/(Vec a, Vec b) { return Vec(_mm512_div_pd(a.v, b.v)); }
+  friend Vec operator-(Vec a) { return Vec(_mm512_sub_pd(_mm512_setzero_pd(), a.v)); }
+  friend Mask operator<(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_LT_OQ)}; }
+  friend Mask operator<=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_LE_OQ)}; }
+  friend Mask operator>(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_GT_OQ)}; }
+  friend Mask operator>=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_GE_OQ)}; }
+  friend Mask operator==(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_EQ_OQ)}; }
+  friend Mask operator!=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_NEQ_UQ)}; }
+};
+inline Vec select(Mask m, Vec a, Vec b) { return Vec(_mm512_mask_blend_pd(m.m, b.v, a.v)); }
+inline Vec vmin(Vec a, Vec b) { return Vec(_mm512_min_pd(a.v, b.v)); }
+inline Vec vmax(Vec a, Vec b) { return Vec(_mm512_max_pd(a.v, b.v)); }
+inline Vec vsqrt(Vec a) { return Vec(_mm512_sqrt_pd(a.v)); }
+inline bool any(Mask m) { return m.m != 0; }
+inline unsigned bits(Mask m) { return m.m; }
+inline Vec fmadd(Vec a, Vec b, Vec c) { return Vec(_mm512_fmadd_pd(a.v, b.v, c.v)); }
+inline Vec fmsub(Vec a, Vec b, Vec c) { return Vec(_mm512_fmsub_pd(a.v, b.v, c.v)); }
+inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
+  const __m256i i = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(idx));  // masked lanes are not used
+  return Vec(_mm512_mask_i32gather_pd(_mm512_setzero_pd(), m.m, i, base, 8));
+}
+inline Vec vround(Vec a) { return Vec(_mm512_roundscale_pd(a.v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)); }
+inline double reduce_add(Vec a) {
+  alignas(64) double x[8];
+  a.store(x);
+  return ((x[0] + x[1]) + (x[2] + x[3])) + ((x[4] + x[5]) + (x[6] + x[7]));
+}
+inline Mask sign_set(Vec a) { return {_mm512_cmplt_epi64_mask(_mm512_castpd_si512(a.v), _mm512_setzero_si512())}; }
+
+#elif CASCADE_LANES == 1
+
+struct Mask {
+  __m256d m;
+  friend Mask operator&(Mask a, Mask b) { return {_mm256_and_pd(a.m, b.m)}; }
+  friend Mask operator|(Mask a, Mask b) { return {_mm256_or_pd(a.m, b.m)}; }
+  friend Mask operator!(Mask a) {
+    return {_mm256_xor_pd(a.m, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)))};
+  }
+};
+
+struct Vec {
+  static constexpr std::size_t kLanes = 4;
+  __m256d v;
+  Vec() = default;
+  Vec(double s) : v(_mm256_set1_pd(s)) {}  // NOLINT: broadcasts, as a scalar would convert
+  explicit Vec(__m256d x) : v(x) {}
+  static Vec load(const double* p) { return Vec(_mm256_load_pd(p)); }
+  void store(double* p) const { _mm256_store_pd(p, v); }
+  friend Vec operator+(Vec a, Vec b) { return Vec(_mm256_add_pd(a.v, b.v)); }
+  friend Vec operator-(Vec a, Vec b) { return Vec(_mm256_sub_pd(a.v, b.v)); }
+  friend Vec operator*(Vec a, Vec b) { return Vec(_mm256_mul_pd(a.v, b.v)); }
+  friend Vec operator/(Vec a, Vec b) { return Vec(_mm256_div_pd(a.v, b.v)); }
+  friend Vec operator-(Vec a) { return Vec(_mm256_sub_pd(_mm256_setzero_pd(), a.v)); }
+  friend Mask operator<(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_LT_OQ)}; }
+  friend Mask operator<=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_LE_OQ)}; }
+  friend Mask operator>(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_GT_OQ)}; }
+  friend Mask operator>=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_GE_OQ)}; }
+  friend Mask operator==(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_EQ_OQ)}; }
+  friend Mask operator!=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_NEQ_UQ)}; }
+};
+inline Vec select(Mask m, Vec a, Vec b) { return Vec(_mm256_blendv_pd(b.v, a.v, m.m)); }
+inline Vec vmin(Vec a, Vec b) { return Vec(_mm256_min_pd(a.v, b.v)); }
+inline Vec vmax(Vec a, Vec b) { return Vec(_mm256_max_pd(a.v, b.v)); }
+inline Vec vsqrt(Vec a) { return Vec(_mm256_sqrt_pd(a.v)); }
+inline bool any(Mask m) { return _mm256_movemask_pd(m.m) != 0; }
+inline unsigned bits(Mask m) { return static_cast<unsigned>(_mm256_movemask_pd(m.m)); }
+inline Vec fmadd(Vec a, Vec b, Vec c) { return Vec(_mm256_fmadd_pd(a.v, b.v, c.v)); }
+inline Vec fmsub(Vec a, Vec b, Vec c) { return Vec(_mm256_fmsub_pd(a.v, b.v, c.v)); }
+inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
+  const __m128i i = _mm_loadu_si128(reinterpret_cast<const __m128i*>(idx));  // masked lanes are not used
+  return Vec(_mm256_mask_i32gather_pd(_mm256_setzero_pd(), base, i, m.m, 8));
+}
+inline Vec vround(Vec a) { return Vec(_mm256_round_pd(a.v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)); }
+inline double reduce_add(Vec a) {
+  alignas(32) double x[4];
+  a.store(x);
+  return (x[0] + x[1]) + (x[2] + x[3]);
+}
+inline Mask sign_set(Vec a) {
+  return {_mm256_castsi256_pd(_mm256_cmpgt_epi64(_mm256_setzero_si256(), _mm256_castpd_si256(a.v)))};
+}
+
+#else
+
+struct Mask {
+  bool m[4];
+  friend Mask operator&(Mask a, Mask b) { return {{a.m[0] && b.m[0], a.m[1] && b.m[1], a.m[2] && b.m[2], a.m[3] && b.m[3]}}; }
+  friend Mask operator|(Mask a, Mask b) { return {{a.m[0] || b.m[0], a.m[1] || b.m[1], a.m[2] || b.m[2], a.m[3] || b.m[3]}}; }
+  friend Mask operator!(Mask a) { return {{!a.m[0], !a.m[1], !a.m[2], !a.m[3]}}; }
+};
+struct Vec {
+  static constexpr std::size_t kLanes = 4;
+  double v[4];
+  Vec() = default;
+  Vec(double s) : v{s, s, s, s} {}  // NOLINT
+  static Vec load(const double* p) { return {p[0], p[1], p[2], p[3]}; }
+  void store(double* p) const { for (int i = 0; i < 4; ++i) p[i] = v[i]; }
+  Vec(double a, double b, double c, double d) : v{a, b, c, d} {}
+#define CASCADE_SIMD_OP(op)                                                                  \
+  friend Vec operator op(Vec a, Vec b) {                                                     \
+    return {a.v[0] op b.v[0], a.v[1] op b.v[1], a.v[2] op b.v[2], a.v[3] op b.v[3]};         \
+  }
+  CASCADE_SIMD_OP(+) CASCADE_SIMD_OP(-) CASCADE_SIMD_OP(*) CASCADE_SIMD_OP(/)
+#undef CASCADE_SIMD_OP
+  friend Vec operator-(Vec a) { return {-a.v[0], -a.v[1], -a.v[2], -a.v[3]}; }
+#define CASCADE_SIMD_CMP(op)                                                                 \
+  friend Mask operator op(Vec a, Vec b) {                                                    \
+    return {{a.v[0] op b.v[0], a.v[1] op b.v[1], a.v[2] op b.v[2], a.v[3] op b.v[3]}};       \
+  }
+  CASCADE_SIMD_CMP(<) CASCADE_SIMD_CMP(<=) CASCADE_SIMD_CMP(>) CASCADE_SIMD_CMP(>=)
+  CASCADE_SIMD_CMP(==) CASCADE_SIMD_CMP(!=)
+#undef CASCADE_SIMD_CMP
+};
+inline Vec select(Mask m, Vec a, Vec b) {
+  return {m.m[0] ? a.v[0] : b.v[0], m.m[1] ? a.v[1] : b.v[1], m.m[2] ? a.v[2] : b.v[2], m.m[3] ? a.v[3] : b.v[3]};
+}
+inline Vec vmin(Vec a, Vec b) { return select(a < b, a, b); }
+inline Vec vmax(Vec a, Vec b) { return select(a > b, a, b); }
+inline Vec vsqrt(Vec a) { return {std::sqrt(a.v[0]), std::sqrt(a.v[1]), std::sqrt(a.v[2]), std::sqrt(a.v[3])}; }
+inline bool any(Mask m) { return m.m[0] || m.m[1] || m.m[2] || m.m[3]; }
+inline Vec fmadd(Vec a, Vec b, Vec c) {
+  return {std::fma(a.v[0], b.v[0], c.v[0]), std::fma(a.v[1], b.v[1], c.v[1]), std::fma(a.v[2], b.v[2], c.v[2]),
+          std::fma(a.v[3], b.v[3], c.v[3])};
+}
+inline Vec fmsub(Vec a, Vec b, Vec c) { return fmadd(a, b, -c); }
+inline unsigned bits(Mask m) { return unsigned(m.m[0]) | unsigned(m.m[1]) << 1 | unsigned(m.m[2]) << 2 | unsigned(m.m[3]) << 3; }
+inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
+  return {m.m[0] ? base[idx[0]] : 0.0, m.m[1] ? base[idx[1]] : 0.0, m.m[2] ? base[idx[2]] : 0.0,
+          m.m[3] ? base[idx[3]] : 0.0};
+}
+inline double reduce_add(Vec a) { return (a.v[0] + a.v[1]) + (a.v[2] + a.v[3]); }
+inline Vec vround(Vec a) { return {std::nearbyint(a.v[0]), std::nearbyint(a.v[1]), std::nearbyint(a.v[2]), std::nearbyint(a.v[3])}; }
+inline Mask sign_set(Vec a) {
+  return {{std::signbit(a.v[0]), std::signbit(a.v[1]), std::signbit(a.v[2]), std::signbit(a.v[3])}};
+}
+
+#endif
+
+inline Vec vcbrt(Vec a) {
+  alignas(64) double x[Vec::kLanes];
+  a.store(x);
+  for (double& v : x) v = std::cbrt(v);
+  return Vec::load(x);
+}
+
+/// The mask type of a lane type: `bool` for `double`, `Mask` for `Vec`.
+template <class V>
+using mask_t = decltype(V{} < V{});
+
+/// The lanes below n, for the tail of a loop: first_lanes<V>(n).
+template <class V>
+mask_t<V> first_lanes(std::size_t n);
+template <>
+inline bool first_lanes<double>(std::size_t n) { return n > 0; }
+template <>
+inline Mask first_lanes<Vec>(std::size_t n) {
+#if CASCADE_LANES == 2
+  return {static_cast<__mmask8>(n >= 8 ? 0xFFu : (1u << n) - 1u)};
+#elif CASCADE_LANES == 1
+  return {_mm256_cmp_pd(_mm256_setr_pd(0, 1, 2, 3), _mm256_set1_pd(static_cast<double>(n)), _CMP_LT_OQ)};
+#else
+  return {{n > 0, n > 1, n > 2, n > 3}};
+#endif
+}
+

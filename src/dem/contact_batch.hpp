@@ -1,8 +1,9 @@
 #pragma once
 /// \file The sphere contact law over a batch of touching pairs, or of touching wall contacts,
-/// one SIMD lane each (seed 001: structure-of-arrays inputs, a branch-free inner loop). The
-/// law is contact_model.hpp's `evaluate` instantiated with simd::Vec, the same source as the
-/// scalar callers in dem_system.cpp (double): the results are the same bits. Lane indices are
+/// one SIMD lane each (seed 001: structure-of-arrays inputs, a branch-free inner loop): the
+/// batches here, the kernels in contact_batch.inl (once per SIMD target). The law is
+/// contact_model.hpp's `evaluate` instantiated with each target's simd::Vec, the same source as
+/// the scalar callers in dem_system.cpp (double): the results are the same bits on every target. Lane indices are
 /// 32-bit (the gathers' index type). Only touching
 /// contacts enter a batch (the scan tests the rest, cheaply: most wall candidates, and most
 /// list entries, do not touch). Internal to src/dem.
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "cascade/core/simd_targets.hpp"
 #include "cascade/dem/contact_law.hpp"
 #include "cascade/dem/contact_model.hpp"
 
@@ -44,73 +46,6 @@ struct ContactSources {
 inline constexpr std::uint32_t kCoefficientDoubles = sizeof(PairCoefficients) / sizeof(double);
 static_assert(sizeof(PairCoefficients) == kCoefficientDoubles * sizeof(double), "PairCoefficients holds doubles only");
 
-// The coefficients of kLanes lanes, gathered from the table by row offsets (in doubles).
-template <bool kExtras, class Mask>
-[[gnu::always_inline]] inline contact::Coefficients<simd::Vec> gather_coefficients(const PairCoefficients* table,
-                                                                                  const std::uint32_t* row, Mask m) {
-  const double* t = reinterpret_cast<const double*>(table);
-  auto field = [&](const double PairCoefficients::*member) {
-    const std::size_t offset = static_cast<std::size_t>(&(table->*member) - t);
-    return simd::gather(t + offset, row, m);
-  };
-  // Rolling friction, cohesion and liquid bridges only where some pair has them: five gathers
-  // fewer otherwise.
-  return {field(&PairCoefficients::e_star), field(&PairCoefficients::g_star), field(&PairCoefficients::damping),
-          field(&PairCoefficients::tangential_damping_ratio), field(&PairCoefficients::friction),
-          kExtras ? field(&PairCoefficients::rolling_friction) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::cohesion) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::bridge_tension) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::bridge_volume) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::rupture) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::adhesion) : simd::Vec(0.0)};
-}
-
-/// The contact law for lanes [0, b.count) of `b`, kLanes at a time in simd::Vec (contact_model's
-/// evaluate; the scalar callers instantiate the same source with double). kExtras: some pair
-/// has rolling friction or cohesion (without, the terms are left out). kLedger: each contact's
-/// dissipated energy into b.dissipated.
-template <ContactLaw kLaw, bool kExtras, bool kLedger>
-void contact_batch(ContactBatch& b, const ContactSources& src, const LinearStiffness& linear, double dt) {
-  using simd::Vec;
-  constexpr int kLanes = static_cast<int>(Vec::kLanes);
-  static_assert(kContactBatch % kLanes == 0);
-  const int count = b.count;
-  alignas(64) std::uint32_t row[kContactBatch], spring[kContactBatch];
-  alignas(64) double out_spring[3][kContactBatch];
-  for (int l = count; l < kContactBatch; ++l) row[l] = spring[l] = 0;  // masked lanes: read, never used
-  for (int l = 0; l < count; ++l) {
-    row[l] = static_cast<std::uint32_t>(src.material[b.i[l]] * src.stride + src.material[b.j[l]]) * kCoefficientDoubles;
-    spring[l] = 3 * b.entry[l];
-  }
-  for (int l0 = 0; l0 < count; l0 += kLanes) {
-    const auto m = simd::first_lanes<Vec>(static_cast<std::size_t>(count - l0));
-    const std::uint32_t* i = b.i + l0;
-    const std::uint32_t* j = b.j + l0;
-    auto at = [&](const double* array, const std::uint32_t* index) { return simd::gather(array, index, m); };
-    auto at3 = [&](const double* x, const double* y, const double* z, const std::uint32_t* index) {
-      return contact::Lanes3<Vec>{at(x, index), at(y, index), at(z, index)};
-    };
-    contact::ContactPoint<Vec> p = contact::sphere_pair<Vec>(
-        {Vec::load(b.d[0] + l0), Vec::load(b.d[1] + l0), Vec::load(b.d[2] + l0)}, Vec::load(b.d2 + l0),
-        at3(src.vx, src.vy, src.vz, i), at3(src.wx, src.wy, src.wz, i), at(src.radius, i), at(src.inv_mass, i),
-        at(src.inv_inertia, i), at3(src.vx, src.vy, src.vz, j), at3(src.wx, src.wy, src.wz, j), at(src.radius, j),
-        at(src.inv_mass, j), at(src.inv_inertia, j));
-    if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = Vec::load(b.linear_kn + l0);
-    const std::uint32_t* k3 = spring + l0;
-    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras>(src.coefficients, row + l0, m),
-                                                       linear.tangential_ratio, dt,
-                                                       at3(src.springs, src.springs + 1, src.springs + 2, k3));
-    out.spring.x.store(out_spring[0] + l0), out.spring.y.store(out_spring[1] + l0), out.spring.z.store(out_spring[2] + l0);
-    out.force.x.store(b.force[0] + l0), out.force.y.store(b.force[1] + l0), out.force.z.store(b.force[2] + l0);
-    out.torque_a.x.store(b.torque[0] + l0), out.torque_a.y.store(b.torque[1] + l0), out.torque_a.z.store(b.torque[2] + l0);
-    out.torque_b.x.store(b.torque_b[0] + l0), out.torque_b.y.store(b.torque_b[1] + l0);
-    out.torque_b.z.store(b.torque_b[2] + l0);
-    if constexpr (kLedger) out.dissipated.store(b.dissipated + l0);
-  }
-  for (int l = 0; l < count; ++l)
-    for (int a = 0; a < 3; ++a) src.springs[spring[l] + a] = out_spring[a][l];
-}
-
 /// A batch of touching wall contacts (a particle and a plane): the particle, the candidate (its
 /// spring), the pair's coefficients (index into ContactSources::coefficients), the overlap, the
 /// plane's outward normal.
@@ -124,41 +59,14 @@ struct WallBatch {
   alignas(64) double dissipated[kContactBatch];
 };
 
-/// The wall contacts of lanes [0, b.count), kLanes at a time: a rigid plane (infinite mass and
-/// radius), the particle on side A.
-template <ContactLaw kLaw, bool kExtras, bool kLedger>
-void wall_batch(WallBatch& b, const ContactSources& src, double* wall_springs, const LinearStiffness& linear, double dt) {
-  using simd::Vec;
-  constexpr int kLanes = static_cast<int>(Vec::kLanes);
-  static_assert(kContactBatch % kLanes == 0);
-  const int count = b.count;
-  alignas(64) std::uint32_t row[kContactBatch], spring[kContactBatch];
-  alignas(64) double out_spring[3][kContactBatch];
-  for (int l = count; l < kContactBatch; ++l) row[l] = spring[l] = 0;  // masked lanes: read, never used
-  for (int l = 0; l < count; ++l) row[l] = b.coefficients[l] * kCoefficientDoubles, spring[l] = 3 * b.candidate[l];
-  for (int l0 = 0; l0 < count; l0 += kLanes) {
-    const auto m = simd::first_lanes<Vec>(static_cast<std::size_t>(count - l0));
-    const std::uint32_t* i = b.i + l0;
-    auto at = [&](const double* array, const std::uint32_t* index) { return simd::gather(array, index, m); };
-    auto at3 = [&](const double* x, const double* y, const double* z, const std::uint32_t* index) {
-      return contact::Lanes3<Vec>{at(x, index), at(y, index), at(z, index)};
-    };
-    contact::ContactPoint<Vec> p = contact::sphere_on_fixed<Vec>(
-        Vec::load(b.overlap + l0), {Vec::load(b.normal[0] + l0), Vec::load(b.normal[1] + l0), Vec::load(b.normal[2] + l0)},
-        at3(src.vx, src.vy, src.vz, i), at3(src.wx, src.wy, src.wz, i), at(src.radius, i), at(src.inv_mass, i),
-        at(src.inv_inertia, i));
-    if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = Vec::load(b.linear_kn + l0);
-    const std::uint32_t* k3 = spring + l0;
-    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras>(src.coefficients, row + l0, m),
-                                                       linear.tangential_ratio, dt,
-                                                       at3(wall_springs, wall_springs + 1, wall_springs + 2, k3));
-    out.spring.x.store(out_spring[0] + l0), out.spring.y.store(out_spring[1] + l0), out.spring.z.store(out_spring[2] + l0);
-    out.force.x.store(b.force[0] + l0), out.force.y.store(b.force[1] + l0), out.force.z.store(b.force[2] + l0);
-    out.torque_a.x.store(b.torque[0] + l0), out.torque_a.y.store(b.torque[1] + l0), out.torque_a.z.store(b.torque[2] + l0);
-    if constexpr (kLedger) out.dissipated.store(b.dissipated + l0);
-  }
-  for (int l = 0; l < count; ++l)
-    for (int a = 0; a < 3; ++a) wall_springs[spring[l] + a] = out_spring[a][l];
-}
-
 }  // namespace cascade::dem_detail
+
+namespace cascade {
+
+/// The batched contact law of one SIMD target (contact_batch.inl, once per target):
+/// pairs(...) and walls(...) are contact_batch and wall_batch there; DemEngine calls the
+/// active target's (contact_batch_targets.hpp).
+template <simd::Target T>
+struct ContactKernels;
+
+}  // namespace cascade

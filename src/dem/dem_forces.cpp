@@ -16,7 +16,7 @@
 #include "cascade/core/checked.hpp"
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
-#include "contact_batch.hpp"
+#include "contact_batch_targets.hpp"
 #include "dem_system_detail.hpp"
 
 namespace cascade {
@@ -123,12 +123,15 @@ void DemEngine::batched_wall_contacts(std::size_t b, std::size_t e) {
   const bool ledger = s_.energy_ledger;
   auto flush = [&] {
     double* wall_springs = wall_xi_.data();
-    if (any_extras_)
-      ledger ? dem_detail::wall_batch<kLaw, true, true>(batch, src, wall_springs, s_.linear, s_.dt)
-             : dem_detail::wall_batch<kLaw, true, false>(batch, src, wall_springs, s_.linear, s_.dt);
-    else
-      ledger ? dem_detail::wall_batch<kLaw, false, true>(batch, src, wall_springs, s_.linear, s_.dt)
-             : dem_detail::wall_batch<kLaw, false, false>(batch, src, wall_springs, s_.linear, s_.dt);
+    simd::with_active_target([&](auto target) {
+      using K = ContactKernels<decltype(target)::value>;
+      if (any_extras_)
+        ledger ? K::template walls<kLaw, true, true>(batch, src, wall_springs, s_.linear, s_.dt)
+               : K::template walls<kLaw, true, false>(batch, src, wall_springs, s_.linear, s_.dt);
+      else
+        ledger ? K::template walls<kLaw, false, true>(batch, src, wall_springs, s_.linear, s_.dt)
+               : K::template walls<kLaw, false, false>(batch, src, wall_springs, s_.linear, s_.dt);
+    });
     for (int l = 0; l < batch.count; ++l) {
       const std::size_t i = batch.i[l];
       fx[i] += batch.force[0][l], fy[i] += batch.force[1][l], fz[i] += batch.force[2][l];
@@ -265,12 +268,15 @@ void DemEngine::contact_batch(dem_detail::ContactBatch& b) {
   // without the ledger, the dissipated energy. A pair's energy is its owner's (a ghost row's
   // pairs are its own process's).
   const bool ledger = kOwnedRows && s_.energy_ledger;
-  if (any_extras_)
-    ledger ? dem_detail::contact_batch<kLaw, true, true>(b, src, s_.linear, s_.dt)
-           : dem_detail::contact_batch<kLaw, true, false>(b, src, s_.linear, s_.dt);
-  else
-    ledger ? dem_detail::contact_batch<kLaw, false, true>(b, src, s_.linear, s_.dt)
-           : dem_detail::contact_batch<kLaw, false, false>(b, src, s_.linear, s_.dt);
+  simd::with_active_target([&](auto target) {
+    using K = ContactKernels<decltype(target)::value>;
+    if (any_extras_)
+      ledger ? K::template pairs<kLaw, true, true>(b, src, s_.linear, s_.dt)
+             : K::template pairs<kLaw, true, false>(b, src, s_.linear, s_.dt);
+    else
+      ledger ? K::template pairs<kLaw, false, true>(b, src, s_.linear, s_.dt)
+             : K::template pairs<kLaw, false, false>(b, src, s_.linear, s_.dt);
+  });
   if (ledger)
     for (int l = 0; l < count; ++l) step_dissipated_[b.i[l]] += b.dissipated[l];
   double* __restrict shares = shares_.data();

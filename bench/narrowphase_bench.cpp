@@ -1,5 +1,7 @@
 #include "narrowphase_bench.hpp"
 
+#include "cascade/core/simd_targets.hpp"
+
 #include <cmath>
 #include <cstdio>
 
@@ -94,7 +96,7 @@ NarrowphaseBenchResult run_narrowphase_bench(const NarrowphaseBenchOptions& o) {
   }
   r.pairs = a.size();
   r.epsilon = o.epsilon * scale;
-  r.simd_lanes = static_cast<unsigned>(simd::Vec::kLanes);
+  r.simd_lanes = simd::active_target() == simd::Target::avx512 ? 8u : 4u;  // the batches' lanes (AVX2 and scalar: 4)
 
   std::vector<Method> methods;
   if (o.method == "all") methods = {Method::kExact, Method::kPenalty, Method::kHybridPair, Method::kHybridBatch};

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "cascade/core/error.hpp"
+#include "cascade/core/simd_targets.hpp"
 #include "cascade/narrowphase/triangle_distance.hpp"
 #include "narrowphase/certificate.hpp"
 #include "triangle_pairs.hpp"
@@ -100,6 +101,31 @@ TEST_P(EveryKindAndScale, ExactIsCertifiedAndScalarEqualsSimd) {
       ASSERT_TRUE(r.touching);
     }
   }
+}
+
+// Every SIMD target this CPU runs (core/simd_targets.hpp) gives the scalar target's bits, for
+// every method: the batches are dispatched at run time, the answers may not depend on it.
+TEST_P(EveryKindAndScale, EverySimdTargetGivesTheSameBits) {
+  const auto [kind, scale] = GetParam();
+  const auto pairs = bench::make_triangle_pairs(kind, 1000, scale, 5);
+  const simd::Target before = simd::active_target();
+  for (Method m : {Method::kExact, Method::kPenalty, Method::kHybridPair, Method::kHybridBatch}) {
+    simd::set_active_target(simd::Target::scalar);
+    DistanceSoA want;
+    pair_distances(pairs.a, pairs.b, want, {m, true, {}});
+    for (simd::Target t : simd::supported_targets()) {
+      simd::set_active_target(t);
+      DistanceSoA got;
+      pair_distances(pairs.a, pairs.b, got, {m, true, {}});
+      for (std::size_t k = 0; k < pairs.size(); ++k) {
+        ASSERT_EQ(got.distance[k], want.distance[k]) << simd::target_name(t) << " " << to_string(m) << " pair " << k;
+        ASSERT_EQ(got.px[k], want.px[k]);
+        ASSERT_EQ(got.qz[k], want.qz[k]);
+        ASSERT_EQ(got.flags[k], want.flags[k]);
+      }
+    }
+  }
+  simd::set_active_target(before);
 }
 
 TEST_P(EveryKindAndScale, PenaltyIsRightWhenItSaysSoAndHybridsAlwaysAre) {

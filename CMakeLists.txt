@@ -81,6 +81,9 @@ endif()
 option(CASCADE_SIMD_DISPATCH "SIMD kernels for every target, chosen at run time (GCC, x86-64)" ${cascade_dispatch_default})
 if(CASCADE_SIMD_DISPATCH)
   target_compile_definitions(cascade_options INTERFACE CASCADE_SIMD_DISPATCH=1)
+  # Below x86-64-v3 GCC notes that a region's vector-returning functions have another ABI than
+  # baseline code would: they are only ever called from their own region.
+  target_compile_options(cascade_options INTERFACE -Wno-psabi)
 endif()
 if(CASCADE_SANITIZE)
   target_compile_options(cascade_options INTERFACE -fsanitize=address,undefined

@@ -58,7 +58,7 @@ std::vector<std::uint64_t> pile_bits(ContactLaw law) {
 TEST(DemSimdTargets, APileEndsInTheSameBitsOnEveryTarget) {
   const simd::Target before = simd::active_target();
   for (ContactLaw law : {ContactLaw::kHertzMindlin, ContactLaw::kLinear}) {
-    simd::set_active_target(simd::Target::scalar);
+    simd::set_active_target(simd::supported_targets().front());  // scalar where the build holds it
     const std::vector<std::uint64_t> scalar = pile_bits(law);
     for (simd::Target t : simd::supported_targets()) {
       simd::set_active_target(t);

@@ -110,7 +110,7 @@ TEST_P(EveryKindAndScale, EverySimdTargetGivesTheSameBits) {
   const auto pairs = bench::make_triangle_pairs(kind, 1000, scale, 5);
   const simd::Target before = simd::active_target();
   for (Method m : {Method::kExact, Method::kPenalty, Method::kHybridPair, Method::kHybridBatch}) {
-    simd::set_active_target(simd::Target::scalar);
+    simd::set_active_target(simd::supported_targets().front());  // scalar where the build holds it
     DistanceSoA want;
     pair_distances(pairs.a, pairs.b, want, {m, true, {}});
     for (simd::Target t : simd::supported_targets()) {

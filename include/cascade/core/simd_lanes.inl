@@ -2,7 +2,9 @@
 // target: `simd` of the compile-time target by core/simd.hpp, and `simd` inside each
 // dispatched target's namespace by core/simd_targets.hpp's regions. CASCADE_LANES picks the
 // instructions: 2 AVX-512 (8 lanes), 1 AVX2 + FMA (4 lanes), 0 four scalar lanes in a struct.
-// The includer has included <cmath>, <cstddef>, <cstdint> and (x86) <immintrin.h>.
+// The includer has included <cmath>, <cstddef>, <cstdint> and (x86) <immintrin.h>. The
+// operators are free functions, not hidden friends: GCC's target pragma does not reach a
+// friend defined inside its class.
 
 // ---- scalar overloads: the same vocabulary for `double` ----------------------------------
 inline double select(bool m, double a, double b) { return m ? a : b; }
@@ -29,10 +31,10 @@ inline double vcbrt(double a) { return std::cbrt(a); }
 
 struct Mask {
   __mmask8 m;
-  friend Mask operator&(Mask a, Mask b) { return {static_cast<__mmask8>(a.m & b.m)}; }
-  friend Mask operator|(Mask a, Mask b) { return {static_cast<__mmask8>(a.m | b.m)}; }
-  friend Mask operator!(Mask a) { return {static_cast<__mmask8>(~a.m)}; }
 };
+inline Mask operator&(Mask a, Mask b) { return {static_cast<__mmask8>(a.m & b.m)}; }
+inline Mask operator|(Mask a, Mask b) { return {static_cast<__mmask8>(a.m | b.m)}; }
+inline Mask operator!(Mask a) { return {static_cast<__mmask8>(~a.m)}; }
 
 struct Vec {
   static constexpr std::size_t kLanes = 8;
@@ -42,18 +44,18 @@ struct Vec {
   explicit Vec(__m512d x) : v(x) {}
   static Vec load(const double* p) { return Vec(_mm512_load_pd(p)); }
   void store(double* p) const { _mm512_store_pd(p, v); }
-  friend Vec operator+(Vec a, Vec b) { return Vec(_mm512_add_pd(a.v, b.v)); }
-  friend Vec operator-(Vec a, Vec b) { return Vec(_mm512_sub_pd(a.v, b.v)); }
-  friend Vec operator*(Vec a, Vec b) { return Vec(_mm512_mul_pd(a.v, b.v)); }
-  friend Vec operator/(Vec a, Vec b) { return Vec(_mm512_div_pd(a.v, b.v)); }
-  friend Vec operator-(Vec a) { return Vec(_mm512_sub_pd(_mm512_setzero_pd(), a.v)); }
-  friend Mask operator<(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_LT_OQ)}; }
-  friend Mask operator<=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_LE_OQ)}; }
-  friend Mask operator>(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_GT_OQ)}; }
-  friend Mask operator>=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_GE_OQ)}; }
-  friend Mask operator==(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_EQ_OQ)}; }
-  friend Mask operator!=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_NEQ_UQ)}; }
 };
+inline Vec operator+(Vec a, Vec b) { return Vec(_mm512_add_pd(a.v, b.v)); }
+inline Vec operator-(Vec a, Vec b) { return Vec(_mm512_sub_pd(a.v, b.v)); }
+inline Vec operator*(Vec a, Vec b) { return Vec(_mm512_mul_pd(a.v, b.v)); }
+inline Vec operator/(Vec a, Vec b) { return Vec(_mm512_div_pd(a.v, b.v)); }
+inline Vec operator-(Vec a) { return Vec(_mm512_sub_pd(_mm512_setzero_pd(), a.v)); }
+inline Mask operator<(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_LT_OQ)}; }
+inline Mask operator<=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_LE_OQ)}; }
+inline Mask operator>(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_GT_OQ)}; }
+inline Mask operator>=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_GE_OQ)}; }
+inline Mask operator==(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_EQ_OQ)}; }
+inline Mask operator!=(Vec a, Vec b) { return {_mm512_cmp_pd_mask(a.v, b.v, _CMP_NEQ_UQ)}; }
 inline Vec select(Mask m, Vec a, Vec b) { return Vec(_mm512_mask_blend_pd(m.m, b.v, a.v)); }
 inline Vec vmin(Vec a, Vec b) { return Vec(_mm512_min_pd(a.v, b.v)); }
 inline Vec vmax(Vec a, Vec b) { return Vec(_mm512_max_pd(a.v, b.v)); }
@@ -78,12 +80,12 @@ inline Mask sign_set(Vec a) { return {_mm512_cmplt_epi64_mask(_mm512_castpd_si51
 
 struct Mask {
   __m256d m;
-  friend Mask operator&(Mask a, Mask b) { return {_mm256_and_pd(a.m, b.m)}; }
-  friend Mask operator|(Mask a, Mask b) { return {_mm256_or_pd(a.m, b.m)}; }
-  friend Mask operator!(Mask a) {
-    return {_mm256_xor_pd(a.m, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)))};
-  }
 };
+inline Mask operator&(Mask a, Mask b) { return {_mm256_and_pd(a.m, b.m)}; }
+inline Mask operator|(Mask a, Mask b) { return {_mm256_or_pd(a.m, b.m)}; }
+inline Mask operator!(Mask a) {
+  return {_mm256_xor_pd(a.m, _mm256_castsi256_pd(_mm256_set1_epi64x(-1)))};
+}
 
 struct Vec {
   static constexpr std::size_t kLanes = 4;
@@ -93,18 +95,18 @@ struct Vec {
   explicit Vec(__m256d x) : v(x) {}
   static Vec load(const double* p) { return Vec(_mm256_load_pd(p)); }
   void store(double* p) const { _mm256_store_pd(p, v); }
-  friend Vec operator+(Vec a, Vec b) { return Vec(_mm256_add_pd(a.v, b.v)); }
-  friend Vec operator-(Vec a, Vec b) { return Vec(_mm256_sub_pd(a.v, b.v)); }
-  friend Vec operator*(Vec a, Vec b) { return Vec(_mm256_mul_pd(a.v, b.v)); }
-  friend Vec operator/(Vec a, Vec b) { return Vec(_mm256_div_pd(a.v, b.v)); }
-  friend Vec operator-(Vec a) { return Vec(_mm256_sub_pd(_mm256_setzero_pd(), a.v)); }
-  friend Mask operator<(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_LT_OQ)}; }
-  friend Mask operator<=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_LE_OQ)}; }
-  friend Mask operator>(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_GT_OQ)}; }
-  friend Mask operator>=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_GE_OQ)}; }
-  friend Mask operator==(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_EQ_OQ)}; }
-  friend Mask operator!=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_NEQ_UQ)}; }
 };
+inline Vec operator+(Vec a, Vec b) { return Vec(_mm256_add_pd(a.v, b.v)); }
+inline Vec operator-(Vec a, Vec b) { return Vec(_mm256_sub_pd(a.v, b.v)); }
+inline Vec operator*(Vec a, Vec b) { return Vec(_mm256_mul_pd(a.v, b.v)); }
+inline Vec operator/(Vec a, Vec b) { return Vec(_mm256_div_pd(a.v, b.v)); }
+inline Vec operator-(Vec a) { return Vec(_mm256_sub_pd(_mm256_setzero_pd(), a.v)); }
+inline Mask operator<(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_LT_OQ)}; }
+inline Mask operator<=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_LE_OQ)}; }
+inline Mask operator>(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_GT_OQ)}; }
+inline Mask operator>=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_GE_OQ)}; }
+inline Mask operator==(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_EQ_OQ)}; }
+inline Mask operator!=(Vec a, Vec b) { return {_mm256_cmp_pd(a.v, b.v, _CMP_NEQ_UQ)}; }
 inline Vec select(Mask m, Vec a, Vec b) { return Vec(_mm256_blendv_pd(b.v, a.v, m.m)); }
 inline Vec vmin(Vec a, Vec b) { return Vec(_mm256_min_pd(a.v, b.v)); }
 inline Vec vmax(Vec a, Vec b) { return Vec(_mm256_max_pd(a.v, b.v)); }

@@ -59,9 +59,27 @@ struct WallBatch {
   alignas(64) double dissipated[kContactBatch];
 };
 
+/// What the integrator's loop reads and writes (kick.inl): the particle arrays, the positions
+/// at the last rebuild, and the step's constants.
+struct KickArrays {
+  double *x, *y, *z, *vx, *vy, *vz, *wx, *wy, *wz, *fx, *fy, *fz, *tx, *ty, *tz;
+  const double *inv_mass, *inv_inertia;
+  const float *x0, *y0, *z0;
+  std::size_t n;  ///< owned particles: the "none" value of the first-slot reductions
+  double dt;
+  const Box* domain;
+  bool wrap[3];
+  double period[3], inv_period[3], gravity[3];
+  double max_speed;
+};
+
 }  // namespace cascade::dem_detail
 
 namespace cascade {
+
+/// The integrator's loop of one SIMD target (kick.inl, once per target).
+template <simd::Target T>
+struct KickKernels;
 
 /// The batched contact law of one SIMD target (contact_batch.inl, once per target):
 /// pairs(...) and walls(...) are contact_batch and wall_batch there; DemEngine calls the

@@ -19,6 +19,9 @@
 #include "contact_batch.hpp"
 #include "dem_system_detail.hpp"
 
+#define CASCADE_SIMD_KERNELS "kick.inl"
+#include "cascade/core/simd_foreach_target.inl"
+
 namespace cascade {
 
 using namespace dem_detail;
@@ -65,88 +68,21 @@ void DemEngine::close_step() {
 
 template <bool kSecondHalf, bool kFirstHalf, bool kWrap>
 void DemEngine::kick_range(std::size_t b, std::size_t e, double& max_move2, std::size_t& blown, std::size_t& outside) {
-  // One restrict pointer per array and no branch in the loop, so that it vectorises: it
-  // streams the whole state once per step.
-  const std::size_t n = n_own_;
-  const double dt = s_.dt, half = 0.5 * dt;
   Particles& p = p_;
-  double* __restrict x = p.x.data();
-  double* __restrict y = p.y.data();
-  double* __restrict z = p.z.data();
-  double* __restrict vx = p.vx.data();
-  double* __restrict vy = p.vy.data();
-  double* __restrict vz = p.vz.data();
-  double* __restrict wx = p.wx.data();
-  double* __restrict wy = p.wy.data();
-  double* __restrict wz = p.wz.data();
-  double* __restrict fx = p.fx.data();
-  double* __restrict fy = p.fy.data();
-  double* __restrict fz = p.fz.data();
-  double* __restrict tx = p.tx.data();
-  double* __restrict ty = p.ty.data();
-  double* __restrict tz = p.tz.data();
-  const double* __restrict inv_mass = p.inv_mass.data();
-  const double* __restrict inv_inertia = p.inv_inertia.data();
-  const float* __restrict x0 = x0_.data();
-  const float* __restrict y0 = y0_.data();
-  const float* __restrict z0 = z0_.data();
-  const Box& box = s_.domain;
-  const bool wrap[3] = {s_.periodic[0], s_.periodic[1], s_.periodic[2]};
-  double lo[3], hi[3], length[3], inv_length[3], start[3];
-  for (int a = 0; a < 3; ++a) {
-    // Periodic axes never fail the range test; their coordinates wrap instead.
-    lo[a] = wrap[a] ? -std::numeric_limits<double>::max() : box.min[a];
-    hi[a] = wrap[a] ? std::numeric_limits<double>::max() : box.max[a];
-    length[a] = period_[a], inv_length[a] = inv_period_[a], start[a] = box.min[a];
-  }
-  const double gh[3] = {s_.gravity[0] * half, s_.gravity[1] * half, s_.gravity[2] * half};
-  const double limit2 = s_.max_speed * s_.max_speed;
-  constexpr double kLargest = std::numeric_limits<double>::max();
-  // The periodic wrap of one axis, and the move since the last rebuild (minimum image).
-  auto drift = [&](int a, double& c, double c0) {
-    double d = c - c0;
-    if constexpr (kWrap) {
-      const double wrapped = c - length[a] * std::floor((c - start[a]) * inv_length[a]);
-      double dw = wrapped - c0;
-      dw -= length[a] * std::nearbyint(dw * inv_length[a]);
-      c = wrap[a] ? wrapped : c;
-      d = wrap[a] ? dw : d;
-    }
-    return d;
-  };
-  // The second half kick of the previous step (and the first slot that blew up: NaN, or
-  // faster than max_speed; it keeps that velocity, which the error reports), then the first
-  // half kick and drift of this step (the largest squared move since the last rebuild, the
-  // first slot that left the domain or is not finite): in one pass they cost one read of the
-  // state, with the same arithmetic as apart.
-#pragma omp simd reduction(max : max_move2) reduction(min : blown, outside)
-  for (std::size_t i = b; i < e; ++i) {
-    const double im = inv_mass[i] * half, ii = inv_inertia[i] * half;
-    double ux = vx[i], uy = vy[i], uz = vz[i], sx = wx[i], sy = wy[i], sz = wz[i];
-    bool stop = false;
-    if constexpr (kSecondHalf) {
-      ux += fx[i] * im + gh[0], uy += fy[i] * im + gh[1], uz += fz[i] * im + gh[2];
-      sx += tx[i] * ii, sy += ty[i] * ii, sz += tz[i] * ii;
-      const double v2 = ux * ux + uy * uy + uz * uz, w2 = sx * sx + sy * sy + sz * sz;
-      stop = !(v2 <= limit2) || !(w2 <= kLargest);
-      blown = std::min(blown, stop ? i : n);
-    }
-    if constexpr (kFirstHalf) {
-      const double kx = ux + fx[i] * im + gh[0], ky = uy + fy[i] * im + gh[1], kz = uz + fz[i] * im + gh[2];
-      const double qx = sx + tx[i] * ii, qy = sy + ty[i] * ii, qz = sz + tz[i] * ii;
-      ux = stop ? ux : kx, uy = stop ? uy : ky, uz = stop ? uz : kz;
-      sx = stop ? sx : qx, sy = stop ? sy : qy, sz = stop ? sz : qz;
-      double cx = x[i] + kx * dt, cy = y[i] + ky * dt, cz = z[i] + kz * dt;
-      const double dx = drift(0, cx, double(x0[i])), dy = drift(1, cy, double(y0[i])), dz = drift(2, cz, double(z0[i]));
-      // The range test also catches NaN.
-      const bool out = !(cx >= lo[0] && cx <= hi[0]) || !(cy >= lo[1] && cy <= hi[1]) || !(cz >= lo[2] && cz <= hi[2]);
-      outside = std::min(outside, out && !stop ? i : n);
-      max_move2 = std::max(max_move2, dx * dx + dy * dy + dz * dz);
-      x[i] = stop ? x[i] : cx, y[i] = stop ? y[i] : cy, z[i] = stop ? z[i] : cz;
-    }
-    vx[i] = ux, vy[i] = uy, vz[i] = uz, wx[i] = sx, wy[i] = sy, wz[i] = sz;
-    if constexpr (kFirstHalf) fx[i] = fy[i] = fz[i] = tx[i] = ty[i] = tz[i] = 0.0;
-  }
+  const dem_detail::KickArrays arrays{p.x.data(),  p.y.data(),  p.z.data(),  p.vx.data(), p.vy.data(),
+                                      p.vz.data(), p.wx.data(), p.wy.data(), p.wz.data(), p.fx.data(),
+                                      p.fy.data(), p.fz.data(), p.tx.data(), p.ty.data(), p.tz.data(),
+                                      p.inv_mass.data(), p.inv_inertia.data(), x0_.data(), y0_.data(), z0_.data(),
+                                      n_own_, s_.dt, &s_.domain, {s_.periodic[0], s_.periodic[1], s_.periodic[2]},
+                                      {period_[0], period_[1], period_[2]},
+                                      {inv_period_[0], inv_period_[1], inv_period_[2]},
+                                      {s_.gravity[0], s_.gravity[1], s_.gravity[2]}, s_.max_speed};
+  // The integrator's loop, vectorised for the active SIMD target (kick.inl): the same bits on
+  // every target (element-wise arithmetic, exact max/min reductions, no fused operations).
+  simd::with_active_target([&](auto target) {
+    KickKernels<decltype(target)::value>::template kick<kSecondHalf, kFirstHalf, kWrap>(arrays, b, e, max_move2, blown,
+                                                                                       outside);
+  });
 }
 
 template <bool kSecondHalf, bool kFirstHalf>

@@ -89,7 +89,9 @@ TEST(SimdTargets, NamesAndRefusals) {
   const std::vector<Target> targets = simd::supported_targets();
   for (Target t : {Target::scalar, Target::avx2, Target::avx512}) {
     const bool runs = std::find(targets.begin(), targets.end(), t) != targets.end();
-    if (!runs) EXPECT_THROW(simd::set_active_target(t), Error) << simd::target_name(t);
+    if (!runs) {
+      EXPECT_THROW(simd::set_active_target(t), Error) << simd::target_name(t);
+    }
   }
 }
 

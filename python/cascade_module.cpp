@@ -19,6 +19,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "cascade/core/simd_targets.hpp"
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/dem_system.hpp"
@@ -408,6 +409,8 @@ PYBIND11_MODULE(_cascade, m) {
   using namespace cascade::python;
   m.doc() = "Cascade's engine: runs of any scene, particle arrays as NumPy views, the grid's neighbour search.";
   m.attr("__version__") = CASCADE_VERSION;  // the project's, as `cascade --version` prints it
+  // The SIMD target, chosen at import (a CASCADE_SIMD the CPU cannot honour fails the import, named).
+  m.attr("simd_target") = simd::target_name(simd::active_target());
   // Errors meant for the user (bad input, a run that blew up): the same messages as the command line.
   static py::exception<Error> error(m, "Error", PyExc_ValueError);
   error.attr("__module__") = "cascade";

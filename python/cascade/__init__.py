@@ -12,10 +12,11 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from . import _cascade
-from ._cascade import Error, __version__, neighbors, set_threads, threads
+from ._cascade import Error, __version__, neighbors, set_threads, simd_target, threads
 from ._toml import dumps as _dumps
 
-__all__ = ["World", "Error", "__version__", "load", "loads", "resume", "to_toml", "neighbors", "set_threads", "threads"]
+__all__ = ["World", "Error", "__version__", "simd_target", "load", "loads", "resume", "to_toml", "neighbors", "set_threads",
+           "threads"]
 
 _PYTHON_SCENE = "<python scene>"
 

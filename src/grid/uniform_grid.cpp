@@ -66,6 +66,9 @@ int axis_neighbours(std::uint32_t c, std::uint32_t n, bool periodic, std::uint32
 
 void UniformGrid::build(std::span<const double> x, std::span<const double> y,
                         std::span<const double> z, const GridSpec& spec) {
+  // The SIMD target is chosen here, before any traversal's worker threads ask for it: a
+  // CASCADE_SIMD the CPU cannot honour is reported as an error here, not thrown in a thread.
+  (void)simd::active_target();
   const std::size_t n = x.size();
   if (y.size() != n || z.size() != n)
     throw Error("grid: x, y and z must hold the same number of particles");

@@ -397,7 +397,7 @@ def test_every_kind_of_scene_runs_from_python(tmp_path):
 def test_the_version_is_the_command_lines():
     lines = subprocess.run([BINARY, "--version"], check=True, capture_output=True, text=True).stdout.splitlines()
     assert lines[0].split() == ["cascade", cascade.__version__]
-    assert lines[1].split()[0] == "simd_target" and lines[1].split()[1] in ("avx512", "avx2", "scalar")
+    assert lines[1].split()[0] == "simd_target" and lines[1].split()[1] == cascade.simd_target
 
 
 def test_to_toml_writes_numbers_that_read_back_exactly():

@@ -31,10 +31,8 @@
 // The compile-time target: what -march gives every translation unit (the kernels dispatched at
 // run time have their own, core/simd_targets.hpp).
 #if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512DQ__)
-#define CASCADE_SIMD_AVX512 1
 #define CASCADE_SIMD_COMPILED_LANES 2
 #elif defined(__AVX2__) && defined(__FMA__)
-#define CASCADE_SIMD_AVX2 1
 #define CASCADE_SIMD_COMPILED_LANES 1
 #else
 #define CASCADE_SIMD_COMPILED_LANES 0

@@ -60,6 +60,8 @@ decltype(auto) with_active_target(F&& f);
 
 #include <type_traits>
 
+#include "cascade/core/simd.hpp"
+
 namespace cascade::simd {
 
 /// Whether this binary holds per-target kernels (CASCADE_SIMD_DISPATCH, GCC on x86-64); without,
@@ -80,13 +82,7 @@ decltype(auto) with_active_target(F&& f) {
     }
     return f(std::integral_constant<Target, Target::scalar>{});
   } else {
-#if defined(__AVX512F__) && defined(__AVX512VL__) && defined(__AVX512DQ__)
-    return f(std::integral_constant<Target, Target::avx512>{});
-#elif defined(__AVX2__) && defined(__FMA__)
-    return f(std::integral_constant<Target, Target::avx2>{});
-#else
-    return f(std::integral_constant<Target, Target::scalar>{});
-#endif
+    return f(std::integral_constant<Target, static_cast<Target>(CASCADE_SIMD_COMPILED_LANES)>{});  // simd.hpp's choice
   }
 }
 

@@ -17,7 +17,7 @@ cascade_unit_test(test_dem dem/test_impacts.cpp dem/test_friction.cpp dem/test_m
                   dem/test_wall_motion.cpp dem/test_particle_flow.cpp dem/test_cohesion.cpp
                   dem/test_jkr.cpp dem/test_energy_ledger.cpp dem/test_simd_targets.cpp world/test_spheres_in_fluid.cpp)
 cascade_unit_test(test_models models/test_sph.cpp models/test_spring_mass.cpp models/test_probes.cpp
-                  models/test_fire.cpp models/test_vortex.cpp)
+                  models/test_fire.cpp models/test_vortex.cpp models/test_simd_targets.cpp)
 # The ThreadSanitizer build (preset tsan) has only these suites: the ones that run threads.
 if(CASCADE_TSAN)
   return()

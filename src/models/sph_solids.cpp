@@ -14,10 +14,6 @@
 
 namespace cascade::models {
 
-using sph_detail::kLanes;
-using sph_detail::Separation;
-using sph_detail::Vec;
-
 namespace {
 
 // The lattice points (spacing dx, one at the centre) nearest a ball's centre, as many as fill
@@ -145,83 +141,6 @@ void SphSystem::list_solids() {
       if (sb_.id[j] != sb_.id[q]) add(j);
     });
   });
-}
-
-void SphSystem::solid_pressures(const double* p, const Vec3& gv) {
-  const Separation sep{neighbors_.period(), neighbors_.period()[0] > 0 || neighbors_.period()[1] > 0 ||
-                                                neighbors_.period()[2] > 0};
-  const sph_detail::FluidAt fluid{p_.x.data(), p_.y.data(), p_.z.data(), rho_.data(), p, kernel_.h, s_.rest_density,
-                                  eos_b_, false, sep};
-  sph_detail::BoundaryPressures solids{sb_.x.data(), sb_.y.data(), sb_.z.data(), sb_.ax.data(), sb_.ay.data(),
-                                       sb_.az.data(), sf_begin_.data(), sf_index_.data(), sb_pressure_.data(),
-                                       sb_rho_.data(), sb_p_over_rho2_.data(), sb_.size()};
-  sph_detail::extrapolate_pressures(fluid, solids, gv);
-}
-
-void SphSystem::sum_solid_forces() {
-  // What each sample does to its fluid partners (evaluate's pair term, pressure and viscosity),
-  // reversed: F_q = -m a_iq m summed over i, here from q's side (d = x_i - x_q). Then per solid
-  // in sample order: the same bits on any thread count.
-  const double h = kernel_.h, h2 = h * h, inv_h = 1.0 / h, m = mass_;
-  const double alpha_c = s_.viscosity * c_, hs = 0.5 * h, eta2 = 0.01 * hs * hs;
-  const double scale = m * m * -20.0 * kernel_.sigma / h2;
-  const Separation sep{neighbors_.period(), neighbors_.period()[0] > 0 || neighbors_.period()[1] > 0 ||
-                                                neighbors_.period()[2] > 0};
-  const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
-  const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
-  const double* rho = rho_.data(), *p_rho2 = p_over_rho2_.data();
-  parallel_for(sb_.size(), [&](std::size_t first, std::size_t end, int) {
-    for (std::size_t q = first; q < end; ++q) {
-      const Vec xq(sb_.x[q]), yq(sb_.y[q]), zq(sb_.z[q]), vxq(sb_.vx[q]), vyq(sb_.vy[q]), vzq(sb_.vz[q]);
-      const Vec pq(sb_p_over_rho2_[q]), rhoq(sb_rho_[q]);
-      Vec sx(0.0), sy(0.0), sz(0.0);
-      const std::uint32_t* j = sf_index_.data() + sf_begin_[q];
-      const std::uint32_t count = sf_begin_[q + 1] - sf_begin_[q];
-      for (std::uint32_t k = 0; k < count; k += kLanes) {
-        auto mask = simd::first_lanes<Vec>(count - k);
-        const Vec dx = sep(x, j + k, mask, xq, 0), dy = sep(y, j + k, mask, yq, 1), dz = sep(z, j + k, mask, zq, 2);
-        const Vec r2 = dx * dx + dy * dy + dz * dz;
-        mask = mask & (r2 < Vec(h2));
-        const Vec vr = (simd::gather(vx, j + k, mask) - vxq) * dx + (simd::gather(vy, j + k, mask) - vyq) * dy +
-                       (simd::gather(vz, j + k, mask) - vzq) * dz;
-        const Vec pj = simd::gather(p_rho2, j + k, mask), rhoj = simd::gather(rho, j + k, mask);
-        const Vec t = Vec(1.0) - simd::vsqrt(r2) * Vec(inv_h);
-        const Vec visc = Vec(alpha_c * hs) * simd::vmax(-vr, Vec(0.0)) / ((r2 + Vec(eta2)) * Vec(0.5) * (rhoq + rhoj));
-        const Vec f = simd::select(mask, (pq + pj + visc) * (t * t * t), Vec(0.0));
-        sx = sx + f * dx, sy = sy + f * dy, sz = sz + f * dz;
-      }
-      // Where no fluid fits between this solid and a wall or another solid, they push on each
-      // other with their pressures (the pressure term alone: friction is the contact law's).
-      const auto boundary = [&](const double* bx, const double* by, const double* bz, const double* b_p_rho2,
-                                const std::uint32_t* jb, std::uint32_t nb) {
-        for (std::uint32_t k = 0; k < nb; k += kLanes) {
-          auto mask = simd::first_lanes<Vec>(nb - k);
-          const Vec dx = sep(bx, jb + k, mask, xq, 0), dy = sep(by, jb + k, mask, yq, 1), dz = sep(bz, jb + k, mask, zq, 2);
-          const Vec r2 = dx * dx + dy * dy + dz * dz;
-          mask = mask & (r2 < Vec(h2));
-          const Vec t = Vec(1.0) - simd::vsqrt(r2) * Vec(inv_h);
-          const Vec f = simd::select(mask, (pq + simd::gather(b_p_rho2, jb + k, mask)) * (t * t * t), Vec(0.0));
-          sx = sx + f * dx, sy = sy + f * dy, sz = sz + f * dz;
-        }
-      };
-      boundary(b_.x.data(), b_.y.data(), b_.z.data(), b_p_over_rho2_.data(), sw_index_.data() + sw_begin_[q],
-               sw_begin_[q + 1] - sw_begin_[q]);
-      boundary(sb_.x.data(), sb_.y.data(), sb_.z.data(), sb_p_over_rho2_.data(), ss_index_.data() + ss_begin_[q],
-               ss_begin_[q + 1] - ss_begin_[q]);
-      sb_fx_[q] = scale * simd::reduce_add(sx);
-      sb_fy_[q] = scale * simd::reduce_add(sy);
-      sb_fz_[q] = scale * simd::reduce_add(sz);
-    }
-  }, 256);
-  for (std::size_t k = 0; k < solids_.size(); ++k) {
-    Vec3 f{0, 0, 0}, t{0, 0, 0};
-    for (std::uint32_t q = solid_begin_[k]; q < solid_begin_[k + 1]; ++q) {
-      const Vec3 fq{sb_fx_[q], sb_fy_[q], sb_fz_[q]};
-      const Vec3 tq = cross(Vec3{sb_offset_[0][q], sb_offset_[1][q], sb_offset_[2][q]}, fq);
-      for (int a = 0; a < 3; ++a) f[a] += fq[a], t[a] += tq[a];
-    }
-    solid_force_[k] = f, solid_torque_[k] = t;
-  }
 }
 
 }  // namespace cascade::models

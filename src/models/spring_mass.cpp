@@ -7,8 +7,11 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
-#include "cascade/core/simd.hpp"
+#include "cascade/core/simd_targets.hpp"
 #include "cascade/grid/cell_size.hpp"
+
+#define CASCADE_SIMD_KERNELS "spring_mass_kernels.inl"
+#include "cascade/core/simd_foreach_target.inl"
 
 namespace cascade::models {
 
@@ -91,18 +94,14 @@ void SpringMassSystem::evaluate() {
   const std::size_t n = p_.size();
   const std::uint32_t* id = p_.id.data();
   const std::uint32_t* slot = slot_of_id_.data();
-  const double inv_m = 1.0 / mass_, k = s_.spring, c = s_.damping, kt = s_.shear, ka = s_.attraction;
-  const double kb = s_.bond_stiffness, cb = s_.bond_damping, r = s_.radius, reach = 2.0 * r;
+  const double inv_m = 1.0 / mass_, k = s_.spring, c = s_.damping, kt = s_.shear;
+  const double kb = s_.bond_stiffness, cb = s_.bond_damping, r = s_.radius;
   const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
   const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
   double* ax = p_.ax.data(), *ay = p_.ay.data(), *az = p_.az.data();
   const Vec3 g = s_.gravity;
-  const double* period = neighbors_.period();
-  const bool periodic = period[0] > 0 || period[1] > 0 || period[2] > 0;
-  using simd::Vec;
-  constexpr std::size_t L = Vec::kLanes;
-  // Owner computes, in slot order: gravity, walls, soft-body bonds, then the contacts of the
-  // list (collideSpheres) vectorised over the partners — every pair from both sides, so the
+  // Owner computes, in slot order: gravity, walls, soft-body bonds, then (contacts<T>) the
+  // contacts of the list (collideSpheres) vectorised over the partners — every pair from both sides, so the
   // sums do not depend on the thread count.
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t i = b; i < e; ++i) {
@@ -129,63 +128,14 @@ void SpringMassSystem::evaluate() {
       ax[i] = g[0] + f[0] * inv_m, ay[i] = g[1] + f[1] * inv_m, az[i] = g[2] + f[2] * inv_m;
     }
   }, 1024);
-  // Contacts (collideSpheres), L particles at a time, one in each lane, walking their lists
-  // side by side (lane_list): independent chains keep the core busy where one particle's
-  // handful of partners would leave it waiting on gathers and divisions. A particle's padding
-  // entries name itself (r² = 0: masked out). Every pair is seen from both sides, so each
-  // particle's sum stays with its worker and does not depend on the thread count.
-  const std::size_t groups = (n + L - 1) / L;
-  const std::uint32_t* lanes = lane_index_.data();
-  const std::uint32_t* gbegin = group_begin_.data();
-  const auto all = simd::first_lanes<Vec>(L);
-  parallel_for(groups, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t grp = b; grp < e; ++grp) {
-      const std::uint32_t* self = lane_self_.data() + grp * L;
-      const Vec xi = simd::gather(x, self, all), yi = simd::gather(y, self, all), zi = simd::gather(z, self, all);
-      const Vec vxi = simd::gather(vx, self, all), vyi = simd::gather(vy, self, all), vzi = simd::gather(vz, self, all);
-      Vec sx(0.0), sy(0.0), sz(0.0);
-      for (std::uint32_t q = gbegin[grp]; q < gbegin[grp + 1]; ++q) {
-        const std::uint32_t* j = lanes + std::size_t(q) * L;
-        Vec dx = simd::gather(x, j, all) - xi, dy = simd::gather(y, j, all) - yi, dz = simd::gather(z, j, all) - zi;
-        if (periodic) {
-          dx = dx - Vec(period[0]) * simd::vround(dx * Vec(period[0] > 0 ? 1.0 / period[0] : 0.0));
-          dy = dy - Vec(period[1]) * simd::vround(dy * Vec(period[1] > 0 ? 1.0 / period[1] : 0.0));
-          dz = dz - Vec(period[2]) * simd::vround(dz * Vec(period[2] > 0 ? 1.0 / period[2] : 0.0));
-        }
-        const Vec r2 = dx * dx + dy * dy + dz * dz;
-        // Touching, and not coincident (no direction to push along; also the padding).
-        const auto m = (r2 < Vec(reach * reach)) & (r2 > Vec(0.0));
-        if (!simd::any(m)) continue;
-        const Vec dist = simd::vsqrt(simd::select(m, r2, Vec(1.0)));
-        const Vec inv = Vec(1.0) / dist;
-        const Vec ux = dx * inv, uy = dy * inv, uz = dz * inv;
-        const Vec dvx = simd::gather(vx, j, all) - vxi;
-        const Vec dvy = simd::gather(vy, j, all) - vyi;
-        const Vec dvz = simd::gather(vz, j, all) - vzi;
-        const Vec vn = dvx * ux + dvy * uy + dvz * uz;
-        const Vec spring = Vec(-k) * (Vec(reach) - dist);
-        const Vec fx = spring * ux + Vec(c) * dvx + Vec(kt) * (dvx - vn * ux) + Vec(ka) * dx;
-        const Vec fy = spring * uy + Vec(c) * dvy + Vec(kt) * (dvy - vn * uy) + Vec(ka) * dy;
-        const Vec fz = spring * uz + Vec(c) * dvz + Vec(kt) * (dvz - vn * uz) + Vec(ka) * dz;
-        sx = sx + simd::select(m, fx, Vec(0.0));
-        sy = sy + simd::select(m, fy, Vec(0.0));
-        sz = sz + simd::select(m, fz, Vec(0.0));
-      }
-      alignas(64) double fx[L], fy[L], fz[L];
-      sx.store(fx), sy.store(fy), sz.store(fz);
-      for (std::size_t l = 0; l < L && grp * L + l < n; ++l) {
-        const std::size_t i = grp * L + l;
-        ax[i] += fx[l] * inv_m, ay[i] += fy[l] * inv_m, az[i] += fz[l] * inv_m;
-      }
-    }
-  }, 64);
+  simd::with_active_target([&](auto target) { contacts<decltype(target)::value>(); });
   if (!solids_.empty()) collide_solids();
 }
 
 void SpringMassSystem::build_lane_list() {
-  // Groups of L consecutive slots; the group's lists side by side, as long as the longest,
-  // the shorter ones padded with the particle itself.
-  constexpr std::size_t L = simd::Vec::kLanes;
+  // Groups of kGroup consecutive slots; the group's lists side by side, as long as the
+  // longest, the shorter ones padded with the particle itself.
+  constexpr std::size_t L = kGroup;
   const std::size_t n = p_.size(), groups = (n + L - 1) / L;
   const VerletList& list = neighbors_.list();
   group_begin_.resize(groups + 1);

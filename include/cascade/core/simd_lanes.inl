@@ -192,7 +192,52 @@ inline Vec vcbrt(Vec a) {
   return Vec::load(x);
 }
 
-/// The mask type of a lane type: `bool` for `double`, `Mask` for `Vec`.
+// ---- eight lanes on every target ----------------------------------------------------------
+// Vec8 is Vec itself with AVX-512 and two Vecs (lanes 0-3, 4-7) otherwise. A sum over a
+// neighbour list taken eight partners at a time and closed by reduce_add's fixed tree has the
+// same bits on every target (the SPH sums; the spring-mass lane groups are eight wide too).
+#if CASCADE_LANES == 2
+using Vec8 = Vec;
+using Mask8 = Mask;
+#else
+struct Mask8 {
+  Mask lo, hi;
+};
+inline Mask8 operator&(Mask8 a, Mask8 b) { return {a.lo & b.lo, a.hi & b.hi}; }
+inline Mask8 operator|(Mask8 a, Mask8 b) { return {a.lo | b.lo, a.hi | b.hi}; }
+inline Mask8 operator!(Mask8 a) { return {!a.lo, !a.hi}; }
+struct Vec8 {
+  static constexpr std::size_t kLanes = 8;
+  Vec lo, hi;
+  Vec8() = default;
+  Vec8(double s) : lo(s), hi(s) {}  // NOLINT: broadcasts, as a scalar would convert
+  Vec8(Vec a, Vec b) : lo(a), hi(b) {}
+  static Vec8 load(const double* p) { return {Vec::load(p), Vec::load(p + 4)}; }
+  void store(double* p) const { lo.store(p), hi.store(p + 4); }
+};
+inline Vec8 operator+(Vec8 a, Vec8 b) { return {a.lo + b.lo, a.hi + b.hi}; }
+inline Vec8 operator-(Vec8 a, Vec8 b) { return {a.lo - b.lo, a.hi - b.hi}; }
+inline Vec8 operator*(Vec8 a, Vec8 b) { return {a.lo * b.lo, a.hi * b.hi}; }
+inline Vec8 operator/(Vec8 a, Vec8 b) { return {a.lo / b.lo, a.hi / b.hi}; }
+inline Vec8 operator-(Vec8 a) { return {-a.lo, -a.hi}; }
+inline Mask8 operator<(Vec8 a, Vec8 b) { return {a.lo < b.lo, a.hi < b.hi}; }
+inline Mask8 operator<=(Vec8 a, Vec8 b) { return {a.lo <= b.lo, a.hi <= b.hi}; }
+inline Mask8 operator>(Vec8 a, Vec8 b) { return {a.lo > b.lo, a.hi > b.hi}; }
+inline Mask8 operator>=(Vec8 a, Vec8 b) { return {a.lo >= b.lo, a.hi >= b.hi}; }
+inline Vec8 select(Mask8 m, Vec8 a, Vec8 b) { return {select(m.lo, a.lo, b.lo), select(m.hi, a.hi, b.hi)}; }
+inline Vec8 vmin(Vec8 a, Vec8 b) { return {vmin(a.lo, b.lo), vmin(a.hi, b.hi)}; }
+inline Vec8 vmax(Vec8 a, Vec8 b) { return {vmax(a.lo, b.lo), vmax(a.hi, b.hi)}; }
+inline Vec8 vsqrt(Vec8 a) { return {vsqrt(a.lo), vsqrt(a.hi)}; }
+inline Vec8 vround(Vec8 a) { return {vround(a.lo), vround(a.hi)}; }
+inline bool any(Mask8 m) { return any(m.lo | m.hi); }
+inline Vec8 gather(const double* base, const std::uint32_t* idx, Mask8 m) {
+  return {gather(base, idx, m.lo), gather(base, idx + 4, m.hi)};
+}
+/// AVX-512's tree: ((x0 + x1) + (x2 + x3)) + ((x4 + x5) + (x6 + x7)).
+inline double reduce_add(Vec8 a) { return reduce_add(a.lo) + reduce_add(a.hi); }
+#endif
+
+/// The mask type of a lane type: `bool` for `double`, `Mask` for `Vec`, `Mask8` for `Vec8`.
 template <class V>
 using mask_t = decltype(V{} < V{});
 
@@ -211,4 +256,10 @@ inline Mask first_lanes<Vec>(std::size_t n) {
   return {{n > 0, n > 1, n > 2, n > 3}};
 #endif
 }
+#if CASCADE_LANES != 2
+template <>
+inline Mask8 first_lanes<Vec8>(std::size_t n) {
+  return {first_lanes<Vec>(n), first_lanes<Vec>(n > 4 ? n - 4 : 0)};
+}
+#endif
 

@@ -9,6 +9,7 @@
 #include <span>
 #include <vector>
 
+#include "cascade/core/simd_targets.hpp"
 #include "cascade/models/particle_set.hpp"
 #include "cascade/models/sorted_neighbors.hpp"
 
@@ -127,19 +128,27 @@ class SphSystem {
 
  private:
   void sample_walls();
-  void evaluate();  // sort and lists when needed; densities, pressures (fluid and boundary), accelerations
+  void evaluate();  // sort and lists when needed, then forces() for the active SIMD target
+  // The loops over partners, once per SIMD target (src/models/sph_kernels.inl): densities,
+  // pressures (fluid and boundary), accelerations.
+  template <simd::Target T>
+  void forces();
   // Fluid-to-boundary partners and the transpose, at every list build, from the positions
   // (x, y, z by slot) the fluid list was built on.
   void list_boundary(const double* x, const double* y, const double* z);
   // The boundary particles' pressures from the fluid pressures p (b_pressure_, b_rho_, b_p_over_rho2_).
+  template <simd::Target T>
   void boundary_pressures(const double* p, const Vec3& gravity);
+  template <simd::Target T>
   void solve_incompressible();  // IISPH: pressures and accelerations from the densities
   // Solids: their samples placed at the poses of set_solids, partners found in the fluid's
   // grid of the last build (every step: they move), their pressures, and their forces.
   void sample_solids();
   void place_solids();
   void list_solids();
+  template <simd::Target T>
   void solid_pressures(const double* p, const Vec3& gravity);
+  template <simd::Target T>
   void sum_solid_forces();
 
   SphSettings s_;

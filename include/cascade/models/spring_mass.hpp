@@ -10,6 +10,7 @@
 #include <span>
 #include <vector>
 
+#include "cascade/core/simd_targets.hpp"
 #include "cascade/models/particle_set.hpp"
 #include "cascade/models/sorted_neighbors.hpp"
 
@@ -86,9 +87,13 @@ class SpringMassSystem {
 
  private:
   void evaluate();  // when needed the sort into the grid and the list; then all accelerations
+  // The particles' contacts with each other, kGroup at a time, once per SIMD target
+  // (src/models/spring_mass_kernels.inl).
+  template <simd::Target T>
+  void contacts();
   void collide_solids();  // the solids' contacts, after the particles' own (spring_mass_solids.cpp)
   void update_slots();  // slot_of_id_ after a sort
-  void build_lane_list();  // the Verlet list regrouped, L particles side by side, after a build
+  void build_lane_list();  // the Verlet list regrouped, kGroup particles side by side, after a build
   // d = x_j - x_i with the minimum image on periodic axes.
   void separation(std::size_t i, std::size_t j, double* d) const;
 
@@ -98,8 +103,10 @@ class SpringMassSystem {
   std::uint64_t step_ = 0;
   double time_ = 0;
   SortedNeighbors neighbors_;
-  // Groups of simd::Vec::kLanes slots: group g's entries are [group_begin_[g], group_begin_[g+1])
-  // rows of kLanes partners, one per lane; lane_self_ the slot of each lane.
+  // Groups of kGroup slots: group g's entries are [group_begin_[g], group_begin_[g+1]) rows of
+  // kGroup partners, one per lane; lane_self_ the slot of each lane. Eight on every SIMD target
+  // (simd::Vec8), so that the layout does not depend on which one runs.
+  static constexpr std::size_t kGroup = 8;
   AlignedVector<std::uint32_t> group_begin_, lane_index_, lane_self_;
   // Bonds by particle id, both directions (CSR): partner id and rest length.
   std::vector<std::uint32_t> bond_begin_, bond_partner_;

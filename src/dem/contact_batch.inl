@@ -13,9 +13,24 @@ namespace simd {
 
 namespace contact_batches {
 
+// The batch's lane type: simd::Vec, and on the scalar target one lane in `double` (the contact
+// law's own scalar twin, the same bits; four scalar lanes in a struct compiled to four times the
+// code and took a third of this file's compile time).
+#if CASCADE_LANES == 0
+using BatchVec = double;
+inline constexpr int kBatchLanes = 1;
+inline double load(const double* p) { return *p; }
+inline void store(double v, double* p) { *p = v; }
+#else
+using BatchVec = simd::Vec;
+inline constexpr int kBatchLanes = static_cast<int>(simd::Vec::kLanes);
+inline simd::Vec load(const double* p) { return simd::Vec::load(p); }
+inline void store(simd::Vec v, double* p) { v.store(p); }
+#endif
+
 // The coefficients of kLanes lanes, gathered from the table by row offsets (in doubles).
-template <bool kExtras, class Mask>
-[[gnu::always_inline]] inline contact::Coefficients<simd::Vec> gather_coefficients(const PairCoefficients* table,
+template <bool kExtras, class V, class Mask>
+[[gnu::always_inline]] inline contact::Coefficients<V> gather_coefficients(const PairCoefficients* table,
                                                                                   const std::uint32_t* row, Mask m) {
   const double* t = reinterpret_cast<const double*>(table);
   auto field = [&](const double PairCoefficients::*member) {
@@ -26,22 +41,22 @@ template <bool kExtras, class Mask>
   // fewer otherwise.
   return {field(&PairCoefficients::e_star), field(&PairCoefficients::g_star), field(&PairCoefficients::damping),
           field(&PairCoefficients::tangential_damping_ratio), field(&PairCoefficients::friction),
-          kExtras ? field(&PairCoefficients::rolling_friction) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::cohesion) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::bridge_tension) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::bridge_volume) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::rupture) : simd::Vec(0.0),
-          kExtras ? field(&PairCoefficients::adhesion) : simd::Vec(0.0)};
+          kExtras ? field(&PairCoefficients::rolling_friction) : V(0.0),
+          kExtras ? field(&PairCoefficients::cohesion) : V(0.0),
+          kExtras ? field(&PairCoefficients::bridge_tension) : V(0.0),
+          kExtras ? field(&PairCoefficients::bridge_volume) : V(0.0),
+          kExtras ? field(&PairCoefficients::rupture) : V(0.0),
+          kExtras ? field(&PairCoefficients::adhesion) : V(0.0)};
 }
 
-/// The contact law for lanes [0, b.count) of `b`, kLanes at a time in simd::Vec (contact_model's
-/// evaluate; the scalar callers instantiate the same source with double). kExtras: some pair
+/// The contact law for lanes [0, b.count) of `b`, kLanes at a time in BatchVec (contact_model's
+/// evaluate). kExtras: some pair
 /// has rolling friction or cohesion (without, the terms are left out). kLedger: each contact's
 /// dissipated energy into b.dissipated.
 template <ContactLaw kLaw, bool kExtras, bool kLedger>
 void contact_batch(dem_detail::ContactBatch& b, const dem_detail::ContactSources& src, const LinearStiffness& linear, double dt) {
-  using simd::Vec;
-  constexpr int kLanes = static_cast<int>(Vec::kLanes);
+  using Vec = BatchVec;
+  constexpr int kLanes = kBatchLanes;
   static_assert(dem_detail::kContactBatch % kLanes == 0);
   const int count = b.count;
   alignas(64) std::uint32_t row[dem_detail::kContactBatch], spring[dem_detail::kContactBatch];
@@ -60,21 +75,21 @@ void contact_batch(dem_detail::ContactBatch& b, const dem_detail::ContactSources
       return contact::Lanes3<Vec>{at(x, index), at(y, index), at(z, index)};
     };
     contact::ContactPoint<Vec> p = contact::sphere_pair<Vec>(
-        {Vec::load(b.d[0] + l0), Vec::load(b.d[1] + l0), Vec::load(b.d[2] + l0)}, Vec::load(b.d2 + l0),
+        {load(b.d[0] + l0), load(b.d[1] + l0), load(b.d[2] + l0)}, load(b.d2 + l0),
         at3(src.vx, src.vy, src.vz, i), at3(src.wx, src.wy, src.wz, i), at(src.radius, i), at(src.inv_mass, i),
         at(src.inv_inertia, i), at3(src.vx, src.vy, src.vz, j), at3(src.wx, src.wy, src.wz, j), at(src.radius, j),
         at(src.inv_mass, j), at(src.inv_inertia, j));
-    if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = Vec::load(b.linear_kn + l0);
+    if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = load(b.linear_kn + l0);
     const std::uint32_t* k3 = spring + l0;
-    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras>(src.coefficients, row + l0, m),
+    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras, Vec>(src.coefficients, row + l0, m),
                                                        linear.tangential_ratio, dt,
                                                        at3(src.springs, src.springs + 1, src.springs + 2, k3));
-    out.spring.x.store(out_spring[0] + l0), out.spring.y.store(out_spring[1] + l0), out.spring.z.store(out_spring[2] + l0);
-    out.force.x.store(b.force[0] + l0), out.force.y.store(b.force[1] + l0), out.force.z.store(b.force[2] + l0);
-    out.torque_a.x.store(b.torque[0] + l0), out.torque_a.y.store(b.torque[1] + l0), out.torque_a.z.store(b.torque[2] + l0);
-    out.torque_b.x.store(b.torque_b[0] + l0), out.torque_b.y.store(b.torque_b[1] + l0);
-    out.torque_b.z.store(b.torque_b[2] + l0);
-    if constexpr (kLedger) out.dissipated.store(b.dissipated + l0);
+    store(out.spring.x, out_spring[0] + l0), store(out.spring.y, out_spring[1] + l0), store(out.spring.z, out_spring[2] + l0);
+    store(out.force.x, b.force[0] + l0), store(out.force.y, b.force[1] + l0), store(out.force.z, b.force[2] + l0);
+    store(out.torque_a.x, b.torque[0] + l0), store(out.torque_a.y, b.torque[1] + l0), store(out.torque_a.z, b.torque[2] + l0);
+    store(out.torque_b.x, b.torque_b[0] + l0), store(out.torque_b.y, b.torque_b[1] + l0);
+    store(out.torque_b.z, b.torque_b[2] + l0);
+    if constexpr (kLedger) store(out.dissipated, b.dissipated + l0);
   }
   for (int l = 0; l < count; ++l)
     for (int a = 0; a < 3; ++a) src.springs[spring[l] + a] = out_spring[a][l];
@@ -85,8 +100,8 @@ void contact_batch(dem_detail::ContactBatch& b, const dem_detail::ContactSources
 template <ContactLaw kLaw, bool kExtras, bool kLedger>
 void wall_batch(dem_detail::WallBatch& b, const dem_detail::ContactSources& src, double* wall_springs, const LinearStiffness& linear,
                 double dt) {
-  using simd::Vec;
-  constexpr int kLanes = static_cast<int>(Vec::kLanes);
+  using Vec = BatchVec;
+  constexpr int kLanes = kBatchLanes;
   static_assert(dem_detail::kContactBatch % kLanes == 0);
   const int count = b.count;
   alignas(64) std::uint32_t row[dem_detail::kContactBatch], spring[dem_detail::kContactBatch];
@@ -101,18 +116,18 @@ void wall_batch(dem_detail::WallBatch& b, const dem_detail::ContactSources& src,
       return contact::Lanes3<Vec>{at(x, index), at(y, index), at(z, index)};
     };
     contact::ContactPoint<Vec> p = contact::sphere_on_fixed<Vec>(
-        Vec::load(b.overlap + l0), {Vec::load(b.normal[0] + l0), Vec::load(b.normal[1] + l0), Vec::load(b.normal[2] + l0)},
+        load(b.overlap + l0), {load(b.normal[0] + l0), load(b.normal[1] + l0), load(b.normal[2] + l0)},
         at3(src.vx, src.vy, src.vz, i), at3(src.wx, src.wy, src.wz, i), at(src.radius, i), at(src.inv_mass, i),
         at(src.inv_inertia, i));
-    if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = Vec::load(b.linear_kn + l0);
+    if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = load(b.linear_kn + l0);
     const std::uint32_t* k3 = spring + l0;
-    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras>(src.coefficients, row + l0, m),
+    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras, Vec>(src.coefficients, row + l0, m),
                                                        linear.tangential_ratio, dt,
                                                        at3(wall_springs, wall_springs + 1, wall_springs + 2, k3));
-    out.spring.x.store(out_spring[0] + l0), out.spring.y.store(out_spring[1] + l0), out.spring.z.store(out_spring[2] + l0);
-    out.force.x.store(b.force[0] + l0), out.force.y.store(b.force[1] + l0), out.force.z.store(b.force[2] + l0);
-    out.torque_a.x.store(b.torque[0] + l0), out.torque_a.y.store(b.torque[1] + l0), out.torque_a.z.store(b.torque[2] + l0);
-    if constexpr (kLedger) out.dissipated.store(b.dissipated + l0);
+    store(out.spring.x, out_spring[0] + l0), store(out.spring.y, out_spring[1] + l0), store(out.spring.z, out_spring[2] + l0);
+    store(out.force.x, b.force[0] + l0), store(out.force.y, b.force[1] + l0), store(out.force.z, b.force[2] + l0);
+    store(out.torque_a.x, b.torque[0] + l0), store(out.torque_a.y, b.torque[1] + l0), store(out.torque_a.z, b.torque[2] + l0);
+    if constexpr (kLedger) store(out.dissipated, b.dissipated + l0);
   }
   for (int l = 0; l < count; ++l)
     for (int a = 0; a < 3; ++a) wall_springs[spring[l] + a] = out_spring[a][l];

@@ -35,14 +35,24 @@ target_link_libraries(test_render PRIVATE ZLIB::ZLIB)
 # Separate binary: it replaces global operator new to count allocations.
 cascade_unit_test(test_allocation test_allocation.cpp)
 
-# The command line, end to end, against the built binary.
+# The command line, end to end, against the built binary; in a cross build (scripts/test-aarch64)
+# through a wrapper that runs it under the emulator, as ctest runs the test programs.
+if(CMAKE_CROSSCOMPILING_EMULATOR)
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " cascade_emulator)
+  set(cascade_cli_command "${PROJECT_BINARY_DIR}/cascade-emulated")
+  file(GENERATE OUTPUT "${cascade_cli_command}"
+       CONTENT "#!/bin/sh\nexec ${cascade_emulator} \"$<TARGET_FILE:cascade_cli>\" \"$@\"\n"
+       FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+else()
+  set(cascade_cli_command "$<TARGET_FILE:cascade_cli>")
+endif()
 cascade_unit_test(test_cli app/test_cli.cpp)
-target_compile_definitions(test_cli PRIVATE CASCADE_BINARY="$<TARGET_FILE:cascade_cli>"
+target_compile_definitions(test_cli PRIVATE CASCADE_BINARY="${cascade_cli_command}"
                            CASCADE_HAVE_NANOFLANN=$<BOOL:${nanoflann_FOUND}>)
 add_dependencies(test_cli cascade_cli)
 find_package(EXPAT REQUIRED)
 cascade_unit_test(test_run app/test_run.cpp)
-target_compile_definitions(test_run PRIVATE CASCADE_BINARY="$<TARGET_FILE:cascade_cli>"
+target_compile_definitions(test_run PRIVATE CASCADE_BINARY="${cascade_cli_command}"
                            CASCADE_SCENES="${PROJECT_SOURCE_DIR}/scenes")
 target_link_libraries(test_run PRIVATE EXPAT::EXPAT)
 add_dependencies(test_run cascade_cli)
@@ -51,7 +61,7 @@ add_dependencies(test_run cascade_cli)
 # by scripts/bootstrap: the system Python, whatever python3 comes first on the PATH).
 find_program(CASCADE_SYSTEM_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
 add_test(NAME vtk.readers_open_every_output
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/vtk_outputs.sh $<TARGET_FILE:cascade_cli> ${PROJECT_SOURCE_DIR}/scenes
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/io/vtk_outputs.sh ${cascade_cli_command} ${PROJECT_SOURCE_DIR}/scenes
                  ${CASCADE_SYSTEM_PYTHON})
 set_tests_properties(vtk.readers_open_every_output PROPERTIES LABELS unit TIMEOUT 600)
 
@@ -97,7 +107,7 @@ endif()
 add_executable(test_model_validation models/test_model_validation.cpp world/test_fluid_validation.cpp)
 target_link_libraries(test_model_validation PRIVATE cascade GTest::gtest_main)
 target_include_directories(test_model_validation PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(test_model_validation PRIVATE CASCADE_BINARY="$<TARGET_FILE:cascade_cli>"
+target_compile_definitions(test_model_validation PRIVATE CASCADE_BINARY="${cascade_cli_command}"
                            CASCADE_SCENES="${PROJECT_SOURCE_DIR}/scenes" CASCADE_BUILD_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 add_dependencies(test_model_validation cascade_cli)
 gtest_discover_tests(test_model_validation TEST_PREFIX validation. PROPERTIES LABELS validation DISCOVERY_TIMEOUT 60)

@@ -129,7 +129,9 @@ TEST(NeighborPairs, ARepeatedSearchAndTheUnsortedOrderGiveTheSamePairsOnAnyThrea
       std::vector<IdPair> unsorted(found.begin(), found.end());
       for (const IdPair& p : unsorted) EXPECT_LT(p.first, p.second);
       if (c == &big && t == 1) unsorted_one_thread = unsorted;
-      if (c == &big) EXPECT_EQ(unsorted, unsorted_one_thread);  // the grid's order, whatever the threads
+      if (c == &big) {
+        EXPECT_EQ(unsorted, unsorted_one_thread);  // the grid's order, whatever the threads
+      }
       std::sort(unsorted.begin(), unsorted.end());
       EXPECT_EQ(unsorted, expected);
     }

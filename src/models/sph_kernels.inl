@@ -199,7 +199,7 @@ void SphSystem::solve_incompressible<CASCADE_SIMD_TARGET>() {
   block_error_.resize((n + kErrorBlock - 1) / kErrorBlock);
   const double* rho = rho_.data();
   double* p = pressure_.data();
-  // Every pass is vectorised over each particle's partners (8 lanes with AVX-512): f(list
+  // Every pass is vectorised over each particle's partners (eight lanes on every target): f(list
   // position, lanes' mask, G (1 - q)³, d = x_j - x_i) for the lanes within the support, where
   // ∇_i W_ij = G (1 - q)³ d.
   const Separation sep{period, period[0] > 0 || period[1] > 0 || period[2] > 0};

@@ -6,6 +6,70 @@ namespace cascade {
 
 template <>
 struct KickKernels<CASCADE_SIMD_TARGET> {
+#if CASCADE_LANES == 1
+  // kick's loop without the periodic wrap, four slots at a time from b while four remain;
+  // returns where it stopped. Each expression is the scalar loop's, in its order.
+  template <bool kSecondHalf, bool kFirstHalf>
+  static std::size_t kick_avx2(const dem_detail::KickArrays& a, std::size_t b, std::size_t e, const double* gh,
+                               const double* lo, const double* hi, double limit2, double& max_move2, std::size_t& blown,
+                               std::size_t& outside) {
+    const __m256d half = _mm256_set1_pd(0.5 * a.dt), dt = _mm256_set1_pd(a.dt), lim = _mm256_set1_pd(limit2);
+    const __m256d largest = _mm256_set1_pd(std::numeric_limits<double>::max());
+    const __m256d g0 = _mm256_set1_pd(gh[0]), g1 = _mm256_set1_pd(gh[1]), g2 = _mm256_set1_pd(gh[2]);
+    __m256d moved = _mm256_set1_pd(max_move2);
+    const auto ld = [](const double* p) { return _mm256_loadu_pd(p); };
+    const auto add = [](__m256d x, __m256d y) { return _mm256_add_pd(x, y); };
+    const auto mul = [](__m256d x, __m256d y) { return _mm256_mul_pd(x, y); };
+    const auto pick = [](__m256d m, __m256d if_set, __m256d if_not) { return _mm256_blendv_pd(if_not, if_set, m); };
+    std::size_t i = b;
+    for (; i + 4 <= e; i += 4) {
+      const __m256d im = mul(ld(a.inv_mass + i), half), ii = mul(ld(a.inv_inertia + i), half);
+      __m256d ux = ld(a.vx + i), uy = ld(a.vy + i), uz = ld(a.vz + i);
+      __m256d sx = ld(a.wx + i), sy = ld(a.wy + i), sz = ld(a.wz + i);
+      const __m256d fx = ld(a.fx + i), fy = ld(a.fy + i), fz = ld(a.fz + i);
+      const __m256d tx = ld(a.tx + i), ty = ld(a.ty + i), tz = ld(a.tz + i);
+      __m256d stop = _mm256_setzero_pd();
+      if constexpr (kSecondHalf) {
+        ux = add(ux, add(mul(fx, im), g0)), uy = add(uy, add(mul(fy, im), g1)), uz = add(uz, add(mul(fz, im), g2));
+        sx = add(sx, mul(tx, ii)), sy = add(sy, mul(ty, ii)), sz = add(sz, mul(tz, ii));
+        const __m256d v2 = add(add(mul(ux, ux), mul(uy, uy)), mul(uz, uz));
+        const __m256d w2 = add(add(mul(sx, sx), mul(sy, sy)), mul(sz, sz));
+        stop = _mm256_or_pd(_mm256_cmp_pd(v2, lim, _CMP_NLE_UQ), _mm256_cmp_pd(w2, largest, _CMP_NLE_UQ));
+        const int bits = _mm256_movemask_pd(stop);
+        if (bits) blown = std::min(blown, i + static_cast<std::size_t>(__builtin_ctz(static_cast<unsigned>(bits))));
+      }
+      if constexpr (kFirstHalf) {
+        const __m256d kx = add(add(ux, mul(fx, im)), g0), ky = add(add(uy, mul(fy, im)), g1), kz = add(add(uz, mul(fz, im)), g2);
+        const __m256d qx = add(sx, mul(tx, ii)), qy = add(sy, mul(ty, ii)), qz = add(sz, mul(tz, ii));
+        ux = pick(stop, ux, kx), uy = pick(stop, uy, ky), uz = pick(stop, uz, kz);
+        sx = pick(stop, sx, qx), sy = pick(stop, sy, qy), sz = pick(stop, sz, qz);
+        const __m256d x = ld(a.x + i), y = ld(a.y + i), z = ld(a.z + i);
+        const __m256d cx = add(x, mul(kx, dt)), cy = add(y, mul(ky, dt)), cz = add(z, mul(kz, dt));
+        const __m256d dx = _mm256_sub_pd(cx, _mm256_cvtps_pd(_mm_loadu_ps(a.x0 + i)));
+        const __m256d dy = _mm256_sub_pd(cy, _mm256_cvtps_pd(_mm_loadu_ps(a.y0 + i)));
+        const __m256d dz = _mm256_sub_pd(cz, _mm256_cvtps_pd(_mm_loadu_ps(a.z0 + i)));
+        const auto outside_of = [](__m256d c, double l, double h) {
+          return _mm256_or_pd(_mm256_cmp_pd(c, _mm256_set1_pd(l), _CMP_NGE_UQ), _mm256_cmp_pd(c, _mm256_set1_pd(h), _CMP_NLE_UQ));
+        };
+        const __m256d out = _mm256_andnot_pd(stop, _mm256_or_pd(_mm256_or_pd(outside_of(cx, lo[0], hi[0]), outside_of(cy, lo[1], hi[1])),
+                                                                  outside_of(cz, lo[2], hi[2])));
+        const int bits = _mm256_movemask_pd(out);
+        if (bits) outside = std::min(outside, i + static_cast<std::size_t>(__builtin_ctz(static_cast<unsigned>(bits))));
+        moved = _mm256_max_pd(add(add(mul(dx, dx), mul(dy, dy)), mul(dz, dz)), moved);  // a NaN move keeps the old
+        _mm256_storeu_pd(a.x + i, pick(stop, x, cx)), _mm256_storeu_pd(a.y + i, pick(stop, y, cy));
+        _mm256_storeu_pd(a.z + i, pick(stop, z, cz));
+        const __m256d zero = _mm256_setzero_pd();
+        for (double* f : {a.fx, a.fy, a.fz, a.tx, a.ty, a.tz}) _mm256_storeu_pd(f + i, zero);
+      }
+      _mm256_storeu_pd(a.vx + i, ux), _mm256_storeu_pd(a.vy + i, uy), _mm256_storeu_pd(a.vz + i, uz);
+      _mm256_storeu_pd(a.wx + i, sx), _mm256_storeu_pd(a.wy + i, sy), _mm256_storeu_pd(a.wz + i, sz);
+    }
+    alignas(32) double m[4];
+    _mm256_store_pd(m, moved);
+    for (double v : m) max_move2 = std::max(max_move2, v);
+    return i;
+  }
+#endif
   template <bool kSecondHalf, bool kFirstHalf, bool kWrap>
   static void kick(const dem_detail::KickArrays& a, std::size_t b, std::size_t e, double& max_move2, std::size_t& blown,
                    std::size_t& outside) {
@@ -62,8 +126,15 @@ struct KickKernels<CASCADE_SIMD_TARGET> {
     // half kick and drift of this step (the largest squared move since the last rebuild, the
     // first slot that left the domain or is not finite): in one pass they cost one read of the
     // state, with the same arithmetic as apart.
+    std::size_t from = b;
+#if CASCADE_LANES == 1
+    // AVX2 in explicit lanes: GCC leaves the loop below scalar on this target (its reductions'
+    // accesses "not affine" without masked instructions; measured: 80 % of a 10^7-sphere step).
+    // The same operations in the same order, so the same bits; the tail runs the loop below.
+    if constexpr (!kWrap) from = kick_avx2<kSecondHalf, kFirstHalf>(a, b, e, gh, lo, hi, limit2, max_move2, blown, outside);
+#endif
   #pragma omp simd reduction(max : max_move2) reduction(min : blown, outside)
-    for (std::size_t i = b; i < e; ++i) {
+    for (std::size_t i = from; i < e; ++i) {
       const double im = inv_mass[i] * half, ii = inv_inertia[i] * half;
       double ux = vx[i], uy = vy[i], uz = vz[i], sx = wx[i], sy = wy[i], sz = wz[i];
       bool stop = false;

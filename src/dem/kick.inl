@@ -1,6 +1,7 @@
 // The DEM integrator's loop (the second half kick of the last step, the first half kick and
 // drift of this one) for one SIMD target: included by dem_integrate.cpp once per target, so
-// that `#pragma omp simd` vectorises it for that target's registers. No guard.
+// that `#pragma omp simd` vectorises it for that target's registers (on AVX2, where GCC leaves
+// that loop scalar, the unwrapped kick is written in explicit lanes). No guard.
 
 namespace cascade {
 

@@ -301,7 +301,8 @@ py::dict fields(PyWorld& w, double cell, double width, std::optional<std::array<
         throw py::value_error("box must be (xmin, ymin, zmin, xmax, ymax, zmax) with max > min");
   }
   const DemSystem::State state = w.spheres().state();
-  const CoarseGrainedFields f = coarse_grain(state, contact_records(w), region, CoarseGrainSettings{cell, width});
+  const CoarseGrainedFields f = coarse_grain(state, contact_records(w), region, CoarseGrainSettings{cell, width},
+                                             PeriodicAxes::of(w.sim().scene().settings));
   const auto nz = static_cast<py::ssize_t>(f.dims[2]), ny = static_cast<py::ssize_t>(f.dims[1]),
              nx = static_cast<py::ssize_t>(f.dims[0]);
   auto array = [&](const std::vector<double>& v, std::vector<py::ssize_t> shape) {

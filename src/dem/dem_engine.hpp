@@ -64,7 +64,12 @@ class DemEngine {
   void add_particles(const Particles& added);
   void remove_particles(std::span<const std::uint32_t> ids);
   using ContactRecord = DemSystem::ContactRecord;
-  [[nodiscard]] std::vector<ContactRecord> contact_records(bool walls_only = false, bool gather = true) const;
+  // Which contacts contact_records lists: every process's on the first (gathered), those in this
+  // process's owned rows (each pair once over all processes), or every contact of an owned
+  // particle (the pairs with a ghost from either side's row: those across processes twice over all).
+  enum class RecordScope { kGathered, kOwnRows, kOwnedParticles };
+  [[nodiscard]] std::vector<ContactRecord> contact_records(bool walls_only = false,
+                                                           RecordScope scope = RecordScope::kGathered) const;
   void refresh_ghosts() {
     if (halo_) halo_->refresh(p_);
   }

@@ -145,6 +145,7 @@ void DemEngine::batched_wall_contacts(std::size_t b, std::size_t e) {
   for (auto it = first; it != last; ++it) {
     const std::size_t i = *it;
     const double ri = p.radius[i];
+    if (i >= n_own_) continue;  // a ghost's walls are its owner's
     for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
       const Wall& wall = s_.walls[wall_[k]];
       const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
@@ -464,7 +465,7 @@ void DemEngine::prepare_pair_strategy() {
   resize_with_slack(entry_force_, 12 * list_.entries());
 }
 
-std::vector<DemEngine::ContactRecord> DemEngine::contact_records(bool walls_only, bool gather) const {
+std::vector<DemEngine::ContactRecord> DemEngine::contact_records(bool walls_only, RecordScope scope) const {
   std::vector<ContactRecord> out;
   const Particles& p = p_;
   const ContactArrays arrays(p);
@@ -475,10 +476,13 @@ std::vector<DemEngine::ContactRecord> DemEngine::contact_records(bool walls_only
     c.normal_force = mul(c.normal, fn);
     c.tangential_force = sub(force, c.normal_force);
   };
-  for (std::size_t i = 0; i < n_own_; ++i) {
+  // A ghost's row lists its owned partners (the pairs whose lower id another process owns).
+  const std::size_t rows = scope == RecordScope::kOwnedParticles && !walls_only ? p.size() : n_own_;
+  for (std::size_t i = 0; i < rows; ++i) {
     const double ri = p.radius[i];
     for (std::uint32_t k = list_.begin()[i]; k < (walls_only ? list_.begin()[i] : list_.begin()[i + 1]); ++k) {
       const std::uint32_t j = partner_of(nbr[k]);
+      if (i >= n_own_ && j >= n_own_) continue;
       double d[3] = {p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i]};
       min_image(d);
       const double d2 = dot(d, d), reach = ri + p.radius[j];
@@ -495,6 +499,7 @@ std::vector<DemEngine::ContactRecord> DemEngine::contact_records(bool walls_only
       split(c, f.force);
       out.push_back(c);
     }
+    if (i >= n_own_) continue;  // a ghost's walls are its owner's
     for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
       const Wall& wall = s_.walls[wall_[k]];
       const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
@@ -516,7 +521,7 @@ std::vector<DemEngine::ContactRecord> DemEngine::contact_records(bool walls_only
       out.push_back(c);
     }
   }
-  if (halo_ && gather) {
+  if (halo_ && scope == RecordScope::kGathered) {
     // Every process's records on the first (each pair is in the row of its lower id, which one
     // process owns: none twice), as 16 doubles each (ids below 2^31 are exact).
     constexpr std::size_t kDoubles = 16;

@@ -62,7 +62,10 @@ std::vector<DemSystem::ContactRecord> DemSystem::contact_records(bool walls_only
   return closed().contact_records(walls_only);
 }
 std::vector<DemSystem::ContactRecord> DemSystem::local_contact_records() const {
-  return closed().contact_records(false, false);
+  return closed().contact_records(false, DemEngine::RecordScope::kOwnRows);
+}
+std::vector<DemSystem::ContactRecord> DemSystem::owned_particle_contacts() const {
+  return closed().contact_records(false, DemEngine::RecordScope::kOwnedParticles);
 }
 void DemSystem::refresh_ghosts() { closed().refresh_ghosts(); }
 

@@ -51,7 +51,8 @@ std::vector<ContactRecord> body_contact_records(const std::vector<SphereBodyCont
   return out;
 }
 
-ContactFields contact_fields(const DemSystem::State& state, const std::vector<ContactRecord>& contacts) {
+ContactFields contact_fields(const DemSystem::State& state, const std::vector<ContactRecord>& contacts,
+                             const PeriodicAxes& periodic) {
   const Particles& p = state.particles;
   ContactFields f;
   f.stress.assign(p.size(), {});
@@ -59,16 +60,14 @@ ContactFields contact_fields(const DemSystem::State& state, const std::vector<Co
   // Each contact adds (x_c − x) ⊗ f to the particle and, for a particle partner, the same with
   // the opposite force and its own lever.
   auto tally = [&](std::size_t s, const Vec3& point, const Vec3& force) {
-    const Vec3 r = sub(point, {p.x[s], p.y[s], p.z[s]});
+    const Vec3 r = periodic.nearest(sub(point, {p.x[s], p.y[s], p.z[s]}));
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) f.stress[s][static_cast<std::size_t>(3 * a + b)] += r[a] * force[b];
     ++f.coordination[s];
   };
   for (const ContactRecord& c : contacts) {
     const Vec3 force = add(c.normal_force, c.tangential_force);
-    const std::size_t i = slot_of(p, c.id);
-    if (i == p.size()) continue;
-    tally(i, c.point, force);
+    if (const std::size_t i = slot_of(p, c.id); i < p.size()) tally(i, c.point, force);
     if (c.kind == ContactRecord::Partner::kParticle)
       if (const std::size_t j = slot_of(p, c.partner); j < p.size()) tally(j, c.point, mul(force, -1.0));
   }

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <span>
 #include <filesystem>
 #include <string_view>
 #include <vector>
@@ -23,13 +24,16 @@ using namespace io_detail;
 
 namespace {
 
-// The arrays of a particle frame, in file order (a .pvtp index declares them again).
-constexpr std::array<FrameArray, 6> kParticleFrameArrays = {{{VtkValues::u32, "id", 1},
+// The arrays of a particle frame, in file order (a .pvtp index declares them again); the last
+// two only with the stress.
+constexpr std::array<FrameArray, 8> kParticleFrameArrays = {{{VtkValues::u32, "id", 1},
                                                              {VtkValues::field, "radius", 1},
                                                              {VtkValues::field, "velocity", 3},
                                                              {VtkValues::field, "angular_velocity", 3},
                                                              {VtkValues::field, "force", 3},
-                                                             {VtkValues::i32, "material", 1}}};
+                                                             {VtkValues::i32, "material", 1},
+                                                             {VtkValues::field, "stress", 9},
+                                                             {VtkValues::u32, "coordination", 1}}};
 
 void write_particles_to(const std::string& path, const DemSystem::State& state, const ContactFields* fields,
                         VtkFormat format) {
@@ -79,20 +83,21 @@ std::string write_particles_vtp(const std::string& dir, const DemSystem::State& 
   return name;
 }
 
-void write_particles_piece(const std::string& dir, const DemSystem::State& state, int piece, VtkFormat format) {
+void write_particles_piece(const std::string& dir, const DemSystem::State& state, int piece, VtkFormat format,
+                           const ContactFields* fields) {
   std::error_code ec;
   std::filesystem::create_directories(dir + "/pieces", ec);
   if (ec) throw Error(dir + "/pieces: cannot create the folder of the frames' pieces (" + ec.message() + ")");
-  write_particles_to(dir + "/" + piece_name(state.step, piece), state, nullptr, format);
+  write_particles_to(dir + "/" + piece_name(state.step, piece), state, fields, format);
 }
 
-std::string write_particles_pvtp(const std::string& dir, std::uint64_t step, int pieces, VtkFormat format) {
+std::string write_particles_pvtp(const std::string& dir, std::uint64_t step, int pieces, VtkFormat format, bool stress) {
   char name[96];
   std::snprintf(name, sizeof name, "particles_%06" PRIu64 ".pvtp", step);
   std::vector<std::string> sources;
   for (int k = 0; k < pieces; ++k) sources.push_back(piece_name(step, k));
-  write_pvtp_index(dir + "/" + name, "PPointData", "Scalars=\"radius\" Vectors=\"velocity\"", kParticleFrameArrays, sources,
-                   format);
+  const std::span<const FrameArray> arrays(kParticleFrameArrays.data(), stress ? kParticleFrameArrays.size() : 6);
+  write_pvtp_index(dir + "/" + name, "PPointData", "Scalars=\"radius\" Vectors=\"velocity\"", arrays, sources, format);
   return name;
 }
 

@@ -319,6 +319,23 @@ class MpiHalo final : public Halo {
     h = std::move(rest);
   }
 
+  std::vector<double> share_near(std::span<const double> rows, std::size_t fields, double width) override {
+    std::vector<Box> boxes(static_cast<std::size_t>(size_));
+    for (int r = 0; r < size_; ++r) boxes[static_cast<std::size_t>(r)] = box_of(r);
+    std::vector<std::vector<double>> out(static_cast<std::size_t>(size_));
+    for (std::size_t q = 0; q + fields <= rows.size() && fields >= 3; q += fields) {
+      const double* row = rows.data() + q;
+      for (int r = 0; r < size_; ++r) {
+        if (r == rank_) continue;
+        const Box& b = boxes[static_cast<std::size_t>(r)];
+        bool near = true;
+        for (int a = 0; a < 3 && near; ++a) near = interval_gap(b.min[a], b.max[a], row[a], row[a], period_[a]) < width;
+        if (near) out[static_cast<std::size_t>(r)].insert(out[static_cast<std::size_t>(r)].end(), row, row + fields);
+      }
+    }
+    return all_to_all(out, nullptr);
+  }
+
   // Copies of the owned particles within `width` of a neighbouring box go to it; the copies
   // of the others' particles are appended after the owned ones, by sending process.
   void fetch_ghosts(Particles& p, std::size_t n_owned, double width) {

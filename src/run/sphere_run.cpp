@@ -176,45 +176,59 @@ class SphereRun final : public Simulation {
     return path;
   }
 
-  // Several processes write a frame and its contacts in pieces (one each, and a .pvtp),
-  // gathering nothing; the analysis outputs that need every particle in one place (probes,
-  // trajectory, stress, fields) gather them on the first process.
+  // Several processes write a frame, its contacts, stress and fields in pieces (one each, and an
+  // index), gathering no particle; the outputs that need every particle in one place (probes,
+  // trajectory) gather them on the first process.
   void frame(bool files) {
     DemSystem& sys = *sys_;
     const OutputSettings& out = scene_.output;
     const std::string& dir = out.dir;
     const bool in_parts = halo_ != nullptr;
     const bool root = process_rank() == 0;
-    const bool frame_in_pieces = in_parts && !out.stress;
-    const bool contacts_in_pieces = files && in_parts && out.contacts;
-    // The contacts gathered on the first process: for the stress, the fields, or one process's contacts file.
-    const bool contact_files = files && ((out.contacts && !in_parts) || out.stress || out.fields.cell > 0);
+    const PeriodicAxes periodic = PeriodicAxes::of(scene_.settings);
+    const bool pieces = files && in_parts;
+    const bool fields_wanted = out.fields.cell > 0;
+    // One process's contacts, stress and fields come from all its contacts.
+    const bool contact_files = files && !in_parts && (out.contacts || out.stress || fields_wanted);
     const bool want_records = !planes_.empty() || contact_files;
-    const bool whole = !in_parts || !scene_.probes.empty() || contact_files || (files && !out.trajectory.empty());
+    const bool whole = !in_parts || !scene_.probes.empty() || (files && !out.trajectory.empty());
     const DemSystem::State state = whole ? sys.state() : DemSystem::State{};  // collective: every process calls it
     const DemStats now = sys.stats();
     std::vector<ContactRecord> records;
-    if (want_records || contacts_in_pieces) sys.refresh_ghosts();  // the pairs across processes with their partners' velocities now
+    // The pairs across processes with their partners' velocities now.
+    if (want_records || (pieces && (out.contacts || out.stress || fields_wanted))) sys.refresh_ghosts();
     if (want_records) records = sys.contact_records(!contact_files);  // collective too; for wall loads alone, the wall contacts
-    if (files && frame_in_pieces) write_particles_piece(dir, sys.owned_particles(), process_rank(), scene_.output.format);
-    if (contacts_in_pieces) write_contacts_piece(dir, sys.step_count(), sys.particles(), sys.local_contact_records(), process_rank(),
-                                                 scene_.output.format);
-    if ((files && frame_in_pieces) || contacts_in_pieces) {
-      const char done = 1;
-      (void)halo_->gather({&done, 1});  // every piece is in place before an index names it
-      if (root && frame_in_pieces) series_->add(sys.time(), write_particles_pvtp(dir, sys.step_count(), process_count(), scene_.output.format));
-      if (root && contacts_in_pieces) contacts_->add(sys.time(), write_contacts_pvtp(dir, sys.step_count(), process_count(), scene_.output.format));
+    if (pieces) {
+      const DemSystem::State mine = sys.owned_particles();
+      const ContactFields stress = out.stress ? contact_fields(mine, sys.owned_particle_contacts(), periodic) : ContactFields{};
+      write_particles_piece(dir, mine, process_rank(), out.format, out.stress ? &stress : nullptr);
+      if (out.contacts) write_contacts_piece(dir, sys.step_count(), sys.particles(), sys.local_contact_records(), process_rank(), out.format);
+      CoarseGrainedFields grid;
+      if (fields_wanted) {
+        grid = coarse_grain_piece(sys, *halo_, scene_.settings.domain, out.fields);  // collective
+        write_fields_piece(dir, sys.step_count(), grid, process_rank(), out.format);
+      }
+      // Every piece is in place before an index names it.
+      const GridPiece part{grid.first, grid.dims};
+      const std::vector<char> bytes = halo_->gather({reinterpret_cast<const char*>(&part), sizeof part});
+      if (root) {
+        series_->add(sys.time(), write_particles_pvtp(dir, sys.step_count(), process_count(), out.format, out.stress));
+        if (out.contacts) contacts_->add(sys.time(), write_contacts_pvtp(dir, sys.step_count(), process_count(), out.format));
+        if (fields_wanted) {
+          std::vector<GridPiece> parts(bytes.size() / sizeof part);
+          std::memcpy(parts.data(), bytes.data(), parts.size() * sizeof part);
+          fields_->add(sys.time(), write_fields_pvti(dir, sys.step_count(), grid, parts, out.format));
+        }
+      }
     }
     if (!root) return;
-    if (files && want_records) {
-      if (out.contacts && !in_parts) contacts_->add(sys.time(), write_contacts(dir, state, records, scene_.output.format));
-      if (out.fields.cell > 0)
-        fields_->add(sys.time(),
-                     write_fields_vti(dir, state.step, coarse_grain(state, records, scene_.settings.domain, out.fields), scene_.output.format));
-      const ContactFields fields = out.stress ? contact_fields(state, records) : ContactFields{};
-      if (!frame_in_pieces) series_->add(sys.time(), write_particles_vtp(dir, state, out.stress ? &fields : nullptr, scene_.output.format));
-    } else if (files && !frame_in_pieces) {
-      series_->add(sys.time(), write_particles_vtp(dir, state, nullptr, scene_.output.format));
+    if (files && !in_parts) {
+      if (out.contacts) contacts_->add(sys.time(), write_contacts(dir, state, records, out.format));
+      if (fields_wanted)
+        fields_->add(sys.time(), write_fields_vti(dir, state.step, coarse_grain(state, records, scene_.settings.domain, out.fields, periodic),
+                                                  out.format));
+      const ContactFields stress = out.stress ? contact_fields(state, records, periodic) : ContactFields{};
+      series_->add(sys.time(), write_particles_vtp(dir, state, out.stress ? &stress : nullptr, out.format));
     }
     stats_->write(now, sys.step_count(), sys.time(),
                   extra_.with(probes_(probe_input(state.particles, sys.settings().gravity)), planes_, records, flow_.flow()));

@@ -125,9 +125,9 @@ class WorldRun final : public LoopedRun<World> {
       if (out.contacts) contacts_->add(world.time(), write_contacts(dir, state, records, scene_.output.format));
       if (out.fields.cell > 0)
         fields_->add(world.time(),
-                     write_fields_vti(dir, state.step, coarse_grain(state, records, scene_.settings.domain, out.fields), scene_.output.format));
+                     write_fields_vti(dir, state.step, coarse_grain(state, records, scene_.settings.domain, out.fields, PeriodicAxes::of(scene_.settings)), scene_.output.format));
       if (out.stress) {
-        const ContactFields fields = contact_fields(state, records);
+        const ContactFields fields = contact_fields(state, records, PeriodicAxes::of(scene_.settings));
         spheres_->add(world.time(), write_particles_vtp(dir, state, &fields, scene_.output.format));
       } else {
         spheres_->add(world.time(), write_particles_vtp(dir, state, nullptr, scene_.output.format));

@@ -70,5 +70,41 @@ TEST(ContactOutput, AStackCarriesItsWeightDownAndTheStressShowsIt) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(ContactOutput, APairAcrossAPeriodicFaceTakesItsLeversAtTheNearestImage) {
+  // Two beads pressed together across the periodic face x = 0 = 10 mm, no gravity: each bead's
+  // stress is −(lever · |f|) / V along x, with the lever R − δ/2 (not the domain's length).
+  Material m;
+  m.name = "glass";
+  m.density = 2500;
+  m.youngs_modulus = 5e7;
+  m.poisson_ratio = 0.25;
+  m.restitution = 0.3;
+  m.friction = 0.5;
+  DemSettings s;
+  s.dt = 1e-6;
+  s.materials = {m};
+  s.domain = {{0, -0.01, -0.01}, {0.01, 0.01, 0.01}};
+  s.periodic = {true, false, false};
+  const double r = 0.001;
+  Particles p;
+  p.add(0, r, m, 0, {0.01 - 0.95 * r, 0, 0}, {}, {});
+  p.add(1, r, m, 0, {0.95 * r, 0, 0}, {}, {});
+  DemSystem sys(s, p);
+  sys.step();
+  const std::vector<ContactRecord> contacts = sys.contact_records();
+  ASSERT_EQ(contacts.size(), 1u);
+  const ContactRecord& c = contacts[0];
+  const double f = std::abs(c.normal_force[0]), lever = r - 0.5 * c.overlap;
+  ASSERT_GT(f, 0.0);
+  const double volume = 4.0 / 3.0 * std::numbers::pi * r * r * r, expected = -lever * f / volume;
+  const ContactFields fields = contact_fields(sys.state(), contacts, PeriodicAxes::of(s));
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_NEAR(fields.stress[k][0], expected, 1e-9 * std::abs(expected)) << "bead " << k;
+    EXPECT_EQ(fields.coordination[k], 1u);
+  }
+  const ContactFields unwrapped = contact_fields(sys.state(), contacts);
+  EXPECT_GT(std::abs(unwrapped.stress[1][0]), 3 * std::abs(expected)) << "the check would not check";
+}
+
 }  // namespace
 }  // namespace cascade

@@ -9,11 +9,13 @@ A frame of several processes (.pvtp) is read with VTK's parallel reader: its poi
 pieces' (each checked as a .vtp) in piece order. With --same A B, two frames (.vtp or .pvtp)
 must hold the same particles: by id, every position and point array equal to the last bit of
 what the files hold (a frame of N processes against one of one process); --same-contacts A B
-the same for two contacts frames, contact by contact (id, partner kind, partner).
+the same for two contacts frames, contact by contact (id, partner kind, partner); --same-fields
+A B two coarse-grained field frames (.vti or a .pvti of pieces), point by point, every array.
 
 Usage: vtk_readback.py DIR [DIR ...]   (Debian's python3-vtk9, installed by scripts/bootstrap)
        vtk_readback.py --same FRAME FRAME
        vtk_readback.py --same-contacts CONTACTS CONTACTS
+       vtk_readback.py --same-fields FIELDS FIELDS
 """
 import glob
 import os
@@ -23,7 +25,8 @@ import xml.etree.ElementTree as ET
 import zlib
 
 from vtkmodules.vtkCommonCore import vtkCommand
-from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLPolyDataReader, vtkXMLPPolyDataReader
+from vtkmodules.vtkIOXML import (vtkXMLImageDataReader, vtkXMLPImageDataReader, vtkXMLPolyDataReader,
+                                 vtkXMLPPolyDataReader)
 
 
 class Errors:
@@ -264,7 +267,7 @@ def check_vti(path):
         fail(path, f"VTK's reader reported {errors.messages or reader.GetErrorCode()}")
     data = reader.GetOutput()
     extent = [int(v) for v in piece.get("Extent").split()]
-    points = (extent[1] + 1) * (extent[3] + 1) * (extent[5] + 1)
+    points = (extent[1] - extent[0] + 1) * (extent[3] - extent[2] + 1) * (extent[5] - extent[4] + 1)
     if data.GetNumberOfPoints() != points:
         fail(path, f"VTK read {data.GetNumberOfPoints()} points, the extent declares {points}")
     for array in piece.findall("PointData/DataArray"):
@@ -277,6 +280,89 @@ def check_vti(path):
             if read.GetComponent(k // comps, k % comps) != want[k]:
                 fail(path, f"array {array.get('Name')}: value {k} differs")
     return points
+
+
+def read_image(path):
+    reader = vtkXMLPImageDataReader() if path.endswith(".pvti") else vtkXMLImageDataReader()
+    errors = Errors()
+    reader.AddObserver(vtkCommand.ErrorEvent, errors)
+    reader.AddObserver(vtkCommand.WarningEvent, errors)
+    reader.GetExecutive().AddObserver(vtkCommand.ErrorEvent, errors)
+    reader.SetFileName(path)
+    reader.Update()
+    if errors.messages or reader.GetErrorCode() != 0:
+        fail(path, f"VTK's reader reported {errors.messages or reader.GetErrorCode()}")
+    return reader.GetOutput()
+
+
+def check_pvti(path):
+    """Fields in pieces: every piece a readable .vti of the index's lattice, the pieces covering
+    the whole extent, and the whole as VTK's parallel reader assembles it holding each piece's
+    values at its points."""
+    root = ET.parse(path).getroot()
+    if root.get("type") != "PImageData":
+        fail(path, "not a VTK PImageData file")
+    image = root.find("PImageData")
+    whole = [int(v) for v in image.get("WholeExtent").split()]
+    dims = [whole[1] - whole[0] + 1, whole[3] - whole[2] + 1, whole[5] - whole[4] + 1]
+    declared = [a.get("Name") for a in image.findall("PPointData/PDataArray")]
+    data = read_image(path)
+    if list(data.GetDimensions()) != dims:
+        fail(path, f"VTK read a grid of {data.GetDimensions()} points, the index declares {dims}")
+    covered = set()
+    pieces = image.findall("Piece")
+    if not pieces:
+        fail(path, "no pieces")
+    for p in pieces:
+        source = os.path.join(os.path.dirname(path), p.get("Source"))
+        if not os.path.exists(source):
+            fail(path, f"names the piece {p.get('Source')}, which does not exist")
+        check_vti(source)
+        xml = VtkXml(source)
+        e = [int(v) for v in xml.find("ImageData/Piece").get("Extent").split()]
+        if e != [int(v) for v in p.get("Extent").split()]:
+            fail(path, f"piece {p.get('Source')} holds the extent {e}, the index names {p.get('Extent')}")
+        if xml.find("ImageData").get("Origin") != image.get("Origin") or xml.find("ImageData").get("Spacing") != image.get("Spacing"):
+            fail(path, f"piece {p.get('Source')} is on another lattice")
+        names = [a.get("Name") for a in xml.find("ImageData/Piece").findall("PointData/DataArray")]
+        if names != declared:
+            fail(path, f"piece {p.get('Source')} holds the arrays {names}, the index declares {declared}")
+        points = [(i, j, k) for k in range(e[4], e[5] + 1) for j in range(e[2], e[3] + 1) for i in range(e[0], e[1] + 1)]
+        for array in xml.find("ImageData/Piece").findall("PointData/DataArray"):
+            want = xml.values(array)
+            read = data.GetPointData().GetArray(array.get("Name"))
+            comps = read.GetNumberOfComponents()
+            for n in range(0, len(points), max(1, len(points) // 61)):
+                i, j, k = points[n]
+                at = (i - whole[0]) + dims[0] * ((j - whole[2]) + dims[1] * (k - whole[4]))
+                for c in range(comps):
+                    if read.GetComponent(at, c) != want[comps * n + c]:
+                        fail(path, f"array {array.get('Name')} at point {points[n]}: VTK assembled "
+                                   f"{read.GetComponent(at, c)}, piece {p.get('Source')} holds {want[comps * n + c]}")
+        covered.update(points)
+    if len(covered) != dims[0] * dims[1] * dims[2]:
+        fail(path, f"the pieces hold {len(covered)} of the grid's {dims[0] * dims[1] * dims[2]} points")
+    return len(covered)
+
+
+def same_fields(a, b):
+    """Two field frames: the same lattice, every array's every value equal to the last bit."""
+    da, db = read_image(a), read_image(b)
+    if da.GetDimensions() != db.GetDimensions() or da.GetOrigin() != db.GetOrigin() or da.GetSpacing() != db.GetSpacing():
+        fail(b, f"a grid of {db.GetDimensions()} points at {db.GetOrigin()}, {a} of {da.GetDimensions()} at {da.GetOrigin()}")
+    pa, pb = da.GetPointData(), db.GetPointData()
+    names = sorted(pa.GetArrayName(k) for k in range(pa.GetNumberOfArrays()))
+    if names != sorted(pb.GetArrayName(k) for k in range(pb.GetNumberOfArrays())):
+        fail(b, f"other arrays than {a}'s {names}")
+    for name in names:
+        x, y = pa.GetArray(name), pb.GetArray(name)
+        n = x.GetNumberOfTuples() * x.GetNumberOfComponents()
+        if y.GetNumberOfTuples() * y.GetNumberOfComponents() != n:
+            fail(b, f"array {name}: another size than {a}'s")
+        for k in range(n):
+            if x.GetValue(k) != y.GetValue(k):
+                fail(b, f"array {name}: value {k} is {y.GetValue(k)}, {a} holds {x.GetValue(k)}")
+    print(f"{a} and {b}: the same {da.GetNumberOfPoints()} grid points")
 
 
 def check_pvd(path):
@@ -295,6 +381,8 @@ def check_pvd(path):
             fail(path, f"names {f.get('file')}, which does not exist")
         if frame.endswith(".vti"):
             check_vti(frame)
+        elif frame.endswith(".pvti"):
+            check_pvti(frame)
         elif frame.endswith(".pvtp"):
             check_pvtp(frame)
         else:
@@ -305,10 +393,11 @@ def check_pvd(path):
 def main(dirs):
     if not dirs:
         sys.exit(__doc__)
-    if dirs[0] in ("--same", "--same-contacts"):
+    compare = {"--same": same, "--same-contacts": same_contacts, "--same-fields": same_fields}
+    if dirs[0] in compare:
         if len(dirs) != 3:
             sys.exit(__doc__)
-        (same if dirs[0] == "--same" else same_contacts)(dirs[1], dirs[2])
+        compare[dirs[0]](dirs[1], dirs[2])
         return
     for d in dirs:
         vtps = sorted(glob.glob(os.path.join(d, "*.vtp")) + glob.glob(os.path.join(d, "pieces", "*.vtp")))
@@ -317,8 +406,10 @@ def main(dirs):
             fail(d, "no .vtp or no .pvd files")
         for p in vtps:
             check_vtp(p)
-        for p in sorted(glob.glob(os.path.join(d, "*.vti"))):
+        for p in sorted(glob.glob(os.path.join(d, "*.vti")) + glob.glob(os.path.join(d, "pieces", "*.vti"))):
             check_vti(p)
+        for p in sorted(glob.glob(os.path.join(d, "*.pvti"))):
+            check_pvti(p)
         for p in sorted(glob.glob(os.path.join(d, "*.pvtp"))):
             check_pvtp(p)
         frames = sum(check_pvd(p) for p in pvds)

@@ -81,22 +81,26 @@ same "$work/staged1/particles_003000.vtp" "$work/staged4/particles_003000.pvtp" 
 cmp "$work/staged1/checkpoint_003000.bin" "$work/staged1r/checkpoint_003000.bin" || fail "events resumed on 1 process: another state"
 echo "a staged run on 2 processes, and resumed on 4 from its event's checkpoint: the one-process state"
 
-# Contacts, stress and coarse-grained fields on 2 processes: the contacts in pieces (a .pvtp, and
-# the CSV merged into one process's order), the stress and fields from the records gathered on
-# the first — the same contacts, the same files as one process writes.
+# Contacts, stress and coarse-grained fields on 2 processes, every one in pieces: the contacts
+# (a .pvtp, and the CSV merged into one process's order), the particles with their stress (each
+# process's from its particles' contacts) and the fields (a .pvti: each process's points from the
+# particles and contacts within the kernel's reach) — what one process writes, read by VTK.
 analysed=$work/analysed.toml
 sed 's/^\[output\]/[output]\ncontacts = true\nstress = true\nfields = { cell = 0.005 }/' "$pile" > "$analysed"
 "$cascade" run "$analysed" --steps 20000 --threads 1 --out "$work/an1" > /dev/null 2>&1 || fail "the analysed run on one process"
 mpi 2 "$cascade" run "$analysed" --steps 20000 --out "$work/an2" > "$work/an2.log" 2>&1 || { cat "$work/an2.log"; fail "the analysed run on 2 processes"; }
-for f in contacts_020000.csv fields_020000.vti particles_020000.vtp; do
-  cmp "$work/an1/$f" "$work/an2/$f" || fail "2 processes write another $f"
-done
+cmp "$work/an1/contacts_020000.csv" "$work/an2/contacts_020000.csv" || fail "2 processes write another contacts_020000.csv"
+same "$work/an1/particles_020000.vtp" "$work/an2/particles_020000.pvtp" "2 processes write other particles or stress"
+grep -q 'Name="stress"' "$work/an2/particles_020000.pvtp" || fail "the 2 processes' frame index declares no stress"
+"$python" "$readback" --same-fields "$work/an1/fields_020000.vti" "$work/an2/fields_020000.pvti" > /dev/null ||
+  fail "2 processes write other fields"
 "$python" "$readback" --same-contacts "$work/an1/contacts_020000.vtp" "$work/an2/contacts_020000.pvtp" > /dev/null ||
   fail "2 processes' contact pieces hold other contacts"
-"$python" "$readback" "$work/an2" > /dev/null || fail "VTK cannot read the 2 processes' contacts"
+"$python" "$readback" "$work/an2" > /dev/null || fail "VTK cannot read the 2 processes' contacts, frames or fields"
 [ ! -e "$work/an2/pieces/contacts_020000_p0.csv" ] || fail "a contacts CSV piece was left behind"
+[ ! -e "$work/an2/fields_020000.vti" ] && [ ! -e "$work/an2/particles_020000.vtp" ] || fail "2 processes gathered a frame on the first"
 [ "$(wc -l < "$work/an1/contacts_020000.csv")" -gt 300 ] || fail "too few contacts to compare"
-echo "contacts, stress and fields on 2 processes: the one-process files"
+echo "contacts, stress and fields on 2 processes, in pieces: the one-process values"
 
 # Insertion and an outlet on 2 and 4 processes: every process places the same batches (the
 # particles near the regions from all of them) and keeps its own; the outlet's counters add up

@@ -13,6 +13,8 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/dem/dem_system.hpp"
+#include "cascade/io/coarse_grain.hpp"
+#include "cascade/io/contact_output.hpp"
 #include "cascade/io/scene.hpp"
 #include "cascade/parallel/processes.hpp"
 #include "dem_bench.hpp"
@@ -101,14 +103,15 @@ Material soft_glass() {
   return m;
 }
 
-TEST(Mpi, PeriodicShearIsTheSameBitForBitAsOnOneProcess) {
-  // A fully periodic box of spheres in a sinusoidal shear wave, v_x = 0.5 sin(2 pi z / L):
-  // they collide, cross the periodic faces and the process boundaries.
+// A fully periodic box of spheres in a sinusoidal shear wave, v_x = 0.5 sin(2 pi z / L): they
+// collide, cross the periodic faces and the process boundaries. Radius `r` past half the lattice
+// spacing (1.025 mm): a jammed box, every sphere touching its neighbours and their images.
+Scene periodic_shear(double r = 1e-3) {
   Scene scene;
   DemSettings& s = scene.settings;
   s.dt = 2e-5;
   s.materials = {soft_glass()};
-  const double r = 1e-3, spacing = 2.05e-3;
+  const double spacing = 2.05e-3;
   const int k = 8;
   const double length = k * spacing;
   s.domain.min = {0, 0, 0};
@@ -123,7 +126,85 @@ TEST(Mpi, PeriodicShearIsTheSameBitForBitAsOnOneProcess) {
         scene.particles.add(id++, r, s.materials[0], 0, {(a + 0.5) * spacing + jitter, (b + 0.5) * spacing, z},
                             {0.5 * std::sin(2 * M_PI * z / length), 0.05 * std::cos(7.0 * id), 0.0}, {0, 0, 0});
       }
-  run_side_by_side(scene, 2000, {});
+  return scene;
+}
+
+TEST(Mpi, PeriodicShearIsTheSameBitForBitAsOnOneProcess) { run_side_by_side(periodic_shear(), 2000, {}); }
+
+// The particles' stress and the coarse-grained fields each process computes from its own
+// particles and contacts (and, for the fields, those of the others within the kernel's reach)
+// are the bits one process computes from the whole state: particle by particle, point by point,
+// every point of the grid in some piece.
+void expect_analysis_in_pieces_as_one_process(const Scene& scene, std::uint64_t steps, const CoarseGrainSettings& cg,
+                                              const DecompositionSettings& split = {}) {
+  DemSystem ref(scene.settings, scene.particles);
+  std::unique_ptr<Halo> halo = make_halo(scene.settings, split);
+  DemSystem sys(scene.settings, scene.particles, halo.get());
+  for (std::uint64_t s = 0; s < steps; ++s) ref.step(), sys.step();
+  sys.refresh_ghosts();
+  const PeriodicAxes periodic = PeriodicAxes::of(scene.settings);
+  const DemSystem::State whole = ref.state();
+  const std::vector<DemSystem::ContactRecord> all = ref.contact_records();
+
+  const ContactFields one = contact_fields(whole, all, periodic);
+  const DemSystem::State mine = sys.owned_particles();
+  const ContactFields part = contact_fields(mine, sys.owned_particle_contacts(), periodic);
+  double touching = 0;
+  for (std::size_t q = 0; q < mine.particles.size(); ++q) {
+    const auto at = std::lower_bound(whole.particles.id.begin(), whole.particles.id.end(), mine.particles.id[q]);
+    ASSERT_TRUE(at != whole.particles.id.end() && *at == mine.particles.id[q]);
+    const auto j = static_cast<std::size_t>(at - whole.particles.id.begin());
+    ASSERT_EQ(part.coordination[q], one.coordination[j]) << "particle " << mine.particles.id[q];
+    ASSERT_EQ(std::memcmp(part.stress[q].data(), one.stress[j].data(), sizeof(double) * 9), 0)
+        << "process " << rank() << ": particle " << mine.particles.id[q] << "'s stress differs";
+    touching += part.coordination[q] > 0;
+  }
+  double counts[1] = {touching};
+  halo->sum(counts);
+  EXPECT_GT(counts[0], 0.2 * double(whole.particles.size())) << "too few contacts for the check to check: " << counts[0];
+
+  const CoarseGrainedFields g = coarse_grain(whole, all, scene.settings.domain, cg, periodic);
+  const CoarseGrainedFields piece = coarse_grain_piece(sys, *halo, scene.settings.domain, cg);
+  ASSERT_EQ(piece.whole, g.whole);
+  std::vector<int> covered(g.density.size(), 0);
+  int stressed = 0;
+  for (std::size_t k = 0; k < piece.dims[2]; ++k)
+    for (std::size_t j = 0; j < piece.dims[1]; ++j)
+      for (std::size_t i = 0; i < piece.dims[0]; ++i) {
+        const std::size_t here = i + piece.dims[0] * (j + piece.dims[1] * k);
+        const std::size_t there = (piece.first[0] + i) + g.dims[0] * ((piece.first[1] + j) + g.dims[1] * (piece.first[2] + k));
+        covered[there] = 1;
+        const bool same = std::memcmp(&piece.density[here], &g.density[there], sizeof(double)) == 0 &&
+                          std::memcmp(&piece.velocity[3 * here], &g.velocity[3 * there], 3 * sizeof(double)) == 0 &&
+                          std::memcmp(&piece.kinetic_stress[9 * here], &g.kinetic_stress[9 * there], 9 * sizeof(double)) == 0 &&
+                          std::memcmp(&piece.contact_stress[9 * here], &g.contact_stress[9 * there], 9 * sizeof(double)) == 0;
+        ASSERT_TRUE(same) << "process " << rank() << ": grid point (" << piece.first[0] + i << ", " << piece.first[1] + j
+                          << ", " << piece.first[2] + k << ") differs: density " << piece.density[here] << " vs "
+                          << g.density[there];
+        stressed += piece.contact_stress[9 * here] != 0.0;
+      }
+  MPI_Allreduce(MPI_IN_PLACE, covered.data(), static_cast<int>(covered.size()), MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  EXPECT_EQ(std::count(covered.begin(), covered.end(), 0), 0) << "grid points in no piece";
+  MPI_Allreduce(MPI_IN_PLACE, &stressed, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
+  EXPECT_GT(stressed, 0) << "no contact stress on the grid: the check would not check";
+}
+
+TEST(Mpi, StressAndFieldsInPiecesAreTheOneProcessBits) {
+  Scene pile = load_scene(std::string(CASCADE_SCENES) + "/settling_pile.toml");
+  expect_analysis_in_pieces_as_one_process(pile, 12000, {0.004, 0.003});
+}
+
+TEST(Mpi, FieldsOnACoarseGridLeaveSomeProcessesWithoutPoints) {
+  // Points at z = 0 and 45 mm, sub-domains 80 / n mm high: on 4 processes two hold none.
+  Scene pile = load_scene(std::string(CASCADE_SCENES) + "/settling_pile.toml");
+  DecompositionSettings split;
+  split.ranks = {1, 1, process_count()};
+  expect_analysis_in_pieces_as_one_process(pile, 12000, {0.045, 0.01}, split);
+}
+
+TEST(Mpi, StressAndFieldsInPiecesAreTheOneProcessBitsAcrossPeriodicFaces) {
+  // A kernel reaching past the neighbouring sub-domains (3 w = 9 mm, boxes of 8 mm).
+  expect_analysis_in_pieces_as_one_process(periodic_shear(1.04e-3), 400, {0.002, 0.003});
 }
 
 TEST(Mpi, ASlidingContactKeepsItsSpringAcrossAProcessBoundary) {

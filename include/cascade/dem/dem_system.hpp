@@ -283,6 +283,10 @@ class DemSystem {
   /// all processes every pair once), sorted the same way; not collective (a piece of the
   /// contacts output, docs/parallel.md). Without a halo, all of them.
   [[nodiscard]] std::vector<ContactRecord> local_contact_records() const;
+  /// Every contact of this process's owned particles, sorted as contact_records(): its own rows
+  /// and, for the pairs whose lower id is a ghost here, the ghost's row (the same doubles as its
+  /// owner's); not collective (the particles' stress in pieces). Without a halo, all of them.
+  [[nodiscard]] std::vector<ContactRecord> owned_particle_contacts() const;
   /// With a halo, the ghosts' positions, velocities and spins from their owners now (collective;
   /// the next step refreshes them anyway, so results do not change). Without, nothing.
   void refresh_ghosts();

@@ -73,6 +73,11 @@ class Halo {
   [[nodiscard]] virtual std::vector<char> gather(std::span<const char> bytes) = 0;
   /// The same concatenation on every process.
   [[nodiscard]] virtual std::vector<char> all_gather(std::span<const char> bytes) = 0;
+  /// Rows of `fields` doubles, each starting with a position: every row goes to each other
+  /// process whose sub-domain is within `width` of that position (per axis, over the periodic
+  /// images; collective). Returns the rows that came here, by sending process, each process's
+  /// in its order (output that needs more than the ghost layer: the coarse-grained fields).
+  [[nodiscard]] virtual std::vector<double> share_near(std::span<const double> rows, std::size_t fields, double width) = 0;
   [[nodiscard]] virtual bool root() const = 0;
 };
 

@@ -13,6 +13,7 @@
 #include "cascade/io/vtk_format.hpp"
 
 #include "cascade/core/math.hpp"
+#include "cascade/dem/halo.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 #include "cascade/io/contact_output.hpp"
 
@@ -24,19 +25,45 @@ struct CoarseGrainSettings {
 };
 
 /// The fields on the grid over `box` (points every `cell`, x fastest): density [kg/m³],
-/// velocity [m/s], kinetic and contact stress [Pa] (row-major 3 × 3).
+/// velocity [m/s], kinetic and contact stress [Pa] (row-major 3 × 3) — of the whole grid, or of
+/// one piece of it (a process's part): the points `first` … `first + dims − 1`.
 struct CoarseGrainedFields {
-  std::array<std::size_t, 3> dims{};
-  Vec3 origin{};
+  std::array<std::size_t, 3> dims{};   ///< the points this holds, per axis
+  std::array<std::size_t, 3> first{};  ///< the index of its first point in the whole grid
+  std::array<std::size_t, 3> whole{};  ///< the whole grid's points per axis
+  Vec3 origin{};                       ///< the whole grid's first point
   double spacing = 0;
   std::vector<double> density, velocity, kinetic_stress, contact_stress;
 };
-/// cascade::Error if the grid would have more than 10^7 points.
+/// cascade::Error if the grid would have more than 10^7 points. `periodic`: the levers across a
+/// periodic boundary at their minimum image.
 [[nodiscard]] CoarseGrainedFields coarse_grain(const DemSystem::State& state, const std::vector<ContactRecord>& contacts,
-                                               const Box& box, const CoarseGrainSettings& settings);
+                                               const Box& box, const CoarseGrainSettings& settings,
+                                               const PeriodicAxes& periodic = {});
+
+/// Under several processes (collective: every process calls it): this process's piece of the
+/// grid over `box` — the points in its sub-domain and, along each axis, the first of the next
+/// one (pieces share a layer, as ParaView's do) — from its particles and contacts and those of
+/// the other processes within the kernel's reach of it (Halo::share_near). Every point holds
+/// the bits of the whole grid one process computes; an empty piece (a sub-domain between two
+/// points) has dims 0. The ghosts' positions and velocities must be their owners' now
+/// (DemSystem::refresh_ghosts).
+[[nodiscard]] CoarseGrainedFields coarse_grain_piece(const DemSystem& system, Halo& halo, const Box& box,
+                                                     const CoarseGrainSettings& settings);
 
 /// DIR/fields_NNNNNN.vti; returns its name.
 std::string write_fields_vti(const std::string& dir, std::uint64_t step, const CoarseGrainedFields& fields,
                              VtkFormat format = VtkFormat::binary);
+/// Under several processes: each writes its piece (if not empty) as
+/// DIR/pieces/fields_NNNNNN_pK.vti; then, once every piece is in place, the first writes
+/// DIR/fields_NNNNNN.pvti over `grid`'s lattice naming the pieces (`pieces`: every process's
+/// points, in process order; the empty ones left out) and returns its name.
+struct GridPiece {
+  std::array<std::size_t, 3> first{}, dims{};
+};
+void write_fields_piece(const std::string& dir, std::uint64_t step, const CoarseGrainedFields& fields, int piece,
+                        VtkFormat format = VtkFormat::binary);
+std::string write_fields_pvti(const std::string& dir, std::uint64_t step, const CoarseGrainedFields& grid,
+                              const std::vector<GridPiece>& pieces, VtkFormat format = VtkFormat::binary);
 
 }  // namespace cascade

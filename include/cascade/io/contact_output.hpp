@@ -4,6 +4,7 @@
 /// particle the Love–Weber stress σ = (1/V) Σ_c (x_c − x) ⊗ f_c and the coordination number.
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -21,13 +22,32 @@ using ContactRecord = DemSystem::ContactRecord;
 [[nodiscard]] std::vector<ContactRecord> body_contact_records(const std::vector<SphereBodyContacts::Contact>& contacts,
                                                               const RigidBodies& bodies);
 
+/// A domain's periodic axes: a lever between a contact point (it sits by the lower id's centre)
+/// and a partner's wrapped centre is taken at its minimum image, as the forces take it.
+struct PeriodicAxes {
+  std::array<double, 3> period{};  ///< the domain's extent on a periodic axis, 0 elsewhere
+  [[nodiscard]] static PeriodicAxes of(const DemSettings& s) {
+    PeriodicAxes p;
+    for (int a = 0; a < 3; ++a) p.period[a] = s.periodic[a] ? s.domain.max[a] - s.domain.min[a] : 0.0;
+    return p;
+  }
+  [[nodiscard]] Vec3 nearest(Vec3 d) const {
+    for (int a = 0; a < 3; ++a)
+      if (period[a] > 0) d[a] -= period[a] * std::nearbyint(d[a] / period[a]);
+    return d;
+  }
+};
+
 /// Per particle of `state` (its order): stress (row-major 3 × 3 [Pa]; tension positive, so the
-/// pressure is −trace / 3) over the particle's own volume, and its number of contacts.
+/// pressure is −trace / 3) over the particle's own volume, and its number of contacts. A
+/// contact counts for each of its particles `state` holds, in the order of `contacts` (those of
+/// one process's particles give them the values the whole state gives).
 struct ContactFields {
   std::vector<std::array<double, 9>> stress;
   std::vector<std::uint32_t> coordination;
 };
-[[nodiscard]] ContactFields contact_fields(const DemSystem::State& state, const std::vector<ContactRecord>& contacts);
+[[nodiscard]] ContactFields contact_fields(const DemSystem::State& state, const std::vector<ContactRecord>& contacts,
+                                           const PeriodicAxes& periodic = {});
 
 /// DIR/contacts_NNNNNN.vtp (a line per contact from the particle's centre to its partner's, or to
 /// the contact point for a wall or a body; cell data id, partner_kind, partner, force,

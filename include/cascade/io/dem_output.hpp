@@ -26,11 +26,12 @@ std::string write_particles_vtp(const std::string& dir, const DemSystem::State& 
                                 const ContactFields* fields = nullptr, VtkFormat format = VtkFormat::binary);
 /// Several processes: each writes its particles (DemSystem::owned_particles()) as
 /// DIR/pieces/particles_NNNNNN_pK.vtp, then the first writes DIR/particles_NNNNNN.pvtp naming
-/// the `pieces` pieces (ParaView reads it as one data set); returns the .pvtp's name.
+/// the `pieces` pieces (ParaView reads it as one data set); returns the .pvtp's name. With
+/// `fields` (the stress of the piece's particles; `stress` in the index) as write_particles_vtp.
 void write_particles_piece(const std::string& dir, const DemSystem::State& state, int piece,
-                           VtkFormat format = VtkFormat::binary);
+                           VtkFormat format = VtkFormat::binary, const ContactFields* fields = nullptr);
 std::string write_particles_pvtp(const std::string& dir, std::uint64_t step, int pieces,
-                                 VtkFormat format = VtkFormat::binary);
+                                 VtkFormat format = VtkFormat::binary, bool stress = false);
 
 /// particles_NNNNNN.vtp for a mesh scene (PREFIX_NNNNNN.vtp: bodies_ in a scene that also has
 /// spheres): every body's triangles as polygons (cell data: id, material, fixed; point data:

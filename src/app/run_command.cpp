@@ -61,7 +61,11 @@ int run(const CommandOptions& o) {
       } catch (const Error& e) {
         throw Error(s.source + ": " + e.what());
       }
-      return SceneShare{[h = halo.get()](Vec3 x) { return h->owns(x[0], x[1], x[2]); }, halo->owned_box()};
+      Halo* h = halo.get();
+      return SceneShare{[h](Vec3 x) { return h->owns(x[0], x[1], x[2]); }, halo->owned_box(),
+                        [h](std::span<const double> rows, std::size_t fields, double width) {
+                          return h->share_near(rows, fields, width);
+                        }};
     };
   // Without a scene file: resuming, the scene recorded beside the checkpoint; else the default.
   std::optional<SceneRecord> recorded;

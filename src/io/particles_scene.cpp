@@ -93,6 +93,7 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
   // box (`near`: position, radius, id, table) for the overlap check; `everywhere` holds every
   // sphere's position and radius only while a random packing that must avoid them is to come.
   const std::optional<SceneShare> share = share_of && shapes.empty() ? share_of(scene) : std::nullopt;
+  const bool exchanging = share && share->exchange;  // random packings built near the box only
   struct Near {
     std::vector<double> x, y, z, r;
     std::vector<std::uint32_t> id, table;
@@ -102,11 +103,12 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
   } everywhere;
   const toml::array* generate_tables = root["generate"].as_array();
   std::size_t random_tables_left = 0;
-  if (share && generate_tables)
+  if (share && !exchanging && generate_tables)
     for (const toml::node& g : *generate_tables)
       if (const toml::table* t = g.as_table(); t && t->get("kind") && t->get("kind")->value_or(std::string()) == "random")
         ++random_tables_left;
   std::uint64_t next_id = 0;
+  double radius_bound = 0;  // no sphere so far is larger: the same on every process
   auto near_box = [&](Vec3 pos, double r) {
     double d2 = 0;
     for (int a = 0; a < 3; ++a) {
@@ -118,14 +120,15 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
   // Per particle: its shape (-1: a sphere), orientation, and whether the sphere overlap check
   // applies (not to explicit mesh particles, which may sit closer than their bounding
   // spheres: the mesh system checks them exactly).
-  auto add = [&](const Section& sec, const toml::node& at, double r, int mat, Vec3 pos, Vec3 vel, Vec3 spin) {
+  auto add_as = [&](std::uint64_t place, const Section& sec, const toml::node& at, double r, int mat, Vec3 pos, Vec3 vel,
+                    Vec3 spin) {
     for (int a = 0; a < 3; ++a)
       if (!st.periodic[a] && (pos[a] - r < st.domain.min[a] || pos[a] + r > st.domain.max[a]))
-        sec.fail(at, "particle " + std::to_string(next_id) + " at (" + std::to_string(pos[0]) + ", " +
+        sec.fail(at, "particle " + std::to_string(place) + " at (" + std::to_string(pos[0]) + ", " +
                          std::to_string(pos[1]) + ", " + std::to_string(pos[2]) + ") with radius " +
                          std::to_string(r) + " does not fit inside the domain");
-    if (next_id >= 0x80000000u) sec.fail(at, "more than 2^31 - 1 particles");
-    const auto id = static_cast<std::uint32_t>(next_id++);
+    if (place >= 0x80000000u) sec.fail(at, "more than 2^31 - 1 particles");
+    const auto id = static_cast<std::uint32_t>(place);
     if (placed.tables.empty() || placed.tables.back().line != line_of(at)) placed.tables.push_back({line_of(at), sec.name()});
     const auto table = static_cast<std::uint32_t>(placed.tables.size() - 1);
     if (random_tables_left > 0) {
@@ -145,6 +148,9 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
     orientation_of.push_back({1, 0, 0, 0});
     sphere_checked.push_back(true);
   };
+  auto add = [&](const Section& sec, const toml::node& at, double r, int mat, Vec3 pos, Vec3 vel, Vec3 spin) {
+    add_as(next_id++, sec, at, r, mat, pos, vel, spin);
+  };
 
   // [[particles]]
   for (const toml::table* t : tables(root, "particles", file)) {
@@ -156,6 +162,7 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
     const double r = shape >= 0 ? shapes[static_cast<std::size_t>(shape)].radius : q.positive("radius");
     add(q, *t, r, mat, q.required_vec3("position"), q.vec3("velocity").value_or(Vec3{0, 0, 0}),
         q.vec3("angular_velocity").value_or(Vec3{0, 0, 0}));
+    radius_bound = std::max(radius_bound, r);
     if (shape >= 0) {
       shape_of.back() = shape;
       orientation_of.back() = q.quaternion("orientation").value_or(std::array<double, 4>{1, 0, 0, 0});
@@ -206,18 +213,27 @@ ParticleOrigins parse_particles(const toml::table& root, std::string_view file, 
         if (g.has("spacing")) g.fail(g.node("spacing"), "random placement takes 'count', not 'spacing'");
         const auto wanted = g.count("count");
         if (!wanted) g.fail("missing key 'count'");
-        // Sequential: each placement depends on all before it, so every process draws the
-        // whole packing (32 bytes a sphere while it lasts) and keeps its share.
-        const ExistingSpheres before = share ? ExistingSpheres{everywhere.x, everywhere.y, everywhere.z, everywhere.r}
-                                             : ExistingSpheres{p.x, p.y, p.z, p.radius};
-        const GeneratedSpheres made = generate_random_packing({{lo, hi}, *wanted, radius, {}, false, {}}, rng, before);
+        // By tiles: under mpirun each process fills the tiles of its box and receives its
+        // neighbours' (this process's spheres so far go to those near them first); a share
+        // without the exchange draws the whole packing and keeps its part.
+        const ExistingSpheres before = share && !exchanging ? ExistingSpheres{everywhere.x, everywhere.y, everywhere.z, everywhere.r}
+                                                            : ExistingSpheres{p.x, p.y, p.z, p.radius};
+        const TileShare tiles{exchanging ? share->owns : nullptr, exchanging ? share->exchange : nullptr};
+        const TiledSpheres made = generate_tiled_packing(
+            {{lo, hi}, *wanted, radius, g.count("seed").value_or(scene.seed) * 0x9E3779B97F4A7C15ull + first_id, radius_bound},
+            before, exchanging ? &tiles : nullptr);
         if (random_tables_left > 0 && --random_tables_left == 0) everywhere = {};
-        for (std::size_t k = 0; k < made.centre.size(); ++k) add(g, *t, made.radius[k], mat, made.centre[k], vel, {0, 0, 0});
+        std::vector<std::size_t> order(made.place.size());
+        for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+        std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return made.place[a] < made.place[b]; });
+        for (const std::size_t k : order) add_as(first_id + made.place[k], g, *t, made.radius[k], mat, made.centre[k], vel, {0, 0, 0});
+        next_id = first_id + *wanted;
       }
     } catch (const GenerateError& e) {
       if (e.key().empty()) g.fail(e.what());
       g.fail(g.node(e.key()), e.what());
     }
+    radius_bound = std::max(radius_bound, r_max);
     if (shape >= 0) {
       const bool turn = g.flag("random_orientation").value_or(true);
       Random spin_rng(g.count("seed").value_or(scene.seed) * 0xD1B54A32D192ED03ull + first_generated);

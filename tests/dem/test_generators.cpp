@@ -3,7 +3,10 @@
 // benchmark's scene built with them equal, particle for particle, to its TOML text parsed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <barrier>
 #include <cmath>
+#include <thread>
 
 #include "cascade/dem/generators.hpp"
 #include "cascade/io/scene.hpp"
@@ -50,6 +53,107 @@ TEST(Generators, ARandomPackingNeverOverlapsItselfOrWhatIsThere) {
     EXPECT_EQ(e.key(), "");
     EXPECT_NE(std::string(e.what()).find("could place only"), std::string::npos);
   }
+}
+
+// A tiled random packing: exactly N spheres, none overlapping another or one already there,
+// all inside the region, places 0 … N − 1 once each, and as many in every tenth of the region as
+// its volume's share (the tiles' counts differ by one at most).
+TEST(Generators, ATiledRandomPackingPlacesItsCountEvenlyWithoutOverlap) {
+  const std::vector<double> x{0.5}, y{0.5}, z{0.5}, r{0.2};
+  const TiledPackingDef def{{{0, 0, 0}, {1, 1, 1}}, 3000, {0.01, 0.02, true, {}}, 11, 0.2};
+  const TiledSpheres g = generate_tiled_packing(def, {x, y, z, r});
+  ASSERT_EQ(g.centre.size(), 3000u);
+  std::vector<int> seen(3000, 0);
+  std::array<int, 10> slab{};
+  for (std::size_t a = 0; a < g.centre.size(); ++a) {
+    ASSERT_LT(g.place[a], 3000u);
+    ++seen[g.place[a]];
+    EXPECT_GE(g.radius[a], 0.01);
+    EXPECT_LE(g.radius[a], 0.02);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GE(g.centre[a][k], g.radius[a]);
+      EXPECT_LE(g.centre[a][k], 1 - g.radius[a]);
+    }
+    EXPECT_GE(std::hypot(g.centre[a][0] - 0.5, g.centre[a][1] - 0.5, g.centre[a][2] - 0.5), 0.2 + g.radius[a]);
+    for (std::size_t b = 0; b < a; ++b) {
+      const double d = std::hypot(g.centre[a][0] - g.centre[b][0], g.centre[a][1] - g.centre[b][1], g.centre[a][2] - g.centre[b][2]);
+      ASSERT_GE(d, g.radius[a] + g.radius[b]) << a << " " << b;
+    }
+    ++slab[std::min(9, static_cast<int>(g.centre[a][2] * 10))];
+  }
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), 3000);
+  // The slabs beside the sphere of 0.2 hold less; the others 300 each, within the tiles' rounding
+  // and the edges (tiles of 0.2 or so straddle the slabs).
+  for (int k : {0, 1, 8, 9}) EXPECT_NEAR(slab[static_cast<std::size_t>(k)], 300, 60) << "slab " << k;
+  // The same seed, the same packing; another seed, another.
+  const TiledSpheres again = generate_tiled_packing(def, {x, y, z, r});
+  EXPECT_EQ(again.centre, g.centre);
+  TiledPackingDef other = def;
+  other.seed = 12;
+  EXPECT_NE(generate_tiled_packing(other, {x, y, z, r}).centre, g.centre);
+  try {
+    (void)generate_tiled_packing({{{0, 0, 0}, {0.1, 0.1, 0.1}}, 1000, {0.02, 0.02, false, {}}, 7, 0}, {});
+    FAIL();
+  } catch (const GenerateError& e) {
+    EXPECT_EQ(e.key(), "");
+    EXPECT_NE(std::string(e.what()).find("could place only"), std::string::npos) << e.what();
+  }
+}
+
+// Three "processes" (threads, each owning a slab of the region along x) fill only their tiles and
+// exchange each round's spheres as Halo::share_near does: the spheres each holds in its slab are
+// the one-process packing's, place for place and bit for bit, and it never holds all of them.
+TEST(Generators, ATiledRandomPackingBuiltInSlabsIsTheWholeOne) {
+  const TiledPackingDef def{{{0, 0, 0}, {0.3, 0.1, 0.1}}, 4000, {0.002, 0.003, false, {}}, 5, 0.003};
+  const std::vector<double> ex{0.15, 0.1}, ey{0.05, 0.05}, ez{0.05, 0.05}, er{0.003, 0.003};
+  const TiledSpheres whole = generate_tiled_packing(def, {ex, ey, ez, er});
+  ASSERT_EQ(whole.centre.size(), 4000u);
+  constexpr int kParts = 3;
+  auto slab_of = [](const Vec3& c) { return std::min(kParts - 1, static_cast<int>(c[0] / 0.1)); };
+  std::vector<std::vector<double>> outbox(kParts);
+  std::barrier sync(kParts);
+  std::vector<TiledSpheres> parts(kParts);
+  std::vector<std::thread> threads;
+  for (int me = 0; me < kParts; ++me)
+    threads.emplace_back([&, me] {
+      TileShare share;
+      share.fills = [&](Vec3 c) { return slab_of(c) == me; };
+      share.exchange = [&](std::span<const double> rows, std::size_t fields, double width) {
+        outbox[static_cast<std::size_t>(me)].assign(rows.begin(), rows.end());
+        sync.arrive_and_wait();
+        std::vector<double> in;
+        for (int from = 0; from < kParts; ++from) {
+          if (from == me) continue;
+          const std::vector<double>& o = outbox[static_cast<std::size_t>(from)];
+          for (std::size_t q = 0; q + fields <= o.size(); q += fields) {
+            const double gap = std::max({0.0, 0.1 * me - o[q], o[q] - 0.1 * (me + 1)});
+            if (gap < width) in.insert(in.end(), o.begin() + static_cast<std::ptrdiff_t>(q), o.begin() + static_cast<std::ptrdiff_t>(q + fields));
+          }
+        }
+        sync.arrive_and_wait();
+        return in;
+      };
+      // This part's existing spheres only (the exchange brings the others').
+      std::vector<double> x, y, z, r;
+      for (std::size_t k = 0; k < ex.size(); ++k)
+        if (slab_of({ex[k], ey[k], ez[k]}) == me) x.push_back(ex[k]), y.push_back(ey[k]), z.push_back(ez[k]), r.push_back(er[k]);
+      parts[static_cast<std::size_t>(me)] = generate_tiled_packing(def, {x, y, z, r}, &share);
+    });
+  for (std::thread& t : threads) t.join();
+  std::vector<int> held(4000, 0);
+  for (int me = 0; me < kParts; ++me) {
+    const TiledSpheres& p = parts[static_cast<std::size_t>(me)];
+    EXPECT_LT(p.centre.size(), 3000u) << "part " << me << " holds nearly everything";
+    for (std::size_t k = 0; k < p.centre.size(); ++k) {
+      const std::size_t at = static_cast<std::size_t>(
+          std::find(whole.place.begin(), whole.place.end(), p.place[k]) - whole.place.begin());
+      ASSERT_LT(at, whole.place.size());
+      ASSERT_EQ(p.centre[k], whole.centre[at]) << "part " << me << ", place " << p.place[k];
+      ASSERT_EQ(p.radius[k], whole.radius[at]);
+      if (slab_of(p.centre[k]) == me) ++held[p.place[k]];
+    }
+  }
+  EXPECT_EQ(std::count(held.begin(), held.end(), 1), 4000) << "a sphere no part holds, or two";
 }
 
 TEST(Generators, TheBenchmarkSceneBuiltInCodeIsItsTomlText) {

@@ -168,7 +168,7 @@ count = 2000
         if (x[a] < box.min[a] || (x[a] >= box.max[a] && box.max[a] < 1.0)) return false;
       return true;
     };
-    const Scene part = parse_scene(text, "s.toml", ".", [&](const Scene&) { return SceneShare{owns, box}; });
+    const Scene part = parse_scene(text, "s.toml", ".", [&](const Scene&) { return SceneShare{owns, box, {}}; });
     EXPECT_EQ(part.sphere_count, whole.sphere_count);
     held += part.particles.size();
     for (std::size_t i = 0; i < part.particles.size(); ++i) {
@@ -207,7 +207,7 @@ position = [0.52, 0.5, 0.5]
     auto owns = [box](Vec3 x) { return x[0] >= box.min[0] && (x[0] < box.max[0] || box.max[0] == 1.0); };
     std::string got;
     try {
-      (void)parse_scene(text, "s.toml", ".", [&](const Scene&) { return SceneShare{owns, box}; });
+      (void)parse_scene(text, "s.toml", ".", [&](const Scene&) { return SceneShare{owns, box, {}}; });
     } catch (const Error& e) {
       got = e.what();
     }

@@ -9,6 +9,8 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <optional>
+#include <span>
 #include <vector>
 
 #include "cascade/core/error.hpp"
@@ -299,6 +301,66 @@ TEST(Mpi, AResumeThatMovesTheBoundariesContinuesBitForBit) {
     if (HasFatalFailure()) return;
   }
   EXPECT_EQ(sys.rebuilds(), ref.rebuilds());
+}
+
+// Under mpirun a scene's random packing is built near each process's box only (the tiles whose
+// centres it owns, the neighbours' spheres by Halo::share_near): every process keeps exactly the
+// spheres of its box that one process builds, with their ids, after a lattice it must avoid.
+TEST(Mpi, EachProcessBuildsItsShareOfARandomPackingAsOneProcessDoes) {
+  const std::string text = R"(
+[simulation]
+dt = 1e-5
+steps = 10
+[domain]
+min = [0, 0, 0]
+max = [0.1, 0.1, 0.1]
+[[materials]]
+name = "glass"
+density = 2500
+youngs_modulus = 5e7
+poisson_ratio = 0.25
+restitution = 0.5
+friction = 0.5
+[[generate]]
+kind = "lattice"
+material = "glass"
+radius = 0.002
+region_min = [0, 0, 0]
+region_max = [0.1, 0.1, 0.02]
+spacing = 0.005
+[[generate]]
+kind = "random"
+material = "glass"
+radius_min = 0.001
+radius_max = 0.0025
+region_min = [0, 0, 0.015]
+region_max = [0.1, 0.1, 0.1]
+count = 12000
+)";
+  const Scene whole = parse_scene(text, "s.toml");
+  std::unique_ptr<Halo> halo;
+  const Scene part = parse_scene(text, "s.toml", ".", [&](const Scene& sc) -> std::optional<SceneShare> {
+    halo = make_halo(sc.settings, sc.parallel);
+    Halo* h = halo.get();
+    return SceneShare{[h](Vec3 x) { return h->owns(x[0], x[1], x[2]); }, h->owned_box(),
+                      [h](std::span<const double> rows, std::size_t fields, double width) { return h->share_near(rows, fields, width); }};
+  });
+  ASSERT_TRUE(halo);
+  EXPECT_EQ(part.sphere_count, whole.sphere_count);
+  std::size_t expected = 0;
+  for (std::size_t i = 0; i < whole.particles.size(); ++i)
+    expected += halo->owns(whole.particles.x[i], whole.particles.y[i], whole.particles.z[i]);
+  ASSERT_EQ(part.particles.size(), expected) << "process " << rank();
+  for (std::size_t i = 0; i < part.particles.size(); ++i) {
+    const std::uint32_t id = part.particles.id[i];
+    ASSERT_LT(id, whole.particles.size());
+    for (auto member : kParticleArrays)
+      ASSERT_EQ((part.particles.*member)[i], (whole.particles.*member)[id]) << "process " << rank() << ", particle " << id;
+  }
+  double held[1] = {double(part.particles.size())};
+  halo->sum(held);
+  EXPECT_EQ(held[0], double(whole.particles.size()));
+  EXPECT_GT(whole.particles.size(), 12000u);
 }
 
 TEST(Mpi, ASplitThatDoesNotFitTheDomainIsRefusedByName) {

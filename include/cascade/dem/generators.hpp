@@ -117,4 +117,39 @@ void for_each_lattice_sphere(const LatticeDef& def, Random& rng, const std::func
 [[nodiscard]] GeneratedSpheres generate_random_packing(const RandomPackingDef& def, Random& rng,
                                                        const ExistingSpheres& existing);
 
+/// A random packing that a process can build near its own box only (docs/scene-format.md
+/// "Random packings", the scene's [[generate]] kind = "random"): the region is cut into equal
+/// tiles at least one largest diameter wide (of this packing's and the spheres already there:
+/// `radius_bound`, the same on every process) and about 64 spheres each; tile t takes
+/// floor(((t + 1) N + U) / K) − floor((t N + U) / K) of the N spheres (systematic sampling: K
+/// tiles, U a random offset in [0, K), so the counts add up to N exactly and differ by at most
+/// one); each tile is filled by random sequential addition from its own random stream, the tiles
+/// in eight rounds by the parity of their indices, so that tiles filled at the same time never
+/// touch and a tile's spheres avoid those of the neighbours filled before it and `existing`.
+/// A sphere's place in the packing is its tile's first place plus its place in the tile.
+struct TiledPackingDef {
+  Box region;
+  std::uint64_t count = 0;
+  RadiusDef radius;
+  std::uint64_t seed = 0;
+  double radius_bound = 0;  ///< no existing sphere is larger (0: this packing's largest)
+};
+/// How a process takes part: it fills the tiles whose centres `fills`, and after each round
+/// `exchange` (Halo::share_near's contract: rows of doubles, a position first, to every process
+/// within a width of it; collective) brings the others' spheres near its box. `existing` is
+/// then this process's spheres only (the others' near ones come by `exchange` too). Without a
+/// share every tile is filled here.
+struct TileShare {
+  std::function<bool(Vec3)> fills;
+  std::function<std::vector<double>(std::span<const double>, std::size_t, double)> exchange;
+};
+/// The spheres of the tiles filled here and those the others sent, each with its place.
+struct TiledSpheres {
+  std::vector<Vec3> centre;
+  std::vector<double> radius;
+  std::vector<std::uint64_t> place;
+};
+[[nodiscard]] TiledSpheres generate_tiled_packing(const TiledPackingDef& def, const ExistingSpheres& existing,
+                                                  const TileShare* share = nullptr);
+
 }  // namespace cascade

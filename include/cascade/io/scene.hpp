@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -156,6 +157,9 @@ struct Scene {
 struct SceneShare {
   std::function<bool(Vec3)> owns;
   Box box;
+  /// Under mpirun (Halo::share_near; collective): random packings are then built near this
+  /// process's box only. Without it every process draws them whole and keeps its share.
+  std::function<std::vector<double>(std::span<const double>, std::size_t, double)> exchange;
 };
 /// Called once a scene's settings are read, before its particles: the share this process
 /// builds, or none (every particle). A scene with [[shapes]] is always built whole.

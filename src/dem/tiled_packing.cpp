@@ -18,7 +18,11 @@ namespace {
 
 constexpr std::uint64_t kMaxTiles = 50'000'000;
 constexpr std::uint64_t kMaxBins = 50'000'000;
-constexpr double kSpheresPerTile = 64;
+constexpr double kSpheresPerTile = 256;
+// Each tile is filled in four passes (a quarter of its count each, every pass in the eight
+// rounds), so that no tile is filled whole against neighbours still empty: the last spheres of
+// a tile find as much room as a whole packing leaves (solid fractions to about 0.3).
+constexpr int kPasses = 4;
 
 // A tile's own random stream: a SplitMix64 seed far from every other tile's.
 std::uint64_t tile_seed(std::uint64_t seed, std::uint64_t tile) {
@@ -117,11 +121,36 @@ TiledSpheres generate_tiled_packing(const TiledPackingDef& def, const ExistingSp
   const std::uint64_t K = *tiles;
   auto tile_lo = [&](std::uint64_t i, int a) { return lo[a] + width[a] * double(i); };
   auto tile_hi = [&](std::uint64_t i, int a) { return i + 1 == n[a] ? hi[a] : lo[a] + width[a] * double(i + 1); };
+  // Each tile's share of the count goes with the room its centres have (the region's faces keep
+  // them a mean radius in), in whole 1/1024ths of a tile's width per axis: integer weights, so
+  // that the places every process computes are the same and add up to the count exactly.
+  __extension__ typedef unsigned __int128 Wide;  // (GCC and Clang; the products pass 64 bits)
+  const double inset = 0.5 * (def.radius.min + def.radius.max);
+  std::array<std::vector<std::uint64_t>, 3> cumulative;  // per axis: the weights of the tiles before
+  for (int a = 0; a < 3; ++a) {
+    cumulative[a].assign(n[a] + 1, 0);
+    for (std::uint64_t i = 0; i < n[a]; ++i) {
+      const double room = std::min(tile_hi(i, a), hi[a] - inset) - std::max(tile_lo(i, a), lo[a] + inset);
+      cumulative[a][i + 1] = cumulative[a][i] + static_cast<std::uint64_t>(std::lround(std::max(0.0, room) / width[a] * 1024));
+    }
+  }
+  Wide total = Wide(cumulative[0][n[0]]) * cumulative[1][n[1]] * cumulative[2][n[2]];
+  if (total == 0) {  // no room at the mean radius (a region barely one particle wide): equal shares
+    for (int a = 0; a < 3; ++a)
+      for (std::uint64_t i = 0; i <= n[a]; ++i) cumulative[a][i] = i;
+    total = Wide(n[0]) * n[1] * n[2];
+  }
   Random offset_rng(def.seed);
-  const std::uint64_t U = std::min(K - 1, static_cast<std::uint64_t>(offset_rng.uniform() * double(K)));
-  // floor((t N + U) / K): tile t's first place (t N + U < 5·10^7 · 10^8 + K fits in 64 bits).
-  auto first_place = [&](std::uint64_t t) { return (t * wanted + U) / K; };
-
+  const Wide U = std::min(total - 1, static_cast<Wide>(offset_rng.uniform() * static_cast<double>(total)));
+  // The weight of the tiles before tile t (x fastest), and floor((that N + U) / total): t's first place.
+  auto first_place = [&](std::uint64_t t) {
+    if (t == K) return wanted;
+    const std::uint64_t i = t % n[0], j = (t / n[0]) % n[1], k = t / (n[0] * n[1]);
+    const std::uint64_t wx = cumulative[0][n[0]], wy = cumulative[1][n[1]];
+    const std::uint64_t lz = cumulative[2][k + 1] - cumulative[2][k], ly = cumulative[1][j + 1] - cumulative[1][j];
+    const Wide before = Wide(cumulative[2][k]) * wy * wx + Wide(lz) * cumulative[1][j] * wx + Wide(lz) * ly * cumulative[0][i];
+    return static_cast<std::uint64_t>((before * wanted + U) / total);
+  };
   // The tiles filled here, and the bins their candidates look at: a cell's neighbours.
   std::vector<std::uint64_t> mine;
   std::array<std::int64_t, 3> bin_lo{}, bin_hi{};
@@ -163,16 +192,23 @@ TiledSpheres generate_tiled_packing(const TiledPackingDef& def, const ExistingSp
   }
 
   TiledSpheres out;
-  for (int round = 0; round < 8; ++round) {
+  // Per tile filled here: its random stream, the spheres placed and the attempts and overlap
+  // tests made so far (bounded over all passes, as a packing drawn whole is).
+  std::vector<std::uint64_t> stream(mine.size()), done(mine.size(), 0), tried(mine.size(), 0), looked(mine.size(), 0);
+  for (std::size_t m = 0; m < mine.size(); ++m) stream[m] = tile_seed(def.seed, mine[m]);
+  for (int step = 0; step < 8 * kPasses; ++step) {
+    const int round = step % 8, pass = step / 8;
     const std::size_t round_first = out.centre.size();
-    for (const std::uint64_t t : mine) {
+    for (std::size_t m = 0; m < mine.size(); ++m) {
+      const std::uint64_t t = mine[m];
       const std::uint64_t idx[3] = {t % n[0], (t / n[0]) % n[1], t / (n[0] * n[1])};
       if (static_cast<int>((idx[0] & 1) | ((idx[1] & 1) << 1) | ((idx[2] & 1) << 2)) != round) continue;
       const std::uint64_t first = first_place(t), quota = first_place(t + 1) - first;
-      Random rng(tile_seed(def.seed, t));
+      const std::uint64_t target = quota * static_cast<std::uint64_t>(pass + 1) / static_cast<std::uint64_t>(kPasses);
+      Random rng(stream[m]);
       const std::uint64_t max_attempts = 1000 + 200 * quota, max_tests = 1'000'000 + 2000 * quota;
-      std::uint64_t attempts = 0, tests = 0, placed = 0;
-      while (placed < quota) {
+      std::uint64_t &attempts = tried[m], &tests = looked[m], &placed = done[m];
+      while (placed < target) {
         if (++attempts > max_attempts || tests > max_tests) {
           Vec3 c;
           for (int a = 0; a < 3; ++a) c[a] = 0.5 * (tile_lo(idx[a], a) + tile_hi(idx[a], a));
@@ -194,6 +230,7 @@ TiledSpheres generate_tiled_packing(const TiledPackingDef& def, const ExistingSp
         out.centre.push_back(x), out.radius.push_back(r), out.place.push_back(first + placed);
         ++placed;
       }
+      stream[m] = rng.state();
     }
     if (!exchanging) continue;
     // This round's spheres to the processes near them; theirs here.

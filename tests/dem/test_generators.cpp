@@ -104,12 +104,13 @@ TEST(Generators, ATiledRandomPackingPlacesItsCountEvenlyWithoutOverlap) {
 // exchange each round's spheres as Halo::share_near does: the spheres each holds in its slab are
 // the one-process packing's, place for place and bit for bit, and it never holds all of them.
 TEST(Generators, ATiledRandomPackingBuiltInSlabsIsTheWholeOne) {
-  const TiledPackingDef def{{{0, 0, 0}, {0.3, 0.1, 0.1}}, 4000, {0.002, 0.003, false, {}}, 5, 0.003};
-  const std::vector<double> ex{0.15, 0.1}, ey{0.05, 0.05}, ez{0.05, 0.05}, er{0.003, 0.003};
+  constexpr std::size_t kCount = 8000;
+  const TiledPackingDef def{{{0, 0, 0}, {0.6, 0.1, 0.1}}, kCount, {0.002, 0.003, false, {}}, 5, 0.003};
+  const std::vector<double> ex{0.2, 0.3}, ey{0.05, 0.05}, ez{0.05, 0.05}, er{0.003, 0.003};
   const TiledSpheres whole = generate_tiled_packing(def, {ex, ey, ez, er});
-  ASSERT_EQ(whole.centre.size(), 4000u);
+  ASSERT_EQ(whole.centre.size(), kCount);
   constexpr int kParts = 3;
-  auto slab_of = [](const Vec3& c) { return std::min(kParts - 1, static_cast<int>(c[0] / 0.1)); };
+  auto slab_of = [](const Vec3& c) { return std::min(kParts - 1, static_cast<int>(c[0] / 0.2)); };
   std::vector<std::vector<double>> outbox(kParts);
   std::barrier sync(kParts);
   std::vector<TiledSpheres> parts(kParts);
@@ -126,7 +127,7 @@ TEST(Generators, ATiledRandomPackingBuiltInSlabsIsTheWholeOne) {
           if (from == me) continue;
           const std::vector<double>& o = outbox[static_cast<std::size_t>(from)];
           for (std::size_t q = 0; q + fields <= o.size(); q += fields) {
-            const double gap = std::max({0.0, 0.1 * me - o[q], o[q] - 0.1 * (me + 1)});
+            const double gap = std::max({0.0, 0.2 * me - o[q], o[q] - 0.2 * (me + 1)});
             if (gap < width) in.insert(in.end(), o.begin() + static_cast<std::ptrdiff_t>(q), o.begin() + static_cast<std::ptrdiff_t>(q + fields));
           }
         }
@@ -140,10 +141,10 @@ TEST(Generators, ATiledRandomPackingBuiltInSlabsIsTheWholeOne) {
       parts[static_cast<std::size_t>(me)] = generate_tiled_packing(def, {x, y, z, r}, &share);
     });
   for (std::thread& t : threads) t.join();
-  std::vector<int> held(4000, 0);
+  std::vector<int> held(kCount, 0);
   for (int me = 0; me < kParts; ++me) {
     const TiledSpheres& p = parts[static_cast<std::size_t>(me)];
-    EXPECT_LT(p.centre.size(), 3000u) << "part " << me << " holds nearly everything";
+    EXPECT_LT(p.centre.size(), 3 * kCount / 4) << "part " << me << " holds nearly everything";
     for (std::size_t k = 0; k < p.centre.size(); ++k) {
       const std::size_t at = static_cast<std::size_t>(
           std::find(whole.place.begin(), whole.place.end(), p.place[k]) - whole.place.begin());
@@ -153,7 +154,7 @@ TEST(Generators, ATiledRandomPackingBuiltInSlabsIsTheWholeOne) {
       if (slab_of(p.centre[k]) == me) ++held[p.place[k]];
     }
   }
-  EXPECT_EQ(std::count(held.begin(), held.end(), 1), 4000) << "a sphere no part holds, or two";
+  EXPECT_EQ(std::count(held.begin(), held.end(), 1), static_cast<std::ptrdiff_t>(kCount)) << "a sphere no part holds, or two";
 }
 
 TEST(Generators, TheBenchmarkSceneBuiltInCodeIsItsTomlText) {

@@ -119,14 +119,15 @@ void for_each_lattice_sphere(const LatticeDef& def, Random& rng, const std::func
 
 /// A random packing that a process can build near its own box only (docs/scene-format.md
 /// "Random packings", the scene's [[generate]] kind = "random"): the region is cut into equal
-/// tiles at least one largest diameter wide (of this packing's and the spheres already there:
-/// `radius_bound`, the same on every process) and about 64 spheres each; tile t takes
-/// floor(((t + 1) N + U) / K) − floor((t N + U) / K) of the N spheres (systematic sampling: K
-/// tiles, U a random offset in [0, K), so the counts add up to N exactly and differ by at most
-/// one); each tile is filled by random sequential addition from its own random stream, the tiles
-/// in eight rounds by the parity of their indices, so that tiles filled at the same time never
-/// touch and a tile's spheres avoid those of the neighbours filled before it and `existing`.
-/// A sphere's place in the packing is its tile's first place plus its place in the tile.
+/// tiles of about 256 spheres, at least one largest diameter wide (this packing's and the
+/// spheres already there: `radius_bound`, the same on every process); of the N spheres tile t
+/// takes floor((W_t N + U) / W) − floor((W_{t−1} N + U) / W) — W_t the room its centres have in
+/// the tiles up to t, U a random offset in [0, W) — so the counts add up to N exactly and follow
+/// the room; each tile is filled by random sequential addition from its own random stream, in
+/// four passes of eight rounds by the parity of the tiles' indices, so that tiles filled at the
+/// same time never touch and a tile's spheres avoid those its neighbours placed before and
+/// `existing`. A sphere's place in the packing is its tile's first place plus its place in the
+/// tile. Solid fractions to about 0.3 (a packing drawn whole reached about 0.32).
 struct TiledPackingDef {
   Box region;
   std::uint64_t count = 0;

@@ -105,7 +105,7 @@ TiledSpheres generate_tiled_packing(const TiledPackingDef& def, const ExistingSp
   const double largest = std::max(def.radius.max, def.radius_bound);
   for (int a = 0; a < 3; ++a)
     if (hi[a] - lo[a] < 2.0 * def.radius.min) throw GenerateError("", "the region is smaller than one particle");
-  // Tiles: equal, at least a largest diameter wide (only neighbours can touch), about 64 spheres.
+  // Tiles: equal, at least a largest diameter wide (only neighbours can touch), about 256 spheres.
   const double volume = (hi[0] - lo[0]) * (hi[1] - lo[1]) * (hi[2] - lo[2]);
   const double edge = std::max(2.0 * largest, std::cbrt(kSpheresPerTile * volume / double(std::max<std::uint64_t>(wanted, 1))));
   std::uint64_t n[3];

@@ -16,7 +16,7 @@
 namespace cascade {
 namespace {
 
-TEST(ContactOutput, AStackCarriesItsWeightDownAndTheStressShowsIt) {
+Material glass() {
   Material m;
   m.name = "glass";
   m.density = 2500;
@@ -24,6 +24,11 @@ TEST(ContactOutput, AStackCarriesItsWeightDownAndTheStressShowsIt) {
   m.poisson_ratio = 0.25;
   m.restitution = 0.3;
   m.friction = 0.5;
+  return m;
+}
+
+TEST(ContactOutput, AStackCarriesItsWeightDownAndTheStressShowsIt) {
+  const Material m = glass();
   DemSettings s;
   s.dt = 1e-5;
   s.gravity = {0, 0, -9.81};
@@ -73,13 +78,7 @@ TEST(ContactOutput, AStackCarriesItsWeightDownAndTheStressShowsIt) {
 TEST(ContactOutput, APairAcrossAPeriodicFaceTakesItsLeversAtTheNearestImage) {
   // Two beads pressed together across the periodic face x = 0 = 10 mm, no gravity: each bead's
   // stress is −(lever · |f|) / V along x, with the lever R − δ/2 (not the domain's length).
-  Material m;
-  m.name = "glass";
-  m.density = 2500;
-  m.youngs_modulus = 5e7;
-  m.poisson_ratio = 0.25;
-  m.restitution = 0.3;
-  m.friction = 0.5;
+  const Material m = glass();
   DemSettings s;
   s.dt = 1e-6;
   s.materials = {m};

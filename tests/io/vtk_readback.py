@@ -44,7 +44,15 @@ def fail(path, message):
 
 
 def read_vtp(path):
-    reader = vtkXMLPPolyDataReader() if path.endswith(".pvtp") else vtkXMLPolyDataReader()
+    return read_with(vtkXMLPPolyDataReader() if path.endswith(".pvtp") else vtkXMLPolyDataReader(), path)
+
+
+def read_image(path):
+    return read_with(vtkXMLPImageDataReader() if path.endswith(".pvti") else vtkXMLImageDataReader(), path)
+
+
+def read_with(reader, path):
+    """What a VTK reader makes of the file; fails on any error or warning it reports."""
     errors = Errors()
     reader.AddObserver(vtkCommand.ErrorEvent, errors)
     reader.AddObserver(vtkCommand.WarningEvent, errors)
@@ -257,15 +265,7 @@ def check_vti(path):
     piece = xml.find("ImageData/Piece")
     if piece is None:
         fail(path, "no ImageData Piece")
-    reader = vtkXMLImageDataReader()
-    errors = Errors()
-    reader.AddObserver(vtkCommand.ErrorEvent, errors)
-    reader.AddObserver(vtkCommand.WarningEvent, errors)
-    reader.SetFileName(path)
-    reader.Update()
-    if errors.messages or reader.GetErrorCode() != 0:
-        fail(path, f"VTK's reader reported {errors.messages or reader.GetErrorCode()}")
-    data = reader.GetOutput()
+    data = read_image(path)
     extent = [int(v) for v in piece.get("Extent").split()]
     points = (extent[1] - extent[0] + 1) * (extent[3] - extent[2] + 1) * (extent[5] - extent[4] + 1)
     if data.GetNumberOfPoints() != points:
@@ -280,19 +280,6 @@ def check_vti(path):
             if read.GetComponent(k // comps, k % comps) != want[k]:
                 fail(path, f"array {array.get('Name')}: value {k} differs")
     return points
-
-
-def read_image(path):
-    reader = vtkXMLPImageDataReader() if path.endswith(".pvti") else vtkXMLImageDataReader()
-    errors = Errors()
-    reader.AddObserver(vtkCommand.ErrorEvent, errors)
-    reader.AddObserver(vtkCommand.WarningEvent, errors)
-    reader.GetExecutive().AddObserver(vtkCommand.ErrorEvent, errors)
-    reader.SetFileName(path)
-    reader.Update()
-    if errors.messages or reader.GetErrorCode() != 0:
-        fail(path, f"VTK's reader reported {errors.messages or reader.GetErrorCode()}")
-    return reader.GetOutput()
 
 
 def check_pvti(path):

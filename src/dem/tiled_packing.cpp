@@ -42,9 +42,13 @@ class Bins {
     if (!n) throw GenerateError("", "the region is too large for random placement at this radius");
     head_.assign(*n, kNone), count_.assign(*n, 0);
   }
-  [[nodiscard]] std::int64_t index(double x, int a) const {
-    return static_cast<std::int64_t>(std::floor((x - anchor_[a]) / cell_));
+  // The bin of coordinate x (one far outside any bin range clamped, not cast past 64 bits).
+  [[nodiscard]] static std::int64_t index_of(double x, double anchor, double cell) {
+    constexpr double kFar = 4.0e18;
+    const double b = std::floor((x - anchor) / cell);
+    return static_cast<std::int64_t>(b > -kFar ? (b < kFar ? b : kFar) : -kFar);  // NaN: -kFar
   }
+  [[nodiscard]] std::int64_t index(double x, int a) const { return index_of(x, anchor_[a], cell_); }
   void add(const Vec3& x, double r) {
     std::int64_t b[3];
     for (int a = 0; a < 3; ++a) b[a] = index(x[a], a);
@@ -156,7 +160,10 @@ TiledSpheres generate_tiled_packing(const TiledPackingDef& def, const ExistingSp
   std::array<std::int64_t, 3> bin_lo{}, bin_hi{};
   bool any = false;
   const double cell = 2.0 * largest;
-  auto bin = [&](double x, int a) { return static_cast<std::int64_t>(std::floor((x - lo[a]) / cell)); };
+  for (int a = 0; a < 3; ++a)  // (each process's bins are bounded again when they are made)
+    if (!count_from_double((hi[a] - lo[a]) / cell, kMaxBins))
+      throw GenerateError("", "the region is too large for random placement at this radius");
+  auto bin = [&](double x, int a) { return Bins::index_of(x, lo[a], cell); };
   for (std::uint64_t t = 0; t < K; ++t) {
     const std::uint64_t idx[3] = {t % n[0], (t / n[0]) % n[1], t / (n[0] * n[1])};
     if (share && share->exchange) {

@@ -1,16 +1,16 @@
 // The DEM integrator's loop (the second half kick of the last step, the first half kick and
 // drift of this one) for one SIMD target: included by dem_integrate.cpp once per target, so
 // that `#pragma omp simd` vectorises it for that target's registers (on AVX2, where GCC leaves
-// that loop scalar, the unwrapped kick is written in explicit lanes). No guard.
+// that loop scalar, the kick is written in explicit lanes). No guard.
 
 namespace cascade {
 
 template <>
 struct KickKernels<CASCADE_SIMD_TARGET> {
 #if CASCADE_LANES == 1
-  // kick's loop without the periodic wrap, four slots at a time from b while four remain;
-  // returns where it stopped. Each expression is the scalar loop's, in its order.
-  template <bool kSecondHalf, bool kFirstHalf>
+  // kick's loop, four slots at a time from b while four remain; returns where it stopped. Each
+  // expression is the scalar loop's, in its order (floor and nearbyint as _mm256_round_pd's).
+  template <bool kSecondHalf, bool kFirstHalf, bool kWrap>
   static std::size_t kick_avx2(const dem_detail::KickArrays& a, std::size_t b, std::size_t e, const double* gh,
                                const double* lo, const double* hi, double limit2, double& max_move2, std::size_t& blown,
                                std::size_t& outside) {
@@ -45,10 +45,24 @@ struct KickKernels<CASCADE_SIMD_TARGET> {
         ux = pick(stop, ux, kx), uy = pick(stop, uy, ky), uz = pick(stop, uz, kz);
         sx = pick(stop, sx, qx), sy = pick(stop, sy, qy), sz = pick(stop, sz, qz);
         const __m256d x = ld(a.x + i), y = ld(a.y + i), z = ld(a.z + i);
-        const __m256d cx = add(x, mul(kx, dt)), cy = add(y, mul(ky, dt)), cz = add(z, mul(kz, dt));
-        const __m256d dx = _mm256_sub_pd(cx, _mm256_cvtps_pd(_mm_loadu_ps(a.x0 + i)));
-        const __m256d dy = _mm256_sub_pd(cy, _mm256_cvtps_pd(_mm_loadu_ps(a.y0 + i)));
-        const __m256d dz = _mm256_sub_pd(cz, _mm256_cvtps_pd(_mm_loadu_ps(a.z0 + i)));
+        __m256d cx = add(x, mul(kx, dt)), cy = add(y, mul(ky, dt)), cz = add(z, mul(kz, dt));
+        // The periodic wrap of an axis, and the move since the last rebuild (minimum image).
+        const auto drift = [&](int axis, __m256d& c, const float* c0) {
+          const __m256d from = _mm256_cvtps_pd(_mm_loadu_ps(c0 + i));
+          __m256d d = _mm256_sub_pd(c, from);
+          if constexpr (kWrap) {
+            if (a.wrap[axis]) {
+              const __m256d length = _mm256_set1_pd(a.period[axis]), inv = _mm256_set1_pd(a.inv_period[axis]);
+              const __m256d start = _mm256_set1_pd(a.domain->min[axis]);
+              const __m256d wrapped = _mm256_sub_pd(c, mul(length, _mm256_floor_pd(mul(_mm256_sub_pd(c, start), inv))));
+              const __m256d dw = _mm256_sub_pd(wrapped, from);
+              const __m256d images = _mm256_round_pd(mul(dw, inv), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+              c = wrapped, d = _mm256_sub_pd(dw, mul(length, images));
+            }
+          }
+          return d;
+        };
+        const __m256d dx = drift(0, cx, a.x0), dy = drift(1, cy, a.y0), dz = drift(2, cz, a.z0);
         const auto outside_of = [](__m256d c, double l, double h) {
           return _mm256_or_pd(_mm256_cmp_pd(c, _mm256_set1_pd(l), _CMP_NGE_UQ), _mm256_cmp_pd(c, _mm256_set1_pd(h), _CMP_NLE_UQ));
         };
@@ -132,7 +146,7 @@ struct KickKernels<CASCADE_SIMD_TARGET> {
     // AVX2 in explicit lanes: GCC leaves the loop below scalar on this target (its reductions'
     // accesses "not affine" without masked instructions; measured: 80 % of a 10^7-sphere step).
     // The same operations in the same order, so the same bits; the tail runs the loop below.
-    if constexpr (!kWrap) from = kick_avx2<kSecondHalf, kFirstHalf>(a, b, e, gh, lo, hi, limit2, max_move2, blown, outside);
+    from = kick_avx2<kSecondHalf, kFirstHalf, kWrap>(a, b, e, gh, lo, hi, limit2, max_move2, blown, outside);
 #endif
   #pragma omp simd reduction(max : max_move2) reduction(min : blown, outside)
     for (std::size_t i = from; i < e; ++i) {

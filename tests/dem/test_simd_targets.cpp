@@ -1,6 +1,7 @@
 // The sphere DEM on every SIMD target this CPU runs (core/simd_targets.hpp): a pile poured on a
-// floor, Hertz–Mindlin with rolling friction and cohesion and the linear law, ends in the same
-// state, bit for bit, whichever target computed its contact batches.
+// floor, Hertz–Mindlin with rolling friction and cohesion and the linear law, walled or periodic
+// across x and y, ends in the same state, bit for bit, whichever target computed its contact
+// batches and integrated it.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,7 +15,7 @@
 namespace cascade {
 namespace {
 
-std::vector<std::uint64_t> pile_bits(ContactLaw law) {
+std::vector<std::uint64_t> pile_bits(ContactLaw law, bool periodic = false) {
   Material m;
   m.name = "glass";
   m.density = 2500;
@@ -33,6 +34,7 @@ std::vector<std::uint64_t> pile_bits(ContactLaw law) {
   s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}, Wall{{0, 0, 0}, {1, 0, 0}, -1, "x-"},
              Wall{{0.03, 0, 0}, {-1, 0, 0}, -1, "x+"}, Wall{{0, 0, 0}, {0, 1, 0}, -1, "y-"},
              Wall{{0, 0.03, 0}, {0, -1, 0}, -1, "y+"}};
+  if (periodic) s.walls.resize(1), s.periodic = {true, true, false};  // the wrap in the integrator too
   Random rng(3);
   Particles p;
   std::uint32_t id = 0;
@@ -40,11 +42,19 @@ std::vector<std::uint64_t> pile_bits(ContactLaw law) {
     for (int j = 0; j < 8; ++j)
       for (int i = 0; i < 8; ++i, ++id)
         p.add(id, 1e-3 * rng.uniform(0.8, 1.0), m, 0, {0.0015 + 0.0021 * i, 0.0015 + 0.0021 * j, 0.0011 + 0.0021 * k},
-              {rng.uniform(-0.2, 0.2), rng.uniform(-0.2, 0.2), -0.3}, {0, 0, 0});
+              {rng.uniform(-0.2, 0.2) + (periodic ? 4.0 : 0.0), rng.uniform(-0.2, 0.2), -0.3}, {0, 0, 0});
   DemSystem sys(s, p);
   for (int step = 0; step < 4000; ++step) sys.step();
-  EXPECT_GT(sys.contact_records().size(), 50u);  // the batches did the work
+  EXPECT_GT(sys.contact_records().size(), periodic ? 20u : 50u);  // the batches did the work
   const DemSystem::State st = sys.state();
+  if (periodic) {  // 30 mm a sphere along x in a box 30 mm wide: every one wrapped
+    double vx = 0;
+    for (std::size_t i = 0; i < st.particles.size(); ++i) {
+      EXPECT_LT(st.particles.x[i], 0.03);
+      vx += st.particles.vx[i] / double(st.particles.size());
+    }
+    EXPECT_GT(vx, 3.0);
+  }
   std::vector<std::uint64_t> bits;
   for (const auto* a : {&st.particles.x, &st.particles.z, &st.particles.vx, &st.particles.wy})
     for (double v : *a) {
@@ -57,14 +67,16 @@ std::vector<std::uint64_t> pile_bits(ContactLaw law) {
 
 TEST(DemSimdTargets, APileEndsInTheSameBitsOnEveryTarget) {
   const simd::Target before = simd::active_target();
-  for (ContactLaw law : {ContactLaw::kHertzMindlin, ContactLaw::kLinear}) {
-    simd::set_active_target(simd::supported_targets().front());  // scalar where the build holds it
-    const std::vector<std::uint64_t> scalar = pile_bits(law);
-    for (simd::Target t : simd::supported_targets()) {
-      simd::set_active_target(t);
-      EXPECT_TRUE(pile_bits(law) == scalar) << simd::target_name(t) << (law == ContactLaw::kLinear ? ", linear" : ", Hertz");
+  for (ContactLaw law : {ContactLaw::kHertzMindlin, ContactLaw::kLinear})
+    for (bool periodic : {false, true}) {
+      simd::set_active_target(simd::supported_targets().front());  // scalar where the build holds it
+      const std::vector<std::uint64_t> scalar = pile_bits(law, periodic);
+      for (simd::Target t : simd::supported_targets()) {
+        simd::set_active_target(t);
+        EXPECT_TRUE(pile_bits(law, periodic) == scalar)
+            << simd::target_name(t) << (law == ContactLaw::kLinear ? ", linear" : ", Hertz") << (periodic ? ", periodic" : "");
+      }
     }
-  }
   simd::set_active_target(before);
 }
 

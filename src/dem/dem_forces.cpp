@@ -145,7 +145,6 @@ void DemEngine::batched_wall_contacts(std::size_t b, std::size_t e) {
   for (auto it = first; it != last; ++it) {
     const std::size_t i = *it;
     const double ri = p.radius[i];
-    if (i >= n_own_) continue;  // a ghost's walls are its owner's
     for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
       const Wall& wall = s_.walls[wall_[k]];
       const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};

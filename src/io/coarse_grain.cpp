@@ -4,9 +4,7 @@
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <optional>
-#include <utility>
 
 #include "cascade/core/atomic_file.hpp"
 #include "cascade/core/error.hpp"
@@ -180,7 +178,8 @@ CoarseGrainedFields coarse_grain(const DemSystem::State& state, const std::vecto
   return g;
 }
 
-CoarseGrainedFields coarse_grain_piece(const DemSystem& sys, Halo& halo, const Box& box, const CoarseGrainSettings& s) {
+CoarseGrainedFields coarse_grain_piece(const DemSystem& sys, Halo& halo, const DemSystem::State& owned,
+                                       const std::vector<ContactRecord>& own_rows, const Box& box, const CoarseGrainSettings& s) {
   CoarseGrainedFields g = lattice(box, s);
   const double w = s.width > 0 ? s.width : s.cell;
   // This process's points: those in its sub-domain [min, max) and the next one's first.
@@ -191,33 +190,21 @@ CoarseGrainedFields coarse_grain_piece(const DemSystem& sys, Halo& halo, const B
     const std::size_t end = mine.max[a] >= box.max[a] ? g.whole[a] : first_point_from(g, a, mine.max[a]);
     empty |= lo >= end;
     g.first[a] = lo;
-    g.dims[a] = empty ? 0 : std::min(end + 1, g.whole[a]) - lo;
+    g.dims[a] = lo < end ? std::min(end + 1, g.whole[a]) - lo : 0;
   }
   if (empty) g.dims = {0, 0, 0};
   // Everything within the kernel's reach of those points: the shared layer is a cell past the
   // sub-domain, the reach 3 w (a little more, for the rounding of the sub-domain's edge).
   const double width = (3 * w + s.cell) * (1 + 1e-9);
   const PeriodicAxes periodic = PeriodicAxes::of(sys.settings());
-  const DemSystem::State own = sys.owned_particles();
   Deposits d;
-  for (std::size_t q = 0; q < own.particles.size(); ++q) add_particle(d.particles, own.particles, q);
-  {
-    // The levers from the particles this process holds (owned and ghosts, by id).
-    const Particles& here = sys.particles();
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> by_id(here.size());
-    for (std::size_t i = 0; i < here.size(); ++i) by_id[i] = {here.id[i], static_cast<std::uint32_t>(i)};
-    std::sort(by_id.begin(), by_id.end());
-    auto centre = [&](std::uint32_t id) -> std::optional<Vec3> {
-      const auto it = std::lower_bound(by_id.begin(), by_id.end(), std::pair<std::uint32_t, std::uint32_t>{id, 0});
-      if (it == by_id.end() || it->first != id) return std::nullopt;
-      return Vec3{here.x[it->second], here.y[it->second], here.z[it->second]};
-    };
-    for (const ContactRecord& c : sys.local_contact_records()) {
-      const std::optional<Vec3> x = centre(c.id);
-      if (!x) continue;
-      const std::optional<Vec3> partner = c.kind == ContactRecord::Partner::kParticle ? centre(c.partner) : std::nullopt;
-      add_contact(d.contacts, c, *x, partner ? &*partner : nullptr, periodic);
-    }
+  for (std::size_t q = 0; q < owned.particles.size(); ++q) add_particle(d.particles, owned.particles, q);
+  const CentresById centre(sys.particles());  // the levers' ends: owned particles and ghosts
+  for (const ContactRecord& c : own_rows) {
+    const std::optional<Vec3> x = centre(c.id);
+    if (!x) continue;
+    const std::optional<Vec3> partner = c.kind == ContactRecord::Partner::kParticle ? centre(c.partner) : std::nullopt;
+    add_contact(d.contacts, c, *x, partner ? &*partner : nullptr, periodic);
   }
   // Each particle and contact once over all processes: the others' near ones join this one's.
   const std::vector<double> particles = halo.share_near(d.particles, kParticleRow, width);
@@ -290,9 +277,7 @@ std::string write_fields_vti(const std::string& dir, std::uint64_t step, const C
 void write_fields_piece(const std::string& dir, std::uint64_t step, const CoarseGrainedFields& g, int piece,
                         VtkFormat format) {
   if (g.density.empty()) return;
-  std::error_code ec;
-  std::filesystem::create_directories(dir + "/pieces", ec);
-  if (ec) throw Error(dir + "/pieces: cannot create the folder of the frames' pieces (" + ec.message() + ")");
+  make_pieces_folder(dir);
   write_fields_to(dir + "/" + fields_piece_name(step, piece), g, format);
 }
 

@@ -181,18 +181,9 @@ std::string write_contacts(const std::string& dir, const DemSystem::State& state
 
 void write_contacts_piece(const std::string& dir, std::uint64_t step, const Particles& here,
                           const std::vector<ContactRecord>& contacts, int piece, VtkFormat format) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir + "/pieces", ec);
-  if (ec) throw Error(dir + "/pieces: cannot create the folder of the contacts' pieces (" + ec.message() + ")");
-  std::vector<std::pair<std::uint32_t, std::size_t>> slot(here.size());  // (id, slot), by id
-  for (std::size_t i = 0; i < here.size(); ++i) slot[i] = {here.id[i], i};
-  std::sort(slot.begin(), slot.end());
+  make_pieces_folder(dir);
   write_contact_files(dir + "/" + contacts_piece_name(step, piece, "vtp"), dir + "/" + contacts_piece_name(step, piece, "csv"),
-                      contacts, [&](std::uint32_t id) -> std::optional<Vec3> {
-                        const auto it = std::lower_bound(slot.begin(), slot.end(), std::pair{id, std::size_t{0}});
-                        if (it == slot.end() || it->first != id) return std::nullopt;
-                        return Vec3{here.x[it->second], here.y[it->second], here.z[it->second]};
-                      }, format);
+                      contacts, CentresById(here), format);
 }
 
 std::string write_contacts_pvtp(const std::string& dir, std::uint64_t step, int pieces, VtkFormat format) {

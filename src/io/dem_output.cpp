@@ -85,9 +85,7 @@ std::string write_particles_vtp(const std::string& dir, const DemSystem::State& 
 
 void write_particles_piece(const std::string& dir, const DemSystem::State& state, int piece, VtkFormat format,
                            const ContactFields* fields) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir + "/pieces", ec);
-  if (ec) throw Error(dir + "/pieces: cannot create the folder of the frames' pieces (" + ec.message() + ")");
+  make_pieces_folder(dir);
   write_particles_to(dir + "/" + piece_name(state.step, piece), state, fields, format);
 }
 

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
+#include <utility>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -17,12 +19,38 @@
 
 #include "cascade/core/atomic_file.hpp"
 #include "cascade/core/error.hpp"
+#include "cascade/dem/dem_system.hpp"
 #include "cascade/models/fire.hpp"
 #include "cascade/models/vortex.hpp"
 #include "cascade/models/particle_set.hpp"
 #include "vtk_xml.hpp"
 
 namespace cascade::io_detail {
+
+/// DIR/pieces, where the processes' pieces of a frame go; cascade::Error naming it if it cannot be made.
+inline void make_pieces_folder(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir + "/pieces", ec);
+  if (ec) throw Error(dir + "/pieces: cannot create the folder of the frames' pieces (" + ec.message() + ")");
+}
+
+/// The centres of the particles a process holds (owned and ghosts, in any order), by id.
+class CentresById {
+ public:
+  explicit CentresById(const Particles& p) : p_(p), slot_(p.size()) {
+    for (std::size_t i = 0; i < p.size(); ++i) slot_[i] = {p.id[i], i};
+    std::sort(slot_.begin(), slot_.end());
+  }
+  [[nodiscard]] std::optional<Vec3> operator()(std::uint32_t id) const {
+    const auto it = std::lower_bound(slot_.begin(), slot_.end(), std::pair{id, std::size_t{0}});
+    if (it == slot_.end() || it->first != id) return std::nullopt;
+    return Vec3{p_.x[it->second], p_.y[it->second], p_.z[it->second]};
+  }
+
+ private:
+  const Particles& p_;
+  std::vector<std::pair<std::uint32_t, std::size_t>> slot_;  // (id, slot), by id
+};
 
 inline std::string frame_name(std::uint64_t step, const char* prefix = "particles") {
   char buf[96];

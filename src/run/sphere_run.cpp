@@ -202,10 +202,12 @@ class SphereRun final : public Simulation {
       const DemSystem::State mine = sys.owned_particles();
       const ContactFields stress = out.stress ? contact_fields(mine, sys.owned_particle_contacts(), periodic) : ContactFields{};
       write_particles_piece(dir, mine, process_rank(), out.format, out.stress ? &stress : nullptr);
-      if (out.contacts) write_contacts_piece(dir, sys.step_count(), sys.particles(), sys.local_contact_records(), process_rank(), out.format);
+      const std::vector<ContactRecord> own_rows = out.contacts || fields_wanted ? sys.local_contact_records()
+                                                                                : std::vector<ContactRecord>{};
+      if (out.contacts) write_contacts_piece(dir, sys.step_count(), sys.particles(), own_rows, process_rank(), out.format);
       CoarseGrainedFields grid;
       if (fields_wanted) {
-        grid = coarse_grain_piece(sys, *halo_, scene_.settings.domain, out.fields);  // collective
+        grid = coarse_grain_piece(sys, *halo_, mine, own_rows, scene_.settings.domain, out.fields);  // collective
         write_fields_piece(dir, sys.step_count(), grid, process_rank(), out.format);
       }
       // Every piece is in place before an index names it.

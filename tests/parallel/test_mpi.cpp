@@ -166,7 +166,7 @@ void expect_analysis_in_pieces_as_one_process(const Scene& scene, std::uint64_t 
   EXPECT_GT(counts[0], 0.2 * double(whole.particles.size())) << "too few contacts for the check to check: " << counts[0];
 
   const CoarseGrainedFields g = coarse_grain(whole, all, scene.settings.domain, cg, periodic);
-  const CoarseGrainedFields piece = coarse_grain_piece(sys, *halo, scene.settings.domain, cg);
+  const CoarseGrainedFields piece = coarse_grain_piece(sys, *halo, mine, sys.local_contact_records(), scene.settings.domain, cg);
   ASSERT_EQ(piece.whole, g.whole);
   std::vector<int> covered(g.density.size(), 0);
   int stressed = 0;

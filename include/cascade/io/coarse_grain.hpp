@@ -44,11 +44,13 @@ struct CoarseGrainedFields {
 /// Under several processes (collective: every process calls it): this process's piece of the
 /// grid over `box` — the points in its sub-domain and, along each axis, the first of the next
 /// one (pieces share a layer, as ParaView's do) — from its particles and contacts and those of
-/// the other processes within the kernel's reach of it (Halo::share_near). Every point holds
+/// the other processes within the kernel's reach of it (Halo::share_near): `owned`, the
+/// system's owned_particles(), and `own_rows`, its local_contact_records(). Every point holds
 /// the bits of the whole grid one process computes; an empty piece (a sub-domain between two
 /// points) has dims 0. The ghosts' positions and velocities must be their owners' now
 /// (DemSystem::refresh_ghosts).
-[[nodiscard]] CoarseGrainedFields coarse_grain_piece(const DemSystem& system, Halo& halo, const Box& box,
+[[nodiscard]] CoarseGrainedFields coarse_grain_piece(const DemSystem& system, Halo& halo, const DemSystem::State& owned,
+                                                     const std::vector<ContactRecord>& own_rows, const Box& box,
                                                      const CoarseGrainSettings& settings);
 
 /// DIR/fields_NNNNNN.vti; returns its name.

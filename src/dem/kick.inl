@@ -1,86 +1,84 @@
 // The DEM integrator's loop (the second half kick of the last step, the first half kick and
 // drift of this one) for one SIMD target: included by dem_integrate.cpp once per target, so
-// that `#pragma omp simd` vectorises it for that target's registers (on AVX2, where GCC leaves
-// that loop scalar, the kick is written in explicit lanes). No guard.
+// that it runs in that target's lanes (simd::Vec; the scalar target's loop is plain C++). No guard.
 
 namespace cascade {
+namespace CASCADE_SIMD_NS {
+namespace simd {
+#include "cascade/core/simd_lanes.inl"
+}  // namespace simd
+}  // namespace CASCADE_SIMD_NS
 
 template <>
 struct KickKernels<CASCADE_SIMD_TARGET> {
-#if CASCADE_LANES == 1
-  // kick's loop, four slots at a time from b while four remain; returns where it stopped. Each
-  // expression is the scalar loop's, in its order (floor and nearbyint as _mm256_round_pd's).
+#if CASCADE_LANES >= 1
+  // kick's loop in this target's lanes (GCC leaves the loop below scalar on AVX2 — its
+  // reductions' accesses "not affine" without masked instructions — and with the periodic wrap
+  // on AVX-512 too), Vec::kLanes slots at a time from b while that many remain; returns where it
+  // stopped. Each expression is the scalar loop's, in its order, so the bits are the same.
   template <bool kSecondHalf, bool kFirstHalf, bool kWrap>
-  static std::size_t kick_avx2(const dem_detail::KickArrays& a, std::size_t b, std::size_t e, const double* gh,
-                               const double* lo, const double* hi, double limit2, double& max_move2, std::size_t& blown,
-                               std::size_t& outside) {
-    const __m256d half = _mm256_set1_pd(0.5 * a.dt), dt = _mm256_set1_pd(a.dt), lim = _mm256_set1_pd(limit2);
-    const __m256d largest = _mm256_set1_pd(std::numeric_limits<double>::max());
-    const __m256d g0 = _mm256_set1_pd(gh[0]), g1 = _mm256_set1_pd(gh[1]), g2 = _mm256_set1_pd(gh[2]);
-    __m256d moved = _mm256_set1_pd(max_move2);
-    const auto ld = [](const double* p) { return _mm256_loadu_pd(p); };
-    const auto add = [](__m256d x, __m256d y) { return _mm256_add_pd(x, y); };
-    const auto mul = [](__m256d x, __m256d y) { return _mm256_mul_pd(x, y); };
-    const auto pick = [](__m256d m, __m256d if_set, __m256d if_not) { return _mm256_blendv_pd(if_not, if_set, m); };
+  static std::size_t kick_lanes(const dem_detail::KickArrays& a, std::size_t b, std::size_t e, const double* gh,
+                                const double* lo, const double* hi, double limit2, double& max_move2, std::size_t& blown,
+                                std::size_t& outside) {
+    using V = CASCADE_SIMD_NS::simd::Vec;
+    using M = CASCADE_SIMD_NS::simd::Mask;
+    constexpr std::size_t kLanes = V::kLanes;
+    const V half = 0.5 * a.dt, dt = a.dt, lim = limit2, largest = std::numeric_limits<double>::max();
+    const V g0 = gh[0], g1 = gh[1], g2 = gh[2];
+    V moved = max_move2;
+    const auto ld = [](const double* p) { return V::loadu(p); };
+    const auto first_set = [](M m) { return static_cast<std::size_t>(__builtin_ctz(CASCADE_SIMD_NS::simd::bits(m))); };
     std::size_t i = b;
-    for (; i + 4 <= e; i += 4) {
-      const __m256d im = mul(ld(a.inv_mass + i), half), ii = mul(ld(a.inv_inertia + i), half);
-      __m256d ux = ld(a.vx + i), uy = ld(a.vy + i), uz = ld(a.vz + i);
-      __m256d sx = ld(a.wx + i), sy = ld(a.wy + i), sz = ld(a.wz + i);
-      const __m256d fx = ld(a.fx + i), fy = ld(a.fy + i), fz = ld(a.fz + i);
-      const __m256d tx = ld(a.tx + i), ty = ld(a.ty + i), tz = ld(a.tz + i);
-      __m256d stop = _mm256_setzero_pd();
+    for (; i + kLanes <= e; i += kLanes) {
+      const V im = ld(a.inv_mass + i) * half, ii = ld(a.inv_inertia + i) * half;
+      V ux = ld(a.vx + i), uy = ld(a.vy + i), uz = ld(a.vz + i);
+      V sx = ld(a.wx + i), sy = ld(a.wy + i), sz = ld(a.wz + i);
+      const V fx = ld(a.fx + i), fy = ld(a.fy + i), fz = ld(a.fz + i);
+      const V tx = ld(a.tx + i), ty = ld(a.ty + i), tz = ld(a.tz + i);
+      M stop = V(0.0) != V(0.0);
       if constexpr (kSecondHalf) {
-        ux = add(ux, add(mul(fx, im), g0)), uy = add(uy, add(mul(fy, im), g1)), uz = add(uz, add(mul(fz, im), g2));
-        sx = add(sx, mul(tx, ii)), sy = add(sy, mul(ty, ii)), sz = add(sz, mul(tz, ii));
-        const __m256d v2 = add(add(mul(ux, ux), mul(uy, uy)), mul(uz, uz));
-        const __m256d w2 = add(add(mul(sx, sx), mul(sy, sy)), mul(sz, sz));
-        stop = _mm256_or_pd(_mm256_cmp_pd(v2, lim, _CMP_NLE_UQ), _mm256_cmp_pd(w2, largest, _CMP_NLE_UQ));
-        const int bits = _mm256_movemask_pd(stop);
-        if (bits) blown = std::min(blown, i + static_cast<std::size_t>(__builtin_ctz(static_cast<unsigned>(bits))));
+        ux = ux + (fx * im + g0), uy = uy + (fy * im + g1), uz = uz + (fz * im + g2);
+        sx = sx + tx * ii, sy = sy + ty * ii, sz = sz + tz * ii;
+        const V v2 = ux * ux + uy * uy + uz * uz, w2 = sx * sx + sy * sy + sz * sz;
+        stop = !(v2 <= lim) | !(w2 <= largest);
+        if (any(stop)) blown = std::min(blown, i + first_set(stop));
       }
       if constexpr (kFirstHalf) {
-        const __m256d kx = add(add(ux, mul(fx, im)), g0), ky = add(add(uy, mul(fy, im)), g1), kz = add(add(uz, mul(fz, im)), g2);
-        const __m256d qx = add(sx, mul(tx, ii)), qy = add(sy, mul(ty, ii)), qz = add(sz, mul(tz, ii));
-        ux = pick(stop, ux, kx), uy = pick(stop, uy, ky), uz = pick(stop, uz, kz);
-        sx = pick(stop, sx, qx), sy = pick(stop, sy, qy), sz = pick(stop, sz, qz);
-        const __m256d x = ld(a.x + i), y = ld(a.y + i), z = ld(a.z + i);
-        __m256d cx = add(x, mul(kx, dt)), cy = add(y, mul(ky, dt)), cz = add(z, mul(kz, dt));
+        const V kx = ux + fx * im + g0, ky = uy + fy * im + g1, kz = uz + fz * im + g2;
+        const V qx = sx + tx * ii, qy = sy + ty * ii, qz = sz + tz * ii;
+        ux = select(stop, ux, kx), uy = select(stop, uy, ky), uz = select(stop, uz, kz);
+        sx = select(stop, sx, qx), sy = select(stop, sy, qy), sz = select(stop, sz, qz);
+        const V x = ld(a.x + i), y = ld(a.y + i), z = ld(a.z + i);
+        V cx = x + kx * dt, cy = y + ky * dt, cz = z + kz * dt;
         // The periodic wrap of an axis, and the move since the last rebuild (minimum image).
-        const auto drift = [&](int axis, __m256d& c, const float* c0) {
-          const __m256d from = _mm256_cvtps_pd(_mm_loadu_ps(c0 + i));
-          __m256d d = _mm256_sub_pd(c, from);
+        const auto drift = [&](int axis, V& c, const float* c0) {
+          const V from = V::loadu_floats(c0 + i);
+          V d = c - from;
           if constexpr (kWrap) {
             if (a.wrap[axis]) {
-              const __m256d length = _mm256_set1_pd(a.period[axis]), inv = _mm256_set1_pd(a.inv_period[axis]);
-              const __m256d start = _mm256_set1_pd(a.domain->min[axis]);
-              const __m256d wrapped = _mm256_sub_pd(c, mul(length, _mm256_floor_pd(mul(_mm256_sub_pd(c, start), inv))));
-              const __m256d dw = _mm256_sub_pd(wrapped, from);
-              const __m256d images = _mm256_round_pd(mul(dw, inv), _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-              c = wrapped, d = _mm256_sub_pd(dw, mul(length, images));
+              const V length = a.period[axis], inv = a.inv_period[axis], start = a.domain->min[axis];
+              const V wrapped = c - length * vfloor((c - start) * inv);
+              const V dw = wrapped - from;
+              c = wrapped, d = dw - length * vround(dw * inv);
             }
           }
           return d;
         };
-        const __m256d dx = drift(0, cx, a.x0), dy = drift(1, cy, a.y0), dz = drift(2, cz, a.z0);
-        const auto outside_of = [](__m256d c, double l, double h) {
-          return _mm256_or_pd(_mm256_cmp_pd(c, _mm256_set1_pd(l), _CMP_NGE_UQ), _mm256_cmp_pd(c, _mm256_set1_pd(h), _CMP_NLE_UQ));
-        };
-        const __m256d out = _mm256_andnot_pd(stop, _mm256_or_pd(_mm256_or_pd(outside_of(cx, lo[0], hi[0]), outside_of(cy, lo[1], hi[1])),
-                                                                  outside_of(cz, lo[2], hi[2])));
-        const int bits = _mm256_movemask_pd(out);
-        if (bits) outside = std::min(outside, i + static_cast<std::size_t>(__builtin_ctz(static_cast<unsigned>(bits))));
-        moved = _mm256_max_pd(add(add(mul(dx, dx), mul(dy, dy)), mul(dz, dz)), moved);  // a NaN move keeps the old
-        _mm256_storeu_pd(a.x + i, pick(stop, x, cx)), _mm256_storeu_pd(a.y + i, pick(stop, y, cy));
-        _mm256_storeu_pd(a.z + i, pick(stop, z, cz));
-        const __m256d zero = _mm256_setzero_pd();
-        for (double* f : {a.fx, a.fy, a.fz, a.tx, a.ty, a.tz}) _mm256_storeu_pd(f + i, zero);
+        const V dx = drift(0, cx, a.x0), dy = drift(1, cy, a.y0), dz = drift(2, cz, a.z0);
+        // The range test also catches NaN.
+        const auto outside_of = [](V c, double l, double h) { return !(c >= V(l)) | !(c <= V(h)); };
+        const M out = (outside_of(cx, lo[0], hi[0]) | outside_of(cy, lo[1], hi[1]) | outside_of(cz, lo[2], hi[2])) & !stop;
+        if (any(out)) outside = std::min(outside, i + first_set(out));
+        moved = vmax(dx * dx + dy * dy + dz * dz, moved);  // a NaN move keeps the old
+        select(stop, x, cx).storeu(a.x + i), select(stop, y, cy).storeu(a.y + i), select(stop, z, cz).storeu(a.z + i);
+        const V zero = 0.0;
+        for (double* f : {a.fx, a.fy, a.fz, a.tx, a.ty, a.tz}) zero.storeu(f + i);
       }
-      _mm256_storeu_pd(a.vx + i, ux), _mm256_storeu_pd(a.vy + i, uy), _mm256_storeu_pd(a.vz + i, uz);
-      _mm256_storeu_pd(a.wx + i, sx), _mm256_storeu_pd(a.wy + i, sy), _mm256_storeu_pd(a.wz + i, sz);
+      ux.storeu(a.vx + i), uy.storeu(a.vy + i), uz.storeu(a.vz + i);
+      sx.storeu(a.wx + i), sy.storeu(a.wy + i), sz.storeu(a.wz + i);
     }
-    alignas(32) double m[4];
-    _mm256_store_pd(m, moved);
+    alignas(64) double m[kLanes];
+    moved.store(m);
     for (double v : m) max_move2 = std::max(max_move2, v);
     return i;
   }
@@ -142,11 +140,10 @@ struct KickKernels<CASCADE_SIMD_TARGET> {
     // first slot that left the domain or is not finite): in one pass they cost one read of the
     // state, with the same arithmetic as apart.
     std::size_t from = b;
-#if CASCADE_LANES == 1
-    // AVX2 in explicit lanes: GCC leaves the loop below scalar on this target (its reductions'
-    // accesses "not affine" without masked instructions; measured: 80 % of a 10^7-sphere step).
-    // The same operations in the same order, so the same bits; the tail runs the loop below.
-    from = kick_avx2<kSecondHalf, kFirstHalf, kWrap>(a, b, e, gh, lo, hi, limit2, max_move2, blown, outside);
+#if CASCADE_LANES >= 1
+    // In explicit lanes (measured: the loop alone was 80 % of a 10^7-sphere step on AVX2); the
+    // tail runs the loop below.
+    from = kick_lanes<kSecondHalf, kFirstHalf, kWrap>(a, b, e, gh, lo, hi, limit2, max_move2, blown, outside);
 #endif
   #pragma omp simd reduction(max : max_move2) reduction(min : blown, outside)
     for (std::size_t i = from; i < e; ++i) {

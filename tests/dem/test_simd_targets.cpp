@@ -6,8 +6,10 @@
 
 #include <cmath>
 #include <cstring>
+#include <string>
 #include <vector>
 
+#include "cascade/core/error.hpp"
 #include "cascade/core/random.hpp"
 #include "cascade/core/simd_targets.hpp"
 #include "cascade/dem/dem_system.hpp"
@@ -75,6 +77,58 @@ TEST(DemSimdTargets, APileEndsInTheSameBitsOnEveryTarget) {
         simd::set_active_target(t);
         EXPECT_TRUE(pile_bits(law, periodic) == scalar)
             << simd::target_name(t) << (law == ContactLaw::kLinear ? ", linear" : ", Hertz") << (periodic ? ", periodic" : "");
+      }
+    }
+  simd::set_active_target(before);
+}
+
+// The integrator's checks in lanes: the first slot that blew up or left the domain is the one the
+// scalar loop names, wherever it sits in a vector (37 spheres: whole vectors and a tail).
+std::string first_error(bool periodic, bool blow_up) {
+  Material m;
+  m.name = "steel";
+  m.density = 7800;
+  m.youngs_modulus = 2e8;
+  m.poisson_ratio = 0.3;
+  m.restitution = 0.5;
+  m.friction = 0.3;
+  DemSettings s;
+  s.dt = 1e-5;
+  s.materials = {m};
+  s.domain = {{0, 0, 0}, {0.4, 0.1, 0.1}};
+  s.periodic = {periodic, periodic, false};
+  s.max_speed = 100;
+  Particles p;
+  for (std::uint32_t id = 0; id < 37; ++id) {
+    const bool bad = id == 13 || id == 29 || id == 34;
+    // Blowing up: faster than max_speed after the first step. Leaving: down through the open
+    // bottom. The three together, in one step, in different vectors or lanes.
+    const double vz = !bad ? 0.0 : blow_up ? -200.0 : -30.0;
+    p.add(id, 1e-3, m, 0, {0.005 + 0.01 * id, 0.05, 0.05}, {periodic ? 3.0 : 0.0, 0.0, vz}, {0, 0, 0});
+  }
+  DemSystem sys(s, p);
+  try {
+    for (int i = 0; i < 2000; ++i) sys.step();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(DemSimdTargets, TheFirstParticleThatBlowsUpOrLeavesIsNamedOnEveryTarget) {
+  const simd::Target before = simd::active_target();
+  for (bool periodic : {false, true})
+    for (bool blow_up : {false, true}) {
+      simd::set_active_target(simd::supported_targets().front());
+      const std::string scalar = first_error(periodic, blow_up);
+      const std::string what = blow_up ? " blew up" : " left the domain";
+      EXPECT_TRUE(scalar.find("particle 13" + what) != std::string::npos ||
+                  scalar.find("particle 29" + what) != std::string::npos ||
+                  scalar.find("particle 34" + what) != std::string::npos)
+          << scalar;
+      for (simd::Target t : simd::supported_targets()) {
+        simd::set_active_target(t);
+        EXPECT_EQ(first_error(periodic, blow_up), scalar) << simd::target_name(t);
       }
     }
   simd::set_active_target(before);

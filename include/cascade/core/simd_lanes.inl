@@ -21,6 +21,8 @@ inline double gather(const double* base, const std::uint32_t* idx, bool m) { ret
 inline double reduce_add(double a) { return a; }
 /// Round to the nearest integer, ties to even (as std::nearbyint in the default mode).
 inline double vround(double a) { return std::nearbyint(a); }
+/// Round down to an integer (std::floor; the round-down instruction in the Vec versions).
+inline double vfloor(double a) { return std::floor(a); }
 /// Whether the sign bit is set (-0.0 included): a flag a stored value can carry.
 inline bool sign_set(double a) { return std::signbit(a); }
 /// The cube root, lane by lane std::cbrt itself (no instruction rounds it: the Vec versions
@@ -44,6 +46,9 @@ struct Vec {
   explicit Vec(__m512d x) : v(x) {}
   static Vec load(const double* p) { return Vec(_mm512_load_pd(p)); }
   void store(double* p) const { _mm512_store_pd(p, v); }
+  static Vec loadu(const double* p) { return Vec(_mm512_loadu_pd(p)); }  // any alignment
+  void storeu(double* p) const { _mm512_storeu_pd(p, v); }
+  static Vec loadu_floats(const float* p) { return Vec(_mm512_cvtps_pd(_mm256_loadu_ps(p))); }  // exact widening
 };
 inline Vec operator+(Vec a, Vec b) { return Vec(_mm512_add_pd(a.v, b.v)); }
 inline Vec operator-(Vec a, Vec b) { return Vec(_mm512_sub_pd(a.v, b.v)); }
@@ -69,6 +74,7 @@ inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
   return Vec(_mm512_mask_i32gather_pd(_mm512_setzero_pd(), m.m, i, base, 8));
 }
 inline Vec vround(Vec a) { return Vec(_mm512_roundscale_pd(a.v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)); }
+inline Vec vfloor(Vec a) { return Vec(_mm512_roundscale_pd(a.v, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC)); }
 inline double reduce_add(Vec a) {
   alignas(64) double x[8];
   a.store(x);
@@ -95,6 +101,9 @@ struct Vec {
   explicit Vec(__m256d x) : v(x) {}
   static Vec load(const double* p) { return Vec(_mm256_load_pd(p)); }
   void store(double* p) const { _mm256_store_pd(p, v); }
+  static Vec loadu(const double* p) { return Vec(_mm256_loadu_pd(p)); }  // any alignment
+  void storeu(double* p) const { _mm256_storeu_pd(p, v); }
+  static Vec loadu_floats(const float* p) { return Vec(_mm256_cvtps_pd(_mm_loadu_ps(p))); }  // exact widening
 };
 inline Vec operator+(Vec a, Vec b) { return Vec(_mm256_add_pd(a.v, b.v)); }
 inline Vec operator-(Vec a, Vec b) { return Vec(_mm256_sub_pd(a.v, b.v)); }
@@ -120,6 +129,7 @@ inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
   return Vec(_mm256_mask_i32gather_pd(_mm256_setzero_pd(), base, i, m.m, 8));
 }
 inline Vec vround(Vec a) { return Vec(_mm256_round_pd(a.v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)); }
+inline Vec vfloor(Vec a) { return Vec(_mm256_round_pd(a.v, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC)); }
 inline double reduce_add(Vec a) {
   alignas(32) double x[4];
   a.store(x);
@@ -144,6 +154,9 @@ struct Vec {
   Vec(double s) : v{s, s, s, s} {}  // NOLINT
   static Vec load(const double* p) { return {p[0], p[1], p[2], p[3]}; }
   void store(double* p) const { for (int i = 0; i < 4; ++i) p[i] = v[i]; }
+  static Vec loadu(const double* p) { return load(p); }
+  void storeu(double* p) const { store(p); }
+  static Vec loadu_floats(const float* p) { return {double(p[0]), double(p[1]), double(p[2]), double(p[3])}; }
   Vec(double a, double b, double c, double d) : v{a, b, c, d} {}
 #define CASCADE_SIMD_OP(op)                                                                  \
   friend Vec operator op(Vec a, Vec b) {                                                     \
@@ -179,6 +192,7 @@ inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
 }
 inline double reduce_add(Vec a) { return (a.v[0] + a.v[1]) + (a.v[2] + a.v[3]); }
 inline Vec vround(Vec a) { return {std::nearbyint(a.v[0]), std::nearbyint(a.v[1]), std::nearbyint(a.v[2]), std::nearbyint(a.v[3])}; }
+inline Vec vfloor(Vec a) { return {std::floor(a.v[0]), std::floor(a.v[1]), std::floor(a.v[2]), std::floor(a.v[3])}; }
 inline Mask sign_set(Vec a) {
   return {{std::signbit(a.v[0]), std::signbit(a.v[1]), std::signbit(a.v[2]), std::signbit(a.v[3])}};
 }

@@ -18,6 +18,12 @@ cascade_unit_test(test_dem dem/test_impacts.cpp dem/test_friction.cpp dem/test_m
                   dem/test_jkr.cpp dem/test_energy_ledger.cpp dem/test_simd_targets.cpp world/test_spheres_in_fluid.cpp)
 cascade_unit_test(test_models models/test_sph.cpp models/test_spring_mass.cpp models/test_probes.cpp
                   models/test_fire.cpp models/test_vortex.cpp models/test_simd_targets.cpp)
+# The GPU kernels' per-element bodies on the host (docs/gpu.md): every build runs them, GPU or not.
+add_executable(test_gpu_host gpu/test_grid_bodies.cpp)
+target_link_libraries(test_gpu_host PRIVATE cascade GTest::gtest_main)
+# One ctest entry (discovered tests cannot carry two labels in CMake 3.25).
+add_test(NAME gpu_host.bodies COMMAND test_gpu_host)
+set_tests_properties(gpu_host.bodies PROPERTIES LABELS "unit;gpu-host")
 # The ThreadSanitizer build (preset tsan) has only these suites: the ones that run threads.
 if(CASCADE_TSAN)
   return()

@@ -16,6 +16,7 @@
 
 #include "cascade/core/aligned_vector.hpp"
 #include "cascade/core/parallel.hpp"
+#include "cascade/grid/grid_bodies.hpp"
 #include "cascade/grid/pair_kernel.hpp"
 
 namespace cascade {
@@ -109,6 +110,15 @@ class UniformGrid {
   [[nodiscard]] std::array<double, 3> cell_edge() const { return edge_; }
   /// Lower corner of cell (0, 0, 0).
   [[nodiscard]] std::array<double, 3> origin() const { return origin_; }
+  /// The layout as the GPU's bodies take it (grid/grid_bodies.hpp): the same cells, the same keys.
+  [[nodiscard]] gpu::GridLayout layout() const {
+    gpu::GridLayout g{};
+    for (int a = 0; a < 3; ++a) {
+      g.dims[a] = dims_[a], g.inv_dims[a] = inv_dims_[a], g.origin[a] = origin_[a], g.inv_edge[a] = inv_edge_[a];
+      g.periodic[a] = periodic_[a], g.period[a] = period_[a], g.inv_period[a] = inv_period_[a];
+    }
+    return g;
+  }
   /// Linear index (x fastest) of the cell that holds the point; clamped or wrapped like build.
   [[nodiscard]] std::uint32_t cell_of(double x, double y, double z) const {
     return axis_cell(x, 0) + dims_[0] * (axis_cell(y, 1) + dims_[1] * axis_cell(z, 2));
@@ -180,13 +190,9 @@ class UniformGrid {
   static constexpr int kMaxRanges = 1 + 2 * 9;
 
   // Cell coordinate along axis a; must agree with compute_keys (a non-finite p gives 0).
+  // The GPU's key body itself (grid/grid_bodies.hpp), so that both grids put a point in one cell.
   [[nodiscard]] std::uint32_t axis_cell(double p, int a) const {
-    double t = (p - origin_[a]) * inv_edge_[a];
-    t -= (periodic_[a] ? 1.0 : 0.0) * static_cast<double>(dims_[a]) * std::floor(t * inv_dims_[a]);
-    const double top = static_cast<double>(dims_[a] - 1);
-    t = t > 0.0 ? t : 0.0;  // also maps NaN to cell 0: no undefined conversion
-    t = t < top ? t : top;
-    return static_cast<std::uint32_t>(t);
+    return gpu::axis_cell(p, origin_[a], inv_edge_[a], dims_[a], inv_dims_[a], periodic_[a]);
   }
   // Throws unless 0 <= cutoff <= half of every periodic extent and, with within_cell, the cell
   // edge (the 27-cell stencil then holds every partner).

@@ -25,3 +25,9 @@ if(CASCADE_BUILD_BENCHMARKS)
   add_executable(micro_grid micro_grid.cpp)
   target_link_libraries(micro_grid PRIVATE cascade_bench benchmark::benchmark)
 endif()
+
+# The grid on the CUDA device against every CPU core (scripts/gpu-check): CUDA builds only.
+if(CASCADE_CUDA)
+  add_executable(cascade_gpu_bench gpu_grid_bench.cpp)
+  target_link_libraries(cascade_gpu_bench PRIVATE cascade)
+endif()

@@ -4,7 +4,7 @@ cmake_minimum_required(VERSION 3.25)
 # grid beside geometry..dem, and only world (the groups on one clock) and above see them; render (pictures) needs only core;
 # parallel (the processes of a run, MPI) implements the DEM's Halo and sits beside io; run (a
 # run of any scene: its kinds, time loop and outputs) sits on io and parallel.
-set(layers core grid geometry narrowphase dem models world io render parallel run)
+set(layers core grid geometry narrowphase dem models world io render parallel gpu run)
 set(allowed_core core)
 set(allowed_grid core grid)
 set(allowed_geometry core grid geometry)
@@ -15,7 +15,8 @@ set(allowed_world core grid geometry narrowphase dem models world)
 set(allowed_io core grid geometry narrowphase dem models world io)
 set(allowed_render core grid render)
 set(allowed_parallel core grid geometry narrowphase dem parallel)
-set(allowed_run core grid geometry narrowphase dem models world io parallel run)
+set(allowed_gpu core grid geometry narrowphase dem models gpu)
+set(allowed_run core grid geometry narrowphase dem models world io parallel gpu run)
 set(violations "")
 foreach(layer ${layers})
   file(GLOB_RECURSE files "${ROOT}/src/${layer}/*" "${ROOT}/include/cascade/${layer}/*")

@@ -6,6 +6,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/simd_targets.hpp"
+#include "cascade/gpu/gpu_backend.hpp"
 #include "cascade/parallel/processes.hpp"
 #include "commands.hpp"
 
@@ -40,8 +41,8 @@ int main(int argc, char** argv) {
     return failed(2);
   }
   CLI::App app{"Cascade: grid-based contact detection and particle simulation", "cascade"};
-  // The project's version (CMakeLists.txt) and the SIMD target.
-  app.set_version_flag("--version", "cascade " CASCADE_VERSION "\n" + simd);
+  // The project's version (CMakeLists.txt), the SIMD target and the GPU backend.
+  app.set_version_flag("--version", "cascade " CASCADE_VERSION "\n" + simd + "\n" + cascade::gpu::description());
   app.require_subcommand(0, 1);
   cascade::app::Action action;
   cascade::app::add_run_command(app, action);

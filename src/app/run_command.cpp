@@ -1,4 +1,4 @@
-// `cascade run [SCENE.toml] [--out DIR] [--threads N] [--steps N] [--resume CHECKPOINT]`
+// `cascade run [SCENE.toml] [--out DIR] [--threads N] [--steps N] [--resume CHECKPOINT] [--device cpu|gpu]`
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -21,6 +21,7 @@ namespace {
 
 struct CommandOptions {
   std::string scene;
+  std::string device;  // empty: the scene's
   int threads = 0;
   RunOptions run;
 };
@@ -76,6 +77,7 @@ int run(const CommandOptions& o) {
                                 : parse_scene(kDefaultScene, "built-in default scene", ".", share);
   // A recorded scene goes on in its own folder (the checkpoint's), unless --out says otherwise.
   RunOptions options = o.run;
+  if (!o.device.empty()) options.device = parse_device(o.device);
   if (recorded && options.out.empty()) options.out = std::filesystem::path(o.run.resume).parent_path().string();
   // Every kind of scene runs the same way (src/run: one entry per kind).
   const std::unique_ptr<Simulation> sim = make_simulation(std::move(scene), options, std::move(halo));
@@ -99,6 +101,8 @@ void add_run_command(CLI::App& app, Action& action) {
   cmd->add_option("--resume", o->run.resume,
                   "continue from a checkpoint written by a run of the same scene (without SCENE: the scene recorded "
                   "beside the checkpoint, cascade_scene.toml, going on in the checkpoint's folder)");
+  cmd->add_option("--device", o->device, "where to step: cpu or gpu, overriding the scene's [simulation] device (docs/gpu.md)")
+      ->check(CLI::IsMember({"cpu", "gpu"}));
   cmd->callback([o, &action] { action = [o] { return run(*o); }; });
 }
 

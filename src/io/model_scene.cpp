@@ -327,8 +327,9 @@ void parse_fire_scene(const toml::table& root, Scene& scene, const std::string& 
   const toml::table* sim = table(root, "simulation", file);
   if (!sim) throw input_error(file, 1, "missing [simulation] table");
   Section s(*sim, "[simulation]", file);
-  s.check_unknown({"dt", "steps", "duration", "gravity"});
+  s.check_unknown({"dt", "steps", "duration", "gravity", "device"});
   f.dt = s.positive("dt");
+  scene.device = simulation_device(s);
   scene.steps = simulation_steps(s, f.dt);
   f.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
   f.domain.box = closed_domain(root, file);
@@ -467,8 +468,9 @@ void parse_vortex_scene(const toml::table& root, Scene& scene, const std::string
   const toml::table* sim = table(root, "simulation", file);
   if (!sim) throw input_error(file, 1, "missing [simulation] table");
   Section s(*sim, "[simulation]", file);
-  s.check_unknown({"dt", "steps", "duration", "gravity", "force_dt"});
+  s.check_unknown({"dt", "steps", "duration", "gravity", "force_dt", "device"});
   v.dt = s.positive("dt");
+  scene.device = simulation_device(s);
   scene.steps = simulation_steps(s, v.dt);
   v.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
   v.allow_large_dt = s.flag("force_dt").value_or(false);
@@ -513,8 +515,9 @@ void parse_model_scene(const toml::table& root, Scene& scene, const std::string&
   const toml::table* sim = table(root, "simulation", file);
   if (!sim) throw input_error(file, 1, "missing [simulation] table");
   Section s(*sim, "[simulation]", file);
-  s.check_unknown({"dt", "steps", "duration", "gravity", "force_dt", "max_speed"});
+  s.check_unknown({"dt", "steps", "duration", "gravity", "force_dt", "max_speed", "device"});
   const double dt = s.positive("dt");
+  scene.device = simulation_device(s);
   scene.steps = simulation_steps(s, dt);
   const Vec3 gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
   const bool force_dt = s.flag("force_dt").value_or(false);

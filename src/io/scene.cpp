@@ -36,8 +36,9 @@ void parse_simulation(const toml::table& root, std::string_view file, Scene& sce
   Section s(*sim, "[simulation]", file);
   s.check_unknown({"dt", "steps", "duration", "gravity", "contact_law", "seed", "force_dt", "skin",
                    "normal_stiffness", "tangential_stiffness_ratio", "characteristic_speed", "max_speed",
-                   "narrowphase"});
+                   "narrowphase", "device"});
   st.dt = s.positive("dt");
+  scene.device = simulation_device(s);
   scene.steps = simulation_steps(s, st.dt);
   st.gravity = s.vec3("gravity").value_or(Vec3{0, 0, 0});
   const std::string law = s.text("contact_law").value_or("hertz-mindlin");

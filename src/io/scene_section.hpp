@@ -358,6 +358,15 @@ inline std::uint64_t simulation_steps(const Section& s, double dt) {
   return static_cast<std::uint64_t>(n);
 }
 
+/// [simulation] `device`: "cpu" (the default) or "gpu" (docs/gpu.md says where a GPU can run).
+inline Device simulation_device(const Section& s) {
+  const auto name = s.text("device");
+  if (!name) return Device::cpu;
+  const auto d = parse_device(*name);
+  if (!d) s.fail(s.node("device"), "device \"" + name->substr(0, 40) + "\" is not one of: cpu, gpu");
+  return *d;
+}
+
 /// A [domain]-like table's box: `min` < `max` on every axis.
 inline Box box_of(const Section& s) {
   Box b{s.required_vec3("min"), s.required_vec3("max")};

@@ -6,6 +6,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/dem/halo.hpp"
+#include "cascade/gpu/gpu_backend.hpp"
 #include "cascade/parallel/processes.hpp"
 #include "kinds.hpp"
 
@@ -22,6 +23,9 @@ std::span<const SimulationKind> simulation_kinds() {
 std::unique_ptr<Simulation> make_simulation(Scene scene, const RunOptions& options, std::unique_ptr<Halo> halo) {
   if (!options.out.empty()) scene.output.dir = options.out;
   if (options.steps) scene.steps = *options.steps;
+  if (options.device) scene.device = *options.device;
+  // Before anything is written: a run that asks for the GPU and cannot have it stops, saying why.
+  if (scene.device == Device::gpu) gpu::require_gpu_run(scene.source);
   std::error_code ec;
   std::filesystem::create_directories(scene.output.dir, ec);
   if (ec) throw Error(scene.output.dir + ": cannot create the output directory (" + ec.message() + ")");

@@ -943,3 +943,36 @@ velocity = [-1, 0, 0]
 }
 
 }  // namespace
+
+// [simulation] device = "gpu" (or --device gpu) on a machine or build that cannot step on a GPU:
+// every kind of scene stops before it writes anything, naming the scene and why (docs/gpu.md);
+// --device cpu runs it; a value that is neither names the file and line.
+TEST(Run, AGpuRunThatCannotHaveAGpuStopsSayingWhy) {
+  for (const char* name : {"pour", "cubes-on-plane", "fire-campfire", "sph-dam-break", "spring-mass-jelly", "vortex-ring"}) {
+    SCOPED_TRACE(name);
+    std::string text = slurp(std::filesystem::path(CASCADE_SCENES) / (std::string(name) + ".toml"));
+    const std::size_t at = text.find("[simulation]\n");
+    ASSERT_NE(at, std::string::npos);
+    text.insert(at + 13, "device = \"gpu\"\n");
+    const auto scene = write(std::string("gpu-") + name + ".toml", text);
+    const auto out = scratch(std::string("gpu-") + name);
+    std::filesystem::remove_all(out);
+    const CommandResult r = run("run " + scene.string() + " --out " + out.string() + " --steps 2");
+    EXPECT_NE(r.status, 0);
+    EXPECT_NE(r.output.find(scene.string() + ": device = \"gpu\": "), std::string::npos) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << "a run that could not start wrote " << out;
+    const CommandResult on_cpu = run("run " + scene.string() + " --out " + out.string() + " --steps 2 --device cpu");
+    EXPECT_EQ(on_cpu.status, 0) << on_cpu.output;
+  }
+  const CommandResult flag = run("run --device gpu --steps 2 --out " + scratch("gpu-default").string());
+  EXPECT_NE(flag.output.find("built-in default scene: device = \"gpu\": "), std::string::npos) << flag.output;
+  std::string text = slurp(std::filesystem::path(CASCADE_SCENES) / "pour.toml");
+  text.insert(text.find("[simulation]\n") + 13, "device = \"cuda\"\n");
+  const auto bad = write("gpu-bad-value.toml", text);
+  const CommandResult r = run("run " + bad.string() + " --steps 2");
+  EXPECT_NE(r.status, 0);
+  const std::size_t line = 1 + static_cast<std::size_t>(std::count(text.begin(), text.begin() + text.find("device"), '\n'));
+  EXPECT_NE(r.output.find(bad.string() + ":" + std::to_string(line) + ": [simulation]: device \"cuda\" is not one of: cpu, gpu"),
+            std::string::npos)
+      << r.output;
+}

@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "cascade/core/device.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/mesh_system.hpp"
 #include "cascade/dem/particle_flow.hpp"
@@ -147,6 +148,8 @@ struct Scene {
   std::uint64_t steps = 0;
   std::uint64_t seed = 1;
   OutputSettings output;
+  /// [simulation] device: where the run steps (core/device.hpp); `cascade run --device` overrides it.
+  Device device = Device::cpu;
   DecompositionSettings parallel;  ///< [parallel] ranks, balance_threshold (several processes)
 };
 

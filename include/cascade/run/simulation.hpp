@@ -9,6 +9,7 @@
 #include <span>
 #include <string>
 
+#include "cascade/core/device.hpp"
 #include "cascade/core/error.hpp"
 #include "cascade/core/math.hpp"
 #include "cascade/io/scene.hpp"
@@ -29,6 +30,7 @@ struct RunOptions {
   std::optional<std::uint64_t> steps;  ///< the run's length instead of the scene's
   std::string resume;                  ///< a checkpoint of this scene to continue from
   bool quiet = false;                  ///< no banner and no progress line on stderr
+  std::optional<Device> device;        ///< where to step instead of the scene's [simulation] device
 };
 
 /// What a run's stepping did so far.

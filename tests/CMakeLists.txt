@@ -18,7 +18,17 @@ cascade_unit_test(test_dem dem/test_impacts.cpp dem/test_friction.cpp dem/test_m
                   dem/test_jkr.cpp dem/test_energy_ledger.cpp dem/test_simd_targets.cpp world/test_spheres_in_fluid.cpp)
 cascade_unit_test(test_models models/test_sph.cpp models/test_spring_mass.cpp models/test_probes.cpp
                   models/test_fire.cpp models/test_vortex.cpp models/test_simd_targets.cpp)
-# The GPU kernels' per-element bodies on the host (docs/gpu.md): every build runs them, GPU or not.
+# The ThreadSanitizer build (preset tsan) has only these suites: the ones that run threads.
+if(CASCADE_TSAN)
+  return()
+endif()
+cascade_unit_test(test_io io/test_points_csv.cpp io/test_pairs_csv.cpp io/test_scene.cpp io/test_mesh_scene.cpp
+                  io/test_triangle_pairs_csv.cpp io/test_model_scene.cpp io/test_dem_checkpoint.cpp
+                  io/test_malformed_inputs.cpp io/test_contact_output.cpp io/test_coarse_grain.cpp
+                  io/test_vtk_frames.cpp)
+target_compile_definitions(test_io PRIVATE CASCADE_SCENES="${PROJECT_SOURCE_DIR}/scenes")
+# The GPU kernels' per-element bodies on the host (docs/gpu.md): every build runs them, GPU or not
+# (but the ThreadSanitizer one above: they start no threads).
 add_executable(test_gpu_host gpu/test_grid_bodies.cpp)
 target_link_libraries(test_gpu_host PRIVATE cascade GTest::gtest_main)
 # One ctest entry (discovered tests cannot carry two labels in CMake 3.25).
@@ -30,15 +40,6 @@ if(CASCADE_CUDA)
   target_link_libraries(test_gpu_device PRIVATE cascade GTest::gtest_main)
   gtest_discover_tests(test_gpu_device PROPERTIES LABELS gpu DISCOVERY_TIMEOUT 60)
 endif()
-# The ThreadSanitizer build (preset tsan) has only these suites: the ones that run threads.
-if(CASCADE_TSAN)
-  return()
-endif()
-cascade_unit_test(test_io io/test_points_csv.cpp io/test_pairs_csv.cpp io/test_scene.cpp io/test_mesh_scene.cpp
-                  io/test_triangle_pairs_csv.cpp io/test_model_scene.cpp io/test_dem_checkpoint.cpp
-                  io/test_malformed_inputs.cpp io/test_contact_output.cpp io/test_coarse_grain.cpp
-                  io/test_vtk_frames.cpp)
-target_compile_definitions(test_io PRIVATE CASCADE_SCENES="${PROJECT_SOURCE_DIR}/scenes")
 cascade_unit_test(test_geometry geometry/test_mesh.cpp)
 cascade_unit_test(test_narrowphase narrowphase/test_triangle_distance.cpp)
 cascade_unit_test(test_render render/test_renderer.cpp)

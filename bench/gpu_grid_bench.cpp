@@ -20,8 +20,8 @@
 
 int main(int argc, char** argv) {
   using namespace cascade;
-  if (gpu::description().find("device(s)") == std::string::npos) {
-    std::fprintf(stderr, "cascade_gpu_bench: %s\n", gpu::description().c_str());
+  if (std::string why; gpu::usable_devices(why) == 0) {
+    std::fprintf(stderr, "cascade_gpu_bench: %s\n", why.c_str());
     return 2;
   }
   const std::size_t n = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 10'000'000;

@@ -16,28 +16,25 @@ std::string device_names();
 
 namespace cascade::gpu {
 
-bool built_with_cuda() {
-#if defined(CASCADE_CUDA) && CASCADE_CUDA
-  return true;
-#else
-  return false;
-#endif
-}
-
-namespace {
-
-constexpr const char* kNoBackend =
-    "this build has no GPU backend: CMake found no CUDA compiler (nvcc) when it was configured "
-    "(rebuild on a machine with the CUDA toolkit, where CASCADE_CUDA turns on: docs/gpu.md)";
-
-}  // namespace
-
-std::string description() {
+int usable_devices(std::string& why) {
 #if defined(CASCADE_CUDA) && CASCADE_CUDA
   std::string error;
   const int n = cuda::device_count(error);
-  if (n < 0) return "gpu cuda: no device (" + error + ")";
-  if (n == 0) return "gpu cuda: no device";
+  if (n < 0) why = "no CUDA device can be used (" + error + ")";
+  else if (n == 0) why = "no CUDA device is visible to this process";
+  return n > 0 ? n : 0;
+#else
+  why = "this build has no GPU backend: CMake found no CUDA compiler (nvcc) when it was configured "
+        "(rebuild on a machine with the CUDA toolkit, where CASCADE_CUDA turns on: docs/gpu.md)";
+  return 0;
+#endif
+}
+
+std::string description() {
+#if defined(CASCADE_CUDA) && CASCADE_CUDA
+  std::string why;
+  const int n = usable_devices(why);
+  if (n == 0) return "gpu cuda: " + why;
   return "gpu cuda: " + std::to_string(n) + " device(s) (" + cuda::device_names() + ")";
 #else
   return "gpu none (no CUDA backend in this build)";
@@ -45,16 +42,10 @@ std::string description() {
 }
 
 std::string why_no_gpu_run() {
-#if defined(CASCADE_CUDA) && CASCADE_CUDA
-  std::string error;
-  const int n = cuda::device_count(error);
-  if (n < 0) return "no CUDA device can be used (" + error + ")";
-  if (n == 0) return "no CUDA device is visible to this process";
-  // The grid's kernels exist (src/gpu/cuda/grid.cu); the scenes' steps on the device do not yet.
+  std::string why;
+  if (usable_devices(why) == 0) return why;
+  // The grid's kernels exist (src/gpu/cuda/device_grid.cu); the scenes' steps on the device do not yet.
   return "the CUDA backend does not step scenes yet (it holds the grid's kernels only: docs/gpu.md); use device = \"cpu\"";
-#else
-  return kNoBackend;
-#endif
 }
 
 void require_gpu_run(std::string_view where) {

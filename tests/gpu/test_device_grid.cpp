@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <string>
 #include <tuple>
 #include <vector>
 
@@ -17,7 +18,7 @@ namespace cascade {
 namespace {
 
 void expect_the_cpu_pairs(std::size_t n, const GridSpec& spec, double cutoff) {
-  if (gpu::description().find("device(s)") == std::string::npos) GTEST_SKIP() << gpu::description();
+  if (std::string why; gpu::usable_devices(why) == 0) GTEST_SKIP() << why;
   Random rng(5);
   std::vector<double> x(n), y(n), z(n);
   for (std::size_t i = 0; i < n; ++i) x[i] = rng.uniform(0, 1), y[i] = rng.uniform(0, 1), z[i] = rng.uniform(0, 0.5);

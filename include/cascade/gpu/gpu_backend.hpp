@@ -10,8 +10,9 @@
 
 namespace cascade::gpu {
 
-/// Whether this build holds the CUDA launches (CASCADE_CUDA at configure time).
-[[nodiscard]] bool built_with_cuda();
+/// The CUDA devices this process can use: 0 with `why` set when there is none (no CUDA backend
+/// in this build, the runtime's error, or no device visible).
+[[nodiscard]] int usable_devices(std::string& why);
 
 /// One line for `cascade --version`: "gpu none (...why...)" or "gpu cuda: N device(s) (name, ...)".
 [[nodiscard]] std::string description();

@@ -101,14 +101,4 @@ double contact_elastic_energy(ContactLaw law, const LinearStiffness& linear, con
   return 0.5 * linear_normal_stiffness(linear, c, r_star, m_star) * delta * delta;
 }
 
-double linear_normal_stiffness(const LinearStiffness& s, const PairCoefficients& c, double r_star,
-                               double m_star) {
-  if (s.normal > 0.0) return s.normal;
-  // The linear spring whose maximum overlap at the characteristic speed equals Hertz's
-  // (as LIGGGHTS derives it): k = 16/15 sqrt(R*) E* (15 m* V² / (16 sqrt(R*) E*))^{1/5}.
-  const double a = std::sqrt(r_star) * c.e_star;
-  const double v = s.characteristic_speed;
-  return 16.0 / 15.0 * a * std::pow(15.0 * m_star * v * v / (16.0 * a), 0.2);
-}
-
 }  // namespace cascade

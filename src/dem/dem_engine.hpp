@@ -11,6 +11,7 @@
 
 #include "cascade/core/aligned_vector.hpp"
 #include "cascade/core/balanced_chunks.hpp"
+#include "cascade/dem/dem_bodies.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/grid/multilevel_grid.hpp"
 #include "cascade/grid/neighbor_list.hpp"
@@ -87,6 +88,12 @@ class DemEngine {
     retain_replaced_ = on;
     if (!on) retired_.clear();
   }
+  // The step's arrays as the per-element bodies see them (dem/dem_bodies.hpp): the pairs
+  // strategy's, and what a device backend copies. One process only (no ghosts); the walls as
+  // they are now; the per-entry arrays sized for the current list.
+  [[nodiscard]] dem::StepView step_view();
+  // The bodies' integrator constants (kick.inl's).
+  [[nodiscard]] dem::KickConstants kick_constants() const;
 
  private:
   void check_particles() const;
@@ -126,7 +133,6 @@ class DemEngine {
   [[nodiscard]] dem_detail::ContactSources contact_sources();  // what the batched laws read (and the springs they advance)
   void add_shares(std::size_t b, std::size_t e);  // the partners' shares into f and t of [b, e)
   void finish_forces();  // the pending shares added (where no second half kick follows compute_forces)
-  void wall_contacts(std::size_t i, double* f, double* t);  // particle i's, into f and t (pairs strategy)
   template <ContactLaw kLaw>
   void batched_wall_contacts(std::size_t b, std::size_t e);  // those of [b, e), added to the forces (SIMD)
   void pair_strategy_forces();  // compute_forces for ForceStrategy::kPairs
@@ -198,6 +204,8 @@ class DemEngine {
   // Per worker: next entry of its owned rows, of its ghost rows; its block of the share store.
   std::vector<std::array<std::size_t, 4>> resume_;
   AlignedVector<double> entry_force_;  // pairs strategy: both sides' force and torque per entry, 12 doubles
+  AlignedVector<double> entry_dissipated_;  // pairs strategy with the energy ledger: per entry
+  std::vector<dem::PlaneWall> plane_walls_;  // s_.walls as the bodies read them (step_view)
   // The energy ledger (settings' energy_ledger): what each owned particle's contacts (its row's
   // pairs, its walls) dissipated in the last evaluation, and the sum of all evaluations.
   AlignedVector<double> step_dissipated_;

@@ -52,31 +52,6 @@ struct ContactArrays {
 
 }  // namespace
 
-void DemEngine::wall_contacts(std::size_t i, double* f, double* t) {
-  const Particles& p = p_;
-  const double ri = p.radius[i];
-  for (std::uint32_t k = wall_begin_[i]; k < wall_begin_[i + 1]; ++k) {
-    const Wall& wall = s_.walls[wall_[k]];
-    const double rel[3] = {p.x[i] - wall.point[0], p.y[i] - wall.point[1], p.z[i] - wall.point[2]};
-    const double dist = dot(rel, wall.normal.data());
-    double* xi = &wall_xi_[3 * std::size_t{k}];
-    const double overlap = ri - dist;
-    if (!(overlap > -range_)) {
-      xi[0] = xi[1] = xi[2] = 0.0;
-      continue;
-    }
-    contact::ContactPoint<double> in = contact::sphere_on_fixed<double>(
-        overlap, {wall.normal[0], wall.normal[1], wall.normal[2]}, {p.vx[i], p.vy[i], p.vz[i]},
-        {p.wx[i], p.wy[i], p.wz[i]}, ri, p.inv_mass[i], p.inv_inertia[i]);
-    const PairCoefficients& c = coefficients(p.material[i], wall.material >= 0 ? wall.material : static_cast<int>(nm_));
-    in.linear_kn = s_.law == ContactLaw::kLinear ? linear_normal_stiffness(s_.linear, c, in.r_star, in.m_star) : 0.0;
-    const auto out = contact_force(s_.law, s_.linear, c, in, xi, s_.dt, s_.energy_ledger);
-    f[0] += out.force.x, f[1] += out.force.y, f[2] += out.force.z;
-    t[0] += out.torque_a.x, t[1] += out.torque_a.y, t[2] += out.torque_a.z;
-    if (s_.energy_ledger) step_dissipated_[i] += out.dissipated;
-  }
-}
-
 dem_detail::ContactSources DemEngine::contact_sources() {
   const Particles& p = p_;
   return {p.vx.data(), p.vy.data(), p.vz.data(), p.wx.data(), p.wy.data(), p.wz.data(), p.radius.data(),
@@ -402,66 +377,62 @@ void DemEngine::compute_forces() {
 }
 
 void DemEngine::pair_strategy_forces() {
-  // Each pair once: both sides' force and torque into the entry (the partner's exactly what its
-  // own evaluation would give), then per particle the same sums as the spatial strategy, in
-  // the same order. Without a halo (refused for this strategy): every slot is owned.
-  const std::size_t n = n_own_;
-  const Particles& p = p_;
-  const ContactArrays arrays(p);
-  const double* x = p.x.data();
-  const double* y = p.y.data();
-  const double* z = p.z.data();
-  const std::uint32_t* nbr = list_.index();
-  double* entry = entry_force_.data();
+  // Each pair once, then per particle the same sums as the spatial strategy, in the same order:
+  // the bodies a GPU runs (dem/dem_bodies.hpp), one call per entry, then one per particle.
+  // Without a halo (refused for this strategy): every slot is owned.
+  const dem::StepView v = step_view();
   const bool ledger = s_.energy_ledger;
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) {
-      if (ledger) step_dissipated_[i] = 0.0;
-      for (std::uint32_t k = list_.begin()[i]; k < list_.begin()[i + 1]; ++k) {
-        const std::uint32_t j = partner_of(nbr[k]);
-        double d[3] = {x[j] - x[i], y[j] - y[i], z[j] - z[i]};
-        min_image(d);
-        const double d2 = dot(d, d);
-        const double reach = arrays.radius[i] + arrays.radius[j] + range_;
-        double* r = entry + 12 * std::size_t{k};
-        double* xi = &xi_[3 * std::size_t{k}];
-        if (d2 < reach * reach) {
-          const auto out = particle_contact(arrays, i, j, d, d2, coefficients(p.material[i], p.material[j]), s_.law,
-                                            s_.linear, xi, s_.dt, ledger);
-          const double f[3] = {out.force.x, out.force.y, out.force.z};
-          const double ta[3] = {out.torque_a.x, out.torque_a.y, out.torque_a.z};
-          const double tb[3] = {out.torque_b.x, out.torque_b.y, out.torque_b.z};
-          for (int a = 0; a < 3; ++a) r[a] = f[a], r[3 + a] = ta[a], r[6 + a] = -f[a], r[9 + a] = tb[a];
-          if (ledger) step_dissipated_[i] += out.dissipated;
-        } else {
-          for (int a = 0; a < 12; ++a) r[a] = 0.0;
-          xi[0] = xi[1] = xi[2] = 0.0;
-        }
-      }
-    }
+  parallel_for(v.entries, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t k = b; k < e; ++k) ledger ? dem::pair_entry<true>(k, v) : dem::pair_entry<false>(k, v);
   });
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) {
-      double f[3] = {0.0, 0.0, 0.0};  // gravity: added by the kick
-      double t[3] = {0, 0, 0};
-      wall_contacts(i, f, t);
-      for (std::uint32_t k = list_.begin()[i]; k < list_.begin()[i + 1]; ++k) {
-        const double* r = entry + 12 * std::size_t{k};
-        for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
-      }
-      for (std::uint32_t q = rev_begin_[i]; q < rev_begin_[i + 1]; ++q) {
-        const double* r = entry + 12 * std::size_t{rev_[q]} + 6;
-        for (int a = 0; a < 3; ++a) f[a] += r[a], t[a] += r[3 + a];
-      }
-      p_.fx[i] = f[0], p_.fy[i] = f[1], p_.fz[i] = f[2];
-      p_.tx[i] = t[0], p_.ty[i] = t[1], p_.tz[i] = t[2];
-    }
+  parallel_for(v.n, [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) ledger ? dem::particle_sums<true>(i, v) : dem::particle_sums<false>(i, v);
   });
+}
+
+dem::KickConstants DemEngine::kick_constants() const {
+  const bool wrap[3] = {s_.periodic[0], s_.periodic[1], s_.periodic[2]};
+  return dem::kick_constants(s_.dt, s_.domain.min.data(), s_.domain.max.data(), wrap, period_, inv_period_,
+                             s_.gravity.data(), s_.max_speed);
+}
+
+dem::StepView DemEngine::step_view() {
+  if (halo_) throw Error("the step's bodies run on one process (no halo)");
+  plane_walls_.resize(s_.walls.size());
+  for (std::size_t w = 0; w < s_.walls.size(); ++w) {
+    const Wall& wall = s_.walls[w];
+    dem::PlaneWall& out = plane_walls_[w];
+    for (int a = 0; a < 3; ++a) out.point[a] = wall.point[a], out.normal[a] = wall.normal[a];
+    out.column = wall.material >= 0 ? wall.material : static_cast<std::int32_t>(nm_);
+  }
+  const std::size_t entries = list_.entries();
+  if (entry_force_.size() < 12 * entries) resize_with_slack(entry_force_, 12 * entries);
+  if (s_.energy_ledger && entry_dissipated_.size() < entries) resize_with_slack(entry_dissipated_, entries);
+  Particles& p = p_;
+  dem::StepView v;
+  v.n = static_cast<std::uint32_t>(n_own_);
+  v.entries = static_cast<std::uint32_t>(entries);
+  v.p = {p.x.data(),  p.y.data(),  p.z.data(),  p.vx.data(),     p.vy.data(),     p.vz.data(),
+         p.wx.data(), p.wy.data(), p.wz.data(), p.fx.data(),     p.fy.data(),     p.fz.data(),
+         p.tx.data(), p.ty.data(), p.tz.data(), p.radius.data(), p.inv_mass.data(), p.inv_inertia.data(),
+         p.material.data(), x0_.data(), y0_.data(), z0_.data()};
+  v.row_begin = list_.begin(), v.partner = list_.index(), v.owner = owner_.data();
+  v.rev_begin = rev_begin_.data(), v.rev = rev_.data();
+  v.spring = xi_.data(), v.entry = entry_force_.data();
+  v.entry_dissipated = entry_dissipated_.data(), v.dissipated = step_dissipated_.data();
+  v.wall_begin = wall_begin_.data(), v.wall = wall_.data(), v.wall_spring = wall_xi_.data();
+  v.walls = plane_walls_.data();
+  v.coefficients = coefficients_.data(), v.columns = static_cast<std::int32_t>(nm_ + 1);
+  v.law = s_.law, v.linear = s_.linear, v.dt = s_.dt, v.range = range_;
+  v.wrap = any_periodic_;
+  for (int a = 0; a < 3; ++a) v.period[a] = period_[a], v.inv_period[a] = inv_period_[a];
+  return v;
 }
 
 void DemEngine::prepare_pair_strategy() {
   if (s_.strategy != ForceStrategy::kPairs) return;
   resize_with_slack(entry_force_, 12 * list_.entries());
+  if (s_.energy_ledger) resize_with_slack(entry_dissipated_, list_.entries());
 }
 
 std::vector<DemEngine::ContactRecord> DemEngine::contact_records(bool walls_only, RecordScope scope) const {

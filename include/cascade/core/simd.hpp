@@ -15,6 +15,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "cascade/core/hd.hpp"
+
 #if defined(__x86_64__) || defined(__i386__)
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push

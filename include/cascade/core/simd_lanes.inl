@@ -2,32 +2,32 @@
 // target: `simd` of the compile-time target by core/simd.hpp, and `simd` inside each
 // dispatched target's namespace by core/simd_targets.hpp's regions. CASCADE_LANES picks the
 // instructions: 2 AVX-512 (8 lanes), 1 AVX2 + FMA (4 lanes), 0 four scalar lanes in a struct.
-// The includer has included <cmath>, <cstddef>, <cstdint> and (x86) <immintrin.h>. The
+// The includer has included <cmath>, <cstddef>, <cstdint>, core/hd.hpp and (x86) <immintrin.h>. The
 // operators are free functions, not hidden friends: GCC's target pragma does not reach a
 // friend defined inside its class.
 
-// ---- scalar overloads: the same vocabulary for `double` ----------------------------------
-inline double select(bool m, double a, double b) { return m ? a : b; }
-inline double vmin(double a, double b) { return a < b ? a : b; }  // the x86 minpd rule
-inline double vmax(double a, double b) { return a > b ? a : b; }
-inline double vsqrt(double a) { return std::sqrt(a); }
-inline bool any(bool m) { return m; }
-inline double fmadd(double a, double b, double c) { return std::fma(a, b, c); }   ///< a·b + c
-inline double fmsub(double a, double b, double c) { return std::fma(a, b, -c); }  ///< a·b − c
+// ---- scalar overloads: the same vocabulary for `double`, also in device code (core/hd.hpp) ---
+CASCADE_HD inline double select(bool m, double a, double b) { return m ? a : b; }
+CASCADE_HD inline double vmin(double a, double b) { return a < b ? a : b; }  // the x86 minpd rule
+CASCADE_HD inline double vmax(double a, double b) { return a > b ? a : b; }
+CASCADE_HD inline double vsqrt(double a) { return std::sqrt(a); }
+CASCADE_HD inline bool any(bool m) { return m; }
+CASCADE_HD inline double fmadd(double a, double b, double c) { return std::fma(a, b, c); }   ///< a·b + c
+CASCADE_HD inline double fmsub(double a, double b, double c) { return std::fma(a, b, -c); }  ///< a·b − c
 /// base[idx[lane]] for the lanes in m, 0 elsewhere: masked lanes are not dereferenced, but all
 /// kLanes indices must be readable.
-inline double gather(const double* base, const std::uint32_t* idx, bool m) { return m ? base[*idx] : 0.0; }
+CASCADE_HD inline double gather(const double* base, const std::uint32_t* idx, bool m) { return m ? base[*idx] : 0.0; }
 /// The sum of the lanes, in a fixed order.
-inline double reduce_add(double a) { return a; }
+CASCADE_HD inline double reduce_add(double a) { return a; }
 /// Round to the nearest integer, ties to even (as std::nearbyint in the default mode).
-inline double vround(double a) { return std::nearbyint(a); }
+CASCADE_HD inline double vround(double a) { return std::nearbyint(a); }
 /// Round down to an integer (std::floor; the round-down instruction in the Vec versions).
-inline double vfloor(double a) { return std::floor(a); }
+CASCADE_HD inline double vfloor(double a) { return std::floor(a); }
 /// Whether the sign bit is set (-0.0 included): a flag a stored value can carry.
-inline bool sign_set(double a) { return std::signbit(a); }
+CASCADE_HD inline bool sign_set(double a) { return std::signbit(a); }
 /// The cube root, lane by lane std::cbrt itself (no instruction rounds it: the Vec versions
 /// call the same function per lane, so the bits agree).
-inline double vcbrt(double a) { return std::cbrt(a); }
+CASCADE_HD inline double vcbrt(double a) { return std::cbrt(a); }
 
 #if CASCADE_LANES == 2
 

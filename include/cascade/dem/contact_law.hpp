@@ -2,7 +2,10 @@
 /// \file Materials and the two contact laws for spheres: Hertz–Mindlin and linear
 /// spring-dashpot (Cundall & Strack). See docs/dem.md for the formulas and their sources.
 
+#include <cmath>
 #include <string>
+
+#include "cascade/core/hd.hpp"
 
 namespace cascade {
 
@@ -88,8 +91,15 @@ struct PairCoefficients {
 [[nodiscard]] double contact_elastic_energy(ContactLaw law, const LinearStiffness& linear, const PairCoefficients& c,
                                             double delta, double r_star, double m_star);
 
-/// Linear law's normal stiffness for a pair (derived or given).
-[[nodiscard]] double linear_normal_stiffness(const LinearStiffness& s, const PairCoefficients& c,
-                                             double r_star, double m_star);
+/// Linear law's normal stiffness for a pair (derived or given); also in device code.
+[[nodiscard]] CASCADE_HD inline double linear_normal_stiffness(const LinearStiffness& s, const PairCoefficients& c,
+                                                               double r_star, double m_star) {
+  if (s.normal > 0.0) return s.normal;
+  // The linear spring whose maximum overlap at the characteristic speed equals Hertz's
+  // (as LIGGGHTS derives it): k = 16/15 sqrt(R*) E* (15 m* V² / (16 sqrt(R*) E*))^{1/5}.
+  const double a = std::sqrt(r_star) * c.e_star;
+  const double v = s.characteristic_speed;
+  return 16.0 / 15.0 * a * std::pow(15.0 * m_star * v * v / (16.0 * a), 0.2);
+}
 
 }  // namespace cascade

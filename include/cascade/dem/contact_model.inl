@@ -14,16 +14,16 @@ inline constexpr double kPi = 3.14159265358979323846;
 
 /// Both masks (for V = double, a bool: `&` of two bools would be an int).
 template <class M>
-[[gnu::always_inline]] inline M both(const M& a, const M& b) {
+[[gnu::always_inline]] CASCADE_HD inline M both(const M& a, const M& b) {
   return a & b;
 }
-[[gnu::always_inline]] inline bool both(bool a, bool b) { return a && b; }
+[[gnu::always_inline]] CASCADE_HD inline bool both(bool a, bool b) { return a && b; }
 /// Either mask (lane-wise or).
 template <class M>
-[[gnu::always_inline]] inline M either(const M& a, const M& b) {
+[[gnu::always_inline]] CASCADE_HD inline M either(const M& a, const M& b) {
   return a | b;
 }
-[[gnu::always_inline]] inline bool either(bool a, bool b) { return a || b; }
+[[gnu::always_inline]] CASCADE_HD inline bool either(bool a, bool b) { return a || b; }
 
 /// Three components, each a lane value.
 template <class V>
@@ -31,12 +31,12 @@ struct Lanes3 {
   V x, y, z;
 };
 template <class V>
-[[gnu::always_inline]] inline V dot(const Lanes3<V>& a, const Lanes3<V>& b) {
+[[gnu::always_inline]] CASCADE_HD inline V dot(const Lanes3<V>& a, const Lanes3<V>& b) {
   return a.x * b.x + a.y * b.y + a.z * b.z;
 }
 /// a × b, component by component as the textbook writes it.
 template <class V>
-[[gnu::always_inline]] inline Lanes3<V> cross(const Lanes3<V>& a, const Lanes3<V>& b) {
+[[gnu::always_inline]] CASCADE_HD inline Lanes3<V> cross(const Lanes3<V>& a, const Lanes3<V>& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 
@@ -57,7 +57,7 @@ template <class V>
 struct Coefficients {
   V e_star, g_star, damping, tangential_damping_ratio, friction, rolling_friction, cohesion;
   V bridge_tension{0.0}, bridge_volume{0.0}, rupture{0.0}, adhesion{0.0};
-  static Coefficients of(const PairCoefficients& c) {
+  CASCADE_HD static Coefficients of(const PairCoefficients& c) {
     return {V(c.e_star), V(c.g_star), V(c.damping), V(c.tangential_damping_ratio), V(c.friction),
             V(c.rolling_friction), V(c.cohesion), V(c.bridge_tension), V(c.bridge_volume), V(c.rupture),
             V(c.adhesion)};
@@ -77,7 +77,7 @@ struct Stiffness {
 /// (1992), scaled so that the restitution is exactly e (docs/dem.md).
 struct Hertz {
   template <class V>
-  [[gnu::always_inline]] static Stiffness<V> stiffness(const ContactPoint<V>& p, const Coefficients<V>& c,
+  [[gnu::always_inline]] CASCADE_HD static Stiffness<V> stiffness(const ContactPoint<V>& p, const Coefficients<V>& c,
                                                        double /*tangential_ratio*/) {
     const V root = vsqrt(p.r_star * p.delta);
     const V fn_elastic = V(4.0 / 3.0) * c.e_star * root * p.delta;
@@ -91,7 +91,7 @@ struct Hertz {
 /// Linear spring-dashpot (Cundall & Strack 1979): k_n given or derived, k_t = ratio · k_n.
 struct Linear {
   template <class V>
-  [[gnu::always_inline]] static Stiffness<V> stiffness(const ContactPoint<V>& p, const Coefficients<V>& c,
+  [[gnu::always_inline]] CASCADE_HD static Stiffness<V> stiffness(const ContactPoint<V>& p, const Coefficients<V>& c,
                                                        double tangential_ratio) {
     const V kn = p.linear_kn;
     const V kt = V(tangential_ratio) * kn;
@@ -105,7 +105,7 @@ using NormalModel = std::conditional_t<kLaw == ContactLaw::kHertzMindlin, Hertz,
 
 /// Elastic force minus the dashpot, clamped at zero: contacts push, never pull.
 template <class V>
-[[gnu::always_inline]] inline V viscoelastic_normal(const Stiffness<V>& k, const V& vn) {
+[[gnu::always_inline]] CASCADE_HD inline V viscoelastic_normal(const Stiffness<V>& k, const V& vn) {
   const V fn = k.fn_elastic - k.gamma_n * vn;
   return select(fn > V(0.0), fn, V(0.0));
 }
@@ -117,7 +117,7 @@ template <class V>
 /// tangential force on A; advances `spring` in place; `turned`: the spring once turned, before
 /// the step's advance (what it held: the energy ledger's start).
 template <class V>
-[[gnu::always_inline]] inline Lanes3<V> mindlin_tangential(Lanes3<V>& spring, const Lanes3<V>& n, const Lanes3<V>& vt,
+[[gnu::always_inline]] CASCADE_HD inline Lanes3<V> mindlin_tangential(Lanes3<V>& spring, const Lanes3<V>& n, const Lanes3<V>& vt,
                                                            const Stiffness<V>& k, const V& limit, double dt,
                                                            Lanes3<V>& turned) {
   V x0 = spring.x, x1 = spring.y, x2 = spring.z;
@@ -172,7 +172,7 @@ struct Jkr {
 };
 
 template <class V>
-[[gnu::always_inline]] inline Jkr<V> jkr_normal(const V delta, const V r_star, const Coefficients<V>& c,
+[[gnu::always_inline]] CASCADE_HD inline Jkr<V> jkr_normal(const V delta, const V r_star, const Coefficients<V>& c,
                                                 const simd::mask_t<V> was_attached) {
   const auto on = c.adhesion > V(0.0);
   const V a0 = simd::vcbrt(V(4.5 * kPi) * c.adhesion * r_star * r_star / c.e_star);
@@ -198,7 +198,7 @@ template <class V>
 /// an attached contact with a zero spring is stored as (negated, as the partner sees it, it is
 /// still marked). Only JKR contacts apart need it: one touching is attached anyway.
 template <class V>
-[[gnu::always_inline]] inline simd::mask_t<V> spring_marked(const Lanes3<V>& s) {
+[[gnu::always_inline]] CASCADE_HD inline simd::mask_t<V> spring_marked(const Lanes3<V>& s) {
   return either(either(either(s.x != V(0.0), s.y != V(0.0)), either(s.z != V(0.0), simd::sign_set(s.x))),
                 either(simd::sign_set(s.y), simd::sign_set(s.z)));
 }
@@ -227,7 +227,7 @@ struct ContactForces {
 /// kernel or a `#pragma omp simd` loop body handles best (there a local whose address is taken
 /// becomes an array per lane, which GCC 12 does not vectorise).
 template <ContactLaw kLaw, bool kExtras, bool kLedger = true, class V>
-[[gnu::always_inline]] inline ContactForces<V> evaluate(const ContactPoint<V> p_in, const Coefficients<V> c,
+[[gnu::always_inline]] CASCADE_HD inline ContactForces<V> evaluate(const ContactPoint<V> p_in, const Coefficients<V> c,
                                                         double tangential_ratio, double dt, const Lanes3<V> spring) {
   // With liquid bridges a pair may be evaluated apart (δ < 0, within the rupture distance):
   // the solid law then sees no overlap, no spring (below), and only the bridge pulls.
@@ -354,7 +354,7 @@ template <ContactLaw kLaw, bool kExtras, bool kLedger = true, class V>
 /// Kinematics of a contact between spheres i (A) and j (B) with centre offset d = x_j − x_i,
 /// |d|² = d2 < (r_i + r_j)²: contact-point velocities with levers +r_i and −r_j.
 template <class V>
-[[gnu::always_inline]] inline ContactPoint<V> sphere_pair(const Lanes3<V> d, const V d2, const Lanes3<V> vi,
+[[gnu::always_inline]] CASCADE_HD inline ContactPoint<V> sphere_pair(const Lanes3<V> d, const V d2, const Lanes3<V> vi,
                                                           const Lanes3<V> wi, const V ri, const V inv_mass_i,
                                                           const V inv_inertia_i, const Lanes3<V> vj,
                                                           const Lanes3<V> wj, const V rj, const V inv_mass_j,
@@ -384,7 +384,7 @@ template <class V>
 /// wall — along B's outward normal `outward` (from B into A), with overlap δ: infinite radius and
 /// mass on B's side.
 template <class V>
-[[gnu::always_inline]] inline ContactPoint<V> sphere_on_fixed(const V delta, const Lanes3<V> outward,
+[[gnu::always_inline]] CASCADE_HD inline ContactPoint<V> sphere_on_fixed(const V delta, const Lanes3<V> outward,
                                                               const Lanes3<V> vi, const Lanes3<V> wi, const V ri,
                                                               const V inv_mass_i, const V inv_inertia_i) {
   ContactPoint<V> p;

@@ -5,6 +5,7 @@
 /// dem_integrate, dem_state and dem_flow .cpp. Internal to src/dem.
 
 #include <array>
+#include <memory>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -13,6 +14,7 @@
 #include "cascade/core/balanced_chunks.hpp"
 #include "cascade/dem/dem_bodies.hpp"
 #include "cascade/dem/dem_system.hpp"
+#include "cascade/dem/step_backend.hpp"
 #include "cascade/grid/multilevel_grid.hpp"
 #include "cascade/grid/neighbor_list.hpp"
 #include "cascade/grid/uniform_grid.hpp"
@@ -88,10 +90,12 @@ class DemEngine {
     retain_replaced_ = on;
     if (!on) retired_.clear();
   }
+  void set_step_backend(std::shared_ptr<StepBackend> backend);
+  [[nodiscard]] const StepBackend* step_backend() const { return backend_.get(); }
   // The step's arrays as the per-element bodies see them (dem/dem_bodies.hpp): the pairs
-  // strategy's, and what a device backend copies. One process only (no ghosts); the walls as
-  // they are now; the per-entry arrays sized for the current list.
-  [[nodiscard]] dem::StepView step_view();
+  // strategy's (with its per-entry scratch, `scratch`), and what a backend copies. One process
+  // only (no ghosts); the walls as they are now.
+  [[nodiscard]] dem::StepView step_view(bool scratch);
   // The bodies' integrator constants (kick.inl's).
   [[nodiscard]] dem::KickConstants kick_constants() const;
 
@@ -117,7 +121,9 @@ class DemEngine {
   template <bool kSecondHalf, bool kFirstHalf, bool kWrap>  // one worker's slots [b, e) of kick_pass
   void kick_range(std::size_t b, std::size_t e, double& max_move2, std::size_t& blown, std::size_t& outside);
   void kick_and_drift(bool finish_previous);  // a step up to the forces: the kicks, the drift, checks, rebuild or refresh
+  void advance_on_backend(std::uint64_t steps);  // advance() on backend_ (closed)
   void throw_if_blown_up(std::size_t bad) const;  // collective with a halo
+  void throw_if_outside(std::size_t bad) const;   // the slot that left the domain or is not finite (collective)
   void prepare_pair_strategy();  // per-entry results of both sides (pairs strategy)
   // The spatial strategy: init_forces starts the sums of owned rows [b, e) (walls);
   // scan_entries adds list entries [b, e) (of owned rows, or of ghost rows, which only hand out
@@ -206,6 +212,7 @@ class DemEngine {
   AlignedVector<double> entry_force_;  // pairs strategy: both sides' force and torque per entry, 12 doubles
   AlignedVector<double> entry_dissipated_;  // pairs strategy with the energy ledger: per entry
   std::vector<dem::PlaneWall> plane_walls_;  // s_.walls as the bodies read them (step_view)
+  std::shared_ptr<StepBackend> backend_;     // where advance() runs the bodies (null: here)
   // The energy ledger (settings' energy_ledger): what each owned particle's contacts (its row's
   // pairs, its walls) dissipated in the last evaluation, and the sum of all evaluations.
   AlignedVector<double> step_dissipated_;

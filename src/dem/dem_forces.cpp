@@ -380,7 +380,7 @@ void DemEngine::pair_strategy_forces() {
   // Each pair once, then per particle the same sums as the spatial strategy, in the same order:
   // the bodies a GPU runs (dem/dem_bodies.hpp), one call per entry, then one per particle.
   // Without a halo (refused for this strategy): every slot is owned.
-  const dem::StepView v = step_view();
+  const dem::StepView v = step_view(true);
   const bool ledger = s_.energy_ledger;
   parallel_for(v.entries, [&](std::size_t b, std::size_t e, int) {
     for (std::size_t k = b; k < e; ++k) ledger ? dem::pair_entry<true>(k, v) : dem::pair_entry<false>(k, v);
@@ -396,8 +396,7 @@ dem::KickConstants DemEngine::kick_constants() const {
                              s_.gravity.data(), s_.max_speed);
 }
 
-dem::StepView DemEngine::step_view() {
-  if (halo_) throw Error("the step's bodies run on one process (no halo)");
+dem::StepView DemEngine::step_view(bool scratch) {
   plane_walls_.resize(s_.walls.size());
   for (std::size_t w = 0; w < s_.walls.size(); ++w) {
     const Wall& wall = s_.walls[w];
@@ -406,8 +405,8 @@ dem::StepView DemEngine::step_view() {
     out.column = wall.material >= 0 ? wall.material : static_cast<std::int32_t>(nm_);
   }
   const std::size_t entries = list_.entries();
-  if (entry_force_.size() < 12 * entries) resize_with_slack(entry_force_, 12 * entries);
-  if (s_.energy_ledger && entry_dissipated_.size() < entries) resize_with_slack(entry_dissipated_, entries);
+  if (scratch && entry_force_.size() < 12 * entries) resize_with_slack(entry_force_, 12 * entries);
+  if (scratch && s_.energy_ledger && entry_dissipated_.size() < entries) resize_with_slack(entry_dissipated_, entries);
   Particles& p = p_;
   dem::StepView v;
   v.n = static_cast<std::uint32_t>(n_own_);
@@ -418,10 +417,11 @@ dem::StepView DemEngine::step_view() {
          p.material.data(), x0_.data(), y0_.data(), z0_.data()};
   v.row_begin = list_.begin(), v.partner = list_.index(), v.owner = owner_.data();
   v.rev_begin = rev_begin_.data(), v.rev = rev_.data();
-  v.spring = xi_.data(), v.entry = entry_force_.data();
-  v.entry_dissipated = entry_dissipated_.data(), v.dissipated = step_dissipated_.data();
+  v.spring = xi_.data();
+  v.entry = scratch ? entry_force_.data() : nullptr;  // a backend has its own
+  v.entry_dissipated = scratch ? entry_dissipated_.data() : nullptr, v.dissipated = step_dissipated_.data();
   v.wall_begin = wall_begin_.data(), v.wall = wall_.data(), v.wall_spring = wall_xi_.data();
-  v.walls = plane_walls_.data();
+  v.walls = plane_walls_.data(), v.wall_count = static_cast<std::uint32_t>(plane_walls_.size());
   v.coefficients = coefficients_.data(), v.columns = static_cast<std::int32_t>(nm_ + 1);
   v.law = s_.law, v.linear = s_.linear, v.dt = s_.dt, v.range = range_;
   v.wrap = any_periodic_;

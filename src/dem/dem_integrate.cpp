@@ -41,6 +41,11 @@ void DemEngine::finish_step() {
 }
 
 void DemEngine::advance(std::uint64_t steps, bool leave_open) {
+  if (backend_) {
+    close_step();
+    advance_on_backend(steps);
+    return;
+  }
   for (std::uint64_t s = 0; s < steps; ++s) {
     const bool finish_previous = s > 0 || kick_pending_;
     kick_pending_ = false;
@@ -132,6 +137,52 @@ void DemEngine::kick_and_drift(bool finish_previous) {
   }
   ++step_;
   time_ += s_.dt;
+  throw_if_outside(bad);
+  if (halo_) max_move2 = halo_->max(max_move2);  // every process rebuilds at the same steps
+  if (s_.rebuild_every_step || !(max_move2 <= move_limit2_)) {
+    keep_history();
+    rebuild(true);
+  } else if (halo_) {
+    halo_->refresh(p_);
+  }
+}
+
+void DemEngine::set_step_backend(std::shared_ptr<StepBackend> backend) {
+  if (backend && halo_) throw Error("a step backend (GPU) runs one process; this system has a halo (mpirun)");
+  if (backend && s_.energy_ledger) throw Error("the energy ledger is not kept on a step backend (GPU) yet");
+  backend_ = std::move(backend);
+}
+
+void DemEngine::advance_on_backend(std::uint64_t steps) {
+  // advance()'s steps with the bodies on the backend: the same decisions in the same order
+  // (the previous step's blow-up check, the step count, the domain check, the rebuild test), the
+  // particles brought back for a rebuild, an error, and the end. Always closed.
+  if (steps == 0) return;
+  StepBackend& device = *backend_;
+  dem::StepView view = step_view(false);
+  device.upload(view);
+  const dem::KickConstants k = kick_constants();
+  for (std::uint64_t s = 0; s < steps; ++s) {
+    const StepBackend::KickResult r = device.kick(s > 0, true, any_periodic_, k);
+    if (r.blown < n_own_) device.download(view), throw_if_blown_up(r.blown);
+    ++step_;
+    time_ += s_.dt;
+    if (r.outside < n_own_) device.download(view), throw_if_outside(r.outside);
+    if (s_.rebuild_every_step || !(r.max_move2 <= move_limit2_)) {
+      device.download(view);
+      keep_history();
+      rebuild(true);
+      view = step_view(false);
+      device.upload(view);
+    }
+    device.forces();
+  }
+  const StepBackend::KickResult r = device.kick(true, false, any_periodic_, k);
+  device.download(view);
+  throw_if_blown_up(r.blown);
+}
+
+void DemEngine::throw_if_outside(std::size_t bad) const {
   const Particles& p = p_;
   if (const std::uint64_t who = first_bad(bad); who != kNone) {
     if (bad >= n_own_ || p.id[bad] != who)
@@ -140,13 +191,6 @@ void DemEngine::kick_and_drift(bool finish_previous) {
     const bool finite = std::isfinite(p.x[bad]) && std::isfinite(p.y[bad]) && std::isfinite(p.z[bad]);
     throw CollectiveError("step " + std::to_string(step_) + ": particle " + std::to_string(p.id[bad]) +
                 (finite ? " left the domain at " : " has a non-finite position ") + vec_text(p.x[bad], p.y[bad], p.z[bad]));
-  }
-  if (halo_) max_move2 = halo_->max(max_move2);  // every process rebuilds at the same steps
-  if (s_.rebuild_every_step || !(max_move2 <= move_limit2_)) {
-    keep_history();
-    rebuild(true);
-  } else if (halo_) {
-    halo_->refresh(p_);
   }
 }
 

@@ -81,5 +81,7 @@ void DemSystem::set_positions(std::span<const std::uint32_t> ids, std::span<cons
   closed().set_positions(ids, x);
 }
 void DemSystem::retain_replaced_storage(bool on) { e_->retain_replaced_storage(on); }
+void DemSystem::set_step_backend(std::shared_ptr<StepBackend> backend) { closed().set_step_backend(std::move(backend)); }
+const StepBackend* DemSystem::step_backend() const { return e_->step_backend(); }
 
 }  // namespace cascade

@@ -62,6 +62,7 @@ struct StepView {
   const std::uint32_t *wall_begin, *wall;  ///< wall candidates in CSR by slot
   double* wall_spring;                     ///< 3 per wall candidate
   const PlaneWall* walls;
+  std::uint32_t wall_count;
   const PairCoefficients* coefficients;  ///< [material a * columns + material b]
   std::int32_t columns;
   ContactLaw law;

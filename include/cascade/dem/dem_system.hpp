@@ -23,6 +23,7 @@
 namespace cascade {
 
 class DemEngine;
+class StepBackend;  // dem/step_backend.hpp
 
 /// How the force loop runs in parallel (seed 001 compares the two). Each pair is evaluated once,
 /// by its lower id. Over space: each worker takes a run of particles in grid order and the list
@@ -317,6 +318,15 @@ class DemSystem {
   /// until it is turned off, instead of being freed: what a NumPy view taken on them before
   /// reads stays memory (the Python module turns it on while such views live).
   void retain_replaced_storage(bool on);
+
+  /// Runs the steps of advance() and step() on `backend` (a GPU: docs/gpu.md; nullptr: the
+  /// CPU's own loops again): the same bits as the CPU where the backend rounds as the host does.
+  /// The particles go to the backend at the start of each call and come back at its end, and
+  /// around each neighbour-list rebuild (built on the host); the step is always closed.
+  /// start_step() / finish_step() stay on the CPU. Copies of the system share the backend.
+  /// cascade::Error with a halo or the energy ledger (not on a backend yet).
+  void set_step_backend(std::shared_ptr<StepBackend> backend);
+  [[nodiscard]] const StepBackend* step_backend() const;
 
  private:
   friend class SphereBodyContacts;  // hands the engines to its own (src/dem)

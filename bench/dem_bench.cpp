@@ -8,6 +8,8 @@
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
 #include "cascade/dem/generators.hpp"
+#include "cascade/dem/step_backend.hpp"
+#include "cascade/gpu/gpu_backend.hpp"
 #include "cascade/world/world.hpp"
 #include "cascade/parallel/processes.hpp"
 
@@ -211,11 +213,16 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
   }
   const std::size_t n = scene.particles.size();
   if (o.wall != "plane" && o.wall != "mesh") throw Error("bench dem: --wall must be plane or mesh");
-  if (o.wall == "mesh") return run_mesh_floor_bench(o, std::move(scene));
+  if (o.device != "cpu" && o.device != "gpu") throw Error("bench dem: --device must be cpu or gpu");
+  if (o.wall == "mesh") {
+    if (o.device == "gpu") throw Error("bench dem: --wall mesh runs on the CPU only (the GPU backend steps spheres and planes)");
+    return run_mesh_floor_bench(o, std::move(scene));
+  }
   // Under mpirun: the box split over the processes (every one times the same steps; the
   // slowest counts).
   std::unique_ptr<Halo> halo = make_halo(scene.settings, DecompositionSettings{});
   DemSystem sys(scene.settings, std::move(scene.particles), halo.get());
+  if (o.device == "gpu") sys.set_step_backend(gpu::make_dem_backend());
   sys.advance(o.settle_steps);
   const std::uint64_t rebuilds = sys.rebuilds();
   if (halo) (void)halo->max(0.0);  // start together
@@ -237,6 +244,7 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
   r.broadphase = o.broadphase;
   r.rebuild_every_step = o.rebuild_every_step;
   r.strategy = o.strategy;
+  r.device = sys.step_backend() ? sys.step_backend()->name() : "cpu";
   r.steps = o.steps;
   r.threads = thread_count();
   r.dt = scene.settings.dt;
@@ -250,27 +258,29 @@ DemBenchResult run_dem_bench(const DemBenchOptions& o) {
 }
 
 std::string to_json(const DemBenchResult& r) {
-  char buf[512];
+  char buf[1024];
   std::snprintf(buf, sizeof buf,
                 "{\"n\": %zu, \"steps\": %llu, \"threads\": %d, \"dt\": %.6g, \"seconds\": %.6g, "
                 "\"particle_steps_per_s\": %.6g, \"contacts\": %zu, \"rebuilds\": %llu, \"bytes_per_particle\": %.1f, "
                 "\"ratio\": %.6g, \"broadphase\": \"%s\", \"rebuild_every_step\": %s, \"strategy\": \"%s\", "
                 "\"processes\": %d, \"imbalance\": %.4g, \"halo_bytes_per_step\": %.6g, \"halo_messages_per_step\": %.4g, "
-                "\"ghosts\": %.6g, \"wall\": \"%s\", \"triangles\": %zu}",
+                "\"ghosts\": %.6g, \"wall\": \"%s\", \"triangles\": %zu, \"device\": \"%s\"}",
                 r.n, static_cast<unsigned long long>(r.steps), r.threads, r.dt, r.seconds, r.particle_steps_per_s,
                 r.contacts, static_cast<unsigned long long>(r.rebuilds), r.bytes_per_particle, r.ratio,
                 r.broadphase.c_str(), r.rebuild_every_step ? "true" : "false", r.strategy.c_str(), r.processes,
-                r.imbalance, r.halo_bytes_per_step, r.halo_messages_per_step, r.ghosts, r.wall.c_str(), r.triangles);
+                r.imbalance, r.halo_bytes_per_step, r.halo_messages_per_step, r.ghosts, r.wall.c_str(), r.triangles,
+                r.device.c_str());
   return buf;
 }
 
 std::string to_text(const DemBenchResult& r) {
-  char buf[512];
+  char buf[1024];
   std::snprintf(buf, sizeof buf,
                 "dem benchmark: %zu spheres (r = 1 mm, Hertz-Mindlin, e = 0.5, mu = 0.5), %llu steps of %.3g s, "
-                "%d process(es) x %d thread(s)\n%.4f s, %.4g particle-steps/s, %zu contacts, %llu neighbour-list rebuilds, "
+                "%d process(es) x %d thread(s), on %s\n%.4f s, %.4g particle-steps/s, %zu contacts, %llu neighbour-list rebuilds, "
                 "%.1f bytes per particle\n",
-                r.n, static_cast<unsigned long long>(r.steps), r.dt, r.processes, r.threads, r.seconds, r.particle_steps_per_s,
+                r.n, static_cast<unsigned long long>(r.steps), r.dt, r.processes, r.threads, r.device.c_str(), r.seconds,
+                r.particle_steps_per_s,
                 r.contacts, static_cast<unsigned long long>(r.rebuilds), r.bytes_per_particle);
   return buf;
 }

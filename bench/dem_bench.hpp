@@ -24,6 +24,7 @@ struct DemBenchOptions {
   /// `triangles` triangles (spheres against STL geometry: a World).
   std::string wall = "plane";
   std::size_t triangles = 100'000;
+  std::string device = "cpu";  ///< "cpu" | "gpu": the steps on the GPU backend (docs/gpu.md)
 };
 
 struct DemBenchResult {
@@ -47,6 +48,7 @@ struct DemBenchResult {
   double ghosts = 0;               ///< ghost copies held by process 0
   std::string wall = "plane";
   std::size_t triangles = 0;       ///< of the mesh floor
+  std::string device = "cpu";      ///< "cpu", or the step backend's name ("cuda: NVIDIA H100 ...")
 };
 
 /// The scene as a TOML text, so that `cascade run` and other codes can be fed the same.

@@ -175,6 +175,8 @@ void add_bench_command(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"plane", "mesh"}));
   dem->add_option("--triangles", d->bench.triangles, "--wall mesh: about this many triangles in the floor (default 100000)")
       ->check(CLI::PositiveNumber);
+  dem->add_option("--device", d->bench.device, "cpu | gpu: the steps on the GPU backend (docs/gpu.md; default cpu)")
+      ->check(CLI::IsMember({"cpu", "gpu"}));
   dem->add_flag("--json", d->json, "print one JSON object");
   dem->add_flag("--print-scene", d->print_scene, "print the scene as TOML instead of running it");
   dem->callback([d, &action] { action = [d] { return run_bench_dem(*d); }; });

@@ -1,10 +1,11 @@
 # The GPU backend (docs/gpu.md). Every build has cascade_gpu: it says whether the GPU can run and
 # why not. With CASCADE_CUDA it also holds the CUDA launches of cuda/ (the per-element bodies
-# they launch are the layers' own, e.g. grid/grid_bodies.hpp, tested on the host in every build).
+# they launch are the layers' own, grid/grid_bodies.hpp and dem/dem_bodies.hpp, tested on the host in
+# every build).
 add_library(cascade_gpu STATIC gpu_backend.cpp)
-target_link_libraries(cascade_gpu PUBLIC cascade_grid)
+target_link_libraries(cascade_gpu PUBLIC cascade_grid cascade_dem)
 if(CASCADE_CUDA)
-  target_sources(cascade_gpu PRIVATE cuda/device_query.cu cuda/device_grid.cu)
+  target_sources(cascade_gpu PRIVATE cuda/device_query.cu cuda/device_grid.cu cuda/device_dem.cu)
   target_compile_definitions(cascade_gpu PUBLIC CASCADE_CUDA=1)
   set_target_properties(cascade_gpu PROPERTIES CUDA_STANDARD 17)
   # C++17 (CMake 3.25 knows no CUDA20 dialect for nvcc): the headers the .cu files include keep

@@ -2,15 +2,19 @@
 // device query of cuda/device_query.cu.
 #include "cascade/gpu/gpu_backend.hpp"
 
+#include <memory>
 #include <string>
 
 #include "cascade/core/error.hpp"
+#include "cascade/dem/step_backend.hpp"
 
 #if defined(CASCADE_CUDA) && CASCADE_CUDA
 namespace cascade::gpu::cuda {
 // cuda/device_query.cu: the devices' count (negative: the runtime's error in `error`) and names.
 int device_count(std::string& error);
 std::string device_names();
+// cuda/device_dem.cu
+std::shared_ptr<StepBackend> make_dem_backend();
 }  // namespace cascade::gpu::cuda
 #endif
 
@@ -41,16 +45,32 @@ std::string description() {
 #endif
 }
 
-std::string why_no_gpu_run() {
+std::string why_no_gpu_run(const GpuRunFacts& run) {
+  // What the backend steps first: that answer holds on any machine.
+  if (run.kind != "spheres")
+    return "the GPU backend steps sphere DEM scenes only so far (this scene is of kind \"" + std::string(run.kind) +
+           "\": docs/gpu.md); use device = \"cpu\"";
+  if (run.several_processes) return "the GPU backend runs on one process; start it without mpirun";
+  if (run.energy_ledger)
+    return "the GPU backend does not keep the energy ledger yet ([output] energy = true); use device = \"cpu\"";
   std::string why;
   if (usable_devices(why) == 0) return why;
-  // The grid's kernels exist (src/gpu/cuda/device_grid.cu); the scenes' steps on the device do not yet.
-  return "the CUDA backend does not step scenes yet (it holds the grid's kernels only: docs/gpu.md); use device = \"cpu\"";
+  return {};
 }
 
-void require_gpu_run(std::string_view where) {
-  const std::string why = why_no_gpu_run();
+void require_gpu_run(std::string_view where, const GpuRunFacts& run) {
+  const std::string why = why_no_gpu_run(run);
   if (!why.empty()) throw Error(std::string(where) + ": device = \"gpu\": " + why);
+}
+
+std::shared_ptr<StepBackend> make_dem_backend() {
+  std::string why;
+  if (usable_devices(why) == 0) throw Error("device = \"gpu\": " + why);
+#if defined(CASCADE_CUDA) && CASCADE_CUDA
+  return cuda::make_dem_backend();
+#else
+  return nullptr;  // (usable_devices said why)
+#endif
 }
 
 }  // namespace cascade::gpu

@@ -8,6 +8,7 @@
 
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/halo.hpp"
+#include "cascade/gpu/gpu_backend.hpp"
 #include "cascade/io/coarse_grain.hpp"
 #include "cascade/io/contact_output.hpp"
 #include "cascade/io/dem_output.hpp"
@@ -55,6 +56,7 @@ class SphereRun final : public Simulation {
       return std::make_unique<DemSystem>(scene_.settings, std::move(scene_.particles), halo_.get());
     });
     DemSystem& sys = *sys_;
+    if (scene_.device == Device::gpu) sys.set_step_backend(gpu::make_dem_backend());  // (make_simulation checked it can)
     if (const DemSystem::RestOverlap sink = sys.rest_overlap(); sink.fraction > 0.05 && root)
       std::fprintf(stderr,
                    "cascade run: warning: particle %u would sink %.3g %% of its radius into a rigid floor under its own "

@@ -14,8 +14,10 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "cascade/gpu/gpu_backend.hpp"
 #include "support/command.hpp"
 
 namespace {
@@ -958,11 +960,28 @@ TEST(Run, AGpuRunThatCannotHaveAGpuStopsSayingWhy) {
     const auto out = scratch(std::string("gpu-") + name);
     std::filesystem::remove_all(out);
     const CommandResult r = run("run " + scene.string() + " --out " + out.string() + " --steps 2");
+    // A sphere scene runs on a usable device (the GPU backend steps those); the others stop.
+    if (std::string why; std::string(name) == "pour" && cascade::gpu::usable_devices(why) > 0) {
+      EXPECT_EQ(r.status, 0) << r.output;
+      continue;
+    }
     EXPECT_NE(r.status, 0);
     EXPECT_NE(r.output.find(scene.string() + ": device = \"gpu\": "), std::string::npos) << r.output;
     EXPECT_FALSE(std::filesystem::exists(out)) << "a run that could not start wrote " << out;
     const CommandResult on_cpu = run("run " + scene.string() + " --out " + out.string() + " --steps 2 --device cpu");
     EXPECT_EQ(on_cpu.status, 0) << on_cpu.output;
+  }
+  // What the backend does not step is said on any machine: another kind of scene, the ledger.
+  for (const auto& [name, insert, reason] :
+       {std::tuple{"sph-dam-break", "", "the GPU backend steps sphere DEM scenes only so far"},
+        std::tuple{"pour", "energy = true\n", "the GPU backend does not keep the energy ledger yet"}}) {
+    std::string text = slurp(std::filesystem::path(CASCADE_SCENES) / (std::string(name) + ".toml"));
+    text.insert(text.find("[simulation]\n") + 13, "device = \"gpu\"\n");
+    if (*insert) text.insert(text.find("[output]\n") + 9, insert);
+    const auto scene = write(std::string("gpu-why-") + name + ".toml", text);
+    const CommandResult r = run("run " + scene.string() + " --steps 2 --out " + scratch("gpu-why").string());
+    EXPECT_NE(r.status, 0);
+    EXPECT_NE(r.output.find(scene.string() + ": device = \"gpu\": " + reason), std::string::npos) << r.output;
   }
   const CommandResult flag = run("run --device gpu --steps 2 --out " + scratch("gpu-default").string());
   EXPECT_NE(flag.output.find("built-in default scene: device = \"gpu\": "), std::string::npos) << flag.output;

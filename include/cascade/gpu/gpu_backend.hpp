@@ -1,12 +1,18 @@
 #pragma once
 /// \file The CUDA backend as the rest of Cascade sees it (docs/gpu.md): whether this build has
 /// one, what devices it sees, and the one clear error a run that asks for the GPU gets when it
-/// cannot have it. The kernels' per-element bodies live with their layers (grid/grid_bodies.hpp)
+/// cannot have it. The kernels' per-element bodies live with their layers (grid/grid_bodies.hpp,
+/// dem/dem_bodies.hpp)
 /// and run on the host in every build; the launches (src/gpu/cuda/*.cu) exist only where CMake
 /// found nvcc (CASCADE_CUDA).
 
+#include <memory>
 #include <string>
 #include <string_view>
+
+namespace cascade {
+class StepBackend;  // dem/step_backend.hpp
+}
 
 namespace cascade::gpu {
 
@@ -17,11 +23,23 @@ namespace cascade::gpu {
 /// One line for `cascade --version`: "gpu none (...why...)" or "gpu cuda: N device(s) (name, ...)".
 [[nodiscard]] std::string description();
 
+/// What the GPU backend steps so far: the sphere DEM (kind "spheres") on one process, without
+/// the energy ledger. The run's facts it is asked about.
+struct GpuRunFacts {
+  std::string_view kind;  ///< SimulationKind::name
+  bool several_processes = false;
+  bool energy_ledger = false;
+};
+
 /// Why a run cannot step on the GPU here: no CUDA backend in this build, no CUDA device, or a
-/// scene the backend does not step; empty if it can.
-[[nodiscard]] std::string why_no_gpu_run();
+/// run the backend does not step; empty if it can.
+[[nodiscard]] std::string why_no_gpu_run(const GpuRunFacts& run);
 
 /// Throws cascade::Error "WHERE: device = "gpu": REASON" unless the GPU can step the run.
-void require_gpu_run(std::string_view where);
+void require_gpu_run(std::string_view where, const GpuRunFacts& run);
+
+/// The sphere DEM's steps on the first CUDA device (DemSystem::set_step_backend); throws
+/// cascade::Error saying why where there is none.
+[[nodiscard]] std::shared_ptr<StepBackend> make_dem_backend();
 
 }  // namespace cascade::gpu

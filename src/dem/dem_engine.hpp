@@ -211,7 +211,7 @@ class DemEngine {
   std::vector<std::array<std::size_t, 4>> resume_;
   AlignedVector<double> entry_force_;  // pairs strategy: both sides' force and torque per entry, 12 doubles
   AlignedVector<double> entry_dissipated_;  // pairs strategy with the energy ledger: per entry
-  std::vector<dem::PlaneWall> plane_walls_;  // s_.walls as the bodies read them (step_view)
+  std::vector<PlaneWall> plane_walls_;  // s_.walls as the bodies read them (step_view)
   std::shared_ptr<StepBackend> backend_;     // where advance() runs the bodies (null: here)
   // The energy ledger (settings' energy_ledger): what each owned particle's contacts (its row's
   // pairs, its walls) dissipated in the last evaluation, and the sum of all evaluations.

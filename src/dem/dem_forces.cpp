@@ -400,7 +400,7 @@ dem::StepView DemEngine::step_view(bool scratch) {
   plane_walls_.resize(s_.walls.size());
   for (std::size_t w = 0; w < s_.walls.size(); ++w) {
     const Wall& wall = s_.walls[w];
-    dem::PlaneWall& out = plane_walls_[w];
+    PlaneWall& out = plane_walls_[w];
     for (int a = 0; a < 3; ++a) out.point[a] = wall.point[a], out.normal[a] = wall.normal[a];
     out.column = wall.material >= 0 ? wall.material : static_cast<std::int32_t>(nm_);
   }

@@ -58,38 +58,35 @@ std::string vec_text(double a, double b, double c) {
 }
 }  // namespace
 
-void kick_drift(ParticleSet& p, double dt, const ModelDomain& d, std::uint64_t step) {
-  const std::size_t n = p.size();
-  double* pos[3] = {p.x.data(), p.y.data(), p.z.data()};
-  double* vel[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
-  const double* acc[3] = {p.ax.data(), p.ay.data(), p.az.data()};
-  double lo[3], hi[3], length[3];
+KickDriftConstants kick_drift_constants(double dt, const ModelDomain& d) {
+  KickDriftConstants k;
+  k.dt = dt;
   for (int a = 0; a < 3; ++a) {
     // Periodic axes never fail the range test; their coordinates wrap instead.
-    lo[a] = d.periodic[a] ? -std::numeric_limits<double>::max() : d.box.min[a];
-    hi[a] = d.periodic[a] ? std::numeric_limits<double>::max() : d.box.max[a];
-    length[a] = d.box.max[a] - d.box.min[a];
+    k.lo[a] = d.periodic[a] ? -std::numeric_limits<double>::max() : d.box.min[a];
+    k.hi[a] = d.periodic[a] ? std::numeric_limits<double>::max() : d.box.max[a];
+    k.length[a] = d.box.max[a] - d.box.min[a];
+    k.start[a] = d.box.min[a];
+    k.periodic[a] = d.periodic[a];
   }
-  const double limit2 = d.max_speed * d.max_speed;
+  k.limit2 = d.max_speed * d.max_speed;
+  return k;
+}
+
+void kick_drift(ParticleSet& p, double dt, const ModelDomain& d, std::uint64_t step) {
+  const std::size_t n = p.size();
+  const ParticleArrays arrays = particle_arrays(p);
+  const KickDriftConstants k = kick_drift_constants(dt, d);
   std::size_t bad = n;
   const int workers = workers_for(n, 4096);
 #pragma omp parallel for reduction(min : bad) num_threads(workers) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    bool wrong = false;
-    double v2 = 0;
-    for (int a = 0; a < 3; ++a) {
-      const double v = vel[a][i] + acc[a][i] * dt;
-      double x = pos[a][i] + v * dt;
-      if (d.periodic[a]) x -= length[a] * std::floor((x - d.box.min[a]) / length[a]);
-      vel[a][i] = v;
-      pos[a][i] = x;
-      v2 += v * v;
-      wrong |= !(x >= lo[a] && x <= hi[a]);  // also catches NaN
-    }
-    wrong |= !(v2 <= limit2);
-    if (wrong) bad = std::min(bad, i);
-  }
-  if (bad == n) return;
+  for (std::size_t i = 0; i < n; ++i)
+    if (kick_drift_particle(i, arrays, k)) bad = std::min(bad, i);
+  throw_if_wrong(p, d, step, bad);
+}
+
+void throw_if_wrong(const ParticleSet& p, const ModelDomain& d, std::uint64_t step, std::size_t bad) {
+  if (bad >= p.size()) return;
   const bool finite = std::isfinite(p.x[bad]) && std::isfinite(p.y[bad]) && std::isfinite(p.z[bad]) &&
                       std::isfinite(p.vx[bad]) && std::isfinite(p.vy[bad]) && std::isfinite(p.vz[bad]);
   const double speed = std::sqrt(p.vx[bad] * p.vx[bad] + p.vy[bad] * p.vy[bad] + p.vz[bad] * p.vz[bad]);

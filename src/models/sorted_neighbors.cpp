@@ -17,11 +17,15 @@ void SortedNeighbors::configure(double cutoff, double skin, const ModelDomain& d
 
 bool SortedNeighbors::update(ParticleSet& p, std::initializer_list<AlignedVector<double>*> extra) {
   if (built_ && !list_.moved(p.x.data(), p.y.data(), p.z.data(), 0.5 * skin_, period_)) return false;
+  rebuild(p, extra);
+  return true;
+}
+
+void SortedNeighbors::rebuild(ParticleSet& p, std::initializer_list<AlignedVector<double>*> extra) {
   sorter_.sort(p, grid_, spec_, extra);
   list_.build(grid_, cutoff_ + skin_);
   built_ = true;
   ++rebuilds_;
-  return true;
 }
 
 ModelState SortedNeighbors::state(const ParticleSet& p, std::uint64_t step, double time) const {

@@ -91,42 +91,12 @@ void SpringMassSystem::separation(std::size_t i, std::size_t j, double* d) const
 
 void SpringMassSystem::evaluate() {
   if (neighbors_.update(p_)) update_slots(), build_lane_list();
-  const std::size_t n = p_.size();
-  const std::uint32_t* id = p_.id.data();
-  const std::uint32_t* slot = slot_of_id_.data();
-  const double inv_m = 1.0 / mass_, k = s_.spring, c = s_.damping, kt = s_.shear;
-  const double kb = s_.bond_stiffness, cb = s_.bond_damping, r = s_.radius;
-  const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
-  const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
-  double* ax = p_.ax.data(), *ay = p_.ay.data(), *az = p_.az.data();
-  const Vec3 g = s_.gravity;
-  // Owner computes, in slot order: gravity, walls, soft-body bonds, then (contacts<T>) the
-  // contacts of the list (collideSpheres) vectorised over the partners — every pair from both sides, so the
-  // sums do not depend on the thread count.
-  parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) {
-      double f[3] = {0, 0, 0};
-      const double v[3] = {vx[i], vy[i], vz[i]};
-      for (const Wall& w : s_.walls) {
-        const double d = (x[i] - w.point[0]) * w.normal[0] + (y[i] - w.point[1]) * w.normal[1] + (z[i] - w.point[2]) * w.normal[2];
-        if (d >= r) continue;
-        // The wall as a particle at rest touching at distance r: the same law, normal -n_w.
-        const double vn = dot3(v, w.normal.data());
-        for (int a = 0; a < 3; ++a)
-          f[a] += k * (r - d) * w.normal[a] - c * v[a] - kt * (v[a] - vn * w.normal[a]);
-      }
-      for (std::uint32_t q = bond_begin_[id[i]]; q < bond_begin_[id[i] + 1]; ++q) {
-        const std::uint32_t j = slot[bond_partner_[q]];
-        double d[3];
-        separation(i, j, d);
-        const double dist = std::sqrt(dot3(d, d));
-        if (!(dist > 0)) continue;
-        const double dv[3] = {vx[j] - v[0], vy[j] - v[1], vz[j] - v[2]};
-        const double s = (kb * (dist - bond_rest_[q]) + cb * dot3(dv, d) / dist) / dist;
-        for (int a = 0; a < 3; ++a) f[a] += s * d[a];
-      }
-      ax[i] = g[0] + f[0] * inv_m, ay[i] = g[1] + f[1] * inv_m, az[i] = g[2] + f[2] * inv_m;
-    }
+  // Owner computes, in slot order: gravity, walls, soft-body bonds (spring_mass_own), then
+  // (contacts<T>) the contacts of the list (collideSpheres) vectorised over the partners — every
+  // pair from both sides, so the sums do not depend on the thread count.
+  const SpringMassView v = view();
+  parallel_for(p_.size(), [&](std::size_t b, std::size_t e, int) {
+    for (std::size_t i = b; i < e; ++i) spring_mass_own(i, v);
   }, 1024);
   simd::with_active_target([&](auto target) { contacts<decltype(target)::value>(); });
   if (!solids_.empty()) collide_solids();
@@ -160,6 +130,71 @@ void SpringMassSystem::build_lane_list() {
         }
       }
   }, 256);
+}
+
+SpringMassView SpringMassSystem::view() {
+  plane_walls_.resize(s_.walls.size());
+  for (std::size_t w = 0; w < s_.walls.size(); ++w)
+    for (int a = 0; a < 3; ++a)
+      plane_walls_[w].point[a] = s_.walls[w].point[a], plane_walls_[w].normal[a] = s_.walls[w].normal[a],
+      plane_walls_[w].column = 0;
+  const VerletList& list = neighbors_.list();
+  const double* period = neighbors_.period();
+  SpringMassView v;
+  v.n = static_cast<std::uint32_t>(p_.size());
+  v.entries = static_cast<std::uint32_t>(list.entries());
+  v.p = particle_arrays(p_);
+  v.id = p_.id.data();
+  v.row_begin = list.begin(), v.partner = list.index();
+  v.x0 = list.reference(0).data(), v.y0 = list.reference(1).data(), v.z0 = list.reference(2).data();
+  v.walls = plane_walls_.data(), v.wall_count = static_cast<std::uint32_t>(plane_walls_.size());
+  v.slot_of_id = slot_of_id_.data(), v.bond_begin = bond_begin_.data(), v.bond_partner = bond_partner_.data();
+  v.bond_rest = bond_rest_.data();
+  v.law = {s_.spring, s_.damping, s_.shear, s_.attraction, 2.0 * s_.radius};
+  v.inv_mass = 1.0 / mass_, v.radius = s_.radius, v.bond_stiffness = s_.bond_stiffness, v.bond_damping = s_.bond_damping;
+  v.periodic = false;
+  for (int a = 0; a < 3; ++a) {
+    v.gravity[a] = s_.gravity[a];
+    v.period[a] = period[a], v.inv_period[a] = period[a] > 0 ? 1.0 / period[a] : 0.0;
+    v.periodic = v.periodic || period[a] > 0;
+  }
+  return v;
+}
+
+void SpringMassSystem::set_step_backend(std::shared_ptr<SpringMassBackend> backend) {
+  if (backend && !solids_.empty()) throw Error("spring-mass particles with solids (a World) step on the CPU only");
+  backend_ = std::move(backend);
+}
+
+void SpringMassSystem::advance(std::uint64_t steps) {
+  if (!backend_) {
+    for (std::uint64_t s = 0; s < steps; ++s) step();
+    return;
+  }
+  // step()'s decisions in its order, the bodies on the backend: the kick and drift (and the
+  // domain check), the list's move test, a rebuild on the host, the forces.
+  if (steps == 0) return;
+  if (!solids_.empty()) throw Error("spring-mass particles with solids (a World) step on the CPU only");
+  SpringMassBackend& device = *backend_;
+  SpringMassView v = view();
+  device.upload(v);
+  const KickDriftConstants k = kick_drift_constants(s_.dt, s_.domain);
+  const double half_skin = 0.5 * neighbors_.skin(), limit2 = half_skin * half_skin;
+  for (std::uint64_t s = 0; s < steps; ++s) {
+    const SpringMassBackend::KickResult r = device.kick(k);
+    if (r.wrong < p_.size()) device.download(v), throw_if_wrong(p_, s_.domain, step_ + 1, r.wrong);
+    ++step_;
+    time_ += s_.dt;
+    if (!(r.max_move2 <= limit2)) {
+      device.download(v);
+      neighbors_.rebuild(p_);
+      update_slots(), build_lane_list();
+      v = view();
+      device.upload(v);
+    }
+    device.forces();
+  }
+  device.download(v);
 }
 
 void SpringMassSystem::step() {

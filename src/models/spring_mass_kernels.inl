@@ -8,6 +8,7 @@ namespace CASCADE_SIMD_NS {
 namespace simd {
 #include "cascade/core/simd_lanes.inl"
 }  // namespace simd
+#include "cascade/models/spring_mass_law.inl"
 }  // namespace CASCADE_SIMD_NS
 
 namespace models {
@@ -15,22 +16,26 @@ namespace models {
 template <>
 void SpringMassSystem::contacts<CASCADE_SIMD_TARGET>() {
   namespace simd = ::cascade::CASCADE_SIMD_NS::simd;
+  namespace law = ::cascade::CASCADE_SIMD_NS::spring_mass;
   using Vec = simd::Vec8;
   constexpr std::size_t L = kGroup;
   static_assert(Vec::kLanes == L);
   const std::size_t n = p_.size();
-  const double inv_m = 1.0 / mass_, k = s_.spring, c = s_.damping, kt = s_.shear, ka = s_.attraction;
-  const double reach = 2.0 * s_.radius;
+  const double inv_m = 1.0 / mass_;
+  const law::PairLaw pair{s_.spring, s_.damping, s_.shear, s_.attraction, 2.0 * s_.radius};
   const double* x = p_.x.data(), *y = p_.y.data(), *z = p_.z.data();
   const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
   double* ax = p_.ax.data(), *ay = p_.ay.data(), *az = p_.az.data();
   const double* period = neighbors_.period();
+  const double inv_period[3] = {period[0] > 0 ? 1.0 / period[0] : 0.0, period[1] > 0 ? 1.0 / period[1] : 0.0,
+                                period[2] > 0 ? 1.0 / period[2] : 0.0};
   const bool periodic = period[0] > 0 || period[1] > 0 || period[2] > 0;
-  // Contacts (collideSpheres), kGroup particles at a time, one in each lane, walking their lists
-  // side by side (lane_list): independent chains keep the core busy where one particle's
-  // handful of partners would leave it waiting on gathers and divisions. A particle's padding
-  // entries name itself (r² = 0: masked out). Every pair is seen from both sides, so each
-  // particle's sum stays with its worker and does not depend on the thread count.
+  // Contacts (collideSpheres, spring_mass_law.inl), kGroup particles at a time, one in each lane,
+  // walking their lists side by side (lane_list): independent chains keep the core busy where
+  // one particle's handful of partners would leave it waiting on gathers and divisions. A
+  // particle's padding entries name itself (r² = 0: masked out). Every pair is seen from both
+  // sides, so each particle's sum stays with its worker and does not depend on the thread count;
+  // each lane sums its row in order, as spring_mass_contacts does.
   const std::size_t groups = (n + L - 1) / L;
   const std::uint32_t* lanes = lane_index_.data();
   const std::uint32_t* gbegin = group_begin_.data();
@@ -44,29 +49,12 @@ void SpringMassSystem::contacts<CASCADE_SIMD_TARGET>() {
       for (std::uint32_t q = gbegin[grp]; q < gbegin[grp + 1]; ++q) {
         const std::uint32_t* j = lanes + std::size_t(q) * L;
         Vec dx = simd::gather(x, j, all) - xi, dy = simd::gather(y, j, all) - yi, dz = simd::gather(z, j, all) - zi;
-        if (periodic) {
-          dx = dx - Vec(period[0]) * simd::vround(dx * Vec(period[0] > 0 ? 1.0 / period[0] : 0.0));
-          dy = dy - Vec(period[1]) * simd::vround(dy * Vec(period[1] > 0 ? 1.0 / period[1] : 0.0));
-          dz = dz - Vec(period[2]) * simd::vround(dz * Vec(period[2] > 0 ? 1.0 / period[2] : 0.0));
-        }
-        const Vec r2 = dx * dx + dy * dy + dz * dz;
-        // Touching, and not coincident (no direction to push along; also the padding).
-        const auto m = (r2 < Vec(reach * reach)) & (r2 > Vec(0.0));
-        if (!simd::any(m)) continue;
-        const Vec dist = simd::vsqrt(simd::select(m, r2, Vec(1.0)));
-        const Vec inv = Vec(1.0) / dist;
-        const Vec ux = dx * inv, uy = dy * inv, uz = dz * inv;
-        const Vec dvx = simd::gather(vx, j, all) - vxi;
-        const Vec dvy = simd::gather(vy, j, all) - vyi;
-        const Vec dvz = simd::gather(vz, j, all) - vzi;
-        const Vec vn = dvx * ux + dvy * uy + dvz * uz;
-        const Vec spring = Vec(-k) * (Vec(reach) - dist);
-        const Vec fx = spring * ux + Vec(c) * dvx + Vec(kt) * (dvx - vn * ux) + Vec(ka) * dx;
-        const Vec fy = spring * uy + Vec(c) * dvy + Vec(kt) * (dvy - vn * uy) + Vec(ka) * dy;
-        const Vec fz = spring * uz + Vec(c) * dvz + Vec(kt) * (dvz - vn * uz) + Vec(ka) * dz;
-        sx = sx + simd::select(m, fx, Vec(0.0));
-        sy = sy + simd::select(m, fy, Vec(0.0));
-        sz = sz + simd::select(m, fz, Vec(0.0));
+        if (periodic) law::minimum_image(dx, dy, dz, period, inv_period);
+        const law::Gap<Vec> g = law::gap(dx, dy, dz, pair);
+        if (!simd::any(g.touching)) continue;
+        const law::Push<Vec> f = law::collide_spheres(dx, dy, dz, g, simd::gather(vx, j, all) - vxi,
+                                                      simd::gather(vy, j, all) - vyi, simd::gather(vz, j, all) - vzi, pair);
+        sx = sx + f.x, sy = sy + f.y, sz = sz + f.z;
       }
       alignas(64) double fx[L], fy[L], fz[L];
       sx.store(fx), sy.store(fy), sz.store(fz);

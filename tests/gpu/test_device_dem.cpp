@@ -37,7 +37,9 @@ TEST(DeviceDem, APileStepsToTheCpusResults) {
     for (const auto member : {&Particles::x, &Particles::y, &Particles::z, &Particles::vx, &Particles::vz, &Particles::wy})
       for (std::size_t i = 0; i < a.size(); ++i) {
         const double u = (a.*member)[i], v = (b.*member)[i];
-        if (bitwise) ASSERT_EQ(std::memcmp(&u, &v, sizeof u), 0) << "id " << a.id[i] << ": " << u << " against " << v;
+        if (bitwise) {
+          ASSERT_EQ(std::memcmp(&u, &v, sizeof u), 0) << "id " << a.id[i] << ": " << u << " against " << v;
+        }
         const double scale = std::max(std::fabs(u), 1e-3);  // (velocities near 0: relative to 1 mm/s)
         worst = std::max(worst, std::fabs(u - v) / scale);
       }

@@ -20,6 +20,7 @@
 #include <cstdint>
 
 #include "cascade/core/hd.hpp"
+#include "cascade/core/wall.hpp"
 #include "cascade/dem/contact_law.hpp"
 #include "cascade/dem/contact_model.hpp"
 
@@ -28,14 +29,6 @@ namespace cascade::dem {
 /// A list entry's partner slot carries this bit when the spatial strategy has seen its spring
 /// set (dem_system_detail.hpp's kSpringSet); the bodies mask it off.
 inline constexpr std::uint32_t kPartnerBits = 0x7fffffffu;
-
-/// A plane wall as plain numbers: a point, the unit normal into the particles' side, and the
-/// column of the coefficient table its material picks (the materials' count for a rigid wall).
-struct PlaneWall {
-  double point[3];
-  double normal[3];
-  std::int32_t column;
-};
 
 /// The particles' structure of arrays (owned slots only: no ghosts). Plain pointers, host or
 /// device alike.

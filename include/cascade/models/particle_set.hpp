@@ -11,10 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "cascade/core/math.hpp"
 #include "cascade/core/aligned_vector.hpp"
+#include "cascade/core/math.hpp"
 #include "cascade/core/wall.hpp"
 #include "cascade/grid/uniform_grid.hpp"
+#include "cascade/models/model_bodies.hpp"
 
 namespace cascade {
 
@@ -62,6 +63,14 @@ class GridSorter {
 /// wrapped. Throws cascade::Error naming the particle id and `step` if a particle leaves the
 /// domain, is not finite or moves faster than the domain's max_speed.
 void kick_drift(ParticleSet& p, double dt, const ModelDomain& domain, std::uint64_t step);
+/// kick_drift()'s pieces, for a loop elsewhere (a step backend): the arrays and constants its
+/// per-particle body (model_bodies.hpp) reads, and its error for the first wrong slot (`bad`;
+/// nothing when bad >= p.size()).
+[[nodiscard]] inline ParticleArrays particle_arrays(ParticleSet& p) {
+  return {p.x.data(), p.y.data(), p.z.data(), p.vx.data(), p.vy.data(), p.vz.data(), p.ax.data(), p.ay.data(), p.az.data()};
+}
+[[nodiscard]] KickDriftConstants kick_drift_constants(double dt, const ModelDomain& domain);
+void throw_if_wrong(const ParticleSet& p, const ModelDomain& domain, std::uint64_t step, std::size_t bad);
 
 /// Kinetic and gravitational potential energy of particles of equal mass.
 struct Energies {

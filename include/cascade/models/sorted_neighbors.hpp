@@ -22,6 +22,8 @@ class SortedNeighbors {
   /// Rebuilds when needed (first call, or a particle moved more than skin / 2): sorts p (and the
   /// `extra` per-particle arrays) into grid order, then lists the partners. True if it did.
   bool update(ParticleSet& p, std::initializer_list<AlignedVector<double>*> extra = {});
+  /// update()'s rebuild, unconditionally (a step backend tested the move itself).
+  void rebuild(ParticleSet& p, std::initializer_list<AlignedVector<double>*> extra = {});
 
   /// The model's state: its particles, step and time, and the positions of the last build.
   [[nodiscard]] ModelState state(const ParticleSet& p, std::uint64_t step, double time) const;

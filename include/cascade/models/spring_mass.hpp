@@ -7,11 +7,13 @@
 /// grid cell is 2 r (cell_size::spring_mass). See docs/models.md.
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
 #include "cascade/core/simd_targets.hpp"
 #include "cascade/models/particle_set.hpp"
+#include "cascade/models/spring_mass_backend.hpp"
 #include "cascade/models/sorted_neighbors.hpp"
 
 namespace cascade::models {
@@ -62,6 +64,16 @@ class SpringMassSystem {
   /// cascade::Error for a radius that is not positive or a pose that is not finite.
   void set_solids(std::span<const Solid> solids);
   void step();
+  /// `steps` calls of step(), on the step backend where one is set.
+  void advance(std::uint64_t steps);
+  /// Runs advance()'s steps on `backend` (a GPU: docs/gpu.md; nullptr: the CPU's loops again),
+  /// with the CPU's bits where it rounds as the host does; the particles go to it at the start
+  /// of each call and come back at its end and around each list rebuild (on the host). step()
+  /// stays on the CPU. cascade::Error with solids (a World: their contacts are the CPU's).
+  void set_step_backend(std::shared_ptr<SpringMassBackend> backend);
+  [[nodiscard]] const SpringMassBackend* step_backend() const { return backend_.get(); }
+  /// The arrays as the per-element bodies see them (spring_mass_bodies.hpp).
+  [[nodiscard]] SpringMassView view();
   /// The particles' force and torque (about the centre) on each solid, from the last evaluation.
   [[nodiscard]] std::span<const Vec3> solid_forces() const { return solid_force_; }
   [[nodiscard]] std::span<const Vec3> solid_torques() const { return solid_torque_; }
@@ -114,6 +126,8 @@ class SpringMassSystem {
   std::vector<std::uint32_t> slot_of_id_;
   std::vector<Solid> solids_;
   std::vector<Vec3> solid_force_, solid_torque_;
+  std::vector<PlaneWall> plane_walls_;  // s_.walls as the bodies read them
+  std::shared_ptr<SpringMassBackend> backend_;
 };
 
 }  // namespace cascade::models

@@ -1,0 +1,133 @@
+// The spring-mass step's bodies (models/spring_mass_bodies.hpp) on the host, through a backend
+// that holds its own copy of every array as a device does and runs the bodies through
+// host_launch (backwards): water with a jelly cube falling into it ends in the CPU step's bits
+// (its contacts eight particles side by side in SIMD lanes), through list rebuilds, uploads and
+// downloads, and a particle that leaves stops the run with the CPU's message.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "cascade/core/error.hpp"
+#include "cascade/core/host_launch.hpp"
+#include "cascade/models/spring_mass_backend.hpp"
+#include "water_scenes.hpp"
+
+namespace cascade::models {
+namespace {
+
+class HostSpringMass final : public SpringMassBackend {
+ public:
+  [[nodiscard]] const char* name() const override { return "host (the bodies through host_launch)"; }
+
+  void upload(const SpringMassView& view) override {
+    dev_ = view;
+    std::size_t q = 0;
+    for_each_array(view, dev_, [&](auto* from, auto*& to, std::size_t count, bool) {
+      using T = std::remove_cv_t<std::remove_pointer_t<decltype(from)>>;
+      if (q == buffers_.size()) buffers_.emplace_back();
+      std::vector<double>& b = buffers_[q++];
+      b.assign((count * sizeof(T) + sizeof(double) - 1) / sizeof(double) + 1, -1.0);  // stale values would show
+      if (count > 0) std::memcpy(b.data(), from, count * sizeof(T));
+      to = reinterpret_cast<T*>(b.data());
+    });
+    ++uploads;
+  }
+
+  void download(const SpringMassView& view) override {
+    for_each_array(view, dev_, [&](auto* to, auto* from, std::size_t count, bool changes) {
+      using T = std::remove_pointer_t<decltype(to)>;
+      if constexpr (!std::is_const_v<T>)
+        if (changes && count > 0) std::memcpy(to, from, count * sizeof(T));
+    });
+  }
+
+  KickResult kick(const KickDriftConstants& k) override {
+    KickResult r{dev_.n, 0.0};
+    const double* now[3] = {dev_.p.x, dev_.p.y, dev_.p.z};
+    const double* ref[3] = {dev_.x0, dev_.y0, dev_.z0};
+    gpu::host_launch(dev_.n, [&](std::size_t i) {
+      if (kick_drift_particle(i, dev_.p, k)) r.wrong = std::min(r.wrong, i);
+      r.max_move2 = std::max(r.max_move2, moved2(i, now, ref, dev_.period));
+    });
+    return r;
+  }
+
+  void forces() override {
+    ++force_passes;
+    gpu::host_launch(dev_.n, [&](std::size_t i) { spring_mass_own(i, dev_); });
+    gpu::host_launch(dev_.n, [&](std::size_t i) { spring_mass_contacts(i, dev_); });
+  }
+
+  int uploads = 0, force_passes = 0;
+
+ private:
+  SpringMassView dev_{};
+  std::vector<std::vector<double>> buffers_;
+};
+
+void expect_same_bits(const ParticleSet& a, const ParticleSet& b, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  ASSERT_EQ(a.id, b.id) << what;
+  for (const auto member : {&ParticleSet::x, &ParticleSet::y, &ParticleSet::z, &ParticleSet::vx, &ParticleSet::vy,
+                            &ParticleSet::vz, &ParticleSet::ax, &ParticleSet::ay, &ParticleSet::az})
+    for (std::size_t i = 0; i < a.size(); ++i)
+      ASSERT_EQ(std::memcmp(&(a.*member)[i], &(b.*member)[i], sizeof(double)), 0)
+          << what << ": particle id " << a.id[i] << " differs: " << (a.*member)[i] << " against " << (b.*member)[i];
+}
+
+TEST(SpringMassBodies, AStepBackendEndsJellyInWaterInTheCpuStepsBits) {
+  for (bool periodic : {false, true}) {
+    SpringMassSystem cpu = test::jelly_in_water(periodic);
+    SpringMassSystem dev = cpu;
+    auto backend = std::make_shared<HostSpringMass>();
+    dev.set_step_backend(backend);
+    const std::uint64_t rebuilds_before = dev.rebuilds();
+    for (std::uint64_t chunk : {1u, 9u, 390u, 1u, 599u}) {
+      cpu.advance(chunk);
+      dev.advance(chunk);
+      expect_same_bits(cpu.particles(), dev.particles(),
+                       std::string(periodic ? "periodic" : "walled") + " at step " + std::to_string(cpu.step_count()));
+    }
+    EXPECT_EQ(dev.step_count(), 1000u);
+    EXPECT_EQ(dev.time(), cpu.time());
+    EXPECT_EQ(dev.rebuilds(), cpu.rebuilds());
+    EXPECT_GT(cpu.rebuilds() - rebuilds_before, 3u);
+    EXPECT_GT(cpu.stats().contacts, cpu.particles().size() / 2);  // the law did the work
+    EXPECT_EQ(backend->force_passes, 1000);
+    EXPECT_EQ(backend->uploads, 5 + static_cast<int>(dev.rebuilds() - rebuilds_before));
+    dev.set_step_backend(nullptr);  // back on the CPU's loops: the same run goes on
+    cpu.advance(50), dev.advance(50);
+    expect_same_bits(cpu.particles(), dev.particles(), "after the backend");
+  }
+}
+
+TEST(SpringMassBodies, ABackendRunStopsWithTheCpusMessage) {
+  SpringMassSystem cpu = test::jelly_in_water(false);
+  SpringMassSettings s = cpu.settings();
+  s.domain.max_speed = 1.2;  // the jelly falls faster than this soon
+  SpringMassSystem slow(s, cpu.particles(), {});
+  SpringMassSystem dev = slow;
+  dev.set_step_backend(std::make_shared<HostSpringMass>());
+  std::string a, b;
+  try {
+    slow.advance(3000);
+  } catch (const Error& e) {
+    a = e.what();
+  }
+  try {
+    dev.advance(3000);
+  } catch (const Error& e) {
+    b = e.what();
+  }
+  EXPECT_NE(a.find("blew up"), std::string::npos) << "[" << a << "]";
+  EXPECT_EQ(b, a);
+  expect_same_bits(slow.particles(), dev.particles(), "at the error");
+}
+
+}  // namespace
+}  // namespace cascade::models

@@ -8,6 +8,7 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/core/random.hpp"
 #include "cascade/dem/generators.hpp"
+#include "cascade/gpu/gpu_backend.hpp"
 #include "cascade/models/fire.hpp"
 #include "cascade/models/sph.hpp"
 #include "cascade/models/spring_mass.hpp"
@@ -48,9 +49,16 @@ void report(const System& sys, const ModelBenchOptions& o, double seconds, std::
 // o.steps steps after `settle` untimed ones.
 template <class System>
 double timed_steps(System& sys, const ModelBenchOptions& o, std::uint64_t settle) {
-  for (std::uint64_t s = 0; s < settle; ++s) sys.step();
+  // (A system with advance() runs the steps in one call: on its step backend if it has one.)
+  auto run = [&sys](std::uint64_t steps) {
+    if constexpr (requires { sys.advance(steps); })
+      sys.advance(steps);
+    else
+      for (std::uint64_t s = 0; s < steps; ++s) sys.step();
+  };
+  run(settle);
   const auto t0 = std::chrono::steady_clock::now();
-  for (std::uint64_t s = 0; s < o.steps; ++s) sys.step();
+  run(o.steps);
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -68,6 +76,9 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
   ModelBenchResult r;
   r.kind = o.kind;
   r.threads = thread_count();
+  if (o.device != "cpu" && o.device != "gpu") throw Error("bench model: --device must be cpu or gpu");
+  if (o.device == "gpu" && o.kind != "spring-mass")
+    throw Error("bench model: --device gpu steps --kind spring-mass only so far (docs/gpu.md)");
   if (o.kind == "spring-mass") {
     // The sample: 64³ cells of 2 r over a 2-unit world, particles on a jittered lattice of
     // spacing 2 r falling under gravity and splashing against the walls.
@@ -86,6 +97,8 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
     cube(p, o.n, {0.5, 0.5, 0.2}, 2 * s.radius * 1.001, 0.01, 1);
     if (p.size() > 0 && (p.z.back() > 2.0 - s.radius)) throw Error("bench model: --n is too large for the 2 m box");
     models::SpringMassSystem sys(s, std::move(p));
+    if (o.device == "gpu") sys.set_step_backend(gpu::make_spring_mass_backend());
+    r.device = sys.step_backend() ? sys.step_backend()->name() : "cpu";
     const std::uint64_t before = sys.rebuilds();
     time_steps(sys, o, r);
     r.contacts = sys.stats().contacts;
@@ -200,11 +213,12 @@ std::string to_json(const ModelBenchResult& r) {
                 "\"particle_steps_per_s\": %.6g, \"steps_per_s\": %.6g, \"contacts\": %zu, \"rebuilds\": %llu, "
                 "\"bytes_per_particle\": %.1f, \"max_density_error\": %.6g, \"mean_density_error\": %.6g, \"sum\": \"%s\", "
                 "\"solver\": \"%s\", \"peak_compression\": %.6g, \"mean_compression\": %.6g, \"wcsph_dt\": %.6g, \"dt_ratio\": %.6g, "
-                "\"mean_iterations\": %.4g}",
+                "\"mean_iterations\": %.4g, \"device\": \"%s\"}",
                 r.kind.c_str(), r.n, static_cast<unsigned long long>(r.steps), r.threads, r.dt, r.seconds,
                 r.particle_steps_per_s, r.steps_per_s, r.contacts, static_cast<unsigned long long>(r.rebuilds),
                 r.bytes_per_particle, r.max_density_error, r.mean_density_error, r.sum.c_str(),
-                r.solver.c_str(), r.peak_compression, r.mean_compression, r.wcsph_dt, r.dt_ratio, r.mean_iterations);
+                r.solver.c_str(), r.peak_compression, r.mean_compression, r.wcsph_dt, r.dt_ratio, r.mean_iterations,
+                r.device.c_str());
   return buf;
 }
 

@@ -20,6 +20,7 @@ struct ModelBenchOptions {
   std::uint64_t steps = 500;
   std::uint64_t settle_steps = 100;  ///< untimed steps first
   int threads = 0;
+  std::string device = "cpu";  ///< "cpu" | "gpu": spring-mass steps on the GPU backend (docs/gpu.md)
 };
 
 /// The JSON keys of `cascade bench dem`, plus the model.
@@ -44,6 +45,7 @@ struct ModelBenchResult {
   double dt_ratio = 0;                 ///< sph: dt / wcsph_dt
   double mean_iterations = 0;          ///< sph, iisph: Jacobi iterations per timed step
   std::string sum;               ///< vortex
+  std::string device = "cpu";    ///< "cpu", or the step backend's name
 };
 
 [[nodiscard]] ModelBenchResult run_model_bench(const ModelBenchOptions& options);

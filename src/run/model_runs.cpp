@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "cascade/gpu/gpu_backend.hpp"
 #include "cascade/io/model_output.hpp"
 #include "cascade/models/fire.hpp"
 #include "cascade/models/sph.hpp"
@@ -157,6 +158,7 @@ class SpringMassRun final : public ModelRun<models::SpringMassSystem> {
                                                         std::move(scene_.model.bonds));
     });
     if (resuming(o)) sys_->restore(read_model_checkpoint(o.resume, n_, false));
+    if (scene_.device == Device::gpu) sys_->set_step_backend(gpu::make_spring_mass_backend());  // (make_simulation checked it can)
     open_outputs(resuming(o));
     const std::string& dir = scene_.output.dir;
     write_walls_vtp(dir, sys_->settings().walls, sys_->settings().domain.box, scene_.output.format);

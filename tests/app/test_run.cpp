@@ -960,8 +960,9 @@ TEST(Run, AGpuRunThatCannotHaveAGpuStopsSayingWhy) {
     const auto out = scratch(std::string("gpu-") + name);
     std::filesystem::remove_all(out);
     const CommandResult r = run("run " + scene.string() + " --out " + out.string() + " --steps 2");
-    // A sphere scene runs on a usable device (the GPU backend steps those); the others stop.
-    if (std::string why; std::string(name) == "pour" && cascade::gpu::usable_devices(why) > 0) {
+    // A sphere or spring-mass scene runs on a usable device (the GPU backend steps those); the others stop.
+    const bool steps_on_gpu = std::string(name) == "pour" || std::string(name) == "spring-mass-jelly";
+    if (std::string why; steps_on_gpu && cascade::gpu::usable_devices(why) > 0) {
       EXPECT_EQ(r.status, 0) << r.output;
       continue;
     }
@@ -973,7 +974,7 @@ TEST(Run, AGpuRunThatCannotHaveAGpuStopsSayingWhy) {
   }
   // What the backend does not step is said on any machine: another kind of scene, the ledger.
   for (const auto& [name, insert, reason] :
-       {std::tuple{"sph-dam-break", "", "the GPU backend steps sphere DEM scenes only so far"},
+       {std::tuple{"sph-dam-break", "", "the GPU backend steps sphere DEM and spring-mass scenes only so far"},
         std::tuple{"pour", "energy = true\n", "the GPU backend does not keep the energy ledger yet"}}) {
     std::string text = slurp(std::filesystem::path(CASCADE_SCENES) / (std::string(name) + ".toml"));
     text.insert(text.find("[simulation]\n") + 13, "device = \"gpu\"\n");

@@ -12,7 +12,10 @@
 
 namespace cascade {
 class StepBackend;  // dem/step_backend.hpp
+namespace models {
+class SpringMassBackend;  // models/spring_mass_backend.hpp
 }
+}  // namespace cascade
 
 namespace cascade::gpu {
 
@@ -24,7 +27,8 @@ namespace cascade::gpu {
 [[nodiscard]] std::string description();
 
 /// What the GPU backend steps so far: the sphere DEM (kind "spheres") on one process, without
-/// the energy ledger. The run's facts it is asked about.
+/// the energy ledger, and the spring-mass model (kind "spring-mass"). The run's facts it is
+/// asked about.
 struct GpuRunFacts {
   std::string_view kind;  ///< SimulationKind::name
   bool several_processes = false;
@@ -41,5 +45,7 @@ void require_gpu_run(std::string_view where, const GpuRunFacts& run);
 /// The sphere DEM's steps on the first CUDA device (DemSystem::set_step_backend); throws
 /// cascade::Error saying why where there is none.
 [[nodiscard]] std::shared_ptr<StepBackend> make_dem_backend();
+/// The spring-mass model's (SpringMassSystem::set_step_backend); the same errors.
+[[nodiscard]] std::shared_ptr<models::SpringMassBackend> make_spring_mass_backend();
 
 }  // namespace cascade::gpu

@@ -2,7 +2,7 @@
 # why not. With CASCADE_CUDA it also holds the CUDA launches of cuda/ (the per-element bodies
 # they launch are the layers' own, grid/grid_bodies.hpp and dem/dem_bodies.hpp, tested on the host in
 # every build).
-add_library(cascade_gpu STATIC gpu_backend.cpp)
+add_library(cascade_gpu STATIC gpu_backend.cpp host_emulation.cpp)
 target_link_libraries(cascade_gpu PUBLIC cascade_grid cascade_dem cascade_models)
 if(CASCADE_CUDA)
   target_sources(cascade_gpu PRIVATE cuda/device_query.cu cuda/device_grid.cu cuda/device_dem.cu cuda/device_spring_mass.cu)

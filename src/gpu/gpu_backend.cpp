@@ -1,12 +1,15 @@
 // The CUDA backend's availability (gpu_backend.hpp): a build without CUDA says so; with it, the
-// device query of cuda/device_query.cu.
+// device query of cuda/device_query.cu; CASCADE_GPU=host, the device emulated on the host.
 #include "cascade/gpu/gpu_backend.hpp"
 
+#include <cstdlib>
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include "cascade/core/error.hpp"
 #include "cascade/dem/step_backend.hpp"
+#include "cascade/gpu/host_emulation.hpp"
 #include "cascade/models/spring_mass_backend.hpp"
 
 #if defined(CASCADE_CUDA) && CASCADE_CUDA
@@ -22,7 +25,25 @@ std::shared_ptr<models::SpringMassBackend> make_spring_mass_backend();
 
 namespace cascade::gpu {
 
+namespace {
+// CASCADE_GPU=host: the device emulated on the host (host_emulation.hpp), for tests of a GPU run's
+// whole path on machines without one. Any other value is an error a run reports.
+enum class Emulation { kNone, kHost, kUnknown };
+Emulation emulation() {
+  const char* v = std::getenv("CASCADE_GPU");
+  if (v == nullptr || *v == '\0') return Emulation::kNone;
+  return std::string_view(v) == "host" ? Emulation::kHost : Emulation::kUnknown;
+}
+constexpr const char* kEmulated = "host emulation (CASCADE_GPU=host: the device's bodies run on the CPU, for tests)";
+}  // namespace
+
 int usable_devices(std::string& why) {
+  if (const Emulation e = emulation(); e != Emulation::kNone) {
+    if (e == Emulation::kHost) return 1;
+    why = "the environment variable CASCADE_GPU is \"" + std::string(std::getenv("CASCADE_GPU")) +
+          "\"; it takes only \"host\" (the device emulated on the CPU, for tests) or nothing";
+    return 0;
+  }
 #if defined(CASCADE_CUDA) && CASCADE_CUDA
   std::string error;
   const int n = cuda::device_count(error);
@@ -37,6 +58,7 @@ int usable_devices(std::string& why) {
 }
 
 std::string description() {
+  if (emulation() == Emulation::kHost) return std::string("gpu ") + kEmulated;
 #if defined(CASCADE_CUDA) && CASCADE_CUDA
   std::string why;
   const int n = usable_devices(why);
@@ -76,6 +98,7 @@ auto on_a_device(Make make) {
 }  // namespace
 
 std::shared_ptr<StepBackend> make_dem_backend() {
+  if (emulation() == Emulation::kHost) return std::make_shared<HostDemBackend>();
 #if defined(CASCADE_CUDA) && CASCADE_CUDA
   return on_a_device([] { return cuda::make_dem_backend(); });
 #else
@@ -84,6 +107,7 @@ std::shared_ptr<StepBackend> make_dem_backend() {
 }
 
 std::shared_ptr<models::SpringMassBackend> make_spring_mass_backend() {
+  if (emulation() == Emulation::kHost) return std::make_shared<HostSpringMassBackend>();
 #if defined(CASCADE_CUDA) && CASCADE_CUDA
   return on_a_device([] { return cuda::make_spring_mass_backend(); });
 #else

@@ -15,6 +15,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
+#include "cascade/dem/step_backend.hpp"
 #include "cascade/io/dem_output.hpp"
 #include "cascade/io/scene.hpp"
 #include "cascade/parallel/processes.hpp"
@@ -274,6 +275,8 @@ class TimeLoop {
       std::fprintf(stderr, "cascade run: %s, %zu %s, %llu steps of %.3g s (%.2f of the critical step), %d process(es) x %d thread(s), output in %s\n",
                    scene_.source.c_str(), n_, noun_, static_cast<unsigned long long>(scene_.steps), dt_, ratio,
                    process_count(), thread_count(), scene_.output.dir.c_str());
+    if constexpr (requires { sys_.step_backend(); })
+      if (sys_.step_backend() && !quiet_) std::fprintf(stderr, "cascade run: steps on the GPU: %s\n", sys_.step_backend()->name());
     if (between_.at) between_.at(sys_.step_count());  // what is due where the run starts (or resumes)
     last_good_ = sys_.state();
     if (between_.keep) between_.keep();

@@ -10,6 +10,7 @@
 #include <functional>
 #include <fstream>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <sstream>
@@ -949,6 +950,47 @@ velocity = [-1, 0, 0]
 // [simulation] device = "gpu" (or --device gpu) on a machine or build that cannot step on a GPU:
 // every kind of scene stops before it writes anything, naming the scene and why (docs/gpu.md);
 // --device cpu runs it; a value that is neither names the file and line.
+// A GPU run's whole path — the backend set up by the run, uploads and rebuilds, the outputs, the
+// checkpoints — on the device emulated on the host (CASCADE_GPU=host, gpu/host_emulation.hpp): the
+// same files as the CPU run, byte for byte, and a checkpoint of either resumes on the other.
+TEST(Run, AGpuRunWritesTheCpuRunsFilesAndResumesOnEither) {
+  struct Emulated {  // CASCADE_GPU=host for the runs this test starts, and only for them
+    Emulated() { setenv("CASCADE_GPU", "host", 1); }
+    ~Emulated() { unsetenv("CASCADE_GPU"); }
+  } emulated;
+  for (const char* name : {"pour", "spring-mass-jelly"}) {
+    SCOPED_TRACE(name);
+    const std::string scene = std::string(CASCADE_SCENES) + "/" + name + ".toml";
+    const auto cpu = scratch(std::string("dev-cpu-") + name), gpu = scratch(std::string("dev-gpu-") + name);
+    std::filesystem::remove_all(cpu), std::filesystem::remove_all(gpu);
+    const CommandResult a = run("run " + scene + " --steps 400 --device cpu --out " + cpu.string());
+    ASSERT_EQ(a.status, 0) << a.output;
+    const CommandResult b = run("run " + scene + " --steps 400 --device gpu --out " + gpu.string());
+    ASSERT_EQ(b.status, 0) << b.output;
+    EXPECT_NE(b.output.find("cascade run: steps on the GPU: host emulation"), std::string::npos) << b.output;
+    EXPECT_EQ(a.output.find("steps on the GPU"), std::string::npos) << a.output;
+    std::size_t files = 0;
+    for (const auto& f : std::filesystem::recursive_directory_iterator(cpu)) {
+      if (!f.is_regular_file()) continue;
+      ++files;
+      const auto twin = gpu / std::filesystem::relative(f.path(), cpu);
+      ASSERT_TRUE(std::filesystem::exists(twin)) << twin;
+      EXPECT_TRUE(slurp(f.path()) == slurp(twin)) << f.path() << " differs from " << twin;
+    }
+    EXPECT_GT(files, 5u);
+    // Halfway on one, the rest on the other, each way: the whole run's last checkpoint.
+    for (const auto& [first, then] : {std::pair{"gpu", "cpu"}, std::pair{"cpu", "gpu"}}) {
+      const auto split = scratch(std::string("dev-split-") + first + "-" + name);
+      std::filesystem::remove_all(split);
+      ASSERT_EQ(run("run " + scene + " --steps 200 --device " + first + " --out " + split.string()).status, 0);
+      const CommandResult r = run("run " + scene + " --steps 400 --device " + then + " --out " + split.string() +
+                                  " --resume " + (split / "checkpoint_000200.bin").string());
+      ASSERT_EQ(r.status, 0) << r.output;
+      EXPECT_TRUE(slurp(cpu / "checkpoint_000400.bin") == slurp(split / "checkpoint_000400.bin")) << first << " then " << then;
+    }
+  }
+}
+
 TEST(Run, AGpuRunThatCannotHaveAGpuStopsSayingWhy) {
   for (const char* name : {"pour", "cubes-on-plane", "fire-campfire", "sph-dam-break", "spring-mass-jelly", "vortex-ring"}) {
     SCOPED_TRACE(name);

@@ -1,6 +1,6 @@
-// The sphere DEM step's bodies (dem/dem_bodies.hpp) on the host, through a step backend that
-// holds its own copy of every array as a device does and runs the bodies through host_launch
-// (backwards): a dense pile stepped on it ends in the CPU step's bits, through rebuilds, uploads
+// The sphere DEM step's bodies (dem/dem_bodies.hpp) on the host, through the emulated device
+// backend (gpu/host_emulation.hpp: its own copy of every array, the bodies through host_launch,
+// backwards): a dense pile stepped on it ends in the CPU step's bits, through rebuilds, uploads
 // and downloads, and stops with the CPU's message naming the same particle. The CUDA backend
 // (test_device_dem.cpp) is checked the same way on a device.
 #include <gtest/gtest.h>
@@ -9,79 +9,16 @@
 #include <cstring>
 #include <memory>
 #include <string>
-#include <type_traits>
 #include <vector>
 
 #include "cascade/core/error.hpp"
-#include "cascade/core/host_launch.hpp"
-#include "cascade/dem/step_backend.hpp"
+#include "cascade/gpu/host_emulation.hpp"
 #include "dem_pile.hpp"
 
 namespace cascade {
 namespace {
 
 using test::PileKind;
-
-class HostBackend final : public StepBackend {
- public:
-  [[nodiscard]] const char* name() const override { return "host (the bodies through host_launch)"; }
-
-  void upload(const dem::StepView& view) override {
-    dev_ = view;
-    std::size_t q = 0;
-    dem::for_each_array(view, dev_, [&](auto* from, auto*& to, std::size_t count, bool) {
-      using T = std::remove_cv_t<std::remove_pointer_t<decltype(from)>>;
-      if (q == buffers_.size()) buffers_.emplace_back();
-      std::vector<double>& b = buffers_[q++];
-      b.assign((count * sizeof(T) + sizeof(double) - 1) / sizeof(double) + 1, -1.0);  // stale values would show
-      if (count > 0) std::memcpy(b.data(), from, count * sizeof(T));
-      to = reinterpret_cast<T*>(b.data());
-    });
-    entry_.assign(12 * std::size_t{view.entries} + 1, -1.0);
-    dev_.entry = entry_.data();
-    ++uploads;
-  }
-
-  void download(const dem::StepView& view) override {
-    dem::for_each_array(view, dev_, [&](auto* to, auto* from, std::size_t count, bool changes) {
-      using T = std::remove_pointer_t<decltype(to)>;
-      if constexpr (!std::is_const_v<T>)
-        if (changes && count > 0) std::memcpy(to, from, count * sizeof(T));
-    });
-  }
-
-  KickResult kick(bool second_half, bool first_half, bool wrap, const dem::KickConstants& k) override {
-    ++kicks;
-    if (second_half && first_half) return wrap ? run_kick<true, true, true>(k) : run_kick<true, true, false>(k);
-    if (second_half) return wrap ? run_kick<true, false, true>(k) : run_kick<true, false, false>(k);
-    return wrap ? run_kick<false, true, true>(k) : run_kick<false, true, false>(k);
-  }
-
-  void forces() override {
-    ++force_passes;
-    gpu::host_launch(dev_.entries, [&](std::size_t k) { dem::pair_entry<false>(k, dev_); });
-    gpu::host_launch(dev_.n, [&](std::size_t i) { dem::particle_sums<false>(i, dev_); });
-  }
-
-  int uploads = 0, kicks = 0, force_passes = 0;
-
- private:
-  template <bool kSecond, bool kFirst, bool kWrap>
-  KickResult run_kick(const dem::KickConstants& k) {
-    KickResult r{dev_.n, dev_.n, 0.0};
-    gpu::host_launch(dev_.n, [&](std::size_t i) {
-      const dem::KickOutcome o = dem::kick_particle<kSecond, kFirst, kWrap>(i, dev_.p, k);
-      if (o.stop) r.blown = std::min(r.blown, i);
-      if (o.outside) r.outside = std::min(r.outside, i);
-      r.max_move2 = std::max(r.max_move2, o.move2);
-    });
-    return r;
-  }
-
-  dem::StepView dev_{};
-  std::vector<std::vector<double>> buffers_;
-  std::vector<double> entry_;
-};
 
 void expect_same_bits(const Particles& a, const Particles& b, const std::string& what) {
   ASSERT_EQ(a.size(), b.size()) << what;
@@ -98,7 +35,7 @@ TEST(DemBodies, AStepBackendEndsADensePileInTheCpuStepsBits) {
   for (PileKind kind : {PileKind::kWalled, PileKind::kPeriodic, PileKind::kLinear, PileKind::kWet, PileKind::kSticky}) {
     DemSystem cpu = test::dense_pile(kind);
     DemSystem dev = cpu;
-    auto backend = std::make_shared<HostBackend>();
+    auto backend = std::make_shared<gpu::HostDemBackend>();
     dev.set_step_backend(backend);
     const std::uint64_t rebuilds_before = dev.rebuilds();
     ASSERT_EQ(dev.step_backend(), backend.get());
@@ -149,7 +86,7 @@ TEST(DemBodies, ABackendRunStopsWithTheCpusMessageNamingTheParticle) {
       cpu.set_velocities({&id, 1}, {v, 3});
     }
     DemSystem dev = cpu;
-    dev.set_step_backend(std::make_shared<HostBackend>());
+    dev.set_step_backend(std::make_shared<gpu::HostDemBackend>());
     std::string cpu_message, dev_message;
     try {
       cpu.advance(2000);
@@ -173,7 +110,7 @@ TEST(DemBodies, ABackendIsRefusedWhereItCannotKeepTheCpusResults) {
   s.energy_ledger = true;
   DemSystem ledger(s, sys.state().particles);
   try {
-    ledger.set_step_backend(std::make_shared<HostBackend>());
+    ledger.set_step_backend(std::make_shared<gpu::HostDemBackend>());
     FAIL() << "the energy ledger with a backend was taken";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("energy ledger"), std::string::npos) << e.what();

@@ -1,6 +1,6 @@
-// The spring-mass step's bodies (models/spring_mass_bodies.hpp) on the host, through a backend
-// that holds its own copy of every array as a device does and runs the bodies through
-// host_launch (backwards): water with a jelly cube falling into it ends in the CPU step's bits
+// The spring-mass step's bodies (models/spring_mass_bodies.hpp) on the host, through the
+// emulated device backend (gpu/host_emulation.hpp: its own copy of every array, the bodies
+// through host_launch, backwards): water with a jelly cube falling into it ends in the CPU step's bits
 // (its contacts eight particles side by side in SIMD lanes), through list rebuilds, uploads and
 // downloads, and a particle that leaves stops the run with the CPU's message.
 #include <gtest/gtest.h>
@@ -9,66 +9,14 @@
 #include <cstring>
 #include <memory>
 #include <string>
-#include <type_traits>
 #include <vector>
 
 #include "cascade/core/error.hpp"
-#include "cascade/core/host_launch.hpp"
-#include "cascade/models/spring_mass_backend.hpp"
+#include "cascade/gpu/host_emulation.hpp"
 #include "water_scenes.hpp"
 
 namespace cascade::models {
 namespace {
-
-class HostSpringMass final : public SpringMassBackend {
- public:
-  [[nodiscard]] const char* name() const override { return "host (the bodies through host_launch)"; }
-
-  void upload(const SpringMassView& view) override {
-    dev_ = view;
-    std::size_t q = 0;
-    for_each_array(view, dev_, [&](auto* from, auto*& to, std::size_t count, bool) {
-      using T = std::remove_cv_t<std::remove_pointer_t<decltype(from)>>;
-      if (q == buffers_.size()) buffers_.emplace_back();
-      std::vector<double>& b = buffers_[q++];
-      b.assign((count * sizeof(T) + sizeof(double) - 1) / sizeof(double) + 1, -1.0);  // stale values would show
-      if (count > 0) std::memcpy(b.data(), from, count * sizeof(T));
-      to = reinterpret_cast<T*>(b.data());
-    });
-    ++uploads;
-  }
-
-  void download(const SpringMassView& view) override {
-    for_each_array(view, dev_, [&](auto* to, auto* from, std::size_t count, bool changes) {
-      using T = std::remove_pointer_t<decltype(to)>;
-      if constexpr (!std::is_const_v<T>)
-        if (changes && count > 0) std::memcpy(to, from, count * sizeof(T));
-    });
-  }
-
-  KickResult kick(const KickDriftConstants& k) override {
-    KickResult r{dev_.n, 0.0};
-    const double* now[3] = {dev_.p.x, dev_.p.y, dev_.p.z};
-    const double* ref[3] = {dev_.x0, dev_.y0, dev_.z0};
-    gpu::host_launch(dev_.n, [&](std::size_t i) {
-      if (kick_drift_particle(i, dev_.p, k)) r.wrong = std::min(r.wrong, i);
-      r.max_move2 = std::max(r.max_move2, moved2(i, now, ref, dev_.period));
-    });
-    return r;
-  }
-
-  void forces() override {
-    ++force_passes;
-    gpu::host_launch(dev_.n, [&](std::size_t i) { spring_mass_own(i, dev_); });
-    gpu::host_launch(dev_.n, [&](std::size_t i) { spring_mass_contacts(i, dev_); });
-  }
-
-  int uploads = 0, force_passes = 0;
-
- private:
-  SpringMassView dev_{};
-  std::vector<std::vector<double>> buffers_;
-};
 
 void expect_same_bits(const ParticleSet& a, const ParticleSet& b, const std::string& what) {
   ASSERT_EQ(a.size(), b.size()) << what;
@@ -84,7 +32,7 @@ TEST(SpringMassBodies, AStepBackendEndsJellyInWaterInTheCpuStepsBits) {
   for (bool periodic : {false, true}) {
     SpringMassSystem cpu = test::jelly_in_water(periodic);
     SpringMassSystem dev = cpu;
-    auto backend = std::make_shared<HostSpringMass>();
+    auto backend = std::make_shared<gpu::HostSpringMassBackend>();
     dev.set_step_backend(backend);
     const std::uint64_t rebuilds_before = dev.rebuilds();
     for (std::uint64_t chunk : {1u, 9u, 390u, 1u, 599u}) {
@@ -112,7 +60,7 @@ TEST(SpringMassBodies, ABackendRunStopsWithTheCpusMessage) {
   s.domain.max_speed = 1.2;  // the jelly falls faster than this soon
   SpringMassSystem slow(s, cpu.particles(), {});
   SpringMassSystem dev = slow;
-  dev.set_step_backend(std::make_shared<HostSpringMass>());
+  dev.set_step_backend(std::make_shared<gpu::HostSpringMassBackend>());
   std::string a, b;
   try {
     slow.advance(3000);

@@ -104,6 +104,24 @@ struct KickOutcome {
   double move2;
 };
 
+/// One axis of the drift: the coordinate c (wrapped on a periodic axis) and its move d since the
+/// last rebuild from c0 (minimum image).
+struct Drifted {
+  double c, d;
+};
+template <bool kWrap>
+[[gnu::always_inline]] CASCADE_HD inline Drifted drift(double c, double c0, const KickConstants& k, int a) {
+  Drifted out{c, c - c0};
+  if constexpr (kWrap) {
+    const double wrapped = c - k.length[a] * std::floor((c - k.start[a]) * k.inv_length[a]);
+    double dw = wrapped - c0;
+    dw -= k.length[a] * std::nearbyint(dw * k.inv_length[a]);
+    out.c = k.wrap[a] ? wrapped : c;
+    out.d = k.wrap[a] ? dw : out.d;
+  }
+  return out;
+}
+
 /// Step 1 for particle i: with kSecondHalf the previous step's second half kick, with kFirstHalf
 /// this step's first half kick and drift (its forces and torques then zeroed for the next sum).
 /// kick.inl's scalar loop is this body; its lanes do the same expressions in the same order.
@@ -126,26 +144,17 @@ template <bool kSecondHalf, bool kFirstHalf, bool kWrap>
     const double qx = sx + s.tx[i] * ii, qy = sy + s.ty[i] * ii, qz = sz + s.tz[i] * ii;
     ux = stop ? ux : kx, uy = stop ? uy : ky, uz = stop ? uz : kz;
     sx = stop ? sx : qx, sy = stop ? sy : qy, sz = stop ? sz : qz;
-    double c[3] = {s.x[i] + kx * k.dt, s.y[i] + ky * k.dt, s.z[i] + kz * k.dt};
-    const double c0[3] = {double(s.x0[i]), double(s.y0[i]), double(s.z0[i])};
-    double d[3];
-    for (int a = 0; a < 3; ++a) {
-      // The periodic wrap of an axis, and the move since the last rebuild (minimum image).
-      d[a] = c[a] - c0[a];
-      if constexpr (kWrap) {
-        const double wrapped = c[a] - k.length[a] * std::floor((c[a] - k.start[a]) * k.inv_length[a]);
-        double dw = wrapped - c0[a];
-        dw -= k.length[a] * std::nearbyint(dw * k.inv_length[a]);
-        c[a] = k.wrap[a] ? wrapped : c[a];
-        d[a] = k.wrap[a] ? dw : d[a];
-      }
-    }
+    // No local arrays: in an `omp simd` loop (kick.inl's) each would become an array per lane,
+    // which GCC 12 does not vectorise.
+    const Drifted dx = drift<kWrap>(s.x[i] + kx * k.dt, double(s.x0[i]), k, 0);
+    const Drifted dy = drift<kWrap>(s.y[i] + ky * k.dt, double(s.y0[i]), k, 1);
+    const Drifted dz = drift<kWrap>(s.z[i] + kz * k.dt, double(s.z0[i]), k, 2);
     // The range test also catches NaN.
-    const bool out_of = !(c[0] >= k.lo[0] && c[0] <= k.hi[0]) || !(c[1] >= k.lo[1] && c[1] <= k.hi[1]) ||
-                        !(c[2] >= k.lo[2] && c[2] <= k.hi[2]);
+    const bool out_of = !(dx.c >= k.lo[0] && dx.c <= k.hi[0]) || !(dy.c >= k.lo[1] && dy.c <= k.hi[1]) ||
+                        !(dz.c >= k.lo[2] && dz.c <= k.hi[2]);
     out.outside = out_of && !stop;
-    out.move2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-    s.x[i] = stop ? s.x[i] : c[0], s.y[i] = stop ? s.y[i] : c[1], s.z[i] = stop ? s.z[i] : c[2];
+    out.move2 = dx.d * dx.d + dy.d * dy.d + dz.d * dz.d;
+    s.x[i] = stop ? s.x[i] : dx.c, s.y[i] = stop ? s.y[i] : dy.c, s.z[i] = stop ? s.z[i] : dz.c;
   }
   s.vx[i] = ux, s.vy[i] = uy, s.vz[i] = uz, s.wx[i] = sx, s.wy[i] = sy, s.wz[i] = sz;
   if constexpr (kFirstHalf) s.fx[i] = s.fy[i] = s.fz[i] = s.tx[i] = s.ty[i] = s.tz[i] = 0.0;

@@ -20,7 +20,9 @@ class SpringMassBackend;  // models/spring_mass_backend.hpp
 namespace cascade::gpu {
 
 /// The CUDA devices this process can use: 0 with `why` set when there is none (no CUDA backend
-/// in this build, the runtime's error, or no device visible).
+/// in this build, the runtime's error, or no device visible). With the environment variable
+/// CASCADE_GPU=host, one: the device emulated on the host (host_emulation.hpp), which the
+/// backends below then are — for tests of a GPU run's whole path where there is no GPU.
 [[nodiscard]] int usable_devices(std::string& why);
 
 /// One line for `cascade --version`: "gpu none (...why...)" or "gpu cuda: N device(s) (name, ...)".

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numeric>
+#include <string>
 #include <tuple>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "cascade/core/random.hpp"
 #include "cascade/grid/grid_bodies.hpp"
 #include "cascade/grid/uniform_grid.hpp"
+#include "cascade/grid/verlet_list.hpp"
 
 namespace cascade {
 namespace {
@@ -146,6 +148,38 @@ TEST(GpuGridBodies, PeriodicAxesWrapAsTheCpuGridDoes) {
     SCOPED_TRACE(cell);
     expect_the_cpu_grid(p, spec, std::min(cell, 0.25));
   }
+}
+
+// The full rows (every partner of a slot, both directions) are the CPU Verlet list's rows, in
+// their order: a particle's force sum over them is the CPU's, term for term.
+TEST(GpuGridBodies, FullRowsAreTheCpuVerletListsInItsOrder) {
+  for (bool periodic : {false, true})
+    for (double cell : {0.05, 0.3, 0.45}) {
+      SCOPED_TRACE(std::to_string(cell) + (periodic ? " periodic" : " open"));
+      const Points p = random_points(1500, 17, 0.0, 1.0);
+      GridSpec spec;
+      spec.cell_size = cell;
+      spec.domain = Box{{0, 0, 0}, {1, 1, 0.5}};
+      if (periodic) spec.periodic = {true, true, false};
+      const double reach = std::min(cell, 0.2);
+      UniformGrid grid;
+      grid.build(p.x, p.y, p.z, spec);
+      VerletList list;
+      list.build(grid, reach);
+      const DeviceGrid d = build_with_bodies(p, grid.layout(), 0.0);  // (its half list unused here)
+      const gpu::GridView view{grid.layout(), d.first.data(), d.last.data(), d.x.data(), d.y.data(), d.z.data(),
+                               static_cast<std::uint32_t>(p.x.size())};
+      std::size_t entries = 0;
+      for (std::uint32_t s = 0; s < p.x.size(); ++s) {
+        std::vector<std::uint32_t> row(gpu::count_partners<true>(view, s, reach * reach));
+        gpu::write_partners<true>(view, s, reach * reach, 0, row.data());
+        const auto cpu = list.neighbors(s);
+        ASSERT_TRUE(std::equal(row.begin(), row.end(), cpu.begin(), cpu.end())) << "slot " << s;
+        entries += row.size();
+      }
+      EXPECT_EQ(entries, list.entries());
+      EXPECT_GT(entries, p.x.size());
+    }
 }
 
 TEST(GpuGridBodies, ANanCoordinateFallsInCellZeroAsOnTheCpu) {

@@ -1,12 +1,13 @@
 #pragma once
 /// \file The uniform grid of seed 000's Algorithm 5 as per-element bodies, one call per particle
-/// or per slot, for the GPU launches (src/gpu/cuda/grid.cu) and for their host emulation in the
+/// or per slot, for the GPU launches (src/gpu/cuda/device_grid.cu) and for their host emulation in the
 /// tests (core/host_launch.hpp):
 ///   1. key:     key[i] = cell_key(layout, x[i], y[i], z[i])          (UniformGrid::cell_of's own code)
 ///   2. sort:    the (key, index) pairs by key, stably (CUB's radix sort on the device)
 ///   3. bounds:  mark_cell_bounds(slot, ...) writes first/last of every occupied cell
 ///   4. pairs:   count_partners(slot, ...), an exclusive scan, write_partners(slot, ...): every
 ///               slot's partners in the 27 cells, j > slot, r² <= cutoff² — a compressed list
+///               (<true>: every other slot, the full rows of NeighborList::build_full, in its order)
 /// The arithmetic is the CPU grid's (pair_kernel.inl: the same fma for r² and the minimum
 /// image), so the pairs are exactly UniformGrid's, slot for slot. Nothing here allocates, throws
 /// or touches the standard library beyond <cmath>'s device-safe functions.
@@ -74,16 +75,19 @@ struct GridView {
   std::uint32_t n;
 };
 
-/// Calls emit(j, dx, dy, dz, r2) for every partner j > slot within the cutoff among the 27
-/// cells around the slot's cell (each neighbouring cell once, also where a periodic axis has
-/// fewer than three cells), in cell order then slot order. dx = x_j − x_slot at the minimum image.
-template <class Emit>
+/// Calls emit(j, dx, dy, dz, r2) for every partner within the cutoff among the 27 cells around
+/// the slot's cell (each neighbouring cell once, also where a periodic axis has fewer than three
+/// cells): with kFull every other slot, in the CPU's full-stencil order (NeighborList::
+/// build_full's rows: cells in ascending z, y, x, slots ascending in each), else those j > slot
+/// (the half list). dx = x_j − x_slot at the minimum image.
+template <bool kFull = false, class Emit>
 CASCADE_HD inline void visit_partners(const GridView& v, std::uint32_t slot, double cutoff2, Emit&& emit) {
   const GridLayout& g = v.layout;
   const double px = v.x[slot], py = v.y[slot], pz = v.z[slot];
   const std::uint32_t at[3] = {axis_cell(g, px, 0), axis_cell(g, py, 1), axis_cell(g, pz, 2)};
-  // The distinct cells along each axis: at − 1, at, at + 1, wrapped on periodic axes, cut at the
-  // borders elsewhere; a wrap that meets itself (one or two cells) is taken once.
+  // The distinct cells along each axis, ascending (as the CPU's stencil takes them): at − 1, at,
+  // at + 1, wrapped on periodic axes, cut at the borders elsewhere; a wrap that meets itself (one
+  // or two cells) is taken once.
   std::uint32_t cells[3][3];
   int count[3];
   for (int a = 0; a < 3; ++a) {
@@ -95,7 +99,10 @@ CASCADE_HD inline void visit_partners(const GridView& v, std::uint32_t slot, dou
       else if (c < 0 || c >= d) continue;
       bool seen = false;
       for (int k = 0; k < count[a]; ++k) seen = seen || cells[a][k] == static_cast<std::uint32_t>(c);
-      if (!seen) cells[a][count[a]++] = static_cast<std::uint32_t>(c);
+      if (seen) continue;
+      int k = count[a]++;  // insertion keeps the (at most three) cells ascending
+      for (; k > 0 && cells[a][k - 1] > static_cast<std::uint32_t>(c); --k) cells[a][k] = cells[a][k - 1];
+      cells[a][k] = static_cast<std::uint32_t>(c);
     }
   }
   for (int cz = 0; cz < count[2]; ++cz)
@@ -105,7 +112,8 @@ CASCADE_HD inline void visit_partners(const GridView& v, std::uint32_t slot, dou
         const std::uint32_t f = v.first[cell];
         if (f == kEmptyCell) continue;
         const std::uint32_t l = v.last[cell];
-        for (std::uint32_t j = f > slot ? f : slot + 1; j <= l; ++j) {
+        for (std::uint32_t j = kFull ? f : (f > slot ? f : slot + 1); j <= l; ++j) {
+          if (kFull && j == slot) continue;
           double dx = v.x[j] - px, dy = v.y[j] - py, dz = v.z[j] - pz;
           if (g.periodic[0]) dx = std::fma(-g.period[0], std::nearbyint(dx * g.inv_period[0]), dx);
           if (g.periodic[1]) dy = std::fma(-g.period[1], std::nearbyint(dy * g.inv_period[1]), dy);
@@ -117,16 +125,18 @@ CASCADE_HD inline void visit_partners(const GridView& v, std::uint32_t slot, dou
 }
 
 /// Step 4a: how many partners the slot has (the scan of these counts gives each slot's offset).
+template <bool kFull = false>
 CASCADE_HD inline std::uint32_t count_partners(const GridView& v, std::uint32_t slot, double cutoff2) {
   std::uint32_t k = 0;
-  visit_partners(v, slot, cutoff2, [&](std::uint32_t, double, double, double, double) { ++k; });
+  visit_partners<kFull>(v, slot, cutoff2, [&](std::uint32_t, double, double, double, double) { ++k; });
   return k;
 }
 
 /// Step 4b: the slot's partners into partner[offset ...], in visit order.
+template <bool kFull = false>
 CASCADE_HD inline void write_partners(const GridView& v, std::uint32_t slot, double cutoff2, std::uint32_t offset,
                                       std::uint32_t* partner) {
-  visit_partners(v, slot, cutoff2, [&](std::uint32_t j, double, double, double, double) { partner[offset++] = j; });
+  visit_partners<kFull>(v, slot, cutoff2, [&](std::uint32_t j, double, double, double, double) { partner[offset++] = j; });
 }
 
 }  // namespace cascade::gpu

@@ -99,6 +99,55 @@ models::SpringMassBackend::KickResult HostSpringMassBackend::kick(const models::
   return r;
 }
 
+bool HostSpringMassBackend::rebuild(const GridLayout& layout, double reach) {
+  // The CUDA backend's steps (device_spring_mass.cu), one body call per element.
+  ++rebuilds;
+  const std::size_t n = dev_.n;
+  const std::size_t cells = std::size_t{layout.dims[0]} * layout.dims[1] * layout.dims[2];
+  models::ParticleArrays& p = dev_.p;
+  key_.resize(n), order_.resize(n);
+  host_launch(n, [&](std::size_t i) { key_[i] = cell_key(layout, p.x[i], p.y[i], p.z[i]), order_[i] = static_cast<std::uint32_t>(i); });
+  std::stable_sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) { return key_[a] < key_[b]; });
+  scratch_.resize(n);
+  for (double* a : {p.x, p.y, p.z, p.vx, p.vy, p.vz, p.ax, p.ay, p.az}) {
+    host_launch(n, [&](std::size_t s) { scratch_[s] = a[order_[s]]; });
+    std::copy(scratch_.begin(), scratch_.end(), a);
+  }
+  std::vector<std::uint32_t> ids(dev_.id, dev_.id + n);
+  id_.resize(n);
+  host_launch(n, [&](std::size_t s) { id_[s] = ids[order_[s]]; });
+  std::vector<std::uint32_t> sorted_key(n);
+  host_launch(n, [&](std::size_t s) { sorted_key[s] = key_[order_[s]]; });
+  first_.assign(cells, kEmptyCell), last_.assign(cells, kEmptyCell);
+  host_launch(n, [&](std::size_t s) {
+    mark_cell_bounds(static_cast<std::uint32_t>(s), sorted_key.data(), static_cast<std::uint32_t>(n), first_.data(), last_.data());
+  });
+  const GridView grid{layout, first_.data(), last_.data(), p.x, p.y, p.z, static_cast<std::uint32_t>(n)};
+  const double reach2 = reach * reach;
+  count_.resize(n);
+  host_launch(n, [&](std::size_t s) { count_[s] = count_partners<true>(grid, static_cast<std::uint32_t>(s), reach2); });
+  row_begin_.assign(n + 1, 0);
+  for (std::size_t s = 0; s < n; ++s) row_begin_[s + 1] = row_begin_[s] + count_[s];  // the device's exclusive scan
+  partner_.resize(row_begin_[n]);
+  host_launch(n, [&](std::size_t s) {
+    write_partners<true>(grid, static_cast<std::uint32_t>(s), reach2, row_begin_[s], partner_.data());
+  });
+  for (int a = 0; a < 3; ++a) ref_[a].assign((a == 0 ? p.x : a == 1 ? p.y : p.z), (a == 0 ? p.x : a == 1 ? p.y : p.z) + n);
+  slot_of_id_.resize(n);
+  host_launch(n, [&](std::size_t s) { slot_of_id_[id_[s]] = static_cast<std::uint32_t>(s); });
+  dev_.id = id_.data(), dev_.row_begin = row_begin_.data(), dev_.partner = partner_.data();
+  dev_.entries = row_begin_[n];
+  dev_.x0 = ref_[0].data(), dev_.y0 = ref_[1].data(), dev_.z0 = ref_[2].data();
+  dev_.slot_of_id = slot_of_id_.data();
+  return true;
+}
+
+void HostSpringMassBackend::download_order(std::uint32_t* id, double* x0, double* y0, double* z0) {
+  const std::size_t n = dev_.n;
+  std::copy(dev_.id, dev_.id + n, id);
+  std::copy(dev_.x0, dev_.x0 + n, x0), std::copy(dev_.y0, dev_.y0 + n, y0), std::copy(dev_.z0, dev_.z0 + n, z0);
+}
+
 void HostSpringMassBackend::forces() {
   ++force_passes;
   host_launch(dev_.n, [&](std::size_t i) { models::spring_mass_own(i, dev_); });

@@ -28,6 +28,17 @@ void SortedNeighbors::rebuild(ParticleSet& p, std::initializer_list<AlignedVecto
   ++rebuilds_;
 }
 
+void SortedNeighbors::adopt(std::span<const double> x0, std::span<const double> y0, std::span<const double> z0,
+                            std::uint64_t builds) {
+  grid_.build(x0, y0, z0, spec_);
+  for (std::size_t i = 0; i < x0.size(); ++i)
+    if (grid_.original_index(static_cast<std::uint32_t>(i)) != i)
+      throw Error("internal: the step backend's particles are not in the grid order of its last build");
+  list_.build(grid_, cutoff_ + skin_);
+  built_ = true;
+  rebuilds_ += builds;
+}
+
 ModelState SortedNeighbors::state(const ParticleSet& p, std::uint64_t step, double time) const {
   ModelState st{p, step, time, {}, {}, {}};
   for (int a = 0; a < 3; ++a) {

@@ -1,8 +1,9 @@
 // The spring-mass step's bodies (models/spring_mass_bodies.hpp) on the host, through the
 // emulated device backend (gpu/host_emulation.hpp: its own copy of every array, the bodies
 // through host_launch, backwards): water with a jelly cube falling into it ends in the CPU step's bits
-// (its contacts eight particles side by side in SIMD lanes), through list rebuilds, uploads and
-// downloads, and a particle that leaves stops the run with the CPU's message.
+// (its contacts eight particles side by side in SIMD lanes), through the sorts and list rebuilds
+// on the backend (the host taking their order and list), uploads and downloads, and a particle
+// that blows up stops the run with the CPU's message.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -47,7 +48,9 @@ TEST(SpringMassBodies, AStepBackendEndsJellyInWaterInTheCpuStepsBits) {
     EXPECT_GT(cpu.rebuilds() - rebuilds_before, 3u);
     EXPECT_GT(cpu.stats().contacts, cpu.particles().size() / 2);  // the law did the work
     EXPECT_EQ(backend->force_passes, 1000);
-    EXPECT_EQ(backend->uploads, 5 + static_cast<int>(dev.rebuilds() - rebuilds_before));
+    // One upload a call: the sort and the list were rebuilt on the backend, the host took them.
+    EXPECT_EQ(backend->uploads, 5);
+    EXPECT_EQ(backend->rebuilds, static_cast<int>(dev.rebuilds() - rebuilds_before));
     dev.set_step_backend(nullptr);  // back on the CPU's loops: the same run goes on
     cpu.advance(50), dev.advance(50);
     expect_same_bits(cpu.particles(), dev.particles(), "after the backend");

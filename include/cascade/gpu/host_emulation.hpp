@@ -7,6 +7,7 @@
 /// outputs, checkpoints — is checked on machines without one. Not fast: a test double.
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -39,11 +40,17 @@ class HostSpringMassBackend final : public models::SpringMassBackend {
   void download(const models::SpringMassView& view) override;
   KickResult kick(const models::KickDriftConstants& k) override;
   void forces() override;
-  int uploads = 0, force_passes = 0;
+  bool rebuild(const GridLayout& layout, double reach) override;
+  void download_order(std::uint32_t* id, double* x0, double* y0, double* z0) override;
+  int uploads = 0, force_passes = 0, rebuilds = 0;
 
  private:
   models::SpringMassView dev_{};
   std::vector<std::vector<double>> buffers_;
+  // What a rebuild here makes (the view then points at these): the ids in the new order, the
+  // list's positions, its rows, slot_of_id; and its scratch.
+  std::vector<std::uint32_t> id_, row_begin_, partner_, slot_of_id_, key_, order_, first_, last_, count_;
+  std::vector<double> ref_[3], scratch_;
 };
 
 }  // namespace cascade::gpu

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <initializer_list>
+#include <span>
 
 #include "cascade/grid/uniform_grid.hpp"
 #include "cascade/grid/verlet_list.hpp"
@@ -24,6 +25,10 @@ class SortedNeighbors {
   bool update(ParticleSet& p, std::initializer_list<AlignedVector<double>*> extra = {});
   /// update()'s rebuild, unconditionally (a step backend tested the move itself).
   void rebuild(ParticleSet& p, std::initializer_list<AlignedVector<double>*> extra = {});
+  /// The list a step backend built `builds` times since the host's last (its particles already in
+  /// its grid order, which they keep): the grid and the list from the positions of its last build
+  /// (x0, y0, z0 by slot). Throws cascade::Error if those are not in grid order (an internal error).
+  void adopt(std::span<const double> x0, std::span<const double> y0, std::span<const double> z0, std::uint64_t builds);
 
   /// The model's state: its particles, step and time, and the positions of the last build.
   [[nodiscard]] ModelState state(const ParticleSet& p, std::uint64_t step, double time) const;

@@ -68,8 +68,9 @@ class SpringMassSystem {
   void advance(std::uint64_t steps);
   /// Runs advance()'s steps on `backend` (a GPU: docs/gpu.md; nullptr: the CPU's loops again),
   /// with the CPU's bits where it rounds as the host does; the particles go to it at the start
-  /// of each call and come back at its end and around each list rebuild (on the host). step()
-  /// stays on the CPU. cascade::Error with solids (a World: their contacts are the CPU's).
+  /// of each call and come back at its end (the sort and the list rebuilt there, the host taking
+  /// its order and list then). step() stays on the CPU. cascade::Error with solids (a World:
+  /// their contacts are the CPU's).
   void set_step_backend(std::shared_ptr<SpringMassBackend> backend);
   [[nodiscard]] const SpringMassBackend* step_backend() const { return backend_.get(); }
   /// The arrays as the per-element bodies see them (spring_mass_bodies.hpp).
@@ -128,6 +129,7 @@ class SpringMassSystem {
   std::vector<Vec3> solid_force_, solid_torque_;
   std::vector<PlaneWall> plane_walls_;  // s_.walls as the bodies read them
   std::shared_ptr<SpringMassBackend> backend_;
+  AlignedVector<double> adopted_[3];  // the backend's list positions, taken by the host (advance)
 };
 
 }  // namespace cascade::models

@@ -2,13 +2,15 @@
 /// \file Where SpringMassSystem::advance() runs its steps' bodies (models/spring_mass_bodies.hpp)
 /// when not in the CPU's own loops: a device (src/gpu/cuda/device_spring_mass.cu) holding its own
 /// copy of the arrays. As the sphere DEM's StepBackend (dem/step_backend.hpp): the system uploads
-/// at the start of each call and after every list rebuild (on the host), downloads before a
-/// rebuild, an error and the return, and keeps every decision.
+/// at the start of each call, downloads before an error and at the return, and keeps every
+/// decision; the sort into grid order and the Verlet list are rebuilt on the backend itself
+/// (rebuild()), so that the particles stay there between the call's first and last step.
 
 #include <cstddef>
 #include <type_traits>
 #include <utility>
 
+#include "cascade/grid/grid_bodies.hpp"
 #include "cascade/models/spring_mass_bodies.hpp"
 
 namespace cascade::models {
@@ -48,6 +50,15 @@ class SpringMassBackend {
   virtual KickResult kick(const KickDriftConstants& k) = 0;
   /// spring_mass_own, then spring_mass_contacts, on every particle.
   virtual void forces() = 0;
+  /// What SortedNeighbors::rebuild does on the host, done here on the particles as they are
+  /// here: every particle array and the ids sorted into the grid's order (grid/grid_bodies.hpp's
+  /// keys, a stable sort, a gather), the full Verlet rows within `reach` (the CPU's rows, in
+  /// their order), their reference positions, slot_of_id. False where the backend cannot: the
+  /// system then downloads and rebuilds on the host.
+  virtual bool rebuild(const gpu::GridLayout& layout, double reach) = 0;
+  /// After rebuild(): the slots' ids and the positions the list was built on, for the host to
+  /// take the same order and list (with download()'s particles).
+  virtual void download_order(std::uint32_t* id, double* x0, double* y0, double* z0) = 0;
 };
 
 }  // namespace cascade::models

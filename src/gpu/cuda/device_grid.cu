@@ -8,6 +8,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/gpu/device_grid.hpp"
+#include "grid_kernels.cuh"
 
 namespace cascade::gpu {
 
@@ -37,14 +38,6 @@ struct DeviceArray {
 constexpr unsigned kBlock = 256;
 unsigned blocks_for(std::size_t n) { return static_cast<unsigned>((n + kBlock - 1) / kBlock); }
 
-__global__ void keys_kernel(GridLayout g, const double* x, const double* y, const double* z, std::uint32_t n,
-                            std::uint32_t* key, std::uint32_t* index) {
-  const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-  if (i >= n) return;
-  key[i] = cell_key(g, x[i], y[i], z[i]);
-  index[i] = i;
-}
-
 __global__ void gather_kernel(const std::uint32_t* order, const double* x, const double* y, const double* z, std::uint32_t n,
                               double* sx, double* sy, double* sz) {
   const std::uint32_t s = blockIdx.x * blockDim.x + threadIdx.x;
@@ -53,21 +46,6 @@ __global__ void gather_kernel(const std::uint32_t* order, const double* x, const
   sx[s] = x[i], sy[s] = y[i], sz[s] = z[i];
 }
 
-__global__ void bounds_kernel(const std::uint32_t* sorted_key, std::uint32_t n, std::uint32_t* first, std::uint32_t* last) {
-  const std::uint32_t s = blockIdx.x * blockDim.x + threadIdx.x;
-  if (s < n) mark_cell_bounds(s, sorted_key, n, first, last);
-}
-
-__global__ void count_kernel(GridView v, double cutoff2, std::uint32_t* count) {
-  const std::uint32_t s = blockIdx.x * blockDim.x + threadIdx.x;
-  if (s < v.n) count[s] = count_partners(v, s, cutoff2);
-  if (s == v.n) count[s] = 0;  // the scan's last entry: the total
-}
-
-__global__ void write_kernel(GridView v, double cutoff2, const std::uint32_t* offset, std::uint32_t* partner) {
-  const std::uint32_t s = blockIdx.x * blockDim.x + threadIdx.x;
-  if (s < v.n) write_partners(v, s, cutoff2, offset[s], partner);
-}
 
 }  // namespace
 
@@ -128,7 +106,7 @@ double DeviceGrid::rebuild_on_device(const GridLayout& layout, double cutoff) {
   b.temp.reserve(sort_bytes > scan_bytes ? sort_bytes : scan_bytes, "scratch");
 
   check(cudaEventRecord(b.start, b.stream), "event");
-  keys_kernel<<<blocks_for(n), kBlock, 0, b.stream>>>(layout, b.x.p, b.y.p, b.z.p, n, b.key.p, b.index.p);
+  cuda::keys_kernel<<<blocks_for(n), kBlock, 0, b.stream>>>(layout, b.x.p, b.y.p, b.z.p, n, b.key.p, b.index.p);
   check(cudaGetLastError(), "keys");
   std::size_t bytes = b.temp.capacity;
   check(cub::DeviceRadixSort::SortPairs(b.temp.p, bytes, b.key.p, b.sorted_key.p, b.index.p, b.order.p, n, 0, key_bits,
@@ -138,11 +116,11 @@ double DeviceGrid::rebuild_on_device(const GridLayout& layout, double cutoff) {
   check(cudaGetLastError(), "gather");
   check(cudaMemsetAsync(b.first.p, 0xff, cells * sizeof(std::uint32_t), b.stream), "clear first");
   check(cudaMemsetAsync(b.last.p, 0xff, cells * sizeof(std::uint32_t), b.stream), "clear last");
-  bounds_kernel<<<blocks_for(n), kBlock, 0, b.stream>>>(b.sorted_key.p, n, b.first.p, b.last.p);
+  cuda::bounds_kernel<<<blocks_for(n), kBlock, 0, b.stream>>>(b.sorted_key.p, n, b.first.p, b.last.p);
   check(cudaGetLastError(), "bounds");
   const GridView view{layout, b.first.p, b.last.p, b.sx.p, b.sy.p, b.sz.p, n};
   const double cutoff2 = cutoff * cutoff;
-  count_kernel<<<blocks_for(std::size_t{n} + 1), kBlock, 0, b.stream>>>(view, cutoff2, b.count.p);
+  cuda::count_kernel<false><<<blocks_for(std::size_t{n} + 1), kBlock, 0, b.stream>>>(view, cutoff2, b.count.p);
   check(cudaGetLastError(), "count");
   bytes = b.temp.capacity;
   check(cub::DeviceScan::ExclusiveSum(b.temp.p, bytes, b.count.p, b.offset.p, n + 1, b.stream), "scan");
@@ -151,7 +129,7 @@ double DeviceGrid::rebuild_on_device(const GridLayout& layout, double cutoff) {
   check(cudaStreamSynchronize(b.stream), "pair count");
   b.pairs = total;
   b.partner.reserve(total, "partners");
-  write_kernel<<<blocks_for(n), kBlock, 0, b.stream>>>(view, cutoff2, b.offset.p, b.partner.p);
+  cuda::write_kernel<false><<<blocks_for(n), kBlock, 0, b.stream>>>(view, cutoff2, b.offset.p, b.partner.p);
   check(cudaGetLastError(), "write");
   check(cudaEventRecord(b.stop, b.stream), "event");
   check(cudaEventSynchronize(b.stop), "build");

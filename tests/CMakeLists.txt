@@ -31,6 +31,7 @@ target_compile_definitions(test_io PRIVATE CASCADE_SCENES="${PROJECT_SOURCE_DIR}
 # (but the ThreadSanitizer one above: they start no threads).
 add_executable(test_gpu_host gpu/test_grid_bodies.cpp gpu/test_dem_bodies.cpp gpu/test_spring_mass_bodies.cpp)
 target_link_libraries(test_gpu_host PRIVATE cascade GTest::gtest_main)
+target_include_directories(test_gpu_host PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # One ctest entry (discovered tests cannot carry two labels in CMake 3.25).
 add_test(NAME gpu_host.bodies COMMAND test_gpu_host)
 set_tests_properties(gpu_host.bodies PROPERTIES LABELS "unit;gpu-host")
@@ -38,6 +39,7 @@ set_tests_properties(gpu_host.bodies PROPERTIES LABELS "unit;gpu-host")
 if(CASCADE_CUDA)
   add_executable(test_gpu_device gpu/test_device_grid.cpp gpu/test_device_dem.cpp gpu/test_device_spring_mass.cpp)
   target_link_libraries(test_gpu_device PRIVATE cascade GTest::gtest_main)
+  target_include_directories(test_gpu_device PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(test_gpu_device PROPERTIES LABELS gpu DISCOVERY_TIMEOUT 60)
 endif()
 cascade_unit_test(test_geometry geometry/test_mesh.cpp)

@@ -10,42 +10,15 @@
 #include <vector>
 
 #include "cascade/core/error.hpp"
-#include "cascade/core/random.hpp"
 #include "cascade/core/simd_targets.hpp"
 #include "cascade/dem/dem_system.hpp"
+#include "support/dem_pile.hpp"
 
 namespace cascade {
 namespace {
 
 std::vector<std::uint64_t> pile_bits(ContactLaw law, bool periodic = false) {
-  Material m;
-  m.name = "glass";
-  m.density = 2500;
-  m.youngs_modulus = 5e7;
-  m.poisson_ratio = 0.25;
-  m.restitution = 0.4;
-  m.friction = 0.5;
-  m.rolling_friction = law == ContactLaw::kHertzMindlin ? 0.1 : 0.0;
-  m.cohesion_energy_density = law == ContactLaw::kHertzMindlin ? 2e4 : 0.0;
-  DemSettings s;
-  s.dt = 2e-6;
-  s.law = law;
-  s.gravity = {0, 0, -9.81};
-  s.materials = {m};
-  s.domain = {{0, 0, 0}, {0.03, 0.03, 0.06}};
-  s.walls = {Wall{{0, 0, 0}, {0, 0, 1}, -1, "floor"}, Wall{{0, 0, 0}, {1, 0, 0}, -1, "x-"},
-             Wall{{0.03, 0, 0}, {-1, 0, 0}, -1, "x+"}, Wall{{0, 0, 0}, {0, 1, 0}, -1, "y-"},
-             Wall{{0, 0.03, 0}, {0, -1, 0}, -1, "y+"}};
-  if (periodic) s.walls.resize(1), s.periodic = {true, true, false};  // the wrap in the integrator too
-  Random rng(3);
-  Particles p;
-  std::uint32_t id = 0;
-  for (int k = 0; k < 12; ++k)
-    for (int j = 0; j < 8; ++j)
-      for (int i = 0; i < 8; ++i, ++id)
-        p.add(id, 1e-3 * rng.uniform(0.8, 1.0), m, 0, {0.0015 + 0.0021 * i, 0.0015 + 0.0021 * j, 0.0011 + 0.0021 * k},
-              {rng.uniform(-0.2, 0.2) + (periodic ? 4.0 : 0.0), rng.uniform(-0.2, 0.2), -0.3}, {0, 0, 0});
-  DemSystem sys(s, p);
+  DemSystem sys = test::dense_pile({law, periodic, law == ContactLaw::kHertzMindlin});
   for (int step = 0; step < 4000; ++step) sys.step();
   EXPECT_GT(sys.contact_records().size(), periodic ? 20u : 50u);  // the batches did the work
   const DemSystem::State st = sys.state();

@@ -13,7 +13,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/gpu/host_emulation.hpp"
-#include "dem_pile.hpp"
+#include "support/dem_pile.hpp"
 
 namespace cascade {
 namespace {

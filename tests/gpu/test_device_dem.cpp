@@ -14,7 +14,7 @@
 
 #include "cascade/dem/step_backend.hpp"
 #include "cascade/gpu/gpu_backend.hpp"
-#include "dem_pile.hpp"
+#include "support/dem_pile.hpp"
 
 namespace cascade {
 namespace {

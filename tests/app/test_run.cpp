@@ -989,6 +989,12 @@ TEST(Run, AGpuRunWritesTheCpuRunsFilesAndResumesOnEither) {
       EXPECT_TRUE(slurp(cpu / "checkpoint_000400.bin") == slurp(split / "checkpoint_000400.bin")) << first << " then " << then;
     }
   }
+  // Any other value of the variable is refused by a run that asks for the GPU, naming it.
+  setenv("CASCADE_GPU", "cuda", 1);
+  const CommandResult bad = run("run --device gpu --steps 2 --out " + scratch("dev-bad-env").string());
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.output.find("device = \"gpu\": the environment variable CASCADE_GPU is \"cuda\""), std::string::npos)
+      << bad.output;
 }
 
 TEST(Run, AGpuRunThatCannotHaveAGpuStopsSayingWhy) {

@@ -13,8 +13,8 @@
 
 #include "cascade/core/simd_targets.hpp"
 #include "cascade/models/particle_set.hpp"
-#include "cascade/models/spring_mass_backend.hpp"
 #include "cascade/models/sorted_neighbors.hpp"
+#include "cascade/models/spring_mass_backend.hpp"
 
 namespace cascade::models {
 

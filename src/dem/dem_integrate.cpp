@@ -149,7 +149,6 @@ void DemEngine::kick_and_drift(bool finish_previous) {
 
 void DemEngine::set_step_backend(std::shared_ptr<StepBackend> backend) {
   if (backend && halo_) throw Error("a step backend (GPU) runs one process; this system has a halo (mpirun)");
-  if (backend && s_.energy_ledger) throw Error("the energy ledger is not kept on a step backend (GPU) yet");
   backend_ = std::move(backend);
 }
 
@@ -159,6 +158,8 @@ void DemEngine::advance_on_backend(std::uint64_t steps) {
   // particles brought back for a rebuild, an error, and the end. Always closed.
   if (steps == 0) return;
   StepBackend& device = *backend_;
+  const bool ledger = s_.energy_ledger;
+  if (ledger && step_dissipated_.size() < n_own_) resize_with_slack(step_dissipated_, n_own_);
   dem::StepView view = step_view(false);
   device.upload(view);
   const dem::KickConstants k = kick_constants();
@@ -175,7 +176,8 @@ void DemEngine::advance_on_backend(std::uint64_t steps) {
       view = step_view(false);
       device.upload(view);
     }
-    device.forces();
+    device.forces(ledger);
+    if (ledger) device.download_dissipated(step_dissipated_.data()), add_to_ledger();  // summed in slot order, as here
   }
   const StepBackend::KickResult r = device.kick(true, false, any_periodic_, k);
   device.download(view);

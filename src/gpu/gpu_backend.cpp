@@ -75,8 +75,6 @@ std::string why_no_gpu_run(const GpuRunFacts& run) {
     return "the GPU backend steps sphere DEM and spring-mass scenes only so far (this scene is of kind \"" +
            std::string(run.kind) + "\": docs/gpu.md); use device = \"cpu\"";
   if (run.several_processes) return "the GPU backend runs on one process; start it without mpirun";
-  if (run.energy_ledger && run.kind == "spheres")
-    return "the GPU backend does not keep the energy ledger yet ([output] energy = true); use device = \"cpu\"";
   std::string why;
   if (usable_devices(why) == 0) return why;
   return {};

@@ -47,8 +47,8 @@ const char* HostDemBackend::name() const { return "host emulation (the device's 
 void HostDemBackend::upload(const dem::StepView& view) {
   copy_in(view, dev_, buffers_, dem_arrays);
   entry_.assign(12 * std::size_t{view.entries} + 1, -1.0);
-  dev_.entry = entry_.data();
-  dev_.entry_dissipated = nullptr, dev_.dissipated = nullptr;  // no ledger on a backend
+  entry_dissipated_.assign(std::size_t{view.entries} + 1, -1.0), dissipated_.assign(std::size_t{view.n} + 1, -1.0);
+  dev_.entry = entry_.data(), dev_.entry_dissipated = entry_dissipated_.data(), dev_.dissipated = dissipated_.data();
   ++uploads;
 }
 
@@ -73,11 +73,13 @@ StepBackend::KickResult HostDemBackend::kick(bool second_half, bool first_half, 
   return wrap ? run_kick<false, true, true>(k) : run_kick<false, true, false>(k);
 }
 
-void HostDemBackend::forces() {
+void HostDemBackend::forces(bool ledger) {
   ++force_passes;
-  host_launch(dev_.entries, [&](std::size_t k) { dem::pair_entry<false>(k, dev_); });
-  host_launch(dev_.n, [&](std::size_t i) { dem::particle_sums<false>(i, dev_); });
+  host_launch(dev_.entries, [&](std::size_t k) { ledger ? dem::pair_entry<true>(k, dev_) : dem::pair_entry<false>(k, dev_); });
+  host_launch(dev_.n, [&](std::size_t i) { ledger ? dem::particle_sums<true>(i, dev_) : dem::particle_sums<false>(i, dev_); });
 }
+
+void HostDemBackend::download_dissipated(double* dissipated) { std::copy(dev_.dissipated, dev_.dissipated + dev_.n, dissipated); }
 
 const char* HostSpringMassBackend::name() const { return "host emulation (the device's bodies through host_launch)"; }
 

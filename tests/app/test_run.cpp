@@ -958,9 +958,13 @@ TEST(Run, AGpuRunWritesTheCpuRunsFilesAndResumesOnEither) {
     Emulated() { setenv("CASCADE_GPU", "host", 1); }
     ~Emulated() { unsetenv("CASCADE_GPU"); }
   } emulated;
-  for (const char* name : {"pour", "spring-mass-jelly"}) {
+  // The pour again with the energy ledger (its dissipated column summed from the device's terms).
+  std::string ledger = slurp(std::string(CASCADE_SCENES) + "/pour.toml");
+  ledger.insert(ledger.find("[output]\n") + 9, "energy = true\n");
+  const std::string ledger_scene = write("pour-with-energy.toml", ledger).string();
+  for (const std::string name : {"pour", "spring-mass-jelly", "pour-with-energy"}) {
     SCOPED_TRACE(name);
-    const std::string scene = std::string(CASCADE_SCENES) + "/" + name + ".toml";
+    const std::string scene = name == "pour-with-energy" ? ledger_scene : std::string(CASCADE_SCENES) + "/" + name + ".toml";
     const auto cpu = scratch(std::string("dev-cpu-") + name), gpu = scratch(std::string("dev-gpu-") + name);
     std::filesystem::remove_all(cpu), std::filesystem::remove_all(gpu);
     const CommandResult a = run("run " + scene + " --steps 400 --device cpu --out " + cpu.string());
@@ -978,6 +982,9 @@ TEST(Run, AGpuRunWritesTheCpuRunsFilesAndResumesOnEither) {
       EXPECT_TRUE(slurp(f.path()) == slurp(twin)) << f.path() << " differs from " << twin;
     }
     EXPECT_GT(files, 5u);
+    if (name == "pour-with-energy") {
+      EXPECT_NE(slurp(cpu / "stats.csv").find("dissipated"), std::string::npos);
+    }
     // Halfway on one, the rest on the other, each way: the whole run's last checkpoint.
     for (const auto& [first, then] : {std::pair{"gpu", "cpu"}, std::pair{"cpu", "gpu"}}) {
       const auto split = scratch(std::string("dev-split-") + first + "-" + name);
@@ -1020,10 +1027,9 @@ TEST(Run, AGpuRunThatCannotHaveAGpuStopsSayingWhy) {
     const CommandResult on_cpu = run("run " + scene.string() + " --out " + out.string() + " --steps 2 --device cpu");
     EXPECT_EQ(on_cpu.status, 0) << on_cpu.output;
   }
-  // What the backend does not step is said on any machine: another kind of scene, the ledger.
+  // What the backend does not step is said on any machine: another kind of scene.
   for (const auto& [name, insert, reason] :
-       {std::tuple{"sph-dam-break", "", "the GPU backend steps sphere DEM and spring-mass scenes only so far"},
-        std::tuple{"pour", "energy = true\n", "the GPU backend does not keep the energy ledger yet"}}) {
+       {std::tuple{"sph-dam-break", "", "the GPU backend steps sphere DEM and spring-mass scenes only so far"}}) {
     std::string text = slurp(std::filesystem::path(CASCADE_SCENES) / (std::string(name) + ".toml"));
     text.insert(text.find("[simulation]\n") + 13, "device = \"gpu\"\n");
     if (*insert) text.insert(text.find("[output]\n") + 9, insert);

@@ -104,18 +104,22 @@ TEST(DemBodies, ABackendRunStopsWithTheCpusMessageNamingTheParticle) {
   }
 }
 
-TEST(DemBodies, ABackendIsRefusedWhereItCannotKeepTheCpusResults) {
-  DemSystem sys = test::dense_pile(PileKind::kWalled);
-  DemSettings s = sys.settings();
-  s.energy_ledger = true;
-  DemSystem ledger(s, sys.state().particles);
-  try {
-    ledger.set_step_backend(std::make_shared<gpu::HostDemBackend>());
-    FAIL() << "the energy ledger with a backend was taken";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("energy ledger"), std::string::npos) << e.what();
+TEST(DemBodies, ABackendKeepsTheEnergyLedgerInTheCpusBits) {
+  // The ledger's per-particle dissipation comes back every step and is summed on the host in
+  // slot order: the same total, bit for bit, for every kind of pile.
+  for (PileKind kind : {PileKind::kWalled, PileKind::kPeriodic, PileKind::kLinear, PileKind::kWet, PileKind::kSticky}) {
+    const DemSystem pile = test::dense_pile(kind);
+    DemSettings s = pile.settings();
+    s.energy_ledger = true;
+    DemSystem cpu(s, pile.state().particles);
+    DemSystem dev = cpu;
+    dev.set_step_backend(std::make_shared<gpu::HostDemBackend>());
+    for (std::uint64_t chunk : {1u, 700u, 800u}) cpu.advance(chunk), dev.advance(chunk);
+    const double a = cpu.stats().dissipated, b = dev.stats().dissipated;
+    EXPECT_GT(a, 0.0) << test::pile_name(kind);
+    EXPECT_EQ(std::memcmp(&a, &b, sizeof a), 0) << test::pile_name(kind) << ": " << a << " against " << b;
+    expect_same_bits(cpu.state().particles, dev.state().particles, test::pile_name(kind));
   }
-  EXPECT_EQ(ledger.step_backend(), nullptr);
 }
 
 }  // namespace

@@ -324,7 +324,8 @@ class DemSystem {
   /// The particles go to the backend at the start of each call and come back at its end, and
   /// around each neighbour-list rebuild (built on the host); the step is always closed.
   /// start_step() / finish_step() stay on the CPU. Copies of the system share the backend.
-  /// cascade::Error with a halo or the energy ledger (not on a backend yet).
+  /// The energy ledger's sums stay on the host (each step's per-particle dissipation comes back
+  /// for them, in slot order: the CPU's bits). cascade::Error with a halo.
   void set_step_backend(std::shared_ptr<StepBackend> backend);
   [[nodiscard]] const StepBackend* step_backend() const;
 

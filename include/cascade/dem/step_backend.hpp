@@ -65,9 +65,11 @@ class StepBackend {
   };
   /// kick_particle<kSecondHalf, kFirstHalf, wrap> on every particle (at least one half).
   virtual KickResult kick(bool second_half, bool first_half, bool wrap, const dem::KickConstants& k) = 0;
-  /// pair_entry on every entry, then particle_sums on every particle (without the energy
-  /// ledger: a system with a backend has none).
-  virtual void forces() = 0;
+  /// pair_entry on every entry, then particle_sums on every particle; with `ledger` their
+  /// energy ledger too (each particle's dissipation: its walls', then its row's entries').
+  virtual void forces(bool ledger) = 0;
+  /// After forces(true): every particle's dissipation of that evaluation, into `dissipated` (n).
+  virtual void download_dissipated(double* dissipated) = 0;
 };
 
 }  // namespace cascade

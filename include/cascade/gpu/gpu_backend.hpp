@@ -28,13 +28,11 @@ namespace cascade::gpu {
 /// One line for `cascade --version`: "gpu none (...why...)" or "gpu cuda: N device(s) (name, ...)".
 [[nodiscard]] std::string description();
 
-/// What the GPU backend steps so far: the sphere DEM (kind "spheres") on one process, without
-/// the energy ledger, and the spring-mass model (kind "spring-mass"). The run's facts it is
-/// asked about.
+/// What the GPU backend steps so far: the sphere DEM (kind "spheres") and the spring-mass model
+/// (kind "spring-mass"), on one process. The run's facts it is asked about.
 struct GpuRunFacts {
   std::string_view kind;  ///< SimulationKind::name
   bool several_processes = false;
-  bool energy_ledger = false;
 };
 
 /// Why a run cannot step on the GPU here: no CUDA backend in this build, no CUDA device, or a

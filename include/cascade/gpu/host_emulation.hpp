@@ -22,7 +22,8 @@ class HostDemBackend final : public StepBackend {
   void upload(const dem::StepView& view) override;
   void download(const dem::StepView& view) override;
   KickResult kick(bool second_half, bool first_half, bool wrap, const dem::KickConstants& k) override;
-  void forces() override;
+  void forces(bool ledger) override;
+  void download_dissipated(double* dissipated) override;
   int uploads = 0, kicks = 0, force_passes = 0;  ///< calls so far (the tests count them)
 
  private:
@@ -30,7 +31,7 @@ class HostDemBackend final : public StepBackend {
   KickResult run_kick(const dem::KickConstants& k);
   dem::StepView dev_{};
   std::vector<std::vector<double>> buffers_;
-  std::vector<double> entry_;
+  std::vector<double> entry_, entry_dissipated_, dissipated_;
 };
 
 class HostSpringMassBackend final : public models::SpringMassBackend {

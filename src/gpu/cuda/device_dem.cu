@@ -23,14 +23,16 @@ __global__ void kick_kernel(dem::StepView v, dem::KickConstants k, KickReduced* 
   reduce_kick(out, i, o.stop, o.outside, o.move2);
 }
 
+template <bool kLedger>
 __global__ void pair_kernel(dem::StepView v) {
   const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (k < v.entries) dem::pair_entry<false>(k, v);
+  if (k < v.entries) dem::pair_entry<kLedger>(k, v);
 }
 
+template <bool kLedger>
 __global__ void sums_kernel(dem::StepView v) {
   const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-  if (i < v.n) dem::particle_sums<false>(i, v);
+  if (i < v.n) dem::particle_sums<kLedger>(i, v);
 }
 
 class DeviceDem final : public StepBackend {
@@ -47,8 +49,11 @@ class DeviceDem final : public StepBackend {
   void upload(const dem::StepView& host) override {
     mirror_.upload(host, for_each, stream_);
     entry_.reserve(12 * sizeof(double) * std::size_t{host.entries});
+    entry_dissipated_.reserve(sizeof(double) * std::size_t{host.entries});
+    dissipated_.reserve(sizeof(double) * std::size_t{host.n});
     mirror_.dev.entry = static_cast<double*>(entry_.p);
-    mirror_.dev.entry_dissipated = nullptr, mirror_.dev.dissipated = nullptr;  // no ledger on a backend
+    mirror_.dev.entry_dissipated = static_cast<double*>(entry_dissipated_.p);
+    mirror_.dev.dissipated = static_cast<double*>(dissipated_.p);
   }
 
   void download(const dem::StepView& host) override { mirror_.download(host, for_each, stream_); }
@@ -74,11 +79,22 @@ class DeviceDem final : public StepBackend {
     return r;
   }
 
-  void forces() override {
-    if (mirror_.dev.entries > 0) pair_kernel<<<blocks_for(mirror_.dev.entries), kBlock, 0, stream_>>>(mirror_.dev);
+  void forces(bool ledger) override {
+    const dem::StepView& v = mirror_.dev;
+    if (v.entries > 0)
+      ledger ? pair_kernel<true><<<blocks_for(v.entries), kBlock, 0, stream_>>>(v)
+             : pair_kernel<false><<<blocks_for(v.entries), kBlock, 0, stream_>>>(v);
     check(cudaGetLastError(), "pairs");
-    if (mirror_.dev.n > 0) sums_kernel<<<blocks_for(mirror_.dev.n), kBlock, 0, stream_>>>(mirror_.dev);
+    if (v.n > 0)
+      ledger ? sums_kernel<true><<<blocks_for(v.n), kBlock, 0, stream_>>>(v)
+             : sums_kernel<false><<<blocks_for(v.n), kBlock, 0, stream_>>>(v);
     check(cudaGetLastError(), "sums");
+  }
+
+  void download_dissipated(double* dissipated) override {
+    const dem::StepView& v = mirror_.dev;
+    check(cudaMemcpyAsync(dissipated, v.dissipated, v.n * sizeof(double), cudaMemcpyDeviceToHost, stream_), "ledger");
+    check(cudaStreamSynchronize(stream_), "ledger");
   }
 
  private:
@@ -87,7 +103,7 @@ class DeviceDem final : public StepBackend {
   KickReduction reduction_;
   static constexpr auto for_each = [](const auto& host, auto& dev, auto&& f) { dem::for_each_array(host, dev, f); };
   Mirror<dem::StepView> mirror_;
-  DeviceBytes entry_;
+  DeviceBytes entry_, entry_dissipated_, dissipated_;
 };
 
 }  // namespace

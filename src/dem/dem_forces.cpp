@@ -46,7 +46,6 @@ struct ContactArrays {
       {d[0], d[1], d[2]}, d2, {a.vx[i], a.vy[i], a.vz[i]}, {a.wx[i], a.wy[i], a.wz[i]}, a.radius[i], a.inv_mass[i],
       a.inv_inertia[i], {a.vx[j], a.vy[j], a.vz[j]}, {a.wx[j], a.wy[j], a.wz[j]}, a.radius[j], a.inv_mass[j],
       a.inv_inertia[j]);
-  in.linear_kn = law == ContactLaw::kLinear ? linear_normal_stiffness(lin, c, in.r_star, in.m_star) : 0.0;
   return contact_force(law, lin, c, in, xi, dt, ledger);
 }
 
@@ -480,7 +479,6 @@ std::vector<DemEngine::ContactRecord> DemEngine::contact_records(bool walls_only
           overlap, {wall.normal[0], wall.normal[1], wall.normal[2]}, {p.vx[i], p.vy[i], p.vz[i]},
           {p.wx[i], p.wy[i], p.wz[i]}, ri, p.inv_mass[i], p.inv_inertia[i]);
       const PairCoefficients& pc = coefficients(p.material[i], wall.material >= 0 ? wall.material : static_cast<int>(nm_));
-      in.linear_kn = s_.law == ContactLaw::kLinear ? linear_normal_stiffness(s_.linear, pc, in.r_star, in.m_star) : 0.0;
       const auto f = contact_force(s_.law, s_.linear, pc, in, xi, 0.0);
       ContactRecord c;
       c.id = p.id[i], c.kind = ContactRecord::Partner::kPlane, c.partner = wall_[k];

@@ -10,6 +10,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/dem/contact_model.hpp"
+#include "cascade/dem/dem_bodies.hpp"
 
 namespace cascade::dem_detail {
 
@@ -55,24 +56,12 @@ constexpr std::size_t kShareBlock = 64;  // shares a worker takes from the store
 constexpr std::size_t kStoreCheck = 1000;  // steps between looks at the share store's size (give_back_shares)
 constexpr std::uint32_t kNoShare = 0xffffffffu;  // a batch lane whose partner is a ghost
 
-// The scalar law: contact_model.hpp's evaluate with V = double, dispatched on the law at run
-// time (the batched kernels take it as a template argument). One source for the scalar and
-// the SIMD evaluation, so both give the same bits.
-// `ledger`: the energy dissipated too (else out.dissipated is 0, at no cost).
+// The scalar law (dem_bodies.hpp's contact_force), the ledger chosen at run time: `ledger`, the
+// energy dissipated too (else out.dissipated is 0, at no cost). The linear law's k_n is the pair's.
 inline contact::ContactForces<double> contact_force(ContactLaw law, const LinearStiffness& linear, const PairCoefficients& pc,
-                                             const contact::ContactPoint<double>& in, double* xi, double dt,
-                                             bool ledger = false) {
-  using contact::evaluate;
-  const auto c = contact::Coefficients<double>::of(pc);
-  const contact::Lanes3<double> spring{xi[0], xi[1], xi[2]};
-  const double ratio = linear.tangential_ratio;
-  constexpr ContactLaw kHertz = ContactLaw::kHertzMindlin, kLinear = ContactLaw::kLinear;
-  const auto out = law == kHertz ? (ledger ? evaluate<kHertz, true, true>(in, c, ratio, dt, spring)
-                                           : evaluate<kHertz, true, false>(in, c, ratio, dt, spring))
-                                 : (ledger ? evaluate<kLinear, true, true>(in, c, ratio, dt, spring)
-                                           : evaluate<kLinear, true, false>(in, c, ratio, dt, spring));
-  xi[0] = out.spring.x, xi[1] = out.spring.y, xi[2] = out.spring.z;
-  return out;
+                                                    const contact::ContactPoint<double>& in, double* xi, double dt,
+                                                    bool ledger = false) {
+  return ledger ? dem::contact_force<true>(law, linear, pc, in, xi, dt) : dem::contact_force<false>(law, linear, pc, in, xi, dt);
 }
 
 }  // namespace cascade::dem_detail

@@ -345,7 +345,6 @@ void SphereBodyEngine::add_forces(DemEngine& spheres, MeshEngine& bodies, double
     in.lever_b = 0.0;  // the body's torque follows from the contact point (below)
     in.inv_inertia_sum = p.inv_inertia[s];
     const PairCoefficients& pc = spheres.contact_coefficients(p.material[s], rb.material[c.body]);
-    in.linear_kn = law == ContactLaw::kLinear ? linear_normal_stiffness(linear, pc, in.r_star, in.m_star) : 0.0;
     const Contact* before = previous(c);
     c.spring = before ? before->spring : Vec3{0, 0, 0};
     const auto out = dem_detail::contact_force(law, linear, pc, in, c.spring.data(), dt, ledger);  // advances c.spring

@@ -161,23 +161,25 @@ template <bool kSecondHalf, bool kFirstHalf, bool kWrap>
   return out;
 }
 
-/// The law on a contact point with spring `xi` (advanced in place): the pairs strategy's one
-/// evaluate, all extras on (a pair without them keeps the bits of the law without).
+/// The scalar law on a contact point with spring `xi` (advanced in place), all extras on (a pair
+/// without them keeps the bits of the law without), the linear law's k_n from the pair
+/// (linear_normal_stiffness): what every sphere contact outside the SIMD batches evaluates —
+/// these bodies, the contact records, the sphere–body contacts (dem_system_detail.hpp).
 template <bool kLedger>
-[[gnu::always_inline]] CASCADE_HD inline contact::ContactForces<double> contact_at(const StepView& s,
-                                                                                  const PairCoefficients& pc,
-                                                                                  contact::ContactPoint<double> in,
-                                                                                  double* xi) {
+[[gnu::always_inline]] CASCADE_HD inline contact::ContactForces<double> contact_force(
+    ContactLaw law, const LinearStiffness& linear, const PairCoefficients& pc, contact::ContactPoint<double> in,
+    double* xi, double dt) {
   const contact::Coefficients<double> c = contact::Coefficients<double>::of(pc);
   const contact::Lanes3<double> spring{xi[0], xi[1], xi[2]};
-  const double ratio = s.linear.tangential_ratio;
+  const double ratio = linear.tangential_ratio;
   constexpr ContactLaw kHertz = ContactLaw::kHertzMindlin, kLinear = ContactLaw::kLinear;
   contact::ContactForces<double> out;
-  if (s.law == kHertz) {
-    out = contact::evaluate<kHertz, true, kLedger>(in, c, ratio, s.dt, spring);
+  if (law == kHertz) {
+    in.linear_kn = 0.0;
+    out = contact::evaluate<kHertz, true, kLedger>(in, c, ratio, dt, spring);
   } else {
-    in.linear_kn = linear_normal_stiffness(s.linear, pc, in.r_star, in.m_star);
-    out = contact::evaluate<kLinear, true, kLedger>(in, c, ratio, s.dt, spring);
+    in.linear_kn = linear_normal_stiffness(linear, pc, in.r_star, in.m_star);
+    out = contact::evaluate<kLinear, true, kLedger>(in, c, ratio, dt, spring);
   }
   xi[0] = out.spring.x, xi[1] = out.spring.y, xi[2] = out.spring.z;
   return out;
@@ -208,7 +210,7 @@ template <bool kLedger>
       p.inv_inertia[i], {p.vx[j], p.vy[j], p.vz[j]}, {p.wx[j], p.wy[j], p.wz[j]}, p.radius[j], p.inv_mass[j],
       p.inv_inertia[j]);
   const PairCoefficients& pc = s.coefficients[p.material[i] * s.columns + p.material[j]];
-  const auto out = contact_at<kLedger>(s, pc, in, xi);
+  const auto out = contact_force<kLedger>(s.law, s.linear, pc, in, xi, s.dt);
   const double f[3] = {out.force.x, out.force.y, out.force.z};
   const double ta[3] = {out.torque_a.x, out.torque_a.y, out.torque_a.z};
   const double tb[3] = {out.torque_b.x, out.torque_b.y, out.torque_b.z};
@@ -239,7 +241,8 @@ template <bool kLedger>
     const contact::ContactPoint<double> in = contact::sphere_on_fixed<double>(
         overlap, {w.normal[0], w.normal[1], w.normal[2]}, {p.vx[i], p.vy[i], p.vz[i]}, {p.wx[i], p.wy[i], p.wz[i]}, ri,
         p.inv_mass[i], p.inv_inertia[i]);
-    const auto out = contact_at<kLedger>(s, s.coefficients[p.material[i] * s.columns + w.column], in, xi);
+    const auto out =
+        contact_force<kLedger>(s.law, s.linear, s.coefficients[p.material[i] * s.columns + w.column], in, xi, s.dt);
     f[0] += out.force.x, f[1] += out.force.y, f[2] += out.force.z;
     t[0] += out.torque_a.x, t[1] += out.torque_a.y, t[2] += out.torque_a.z;
     if constexpr (kLedger) lost += out.dissipated;

@@ -182,6 +182,40 @@ TEST(GpuGridBodies, FullRowsAreTheCpuVerletListsInItsOrder) {
     }
 }
 
+TEST(GpuGridBodies, BoxQueriesVisitWhatTheCpuGridVisitsInItsOrder) {
+  // Query points inside and outside the grid, the cutoff a cell edge or less, open and periodic
+  // (x wraps in two runs; two cells across): the same slots, order and geometry, bit for bit.
+  for (int periodic = 0; periodic < 3; ++periodic)
+    for (double cell : {0.05, 0.3, 0.5}) {
+      SCOPED_TRACE(std::to_string(cell) + " periodic " + std::to_string(periodic));
+      const Points p = random_points(1200, 23, 0.0, 1.0);
+      GridSpec spec;
+      spec.cell_size = cell;
+      spec.domain = Box{{0, 0, 0}, {1, 1, 0.5}};
+      if (periodic == 1) spec.periodic = {true, false, false};
+      if (periodic == 2) spec.periodic = {true, true, false};
+      UniformGrid grid;
+      grid.build(p.x, p.y, p.z, spec);
+      const DeviceGrid d = build_with_bodies(p, grid.layout(), 0.0);
+      const gpu::GridView view{grid.layout(), d.first.data(), d.last.data(), d.x.data(), d.y.data(), d.z.data(),
+                               static_cast<std::uint32_t>(p.x.size())};
+      const Points queries = random_points(300, 29, -0.2, 1.2);
+      std::size_t hits = 0;
+      for (std::size_t q = 0; q < queries.x.size(); ++q) {
+        const double cutoff = std::min(cell, 0.25) * (0.5 + 0.5 * double(q % 2));
+        using Hit = std::tuple<std::uint32_t, double, double, double, double>;
+        std::vector<Hit> cpu, bodies;
+        grid.for_each_in_box(queries.x[q], queries.y[q], queries.z[q], cutoff,
+                             [&](const PairGeometry& g) { cpu.emplace_back(g.j, g.dx, g.dy, g.dz, g.r2); });
+        gpu::visit_in_box(view, queries.x[q], queries.y[q], queries.z[q], cutoff,
+                          [&](std::uint32_t j, double dx, double dy, double dz, double r2) { bodies.emplace_back(j, dx, dy, dz, r2); });
+        ASSERT_TRUE(cpu == bodies) << "query " << q << ": " << cpu.size() << " on the CPU, " << bodies.size() << " from the body";
+        hits += cpu.size();
+      }
+      EXPECT_GT(hits, 50u);  // enough to say something (69 at the smallest cells)
+    }
+}
+
 TEST(GpuGridBodies, ANanCoordinateFallsInCellZeroAsOnTheCpu) {
   GridSpec spec;
   spec.cell_size = 0.1;

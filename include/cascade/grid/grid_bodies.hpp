@@ -124,6 +124,65 @@ CASCADE_HD inline void visit_partners(const GridView& v, std::uint32_t slot, dou
       }
 }
 
+/// Calls emit(j, dx, dy, dz, r2) for every slot within `cutoff` of the point (px, py, pz), in
+/// UniformGrid::for_each_in_box's order: the cells of the box [p − cutoff, p + cutoff] (clamped
+/// to the grid, each cell once on periodic axes), z then y, each row's x cells as one run or, where
+/// a periodic x wraps, two; slots ascending; dx = x_j − p at the minimum image, r² <= cutoff² (the
+/// CPU kernel's arithmetic). A model's rows into a fixed grid of other particles (SPH's walls).
+template <class Emit>
+CASCADE_HD inline void visit_in_box(const GridView& v, double px, double py, double pz, double cutoff, Emit&& emit) {
+  const GridLayout& g = v.layout;
+  if (v.n == 0) return;
+  const double p[3] = {px, py, pz};
+  long long first[3], count[3];
+  for (int a = 0; a < 3; ++a) {
+    const long long n = g.dims[a];
+    double lo = (p[a] - cutoff - g.origin[a]) * g.inv_edge[a], hi = (p[a] + cutoff - g.origin[a]) * g.inv_edge[a];
+    if (g.periodic[a]) {
+      const long long c0 = static_cast<long long>(std::floor(lo)), c1 = static_cast<long long>(std::floor(hi));
+      count[a] = c1 - c0 + 1 < n ? c1 - c0 + 1 : n;
+      first[a] = ((c0 % n) + n) % n;
+    } else {
+      const double top = static_cast<double>(n - 1);  // std::clamp's order: NaN stays NaN
+      lo = lo < 0.0 ? 0.0 : (top < lo ? top : lo);
+      hi = hi < 0.0 ? 0.0 : (top < hi ? top : hi);
+      if (!(lo <= hi)) return;
+      first[a] = static_cast<long long>(lo);
+      count[a] = static_cast<long long>(hi) - first[a] + 1;
+    }
+  }
+  const double cutoff2 = cutoff * cutoff;
+  const long long nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
+  const auto run = [&](long long row, long long x0, long long x1) {
+    for (long long cx = x0; cx <= x1; ++cx) {
+      const std::uint32_t cell = static_cast<std::uint32_t>(cx + nx * row);
+      const std::uint32_t f = v.first[cell];
+      if (f == kEmptyCell) continue;
+      for (std::uint32_t j = f; j <= v.last[cell]; ++j) {
+        double dx = v.x[j] - px, dy = v.y[j] - py, dz = v.z[j] - pz;
+        if (g.periodic[0]) dx = std::fma(-g.period[0], std::nearbyint(dx * g.inv_period[0]), dx);
+        if (g.periodic[1]) dy = std::fma(-g.period[1], std::nearbyint(dy * g.inv_period[1]), dy);
+        if (g.periodic[2]) dz = std::fma(-g.period[2], std::nearbyint(dz * g.inv_period[2]), dz);
+        const double r2 = std::fma(dz, dz, std::fma(dy, dy, dx * dx));
+        if (r2 <= cutoff2) emit(j, dx, dy, dz, r2);
+      }
+    }
+  };
+  for (long long dz = 0; dz < count[2]; ++dz) {
+    const long long cz = (first[2] + dz) % nz;
+    for (long long dy = 0; dy < count[1]; ++dy) {
+      const long long row = (first[1] + dy) % ny + ny * cz;
+      const long long x0 = first[0], x1 = first[0] + count[0] - 1;
+      if (x1 < nx) {
+        run(row, x0, x1);
+      } else {
+        run(row, x0, nx - 1);
+        run(row, 0, x1 - nx);
+      }
+    }
+  }
+}
+
 /// Step 4a: how many partners the slot has (the scan of these counts gives each slot's offset).
 template <bool kFull = false>
 CASCADE_HD inline std::uint32_t count_partners(const GridView& v, std::uint32_t slot, double cutoff2) {

@@ -38,9 +38,72 @@ void copy_out(const View& host, View& dev, ForEach for_each) {
 }
 
 constexpr auto dem_arrays = [](const auto& host, auto& dev, auto&& f) { dem::for_each_array(host, dev, f); };
-constexpr auto spring_mass_arrays = [](const auto& host, auto& dev, auto&& f) { models::for_each_array(host, dev, f); };
+constexpr auto model_arrays = [](const auto& host, auto& dev, auto&& f) { models::for_each_array(host, dev, f); };
+
+// A model's kick pass: kick_drift_particle and moved2 on every particle.
+template <class Result, class View>
+Result kick_model(const View& dev, const models::KickDriftConstants& k) {
+  Result r{dev.n, 0.0};
+  const double* now[3] = {dev.p.x, dev.p.y, dev.p.z};
+  const double* ref[3] = {dev.x0, dev.y0, dev.z0};
+  host_launch(dev.n, [&](std::size_t i) {
+    if (models::kick_drift_particle(i, dev.p, k)) r.wrong = std::min(r.wrong, i);
+    r.max_move2 = std::max(r.max_move2, models::moved2(i, now, ref, dev.period));
+  });
+  return r;
+}
+
+// After a rebuild: the slots' ids and the list's positions.
+template <class View>
+void copy_order(const View& dev, std::uint32_t* id, double* x0, double* y0, double* z0) {
+  const std::size_t n = dev.n;
+  std::copy(dev.id, dev.id + n, id);
+  std::copy(dev.x0, dev.x0 + n, x0), std::copy(dev.y0, dev.y0 + n, y0), std::copy(dev.z0, dev.z0 + n, z0);
+}
+
+// The exclusive scan of counts[0, n) into begin[0, n] (the device's CUB scan).
+void exclusive_scan(const std::vector<std::uint32_t>& counts, std::size_t n, std::vector<std::uint32_t>& begin) {
+  begin.assign(n + 1, 0);
+  for (std::size_t s = 0; s < n; ++s) begin[s + 1] = begin[s] + counts[s];
+}
 
 }  // namespace
+
+template <class View>
+void HostSortedRows::rebuild(View& dev, const GridLayout& layout, double reach) {
+  const std::size_t n = dev.n;
+  const std::size_t cells = std::size_t{layout.dims[0]} * layout.dims[1] * layout.dims[2];
+  models::ParticleArrays& p = dev.p;
+  key_.resize(n), order_.resize(n);
+  host_launch(n, [&](std::size_t i) { key_[i] = cell_key(layout, p.x[i], p.y[i], p.z[i]), order_[i] = static_cast<std::uint32_t>(i); });
+  std::stable_sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) { return key_[a] < key_[b]; });
+  scratch_.resize(n);
+  for (double* a : {p.x, p.y, p.z, p.vx, p.vy, p.vz, p.ax, p.ay, p.az}) {
+    host_launch(n, [&](std::size_t s) { scratch_[s] = a[order_[s]]; });
+    std::copy(scratch_.begin(), scratch_.end(), a);
+  }
+  old_id_.assign(dev.id, dev.id + n);
+  id_.resize(n), sorted_key_.resize(n);
+  host_launch(n, [&](std::size_t s) { id_[s] = old_id_[order_[s]], sorted_key_[s] = key_[order_[s]]; });
+  first_.assign(cells, kEmptyCell), last_.assign(cells, kEmptyCell);
+  host_launch(n, [&](std::size_t s) {
+    mark_cell_bounds(static_cast<std::uint32_t>(s), sorted_key_.data(), static_cast<std::uint32_t>(n), first_.data(), last_.data());
+  });
+  const GridView grid{layout, first_.data(), last_.data(), p.x, p.y, p.z, static_cast<std::uint32_t>(n)};
+  const double reach2 = reach * reach;
+  count_.resize(n);
+  host_launch(n, [&](std::size_t s) { count_[s] = count_partners<true>(grid, static_cast<std::uint32_t>(s), reach2); });
+  exclusive_scan(count_, n, row_begin_);
+  partner_.resize(row_begin_[n]);
+  host_launch(n, [&](std::size_t s) {
+    write_partners<true>(grid, static_cast<std::uint32_t>(s), reach2, row_begin_[s], partner_.data());
+  });
+  const double* now[3] = {p.x, p.y, p.z};
+  for (int a = 0; a < 3; ++a) ref_[a].assign(now[a], now[a] + n);
+  dev.id = id_.data(), dev.row_begin = row_begin_.data(), dev.partner = partner_.data();
+  dev.entries = row_begin_[n];
+  dev.x0 = ref_[0].data(), dev.y0 = ref_[1].data(), dev.z0 = ref_[2].data();
+}
 
 const char* HostDemBackend::name() const { return "host emulation (the device's bodies through host_launch)"; }
 
@@ -84,76 +147,89 @@ void HostDemBackend::download_dissipated(double* dissipated) { std::copy(dev_.di
 const char* HostSpringMassBackend::name() const { return "host emulation (the device's bodies through host_launch)"; }
 
 void HostSpringMassBackend::upload(const models::SpringMassView& view) {
-  copy_in(view, dev_, buffers_, spring_mass_arrays);
+  copy_in(view, dev_, buffers_, model_arrays);
   ++uploads;
 }
 
-void HostSpringMassBackend::download(const models::SpringMassView& view) { copy_out(view, dev_, spring_mass_arrays); }
+void HostSpringMassBackend::download(const models::SpringMassView& view) { copy_out(view, dev_, model_arrays); }
 
 models::SpringMassBackend::KickResult HostSpringMassBackend::kick(const models::KickDriftConstants& k) {
-  KickResult r{dev_.n, 0.0};
-  const double* now[3] = {dev_.p.x, dev_.p.y, dev_.p.z};
-  const double* ref[3] = {dev_.x0, dev_.y0, dev_.z0};
-  host_launch(dev_.n, [&](std::size_t i) {
-    if (models::kick_drift_particle(i, dev_.p, k)) r.wrong = std::min(r.wrong, i);
-    r.max_move2 = std::max(r.max_move2, models::moved2(i, now, ref, dev_.period));
-  });
-  return r;
+  return kick_model<KickResult>(dev_, k);
 }
 
 bool HostSpringMassBackend::rebuild(const GridLayout& layout, double reach) {
-  // The CUDA backend's steps (device_spring_mass.cu), one body call per element.
   ++rebuilds;
-  const std::size_t n = dev_.n;
-  const std::size_t cells = std::size_t{layout.dims[0]} * layout.dims[1] * layout.dims[2];
-  models::ParticleArrays& p = dev_.p;
-  key_.resize(n), order_.resize(n);
-  host_launch(n, [&](std::size_t i) { key_[i] = cell_key(layout, p.x[i], p.y[i], p.z[i]), order_[i] = static_cast<std::uint32_t>(i); });
-  std::stable_sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) { return key_[a] < key_[b]; });
-  scratch_.resize(n);
-  for (double* a : {p.x, p.y, p.z, p.vx, p.vy, p.vz, p.ax, p.ay, p.az}) {
-    host_launch(n, [&](std::size_t s) { scratch_[s] = a[order_[s]]; });
-    std::copy(scratch_.begin(), scratch_.end(), a);
-  }
-  std::vector<std::uint32_t> ids(dev_.id, dev_.id + n);
-  id_.resize(n);
-  host_launch(n, [&](std::size_t s) { id_[s] = ids[order_[s]]; });
-  std::vector<std::uint32_t> sorted_key(n);
-  host_launch(n, [&](std::size_t s) { sorted_key[s] = key_[order_[s]]; });
-  first_.assign(cells, kEmptyCell), last_.assign(cells, kEmptyCell);
-  host_launch(n, [&](std::size_t s) {
-    mark_cell_bounds(static_cast<std::uint32_t>(s), sorted_key.data(), static_cast<std::uint32_t>(n), first_.data(), last_.data());
-  });
-  const GridView grid{layout, first_.data(), last_.data(), p.x, p.y, p.z, static_cast<std::uint32_t>(n)};
-  const double reach2 = reach * reach;
-  count_.resize(n);
-  host_launch(n, [&](std::size_t s) { count_[s] = count_partners<true>(grid, static_cast<std::uint32_t>(s), reach2); });
-  row_begin_.assign(n + 1, 0);
-  for (std::size_t s = 0; s < n; ++s) row_begin_[s + 1] = row_begin_[s] + count_[s];  // the device's exclusive scan
-  partner_.resize(row_begin_[n]);
-  host_launch(n, [&](std::size_t s) {
-    write_partners<true>(grid, static_cast<std::uint32_t>(s), reach2, row_begin_[s], partner_.data());
-  });
-  for (int a = 0; a < 3; ++a) ref_[a].assign((a == 0 ? p.x : a == 1 ? p.y : p.z), (a == 0 ? p.x : a == 1 ? p.y : p.z) + n);
-  slot_of_id_.resize(n);
-  host_launch(n, [&](std::size_t s) { slot_of_id_[id_[s]] = static_cast<std::uint32_t>(s); });
-  dev_.id = id_.data(), dev_.row_begin = row_begin_.data(), dev_.partner = partner_.data();
-  dev_.entries = row_begin_[n];
-  dev_.x0 = ref_[0].data(), dev_.y0 = ref_[1].data(), dev_.z0 = ref_[2].data();
+  rows_.rebuild(dev_, layout, reach);
+  slot_of_id_.resize(dev_.n);
+  host_launch(dev_.n, [&](std::size_t s) { slot_of_id_[dev_.id[s]] = static_cast<std::uint32_t>(s); });
   dev_.slot_of_id = slot_of_id_.data();
   return true;
 }
 
 void HostSpringMassBackend::download_order(std::uint32_t* id, double* x0, double* y0, double* z0) {
-  const std::size_t n = dev_.n;
-  std::copy(dev_.id, dev_.id + n, id);
-  std::copy(dev_.x0, dev_.x0 + n, x0), std::copy(dev_.y0, dev_.y0 + n, y0), std::copy(dev_.z0, dev_.z0 + n, z0);
+  copy_order(dev_, id, x0, y0, z0);
 }
 
 void HostSpringMassBackend::forces() {
   ++force_passes;
   host_launch(dev_.n, [&](std::size_t i) { models::spring_mass_own(i, dev_); });
   host_launch(dev_.n, [&](std::size_t i) { models::spring_mass_contacts(i, dev_); });
+}
+
+}  // namespace cascade::gpu
+
+namespace cascade::gpu {
+
+const char* HostSphBackend::name() const { return "host emulation (the device's bodies through host_launch)"; }
+
+void HostSphBackend::upload(const models::SphView& view) {
+  copy_in(view, dev_, buffers_, model_arrays);
+  ++uploads;
+}
+
+void HostSphBackend::download(const models::SphView& view) { copy_out(view, dev_, model_arrays); }
+
+models::SphBackend::KickResult HostSphBackend::kick(const models::KickDriftConstants& k) {
+  return kick_model<KickResult>(dev_, k);
+}
+
+void HostSphBackend::forces(const double g[3]) {
+  ++force_passes;
+  host_launch(dev_.n, [&](std::size_t i) { models::sph_density(i, dev_); });
+  host_launch(dev_.nb, [&](std::size_t q) { models::sph_wall_pressure(q, dev_, g); });
+  host_launch(dev_.n, [&](std::size_t i) { models::sph_acceleration(i, dev_, g); });
+}
+
+bool HostSphBackend::rebuild(const GridLayout& layout, double reach) {
+  // The CUDA backend's steps (device_sph.cu): the fluid's order and rows, then the wall rows
+  // (count, scan, write), their transpose by a stable sort of (column, row) pairs by column, and
+  // each boundary particle's start in it.
+  ++rebuilds;
+  rows_.rebuild(dev_, layout, reach);
+  const std::size_t n = dev_.n, nb = dev_.nb;
+  count_.resize(n);
+  host_launch(n, [&](std::size_t i) { count_[i] = models::sph_count_wall_row(i, dev_); });
+  exclusive_scan(count_, n, fb_begin_);
+  const std::uint32_t entries = fb_begin_[n];
+  fb_index_.resize(entries), row_of_entry_.resize(entries);
+  host_launch(n, [&](std::size_t i) { models::sph_write_wall_row(i, dev_, fb_index_.data() + fb_begin_[i]); });
+  host_launch(n, [&](std::size_t i) { models::sph_entry_rows(i, fb_begin_.data(), row_of_entry_.data()); });
+  order_.resize(entries);
+  for (std::uint32_t k = 0; k < entries; ++k) order_[k] = k;
+  std::stable_sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) { return fb_index_[a] < fb_index_[b]; });
+  column_.resize(entries), bf_index_.resize(entries);
+  host_launch(entries, [&](std::size_t s) { column_[s] = fb_index_[order_[s]], bf_index_[s] = row_of_entry_[order_[s]]; });
+  bf_begin_.resize(nb + 1);
+  host_launch(nb + 1, [&](std::size_t q) {
+    bf_begin_[q] = models::sph_column_start(static_cast<std::uint32_t>(q), column_.data(), entries);
+  });
+  dev_.fb_begin = fb_begin_.data(), dev_.fb_index = fb_index_.data(), dev_.wall_entries = entries;
+  dev_.bf_begin = bf_begin_.data(), dev_.bf_index = bf_index_.data();
+  return true;
+}
+
+void HostSphBackend::download_order(std::uint32_t* id, double* x0, double* y0, double* z0) {
+  copy_order(dev_, id, x0, y0, z0);
 }
 
 }  // namespace cascade::gpu

@@ -9,6 +9,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/core/parallel.hpp"
 #include "cascade/grid/cell_size.hpp"
+#include "cascade/grid/grid_bodies.hpp"
 #include "sph_detail.hpp"
 
 namespace cascade::models {
@@ -143,6 +144,11 @@ void SphSystem::sample_walls() {
   // The boundary is kept in grid order: the grid reports slots.
   GridSorter sorter;
   sorter.sort(b_, boundary_grid_, spec);
+  // The same cells as first/last (the seed's form, which a step backend's bodies read).
+  b_first_.assign(boundary_grid_.cell_count(), gpu::kEmptyCell), b_last_.assign(boundary_grid_.cell_count(), gpu::kEmptyCell);
+  for (std::size_t c = 0; c < boundary_grid_.cell_count(); ++c)
+    if (boundary_grid_.cell_begin(c) != boundary_grid_.cell_end(c))
+      b_first_[c] = boundary_grid_.cell_begin(c), b_last_[c] = boundary_grid_.cell_end(c) - 1;
   b_pressure_.assign(b_.size(), 0.0);
   b_rho_.assign(b_.size(), s_.rest_density);
   b_p_over_rho2_.assign(b_.size(), 0.0);
@@ -160,7 +166,10 @@ void SphSystem::list_boundary(const double* x, const double* y, const double* z)
   const std::size_t n = p_.size(), nb = b_.size();
   const double reach = kernel_.h + skin_;
   fb_begin_.assign(n + 1, 0);
-  if (nb == 0) return;
+  if (nb == 0) {
+    bf_begin_.assign(1, 0);
+    return;
+  }
   sph_detail::build_rows(n, fb_begin_, fb_index_, 1024, [&](std::size_t i, auto&& add) {
     boundary_grid_.for_each_near(x[i], y[i], z[i], reach, [&](const PairGeometry& g) { add(g.j); });
   });
@@ -172,6 +181,94 @@ void SphSystem::step() {
   ++step_;
   time_ += s_.dt;
   evaluate();
+}
+
+SphView SphSystem::view() {
+  const VerletList& list = neighbors_.list();
+  const double* period = neighbors_.period();
+  const double h = kernel_.h, hs = 0.5 * h;
+  SphView v;
+  v.n = static_cast<std::uint32_t>(p_.size());
+  v.entries = static_cast<std::uint32_t>(list.entries());
+  v.p = particle_arrays(p_);
+  v.id = p_.id.data();
+  v.row_begin = list.begin(), v.partner = list.index();
+  v.x0 = list.reference(0).data(), v.y0 = list.reference(1).data(), v.z0 = list.reference(2).data();
+  v.rho = rho_.data(), v.pressure = pressure_.data(), v.p_over_rho2 = p_over_rho2_.data();
+  v.nb = static_cast<std::uint32_t>(b_.size());
+  v.wall_entries = v.nb > 0 ? fb_begin_[p_.size()] : 0;
+  v.bx = b_.x.data(), v.by = b_.y.data(), v.bz = b_.z.data();
+  v.b_layout = boundary_grid_.layout();
+  v.b_cells = static_cast<std::uint32_t>(b_first_.size());
+  v.b_first = b_first_.data(), v.b_last = b_last_.data();
+  v.fb_begin = fb_begin_.data(), v.fb_index = fb_index_.data(), v.bf_begin = bf_begin_.data(), v.bf_index = bf_index_.data();
+  v.b_pressure = b_pressure_.data(), v.b_rho = b_rho_.data(), v.b_p_over_rho2 = b_p_over_rho2_.data();
+  v.law = {h * h, 1.0 / h, s_.viscosity * c_ * hs, 0.01 * hs * hs};
+  v.m_sigma = mass_ * kernel_.sigma;
+  v.rest_density = s_.rest_density, v.eos_b = eos_b_;
+  v.accel_scale = mass_ * -20.0 * kernel_.sigma / (h * h);
+  v.wall_reach = h + skin_;
+  for (int a = 0; a < 3; ++a) v.period[a] = period[a], v.inv_period[a] = period[a] > 0 ? 1.0 / period[a] : 0.0;
+  return v;
+}
+
+void SphSystem::set_step_backend(std::shared_ptr<SphBackend> backend) {
+  if (backend && s_.solver == SphSettings::Solver::kIisph)
+    throw Error("[model] solver = \"iisph\" steps on the CPU only: the GPU backend runs the weakly compressible solver");
+  if (backend && !solids_.empty()) throw Error("SPH water with solids (a World) steps on the CPU only");
+  backend_ = std::move(backend);
+}
+
+void SphSystem::advance(std::uint64_t steps) {
+  if (!backend_) {
+    for (std::uint64_t s = 0; s < steps; ++s) step();
+    return;
+  }
+  // step()'s decisions in its order, the bodies on the backend: the kick and drift (and the
+  // domain check), the list's move test, the rebuild (on the backend; on the host where it
+  // cannot), the forces under the gravity of the step's end.
+  if (steps == 0) return;
+  if (!solids_.empty()) throw Error("SPH water with solids (a World) steps on the CPU only");
+  SphBackend& device = *backend_;
+  SphView v = view();
+  device.upload(v);
+  const KickDriftConstants k = kick_drift_constants(s_.dt, s_.domain);
+  const double half_skin = 0.5 * neighbors_.skin(), limit2 = half_skin * half_skin;
+  const double reach = neighbors_.cutoff() + neighbors_.skin();
+  std::uint64_t built_there = 0;  // rebuilds on the backend since the host last took its order
+  // The backend's particles into the host's arrays; where it rebuilt, its order, and the lists
+  // the host builds from the positions it built them on (the backend's, the same bits).
+  auto take_back = [&] {
+    device.download(v);
+    if (built_there == 0) return;
+    const std::size_t n = p_.size();
+    for (AlignedVector<double>& a : adopted_) resize_for_overwrite(a, n);
+    device.download_order(p_.id.data(), adopted_[0].data(), adopted_[1].data(), adopted_[2].data());
+    neighbors_.adopt({adopted_[0].data(), n}, {adopted_[1].data(), n}, {adopted_[2].data(), n}, built_there);
+    list_boundary(adopted_[0].data(), adopted_[1].data(), adopted_[2].data());
+    built_there = 0;
+    v = view();
+  };
+  for (std::uint64_t s = 0; s < steps; ++s) {
+    const SphBackend::KickResult r = device.kick(k);
+    if (r.wrong < p_.size()) take_back(), throw_if_wrong(p_, s_.domain, step_ + 1, r.wrong);
+    ++step_;
+    time_ += s_.dt;
+    if (!(r.max_move2 <= limit2)) {
+      if (device.rebuild(neighbors_.grid().layout(), reach)) {
+        ++built_there;
+      } else {
+        take_back();
+        neighbors_.rebuild(p_, {&pressure_});
+        list_boundary(p_.x.data(), p_.y.data(), p_.z.data());
+        v = view();
+        device.upload(v);
+      }
+    }
+    const Vec3 g = gravity_now();
+    device.forces(g.data());
+  }
+  take_back();
 }
 
 SphSystem::State SphSystem::state() const { return neighbors_.state(p_, step_, time_); }

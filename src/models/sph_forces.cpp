@@ -10,6 +10,7 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/core/simd_targets.hpp"
 #include "cascade/models/sph.hpp"
+#include "cascade/models/sph_bodies.hpp"
 #include "sph_detail.hpp"
 
 #define CASCADE_SIMD_KERNELS "sph_kernels.inl"

@@ -10,6 +10,7 @@ namespace CASCADE_SIMD_NS {
 namespace simd {
 #include "cascade/core/simd_lanes.inl"
 }  // namespace simd
+#include "cascade/models/sph_law.inl"
 
 namespace sph_lanes {
 
@@ -42,7 +43,8 @@ struct FluidAt {
 };
 
 inline void extrapolate_pressures(const FluidAt& f, const models::sph_detail::BoundaryPressures& b, const Vec3& gv) {
-  const double h2 = f.h * f.h, inv_h = 1.0 / f.h, rho0 = f.rest_density, B = f.eos_b;
+  const double h2 = f.h * f.h;
+  const sph::PairLaw law{h2, 1.0 / f.h, 0.0, 0.0};
   parallel_for(b.count, [&](std::size_t first, std::size_t end, int) {
     for (std::size_t q = first; q < end; ++q) {
       const Vec xb(b.bx[q]), yb(b.by[q]), zb(b.bz[q]);
@@ -55,18 +57,14 @@ inline void extrapolate_pressures(const FluidAt& f, const models::sph_detail::Bo
         const Vec dx = f.sep(f.x, j + k, mask, xb, 0), dy = f.sep(f.y, j + k, mask, yb, 1), dz = f.sep(f.z, j + k, mask, zb, 2);
         const Vec r2 = dx * dx + dy * dy + dz * dz;
         mask = mask & (r2 < Vec(h2));
-        const Vec u = simd::vsqrt(r2) * Vec(inv_h), t = Vec(1.0) - u, t2 = t * t;
-        const Vec w = simd::select(mask, t2 * t2 * (Vec(1.0) + Vec(4.0) * u), Vec(0.0));
+        const Vec w = simd::select(mask, sph::kernel_shape(r2, law), Vec(0.0));
         sw = sw + w;
         sp = sp + simd::gather(f.p, j + k, mask) * w;
         // g · (x_b - x_f) = -g · d
         sg = sg - simd::gather(f.rho, j + k, mask) * (Vec(g[0]) * dx + Vec(g[1]) * dy + Vec(g[2]) * dz) * w;
       }
-      const double wsum = simd::reduce_add(sw);
-      const double pb = wsum > 0 ? std::max(0.0, (simd::reduce_add(sp) + simd::reduce_add(sg)) / wsum) : 0.0;
-      b.pressure[q] = pb;
-      b.rho[q] = f.incompressible ? rho0 : rho0 * std::pow(pb / B + 1.0, 1.0 / 7.0);
-      b.p_over_rho2[q] = pb / (b.rho[q] * b.rho[q]);
+      models::sph_wall_state(simd::reduce_add(sw), simd::reduce_add(sp), simd::reduce_add(sg), f.rest_density, f.eos_b,
+                             f.incompressible, b.pressure[q], b.rho[q], b.p_over_rho2[q]);
     }
   }, 256);
 }
@@ -113,6 +111,7 @@ void SphSystem::sum_solid_forces<CASCADE_SIMD_TARGET>() {
   // in sample order: the same bits on any thread count.
   const double h = kernel_.h, h2 = h * h, inv_h = 1.0 / h, m = mass_;
   const double alpha_c = s_.viscosity * c_, hs = 0.5 * h, eta2 = 0.01 * hs * hs;
+  const ::cascade::CASCADE_SIMD_NS::sph::PairLaw law{h2, inv_h, alpha_c * hs, eta2};
   const double scale = m * m * -20.0 * kernel_.sigma / h2;
   const Separation sep{neighbors_.period(), neighbors_.period()[0] > 0 || neighbors_.period()[1] > 0 ||
                                                 neighbors_.period()[2] > 0};
@@ -134,9 +133,7 @@ void SphSystem::sum_solid_forces<CASCADE_SIMD_TARGET>() {
         const Vec vr = (simd::gather(vx, j + k, mask) - vxq) * dx + (simd::gather(vy, j + k, mask) - vyq) * dy +
                        (simd::gather(vz, j + k, mask) - vzq) * dz;
         const Vec pj = simd::gather(p_rho2, j + k, mask), rhoj = simd::gather(rho, j + k, mask);
-        const Vec t = Vec(1.0) - simd::vsqrt(r2) * Vec(inv_h);
-        const Vec visc = Vec(alpha_c * hs) * simd::vmax(-vr, Vec(0.0)) / ((r2 + Vec(eta2)) * Vec(0.5) * (rhoq + rhoj));
-        const Vec f = simd::select(mask, (pq + pj + visc) * (t * t * t), Vec(0.0));
+        const Vec f = simd::select(mask, ::cascade::CASCADE_SIMD_NS::sph::pair_push(pq, pj, rhoq, rhoj, vr, r2, law), Vec(0.0));
         sx = sx + f * dx, sy = sy + f * dy, sz = sz + f * dz;
       }
       // Where no fluid fits between this solid and a wall or another solid, they push on each
@@ -384,8 +381,11 @@ void SphSystem::solve_incompressible<CASCADE_SIMD_TARGET>() {
 template <>
 void SphSystem::forces<CASCADE_SIMD_TARGET>() {
   namespace simd = ::cascade::CASCADE_SIMD_NS::simd;
+  namespace sph = ::cascade::CASCADE_SIMD_NS::sph;
   using namespace ::cascade::CASCADE_SIMD_NS::sph_lanes;
   const double h = kernel_.h, h2 = h * h, inv_h = 1.0 / h;
+  const double alpha_c = s_.viscosity * c_, hs = 0.5 * h, eta2 = 0.01 * hs * hs;
+  const sph::PairLaw law{h2, inv_h, alpha_c * hs, eta2};
   const std::size_t n = p_.size();
   rho_.resize(n), pressure_.resize(n), p_over_rho2_.resize(n);
   const double m = mass_, rho0 = s_.rest_density, B = eos_b_, sigma = kernel_.sigma;
@@ -405,8 +405,7 @@ void SphSystem::forces<CASCADE_SIMD_TARGET>() {
       const Vec dx = sep(xs, j + q, mask, xi, 0), dy = sep(ys, j + q, mask, yi, 1), dz = sep(zs, j + q, mask, zi, 2);
       const Vec r2 = dx * dx + dy * dy + dz * dz;
       mask = mask & (r2 < Vec(h2));
-      const Vec u = simd::vsqrt(r2) * Vec(inv_h), t = Vec(1.0) - u, t2 = t * t;
-      sum = sum + simd::select(mask, t2 * t2 * (Vec(1.0) + Vec(4.0) * u), Vec(0.0));
+      sum = sum + simd::select(mask, sph::kernel_shape(r2, law), Vec(0.0));
     }
     return simd::reduce_add(sum);
   };
@@ -426,10 +425,7 @@ void SphSystem::forces<CASCADE_SIMD_TARGET>() {
                             fs_begin_[i + 1] - fs_begin_[i], xi, yi, zi);
         rho[i] = m * sigma * sum;
         if (incompressible) continue;
-        // Tait equation of state; negative pressures (free surface, kernel truncation) are cut to
-        // 0 against the tensile instability.
-        const double r = rho[i] / rho0, r2 = r * r, r3 = r2 * r;
-        p[i] = std::max(0.0, B * (r3 * r3 * r - 1.0));
+        p[i] = models::sph_tait(rho[i], rho0, B);
         p_rho2[i] = p[i] / (rho[i] * rho[i]);
       }
     }, 512);
@@ -444,7 +440,6 @@ void SphSystem::forces<CASCADE_SIMD_TARGET>() {
   if (!solids_.empty()) solid_pressures<CASCADE_SIMD_TARGET>(p, gv);
   // Accelerations: symmetric pressure gradient and artificial viscosity (Monaghan 1992) for
   // approaching pairs, branch-free; dW/dr / r = -20 σ (1 - q)³ / h². Walls: velocity 0.
-  const double alpha_c = s_.viscosity * c_, hs = 0.5 * h, eta2 = 0.01 * hs * hs;
   const double* vx = p_.vx.data(), *vy = p_.vy.data(), *vz = p_.vz.data();
   double* ax = p_.ax.data(), *ay = p_.ay.data(), *az = p_.az.data();
   const double scale = m * -20.0 * sigma / h2;
@@ -476,9 +471,7 @@ void SphSystem::forces<CASCADE_SIMD_TARGET>() {
               pj = simd::gather(b_p_over_rho2_.data(), j + q, mask);
               rhoj = simd::gather(b_rho_.data(), j + q, mask);
             }
-            const Vec t = Vec(1.0) - simd::vsqrt(r2) * Vec(inv_h);
-            const Vec visc = Vec(alpha_c * hs) * simd::vmax(-vr, Vec(0.0)) / ((r2 + Vec(eta2)) * Vec(0.5) * (rhoi + rhoj));
-            const Vec f = simd::select(mask, (pi + pj + visc) * (t * t * t), Vec(0.0));
+            const Vec f = simd::select(mask, sph::pair_push(pi, pj, rhoi, rhoj, vr, r2, law), Vec(0.0));
             sx = sx + f * dx, sy = sy + f * dy, sz = sz + f * dz;
           }
         };

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cascade/dem/step_backend.hpp"
+#include "cascade/models/sph_backend.hpp"
 #include "cascade/models/spring_mass_backend.hpp"
 
 namespace cascade::gpu {
@@ -34,6 +35,20 @@ class HostDemBackend final : public StepBackend {
   std::vector<double> entry_, entry_dissipated_, dissipated_;
 };
 
+// A model backend's rebuild of its particles' grid order and full Verlet rows, as the CUDA
+// backends make them (one body call per element): keys, a stable sort, every particle array and
+// the ids gathered, the cells' bounds, the rows counted, scanned and written, their positions.
+// For a view with n, p, id, row_begin, partner, entries and x0, y0, z0, which then point here.
+class HostSortedRows {
+ public:
+  template <class View>
+  void rebuild(View& dev, const GridLayout& layout, double reach);
+
+ private:
+  std::vector<std::uint32_t> id_, row_begin_, partner_, key_, sorted_key_, order_, first_, last_, count_, old_id_;
+  std::vector<double> ref_[3], scratch_;
+};
+
 class HostSpringMassBackend final : public models::SpringMassBackend {
  public:
   [[nodiscard]] const char* name() const override;
@@ -48,10 +63,27 @@ class HostSpringMassBackend final : public models::SpringMassBackend {
  private:
   models::SpringMassView dev_{};
   std::vector<std::vector<double>> buffers_;
-  // What a rebuild here makes (the view then points at these): the ids in the new order, the
-  // list's positions, its rows, slot_of_id; and its scratch.
-  std::vector<std::uint32_t> id_, row_begin_, partner_, slot_of_id_, key_, order_, first_, last_, count_;
-  std::vector<double> ref_[3], scratch_;
+  HostSortedRows rows_;
+  std::vector<std::uint32_t> slot_of_id_;  // a rebuild's (the view then points at it)
+};
+
+class HostSphBackend final : public models::SphBackend {
+ public:
+  [[nodiscard]] const char* name() const override;
+  void upload(const models::SphView& view) override;
+  void download(const models::SphView& view) override;
+  KickResult kick(const models::KickDriftConstants& k) override;
+  void forces(const double g[3]) override;
+  bool rebuild(const GridLayout& layout, double reach) override;
+  void download_order(std::uint32_t* id, double* x0, double* y0, double* z0) override;
+  int uploads = 0, force_passes = 0, rebuilds = 0;
+
+ private:
+  models::SphView dev_{};
+  std::vector<std::vector<double>> buffers_;
+  HostSortedRows rows_;
+  // A rebuild's wall rows, both ways (the view then points at them), and their scratch.
+  std::vector<std::uint32_t> fb_begin_, fb_index_, bf_begin_, bf_index_, count_, row_of_entry_, order_, column_;
 };
 
 }  // namespace cascade::gpu

@@ -6,12 +6,14 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
 #include "cascade/core/simd_targets.hpp"
 #include "cascade/models/particle_set.hpp"
 #include "cascade/models/sorted_neighbors.hpp"
+#include "cascade/models/sph_backend.hpp"
 
 namespace cascade::models {
 
@@ -82,6 +84,17 @@ class SphSystem {
   /// below 1.5 spacings (the fluid must resolve it) or a pose that is not finite.
   void set_solids(std::span<const Solid> solids);
   void step();
+  /// `steps` calls of step(), on the step backend where one is set.
+  void advance(std::uint64_t steps);
+  /// Runs advance()'s steps on `backend` (a GPU: docs/gpu.md; nullptr: the CPU's loops again),
+  /// with the CPU's bits where it rounds as the host does; the particles go to it at the start
+  /// of each call and come back at its end (the sort and both lists rebuilt there, the host
+  /// rebuilding the same lists from its order then). step() stays on the CPU. cascade::Error for
+  /// the IISPH solver and with solids (their passes are the CPU's).
+  void set_step_backend(std::shared_ptr<SphBackend> backend);
+  [[nodiscard]] const SphBackend* step_backend() const { return backend_.get(); }
+  /// The arrays as the per-element bodies see them (sph_bodies.hpp), weakly compressible solver.
+  [[nodiscard]] SphView view();
   /// The fluid's force and torque (about the centre) on each solid, from the last evaluation.
   [[nodiscard]] std::span<const Vec3> solid_forces() const { return solid_force_; }
   [[nodiscard]] std::span<const Vec3> solid_torques() const { return solid_torque_; }
@@ -98,10 +111,13 @@ class SphSystem {
   [[nodiscard]] std::span<const double> pressure() const { return pressure_; }
   /// Boundary particles (fixed) and their extrapolated pressures.
   [[nodiscard]] const ParticleSet& boundary() const { return b_; }
+  [[nodiscard]] std::span<const double> boundary_pressure() const { return b_pressure_; }
   [[nodiscard]] double mass() const { return mass_; }
   [[nodiscard]] double sound_speed() const { return c_; }
   [[nodiscard]] double kernel_width() const { return kernel_.h; }
   [[nodiscard]] std::uint64_t step_count() const { return step_; }
+  /// Builds of the sort and the lists so far.
+  [[nodiscard]] std::uint64_t rebuilds() const { return neighbors_.rebuilds(); }
   [[nodiscard]] double time() const { return time_; }
   /// h / c with h = kernel_width / 2 (the smoothing length) for the weakly compressible solver,
   /// h / (c / 10) — the fastest flow the sound speed was chosen for — for IISPH; dt may be up
@@ -184,6 +200,11 @@ class SphSystem {
   [[nodiscard]] std::size_t iisph_bytes() const;
   int iterations_ = 0;
   double solver_error_ = 0, solver_max_error_ = 0;
+  // A step backend's: the boundary grid's cells as first/last (the bodies' form of it), and the
+  // backend's list positions, taken by the host (advance).
+  AlignedVector<std::uint32_t> b_first_, b_last_;
+  std::shared_ptr<SphBackend> backend_;
+  AlignedVector<double> adopted_[3];
 };
 
 }  // namespace cascade::models

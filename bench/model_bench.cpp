@@ -77,8 +77,8 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
   r.kind = o.kind;
   r.threads = thread_count();
   if (o.device != "cpu" && o.device != "gpu") throw Error("bench model: --device must be cpu or gpu");
-  if (o.device == "gpu" && o.kind != "spring-mass")
-    throw Error("bench model: --device gpu steps --kind spring-mass only so far (docs/gpu.md)");
+  if (o.device == "gpu" && o.kind != "spring-mass" && !(o.kind == "sph" && o.solver == "wcsph"))
+    throw Error("bench model: --device gpu steps --kind spring-mass and sph (--solver wcsph) only so far (docs/gpu.md)");
   if (o.kind == "spring-mass") {
     // The sample: 64³ cells of 2 r over a 2-unit world, particles on a jittered lattice of
     // spacing 2 r falling under gravity and splashing against the walls.
@@ -127,10 +127,18 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
     s.dt = o.dt_factor * models::SphSystem(s, p).critical_time_step();
     s.allow_large_dt = false;
     models::SphSystem sys(s, std::move(p));
-    for (std::uint64_t k = 0; k < o.settle_steps; ++k) sys.step();
-    // Timed steps with the per-step density check outside the clock (it is a diagnostic).
     double seconds = 0, iterations = 0;
-    for (std::uint64_t k = 0; k < o.steps; ++k) {
+    if (o.device == "gpu") {
+      // All steps in one call on the backend (the particles stay there): the compression
+      // figures are then the last step's.
+      sys.set_step_backend(gpu::make_sph_backend());
+      seconds = timed_steps(sys, o, o.settle_steps);
+      r.peak_compression = sys.stats().max_compression, r.mean_compression = sys.stats().mean_compression;
+    }
+    r.device = sys.step_backend() ? sys.step_backend()->name() : "cpu";
+    for (std::uint64_t k = 0; k < o.settle_steps && o.device != "gpu"; ++k) sys.step();
+    // Timed steps with the per-step density check outside the clock (it is a diagnostic).
+    for (std::uint64_t k = 0; k < o.steps && o.device != "gpu"; ++k) {
       const auto t0 = std::chrono::steady_clock::now();
       sys.step();
       seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

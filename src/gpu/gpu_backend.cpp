@@ -10,6 +10,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/dem/step_backend.hpp"
 #include "cascade/gpu/host_emulation.hpp"
+#include "cascade/models/sph_backend.hpp"
 #include "cascade/models/spring_mass_backend.hpp"
 
 #if defined(CASCADE_CUDA) && CASCADE_CUDA
@@ -17,9 +18,10 @@ namespace cascade::gpu::cuda {
 // cuda/device_query.cu: the devices' count (negative: the runtime's error in `error`) and names.
 int device_count(std::string& error);
 std::string device_names();
-// cuda/device_dem.cu, cuda/device_spring_mass.cu
+// cuda/device_dem.cu, cuda/device_spring_mass.cu, cuda/device_sph.cu
 std::shared_ptr<StepBackend> make_dem_backend();
 std::shared_ptr<models::SpringMassBackend> make_spring_mass_backend();
+std::shared_ptr<models::SphBackend> make_sph_backend();
 }  // namespace cascade::gpu::cuda
 #endif
 
@@ -71,9 +73,12 @@ std::string description() {
 
 std::string why_no_gpu_run(const GpuRunFacts& run) {
   // What the backend steps first: that answer holds on any machine.
-  if (run.kind != "spheres" && run.kind != "spring-mass")
-    return "the GPU backend steps sphere DEM and spring-mass scenes only so far (this scene is of kind \"" +
+  if (run.kind != "spheres" && run.kind != "spring-mass" && run.kind != "sph")
+    return "the GPU backend steps sphere DEM, spring-mass and SPH scenes only so far (this scene is of kind \"" +
            std::string(run.kind) + "\": docs/gpu.md); use device = \"cpu\"";
+  if (run.implicit_solver)
+    return "the GPU backend runs SPH's weakly compressible solver (this scene has solver = \"iisph\": docs/gpu.md); "
+           "use device = \"cpu\" or the weakly compressible solver";
   if (run.several_processes) return "the GPU backend runs on one process; start it without mpirun";
   std::string why;
   if (usable_devices(why) == 0) return why;
@@ -110,6 +115,15 @@ std::shared_ptr<models::SpringMassBackend> make_spring_mass_backend() {
   return on_a_device([] { return cuda::make_spring_mass_backend(); });
 #else
   return on_a_device([] { return std::shared_ptr<models::SpringMassBackend>(); });
+#endif
+}
+
+std::shared_ptr<models::SphBackend> make_sph_backend() {
+  if (emulation() == Emulation::kHost) return std::make_shared<HostSphBackend>();
+#if defined(CASCADE_CUDA) && CASCADE_CUDA
+  return on_a_device([] { return cuda::make_sph_backend(); });
+#else
+  return on_a_device([] { return std::shared_ptr<models::SphBackend>(); });
 #endif
 }
 

@@ -125,6 +125,7 @@ class SphRun final : public ModelRun<models::SphSystem> {
   SphRun(Scene scene, const RunOptions& o) : ModelRun(std::move(scene)), n_(scene_.model.particles.size()) {
     sys_ = built(scene_, [&] { return std::make_unique<models::SphSystem>(scene_.model.sph, std::move(scene_.model.particles)); });
     if (resuming(o)) sys_->restore(read_model_checkpoint(o.resume, n_, true));
+    if (scene_.device == Device::gpu) sys_->set_step_backend(gpu::make_sph_backend());  // (make_simulation checked it can)
     open_outputs(resuming(o));
     const std::string& dir = scene_.output.dir;
     write_walls_vtp(dir, sys_->settings().walls, sys_->settings().domain.box, scene_.output.format);

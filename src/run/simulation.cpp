@@ -30,7 +30,9 @@ std::unique_ptr<Simulation> make_simulation(Scene scene, const RunOptions& optio
   if (!kind) throw Error(scene.source + ": no kind of run takes this scene");  // (every scene is one of them)
   // Before anything is written: a run that asks for the GPU and cannot have it stops, saying why.
   if (scene.device == Device::gpu)
-    gpu::require_gpu_run(scene.source, {kind->name, process_count() > 1});
+    gpu::require_gpu_run(scene.source, {kind->name, process_count() > 1,
+                                        scene.model.kind == ModelKind::kSph &&
+                                            scene.model.sph.solver == models::SphSettings::Solver::kIisph});
   std::error_code ec;
   std::filesystem::create_directories(scene.output.dir, ec);
   if (ec) throw Error(scene.output.dir + ": cannot create the output directory (" + ec.message() + ")");

@@ -10,6 +10,7 @@
 #include <functional>
 #include <fstream>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <map>
@@ -962,14 +963,22 @@ TEST(Run, AGpuRunWritesTheCpuRunsFilesAndResumesOnEither) {
   std::string ledger = slurp(std::string(CASCADE_SCENES) + "/pour.toml");
   ledger.insert(ledger.find("[output]\n") + 9, "energy = true\n");
   const std::string ledger_scene = write("pour-with-energy.toml", ledger).string();
-  for (const std::string name : {"pour", "spring-mass-jelly", "pour-with-energy"}) {
+  for (const std::string name : {"pour", "spring-mass-jelly", "pour-with-energy", "sph-dam-break"}) {
     SCOPED_TRACE(name);
     const std::string scene = name == "pour-with-energy" ? ledger_scene : std::string(CASCADE_SCENES) + "/" + name + ".toml";
     const auto cpu = scratch(std::string("dev-cpu-") + name), gpu = scratch(std::string("dev-gpu-") + name);
     std::filesystem::remove_all(cpu), std::filesystem::remove_all(gpu);
-    const CommandResult a = run("run " + scene + " --steps 400 --device cpu --out " + cpu.string());
+    // (The dam break's 6,400 particles with 100 neighbours each: fewer steps in the emulation; two frames.)
+    const int steps = name == "sph-dam-break" ? 100 : 400;
+    const auto checkpoint = [](int step) {
+      char file[32];
+      std::snprintf(file, sizeof file, "checkpoint_%06d.bin", step);
+      return std::string(file);
+    };
+    const std::string all = " --steps " + std::to_string(steps), half = " --steps " + std::to_string(steps / 2);
+    const CommandResult a = run("run " + scene + all + " --device cpu --out " + cpu.string());
     ASSERT_EQ(a.status, 0) << a.output;
-    const CommandResult b = run("run " + scene + " --steps 400 --device gpu --out " + gpu.string());
+    const CommandResult b = run("run " + scene + all + " --device gpu --out " + gpu.string());
     ASSERT_EQ(b.status, 0) << b.output;
     EXPECT_NE(b.output.find("cascade run: steps on the GPU: host emulation"), std::string::npos) << b.output;
     EXPECT_EQ(a.output.find("steps on the GPU"), std::string::npos) << a.output;
@@ -989,11 +998,11 @@ TEST(Run, AGpuRunWritesTheCpuRunsFilesAndResumesOnEither) {
     for (const auto& [first, then] : {std::pair{"gpu", "cpu"}, std::pair{"cpu", "gpu"}}) {
       const auto split = scratch(std::string("dev-split-") + first + "-" + name);
       std::filesystem::remove_all(split);
-      ASSERT_EQ(run("run " + scene + " --steps 200 --device " + first + " --out " + split.string()).status, 0);
-      const CommandResult r = run("run " + scene + " --steps 400 --device " + then + " --out " + split.string() +
-                                  " --resume " + (split / "checkpoint_000200.bin").string());
+      ASSERT_EQ(run("run " + scene + half + " --device " + first + " --out " + split.string()).status, 0);
+      const CommandResult r = run("run " + scene + all + " --device " + then + " --out " + split.string() + " --resume " +
+                                  (split / checkpoint(steps / 2)).string());
       ASSERT_EQ(r.status, 0) << r.output;
-      EXPECT_TRUE(slurp(cpu / "checkpoint_000400.bin") == slurp(split / "checkpoint_000400.bin")) << first << " then " << then;
+      EXPECT_TRUE(slurp(cpu / checkpoint(steps)) == slurp(split / checkpoint(steps))) << first << " then " << then;
     }
   }
   // Any other value of the variable is refused by a run that asks for the GPU, naming it.
@@ -1015,8 +1024,9 @@ TEST(Run, AGpuRunThatCannotHaveAGpuStopsSayingWhy) {
     const auto out = scratch(std::string("gpu-") + name);
     std::filesystem::remove_all(out);
     const CommandResult r = run("run " + scene.string() + " --out " + out.string() + " --steps 2");
-    // A sphere or spring-mass scene runs on a usable device (the GPU backend steps those); the others stop.
-    const bool steps_on_gpu = std::string(name) == "pour" || std::string(name) == "spring-mass-jelly";
+    // A sphere, spring-mass or SPH scene runs on a usable device (the GPU backend steps those); the others stop.
+    const bool steps_on_gpu =
+        std::string(name) == "pour" || std::string(name) == "spring-mass-jelly" || std::string(name) == "sph-dam-break";
     if (std::string why; steps_on_gpu && cascade::gpu::usable_devices(why) > 0) {
       EXPECT_EQ(r.status, 0) << r.output;
       continue;
@@ -1029,10 +1039,12 @@ TEST(Run, AGpuRunThatCannotHaveAGpuStopsSayingWhy) {
   }
   // What the backend does not step is said on any machine: another kind of scene.
   for (const auto& [name, insert, reason] :
-       {std::tuple{"sph-dam-break", "", "the GPU backend steps sphere DEM and spring-mass scenes only so far"}}) {
+       {std::tuple{"fire-campfire", "", "the GPU backend steps sphere DEM, spring-mass and SPH scenes only so far"},
+        std::tuple{"sph-dam-break", "solver = \"iisph\"\n",
+                   "the GPU backend runs SPH's weakly compressible solver (this scene has solver = \"iisph\""}}) {
     std::string text = slurp(std::filesystem::path(CASCADE_SCENES) / (std::string(name) + ".toml"));
     text.insert(text.find("[simulation]\n") + 13, "device = \"gpu\"\n");
-    if (*insert) text.insert(text.find("[output]\n") + 9, insert);
+    if (*insert) text.insert(text.find("[model]\n") + 8, insert);
     const auto scene = write(std::string("gpu-why-") + name + ".toml", text);
     const CommandResult r = run("run " + scene.string() + " --steps 2 --out " + scratch("gpu-why").string());
     EXPECT_NE(r.status, 0);

@@ -149,7 +149,9 @@ TEST(Granulate, IsAClosedConvexRockOfTheRequestedSize) {
 
 class MeshFiles : public ::testing::Test {
  protected:
-  std::filesystem::path dir = std::filesystem::temp_directory_path() / "cascade_test_mesh_files";
+  // One folder per test: ctest runs the tests of this fixture side by side, and each removes its own.
+  std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                              (std::string("cascade_test_mesh_files_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
   void SetUp() override { std::filesystem::create_directories(dir); }
   void TearDown() override { std::filesystem::remove_all(dir); }
   std::string write(const std::string& name, const std::string& content) {

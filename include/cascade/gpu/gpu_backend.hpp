@@ -14,6 +14,7 @@ namespace cascade {
 class StepBackend;  // dem/step_backend.hpp
 namespace models {
 class SpringMassBackend;  // models/spring_mass_backend.hpp
+class SphBackend;         // models/sph_backend.hpp
 }
 }  // namespace cascade
 
@@ -28,11 +29,13 @@ namespace cascade::gpu {
 /// One line for `cascade --version`: "gpu none (...why...)" or "gpu cuda: N device(s) (name, ...)".
 [[nodiscard]] std::string description();
 
-/// What the GPU backend steps so far: the sphere DEM (kind "spheres") and the spring-mass model
-/// (kind "spring-mass"), on one process. The run's facts it is asked about.
+/// What the GPU backend steps so far: the sphere DEM (kind "spheres"), the spring-mass model
+/// (kind "spring-mass") and SPH's weakly compressible solver (kind "sph"), on one process. The
+/// run's facts it is asked about.
 struct GpuRunFacts {
   std::string_view kind;  ///< SimulationKind::name
   bool several_processes = false;
+  bool implicit_solver = false;  ///< SPH with solver = "iisph"
 };
 
 /// Why a run cannot step on the GPU here: no CUDA backend in this build, no CUDA device, or a
@@ -47,5 +50,7 @@ void require_gpu_run(std::string_view where, const GpuRunFacts& run);
 [[nodiscard]] std::shared_ptr<StepBackend> make_dem_backend();
 /// The spring-mass model's (SpringMassSystem::set_step_backend); the same errors.
 [[nodiscard]] std::shared_ptr<models::SpringMassBackend> make_spring_mass_backend();
+/// SPH's (SphSystem::set_step_backend); the same errors.
+[[nodiscard]] std::shared_ptr<models::SphBackend> make_sph_backend();
 
 }  // namespace cascade::gpu

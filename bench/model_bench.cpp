@@ -77,8 +77,8 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
   r.kind = o.kind;
   r.threads = thread_count();
   if (o.device != "cpu" && o.device != "gpu") throw Error("bench model: --device must be cpu or gpu");
-  if (o.device == "gpu" && o.kind != "spring-mass" && !(o.kind == "sph" && o.solver == "wcsph"))
-    throw Error("bench model: --device gpu steps --kind spring-mass and sph (--solver wcsph) only so far (docs/gpu.md)");
+  if (o.device == "gpu" && o.kind != "spring-mass" && o.kind != "fire" && !(o.kind == "sph" && o.solver == "wcsph"))
+    throw Error("bench model: --device gpu steps --kind spring-mass, sph (--solver wcsph) and fire only so far (docs/gpu.md)");
   if (o.kind == "spring-mass") {
     // The sample: 64³ cells of 2 r over a 2-unit world, particles on a jittered lattice of
     // spacing 2 r falling under gravity and splashing against the walls.
@@ -204,6 +204,8 @@ ModelBenchResult run_model_bench(const ModelBenchOptions& o) {
     e.label = "bench emitter";
     s.emitters.push_back(e);
     models::FireSystem sys(s);
+    if (o.device == "gpu") sys.set_step_backend(gpu::make_fire_backend());
+    r.device = sys.step_backend() ? sys.step_backend()->name() : "cpu";
     // Settle until the population is steady (one lifetime), then time.
     const auto settle = std::max<std::uint64_t>(o.settle_steps, static_cast<std::uint64_t>(e.lifetime / s.dt) + 1);
     const double seconds = timed_steps(sys, o, settle);

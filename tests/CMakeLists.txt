@@ -30,7 +30,7 @@ target_compile_definitions(test_io PRIVATE CASCADE_SCENES="${PROJECT_SOURCE_DIR}
 # The GPU kernels' per-element bodies on the host (docs/gpu.md): every build runs them, GPU or not
 # (but the ThreadSanitizer one above: they start no threads).
 add_executable(test_gpu_host gpu/test_grid_bodies.cpp gpu/test_dem_bodies.cpp gpu/test_spring_mass_bodies.cpp
-                             gpu/test_sph_bodies.cpp)
+                             gpu/test_sph_bodies.cpp gpu/test_fire_bodies.cpp)
 target_link_libraries(test_gpu_host PRIVATE cascade GTest::gtest_main)
 target_include_directories(test_gpu_host PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # One ctest entry (discovered tests cannot carry two labels in CMake 3.25).

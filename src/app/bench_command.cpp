@@ -199,7 +199,7 @@ void add_bench_command(CLI::App& app, Action& action) {
   model->add_option("--steps", mo->bench.steps, "timed steps (default 500)")->check(CLI::PositiveNumber);
   model->add_option("--settle", mo->bench.settle_steps, "untimed steps before (default 100)");
   model->add_option("--threads", mo->bench.threads, "worker threads (default: all)")->check(CLI::PositiveNumber);
-  model->add_option("--device", mo->bench.device, "cpu | gpu: spring-mass and weakly compressible SPH steps on the GPU backend (docs/gpu.md; default cpu)")
+  model->add_option("--device", mo->bench.device, "cpu | gpu: spring-mass, weakly compressible SPH and fire steps on the GPU backend (docs/gpu.md; default cpu)")
       ->check(CLI::IsMember({"cpu", "gpu"}));
   model->add_flag("--json", mo->json, "print one JSON object");
   model->callback([mo, &action] { action = [mo] { return run_bench_model(*mo); }; });

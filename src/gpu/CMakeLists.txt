@@ -6,7 +6,7 @@ add_library(cascade_gpu STATIC gpu_backend.cpp host_emulation.cpp)
 target_link_libraries(cascade_gpu PUBLIC cascade_grid cascade_dem cascade_models)
 if(CASCADE_CUDA)
   target_sources(cascade_gpu PRIVATE cuda/device_query.cu cuda/device_grid.cu cuda/device_dem.cu cuda/device_spring_mass.cu
-                             cuda/device_sph.cu)
+                             cuda/device_sph.cu cuda/device_fire.cu)
   target_compile_definitions(cascade_gpu PUBLIC CASCADE_CUDA=1)
   set_target_properties(cascade_gpu PROPERTIES CUDA_STANDARD 17)
   # C++17 (CMake 3.25 knows no CUDA20 dialect for nvcc): the headers the .cu files include keep

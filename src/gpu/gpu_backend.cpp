@@ -10,6 +10,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/dem/step_backend.hpp"
 #include "cascade/gpu/host_emulation.hpp"
+#include "cascade/models/fire_backend.hpp"
 #include "cascade/models/sph_backend.hpp"
 #include "cascade/models/spring_mass_backend.hpp"
 
@@ -18,10 +19,11 @@ namespace cascade::gpu::cuda {
 // cuda/device_query.cu: the devices' count (negative: the runtime's error in `error`) and names.
 int device_count(std::string& error);
 std::string device_names();
-// cuda/device_dem.cu, cuda/device_spring_mass.cu, cuda/device_sph.cu
+// cuda/device_dem.cu, cuda/device_spring_mass.cu, cuda/device_sph.cu, cuda/device_fire.cu
 std::shared_ptr<StepBackend> make_dem_backend();
 std::shared_ptr<models::SpringMassBackend> make_spring_mass_backend();
 std::shared_ptr<models::SphBackend> make_sph_backend();
+std::shared_ptr<models::FireBackend> make_fire_backend();
 }  // namespace cascade::gpu::cuda
 #endif
 
@@ -73,8 +75,8 @@ std::string description() {
 
 std::string why_no_gpu_run(const GpuRunFacts& run) {
   // What the backend steps first: that answer holds on any machine.
-  if (run.kind != "spheres" && run.kind != "spring-mass" && run.kind != "sph")
-    return "the GPU backend steps sphere DEM, spring-mass and SPH scenes only so far (this scene is of kind \"" +
+  if (run.kind != "spheres" && run.kind != "spring-mass" && run.kind != "sph" && run.kind != "fire")
+    return "the GPU backend steps sphere DEM, spring-mass, SPH and fire scenes only so far (this scene is of kind \"" +
            std::string(run.kind) + "\": docs/gpu.md); use device = \"cpu\"";
   if (run.implicit_solver)
     return "the GPU backend runs SPH's weakly compressible solver (this scene has solver = \"iisph\": docs/gpu.md); "
@@ -124,6 +126,15 @@ std::shared_ptr<models::SphBackend> make_sph_backend() {
   return on_a_device([] { return cuda::make_sph_backend(); });
 #else
   return on_a_device([] { return std::shared_ptr<models::SphBackend>(); });
+#endif
+}
+
+std::shared_ptr<models::FireBackend> make_fire_backend() {
+  if (emulation() == Emulation::kHost) return std::make_shared<HostFireBackend>();
+#if defined(CASCADE_CUDA) && CASCADE_CUDA
+  return on_a_device([] { return cuda::make_fire_backend(); });
+#else
+  return on_a_device([] { return std::shared_ptr<models::FireBackend>(); });
 #endif
 }
 

@@ -3,10 +3,12 @@
 #include "cascade/gpu/host_emulation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <type_traits>
 
 #include "cascade/core/host_launch.hpp"
+#include "cascade/grid/uniform_grid.hpp"
 
 namespace cascade::gpu {
 
@@ -230,6 +232,115 @@ bool HostSphBackend::rebuild(const GridLayout& layout, double reach) {
 
 void HostSphBackend::download_order(std::uint32_t* id, double* x0, double* y0, double* z0) {
   copy_order(dev_, id, x0, y0, z0);
+}
+
+}  // namespace cascade::gpu
+
+namespace cascade::gpu {
+
+namespace {
+// A fire view's arrays, in HostFireBackend's order.
+std::array<double*, 12> fire_arrays(const models::FireView& v) {
+  return {v.p.x, v.p.y, v.p.z, v.p.vx, v.p.vy, v.p.vz, v.p.ax, v.p.ay, v.p.az, v.temperature, v.age, v.lifetime};
+}
+}  // namespace
+
+const char* HostFireBackend::name() const { return "host emulation (the device's bodies through host_launch)"; }
+
+void HostFireBackend::resize(std::size_t n) {
+  for (std::vector<double>& a : arrays_) a.resize(n, -1.0);
+  id_.resize(n, ~0u);
+  models::ParticleArrays& p = dev_.p;
+  double** to[kArrays] = {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.ax, &p.ay, &p.az, &dev_.temperature, &dev_.age, &dev_.lifetime};
+  for (int a = 0; a < kArrays; ++a) *to[a] = arrays_[a].data();
+  dev_.id = id_.data();
+  dev_.n = static_cast<std::uint32_t>(n);
+}
+
+void HostFireBackend::upload(const models::FireView& view) {
+  ++uploads;
+  modes_.assign(view.modes, view.modes + view.mode_count);
+  resize(view.n);
+  const auto from = fire_arrays(view);
+  for (int a = 0; a < kArrays; ++a) std::copy(from[a], from[a] + view.n, arrays_[a].begin());
+  std::copy(view.id, view.id + view.n, id_.begin());
+}
+
+void HostFireBackend::download(const models::FireView& view) {
+  const auto to = fire_arrays(view);
+  for (int a = 0; a < kArrays; ++a) std::copy(arrays_[a].begin(), arrays_[a].begin() + dev_.n, to[a]);
+  std::copy(id_.begin(), id_.begin() + dev_.n, view.id);
+}
+
+std::size_t HostFireBackend::move(const models::FireView& step) {
+  // The device's passes (device_fire.cu): the moves, the fates with the first slot that is not
+  // finite reduced, then the compaction (an exclusive scan of the keep flags, a scatter).
+  ++moves;
+  const models::FireView arrays = dev_;
+  dev_ = step;  // the step's numbers, with this backend's arrays
+  dev_.n = arrays.n, dev_.p = arrays.p, dev_.id = arrays.id;
+  dev_.temperature = arrays.temperature, dev_.age = arrays.age, dev_.lifetime = arrays.lifetime;
+  dev_.modes = modes_.data(), dev_.field = nullptr;
+  const std::size_t n = dev_.n;
+  host_launch(n, [&](std::size_t i) { models::fire_move(i, dev_); });
+  std::size_t bad = n;
+  keep_.resize(n);
+  host_launch(n, [&](std::size_t i) {
+    const models::FireFate f = models::fire_fate(i, dev_);
+    if (!f.finite) bad = std::min(bad, i);
+    keep_[i] = f.keep ? 1u : 0u;
+  });
+  if (bad < n) return bad;
+  exclusive_scan(keep_, n, at_);
+  const std::size_t kept = at_[n];
+  scratch_.resize(n);
+  for (std::vector<double>& a : arrays_) {
+    host_launch(n, [&](std::size_t i) {
+      if (keep_[i]) scratch_[at_[i]] = a[i];
+    });
+    std::copy(scratch_.begin(), scratch_.begin() + kept, a.begin());
+  }
+  ids_.resize(n);
+  host_launch(n, [&](std::size_t i) {
+    if (keep_[i]) ids_[at_[i]] = id_[i];
+  });
+  std::copy(ids_.begin(), ids_.begin() + kept, id_.begin());
+  resize(kept);
+  return n;
+}
+
+void HostFireBackend::append(const models::FireView& born) {
+  ++appends;
+  const std::size_t at = dev_.n;
+  resize(at + born.n);
+  const auto from = fire_arrays(born);
+  for (int a = 0; a < kArrays; ++a) std::copy(from[a], from[a] + born.n, arrays_[a].begin() + static_cast<std::ptrdiff_t>(at));
+  std::copy(born.id, born.id + born.n, id_.begin() + static_cast<std::ptrdiff_t>(at));
+}
+
+void HostFireBackend::bounds(double lo[3], double hi[3]) {
+  const Box box = bounding_box(arrays_[0], arrays_[1], arrays_[2]);
+  for (int a = 0; a < 3; ++a) lo[a] = box.min[a], hi[a] = box.max[a];
+}
+
+void HostFireBackend::sort(const GridLayout& layout) {
+  // The device's: keys, a stable sort of (key, index) pairs, every array gathered.
+  ++sorts;
+  const std::size_t n = dev_.n;
+  key_.resize(n), order_.resize(n);
+  host_launch(n, [&](std::size_t i) {
+    key_[i] = cell_key(layout, arrays_[0][i], arrays_[1][i], arrays_[2][i]), order_[i] = static_cast<std::uint32_t>(i);
+  });
+  std::stable_sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) { return key_[a] < key_[b]; });
+  scratch_.resize(n);
+  for (std::vector<double>& a : arrays_) {
+    host_launch(n, [&](std::size_t s) { scratch_[s] = a[order_[s]]; });
+    std::copy(scratch_.begin(), scratch_.end(), a.begin());
+  }
+  ids_.resize(n);
+  host_launch(n, [&](std::size_t s) { ids_[s] = id_[order_[s]]; });
+  id_.swap(ids_);
+  resize(n);
 }
 
 }  // namespace cascade::gpu

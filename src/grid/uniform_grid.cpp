@@ -64,6 +64,38 @@ int axis_neighbours(std::uint32_t c, std::uint32_t n, bool periodic, std::uint32
 
 }  // namespace
 
+void UniformGrid::set_cells(const Box& box, const GridSpec& spec, std::size_t n) {
+  // Dimensions: cells of edge >= cell_size; enlarge the cells while there are too many.
+  const std::size_t max_cells =
+      spec.max_cells > 0 ? spec.max_cells : std::max<std::size_t>(8 * n, 4096);
+  double cell = spec.cell_size;
+  std::array<std::uint64_t, 3> dims{};
+  for (;;) {
+    for (int a = 0; a < 3; ++a) dims[a] = cells_along(box.max[a] - box.min[a], cell);
+    const double total = double(dims[0]) * double(dims[1]) * double(dims[2]);
+    if (total <= double(max_cells)) break;
+    cell *= std::max(1.01, std::cbrt(total / double(max_cells)));
+  }
+  for (int a = 0; a < 3; ++a) {
+    const double extent = box.max[a] - box.min[a];
+    dims_[a] = static_cast<std::uint32_t>(dims[a]);
+    inv_dims_[a] = 1.0 / double(dims_[a]);
+    origin_[a] = box.min[a];
+    edge_[a] = std::max(extent / double(dims_[a]), cell);
+    if (spec.periodic[a]) edge_[a] = extent / double(dims_[a]);
+    inv_edge_[a] = 1.0 / edge_[a];
+    periodic_[a] = spec.periodic[a];
+    period_[a] = spec.periodic[a] ? extent : 0.0;
+    inv_period_[a] = spec.periodic[a] ? 1.0 / extent : 0.0;
+  }
+}
+
+gpu::GridLayout UniformGrid::layout_for(const Box& box, const GridSpec& spec, std::size_t n) {
+  UniformGrid g;
+  g.set_cells(box, spec, n);
+  return g.layout();
+}
+
 void UniformGrid::build(std::span<const double> x, std::span<const double> y,
                         std::span<const double> z, const GridSpec& spec) {
   // The SIMD target is chosen here, before any traversal's worker threads ask for it: a
@@ -89,29 +121,7 @@ void UniformGrid::build(std::span<const double> x, std::span<const double> y,
       throw Error("grid: a periodic axis needs a domain of positive extent");
   }
 
-  // Dimensions: cells of edge >= cell_size; enlarge the cells while there are too many.
-  const std::size_t max_cells =
-      spec.max_cells > 0 ? spec.max_cells : std::max<std::size_t>(8 * n, 4096);
-  double cell = spec.cell_size;
-  std::array<std::uint64_t, 3> dims{};
-  for (;;) {
-    for (int a = 0; a < 3; ++a) dims[a] = cells_along(box.max[a] - box.min[a], cell);
-    const double total = double(dims[0]) * double(dims[1]) * double(dims[2]);
-    if (total <= double(max_cells)) break;
-    cell *= std::max(1.01, std::cbrt(total / double(max_cells)));
-  }
-  for (int a = 0; a < 3; ++a) {
-    const double extent = box.max[a] - box.min[a];
-    dims_[a] = static_cast<std::uint32_t>(dims[a]);
-    inv_dims_[a] = 1.0 / double(dims_[a]);
-    origin_[a] = box.min[a];
-    edge_[a] = std::max(extent / double(dims_[a]), cell);
-    if (spec.periodic[a]) edge_[a] = extent / double(dims_[a]);
-    inv_edge_[a] = 1.0 / edge_[a];
-    periodic_[a] = spec.periodic[a];
-    period_[a] = spec.periodic[a] ? extent : 0.0;
-    inv_period_[a] = spec.periodic[a] ? 1.0 / extent : 0.0;
-  }
+  set_cells(box, spec, n);
   any_periodic_ = periodic_[0] || periodic_[1] || periodic_[2];
   cell_count_ = std::size_t{dims_[0]} * dims_[1] * dims_[2];
   n_ = n;

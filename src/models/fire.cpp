@@ -75,42 +75,53 @@ double FireSystem::critical_time_step() const {
   return s_.cooling > 0 ? std::min(s_.drag_time, 1.0 / s_.cooling) : s_.drag_time;
 }
 
+namespace {
+// A field as the bodies read it (fire_bodies.hpp).
+FieldView field_view(const VelocityField& f) {
+  static_assert(sizeof(Vec3) == 3 * sizeof(double));  // the nodes' components side by side
+  return {{f.origin[0], f.origin[1], f.origin[2]}, f.spacing, {f.nodes[0], f.nodes[1], f.nodes[2]},
+          f.u.empty() ? nullptr : f.u.front().data()};
+}
+}  // namespace
+
 Vec3 VelocityField::sample(const Vec3& x) const {
-  double t[3];
-  std::size_t c[3];
-  for (int a = 0; a < 3; ++a) {
-    const double f = (x[a] - origin[a]) / spacing;
-    if (!(f >= 0) || nodes[a] < 2 || f > double(nodes[a] - 1)) return {0, 0, 0};
-    c[a] = std::min(static_cast<std::size_t>(f), nodes[a] - 2);
-    t[a] = f - double(c[a]);
-  }
-  Vec3 out{0, 0, 0};
-  for (int corner = 0; corner < 8; ++corner) {
-    double w = 1;
-    std::size_t id[3];
-    for (int a = 0; a < 3; ++a) {
-      const int bit = (corner >> a) & 1;
-      w *= bit ? t[a] : 1 - t[a];
-      id[a] = c[a] + std::size_t(bit);
-    }
-    const Vec3& v = u[id[0] + nodes[0] * (id[1] + nodes[1] * id[2])];
-    for (int a = 0; a < 3; ++a) out[a] += w * v[a];
-  }
+  Vec3 out;
+  sample_field(field_view(*this), x.data(), out.data());
   return out;
 }
 
+FireView FireSystem::air_view() const {
+  FireView v{};
+  v.modes = modes_.data();
+  v.mode_count = s_.turbulence == 0 ? 0 : static_cast<std::uint32_t>(modes_.size());
+  v.field = field_ ? &field_view_ : nullptr;
+  for (int a = 0; a < 3; ++a) v.wind[a] = s_.wind[a];
+  return v;
+}
+
 Vec3 FireSystem::air_velocity(const Vec3& x) const {
-  Vec3 u = s_.wind;
-  if (field_) {
-    const Vec3 f = field_->sample(x);
-    for (int a = 0; a < 3; ++a) u[a] += f[a];
-  }
-  if (s_.turbulence == 0) return u;
-  for (const Mode& m : modes_) {
-    const double c = std::cos(dot(m.k, x) + m.phase);
-    for (int a = 0; a < 3; ++a) u[a] += m.a[a] * c;
-  }
+  FieldView field;
+  FireView v = air_view();
+  if (field_) field = field_view(*field_), v.field = &field;
+  Vec3 u;
+  fire_air_velocity(v, x.data(), u.data());
   return u;
+}
+
+FireView FireSystem::view() {
+  if (field_) field_view_ = field_view(*field_);
+  FireView v = air_view();
+  v.n = static_cast<std::uint32_t>(p_.size());
+  v.p = particle_arrays(p_);
+  v.id = p_.id.data();
+  v.temperature = temperature_.data(), v.age = age_.data(), v.lifetime = lifetime_.data();
+  const double dt = s_.dt, g = std::sqrt(dot(s_.gravity, s_.gravity));
+  v.dt = dt, v.g = g;
+  for (int a = 0; a < 3; ++a) v.up[a] = g > 0 ? -s_.gravity[a] / g : 0.0;
+  v.ambient = s_.ambient_temperature, v.cool = std::exp(-s_.cooling * dt), v.relax = std::exp(-dt / s_.drag_time);
+  v.tau = s_.drag_time;
+  for (int a = 0; a < 3; ++a) v.lo[a] = s_.domain.box.min[a], v.hi[a] = s_.domain.box.max[a];
+  return v;
 }
 
 Vec3 FireSystem::sample(std::size_t e) {
@@ -149,7 +160,7 @@ Vec3 FireSystem::sample(std::size_t e) {
   return em.position;
 }
 
-void FireSystem::emit(std::size_t e, std::size_t count) {
+void FireSystem::emit(std::size_t e, std::size_t count, Births to) {
   const Emitter& em = s_.emitters[e];
   for (std::size_t k = 0; k < count; ++k) {
     const Vec3 x = sample(e);
@@ -160,50 +171,45 @@ void FireSystem::emit(std::size_t e, std::size_t count) {
       const double r = em.velocity_spread * std::cbrt(rng.uniform());
       for (int a = 0; a < 3; ++a) v[a] += r * dir[a];
     }
-    p_.add(static_cast<std::uint32_t>(emitted_++), x, v);
-    temperature_.push_back(em.temperature);
-    age_.push_back(0.0);
-    lifetime_.push_back(em.lifetime);
+    to.p.add(static_cast<std::uint32_t>(emitted_++), x, v);
+    to.temperature.push_back(em.temperature);
+    to.age.push_back(0.0);
+    to.lifetime.push_back(em.lifetime);
   }
 }
 
+void FireSystem::emit_all(Births to) {
+  // rate · dt per emitter, the fractions carried to the next step.
+  for (std::size_t e = 0; e < s_.emitters.size(); ++e) {
+    // The part of this step's interval [t, t + dt) before the emitter stops.
+    owed_[e] += s_.emitters[e].rate * std::clamp(s_.emitters[e].stop - time_, 0.0, s_.dt);
+    const auto count = static_cast<std::size_t>(std::floor(owed_[e]));
+    owed_[e] -= double(count);
+    emit(e, count, to);
+  }
+}
+
+GridSpec FireSystem::sort_spec() const {
+  GridSpec spec;
+  spec.cell_size = s_.cell_size;
+  return spec;
+}
+
 void FireSystem::step() {
-  const double dt = s_.dt;
-  const double g = std::sqrt(dot(s_.gravity, s_.gravity));
-  const Vec3 up = g > 0 ? Vec3{-s_.gravity[0] / g, -s_.gravity[1] / g, -s_.gravity[2] / g} : Vec3{0, 0, 0};
-  const double ta = s_.ambient_temperature, cool = std::exp(-s_.cooling * dt), relax = std::exp(-dt / s_.drag_time);
-  const double tau = s_.drag_time;
-  // Over one step with the buoyancy b and the air velocity u held: T - T_a decays by exp(-k dt),
-  // v relaxes to u + τ b by exp(-dt/τ); x moves by the trapezoid of the two velocities.
+  // The moves (fire_move), then the deaths and the births.
   const std::size_t n = p_.size();
+  const FireView v = view();
   parallel_for(n, [&](std::size_t b, std::size_t e, int) {
-    for (std::size_t i = b; i < e; ++i) {
-      const double buoyancy = g * (temperature_[i] - ta) / ta;
-      const Vec3 u = air_velocity({p_.x[i], p_.y[i], p_.z[i]});
-      double* pos[3] = {&p_.x[i], &p_.y[i], &p_.z[i]};
-      double* vel[3] = {&p_.vx[i], &p_.vy[i], &p_.vz[i]};
-      for (int a = 0; a < 3; ++a) {
-        const double target = u[a] + tau * buoyancy * up[a];
-        const double v0 = *vel[a], v1 = target + (v0 - target) * relax;
-        *pos[a] += 0.5 * dt * (v0 + v1);
-        *vel[a] = v1;
-      }
-      p_.ax[i] = buoyancy * up[0], p_.ay[i] = buoyancy * up[1], p_.az[i] = buoyancy * up[2];
-      temperature_[i] = ta + (temperature_[i] - ta) * cool;
-      age_[i] += dt;
-    }
+    for (std::size_t i = b; i < e; ++i) fire_move(i, v);
   }, 2048);
   if (!solids_.empty()) keep_out_of_solids();
   // Deaths (end of life, or out of the domain: smoke leaves the scene), keeping the order.
-  const Box& box = s_.domain.box;
   std::size_t kept = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    bool inside = true;
-    const double x[3] = {p_.x[i], p_.y[i], p_.z[i]};
-    for (int a = 0; a < 3; ++a) inside = inside && x[a] >= box.min[a] && x[a] <= box.max[a];
-    if (!std::isfinite(x[0] + x[1] + x[2]))
+    const FireFate fate = fire_fate(i, v);
+    if (!fate.finite)
       throw Error("step " + std::to_string(step_ + 1) + ": fire particle " + std::to_string(p_.id[i]) + " is not finite");
-    if (!inside || age_[i] >= lifetime_[i]) continue;
+    if (!fate.keep) continue;
     if (kept != i) {
       for (AlignedVector<double>* a : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.ax, &p_.ay, &p_.az, &temperature_, &age_, &lifetime_})
         (*a)[kept] = (*a)[i];
@@ -214,22 +220,64 @@ void FireSystem::step() {
   for (AlignedVector<double>* a : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.ax, &p_.ay, &p_.az, &temperature_, &age_, &lifetime_})
     a->resize(kept);
   p_.id.resize(kept);
-  // Births: rate · dt per emitter, the fractions carried to the next step.
-  for (std::size_t e = 0; e < s_.emitters.size(); ++e) {
-    // The part of this step's interval [t, t + dt) before the emitter stops.
-    owed_[e] += s_.emitters[e].rate * std::clamp(s_.emitters[e].stop - time_, 0.0, dt);
-    const auto count = static_cast<std::size_t>(std::floor(owed_[e]));
-    owed_[e] -= double(count);
-    emit(e, count);
-  }
+  emit_all({p_, temperature_, age_, lifetime_});
   ++step_;
-  time_ += dt;
+  time_ += s_.dt;
   // Locality for whoever walks the particles next (renderer, probes): grid order now and then.
-  if (step_ % 16 == 0 && p_.size() > 0) {
-    GridSpec spec;
-    spec.cell_size = s_.cell_size;
-    sorter_.sort(p_, grid_, spec, {&temperature_, &age_, &lifetime_});
+  if (step_ % 16 == 0 && p_.size() > 0) sorter_.sort(p_, grid_, sort_spec(), {&temperature_, &age_, &lifetime_});
+}
+
+void FireSystem::set_step_backend(std::shared_ptr<FireBackend> backend) {
+  if (backend && (!solids_.empty() || field_))
+    throw Error("fire particles with solids or an air field (a World, the vortex model) step on the CPU only");
+  backend_ = std::move(backend);
+}
+
+void FireSystem::advance(std::uint64_t steps) {
+  if (!backend_) {
+    for (std::uint64_t s = 0; s < steps; ++s) step();
+    return;
   }
+  // step()'s passes in its order: the moves and deaths on the backend, the births drawn here and
+  // appended there, the sort into grid order every 16 steps there.
+  if (steps == 0) return;
+  if (!solids_.empty() || field_)
+    throw Error("fire particles with solids or an air field (a World, the vortex model) step on the CPU only");
+  FireBackend& device = *backend_;
+  device.upload(view());
+  // The backend's particles into the host's arrays.
+  auto take_back = [&] {
+    const std::size_t n = device.size();
+    for (AlignedVector<double>* a : {&p_.x, &p_.y, &p_.z, &p_.vx, &p_.vy, &p_.vz, &p_.ax, &p_.ay, &p_.az, &temperature_, &age_, &lifetime_})
+      a->resize(n);  // (the count changes: births and deaths)
+    p_.id.resize(n);
+    device.download(view());
+  };
+  for (std::uint64_t s = 0; s < steps; ++s) {
+    const std::size_t bad = device.move(view());
+    if (bad < device.size()) {
+      take_back();
+      throw Error("step " + std::to_string(step_ + 1) + ": fire particle " + std::to_string(p_.id[bad]) + " is not finite");
+    }
+    for (AlignedVector<double>* a : {&born_.x, &born_.y, &born_.z, &born_.vx, &born_.vy, &born_.vz, &born_.ax, &born_.ay, &born_.az,
+                                     &born_temperature_, &born_age_, &born_lifetime_})
+      a->clear();  // (their memory kept for the next step's births)
+    born_.id.clear();
+    emit_all({born_, born_temperature_, born_age_, born_lifetime_});
+    FireView born = view();
+    born.n = static_cast<std::uint32_t>(born_.size());
+    born.p = particle_arrays(born_), born.id = born_.id.data();
+    born.temperature = born_temperature_.data(), born.age = born_age_.data(), born.lifetime = born_lifetime_.data();
+    if (born.n > 0) device.append(born);
+    ++step_;
+    time_ += s_.dt;
+    if (step_ % 16 == 0 && device.size() > 0) {
+      Box box;
+      device.bounds(box.min.data(), box.max.data());
+      device.sort(UniformGrid::layout_for(box, sort_spec(), device.size()));
+    }
+  }
+  take_back();
 }
 
 FireStats FireSystem::stats() const {

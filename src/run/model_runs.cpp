@@ -103,6 +103,7 @@ class FireRun final : public ModelRun<models::FireSystem> {
   FireRun(Scene scene, const RunOptions& o) : ModelRun(std::move(scene)) {
     sys_ = built(scene_, [&] { return std::make_unique<models::FireSystem>(scene_.model.fire); });
     if (resuming(o)) sys_->restore(read_fire_checkpoint(o.resume, sys_->settings().emitters.size()));
+    if (scene_.device == Device::gpu) sys_->set_step_backend(gpu::make_fire_backend());  // (make_simulation checked it can)
     open_outputs(resuming(o));
     loop_.emplace(
         *sys_, scene_, resuming(o), sys_->settings().emitters.size(), sys_->settings().dt, "fire emitters",

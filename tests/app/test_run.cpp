@@ -963,13 +963,14 @@ TEST(Run, AGpuRunWritesTheCpuRunsFilesAndResumesOnEither) {
   std::string ledger = slurp(std::string(CASCADE_SCENES) + "/pour.toml");
   ledger.insert(ledger.find("[output]\n") + 9, "energy = true\n");
   const std::string ledger_scene = write("pour-with-energy.toml", ledger).string();
-  for (const std::string name : {"pour", "spring-mass-jelly", "pour-with-energy", "sph-dam-break"}) {
+  for (const std::string name : {"pour", "spring-mass-jelly", "pour-with-energy", "sph-dam-break", "fire-campfire"}) {
     SCOPED_TRACE(name);
     const std::string scene = name == "pour-with-energy" ? ledger_scene : std::string(CASCADE_SCENES) + "/" + name + ".toml";
     const auto cpu = scratch(std::string("dev-cpu-") + name), gpu = scratch(std::string("dev-gpu-") + name);
     std::filesystem::remove_all(cpu), std::filesystem::remove_all(gpu);
-    // (The dam break's 6,400 particles with 100 neighbours each: fewer steps in the emulation; two frames.)
-    const int steps = name == "sph-dam-break" ? 100 : 400;
+    // (The dam break's 6,400 particles with 100 neighbours each, the campfire's 30,000: fewer steps
+    // in the emulation; two frames and eight.)
+    const int steps = name == "sph-dam-break" ? 100 : name == "fire-campfire" ? 160 : 400;
     const auto checkpoint = [](int step) {
       char file[32];
       std::snprintf(file, sizeof file, "checkpoint_%06d.bin", step);
@@ -1025,8 +1026,8 @@ TEST(Run, AGpuRunThatCannotHaveAGpuStopsSayingWhy) {
     std::filesystem::remove_all(out);
     const CommandResult r = run("run " + scene.string() + " --out " + out.string() + " --steps 2");
     // A sphere, spring-mass or SPH scene runs on a usable device (the GPU backend steps those); the others stop.
-    const bool steps_on_gpu =
-        std::string(name) == "pour" || std::string(name) == "spring-mass-jelly" || std::string(name) == "sph-dam-break";
+    const bool steps_on_gpu = std::string(name) == "pour" || std::string(name) == "spring-mass-jelly" ||
+                              std::string(name) == "sph-dam-break" || std::string(name) == "fire-campfire";
     if (std::string why; steps_on_gpu && cascade::gpu::usable_devices(why) > 0) {
       EXPECT_EQ(r.status, 0) << r.output;
       continue;
@@ -1039,7 +1040,7 @@ TEST(Run, AGpuRunThatCannotHaveAGpuStopsSayingWhy) {
   }
   // What the backend does not step is said on any machine: another kind of scene.
   for (const auto& [name, insert, reason] :
-       {std::tuple{"fire-campfire", "", "the GPU backend steps sphere DEM, spring-mass and SPH scenes only so far"},
+       {std::tuple{"vortex-ring", "", "the GPU backend steps sphere DEM, spring-mass, SPH and fire scenes only so far"},
         std::tuple{"sph-dam-break", "solver = \"iisph\"\n",
                    "the GPU backend runs SPH's weakly compressible solver (this scene has solver = \"iisph\""}}) {
     std::string text = slurp(std::filesystem::path(CASCADE_SCENES) / (std::string(name) + ".toml"));

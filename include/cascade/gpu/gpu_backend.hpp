@@ -15,6 +15,7 @@ class StepBackend;  // dem/step_backend.hpp
 namespace models {
 class SpringMassBackend;  // models/spring_mass_backend.hpp
 class SphBackend;         // models/sph_backend.hpp
+class FireBackend;        // models/fire_backend.hpp
 }
 }  // namespace cascade
 
@@ -30,8 +31,8 @@ namespace cascade::gpu {
 [[nodiscard]] std::string description();
 
 /// What the GPU backend steps so far: the sphere DEM (kind "spheres"), the spring-mass model
-/// (kind "spring-mass") and SPH's weakly compressible solver (kind "sph"), on one process. The
-/// run's facts it is asked about.
+/// (kind "spring-mass"), SPH's weakly compressible solver (kind "sph") and the fire particles
+/// (kind "fire"), on one process. The run's facts it is asked about.
 struct GpuRunFacts {
   std::string_view kind;  ///< SimulationKind::name
   bool several_processes = false;
@@ -52,5 +53,7 @@ void require_gpu_run(std::string_view where, const GpuRunFacts& run);
 [[nodiscard]] std::shared_ptr<models::SpringMassBackend> make_spring_mass_backend();
 /// SPH's (SphSystem::set_step_backend); the same errors.
 [[nodiscard]] std::shared_ptr<models::SphBackend> make_sph_backend();
+/// The fire particles' (FireSystem::set_step_backend); the same errors.
+[[nodiscard]] std::shared_ptr<models::FireBackend> make_fire_backend();
 
 }  // namespace cascade::gpu

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cascade/dem/step_backend.hpp"
+#include "cascade/models/fire_backend.hpp"
 #include "cascade/models/sph_backend.hpp"
 #include "cascade/models/spring_mass_backend.hpp"
 
@@ -84,6 +85,27 @@ class HostSphBackend final : public models::SphBackend {
   HostSortedRows rows_;
   // A rebuild's wall rows, both ways (the view then points at them), and their scratch.
   std::vector<std::uint32_t> fb_begin_, fb_index_, bf_begin_, bf_index_, count_, row_of_entry_, order_, column_;
+};
+
+class HostFireBackend final : public models::FireBackend {
+ public:
+  [[nodiscard]] const char* name() const override;
+  void upload(const models::FireView& view) override;
+  void download(const models::FireView& view) override;
+  [[nodiscard]] std::uint32_t size() const override { return dev_.n; }
+  std::size_t move(const models::FireView& step) override;
+  void append(const models::FireView& born) override;
+  void bounds(double lo[3], double hi[3]) override;
+  void sort(const GridLayout& layout) override;
+  int uploads = 0, moves = 0, appends = 0, sorts = 0;
+
+ private:
+  void resize(std::size_t n);  // every array to n (the view then points at them)
+  models::FireView dev_{};
+  static constexpr int kArrays = 12;  // x … az, temperature, age, lifetime
+  std::vector<double> arrays_[kArrays], scratch_;
+  std::vector<std::uint32_t> id_, ids_, keep_, at_, key_, order_;
+  std::vector<models::FireMode> modes_;
 };
 
 }  // namespace cascade::gpu

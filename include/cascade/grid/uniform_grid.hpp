@@ -110,6 +110,9 @@ class UniformGrid {
   [[nodiscard]] std::array<double, 3> cell_edge() const { return edge_; }
   /// Lower corner of cell (0, 0, 0).
   [[nodiscard]] std::array<double, 3> origin() const { return origin_; }
+  /// The layout build() gives `n` particles in `box` (spec.domain, or their bounding_box): for a
+  /// step backend that sorts its particles into grid order itself (no checks: build's are not made).
+  [[nodiscard]] static gpu::GridLayout layout_for(const Box& box, const GridSpec& spec, std::size_t n);
   /// The layout as the GPU's bodies take it (grid/grid_bodies.hpp): the same cells, the same keys.
   [[nodiscard]] gpu::GridLayout layout() const {
     gpu::GridLayout g{};
@@ -189,6 +192,8 @@ class UniformGrid {
   // Own row (first cell x-run), 2 runs in each of up to 9 other rows.
   static constexpr int kMaxRanges = 1 + 2 * 9;
 
+  // The cells' numbers (dims, edges, origin, periods) for n particles in box.
+  void set_cells(const Box& box, const GridSpec& spec, std::size_t n);
   // Cell coordinate along axis a; must agree with compute_keys (a non-finite p gives 0).
   // The GPU's key body itself (grid/grid_bodies.hpp), so that both grids put a point in one cell.
   [[nodiscard]] std::uint32_t axis_cell(double p, int a) const {

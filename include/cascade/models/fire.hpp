@@ -7,11 +7,14 @@
 /// for any dt). The particles are kept in grid order for locality. See docs/models.md.
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "cascade/core/random.hpp"
+#include "cascade/models/fire_backend.hpp"
+#include "cascade/models/fire_bodies.hpp"
 #include "cascade/models/particle_set.hpp"
 
 namespace cascade::models {
@@ -78,6 +81,17 @@ class FireSystem {
   /// radius that is not positive or a pose that is not finite.
   void set_solids(std::span<const Solid> solids);
   void step();
+  /// `steps` calls of step(), on the step backend where one is set.
+  void advance(std::uint64_t steps);
+  /// Runs advance()'s steps on `backend` (a GPU: docs/gpu.md; nullptr: the CPU's loops again):
+  /// the particles go to it at the start of each call and come back at its end; their moves,
+  /// deaths and the sorts into grid order run there, the births (the emitters' random streams)
+  /// on the host, appended there. step() stays on the CPU. cascade::Error with solids or an air
+  /// field (a World's, the vortex model's: their passes are the CPU's).
+  void set_step_backend(std::shared_ptr<FireBackend> backend);
+  [[nodiscard]] const FireBackend* step_backend() const { return backend_.get(); }
+  /// The arrays and this step's constants as the per-element bodies see them (fire_bodies.hpp).
+  [[nodiscard]] FireView view();
   /// Zero: fire particles push nothing (the same calls as the fluids' for a World).
   [[nodiscard]] std::span<const Vec3> solid_forces() const { return solid_zero_; }
   [[nodiscard]] std::span<const Vec3> solid_torques() const { return solid_zero_; }
@@ -114,8 +128,16 @@ class FireSystem {
   void restore(State state);
 
  private:
-  void emit(std::size_t e, std::size_t count);
+  // The arrays births are appended to: the system's own, or a backend's staging.
+  struct Births {
+    ParticleSet& p;
+    AlignedVector<double>&temperature, &age, &lifetime;
+  };
+  void emit(std::size_t e, std::size_t count, Births to);
+  void emit_all(Births to);  // this step's births of every emitter
   Vec3 sample(std::size_t e);
+  [[nodiscard]] FireView air_view() const;  // the air's part of view()
+  [[nodiscard]] GridSpec sort_spec() const;
 
   FireSettings s_;
   ParticleSet p_;
@@ -123,16 +145,16 @@ class FireSystem {
   std::vector<double> owed_, area_sum_;  // area_sum_: per surface emitter, cumulative areas (flattened)
   std::vector<std::size_t> area_first_;
   std::vector<Random> random_;
-  struct Mode {
-    Vec3 k, a;  // wave vector, and the velocity amplitude A (k × e) of the mode
-    double phase;
-  };
-  std::vector<Mode> modes_;
+  std::vector<FireMode> modes_;  // wave vector, the velocity amplitude A (k × e), the phase
   std::uint64_t step_ = 0, emitted_ = 0;
   double time_ = 0;
   UniformGrid grid_;
   GridSorter sorter_;
   const VelocityField* field_ = nullptr;
+  FieldView field_view_{};  // field_ as the bodies read it (air_view)
+  std::shared_ptr<FireBackend> backend_;
+  ParticleSet born_;  // a backend's staging of a step's births
+  AlignedVector<double> born_temperature_, born_age_, born_lifetime_;
   std::vector<Solid> solids_;
   std::vector<Vec3> solid_zero_;
   UniformGrid solids_grid_;  // over the solids' centres, every step

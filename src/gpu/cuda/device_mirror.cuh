@@ -37,6 +37,14 @@ struct DeviceBytes {
   DeviceBytes(const DeviceBytes&) = delete;
   DeviceBytes& operator=(const DeviceBytes&) = delete;
   DeviceBytes(DeviceBytes&& o) noexcept : p(o.p), capacity(o.capacity) { o.p = nullptr, o.capacity = 0; }
+  DeviceBytes& operator=(DeviceBytes&& o) noexcept {
+    if (this != &o) {
+      if (p) cudaFree(p);
+      p = o.p, capacity = o.capacity;
+      o.p = nullptr, o.capacity = 0;
+    }
+    return *this;
+  }
   ~DeviceBytes() {
     if (p) cudaFree(p);
   }

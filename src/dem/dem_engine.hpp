@@ -109,6 +109,12 @@ class DemEngine {
   void check_walls_at_start() const;  // no particle behind a plane wall or deep in one
   void keep_history();     // the set springs of the owned particles into hist_, by partner id
   void rebuild(bool carry);  // (exchange,) reorder, grid, neighbour list, hist_ carried over
+  // rebuild(true) on backend_ where it can (one process, the uniform grid): false where not.
+  bool rebuild_on_backend();
+  // The host's arrays from backend_'s after `builds` rebuilds there (its order, list, springs).
+  void adopt_backend_list(std::uint64_t builds);
+  void finish_list();  // a rebuild's last part: the wall slots, the strategies' scratch, the counts
+  [[nodiscard]] GridSpec list_grid_spec() const;  // the list's grid: its cell, the domain
   void broadphase_positions();  // bx_, by_, bz_: ghosts moved to the periodic image nearest this sub-domain
   [[nodiscard]] State gather_state() const;
   [[nodiscard]] std::uint64_t first_bad(std::size_t bad) const;  // the id at slot bad (any process), or none

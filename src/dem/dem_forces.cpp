@@ -421,6 +421,7 @@ dem::StepView DemEngine::step_view(bool scratch) {
   v.entry_dissipated = scratch ? entry_dissipated_.data() : nullptr, v.dissipated = step_dissipated_.data();
   v.wall_begin = wall_begin_.data(), v.wall = wall_.data(), v.wall_spring = wall_xi_.data();
   v.walls = plane_walls_.data(), v.wall_count = static_cast<std::uint32_t>(plane_walls_.size());
+  v.id = p.id.data(), v.wall_active = wall_active_.data();
   v.coefficients = coefficients_.data(), v.columns = static_cast<std::int32_t>(nm_ + 1);
   v.law = s_.law, v.linear = s_.linear, v.dt = s_.dt, v.range = range_;
   v.wrap = any_periodic_;

@@ -155,7 +155,8 @@ void DemEngine::set_step_backend(std::shared_ptr<StepBackend> backend) {
 void DemEngine::advance_on_backend(std::uint64_t steps) {
   // advance()'s steps with the bodies on the backend: the same decisions in the same order
   // (the previous step's blow-up check, the step count, the domain check, the rebuild test), the
-  // particles brought back for a rebuild, an error, and the end. Always closed.
+  // rebuilds on the backend (on the host where it cannot), the particles brought back for an
+  // error and at the end. Always closed.
   if (steps == 0) return;
   StepBackend& device = *backend_;
   const bool ledger = s_.energy_ledger;
@@ -163,24 +164,36 @@ void DemEngine::advance_on_backend(std::uint64_t steps) {
   dem::StepView view = step_view(false);
   device.upload(view);
   const dem::KickConstants k = kick_constants();
+  std::uint64_t built_there = 0;  // rebuilds on the backend since the host last took its list
+  // The backend's particles into the host's arrays, with its order and list where it rebuilt.
+  auto take_back = [&] {
+    if (built_there == 0) return device.download(view);
+    adopt_backend_list(built_there);
+    built_there = 0;
+    view = step_view(false);
+  };
   for (std::uint64_t s = 0; s < steps; ++s) {
     const StepBackend::KickResult r = device.kick(s > 0, true, any_periodic_, k);
-    if (r.blown < n_own_) device.download(view), throw_if_blown_up(r.blown);
+    if (r.blown < n_own_) take_back(), throw_if_blown_up(r.blown);
     ++step_;
     time_ += s_.dt;
-    if (r.outside < n_own_) device.download(view), throw_if_outside(r.outside);
+    if (r.outside < n_own_) take_back(), throw_if_outside(r.outside);
     if (s_.rebuild_every_step || !(r.max_move2 <= move_limit2_)) {
-      device.download(view);
-      keep_history();
-      rebuild(true);
-      view = step_view(false);
-      device.upload(view);
+      if (rebuild_on_backend()) {
+        ++built_there;
+      } else {
+        take_back();
+        keep_history();
+        rebuild(true);
+        view = step_view(false);
+        device.upload(view);
+      }
     }
     device.forces(ledger);
     if (ledger) device.download_dissipated(step_dissipated_.data()), add_to_ledger();  // summed in slot order, as here
   }
   const StepBackend::KickResult r = device.kick(true, false, any_periodic_, k);
-  device.download(view);
+  take_back();
   throw_if_blown_up(r.blown);
 }
 

@@ -23,6 +23,28 @@ namespace cascade {
 
 using namespace dem_detail;
 
+namespace {
+// On the axes that do not wrap, the list's grid covers only where the particles are now (a pile
+// in the lower half of its box: half the cells), which is all the list needs.
+void cut_to(GridSpec& spec, const Box& around) {
+  Box box = *spec.domain;
+  for (int a = 0; a < 3; ++a) {
+    if (spec.periodic[a]) continue;
+    box.min[a] = std::max(box.min[a], around.min[a]), box.max[a] = std::min(box.max[a], around.max[a]);
+    if (!(box.max[a] >= box.min[a])) box.max[a] = box.min[a];  // (all outside: clamped anyway)
+  }
+  spec.domain = box;
+}
+}  // namespace
+
+GridSpec DemEngine::list_grid_spec() const {
+  GridSpec spec;
+  spec.cell_size = 2.0 * max_radius_ + skin_ + range_;
+  spec.domain = s_.domain;
+  spec.periodic = s_.periodic;
+  return spec;
+}
+
 void DemEngine::keep_history() {
   // The springs that are set (contacts), one compact row per owned slot: particle partners by
   // id (each spring as the pair's owner, the lower id, sees it, in the rows of both particles:
@@ -69,10 +91,7 @@ void DemEngine::rebuild(bool carry) {
       }
   };
 
-  GridSpec spec;
-  spec.cell_size = 2.0 * max_radius_ + skin_ + range_;
-  spec.domain = s_.domain;
-  spec.periodic = s_.periodic;
+  GridSpec spec = list_grid_spec();
   const double* gx = p_.x.data();
   const double* gy = p_.y.data();
   const double* gz = p_.z.data();
@@ -99,18 +118,7 @@ void DemEngine::rebuild(bool carry) {
   const std::size_t n = p_.size();
   const std::size_t n_own = halo_ ? n_own_ : n;
   n_own_ = n_own;
-  // On the axes that do not wrap, the grid covers only where the particles are now (a pile in
-  // the lower half of its box: half the cells), which is all the list needs.
-  if (n > 0) {
-    const Box around = bounding_box({gx, n}, {gy, n}, {gz, n});
-    Box box = *spec.domain;
-    for (int a = 0; a < 3; ++a) {
-      if (spec.periodic[a]) continue;
-      box.min[a] = std::max(box.min[a], around.min[a]), box.max[a] = std::min(box.max[a], around.max[a]);
-      if (!(box.max[a] >= box.min[a])) box.max[a] = box.min[a];  // (all outside: clamped anyway)
-    }
-    spec.domain = box;
-  }
+  if (n > 0) cut_to(spec, bounding_box({gx, n}, {gy, n}, {gz, n}));
   grid_.build({gx, n}, {gy, n}, {gz, n}, spec);
 
   // Reorder every per-particle array into grid order: neighbours become neighbours in memory.
@@ -251,9 +259,6 @@ void DemEngine::rebuild(bool carry) {
     }
     wall_begin_[i + 1] = static_cast<std::uint32_t>(wall_.size());
   }
-  near_wall_.clear();
-  for (std::size_t i = 0; i < n_own; ++i)
-    if (wall_begin_[i] != wall_begin_[i + 1]) near_wall_.push_back(static_cast<std::uint32_t>(i));
   resize_with_slack(wall_xi_, wall_.size() * 3);
   std::fill(wall_xi_.begin(), wall_xi_.end(), 0.0);
   if (carry) {
@@ -264,10 +269,51 @@ void DemEngine::rebuild(bool carry) {
   x0_.resize(n_own), y0_.resize(n_own), z0_.resize(n_own);
   for (std::size_t i = 0; i < n_own; ++i)
     x0_[i] = static_cast<float>(p_.x[i]), y0_[i] = static_cast<float>(p_.y[i]), z0_[i] = static_cast<float>(p_.z[i]);
+  finish_list();
+  ++rebuilds_;
+}
+
+void DemEngine::finish_list() {
+  near_wall_.clear();
+  for (std::size_t i = 0; i < n_own_; ++i)
+    if (wall_begin_[i] != wall_begin_[i + 1]) near_wall_.push_back(static_cast<std::uint32_t>(i));
+  resize_with_slack(share_at_, list_.entries());
+  has_share_.assign(n_own_, 0);
   give_back_shares();
   prepare_pair_strategy();
-  ++rebuilds_;
   ++list_version_;
+}
+
+bool DemEngine::rebuild_on_backend() {
+  // The same grid as rebuild(): its cell, the domain cut to the particles' bounding box (from the
+  // backend) on the axes that do not wrap, the same layout for this many particles.
+  if (halo_ || s_.broadphase != BroadPhase::kUniform || !backend_->can_rebuild() || n_own_ == 0) return false;
+  GridSpec spec = list_grid_spec();
+  Box around;
+  backend_->bounds(around.min.data(), around.max.data());
+  cut_to(spec, around);
+  const gpu::GridLayout layout = UniformGrid::layout_for(*spec.domain, spec, n_own_);
+  backend_->rebuild(layout, spec.cell_size * spec.cell_size, skin_ + range_);
+  return true;
+}
+
+void DemEngine::adopt_backend_list(std::uint64_t builds) {
+  // Sized by the backend's list, then every array of the view filled from it.
+  const StepBackend::ListSizes z = backend_->list_sizes();
+  const std::size_t n = n_own_;
+  list_.resize_rows(n, z.entries);
+  resize_with_slack(owner_, z.entries);
+  rev_begin_.resize(n + 1);
+  resize_with_slack(rev_, z.entries);
+  resize_with_slack(xi_, 3 * std::size_t{z.entries});
+  wall_begin_.resize(n + 1);
+  wall_.resize(z.candidates);
+  resize_with_slack(wall_xi_, 3 * std::size_t{z.candidates});
+  x0_.resize(n), y0_.resize(n), z0_.resize(n);
+  backend_->download_list(step_view(false));
+  finish_list();
+  rebuilds_ += builds;
+  list_version_ += builds - 1;  // (finish_list counted one)
 }
 
 }  // namespace cascade

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <type_traits>
 
+#include "cascade/core/csr_bodies.hpp"
 #include "cascade/core/host_launch.hpp"
 #include "cascade/grid/uniform_grid.hpp"
 
@@ -109,15 +110,116 @@ void HostSortedRows::rebuild(View& dev, const GridLayout& layout, double reach) 
 
 const char* HostDemBackend::name() const { return "host emulation (the device's bodies through host_launch)"; }
 
+void HostDemBackend::size_scratch() {
+  entry_.assign(12 * std::size_t{dev_.entries} + 1, -1.0);
+  entry_dissipated_.assign(std::size_t{dev_.entries} + 1, -1.0), dissipated_.assign(std::size_t{dev_.n} + 1, -1.0);
+  dev_.entry = entry_.data(), dev_.entry_dissipated = entry_dissipated_.data(), dev_.dissipated = dissipated_.data();
+}
+
 void HostDemBackend::upload(const dem::StepView& view) {
   copy_in(view, dev_, buffers_, dem_arrays);
-  entry_.assign(12 * std::size_t{view.entries} + 1, -1.0);
-  entry_dissipated_.assign(std::size_t{view.entries} + 1, -1.0), dissipated_.assign(std::size_t{view.n} + 1, -1.0);
-  dev_.entry = entry_.data(), dev_.entry_dissipated = entry_dissipated_.data(), dev_.dissipated = dissipated_.data();
+  size_scratch();
   ++uploads;
 }
 
 void HostDemBackend::download(const dem::StepView& view) { copy_out(view, dev_, dem_arrays); }
+
+void HostDemBackend::bounds(double lo[3], double hi[3]) {
+  const std::size_t n = dev_.n;
+  const Box box = bounding_box({dev_.p.x, n}, {dev_.p.y, n}, {dev_.p.z, n});
+  for (int a = 0; a < 3; ++a) lo[a] = box.min[a], hi[a] = box.max[a];
+}
+
+void HostDemBackend::rebuild(const GridLayout& layout, double cutoff2, double skin) {
+  // The CUDA backend's steps (device_dem.cu), one body call per element (dem_list_bodies.hpp).
+  ++rebuilds;
+  const std::size_t n = dev_.n;
+  // 1. The springs that are set, by the old list.
+  count_.resize(n);
+  host_launch(n, [&](std::size_t i) { count_[i] = dem::history_count(i, dev_, dev_.id); });
+  exclusive_scan(count_, n, hist_begin_);
+  hist_key_.resize(hist_begin_[n]), hist_xi_.resize(3 * std::size_t{hist_begin_[n]});
+  host_launch(n, [&](std::size_t i) { dem::history_write(i, dev_, dev_.id, hist_begin_.data(), hist_key_.data(), hist_xi_.data()); });
+  // 2. The sort into grid order: every particle array, the materials and the ids gathered.
+  dem::ParticleState& p = dev_.p;
+  key_.resize(n), order_.resize(n);
+  host_launch(n, [&](std::size_t i) { key_[i] = cell_key(layout, p.x[i], p.y[i], p.z[i]), order_[i] = static_cast<std::uint32_t>(i); });
+  std::stable_sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) { return key_[a] < key_[b]; });
+  const double* from[18] = {p.x,  p.y,  p.z,  p.vx, p.vy, p.vz, p.wx,     p.wy,       p.wz,
+                            p.fx, p.fy, p.fz, p.tx, p.ty, p.tz, p.radius, p.inv_mass, p.inv_inertia};
+  scratch_.resize(n);
+  for (int a = 0; a < 18; ++a) {  // (through the scratch: after a rebuild here from[a] is particle_[a])
+    host_launch(n, [&](std::size_t s) { scratch_[s] = from[a][order_[s]]; });
+    particle_[a].assign(scratch_.begin(), scratch_.end());
+  }
+  double** to[15] = {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz};
+  for (int a = 0; a < 15; ++a) *to[a] = particle_[a].data();
+  p.radius = particle_[15].data(), p.inv_mass = particle_[16].data(), p.inv_inertia = particle_[17].data();
+  const std::vector<std::int32_t> material(p.material, p.material + n);
+  const std::vector<std::uint32_t> id(dev_.id, dev_.id + n);
+  material_.resize(n), id_.resize(n), sorted_key_.resize(n);
+  host_launch(n, [&](std::size_t s) { material_[s] = material[order_[s]], id_[s] = id[order_[s]], sorted_key_[s] = key_[order_[s]]; });
+  p.material = material_.data(), dev_.id = id_.data();
+  // 3. The half list: the pairs, each row by partner id.
+  const std::size_t cells = std::size_t{layout.dims[0]} * layout.dims[1] * layout.dims[2];
+  first_.assign(cells, kEmptyCell), last_.assign(cells, kEmptyCell);
+  host_launch(n, [&](std::size_t s) {
+    mark_cell_bounds(static_cast<std::uint32_t>(s), sorted_key_.data(), static_cast<std::uint32_t>(n), first_.data(), last_.data());
+  });
+  const dem::ListBuild b{{layout, first_.data(), last_.data(), p.x, p.y, p.z, static_cast<std::uint32_t>(n)},
+                         cutoff2, dev_.id, p.radius, skin, dev_.walls, dev_.wall_active, dev_.wall_count};
+  host_launch(n, [&](std::size_t i) { count_[i] = dem::pair_count(i, b); });
+  exclusive_scan(count_, n, row_begin_);
+  const std::uint32_t entries = row_begin_[n];
+  partner_.resize(entries);
+  host_launch(n, [&](std::size_t i) { dem::pair_write(i, b, row_begin_.data(), partner_.data()); });
+  host_launch(n, [&](std::size_t i) { sort_row(i, row_begin_.data(), partner_.data(), [&](std::uint32_t j) { return id_[j]; }); });
+  // 4. Each entry's owner; the reverse rows (a stable sort of the entries by partner), by owner id.
+  owner_.resize(entries);
+  host_launch(n, [&](std::size_t i) { entry_rows(i, row_begin_.data(), owner_.data()); });
+  rev_.resize(entries), column_.resize(entries);
+  for (std::uint32_t k = 0; k < entries; ++k) rev_[k] = k;
+  std::stable_sort(rev_.begin(), rev_.end(), [&](std::uint32_t a, std::uint32_t c) { return partner_[a] < partner_[c]; });
+  host_launch(entries, [&](std::size_t q) { column_[q] = partner_[rev_[q]]; });
+  rev_begin_.resize(n + 1);
+  host_launch(n + 1, [&](std::size_t i) { rev_begin_[i] = column_start(static_cast<std::uint32_t>(i), column_.data(), entries); });
+  host_launch(n, [&](std::size_t i) { sort_row(i, rev_begin_.data(), rev_.data(), [&](std::uint32_t k) { return id_[owner_[k]]; }); });
+  // 5. The springs carried, 6. the wall candidates with theirs, the list's positions.
+  spring_.resize(3 * std::size_t{entries});
+  host_launch(n, [&](std::size_t i) {
+    dem::carry_springs(i, order_[i], id_.data(), row_begin_.data(), partner_.data(), spring_.data(), hist_begin_.data(),
+                       hist_key_.data(), hist_xi_.data());
+  });
+  host_launch(n, [&](std::size_t i) { count_[i] = dem::wall_count(i, b); });
+  exclusive_scan(count_, n, wall_begin_);
+  wall_.resize(wall_begin_[n]), wall_spring_.resize(3 * std::size_t{wall_begin_[n]});
+  host_launch(n, [&](std::size_t i) {
+    dem::wall_write(i, order_[i], b, wall_begin_.data(), wall_.data(), wall_spring_.data(), hist_begin_.data(), hist_key_.data(),
+                    hist_xi_.data());
+  });
+  for (int a = 0; a < 3; ++a) {
+    x0_[a].resize(n);
+    const double* now = a == 0 ? p.x : a == 1 ? p.y : p.z;
+    host_launch(n, [&](std::size_t i) { x0_[a][i] = static_cast<float>(now[i]); });
+  }
+  p.x0 = x0_[0].data(), p.y0 = x0_[1].data(), p.z0 = x0_[2].data();
+  dev_.entries = entries;
+  dev_.row_begin = row_begin_.data(), dev_.partner = partner_.data(), dev_.owner = owner_.data();
+  dev_.rev_begin = rev_begin_.data(), dev_.rev = rev_.data(), dev_.spring = spring_.data();
+  dev_.wall_begin = wall_begin_.data(), dev_.wall = wall_.data(), dev_.wall_spring = wall_spring_.data();
+  size_scratch();
+}
+
+StepBackend::ListSizes HostDemBackend::list_sizes() { return {dev_.entries, dev_.wall_begin[dev_.n]}; }
+
+void HostDemBackend::download_list(const dem::StepView& view) {
+  // Every array, into the host's (sized for these: list_sizes).
+  dem::StepView host = view;
+  dem::for_each_array(dev_, host, [&](auto* from, auto*& to, std::size_t count, bool) {
+    using T = std::remove_cv_t<std::remove_pointer_t<decltype(from)>>;
+    if (count > 0) std::memcpy(const_cast<T*>(to), from, count * sizeof(T));
+  });
+}
 
 template <bool kSecond, bool kFirst, bool kWrap>
 StepBackend::KickResult HostDemBackend::run_kick(const dem::KickConstants& k) {
@@ -215,7 +317,7 @@ bool HostSphBackend::rebuild(const GridLayout& layout, double reach) {
   const std::uint32_t entries = fb_begin_[n];
   fb_index_.resize(entries), row_of_entry_.resize(entries);
   host_launch(n, [&](std::size_t i) { models::sph_write_wall_row(i, dev_, fb_index_.data() + fb_begin_[i]); });
-  host_launch(n, [&](std::size_t i) { models::sph_entry_rows(i, fb_begin_.data(), row_of_entry_.data()); });
+  host_launch(n, [&](std::size_t i) { entry_rows(i, fb_begin_.data(), row_of_entry_.data()); });
   order_.resize(entries);
   for (std::uint32_t k = 0; k < entries; ++k) order_[k] = k;
   std::stable_sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) { return fb_index_[a] < fb_index_[b]; });
@@ -223,7 +325,7 @@ bool HostSphBackend::rebuild(const GridLayout& layout, double reach) {
   host_launch(entries, [&](std::size_t s) { column_[s] = fb_index_[order_[s]], bf_index_[s] = row_of_entry_[order_[s]]; });
   bf_begin_.resize(nb + 1);
   host_launch(nb + 1, [&](std::size_t q) {
-    bf_begin_[q] = models::sph_column_start(static_cast<std::uint32_t>(q), column_.data(), entries);
+    bf_begin_[q] = column_start(static_cast<std::uint32_t>(q), column_.data(), entries);
   });
   dev_.fb_begin = fb_begin_.data(), dev_.fb_index = fb_index_.data(), dev_.wall_entries = entries;
   dev_.bf_begin = bf_begin_.data(), dev_.bf_index = bf_index_.data();

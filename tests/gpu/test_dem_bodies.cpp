@@ -51,12 +51,15 @@ TEST(DemBodies, AStepBackendEndsADensePileInTheCpuStepsBits) {
     EXPECT_EQ(dev.step_count(), 3000u);
     EXPECT_EQ(dev.time(), cpu.time());
     EXPECT_EQ(dev.rebuilds(), cpu.rebuilds());
-    EXPECT_GT(cpu.rebuilds(), 2u) << test::pile_name(kind);  // springs carried through rebuilds on the host
+    EXPECT_GT(cpu.rebuilds(), 2u) << test::pile_name(kind);  // springs carried through the rebuilds
     EXPECT_GT(cpu.stats().contacts, 50u) << test::pile_name(kind);  // a dense pile: the laws did the work
     EXPECT_EQ(dev.stats().contacts, cpu.stats().contacts);
     EXPECT_EQ(backend->kicks, 3000 + 6);
     EXPECT_EQ(backend->force_passes, 3000);
-    EXPECT_EQ(backend->uploads, 6 + static_cast<int>(dev.rebuilds() - rebuilds_before));  // a call's, a rebuild's
+    // One upload a call: the lists were rebuilt on the backend (sort, pairs, reverse rows, springs
+    // carried by key, wall candidates), the host taking them at the end of each call.
+    EXPECT_EQ(backend->uploads, 6);
+    EXPECT_EQ(backend->rebuilds, static_cast<int>(dev.rebuilds() - rebuilds_before));
     // The springs are the CPU's too: the contact records hold their forces.
     const auto a = cpu.contact_records(), b = dev.contact_records();
     ASSERT_EQ(a.size(), b.size());

@@ -56,6 +56,8 @@ struct StepView {
   double* wall_spring;                     ///< 3 per wall candidate
   const PlaneWall* walls;
   std::uint32_t wall_count;
+  const std::uint32_t* id;            ///< the slots' ids (a backend's list rebuild orders by them)
+  const std::uint8_t* wall_active;    ///< per wall: 0 once taken out (the rebuild's candidates)
   const PairCoefficients* coefficients;  ///< [material a * columns + material b]
   std::int32_t columns;
   ContactLaw law;

@@ -1,9 +1,10 @@
 #pragma once
 /// \file Where a sphere DEM runs its steps' bodies (dem/dem_bodies.hpp) when not in the CPU's own
 /// loops: a device (src/gpu/cuda/device_dem.cu) that holds its own copy of the arrays. The system
-/// keeps the control: it uploads at the start of each advance() and after every neighbour-list
-/// rebuild (which stays on the host for now), asks for the kicks and the forces, and downloads
-/// before a rebuild, an error and the return; between them the particles stay on the device. The
+/// keeps the control: it uploads at the start of each advance(), asks for the kicks, the forces and
+/// the neighbour-list rebuilds (on the backend: dem/dem_list_bodies.hpp; on the host where it
+/// cannot), and downloads before an error and at the return; between them the particles stay on
+/// the device. The
 /// results are the CPU step's, bit for bit, where the device rounds as the host does
 /// (docs/gpu.md).
 
@@ -11,6 +12,8 @@
 #include <utility>
 
 #include "cascade/dem/dem_bodies.hpp"
+#include "cascade/dem/dem_list_bodies.hpp"
+#include "cascade/grid/grid_bodies.hpp"
 
 namespace cascade {
 
@@ -40,6 +43,7 @@ void for_each_array(const StepView& host, StepView& dev, F&& f) {
   f(host.wall_begin, dev.wall_begin, n + 1, false), f(host.wall, dev.wall, candidates, false);
   f(host.wall_spring, dev.wall_spring, 3 * candidates, true);
   f(host.walls, dev.walls, host.wall_count, false);
+  f(host.id, dev.id, n, false), f(host.wall_active, dev.wall_active, host.wall_count, false);
   f(host.coefficients, dev.coefficients, static_cast<std::size_t>(host.columns) * host.columns, false);
 }
 
@@ -70,6 +74,26 @@ class StepBackend {
   virtual void forces(bool ledger) = 0;
   /// After forces(true): every particle's dissipation of that evaluation, into `dissipated` (n).
   virtual void download_dissipated(double* dissipated) = 0;
+
+  /// Whether rebuild() can run here (else the system downloads and rebuilds on the host).
+  [[nodiscard]] virtual bool can_rebuild() const = 0;
+  /// The bounding box of the particles' finite coordinates (bounding_box of uniform_grid.hpp: 0
+  /// and 1 on an axis with none), for the list's grid.
+  virtual void bounds(double lo[3], double hi[3]) = 0;
+  /// DemEngine::rebuild(carry) for one process and the uniform grid, on the backend's own arrays
+  /// (dem/dem_list_bodies.hpp): the set springs kept by key, every particle array and the ids
+  /// sorted into `layout`'s grid order, the half list (pairs within r_i + r_j + skin) with its
+  /// reverse, the springs carried, the wall candidates within r + skin with theirs, the list's
+  /// positions. `cutoff2`: the cell edge squared.
+  virtual void rebuild(const gpu::GridLayout& layout, double cutoff2, double skin) = 0;
+  /// After rebuild(): the list's entries and wall candidates (to size the host's arrays).
+  struct ListSizes {
+    std::uint32_t entries, candidates;
+  };
+  [[nodiscard]] virtual ListSizes list_sizes() = 0;
+  /// After rebuild(): every array of the view, the ones the steps do not change too (the order,
+  /// the list, the particles' radii, masses, materials and ids), into the view's arrays.
+  virtual void download_list(const dem::StepView& view) = 0;
 };
 
 }  // namespace cascade

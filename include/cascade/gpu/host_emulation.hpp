@@ -26,14 +26,26 @@ class HostDemBackend final : public StepBackend {
   KickResult kick(bool second_half, bool first_half, bool wrap, const dem::KickConstants& k) override;
   void forces(bool ledger) override;
   void download_dissipated(double* dissipated) override;
-  int uploads = 0, kicks = 0, force_passes = 0;  ///< calls so far (the tests count them)
+  [[nodiscard]] bool can_rebuild() const override { return true; }
+  void bounds(double lo[3], double hi[3]) override;
+  void rebuild(const GridLayout& layout, double cutoff2, double skin) override;
+  [[nodiscard]] ListSizes list_sizes() override;
+  void download_list(const dem::StepView& view) override;
+  int uploads = 0, kicks = 0, force_passes = 0, rebuilds = 0;  ///< calls so far (the tests count them)
 
  private:
   template <bool kSecond, bool kFirst, bool kWrap>
   KickResult run_kick(const dem::KickConstants& k);
+  void size_scratch();  // entry_, entry_dissipated_, dissipated_ for the view's list
   dem::StepView dev_{};
   std::vector<std::vector<double>> buffers_;
   std::vector<double> entry_, entry_dissipated_, dissipated_;
+  // What a rebuild here makes (the view then points at these) and its scratch.
+  std::vector<double> particle_[18], spring_, wall_spring_, hist_xi_, scratch_;
+  std::vector<float> x0_[3];
+  std::vector<std::int32_t> material_;
+  std::vector<std::uint32_t> id_, row_begin_, partner_, owner_, rev_begin_, rev_, column_, wall_begin_, wall_, hist_begin_,
+      hist_key_, count_, key_, sorted_key_, order_, first_, last_;
 };
 
 // A model backend's rebuild of its particles' grid order and full Verlet rows, as the CUDA

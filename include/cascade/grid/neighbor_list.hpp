@@ -61,6 +61,14 @@ class NeighborList {
   /// The partners, writable: a caller may keep flags in bits its indices never use (the sphere
   /// DEM marks the entries whose spring is set) once the rows are built and sorted.
   [[nodiscard]] std::uint32_t* mutable_index() { return index_.data(); }
+  /// Sizes the list for `n` rows of `entries` in all (the padding zeroed) for a caller that fills
+  /// begin() and mutable_index() itself (a step backend's list copied back).
+  void resize_rows(std::size_t n, std::size_t entries) {
+    resize_with_slack(begin_, n + 1);
+    entries_ = entries;
+    resize_with_slack(index_, entries + kPadding);
+    std::fill(index_.begin() + static_cast<std::ptrdiff_t>(entries), index_.end(), 0u);
+  }
   [[nodiscard]] std::size_t memory_bytes() const {
     std::size_t bytes = (begin_.capacity() + index_.capacity()) * sizeof(std::uint32_t);
     for (const auto& w : worker_pairs_) bytes += w.capacity() * sizeof(w[0]);

@@ -10,7 +10,7 @@
 /// +0.0 for the lanes outside the support and past the row's end; a lane sum starts at +0.0 and so
 /// is never −0.0, which makes those additions exact no-ops that the bodies leave out. With every
 /// position finite (the kick checks it) the bits are the CPU's. C++17: nvcc compiles it.
-/// The rebuild's bodies follow: each fluid slot's wall row (sph_wall_row) and its transpose.
+/// The rebuild's bodies follow: each fluid slot's wall row (its transpose: core/csr_bodies.hpp).
 
 #include <cmath>
 #include <cstddef>
@@ -180,22 +180,6 @@ CASCADE_HD inline void sph_write_wall_row(std::size_t i, const SphView& s, std::
   std::uint32_t k = 0;
   gpu::visit_in_box(sph_wall_grid(s), s.p.x[i], s.p.y[i], s.p.z[i], s.wall_reach,
                     [&](std::uint32_t j, double, double, double, double) { out[k++] = j; });
-}
-
-/// The transpose's bodies: every fb entry's row (then a stable sort of (column, row) pairs by
-/// column makes the wall rows, fluid slots ascending as sph_detail::transpose_rows's), and the
-/// start of boundary particle q's row in the sorted columns (the first entry >= q).
-CASCADE_HD inline void sph_entry_rows(std::size_t i, const std::uint32_t* begin, std::uint32_t* row_of_entry) {
-  for (std::uint32_t k = begin[i]; k < begin[i + 1]; ++k) row_of_entry[k] = static_cast<std::uint32_t>(i);
-}
-CASCADE_HD inline std::uint32_t sph_column_start(std::uint32_t q, const std::uint32_t* sorted_column, std::uint32_t entries) {
-  std::uint32_t lo = 0, hi = entries;
-  while (lo < hi) {
-    const std::uint32_t mid = lo + (hi - lo) / 2;
-    if (sorted_column[mid] < q) lo = mid + 1;
-    else hi = mid;
-  }
-  return lo;
 }
 
 }  // namespace cascade::models

@@ -97,6 +97,13 @@ class DeviceDem final : public StepBackend {
     check(cudaStreamSynchronize(stream_), "ledger");
   }
 
+  // The list's rebuild has no launches here yet: the system downloads and rebuilds on the host.
+  [[nodiscard]] bool can_rebuild() const override { return false; }
+  void bounds(double*, double*) override { throw Error("CUDA: the DEM list is rebuilt on the host"); }
+  void rebuild(const GridLayout&, double, double) override { throw Error("CUDA: the DEM list is rebuilt on the host"); }
+  ListSizes list_sizes() override { throw Error("CUDA: the DEM list is rebuilt on the host"); }
+  void download_list(const dem::StepView&) override { throw Error("CUDA: the DEM list is rebuilt on the host"); }
+
  private:
   std::string name_;
   cudaStream_t stream_{};

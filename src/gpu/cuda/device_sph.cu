@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 
+#include "cascade/core/csr_bodies.hpp"
 #include "cascade/models/sph_backend.hpp"
 #include "device_mirror.cuh"
 #include "model_kernels.cuh"
@@ -49,13 +50,13 @@ __global__ void wall_write_kernel(models::SphView v, std::uint32_t* fb_begin, st
   const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   if (i >= v.n) return;
   models::sph_write_wall_row(i, v, fb_index + fb_begin[i]);
-  models::sph_entry_rows(i, fb_begin, row_of_entry);
+  entry_rows(i, fb_begin, row_of_entry);
 }
 
 __global__ void column_start_kernel(std::uint32_t nb, const std::uint32_t* sorted_column, std::uint32_t entries,
                                     std::uint32_t* bf_begin) {
   const std::uint32_t q = blockIdx.x * blockDim.x + threadIdx.x;
-  if (q <= nb) bf_begin[q] = models::sph_column_start(q, sorted_column, entries);
+  if (q <= nb) bf_begin[q] = column_start(q, sorted_column, entries);
 }
 
 class DeviceSph final : public models::SphBackend {

@@ -11,7 +11,8 @@ if(CASCADE_CUDA)
   set_target_properties(cascade_gpu PROPERTIES CUDA_STANDARD 17)
   # C++17 (CMake 3.25 knows no CUDA20 dialect for nvcc): the headers the .cu files include keep
   # to it. No multiply-add the source does not write, as -ffp-contract=off on the host: the device's
-  # arithmetic is then the bodies' own, as the CPU runs them.
-  target_compile_options(cascade_gpu PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false -Xcompiler=-Wall>)
+  # arithmetic is then the bodies' own, as the CPU runs them. Device lambdas: launch() of
+  # device_mirror.cuh runs a body on every index.
+  target_compile_options(cascade_gpu PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--fmad=false --extended-lambda -Xcompiler=-Wall>)
   target_link_libraries(cascade_gpu PUBLIC CUDA::cudart_static)  # no libcudart.so needed where the binary runs
 endif()

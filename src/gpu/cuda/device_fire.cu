@@ -9,7 +9,6 @@
 #include <cub/device/device_scan.cuh>
 #include <cuda_runtime.h>
 
-#include <cfloat>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -66,28 +65,6 @@ __global__ void gather_all_kernel(FireArrays from, FireArrays to, const std::uin
   if (s >= n) return;
   for (int a = 0; a < kArrays; ++a) to.a[a][s] = from.a[a][order[s]];
   to.id[s] = from.id[order[s]];
-}
-
-// A double's bits as an unsigned number that orders as the doubles do (−0 below +0).
-__device__ inline unsigned long long ordered(double x) {
-  const auto b = static_cast<unsigned long long>(__double_as_longlong(x));
-  return (b >> 63) ? ~b : b | 0x8000000000000000ull;
-}
-inline double from_ordered(unsigned long long k) {
-  const unsigned long long b = (k >> 63) ? k & 0x7fffffffffffffffull : ~k;
-  double x;
-  std::memcpy(&x, &b, sizeof x);
-  return x;
-}
-
-// The finite coordinates' least and greatest per axis (bounding_box's), by atomics on the
-// ordered bits: out[0..2] the minima, out[3..5] the maxima.
-__global__ void bounds_kernel(const double* x, const double* y, const double* z, std::uint32_t n, unsigned long long* out) {
-  const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-  if (i >= n) return;
-  const double c[3] = {x[i], y[i], z[i]};
-  for (int a = 0; a < 3; ++a)
-    if (fabs(c[a]) <= DBL_MAX) atomicMin(&out[a], ordered(c[a])), atomicMax(&out[3 + a], ordered(c[a]));
 }
 
 class DeviceFire final : public models::FireBackend {
@@ -167,18 +144,7 @@ class DeviceFire final : public models::FireBackend {
 
   void bounds(double lo[3], double hi[3]) override {
     const FireArrays d = arrays(cur_);
-    unsigned long long start[6];
-    for (int a = 0; a < 3; ++a) start[a] = ~0ull, start[3 + a] = 0ull;
-    check(cudaMemcpyAsync(scalars_, start, sizeof start, cudaMemcpyHostToDevice, stream_), "bounds");
-    if (n_ > 0) bounds_kernel<<<blocks_for(n_), kBlock, 0, stream_>>>(d.a[0], d.a[1], d.a[2], n_, scalars_);
-    check(cudaGetLastError(), "bounds");
-    unsigned long long got[6];
-    check(cudaMemcpyAsync(got, scalars_, sizeof got, cudaMemcpyDeviceToHost, stream_), "bounds");
-    check(cudaStreamSynchronize(stream_), "bounds");
-    for (int a = 0; a < 3; ++a) {
-      const bool any = got[a] != ~0ull;
-      lo[a] = any ? from_ordered(got[a]) : 0.0, hi[a] = any ? from_ordered(got[3 + a]) : 1.0;
-    }
+    device_bounds(d.a[0], d.a[1], d.a[2], n_, scalars_, stream_, lo, hi);
   }
 
   void sort(const GridLayout& layout) override {

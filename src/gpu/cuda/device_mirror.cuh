@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cub/block/block_reduce.cuh>
+#include <cub/device/device_scan.cuh>
 #include <cuda_runtime.h>
 
 #include <cstddef>
@@ -52,6 +53,56 @@ struct DeviceBytes {
 
 inline constexpr unsigned kBlock = 256;
 inline unsigned blocks_for(std::size_t n) { return static_cast<unsigned>((n + kBlock - 1) / kBlock); }
+
+template <class F>
+__global__ void each_index_kernel(std::uint32_t n, F f) {
+  const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) f(i);
+}
+
+// f(i) for every i < n, one thread each (f: a __device__ lambda taking its arrays by value).
+template <class F>
+void launch(std::uint32_t n, cudaStream_t stream, const char* what, F f) {
+  if (n > 0) each_index_kernel<<<blocks_for(n), kBlock, 0, stream>>>(n, f);
+  check(cudaGetLastError(), what);
+}
+
+// The exclusive scan of count[0, n] (count[n] = 0) into begin[0, n]; begin[n] (the total) read back.
+inline std::uint32_t exclusive_scan(std::uint32_t* count, std::uint32_t* begin, std::uint32_t n, DeviceBytes& temp,
+                                    cudaStream_t stream);
+
+// A double's bits as an unsigned number that orders as the doubles do (−0 below +0), and back.
+__device__ inline unsigned long long ordered_bits(double x) {
+  const auto b = static_cast<unsigned long long>(__double_as_longlong(x));
+  return (b >> 63) ? ~b : b | 0x8000000000000000ull;
+}
+inline double from_ordered_bits(unsigned long long k) {
+  const unsigned long long b = (k >> 63) ? k & 0x7fffffffffffffffull : ~k;
+  double x;
+  std::memcpy(&x, &b, sizeof x);
+  return x;
+}
+
+// The bounding box of the finite coordinates of n points (bounding_box of uniform_grid.hpp: 0
+// and 1 on an axis with none), by atomics on the ordered bits; `scratch`: 6 numbers on the device.
+inline void device_bounds(const double* x, const double* y, const double* z, std::uint32_t n, unsigned long long* scratch,
+                          cudaStream_t stream, double lo[3], double hi[3]) {
+  unsigned long long start[6];
+  for (int a = 0; a < 3; ++a) start[a] = ~0ull, start[3 + a] = 0ull;
+  check(cudaMemcpyAsync(scratch, start, sizeof start, cudaMemcpyHostToDevice, stream), "bounds");
+  launch(n, stream, "bounds", [=] __device__(std::uint32_t i) {
+    const double c[3] = {x[i], y[i], z[i]};
+    for (int a = 0; a < 3; ++a)
+      if (fabs(c[a]) <= 1.7976931348623157e308) atomicMin(&scratch[a], ordered_bits(c[a])), atomicMax(&scratch[3 + a], ordered_bits(c[a]));
+  });
+  unsigned long long got[6];
+  check(cudaMemcpyAsync(got, scratch, sizeof got, cudaMemcpyDeviceToHost, stream), "bounds");
+  check(cudaStreamSynchronize(stream), "bounds");
+  for (int a = 0; a < 3; ++a) {
+    const bool any = got[a] != ~0ull;
+    lo[a] = any ? from_ordered_bits(got[a]) : 0.0, hi[a] = any ? from_ordered_bits(got[3 + a]) : 1.0;
+  }
+}
 
 // The larger of two (cub::Max is gone from CUB 3).
 struct Larger {
@@ -137,5 +188,18 @@ class Mirror {
  private:
   std::vector<DeviceBytes> buffers_;
 };
+
+inline std::uint32_t exclusive_scan(std::uint32_t* count, std::uint32_t* begin, std::uint32_t n, DeviceBytes& temp,
+                                    cudaStream_t stream) {
+  std::size_t bytes = 0;
+  check(cub::DeviceScan::ExclusiveSum(nullptr, bytes, count, begin, n + 1, stream), "scan size");
+  temp.reserve(bytes);
+  bytes = temp.capacity;
+  check(cub::DeviceScan::ExclusiveSum(temp.p, bytes, count, begin, n + 1, stream), "scan");
+  std::uint32_t total = 0;
+  check(cudaMemcpyAsync(&total, begin + n, sizeof total, cudaMemcpyDeviceToHost, stream), "scan total");
+  check(cudaStreamSynchronize(stream), "scan total");
+  return total;
+}
 
 }  // namespace cascade::gpu::cuda

@@ -39,7 +39,7 @@ set_tests_properties(gpu_host.bodies PROPERTIES LABELS "unit;gpu-host")
 # On the device itself: only in a CUDA build (scripts/gpu-check); skipped without a device.
 if(CASCADE_CUDA)
   add_executable(test_gpu_device gpu/test_device_grid.cpp gpu/test_device_dem.cpp gpu/test_device_spring_mass.cpp
-                                 gpu/test_device_sph.cpp)
+                                 gpu/test_device_sph.cpp gpu/test_device_fire.cpp)
   target_link_libraries(test_gpu_device PRIVATE cascade GTest::gtest_main)
   target_include_directories(test_gpu_device PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(test_gpu_device PROPERTIES LABELS gpu DISCOVERY_TIMEOUT 60)

@@ -10,6 +10,7 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/grid/cell_size.hpp"
 #include "cascade/grid/grid_bodies.hpp"
+#include "backend_steps.hpp"
 #include "sph_detail.hpp"
 
 namespace cascade::models {
@@ -224,51 +225,21 @@ void SphSystem::advance(std::uint64_t steps) {
     for (std::uint64_t s = 0; s < steps; ++s) step();
     return;
   }
-  // step()'s decisions in its order, the bodies on the backend: the kick and drift (and the
-  // domain check), the list's move test, the rebuild (on the backend; on the host where it
-  // cannot), the forces under the gravity of the step's end.
-  if (steps == 0) return;
+  // The forces under the gravity of the step's end; where the backend rebuilt, the host builds
+  // the wall lists from the positions it built on (the backend's, the same bits).
   if (!solids_.empty()) throw Error("SPH water with solids (a World) steps on the CPU only");
   SphBackend& device = *backend_;
-  SphView v = view();
-  device.upload(v);
-  const KickDriftConstants k = kick_drift_constants(s_.dt, s_.domain);
-  const double half_skin = 0.5 * neighbors_.skin(), limit2 = half_skin * half_skin;
-  const double reach = neighbors_.cutoff() + neighbors_.skin();
-  std::uint64_t built_there = 0;  // rebuilds on the backend since the host last took its order
-  // The backend's particles into the host's arrays; where it rebuilt, its order, and the lists
-  // the host builds from the positions it built them on (the backend's, the same bits).
-  auto take_back = [&] {
-    device.download(v);
-    if (built_there == 0) return;
-    const std::size_t n = p_.size();
-    for (AlignedVector<double>& a : adopted_) resize_for_overwrite(a, n);
-    device.download_order(p_.id.data(), adopted_[0].data(), adopted_[1].data(), adopted_[2].data());
-    neighbors_.adopt({adopted_[0].data(), n}, {adopted_[1].data(), n}, {adopted_[2].data(), n}, built_there);
-    list_boundary(adopted_[0].data(), adopted_[1].data(), adopted_[2].data());
-    built_there = 0;
-    v = view();
-  };
-  for (std::uint64_t s = 0; s < steps; ++s) {
-    const SphBackend::KickResult r = device.kick(k);
-    if (r.wrong < p_.size()) take_back(), throw_if_wrong(p_, s_.domain, step_ + 1, r.wrong);
-    ++step_;
-    time_ += s_.dt;
-    if (!(r.max_move2 <= limit2)) {
-      if (device.rebuild(neighbors_.grid().layout(), reach)) {
-        ++built_there;
-      } else {
-        take_back();
+  detail::advance_on_backend(
+      device, {p_, neighbors_, s_.domain, step_, time_, s_.dt, adopted_}, steps, [&] { return view(); },
+      [&] { list_boundary(adopted_[0].data(), adopted_[1].data(), adopted_[2].data()); },
+      [&] {
         neighbors_.rebuild(p_, {&pressure_});
         list_boundary(p_.x.data(), p_.y.data(), p_.z.data());
-        v = view();
-        device.upload(v);
-      }
-    }
-    const Vec3 g = gravity_now();
-    device.forces(g.data());
-  }
-  take_back();
+      },
+      [&] {
+        const Vec3 g = gravity_now();
+        device.forces(g.data());
+      });
 }
 
 SphSystem::State SphSystem::state() const { return neighbors_.state(p_, step_, time_); }

@@ -9,6 +9,7 @@
 #include "cascade/core/parallel.hpp"
 #include "cascade/core/simd_targets.hpp"
 #include "cascade/grid/cell_size.hpp"
+#include "backend_steps.hpp"
 
 #define CASCADE_SIMD_KERNELS "spring_mass_kernels.inl"
 #include "cascade/core/simd_foreach_target.inl"
@@ -171,49 +172,16 @@ void SpringMassSystem::advance(std::uint64_t steps) {
     for (std::uint64_t s = 0; s < steps; ++s) step();
     return;
   }
-  // step()'s decisions in its order, the bodies on the backend: the kick and drift (and the
-  // domain check), the list's move test, the rebuild (on the backend; on the host where it
-  // cannot), the forces.
-  if (steps == 0) return;
   if (!solids_.empty()) throw Error("spring-mass particles with solids (a World) step on the CPU only");
   SpringMassBackend& device = *backend_;
-  SpringMassView v = view();
-  device.upload(v);
-  const KickDriftConstants k = kick_drift_constants(s_.dt, s_.domain);
-  const double half_skin = 0.5 * neighbors_.skin(), limit2 = half_skin * half_skin;
-  const double reach = neighbors_.cutoff() + neighbors_.skin();
-  std::uint64_t built_there = 0;  // rebuilds on the backend since the host last took its order
-  // The backend's particles into the host's arrays (and its order and list, where it rebuilt).
-  auto take_back = [&] {
-    device.download(v);
-    if (built_there == 0) return;
-    const std::size_t n = p_.size();
-    for (AlignedVector<double>& a : adopted_) resize_for_overwrite(a, n);
-    device.download_order(p_.id.data(), adopted_[0].data(), adopted_[1].data(), adopted_[2].data());
-    neighbors_.adopt({adopted_[0].data(), n}, {adopted_[1].data(), n}, {adopted_[2].data(), n}, built_there);
-    update_slots(), build_lane_list();
-    built_there = 0;
-    v = view();
-  };
-  for (std::uint64_t s = 0; s < steps; ++s) {
-    const SpringMassBackend::KickResult r = device.kick(k);
-    if (r.wrong < p_.size()) take_back(), throw_if_wrong(p_, s_.domain, step_ + 1, r.wrong);
-    ++step_;
-    time_ += s_.dt;
-    if (!(r.max_move2 <= limit2)) {
-      if (device.rebuild(neighbors_.grid().layout(), reach)) {
-        ++built_there;
-      } else {
-        take_back();
+  detail::advance_on_backend(
+      device, {p_, neighbors_, s_.domain, step_, time_, s_.dt, adopted_}, steps, [&] { return view(); },
+      [&] { update_slots(), build_lane_list(); },
+      [&] {
         neighbors_.rebuild(p_);
         update_slots(), build_lane_list();
-        v = view();
-        device.upload(v);
-      }
-    }
-    device.forces();
-  }
-  take_back();
+      },
+      [&] { device.forces(); });
 }
 
 void SpringMassSystem::step() {

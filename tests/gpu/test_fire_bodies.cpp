@@ -6,7 +6,6 @@
 // not finite stops the run with the CPU's message.
 #include <gtest/gtest.h>
 
-#include <cstring>
 #include <memory>
 #include <span>
 #include <string>
@@ -14,6 +13,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/gpu/host_emulation.hpp"
 #include "cascade/models/fire.hpp"
+#include "support/same_bits.hpp"
 
 namespace cascade::models {
 namespace {
@@ -39,11 +39,7 @@ FireSettings campfire() {
   return s;
 }
 
-void expect_same_bits(std::span<const double> a, std::span<const double> b, const std::string& what) {
-  ASSERT_EQ(a.size(), b.size()) << what;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    ASSERT_EQ(std::memcmp(&a[i], &b[i], sizeof(double)), 0) << what << " [" << i << "]: " << a[i] << " against " << b[i];
-}
+using test::expect_same_bits;
 
 void expect_same_bits(const FireSystem& a, const FireSystem& b, const std::string& what) {
   const ParticleSet& p = a.particles();

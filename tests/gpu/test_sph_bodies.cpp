@@ -7,23 +7,19 @@
 // the CPU's message; what the backend does not step is refused.
 #include <gtest/gtest.h>
 
-#include <cstring>
 #include <memory>
 #include <span>
 #include <string>
 
 #include "cascade/core/error.hpp"
 #include "cascade/gpu/host_emulation.hpp"
+#include "support/same_bits.hpp"
 #include "water_scenes.hpp"
 
 namespace cascade::models {
 namespace {
 
-void expect_same_bits(std::span<const double> a, std::span<const double> b, const std::string& what) {
-  ASSERT_EQ(a.size(), b.size()) << what;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    ASSERT_EQ(std::memcmp(&a[i], &b[i], sizeof(double)), 0) << what << " [" << i << "]: " << a[i] << " against " << b[i];
-}
+using test::expect_same_bits;
 
 void expect_same_bits(const SphSystem& a, const SphSystem& b, const std::string& what) {
   const ParticleSet& p = a.particles();

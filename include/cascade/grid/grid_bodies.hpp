@@ -75,6 +75,18 @@ struct GridView {
   std::uint32_t n;
 };
 
+/// x_j − p at the minimum image and its square, the CPU pair kernel's arithmetic (pair_kernel.inl:
+/// the fma for the wrap and for r²).
+CASCADE_HD inline double grid_separation(const GridView& v, std::uint32_t j, double px, double py, double pz, double& dx,
+                                         double& dy, double& dz) {
+  const GridLayout& g = v.layout;
+  dx = v.x[j] - px, dy = v.y[j] - py, dz = v.z[j] - pz;
+  if (g.periodic[0]) dx = std::fma(-g.period[0], std::nearbyint(dx * g.inv_period[0]), dx);
+  if (g.periodic[1]) dy = std::fma(-g.period[1], std::nearbyint(dy * g.inv_period[1]), dy);
+  if (g.periodic[2]) dz = std::fma(-g.period[2], std::nearbyint(dz * g.inv_period[2]), dz);
+  return std::fma(dz, dz, std::fma(dy, dy, dx * dx));
+}
+
 /// Calls emit(j, dx, dy, dz, r2) for every partner within the cutoff among the 27 cells around
 /// the slot's cell (each neighbouring cell once, also where a periodic axis has fewer than three
 /// cells): with kFull every other slot, in the CPU's full-stencil order (NeighborList::
@@ -114,11 +126,8 @@ CASCADE_HD inline void visit_partners(const GridView& v, std::uint32_t slot, dou
         const std::uint32_t l = v.last[cell];
         for (std::uint32_t j = kFull ? f : (f > slot ? f : slot + 1); j <= l; ++j) {
           if (kFull && j == slot) continue;
-          double dx = v.x[j] - px, dy = v.y[j] - py, dz = v.z[j] - pz;
-          if (g.periodic[0]) dx = std::fma(-g.period[0], std::nearbyint(dx * g.inv_period[0]), dx);
-          if (g.periodic[1]) dy = std::fma(-g.period[1], std::nearbyint(dy * g.inv_period[1]), dy);
-          if (g.periodic[2]) dz = std::fma(-g.period[2], std::nearbyint(dz * g.inv_period[2]), dz);
-          const double r2 = std::fma(dz, dz, std::fma(dy, dy, dx * dx));
+          double dx, dy, dz;
+          const double r2 = grid_separation(v, j, px, py, pz, dx, dy, dz);
           if (r2 <= cutoff2) emit(j, dx, dy, dz, r2);
         }
       }
@@ -159,11 +168,8 @@ CASCADE_HD inline void visit_in_box(const GridView& v, double px, double py, dou
       const std::uint32_t f = v.first[cell];
       if (f == kEmptyCell) continue;
       for (std::uint32_t j = f; j <= v.last[cell]; ++j) {
-        double dx = v.x[j] - px, dy = v.y[j] - py, dz = v.z[j] - pz;
-        if (g.periodic[0]) dx = std::fma(-g.period[0], std::nearbyint(dx * g.inv_period[0]), dx);
-        if (g.periodic[1]) dy = std::fma(-g.period[1], std::nearbyint(dy * g.inv_period[1]), dy);
-        if (g.periodic[2]) dz = std::fma(-g.period[2], std::nearbyint(dz * g.inv_period[2]), dz);
-        const double r2 = std::fma(dz, dz, std::fma(dy, dy, dx * dx));
+        double dx, dy, dz;
+        const double r2 = grid_separation(v, j, px, py, pz, dx, dy, dz);
         if (r2 <= cutoff2) emit(j, dx, dy, dz, r2);
       }
     }

@@ -2,7 +2,6 @@
 // launches only. Every thread runs one of dem/dem_bodies.hpp's bodies — the functions the CPU's
 // pairs strategy and the gpu-host tests run — so the device does the CPU's arithmetic in the
 // CPU's order (device code is compiled with --fmad=false).
-#include <cub/device/device_radix_sort.cuh>
 #include <cuda_runtime.h>
 
 #include <cstdint>
@@ -134,7 +133,7 @@ class DeviceDem final : public StepBackend {
       key[i] = cell_key(layout, old.p.x[i], old.p.y[i], old.p.z[i]);
       index[i] = i;
     });
-    sort_pairs(key, sorted_key, index, order, n, cells);
+    radix_sort_pairs(key, sorted_key, index, order, n, cells, temp_, stream_);
     const int set = next_set_;
     next_set_ ^= 1;
     for (DeviceBytes& b : particle_[set]) b.reserve(std::size_t{n} * sizeof(double));
@@ -184,7 +183,7 @@ class DeviceDem final : public StepBackend {
     auto* partner_key = static_cast<std::uint32_t*>(partner_key_.p);
     launch(n, stream_, "owners", [=] __device__(std::uint32_t i) { entry_rows(i, row_begin, owner); });
     launch(entries, stream_, "entries", [=] __device__(std::uint32_t k) { entry_index[k] = k, partner_key[k] = partner[k]; });
-    sort_pairs(partner_key, column, entry_index, rev, entries, n);
+    radix_sort_pairs(partner_key, column, entry_index, rev, entries, n, temp_, stream_);
     auto* rev_begin = static_cast<std::uint32_t*>(rev_begin_.p);
     launch(n + 1, stream_, "reverse rows", [=] __device__(std::uint32_t i) { rev_begin[i] = column_start(i, column, entries); });
     launch(n, stream_, "reverse rows by id", [=] __device__(std::uint32_t i) {
@@ -241,18 +240,6 @@ class DeviceDem final : public StepBackend {
     v.entry_dissipated = static_cast<double*>(entry_dissipated_.p);
     v.dissipated = static_cast<double*>(dissipated_.p);
   }
-  // CUB's stable radix sort of n (key, value) pairs, keys below `range`.
-  void sort_pairs(const std::uint32_t* key, std::uint32_t* sorted_key, const std::uint32_t* value, std::uint32_t* sorted_value,
-                  std::uint32_t n, std::size_t range) {
-    int bits = 1;
-    while (bits < 32 && (std::size_t{1} << bits) < range) ++bits;
-    std::size_t bytes = 0;
-    check(cub::DeviceRadixSort::SortPairs(nullptr, bytes, key, sorted_key, value, sorted_value, n, 0, bits, stream_), "sort size");
-    temp_.reserve(bytes);
-    bytes = temp_.capacity;
-    check(cub::DeviceRadixSort::SortPairs(temp_.p, bytes, key, sorted_key, value, sorted_value, n, 0, bits, stream_), "sort");
-  }
-
   std::string name_;
   cudaStream_t stream_{};
   KickReduction reduction_;

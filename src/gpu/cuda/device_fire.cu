@@ -5,8 +5,6 @@
 // steps the particles are sorted into grid order (keys, CUB's stable radix sort, a gather). The
 // arrays are double-buffered and grow as particles are born (by half again: few reallocations).
 // The air's curl noise takes CUDA's cos (docs/gpu.md).
-#include <cub/device/device_radix_sort.cuh>
-#include <cub/device/device_scan.cuh>
 #include <cuda_runtime.h>
 
 #include <cstdint>
@@ -156,16 +154,10 @@ class DeviceFire final : public models::FireBackend {
     auto* index = static_cast<std::uint32_t*>(index_.p);
     auto* sorted_key = static_cast<std::uint32_t*>(sorted_key_.p);
     auto* order = static_cast<std::uint32_t*>(order_.p);
-    int key_bits = 1;
-    while (key_bits < 32 && (std::size_t{1} << key_bits) < cells) ++key_bits;
     const FireArrays d = arrays(cur_);
     keys_kernel<<<blocks_for(n), kBlock, 0, stream_>>>(layout, d.a[0], d.a[1], d.a[2], n, key, index);
     check(cudaGetLastError(), "keys");
-    std::size_t bytes = 0;
-    check(cub::DeviceRadixSort::SortPairs(nullptr, bytes, key, sorted_key, index, order, n, 0, key_bits, stream_), "sort size");
-    temp_.reserve(bytes);
-    bytes = temp_.capacity;
-    check(cub::DeviceRadixSort::SortPairs(temp_.p, bytes, key, sorted_key, index, order, n, 0, key_bits, stream_), "sort");
+    radix_sort_pairs(key, sorted_key, index, order, n, cells, temp_, stream_);
     gather_all_kernel<<<blocks_for(n), kBlock, 0, stream_>>>(d, arrays(cur_ ^ 1), order, n);
     check(cudaGetLastError(), "gather");
     cur_ ^= 1;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cub/block/block_reduce.cuh>
+#include <cub/device/device_radix_sort.cuh>
 #include <cub/device/device_scan.cuh>
 #include <cuda_runtime.h>
 
@@ -188,6 +189,19 @@ class Mirror {
  private:
   std::vector<DeviceBytes> buffers_;
 };
+
+// CUB's stable radix sort of n (key, value) pairs, the keys below `range` (the bits it needs).
+inline void radix_sort_pairs(const std::uint32_t* key, std::uint32_t* sorted_key, const std::uint32_t* value,
+                             std::uint32_t* sorted_value, std::uint32_t n, std::size_t range, DeviceBytes& temp,
+                             cudaStream_t stream) {
+  int bits = 1;
+  while (bits < 32 && (std::size_t{1} << bits) < range) ++bits;
+  std::size_t bytes = 0;
+  check(cub::DeviceRadixSort::SortPairs(nullptr, bytes, key, sorted_key, value, sorted_value, n, 0, bits, stream), "sort size");
+  temp.reserve(bytes);
+  bytes = temp.capacity;
+  check(cub::DeviceRadixSort::SortPairs(temp.p, bytes, key, sorted_key, value, sorted_value, n, 0, bits, stream), "sort");
+}
 
 inline std::uint32_t exclusive_scan(std::uint32_t* count, std::uint32_t* begin, std::uint32_t n, DeviceBytes& temp,
                                     cudaStream_t stream) {

@@ -3,8 +3,6 @@
 // Every thread runs one of models/sph_bodies.hpp's bodies — the functions the gpu-host tests run,
 // with the pair terms the CPU's SIMD loops run — so the device sums in the CPU's order. The
 // walls' densities use CUDA's pow (1e-12 relative is asked there, docs/gpu.md).
-#include <cub/device/device_radix_sort.cuh>
-#include <cub/device/device_scan.cuh>
 #include <cuda_runtime.h>
 
 #include <cstdint>
@@ -98,16 +96,9 @@ class DeviceSph final : public models::SphBackend {
     bf_begin_.reserve((std::size_t{nb} + 1) * u32);
     auto* count = static_cast<std::uint32_t*>(count_.p);
     auto* fb_begin = static_cast<std::uint32_t*>(fb_begin_.p);
-    std::size_t scan_bytes = 0;
-    check(cub::DeviceScan::ExclusiveSum(nullptr, scan_bytes, count, fb_begin, n + 1, stream_), "scan size");
-    temp_.reserve(scan_bytes);
     wall_count_kernel<<<blocks_for(std::size_t{n} + 1), kBlock, 0, stream_>>>(v, count);
     check(cudaGetLastError(), "wall counts");
-    std::size_t bytes = temp_.capacity;
-    check(cub::DeviceScan::ExclusiveSum(temp_.p, bytes, count, fb_begin, n + 1, stream_), "scan");
-    std::uint32_t entries = 0;
-    check(cudaMemcpyAsync(&entries, fb_begin + n, sizeof entries, cudaMemcpyDeviceToHost, stream_), "wall entries");
-    check(cudaStreamSynchronize(stream_), "wall entries");
+    const std::uint32_t entries = exclusive_scan(count, fb_begin, n, temp_, stream_);
     for (DeviceBytes* b : {&fb_index_, &row_of_entry_, &column_, &bf_index_}) b->reserve(std::size_t{entries} * u32);
     auto* fb_index = static_cast<std::uint32_t*>(fb_index_.p);
     auto* row_of_entry = static_cast<std::uint32_t*>(row_of_entry_.p);
@@ -115,15 +106,7 @@ class DeviceSph final : public models::SphBackend {
     auto* bf_index = static_cast<std::uint32_t*>(bf_index_.p);
     if (n > 0) wall_write_kernel<<<blocks_for(n), kBlock, 0, stream_>>>(v, fb_begin, fb_index, row_of_entry);
     check(cudaGetLastError(), "wall rows");
-    int key_bits = 1;
-    while (key_bits < 32 && (std::size_t{1} << key_bits) < nb) ++key_bits;
-    std::size_t sort_bytes = 0;
-    check(cub::DeviceRadixSort::SortPairs(nullptr, sort_bytes, fb_index, column, row_of_entry, bf_index, entries, 0, key_bits,
-                                          stream_), "sort size");
-    temp_.reserve(sort_bytes);
-    bytes = temp_.capacity;
-    check(cub::DeviceRadixSort::SortPairs(temp_.p, bytes, fb_index, column, row_of_entry, bf_index, entries, 0, key_bits, stream_),
-          "transpose");
+    radix_sort_pairs(fb_index, column, row_of_entry, bf_index, entries, nb, temp_, stream_);
     auto* bf_begin = static_cast<std::uint32_t*>(bf_begin_.p);
     column_start_kernel<<<blocks_for(std::size_t{nb} + 1), kBlock, 0, stream_>>>(nb, column, entries, bf_begin);
     check(cudaGetLastError(), "wall row starts");

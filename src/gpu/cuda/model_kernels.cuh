@@ -4,8 +4,6 @@
 // Header of src/gpu/cuda only.
 #pragma once
 
-#include <cub/device/device_radix_sort.cuh>
-#include <cub/device/device_scan.cuh>
 #include <cuda_runtime.h>
 
 #include <cstddef>
@@ -76,17 +74,10 @@ class DeviceSortedRows {
     auto* order = static_cast<std::uint32_t*>(order_.p);
     auto* count = static_cast<std::uint32_t*>(count_.p);
     auto* row_begin = static_cast<std::uint32_t*>(row_begin_.p);
-    int key_bits = 1;
-    while (key_bits < 32 && (std::size_t{1} << key_bits) < cells) ++key_bits;
-    std::size_t sort_bytes = 0, scan_bytes = 0;
-    check(cub::DeviceRadixSort::SortPairs(nullptr, sort_bytes, key, sorted_key, index, order, n, 0, key_bits, stream), "sort size");
-    check(cub::DeviceScan::ExclusiveSum(nullptr, scan_bytes, count, row_begin, n + 1, stream), "scan size");
-    temp_.reserve(sort_bytes > scan_bytes ? sort_bytes : scan_bytes);
     const unsigned blocks = blocks_for(n);
     keys_kernel<<<blocks, kBlock, 0, stream>>>(layout, v.p.x, v.p.y, v.p.z, n, key, index);
     check(cudaGetLastError(), "keys");
-    std::size_t bytes = temp_.capacity;
-    check(cub::DeviceRadixSort::SortPairs(temp_.p, bytes, key, sorted_key, index, order, n, 0, key_bits, stream), "sort");
+    radix_sort_pairs(key, sorted_key, index, order, n, cells, temp_, stream);
     auto* scratch = static_cast<double*>(scratch_.p);
     double* const arrays[] = {v.p.x, v.p.y, v.p.z, v.p.vx, v.p.vy, v.p.vz, v.p.ax, v.p.ay, v.p.az};
     for (double* a : arrays) {
@@ -106,11 +97,7 @@ class DeviceSortedRows {
     const double reach2 = reach * reach;
     count_kernel<true><<<blocks_for(std::size_t{n} + 1), kBlock, 0, stream>>>(grid, reach2, count);
     check(cudaGetLastError(), "count");
-    bytes = temp_.capacity;
-    check(cub::DeviceScan::ExclusiveSum(temp_.p, bytes, count, row_begin, n + 1, stream), "scan");
-    std::uint32_t entries = 0;
-    check(cudaMemcpyAsync(&entries, row_begin + n, sizeof entries, cudaMemcpyDeviceToHost, stream), "entries");
-    check(cudaStreamSynchronize(stream), "entries");
+    const std::uint32_t entries = exclusive_scan(count, row_begin, n, temp_, stream);
     partner_.reserve(std::size_t{entries} * u32);
     write_kernel<true><<<blocks, kBlock, 0, stream>>>(grid, reach2, row_begin, static_cast<std::uint32_t*>(partner_.p));
     check(cudaGetLastError(), "rows");

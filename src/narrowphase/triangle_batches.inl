@@ -73,7 +73,7 @@ struct Broadcast {
 };
 
 template <class V>
-void store_closest(DistanceSoA& out, std::size_t i, const Closest<V>& c, unsigned extra_flags,
+[[gnu::always_inline]] inline void store_closest(DistanceSoA& out, std::size_t i, const Closest<V>& c, unsigned extra_flags,
                    unsigned converged_bits) {
   store(out.distance.data() + i, simd::vsqrt(c.d2));
   store(out.px.data() + i, c.p.x);

@@ -2,6 +2,9 @@
 // guard into the namespace of each lane world: `cascade` for the compile-time target
 // (triangle_kernels.hpp), `cascade::simd_<target>` for the batches dispatched at run time
 // (src/narrowphase/triangle_distance.cpp); `simd::` is that world's lane vocabulary.
+// The helpers are always inlined into `exact` and `penalty`: left to itself GCC kept the
+// face tests out of line in the AVX2 world, the best candidate passing through memory
+// (docs/benchmarks.md, "The triangle kernels inlined"). The kernels themselves stay calls.
 
 namespace narrowphase {
 namespace kernel {
@@ -18,28 +21,28 @@ struct V3 {
   V x, y, z;
 };
 template <class V>
-inline V3<V> operator+(const V3<V>& a, const V3<V>& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+[[gnu::always_inline]] inline V3<V> operator+(const V3<V>& a, const V3<V>& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
 template <class V>
-inline V3<V> operator-(const V3<V>& a, const V3<V>& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+[[gnu::always_inline]] inline V3<V> operator-(const V3<V>& a, const V3<V>& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 template <class V>
-inline V3<V> operator*(const V3<V>& a, const V& s) { return {a.x * s, a.y * s, a.z * s}; }
+[[gnu::always_inline]] inline V3<V> operator*(const V3<V>& a, const V& s) { return {a.x * s, a.y * s, a.z * s}; }
 /// p + d·s, fused.
 template <class V>
-inline V3<V> axpy(const V3<V>& p, const V3<V>& d, const V& s) {
+[[gnu::always_inline]] inline V3<V> axpy(const V3<V>& p, const V3<V>& d, const V& s) {
   return {fmadd(d.x, s, p.x), fmadd(d.y, s, p.y), fmadd(d.z, s, p.z)};
 }
 template <class V>
-inline V dot(const V3<V>& a, const V3<V>& b) { return fmadd(a.x, b.x, fmadd(a.y, b.y, a.z * b.z)); }
+[[gnu::always_inline]] inline V dot(const V3<V>& a, const V3<V>& b) { return fmadd(a.x, b.x, fmadd(a.y, b.y, a.z * b.z)); }
 template <class V>
-inline V3<V> cross(const V3<V>& a, const V3<V>& b) {
+[[gnu::always_inline]] inline V3<V> cross(const V3<V>& a, const V3<V>& b) {
   return {fmsub(a.y, b.z, a.z * b.y), fmsub(a.z, b.x, a.x * b.z), fmsub(a.x, b.y, a.y * b.x)};
 }
 template <class M, class V>
-inline V3<V> select3(const M& m, const V3<V>& a, const V3<V>& b) {
+[[gnu::always_inline]] inline V3<V> select3(const M& m, const V3<V>& a, const V3<V>& b) {
   return {select(m, a.x, b.x), select(m, a.y, b.y), select(m, a.z, b.z)};
 }
 template <class V>
-inline V clamp01(const V& s) { return vmin(vmax(s, V(0.0)), V(1.0)); }
+[[gnu::always_inline]] inline V clamp01(const V& s) { return vmin(vmax(s, V(0.0)), V(1.0)); }
 
 /// A triangle: its three vertices.
 template <class V>
@@ -58,7 +61,7 @@ struct Closest {
 
 /// Keeps the candidate (d2, p, q) if it is strictly closer than the best so far.
 template <class V>
-inline void keep_closer(Closest<V>& best, const V& d2, const V3<V>& p, const V3<V>& q) {
+[[gnu::always_inline]] inline void keep_closer(Closest<V>& best, const V& d2, const V3<V>& p, const V3<V>& q) {
   const auto closer = d2 < best.d2;
   best.d2 = select(closer, d2, best.d2);
   best.p = select3(closer, p, best.p);
@@ -73,7 +76,7 @@ struct Edge {
 };
 
 template <class V>
-inline Edge<V> make_edge(const V3<V>& P, const V3<V>& d, const V& tiny) {
+[[gnu::always_inline]] inline Edge<V> make_edge(const V3<V>& P, const V3<V>& d, const V& tiny) {
   const V len2 = dot(d, d);
   return {P, d, len2, select(len2 > tiny, V(1.0) / len2, V(0.0))};
 }
@@ -83,7 +86,7 @@ inline Edge<V> make_edge(const V3<V>& P, const V3<V>& d, const V& tiny) {
 /// every case). Degenerate edges (length² ≤ tiny) and parallel ones (sin² of the angle
 /// ≤ 1e-14) take s = 0 first, which stays exact for them.
 template <class V>
-inline void segment_segment(Closest<V>& best, const Edge<V>& e1, const Edge<V>& e2) {
+[[gnu::always_inline]] inline void segment_segment(Closest<V>& best, const Edge<V>& e1, const Edge<V>& e2) {
   const V3<V> r = e1.P - e2.P;
   const V a = e1.len2, e = e2.len2, b = dot(e1.d, e2.d);
   const V c = dot(e1.d, r), f = dot(e2.d, r);
@@ -111,7 +114,7 @@ struct Face {
 };
 
 template <class V>
-inline Face<V> make_face(const Tri<V>& t, const V3<V> e[3], const V& tiny2) {
+[[gnu::always_inline]] inline Face<V> make_face(const Tri<V>& t, const V3<V> e[3], const V& tiny2) {
   Face<V> f;
   f.n = cross(e[0], t.v[2] - t.v[0]);
   const V n2 = dot(f.n, f.n);
@@ -130,7 +133,7 @@ inline Face<V> make_face(const Tri<V>& t, const V3<V> e[3], const V& tiny2) {
 /// own values and a crossing point interpolates its edge's end values: one set of dot
 /// products serves both tests. `t_is_first` orders the closest points (p, q).
 template <class V>
-inline void vertices_and_edges_against_face(Closest<V>& best, const Tri<V>& t, const Face<V>& f,
+[[gnu::always_inline]] inline void vertices_and_edges_against_face(Closest<V>& best, const Tri<V>& t, const Face<V>& f,
                                             const Tri<V>& other, const V3<V> other_e[3],
                                             bool t_is_first) {
   V sd[3];     // signed distance of each vertex of `other` times |n|
@@ -195,7 +198,7 @@ inline Closest<V> exact(const Tri<V>& A, const Tri<V>& B) {
 /// Squared distance from point P to triangle t, branch-free: the face when the projection is
 /// inside, else the nearest edge (degenerate triangles: their edges).
 template <class V>
-inline V point_triangle_d2(const V3<V>& P, const Tri<V>& t) {
+[[gnu::always_inline]] inline V point_triangle_d2(const V3<V>& P, const Tri<V>& t) {
   V best(INFINITY);
   for (int k = 0; k < 3; ++k) {
     const V3<V> d = t.v[(k + 1) % 3] - t.v[k], w = P - t.v[k];
@@ -231,7 +234,7 @@ struct PenaltyResult {
 /// for parallel triangles: never grown, unlike delta's δ·1e4 per step that freezes the
 /// iteration). Start at the centroids. Then the parameters are made feasible and certified.
 template <class V>
-inline PenaltyResult<V> penalty(const Tri<V>& A, const Tri<V>& B, const ::cascade::narrowphase::kernel::PenaltyParameters& prm) {
+[[gnu::always_inline]] inline PenaltyResult<V> penalty(const Tri<V>& A, const Tri<V>& B, const ::cascade::narrowphase::kernel::PenaltyParameters& prm) {
   const V3<V> j0 = A.v[1] - A.v[0], j1 = A.v[2] - A.v[0];
   const V3<V> mf1 = B.v[1] - B.v[0], mf2 = B.v[2] - B.v[0];
   const V3<V> j2 = V3<V>{V(0.0), V(0.0), V(0.0)} - mf1, j3 = V3<V>{V(0.0), V(0.0), V(0.0)} - mf2;

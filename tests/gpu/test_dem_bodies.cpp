@@ -13,6 +13,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/gpu/host_emulation.hpp"
+#include "support/error_message.hpp"
 #include "support/dem_pile.hpp"
 
 namespace cascade {
@@ -90,17 +91,8 @@ TEST(DemBodies, ABackendRunStopsWithTheCpusMessageNamingTheParticle) {
     }
     DemSystem dev = cpu;
     dev.set_step_backend(std::make_shared<gpu::HostDemBackend>());
-    std::string cpu_message, dev_message;
-    try {
-      cpu.advance(2000);
-    } catch (const Error& e) {
-      cpu_message = e.what();
-    }
-    try {
-      dev.advance(2000);
-    } catch (const Error& e) {
-      dev_message = e.what();
-    }
+    const std::string cpu_message = test::error_message([&] { cpu.advance(2000); });
+    const std::string dev_message = test::error_message([&] { dev.advance(2000); });
     EXPECT_NE(cpu_message.find(blow_up ? "blew up" : "particle 740 left the domain"), std::string::npos) << "[" << cpu_message << "]";
     EXPECT_EQ(dev_message, cpu_message);
     expect_same_bits(cpu.state().particles, dev.state().particles, "at the error");

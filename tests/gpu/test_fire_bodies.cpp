@@ -13,6 +13,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/gpu/host_emulation.hpp"
 #include "cascade/models/fire.hpp"
+#include "support/error_message.hpp"
 #include "support/same_bits.hpp"
 
 namespace cascade::models {
@@ -85,17 +86,8 @@ TEST(FireBodies, ABackendRunStopsWithTheCpusMessage) {
   FireSystem cpu(s);
   FireSystem dev = cpu;
   dev.set_step_backend(std::make_shared<gpu::HostFireBackend>());
-  std::string a, b;
-  try {
-    cpu.advance(10);
-  } catch (const Error& e) {
-    a = e.what();
-  }
-  try {
-    dev.advance(10);
-  } catch (const Error& e) {
-    b = e.what();
-  }
+  const std::string a = test::error_message([&] { cpu.advance(10); });
+  const std::string b = test::error_message([&] { dev.advance(10); });
   EXPECT_NE(a.find("is not finite"), std::string::npos) << "[" << a << "]";
   EXPECT_EQ(b, a);
 }

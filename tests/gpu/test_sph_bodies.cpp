@@ -13,6 +13,7 @@
 
 #include "cascade/core/error.hpp"
 #include "cascade/gpu/host_emulation.hpp"
+#include "support/error_message.hpp"
 #include "support/same_bits.hpp"
 #include "water_scenes.hpp"
 
@@ -73,17 +74,8 @@ TEST(SphBodies, ABackendRunStopsWithTheCpusMessage) {
   SphSystem slow(s, cpu.particles());
   SphSystem dev = slow;
   dev.set_step_backend(std::make_shared<gpu::HostSphBackend>());
-  std::string a, b;
-  try {
-    slow.advance(2000);
-  } catch (const Error& e) {
-    a = e.what();
-  }
-  try {
-    dev.advance(2000);
-  } catch (const Error& e) {
-    b = e.what();
-  }
+  const std::string a = test::error_message([&] { slow.advance(2000); });
+  const std::string b = test::error_message([&] { dev.advance(2000); });
   EXPECT_NE(a.find("particle"), std::string::npos) << "[" << a << "]";
   EXPECT_EQ(b, a);
   expect_same_bits(slow, dev, "at the error");

@@ -15,6 +15,7 @@
 #include "cascade/core/error.hpp"
 #include "cascade/gpu/host_emulation.hpp"
 #include "water_scenes.hpp"
+#include "support/error_message.hpp"
 
 namespace cascade::models {
 namespace {
@@ -64,17 +65,8 @@ TEST(SpringMassBodies, ABackendRunStopsWithTheCpusMessage) {
   SpringMassSystem slow(s, cpu.particles(), {});
   SpringMassSystem dev = slow;
   dev.set_step_backend(std::make_shared<gpu::HostSpringMassBackend>());
-  std::string a, b;
-  try {
-    slow.advance(3000);
-  } catch (const Error& e) {
-    a = e.what();
-  }
-  try {
-    dev.advance(3000);
-  } catch (const Error& e) {
-    b = e.what();
-  }
+  const std::string a = test::error_message([&] { slow.advance(3000); });
+  const std::string b = test::error_message([&] { dev.advance(3000); });
   EXPECT_NE(a.find("blew up"), std::string::npos) << "[" << a << "]";
   EXPECT_EQ(b, a);
   expect_same_bits(slow.particles(), dev.particles(), "at the error");

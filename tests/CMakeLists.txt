@@ -1,12 +1,28 @@
 find_package(GTest CONFIG REQUIRED)
 include(GoogleTest)
 
+# GoogleTest's header and the standard library's, parsed once for every test program (one
+# precompiled header, test_core's, reused by the programs that link what test_core links: GCC
+# takes it only where the same macros are defined): parsing them was half of a small test file's
+# compile time, and CI compiles the tests twice (release, sanitizers; docs/benchmarks.md "CI").
+function(cascade_test_pch name)
+  target_compile_options(${name} PRIVATE -Winvalid-pch)  # say so if a program cannot use it
+  if(name STREQUAL "test_core")
+    target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <algorithm> <array> <cmath> <cstdint>
+                              <cstring> <filesystem> <fstream> <map> <memory> <numbers> <span>
+                              <sstream> <string> <vector>)
+  else()
+    target_precompile_headers(${name} REUSE_FROM test_core)
+  endif()
+endfunction()
+
 # One executable per layer, mirroring src/. Every test is labelled "unit" (fast, run under the
 # sanitizers too) or "validation" (long, run in the release build only).
 function(cascade_unit_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE cascade cascade_bench GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  cascade_test_pch(${name})
   gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -42,7 +58,7 @@ if(CASCADE_CUDA)
                                  gpu/test_device_sph.cpp gpu/test_device_fire.cpp)
   target_link_libraries(test_gpu_device PRIVATE cascade GTest::gtest_main)
   target_include_directories(test_gpu_device PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(test_gpu_device PROPERTIES LABELS gpu DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(test_gpu_device PROPERTIES LABELS gpu DISCOVERY_TIMEOUT 60)
 endif()
 cascade_unit_test(test_geometry geometry/test_mesh.cpp)
 cascade_unit_test(test_narrowphase narrowphase/test_triangle_distance.cpp)
@@ -117,6 +133,7 @@ if(fcl_FOUND)
   add_executable(test_against_fcl narrowphase/test_against_fcl.cpp)
   target_link_libraries(test_against_fcl PRIVATE cascade cascade_bench GTest::gtest_main)
   target_include_directories(test_against_fcl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  cascade_test_pch(test_against_fcl)
   gtest_discover_tests(test_against_fcl TEST_PREFIX validation. PROPERTIES LABELS validation DISCOVERY_TIMEOUT 60)
 endif()
 

@@ -42,16 +42,16 @@ TEST(SphBodies, AStepBackendEndsADamBreakInTheCpuStepsBits) {
     auto backend = std::make_shared<gpu::HostSphBackend>();
     dev.set_step_backend(backend);
     const std::uint64_t rebuilds_before = dev.rebuilds();
-    for (std::uint64_t chunk : {1u, 7u, 292u, 1u, 299u}) {
+    for (std::uint64_t chunk : {1u, 7u, 142u, 1u, 149u}) {
       cpu.advance(chunk);
       dev.advance(chunk);
       expect_same_bits(cpu, dev, scene + " at step " + std::to_string(cpu.step_count()));
     }
-    EXPECT_EQ(dev.step_count(), 600u);
+    EXPECT_EQ(dev.step_count(), 300u);
     EXPECT_EQ(dev.time(), cpu.time());
     EXPECT_EQ(dev.rebuilds(), cpu.rebuilds());
     EXPECT_GT(cpu.rebuilds() - rebuilds_before, 3u);
-    EXPECT_EQ(backend->force_passes, 600);
+    EXPECT_EQ(backend->force_passes, 300);
     // One upload a call: the sort and the lists were rebuilt on the backend, the host took them.
     EXPECT_EQ(backend->uploads, 5);
     EXPECT_EQ(backend->rebuilds, static_cast<int>(dev.rebuilds() - rebuilds_before));

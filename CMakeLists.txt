@@ -103,6 +103,15 @@ if(CASCADE_FUZZ)
   target_link_options(cascade_options INTERFACE -fsanitize=address,undefined)
 endif()
 target_link_libraries(cascade_options INTERFACE OpenMP::OpenMP_CXX)
+# The files of SIMD lane kernels are built without ASan's use-after-scope instrumentation: it
+# poisons and unpoisons each of their hundreds of short-lived lane values, which made them compile
+# 2.5 to 5 times as long (dem_forces.cpp 38 against 7 s; docs/benchmarks.md "CI"). ASan still
+# checks their heap and stack bounds, UBSan all of them, and every other file's scopes.
+function(cascade_lane_kernel_sources)
+  if(CASCADE_SANITIZE OR CASCADE_FUZZ)
+    set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS -fno-sanitize-address-use-after-scope)
+  endif()
+endfunction()
 
 # The CUDA backend (docs/gpu.md): on by default only where CMake finds a CUDA compiler. Without
 # it everything builds and runs on the CPU; the kernels' per-element bodies are tested on the

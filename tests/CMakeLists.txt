@@ -32,6 +32,7 @@ cascade_unit_test(test_grid grid/test_simd_targets.cpp grid/test_uniform_grid.cp
 cascade_unit_test(test_dem dem/test_impacts.cpp dem/test_friction.cpp dem/test_mesh_bodies.cpp dem/test_contact_model.cpp dem/test_sphere_body.cpp dem/test_generators.cpp
                   dem/test_wall_motion.cpp dem/test_particle_flow.cpp dem/test_cohesion.cpp
                   dem/test_jkr.cpp dem/test_energy_ledger.cpp dem/test_simd_targets.cpp world/test_spheres_in_fluid.cpp)
+cascade_lane_kernel_sources(dem/test_contact_model.cpp)  # the contact laws in every lane type
 cascade_unit_test(test_models models/test_sph.cpp models/test_spring_mass.cpp models/test_probes.cpp
                   models/test_fire.cpp models/test_vortex.cpp models/test_simd_targets.cpp)
 # The ThreadSanitizer build (preset tsan) has only these suites: the ones that run threads.

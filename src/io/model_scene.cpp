@@ -173,12 +173,15 @@ void LatticeBlocks::fill(const Block& b, bool bonded) {
     if (overlap)
       throw input_error(file, b.line, b.what + ": the block overlaps the block at line " + std::to_string(other.line));
   }
-  long count[3];
-  for (int a = 0; a < 3; ++a) count[a] = static_cast<long>(std::floor((b.max[a] - b.min[a]) / dx + 1e-9));
-  if (count[0] < 1 || count[1] < 1 || count[2] < 1)
+  // Counted in double and checked before any becomes an integer: a huge block's count does
+  // not fit one (the fuzzer's find).
+  double cells[3];
+  for (int a = 0; a < 3; ++a) cells[a] = std::floor((b.max[a] - b.min[a]) / dx + 1e-9);
+  if (!(cells[0] >= 1 && cells[1] >= 1 && cells[2] >= 1))
     throw input_error(file, b.line, b.what + ": the block is thinner than one particle spacing (" + std::to_string(dx) + " m)");
-  if (double(count[0]) * double(count[1]) * double(count[2]) + double(p.size()) > 2e9)
+  if (!(cells[0] * cells[1] * cells[2] + double(p.size()) <= 2e9))
     throw input_error(file, b.line, b.what + ": more than 2e9 particles");
+  const long count[3] = {static_cast<long>(cells[0]), static_cast<long>(cells[1]), static_cast<long>(cells[2])};
   const Vec3 centre{0.5 * (b.min[0] + b.max[0]), 0.5 * (b.min[1] + b.max[1]), 0.5 * (b.min[2] + b.max[2])};
   const std::size_t first = p.size();
   for (long k = 0; k < count[2]; ++k)

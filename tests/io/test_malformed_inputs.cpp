@@ -19,24 +19,15 @@
 #include "cascade/io/dem_output.hpp"
 #include "cascade/io/frame_reader.hpp"
 #include "cascade/io/scene.hpp"
+#include "support/error_message.hpp"
 
 namespace cascade {
 namespace {
 
 namespace fs = std::filesystem;
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 std::string scene_error(const std::string& text) {
-  return error_of([&] { (void)parse_scene(text, "s.toml"); });
+  return test::error_message([&] { (void)parse_scene(text, "s.toml"); });
 }
 
 const std::string kHead = R"([simulation]
@@ -186,13 +177,13 @@ TEST(MalformedScene, DeepKeysAndNestingAreRefusedBeforeParsing) {
 
 TEST(MalformedObj, FaceIndicesVerticesAndPolygonsAreChecked) {
   const std::string tetra = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";
-  std::string e = error_of([&] { (void)geometry::parse_obj(tetra + "f 1 2 999999\n", "m.obj"); });
+  std::string e = test::error_message([&] { (void)geometry::parse_obj(tetra + "f 1 2 999999\n", "m.obj"); });
   EXPECT_NE(e.find("m.obj: face 1 refers to vertex 999999, but there are 4"), std::string::npos) << e;
-  e = error_of([&] { (void)geometry::parse_obj(tetra + "f\n", "m.obj"); });
+  e = test::error_message([&] { (void)geometry::parse_obj(tetra + "f\n", "m.obj"); });
   EXPECT_NE(e.find("m.obj:5: a face needs at least 3 vertices"), std::string::npos) << e;
-  e = error_of([&] { (void)geometry::parse_obj("v 1e999 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "m.obj"); });
+  e = test::error_message([&] { (void)geometry::parse_obj("v 1e999 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "m.obj"); });
   EXPECT_NE(e.find("m.obj:1: vertex coordinate '1e999' is not a finite number"), std::string::npos) << e;
-  e = error_of([&] { (void)geometry::parse_obj("v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "m.obj"); });
+  e = test::error_message([&] { (void)geometry::parse_obj("v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "m.obj"); });
   EXPECT_NE(e.find("m.obj:1: vertex coordinate 'nan'"), std::string::npos) << e;
   std::string polygon, face = "f";
   for (int i = 1; i <= 200000; ++i) {  // appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "v " + ...
@@ -200,16 +191,16 @@ TEST(MalformedObj, FaceIndicesVerticesAndPolygonsAreChecked) {
     polygon.append("v ").append(k).append(" 0 0\n");
     face.append(" ").append(k);
   }
-  e = error_of([&] { (void)geometry::parse_obj(polygon + face + "\n", "m.obj"); });
+  e = test::error_message([&] { (void)geometry::parse_obj(polygon + face + "\n", "m.obj"); });
   EXPECT_NE(e.find("m.obj:200001: a face of 200000 vertices"), std::string::npos) << e;
   // Negative (relative) indices that reach before the first vertex.
-  e = error_of([&] { (void)geometry::parse_obj(tetra + "f -1 -2 -9\n", "m.obj"); });
+  e = test::error_message([&] { (void)geometry::parse_obj(tetra + "f -1 -2 -9\n", "m.obj"); });
   EXPECT_NE(e.find("m.obj"), std::string::npos) << e;
   // The same checks hold for a mesh built in code and handed to a wall.
   geometry::TriangleMesh m;
   m.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   m.triangles = {{0, 1, 7}};
-  e = error_of([&] { (void)MeshShape::boundary("floor", m, 0.001); });
+  e = test::error_message([&] { (void)MeshShape::boundary("floor", m, 0.001); });
   EXPECT_NE(e.find("uses vertex 7"), std::string::npos) << e;
 }
 
@@ -221,24 +212,24 @@ TEST(MalformedVtp, CountsAndConnectivityAreChecked) {
            "</DataArray></Polys></Piece></PolyData></VTKFile>";
   };
   const std::string ok_points = "0 0 0 1 0 0 0 1 0";
-  EXPECT_EQ(error_of([&] { (void)read_frame_vtp(write("ok.vtp", frame("3", ok_points, "0 1 2")).string()); }), "");
+  EXPECT_EQ(test::error_message([&] { (void)read_frame_vtp(write("ok.vtp", frame("3", ok_points, "0 1 2")).string()); }), "");
   // 3 * 6148914691236517206 wraps to 2: the check passed and the triangles read past the end.
-  std::string e = error_of([&] { (void)read_frame_vtp(write("wrap.vtp", frame("6148914691236517206", "0 0", "0 1 2")).string()); });
+  std::string e = test::error_message([&] { (void)read_frame_vtp(write("wrap.vtp", frame("6148914691236517206", "0 0", "0 1 2")).string()); });
   EXPECT_NE(e.find("wrap.vtp: the positions do not match NumberOfPoints"), std::string::npos) << e;
-  e = error_of([&] { (void)read_frame_vtp(write("neg.vtp", frame("3", ok_points, "0 -1 2")).string()); });
+  e = test::error_message([&] { (void)read_frame_vtp(write("neg.vtp", frame("3", ok_points, "0 -1 2")).string()); });
   EXPECT_NE(e.find("not a point index"), std::string::npos) << e;
-  e = error_of([&] { (void)read_frame_vtp(write("nan.vtp", frame("3", ok_points, "0 nan 2")).string()); });
+  e = test::error_message([&] { (void)read_frame_vtp(write("nan.vtp", frame("3", ok_points, "0 nan 2")).string()); });
   EXPECT_NE(e.find("not a point index"), std::string::npos) << e;
-  e = error_of([&] { (void)read_frame_vtp(write("big.vtp", frame("3", ok_points, "0 1e300 2")).string()); });
+  e = test::error_message([&] { (void)read_frame_vtp(write("big.vtp", frame("3", ok_points, "0 1e300 2")).string()); });
   EXPECT_NE(e.find("not a point index"), std::string::npos) << e;
-  e = error_of([&] { (void)read_frame_vtp(write("count.vtp", frame("-5", ok_points, "0 1 2")).string()); });
+  e = test::error_message([&] { (void)read_frame_vtp(write("count.vtp", frame("-5", ok_points, "0 1 2")).string()); });
   EXPECT_NE(e.find("is not a count"), std::string::npos) << e;
   // A point array shorter than the points (the renderer indexed it by point).
   const std::string short_radius =
       "<VTKFile type=\"PolyData\"><PolyData><Piece NumberOfPoints=\"3\"><Points><DataArray Name=\"position\" "
       "NumberOfComponents=\"3\">" + ok_points + "</DataArray></Points><PointData><DataArray Name=\"radius\">1"
       "</DataArray></PointData></Piece></PolyData></VTKFile>";
-  e = error_of([&] { (void)read_frame_vtp(write("short.vtp", short_radius).string()); });
+  e = test::error_message([&] { (void)read_frame_vtp(write("short.vtp", short_radius).string()); });
   EXPECT_NE(e.find("point array radius holds 1 values for 3 points"), std::string::npos) << e;
 }
 
@@ -270,7 +261,7 @@ struct CheckpointFixture {
     return write(name, bytes);
   }
   std::string resume_error(const fs::path& path) const {
-    return error_of([&] {
+    return test::error_message([&] {
       DemSystem::State st = read_checkpoint(path.string(), s);
       Particles none;
       none.add(0, 0.001, s.materials[0], 0, {0, 0, 0.01}, {0, 0, 0}, {0, 0, 0});

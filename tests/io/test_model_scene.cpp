@@ -123,6 +123,8 @@ TEST(ModelScene, ErrorsNameFileLineAndKey) {
             models::SphSettings::Solver::kIisph);
   expect_error(replaced(kSph, "max = [0.05, 0.1, 0.1]", "max = [0.05, 0.1, 0.3]"), "m.toml:15: [[fluid]]: the block reaches outside the domain");
   expect_error(kSph + "[[fluid]]\nmin = [0.01, 0, 0]\nmax = [0.02, 0.1, 0.05]\n", "the block overlaps the block at line 15");
+  // A block whose particle count does not fit an integer (the fuzzer's find): named, no overflow.
+  expect_error(replaced(kSph, "spacing = 0.01", "spacing = 1e-300"), "m.toml:15: [[fluid]]: more than 2e9 particles");
   expect_error(kSph + "[[soft_bodies]]\nmin = [0.1, 0, 0]\nmax = [0.12, 0.1, 0.05]\n", "[[soft_bodies]] need [model] kind = \"spring-mass\"");
   expect_error(kSph + "[[materials]]\nname = \"x\"\n", "scene: unknown key 'materials'");
   expect_error(kSph + "[[walls]]\ntype = \"plane\"\npoint = [0, 0, 0.05]\nnormal = [0, 0, 1]\n",

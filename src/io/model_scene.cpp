@@ -425,10 +425,11 @@ void vortex_particles(const toml::table& root, std::string_view file, const mode
     q.check_unknown({"min", "max", "spacing", "strength", "temperature"});
     const Vec3 lo = q.required_vec3("min"), hi = q.required_vec3("max");
     const double h = q.positive("spacing");
-    long count[3];
-    for (int a = 0; a < 3; ++a) count[a] = static_cast<long>(std::floor((hi[a] - lo[a]) / h + 1e-9));
-    if (count[0] < 1 || count[1] < 1 || count[2] < 1) q.fail("the lattice is thinner than one spacing");
-    if (double(count[0]) * double(count[1]) * double(count[2]) > 1e8) q.fail("more than 10^8 vortons");
+    double cells[3];  // in double until checked, as for the blocks
+    for (int a = 0; a < 3; ++a) cells[a] = std::floor((hi[a] - lo[a]) / h + 1e-9);
+    if (!(cells[0] >= 1 && cells[1] >= 1 && cells[2] >= 1)) q.fail("the lattice is thinner than one spacing");
+    if (!(cells[0] * cells[1] * cells[2] <= 1e8)) q.fail("more than 10^8 vortons");
+    const long count[3] = {static_cast<long>(cells[0]), static_cast<long>(cells[1]), static_cast<long>(cells[2])};
     const Vec3 a = q.vec3("strength").value_or(Vec3{0, 0, 0});
     const double temp = q.number("temperature").value_or(v.ambient_temperature);
     for (long k = 0; k < count[2]; ++k)

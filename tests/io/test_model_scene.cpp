@@ -1,6 +1,9 @@
 // Scenes of the particle models ([model] kind = "sph" | "spring-mass") and [[probes]].
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+
 #include <string>
 
 #include "cascade/core/error.hpp"
@@ -123,6 +126,14 @@ TEST(ModelScene, ErrorsNameFileLineAndKey) {
             models::SphSettings::Solver::kIisph);
   expect_error(replaced(kSph, "max = [0.05, 0.1, 0.1]", "max = [0.05, 0.1, 0.3]"), "m.toml:15: [[fluid]]: the block reaches outside the domain");
   expect_error(kSph + "[[fluid]]\nmin = [0.01, 0, 0]\nmax = [0.02, 0.1, 0.05]\n", "the block overlaps the block at line 15");
+  // A vortex lattice too fine to count in an integer: named, no overflow.
+  {
+    std::ifstream in(std::string(CASCADE_SCENES) + "/vortex-ring.toml");
+    const std::string ring((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_FALSE(ring.empty());
+    expect_error(ring + "\n[[lattices]]\nmin = [0, 0, 0]\nmax = [0.1, 0.1, 0.1]\nspacing = 1e-300\n",
+                 "[[lattices]]: more than 10^8 vortons");
+  }
   // A block whose particle count does not fit an integer (the fuzzer's find): named, no overflow.
   expect_error(replaced(kSph, "spacing = 0.01", "spacing = 1e-300"), "m.toml:15: [[fluid]]: more than 2e9 particles");
   expect_error(kSph + "[[soft_bodies]]\nmin = [0.1, 0, 0]\nmax = [0.12, 0.1, 0.05]\n", "[[soft_bodies]] need [model] kind = \"spring-mass\"");

@@ -3,7 +3,6 @@
 
 #include <fstream>
 #include <iterator>
-
 #include <string>
 
 #include "cascade/core/error.hpp"

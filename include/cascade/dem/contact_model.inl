@@ -139,17 +139,19 @@ template <class V>
   // k_t ~ sqrt(delta) grows the clipped force lands on the wrong side: friction along the slip.
   const V ft_len2 = ft0 * ft0 + ft1 * ft1 + ft2 * ft2;
   const auto slide = ft_len2 > limit * limit;
+  if (!simd::any(slide)) {  // no lane slides: the cone's square root and division are not needed
+    spring = {x0, x1, x2};
+    return {ft0, ft1, ft2};
+  }
+  // 1 / k_t does not wait for the force: off the chain of square root and division that does.
+  const auto has_kt = k.kt > V(0.0);
+  const V inv_kt = select(has_kt, V(1.0) / select(has_kt, k.kt, V(1.0)), V(0.0));
   const V ft_len = vsqrt(ft_len2);
   const auto has_force = ft_len > V(0.0);
   const V cone = select(has_force, limit / select(has_force, ft_len, V(1.0)), V(0.0));
   const V s0 = ft0 * cone, s1 = ft1 * cone, s2 = ft2 * cone;
-  const auto has_kt = k.kt > V(0.0);
-  const V kt_safe = select(has_kt, k.kt, V(1.0));
-  const V y0 = select(has_kt, s0 / kt_safe, V(0.0));
-  const V y1 = select(has_kt, s1 / kt_safe, V(0.0));
-  const V y2 = select(has_kt, s2 / kt_safe, V(0.0));
   ft0 = select(slide, s0, ft0), ft1 = select(slide, s1, ft1), ft2 = select(slide, s2, ft2);
-  spring = {select(slide, y0, x0), select(slide, y1, x1), select(slide, y2, x2)};
+  spring = {select(slide, s0 * inv_kt, x0), select(slide, s1 * inv_kt, x1), select(slide, s2 * inv_kt, x2)};
   return {ft0, ft1, ft2};
 }
 

@@ -213,6 +213,11 @@ std::size_t DemEngine::scan_entries(std::size_t b, std::size_t e, std::size_t& p
       batch.share[l] = shared ? static_cast<std::uint32_t>(pos++) : kNoShare;
       batch.d[0][l] = dx, batch.d[1][l] = dy, batch.d[2][l] = dz, batch.d2[l] = d2;
       if (!(entry_k & kSpringSet)) list[k] = entry_k | kSpringSet;
+      // The spring is one in some twenty entries' (the touching ones): a line from memory
+      // that the kernel would wait on (a quarter of its time, measured); asked for now, it
+      // arrives while the scan fills the batch.
+      __builtin_prefetch(springs + 3 * k, 1);
+      __builtin_prefetch(springs + 3 * k + 2, 1);
       if (batch.count == kContactBatch) contact_batch<kOwnedRows, kLaw>(batch);
     } else if (entry_k & kSpringSet) [[unlikely]] {
       double* xi = springs + 3 * k;

@@ -73,6 +73,13 @@ inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
   const __m256i i = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(idx));  // masked lanes are not used
   return Vec(_mm512_mask_i32gather_pd(_mm512_setzero_pd(), m.m, i, base, 8));
 }
+/// Every lane's base[idx[l]] as eight loads and shuffles (AVX2's below says why).
+inline Vec load_lanes(const double* base, const std::uint32_t* idx) {
+  const auto pair = [&](int l) { return _mm_loadh_pd(_mm_load_sd(base + idx[l]), base + idx[l + 1]); };
+  const __m256d lo = _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(0)), pair(2), 1);
+  const __m256d hi = _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(4)), pair(6), 1);
+  return Vec(_mm512_insertf64x4(_mm512_castpd256_pd512(lo), hi, 1));
+}
 inline Vec vround(Vec a) { return Vec(_mm512_roundscale_pd(a.v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)); }
 inline Vec vfloor(Vec a) { return Vec(_mm512_roundscale_pd(a.v, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC)); }
 inline double reduce_add(Vec a) {
@@ -127,6 +134,14 @@ inline Vec fmsub(Vec a, Vec b, Vec c) { return Vec(_mm256_fmsub_pd(a.v, b.v, c.v
 inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
   const __m128i i = _mm_loadu_si128(reinterpret_cast<const __m128i*>(idx));  // masked lanes are not used
   return Vec(_mm256_mask_i32gather_pd(_mm256_setzero_pd(), base, i, m.m, 8));
+}
+/// Every lane's base[idx[l]] as four loads and two shuffles: in the DEM contact batch faster than
+/// the gather instruction, which AMD's cores run as microcode (+4 % a DEM step on Zen 5), in the SPH
+/// loops slower (-38 %): measured, hence a name of its own.
+inline Vec load_lanes(const double* base, const std::uint32_t* idx) {
+  const __m128d lo = _mm_loadh_pd(_mm_load_sd(base + idx[0]), base + idx[1]);
+  const __m128d hi = _mm_loadh_pd(_mm_load_sd(base + idx[2]), base + idx[3]);
+  return Vec(_mm256_insertf128_pd(_mm256_castpd128_pd256(lo), hi, 1));
 }
 inline Vec vround(Vec a) { return Vec(_mm256_round_pd(a.v, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC)); }
 inline Vec vfloor(Vec a) { return Vec(_mm256_round_pd(a.v, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC)); }

@@ -35,7 +35,7 @@ template <class Mask>
   (void)full;
   return simd::gather(base, index, m);
 #else
-  return full ? simd::load_lanes(base, index) : simd::gather(base, index, m);
+  return full ? simd::load_lanes<BatchVec>(base, index) : simd::gather(base, index, m);
 #endif
 }
 

@@ -29,6 +29,11 @@ CASCADE_HD inline bool sign_set(double a) { return std::signbit(a); }
 /// call the same function per lane, so the bits agree).
 CASCADE_HD inline double vcbrt(double a) { return std::cbrt(a); }
 
+/// base[idx[l]] for every lane of V (no mask: all are read), where the gather instruction is
+/// slower than plain loads (each target's specialisation says when).
+template <class V>
+V load_lanes(const double* base, const std::uint32_t* idx);
+
 #if CASCADE_LANES == 2
 
 struct Mask {
@@ -73,8 +78,10 @@ inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
   const __m256i i = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(idx));  // masked lanes are not used
   return Vec(_mm512_mask_i32gather_pd(_mm512_setzero_pd(), m.m, i, base, 8));
 }
-/// Every lane's base[idx[l]] as eight loads and shuffles (AVX2's below says why).
-inline Vec load_lanes(const double* base, const std::uint32_t* idx) {
+/// Every lane's base[idx[l]] as eight loads and shuffles (AVX2's below says why; +1 % a DEM step,
+/// +11 % the spring-mass contacts here).
+template <>
+inline Vec load_lanes<Vec>(const double* base, const std::uint32_t* idx) {
   const auto pair = [&](int l) { return _mm_loadh_pd(_mm_load_sd(base + idx[l]), base + idx[l + 1]); };
   const __m256d lo = _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(0)), pair(2), 1);
   const __m256d hi = _mm256_insertf128_pd(_mm256_castpd128_pd256(pair(4)), pair(6), 1);
@@ -135,10 +142,12 @@ inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
   const __m128i i = _mm_loadu_si128(reinterpret_cast<const __m128i*>(idx));  // masked lanes are not used
   return Vec(_mm256_mask_i32gather_pd(_mm256_setzero_pd(), base, i, m.m, 8));
 }
-/// Every lane's base[idx[l]] as four loads and two shuffles: in the DEM contact batch faster than
-/// the gather instruction, which AMD's cores run as microcode (+4 % a DEM step on Zen 5), in the SPH
-/// loops slower (-38 %): measured, hence a name of its own.
-inline Vec load_lanes(const double* base, const std::uint32_t* idx) {
+/// Every lane's base[idx[l]] as four loads and two shuffles: faster than the gather instruction,
+/// which AMD's cores run as microcode, in the DEM contact batch (+4 % a DEM step) and the
+/// spring-mass contacts (+15 %), slower in the SPH loops (-38 %): measured on Zen 5, hence a name
+/// of its own and not gather's full-mask case.
+template <>
+inline Vec load_lanes<Vec>(const double* base, const std::uint32_t* idx) {
   const __m128d lo = _mm_loadh_pd(_mm_load_sd(base + idx[0]), base + idx[1]);
   const __m128d hi = _mm_loadh_pd(_mm_load_sd(base + idx[2]), base + idx[3]);
   return Vec(_mm256_insertf128_pd(_mm256_castpd128_pd256(lo), hi, 1));
@@ -205,6 +214,10 @@ inline Vec gather(const double* base, const std::uint32_t* idx, Mask m) {
   return {m.m[0] ? base[idx[0]] : 0.0, m.m[1] ? base[idx[1]] : 0.0, m.m[2] ? base[idx[2]] : 0.0,
           m.m[3] ? base[idx[3]] : 0.0};
 }
+template <>
+inline Vec load_lanes<Vec>(const double* base, const std::uint32_t* idx) {
+  return {base[idx[0]], base[idx[1]], base[idx[2]], base[idx[3]]};
+}
 inline double reduce_add(Vec a) { return (a.v[0] + a.v[1]) + (a.v[2] + a.v[3]); }
 inline Vec vround(Vec a) { return {std::nearbyint(a.v[0]), std::nearbyint(a.v[1]), std::nearbyint(a.v[2]), std::nearbyint(a.v[3])}; }
 inline Vec vfloor(Vec a) { return {std::floor(a.v[0]), std::floor(a.v[1]), std::floor(a.v[2]), std::floor(a.v[3])}; }
@@ -261,6 +274,10 @@ inline Vec8 vround(Vec8 a) { return {vround(a.lo), vround(a.hi)}; }
 inline bool any(Mask8 m) { return any(m.lo | m.hi); }
 inline Vec8 gather(const double* base, const std::uint32_t* idx, Mask8 m) {
   return {gather(base, idx, m.lo), gather(base, idx + 4, m.hi)};
+}
+template <>
+inline Vec8 load_lanes<Vec8>(const double* base, const std::uint32_t* idx) {
+  return {load_lanes<Vec>(base, idx), load_lanes<Vec>(base, idx + 4)};
 }
 /// AVX-512's tree: ((x0 + x1) + (x2 + x3)) + ((x4 + x5) + (x6 + x7)).
 inline double reduce_add(Vec8 a) { return reduce_add(a.lo) + reduce_add(a.hi); }

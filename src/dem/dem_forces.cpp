@@ -352,12 +352,16 @@ void DemEngine::compute_forces() {
   share_next_ = 0;
   for (bool first = true;; first = false) {
     run_workers(workers, [&](int w) {
-      std::array<std::size_t, 4>& next = resume_[static_cast<std::size_t>(w)];
+      // A copy of its own: the workers' entries share cache lines, and the scan moves its share
+      // position at every touching contact (in place, the line went back and forth between the
+      // cores: the two-thread scan took 1.65 times the one-thread scan's time, measured).
+      std::array<std::size_t, 4> next = resume_[static_cast<std::size_t>(w)];
       const double start = omp_get_wtime();
       if (first) init_forces(force_chunks_.chunk(w).begin, force_chunks_.chunk(w).end);
       const std::size_t own_end = own_entries(w).end;
       next[0] = scan_entries<true>(next[0], own_end, next[2], next[3]);
       if (next[0] == own_end) next[1] = scan_entries<false>(next[1], ghost_entries(w).end, next[2], next[3]);
+      resume_[static_cast<std::size_t>(w)] = next;
       force_chunks_.record(w, omp_get_wtime() - start);
     });
     std::size_t processed = 0;

@@ -213,9 +213,9 @@ std::size_t DemEngine::scan_entries(std::size_t b, std::size_t e, std::size_t& p
       batch.share[l] = shared ? static_cast<std::uint32_t>(pos++) : kNoShare;
       batch.d[0][l] = dx, batch.d[1][l] = dy, batch.d[2][l] = dz, batch.d2[l] = d2;
       if (!(entry_k & kSpringSet)) list[k] = entry_k | kSpringSet;
-      // The spring is one in some twenty entries' (the touching ones): a line from memory
-      // that the kernel would wait on (a quarter of its time, measured); asked for now, it
-      // arrives while the scan fills the batch.
+      // The spring is one in some nine entries' (the touching ones, on the benchmark's pile): a
+      // line from memory that the kernel would wait on (a quarter of its time, measured); asked
+      // for now, it arrives while the scan fills the batch.
       __builtin_prefetch(springs + 3 * k, 1);
       __builtin_prefetch(springs + 3 * k + 2, 1);
       if (batch.count == kContactBatch) contact_batch<kOwnedRows, kLaw>(batch);
@@ -354,7 +354,7 @@ void DemEngine::compute_forces() {
     run_workers(workers, [&](int w) {
       // A copy of its own: the workers' entries share cache lines, and the scan moves its share
       // position at every touching contact (in place, the line went back and forth between the
-      // cores: the two-thread scan took 1.65 times the one-thread scan's time, measured).
+      // cores: 3 % of a two-thread step, measured).
       std::array<std::size_t, 4> next = resume_[static_cast<std::size_t>(w)];
       const double start = omp_get_wtime();
       if (first) init_forces(force_chunks_.chunk(w).begin, force_chunks_.chunk(w).end);

@@ -36,7 +36,7 @@ void SpringMassSystem::contacts<CASCADE_SIMD_TARGET>() {
   // particle's padding entries name itself (r² = 0: masked out). Every pair is seen from both
   // sides, so each particle's sum stays with its worker and does not depend on the thread count;
   // each lane sums its row in order, as spring_mass_contacts does. Every lane is read (padding
-  // included): plain loads, not the gather instruction (+11 % on AVX2, Zen 5, measured).
+  // included): plain loads, not the gather instruction (+15 % on AVX2, +11 % on AVX-512, Zen 5, measured).
   const std::size_t groups = (n + L - 1) / L;
   const std::uint32_t* lanes = lane_index_.data();
   const std::uint32_t* gbegin = group_begin_.data();

@@ -39,17 +39,14 @@ template <class Mask>
 #endif
 }
 
-// The coefficients of kLanes lanes, gathered from the table by row offsets (in doubles); where
-// every lane of the batch has the same row (one material pair: most scenes), broadcast from it
-// instead, the same values without five gathers.
+// The coefficients of kLanes lanes, gathered from the table by row offsets (in doubles).
 template <bool kExtras, class V, class Mask>
 [[gnu::always_inline]] inline contact::Coefficients<V> gather_coefficients(const PairCoefficients* table,
-                                                                                  const std::uint32_t* row, Mask m,
-                                                                                  bool one_row) {
+                                                                                  const std::uint32_t* row, Mask m) {
   const double* t = reinterpret_cast<const double*>(table);
   auto field = [&](const double PairCoefficients::*member) {
     const std::size_t offset = static_cast<std::size_t>(&(table->*member) - t);
-    return one_row ? V(t[row[0] + offset]) : simd::gather(t + offset, row, m);
+    return simd::gather(t + offset, row, m);
   };
   // Rolling friction, cohesion and liquid bridges only where some pair has them: five gathers
   // fewer otherwise.
@@ -76,11 +73,9 @@ void contact_batch(dem_detail::ContactBatch& b, const dem_detail::ContactSources
   alignas(64) std::uint32_t row[dem_detail::kContactBatch], spring[dem_detail::kContactBatch];
   alignas(64) double out_spring[3][dem_detail::kContactBatch];
   for (int l = count; l < dem_detail::kContactBatch; ++l) row[l] = spring[l] = 0;  // masked lanes: read, never used
-  bool one_row = true;
   for (int l = 0; l < count; ++l) {
     row[l] = static_cast<std::uint32_t>(src.material[b.i[l]] * src.stride + src.material[b.j[l]]) * dem_detail::kCoefficientDoubles;
     spring[l] = 3 * b.entry[l];
-    one_row = one_row && row[l] == row[0];
   }
   for (int l0 = 0; l0 < count; l0 += kLanes) {
     const auto m = simd::first_lanes<Vec>(static_cast<std::size_t>(count - l0));
@@ -98,7 +93,7 @@ void contact_batch(dem_detail::ContactBatch& b, const dem_detail::ContactSources
         at(src.inv_mass, j), at(src.inv_inertia, j));
     if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = load(b.linear_kn + l0);
     const std::uint32_t* k3 = spring + l0;
-    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras, Vec>(src.coefficients, row + l0, m, one_row),
+    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras, Vec>(src.coefficients, row + l0, m),
                                                        linear.tangential_ratio, dt,
                                                        at3(src.springs, src.springs + 1, src.springs + 2, k3));
     store(out.spring.x, out_spring[0] + l0), store(out.spring.y, out_spring[1] + l0), store(out.spring.z, out_spring[2] + l0);
@@ -124,11 +119,7 @@ void wall_batch(dem_detail::WallBatch& b, const dem_detail::ContactSources& src,
   alignas(64) std::uint32_t row[dem_detail::kContactBatch], spring[dem_detail::kContactBatch];
   alignas(64) double out_spring[3][dem_detail::kContactBatch];
   for (int l = count; l < dem_detail::kContactBatch; ++l) row[l] = spring[l] = 0;  // masked lanes: read, never used
-  bool one_row = true;
-  for (int l = 0; l < count; ++l) {
-    row[l] = b.coefficients[l] * dem_detail::kCoefficientDoubles, spring[l] = 3 * b.candidate[l];
-    one_row = one_row && row[l] == row[0];
-  }
+  for (int l = 0; l < count; ++l) row[l] = b.coefficients[l] * dem_detail::kCoefficientDoubles, spring[l] = 3 * b.candidate[l];
   for (int l0 = 0; l0 < count; l0 += kLanes) {
     const auto m = simd::first_lanes<Vec>(static_cast<std::size_t>(count - l0));
     const bool full = l0 + kLanes <= count;
@@ -143,7 +134,7 @@ void wall_batch(dem_detail::WallBatch& b, const dem_detail::ContactSources& src,
         at(src.inv_inertia, i));
     if constexpr (kLaw == ContactLaw::kLinear) p.linear_kn = load(b.linear_kn + l0);
     const std::uint32_t* k3 = spring + l0;
-    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras, Vec>(src.coefficients, row + l0, m, one_row),
+    const auto out = contact::evaluate<kLaw, kExtras, kLedger>(p, gather_coefficients<kExtras, Vec>(src.coefficients, row + l0, m),
                                                        linear.tangential_ratio, dt,
                                                        at3(wall_springs, wall_springs + 1, wall_springs + 2, k3));
     store(out.spring.x, out_spring[0] + l0), store(out.spring.y, out_spring[1] + l0), store(out.spring.z, out_spring[2] + l0);

@@ -12,6 +12,7 @@
 
 #include "cascade/core/aligned_vector.hpp"
 #include "cascade/core/balanced_chunks.hpp"
+#include "cascade/core/meeting_tiles.hpp"
 #include "cascade/dem/dem_bodies.hpp"
 #include "cascade/dem/dem_system.hpp"
 #include "cascade/dem/step_backend.hpp"
@@ -194,8 +195,10 @@ class DemEngine {
   // entries where it is the partner, in ascending owner id.
   NeighborList list_;
   std::vector<std::uint32_t> rev_begin_, rev_;
-  BalancedChunks force_chunks_;  // the force loop's slots per worker, by measured time
-  BalancedChunks kick_chunks_;   // the kick's (which adds the shares), by measured time
+  BalancedChunks force_chunks_;  // the force loop's rows per pair of workers, by measured time
+  MeetingTiles force_tiles_;     // and within a pair, taken from both ends
+  BalancedChunks kick_chunks_;   // the kick's (which adds the shares) per pair of workers, by measured time
+  MeetingTiles kick_tiles_;      // and within a pair, taken from both ends
   AlignedVector<double> xi_;        // tangential spring per entry, 3 doubles, as the owner sees it
   std::vector<std::uint32_t> owner_;  // per entry: the row it is in
   // Spatial strategy: the partner's share of each touching entry (-force, partner's torque: 6
@@ -213,8 +216,9 @@ class DemEngine {
   bool kick_pending_ = false;   // advance(steps, true) left the last step's second half kick for later
   bool shares_pending_ = false;  // compute_forces left shares for the next kick to add
   bool forces_clear_ = false;    // the first half kick left every force and torque zero
-  // Per worker: next entry of its owned rows, of its ghost rows; its block of the share store.
-  std::vector<std::array<std::size_t, 4>> resume_;
+  // Per worker: the entries left of its tile of owned rows, its next ghost entry, its block of
+  // the share store.
+  std::vector<std::array<std::size_t, 5>> resume_;
   AlignedVector<double> entry_force_;  // pairs strategy: both sides' force and torque per entry, 12 doubles
   AlignedVector<double> entry_dissipated_;  // pairs strategy with the energy ledger: per entry
   std::vector<PlaneWall> plane_walls_;  // s_.walls as the bodies read them (step_view)

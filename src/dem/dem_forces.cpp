@@ -328,55 +328,65 @@ void DemEngine::compute_forces() {
     add_to_ledger();
     return;
   }
-  // Contacts are where the pile is dense, so equal chunks of slots are unequal work (1.8 : 1
-  // seen on the benchmark's settling box): the chunks follow the measured times. Each particle's
-  // sums are in an order fixed by ids, so the partition cannot change a result.
+  // Contacts are where the pile is dense, so equal chunks of rows are unequal work (1.8 : 1 seen
+  // on the benchmark's settling box): the two workers of a pair take tiles of rows from both
+  // ends of their segment until they meet (core/meeting_tiles.hpp), and the segments follow the
+  // measured times. Each particle's sums are in an order fixed by ids, so which worker computes
+  // a row cannot change a result.
   const int workers = workers_for(n_own);
-  force_chunks_.prepare(n_own, workers);
+  force_chunks_.prepare(n_own, tile_segments(workers));
+  force_tiles_.start(workers, force_chunks_);
   resume_.resize(static_cast<std::size_t>(workers));
-  // Worker w's entries: those of its owned rows, then those of its share of the ghost rows.
+  // Worker w's ghost entries (a halo's): its share of the ghost rows, after the owned rows.
   const std::uint32_t* row = list_.begin();
-  auto own_entries = [&](int w) {
-    const IndexRange r = force_chunks_.chunk(w);
-    return IndexRange{row[r.begin], row[r.end]};
-  };
   auto ghost_entries = [&](int w) {
     const IndexRange r = chunk_of(n - n_own, workers, w);
     return IndexRange{row[n_own + r.begin], row[n_own + r.end]};
   };
-  for (int w = 0; w < workers; ++w) resume_[static_cast<std::size_t>(w)] = {own_entries(w).begin, ghost_entries(w).begin, 0, 0};
+  for (int w = 0; w < workers; ++w) resume_[static_cast<std::size_t>(w)] = {0, 0, ghost_entries(w).begin, 0, 0};
   // A pile that settles after an impact may not rebuild for a long time: the store is also
   // looked at every kStoreCheck steps (here, where no share is pending).
   if (++steps_since_store_check_ >= kStoreCheck) give_back_shares();
   if (shares_.empty()) resize_with_slack(shares_, 6 * (list_.entries() / 8 + kShareBlock * static_cast<std::size_t>(workers)));
   share_next_ = 0;
-  for (bool first = true;; first = false) {
+  constexpr std::size_t kRowTile = 256;
+  for (;;) {
     run_workers(workers, [&](int w) {
       // A copy of its own: the workers' entries share cache lines, and the scan moves its share
       // position at every touching contact (in place, the line went back and forth between the
-      // cores: 3 % of a two-thread step, measured).
-      std::array<std::size_t, 4> next = resume_[static_cast<std::size_t>(w)];
+      // cores: 3 % of a two-thread step, measured). next: the entries left of the tile in hand,
+      // the next ghost entry, the worker's block of the share store.
+      std::array<std::size_t, 5> next = resume_[static_cast<std::size_t>(w)];
       const double start = omp_get_wtime();
-      if (first) init_forces(force_chunks_.chunk(w).begin, force_chunks_.chunk(w).end);
-      const std::size_t own_end = own_entries(w).end;
-      next[0] = scan_entries<true>(next[0], own_end, next[2], next[3]);
-      if (next[0] == own_end) next[1] = scan_entries<false>(next[1], ghost_entries(w).end, next[2], next[3]);
+      bool full = false;
+      for (;;) {
+        if (next[0] == next[1]) {
+          IndexRange rows;
+          if (!force_tiles_.take(w, kRowTile, rows)) break;
+          init_forces(rows.begin, rows.end);
+          next[0] = row[rows.begin], next[1] = row[rows.end];
+        }
+        next[0] = scan_entries<true>(next[0], next[1], next[3], next[4]);
+        if ((full = next[0] != next[1])) break;
+      }
+      if (!full) next[2] = scan_entries<false>(next[2], ghost_entries(w).end, next[3], next[4]);
       resume_[static_cast<std::size_t>(w)] = next;
-      force_chunks_.record(w, omp_get_wtime() - start);
+      force_tiles_.finished(w, omp_get_wtime() - start);
     });
-    std::size_t processed = 0;
+    bool done = true;
     for (int w = 0; w < workers; ++w) {
       const auto& next = resume_[static_cast<std::size_t>(w)];
-      processed += (next[0] - own_entries(w).begin) + (next[1] - ghost_entries(w).begin);
+      done = done && next[0] == next[1] && next[2] == ghost_entries(w).end;
     }
-    if (processed == list_.entries()) break;
+    if (done) break;
     // The store was full: grow it (keeping the shares written) by an eighth and finish the
-    // entries left. Its capacity is memory a dense pile keeps: rebuild() gives back what a
-    // passing peak left (docs/dem.md).
+    // entries left (each worker its tile in hand, then the tiles untaken). Its capacity is
+    // memory a dense pile keeps: rebuild() gives back what a passing peak left (docs/dem.md).
     const std::size_t need = share_next_ + share_next_ / 8 + kShareBlock * static_cast<std::size_t>(workers);
     shares_.reserve(6 * need);
     shares_.resize(6 * need);
   }
+  force_tiles_.record(force_chunks_);
   share_peak_ = std::max(share_peak_, share_next_);
   add_to_ledger();
   forces_clear_ = false;

@@ -102,22 +102,26 @@ std::size_t DemEngine::kick_pass(double* max_move2_out, std::size_t* outside_out
   // forces: the forces then cross memory once per step, not three times.
   const bool add = kSecondHalf && shares_pending_;
   constexpr std::size_t kTile = 256;  // particles: their forces and torques stay in L1 between the two loops
-  // The shares sit where the pile is dense: with them the chunks follow the measured times.
-  kick_chunks_.prepare(n, workers);
+  // Each particle's kick is its own, so the two workers of a segment take its tiles from both
+  // ends until they meet (core/meeting_tiles.hpp); the segments, one per pair of workers, follow
+  // the measured times (the shares sit where the pile is dense).
+  kick_chunks_.prepare(n, tile_segments(workers));
+  kick_tiles_.start(workers, kick_chunks_);
 #pragma omp parallel for reduction(max : max_move2) reduction(min : blown, outside) num_threads(workers) schedule(static)
   for (int w = 0; w < workers; ++w) {
-    const IndexRange r = kick_chunks_.chunk(w);
     const double start = omp_get_wtime();
-    for (std::size_t b = r.begin; b < r.end; b += kTile) {
-      const std::size_t e = std::min(r.end, b + kTile);
-      if (add) add_shares(b, e);
-      if (any_periodic_)
-        kick_range<kSecondHalf, kFirstHalf, true>(b, e, max_move2, blown, outside);
-      else
-        kick_range<kSecondHalf, kFirstHalf, false>(b, e, max_move2, blown, outside);
-    }
-    kick_chunks_.record(w, omp_get_wtime() - start);
+    for (IndexRange r; kick_tiles_.take(w, kTile, r);)
+      for (std::size_t b = r.begin; b < r.end; b += kTile) {
+        const std::size_t e = std::min(r.end, b + kTile);
+        if (add) add_shares(b, e);
+        if (any_periodic_)
+          kick_range<kSecondHalf, kFirstHalf, true>(b, e, max_move2, blown, outside);
+        else
+          kick_range<kSecondHalf, kFirstHalf, false>(b, e, max_move2, blown, outside);
+      }
+    kick_tiles_.finished(w, omp_get_wtime() - start);
   }
+  kick_tiles_.record(kick_chunks_);
   kick_chunks_.rebalance();
   if (kSecondHalf) shares_pending_ = false;
   if (kFirstHalf) forces_clear_ = true;

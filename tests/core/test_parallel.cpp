@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "cascade/core/balanced_chunks.hpp"
+#include "cascade/core/meeting_tiles.hpp"
 #include "cascade/core/parallel.hpp"
 
 namespace cascade {
@@ -110,6 +111,59 @@ TEST(BalancedChunks, ScaleWithTheRangeAndResetForANewWorkerCount) {
   c.record(0, -1.0), c.record(1, 1.0), c.record(2, 1.0), c.record(3, 1.0);
   c.rebalance();
   for (int w = 0; w < 4; ++w) EXPECT_EQ(c.chunk(w).size(), 500u);
+}
+
+TEST(MeetingTiles, WorkersTakeEveryIndexOnceFromBothEndsOfTheirSegment) {
+  // Real threads racing for the tiles (the ThreadSanitizer build runs this too): every index
+  // of the range is taken exactly once, each by a worker of the segment it lies in, the front
+  // worker's tiles ascending from the segment's start and the back worker's descending from its
+  // end.
+  for (int workers : {1, 2, 3, 4, 5}) {
+    for (std::size_t n : {0u, 1u, 37u, 1000u, 100003u}) {
+      const std::size_t tile = 16;
+      BalancedChunks chunks;
+      chunks.prepare(n, tile_segments(workers));
+      MeetingTiles tiles;
+      for (int round = 0; round < 3; ++round) {
+        tiles.start(workers, chunks);
+        std::vector<std::atomic<int>> taken_by(n);
+        for (auto& t : taken_by) t = -1;
+        std::vector<std::vector<IndexRange>> got(static_cast<std::size_t>(workers));
+#pragma omp parallel for num_threads(workers) schedule(static, 1)
+        for (int w = 0; w < workers; ++w) {
+          for (IndexRange r; tiles.take(w, tile, r);) {
+            got[static_cast<std::size_t>(w)].push_back(r);
+            for (std::size_t i = r.begin; i < r.end; ++i) {
+              int none = -1;
+              taken_by[i].compare_exchange_strong(none, w);
+            }
+          }
+          tiles.finished(w, 1.0 + w);
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+          const int w = taken_by[i];
+          ASSERT_GE(w, 0) << "index " << i << " never taken (" << workers << " workers, n " << n << ")";
+          const IndexRange seg = chunks.chunk(tile_seat(w).segment);
+          EXPECT_TRUE(i >= seg.begin && i < seg.end) << i;
+        }
+        std::size_t total = 0;
+        for (int w = 0; w < workers; ++w) {
+          const auto& rs = got[static_cast<std::size_t>(w)];
+          const IndexRange seg = chunks.chunk(tile_seat(w).segment);
+          for (std::size_t k = 0; k < rs.size(); ++k) {
+            total += rs[k].size();
+            EXPECT_GT(rs[k].size(), 0u);
+            const bool front = tile_seat(w).front;
+            if (k == 0) EXPECT_EQ(front ? rs[k].begin : rs[k].end, front ? seg.begin : seg.end);
+            else EXPECT_EQ(front ? rs[k].begin : rs[k].end, front ? rs[k - 1].end : rs[k - 1].begin);
+          }
+        }
+        EXPECT_EQ(total, n) << "an index taken twice";
+        tiles.record(chunks);  // a pair's time is its slower worker's
+        chunks.rebalance();
+      }
+    }
+  }
 }
 
 }  // namespace

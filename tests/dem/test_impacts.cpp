@@ -520,6 +520,48 @@ TEST(ShareStore, GrowsForAPeakOfContactsGivesItBackAndChangesNoResult) {
     for (std::size_t i = 0; i < a.particles.size(); ++i) ASSERT_EQ((a.particles.*array)[i], (b.particles.*array)[i]) << i;
 }
 
+TEST(ShareStore, WorkersSplittingTheRowsFromBothEndsGiveTheSameBitsAsOneThread) {
+  // A pressed slab of 1,568 spheres in a walled box, large enough for several workers: the
+  // kick and force passes' workers take tiles of rows from both ends of their segment
+  // (core/meeting_tiles.hpp; on 3 threads, one pair and one worker alone), the share store
+  // fills in the first step while tiles are in hand and both passes resume. On 1, 2 and 3
+  // threads the state must be that of the pairs strategy on one, bit for bit.
+  Material m = glass();
+  m.friction = 0.3, m.rolling_friction = 0.02;
+  auto pressed = [&] {
+    Particles p;
+    std::uint32_t id = 0;
+    for (int i = 0; i < 14; ++i)
+      for (int j = 0; j < 14; ++j)
+        for (int k = 0; k < 8; ++k)
+          p.add(id++, 0.003, m, 0, {-0.04 + 0.00599 * i, -0.04 + 0.00599 * j, -0.04 + 0.00599 * k}, {0, 0, 0},
+                {0, 0, 0});
+    return p;
+  };
+  DemSettings s = open_box(0.05, 2e-7);
+  s.materials = {m};
+  s.walls = {Wall{{0, 0, -0.04299}, {0, 0, 1}, -1, "floor"}, Wall{{-0.04299, 0, 0}, {1, 0, 0}, -1, "side"}};  // pressed too
+  s.gravity = {0, 0, -9.81};
+  auto run = [&](ForceStrategy strategy, int threads) {
+    set_thread_count(threads);
+    s.strategy = strategy;
+    DemSystem sys(s, pressed());
+    sys.step();
+    EXPECT_GT(sys.stats().contacts, 3000u);
+    sys.advance(1500);
+    return sys.state();
+  };
+  const int before = thread_count();
+  const DemSystem::State reference = run(ForceStrategy::kPairs, 1);
+  for (int threads : {1, 2, 3}) {
+    const DemSystem::State a = run(ForceStrategy::kSpatial, threads);
+    for (auto array : kParticleArrays)
+      for (std::size_t i = 0; i < a.particles.size(); ++i)
+        ASSERT_EQ((a.particles.*array)[i], (reference.particles.*array)[i]) << threads << " threads, slot " << i;
+  }
+  set_thread_count(before);
+}
+
 TEST(ForceStrategy, PairsAndSpatialGiveTheSameStateBitForBitOnAnyThreadCount) {
   // A sheared, rotating pile with friction and rolling friction (every term of the contact law,
   // springs carried across rebuilds): the pair strategy's per-entry results summed in list

@@ -477,6 +477,18 @@ Particles tumbling_pile(const Material& m, int side, std::uint64_t seed) {
   return p;
 }
 
+// An nx × ny × nz block of 3 mm spheres at rest, each overlapping its six neighbours by 10 µm,
+// its lowest corner sphere at (corner, corner, corner).
+Particles pressed_block(const Material& m, int nx, int ny, int nz, double corner) {
+  Particles p;
+  std::uint32_t id = 0;
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k)
+        p.add(id++, 0.003, m, 0, {corner + 0.00599 * i, corner + 0.00599 * j, corner + 0.00599 * k}, {0, 0, 0}, {0, 0, 0});
+  return p;
+}
+
 TEST(ShareStore, GrowsForAPeakOfContactsGivesItBackAndChangesNoResult) {
   // A block of pressed spheres (every neighbour overlapping) bursts apart: the spatial
   // strategy's share store grows in the first step (the pass stops, the store grows, the pass
@@ -484,16 +496,7 @@ TEST(ShareStore, GrowsForAPeakOfContactsGivesItBackAndChangesNoResult) {
   // no store: both must end in the same state, bit for bit.
   Material m = glass();
   m.friction = 0.3, m.rolling_friction = 0.02;
-  auto pressed = [&] {
-    Particles p;
-    std::uint32_t id = 0;
-    for (int i = 0; i < 6; ++i)
-      for (int j = 0; j < 6; ++j)
-        for (int k = 0; k < 6; ++k)
-          p.add(id++, 0.003, m, 0, {-0.015 + 0.00599 * i, -0.015 + 0.00599 * j, -0.015 + 0.00599 * k},
-                {0, 0, 0}, {0, 0, 0});
-    return p;
-  };
+  auto pressed = [&] { return pressed_block(m, 6, 6, 6, -0.015); };
   DemSettings s = open_box(0.2, 2e-7);
   s.materials = {m};
   auto run = [&](ForceStrategy strategy, int threads, std::size_t* peak_bytes, std::size_t* end_bytes) {
@@ -528,16 +531,7 @@ TEST(ShareStore, WorkersSplittingTheRowsFromBothEndsGiveTheSameBitsAsOneThread) 
   // threads the state must be that of the pairs strategy on one, bit for bit.
   Material m = glass();
   m.friction = 0.3, m.rolling_friction = 0.02;
-  auto pressed = [&] {
-    Particles p;
-    std::uint32_t id = 0;
-    for (int i = 0; i < 14; ++i)
-      for (int j = 0; j < 14; ++j)
-        for (int k = 0; k < 8; ++k)
-          p.add(id++, 0.003, m, 0, {-0.04 + 0.00599 * i, -0.04 + 0.00599 * j, -0.04 + 0.00599 * k}, {0, 0, 0},
-                {0, 0, 0});
-    return p;
-  };
+  auto pressed = [&] { return pressed_block(m, 14, 14, 8, -0.04); };
   DemSettings s = open_box(0.05, 2e-7);
   s.materials = {m};
   s.walls = {Wall{{0, 0, -0.04299}, {0, 0, 1}, -1, "floor"}, Wall{{-0.04299, 0, 0}, {1, 0, 0}, -1, "side"}};  // pressed too

@@ -13,7 +13,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
-
 #include <vector>
 
 #include "cascade/core/balanced_chunks.hpp"

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstdint>
 #include <vector>
 
+#include "cascade/core/aligned_vector.hpp"
 #include "cascade/core/balanced_chunks.hpp"
 #include "cascade/core/meeting_tiles.hpp"
 #include "cascade/core/parallel.hpp"
@@ -111,6 +113,20 @@ TEST(BalancedChunks, ScaleWithTheRangeAndResetForANewWorkerCount) {
   c.record(0, -1.0), c.record(1, 1.0), c.record(2, 1.0), c.record(3, 1.0);
   c.rebalance();
   for (int w = 0; w < 4; ++w) EXPECT_EQ(c.chunk(w).size(), 500u);
+}
+
+TEST(AlignedVector, LargeArraysStartOnAHugePageAndSmallOnesOnACacheLine) {
+  // The huge-page hint needs whole 2 MiB pages from the array's start: arrays of 4 MiB and more
+  // are aligned to one (and freed with the same alignment: ASan checks the pairing).
+  AlignedVector<double> small(1000), large(kHugeArrayBytes / sizeof(double));
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(small.data()) % kCacheLine, 0u);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(large.data()) % kHugePageBytes, 0u);
+  large.assign(large.size(), 1.5);  // every page writable
+  EXPECT_EQ(large.back(), 1.5);
+  large.resize(2 * large.size(), 2.5);  // regrowth: a new huge block, the old one freed
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(large.data()) % kHugePageBytes, 0u);
+  EXPECT_EQ(large.front(), 1.5);
+  EXPECT_EQ(large.back(), 2.5);
 }
 
 TEST(MeetingTiles, WorkersTakeEveryIndexOnceFromBothEndsOfTheirSegment) {

@@ -9,6 +9,16 @@
 namespace cascade {
 
 inline constexpr std::size_t kCacheLine = 64;
+/// Arrays of at least this many bytes start on a 2 MiB boundary and are offered to the kernel
+/// as transparent huge pages (advise_huge_pages): at 10^7 spheres every per-particle array is
+/// 80 MB, and with 4 KiB pages the streams of a step cross a page (and the prefetchers stop)
+/// every 64 lines.
+inline constexpr std::size_t kHugeArrayBytes = std::size_t{4} << 20;
+inline constexpr std::size_t kHugePageBytes = std::size_t{2} << 20;
+
+/// madvise(MADV_HUGEPAGE) on [p, p + bytes) where the system has it (Linux); nothing elsewhere.
+/// The pages stay ordinary where the kernel has none to give.
+void advise_huge_pages(void* p, std::size_t bytes) noexcept;
 
 /// Allocator returning storage aligned to `Alignment` bytes.
 template <class T, std::size_t Alignment = kCacheLine>
@@ -24,9 +34,15 @@ struct AlignedAllocator {
   AlignedAllocator(const AlignedAllocator<U, Alignment>&) noexcept {}
 
   T* allocate(std::size_t n) {
-    return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{Alignment}));
+    const std::size_t bytes = n * sizeof(T);
+    void* p = ::operator new(bytes, std::align_val_t{alignment_for(bytes)});
+    if (bytes >= kHugeArrayBytes) advise_huge_pages(p, bytes);
+    return static_cast<T*>(p);
   }
-  void deallocate(T* p, std::size_t) noexcept { ::operator delete(p, std::align_val_t{Alignment}); }
+  void deallocate(T* p, std::size_t n) noexcept { ::operator delete(p, std::align_val_t{alignment_for(n * sizeof(T))}); }
+  static constexpr std::size_t alignment_for(std::size_t bytes) {
+    return bytes >= kHugeArrayBytes && kHugePageBytes > Alignment ? kHugePageBytes : Alignment;
+  }
 
   template <class U>
   bool operator==(const AlignedAllocator<U, Alignment>&) const noexcept {
